@@ -1,0 +1,98 @@
+cmake_minimum_required(VERSION 3.16)
+project(graspldm_ros CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# Warnings apply to project code only: third-party headers are included as SYSTEM below.
+add_compile_options(-Wall -Wextra)
+
+set(GRASPLDM_CATKIN_DEPS
+  roscpp std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros tf2_eigen
+  message_generation)
+find_package(catkin REQUIRED COMPONENTS ${GRASPLDM_CATKIN_DEPS})
+find_package(Eigen3 REQUIRED)
+find_package(urdfdom REQUIRED)
+find_package(assimp REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C CXX)
+
+add_message_files(FILES Grasp.msg GraspArray.msg GraspEvaluation.msg)
+add_service_files(FILES GenerateGrasps.srv EvaluateGrasps.srv)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES graspldm_core graspldm_data graspldm_ros_conversions
+  CATKIN_DEPENDS roscpp std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros
+                 tf2_eigen message_runtime
+  DEPENDS EIGEN3)
+
+include_directories(include)
+include_directories(SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS}
+                    ${HDF5_INCLUDE_DIRS})
+
+# The repository behind the workspace's symlink: the shared data folder sits beside it.
+get_filename_component(GRASPLDM_REPO_DIR "${PROJECT_SOURCE_DIR}" REALPATH)
+get_filename_component(GRASPLDM_DEFAULT_SHARED_DIR "${GRASPLDM_REPO_DIR}/../shared" ABSOLUTE)
+set(GRASPLDM_SHARED_DIR "${GRASPLDM_DEFAULT_SHARED_DIR}" CACHE PATH "The project's shared/ folder")
+
+# ---- ROS-free core libraries ---------------------------------------------------------------
+# core: grasp representations, gripper models from URDF, triangle meshes.
+add_library(graspldm_core
+  src/core/grasp.cpp
+  src/core/gripper_model.cpp
+  src/core/gripper_mapping.cpp
+  src/core/mesh.cpp)
+target_link_libraries(graspldm_core ${urdfdom_LIBRARIES} assimp::assimp)
+
+# data: ACRONYM HDF5 grasp files.
+add_library(graspldm_data src/data/acronym_file.cpp)
+target_link_libraries(graspldm_data graspldm_core ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
+
+# ---- ROS glue ------------------------------------------------------------------------------
+add_library(graspldm_ros_conversions src/ros/grasp_msg_conversions.cpp)
+add_dependencies(graspldm_ros_conversions ${PROJECT_NAME}_generate_messages_cpp)
+target_link_libraries(graspldm_ros_conversions graspldm_core ${catkin_LIBRARIES})
+
+# ---- tools ---------------------------------------------------------------------------------
+add_executable(inspect_assets src/tools/inspect_assets.cpp)
+target_link_libraries(inspect_assets graspldm_core graspldm_data)
+
+install(TARGETS graspldm_core graspldm_data graspldm_ros_conversions inspect_assets
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY launch config urdf DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# ---- tests ---------------------------------------------------------------------------------
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  set(GRASPLDM_TEST_DEFINITIONS
+    GRASPLDM_SHARED_DIR="${GRASPLDM_SHARED_DIR}"
+    GRASPLDM_URDF_DIR="${GRASPLDM_REPO_DIR}/urdf")
+
+  # gtest without a ROS master: one executable per library keeps link times short.
+  catkin_add_gtest(test_core
+    test/core/test_grasp.cpp
+    test/core/test_gripper_model.cpp
+    test/core/test_gripper_mapping.cpp
+    test/core/test_mesh.cpp)
+  target_link_libraries(test_core graspldm_core)
+  target_compile_definitions(test_core PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+
+  catkin_add_gtest(test_data test/data/test_acronym_file.cpp)
+  target_link_libraries(test_data graspldm_data)
+  target_compile_definitions(test_data PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+
+  catkin_add_gtest(test_ros_conversions test/ros/test_grasp_msg_conversions.cpp)
+  target_link_libraries(test_ros_conversions graspldm_ros_conversions)
+
+  # rostest: robot_state_publisher with each URDF, finger frames checked in tf.
+  add_rostest_gtest(test_gripper_tf test/launch/gripper_tf_panda.test test/ros/test_gripper_tf.cpp)
+  target_link_libraries(test_gripper_tf ${catkin_LIBRARIES})
+  add_rostest(test/launch/gripper_tf_widowx.test DEPENDENCIES test_gripper_tf)
+endif()

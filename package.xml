@@ -1,0 +1,35 @@
+<?xml version="1.0"?>
+<package format="2">
+  <name>graspldm_ros</name>
+  <version>0.1.0</version>
+  <description>
+    6-DoF grasp generation from depth images with a latent diffusion model (GraspLDM-style),
+    checked in physics (Bullet) and with analytic quality metrics, for ROS 1.
+  </description>
+  <maintainer email="graspldm-ros@example.org">graspldm_ros developers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+
+  <build_depend>message_generation</build_depend>
+  <exec_depend>message_runtime</exec_depend>
+
+  <depend>roscpp</depend>
+  <depend>std_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>sensor_msgs</depend>
+  <depend>visualization_msgs</depend>
+  <depend>tf2</depend>
+  <depend>tf2_ros</depend>
+  <depend>tf2_eigen</depend>
+  <depend>eigen</depend>
+  <depend>urdfdom</depend>
+  <depend>assimp</depend>
+  <depend>hdf5</depend>
+
+  <exec_depend>robot_state_publisher</exec_depend>
+  <exec_depend>rviz</exec_depend>
+
+  <test_depend>rostest</test_depend>
+  <test_depend>gtest</test_depend>
+</package>

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Builds everything (scripts/build.sh), runs every gtest and rostest of the package and prints
+# the closing line "N passed, N failed[, N skipped]" counted from the JUnit files.
+set -euo pipefail
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+WS="${GRASPLDM_WS:-$REPO/build_ws}"
+JOBS="${GRASPLDM_JOBS:-$(nproc)}"
+
+bash "$REPO/scripts/build.sh"
+source "$REPO/scripts/env.sh"
+
+RESULTS="$WS/build/test_results"
+rm -rf "$RESULTS"
+cd "$WS"
+# run_tests returns 0 even when tests fail; the JUnit files are the verdict.
+catkin_make run_tests -j"$JOBS" || echo "[test] catkin_make run_tests exited $?"
+/usr/bin/python3 "$REPO/scripts/junit_summary.py" "$RESULTS"

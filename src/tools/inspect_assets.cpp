@@ -1,0 +1,177 @@
+// inspect_assets: loads the gripper models and an ACRONYM grasp file through the core libraries
+// and prints what they contain, checking the file's object properties against its mesh.
+//
+//   inspect_assets --urdf-dir DIR --acronym FILE.h5 [--mesh-root DIR] [--grippers panda,widowx]
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "graspldm_ros/core/grasp.h"
+#include "graspldm_ros/core/gripper_mapping.h"
+#include "graspldm_ros/core/gripper_model.h"
+#include "graspldm_ros/core/mesh.h"
+#include "graspldm_ros/data/acronym_file.h"
+
+namespace gc = graspldm_ros::core;
+namespace gd = graspldm_ros::data;
+
+namespace {
+
+struct Options {
+  std::string urdf_dir;
+  std::string acronym;
+  std::string mesh_root;
+  std::vector<std::string> grippers{"panda", "widowx"};
+};
+
+void usage(std::ostream& out) {
+  out << "usage: inspect_assets --urdf-dir DIR --acronym FILE.h5 [--mesh-root DIR]"
+         " [--grippers panda,widowx]\n";
+}
+
+std::vector<std::string> splitComma(const std::string& text) {
+  std::vector<std::string> parts;
+  std::stringstream stream(text);
+  for (std::string part; std::getline(stream, part, ',');) {
+    if (!part.empty()) parts.push_back(part);
+  }
+  return parts;
+}
+
+Options parse(int argc, char** argv) {
+  Options options;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw std::invalid_argument(arg + " needs a value");
+      return argv[++i];
+    };
+    if (arg == "--urdf-dir") options.urdf_dir = value();
+    else if (arg == "--acronym") options.acronym = value();
+    else if (arg == "--mesh-root") options.mesh_root = value();
+    else if (arg == "--grippers") options.grippers = splitComma(value());
+    else if (arg == "-h" || arg == "--help") { usage(std::cout); std::exit(0); }
+    else throw std::invalid_argument("unknown argument " + arg);
+  }
+  if (options.urdf_dir.empty() || options.acronym.empty()) {
+    throw std::invalid_argument("--urdf-dir and --acronym are required");
+  }
+  return options;
+}
+
+double relativeError(double value, double reference) {
+  return std::abs(value - reference) / std::max(std::abs(reference), 1e-300);
+}
+
+std::string vec(const Eigen::VectorXd& v, int precision = 4) {
+  std::ostringstream out;
+  out.precision(precision);
+  out << std::fixed << "[";
+  for (Eigen::Index i = 0; i < v.size(); ++i) out << (i ? " " : "") << v[i];
+  out << "]";
+  return out.str();
+}
+
+void printGripper(const gc::GripperModel& g) {
+  std::printf("  %-7s base %-13s opening %.3f-%.3f m  TCP %.4f m  mass %.3f kg  %zu links,"
+              " %zu collision boxes\n",
+              g.name().c_str(), g.baseLink().c_str(), g.minOpening(), g.maxOpening(),
+              g.tcpDepth(), g.totalMass(), g.linkNames().size(),
+              g.collisionBoxes(g.maxOpening()).size());
+  for (const auto& joint : g.fingerJoints()) {
+    std::printf("          %-20s %.3f-%.3f m  effort %5.1f N  %s\n", joint.name.c_str(),
+                joint.lower, joint.upper, joint.effort,
+                joint.driving ? "driving" : ("mimics " + joint.mimic_joint).c_str());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options options;
+  try {
+    options = parse(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "inspect_assets: " << e.what() << "\n";
+    usage(std::cerr);
+    return 2;
+  }
+  try {
+    std::printf("Grippers (URDF in %s)\n", options.urdf_dir.c_str());
+    std::vector<gc::GripperModel> grippers;
+    for (const auto& name : options.grippers) {
+      grippers.push_back(gc::GripperModel::load(name, options.urdf_dir));
+      printGripper(grippers.back());
+    }
+
+    const gd::AcronymGrasps file = gd::readAcronym(options.acronym);
+    const std::size_t n = file.size();
+    std::printf("\nACRONYM %s\n", options.acronym.c_str());
+    std::printf("  gripper %s, per-finger opening %.3f m; %zu grasps\n", file.gripper_type.c_str(),
+                file.gripper_configuration.empty() ? 0.0 : file.gripper_configuration[0], n);
+    for (const auto& [group, columns] : file.qualities) {
+      if (columns.count(gd::kObjectInGripper)) {
+        const std::size_t ok = file.successes(group);
+        std::printf("  %-8s %zu successful (%.1f %%), %zu quality columns\n", group.c_str(), ok,
+                    n ? 100.0 * ok / n : 0.0, columns.size());
+      }
+    }
+    std::printf("  object %s, scale %.6g, density %.0f kg/m3, friction %.2f\n",
+                file.object.file.c_str(), file.object.scale, file.object.density,
+                file.object.friction);
+    std::printf("  file:  mass %.4f kg, volume %.4g m3, COM %s m\n", file.object.mass,
+                file.object.volume, vec(file.object.com).c_str());
+
+    if (!options.mesh_root.empty()) {
+      const std::string mesh_path = file.object.meshPath(options.mesh_root);
+      const gc::Mesh mesh = gc::Mesh::load(mesh_path, file.object.scale);
+      const gc::MeshCheck check = mesh.check();
+      std::printf("  mesh:  %s\n", check.describe().c_str());
+      if (check.closed) {
+        const gc::MassProperties props = mesh.massProperties(file.object.density);
+        std::printf("  mesh:  mass %.4f kg, volume %.4g m3, COM %s m\n", props.mass, props.volume,
+                    vec(props.com).c_str());
+        std::printf("         relative error vs file: mass %.2e, volume %.2e, COM %.2e\n",
+                    relativeError(props.mass, file.object.mass),
+                    relativeError(props.volume, file.object.volume),
+                    (props.com - file.object.com).norm() / file.object.com.norm());
+      }
+    }
+
+    // The first successful grasp, in each representation and mapped to every gripper.
+    if (n > 0 && file.hasQuality("flex", gd::kObjectInGripper)) {
+      const auto mask = file.successMask("flex");
+      std::size_t index = 0;
+      while (index < n && !mask[index]) ++index;
+      if (index < n) {
+        gc::Grasp grasp;
+        grasp.pose = gc::isometryFromMatrix(file.transforms[index]);
+        grasp.width = 2.0 * file.gripper_configuration.at(0);
+        const gc::Vector6d t_mrp = gc::translationMrpFromPose(grasp.pose);
+        std::printf("\nFirst successful grasp (#%zu) in the mesh frame\n", index);
+        std::printf("  [t, MRP]   %s\n", vec(t_mrp).c_str());
+        std::printf("  6D         %s\n", vec(gc::rotation6dFromRotation(grasp.pose.linear())).c_str());
+        const gc::GripperModel* panda = nullptr;
+        for (const auto& g : grippers) {
+          if (g.name() == file.gripper_type) panda = &g;
+        }
+        if (panda != nullptr) {
+          for (const auto& g : grippers) {
+            const gc::Grasp mapped = gc::mapGraspToGripper(grasp, *panda, g);
+            std::printf("  %-7s base %s  TCP %s  width %.3f m\n", g.name().c_str(),
+                        vec(mapped.pose.translation()).c_str(),
+                        vec(gc::tcpPose(mapped.pose, g.tcpDepth()).translation()).c_str(),
+                        mapped.width);
+          }
+        }
+      }
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "inspect_assets: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
