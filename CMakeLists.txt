@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(graspldm_ros CXX)
+project(graspldm_ros C CXX)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -81,15 +81,15 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_gripper_model.cpp
     test/core/test_gripper_mapping.cpp
     test/core/test_mesh.cpp)
-  target_link_libraries(test_core graspldm_core)
+  target_link_libraries(test_core graspldm_core graspldm_data GTest::gtest_main)
   target_compile_definitions(test_core PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 
   catkin_add_gtest(test_data test/data/test_acronym_file.cpp)
-  target_link_libraries(test_data graspldm_data)
+  target_link_libraries(test_data graspldm_data ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES} GTest::gtest_main)
   target_compile_definitions(test_data PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 
   catkin_add_gtest(test_ros_conversions test/ros/test_grasp_msg_conversions.cpp)
-  target_link_libraries(test_ros_conversions graspldm_ros_conversions)
+  target_link_libraries(test_ros_conversions graspldm_ros_conversions GTest::gtest_main)
 
   # rostest: robot_state_publisher with each URDF, finger frames checked in tf.
   add_rostest_gtest(test_gripper_tf test/launch/gripper_tf_panda.test test/ros/test_gripper_tf.cpp)

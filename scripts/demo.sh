@@ -4,7 +4,7 @@
 set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 WS="${GRASPLDM_WS:-$REPO/build_ws}"
-SHARED="${GRASPLDM_SHARED_DIR:-$REPO/../shared}"
+SHARED="${GRASPLDM_SHARED_DIR:-$(cd "$REPO/.." && pwd)/shared}"
 
 bash "$REPO/scripts/build.sh"
 source "$REPO/scripts/env.sh"

@@ -13,7 +13,7 @@ PACKAGES=(
   libgeometry-msgs-dev libsensor-msgs-dev libvisualization-msgs-dev
   libimage-geometry-dev libimage-transport-dev libcv-bridge-dev libdepth-image-proc-dev
   libmessage-filters-dev libpcl-ros-dev libpcl-conversions-dev librosbag-dev
-  ros-robot-state-publisher liburdf-dev rviz
+  ros-robot-state-publisher liburdf-dev rviz python3-sensor-msgs python3-geometry-msgs python3-std-msgs
   # maths, geometry, perception
   libeigen3-dev libpcl-dev libopencv-dev libyaml-cpp-dev
   # physics, collision, convex hulls, meshes, data

@@ -48,15 +48,21 @@ TEST_F(GripperMappingTest, PandaToWidowxKeepsTheTcpAndPads) {
     const gc::Grasp mapped = gc::mapGraspToGripper(grasp, *panda_, *widowx_);
     EXPECT_TRUE(gc::tcpPose(mapped.pose, widowx_->tcpDepth())
                     .isApprox(gc::tcpPose(grasp.pose, panda_->tcpDepth()), 1e-12));
-    // Pad centres coincide: same points between the fingers for both grippers.
+    // The inner pad faces coincide along the closing axis: the fingers touch the same points.
+    // (The pads differ in thickness, so their centres do not.)
     const auto panda_pads = panda_->fingerPadBoxes(grasp.width);
     const auto widowx_pads = widowx_->fingerPadBoxes(mapped.width);
+    const Eigen::Vector3d x = grasp.pose.linear().col(0);
     for (int side = 0; side < 2; ++side) {
-      const Eigen::Vector3d p = grasp.pose * panda_pads[side].pose.translation();
-      const Eigen::Vector3d w = mapped.pose * widowx_pads[side].pose.translation();
-      // The pads differ in size, so compare along the closing axis only.
-      const Eigen::Vector3d x = grasp.pose.linear().col(0);
-      EXPECT_NEAR(p.dot(x), w.dot(x), 1e-9);
+      const double inward = side == 0 ? -1.0 : 1.0;  // pad [0] is on the +x side
+      auto innerFace = [&](const gc::CollisionBox& pad, const Eigen::Isometry3d& base) {
+        const double half = pad.halfExtentAlong(Eigen::Vector3d::UnitX());
+        return (base * pad.pose.translation()).dot(x) + inward * half;
+      };
+      EXPECT_NEAR(innerFace(panda_pads[side], grasp.pose), innerFace(widowx_pads[side], mapped.pose),
+                  1e-9);
+      EXPECT_NEAR(innerFace(panda_pads[side], grasp.pose) - grasp.pose.translation().dot(x),
+                  -inward * grasp.width / 2, 1e-9);
     }
     const gc::Grasp back = gc::mapGraspToGripper(mapped, *widowx_, *panda_);
     EXPECT_TRUE(back.pose.isApprox(grasp.pose, 1e-12));
