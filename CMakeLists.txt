@@ -34,8 +34,9 @@ include_directories(include)
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS}
                     ${HDF5_INCLUDE_DIRS})
 
-# The repository behind the workspace's symlink: the shared data folder sits beside it.
-get_filename_component(GRASPLDM_REPO_DIR "${PROJECT_SOURCE_DIR}" REALPATH)
+# The repository behind the workspace's links (scripts/build.sh): shared/ sits beside it.
+get_filename_component(GRASPLDM_PACKAGE_XML "${PROJECT_SOURCE_DIR}/package.xml" REALPATH)
+get_filename_component(GRASPLDM_REPO_DIR "${GRASPLDM_PACKAGE_XML}" DIRECTORY)
 get_filename_component(GRASPLDM_DEFAULT_SHARED_DIR "${GRASPLDM_REPO_DIR}/../shared" ABSOLUTE)
 set(GRASPLDM_SHARED_DIR "${GRASPLDM_DEFAULT_SHARED_DIR}" CACHE PATH "The project's shared/ folder")
 

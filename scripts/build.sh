@@ -9,8 +9,19 @@ JOBS="${GRASPLDM_JOBS:-$(nproc)}"
 bash "$REPO/scripts/install_deps.sh"
 
 export PATH="/usr/bin:$PATH"   # ROS tools must not pick up a pyenv python
+# The package folder in the workspace is a real folder of links to the repository's entries
+# (not one link to the repository): a link to the root would contain build_ws itself, and
+# roslaunch's file lookup walks into that loop. Relinking every time picks up new entries.
+PKG="$WS/src/graspldm_ros"
 mkdir -p "$WS/src"
-if [ ! -e "$WS/src/graspldm_ros" ]; then ln -s "$REPO" "$WS/src/graspldm_ros"; fi
+if [ -L "$PKG" ]; then rm "$PKG"; fi
+mkdir -p "$PKG"
+find "$PKG" -maxdepth 1 -type l -delete
+for entry in "$REPO"/*; do
+  name="$(basename "$entry")"
+  if [ "$entry" -ef "$WS" ]; then continue; fi
+  ln -s "$entry" "$PKG/$name"
+done
 
 cd "$WS"
 echo "[build] catkin_make in $WS (Release, -j$JOBS)"
