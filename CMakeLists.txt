@@ -18,6 +18,9 @@ find_package(Eigen3 REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(assimp REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
+find_package(benchmark REQUIRED)
+find_package(Qhull REQUIRED)
 
 add_message_files(FILES Grasp.msg GraspArray.msg GraspEvaluation.msg)
 add_service_files(FILES GenerateGrasps.srv EvaluateGrasps.srv)
@@ -25,14 +28,14 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES graspldm_core graspldm_data graspldm_ros_conversions
+  LIBRARIES graspldm_core graspldm_data graspldm_quality graspldm_sim_camera graspldm_ros_conversions
   CATKIN_DEPENDS roscpp std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros
                  tf2_eigen message_runtime
-  DEPENDS EIGEN3)
+  DEPENDS EIGEN3 OpenCV)
 
 include_directories(include)
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS}
-                    ${HDF5_INCLUDE_DIRS})
+                    ${HDF5_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
 # The repository behind the workspace's links (scripts/build.sh): shared/ sits beside it.
 get_filename_component(GRASPLDM_PACKAGE_XML "${PROJECT_SOURCE_DIR}/package.xml" REALPATH)
@@ -53,6 +56,20 @@ target_link_libraries(graspldm_core ${urdfdom_LIBRARIES} assimp::assimp)
 add_library(graspldm_data src/data/acronym_file.cpp)
 target_link_libraries(graspldm_data graspldm_core ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
 
+# quality: finger-pad contacts, L1 grasp wrench space (qhull), analytic metrics (DESIGN.md §6).
+add_library(graspldm_quality
+  src/quality/contacts.cpp
+  src/quality/grasp_wrench_space.cpp
+  src/quality/grasp_quality.cpp)
+target_link_libraries(graspldm_quality Qhull::qhull_r)
+
+# sim camera: pinhole model, z-buffer depth renderer, depth noise models (DESIGN.md §9).
+add_library(graspldm_sim_camera
+  src/sim/pinhole_camera.cpp
+  src/sim/depth_renderer.cpp
+  src/sim/depth_noise.cpp)
+target_link_libraries(graspldm_sim_camera ${OpenCV_LIBRARIES})
+
 # ---- ROS glue ------------------------------------------------------------------------------
 add_library(graspldm_ros_conversions src/ros/grasp_msg_conversions.cpp)
 add_dependencies(graspldm_ros_conversions ${PROJECT_NAME}_generate_messages_cpp)
@@ -62,7 +79,14 @@ target_link_libraries(graspldm_ros_conversions graspldm_core ${catkin_LIBRARIES}
 add_executable(inspect_assets src/tools/inspect_assets.cpp)
 target_link_libraries(inspect_assets graspldm_core graspldm_data)
 
-install(TARGETS graspldm_core graspldm_data graspldm_ros_conversions inspect_assets
+# ---- benchmarks (Google Benchmark; run by hand, never timed inside a test) ------------------
+add_executable(bench_depth_renderer bench/bench_depth_renderer.cpp)
+target_link_libraries(bench_depth_renderer graspldm_sim_camera benchmark::benchmark)
+add_executable(bench_grasp_quality bench/bench_grasp_quality.cpp)
+target_link_libraries(bench_grasp_quality graspldm_quality benchmark::benchmark)
+
+install(TARGETS graspldm_core graspldm_data graspldm_quality graspldm_sim_camera graspldm_ros_conversions
+  inspect_assets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -88,6 +112,12 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_data test/data/test_acronym_file.cpp)
   target_link_libraries(test_data graspldm_data ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES} GTest::gtest_main)
   target_compile_definitions(test_data PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+
+  catkin_add_gtest(test_quality test/quality/test_grasp_quality.cpp)
+  target_link_libraries(test_quality graspldm_quality GTest::gtest_main)
+
+  catkin_add_gtest(test_sim_camera test/sim/test_depth_renderer.cpp)
+  target_link_libraries(test_sim_camera graspldm_sim_camera GTest::gtest_main)
 
   catkin_add_gtest(test_ros_conversions test/ros/test_grasp_msg_conversions.cpp)
   target_link_libraries(test_ros_conversions graspldm_ros_conversions GTest::gtest_main)

@@ -26,6 +26,9 @@
   <depend>urdfdom</depend>
   <depend>assimp</depend>
   <depend>hdf5</depend>
+  <depend>libopencv-dev</depend>
+  <depend>benchmark</depend>
+  <depend>libqhull</depend>
 
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>rviz</exec_depend>
