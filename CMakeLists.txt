@@ -49,7 +49,8 @@ add_library(graspldm_core
   src/core/grasp.cpp
   src/core/gripper_model.cpp
   src/core/gripper_mapping.cpp
-  src/core/mesh.cpp)
+  src/core/mesh.cpp
+  src/core/mesh_primitives.cpp)
 target_link_libraries(graspldm_core ${urdfdom_LIBRARIES} assimp::assimp)
 
 # data: ACRONYM HDF5 grasp files.
@@ -81,9 +82,9 @@ target_link_libraries(inspect_assets graspldm_core graspldm_data)
 
 # ---- benchmarks (Google Benchmark; run by hand, never timed inside a test) ------------------
 add_executable(bench_depth_renderer bench/bench_depth_renderer.cpp)
-target_link_libraries(bench_depth_renderer graspldm_sim_camera benchmark::benchmark)
+target_link_libraries(bench_depth_renderer graspldm_sim_camera graspldm_core benchmark::benchmark)
 add_executable(bench_grasp_quality bench/bench_grasp_quality.cpp)
-target_link_libraries(bench_grasp_quality graspldm_quality benchmark::benchmark)
+target_link_libraries(bench_grasp_quality graspldm_quality graspldm_core benchmark::benchmark)
 
 install(TARGETS graspldm_core graspldm_data graspldm_quality graspldm_sim_camera graspldm_ros_conversions
   inspect_assets
@@ -105,7 +106,8 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_grasp.cpp
     test/core/test_gripper_model.cpp
     test/core/test_gripper_mapping.cpp
-    test/core/test_mesh.cpp)
+    test/core/test_mesh.cpp
+    test/core/test_mesh_primitives.cpp)
   target_link_libraries(test_core graspldm_core graspldm_data GTest::gtest_main)
   target_compile_definitions(test_core PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 
@@ -114,10 +116,10 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_data PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 
   catkin_add_gtest(test_quality test/quality/test_grasp_quality.cpp)
-  target_link_libraries(test_quality graspldm_quality GTest::gtest_main)
+  target_link_libraries(test_quality graspldm_quality graspldm_core GTest::gtest_main)
 
   catkin_add_gtest(test_sim_camera test/sim/test_depth_renderer.cpp)
-  target_link_libraries(test_sim_camera graspldm_sim_camera GTest::gtest_main)
+  target_link_libraries(test_sim_camera graspldm_sim_camera graspldm_core GTest::gtest_main)
 
   catkin_add_gtest(test_ros_conversions test/ros/test_grasp_msg_conversions.cpp)
   target_link_libraries(test_ros_conversions graspldm_ros_conversions GTest::gtest_main)
