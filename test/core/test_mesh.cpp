@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/temp_dir.h"
+
 #include "graspldm_ros/data/acronym_file.h"
 
 #ifndef GRASPLDM_SHARED_DIR
@@ -21,23 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// Fresh directory under the system temp dir, removed with its contents at scope exit.
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "graspldm_mesh_XXXXXX").string();
-    if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
+using graspldm_ros::test_support::TempDir;
 
 /// Axis-aligned box [0,sx]×[0,sy]×[0,sz], triangles counter-clockwise seen from outside.
 Mesh box(double sx, double sy, double sz) {

@@ -17,6 +17,8 @@
 #include <H5Cpp.h>
 #include <gtest/gtest.h>
 
+#include "../support/temp_dir.h"
+
 #ifndef GRASPLDM_SHARED_DIR
 #error "GRASPLDM_SHARED_DIR must be defined (path of the shared folder with data/acronym)"
 #endif
@@ -30,23 +32,7 @@ const std::string kRoot = std::string(GRASPLDM_SHARED_DIR) + "/data/acronym";
 const std::string kExample =
     kRoot + "/Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5";
 
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "graspldm_acronym_XXXXXX").string();
-    if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using graspldm_ros::test_support::TempDir;
 
 /// Runs `body` expecting an AcronymError whose message contains every string in `needles`.
 template <typename Body>
