@@ -21,6 +21,9 @@ find_package(HDF5 REQUIRED COMPONENTS C CXX)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
 find_package(benchmark REQUIRED)
 find_package(Qhull REQUIRED)
+find_package(fcl REQUIRED)
+find_package(octomap REQUIRED)
+find_package(Threads REQUIRED)
 
 add_message_files(FILES Grasp.msg GraspArray.msg GraspEvaluation.msg)
 add_service_files(FILES GenerateGrasps.srv EvaluateGrasps.srv)
@@ -28,7 +31,7 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES graspldm_core graspldm_data graspldm_quality graspldm_sim_camera graspldm_ros_conversions
+  LIBRARIES graspldm_core graspldm_data graspldm_quality graspldm_collision graspldm_sim_camera graspldm_ros_conversions
   CATKIN_DEPENDS roscpp std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros
                  tf2_eigen message_runtime
   DEPENDS EIGEN3 OpenCV)
@@ -42,6 +45,10 @@ get_filename_component(GRASPLDM_PACKAGE_XML "${PROJECT_SOURCE_DIR}/package.xml" 
 get_filename_component(GRASPLDM_REPO_DIR "${GRASPLDM_PACKAGE_XML}" DIRECTORY)
 get_filename_component(GRASPLDM_DEFAULT_SHARED_DIR "${GRASPLDM_REPO_DIR}/../shared" ABSOLUTE)
 set(GRASPLDM_SHARED_DIR "${GRASPLDM_DEFAULT_SHARED_DIR}" CACHE PATH "The project's shared/ folder")
+# Tests and benchmarks find the shared data and the URDFs through these definitions.
+set(GRASPLDM_TEST_DEFINITIONS
+  GRASPLDM_SHARED_DIR="${GRASPLDM_SHARED_DIR}"
+  GRASPLDM_URDF_DIR="${GRASPLDM_REPO_DIR}/urdf")
 
 # ---- ROS-free core libraries ---------------------------------------------------------------
 # core: grasp representations, gripper models from URDF, triangle meshes.
@@ -63,6 +70,11 @@ add_library(graspldm_quality
   src/quality/grasp_wrench_space.cpp
   src/quality/grasp_quality.cpp)
 target_link_libraries(graspldm_quality Qhull::qhull_r)
+
+# collision: FCL checks of the gripper against meshes, the table and point clouds.
+add_library(graspldm_collision src/quality/gripper_collision.cpp)
+target_include_directories(graspldm_collision SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(graspldm_collision graspldm_core fcl ${OCTOMAP_LIBRARIES} Threads::Threads)
 
 # sim camera: pinhole model, z-buffer depth renderer, depth noise models (DESIGN.md §9).
 add_library(graspldm_sim_camera
@@ -86,7 +98,11 @@ target_link_libraries(bench_depth_renderer graspldm_sim_camera graspldm_core ben
 add_executable(bench_grasp_quality bench/bench_grasp_quality.cpp)
 target_link_libraries(bench_grasp_quality graspldm_quality graspldm_core benchmark::benchmark)
 
-install(TARGETS graspldm_core graspldm_data graspldm_quality graspldm_sim_camera graspldm_ros_conversions
+add_executable(bench_gripper_collision bench/bench_gripper_collision.cpp)
+target_compile_definitions(bench_gripper_collision PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+target_link_libraries(bench_gripper_collision graspldm_collision graspldm_data benchmark::benchmark)
+
+install(TARGETS graspldm_core graspldm_data graspldm_quality graspldm_collision graspldm_sim_camera graspldm_ros_conversions
   inspect_assets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -97,9 +113,6 @@ install(DIRECTORY launch config urdf DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINAT
 # ---- tests ---------------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
-  set(GRASPLDM_TEST_DEFINITIONS
-    GRASPLDM_SHARED_DIR="${GRASPLDM_SHARED_DIR}"
-    GRASPLDM_URDF_DIR="${GRASPLDM_REPO_DIR}/urdf")
 
   # gtest without a ROS master: one executable per library keeps link times short.
   catkin_add_gtest(test_core
@@ -117,6 +130,10 @@ if(CATKIN_ENABLE_TESTING)
 
   catkin_add_gtest(test_quality test/quality/test_grasp_quality.cpp)
   target_link_libraries(test_quality graspldm_quality graspldm_core GTest::gtest_main)
+
+  catkin_add_gtest(test_gripper_collision test/quality/test_gripper_collision.cpp)
+  target_link_libraries(test_gripper_collision graspldm_collision graspldm_data GTest::gtest_main)
+  target_compile_definitions(test_gripper_collision PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 
   catkin_add_gtest(test_sim_camera test/sim/test_depth_renderer.cpp)
   target_link_libraries(test_sim_camera graspldm_sim_camera graspldm_core GTest::gtest_main)

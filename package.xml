@@ -29,6 +29,8 @@
   <depend>libopencv-dev</depend>
   <depend>benchmark</depend>
   <depend>libqhull</depend>
+  <depend>fcl</depend>
+  <depend>octomap</depend>
 
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>rviz</exec_depend>

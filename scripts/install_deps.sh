@@ -17,7 +17,7 @@ PACKAGES=(
   # maths, geometry, perception
   libeigen3-dev libpcl-dev libopencv-dev libyaml-cpp-dev
   # physics, collision, convex hulls, meshes, data
-  libbullet-dev libbullet-extras-dev libfcl-dev libccd-dev liburdfdom-dev liburdfdom-headers-dev
+  libbullet-dev libbullet-extras-dev libfcl-dev libccd-dev liboctomap-dev liburdfdom-dev liburdfdom-headers-dev
   libqhull-dev libassimp-dev libhdf5-dev
   # learning: libtorch on OpenBLAS (the reference BLAS is ~40x slower)
   libtorch-dev libopenblas0-pthread libopenblas-pthread-dev
