@@ -24,6 +24,8 @@ find_package(Qhull REQUIRED)
 find_package(fcl REQUIRED)
 find_package(octomap REQUIRED)
 find_package(Threads REQUIRED)
+# Component variables, not PCL_LIBRARIES: that one drags in ~40 VTK libraries.
+find_package(PCL REQUIRED COMPONENTS common filters segmentation search kdtree octree sample_consensus)
 
 add_message_files(FILES Grasp.msg GraspArray.msg GraspEvaluation.msg)
 add_service_files(FILES GenerateGrasps.srv EvaluateGrasps.srv)
@@ -31,14 +33,14 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES graspldm_core graspldm_data graspldm_quality graspldm_collision graspldm_sim_camera graspldm_ros_conversions
+  LIBRARIES graspldm_core graspldm_data graspldm_quality graspldm_collision graspldm_sim_camera graspldm_perception graspldm_ros_conversions
   CATKIN_DEPENDS roscpp std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros
                  tf2_eigen message_runtime
   DEPENDS EIGEN3 OpenCV)
 
 include_directories(include)
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS}
-                    ${HDF5_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+                    ${HDF5_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
 
 # The repository behind the workspace's links (scripts/build.sh): shared/ sits beside it.
 get_filename_component(GRASPLDM_PACKAGE_XML "${PROJECT_SOURCE_DIR}/package.xml" REALPATH)
@@ -83,6 +85,14 @@ add_library(graspldm_sim_camera
   src/sim/depth_noise.cpp)
 target_link_libraries(graspldm_sim_camera ${OpenCV_LIBRARIES})
 
+# perception: depth → organised cloud → crop → voxel → table RANSAC → object clusters.
+add_library(graspldm_perception
+  src/perception/depth_to_cloud.cpp
+  src/perception/object_segmentation.cpp)
+target_link_libraries(graspldm_perception ${PCL_COMMON_LIBRARIES} ${PCL_FILTERS_LIBRARIES}
+  ${PCL_SEGMENTATION_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
+  ${PCL_OCTREE_LIBRARIES} ${PCL_SAMPLE_CONSENSUS_LIBRARIES} ${OpenCV_LIBRARIES})
+
 # ---- ROS glue ------------------------------------------------------------------------------
 add_library(graspldm_ros_conversions src/ros/grasp_msg_conversions.cpp)
 add_dependencies(graspldm_ros_conversions ${PROJECT_NAME}_generate_messages_cpp)
@@ -102,7 +112,10 @@ add_executable(bench_gripper_collision bench/bench_gripper_collision.cpp)
 target_compile_definitions(bench_gripper_collision PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 target_link_libraries(bench_gripper_collision graspldm_collision graspldm_data benchmark::benchmark)
 
-install(TARGETS graspldm_core graspldm_data graspldm_quality graspldm_collision graspldm_sim_camera graspldm_ros_conversions
+add_executable(bench_perception bench/bench_perception.cpp)
+target_link_libraries(bench_perception graspldm_perception graspldm_sim_camera graspldm_core)
+
+install(TARGETS graspldm_core graspldm_data graspldm_quality graspldm_collision graspldm_perception graspldm_sim_camera graspldm_ros_conversions
   inspect_assets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -134,6 +147,10 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_gripper_collision test/quality/test_gripper_collision.cpp)
   target_link_libraries(test_gripper_collision graspldm_collision graspldm_data GTest::gtest_main)
   target_compile_definitions(test_gripper_collision PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+
+  catkin_add_gtest(test_perception test/perception/test_perception.cpp)
+  target_link_libraries(test_perception graspldm_perception graspldm_sim_camera graspldm_core
+    GTest::gtest_main)
 
   catkin_add_gtest(test_sim_camera test/sim/test_depth_renderer.cpp)
   target_link_libraries(test_sim_camera graspldm_sim_camera graspldm_core GTest::gtest_main)

@@ -31,6 +31,7 @@
   <depend>libqhull</depend>
   <depend>fcl</depend>
   <depend>octomap</depend>
+  <depend>libpcl-all-dev</depend>
 
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>rviz</exec_depend>

@@ -1,0 +1,173 @@
+// Per-stage timing of the perception core on ONE core (everything here is single-threaded; PCL's
+// RANSAC runs sequentially): a 640×480 frame of the GIGA side view (DESIGN.md §9) with the table
+// and five objects, rendered once by the simulated camera, then
+//   depth → cloud (camera frame), the same pass with the transform to world fused in,
+//   and segmentObjects' stages: crop, voxel grid, RANSAC table fit, table removal, clustering,
+//   object descriptors, total,
+// each repeated and reported as median / min / p90 in milliseconds. Reference: depth_image_proc's
+// back-projection ≈ 0.25 ms for 640×480 on one core (DESIGN.md §10).
+//
+//   ./bench_perception [frames=200] [noise=none|dex|...]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include "../test/sim/test_meshes.h"
+#include "graspldm_ros/perception/depth_to_cloud.h"
+#include "graspldm_ros/perception/object_segmentation.h"
+#include "graspldm_ros/sim/depth_noise.h"
+#include "graspldm_ros/sim/depth_renderer.h"
+#include "graspldm_ros/sim/pinhole_camera.h"
+
+namespace gp = graspldm_ros::perception;
+namespace gs = graspldm_ros::sim;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+Eigen::Isometry3d pose(double x, double y, double z, double yaw, double tilt = 0.0) {
+  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+  p.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  p.translation() = Eigen::Vector3d(x, y, z);
+  return p;
+}
+
+/// Table + five objects resting in VGN's 0.30 m workspace (lower corner at the world origin).
+std::vector<gs::SceneMesh> benchScene() {
+  namespace t = gs::testing;
+  std::vector<gs::SceneMesh> s;
+  s.push_back(gs::makePlane(0));
+  s.push_back(t::sceneMesh(1, pose(0.07, 0.09, 0.035, 0.0), t::icosphere(0.035, 4)));
+  s.push_back(t::sceneMesh(2, pose(0.20, 0.08, 0.03, 0.5), t::box({0.04, 0.025, 0.03}, 16)));
+  s.push_back(t::sceneMesh(3, pose(0.15, 0.20, 0.05, 0.0), t::cylinder(0.03, 0.10, 48, 30)));
+  s.push_back(t::sceneMesh(4, pose(0.245, 0.22, 0.02, -0.3), t::box({0.03, 0.03, 0.02}, 15)));
+  s.push_back(t::sceneMesh(5, pose(0.05, 0.225, 0.025, 0.2, 1.5707963), t::cylinder(0.025, 0.09, 64, 22)));
+  return s;
+}
+
+struct Stats {
+  double median = 0, min = 0, p90 = 0;
+};
+
+Stats stats(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  Stats s;
+  s.min = v.front();
+  s.median = v[v.size() / 2];
+  s.p90 = v[std::min(v.size() - 1, v.size() * 9 / 10)];
+  return s;
+}
+
+template <typename F>
+std::vector<double> timeIt(int repeats, F&& f) {
+  std::vector<double> ms;
+  ms.reserve(static_cast<std::size_t>(repeats));
+  for (int i = 0; i < repeats; ++i) {
+    const auto t = Clock::now();
+    f();
+    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+  }
+  return ms;
+}
+
+void row(const char* name, const Stats& s, const char* note = "") {
+  std::printf("| %-46s | %8.3f | %8.3f | %8.3f | %s\n", name, s.median, s.min, s.p90, note);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int frames = argc > 1 ? std::max(5, std::atoi(argv[1])) : 200;
+  const std::string noise_model = argc > 2 ? argv[2] : "none";
+  cv::setNumThreads(1);
+
+  const gs::CameraIntrinsics k;
+  const Eigen::Isometry3d camera_from_world = gs::SphereViewpoint::gigaSideView().cameraFromWorld();
+  const Eigen::Isometry3f world_from_camera = camera_from_world.inverse().cast<float>();
+  gs::DepthRenderer renderer(k);
+  cv::Mat depth;
+  renderer.render(benchScene(), camera_from_world, depth);
+  gs::DepthNoise noise(noise_model, 1);
+  noise.apply(depth);
+  cv::Mat depth_mm(depth.size(), CV_16UC1);
+  for (int v = 0; v < depth.rows; ++v)
+    for (int u = 0; u < depth.cols; ++u) {
+      const float d = depth.at<float>(v, u);
+      depth_mm.at<std::uint16_t>(v, u) = std::isfinite(d) && d > 0 ? static_cast<std::uint16_t>(d * 1000.0f + 0.5f) : 0;
+    }
+
+  const gp::DepthToCloud converter(k);
+  Eigen::Matrix3Xf points;
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  const int cloud_repeats = std::max(frames * 10, 200);
+  converter.convert(depth, points);  // warm-up: allocate outputs
+  converter.convert(depth, cloud, &world_from_camera);
+
+  const Stats eigen_cam = stats(timeIt(cloud_repeats, [&] { converter.convert(depth, points); }));
+  const Stats eigen_world = stats(timeIt(cloud_repeats, [&] { converter.convert(depth, points, &world_from_camera); }));
+  const Stats pcl_cam = stats(timeIt(cloud_repeats, [&] { converter.convert(depth, cloud); }));
+  const Stats pcl_world = stats(timeIt(cloud_repeats, [&] { converter.convert(depth, cloud, &world_from_camera); }));
+  const Stats mm_world = stats(timeIt(cloud_repeats, [&] { converter.convert(depth_mm, cloud, &world_from_camera); }));
+  Eigen::Matrix3Xf camera_points;
+  converter.convert(depth, camera_points);
+  Eigen::Matrix3Xf world_points(3, camera_points.cols());
+  const Stats separate_transform = stats(timeIt(cloud_repeats, [&] {
+    world_points.noalias() = world_from_camera.linear() * camera_points;
+    world_points.colwise() += world_from_camera.translation();
+  }));
+
+  converter.convert(depth, cloud, &world_from_camera);
+  const gp::SegmentationParams params;
+  std::vector<double> crop, voxel, ransac, removal, cluster, objects, total, pipeline;
+  std::size_t n_objects = 0, n_scene = 0, n_cropped = 0, n_above = 0;
+  std::string message;
+  for (int i = 0; i < frames; ++i) {
+    const auto t = Clock::now();
+    converter.convert(depth, cloud, &world_from_camera);
+    const gp::SegmentationResult r = gp::segmentObjects(cloud, params);
+    pipeline.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+    crop.push_back(r.timings.crop_ms);
+    voxel.push_back(r.timings.voxel_ms);
+    ransac.push_back(r.timings.table_ms);
+    removal.push_back(r.timings.table_removal_ms);
+    cluster.push_back(r.timings.cluster_ms);
+    objects.push_back(r.timings.objects_ms);
+    total.push_back(r.timings.total_ms);
+    n_objects = r.objects.size();
+    n_scene = static_cast<std::size_t>(r.scene.cols());
+    n_cropped = r.cropped_points;
+    n_above = r.above_table_points;
+    message = r.message;
+  }
+
+  std::printf("perception, 640x480 GIGA side view, table + 5 objects, noise '%s', %d frames (%d for depth->cloud), one core\n",
+              noise_model.c_str(), frames, cloud_repeats);
+  std::printf("result: %zu objects; %zu points cropped -> %zu voxels (3 mm) -> %zu above the table%s%s\n", n_objects,
+              n_cropped, n_scene, n_above, message.empty() ? "" : "; message: ", message.c_str());
+  std::printf("| %-46s | %8s | %8s | %8s |\n", "stage", "median", "min", "p90");
+  std::printf("|%s|----------|----------|----------|\n", std::string(48, '-').c_str());
+  row("depth->cloud, camera frame (Eigen 3xN)", eigen_cam, "ref. depth_image_proc ~0.25");
+  row("depth->cloud, camera frame (PCL XYZ)", pcl_cam);
+  row("depth->cloud + transform, fused (Eigen)", eigen_world);
+  row("depth->cloud + transform, fused (PCL)", pcl_world, "used below");
+  row("depth->cloud + transform, fused (PCL, 16UC1)", mm_world);
+  row("transform as a separate pass (Eigen 3xN)", separate_transform, "for comparison");
+  row("crop (finite check + box, one loop)", stats(crop));
+  row("voxel grid (3 mm)", stats(voxel));
+  row("RANSAC table plane", stats(ransac));
+  row("table band removal + ExtractIndices", stats(removal));
+  row("clustering (octree + Euclidean)", stats(cluster));
+  row("object descriptors (centroid, AABB, PCA box)", stats(objects));
+  row("segmentObjects total", stats(total));
+  row("pipeline total (depth->world cloud + segment)", stats(pipeline));
+  return 0;
+}

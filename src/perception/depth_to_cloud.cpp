@@ -1,0 +1,165 @@
+#include "graspldm_ros/perception/depth_to_cloud.h"
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+namespace graspldm_ros::perception {
+
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+/// Depth in metres, or NaN if the pixel is invalid. Branch-free so that the loops vectorise.
+inline float metres(float raw) { return (raw > 0.0f && raw < kInf) ? raw : kNaN; }
+inline float metres(std::uint16_t raw) { return raw != 0 ? 0.001f * static_cast<float>(raw) : kNaN; }
+
+/// The one pass. kTransform: apply p' = R·p + t; kStride: floats between points.
+template <typename T, bool kTransform, std::size_t kStride>
+std::size_t backProject(const cv::Mat& depth, const float* column_factor, const float* row_factor,
+                        const Eigen::Isometry3f& transform, float* out) {
+  const int width = depth.cols;
+  const int height = depth.rows;
+  const Eigen::Matrix3f r = transform.linear();
+  const Eigen::Vector3f t = transform.translation();
+  const float r00 = r(0, 0), r10 = r(1, 0), r20 = r(2, 0);
+  const float tx = t.x(), ty = t.y(), tz = t.z();
+  std::size_t valid = 0;
+  for (int v = 0; v < height; ++v) {
+    const T* row = depth.ptr<T>(v);
+    const float rf = row_factor[v];
+    // Ray of pixel (u, v) in the target frame: R·(cf_u, rf_v, 1) = cf_u·R.col(0) + (rf_v·R.col(1) + R.col(2)).
+    const float bx = kTransform ? rf * r(0, 1) + r(0, 2) : 0.0f;
+    const float by = kTransform ? rf * r(1, 1) + r(1, 2) : 0.0f;
+    const float bz = kTransform ? rf * r(2, 1) + r(2, 2) : 0.0f;
+    float* p = out + static_cast<std::size_t>(v) * static_cast<std::size_t>(width) * kStride;
+    std::size_t row_valid = 0;
+    for (int u = 0; u < width; ++u, p += kStride) {
+      const float d = metres(row[u]);  // NaN if invalid: NaN propagates through the products
+      row_valid += (d == d) ? 1u : 0u;
+      const float cf = column_factor[u];
+      if constexpr (kTransform) {
+        p[0] = d * (cf * r00 + bx) + tx;
+        p[1] = d * (cf * r10 + by) + ty;
+        p[2] = d * (cf * r20 + bz) + tz;
+      } else {
+        p[0] = cf * d;
+        p[1] = rf * d;
+        p[2] = d;
+      }
+    }
+    valid += row_valid;
+  }
+  return valid;
+}
+
+template <typename T, std::size_t kStride>
+std::size_t dispatchTransform(const cv::Mat& depth, const float* cf, const float* rf,
+                              const Eigen::Isometry3f* transform, float* out) {
+  if (transform != nullptr) return backProject<T, true, kStride>(depth, cf, rf, *transform, out);
+  return backProject<T, false, kStride>(depth, cf, rf, Eigen::Isometry3f::Identity(), out);
+}
+
+template <std::size_t kStride>
+std::size_t dispatch(const cv::Mat& depth, const float* cf, const float* rf, const Eigen::Isometry3f* transform,
+                     float* out) {
+  if (depth.type() == CV_32FC1) return dispatchTransform<float, kStride>(depth, cf, rf, transform, out);
+  return dispatchTransform<std::uint16_t, kStride>(depth, cf, rf, transform, out);
+}
+
+std::string typeName(int type) {
+  switch (type) {
+    case CV_8UC1: return "CV_8UC1";
+    case CV_8UC3: return "CV_8UC3";
+    case CV_16UC1: return "CV_16UC1";
+    case CV_16SC1: return "CV_16SC1";
+    case CV_32SC1: return "CV_32SC1";
+    case CV_32FC1: return "CV_32FC1";
+    case CV_64FC1: return "CV_64FC1";
+    default: return "OpenCV type " + std::to_string(type);
+  }
+}
+
+}  // namespace
+
+DepthToCloud::DepthToCloud(const CameraIntrinsics& intrinsics) : intrinsics_(intrinsics) {
+  const auto& k = intrinsics;
+  if (k.width <= 0 || k.height <= 0) {
+    throw std::invalid_argument("DepthToCloud: image size must be positive, got " + std::to_string(k.width) +
+                                " x " + std::to_string(k.height));
+  }
+  if (!(std::isfinite(k.fx) && k.fx > 0.0) || !(std::isfinite(k.fy) && k.fy > 0.0)) {
+    throw std::invalid_argument("DepthToCloud: fx and fy must be finite and > 0, got fx = " + std::to_string(k.fx) +
+                                ", fy = " + std::to_string(k.fy));
+  }
+  if (!std::isfinite(k.cx) || !std::isfinite(k.cy)) {
+    throw std::invalid_argument("DepthToCloud: cx and cy must be finite");
+  }
+  column_factor_.resize(static_cast<std::size_t>(k.width));
+  row_factor_.resize(static_cast<std::size_t>(k.height));
+  // Computed in double, rounded once: the float factor is the correctly rounded (u − cx)/fx.
+  for (int u = 0; u < k.width; ++u) column_factor_[static_cast<std::size_t>(u)] = static_cast<float>((u - k.cx) / k.fx);
+  for (int v = 0; v < k.height; ++v) row_factor_[static_cast<std::size_t>(v)] = static_cast<float>((v - k.cy) / k.fy);
+}
+
+void DepthToCloud::checkDepth(const cv::Mat& depth) const {
+  if (depth.type() != CV_32FC1 && depth.type() != CV_16UC1) {
+    throw std::invalid_argument("DepthToCloud: depth must be CV_32FC1 (metres) or CV_16UC1 (millimetres), got " +
+                                typeName(depth.type()));
+  }
+  if (depth.cols != intrinsics_.width || depth.rows != intrinsics_.height) {
+    throw std::invalid_argument("DepthToCloud: depth image is " + std::to_string(depth.cols) + " x " +
+                                std::to_string(depth.rows) + " but the camera is " + std::to_string(intrinsics_.width) +
+                                " x " + std::to_string(intrinsics_.height));
+  }
+}
+
+std::size_t DepthToCloud::convert(const cv::Mat& depth, float* xyz, std::size_t stride_floats,
+                                  const Eigen::Isometry3f* target_from_camera) const {
+  checkDepth(depth);
+  if (xyz == nullptr) throw std::invalid_argument("DepthToCloud: output buffer is null");
+  const float* cf = column_factor_.data();
+  const float* rf = row_factor_.data();
+  if (stride_floats == 3) return dispatch<3>(depth, cf, rf, target_from_camera, xyz);
+  if (stride_floats == 4) return dispatch<4>(depth, cf, rf, target_from_camera, xyz);
+  throw std::invalid_argument("DepthToCloud: stride_floats must be 3 or 4, got " + std::to_string(stride_floats));
+}
+
+std::size_t DepthToCloud::convert(const cv::Mat& depth, Eigen::Matrix3Xf& points,
+                                  const Eigen::Isometry3f* target_from_camera) const {
+  checkDepth(depth);
+  const Eigen::Index n = static_cast<Eigen::Index>(intrinsics_.width) * intrinsics_.height;
+  if (points.cols() != n) points.resize(3, n);
+  return convert(depth, points.data(), 3, target_from_camera);
+}
+
+std::size_t DepthToCloud::convert(const cv::Mat& depth, pcl::PointCloud<pcl::PointXYZ>& cloud,
+                                  const Eigen::Isometry3f* target_from_camera) const {
+  checkDepth(depth);
+  const std::size_t n = static_cast<std::size_t>(intrinsics_.width) * static_cast<std::size_t>(intrinsics_.height);
+  if (cloud.size() != n) cloud.resize(n);
+  cloud.width = static_cast<std::uint32_t>(intrinsics_.width);
+  cloud.height = static_cast<std::uint32_t>(intrinsics_.height);
+  static_assert(sizeof(pcl::PointXYZ) == 4 * sizeof(float), "pcl::PointXYZ is expected to be x, y, z, padding");
+  const std::size_t valid = convert(depth, reinterpret_cast<float*>(cloud.points.data()), 4, target_from_camera);
+  cloud.is_dense = (valid == n);
+  return valid;
+}
+
+std::size_t depthToCloud(const cv::Mat& depth, const CameraIntrinsics& intrinsics, Eigen::Matrix3Xf& points,
+                         const Eigen::Isometry3f* target_from_camera) {
+  return DepthToCloud(intrinsics).convert(depth, points, target_from_camera);
+}
+
+std::size_t depthToCloud(const cv::Mat& depth, const CameraIntrinsics& intrinsics,
+                         pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Isometry3f* target_from_camera) {
+  return DepthToCloud(intrinsics).convert(depth, cloud, target_from_camera);
+}
+
+}  // namespace graspldm_ros::perception

@@ -1,0 +1,379 @@
+#include "graspldm_ros/perception/object_segmentation.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include <Eigen/Eigenvalues>
+#include <pcl/ModelCoefficients.h>
+#include <pcl/PointIndices.h>
+#include <pcl/common/common.h>
+#include <pcl/filters/extract_indices.h>
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/sample_consensus/method_types.h>
+#include <pcl/sample_consensus/model_types.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/search/octree.h>
+#include <pcl/segmentation/extract_clusters.h>
+#include <pcl/segmentation/sac_segmentation.h>
+
+namespace graspldm_ros::perception {
+
+namespace {
+
+using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+bool finite(const pcl::PointXYZ& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
+
+void addMessage(std::string& message, const std::string& note) {
+  if (!message.empty()) message += "; ";
+  message += note;
+}
+
+std::string vec(const Eigen::Vector3f& v) {
+  std::ostringstream s;
+  s << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
+  return s.str();
+}
+
+void requireFinite(float value, const char* name) {
+  if (!std::isfinite(value)) throw std::invalid_argument(std::string("SegmentationParams: ") + name + " is not finite");
+}
+
+Eigen::Matrix3Xf toMatrix(const Cloud& cloud) {
+  Eigen::Matrix3Xf m(3, static_cast<Eigen::Index>(cloud.size()));
+  for (std::size_t i = 0; i < cloud.size(); ++i) m.col(static_cast<Eigen::Index>(i)) = cloud[i].getVector3fMap();
+  return m;
+}
+
+/// Centroid, axis-aligned and PCA boxes of an object's points (at least one point).
+void describe(SegmentedObject& object, bool oriented_box) {
+  const Eigen::Matrix3Xf& p = object.points;
+  const Eigen::Index n = p.cols();
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (Eigen::Index i = 0; i < n; ++i) sum += p.col(i).cast<double>();
+  const Eigen::Vector3d mean = sum / static_cast<double>(n);
+  object.centroid = mean.cast<float>();
+  object.bbox_min = p.rowwise().minCoeff();
+  object.bbox_max = p.rowwise().maxCoeff();
+  if (!oriented_box) return;
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector3d q = p.col(i).cast<double>() - mean;
+    covariance.noalias() += q * q.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
+  const Eigen::Matrix3d eigen_axes =
+      solver.info() == Eigen::Success ? solver.eigenvectors() : Eigen::Matrix3d::Identity();
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector3d local = eigen_axes.transpose() * (p.col(i).cast<double>() - mean);
+    lo = lo.cwiseMin(local);
+    hi = hi.cwiseMax(local);
+  }
+  const Eigen::Vector3d centre = mean + eigen_axes * (0.5 * (lo + hi));
+  const Eigen::Vector3d half = 0.5 * (hi - lo);
+  // Largest extent first; flipping the last axis for a right-handed frame changes no extent.
+  int order[3] = {0, 1, 2};
+  std::stable_sort(order, order + 3, [&](int l, int r) { return half[l] > half[r]; });
+  Eigen::Matrix3d axes;
+  for (int j = 0; j < 3; ++j) {
+    axes.col(j) = eigen_axes.col(order[j]);
+    object.obb_half_extents[j] = static_cast<float>(half[order[j]]);
+  }
+  if (axes.determinant() < 0.0) axes.col(2) = -axes.col(2);
+  object.obb_rotation = axes.cast<float>();
+  object.obb_center = centre.cast<float>();
+}
+
+bool lessXY(const SegmentedObject& l, const SegmentedObject& r) {
+  if (l.centroid.x() != r.centroid.x()) return l.centroid.x() < r.centroid.x();
+  return l.centroid.y() < r.centroid.y();
+}
+
+}  // namespace
+
+void SegmentationParams::validate() const {
+  const std::pair<float, const char*> values[] = {
+      {crop_min_x, "crop_min_x"}, {crop_min_y, "crop_min_y"}, {crop_min_z, "crop_min_z"},
+      {crop_max_x, "crop_max_x"}, {crop_max_y, "crop_max_y"}, {crop_max_z, "crop_max_z"},
+      {voxel_leaf, "voxel_leaf"}, {table_distance_threshold, "table_distance_threshold"},
+      {table_normal_x, "table_normal_x"}, {table_normal_y, "table_normal_y"}, {table_normal_z, "table_normal_z"},
+      {table_angle_tolerance, "table_angle_tolerance"}, {table_height_tolerance, "table_height_tolerance"},
+      {table_band, "table_band"}, {table_height, "table_height"}, {cluster_tolerance, "cluster_tolerance"}};
+  for (const auto& [value, name] : values) requireFinite(value, name);
+  auto fail = [](const std::string& what) { throw std::invalid_argument("SegmentationParams: " + what); };
+  if (crop_min_x > crop_max_x || crop_min_y > crop_max_y || crop_min_z > crop_max_z) {
+    fail("crop box min " + vec(cropMin()) + " exceeds max " + vec(cropMax()));
+  }
+  if (voxel_leaf > 0.0f && voxel_leaf < 5e-4f) fail("voxel_leaf must be <= 0 (off) or >= 0.0005 m");
+  if (!(table_distance_threshold > 0.0f)) fail("table_distance_threshold must be > 0");
+  if (table_max_iterations < 1) fail("table_max_iterations must be >= 1");
+  if (!(tableNormal().norm() > 0.0f)) fail("table normal (table_normal_x/y/z) must not be zero");
+  if (!(table_angle_tolerance > 0.0f && table_angle_tolerance <= 1.5707964f)) {
+    fail("table_angle_tolerance must be in (0, pi/2] rad");
+  }
+  if (table_min_inliers < 3) fail("table_min_inliers must be >= 3");
+  if (table_band < table_distance_threshold) fail("table_band must be >= table_distance_threshold");
+  if (!(cluster_tolerance > 0.0f)) fail("cluster_tolerance must be > 0");
+  if (min_cluster_size < 1) fail("min_cluster_size must be >= 1");
+  if (max_cluster_size < min_cluster_size) fail("max_cluster_size must be >= min_cluster_size");
+}
+
+float TablePlane::heightAt(float x, float y) const {
+  if (c == 0.0f) return std::numeric_limits<float>::quiet_NaN();
+  return -(a * x + b * y + d) / c;
+}
+
+SegmentationResult segmentObjects(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_world,
+                                  const SegmentationParams& params) {
+  params.validate();
+  const auto start = Clock::now();
+  SegmentationResult result;
+  result.input_points = cloud_in_world.size();
+  auto finish = [&]() -> SegmentationResult {
+    result.timings.total_ms = msSince(start);
+    return std::move(result);
+  };
+  if (cloud_in_world.empty()) {
+    addMessage(result.message, "input cloud is empty");
+    return finish();
+  }
+
+  const char* stage = "crop";
+  try {
+    // ---- crop --------------------------------------------------------------------------------
+    // One pass: finite test + inclusive axis-aligned box test, the semantics of pcl::CropBox
+    // (no rotation / translation) on an organised or unorganised cloud. pcl::CropBox itself is not
+    // used because it allocates and fills three index arrays of the full input size per call
+    // (307 200 for 640 × 480): 7–13 ms a frame on our machines against 0.5 ms for this loop
+    // (bench/bench_perception.cpp; the test checks both give the same points).
+    auto t = Clock::now();
+    const Eigen::Array3f box_lo = params.cropMin().array(), box_hi = params.cropMax().array();
+    auto cropped = std::make_shared<Cloud>();
+    // Reserving the input size only maps address space; growing by doubling instead would copy
+    // and page-fault several times per frame (4 ms instead of 0.5 ms here).
+    cropped->reserve(cloud_in_world.size());
+    std::size_t finite_count = 0;
+    for (const auto& p : cloud_in_world.points) {
+      if (!finite(p)) continue;
+      ++finite_count;
+      const Eigen::Array3f q = p.getArray3fMap();
+      if ((q >= box_lo).all() && (q <= box_hi).all()) cropped->push_back(p);
+    }
+    cropped->is_dense = true;
+    result.finite_points = finite_count;
+    result.cropped_points = cropped->size();
+    result.timings.crop_ms = msSince(t);
+    if (finite_count == 0) {
+      addMessage(result.message, "input cloud has no finite points (" + std::to_string(result.input_points) +
+                                     " points, all NaN/inf: no valid depth?)");
+      return finish();
+    }
+    if (cropped->empty()) {
+      addMessage(result.message, "no points inside the workspace crop box " + vec(params.cropMin()) + " .. " +
+                                     vec(params.cropMax()) + " (" + std::to_string(finite_count) +
+                                     " finite points outside it: wrong camera -> world transform or crop box?)");
+      return finish();
+    }
+
+    // ---- voxel grid --------------------------------------------------------------------------
+    stage = "voxel grid";
+    t = Clock::now();
+    Cloud::Ptr scene = cropped;
+    if (params.voxel_leaf > 0.0f) {
+      Eigen::Vector4f lo, hi;
+      pcl::getMinMax3D(*cropped, lo, hi);
+      const double inv = 1.0 / params.voxel_leaf;
+      const double voxels = (std::floor((hi[0] - lo[0]) * inv) + 1.0) * (std::floor((hi[1] - lo[1]) * inv) + 1.0) *
+                            (std::floor((hi[2] - lo[2]) * inv) + 1.0);
+      if (voxels > static_cast<double>(std::numeric_limits<std::int32_t>::max())) {
+        addMessage(result.message, "voxel grid skipped: leaf " + std::to_string(params.voxel_leaf) +
+                                       " m is too small for the cropped extent (PCL's voxel index would overflow)");
+      } else {
+        scene = std::make_shared<Cloud>();
+        pcl::VoxelGrid<pcl::PointXYZ> grid;
+        grid.setInputCloud(cropped);
+        grid.setLeafSize(params.voxel_leaf, params.voxel_leaf, params.voxel_leaf);
+        grid.filter(*scene);
+      }
+    }
+    result.timings.voxel_ms = msSince(t);
+
+    // ---- table plane -------------------------------------------------------------------------
+    stage = "table plane fit";
+    t = Clock::now();
+    const Eigen::Vector3f expected = params.tableNormal().normalized();
+    std::string table_problem;
+    if (scene->size() < 3) {
+      table_problem = "only " + std::to_string(scene->size()) + " points to fit";
+    } else {
+      pcl::SACSegmentation<pcl::PointXYZ> sac(/*random=*/false);  // fixed seed 12345, see header
+      sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
+      sac.setMethodType(pcl::SAC_RANSAC);
+      sac.setAxis(expected);
+      sac.setEpsAngle(params.table_angle_tolerance);
+      sac.setDistanceThreshold(params.table_distance_threshold);
+      sac.setMaxIterations(params.table_max_iterations);
+      sac.setOptimizeCoefficients(true);
+      sac.setNumberOfThreads(-1);  // sequential: the parallel loop's result depends on scheduling
+      sac.setInputCloud(scene);
+      pcl::PointIndices inliers;
+      pcl::ModelCoefficients coefficients;
+      sac.segment(inliers, coefficients);
+      if (coefficients.values.size() != 4 || inliers.indices.empty()) {
+        table_problem = "RANSAC found no plane with a normal within " +
+                        std::to_string(params.table_angle_tolerance * 57.29578f) +
+                        " deg of " + vec(expected);
+      } else {
+        Eigen::Vector4f c(coefficients.values[0], coefficients.values[1], coefficients.values[2],
+                          coefficients.values[3]);
+        const float norm = c.head<3>().norm();
+        if (norm > 0.0f) c /= norm;
+        if (c.head<3>().dot(expected) < 0.0f) c = -c;
+        result.table.a = c[0];
+        result.table.b = c[1];
+        result.table.c = c[2];
+        result.table.d = c[3];
+        result.table.inlier_count = inliers.indices.size();
+        const float centre_x = 0.5f * (params.crop_min_x + params.crop_max_x);
+        const float centre_y = 0.5f * (params.crop_min_y + params.crop_max_y);
+        const float height = result.table.heightAt(centre_x, centre_y);
+        if (static_cast<int>(inliers.indices.size()) < params.table_min_inliers) {
+          table_problem = "best plane has " + std::to_string(inliers.indices.size()) + " inliers < table_min_inliers " +
+                          std::to_string(params.table_min_inliers);
+        } else if (params.table_height_tolerance > 0.0f &&
+                   !(std::abs(height - params.table_height) <= params.table_height_tolerance)) {
+          table_problem = "best plane lies at z = " + std::to_string(height) + ", more than table_height_tolerance " +
+                          std::to_string(params.table_height_tolerance) + " from table_height " +
+                          std::to_string(params.table_height);
+        } else {
+          result.table.found = true;
+        }
+      }
+    }
+    result.timings.table_ms = msSince(t);
+    if (!result.table.found) {
+      addMessage(result.message, "no table found (" + table_problem + "); clustering the points above z > " +
+                                     std::to_string(params.table_height + params.table_band) +
+                                     " (table_height + table_band)");
+    }
+
+    // ---- table removal -----------------------------------------------------------------------
+    stage = "table removal";
+    t = Clock::now();
+    auto keep = std::make_shared<pcl::PointIndices>();
+    keep->indices.reserve(scene->size());
+    const float fallback_z = params.table_height + params.table_band;
+    for (std::size_t i = 0; i < scene->size(); ++i) {
+      const Eigen::Vector3f p = (*scene)[i].getVector3fMap();
+      const bool above = result.table.found ? result.table.signedDistance(p) >= params.table_band : p.z() > fallback_z;
+      if (above) keep->indices.push_back(static_cast<pcl::index_t>(i));
+    }
+    auto objects_cloud = std::make_shared<Cloud>();
+    {
+      pcl::ExtractIndices<pcl::PointXYZ> extract;
+      extract.setInputCloud(scene);
+      extract.setIndices(keep);
+      extract.setNegative(false);
+      extract.filter(*objects_cloud);
+    }
+    result.above_table_points = objects_cloud->size();
+    result.timings.table_removal_ms = msSince(t);
+
+    // ---- clustering --------------------------------------------------------------------------
+    stage = "clustering";
+    t = Clock::now();
+    std::vector<pcl::PointIndices> clusters;
+    if (!objects_cloud->empty()) {
+      pcl::search::Search<pcl::PointXYZ>::Ptr tree;
+      if (params.cluster_search == ClusterSearch::kKdTree) {
+        tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+      } else {
+        tree = std::make_shared<pcl::search::Octree<pcl::PointXYZ>>(2.0 * params.cluster_tolerance);
+      }
+      tree->setInputCloud(objects_cloud);
+      pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+      ec.setClusterTolerance(params.cluster_tolerance);
+      ec.setMinClusterSize(params.min_cluster_size);
+      ec.setMaxClusterSize(params.max_cluster_size);
+      ec.setSearchMethod(tree);
+      ec.setInputCloud(objects_cloud);
+      ec.extract(clusters);
+    }
+    result.timings.cluster_ms = msSince(t);
+
+    // ---- objects -----------------------------------------------------------------------------
+    stage = "object description";
+    t = Clock::now();
+    result.objects.resize(clusters.size());
+    for (std::size_t k = 0; k < clusters.size(); ++k) {
+      SegmentedObject& object = result.objects[k];
+      const auto& indices = clusters[k].indices;
+      object.points.resize(3, static_cast<Eigen::Index>(indices.size()));
+      for (std::size_t i = 0; i < indices.size(); ++i) {
+        object.points.col(static_cast<Eigen::Index>(i)) = (*objects_cloud)[static_cast<std::size_t>(indices[i])].getVector3fMap();
+      }
+      describe(object, params.compute_oriented_box);
+    }
+    if (params.order == ObjectOrder::kSize) {
+      std::stable_sort(result.objects.begin(), result.objects.end(), [](const SegmentedObject& l, const SegmentedObject& r) {
+        if (l.points.cols() != r.points.cols()) return l.points.cols() > r.points.cols();
+        return lessXY(l, r);
+      });
+    } else {
+      std::stable_sort(result.objects.begin(), result.objects.end(), lessXY);
+    }
+    for (std::size_t k = 0; k < result.objects.size(); ++k) result.objects[k].id = static_cast<int>(k);
+    if (result.objects.empty()) {
+      addMessage(result.message, "no objects found: " + std::to_string(result.above_table_points) +
+                                     " points above the table, no cluster of " + std::to_string(params.min_cluster_size) +
+                                     " to " + std::to_string(params.max_cluster_size) + " points");
+    }
+    result.scene = toMatrix(*scene);
+    result.timings.objects_ms = msSince(t);
+  } catch (const std::exception& e) {
+    // PCL reports some failures by throwing (pcl::PCLException); never let them escape a frame.
+    result.objects.clear();
+    addMessage(result.message, std::string("PCL failed in the ") + stage + " stage: " + e.what());
+  }
+  return finish();
+}
+
+SegmentationResult segmentObjects(const Eigen::Matrix3Xf& points_in_world, const SegmentationParams& params) {
+  const auto start = Clock::now();
+  Cloud cloud;
+  cloud.reserve(static_cast<std::size_t>(points_in_world.cols()));
+  for (Eigen::Index i = 0; i < points_in_world.cols(); ++i) {
+    const auto p = points_in_world.col(i);
+    if (p.allFinite()) cloud.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  }
+  cloud.is_dense = true;
+  const double copy_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  SegmentationResult result = segmentObjects(cloud, params);
+  result.input_points = static_cast<std::size_t>(points_in_world.cols());
+  result.timings.crop_ms += copy_ms;
+  result.timings.total_ms += copy_ms;
+  if (cloud.empty() && points_in_world.cols() > 0) {
+    // The PCL overload only saw an empty cloud; say what was really wrong.
+    result.message = "input cloud has no finite points (" + std::to_string(points_in_world.cols()) +
+                     " points, all NaN/inf: no valid depth?)";
+  }
+  return result;
+}
+
+}  // namespace graspldm_ros::perception

@@ -1,0 +1,665 @@
+// Tests of the ROS-free perception core: depth → organised cloud (depth_image_proc semantics) and
+// table-top object segmentation, on depth rendered by the simulated camera from GIGA's side view
+// (DESIGN.md §9) with known ground truth. No ROS master needed.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <set>
+#include <stdexcept>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <pcl/filters/crop_box.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include "../sim/test_meshes.h"
+#include "graspldm_ros/perception/depth_to_cloud.h"
+#include "graspldm_ros/perception/object_segmentation.h"
+#include "graspldm_ros/sim/depth_noise.h"
+#include "graspldm_ros/sim/depth_renderer.h"
+#include "graspldm_ros/sim/pinhole_camera.h"
+
+namespace gp = graspldm_ros::perception;
+namespace gs = graspldm_ros::sim;
+
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+Eigen::Isometry3d pose(double x, double y, double z, double yaw, double tilt = 0.0) {
+  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+  p.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  p.translation() = Eigen::Vector3d(x, y, z);
+  return p;
+}
+
+/// Five objects resting on the table (z = 0) inside the 0.30 m workspace, ≥ 1.5 cm apart,
+/// plus (optionally) the table as mesh id 0.
+std::vector<gs::SceneMesh> tableScene(bool with_table = true) {
+  namespace t = gs::testing;
+  std::vector<gs::SceneMesh> s;
+  if (with_table) s.push_back(gs::makePlane(0));
+  s.push_back(t::sceneMesh(1, pose(0.07, 0.09, 0.035, 0.0), t::icosphere(0.035, 3)));                  // sphere
+  s.push_back(t::sceneMesh(2, pose(0.20, 0.08, 0.03, 0.5), t::box({0.04, 0.025, 0.03}, 8)));           // box
+  s.push_back(t::sceneMesh(3, pose(0.15, 0.20, 0.05, 0.0), t::cylinder(0.03, 0.10, 48, 10)));          // upright can
+  s.push_back(t::sceneMesh(4, pose(0.245, 0.22, 0.02, -0.3), t::box({0.03, 0.03, 0.02}, 8)));          // flat box
+  s.push_back(t::sceneMesh(5, pose(0.05, 0.225, 0.025, 0.2, M_PI / 2), t::cylinder(0.025, 0.09, 48, 10)));  // lying can
+  return s;
+}
+
+/// World-frame axis-aligned bounds of a mesh.
+void meshBounds(const gs::SceneMesh& m, Eigen::Vector3f& lo, Eigen::Vector3f& hi) {
+  const Eigen::Matrix3Xd w = m.world_from_mesh * m.vertices;
+  lo = w.rowwise().minCoeff().cast<float>();
+  hi = w.rowwise().maxCoeff().cast<float>();
+}
+
+/// A rendered frame of a scene from the GIGA side view, with its ground truth.
+struct Frame {
+  gs::CameraIntrinsics intrinsics;
+  Eigen::Isometry3d camera_from_world;
+  Eigen::Isometry3f world_from_camera;
+  std::vector<gs::SceneMesh> scene;
+  cv::Mat depth, mask;
+};
+
+Frame renderFrame(bool with_table = true) {
+  Frame f;
+  f.camera_from_world = gs::SphereViewpoint::gigaSideView().cameraFromWorld();
+  f.world_from_camera = f.camera_from_world.inverse().cast<float>();
+  f.scene = tableScene(with_table);
+  gs::DepthRenderer renderer(f.intrinsics);
+  renderer.render(f.scene, f.camera_from_world, f.depth, &f.mask);
+  return f;
+}
+
+const Frame& tableFrame() {
+  static const Frame frame = renderFrame(true);
+  return frame;
+}
+
+/// Ground-truth visible points of each object id (back-projected from the instance mask with
+/// the test's own double-precision formula), keeping world z >= min_z.
+std::map<int, std::vector<Eigen::Vector3f>> visiblePoints(const Frame& f, float min_z) {
+  std::map<int, std::vector<Eigen::Vector3f>> out;
+  const Eigen::Isometry3d world_from_camera = f.camera_from_world.inverse();
+  for (int v = 0; v < f.depth.rows; ++v) {
+    for (int u = 0; u < f.depth.cols; ++u) {
+      const int id = f.mask.at<std::int32_t>(v, u);
+      const float d = f.depth.at<float>(v, u);
+      if (id <= 0 || !std::isfinite(d)) continue;
+      const Eigen::Vector3d p = world_from_camera * gs::backProject(f.intrinsics, u, v, d);
+      if (p.z() >= min_z) out[id].push_back(p.cast<float>());
+    }
+  }
+  return out;
+}
+
+Eigen::Vector3f mean(const std::vector<Eigen::Vector3f>& points) {
+  Eigen::Vector3d s = Eigen::Vector3d::Zero();
+  for (const auto& p : points) s += p.cast<double>();
+  return (s / static_cast<double>(points.size())).cast<float>();
+}
+
+/// Mean of the per-voxel means on the world-aligned grid of side `leaf` (the grid pcl::VoxelGrid
+/// uses): the area-weighted centroid of a surface, which is what a voxelised cloud's mean
+/// estimates, whereas the plain mean of pixels weights each surface patch by its projected area.
+Eigen::Vector3f voxelMean(const std::vector<Eigen::Vector3f>& points, float leaf) {
+  std::map<std::array<long, 3>, std::pair<Eigen::Vector3d, int>> voxels;
+  for (const auto& p : points) {
+    const std::array<long, 3> key = {static_cast<long>(std::floor(p.x() / leaf)), static_cast<long>(std::floor(p.y() / leaf)),
+                                     static_cast<long>(std::floor(p.z() / leaf))};
+    auto& [sum, count] = voxels.try_emplace(key, Eigen::Vector3d::Zero(), 0).first->second;
+    sum += p.cast<double>();
+    ++count;
+  }
+  Eigen::Vector3d s = Eigen::Vector3d::Zero();
+  for (const auto& [key, entry] : voxels) s += entry.first / entry.second;
+  return (s / static_cast<double>(voxels.size())).cast<float>();
+}
+
+/// Every column of m lies in [lo, hi] (per coordinate).
+bool columnsWithin(const Eigen::Matrix3Xf& m, const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
+  for (Eigen::Index i = 0; i < m.cols(); ++i) {
+    if (!((m.col(i).array() >= lo.array()).all() && (m.col(i).array() <= hi.array()).all())) return false;
+  }
+  return true;
+}
+
+bool overlaps(const Eigen::Vector3f& lo1, const Eigen::Vector3f& hi1, const Eigen::Vector3f& lo2,
+              const Eigen::Vector3f& hi2) {
+  return (lo1.array() <= hi2.array()).all() && (lo2.array() <= hi1.array()).all();
+}
+
+gp::SegmentationResult segmentFrame(const Frame& f, const cv::Mat& depth, const gp::SegmentationParams& params = {}) {
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  gp::DepthToCloud(f.intrinsics).convert(depth, cloud, &f.world_from_camera);
+  return gp::segmentObjects(cloud, params);
+}
+
+// ---------------------------------------------------------------------------------------------
+// depth → cloud
+// ---------------------------------------------------------------------------------------------
+
+TEST(DepthToCloud, FrontoParallelPlaneBackProjectsExactly) {
+  // Synthetic constant depth: every point must equal (u − cx)·d/fx, (v − cy)·d/fy, d.
+  gs::CameraIntrinsics k;
+  const float d = 0.8f;
+  cv::Mat depth(k.height, k.width, CV_32FC1, cv::Scalar(d));
+  Eigen::Matrix3Xf points;
+  const std::size_t valid = gp::DepthToCloud(k).convert(depth, points);
+  ASSERT_EQ(valid, static_cast<std::size_t>(k.width * k.height));
+  ASSERT_EQ(points.cols(), k.width * k.height);
+  double worst = 0.0;
+  for (int v = 0; v < k.height; ++v) {
+    for (int u = 0; u < k.width; ++u) {
+      const Eigen::Vector3f p = points.col(v * k.width + u);
+      const double x = (u - k.cx) * d / k.fx, y = (v - k.cy) * d / k.fy;
+      EXPECT_EQ(p.z(), d);
+      worst = std::max({worst, std::abs(p.x() - x), std::abs(p.y() - y)});
+    }
+  }
+  EXPECT_LT(worst, 1e-7);  // float rounding of coordinates below 0.5 m
+
+  // The same plane rendered by the simulated camera (camera frame = world): the cloud agrees
+  // with sim::backProject of the rendered depth and lies on z = 0.8 to float rounding.
+  std::vector<gs::SceneMesh> plane = {gs::makePlane(0, Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.8)), 5.0)};
+  gs::DepthRenderer renderer(k);
+  cv::Mat rendered;
+  renderer.render(plane, Eigen::Isometry3d::Identity(), rendered);
+  gp::DepthToCloud(k).convert(rendered, points);
+  worst = 0.0;
+  for (int v = 0; v < k.height; v += 7) {
+    for (int u = 0; u < k.width; u += 5) {
+      const Eigen::Vector3f p = points.col(v * k.width + u);
+      const Eigen::Vector3d expected = gs::backProject(k, u, v, rendered.at<float>(v, u));
+      worst = std::max(worst, (p.cast<double>() - expected).cwiseAbs().maxCoeff());
+      EXPECT_NEAR(p.z(), 0.8, 1e-6);
+    }
+  }
+  EXPECT_LT(worst, 1e-6);
+}
+
+TEST(DepthToCloud, NonSquarePixelsAndOffCentrePrincipalPoint) {
+  gs::CameraIntrinsics k;
+  k.width = 64;
+  k.height = 48;
+  k.fx = 61.5;
+  k.fy = 58.25;
+  k.cx = 30.7;
+  k.cy = 25.1;
+  cv::Mat depth(k.height, k.width, CV_32FC1);
+  for (int v = 0; v < k.height; ++v)
+    for (int u = 0; u < k.width; ++u) depth.at<float>(v, u) = 0.3f + 0.01f * static_cast<float>(u + v);
+  Eigen::Matrix3Xf points;
+  gp::DepthToCloud(k).convert(depth, points);
+  for (int v = 0; v < k.height; ++v) {
+    for (int u = 0; u < k.width; ++u) {
+      const Eigen::Vector3d expected = gs::backProject(k, u, v, depth.at<float>(v, u));
+      EXPECT_LT((points.col(v * k.width + u).cast<double>() - expected).norm(), 1e-6) << u << ", " << v;
+    }
+  }
+}
+
+TEST(DepthToCloud, InvalidPixelsBecomeNaNAndTheCloudStaysOrganised) {
+  gs::CameraIntrinsics k;
+  k.width = 8;
+  k.height = 4;
+  k.cx = 4;
+  k.cy = 2;
+  cv::Mat depth(k.height, k.width, CV_32FC1, cv::Scalar(1.0f));
+  const std::vector<std::pair<int, float>> invalid = {{1, kNaN}, {5, 0.0f}, {9, -0.5f}, {17, kInf}, {30, -kInf}};
+  for (const auto& [index, value] : invalid) depth.at<float>(index / k.width, index % k.width) = value;
+
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  const std::size_t valid = gp::DepthToCloud(k).convert(depth, cloud);
+  EXPECT_EQ(valid, static_cast<std::size_t>(k.width * k.height) - invalid.size());
+  EXPECT_EQ(cloud.width, 8u);
+  EXPECT_EQ(cloud.height, 4u);
+  EXPECT_EQ(cloud.size(), 32u);
+  EXPECT_FALSE(cloud.is_dense);
+  std::set<int> bad;
+  for (const auto& entry : invalid) bad.insert(entry.first);
+  for (int i = 0; i < 32; ++i) {
+    const auto& p = cloud[static_cast<std::size_t>(i)];
+    if (bad.count(i)) {
+      EXPECT_TRUE(std::isnan(p.x) && std::isnan(p.y) && std::isnan(p.z)) << i;
+    } else {
+      EXPECT_EQ(p.z, 1.0f) << i;
+      EXPECT_EQ(cloud.at(static_cast<std::size_t>(i % 8), static_cast<std::size_t>(i / 8)).x, p.x);
+    }
+  }
+
+  // Same with the transform applied: NaN stays NaN, valid points move.
+  Eigen::Isometry3f t = Eigen::Isometry3f::Identity();
+  t.translate(Eigen::Vector3f(1, 2, 3));
+  gp::DepthToCloud(k).convert(depth, cloud, &t);
+  for (int i = 0; i < 32; ++i) {
+    EXPECT_EQ(std::isnan(cloud[static_cast<std::size_t>(i)].z), bad.count(i) == 1) << i;
+  }
+
+  // An all-valid image gives a dense cloud; the output is reused without reallocation.
+  depth.setTo(cv::Scalar(2.0f));
+  const auto* data = cloud.points.data();
+  EXPECT_EQ(gp::DepthToCloud(k).convert(depth, cloud), 32u);
+  EXPECT_TRUE(cloud.is_dense);
+  EXPECT_EQ(cloud.points.data(), data);
+}
+
+TEST(DepthToCloud, Millimetre16UC1MatchesMetres32FC1) {
+  gs::CameraIntrinsics k;
+  cv::Mat mm(k.height, k.width, CV_16UC1);
+  cv::Mat metres(k.height, k.width, CV_32FC1);
+  for (int v = 0; v < k.height; ++v) {
+    for (int u = 0; u < k.width; ++u) {
+      const std::uint16_t raw = ((u * 7 + v * 3) % 50 == 0) ? 0 : static_cast<std::uint16_t>(300 + (u * 13 + v) % 1700);
+      mm.at<std::uint16_t>(v, u) = raw;
+      metres.at<float>(v, u) = raw == 0 ? kNaN : 0.001f * raw;
+    }
+  }
+  const gp::DepthToCloud converter(k);
+  const Eigen::Isometry3f world_from_camera = gs::SphereViewpoint::gigaSideView().cameraFromWorld().inverse().cast<float>();
+  for (const Eigen::Isometry3f* t : {static_cast<const Eigen::Isometry3f*>(nullptr), &world_from_camera}) {
+    Eigen::Matrix3Xf a, b;
+    const std::size_t valid_a = converter.convert(mm, a, t);
+    const std::size_t valid_b = converter.convert(metres, b, t);
+    EXPECT_EQ(valid_a, valid_b);
+    EXPECT_LT(valid_a, static_cast<std::size_t>(k.width * k.height));
+    for (Eigen::Index i = 0; i < a.cols(); ++i) {
+      if (std::isnan(b(2, i))) {
+        EXPECT_TRUE(a.col(i).array().isNaN().all()) << i;
+      } else {
+        EXPECT_EQ(a.col(i), b.col(i)) << i;  // same float arithmetic: bit-identical
+      }
+    }
+  }
+  // And against the formula for one pixel: 1234 mm at (100, 50).
+  mm.at<std::uint16_t>(50, 100) = 1234;
+  Eigen::Matrix3Xf a;
+  converter.convert(mm, a);
+  const Eigen::Vector3d expected = gs::backProject(k, 100, 50, 1.234);
+  EXPECT_LT((a.col(50 * k.width + 100).cast<double>() - expected).norm(), 1e-6);
+}
+
+TEST(DepthToCloud, TransformInTheSamePassEqualsTransformAfterwards) {
+  const Frame& f = tableFrame();
+  const gp::DepthToCloud converter(f.intrinsics);
+  Eigen::Matrix3Xf camera, world;
+  const std::size_t valid_camera = converter.convert(f.depth, camera);
+  const std::size_t valid_world = converter.convert(f.depth, world, &f.world_from_camera);
+  EXPECT_EQ(valid_camera, valid_world);
+  EXPECT_GT(valid_world, 250000u);  // the table fills most of the side view
+  const Eigen::Isometry3d wc = f.camera_from_world.inverse();
+  double worst = 0.0;
+  for (Eigen::Index i = 0; i < camera.cols(); ++i) {
+    if (std::isnan(camera(2, i))) {
+      EXPECT_TRUE(world.col(i).array().isNaN().all());
+      continue;
+    }
+    const Eigen::Vector3d expected = wc * camera.col(i).cast<double>();
+    worst = std::max(worst, (world.col(i).cast<double>() - expected).norm());
+  }
+  EXPECT_LT(worst, 2e-6);
+
+  // The table pixels land on z = 0 and the object pixels inside their meshes' bounds.
+  for (int v = 0; v < f.depth.rows; v += 3) {
+    for (int u = 0; u < f.depth.cols; u += 3) {
+      const Eigen::Index i = v * f.depth.cols + u;
+      const int id = f.mask.at<std::int32_t>(v, u);
+      if (std::isnan(world(2, i))) continue;
+      if (id == 0) {
+        EXPECT_NEAR(world(2, i), 0.0, 1e-5);
+      } else {
+        Eigen::Vector3f lo, hi;
+        meshBounds(f.scene[static_cast<std::size_t>(id)], lo, hi);
+        EXPECT_TRUE(((world.col(i).array() >= lo.array() - 1e-4f) && (world.col(i).array() <= hi.array() + 1e-4f)).all());
+      }
+    }
+  }
+}
+
+TEST(DepthToCloud, RejectsBadInputs) {
+  gs::CameraIntrinsics k;
+  const gp::DepthToCloud converter(k);
+  Eigen::Matrix3Xf points;
+  cv::Mat u8(k.height, k.width, CV_8UC1, cv::Scalar(1));
+  EXPECT_THROW(converter.convert(u8, points), std::invalid_argument);
+  cv::Mat small(10, 10, CV_32FC1, cv::Scalar(1.0f));
+  EXPECT_THROW(converter.convert(small, points), std::invalid_argument);
+  EXPECT_THROW(converter.convert(cv::Mat(), points), std::invalid_argument);
+  cv::Mat ok(k.height, k.width, CV_32FC1, cv::Scalar(1.0f));
+  std::vector<float> buffer(static_cast<std::size_t>(k.width * k.height) * 5);
+  EXPECT_THROW(converter.convert(ok, buffer.data(), 5), std::invalid_argument);
+  EXPECT_EQ(converter.convert(ok, buffer.data(), 4), static_cast<std::size_t>(k.width * k.height));
+  gs::CameraIntrinsics bad = k;
+  bad.fx = 0.0;
+  EXPECT_THROW(gp::DepthToCloud{bad}, std::invalid_argument);
+  bad = k;
+  bad.width = 0;
+  EXPECT_THROW(gp::DepthToCloud{bad}, std::invalid_argument);
+  bad = k;
+  bad.cy = std::nan("");
+  EXPECT_THROW(gp::DepthToCloud{bad}, std::invalid_argument);
+}
+
+TEST(DepthToCloud, HandlesNonContinuousImages) {
+  // A ROI view of a larger image (row stride ≠ width) converts like its copy.
+  gs::CameraIntrinsics k;
+  k.width = 100;
+  k.height = 80;
+  cv::Mat big(200, 300, CV_32FC1);
+  cv::randu(big, 0.2f, 1.5f);
+  const cv::Mat roi = big(cv::Rect(17, 33, 100, 80));
+  ASSERT_FALSE(roi.isContinuous());
+  Eigen::Matrix3Xf a, b;
+  gp::DepthToCloud(k).convert(roi, a);
+  gp::DepthToCloud(k).convert(roi.clone(), b);
+  EXPECT_EQ(a, b);
+}
+
+// ---------------------------------------------------------------------------------------------
+// segmentation
+// ---------------------------------------------------------------------------------------------
+
+TEST(ObjectSegmentation, FindsEveryObjectOnTheTableFromTheSideView) {
+  const Frame& f = tableFrame();
+  const gp::SegmentationParams params;
+  const gp::SegmentationResult r = segmentFrame(f, f.depth, params);
+  EXPECT_TRUE(r.message.empty()) << r.message;
+
+  // Table: z = 0 with normal +z.
+  ASSERT_TRUE(r.table.found);
+  EXPECT_GT(r.table.c, 0.9999f);
+  EXPECT_NEAR(r.table.d, 0.0f, 1e-3f);
+  EXPECT_GT(r.table.inlier_count, 3000u);
+  EXPECT_EQ(r.input_points, static_cast<std::size_t>(640 * 480));
+  EXPECT_GT(r.scene.cols(), 3000);
+  EXPECT_TRUE(columnsWithin(r.scene, params.cropMin(), params.cropMax()));
+
+  // Objects: as many as placed; each matched to one ground-truth object by its visible surface.
+  const auto visible = visiblePoints(f, params.table_band);  // the band above the table is removed by design
+  ASSERT_EQ(visible.size(), 5u);
+  ASSERT_EQ(r.objects.size(), visible.size());
+  std::set<int> matched;
+  for (std::size_t k = 0; k < r.objects.size(); ++k) {
+    const gp::SegmentedObject& o = r.objects[k];
+    EXPECT_EQ(o.id, static_cast<int>(k));
+    if (k > 0) {
+      EXPECT_LE(r.objects[k - 1].centroid.x(), o.centroid.x());  // documented order
+    }
+    int best = -1;
+    float best_distance = kInf;
+    for (const auto& [id, points] : visible) {
+      const float distance = (mean(points) - o.centroid).norm();
+      if (distance < best_distance) {
+        best_distance = distance;
+        best = id;
+      }
+    }
+    EXPECT_LT(best_distance, 0.01f) << "object " << k << " nearest ground truth " << best;
+    EXPECT_TRUE(matched.insert(best).second) << "two clusters matched object " << best;
+    // The pixel mean above weights surfaces by projected area, the cluster's voxels by true area;
+    // against the ground truth voxelised the same way the centroid is much tighter.
+    const float voxel_distance = (voxelMean(visible.at(best), params.voxel_leaf) - o.centroid).norm();
+    EXPECT_LT(voxel_distance, 0.003f) << "object " << k;
+    Eigen::Vector3f lo, hi;
+    meshBounds(f.scene[static_cast<std::size_t>(best)], lo, hi);
+    EXPECT_TRUE(overlaps(o.bbox_min, o.bbox_max, lo, hi));
+    // No table or neighbour points: the cluster lies inside the true box (voxel centroids and
+    // float rounding allow a little slack).
+    const float slack = 0.002f;
+    EXPECT_TRUE((o.bbox_min.array() >= lo.array() - slack).all()) << o.bbox_min.transpose() << " vs " << lo.transpose();
+    EXPECT_TRUE((o.bbox_max.array() <= hi.array() + slack).all()) << o.bbox_max.transpose() << " vs " << hi.transpose();
+    EXPECT_GE(o.bbox_min.z(), params.table_band - 1e-4f);
+    // Consistency of the descriptors.
+    EXPECT_GE(o.points.cols(), params.min_cluster_size);
+    EXPECT_TRUE(((o.centroid.array() >= o.bbox_min.array()) && (o.centroid.array() <= o.bbox_max.array())).all());
+    EXPECT_NEAR(o.obb_rotation.determinant(), 1.0f, 1e-4f);
+    EXPECT_TRUE((o.obb_rotation.transpose() * o.obb_rotation).isIdentity(1e-4f));
+    EXPECT_GE(o.obb_half_extents.x(), o.obb_half_extents.y());
+    EXPECT_GE(o.obb_half_extents.y(), o.obb_half_extents.z());
+    const Eigen::Matrix3Xf local = o.obb_rotation.transpose() * (o.points.colwise() - o.obb_center);
+    const Eigen::Vector3f margin = Eigen::Vector3f::Constant(1e-4f);
+    EXPECT_TRUE(columnsWithin(local, -o.obb_half_extents - margin, o.obb_half_extents + margin));
+    std::printf("  object %zu: %ld voxels, centroid error %.2f mm (pixel mean), %.2f mm (voxel mean), ground truth id %d\n",
+                k, static_cast<long>(o.points.cols()), best_distance * 1000.0f, voxel_distance * 1000.0f, best);
+  }
+  std::printf("  stages (ms): crop %.2f voxel %.2f ransac %.2f removal %.2f cluster %.2f objects %.2f total %.2f\n",
+              r.timings.crop_ms, r.timings.voxel_ms, r.timings.table_ms, r.timings.table_removal_ms,
+              r.timings.cluster_ms, r.timings.objects_ms, r.timings.total_ms);
+  EXPECT_GT(r.timings.total_ms, 0.0);
+}
+
+TEST(ObjectSegmentation, EigenAndPclEntryPointsAgree) {
+  const Frame& f = tableFrame();
+  Eigen::Matrix3Xf points;
+  gp::DepthToCloud(f.intrinsics).convert(f.depth, points, &f.world_from_camera);
+  const gp::SegmentationResult a = gp::segmentObjects(points);
+  const gp::SegmentationResult b = segmentFrame(f, f.depth);
+  ASSERT_EQ(a.objects.size(), b.objects.size());
+  EXPECT_EQ(a.input_points, b.input_points);
+  EXPECT_EQ(a.finite_points, b.finite_points);
+  EXPECT_EQ(a.cropped_points, b.cropped_points);
+  for (std::size_t k = 0; k < a.objects.size(); ++k) {
+    EXPECT_EQ(a.objects[k].points.cols(), b.objects[k].points.cols());
+    EXPECT_LT((a.objects[k].centroid - b.objects[k].centroid).norm(), 1e-5f);
+  }
+}
+
+TEST(ObjectSegmentation, CropMatchesPclCropBox) {
+  const Frame& f = tableFrame();
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  gp::DepthToCloud(f.intrinsics).convert(f.depth, *cloud, &f.world_from_camera);
+  gp::SegmentationParams params;
+  params.voxel_leaf = 0.0f;  // scene = cropped cloud
+  const gp::SegmentationResult r = gp::segmentObjects(*cloud, params);
+  pcl::CropBox<pcl::PointXYZ> crop;
+  crop.setInputCloud(cloud);
+  crop.setMin(Eigen::Vector4f(params.crop_min_x, params.crop_min_y, params.crop_min_z, 1.0f));
+  crop.setMax(Eigen::Vector4f(params.crop_max_x, params.crop_max_y, params.crop_max_z, 1.0f));
+  pcl::PointCloud<pcl::PointXYZ> expected;
+  crop.filter(expected);
+  ASSERT_EQ(r.cropped_points, expected.size());
+  ASSERT_EQ(static_cast<std::size_t>(r.scene.cols()), expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ(r.scene.col(static_cast<Eigen::Index>(i)), expected[i].getVector3fMap()) << i;
+  }
+}
+
+TEST(ObjectSegmentation, OctreeAndKdTreeSearchGiveTheSameClusters) {
+  const Frame& f = tableFrame();
+  gs::DepthNoise noise("dex", 3);
+  const cv::Mat noisy = noise.noisy(f.depth);
+  gp::SegmentationParams params;
+  params.cluster_search = gp::ClusterSearch::kOctree;
+  const gp::SegmentationResult octree = segmentFrame(f, noisy, params);
+  params.cluster_search = gp::ClusterSearch::kKdTree;
+  const gp::SegmentationResult kdtree = segmentFrame(f, noisy, params);
+  ASSERT_EQ(octree.objects.size(), kdtree.objects.size());
+  for (std::size_t k = 0; k < octree.objects.size(); ++k) {
+    EXPECT_EQ(octree.objects[k].points, kdtree.objects[k].points) << k;
+  }
+}
+
+TEST(ObjectSegmentation, IsDeterministic) {
+  const Frame& f = tableFrame();
+  // Dex noise makes RANSAC's job non-trivial (no exactly planar table), so sampling matters.
+  gs::DepthNoise noise("dex", 7);
+  const cv::Mat noisy = noise.noisy(f.depth);
+  const gp::SegmentationResult a = segmentFrame(f, noisy);
+  const gp::SegmentationResult b = segmentFrame(f, noisy);
+  segmentFrame(f, f.depth);  // another frame in between: no state may carry over
+  const gp::SegmentationResult c = segmentFrame(f, noisy.clone());
+  for (const gp::SegmentationResult* other : {&b, &c}) {
+    EXPECT_EQ(a.table.found, other->table.found);
+    EXPECT_EQ(a.table.a, other->table.a);
+    EXPECT_EQ(a.table.b, other->table.b);
+    EXPECT_EQ(a.table.c, other->table.c);
+    EXPECT_EQ(a.table.d, other->table.d);
+    EXPECT_EQ(a.table.inlier_count, other->table.inlier_count);
+    EXPECT_EQ(a.scene, other->scene);
+    ASSERT_EQ(a.objects.size(), other->objects.size());
+    for (std::size_t k = 0; k < a.objects.size(); ++k) {
+      EXPECT_EQ(a.objects[k].points, other->objects[k].points);
+      EXPECT_EQ(a.objects[k].centroid, other->objects[k].centroid);
+      EXPECT_EQ(a.objects[k].obb_rotation, other->objects[k].obb_rotation);
+    }
+    EXPECT_EQ(a.message, other->message);
+  }
+}
+
+TEST(ObjectSegmentation, DexNoiseStillGivesTheRightObjectCount) {
+  const Frame& f = tableFrame();
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    gs::DepthNoise noise("dex", seed);
+    const gp::SegmentationResult r = segmentFrame(f, noise.noisy(f.depth));
+    EXPECT_TRUE(r.table.found) << "seed " << seed << ": " << r.message;
+    EXPECT_EQ(r.objects.size(), 5u) << "seed " << seed << ": " << r.message;
+  }
+}
+
+TEST(ObjectSegmentation, Millimetre16UC1DepthGivesTheSameObjects) {
+  const Frame& f = tableFrame();
+  cv::Mat mm(f.depth.size(), CV_16UC1);
+  for (int v = 0; v < f.depth.rows; ++v) {
+    for (int u = 0; u < f.depth.cols; ++u) {
+      const float d = f.depth.at<float>(v, u);
+      mm.at<std::uint16_t>(v, u) = std::isfinite(d) ? static_cast<std::uint16_t>(std::lround(d * 1000.0f)) : 0;
+    }
+  }
+  const gp::SegmentationResult metres = segmentFrame(f, f.depth);
+  const gp::SegmentationResult millimetres = segmentFrame(f, mm);
+  EXPECT_TRUE(millimetres.table.found) << millimetres.message;
+  ASSERT_EQ(millimetres.objects.size(), metres.objects.size());
+  for (std::size_t k = 0; k < metres.objects.size(); ++k) {
+    EXPECT_LT((millimetres.objects[k].centroid - metres.objects[k].centroid).norm(), 2e-3f) << k;
+  }
+}
+
+TEST(ObjectSegmentation, EmptyAndAllNaNInputsGiveAMessageNotACrash) {
+  pcl::PointCloud<pcl::PointXYZ> empty;
+  gp::SegmentationResult r = gp::segmentObjects(empty);
+  EXPECT_TRUE(r.objects.empty());
+  EXPECT_FALSE(r.table.found);
+  EXPECT_NE(r.message.find("empty"), std::string::npos) << r.message;
+
+  r = gp::segmentObjects(Eigen::Matrix3Xf(3, 0));
+  EXPECT_NE(r.message.find("empty"), std::string::npos) << r.message;
+
+  // A depth image with no valid pixel (a camera seeing nothing) → all-NaN organised cloud.
+  gs::CameraIntrinsics k;
+  cv::Mat nan_depth(k.height, k.width, CV_32FC1, cv::Scalar(kNaN));
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  EXPECT_EQ(gp::DepthToCloud(k).convert(nan_depth, cloud), 0u);
+  r = gp::segmentObjects(cloud);
+  EXPECT_TRUE(r.objects.empty());
+  EXPECT_EQ(r.input_points, static_cast<std::size_t>(k.width * k.height));
+  EXPECT_EQ(r.finite_points, 0u);
+  EXPECT_NE(r.message.find("no finite points"), std::string::npos) << r.message;
+
+  Eigen::Matrix3Xf nan_points;
+  cv::Mat zero_depth(k.height, k.width, CV_16UC1, cv::Scalar(0));
+  gp::DepthToCloud(k).convert(zero_depth, nan_points);
+  r = gp::segmentObjects(nan_points);
+  EXPECT_TRUE(r.objects.empty());
+  EXPECT_NE(r.message.find("no finite points"), std::string::npos) << r.message;
+
+  // A cloud that claims to be dense but holds NaNs is handled too.
+  cloud.is_dense = true;
+  cloud[0] = pcl::PointXYZ(0.1f, 0.1f, 0.1f);
+  r = gp::segmentObjects(cloud);
+  EXPECT_TRUE(r.objects.empty());
+  EXPECT_EQ(r.cropped_points, 1u);
+  EXPECT_NE(r.message.find("no table found"), std::string::npos) << r.message;
+}
+
+TEST(ObjectSegmentation, CloudOutsideTheCropBoxSaysSo) {
+  const Frame& f = tableFrame();
+  // Forgetting the camera → world transform leaves the cloud in the optical frame (z ≈ 0.3–1 m
+  // forward, mostly outside the workspace box).
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  gp::DepthToCloud(f.intrinsics).convert(f.depth, cloud);
+  gp::SegmentationParams params;
+  params.crop_min_x = 5.0f;  // a box nowhere near the cloud
+  params.crop_max_x = 6.0f;
+  const gp::SegmentationResult r = gp::segmentObjects(cloud, params);
+  EXPECT_TRUE(r.objects.empty());
+  EXPECT_EQ(r.cropped_points, 0u);
+  EXPECT_NE(r.message.find("crop box"), std::string::npos) << r.message;
+}
+
+TEST(ObjectSegmentation, WithoutATableFallsBackToTheTableHeight) {
+  // Objects floating in front of an empty background: no plane to find.
+  const Frame f = renderFrame(/*with_table=*/false);
+  const gp::SegmentationResult r = segmentFrame(f, f.depth);
+  EXPECT_FALSE(r.table.found);
+  EXPECT_NE(r.message.find("no table found"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("table_height + table_band"), std::string::npos) << r.message;
+  EXPECT_EQ(r.objects.size(), 5u) << r.message;
+  for (const auto& o : r.objects) EXPECT_GT(o.bbox_min.z(), 0.01f);
+}
+
+TEST(ObjectSegmentation, EmptyTableReportsNoObjects) {
+  gs::CameraIntrinsics k;
+  std::vector<gs::SceneMesh> table = {gs::makePlane(0)};
+  const Eigen::Isometry3d camera_from_world = gs::SphereViewpoint::gigaSideView().cameraFromWorld();
+  gs::DepthRenderer renderer(k);
+  cv::Mat depth;
+  renderer.render(table, camera_from_world, depth);
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  const Eigen::Isometry3f world_from_camera = camera_from_world.inverse().cast<float>();
+  gp::DepthToCloud(k).convert(depth, cloud, &world_from_camera);
+  const gp::SegmentationResult r = gp::segmentObjects(cloud);
+  EXPECT_TRUE(r.table.found);
+  EXPECT_TRUE(r.objects.empty());
+  EXPECT_EQ(r.above_table_points, 0u);
+  EXPECT_NE(r.message.find("no objects found"), std::string::npos) << r.message;
+}
+
+TEST(ObjectSegmentation, SizeOrderAndNoVoxelGrid) {
+  const Frame& f = tableFrame();
+  gp::SegmentationParams params;
+  params.order = gp::ObjectOrder::kSize;
+  params.voxel_leaf = 0.0f;  // full resolution: sizes count pixels
+  params.min_cluster_size = 300;
+  params.max_cluster_size = 1000000;
+  params.table_min_inliers = 5000;
+  const gp::SegmentationResult r = segmentFrame(f, f.depth, params);
+  EXPECT_TRUE(r.table.found) << r.message;
+  ASSERT_EQ(r.objects.size(), 5u) << r.message;
+  for (std::size_t k = 1; k < r.objects.size(); ++k) {
+    EXPECT_GE(r.objects[k - 1].points.cols(), r.objects[k].points.cols());
+  }
+  EXPECT_EQ(static_cast<std::size_t>(r.scene.cols()), r.cropped_points);
+}
+
+TEST(ObjectSegmentation, RejectsInvalidParams) {
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  auto expectThrow = [&](auto change) {
+    gp::SegmentationParams p;
+    change(p);
+    EXPECT_THROW(gp::segmentObjects(cloud, p), std::invalid_argument);
+  };
+  expectThrow([](gp::SegmentationParams& p) { p.crop_min_x = 1.0f; });
+  expectThrow([](gp::SegmentationParams& p) { p.crop_max_z = kNaN; });
+  expectThrow([](gp::SegmentationParams& p) { p.voxel_leaf = 1e-5f; });
+  expectThrow([](gp::SegmentationParams& p) { p.table_distance_threshold = 0.0f; });
+  expectThrow([](gp::SegmentationParams& p) { p.table_max_iterations = 0; });
+  expectThrow([](gp::SegmentationParams& p) { p.table_normal_x = p.table_normal_y = p.table_normal_z = 0.0f; });
+  expectThrow([](gp::SegmentationParams& p) { p.table_angle_tolerance = 0.0f; });
+  expectThrow([](gp::SegmentationParams& p) { p.table_band = 0.001f; });
+  expectThrow([](gp::SegmentationParams& p) { p.cluster_tolerance = -1.0f; });
+  expectThrow([](gp::SegmentationParams& p) { p.min_cluster_size = 0; });
+  expectThrow([](gp::SegmentationParams& p) { p.max_cluster_size = 10; });
+  EXPECT_NO_THROW(gp::SegmentationParams{}.validate());
+}
+
+}  // namespace
