@@ -12,7 +12,7 @@ add_compile_options(-Wall -Wextra)
 
 set(GRASPLDM_CATKIN_DEPS
   roscpp std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros tf2_eigen
-  message_generation)
+  image_transport cv_bridge message_filters message_generation)
 find_package(catkin REQUIRED COMPONENTS ${GRASPLDM_CATKIN_DEPS})
 find_package(Eigen3 REQUIRED)
 find_package(urdfdom REQUIRED)
@@ -27,15 +27,16 @@ find_package(Threads REQUIRED)
 # Component variables, not PCL_LIBRARIES: that one drags in ~40 VTK libraries.
 find_package(PCL REQUIRED COMPONENTS common filters segmentation search kdtree octree sample_consensus)
 
-add_message_files(FILES Grasp.msg GraspArray.msg GraspEvaluation.msg)
-add_service_files(FILES GenerateGrasps.srv EvaluateGrasps.srv)
+add_message_files(FILES Grasp.msg GraspArray.msg GraspEvaluation.msg DetectedObject.msg
+  DetectedObjects.msg)
+add_service_files(FILES GenerateGrasps.srv EvaluateGrasps.srv ResetScene.srv RemoveObject.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs)
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES graspldm_core graspldm_data graspldm_quality graspldm_collision graspldm_sim_camera graspldm_perception graspldm_ros_conversions
   CATKIN_DEPENDS roscpp std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros
-                 tf2_eigen message_runtime
+                 tf2_eigen image_transport cv_bridge message_filters message_runtime
   DEPENDS EIGEN3 OpenCV)
 
 include_directories(include)
@@ -94,9 +95,16 @@ target_link_libraries(graspldm_perception ${PCL_COMMON_LIBRARIES} ${PCL_FILTERS_
   ${PCL_OCTREE_LIBRARIES} ${PCL_SAMPLE_CONSENSUS_LIBRARIES} ${OpenCV_LIBRARIES})
 
 # ---- ROS glue ------------------------------------------------------------------------------
-add_library(graspldm_ros_conversions src/ros/grasp_msg_conversions.cpp)
+add_library(graspldm_ros_conversions
+  src/ros/grasp_msg_conversions.cpp
+  src/ros/cloud_conversions.cpp)
 add_dependencies(graspldm_ros_conversions ${PROJECT_NAME}_generate_messages_cpp)
 target_link_libraries(graspldm_ros_conversions graspldm_core ${catkin_LIBRARIES})
+
+# ---- nodes: message conversion, parameters and calls into the core only ---------------------
+add_executable(perception_node src/nodes/perception_node.cpp)
+add_dependencies(perception_node ${PROJECT_NAME}_generate_messages_cpp)
+target_link_libraries(perception_node graspldm_perception graspldm_ros_conversions ${catkin_LIBRARIES})
 
 # ---- tools ---------------------------------------------------------------------------------
 add_executable(inspect_assets src/tools/inspect_assets.cpp)
@@ -116,7 +124,7 @@ add_executable(bench_perception bench/bench_perception.cpp)
 target_link_libraries(bench_perception graspldm_perception graspldm_sim_camera graspldm_core)
 
 install(TARGETS graspldm_core graspldm_data graspldm_quality graspldm_collision graspldm_perception graspldm_sim_camera graspldm_ros_conversions
-  inspect_assets
+  inspect_assets perception_node
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -155,7 +163,8 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_sim_camera test/sim/test_depth_renderer.cpp)
   target_link_libraries(test_sim_camera graspldm_sim_camera graspldm_core GTest::gtest_main)
 
-  catkin_add_gtest(test_ros_conversions test/ros/test_grasp_msg_conversions.cpp)
+  catkin_add_gtest(test_ros_conversions test/ros/test_grasp_msg_conversions.cpp
+    test/ros/test_cloud_conversions.cpp)
   target_link_libraries(test_ros_conversions graspldm_ros_conversions GTest::gtest_main)
 
   # rostest: robot_state_publisher with each URDF, finger frames checked in tf.

@@ -22,6 +22,9 @@
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
   <depend>tf2_eigen</depend>
+  <depend>image_transport</depend>
+  <depend>cv_bridge</depend>
+  <depend>message_filters</depend>
   <depend>eigen</depend>
   <depend>urdfdom</depend>
   <depend>assimp</depend>

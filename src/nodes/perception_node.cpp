@@ -1,0 +1,214 @@
+// perception_node: depth image + CameraInfo → organised cloud → tf2 to ~target_frame at the
+// image stamp → crop → voxel grid → table removal → object clusters.
+//
+// Subscribes  depth/image_raw (32FC1 m or 16UC1 mm, via image_transport) and depth/camera_info,
+//             synchronised by stamp — remap them to a real RGB-D camera's topics.
+// Publishes   ~scene_cloud (PointCloud2, cropped + voxelised), ~objects (DetectedObjects with
+//             a cloud per object), ~object_markers (MarkerArray of bounding boxes).
+// Parameters  ~target_frame (world), ~queue_size, ~tf_timeout, and every field of
+//             perception::SegmentationParams under the same name (config/perception.yaml).
+#include <memory>
+#include <string>
+
+#include <cv_bridge/cv_bridge.h>
+#include <image_transport/image_transport.h>
+#include <image_transport/subscriber_filter.h>
+#include <message_filters/subscriber.h>
+#include <message_filters/sync_policies/approximate_time.h>
+#include <message_filters/synchronizer.h>
+#include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <tf2_eigen/tf2_eigen.h>
+#include <tf2_ros/transform_listener.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include "graspldm_ros/DetectedObjects.h"
+#include "graspldm_ros/perception/depth_to_cloud.h"
+#include "graspldm_ros/perception/object_segmentation.h"
+#include "graspldm_ros/ros/cloud_conversions.h"
+
+namespace gp = graspldm_ros::perception;
+namespace conv = graspldm_ros::conversions;
+
+namespace {
+
+gp::SegmentationParams loadParams(const ros::NodeHandle& pnh) {
+  gp::SegmentationParams p;
+  auto get = [&](const char* name, float& value) {
+    double v = value;
+    pnh.param(name, v, v);
+    value = static_cast<float>(v);
+  };
+  get("crop_min_x", p.crop_min_x);
+  get("crop_min_y", p.crop_min_y);
+  get("crop_min_z", p.crop_min_z);
+  get("crop_max_x", p.crop_max_x);
+  get("crop_max_y", p.crop_max_y);
+  get("crop_max_z", p.crop_max_z);
+  get("voxel_leaf", p.voxel_leaf);
+  get("table_distance_threshold", p.table_distance_threshold);
+  pnh.param("table_max_iterations", p.table_max_iterations, p.table_max_iterations);
+  get("table_normal_x", p.table_normal_x);
+  get("table_normal_y", p.table_normal_y);
+  get("table_normal_z", p.table_normal_z);
+  get("table_angle_tolerance", p.table_angle_tolerance);
+  pnh.param("table_min_inliers", p.table_min_inliers, p.table_min_inliers);
+  get("table_height_tolerance", p.table_height_tolerance);
+  get("table_band", p.table_band);
+  get("table_height", p.table_height);
+  get("cluster_tolerance", p.cluster_tolerance);
+  pnh.param("min_cluster_size", p.min_cluster_size, p.min_cluster_size);
+  pnh.param("max_cluster_size", p.max_cluster_size, p.max_cluster_size);
+  std::string order = "centroid";
+  pnh.param<std::string>("object_order", order, order);
+  if (order != "centroid" && order != "size") {
+    throw std::invalid_argument("~object_order must be 'centroid' or 'size', got '" + order + "'");
+  }
+  p.order = order == "size" ? gp::ObjectOrder::kSize : gp::ObjectOrder::kCentroidXY;
+  p.validate();
+  return p;
+}
+
+geometry_msgs::Point toPoint(const Eigen::Vector3f& v) {
+  geometry_msgs::Point p;
+  p.x = v.x();
+  p.y = v.y();
+  p.z = v.z();
+  return p;
+}
+
+class PerceptionNode {
+ public:
+  PerceptionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
+      : it_(nh), tf_listener_(tf_buffer_), params_(loadParams(pnh)) {
+    pnh.param<std::string>("target_frame", target_frame_, "world");
+    pnh.param("tf_timeout", tf_timeout_, 0.2);
+    int queue_size = 5;
+    pnh.param("queue_size", queue_size, queue_size);
+
+    scene_pub_ = pnh.advertise<sensor_msgs::PointCloud2>("scene_cloud", 1);
+    objects_pub_ = pnh.advertise<graspldm_ros::DetectedObjects>("objects", 1);
+    markers_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("object_markers", 1);
+
+    depth_sub_.subscribe(it_, "depth/image_raw", 1);
+    info_sub_.subscribe(nh, "depth/camera_info", 1);
+    sync_ = std::make_unique<Sync>(Policy(queue_size), depth_sub_, info_sub_);
+    sync_->registerCallback(&PerceptionNode::onDepth, this);
+    ROS_INFO("perception_node: %s + %s -> objects in '%s'", depth_sub_.getTopic().c_str(),
+             info_sub_.getTopic().c_str(), target_frame_.c_str());
+  }
+
+ private:
+  using Policy = message_filters::sync_policies::ApproximateTime<sensor_msgs::Image,
+                                                                 sensor_msgs::CameraInfo>;
+  using Sync = message_filters::Synchronizer<Policy>;
+
+  void onDepth(const sensor_msgs::ImageConstPtr& image, const sensor_msgs::CameraInfoConstPtr& info) {
+    gp::CameraIntrinsics intrinsics;
+    intrinsics.width = static_cast<int>(info->width);
+    intrinsics.height = static_cast<int>(info->height);
+    intrinsics.fx = info->K[0];
+    intrinsics.fy = info->K[4];
+    intrinsics.cx = info->K[2];
+    intrinsics.cy = info->K[5];
+    try {
+      if (!converter_ || converter_->intrinsics().width != intrinsics.width ||
+          converter_->intrinsics().height != intrinsics.height ||
+          converter_->intrinsics().fx != intrinsics.fx || converter_->intrinsics().fy != intrinsics.fy ||
+          converter_->intrinsics().cx != intrinsics.cx || converter_->intrinsics().cy != intrinsics.cy) {
+        converter_ = std::make_unique<gp::DepthToCloud>(intrinsics);
+      }
+      const cv_bridge::CvImageConstPtr depth = cv_bridge::toCvShare(image);
+      const geometry_msgs::TransformStamped tf = tf_buffer_.lookupTransform(
+          target_frame_, image->header.frame_id, image->header.stamp, ros::Duration(tf_timeout_));
+      const Eigen::Isometry3f world_from_camera = tf2::transformToEigen(tf).cast<float>();
+      converter_->convert(depth->image, points_, &world_from_camera);
+      publish(gp::segmentObjects(points_, params_), image->header.stamp);
+    } catch (const tf2::TransformException& e) {
+      ROS_WARN_THROTTLE(5.0, "perception_node: no transform %s <- %s at %.3f: %s",
+                        target_frame_.c_str(), image->header.frame_id.c_str(),
+                        image->header.stamp.toSec(), e.what());
+    } catch (const std::exception& e) {
+      ROS_WARN_THROTTLE(5.0, "perception_node: dropped a depth image (%s, %ux%u): %s",
+                        image->encoding.c_str(), image->width, image->height, e.what());
+    }
+  }
+
+  void publish(const gp::SegmentationResult& result, const ros::Time& stamp) {
+    std_msgs::Header header;
+    header.stamp = stamp;
+    header.frame_id = target_frame_;
+    scene_pub_.publish(conv::toPointCloud2(result.scene, header));
+
+    graspldm_ros::DetectedObjects msg;
+    msg.header = header;
+    msg.table_found = result.table.found;
+    msg.table_plane = {result.table.a, result.table.b, result.table.c, result.table.d};
+    msg.message = result.message;
+    visualization_msgs::MarkerArray markers;
+    visualization_msgs::Marker clear;
+    clear.action = visualization_msgs::Marker::DELETEALL;
+    markers.markers.push_back(clear);
+    for (const auto& object : result.objects) {
+      graspldm_ros::DetectedObject out;
+      out.id = object.id;
+      out.centroid = toPoint(object.centroid);
+      out.bbox_min = toPoint(object.bbox_min);
+      out.bbox_max = toPoint(object.bbox_max);
+      Eigen::Isometry3d box = Eigen::Isometry3d::Identity();
+      box.linear() = object.obb_rotation.cast<double>();
+      box.translation() = object.obb_center.cast<double>();
+      out.box_pose = tf2::toMsg(box);
+      out.box_size.x = 2 * object.obb_half_extents.x();
+      out.box_size.y = 2 * object.obb_half_extents.y();
+      out.box_size.z = 2 * object.obb_half_extents.z();
+      out.cloud = conv::toPointCloud2(object.points, header);
+      msg.objects.push_back(out);
+
+      visualization_msgs::Marker marker;
+      marker.header = header;
+      marker.ns = "objects";
+      marker.id = object.id;
+      marker.type = visualization_msgs::Marker::CUBE;
+      marker.pose = out.box_pose;
+      marker.scale = out.box_size;
+      marker.color.r = 0.2f;
+      marker.color.g = 0.8f;
+      marker.color.b = 0.3f;
+      marker.color.a = 0.4f;
+      markers.markers.push_back(marker);
+    }
+    objects_pub_.publish(msg);
+    markers_pub_.publish(markers);
+    ROS_DEBUG("perception_node: %zu objects in %.1f ms%s%s", result.objects.size(),
+              result.timings.total_ms, result.message.empty() ? "" : ": ", result.message.c_str());
+  }
+
+  image_transport::ImageTransport it_;
+  image_transport::SubscriberFilter depth_sub_;
+  message_filters::Subscriber<sensor_msgs::CameraInfo> info_sub_;
+  std::unique_ptr<Sync> sync_;
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  ros::Publisher scene_pub_, objects_pub_, markers_pub_;
+  gp::SegmentationParams params_;
+  std::string target_frame_;
+  double tf_timeout_ = 0.2;
+  std::unique_ptr<gp::DepthToCloud> converter_;
+  Eigen::Matrix3Xf points_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "perception_node");
+  try {
+    PerceptionNode node{ros::NodeHandle(), ros::NodeHandle("~")};
+    ros::spin();
+  } catch (const std::exception& e) {
+    ROS_FATAL("perception_node: %s", e.what());
+    return 1;
+  }
+  return 0;
+}
