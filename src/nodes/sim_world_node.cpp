@@ -1,0 +1,402 @@
+// sim_world_node: the simulated clutter world (sim::SimWorld: Bullet + table + objects) seen by
+// one simulated depth camera, as a ROS camera driver would publish it.
+//
+// Publishes   depth/image_raw (sensor_msgs/Image 32FC1, metres, NaN = no return; image_transport)
+//             depth/camera_info (same stamp; pinhole K / P, zero plumb_bob D, identity R)
+//             instance_mask (32SC1 object id per pixel, 0 = table / background; ~publish_mask)
+//             ~object_markers (latched MarkerArray: each object's mesh in its frame, the table)
+//             tf2: static world → table and world → camera optical frame; world → object_<id>
+//             at every camera frame, stamped like the image (a removed object's frame stops).
+// Services    ~reset_scene (graspldm_ros/ResetScene), ~remove_object (graspldm_ros/RemoveObject):
+//             bad input (unknown scene type, count outside 1..20, unknown object) gives
+//             success = false and a message saying what was wrong; nothing changes then.
+// Parameters  ~scene_type (packed | pile | single), ~seed, ~num_objects, ~rate (camera Hz),
+//             ~physics_rate (Bullet steps per simulated second), ~camera/* (intrinsics, pose as a
+//             sphere viewpoint or eye + look_at, clip range), ~depth_noise + ~noise_seed,
+//             ~world_frame / ~table_frame / ~camera_frame, ~publish_mask, ~object_meshes,
+//             ~workspace/*; config/sim_world.yaml documents each with its default.
+// Also sets   ~objects (list of the object frame names now in the world) after every change.
+//
+// Time: everything runs in ros::WallTimer callbacks on the single-threaded spinner (services and
+// frames never overlap). Physics runs in real time: before each frame the world is advanced by
+// the wall time since the previous frame (capped at ~max_catch_up, so a stall does not freeze
+// the node), in fixed 1/physics_rate steps. Stamps are ros::Time::now(), so the node works with
+// /use_sim_time false; with /use_sim_time true a /clock source is needed, as for any driver.
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <boost/make_shared.hpp>
+#include <cv_bridge/cv_bridge.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <image_transport/image_transport.h>
+#include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/image_encodings.h>
+#include <tf2_eigen/tf2_eigen.h>
+#include <tf2_ros/static_transform_broadcaster.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <visualization_msgs/MarkerArray.h>
+#include <xmlrpcpp/XmlRpcValue.h>
+
+#include "graspldm_ros/RemoveObject.h"
+#include "graspldm_ros/ResetScene.h"
+#include "graspldm_ros/sim/depth_noise.h"
+#include "graspldm_ros/sim/pinhole_camera.h"
+#include "graspldm_ros/sim/scene_builder.h"
+#include "graspldm_ros/sim/sim_world.h"
+
+namespace sim = graspldm_ros::sim;
+
+namespace {
+
+/// A 3-vector parameter; `fallback` when unset. Throws std::invalid_argument for a wrong size.
+Eigen::Vector3d vectorParam(const ros::NodeHandle& pnh, const std::string& name,
+                            const Eigen::Vector3d& fallback) {
+  std::vector<double> v;
+  if (!pnh.getParam(name, v)) return fallback;
+  if (v.size() != 3) {
+    throw std::invalid_argument("~" + name + " must be a list of 3 numbers, got " +
+                                std::to_string(v.size()));
+  }
+  return Eigen::Vector3d(v[0], v[1], v[2]);
+}
+
+double numberOf(XmlRpc::XmlRpcValue& v, const std::string& what) {
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) return static_cast<double>(v);
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) return static_cast<int>(v);
+  throw std::invalid_argument(what + " must be a number");
+}
+
+/// ~object_meshes: a list of {path, scale (1), type (file stem), density (150), friction (0.75)}
+/// or of plain path strings. Empty / unset = the built-in primitives.
+std::vector<sim::ObjectSpec> loadObjectSet(const ros::NodeHandle& pnh, double density,
+                                           double friction) {
+  XmlRpc::XmlRpcValue list;
+  if (!pnh.getParam("object_meshes", list)) return sim::makeObjectSet(sim::builtinPrimitives(), density, friction);
+  if (list.getType() != XmlRpc::XmlRpcValue::TypeArray) {
+    throw std::invalid_argument("~object_meshes must be a list");
+  }
+  if (list.size() == 0) return sim::makeObjectSet(sim::builtinPrimitives(), density, friction);
+  std::vector<sim::ObjectSpec> set;
+  for (int i = 0; i < list.size(); ++i) {
+    const std::string where = "~object_meshes[" + std::to_string(i) + "]";
+    XmlRpc::XmlRpcValue& item = list[i];
+    if (item.getType() == XmlRpc::XmlRpcValue::TypeString) {
+      set.push_back(sim::ObjectSpec::fromFile(static_cast<std::string>(item), 1.0, "", density, friction));
+      continue;
+    }
+    if (item.getType() != XmlRpc::XmlRpcValue::TypeStruct || !item.hasMember("path")) {
+      throw std::invalid_argument(where + " must be a path or a {path, scale, ...} map");
+    }
+    const std::string path = static_cast<std::string>(item["path"]);
+    const double scale = item.hasMember("scale") ? numberOf(item["scale"], where + ".scale") : 1.0;
+    const std::string type = item.hasMember("type") ? static_cast<std::string>(item["type"]) : "";
+    const double d = item.hasMember("density") ? numberOf(item["density"], where + ".density") : density;
+    const double f = item.hasMember("friction") ? numberOf(item["friction"], where + ".friction") : friction;
+    set.push_back(sim::ObjectSpec::fromFile(path, scale, type, d, f));
+  }
+  return set;
+}
+
+class SimWorldNode {
+ public:
+  SimWorldNode(ros::NodeHandle nh, ros::NodeHandle pnh)
+      : nh_(nh), pnh_(pnh), it_(nh) {
+    pnh_.param<std::string>("scene_type", scene_type_, "packed");
+    pnh_.param("seed", seed_, 0);
+    pnh_.param("num_objects", num_objects_, 5);
+    pnh_.param("rate", rate_, 5.0);
+    pnh_.param("physics_rate", physics_rate_, 240.0);
+    pnh_.param("max_catch_up", max_catch_up_, 0.5);
+    pnh_.param<std::string>("world_frame", world_frame_, "world");
+    pnh_.param<std::string>("table_frame", table_frame_, "table");
+    pnh_.param<std::string>("camera_frame", camera_frame_, "camera_depth_optical_frame");
+    pnh_.param("publish_mask", publish_mask_, true);
+    std::string noise_model;
+    pnh_.param<std::string>("depth_noise", noise_model, "none");
+    pnh_.param("noise_seed", noise_seed_, 0);
+    if (!(rate_ > 0.0)) throw std::invalid_argument("~rate must be positive");
+    if (!(physics_rate_ > 0.0)) throw std::invalid_argument("~physics_rate must be positive");
+    if (seed_ < 0) throw std::invalid_argument("~seed must be >= 0");
+    if (noise_seed_ < 0) throw std::invalid_argument("~noise_seed must be >= 0");
+
+    // Camera: intrinsics, then the pose (eye + look_at if both are given, else a sphere view).
+    pnh_.param("camera/width", intrinsics_.width, 640);
+    pnh_.param("camera/height", intrinsics_.height, 480);
+    pnh_.param("camera/fx", intrinsics_.fx, 540.0);
+    pnh_.param("camera/fy", intrinsics_.fy, 540.0);
+    pnh_.param("camera/cx", intrinsics_.cx, -1.0);
+    pnh_.param("camera/cy", intrinsics_.cy, -1.0);
+    if (intrinsics_.cx < 0) intrinsics_.cx = 0.5 * intrinsics_.width;
+    if (intrinsics_.cy < 0) intrinsics_.cy = 0.5 * intrinsics_.height;
+    intrinsics_.validate();
+
+    sim::SimWorldOptions options;
+    options.time_step = 1.0 / physics_rate_;
+    pnh_.param("camera/z_near", options.render.z_near, options.render.z_near);
+    pnh_.param("camera/z_far", options.render.z_far, options.render.z_far);
+    options.scene.workspace.origin =
+        vectorParam(pnh_, "workspace/origin", options.scene.workspace.origin);
+    pnh_.param("workspace/size", options.scene.workspace.size, options.scene.workspace.size);
+    options.table_height = options.scene.workspace.origin.z();
+    double density = 150.0, friction = 0.75;
+    pnh_.param("density", density, density);
+    pnh_.param("friction", friction, friction);
+    options.object_set = loadObjectSet(pnh_, density, friction);
+
+    const sim::Workspace& ws = options.scene.workspace;
+    sim::SphereViewpoint view = sim::SphereViewpoint::gigaSideView(ws.origin, ws.size);
+    pnh_.param("camera/radius", view.radius, view.radius);
+    pnh_.param("camera/polar", view.polar, view.polar);
+    pnh_.param("camera/azimuth", view.azimuth, view.azimuth);
+    view.centre = vectorParam(pnh_, "camera/target", view.centre);
+    if (pnh_.hasParam("camera/eye") || pnh_.hasParam("camera/look_at")) {
+      camera_from_world_ = sim::lookAt(vectorParam(pnh_, "camera/eye", view.eye()),
+                                       vectorParam(pnh_, "camera/look_at", view.centre));
+    } else {
+      camera_from_world_ = view.cameraFromWorld();
+    }
+
+    world_ = std::make_unique<sim::SimWorld>(options);
+    noise_ = std::make_unique<sim::DepthNoise>(noise_model, static_cast<std::uint64_t>(noise_seed_));
+
+    const sim::SceneReport report = world_->reset(scene_type_, static_cast<std::uint32_t>(seed_), num_objects_);
+    ROS_INFO_STREAM("sim_world: " << report.summary());
+    logRemoved(report);
+
+    camera_pub_ = it_.advertiseCamera("depth/image_raw", 1);
+    if (publish_mask_) mask_pub_ = it_.advertise("instance_mask", 1);
+    markers_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>("object_markers", 1, true);
+    reset_srv_ = pnh_.advertiseService("reset_scene", &SimWorldNode::onReset, this);
+    remove_srv_ = pnh_.advertiseService("remove_object", &SimWorldNode::onRemove, this);
+
+    publishStaticTf();
+    sceneChanged();
+    last_step_ = ros::WallTime::now();
+    timer_ = nh_.createWallTimer(ros::WallDuration(1.0 / rate_), &SimWorldNode::onFrame, this);
+    ROS_INFO_STREAM("sim_world: publishing " << intrinsics_.width << "x" << intrinsics_.height
+                    << " depth at " << rate_ << " Hz (noise " << noise_model << "), physics at "
+                    << physics_rate_ << " Hz");
+  }
+
+ private:
+  void onFrame(const ros::WallTimerEvent&) {
+    const ros::WallTime now = ros::WallTime::now();
+    world_->step(std::min(max_catch_up_, std::max(0.0, (now - last_step_).toSec())));
+    last_step_ = now;
+
+    // The mask costs a little extra per frame: render it only when someone listens.
+    const bool want_mask = publish_mask_ && mask_pub_.getNumSubscribers() > 0;
+    world_->renderDepth(camera_from_world_, intrinsics_, depth_, want_mask ? &mask_ : nullptr);
+    noise_->apply(depth_);
+    const ros::Time stamp = ros::Time::now();
+
+    std_msgs::Header header;
+    header.stamp = stamp;
+    header.frame_id = camera_frame_;
+    sensor_msgs::ImagePtr image =
+        cv_bridge::CvImage(header, sensor_msgs::image_encodings::TYPE_32FC1, depth_).toImageMsg();
+    sensor_msgs::CameraInfoPtr info = boost::make_shared<sensor_msgs::CameraInfo>(cameraInfo(header));
+    camera_pub_.publish(image, info);
+    if (want_mask) {
+      mask_pub_.publish(
+          cv_bridge::CvImage(header, sensor_msgs::image_encodings::TYPE_32SC1, mask_).toImageMsg());
+    }
+
+    std::vector<geometry_msgs::TransformStamped> transforms;
+    for (const sim::ObjectPose& p : world_->objectPoses()) {
+      geometry_msgs::TransformStamped t = tf2::eigenToTransform(p.pose);
+      t.header.stamp = stamp;
+      t.header.frame_id = world_frame_;
+      t.child_frame_id = p.name;
+      transforms.push_back(t);
+    }
+    if (!transforms.empty()) tf_.sendTransform(transforms);
+  }
+
+  sensor_msgs::CameraInfo cameraInfo(const std_msgs::Header& header) const {
+    sensor_msgs::CameraInfo info;
+    info.header = header;
+    info.width = static_cast<std::uint32_t>(intrinsics_.width);
+    info.height = static_cast<std::uint32_t>(intrinsics_.height);
+    info.distortion_model = "plumb_bob";
+    info.D.assign(5, 0.0);
+    info.K = {intrinsics_.fx, 0.0, intrinsics_.cx, 0.0, intrinsics_.fy, intrinsics_.cy, 0.0, 0.0, 1.0};
+    info.R = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};
+    info.P = {intrinsics_.fx, 0.0, intrinsics_.cx, 0.0, 0.0, intrinsics_.fy, intrinsics_.cy, 0.0,
+              0.0, 0.0, 1.0, 0.0};
+    return info;
+  }
+
+  void publishStaticTf() {
+    const ros::Time stamp = ros::Time::now();
+    geometry_msgs::TransformStamped table = tf2::eigenToTransform(
+        Eigen::Isometry3d(Eigen::Translation3d(0.0, 0.0, world_->options().table_height)));
+    table.header.stamp = stamp;
+    table.header.frame_id = world_frame_;
+    table.child_frame_id = table_frame_;
+    // tf publishes the camera's pose in the world: the inverse of world → optical frame.
+    geometry_msgs::TransformStamped camera = tf2::eigenToTransform(camera_from_world_.inverse());
+    camera.header.stamp = stamp;
+    camera.header.frame_id = world_frame_;
+    camera.child_frame_id = camera_frame_;
+    static_tf_.sendTransform(std::vector<geometry_msgs::TransformStamped>{table, camera});
+  }
+
+  /// After any change of the object set: ~objects and the rviz markers.
+  void sceneChanged() {
+    const std::vector<std::string> names = world_->objectNames();
+    pnh_.setParam("objects", names);
+
+    visualization_msgs::MarkerArray markers;
+    visualization_msgs::Marker clear;
+    clear.action = visualization_msgs::Marker::DELETEALL;
+    markers.markers.push_back(clear);
+
+    const sim::Workspace& ws = world_->workspace();
+    visualization_msgs::Marker table;
+    table.header.frame_id = table_frame_;
+    table.ns = "table";
+    table.type = visualization_msgs::Marker::CUBE;
+    table.action = visualization_msgs::Marker::ADD;
+    table.pose.position.x = ws.origin.x() + 0.5 * ws.size;
+    table.pose.position.y = ws.origin.y() + 0.5 * ws.size;
+    table.pose.position.z = -0.005;
+    table.pose.orientation.w = 1.0;
+    table.scale.x = table.scale.y = 3.0 * ws.size;
+    table.scale.z = 0.01;
+    table.color.r = table.color.g = table.color.b = 0.6f;
+    table.color.a = 1.0f;
+    markers.markers.push_back(table);
+
+    for (const std::string& name : names) {
+      const sim::SimObject& object = world_->object(name);
+      visualization_msgs::Marker m;
+      m.header.frame_id = name;
+      m.ns = "objects";
+      m.id = object.id;
+      m.type = visualization_msgs::Marker::TRIANGLE_LIST;
+      m.action = visualization_msgs::Marker::ADD;
+      m.pose.orientation.w = 1.0;
+      m.scale.x = m.scale.y = m.scale.z = 1.0;
+      // A distinct hue per id (golden-angle steps), fully saturated.
+      const double hue = std::fmod(object.id * 0.618033988749895, 1.0) * 6.0;
+      const double x = 1.0 - std::abs(std::fmod(hue, 2.0) - 1.0);
+      const int sector = static_cast<int>(hue);
+      const double rgb[6][3] = {{1, x, 0}, {x, 1, 0}, {0, 1, x}, {0, x, 1}, {x, 0, 1}, {1, 0, x}};
+      m.color.r = static_cast<float>(rgb[sector][0]);
+      m.color.g = static_cast<float>(rgb[sector][1]);
+      m.color.b = static_cast<float>(rgb[sector][2]);
+      m.color.a = 1.0f;
+      const Eigen::Matrix3Xd& v = object.mesh->vertices();
+      const Eigen::Matrix3Xi& f = object.mesh->triangles();
+      m.points.reserve(static_cast<std::size_t>(f.size()));
+      for (Eigen::Index t = 0; t < f.cols(); ++t) {
+        for (int c = 0; c < 3; ++c) {
+          geometry_msgs::Point p;
+          p.x = v(0, f(c, t));
+          p.y = v(1, f(c, t));
+          p.z = v(2, f(c, t));
+          m.points.push_back(p);
+        }
+      }
+      markers.markers.push_back(m);
+    }
+    markers_pub_.publish(markers);
+  }
+
+  void logRemoved(const sim::SceneReport& report) const {
+    for (const sim::RemovedObject& r : report.removed) {
+      ROS_WARN_STREAM("sim_world: removed " << r.name << " (" << r.type << "): " << r.reason);
+    }
+  }
+
+  bool onReset(graspldm_ros::ResetScene::Request& req, graspldm_ros::ResetScene::Response& res) {
+    const std::string type = req.scene_type.empty() ? scene_type_ : req.scene_type;
+    const int seed = req.seed < 0 ? seed_ : req.seed;
+    const int count = req.num_objects == 0 ? num_objects_ : req.num_objects;
+    try {
+      const sim::SceneReport report = world_->reset(type, static_cast<std::uint32_t>(seed), count);
+      res.success = true;
+      res.message = report.summary();
+      res.object_names = report.object_names;
+      for (const sim::RemovedObject& r : report.removed) {
+        res.message += "; removed " + r.name + " (" + r.type + "): " + r.reason;
+      }
+      logRemoved(report);
+      ROS_INFO_STREAM("sim_world: reset: " << report.summary());
+    } catch (const std::exception& e) {
+      res.success = false;
+      res.message = std::string("reset_scene: ") + e.what();
+      ROS_WARN_STREAM("sim_world: " << res.message);
+      sceneChanged();  // bad input leaves the world as it was; anything else may have changed it
+      return true;
+    }
+    noise_->reseed(static_cast<std::uint64_t>(noise_seed_));  // reproducible first frame
+    last_step_ = ros::WallTime::now();
+    sceneChanged();
+    return true;
+  }
+
+  bool onRemove(graspldm_ros::RemoveObject::Request& req, graspldm_ros::RemoveObject::Response& res) {
+    try {
+      const std::string type = world_->object(req.name).type;
+      world_->removeObject(req.name);
+      res.success = true;
+      std::ostringstream os;
+      os << "removed " << req.name << " (" << type << "); " << world_->numObjects() << " objects left";
+      res.message = os.str();
+      ROS_INFO_STREAM("sim_world: " << res.message);
+    } catch (const std::exception& e) {
+      res.success = false;
+      res.message = std::string("remove_object: ") + e.what();
+      ROS_WARN_STREAM("sim_world: " << res.message);
+      return true;
+    }
+    sceneChanged();
+    return true;
+  }
+
+  ros::NodeHandle nh_, pnh_;
+  image_transport::ImageTransport it_;
+  image_transport::CameraPublisher camera_pub_;
+  image_transport::Publisher mask_pub_;
+  ros::Publisher markers_pub_;
+  ros::ServiceServer reset_srv_, remove_srv_;
+  tf2_ros::TransformBroadcaster tf_;
+  tf2_ros::StaticTransformBroadcaster static_tf_;
+  ros::WallTimer timer_;
+  ros::WallTime last_step_;
+
+  std::string scene_type_, world_frame_, table_frame_, camera_frame_;
+  int seed_ = 0, num_objects_ = 5, noise_seed_ = 0;
+  double rate_ = 5.0, physics_rate_ = 240.0, max_catch_up_ = 0.5;
+  bool publish_mask_ = true;
+  sim::CameraIntrinsics intrinsics_;
+  Eigen::Isometry3d camera_from_world_ = Eigen::Isometry3d::Identity();
+  std::unique_ptr<sim::SimWorld> world_;
+  std::unique_ptr<sim::DepthNoise> noise_;
+  cv::Mat depth_, mask_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "sim_world");
+  ros::NodeHandle nh;
+  ros::NodeHandle pnh("~");
+  std::unique_ptr<SimWorldNode> node;
+  try {
+    node = std::make_unique<SimWorldNode>(nh, pnh);
+  } catch (const std::exception& e) {
+    ROS_FATAL_STREAM("sim_world: " << e.what());
+    return 1;
+  }
+  ros::spin();
+  return 0;
+}
