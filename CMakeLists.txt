@@ -11,7 +11,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 add_compile_options(-Wall -Wextra)
 
 set(GRASPLDM_CATKIN_DEPS
-  roscpp std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros tf2_eigen
+  roscpp roslib std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros tf2_eigen
   image_transport cv_bridge message_filters message_generation)
 find_package(catkin REQUIRED COMPONENTS ${GRASPLDM_CATKIN_DEPS})
 find_package(Eigen3 REQUIRED)
@@ -24,6 +24,10 @@ find_package(Qhull REQUIRED)
 find_package(fcl REQUIRED)
 find_package(octomap REQUIRED)
 find_package(Threads REQUIRED)
+find_package(yaml-cpp REQUIRED)
+# CMake's FindBullet (absolute paths); HACD from libbullet-extras-dev is not in BULLET_LIBRARIES.
+find_package(Bullet REQUIRED)
+find_library(BULLET_HACD_LIBRARY NAMES HACD REQUIRED)
 # Component variables, not PCL_LIBRARIES: that one drags in ~40 VTK libraries.
 find_package(PCL REQUIRED COMPONENTS common filters segmentation search kdtree octree sample_consensus)
 
@@ -34,14 +38,17 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES graspldm_core graspldm_data graspldm_quality graspldm_collision graspldm_sim_camera graspldm_perception graspldm_ros_conversions
-  CATKIN_DEPENDS roscpp std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros
+  LIBRARIES graspldm_core graspldm_data graspldm_quality graspldm_collision graspldm_sim_camera
+    graspldm_sim_physics graspldm_sim_world graspldm_evaluator graspldm_perception
+    graspldm_ros_conversions
+  CATKIN_DEPENDS roscpp roslib std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros
                  tf2_eigen image_transport cv_bridge message_filters message_runtime
   DEPENDS EIGEN3 OpenCV)
 
 include_directories(include)
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS}
-                    ${HDF5_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
+                    ${HDF5_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS}
+                    ${BULLET_INCLUDE_DIRS})
 
 # The repository behind the workspace's links (scripts/build.sh): shared/ sits beside it.
 get_filename_component(GRASPLDM_PACKAGE_XML "${PROJECT_SOURCE_DIR}/package.xml" REALPATH)
@@ -86,6 +93,25 @@ add_library(graspldm_sim_camera
   src/sim/depth_noise.cpp)
 target_link_libraries(graspldm_sim_camera ${OpenCV_LIBRARIES})
 
+# sim physics: Bullet shapes for meshes (hull / HACD, cached) and the grasp trial (DESIGN.md §5).
+add_library(graspldm_sim_physics
+  src/sim/collision_shapes.cpp
+  src/sim/grasp_trial.cpp)
+target_link_libraries(graspldm_sim_physics graspldm_core ${BULLET_HACD_LIBRARY} ${BULLET_LIBRARIES}
+  yaml-cpp)
+
+# sim world: table + objects in Bullet, VGN/GIGA scenes, depth rendering (DESIGN.md §9).
+add_library(graspldm_sim_world
+  src/sim/scene_builder.cpp
+  src/sim/sim_world.cpp)
+target_link_libraries(graspldm_sim_world graspldm_sim_physics graspldm_sim_camera graspldm_core
+  ${BULLET_LIBRARIES})
+
+# evaluator: collision + analytic quality + physics trial per grasp, the project's ground truth.
+add_library(graspldm_evaluator src/evaluator/grasp_evaluator.cpp)
+target_link_libraries(graspldm_evaluator graspldm_sim_physics graspldm_quality graspldm_collision
+  Threads::Threads)
+
 # perception: depth → organised cloud → crop → voxel → table RANSAC → object clusters.
 add_library(graspldm_perception
   src/perception/depth_to_cloud.cpp
@@ -106,9 +132,20 @@ add_executable(perception_node src/nodes/perception_node.cpp)
 add_dependencies(perception_node ${PROJECT_NAME}_generate_messages_cpp)
 target_link_libraries(perception_node graspldm_perception graspldm_ros_conversions ${catkin_LIBRARIES})
 
+add_executable(sim_world_node src/nodes/sim_world_node.cpp)
+add_dependencies(sim_world_node ${PROJECT_NAME}_generate_messages_cpp)
+target_link_libraries(sim_world_node graspldm_sim_world ${catkin_LIBRARIES})
+
+add_executable(evaluator_node src/nodes/evaluator_node.cpp)
+add_dependencies(evaluator_node ${PROJECT_NAME}_generate_messages_cpp)
+target_link_libraries(evaluator_node graspldm_evaluator graspldm_ros_conversions ${catkin_LIBRARIES})
+
 # ---- tools ---------------------------------------------------------------------------------
 add_executable(inspect_assets src/tools/inspect_assets.cpp)
 target_link_libraries(inspect_assets graspldm_core graspldm_data)
+add_executable(evaluate_acronym src/tools/evaluate_acronym.cpp)
+target_compile_definitions(evaluate_acronym PRIVATE GRASPLDM_URDF_DIR="${GRASPLDM_REPO_DIR}/urdf")
+target_link_libraries(evaluate_acronym graspldm_evaluator graspldm_data Threads::Threads)
 
 # ---- benchmarks (Google Benchmark; run by hand, never timed inside a test) ------------------
 add_executable(bench_depth_renderer bench/bench_depth_renderer.cpp)
@@ -123,8 +160,13 @@ target_link_libraries(bench_gripper_collision graspldm_collision graspldm_data b
 add_executable(bench_perception bench/bench_perception.cpp)
 target_link_libraries(bench_perception graspldm_perception graspldm_sim_camera graspldm_core)
 
+add_executable(bench_grasp_trial bench/bench_grasp_trial.cpp)
+target_compile_definitions(bench_grasp_trial PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+target_link_libraries(bench_grasp_trial graspldm_sim_physics graspldm_data benchmark::benchmark)
+
 install(TARGETS graspldm_core graspldm_data graspldm_quality graspldm_collision graspldm_perception graspldm_sim_camera graspldm_ros_conversions
-  inspect_assets perception_node
+  graspldm_sim_physics graspldm_sim_world graspldm_evaluator
+  inspect_assets evaluate_acronym perception_node sim_world_node evaluator_node
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -160,6 +202,15 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_perception graspldm_perception graspldm_sim_camera graspldm_core
     GTest::gtest_main)
 
+  catkin_add_gtest(test_sim_physics test/sim/test_grasp_trial.cpp test/sim/test_scene_builder.cpp)
+  target_link_libraries(test_sim_physics graspldm_sim_world graspldm_sim_physics graspldm_data
+    GTest::gtest_main)
+  target_compile_definitions(test_sim_physics PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+
+  catkin_add_gtest(test_evaluator test/evaluator/test_grasp_evaluator.cpp)
+  target_link_libraries(test_evaluator graspldm_evaluator graspldm_data GTest::gtest_main)
+  target_compile_definitions(test_evaluator PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+
   catkin_add_gtest(test_sim_camera test/sim/test_depth_renderer.cpp)
   target_link_libraries(test_sim_camera graspldm_sim_camera graspldm_core GTest::gtest_main)
 
@@ -171,4 +222,15 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest_gtest(test_gripper_tf test/launch/gripper_tf_panda.test test/ros/test_gripper_tf.cpp)
   target_link_libraries(test_gripper_tf ${catkin_LIBRARIES})
   add_rostest(test/launch/gripper_tf_widowx.test DEPENDENCIES test_gripper_tf)
+
+  add_rostest_gtest(test_sim_world_node test/launch/sim_world.test test/ros/test_sim_world_node.cpp)
+  add_dependencies(test_sim_world_node ${PROJECT_NAME}_generate_messages_cpp sim_world_node)
+  target_link_libraries(test_sim_world_node ${catkin_LIBRARIES})
+
+  add_rostest_gtest(test_evaluator_node test/launch/evaluator_node.test
+    test/ros/test_evaluator_node.cpp)
+  add_dependencies(test_evaluator_node ${PROJECT_NAME}_generate_messages_cpp evaluator_node)
+  target_link_libraries(test_evaluator_node graspldm_ros_conversions graspldm_data ${catkin_LIBRARIES})
+  target_compile_definitions(test_evaluator_node PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+  add_rostest(test/launch/evaluator_world.test DEPENDENCIES test_evaluator_node sim_world_node)
 endif()

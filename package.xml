@@ -15,6 +15,7 @@
   <exec_depend>message_runtime</exec_depend>
 
   <depend>roscpp</depend>
+  <depend>roslib</depend>
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
   <depend>sensor_msgs</depend>
@@ -34,6 +35,8 @@
   <depend>libqhull</depend>
   <depend>fcl</depend>
   <depend>octomap</depend>
+  <depend>bullet</depend>
+  <depend>yaml-cpp</depend>
   <depend>libpcl-all-dev</depend>
 
   <exec_depend>robot_state_publisher</exec_depend>

@@ -15,7 +15,9 @@
 //             sphere viewpoint or eye + look_at, clip range), ~depth_noise + ~noise_seed,
 //             ~world_frame / ~table_frame / ~camera_frame, ~publish_mask, ~object_meshes,
 //             ~workspace/*; config/sim_world.yaml documents each with its default.
-// Also sets   ~objects (list of the object frame names now in the world) after every change.
+// Also sets   ~objects (list of the object frame names now in the world) and
+//             ~object_meshes/<name> (an OBJ of that object in its frame, under ~mesh_dir,
+//             default $ROS_HOME/graspldm_sim_world) after every change.
 //
 // Time: everything runs in ros::WallTimer callbacks on the single-threaded spinner (services and
 // frames never overlap). Physics runs in real time: before each frame the world is advanced by
@@ -24,6 +26,8 @@
 // /use_sim_time false; with /use_sim_time true a /clock source is needed, as for any driver.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -117,6 +121,12 @@ class SimWorldNode {
     pnh_.param<std::string>("table_frame", table_frame_, "table");
     pnh_.param<std::string>("camera_frame", camera_frame_, "camera_depth_optical_frame");
     pnh_.param("publish_mask", publish_mask_, true);
+    const char* ros_home = std::getenv("ROS_HOME");
+    const char* home = std::getenv("HOME");
+    const std::string default_mesh_dir =
+        (ros_home ? std::string(ros_home) : std::string(home ? home : "/tmp") + "/.ros") +
+        "/graspldm_sim_world";
+    pnh_.param<std::string>("mesh_dir", mesh_dir_, default_mesh_dir);
     std::string noise_model;
     pnh_.param<std::string>("depth_noise", noise_model, "none");
     pnh_.param("noise_seed", noise_seed_, 0);
@@ -248,10 +258,35 @@ class SimWorldNode {
     static_tf_.sendTransform(std::vector<geometry_msgs::TransformStamped>{table, camera});
   }
 
+  /// ~object_meshes/<name>: an OBJ file of each object's mesh (in its object_<id> frame), so
+  /// the evaluator can check grasps on a named world object. Files are named by the mesh
+  /// content, so a path never changes meaning when a reset reuses an object name.
+  void publishObjectMeshes(const std::vector<std::string>& names) {
+    pnh_.deleteParam("object_meshes");
+    for (const std::string& name : names) {
+      const sim::SimObject& object = world_->object(name);
+      const std::string path = mesh_dir_ + "/" + (object.type.empty() ? "mesh" : object.type) +
+                               "_" + sim::geometryCacheKey(*object.mesh, {}) + ".obj";
+      try {
+        if (!std::filesystem::exists(path)) {
+          std::filesystem::create_directories(mesh_dir_);
+          const std::string tmp = path + ".tmp";
+          object.mesh->save(tmp);
+          std::filesystem::rename(tmp, path);
+        }
+        pnh_.setParam("object_meshes/" + name, path);
+      } catch (const std::exception& e) {
+        ROS_WARN("sim_world_node: cannot write the mesh of %s to %s: %s", name.c_str(),
+                 path.c_str(), e.what());
+      }
+    }
+  }
+
   /// After any change of the object set: ~objects and the rviz markers.
   void sceneChanged() {
     const std::vector<std::string> names = world_->objectNames();
     pnh_.setParam("objects", names);
+    publishObjectMeshes(names);
 
     visualization_msgs::MarkerArray markers;
     visualization_msgs::Marker clear;
@@ -374,6 +409,7 @@ class SimWorldNode {
   ros::WallTime last_step_;
 
   std::string scene_type_, world_frame_, table_frame_, camera_frame_;
+  std::string mesh_dir_;  ///< where ~object_meshes files are written
   int seed_ = 0, num_objects_ = 5, noise_seed_ = 0;
   double rate_ = 5.0, physics_rate_ = 240.0, max_catch_up_ = 0.5;
   bool publish_mask_ = true;

@@ -117,6 +117,10 @@ int main(int argc, char** argv) {
         const std::size_t ok = file.successes(group);
         std::printf("  %-8s %zu successful (%.1f %%), %zu quality columns\n", group.c_str(), ok,
                     n ? 100.0 * ok / n : 0.0, columns.size());
+      } else {
+        std::string names;
+        for (const auto& column : columns) names += (names.empty() ? "" : ", ") + column.first;
+        std::printf("  %-8s %s\n", group.c_str(), names.c_str());
       }
     }
     std::printf("  object %s, scale %.6g, density %.0f kg/m3, friction %.2f\n",

@@ -1,0 +1,131 @@
+// Grasp-trial throughput on one core (Google Benchmark).
+//
+//   bench_grasp_trial [--benchmark_filter=Mug]
+//
+// BM_MugTrial: the default protocol on the shared ACRONYM Mug's grasps, cycling through them
+// (items/s = trials per second on this core). BM_MugTrialBulletSat: the same with Bullet's own
+// polyhedral SAT instead of sim::BoxHullCollision, to show what the custom contact algorithm
+// buys. BM_BoxTrial: a 4 cm cube held through its centre. BM_MugGeometry: the one-off HACD
+// decomposition of the Mug (what the geometry cache saves).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "graspldm_ros/core/grasp.h"
+#include "graspldm_ros/core/gripper_model.h"
+#include "graspldm_ros/core/mesh.h"
+#include "graspldm_ros/data/acronym_file.h"
+#include "graspldm_ros/sim/collision_shapes.h"
+#include "graspldm_ros/sim/grasp_trial.h"
+
+#ifndef GRASPLDM_URDF_DIR
+#error "GRASPLDM_URDF_DIR must be defined by the build"
+#endif
+#ifndef GRASPLDM_SHARED_DIR
+#error "GRASPLDM_SHARED_DIR must be defined by the build"
+#endif
+
+namespace {
+
+namespace gs = graspldm_ros;
+
+struct MugData {
+  gs::data::AcronymGrasps grasps;
+  gs::core::Mesh mesh;
+  bool ok = false;
+};
+
+const MugData& mug() {
+  static const MugData data = [] {
+    MugData d;
+    const std::string root = std::string(GRASPLDM_SHARED_DIR) + "/data/acronym";
+    const std::string file =
+        root + "/Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5";
+    if (!std::filesystem::exists(file)) return d;
+    d.grasps = gs::data::readAcronym(file);
+    d.mesh = gs::core::Mesh::load(d.grasps.object.meshPath(root), d.grasps.object.scale);
+    d.ok = true;
+    return d;
+  }();
+  return data;
+}
+
+const gs::core::GripperModel& panda() {
+  static const gs::core::GripperModel g = gs::core::GripperModel::load("panda", GRASPLDM_URDF_DIR);
+  return g;
+}
+
+void runMug(benchmark::State& state, const gs::sim::TrialProtocol& protocol) {
+  const MugData& d = mug();
+  if (!d.ok) {
+    state.SkipWithError("shared Mug data not found");
+    return;
+  }
+  gs::sim::GraspTrialRunner runner(panda(), protocol);
+  runner.setObject(d.mesh, d.grasps.object.density, d.grasps.object.friction);  // cached HACD
+  std::size_t i = 0;
+  long successes = 0, steps = 0;
+  for (auto _ : state) {
+    gs::core::Grasp g;
+    g.pose = gs::core::isometryFromMatrix(d.grasps.transforms[i]);
+    g.width = 2.0 * d.grasps.gripper_configuration.front();
+    const auto r = runner.run(g);
+    benchmark::DoNotOptimize(r.success);
+    successes += r.success ? 1 : 0;
+    steps += r.steps;
+    i = (i + 1) % d.grasps.size();
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["success_rate"] = benchmark::Counter(
+      static_cast<double>(successes) / static_cast<double>(std::max<long>(1, state.iterations())));
+  state.counters["steps_per_trial"] = benchmark::Counter(
+      static_cast<double>(steps) / static_cast<double>(std::max<long>(1, state.iterations())));
+}
+
+void BM_MugTrial(benchmark::State& state) { runMug(state, gs::sim::TrialProtocol::defaults()); }
+BENCHMARK(BM_MugTrial)->Unit(benchmark::kMillisecond)->MinTime(5.0);
+
+void BM_MugTrialBulletSat(benchmark::State& state) {
+  gs::sim::TrialProtocol p = gs::sim::TrialProtocol::defaults();
+  p.fast_box_hull = false;
+  runMug(state, p);
+}
+BENCHMARK(BM_MugTrialBulletSat)->Unit(benchmark::kMillisecond)->MinTime(5.0);
+
+void BM_BoxTrial(benchmark::State& state) {
+  Eigen::Matrix3Xd v(3, 8);
+  for (int k = 0; k < 8; ++k) {
+    v.col(k) = 0.02 * Eigen::Vector3d(k & 1 ? 1 : -1, k & 2 ? 1 : -1, k & 4 ? 1 : -1);
+  }
+  Eigen::Matrix3Xi t(3, 12);
+  const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                        {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  for (int k = 0; k < 12; ++k) t.col(k) = Eigen::Vector3i(f[k][0], f[k][1], f[k][2]);
+  gs::sim::GraspTrialRunner runner(panda(), gs::sim::TrialProtocol::defaults());
+  runner.setObject(gs::core::Mesh::fromArrays(v, t));
+  gs::core::Grasp g;
+  g.pose.translation() = Eigen::Vector3d(0, 0, -panda().tcpDepth());
+  g.width = 0.08;
+  for (auto _ : state) benchmark::DoNotOptimize(runner.run(g).success);
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_BoxTrial)->Unit(benchmark::kMillisecond);
+
+void BM_MugGeometry(benchmark::State& state) {
+  const MugData& d = mug();
+  if (!d.ok) {
+    state.SkipWithError("shared Mug data not found");
+    return;
+  }
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(gs::sim::computeObjectGeometry(d.mesh).hulls.size());
+  }
+}
+BENCHMARK(BM_MugGeometry)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+}  // namespace
+
+BENCHMARK_MAIN();

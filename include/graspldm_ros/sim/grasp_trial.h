@@ -1,0 +1,249 @@
+// Physics grasp trial in Bullet, ROS-free: does a parallel-jaw gripper placed at a grasp pose
+// keep the object between its fingers after closing and a scripted shake / tug?
+//
+// The scene (rebuilt for every trial, so a trial depends on nothing but its inputs):
+//   - the object, a dynamic rigid body from sim::collision_shapes (convex hull or HACD pieces),
+//     at `object_pose` in the world frame, density and friction from setObject();
+//   - optionally a static table plane;
+//   - the gripper, free-floating: the hand (every collision box of the GripperModel except the
+//     two fingers' links) is a kinematic body that follows the grasp pose and the protocol's
+//     motion exactly (infinitely strong, like VGN's constraint-held hand without its lag; its
+//     velocity is set exactly each step, see grasp_trial.cpp); each finger (its link's boxes,
+//     its URDF mass) is a dynamic body on a prismatic joint to the hand along the closing axis
+//     (btGeneric6DofSpring2Constraint, one free linear axis), driven by a velocity motor whose
+//     force is capped (default 35 N = the Franka Hand's 70 N continuous rating over two fingers;
+//     finger_force <= 0 takes the URDF effort: Panda 100 N, WidowX 5 N); a coupling constraint
+//     makes both fingers move by the same amount, like the URDF's mimic joint.
+// The fingers start at the grasp's width. A trial then runs the protocol's phases in order
+// (close, hold, linear / angular shakes of the hand, tugs = constant force on the object) with
+// a fixed time step, one Bullet step at a time, no threads. Gravity (world frame) switches on
+// when closing ends. config/trial_protocol.yaml is the default protocol with the reasons for
+// each value (tuned against FleX labels of the shared ACRONYM Mug: ~89 % agreement).
+//
+// Labels (TrialResult): success when, at the end, the fingers are not closed on air
+// (opening > min_final_opening) and the object is held: touching both fingers (a contact point
+// of the last step, or a fresh contact query, within contact_tolerance) or — criterion
+// "between_pads" — still overlapping the volume between the pads. Object motion is measured
+// relative to the hand, as ACRONYM's object_motion_during_{closing,shaking}_{linear,angular}:
+// the displacement of the object's centre of mass (m) and its rotation angle (rad) between the
+// start and the end of the closing phases, and between the end of closing and the end of the
+// trial. A trial whose outcome is decided early (fingers closed on air, object 0.5 m away)
+// stops there, and its shaking motion is measured up to that point.
+//
+// A gripper that already overlaps the object at the start (penetration deeper than
+// initial_contact_depth, tested with btCollisionWorld::contactPairTest before any step) sets
+// `initial_contact`; with fail_on_initial_contact the trial stops there as a failure.
+//
+// Frames: the world frame is the object's mesh frame unless setObject() gets another pose; the
+// grasp pose is the gripper base pose (project convention: +z approach, +x closing) in the
+// object frame, like ACRONYM's grasps/transforms. Vectors in the protocol (shake axes, tug
+// directions, gravity when gravity_in_gripper_frame) are in the grasp frame unless a phase says
+// `frame: world`.
+#pragma once
+
+#include <iosfwd>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "graspldm_ros/core/grasp.h"
+#include "graspldm_ros/core/gripper_model.h"
+#include "graspldm_ros/core/mesh.h"
+#include "graspldm_ros/sim/collision_shapes.h"
+
+namespace graspldm_ros::sim {
+
+class TrialProtocolError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// One step of the trial script.
+struct TrialPhase {
+  enum class Type {
+    kClose,         ///< fingers close (motor at -finger_speed); the hand stays put
+    kHold,          ///< nothing moves but the physics (fingers keep squeezing)
+    kShakeLinear,   ///< hand translates  amplitude * sin(2π f t) along `axis`
+    kShakeAngular,  ///< hand rotates by amplitude * sin(2π f t) about `axis` through the TCP
+    kTug,           ///< constant force mass * acceleration * unit(direction) on the object
+  };
+  Type type = Type::kHold;
+  double duration = 0.0;  ///< s; shakes: derived from cycles / frequency when 0
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  ///< shake axis / tug direction
+  /// `axis` is in the world frame (e.g. up/down whatever the grasp) instead of the grasp frame
+  /// (fixed at the start of the phase). Angular shakes always turn about the TCP.
+  bool world_frame = false;
+  double amplitude = 0.0;  ///< m (linear) or rad (angular; YAML may give amplitude_deg)
+  double frequency = 0.0;  ///< Hz
+  double cycles = 0.0;     ///< shake periods (duration = cycles / frequency)
+  double acceleration = 0.0;  ///< tug: m/s² (YAML may give acceleration_g)
+  std::string name;        ///< for logs ("" → the type's name)
+
+  static std::string typeName(Type type);
+  double effectiveDuration() const;
+};
+
+/// The whole protocol: world settings, gripper actuation, phases and the success criterion.
+/// Every field has a default (the values of config/trial_protocol.yaml, which explains them).
+struct TrialProtocol {
+  // ---- world ----
+  double time_step = 1.0 / 480.0;  ///< s, fixed; one Bullet step per time_step
+  int solver_iterations = 100;
+  /// Stop iterating early when the sum of squared impulse changes of one iteration falls below
+  /// this (N² s²); 0 = always run solver_iterations.
+  double solver_residual = 0.0;
+  double erp = 0.2;              ///< Baumgarte factor for joints
+  double contact_erp = 0.2;      ///< for contacts
+  bool split_impulse = true;
+  /// Penetrations deeper than this (m) are resolved by split impulse (position only, no added
+  /// velocity); shallower ones by Baumgarte velocity bias. Bullet's default is 0.04.
+  double split_impulse_depth = 0.04;
+  /// Gravity vector, m/s². In the world (object) frame, or in the grasp frame when
+  /// gravity_in_gripper_frame (so "down" is e.g. the approach direction regardless of pose).
+  Eigen::Vector3d gravity = Eigen::Vector3d(0.0, 0.0, -9.81);
+  bool gravity_in_gripper_frame = false;
+  /// Gravity switches on after the closing phases only (ACRONYM-like: close in free space).
+  bool gravity_after_closing = true;
+  bool with_table = false;
+  Eigen::Vector3d table_normal = Eigen::Vector3d::UnitZ();  ///< world frame
+  double table_offset = 0.0;                                 ///< plane n·x = offset
+  double linear_damping = 0.0;   ///< object body damping (Bullet fraction per second)
+  double angular_damping = 0.0;
+
+  // ---- contact ----
+  double gripper_friction = 1.0;  ///< Bullet multiplies it by the object's friction
+  /// Object's torsional / rolling friction coefficients (Bullet combines them with the other
+  /// body's sliding friction: pair = value × gripper_friction).
+  double spinning_friction = 0.0;
+  double rolling_friction = 0.0;
+  double restitution = 0.0;
+  /// Friction pyramid with two tangent directions per contact point (Bullet's default is one,
+  /// along the current slip, which lets an object creep sideways).
+  bool two_friction_directions = false;
+  /// Switch to the two-direction pyramid once closing is over (holding, shaking).
+  bool two_friction_directions_after_closing = true;
+  /// Keep each contact point's friction directions from its first step (Bullet option).
+  bool friction_direction_caching = false;
+  double margin = 0.0005;         ///< collision margin of the object's shapes, m
+  /// Collision margin of the gripper's boxes, m (< 0: `margin`). A box keeps its size (Bullet
+  /// puts a box's margin inside it); the polyhedral contact path ignores margins for the contact
+  /// points, but GJK finds the contact normal on the boxes shrunk by it, so a larger margin keeps
+  /// normals exact for deeper penetrations.
+  double gripper_margin = -1.0;
+  bool polyhedral_features = true;
+  /// Separating-axis test for polyhedral pairs (exact face normals) instead of GJK's normal.
+  bool sat_convex = true;
+  /// Box–hull pairs use sim::BoxHullCollision (same separating-axis result, much faster).
+  bool fast_box_hull = true;
+  CollisionShapeOptions shapes;   ///< how the object mesh becomes Bullet shapes
+
+  // ---- gripper ----
+  /// N per finger; ≤ 0 → the URDF effort of the finger joint (Panda 100 N). Default 35 N: the
+  /// Franka Hand's 70 N continuous grasp force, shared by two fingers.
+  double finger_force = 35.0;
+  double finger_speed = 0.1;      ///< m/s per finger while closing
+  double finger_mass = -1.0;      ///< kg per finger; ≤ 0 → the URDF inertial
+  /// kg m², each principal moment of a finger; ≤ 0 → the URDF inertial. A large value stands
+  /// for the finger's rail: it keeps contact impulses from tilting the finger.
+  double finger_inertia = 0.1;
+  /// Couple the fingers like the URDF mimic joint (both move by the same amount).
+  bool couple_fingers = true;
+  /// Bullet constraint for the finger joints: btGeneric6DofSpring2Constraint (one free,
+  /// motorised linear axis; limits and motor on separate rows) or btSliderConstraint.
+  enum class FingerJointType { kSixDof, kSlider };
+  FingerJointType finger_joint = FingerJointType::kSixDof;
+  /// Opening the fingers start at, relative to the grasp width: width + open_margin (clamped to
+  /// the gripper's range).
+  double open_margin = 0.0;
+
+  // ---- script ----
+  /// Empty in a default-constructed TrialProtocol; defaults() and fromYaml() (unless the file
+  /// has its own `phases`) give close 0.5 s, one up/down and one rotation shake cycle.
+  std::vector<TrialPhase> phases;
+
+  // ---- labels ----
+  enum class Criterion { kContactBothPads, kBetweenPads, kEither };
+  Criterion criterion = Criterion::kContactBothPads;
+  double contact_tolerance = 0.002;   ///< m: a pad "touches" within this distance
+  double min_final_opening = 0.001;   ///< m: a smaller opening means closed on air
+  double initial_contact_depth = 0.001;  ///< m of penetration that counts as initial contact
+  bool fail_on_initial_contact = true;
+
+  /// The default protocol (same as config/trial_protocol.yaml).
+  static TrialProtocol defaults();
+  /// Reads YAML (any subset of the fields; see config/trial_protocol.yaml). Throws
+  /// TrialProtocolError naming the file and key for a malformed file or value.
+  static TrialProtocol fromYaml(const std::string& path);
+  static TrialProtocol fromYamlString(const std::string& yaml);
+
+  /// Total scripted time, s.
+  double duration() const;
+  /// Throws TrialProtocolError for non-positive time step, NaNs, unknown phases, ...
+  void validate() const;
+};
+
+/// Outcome of one trial. Never thrown: problems are in failure_reason.
+struct TrialResult {
+  bool valid = true;            ///< false: the grasp was rejected before simulating
+  bool success = false;
+  bool initial_contact = false;
+  double initial_penetration = 0.0;  ///< m, deepest gripper/object overlap at t = 0
+  double motion_closing_linear = 0.0;   ///< m, object COM displacement relative to the hand
+  double motion_closing_angular = 0.0;  ///< rad
+  double motion_shaking_linear = 0.0;
+  double motion_shaking_angular = 0.0;
+  double final_opening = 0.0;           ///< m, between the pads at the end
+  bool contact_left = false, contact_right = false;  ///< pads touching at the end
+  /// Object COM relative to the TCP, grasp frame, at the end of closing (m): how far off the
+  /// grasp axis (y, z) and off-centre (x) the fingers hold it.
+  Eigen::Vector3d com_in_tcp_closed = Eigen::Vector3d::Zero();
+  int pad_contacts_closed = 0;  ///< contact points object–fingers at the end of closing
+  int steps = 0;
+  std::string failure_reason;           ///< "" on success
+};
+
+class GraspTrialRunner {
+ public:
+  /// Builds the gripper's Bullet shapes. Throws TrialProtocolError for an invalid protocol.
+  GraspTrialRunner(const core::GripperModel& gripper, const TrialProtocol& protocol);
+  ~GraspTrialRunner();
+  GraspTrialRunner(const GraspTrialRunner&) = delete;
+  GraspTrialRunner& operator=(const GraspTrialRunner&) = delete;
+
+  /// The object for the following trials: mesh in its own frame (metres), density kg/m³,
+  /// friction coefficient, and its pose in the world. Uses the geometry cache
+  /// (objectGeometry()) with protocol.shapes. Throws CollisionShapeError for a bad mesh.
+  void setObject(const core::Mesh& mesh, double density = 150.0, double friction = 1.0,
+                 const Eigen::Isometry3d& pose = Eigen::Isometry3d::Identity());
+  /// Same from already computed geometry (shared between runners in several threads).
+  void setObject(std::shared_ptr<const ObjectGeometry> geometry, double density = 150.0,
+                 double friction = 1.0,
+                 const Eigen::Isometry3d& pose = Eigen::Isometry3d::Identity());
+  bool hasObject() const;
+
+  /// One trial for a grasp whose pose is in the object frame. Rebuilds the Bullet world, so
+  /// it is deterministic and independent of earlier trials. Never throws for a bad grasp
+  /// (NaN, width outside the gripper's range, no object set): valid = false, success = false,
+  /// failure_reason says why. Not safe to call concurrently on one runner (use one per thread).
+  TrialResult run(const core::Grasp& grasp_in_object_frame) const;
+
+  /// Debugging aid: when set, run() writes one line per `every` steps (time, phase, object
+  /// position and rotation angle relative to the hand, opening, pad contacts), and with
+  /// every == 1 also each contact point. nullptr = off. Not for concurrent runs.
+  void setTrace(std::ostream* os, int every = 1);
+
+  const TrialProtocol& protocol() const;
+  const core::GripperModel& gripper() const;
+  /// Object mass, kg (0 before setObject).
+  double objectMass() const;
+  const ObjectGeometry* objectGeometry() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace graspldm_ros::sim

@@ -1,0 +1,765 @@
+#include "graspldm_ros/sim/collision_shapes.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <system_error>
+
+#include <Eigen/Eigenvalues>
+
+#include <BulletCollision/CollisionDispatch/btActivatingCollisionAlgorithm.h>
+#include <BulletCollision/CollisionDispatch/btCollisionConfiguration.h>
+#include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
+#include <BulletCollision/CollisionDispatch/btCollisionObjectWrapper.h>
+#include <BulletCollision/CollisionDispatch/btConvexConvexAlgorithm.h>
+#include <BulletCollision/CollisionDispatch/btManifoldResult.h>
+#include <BulletCollision/CollisionShapes/btBoxShape.h>
+#include <BulletCollision/CollisionShapes/btCompoundShape.h>
+#include <BulletCollision/CollisionShapes/btConvexHullShape.h>
+#include <BulletCollision/CollisionShapes/btConvexPolyhedron.h>
+#include <BulletCollision/CollisionShapes/btTriangleIndexVertexArray.h>
+#include <BulletCollision/Gimpact/btGImpactShape.h>
+#include <BulletCollision/NarrowPhaseCollision/btPersistentManifold.h>
+#include <BulletCollision/NarrowPhaseCollision/btPolyhedralContactClipping.h>
+#include <HACD/hacdHACD.h>
+#include <LinearMath/btConvexHullComputer.h>
+
+namespace graspldm_ros::sim {
+namespace {
+
+constexpr char kCacheMagic[8] = {'G', 'L', 'D', 'M', 'H', 'U', 'L', 'L'};
+constexpr std::uint32_t kCacheVersion = 1;
+/// HACD normalises the mesh so that its bounding-box diagonal is 2 * scale factor; the
+/// concavity threshold is in those units.
+constexpr double kHacdScale = 1000.0;
+
+/// Convex hull of a point set: vertices and triangles (fan-triangulated faces, outward).
+struct Hull {
+  Eigen::Matrix3Xd vertices;
+  std::vector<Eigen::Vector3i> triangles;
+  double volume = 0.0;
+};
+
+Hull convexHull(const Eigen::Matrix3Xd& points, double shrink = 0.0) {
+  Hull hull;
+  if (points.cols() < 4) return hull;
+  btConvexHullComputer computer;
+  computer.compute(points.data(), static_cast<int>(3 * sizeof(double)),
+                   static_cast<int>(points.cols()), static_cast<btScalar>(shrink),
+                   static_cast<btScalar>(0.25));
+  const int nv = computer.vertices.size();
+  if (nv < 4) return hull;
+  hull.vertices.resize(3, nv);
+  for (int i = 0; i < nv; ++i) {
+    const btVector3& v = computer.vertices[i];
+    hull.vertices.col(i) = Eigen::Vector3d(v.x(), v.y(), v.z());
+  }
+  const Eigen::Vector3d centre = hull.vertices.rowwise().mean();
+  for (int f = 0; f < computer.faces.size(); ++f) {
+    const btConvexHullComputer::Edge* first = &computer.edges[computer.faces[f]];
+    const int a = first->getSourceVertex();
+    const btConvexHullComputer::Edge* edge = first->getNextEdgeOfFace();
+    int b = edge->getSourceVertex();
+    edge = edge->getNextEdgeOfFace();
+    while (edge != first) {
+      const int c = edge->getSourceVertex();
+      hull.triangles.emplace_back(a, b, c);
+      const Eigen::Vector3d pa = hull.vertices.col(a) - centre;
+      const Eigen::Vector3d pb = hull.vertices.col(b) - centre;
+      const Eigen::Vector3d pc = hull.vertices.col(c) - centre;
+      hull.volume += pa.dot(pb.cross(pc)) / 6.0;
+      b = c;
+      edge = edge->getNextEdgeOfFace();
+    }
+  }
+  hull.volume = std::abs(hull.volume);
+  return hull;
+}
+
+/// At most `max_vertices` of a hull's vertices: the support points in a Fibonacci set of
+/// directions (an inner approximation that keeps the extremes in every direction).
+Eigen::Matrix3Xd simplifyHull(const Eigen::Matrix3Xd& vertices, std::size_t max_vertices) {
+  if (max_vertices == 0 || static_cast<std::size_t>(vertices.cols()) <= max_vertices) {
+    return vertices;
+  }
+  const Eigen::Vector3d centre = vertices.rowwise().mean();
+  std::vector<bool> chosen(static_cast<std::size_t>(vertices.cols()), false);
+  std::vector<Eigen::Index> order;
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  const std::size_t n = max_vertices;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double z = 1.0 - 2.0 * (static_cast<double>(k) + 0.5) / static_cast<double>(n);
+    const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    const double phi = golden * static_cast<double>(k);
+    const Eigen::Vector3d dir(r * std::cos(phi), r * std::sin(phi), z);
+    Eigen::Index best = 0;
+    ((vertices.colwise() - centre).transpose() * dir).maxCoeff(&best);
+    if (!chosen[static_cast<std::size_t>(best)]) {
+      chosen[static_cast<std::size_t>(best)] = true;
+      order.push_back(best);
+    }
+  }
+  Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(order.size()));
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    out.col(static_cast<Eigen::Index>(i)) = vertices.col(order[i]);
+  }
+  return out;
+}
+
+std::vector<Eigen::Matrix3Xd> hacdDecomposition(const core::Mesh& mesh,
+                                                const CollisionShapeOptions& options) {
+  std::vector<HACD::Vec3<HACD::Real>> points;
+  points.reserve(mesh.numVertices());
+  for (Eigen::Index i = 0; i < mesh.vertices().cols(); ++i) {
+    const auto v = mesh.vertices().col(i);
+    points.emplace_back(v.x(), v.y(), v.z());
+  }
+  std::vector<HACD::Vec3<long>> triangles;
+  triangles.reserve(mesh.numTriangles());
+  for (Eigen::Index t = 0; t < mesh.triangles().cols(); ++t) {
+    const auto f = mesh.triangles().col(t);
+    triangles.emplace_back(f.x(), f.y(), f.z());
+  }
+  HACD::HACD hacd;
+  hacd.SetPoints(points.data());
+  hacd.SetNPoints(points.size());
+  hacd.SetTriangles(triangles.data());
+  hacd.SetNTriangles(triangles.size());
+  hacd.SetScaleFactor(kHacdScale);
+  hacd.SetCompacityWeight(0.1);
+  hacd.SetVolumeWeight(0.0);
+  hacd.SetNClusters(std::max<std::size_t>(1, options.hacd_min_clusters));
+  hacd.SetNVerticesPerCH(std::max<std::size_t>(8, options.hacd_vertices_per_hull));
+  hacd.SetConcavity(options.hacd_concavity * 2.0 * kHacdScale);
+  hacd.SetAddExtraDistPoints(options.hacd_add_extra_dist_points);
+  hacd.SetAddNeighboursDistPoints(false);
+  hacd.SetAddFacesPoints(options.hacd_add_faces_points);
+  if (!hacd.Compute()) throw CollisionShapeError("HACD decomposition failed");
+  std::vector<Eigen::Matrix3Xd> hulls;
+  for (std::size_t c = 0; c < hacd.GetNClusters(); ++c) {
+    const std::size_t np = hacd.GetNPointsCH(c);
+    const std::size_t nt = hacd.GetNTrianglesCH(c);
+    if (np < 4) continue;
+    std::vector<HACD::Vec3<HACD::Real>> pts(np);
+    std::vector<HACD::Vec3<long>> tris(nt);
+    if (!hacd.GetCH(c, pts.data(), tris.data())) continue;
+    Eigen::Matrix3Xd hull(3, static_cast<Eigen::Index>(np));
+    for (std::size_t i = 0; i < np; ++i) {
+      hull.col(static_cast<Eigen::Index>(i)) = Eigen::Vector3d(pts[i].X(), pts[i].Y(), pts[i].Z());
+    }
+    // Recompute the exact hull of HACD's points (drops interior points), then simplify.
+    const Hull exact = convexHull(hull);
+    if (exact.volume <= 0.0) continue;
+    hulls.push_back(simplifyHull(exact.vertices, options.max_hull_vertices));
+  }
+  if (hulls.empty()) throw CollisionShapeError("HACD produced no convex piece with volume");
+  return hulls;
+}
+
+// ---- hashing and the disk cache ---------------------------------------------------------------
+
+struct Fnv1a {
+  std::uint64_t h = 1469598103934665603ull;
+  void add(const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) {
+      h ^= p[i];
+      h *= 1099511628211ull;
+    }
+  }
+  template <typename T>
+  void add(const T& value) {
+    add(&value, sizeof(T));
+  }
+};
+
+bool readCache(const std::string& path, Eigen::Index mesh_vertices,
+               std::vector<Eigen::Matrix3Xd>& hulls) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  char magic[8];
+  std::uint32_t version = 0;
+  std::uint64_t nverts = 0, nhulls = 0;
+  in.read(magic, 8);
+  in.read(reinterpret_cast<char*>(&version), sizeof version);
+  in.read(reinterpret_cast<char*>(&nverts), sizeof nverts);
+  in.read(reinterpret_cast<char*>(&nhulls), sizeof nhulls);
+  if (!in || std::memcmp(magic, kCacheMagic, 8) != 0 || version != kCacheVersion ||
+      nverts != static_cast<std::uint64_t>(mesh_vertices) || nhulls == 0 || nhulls > 100000) {
+    return false;
+  }
+  std::vector<Eigen::Matrix3Xd> out;
+  for (std::uint64_t k = 0; k < nhulls; ++k) {
+    std::uint64_t n = 0;
+    in.read(reinterpret_cast<char*>(&n), sizeof n);
+    if (!in || n < 4 || n > 1000000) return false;
+    Eigen::Matrix3Xd hull(3, static_cast<Eigen::Index>(n));
+    in.read(reinterpret_cast<char*>(hull.data()),
+            static_cast<std::streamsize>(3 * n * sizeof(double)));
+    if (!in || !hull.allFinite()) return false;
+    out.push_back(std::move(hull));
+  }
+  hulls = std::move(out);
+  return true;
+}
+
+void writeCache(const std::string& path, Eigen::Index mesh_vertices,
+                const std::vector<Eigen::Matrix3Xd>& hulls) {
+  std::error_code ec;
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) return;  // a cache that cannot be written is not an error
+    const std::uint64_t nverts = static_cast<std::uint64_t>(mesh_vertices);
+    const std::uint64_t nhulls = hulls.size();
+    out.write(kCacheMagic, 8);
+    out.write(reinterpret_cast<const char*>(&kCacheVersion), sizeof kCacheVersion);
+    out.write(reinterpret_cast<const char*>(&nverts), sizeof nverts);
+    out.write(reinterpret_cast<const char*>(&nhulls), sizeof nhulls);
+    for (const auto& hull : hulls) {
+      const std::uint64_t n = static_cast<std::uint64_t>(hull.cols());
+      out.write(reinterpret_cast<const char*>(&n), sizeof n);
+      out.write(reinterpret_cast<const char*>(hull.data()),
+                static_cast<std::streamsize>(3 * n * sizeof(double)));
+    }
+    if (!out) {
+      out.close();
+      std::filesystem::remove(tmp, ec);
+      return;
+    }
+  }
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) std::filesystem::remove(tmp, ec);
+}
+
+const char* methodName(CollisionShapeOptions::Method m) {
+  switch (m) {
+    case CollisionShapeOptions::Method::kAuto: return "auto";
+    case CollisionShapeOptions::Method::kConvexHull: return "convex_hull";
+    case CollisionShapeOptions::Method::kHacd: return "hacd";
+    case CollisionShapeOptions::Method::kGImpact: return "gimpact";
+  }
+  return "?";
+}
+
+/// Everything except the pieces: mass properties, principal frame, volumes, method choice.
+ObjectGeometry geometryWithoutPieces(const core::Mesh& mesh, const CollisionShapeOptions& options,
+                                     Hull* whole_hull) {
+  if (mesh.empty()) throw CollisionShapeError("collision shape: the mesh has no triangles");
+  if (!mesh.vertices().allFinite()) {
+    throw CollisionShapeError("collision shape: the mesh has non-finite vertices");
+  }
+  ObjectGeometry g;
+  g.bounds = mesh.boundingBox();
+  *whole_hull = convexHull(mesh.vertices());
+  g.hull_volume = whole_hull->volume;
+  if (!(g.hull_volume > 0.0)) {
+    throw CollisionShapeError("collision shape: the mesh is flat or degenerate (hull volume 0)");
+  }
+  core::MassProperties mp;
+  try {
+    mp = mesh.massProperties(1.0);
+  } catch (const core::MeshError& e) {
+    // Not closed: use the hull's mass properties (a closed, outward mesh by construction).
+    Eigen::Matrix3Xi tris(3, static_cast<Eigen::Index>(whole_hull->triangles.size()));
+    for (std::size_t t = 0; t < whole_hull->triangles.size(); ++t) {
+      tris.col(static_cast<Eigen::Index>(t)) = whole_hull->triangles[t];
+    }
+    mp = core::Mesh::fromArrays(whole_hull->vertices, tris).massProperties(1.0);
+    g.note = std::string("mesh not usable as a solid (") + e.what() +
+             "): mass properties of its convex hull";
+  }
+  g.mesh_volume = mp.volume;
+  g.com = mp.com;
+  g.unit_inertia = mp.inertia;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(mp.inertia);
+  Eigen::Matrix3d axes = eig.eigenvectors();
+  if (axes.determinant() < 0.0) axes.col(2) = -axes.col(2);
+  g.principal_in_mesh = Eigen::Isometry3d::Identity();
+  g.principal_in_mesh.linear() = axes;
+  g.principal_in_mesh.translation() = mp.com;
+  g.unit_principal_moments = eig.eigenvalues().cwiseMax(0.0);
+  using M = CollisionShapeOptions::Method;
+  M method = options.method;
+  if (method == M::kAuto) {
+    method = (g.mesh_volume / g.hull_volume >= options.convex_volume_ratio) ? M::kConvexHull
+                                                                           : M::kHacd;
+  }
+  g.method = methodName(method);
+  return g;
+}
+
+void finishPieces(ObjectGeometry& g) {
+  g.pieces_volume = 0.0;
+  for (const auto& h : g.hulls) g.pieces_volume += convexHullVolume(h);
+}
+
+std::mutex g_cache_mutex;
+std::map<std::string, std::shared_ptr<const ObjectGeometry>>& memoryCache() {
+  static std::map<std::string, std::shared_ptr<const ObjectGeometry>> cache;
+  return cache;
+}
+
+// ---- SAT features of a convex hull -------------------------------------------------------------
+
+/// What the box–hull separating-axis test needs of a hull, in the hull shape's local frame.
+struct HullFeatures {
+  std::vector<btVector3> vertices;
+  struct Face {
+    btVector3 normal;  ///< outward, unit
+    btScalar min, max; ///< extent of the hull along the normal
+  };
+  std::vector<Face> faces;
+  struct Edge {
+    int a, b;             ///< vertex indices
+    btVector3 n1, n2;     ///< outward normals of the two adjacent faces
+  };
+  std::vector<Edge> edges;
+  btVector3 centre{0, 0, 0};  ///< of the bounding sphere
+  btScalar radius = 0;
+};
+
+std::shared_ptr<const HullFeatures> makeHullFeatures(const btConvexPolyhedron& poly) {
+  auto f = std::make_shared<HullFeatures>();
+  for (int i = 0; i < poly.m_vertices.size(); ++i) f->vertices.push_back(poly.m_vertices[i]);
+  std::map<std::pair<int, int>, std::vector<int>> edge_faces;
+  for (int k = 0; k < poly.m_faces.size(); ++k) {
+    const btFace& face = poly.m_faces[k];
+    btVector3 n(face.m_plane[0], face.m_plane[1], face.m_plane[2]);
+    if (n.length2() < btScalar(1e-12)) return nullptr;
+    n.normalize();
+    HullFeatures::Face hf{n, BT_LARGE_FLOAT, -BT_LARGE_FLOAT};
+    for (const btVector3& v : f->vertices) {
+      const btScalar d = n.dot(v);
+      hf.min = std::min(hf.min, d);
+      hf.max = std::max(hf.max, d);
+    }
+    f->faces.push_back(hf);
+    const int m = face.m_indices.size();
+    for (int j = 0; j < m; ++j) {
+      const int a = face.m_indices[j], b = face.m_indices[(j + 1) % m];
+      edge_faces[{std::min(a, b), std::max(a, b)}].push_back(k);
+    }
+  }
+  for (const auto& [key, faces] : edge_faces) {
+    if (faces.size() != 2) continue;  // not a proper edge of a closed hull: no Minkowski face
+    f->edges.push_back({key.first, key.second, f->faces[static_cast<std::size_t>(faces[0])].normal,
+                        f->faces[static_cast<std::size_t>(faces[1])].normal});
+  }
+  btVector3 lo(BT_LARGE_FLOAT, BT_LARGE_FLOAT, BT_LARGE_FLOAT), hi = -lo;
+  for (const btVector3& v : f->vertices) {
+    lo.setMin(v);
+    hi.setMax(v);
+  }
+  f->centre = 0.5 * (lo + hi);
+  for (const btVector3& v : f->vertices) f->radius = std::max(f->radius, (v - f->centre).length());
+  return f;
+}
+
+// ---- box–hull contact algorithm -----------------------------------------------------------------
+
+/// Separating-axis test of a box (half extents h, at the origin of its own frame) against a hull
+/// whose vertices are given in the box frame (w) with its local→box rotation R and translation t.
+/// Returns the largest separation (> 0: gap, < 0: penetration depth) and its axis, oriented from
+/// the box towards the hull, in the box frame.
+btScalar boxHullSat(const btVector3& h, const HullFeatures& hull, const btMatrix3x3& R,
+                    const btVector3& t, const std::vector<btVector3>& w, btVector3* axis) {
+  btVector3 wmin(BT_LARGE_FLOAT, BT_LARGE_FLOAT, BT_LARGE_FLOAT);
+  btVector3 wmax(-BT_LARGE_FLOAT, -BT_LARGE_FLOAT, -BT_LARGE_FLOAT);
+  for (const btVector3& v : w) {
+    wmin.setMin(v);
+    wmax.setMax(v);
+  }
+  btScalar best = -BT_LARGE_FLOAT;
+  // Box faces.
+  for (int k = 0; k < 3; ++k) {
+    const btScalar plus = wmin[k] - h[k];    // hull beyond the +k face
+    const btScalar minus = -wmax[k] - h[k];  // hull beyond the -k face
+    const btScalar sep = std::max(plus, minus);
+    if (sep > best) {
+      best = sep;
+      *axis = btVector3(0, 0, 0);
+      (*axis)[k] = plus >= minus ? 1 : -1;
+    }
+  }
+  btScalar best_face = best;
+  btVector3 face_axis = *axis;
+  // Hull faces.
+  for (const auto& face : hull.faces) {
+    const btVector3 m = R * face.normal;
+    const btScalar box_ext = h.x() * btFabs(m.x()) + h.y() * btFabs(m.y()) + h.z() * btFabs(m.z());
+    const btScalar offset = t.dot(m);
+    const btScalar beyond = -box_ext - (face.max + offset);  // box beyond the hull's face
+    const btScalar below = (face.min + offset) - box_ext;    // hull beyond the box along +m
+    if (beyond > best_face) {
+      best_face = beyond;
+      face_axis = -m;
+    }
+    if (below > best_face) {
+      best_face = below;
+      face_axis = m;
+    }
+  }
+  // Edge pairs forming a Minkowski face: box edge along e_k (adjacent normals ±e_k1, ±e_k2)
+  // against hull edge (adjacent normals m1, m2; in the Minkowski difference box − hull they
+  // appear negated). The arcs cross where the hull arc meets the great circle ⟂ e_k.
+  btScalar best_edge = -BT_LARGE_FLOAT;
+  btVector3 edge_axis(0, 0, 0);
+  for (const auto& edge : hull.edges) {
+    const btVector3 c = -(R * edge.n1);
+    const btVector3 d = -(R * edge.n2);
+    const btVector3& wa = w[static_cast<std::size_t>(edge.a)];
+    const btVector3 eb = w[static_cast<std::size_t>(edge.b)] - wa;
+    for (int k = 0; k < 3; ++k) {
+      if (c[k] * d[k] >= 0) continue;
+      btVector3 p = d[k] * c - c[k] * d;  // on the arc c–d, in the plane ⟂ e_k
+      if (d[k] < 0) p = -p;
+      const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+      if (p[k1] == 0 || p[k2] == 0) continue;
+      btVector3 point(0, 0, 0);  // on the box edge
+      point[k1] = p[k1] > 0 ? h[k1] : -h[k1];
+      point[k2] = p[k2] > 0 ? h[k2] : -h[k2];
+      btVector3 e(0, 0, 0);
+      e[k] = 1;
+      btVector3 n = e.cross(eb);
+      const btScalar len = n.length();
+      if (len < btScalar(0.005) * eb.length()) continue;  // (nearly) parallel edges
+      n /= len;
+      if (n.dot(point) < 0) n = -n;  // outward from the box
+      const btScalar sep = n.dot(wa - point);
+      if (sep > best_edge) {
+        best_edge = sep;
+        edge_axis = n;
+      }
+    }
+  }
+  // Prefer face axes (stable, full manifolds): an edge axis must be clearly better.
+  if (best_edge > best_face + btScalar(1e-4)) {
+    *axis = edge_axis;
+    return best_edge;
+  }
+  *axis = face_axis;
+  return best_face;
+}
+
+class BoxHullAlgorithm : public btActivatingCollisionAlgorithm {
+ public:
+  BoxHullAlgorithm(const btCollisionAlgorithmConstructionInfo& ci,
+                   const btCollisionObjectWrapper* body0, const btCollisionObjectWrapper* body1)
+      : btActivatingCollisionAlgorithm(ci, body0, body1) {}
+
+  ~BoxHullAlgorithm() override {
+    if (own_manifold_ && manifold_) m_dispatcher->releaseManifold(manifold_);
+  }
+
+  void processCollision(const btCollisionObjectWrapper* body0, const btCollisionObjectWrapper* body1,
+                        const btDispatcherInfo&, btManifoldResult* result) override {
+    if (!manifold_) {
+      manifold_ = m_dispatcher->getNewManifold(body0->getCollisionObject(), body1->getCollisionObject());
+      own_manifold_ = true;
+    }
+    result->setPersistentManifold(manifold_);
+    const bool box_first = body0->getCollisionShape()->getShapeType() == BOX_SHAPE_PROXYTYPE;
+    const btCollisionObjectWrapper* box_wrap = box_first ? body0 : body1;
+    const btCollisionObjectWrapper* hull_wrap = box_first ? body1 : body0;
+    const auto* box = static_cast<const btBoxShape*>(box_wrap->getCollisionShape());
+    const auto* hull = static_cast<const btConvexHullShape*>(hull_wrap->getCollisionShape());
+    const auto* features = static_cast<const HullFeatures*>(hull->getUserPointer());
+    const btTransform& tb = box_wrap->getWorldTransform();
+    const btTransform& th = hull_wrap->getWorldTransform();
+    const btTransform rel = tb.inverseTimes(th);  // hull local -> box frame
+    const btMatrix3x3& R = rel.getBasis();
+    const btVector3& t = rel.getOrigin();
+    const btVector3 h = box->getHalfExtentsWithMargin();
+    btScalar threshold = manifold_->getContactBreakingThreshold();
+    threshold = std::max(threshold, result->m_closestPointDistanceThreshold);
+    // Cheap rejections first: the hull's bounding sphere against the box's slabs (the child
+    // AABBs of two compounds overlap far more often than the shapes do).
+    const btVector3 c = rel * features->centre;
+    const btScalar reach = features->radius + threshold;
+    bool apart = btFabs(c.x()) > h.x() + reach || btFabs(c.y()) > h.y() + reach ||
+                 btFabs(c.z()) > h.z() + reach;
+    btScalar sep = BT_LARGE_FLOAT;
+    btVector3 axis(0, 0, 1);
+    if (!apart) {
+      // Scratch buffers per thread (each thread runs its own worlds): keeps the algorithm object
+      // small enough for the dispatcher's pool.
+      thread_local std::vector<btVector3> work;
+      work.resize(features->vertices.size());
+      for (std::size_t i = 0; i < work.size(); ++i) work[i] = rel * features->vertices[i];
+      // The last separating axis usually still separates.
+      if (have_axis_) {
+        btScalar lo = BT_LARGE_FLOAT, hi = -BT_LARGE_FLOAT;
+        for (const btVector3& v : work) {
+          const btScalar d = v.dot(last_axis_);
+          lo = std::min(lo, d);
+          hi = std::max(hi, d);
+        }
+        const btScalar ext = h.x() * btFabs(last_axis_.x()) + h.y() * btFabs(last_axis_.y()) +
+                             h.z() * btFabs(last_axis_.z());
+        apart = std::max(lo - ext, -ext - hi) > threshold;
+      }
+      if (!apart) {
+        sep = boxHullSat(h, *features, R, t, work, &axis);
+        if (sep > threshold) {
+          last_axis_ = axis;
+          have_axis_ = true;
+        }
+      }
+    }
+    if (!apart && sep <= threshold) {
+      // Bullet's convention: the normal points from body 1 to body 0.
+      const btVector3 box_to_hull = tb.getBasis() * axis;
+      const btVector3 normal = box_first ? -box_to_hull : box_to_hull;
+      const btConvexPolyhedron* p0 = static_cast<const btPolyhedralConvexShape*>(
+                                         body0->getCollisionShape())->getConvexPolyhedron();
+      const btConvexPolyhedron* p1 = static_cast<const btPolyhedralConvexShape*>(
+                                         body1->getCollisionShape())->getConvexPolyhedron();
+      thread_local btVertexArray verts1, verts2;
+      verts1.resize(0);
+      verts2.resize(0);
+      btPolyhedralContactClipping::clipHullAgainstHull(normal, *p0, *p1, body0->getWorldTransform(),
+                                                       body1->getWorldTransform(), -BT_LARGE_FLOAT,
+                                                       threshold, verts1, verts2, *result);
+    }
+    if (own_manifold_) result->refreshContactPoints();
+  }
+
+  btScalar calculateTimeOfImpact(btCollisionObject*, btCollisionObject*, const btDispatcherInfo&,
+                                 btManifoldResult*) override {
+    return 1;
+  }
+
+  void getAllContactManifolds(btManifoldArray& manifolds) override {
+    if (manifold_ && own_manifold_) manifolds.push_back(manifold_);
+  }
+
+ private:
+  btPersistentManifold* manifold_ = nullptr;
+  bool own_manifold_ = false;
+  btVector3 last_axis_{0, 0, 1};  ///< last separating axis, box frame
+  bool have_axis_ = false;
+};
+
+// The dispatcher's pool hands out elements sized for Bullet's largest built-in algorithms
+// (btConvexConvexAlgorithm among them) without checking the requested size in release builds.
+static_assert(sizeof(BoxHullAlgorithm) <= sizeof(btConvexConvexAlgorithm),
+              "BoxHullAlgorithm must fit the collision algorithm pool's elements");
+
+/// Creates BoxHullAlgorithm for box/hull pairs whose hull has features and whose box has its
+/// polyhedron; the configuration's default algorithm otherwise.
+struct BoxHullCreateFunc : public btCollisionAlgorithmCreateFunc {
+  btCollisionAlgorithmCreateFunc* fallback = nullptr;
+  btCollisionAlgorithm* CreateCollisionAlgorithm(btCollisionAlgorithmConstructionInfo& ci,
+                                                 const btCollisionObjectWrapper* body0,
+                                                 const btCollisionObjectWrapper* body1) override {
+    const bool box_first = body0->getCollisionShape()->getShapeType() == BOX_SHAPE_PROXYTYPE;
+    const auto* box = static_cast<const btBoxShape*>((box_first ? body0 : body1)->getCollisionShape());
+    const auto* hull = static_cast<const btConvexHullShape*>((box_first ? body1 : body0)->getCollisionShape());
+    if (!hull->getUserPointer() || !hull->getConvexPolyhedron() || !box->getConvexPolyhedron()) {
+      return fallback->CreateCollisionAlgorithm(ci, body0, body1);
+    }
+    void* mem = ci.m_dispatcher1->allocateCollisionAlgorithm(sizeof(BoxHullAlgorithm));
+    return new (mem) BoxHullAlgorithm(ci, body0, body1);
+  }
+};
+
+}  // namespace
+
+struct BoxHullCollision::Impl {
+  BoxHullCreateFunc box_hull, hull_box;
+};
+
+BoxHullCollision::BoxHullCollision(btCollisionDispatcher& dispatcher,
+                                   btCollisionConfiguration& configuration)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->box_hull.fallback =
+      configuration.getCollisionAlgorithmCreateFunc(BOX_SHAPE_PROXYTYPE, CONVEX_HULL_SHAPE_PROXYTYPE);
+  impl_->hull_box.fallback =
+      configuration.getCollisionAlgorithmCreateFunc(CONVEX_HULL_SHAPE_PROXYTYPE, BOX_SHAPE_PROXYTYPE);
+  dispatcher.registerCollisionCreateFunc(BOX_SHAPE_PROXYTYPE, CONVEX_HULL_SHAPE_PROXYTYPE,
+                                         &impl_->box_hull);
+  dispatcher.registerCollisionCreateFunc(CONVEX_HULL_SHAPE_PROXYTYPE, BOX_SHAPE_PROXYTYPE,
+                                         &impl_->hull_box);
+}
+
+BoxHullCollision::~BoxHullCollision() = default;
+
+double convexHullVolume(const Eigen::Matrix3Xd& points) { return convexHull(points).volume; }
+
+std::string ObjectGeometry::describe() const {
+  std::ostringstream s;
+  s.precision(3);
+  s << method << ": ";
+  if (method == "gimpact") {
+    s << mesh_triangles.cols() << " triangles";
+  } else {
+    s << hulls.size() << (hulls.size() == 1 ? " hull" : " hulls");
+  }
+  s << ", mesh/hull volume " << (hull_volume > 0 ? mesh_volume / hull_volume : 0.0);
+  if (!hulls.empty() && mesh_volume > 0) s << ", pieces/mesh volume " << pieces_volume / mesh_volume;
+  if (from_disk_cache) s << " (disk cache)";
+  if (!note.empty()) s << "; " << note;
+  return s.str();
+}
+
+ObjectGeometry computeObjectGeometry(const core::Mesh& mesh, const CollisionShapeOptions& options) {
+  Hull whole;
+  ObjectGeometry g = geometryWithoutPieces(mesh, options, &whole);
+  if (g.method == "convex_hull") {
+    g.hulls.push_back(simplifyHull(whole.vertices, options.max_hull_vertices));
+  } else if (g.method == "hacd") {
+    g.hulls = hacdDecomposition(mesh, options);
+  } else {
+    g.mesh_vertices = mesh.vertices();
+    g.mesh_triangles = mesh.triangles();
+  }
+  finishPieces(g);
+  return g;
+}
+
+std::string geometryCacheKey(const core::Mesh& mesh, const CollisionShapeOptions& options) {
+  Fnv1a h;
+  const auto& v = mesh.vertices();
+  const auto& t = mesh.triangles();
+  h.add(static_cast<std::int64_t>(v.cols()));
+  h.add(v.data(), static_cast<std::size_t>(v.size()) * sizeof(double));
+  h.add(static_cast<std::int64_t>(t.cols()));
+  h.add(t.data(), static_cast<std::size_t>(t.size()) * sizeof(int));
+  h.add(static_cast<int>(options.method));
+  h.add(options.convex_volume_ratio);
+  h.add(options.hacd_concavity);
+  h.add(static_cast<std::uint64_t>(options.hacd_min_clusters));
+  h.add(static_cast<std::uint64_t>(options.hacd_vertices_per_hull));
+  h.add(options.hacd_add_faces_points);
+  h.add(options.hacd_add_extra_dist_points);
+  h.add(static_cast<std::uint64_t>(options.max_hull_vertices));
+  h.add(kCacheVersion);
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h.h));
+  return buf;
+}
+
+std::shared_ptr<const ObjectGeometry> objectGeometry(const core::Mesh& mesh,
+                                                     const CollisionShapeOptions& options) {
+  const std::string key = geometryCacheKey(mesh, options);
+  // One lock over lookup and computation: HACD runs once per key even when several threads ask
+  // at the same time (they would otherwise all compute it).
+  std::lock_guard<std::mutex> lock(g_cache_mutex);
+  auto& cache = memoryCache();
+  auto it = cache.find(key);
+  if (it != cache.end()) return it->second;
+
+  Hull whole;
+  auto g = std::make_shared<ObjectGeometry>(geometryWithoutPieces(mesh, options, &whole));
+  if (g->method == "convex_hull") {
+    g->hulls.push_back(simplifyHull(whole.vertices, options.max_hull_vertices));
+  } else if (g->method == "hacd") {
+    const std::string path =
+        options.cache_dir.empty() ? "" : options.cache_dir + "/" + key + ".hulls";
+    if (!path.empty() && readCache(path, mesh.vertices().cols(), g->hulls)) {
+      g->from_disk_cache = true;
+    } else {
+      g->hulls = hacdDecomposition(mesh, options);
+      if (!path.empty()) writeCache(path, mesh.vertices().cols(), g->hulls);
+    }
+  } else {
+    g->mesh_vertices = mesh.vertices();
+    g->mesh_triangles = mesh.triangles();
+  }
+  finishPieces(*g);
+  cache.emplace(key, g);
+  return g;
+}
+
+void clearGeometryCache() {
+  std::lock_guard<std::mutex> lock(g_cache_mutex);
+  memoryCache().clear();
+}
+
+BulletObjectShape::BulletObjectShape() = default;
+BulletObjectShape::~BulletObjectShape() {
+  // The compound refers to its children: destroy it first.
+  if (!owned_shapes.empty()) owned_shapes.front().reset();
+}
+
+std::unique_ptr<BulletObjectShape> buildBulletShape(const ObjectGeometry& geometry, double density,
+                                                    const BulletShapeOptions& options) {
+  if (!(density > 0.0) || !std::isfinite(density)) {
+    throw CollisionShapeError("buildBulletShape: density must be positive and finite");
+  }
+  auto out = std::make_unique<BulletObjectShape>();
+  out->principal_in_mesh = geometry.principal_in_mesh;
+  out->mass = density * geometry.mesh_volume;
+  out->principal_moments = density * geometry.unit_principal_moments;
+  const Eigen::Isometry3d mesh_in_principal = geometry.principal_in_mesh.inverse();
+  const btScalar margin = static_cast<btScalar>(options.margin);
+
+  if (geometry.method == "gimpact") {
+    const Eigen::Matrix3Xd v = mesh_in_principal * geometry.mesh_vertices;
+    out->vertex_buffer.resize(static_cast<std::size_t>(v.size()));
+    for (Eigen::Index i = 0; i < v.size(); ++i) {
+      out->vertex_buffer[static_cast<std::size_t>(i)] = static_cast<float>(v.data()[i]);
+    }
+    out->index_buffer.assign(geometry.mesh_triangles.data(),
+                             geometry.mesh_triangles.data() + geometry.mesh_triangles.size());
+    out->triangle_array = std::make_unique<btTriangleIndexVertexArray>(
+        static_cast<int>(geometry.mesh_triangles.cols()), out->index_buffer.data(),
+        static_cast<int>(3 * sizeof(int)), static_cast<int>(v.cols()), out->vertex_buffer.data(),
+        static_cast<int>(3 * sizeof(float)));
+    auto gimpact = std::make_unique<btGImpactMeshShape>(out->triangle_array.get());
+    gimpact->setMargin(margin);
+    gimpact->updateBound();
+    out->shape = gimpact.get();
+    out->owned_shapes.push_back(std::move(gimpact));
+    out->num_pieces = 1;
+    return out;
+  }
+
+  auto compound = std::make_unique<btCompoundShape>(true, static_cast<int>(geometry.hulls.size()));
+  out->shape = compound.get();
+  out->owned_shapes.push_back(nullptr);  // slot 0: the compound (moved in below)
+  for (const auto& piece : geometry.hulls) {
+    const Eigen::Matrix3Xd local = mesh_in_principal * piece;
+    // GJK (no polyhedral features) sees the hull grown by the margin: shrink it first so that
+    // hull + margin is the original surface. The polyhedral clipping / SAT path works on the
+    // hull's vertices themselves and ignores the margin, so there the hull stays as it is.
+    // (initializePolyhedralFeatures(1) would grow the faces instead, but Bullet's plane-to-vertex
+    // conversion uses centimetre tolerances and breaks on small objects.)
+    const Hull shrunk = convexHull(local, options.polyhedral_features ? 0.0 : options.margin);
+    const Eigen::Matrix3Xd& pts = shrunk.vertices.cols() >= 4 ? shrunk.vertices : local;
+    auto hull = std::make_unique<btConvexHullShape>();
+    for (Eigen::Index i = 0; i < pts.cols(); ++i) {
+      hull->addPoint(btVector3(static_cast<btScalar>(pts(0, i)), static_cast<btScalar>(pts(1, i)),
+                               static_cast<btScalar>(pts(2, i))),
+                     false);
+    }
+    hull->recalcLocalAabb();
+    hull->setMargin(margin);
+    if (options.polyhedral_features && hull->initializePolyhedralFeatures() &&
+        hull->getConvexPolyhedron()) {
+      auto features = makeHullFeatures(*hull->getConvexPolyhedron());
+      if (features) {
+        hull->setUserPointer(const_cast<HullFeatures*>(features.get()));
+        out->owned_features.push_back(features);
+      }
+    }
+    btTransform identity;
+    identity.setIdentity();
+    compound->addChildShape(identity, hull.get());
+    out->owned_shapes.push_back(std::move(hull));
+  }
+  compound->setMargin(margin);
+  out->num_pieces = geometry.hulls.size();
+  out->owned_shapes.front() = std::move(compound);
+  return out;
+}
+
+}  // namespace graspldm_ros::sim

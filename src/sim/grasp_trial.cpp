@@ -1,0 +1,1056 @@
+#include "graspldm_ros/sim/grasp_trial.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <ostream>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
+#include <yaml-cpp/yaml.h>
+
+#include <btBulletDynamicsCommon.h>
+#include <BulletCollision/Gimpact/btGImpactCollisionAlgorithm.h>
+#include <BulletDynamics/ConstraintSolver/btGeneric6DofSpring2Constraint.h>
+
+namespace graspldm_ros::sim {
+namespace {
+
+// ---- small conversions ----------------------------------------------------------------------
+
+btVector3 toBt(const Eigen::Vector3d& v) {
+  return btVector3(static_cast<btScalar>(v.x()), static_cast<btScalar>(v.y()),
+                   static_cast<btScalar>(v.z()));
+}
+
+btTransform toBt(const Eigen::Isometry3d& pose) {
+  const Eigen::Quaterniond q(pose.linear());
+  return btTransform(btQuaternion(static_cast<btScalar>(q.x()), static_cast<btScalar>(q.y()),
+                                  static_cast<btScalar>(q.z()), static_cast<btScalar>(q.w())),
+                     toBt(pose.translation()));
+}
+
+Eigen::Isometry3d fromBt(const btTransform& t) {
+  const btQuaternion q = t.getRotation();
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()).normalized().toRotationMatrix();
+  const btVector3& o = t.getOrigin();
+  pose.translation() = Eigen::Vector3d(o.x(), o.y(), o.z());
+  return pose;
+}
+
+double rotationAngle(const Eigen::Matrix3d& r) {
+  return Eigen::AngleAxisd(r).angle();
+}
+
+// Collision groups.
+constexpr int kGroupObject = 1;
+constexpr int kGroupHand = 2;
+constexpr int kGroupFinger = 4;
+constexpr int kGroupTable = 8;
+constexpr int kGroupProbe = 16;
+
+/// Smallest signed distance over the contact points reported by contactPairTest.
+struct MinDistanceCallback : public btCollisionWorld::ContactResultCallback {
+  explicit MinDistanceCallback(double threshold) {
+    m_closestDistanceThreshold = static_cast<btScalar>(threshold);
+  }
+  btScalar addSingleResult(btManifoldPoint& cp, const btCollisionObjectWrapper*, int, int,
+                           const btCollisionObjectWrapper*, int, int) override {
+    min_distance = std::min(min_distance, static_cast<double>(cp.getDistance()));
+    ++count;
+    return 0;
+  }
+  double min_distance = std::numeric_limits<double>::infinity();
+  int count = 0;
+};
+
+// ---- YAML helpers -----------------------------------------------------------------------------
+
+[[noreturn]] void yamlFail(const std::string& where, const std::string& what) {
+  throw TrialProtocolError("trial protocol " + where + ": " + what);
+}
+
+template <typename T>
+void readScalar(const YAML::Node& node, const char* key, T& out, const std::string& where) {
+  const YAML::Node v = node[key];
+  if (!v) return;
+  try {
+    out = v.as<T>();
+  } catch (const YAML::Exception& e) {
+    yamlFail(where, std::string("bad value for '") + key + "': " + e.what());
+  }
+}
+
+void readVector(const YAML::Node& node, const char* key, Eigen::Vector3d& out,
+                const std::string& where) {
+  const YAML::Node v = node[key];
+  if (!v) return;
+  if (!v.IsSequence() || v.size() != 3) {
+    yamlFail(where, std::string("'") + key + "' must be a list of 3 numbers");
+  }
+  try {
+    out = Eigen::Vector3d(v[0].as<double>(), v[1].as<double>(), v[2].as<double>());
+  } catch (const YAML::Exception& e) {
+    yamlFail(where, std::string("bad value for '") + key + "': " + e.what());
+  }
+}
+
+TrialPhase::Type phaseType(const std::string& name, const std::string& where) {
+  using T = TrialPhase::Type;
+  if (name == "close") return T::kClose;
+  if (name == "hold") return T::kHold;
+  if (name == "shake_linear") return T::kShakeLinear;
+  if (name == "shake_angular") return T::kShakeAngular;
+  if (name == "tug") return T::kTug;
+  yamlFail(where, "unknown phase type '" + name +
+                      "' (close, hold, shake_linear, shake_angular, tug)");
+}
+
+TrialProtocol parseProtocol(const YAML::Node& root, const std::string& where) {
+  TrialProtocol p = TrialProtocol::defaults();
+  if (!root || root.IsNull()) return p;
+  if (!root.IsMap()) yamlFail(where, "top level must be a map");
+  const YAML::Node world = root["world"] ? root["world"] : root;
+  readScalar(world, "time_step", p.time_step, where);
+  readScalar(world, "solver_iterations", p.solver_iterations, where);
+  readScalar(world, "solver_residual", p.solver_residual, where);
+  readScalar(world, "erp", p.erp, where);
+  readScalar(world, "contact_erp", p.contact_erp, where);
+  readScalar(world, "split_impulse", p.split_impulse, where);
+  readScalar(world, "split_impulse_depth", p.split_impulse_depth, where);
+  readVector(world, "gravity", p.gravity, where);
+  readScalar(world, "gravity_in_gripper_frame", p.gravity_in_gripper_frame, where);
+  readScalar(world, "gravity_after_closing", p.gravity_after_closing, where);
+  readScalar(world, "with_table", p.with_table, where);
+  readVector(world, "table_normal", p.table_normal, where);
+  readScalar(world, "table_offset", p.table_offset, where);
+  readScalar(world, "linear_damping", p.linear_damping, where);
+  readScalar(world, "angular_damping", p.angular_damping, where);
+
+  const YAML::Node contact = root["contact"] ? root["contact"] : root;
+  readScalar(contact, "gripper_friction", p.gripper_friction, where);
+  readScalar(contact, "spinning_friction", p.spinning_friction, where);
+  readScalar(contact, "rolling_friction", p.rolling_friction, where);
+  readScalar(contact, "restitution", p.restitution, where);
+  readScalar(contact, "two_friction_directions", p.two_friction_directions, where);
+  readScalar(contact, "two_friction_directions_after_closing",
+             p.two_friction_directions_after_closing, where);
+  readScalar(contact, "friction_direction_caching", p.friction_direction_caching, where);
+  readScalar(contact, "margin", p.margin, where);
+  readScalar(contact, "gripper_margin", p.gripper_margin, where);
+  readScalar(contact, "polyhedral_features", p.polyhedral_features, where);
+  readScalar(contact, "sat_convex", p.sat_convex, where);
+  readScalar(contact, "fast_box_hull", p.fast_box_hull, where);
+
+  const YAML::Node shapes = root["shapes"];
+  if (shapes) {
+    std::string method;
+    readScalar(shapes, "method", method, where);
+    using M = CollisionShapeOptions::Method;
+    if (method == "auto") p.shapes.method = M::kAuto;
+    else if (method == "convex_hull") p.shapes.method = M::kConvexHull;
+    else if (method == "hacd") p.shapes.method = M::kHacd;
+    else if (method == "gimpact") p.shapes.method = M::kGImpact;
+    else if (!method.empty()) yamlFail(where, "unknown shapes.method '" + method + "'");
+    readScalar(shapes, "convex_volume_ratio", p.shapes.convex_volume_ratio, where);
+    readScalar(shapes, "hacd_concavity", p.shapes.hacd_concavity, where);
+    readScalar(shapes, "hacd_min_clusters", p.shapes.hacd_min_clusters, where);
+    readScalar(shapes, "hacd_vertices_per_hull", p.shapes.hacd_vertices_per_hull, where);
+    readScalar(shapes, "hacd_add_faces_points", p.shapes.hacd_add_faces_points, where);
+    readScalar(shapes, "hacd_add_extra_dist_points", p.shapes.hacd_add_extra_dist_points, where);
+    readScalar(shapes, "max_hull_vertices", p.shapes.max_hull_vertices, where);
+    readScalar(shapes, "cache_dir", p.shapes.cache_dir, where);
+  }
+
+  const YAML::Node gripper = root["gripper"] ? root["gripper"] : root;
+  readScalar(gripper, "finger_force", p.finger_force, where);
+  readScalar(gripper, "finger_speed", p.finger_speed, where);
+  readScalar(gripper, "finger_mass", p.finger_mass, where);
+  readScalar(gripper, "finger_inertia", p.finger_inertia, where);
+  readScalar(gripper, "couple_fingers", p.couple_fingers, where);
+  {
+    std::string joint;
+    readScalar(gripper, "finger_joint", joint, where);
+    if (joint == "slider") p.finger_joint = TrialProtocol::FingerJointType::kSlider;
+    else if (joint == "6dof") p.finger_joint = TrialProtocol::FingerJointType::kSixDof;
+    else if (!joint.empty()) yamlFail(where, "gripper.finger_joint must be 'slider' or '6dof'");
+  }
+  readScalar(gripper, "open_margin", p.open_margin, where);
+
+  const YAML::Node success = root["success"] ? root["success"] : root;
+  std::string criterion;
+  readScalar(success, "criterion", criterion, where);
+  if (criterion == "contact_both_pads") p.criterion = TrialProtocol::Criterion::kContactBothPads;
+  else if (criterion == "between_pads") p.criterion = TrialProtocol::Criterion::kBetweenPads;
+  else if (criterion == "either") p.criterion = TrialProtocol::Criterion::kEither;
+  else if (!criterion.empty()) yamlFail(where, "unknown success.criterion '" + criterion + "'");
+  readScalar(success, "contact_tolerance", p.contact_tolerance, where);
+  readScalar(success, "min_final_opening", p.min_final_opening, where);
+  readScalar(success, "initial_contact_depth", p.initial_contact_depth, where);
+  readScalar(success, "fail_on_initial_contact", p.fail_on_initial_contact, where);
+
+  const YAML::Node phases = root["phases"];
+  if (phases) {
+    if (!phases.IsSequence()) yamlFail(where, "'phases' must be a list");
+    p.phases.clear();
+    for (std::size_t i = 0; i < phases.size(); ++i) {
+      const YAML::Node ph = phases[i];
+      const std::string at = where + " phases[" + std::to_string(i) + "]";
+      if (!ph.IsMap() || !ph["type"]) yamlFail(at, "each phase needs a 'type'");
+      TrialPhase phase;
+      phase.type = phaseType(ph["type"].as<std::string>(), at);
+      readScalar(ph, "name", phase.name, at);
+      readScalar(ph, "duration", phase.duration, at);
+      readVector(ph, "axis", phase.axis, at);
+      readVector(ph, "direction", phase.axis, at);
+      std::string frame;
+      readScalar(ph, "frame", frame, at);
+      if (frame == "world") phase.world_frame = true;
+      else if (!frame.empty() && frame != "gripper") yamlFail(at, "frame must be 'gripper' or 'world'");
+      readScalar(ph, "amplitude", phase.amplitude, at);
+      if (ph["amplitude_deg"]) {
+        double deg = 0.0;
+        readScalar(ph, "amplitude_deg", deg, at);
+        phase.amplitude = deg * M_PI / 180.0;
+      }
+      readScalar(ph, "frequency", phase.frequency, at);
+      readScalar(ph, "cycles", phase.cycles, at);
+      readScalar(ph, "acceleration", phase.acceleration, at);
+      if (ph["acceleration_g"]) {
+        double g = 0.0;
+        readScalar(ph, "acceleration_g", g, at);
+        phase.acceleration = g * 9.81;
+      }
+      p.phases.push_back(phase);
+    }
+  }
+  try {
+    p.validate();
+  } catch (const TrialProtocolError& e) {
+    yamlFail(where, e.what());
+  }
+  return p;
+}
+
+/// Hand offset (in the initial grasp frame) of a shake at phase time tau.
+Eigen::Isometry3d shakeOffset(const TrialPhase& phase, double tau, double tcp_depth) {
+  Eigen::Isometry3d offset = Eigen::Isometry3d::Identity();
+  const double duration = phase.effectiveDuration();
+  if (duration <= 0.0 || phase.frequency <= 0.0) return offset;
+  // Smooth start and stop: sin² ramp over a quarter period at each end, so the hand starts and
+  // ends at rest (no velocity jump that would kick the object by itself).
+  const double ramp = std::min(0.5 * duration, 0.25 / phase.frequency);
+  const double edge = std::min({1.0, tau / ramp, (duration - tau) / ramp});
+  const double envelope = std::pow(std::sin(0.5 * M_PI * std::max(0.0, edge)), 2);
+  const double s = phase.amplitude * envelope * std::sin(2.0 * M_PI * phase.frequency * tau);
+  const Eigen::Vector3d axis = phase.axis.normalized();
+  if (phase.type == TrialPhase::Type::kShakeLinear) {
+    offset.translation() = s * axis;
+  } else if (phase.type == TrialPhase::Type::kShakeAngular) {
+    const Eigen::Vector3d tcp(0.0, 0.0, tcp_depth);
+    offset = Eigen::Translation3d(tcp) * Eigen::AngleAxisd(s, axis) * Eigen::Translation3d(-tcp);
+  }
+  return offset;
+}
+
+/// Couples the two fingers like the gripper's mimic joint: both move the same distance along
+/// their opening directions relative to the (kinematic) hand, c = s0 - s1 = 0, where
+/// s_k = side_k · d · (p_k − p_k_ref) and d is the hand's closing axis in the world. One
+/// velocity row on the two finger bodies; the hand's own motion enters the target velocity.
+/// Without it the finger pair (and a clamped object) drifts freely along the closing axis once
+/// both motors saturate, which a real, mechanically coupled gripper cannot do.
+class FingerCouplingConstraint : public btTypedConstraint {
+ public:
+  FingerCouplingConstraint(btRigidBody& finger0, btRigidBody& finger1, const btRigidBody& hand,
+                           const btVector3& ref0_in_hand, const btVector3& ref1_in_hand,
+                           int side0, int side1)
+      : btTypedConstraint(D6_CONSTRAINT_TYPE, finger0, finger1),
+        hand_(hand),
+        ref0_(ref0_in_hand),
+        ref1_(ref1_in_hand),
+        side0_(static_cast<btScalar>(side0)),
+        side1_(static_cast<btScalar>(side1)) {}
+
+  void getInfo1(btConstraintInfo1* info) override {
+    info->m_numConstraintRows = 1;
+    info->nub = 0;
+  }
+
+  void getInfo2(btConstraintInfo2* info) override {
+    const btTransform& h = hand_.getWorldTransform();
+    const btVector3 d = h.getBasis().getColumn(0);
+    const btVector3 o = h.getOrigin();
+    const btVector3 p0 = m_rbA.getCenterOfMassPosition();
+    const btVector3 p1 = m_rbB.getCenterOfMassPosition();
+    const btScalar s0 = side0_ * d.dot(p0 - h * ref0_);
+    const btScalar s1 = side1_ * d.dot(p1 - h * ref1_);
+    const btVector3 v = hand_.getLinearVelocity();
+    const btVector3 w = hand_.getAngularVelocity();
+    const btVector3 j0 = side0_ * d;
+    const btVector3 j1 = -side1_ * d;
+    info->m_J1linearAxis[0] = j0.x();
+    info->m_J1linearAxis[1] = j0.y();
+    info->m_J1linearAxis[2] = j0.z();
+    info->m_J2linearAxis[0] = j1.x();
+    info->m_J2linearAxis[1] = j1.y();
+    info->m_J2linearAxis[2] = j1.z();
+    // Velocity the rows would have if both fingers moved rigidly with the hand.
+    const btScalar carried = j0.dot(v + w.cross(p0 - o)) + j1.dot(v + w.cross(p1 - o));
+    info->m_constraintError[0] = carried - info->fps * info->erp * (s0 - s1);
+  }
+
+  void setParam(int, btScalar, int) override {}
+  btScalar getParam(int, int) const override { return 0; }
+
+ private:
+  const btRigidBody& hand_;
+  btVector3 ref0_, ref1_;
+  btScalar side0_, side1_;
+};
+
+struct ShapeSet {
+  std::vector<std::unique_ptr<btCollisionShape>> owned;  // destroyed in reverse below
+  ~ShapeSet() {
+    while (!owned.empty()) owned.pop_back();
+  }
+};
+
+}  // namespace
+
+// ---- TrialPhase / TrialProtocol ---------------------------------------------------------------
+
+std::string TrialPhase::typeName(Type type) {
+  switch (type) {
+    case Type::kClose: return "close";
+    case Type::kHold: return "hold";
+    case Type::kShakeLinear: return "shake_linear";
+    case Type::kShakeAngular: return "shake_angular";
+    case Type::kTug: return "tug";
+  }
+  return "?";
+}
+
+double TrialPhase::effectiveDuration() const {
+  if (duration > 0.0) return duration;
+  if ((type == Type::kShakeLinear || type == Type::kShakeAngular) && frequency > 0.0) {
+    return cycles / frequency;
+  }
+  return 0.0;
+}
+
+TrialProtocol TrialProtocol::defaults() {
+  // Field defaults are the tuned values (config/trial_protocol.yaml explains them); the script:
+  TrialProtocol p;
+  TrialPhase close;
+  close.type = TrialPhase::Type::kClose;
+  close.duration = 0.5;
+  p.phases.push_back(close);
+  TrialPhase shake_z;
+  shake_z.type = TrialPhase::Type::kShakeLinear;
+  shake_z.world_frame = true;
+  shake_z.axis = Eigen::Vector3d::UnitZ();
+  shake_z.amplitude = 0.03;
+  shake_z.frequency = 3.0;
+  shake_z.cycles = 1.0;
+  p.phases.push_back(shake_z);
+  TrialPhase shake_rot;
+  shake_rot.type = TrialPhase::Type::kShakeAngular;
+  shake_rot.world_frame = true;
+  shake_rot.axis = Eigen::Vector3d::UnitX();
+  shake_rot.amplitude = 20.0 * M_PI / 180.0;
+  shake_rot.frequency = 3.0;
+  shake_rot.cycles = 1.0;
+  p.phases.push_back(shake_rot);
+  return p;
+}
+
+TrialProtocol TrialProtocol::fromYaml(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw TrialProtocolError("trial protocol " + path + ": " + e.what());
+  }
+  return parseProtocol(root, path);
+}
+
+TrialProtocol TrialProtocol::fromYamlString(const std::string& yaml) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    throw TrialProtocolError(std::string("trial protocol (string): ") + e.what());
+  }
+  return parseProtocol(root, "(string)");
+}
+
+double TrialProtocol::duration() const {
+  double total = 0.0;
+  for (const auto& ph : phases) total += ph.effectiveDuration();
+  return total;
+}
+
+void TrialProtocol::validate() const {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!positive(time_step) || time_step > 0.1) {
+    throw TrialProtocolError("time_step must be in (0, 0.1] s");
+  }
+  if (solver_iterations < 1 || solver_iterations > 10000) {
+    throw TrialProtocolError("solver_iterations must be in [1, 10000]");
+  }
+  if (!gravity.allFinite() || !table_normal.allFinite() || !std::isfinite(table_offset)) {
+    throw TrialProtocolError("gravity / table must be finite");
+  }
+  if (with_table && table_normal.norm() < 1e-9) throw TrialProtocolError("table_normal is zero");
+  for (double v : {erp, contact_erp, gripper_friction, spinning_friction, rolling_friction,
+                   restitution, margin, linear_damping, angular_damping, contact_tolerance,
+                   min_final_opening, initial_contact_depth, open_margin}) {
+    if (!std::isfinite(v) || v < 0.0) {
+      throw TrialProtocolError("contact / damping / tolerance values must be finite and >= 0");
+    }
+  }
+  if (!positive(finger_speed)) throw TrialProtocolError("finger_speed must be > 0");
+  if (!std::isfinite(finger_force) || !std::isfinite(finger_mass)) {
+    throw TrialProtocolError("finger_force / finger_mass must be finite");
+  }
+  for (const auto& ph : phases) {
+    const std::string n = TrialPhase::typeName(ph.type);
+    if (!std::isfinite(ph.duration) || ph.duration < 0.0 || !std::isfinite(ph.amplitude) ||
+        !std::isfinite(ph.frequency) || ph.frequency < 0.0 || !std::isfinite(ph.cycles) ||
+        ph.cycles < 0.0 || !std::isfinite(ph.acceleration) || !ph.axis.allFinite()) {
+      throw TrialProtocolError("phase " + n + ": values must be finite and non-negative");
+    }
+    const bool shake = ph.type == TrialPhase::Type::kShakeLinear ||
+                       ph.type == TrialPhase::Type::kShakeAngular;
+    if ((shake || ph.type == TrialPhase::Type::kTug) && ph.axis.norm() < 1e-9) {
+      throw TrialProtocolError("phase " + n + ": axis / direction is zero");
+    }
+    if (shake && !(ph.frequency > 0.0)) {
+      throw TrialProtocolError("phase " + n + ": frequency must be > 0");
+    }
+    if (ph.effectiveDuration() <= 0.0) {
+      throw TrialProtocolError("phase " + n + ": duration (or cycles / frequency) must be > 0");
+    }
+  }
+}
+
+// ---- runner -----------------------------------------------------------------------------------
+
+struct GraspTrialRunner::Impl {
+  core::GripperModel gripper;
+  TrialProtocol protocol;
+
+  // Gripper shapes, built once.
+  ShapeSet shapes;
+  btCompoundShape* hand_shape = nullptr;  ///< in the grasp frame
+  struct Finger {
+    std::string link;
+    int side = +1;  ///< +1: on the +x side (opens towards +x)
+    btCompoundShape* shape = nullptr;  ///< in the body (principal) frame
+    Eigen::Isometry3d body_in_link = Eigen::Isometry3d::Identity();
+    double mass = 0.0;
+    Eigen::Vector3d moments = Eigen::Vector3d::Zero();
+    double force = 0.0;
+    core::CollisionBox pad;  ///< pad box in the finger link frame (pose), size
+    core::CollisionBox pad_in_grasp;  ///< the same in the grasp frame at the minimum opening
+  };
+  std::array<Finger, 2> fingers;
+
+  // Object.
+  std::shared_ptr<const ObjectGeometry> geometry;
+  std::unique_ptr<BulletObjectShape> object_shape;
+  double density = 150.0, friction = 1.0;
+  Eigen::Isometry3d object_pose = Eigen::Isometry3d::Identity();
+  std::ostream* trace = nullptr;
+  int trace_every = 1;
+
+  Impl(const core::GripperModel& g, const TrialProtocol& p) : gripper(g), protocol(p) {
+    protocol.validate();
+    buildGripper();
+  }
+
+  btBoxShape* makeBox(const core::CollisionBox& box) {
+    auto shape = std::make_unique<btBoxShape>(toBt(0.5 * box.size));
+    const double margin = protocol.gripper_margin >= 0.0 ? protocol.gripper_margin : protocol.margin;
+    shape->setMargin(static_cast<btScalar>(std::min(margin, 0.25 * box.size.minCoeff())));
+    if (protocol.polyhedral_features) shape->initializePolyhedralFeatures();
+    btBoxShape* raw = shape.get();
+    shapes.owned.push_back(std::move(shape));
+    return raw;
+  }
+
+  void buildGripper() {
+    const double w = gripper.minOpening();
+    const auto boxes = gripper.collisionBoxes(w);
+    const auto pads = gripper.fingerPadBoxes(w);
+    const auto& pad_links = gripper.padLinks();
+
+    auto hand = std::make_unique<btCompoundShape>();
+    hand_shape = hand.get();
+    shapes.owned.push_back(std::move(hand));
+    for (int k = 0; k < 2; ++k) {
+      Finger& f = fingers[static_cast<std::size_t>(k)];
+      f.link = pad_links[static_cast<std::size_t>(k)];
+      f.side = (k == 0) ? +1 : -1;
+      const Eigen::Isometry3d link_pose = gripper.linkPose(f.link, w);
+      // Mass properties: URDF inertial, else the boxes at 1000 kg/m³.
+      const core::LinkInertial& in = gripper.inertial(f.link);
+      Eigen::Vector3d com = Eigen::Vector3d::Zero();
+      Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
+      Eigen::Matrix3d axes_in_link = Eigen::Matrix3d::Identity();
+      if (in.present && in.mass > 0.0) {
+        f.mass = in.mass;
+        com = in.origin.translation();
+        inertia = in.origin.linear() * in.inertia * in.origin.linear().transpose();
+      } else {
+        f.mass = 0.0;
+        for (const auto& b : boxes) {
+          if (b.link != f.link) continue;
+          f.mass += 1000.0 * b.size.prod();
+        }
+        f.mass = std::max(f.mass, 1e-3);
+        inertia = Eigen::Matrix3d::Identity() * 1e-6;
+      }
+      if (protocol.finger_mass > 0.0) {
+        inertia *= protocol.finger_mass / f.mass;
+        f.mass = protocol.finger_mass;
+      }
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(inertia);
+      axes_in_link = eig.eigenvectors();
+      if (axes_in_link.determinant() < 0) axes_in_link.col(2) = -axes_in_link.col(2);
+      f.moments = eig.eigenvalues().cwiseMax(1e-9);
+      if (protocol.finger_inertia > 0.0) f.moments = Eigen::Vector3d::Constant(protocol.finger_inertia);
+      f.body_in_link = Eigen::Isometry3d::Identity();
+      f.body_in_link.linear() = axes_in_link;
+      f.body_in_link.translation() = com;
+      const Eigen::Isometry3d body_in_grasp = link_pose * f.body_in_link;
+
+      auto compound = std::make_unique<btCompoundShape>();
+      f.shape = compound.get();
+      shapes.owned.push_back(std::move(compound));
+      for (const auto& b : boxes) {
+        if (b.link != f.link) continue;
+        f.shape->addChildShape(toBt(body_in_grasp.inverse() * b.pose), makeBox(b));
+      }
+      f.pad = pads[static_cast<std::size_t>(k)];
+      f.pad_in_grasp = f.pad;
+      f.pad.pose = link_pose.inverse() * f.pad.pose;  // pad in the link frame
+      // Finger force: the URDF effort of the joint that moves this finger.
+      f.force = gripper.drivingJoint().effort;
+      for (const auto& j : gripper.fingerJoints()) {
+        if (j.child_link == f.link && j.effort > 0.0) f.force = j.effort;
+      }
+      if (protocol.finger_force > 0.0) f.force = protocol.finger_force;
+    }
+    for (const auto& b : boxes) {
+      if (b.link == fingers[0].link || b.link == fingers[1].link) continue;
+      hand_shape->addChildShape(toBt(b.pose), makeBox(b));
+    }
+  }
+
+  void setObject(std::shared_ptr<const ObjectGeometry> g, double d, double mu,
+                 const Eigen::Isometry3d& pose) {
+    if (!g) throw CollisionShapeError("setObject: no geometry");
+    if (!(d > 0.0) || !std::isfinite(d)) throw CollisionShapeError("setObject: bad density");
+    if (!(mu >= 0.0) || !std::isfinite(mu)) throw CollisionShapeError("setObject: bad friction");
+    BulletShapeOptions opts;
+    opts.margin = protocol.margin;
+    opts.polyhedral_features = protocol.polyhedral_features;
+    object_shape = buildBulletShape(*g, d, opts);
+    geometry = std::move(g);
+    density = d;
+    friction = mu;
+    object_pose = pose;
+  }
+
+  TrialResult run(const core::Grasp& grasp) const;
+};
+
+namespace {
+
+/// The kinematic hand's velocity for the coming step. Bullet derives a kinematic body's velocity
+/// from the change of its transform, in single precision: the rotation angle per step comes from
+/// acos of a quaternion component, which rounds every rotation below ~7e-4 rad per step to zero
+/// (0.3 rad/s at 480 Hz), so an angular shake would hand the solver a wrong angular velocity and
+/// the fingers' constraints would fight the hand. A pre-tick callback (after Bullet's own
+/// saveKinematicState) overwrites it with the exact value computed here in double precision.
+struct HandVelocity {
+  btRigidBody* hand = nullptr;
+  btVector3 linear{0, 0, 0}, angular{0, 0, 0};
+};
+
+void handVelocityTick(btDynamicsWorld* world, btScalar) {
+  auto* hv = static_cast<HandVelocity*>(world->getWorldUserInfo());
+  if (!hv || !hv->hand) return;
+  hv->hand->setLinearVelocity(hv->linear);
+  hv->hand->setAngularVelocity(hv->angular);
+}
+
+/// A finger's prismatic joint: Bullet's slider or a 6-DoF constraint with one free, motorised
+/// linear axis (x of the joint frames).
+struct FingerJoint {
+  btSliderConstraint* slider = nullptr;
+  btGeneric6DofSpring2Constraint* dof = nullptr;
+  /// Displacement along the opening direction from the start opening, m.
+  double position() const {
+    if (slider) {
+      slider->calculateTransforms(slider->getRigidBodyA().getCenterOfMassTransform(),
+                                  slider->getRigidBodyB().getCenterOfMassTransform());
+      return slider->getLinearPos();
+    }
+    dof->calculateTransforms();
+    return dof->getRelativePivotPosition(0);
+  }
+  void setTargetVelocity(double v) {
+    if (slider) slider->setTargetLinMotorVelocity(static_cast<btScalar>(v));
+    // btGeneric6DofSpring2Constraint's linear motor drives v_A - v_B (hand minus finger): the
+    // finger's own velocity along the axis is minus the target.
+    else dof->setTargetVelocity(0, static_cast<btScalar>(-v));
+  }
+};
+
+/// Everything Bullet for one trial; destroyed in the right order.
+struct World {
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher{&config};
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  btDiscreteDynamicsWorld world{&dispatcher, &broadphase, &solver, &config};
+  std::unique_ptr<BoxHullCollision> box_hull;
+  std::vector<std::unique_ptr<btRigidBody>> bodies;
+  std::vector<std::unique_ptr<btTypedConstraint>> constraints;
+  std::unique_ptr<btCollisionShape> table_shape;
+
+  ~World() {
+    for (auto& c : constraints) world.removeConstraint(c.get());
+    for (auto& b : bodies) world.removeRigidBody(b.get());
+    constraints.clear();
+    bodies.clear();
+  }
+
+  btRigidBody* addBody(double mass, btCollisionShape* shape, const btTransform& pose,
+                       const btVector3& inertia, int group, int mask) {
+    btRigidBody::btRigidBodyConstructionInfo info(static_cast<btScalar>(mass), nullptr, shape,
+                                                  inertia);
+    info.m_startWorldTransform = pose;
+    auto body = std::make_unique<btRigidBody>(info);
+    body->setActivationState(DISABLE_DEACTIVATION);
+    btRigidBody* raw = body.get();
+    world.addRigidBody(raw, group, mask);
+    bodies.push_back(std::move(body));
+    return raw;
+  }
+};
+
+double minDistance(btCollisionWorld& world, btCollisionObject* a, btCollisionObject* b,
+                   double threshold) {
+  MinDistanceCallback cb(threshold);
+  world.contactPairTest(a, b, cb);
+  return cb.min_distance;
+}
+
+/// True when a contact manifold between a and b holds a point closer than `tolerance`.
+bool manifoldContact(btCollisionDispatcher& dispatcher, const btCollisionObject* a,
+                     const btCollisionObject* b, double tolerance) {
+  for (int m = 0; m < dispatcher.getNumManifolds(); ++m) {
+    const btPersistentManifold* man = dispatcher.getManifoldByIndexInternal(m);
+    const bool pair = (man->getBody0() == a && man->getBody1() == b) ||
+                      (man->getBody0() == b && man->getBody1() == a);
+    if (!pair) continue;
+    for (int c = 0; c < man->getNumContacts(); ++c) {
+      if (man->getContactPoint(c).getDistance() < tolerance) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+TrialResult GraspTrialRunner::Impl::run(const core::Grasp& grasp) const {
+  TrialResult result;
+  const TrialProtocol& p = protocol;
+  if (!object_shape) {
+    result.valid = false;
+    result.failure_reason = "no object set";
+    return result;
+  }
+  const std::string problem =
+      core::graspProblem(grasp, gripper.minOpening(), gripper.maxOpening());
+  if (!problem.empty()) {
+    result.valid = false;
+    result.failure_reason = "invalid grasp: " + problem;
+    return result;
+  }
+  const double w0 = std::clamp(grasp.width + p.open_margin, gripper.minOpening(),
+                               gripper.maxOpening());
+  const double tcp_depth = gripper.tcpDepth();
+  const Eigen::Isometry3d hand0 = object_pose * grasp.pose;  // grasp frame in the world
+
+  World w;
+  if (geometry->method == "gimpact") btGImpactCollisionAlgorithm::registerAlgorithm(&w.dispatcher);
+  if (p.fast_box_hull) w.box_hull = std::make_unique<BoxHullCollision>(w.dispatcher, w.config);
+  btContactSolverInfo& info = w.world.getSolverInfo();
+  info.m_numIterations = p.solver_iterations;
+  info.m_leastSquaresResidualThreshold = static_cast<btScalar>(p.solver_residual);
+  info.m_erp = static_cast<btScalar>(p.erp);
+  info.m_erp2 = static_cast<btScalar>(p.contact_erp);
+  info.m_splitImpulse = p.split_impulse ? 1 : 0;
+  info.m_splitImpulsePenetrationThreshold = static_cast<btScalar>(-p.split_impulse_depth);
+  if (p.two_friction_directions) info.m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
+  if (p.friction_direction_caching) info.m_solverMode |= SOLVER_ENABLE_FRICTION_DIRECTION_CACHING;
+  w.world.setGravity(btVector3(0, 0, 0));
+  w.world.getDispatchInfo().m_enableSatConvex = p.sat_convex;
+
+  // Object.
+  const btTransform object_start = toBt(object_pose * object_shape->principal_in_mesh);
+  btRigidBody* object = w.addBody(object_shape->mass, object_shape->shape, object_start,
+                                  toBt(object_shape->principal_moments), kGroupObject,
+                                  kGroupHand | kGroupFinger | kGroupTable | kGroupProbe);
+  object->setFriction(static_cast<btScalar>(friction));
+  object->setSpinningFriction(static_cast<btScalar>(p.spinning_friction));
+  object->setRollingFriction(static_cast<btScalar>(p.rolling_friction));
+  object->setRestitution(static_cast<btScalar>(p.restitution));
+  object->setDamping(static_cast<btScalar>(p.linear_damping),
+                     static_cast<btScalar>(p.angular_damping));
+
+  // Hand: kinematic, follows the script exactly.
+  btRigidBody* hand = w.addBody(0.0, hand_shape, toBt(hand0), btVector3(0, 0, 0), kGroupHand,
+                                kGroupObject | kGroupTable);
+  hand->setCollisionFlags(hand->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+  HandVelocity hand_velocity;
+  hand_velocity.hand = hand;
+  w.world.setInternalTickCallback(&handVelocityTick, &hand_velocity, true);
+  hand->setFriction(static_cast<btScalar>(p.gripper_friction));
+
+  // Fingers: each on a prismatic joint to the hand along its opening direction, velocity motor
+  // capped at the finger force.
+  std::array<btRigidBody*, 2> finger_bodies{};
+  std::array<FingerJoint, 2> joints{};
+  for (int k = 0; k < 2; ++k) {
+    const Finger& f = fingers[static_cast<std::size_t>(k)];
+    const Eigen::Isometry3d body_in_grasp = gripper.linkPose(f.link, w0) * f.body_in_link;
+    btRigidBody* body = w.addBody(f.mass, f.shape, toBt(hand0 * body_in_grasp), toBt(f.moments),
+                                  kGroupFinger, kGroupObject | kGroupTable | kGroupProbe);
+    body->setFriction(static_cast<btScalar>(p.gripper_friction));
+    body->setRestitution(static_cast<btScalar>(p.restitution));
+    finger_bodies[static_cast<std::size_t>(k)] = body;
+    // Joint frames: x axis = the finger's opening direction (side * x of the grasp frame), at
+    // the finger body's start position; joint position 0 = opening w0.
+    Eigen::Isometry3d frame_in_hand = Eigen::Isometry3d::Identity();
+    if (f.side < 0) frame_in_hand.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    frame_in_hand.translation() = body_in_grasp.translation();
+    const Eigen::Isometry3d frame_in_finger = body_in_grasp.inverse() * frame_in_hand;
+    const btScalar lo = static_cast<btScalar>(0.5 * (gripper.minOpening() - w0));
+    const btScalar hi = static_cast<btScalar>(0.5 * (gripper.maxOpening() - w0));
+    FingerJoint& joint = joints[static_cast<std::size_t>(k)];
+    if (p.finger_joint == TrialProtocol::FingerJointType::kSlider) {
+      auto slider = std::make_unique<btSliderConstraint>(*hand, *body, toBt(frame_in_hand),
+                                                         toBt(frame_in_finger), true);
+      slider->setLowerLinLimit(lo);
+      slider->setUpperLinLimit(hi);
+      slider->setLowerAngLimit(0);
+      slider->setUpperAngLimit(0);
+      slider->setPoweredLinMotor(true);
+      slider->setTargetLinMotorVelocity(0);
+      slider->setMaxLinMotorForce(static_cast<btScalar>(f.force));
+      joint.slider = slider.get();
+      w.world.addConstraint(slider.get(), true);
+      w.constraints.push_back(std::move(slider));
+    } else {
+      auto dof = std::make_unique<btGeneric6DofSpring2Constraint>(*hand, *body, toBt(frame_in_hand),
+                                                                  toBt(frame_in_finger));
+      dof->setLinearLowerLimit(btVector3(lo, 0, 0));
+      dof->setLinearUpperLimit(btVector3(hi, 0, 0));
+      dof->setAngularLowerLimit(btVector3(0, 0, 0));
+      dof->setAngularUpperLimit(btVector3(0, 0, 0));
+      dof->enableMotor(0, true);
+      dof->setTargetVelocity(0, 0);
+      dof->setMaxMotorForce(0, static_cast<btScalar>(f.force));
+      joint.dof = dof.get();
+      w.world.addConstraint(dof.get(), true);
+      w.constraints.push_back(std::move(dof));
+    }
+  }
+  if (p.couple_fingers) {
+    std::array<btVector3, 2> refs;
+    for (int k = 0; k < 2; ++k) {
+      const Finger& f = fingers[static_cast<std::size_t>(k)];
+      refs[static_cast<std::size_t>(k)] =
+          toBt((gripper.linkPose(f.link, w0) * f.body_in_link).translation());
+    }
+    auto coupling = std::make_unique<FingerCouplingConstraint>(
+        *finger_bodies[0], *finger_bodies[1], *hand, refs[0], refs[1], fingers[0].side,
+        fingers[1].side);
+    w.world.addConstraint(coupling.get(), true);
+    w.constraints.push_back(std::move(coupling));
+  }
+  w.bodies[2]->setIgnoreCollisionCheck(w.bodies[3].get(), true);
+  w.bodies[3]->setIgnoreCollisionCheck(w.bodies[2].get(), true);
+
+  btRigidBody* table = nullptr;
+  if (p.with_table) {
+    const Eigen::Vector3d n = p.table_normal.normalized();
+    w.table_shape = std::make_unique<btStaticPlaneShape>(toBt(n), static_cast<btScalar>(p.table_offset));
+    btTransform id;
+    id.setIdentity();
+    table = w.addBody(0.0, w.table_shape.get(), id, btVector3(0, 0, 0), kGroupTable,
+                      kGroupObject | kGroupHand | kGroupFinger);
+    table->setFriction(static_cast<btScalar>(p.gripper_friction));
+  }
+
+  // ---- initial contact -----------------------------------------------------------------------
+  double deepest = std::numeric_limits<double>::infinity();
+  for (btRigidBody* g : {hand, finger_bodies[0], finger_bodies[1]}) {
+    deepest = std::min(deepest, minDistance(w.world, object, g, 0.0));
+    if (table) deepest = std::min(deepest, minDistance(w.world, table, g, 0.0));
+  }
+  result.initial_penetration = std::isfinite(deepest) ? std::max(0.0, -deepest) : 0.0;
+  result.initial_contact = result.initial_penetration > p.initial_contact_depth;
+  if (result.initial_contact && p.fail_on_initial_contact) {
+    result.success = false;
+    result.final_opening = w0;
+    result.failure_reason = "initial contact: gripper overlaps the object by " +
+                            std::to_string(result.initial_penetration * 1000.0) + " mm";
+    return result;
+  }
+
+  // ---- script ---------------------------------------------------------------------------------
+  auto relativePose = [&]() {
+    return fromBt(hand->getWorldTransform()).inverse() * fromBt(object->getWorldTransform());
+  };
+  auto opening = [&]() {
+    double o = w0;
+    for (auto& j : joints) o += j.position();
+    return o;
+  };
+  std::size_t last_close = p.phases.size();
+  for (std::size_t i = 0; i < p.phases.size(); ++i) {
+    if (p.phases[i].type == TrialPhase::Type::kClose) last_close = i;
+  }
+  const Eigen::Isometry3d rel_start = relativePose();
+  Eigen::Isometry3d rel_closed = rel_start;
+  bool gravity_on = false;
+  auto setGravity = [&](const Eigen::Isometry3d& hand_pose) {
+    const Eigen::Vector3d g =
+        p.gravity_in_gripper_frame ? Eigen::Vector3d(hand_pose.linear() * p.gravity) : p.gravity;
+    w.world.setGravity(toBt(g));
+  };
+  if (!p.gravity_after_closing || last_close == p.phases.size()) {
+    gravity_on = true;
+    setGravity(hand0);
+  }
+
+  Eigen::Isometry3d hand_base = hand0;  // hand pose at the start of the current phase
+  Eigen::Isometry3d hand_previous = hand0;  // hand pose at the start of the current step
+  bool stopped = false;
+  for (std::size_t i = 0; i < p.phases.size() && !stopped; ++i) {
+    TrialPhase ph = p.phases[i];
+    if (ph.world_frame) ph.axis = hand_base.linear().transpose() * ph.axis;  // into the grasp frame
+    const bool closing_stage = last_close != p.phases.size() && i <= last_close;
+    if (ph.type == TrialPhase::Type::kClose) {
+      for (auto& j : joints) j.setTargetVelocity(-p.finger_speed);
+    }
+    const double duration = ph.effectiveDuration();
+    const int steps = std::max(1, static_cast<int>(std::lround(duration / p.time_step)));
+    const Eigen::Vector3d tug_dir = ph.axis.normalized();
+    for (int k = 1; k <= steps; ++k) {
+      const double tau = k * p.time_step;
+      Eigen::Isometry3d hand_pose = hand_base;
+      if (ph.type == TrialPhase::Type::kShakeLinear || ph.type == TrialPhase::Type::kShakeAngular) {
+        hand_pose = hand_base * shakeOffset(ph, std::min(tau, duration), tcp_depth);
+      }
+      {
+        const Eigen::Isometry3d& prev = hand_previous;
+        const Eigen::Vector3d lin = (hand_pose.translation() - prev.translation()) / p.time_step;
+        const Eigen::AngleAxisd turn(hand_pose.linear() * prev.linear().transpose());
+        const Eigen::Vector3d ang = turn.axis() * (turn.angle() / p.time_step);
+        hand_velocity.linear = toBt(lin);
+        hand_velocity.angular = toBt(ang);
+        hand_previous = hand_pose;
+      }
+      // The hand stays at the step's start pose while Bullet solves the step with the velocity
+      // above, and is moved to the end pose afterwards: every body's pose then refers to the same
+      // instant when the constraints measure their errors. (Moving a kinematic body first, as
+      // Bullet's kinematic bodies usually are, puts it one step ahead of the fingers it carries,
+      // which the fingers' slider and coupling constraints then fight.)
+      if (gravity_on && p.gravity_in_gripper_frame) setGravity(hand_pose);
+      if (ph.type == TrialPhase::Type::kTug) {
+        object->applyCentralForce(
+            toBt(Eigen::Vector3d(hand_pose.linear() * (object_shape->mass * ph.acceleration * tug_dir))));
+      }
+      w.world.stepSimulation(static_cast<btScalar>(p.time_step), 0,
+                             static_cast<btScalar>(p.time_step));
+      hand->setWorldTransform(toBt(hand_pose));
+      hand->setInterpolationWorldTransform(hand->getWorldTransform());
+      ++result.steps;
+      if (trace && result.steps % trace_every == 0) {
+        const Eigen::Isometry3d rel = relativePose();
+        *trace << "t=" << result.steps * p.time_step << " " << TrialPhase::typeName(ph.type)
+               << " obj=" << rel.translation().transpose()
+               << " rot=" << rotationAngle(rel_start.linear().transpose() * rel.linear())
+               << " open=" << opening() << " pads=" << manifoldContact(w.dispatcher, object, finger_bodies[0], p.contact_tolerance)
+               << manifoldContact(w.dispatcher, object, finger_bodies[1], p.contact_tolerance)
+               << " hand=" << manifoldContact(w.dispatcher, object, hand, p.contact_tolerance) << "\n";
+        if (trace_every == 1) {  // every contact point, in the hand frame
+          const Eigen::Isometry3d hand_inv = fromBt(hand->getWorldTransform()).inverse();
+          auto name = [&](const btCollisionObject* o) {
+            return o == object ? "object" : o == hand ? "hand" : o == finger_bodies[0] ? "finger0" : "finger1";
+          };
+          for (int m = 0; m < w.dispatcher.getNumManifolds(); ++m) {
+            const btPersistentManifold* man = w.dispatcher.getManifoldByIndexInternal(m);
+            for (int c = 0; c < man->getNumContacts(); ++c) {
+              const btManifoldPoint& pt = man->getContactPoint(c);
+              const btVector3 pb = pt.getPositionWorldOnB();
+              const btVector3 nb = pt.m_normalWorldOnB;
+              *trace << "  " << name(man->getBody0()) << "-" << name(man->getBody1())
+                     << " d=" << pt.getDistance()
+                     << " p=" << (hand_inv * Eigen::Vector3d(pb.x(), pb.y(), pb.z())).transpose()
+                     << " n=" << (hand_inv.linear() * Eigen::Vector3d(nb.x(), nb.y(), nb.z())).transpose()
+                     << " impulse=" << pt.getAppliedImpulse() << "\n";
+            }
+          }
+        }
+      }
+      if (!closing_stage && k % 8 == 0) {
+        const btVector3& o = object->getWorldTransform().getOrigin();
+        if (!std::isfinite(o.x()) || !std::isfinite(o.y()) || !std::isfinite(o.z())) {
+          result.failure_reason = "simulation diverged";
+          stopped = true;
+          break;
+        }
+        // Fingers closed on nothing, or the object far away: the outcome is decided.
+        const Eigen::Vector3d rel = relativePose().translation();
+        if (opening() < p.min_final_opening ||
+            (rel - Eigen::Vector3d(0, 0, tcp_depth)).norm() > 0.5) {
+          stopped = true;
+          break;
+        }
+      }
+    }
+    if (ph.type == TrialPhase::Type::kShakeLinear || ph.type == TrialPhase::Type::kShakeAngular) {
+      hand_base = hand_base * shakeOffset(ph, duration, tcp_depth);
+    }
+    if (closing_stage && i == last_close) {
+      rel_closed = relativePose();
+      result.com_in_tcp_closed = rel_closed.translation() - Eigen::Vector3d(0, 0, tcp_depth);
+      result.pad_contacts_closed = 0;
+      for (int m = 0; m < w.dispatcher.getNumManifolds(); ++m) {
+        const btPersistentManifold* man = w.dispatcher.getManifoldByIndexInternal(m);
+        const bool finger = man->getBody0() == finger_bodies[0] || man->getBody0() == finger_bodies[1] ||
+                            man->getBody1() == finger_bodies[0] || man->getBody1() == finger_bodies[1];
+        if (!finger) continue;
+        for (int c = 0; c < man->getNumContacts(); ++c) {
+          if (man->getContactPoint(c).getDistance() < p.contact_tolerance) ++result.pad_contacts_closed;
+        }
+      }
+      if (!gravity_on) {
+        gravity_on = true;
+        setGravity(fromBt(hand->getWorldTransform()));
+      }
+      if (p.two_friction_directions_after_closing) {
+        info.m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
+      }
+    }
+  }
+
+  // ---- labels ---------------------------------------------------------------------------------
+  const Eigen::Isometry3d rel_end = relativePose();
+  if (!rel_end.matrix().allFinite()) {
+    result.failure_reason = "simulation diverged";
+    return result;
+  }
+  result.motion_closing_linear = (rel_closed.translation() - rel_start.translation()).norm();
+  result.motion_closing_angular = rotationAngle(rel_start.linear().transpose() * rel_closed.linear());
+  result.motion_shaking_linear = (rel_end.translation() - rel_closed.translation()).norm();
+  result.motion_shaking_angular = rotationAngle(rel_closed.linear().transpose() * rel_end.linear());
+  result.final_opening = opening();
+  // Pad contact: the simulation's own contact manifolds from the last step (what the solver
+  // used), or else a fresh contact query (which misses some compound-compound contacts).
+  result.contact_left = manifoldContact(w.dispatcher, object, finger_bodies[0], p.contact_tolerance) ||
+      minDistance(w.world, object, finger_bodies[0], p.contact_tolerance) < p.contact_tolerance;
+  result.contact_right = manifoldContact(w.dispatcher, object, finger_bodies[1], p.contact_tolerance) ||
+      minDistance(w.world, object, finger_bodies[1], p.contact_tolerance) < p.contact_tolerance;
+  bool between = false;
+  if (p.criterion != TrialProtocol::Criterion::kContactBothPads) {
+    // The volume between the pads: pad cross-section, from one inner face to the other.
+    const Finger& f0 = fingers[0];
+    const Eigen::Isometry3d pad0 = fromBt(finger_bodies[0]->getWorldTransform()) *
+                                   f0.body_in_link.inverse() * f0.pad.pose;
+    const Eigen::Isometry3d pad1 = fromBt(finger_bodies[1]->getWorldTransform()) *
+                                   fingers[1].body_in_link.inverse() * fingers[1].pad.pose;
+    const double gap = std::max(result.final_opening, 1e-4);
+    Eigen::Isometry3d region = fromBt(hand->getWorldTransform());
+    region.translation() = 0.5 * (pad0.translation() + pad1.translation());
+    const double ext_y = f0.pad_in_grasp.halfExtentAlong(Eigen::Vector3d::UnitY());
+    const double ext_z = f0.pad_in_grasp.halfExtentAlong(Eigen::Vector3d::UnitZ());
+    btBoxShape box(btVector3(static_cast<btScalar>(0.5 * gap), static_cast<btScalar>(ext_y),
+                             static_cast<btScalar>(ext_z)));
+    box.setMargin(0);
+    btCollisionObject probe;
+    probe.setCollisionShape(&box);
+    probe.setWorldTransform(toBt(region));
+    between = minDistance(w.world, &probe, object, 0.0) < 0.0;
+  }
+  const bool touching = result.contact_left && result.contact_right;
+  bool held = false;
+  switch (p.criterion) {
+    case TrialProtocol::Criterion::kContactBothPads: held = touching; break;
+    case TrialProtocol::Criterion::kBetweenPads: held = between; break;
+    case TrialProtocol::Criterion::kEither: held = touching || between; break;
+  }
+  const bool open = result.final_opening > p.min_final_opening;
+  result.success = held && open && result.failure_reason.empty();
+  if (!result.success && result.failure_reason.empty()) {
+    if (!open) {
+      result.failure_reason = "fingers closed on air";
+    } else if (!result.contact_left && !result.contact_right) {
+      result.failure_reason = "object lost";
+    } else {
+      result.failure_reason = "object touching one pad only";
+    }
+  }
+  return result;
+}
+
+GraspTrialRunner::GraspTrialRunner(const core::GripperModel& gripper, const TrialProtocol& protocol)
+    : impl_(std::make_unique<Impl>(gripper, protocol)) {}
+
+GraspTrialRunner::~GraspTrialRunner() = default;
+
+void GraspTrialRunner::setObject(const core::Mesh& mesh, double density, double friction,
+                                 const Eigen::Isometry3d& pose) {
+  impl_->setObject(sim::objectGeometry(mesh, impl_->protocol.shapes), density, friction, pose);
+}
+
+void GraspTrialRunner::setObject(std::shared_ptr<const ObjectGeometry> geometry, double density,
+                                 double friction, const Eigen::Isometry3d& pose) {
+  impl_->setObject(std::move(geometry), density, friction, pose);
+}
+
+bool GraspTrialRunner::hasObject() const { return static_cast<bool>(impl_->object_shape); }
+
+TrialResult GraspTrialRunner::run(const core::Grasp& grasp) const {
+  try {
+    return impl_->run(grasp);
+  } catch (const std::exception& e) {
+    TrialResult r;
+    r.valid = false;
+    r.failure_reason = std::string("trial error: ") + e.what();
+    return r;
+  }
+}
+
+void GraspTrialRunner::setTrace(std::ostream* os, int every) {
+  impl_->trace = os;
+  impl_->trace_every = std::max(1, every);
+}
+
+const TrialProtocol& GraspTrialRunner::protocol() const { return impl_->protocol; }
+const core::GripperModel& GraspTrialRunner::gripper() const { return impl_->gripper; }
+double GraspTrialRunner::objectMass() const {
+  return impl_->object_shape ? impl_->object_shape->mass : 0.0;
+}
+const ObjectGeometry* GraspTrialRunner::objectGeometry() const { return impl_->geometry.get(); }
+
+}  // namespace graspldm_ros::sim

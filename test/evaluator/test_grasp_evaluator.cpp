@@ -1,0 +1,148 @@
+// The combined evaluator on real geometry: a generated box with known answers and the shared
+// ACRONYM Mug, whose grasps are checked for thread-independence and table handling.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "graspldm_ros/core/mesh_primitives.h"
+#include "graspldm_ros/data/acronym_file.h"
+#include "graspldm_ros/evaluator/grasp_evaluator.h"
+
+namespace ge = graspldm_ros::evaluator;
+namespace gc = graspldm_ros::core;
+namespace gd = graspldm_ros::data;
+
+namespace {
+
+const std::string kAcronymDir = std::string(GRASPLDM_SHARED_DIR) + "/data/acronym";
+const std::string kMugFile =
+    kAcronymDir + "/Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5";
+
+/// Top-down grasp (approach −z of the object frame) with the TCP at `tcp`, closing along x.
+gc::Grasp topDown(const gc::GripperModel& gripper, const Eigen::Vector3d& tcp, double width) {
+  gc::Grasp grasp;
+  grasp.pose.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  grasp.pose.translation() = tcp - grasp.pose.linear().col(2) * gripper.tcpDepth();
+  grasp.width = width;
+  return grasp;
+}
+
+class GraspEvaluatorTest : public ::testing::Test {
+ protected:
+  GraspEvaluatorTest() : panda_(gc::GripperModel::load("panda", GRASPLDM_URDF_DIR)) {}
+  gc::GripperModel panda_;
+};
+
+}  // namespace
+
+TEST_F(GraspEvaluatorTest, BoxCentredGraspSucceedsAndIsInForceClosure) {
+  ge::GraspEvaluator evaluator(panda_);
+  // 4 cm across the closing axis, 5 cm deep, 6 cm tall.
+  const auto box = evaluator.addObject("box", gc::makeBox(Eigen::Vector3d(0.02, 0.025, 0.03)));
+  const gc::Grasp centred = topDown(panda_, Eigen::Vector3d(0, 0, 0.015), 0.08);
+  const auto results = evaluator.evaluate(*box, {centred});
+  ASSERT_EQ(results.size(), 1u);
+  const ge::GraspEvaluation& r = results[0];
+  EXPECT_TRUE(r.valid) << r.message;
+  EXPECT_TRUE(r.collision_free) << r.message;
+  EXPECT_TRUE(r.physics_run);
+  EXPECT_TRUE(r.success) << r.message;
+  EXPECT_TRUE(r.contacts_found);
+  EXPECT_TRUE(r.antipodal);
+  EXPECT_TRUE(r.force_closure);
+  EXPECT_GT(r.epsilon, 0.0);
+  EXPECT_NEAR(r.distance_to_center, 0.015, 1e-3);  // grasp axis 1.5 cm above the COM
+}
+
+TEST_F(GraspEvaluatorTest, CollidingAndInvalidGraspsAreReportedNotThrown) {
+  ge::GraspEvaluator evaluator(panda_);
+  const auto box = evaluator.addObject("box", gc::makeBox(Eigen::Vector3d(0.02, 0.025, 0.03)));
+  // Palm 1 cm inside the box top.
+  const gc::Grasp deep = topDown(panda_, Eigen::Vector3d(0, 0, 0.03 + 0.066 - 0.1034 - 0.01), 0.08);
+  gc::Grasp nan = topDown(panda_, Eigen::Vector3d(0, 0, 0.015), 0.08);
+  nan.pose.translation().x() = std::nan("");
+  gc::Grasp wide = topDown(panda_, Eigen::Vector3d(0, 0, 0.015), 0.2);
+  const gc::Grasp air = topDown(panda_, Eigen::Vector3d(0.2, 0, 0.015), 0.08);
+  const auto results = evaluator.evaluate(*box, {deep, nan, wide, air});
+  ASSERT_EQ(results.size(), 4u);
+  EXPECT_TRUE(results[0].valid);
+  EXPECT_FALSE(results[0].collision_free);
+  EXPECT_FALSE(results[0].success);
+  EXPECT_NE(results[0].message.find("collides"), std::string::npos) << results[0].message;
+  EXPECT_FALSE(results[1].valid);
+  EXPECT_NE(results[1].message.find("non-finite"), std::string::npos) << results[1].message;
+  EXPECT_FALSE(results[2].valid);
+  EXPECT_NE(results[2].message.find("width"), std::string::npos) << results[2].message;
+  EXPECT_TRUE(results[3].valid);
+  EXPECT_TRUE(results[3].collision_free);
+  EXPECT_FALSE(results[3].success);
+  EXPECT_FALSE(results[3].contacts_found);
+}
+
+TEST_F(GraspEvaluatorTest, TableBlocksGraspsBelowItsSurface) {
+  ge::GraspEvaluator evaluator(panda_);
+  const auto box = evaluator.addObject("box", gc::makeBox(Eigen::Vector3d(0.02, 0.025, 0.03)));
+  ge::EvaluationRequest request;
+  request.object_pose.translation() = Eigen::Vector3d(0.3, 0.1, 0.03);  // resting on the table
+  request.with_table = true;
+  request.run_physics = false;
+  // TCP 1.5 cm above the table: fingertips (≈ 0.9 cm below the TCP) stay clear.
+  const gc::Grasp high = topDown(panda_, Eigen::Vector3d(0.3, 0.1, 0.04), 0.08);
+  // TCP at 0.5 cm: fingertips go through the table.
+  const gc::Grasp low = topDown(panda_, Eigen::Vector3d(0.3, 0.1, 0.005), 0.08);
+  const auto results = evaluator.evaluate(*box, {high, low}, request);
+  EXPECT_TRUE(results[0].collision_free) << results[0].message;
+  EXPECT_TRUE(results[0].force_closure);
+  EXPECT_FALSE(results[1].collision_free);
+  EXPECT_NE(results[1].message.find("table"), std::string::npos) << results[1].message;
+  EXPECT_FALSE(results[0].physics_run);
+}
+
+TEST_F(GraspEvaluatorTest, MugResultsDoNotDependOnThreadsAndLoadOnce) {
+  const gd::AcronymGrasps file = gd::readAcronym(kMugFile);
+  std::vector<gc::Grasp> grasps;
+  for (std::size_t i = 0; i < 40; ++i) {
+    gc::Grasp g;
+    g.pose = gc::isometryFromMatrix(file.transforms[i * 50]);
+    g.width = 2.0 * file.gripper_configuration[0];
+    grasps.push_back(g);
+  }
+  ge::EvaluatorConfig one;
+  one.threads = 1;
+  ge::EvaluatorConfig two = one;
+  two.threads = 2;
+  ge::GraspEvaluator serial(panda_, one), parallel(panda_, two);
+  const std::string mesh = file.object.meshPath(kAcronymDir);
+  const auto a = serial.loadObject(mesh, file.object.scale);
+  EXPECT_EQ(serial.loadObject(mesh, file.object.scale).get(), a.get());  // cached
+  const auto b = parallel.loadObject(mesh, file.object.scale);
+  const auto ra = serial.evaluate(*a, grasps);
+  const auto rb = parallel.evaluate(*b, grasps);
+  ASSERT_EQ(ra.size(), rb.size());
+  int successes = 0;
+  for (std::size_t i = 0; i < ra.size(); ++i) {
+    EXPECT_EQ(ra[i].success, rb[i].success) << i;
+    EXPECT_EQ(ra[i].collision_free, rb[i].collision_free) << i;
+    EXPECT_EQ(ra[i].motion_shaking_linear, rb[i].motion_shaking_linear) << i;
+    EXPECT_EQ(ra[i].epsilon, rb[i].epsilon) << i;
+    successes += ra[i].success;
+  }
+  // FleX labels 64.5 % of the file successful; a working evaluator finds many, not all or none.
+  EXPECT_GT(successes, 8);
+  EXPECT_LT(successes, 40);
+}
+
+TEST_F(GraspEvaluatorTest, BrokenMeshesGiveClearErrors) {
+  ge::GraspEvaluator evaluator(panda_);
+  EXPECT_THROW(evaluator.loadObject("/nonexistent/mesh.obj"), gc::MeshError);
+  Eigen::Matrix3Xd v(3, 3);
+  v << 0, 1, 0, 0, 0, 1, 0, 0, 0;
+  Eigen::Matrix3Xi t(3, 1);
+  t << 0, 1, 2;
+  try {
+    evaluator.addObject("sheet", gc::Mesh::fromArrays(v, t));
+    FAIL() << "an open mesh was accepted";
+  } catch (const gc::MeshError& e) {
+    EXPECT_NE(std::string(e.what()).find("closed"), std::string::npos) << e.what();
+  }
+}

@@ -1,0 +1,139 @@
+// rostest: evaluator_node's ~evaluate_grasps on the shared ACRONYM Mug — results per grasp,
+// bad grasps reported in place, bad requests answered with success = false and a reason.
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <ros/ros.h>
+
+#include "graspldm_ros/EvaluateGrasps.h"
+#include "graspldm_ros/data/acronym_file.h"
+#include "graspldm_ros/ros/grasp_msg_conversions.h"
+
+namespace gd = graspldm_ros::data;
+namespace gc = graspldm_ros::core;
+namespace conv = graspldm_ros::conversions;
+
+namespace {
+
+const std::string kAcronymDir = std::string(GRASPLDM_SHARED_DIR) + "/data/acronym";
+const std::string kMugFile =
+    kAcronymDir + "/Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5";
+
+class EvaluatorNodeTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    client_ = nh_.serviceClient<graspldm_ros::EvaluateGrasps>("/evaluator/evaluate_grasps");
+    ASSERT_TRUE(client_.waitForExistence(ros::Duration(30.0))) << "service did not come up";
+  }
+
+  graspldm_ros::EvaluateGrasps mugRequest(std::size_t count) {
+    const gd::AcronymGrasps file = gd::readAcronym(kMugFile);
+    graspldm_ros::EvaluateGrasps srv;
+    srv.request.mesh_path = file.object.meshPath(kAcronymDir);
+    srv.request.mesh_scale = file.object.scale;
+    srv.request.object_pose.orientation.w = 1.0;
+    srv.request.run_physics = true;
+    srv.request.grasps.gripper = "panda";
+    srv.request.grasps.header.frame_id = "object";
+    for (std::size_t i = 0; i < count; ++i) {
+      gc::Grasp grasp;
+      grasp.pose = gc::isometryFromMatrix(file.transforms[i * 97 % file.size()]);
+      grasp.width = 2.0 * file.gripper_configuration[0];
+      srv.request.grasps.grasps.push_back(conv::toMsg(grasp, {}));
+    }
+    return srv;
+  }
+
+  ros::NodeHandle nh_;
+  ros::ServiceClient client_;
+};
+
+}  // namespace
+
+TEST_F(EvaluatorNodeTest, EvaluatesMugGraspsAndReportsBadOnesInPlace) {
+  graspldm_ros::EvaluateGrasps srv = mugRequest(12);
+  srv.request.grasps.grasps[3].pose.position.x = std::nan("");
+  srv.request.grasps.grasps[5].width = 0.5f;
+  ASSERT_TRUE(client_.call(srv));
+  ASSERT_TRUE(srv.response.success) << srv.response.message;
+  ASSERT_EQ(srv.response.results.size(), 12u);
+  EXPECT_FALSE(srv.response.results[3].valid);
+  EXPECT_NE(srv.response.results[3].message.find("invalid"), std::string::npos);
+  EXPECT_FALSE(srv.response.results[5].valid);
+  EXPECT_NE(srv.response.results[5].message.find("width"), std::string::npos);
+  int successes = 0, valid = 0;
+  for (const auto& r : srv.response.results) {
+    valid += r.valid;
+    successes += r.success;
+  }
+  EXPECT_EQ(valid, 10);
+  EXPECT_GT(successes, 2) << srv.response.message;  // FleX: 64.5 % of the file succeed
+  EXPECT_NE(srv.response.message.find("12 grasps"), std::string::npos) << srv.response.message;
+}
+
+TEST_F(EvaluatorNodeTest, BadRequestsAreAnsweredWithAReason) {
+  graspldm_ros::EvaluateGrasps missing = mugRequest(1);
+  missing.request.mesh_path = "/nonexistent/mug.obj";
+  ASSERT_TRUE(client_.call(missing));
+  EXPECT_FALSE(missing.response.success);
+  EXPECT_NE(missing.response.message.find("/nonexistent/mug.obj"), std::string::npos)
+      << missing.response.message;
+
+  graspldm_ros::EvaluateGrasps robotiq = mugRequest(1);
+  robotiq.request.grasps.gripper = "robotiq";
+  ASSERT_TRUE(client_.call(robotiq));
+  EXPECT_FALSE(robotiq.response.success);
+  EXPECT_NE(robotiq.response.message.find("robotiq"), std::string::npos);
+
+  graspldm_ros::EvaluateGrasps nothing = mugRequest(1);
+  nothing.request.mesh_path.clear();
+  ASSERT_TRUE(client_.call(nothing));
+  EXPECT_FALSE(nothing.response.success);
+  EXPECT_FALSE(nothing.response.message.empty());
+}
+
+// Runs under evaluator_world.test, where sim_world_node is up (skipped under evaluator_node.test).
+TEST_F(EvaluatorNodeTest, EvaluatesNamedWorldObjects) {
+  ros::NodeHandle pnh("~");
+  bool with_world = false;
+  pnh.param("with_world", with_world, false);
+  if (!with_world) GTEST_SKIP() << "no simulated world in this launch";
+
+  std::vector<std::string> names;
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(20.0);
+  while (!ros::param::get("/sim_world/objects", names) || names.empty()) {
+    ASSERT_LT(ros::WallTime::now(), deadline) << "sim_world_node published no objects";
+    ros::WallDuration(0.2).sleep();
+  }
+  graspldm_ros::EvaluateGrasps srv;
+  srv.request.object_name = names.front();
+  srv.request.with_table = true;
+  srv.request.run_physics = false;
+  srv.request.grasps.gripper = "panda";
+  srv.request.grasps.header.frame_id = "world";
+  // A top-down grasp 30 cm above the workspace centre: valid, free, touching nothing.
+  gc::Grasp above;
+  above.pose.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  above.pose.translation() = Eigen::Vector3d(0.15, 0.15, 0.6);
+  above.width = 0.08;
+  srv.request.grasps.grasps.push_back(conv::toMsg(above, {}));
+  ASSERT_TRUE(client_.call(srv));
+  ASSERT_TRUE(srv.response.success) << srv.response.message;
+  ASSERT_EQ(srv.response.results.size(), 1u);
+  EXPECT_TRUE(srv.response.results[0].valid);
+  EXPECT_TRUE(srv.response.results[0].collision_free);
+
+  graspldm_ros::EvaluateGrasps unknown = srv;
+  unknown.request.object_name = "object_999";
+  ASSERT_TRUE(client_.call(unknown));
+  EXPECT_FALSE(unknown.response.success);
+  EXPECT_NE(unknown.response.message.find("object_999"), std::string::npos);
+}
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "test_evaluator_node");
+  return RUN_ALL_TESTS();
+}

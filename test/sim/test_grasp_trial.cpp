@@ -1,0 +1,498 @@
+// Tests for sim::collision_shapes and sim::GraspTrialRunner (no ROS master, no GPU).
+// GRASPLDM_URDF_DIR and GRASPLDM_SHARED_DIR come from the build (compile definitions).
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <unistd.h>
+
+#include <Eigen/Geometry>
+
+#include "graspldm_ros/core/grasp.h"
+#include "graspldm_ros/core/gripper_model.h"
+#include "graspldm_ros/core/mesh.h"
+#include "graspldm_ros/data/acronym_file.h"
+#include "graspldm_ros/sim/collision_shapes.h"
+#include "graspldm_ros/sim/grasp_trial.h"
+
+#ifndef GRASPLDM_URDF_DIR
+#error "GRASPLDM_URDF_DIR must be defined by the build"
+#endif
+#ifndef GRASPLDM_SHARED_DIR
+#error "GRASPLDM_SHARED_DIR must be defined by the build"
+#endif
+
+namespace gs = graspldm_ros;
+using gs::sim::GraspTrialRunner;
+using gs::sim::TrialProtocol;
+using gs::sim::TrialResult;
+
+namespace {
+
+const char* kMugFile = "Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5";
+
+/// Axis-aligned box centred at the origin, outward winding.
+gs::core::Mesh box(double sx, double sy, double sz) {
+  Eigen::Matrix3Xd v(3, 8);
+  for (int i = 0; i < 8; ++i) {
+    v.col(i) = Eigen::Vector3d((i & 1 ? 0.5 : -0.5) * sx, (i & 2 ? 0.5 : -0.5) * sy,
+                               (i & 4 ? 0.5 : -0.5) * sz);
+  }
+  const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                        {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  Eigen::Matrix3Xi t(3, 12);
+  for (int i = 0; i < 12; ++i) t.col(i) = Eigen::Vector3i(f[i][0], f[i][1], f[i][2]);
+  return gs::core::Mesh::fromArrays(v, t);
+}
+
+/// Icosphere (20 * 4^subdivisions triangles) of the given radius, outward winding.
+gs::core::Mesh icosphere(double radius, int subdivisions) {
+  const double p = (1.0 + std::sqrt(5.0)) / 2.0;
+  std::vector<Eigen::Vector3d> v = {{-1, p, 0}, {1, p, 0}, {-1, -p, 0}, {1, -p, 0},
+                                    {0, -1, p}, {0, 1, p}, {0, -1, -p}, {0, 1, -p},
+                                    {p, 0, -1}, {p, 0, 1}, {-p, 0, -1}, {-p, 0, 1}};
+  for (auto& x : v) x.normalize();
+  std::vector<Eigen::Vector3i> t = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                    {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                    {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                    {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  for (int s = 0; s < subdivisions; ++s) {
+    std::map<std::pair<int, int>, int> mid;
+    auto midpoint = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      const auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      v.push_back((v[static_cast<std::size_t>(a)] + v[static_cast<std::size_t>(b)]).normalized());
+      const int index = static_cast<int>(v.size()) - 1;
+      mid.emplace(key, index);
+      return index;
+    };
+    std::vector<Eigen::Vector3i> next;
+    for (const auto& f : t) {
+      const int ab = midpoint(f[0], f[1]), bc = midpoint(f[1], f[2]), ca = midpoint(f[2], f[0]);
+      next.push_back({f[0], ab, ca});
+      next.push_back({f[1], bc, ab});
+      next.push_back({f[2], ca, bc});
+      next.push_back({ab, bc, ca});
+    }
+    t = std::move(next);
+  }
+  Eigen::Matrix3Xd vertices(3, static_cast<Eigen::Index>(v.size()));
+  for (std::size_t i = 0; i < v.size(); ++i) vertices.col(static_cast<Eigen::Index>(i)) = radius * v[i];
+  Eigen::Matrix3Xi triangles(3, static_cast<Eigen::Index>(t.size()));
+  for (std::size_t i = 0; i < t.size(); ++i) triangles.col(static_cast<Eigen::Index>(i)) = t[i];
+  return gs::core::Mesh::fromArrays(vertices, triangles);
+}
+
+/// A concave "L" made of two boxes sharing a face, as one closed mesh (12 + 12 triangles would
+/// not be closed, so it is an extruded L polygon).
+gs::core::Mesh lShape() {
+  // L polygon in x-y (counter-clockwise), extruded 4 cm along z.
+  const std::vector<Eigen::Vector2d> poly = {{0, 0}, {0.10, 0}, {0.10, 0.03}, {0.03, 0.03},
+                                             {0.03, 0.10}, {0, 0.10}};
+  const int n = static_cast<int>(poly.size());
+  Eigen::Matrix3Xd v(3, 2 * n);
+  for (int i = 0; i < n; ++i) {
+    v.col(i) = Eigen::Vector3d(poly[static_cast<std::size_t>(i)].x(), poly[static_cast<std::size_t>(i)].y(), 0);
+    v.col(n + i) = Eigen::Vector3d(poly[static_cast<std::size_t>(i)].x(), poly[static_cast<std::size_t>(i)].y(), 0.04);
+  }
+  std::vector<Eigen::Vector3i> t;
+  for (int i = 0; i < n; ++i) {  // sides
+    const int j = (i + 1) % n;
+    t.push_back({i, j, n + j});
+    t.push_back({i, n + j, n + i});
+  }
+  // caps: the L split into two convex quads (0,1,2,3) and (0,3,4,5)
+  for (const auto& q : std::vector<std::array<int, 4>>{{0, 1, 2, 3}, {0, 3, 4, 5}}) {
+    t.push_back({q[0], q[2], q[1]});  // bottom (z = 0), facing -z
+    t.push_back({q[0], q[3], q[2]});
+    t.push_back({n + q[0], n + q[1], n + q[2]});  // top, facing +z
+    t.push_back({n + q[0], n + q[2], n + q[3]});
+  }
+  Eigen::Matrix3Xi triangles(3, static_cast<Eigen::Index>(t.size()));
+  for (std::size_t i = 0; i < t.size(); ++i) triangles.col(static_cast<Eigen::Index>(i)) = t[i];
+  return gs::core::Mesh::fromArrays(v, triangles);
+}
+
+/// Grasp whose TCP sits at `tcp` (object frame), approach +z, closing +x, rotated by `rot`.
+gs::core::Grasp graspAt(const gs::core::GripperModel& gripper, const Eigen::Vector3d& tcp,
+                        double width,
+                        const Eigen::Matrix3d& rot = Eigen::Matrix3d::Identity()) {
+  gs::core::Grasp g;
+  g.pose.linear() = rot;
+  g.pose.translation() = tcp - rot * Eigen::Vector3d(0, 0, gripper.tcpDepth());
+  g.width = width;
+  return g;
+}
+
+class GraspTrialTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    gripper_ = new gs::core::GripperModel(gs::core::GripperModel::load("panda", GRASPLDM_URDF_DIR));
+  }
+  static void TearDownTestSuite() {
+    delete gripper_;
+    gripper_ = nullptr;
+  }
+  static const gs::core::GripperModel& gripper() { return *gripper_; }
+  static gs::core::GripperModel* gripper_;
+};
+gs::core::GripperModel* GraspTrialTest::gripper_ = nullptr;
+
+// ---- collision shapes ---------------------------------------------------------------------------
+
+TEST(CollisionShapes, BoxIsOneHullWithExactMassProperties) {
+  const auto g = gs::sim::computeObjectGeometry(box(0.04, 0.06, 0.08));
+  EXPECT_EQ(g.method, "convex_hull");
+  ASSERT_EQ(g.hulls.size(), 1u);
+  EXPECT_EQ(g.hulls[0].cols(), 8);
+  EXPECT_NEAR(g.mesh_volume, 0.04 * 0.06 * 0.08, 1e-12);
+  EXPECT_NEAR(g.hull_volume, g.mesh_volume, 1e-12);
+  EXPECT_NEAR(g.com.norm(), 0.0, 1e-12);
+  auto shape = gs::sim::buildBulletShape(g, 150.0);
+  EXPECT_NEAR(shape->mass, 150.0 * 0.04 * 0.06 * 0.08, 1e-12);
+  // Principal moments of a box: m/12 (b² + c²); sorted ascending by the eigen solver.
+  const double m = shape->mass;
+  std::vector<double> expected = {m / 12 * (0.04 * 0.04 + 0.06 * 0.06),
+                                  m / 12 * (0.04 * 0.04 + 0.08 * 0.08),
+                                  m / 12 * (0.06 * 0.06 + 0.08 * 0.08)};
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(shape->principal_moments[i], expected[static_cast<std::size_t>(i)], 1e-12);
+  EXPECT_NEAR(shape->principal_in_mesh.linear().determinant(), 1.0, 1e-9);
+}
+
+TEST(CollisionShapes, OffsetMeshHasPrincipalFrameAtItsCentreOfMass) {
+  const Eigen::Isometry3d pose(Eigen::Translation3d(0.3, -0.2, 0.1) *
+                               Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()));
+  const auto g = gs::sim::computeObjectGeometry(box(0.02, 0.05, 0.09).transformed(pose));
+  EXPECT_LT((g.principal_in_mesh.translation() - pose.translation()).norm(), 1e-9);
+  // The principal inertia equals the inertia rotated into the principal frame.
+  const Eigen::Matrix3d R = g.principal_in_mesh.linear();
+  const Eigen::Matrix3d diag = R.transpose() * g.unit_inertia * R;
+  EXPECT_NEAR(diag(0, 1), 0.0, 1e-12);
+  EXPECT_NEAR(diag(0, 2), 0.0, 1e-12);
+  EXPECT_NEAR(diag(1, 2), 0.0, 1e-12);
+}
+
+TEST(CollisionShapes, ConcaveMeshIsDecomposed) {
+  const auto mesh = lShape();
+  ASSERT_TRUE(mesh.check().closed) << mesh.check().describe();
+  const auto g = gs::sim::computeObjectGeometry(mesh);
+  EXPECT_EQ(g.method, "hacd") << g.describe();
+  EXPECT_GE(g.hulls.size(), 2u) << g.describe();
+  EXPECT_LT(g.mesh_volume / g.hull_volume, 0.95);
+  // The pieces cover the L without filling its notch much.
+  EXPECT_GT(g.pieces_volume, 0.9 * g.mesh_volume) << g.describe();
+  EXPECT_LT(g.pieces_volume, 1.3 * g.mesh_volume) << g.describe();
+  // Forcing a single hull fills the notch.
+  gs::sim::CollisionShapeOptions hull_only;
+  hull_only.method = gs::sim::CollisionShapeOptions::Method::kConvexHull;
+  EXPECT_EQ(gs::sim::computeObjectGeometry(mesh, hull_only).hulls.size(), 1u);
+}
+
+TEST(CollisionShapes, CacheInMemoryAndOnDisk) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("graspldm_hull_cache_test_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  gs::sim::CollisionShapeOptions options;
+  options.cache_dir = dir.string();
+  const auto mesh = lShape();
+  gs::sim::clearGeometryCache();
+  const auto first = gs::sim::objectGeometry(mesh, options);
+  EXPECT_FALSE(first->from_disk_cache);
+  EXPECT_EQ(gs::sim::objectGeometry(mesh, options), first);  // same object from memory
+  const std::string file = (dir / (gs::sim::geometryCacheKey(mesh, options) + ".hulls")).string();
+  EXPECT_TRUE(std::filesystem::exists(file));
+  gs::sim::clearGeometryCache();
+  const auto second = gs::sim::objectGeometry(mesh, options);
+  EXPECT_TRUE(second->from_disk_cache);
+  ASSERT_EQ(second->hulls.size(), first->hulls.size());
+  for (std::size_t i = 0; i < first->hulls.size(); ++i) {
+    EXPECT_EQ(second->hulls[i], first->hulls[i]);  // bitwise: stored as doubles
+  }
+  // A corrupt entry is recomputed, not trusted.
+  { std::ofstream(file, std::ios::trunc) << "garbage"; }
+  gs::sim::clearGeometryCache();
+  const auto third = gs::sim::objectGeometry(mesh, options);
+  EXPECT_FALSE(third->from_disk_cache);
+  EXPECT_EQ(third->hulls.size(), first->hulls.size());
+  // Different options, different key.
+  gs::sim::CollisionShapeOptions other = options;
+  other.hacd_concavity = 0.05;
+  EXPECT_NE(gs::sim::geometryCacheKey(mesh, other), gs::sim::geometryCacheKey(mesh, options));
+  gs::sim::clearGeometryCache();
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CollisionShapes, RejectsDegenerateInput) {
+  EXPECT_THROW(gs::sim::computeObjectGeometry(gs::core::Mesh()), gs::sim::CollisionShapeError);
+  const auto g = gs::sim::computeObjectGeometry(box(0.04, 0.04, 0.04));
+  EXPECT_THROW(gs::sim::buildBulletShape(g, 0.0), gs::sim::CollisionShapeError);
+  EXPECT_THROW(gs::sim::buildBulletShape(g, std::nan("")), gs::sim::CollisionShapeError);
+}
+
+// ---- protocol -----------------------------------------------------------------------------------
+
+TEST(TrialProtocolTest, ConfigFileEqualsBuiltInDefaults) {
+  const std::string path = std::string(GRASPLDM_URDF_DIR) + "/../config/trial_protocol.yaml";
+  const TrialProtocol file = TrialProtocol::fromYaml(path);
+  const TrialProtocol def = TrialProtocol::defaults();
+  EXPECT_EQ(file.time_step, def.time_step);
+  EXPECT_EQ(file.solver_iterations, def.solver_iterations);
+  EXPECT_EQ(file.gravity, def.gravity);
+  EXPECT_EQ(file.finger_force, def.finger_force);
+  EXPECT_EQ(file.finger_inertia, def.finger_inertia);
+  EXPECT_EQ(file.two_friction_directions, def.two_friction_directions);
+  EXPECT_EQ(file.two_friction_directions_after_closing, def.two_friction_directions_after_closing);
+  EXPECT_EQ(file.margin, def.margin);
+  EXPECT_EQ(file.shapes.hacd_concavity, def.shapes.hacd_concavity);
+  EXPECT_EQ(file.shapes.max_hull_vertices, def.shapes.max_hull_vertices);
+  ASSERT_EQ(file.phases.size(), def.phases.size());
+  for (std::size_t i = 0; i < def.phases.size(); ++i) {
+    EXPECT_EQ(file.phases[i].type, def.phases[i].type);
+    EXPECT_EQ(file.phases[i].world_frame, def.phases[i].world_frame);
+    EXPECT_EQ(file.phases[i].axis, def.phases[i].axis);
+    EXPECT_NEAR(file.phases[i].amplitude, def.phases[i].amplitude, 1e-15);
+    EXPECT_EQ(file.phases[i].frequency, def.phases[i].frequency);
+    EXPECT_EQ(file.phases[i].effectiveDuration(), def.phases[i].effectiveDuration());
+  }
+  EXPECT_EQ(file.duration(), def.duration());
+}
+
+TEST(TrialProtocolTest, PartialYamlKeepsDefaultsAndBadYamlThrows) {
+  const TrialProtocol p = TrialProtocol::fromYamlString(
+      "gripper: {finger_force: 12}\n"
+      "phases:\n"
+      "  - {type: close, duration: 0.5}\n"
+      "  - {type: tug, direction: [0, 0, 1], acceleration_g: 1, duration: 0.5}\n");
+  EXPECT_EQ(p.finger_force, 12.0);
+  EXPECT_EQ(p.time_step, TrialProtocol::defaults().time_step);
+  ASSERT_EQ(p.phases.size(), 2u);
+  EXPECT_EQ(p.phases[1].type, gs::sim::TrialPhase::Type::kTug);
+  EXPECT_NEAR(p.phases[1].acceleration, 9.81, 1e-12);
+  EXPECT_THROW(TrialProtocol::fromYamlString("phases: [{type: wiggle, duration: 1}]"),
+               gs::sim::TrialProtocolError);
+  EXPECT_THROW(TrialProtocol::fromYamlString("world: {time_step: -1}"), gs::sim::TrialProtocolError);
+  EXPECT_THROW(TrialProtocol::fromYamlString("world: {gravity: [0, 1]}"), gs::sim::TrialProtocolError);
+  EXPECT_THROW(TrialProtocol::fromYamlString("phases: [{type: shake_linear, amplitude: 0.01}]"),
+               gs::sim::TrialProtocolError);  // no frequency
+  EXPECT_THROW(TrialProtocol::fromYamlString("[unclosed"), gs::sim::TrialProtocolError);
+  EXPECT_THROW(TrialProtocol::fromYaml("/nonexistent/protocol.yaml"), gs::sim::TrialProtocolError);
+}
+
+// ---- trials ---------------------------------------------------------------------------------------
+
+TEST_F(GraspTrialTest, BoxGraspedThroughItsCentreSucceeds) {
+  GraspTrialRunner runner(gripper(), TrialProtocol::defaults());
+  runner.setObject(box(0.04, 0.04, 0.04));
+  EXPECT_NEAR(runner.objectMass(), 150.0 * 0.04 * 0.04 * 0.04, 1e-12);
+  const TrialResult r = runner.run(graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08));
+  EXPECT_TRUE(r.valid);
+  EXPECT_TRUE(r.success) << r.failure_reason;
+  EXPECT_FALSE(r.initial_contact);
+  EXPECT_TRUE(r.contact_left && r.contact_right);
+  EXPECT_NEAR(r.final_opening, 0.04, 0.002);
+  // Centred, face-on: the object barely moves relative to the hand.
+  EXPECT_LT(r.motion_closing_linear, 0.005);
+  EXPECT_LT(r.motion_shaking_linear, 0.005);
+  EXPECT_LT(r.motion_shaking_angular, 0.1);
+  EXPECT_GT(r.steps, 0);
+}
+
+TEST_F(GraspTrialTest, GraspPastTheEdgeClosesOnAir) {
+  GraspTrialRunner runner(gripper(), TrialProtocol::defaults());
+  runner.setObject(box(0.04, 0.04, 0.04));
+  // The pads are 17.5 mm wide (grasp y): 3 cm past the box's edge they close beside it.
+  const TrialResult r = runner.run(graspAt(gripper(), Eigen::Vector3d(0, 0.02 + 0.03, 0), 0.08));
+  EXPECT_TRUE(r.valid);
+  EXPECT_FALSE(r.success);
+  EXPECT_FALSE(r.initial_contact);
+  EXPECT_LT(r.final_opening, 0.001);
+  EXPECT_NE(r.failure_reason.find("closed on air"), std::string::npos) << r.failure_reason;
+}
+
+TEST_F(GraspTrialTest, FingersStartingInsideTheObjectReportInitialContact) {
+  GraspTrialRunner runner(gripper(), TrialProtocol::defaults());
+  runner.setObject(box(0.04, 0.04, 0.04));
+  const TrialResult r = runner.run(graspAt(gripper(), Eigen::Vector3d::Zero(), 0.02));
+  EXPECT_TRUE(r.valid);
+  EXPECT_TRUE(r.initial_contact);
+  EXPECT_NEAR(r.initial_penetration, 0.01, 1e-3);  // each pad 1 cm inside
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.steps, 0);  // fail_on_initial_contact: not simulated
+  EXPECT_NE(r.failure_reason.find("initial contact"), std::string::npos) << r.failure_reason;
+
+  // Without the early failure the contact is still reported.
+  TrialProtocol keep_going = TrialProtocol::defaults();
+  keep_going.fail_on_initial_contact = false;
+  GraspTrialRunner runner2(gripper(), keep_going);
+  runner2.setObject(box(0.04, 0.04, 0.04));
+  const TrialResult r2 = runner2.run(graspAt(gripper(), Eigen::Vector3d::Zero(), 0.02));
+  EXPECT_TRUE(r2.initial_contact);
+  EXPECT_GT(r2.steps, 0);
+}
+
+TEST_F(GraspTrialTest, DeterministicBitForBit) {
+  const Eigen::Matrix3d rot =
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 1.0, 0.4).normalized()).toRotationMatrix();
+  const auto grasp = graspAt(gripper(), Eigen::Vector3d(0.004, -0.006, 0.003), 0.08, rot);
+  GraspTrialRunner a(gripper(), TrialProtocol::defaults());
+  a.setObject(box(0.04, 0.05, 0.04));
+  GraspTrialRunner b(gripper(), TrialProtocol::defaults());
+  b.setObject(box(0.04, 0.05, 0.04));
+  const TrialResult r1 = a.run(grasp);
+  a.run(graspAt(gripper(), Eigen::Vector3d(0.01, 0, 0), 0.06));  // an unrelated trial between
+  const TrialResult r2 = a.run(grasp);
+  const TrialResult r3 = b.run(grasp);
+  for (const TrialResult* r : {&r2, &r3}) {
+    EXPECT_EQ(r->success, r1.success);
+    EXPECT_EQ(r->initial_contact, r1.initial_contact);
+    EXPECT_EQ(r->steps, r1.steps);
+    EXPECT_EQ(r->final_opening, r1.final_opening);  // exact, not NEAR
+    EXPECT_EQ(r->motion_closing_linear, r1.motion_closing_linear);
+    EXPECT_EQ(r->motion_closing_angular, r1.motion_closing_angular);
+    EXPECT_EQ(r->motion_shaking_linear, r1.motion_shaking_linear);
+    EXPECT_EQ(r->motion_shaking_angular, r1.motion_shaking_angular);
+    EXPECT_EQ(r->com_in_tcp_closed, r1.com_in_tcp_closed);
+    EXPECT_EQ(r->failure_reason, r1.failure_reason);
+  }
+}
+
+TEST_F(GraspTrialTest, SphereGraspedThroughItsCentreSucceeds) {
+  GraspTrialRunner runner(gripper(), TrialProtocol::defaults());
+  runner.setObject(icosphere(0.025, 3));
+  ASSERT_NE(runner.objectGeometry(), nullptr);
+  EXPECT_EQ(runner.objectGeometry()->method, "convex_hull");
+  const TrialResult r = runner.run(graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08));
+  EXPECT_TRUE(r.success) << r.failure_reason;
+  EXPECT_NEAR(r.final_opening, 0.05, 0.003);
+}
+
+TEST_F(GraspTrialTest, HeavyObjectFailsTheShakeLightOneSucceeds) {
+  // A 4 x 16 x 6 cm box grasped from above across its 4 cm side: 58 g at ACRONYM's
+  // 150 kg/m³, 5.8 kg at 100x. The shake's peak load (gravity + 1.1 g up/down) on the heavy box
+  // exceeds what two 35 N pads with friction 1 hold; the light box does not notice.
+  const Eigen::Matrix3d from_above = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const auto grasp = graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08, from_above);
+  GraspTrialRunner light(gripper(), TrialProtocol::defaults());
+  light.setObject(box(0.04, 0.16, 0.06), 150.0, 1.0);
+  GraspTrialRunner heavy(gripper(), TrialProtocol::defaults());
+  heavy.setObject(box(0.04, 0.16, 0.06), 15000.0, 1.0);
+  const TrialResult rl = light.run(grasp);
+  const TrialResult rh = heavy.run(grasp);
+  EXPECT_TRUE(rl.success) << rl.failure_reason;
+  EXPECT_LT(rl.motion_shaking_linear, 0.005);
+  EXPECT_FALSE(rh.success);
+  EXPECT_GT(rh.motion_shaking_linear, 0.01);
+  // Both closed fine: the difference comes from the shake.
+  EXPECT_LT(rh.motion_closing_linear, 0.005);
+}
+
+TEST_F(GraspTrialTest, BadInputIsReportedNotThrown) {
+  GraspTrialRunner runner(gripper(), TrialProtocol::defaults());
+  // No object yet.
+  TrialResult r = runner.run(graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08));
+  EXPECT_FALSE(r.valid);
+  EXPECT_FALSE(r.success);
+  EXPECT_FALSE(r.failure_reason.empty());
+
+  runner.setObject(box(0.04, 0.04, 0.04));
+  gs::core::Grasp nan_pose = graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08);
+  nan_pose.pose.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NO_THROW(r = runner.run(nan_pose));
+  EXPECT_FALSE(r.valid);
+  EXPECT_FALSE(r.success);
+  EXPECT_NE(r.failure_reason.find("invalid grasp"), std::string::npos) << r.failure_reason;
+
+  EXPECT_NO_THROW(r = runner.run(graspAt(gripper(), Eigen::Vector3d::Zero(), 0.2)));
+  EXPECT_FALSE(r.valid);
+  EXPECT_FALSE(r.success);
+  EXPECT_NE(r.failure_reason.find("width"), std::string::npos) << r.failure_reason;
+
+  gs::core::Grasp not_rigid = graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08);
+  not_rigid.pose.linear() *= 2.0;
+  EXPECT_NO_THROW(r = runner.run(not_rigid));
+  EXPECT_FALSE(r.valid);
+
+  // And the runner still works afterwards.
+  EXPECT_TRUE(runner.run(graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08)).success);
+}
+
+TEST_F(GraspTrialTest, ObjectPoseIsHonoured) {
+  // The same grasp expressed in the object frame gives the same outcome wherever the object is.
+  const Eigen::Isometry3d pose(Eigen::Translation3d(0.4, -0.1, 0.02) *
+                               Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()));
+  TrialProtocol no_gravity = TrialProtocol::defaults();
+  no_gravity.gravity.setZero();  // gravity is in the world frame: remove it to compare
+  GraspTrialRunner moved(gripper(), no_gravity);
+  moved.setObject(box(0.04, 0.04, 0.04), 150.0, 1.0, pose);
+  const TrialResult r = moved.run(graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08));
+  EXPECT_TRUE(r.success) << r.failure_reason;
+  EXPECT_NEAR(r.final_opening, 0.04, 0.002);
+}
+
+TEST_F(GraspTrialTest, TableBlocksAGraspThroughIt) {
+  TrialProtocol with_table = TrialProtocol::defaults();
+  with_table.with_table = true;
+  with_table.table_offset = -0.02;  // the box rests on it
+  GraspTrialRunner runner(gripper(), with_table);
+  runner.setObject(box(0.04, 0.04, 0.04));
+  // From below the table: the hand is inside the table.
+  const Eigen::Matrix3d identity = Eigen::Matrix3d::Identity();
+  const TrialResult r = runner.run(graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08, identity));
+  EXPECT_TRUE(r.initial_contact);
+  EXPECT_FALSE(r.success);
+  // From above it is fine.
+  const Eigen::Matrix3d from_above = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const TrialResult ok = runner.run(graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08, from_above));
+  EXPECT_FALSE(ok.initial_contact);
+  EXPECT_TRUE(ok.success) << ok.failure_reason;
+}
+
+TEST_F(GraspTrialTest, WidowXGripperWorks) {
+  const auto widowx = gs::core::GripperModel::load("widowx", GRASPLDM_URDF_DIR);
+  TrialProtocol protocol = TrialProtocol::defaults();
+  protocol.finger_force = -1;  // URDF effort: 5 N
+  GraspTrialRunner runner(widowx, protocol);
+  runner.setObject(box(0.045, 0.03, 0.03), 150.0, 1.0);
+  gs::core::Grasp g = graspAt(widowx, Eigen::Vector3d::Zero(), widowx.maxOpening());
+  const TrialResult r = runner.run(g);
+  EXPECT_TRUE(r.valid) << r.failure_reason;
+  EXPECT_TRUE(r.success) << r.failure_reason;
+  EXPECT_NEAR(r.final_opening, 0.045, 0.003);
+}
+
+// ---- the shared ACRONYM Mug ---------------------------------------------------------------------
+
+TEST_F(GraspTrialTest, AcronymMugAgreesWithFlexOnAFewGrasps) {
+  const std::string root = std::string(GRASPLDM_SHARED_DIR) + "/data/acronym";
+  const std::string file = root + "/" + kMugFile;
+  if (!std::filesystem::exists(file)) GTEST_SKIP() << "shared data not found: " << file;
+  const auto grasps = gs::data::readAcronym(file);
+  const auto mesh = gs::core::Mesh::load(grasps.object.meshPath(root), grasps.object.scale);
+  GraspTrialRunner runner(gripper(), TrialProtocol::defaults());
+  runner.setObject(mesh, grasps.object.density, grasps.object.friction);
+  EXPECT_EQ(runner.objectGeometry()->method, "hacd");
+  EXPECT_NEAR(runner.objectMass(), grasps.object.mass, 1e-6 * grasps.object.mass);
+  const auto& flex = grasps.quality("flex", gs::data::kObjectInGripper).values;
+  // Every 40th grasp (50 trials, ~2 s): the full set agrees at ~89 % (see evaluate_acronym).
+  int agree = 0, n = 0;
+  for (std::size_t i = 0; i < grasps.size(); i += 40, ++n) {
+    gs::core::Grasp g;
+    g.pose = gs::core::isometryFromMatrix(grasps.transforms[i]);
+    g.width = 2.0 * grasps.gripper_configuration.front();
+    const TrialResult r = runner.run(g);
+    EXPECT_TRUE(r.valid) << r.failure_reason;
+    agree += (r.success == (flex[i] == 1.0)) ? 1 : 0;
+  }
+  EXPECT_GE(static_cast<double>(agree) / n, 0.75) << agree << " / " << n;
+}
+
+}  // namespace
