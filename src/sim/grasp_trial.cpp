@@ -1,4 +1,5 @@
 #include "graspldm_ros/sim/grasp_trial.h"
+#include "graspldm_ros/sim/bullet_conversions.h"
 
 #include <algorithm>
 #include <cmath>
@@ -15,29 +16,6 @@
 
 namespace graspldm_ros::sim {
 namespace {
-
-// ---- small conversions ----------------------------------------------------------------------
-
-btVector3 toBt(const Eigen::Vector3d& v) {
-  return btVector3(static_cast<btScalar>(v.x()), static_cast<btScalar>(v.y()),
-                   static_cast<btScalar>(v.z()));
-}
-
-btTransform toBt(const Eigen::Isometry3d& pose) {
-  const Eigen::Quaterniond q(pose.linear());
-  return btTransform(btQuaternion(static_cast<btScalar>(q.x()), static_cast<btScalar>(q.y()),
-                                  static_cast<btScalar>(q.z()), static_cast<btScalar>(q.w())),
-                     toBt(pose.translation()));
-}
-
-Eigen::Isometry3d fromBt(const btTransform& t) {
-  const btQuaternion q = t.getRotation();
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.linear() = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()).normalized().toRotationMatrix();
-  const btVector3& o = t.getOrigin();
-  pose.translation() = Eigen::Vector3d(o.x(), o.y(), o.z());
-  return pose;
-}
 
 double rotationAngle(const Eigen::Matrix3d& r) {
   return Eigen::AngleAxisd(r).angle();

@@ -1,4 +1,5 @@
 #include "graspldm_ros/sim/sim_world.h"
+#include "graspldm_ros/sim/bullet_conversions.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,30 +12,6 @@
 
 namespace graspldm_ros::sim {
 namespace {
-
-btVector3 toBt(const Eigen::Vector3d& v) {
-  return btVector3(static_cast<btScalar>(v.x()), static_cast<btScalar>(v.y()),
-                   static_cast<btScalar>(v.z()));
-}
-
-btTransform toBt(const Eigen::Isometry3d& pose) {
-  const Eigen::Quaterniond q(pose.rotation());
-  btTransform t;
-  t.setOrigin(toBt(pose.translation()));
-  t.setRotation(btQuaternion(static_cast<btScalar>(q.x()), static_cast<btScalar>(q.y()),
-                             static_cast<btScalar>(q.z()), static_cast<btScalar>(q.w())));
-  return t;
-}
-
-Eigen::Isometry3d fromBt(const btTransform& t) {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  const btMatrix3x3& r = t.getBasis();
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) pose.linear()(i, j) = r[i][j];
-  }
-  pose.translation() = Eigen::Vector3d(t.getOrigin().x(), t.getOrigin().y(), t.getOrigin().z());
-  return pose;
-}
 
 bool isFinite(const Eigen::Isometry3d& pose) { return pose.matrix().allFinite(); }
 
