@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/acronym_example.h"
+
 #include "graspldm_ros/core/mesh_primitives.h"
 #include "graspldm_ros/data/acronym_file.h"
 #include "graspldm_ros/evaluator/grasp_evaluator.h"
@@ -14,9 +16,8 @@ namespace gd = graspldm_ros::data;
 
 namespace {
 
-const std::string kAcronymDir = std::string(GRASPLDM_SHARED_DIR) + "/data/acronym";
-const std::string kMugFile =
-    kAcronymDir + "/Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5";
+using graspldm_ros::test_support::kAcronymDir;
+const std::string& kMugFile = graspldm_ros::test_support::kAcronymMugFile;
 
 /// Top-down grasp (approach −z of the object frame) with the TCP at `tcp`, closing along x.
 gc::Grasp topDown(const gc::GripperModel& gripper, const Eigen::Vector3d& tcp, double width) {

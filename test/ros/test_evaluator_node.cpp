@@ -5,6 +5,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "../support/acronym_example.h"
 #include <ros/ros.h>
 
 #include "graspldm_ros/EvaluateGrasps.h"
@@ -17,9 +19,8 @@ namespace conv = graspldm_ros::conversions;
 
 namespace {
 
-const std::string kAcronymDir = std::string(GRASPLDM_SHARED_DIR) + "/data/acronym";
-const std::string kMugFile =
-    kAcronymDir + "/Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5";
+using graspldm_ros::test_support::kAcronymDir;
+const std::string& kMugFile = graspldm_ros::test_support::kAcronymMugFile;
 
 class EvaluatorNodeTest : public ::testing::Test {
  protected:
