@@ -23,13 +23,7 @@ namespace gs = graspldm_ros::sim;
 
 namespace {
 
-Eigen::Isometry3d pose(double x, double y, double z, double yaw, double tilt = 0.0) {
-  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
-  p.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  p.translation() = Eigen::Vector3d(x, y, z);
-  return p;
-}
+using graspldm_ros::sim::testing::pose;
 
 /// Table + five objects resting in VGN's 0.30 m workspace (lower corner at the world origin).
 const std::vector<gs::SceneMesh>& benchScene() {

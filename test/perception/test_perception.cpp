@@ -33,13 +33,7 @@ namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-Eigen::Isometry3d pose(double x, double y, double z, double yaw, double tilt = 0.0) {
-  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
-  p.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  p.translation() = Eigen::Vector3d(x, y, z);
-  return p;
-}
+using graspldm_ros::sim::testing::pose;
 
 /// Five objects resting on the table (z = 0) inside the 0.30 m workspace, ≥ 1.5 cm apart,
 /// plus (optionally) the table as mesh id 0.

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "graspldm_ros/core/mesh_primitives.h"
 #include "graspldm_ros/sim/depth_renderer.h"
@@ -31,6 +32,16 @@ inline Arrays box(const Eigen::Vector3d& half_extents, int n) {
 /// Closed cylinder along z centred at the origin.
 inline Arrays cylinder(double radius, double height, int segments, int rings) {
   return toArrays(core::makeCylinder(radius, height, segments, rings));
+}
+
+/// Pose at (x, y, z) turned by `yaw` about z, then tilted by `tilt` about the object's x.
+inline Eigen::Isometry3d pose(double x, double y, double z, double yaw, double tilt = 0.0) {
+  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+  p.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  p.translation() = Eigen::Vector3d(x, y, z);
+  return p;
 }
 
 inline SceneMesh sceneMesh(std::int32_t id, const Eigen::Isometry3d& pose, const Arrays& arrays) {
