@@ -38,6 +38,8 @@
   <depend>bullet</depend>
   <depend>yaml-cpp</depend>
   <depend>libpcl-all-dev</depend>
+  <depend>nlohmann-json-dev</depend>
+  <depend>libtorch-dev</depend>
 
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>rviz</exec_depend>

@@ -18,7 +18,7 @@ PACKAGES=(
   libeigen3-dev libpcl-dev libopencv-dev libyaml-cpp-dev
   # physics, collision, convex hulls, meshes, data
   libbullet-dev libbullet-extras-dev libfcl-dev libccd-dev liboctomap-dev liburdfdom-dev liburdfdom-headers-dev
-  libqhull-dev libassimp-dev libhdf5-dev
+  libqhull-dev libassimp-dev libhdf5-dev nlohmann-json3-dev
   # learning: libtorch on OpenBLAS (the reference BLAS is ~40x slower)
   libtorch-dev libopenblas0-pthread libopenblas-pthread-dev
   # tests, benchmarks, headless rviz and screenshots

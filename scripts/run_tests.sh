@@ -5,6 +5,12 @@ set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 WS="${GRASPLDM_WS:-$REPO/build_ws}"
 JOBS="${GRASPLDM_JOBS:-$(nproc)}"
+# Several shells may share one workspace: catkin_make must never run twice in it at once.
+if [ -z "${GRASPLDM_BUILD_LOCK_HELD:-}" ] && command -v flock >/dev/null; then
+  mkdir -p "$WS"
+  export GRASPLDM_BUILD_LOCK_HELD=1
+  exec flock "$WS/.build.lock" bash "${BASH_SOURCE[0]}" "$@"
+fi
 
 bash "$REPO/scripts/build.sh"
 source "$REPO/scripts/env.sh"

@@ -1,0 +1,123 @@
+// Plots columns of any CSV log (training losses, dataset statistics) as a PNG line plot:
+//   plot_csv --csv FILE --x COLUMN --y COL1,COL2,... --out PNG [--title T] [--log-y] [--smooth N]
+//            [--width W] [--height H]
+// Without --x the row number is used. --y may be repeated; a value that is exactly a column
+// name is taken whole (for names that contain a comma).
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "graspldm_ros/report/csv.h"
+#include "graspldm_ros/report/plot.h"
+
+namespace rp = graspldm_ros::report;
+
+namespace {
+
+void usage(std::ostream& out) {
+  out << "usage: plot_csv --csv FILE [--x COLUMN] --y COL1,COL2,... --out PNG\n"
+         "                [--title T] [--log-y] [--smooth N] [--width W] [--height H]\n";
+}
+
+std::vector<std::string> splitComma(const std::string& text) {
+  std::vector<std::string> parts;
+  std::stringstream ss(text);
+  std::string part;
+  while (std::getline(ss, part, ',')) {
+    if (!part.empty()) parts.push_back(part);
+  }
+  return parts;
+}
+
+int parseInt(const std::string& flag, const std::string& value) {
+  char* end = nullptr;
+  const long v = std::strtol(value.c_str(), &end, 10);
+  if (value.empty() || *end != '\0') throw std::invalid_argument(flag + " needs an integer, got '" + value + "'");
+  return static_cast<int>(v);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string csv, x_column, out;
+  std::vector<std::string> y_args;
+  rp::PlotOptions options;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string arg = argv[i];
+      auto value = [&]() -> std::string {
+        if (i + 1 >= argc) throw std::invalid_argument(arg + " needs a value");
+        return argv[++i];
+      };
+      if (arg == "--csv") {
+        csv = value();
+      } else if (arg == "--x") {
+        x_column = value();
+      } else if (arg == "--y") {
+        y_args.push_back(value());
+      } else if (arg == "--out") {
+        out = value();
+      } else if (arg == "--title") {
+        options.title = value();
+      } else if (arg == "--log-y") {
+        options.log_y = true;
+      } else if (arg == "--smooth") {
+        options.smooth = parseInt(arg, value());
+      } else if (arg == "--width") {
+        options.width = parseInt(arg, value());
+      } else if (arg == "--height") {
+        options.height = parseInt(arg, value());
+      } else if (arg == "-h" || arg == "--help") {
+        usage(std::cout);
+        return 0;
+      } else {
+        throw std::invalid_argument("unknown argument '" + arg + "'");
+      }
+    }
+    if (csv.empty() || y_args.empty() || out.empty()) {
+      throw std::invalid_argument("--csv, --y and --out are required");
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "plot_csv: " << e.what() << "\n";
+    usage(std::cerr);
+    return 2;
+  }
+
+  try {
+    const rp::CsvTable table = rp::readCsv(csv);
+    std::vector<std::string> names;
+    for (const auto& arg : y_args) {
+      bool whole = false;
+      for (const auto& h : table.header) whole = whole || h == arg;
+      if (whole) {
+        names.push_back(arg);
+      } else {
+        for (const auto& part : splitComma(arg)) names.push_back(part);
+      }
+    }
+    if (names.empty()) throw std::invalid_argument("--y names no column");
+    std::vector<double> x;
+    if (x_column.empty()) {
+      for (std::size_t i = 0; i < table.rows.size(); ++i) x.push_back(static_cast<double>(i));
+      options.x_label = "row";
+    } else {
+      x = table.numbers(x_column);
+      options.x_label = x_column;
+    }
+    std::vector<rp::Series> series;
+    for (const auto& name : names) series.push_back({name, x, table.numbers(name)});
+    if (names.size() == 1) options.y_label = names.front();
+    if (options.title.empty()) options.title = std::filesystem::path(csv).filename().string();
+    rp::saveLinePlot(out, series, options);
+    std::cout << "wrote " << out << " (" << table.rows.size() << " rows, " << names.size()
+              << " series)\n";
+  } catch (const std::exception& e) {
+    std::cerr << "plot_csv: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
