@@ -46,4 +46,11 @@
 
   <test_depend>rostest</test_depend>
   <test_depend>gtest</test_depend>
+  <!-- perception: bags (record / view / regression test), headless rviz test -->
+  <exec_depend>rosbag</exec_depend>
+  <test_depend>rosgraph_msgs</test_depend>
+  <test_depend>rospy</test_depend>
+  <test_depend>rosgraph</test_depend>
+  <test_depend>xvfb</test_depend>
+  <test_depend>imagemagick</test_depend>
 </package>

@@ -5,10 +5,16 @@
 //   and segmentObjects' stages: crop, voxel grid, RANSAC table fit, table removal, clustering,
 //   object descriptors, total,
 // each repeated and reported as median / min / p90 in milliseconds. Reference: depth_image_proc's
-// back-projection ≈ 0.25 ms for 640×480 on one core (DESIGN.md §10).
+// back-projection ≈ 0.25 ms for 640×480 on one core (DESIGN.md §10); the same run times a plain
+// nested loop in depth_image_proc's style (x = (u − cx)·d/fx per pixel into a PCL cloud) and
+// prints DepthToCloud's ratio to it, counts heap allocations per DepthToCloud::convert
+// (allocation_counter.h interposes malloc & co.: expected 0), and times the Euclidean
+// clustering of the same frame both ways (grid vs PCL octree).
 //
 //   ./bench_perception [frames=200] [noise=none|dex|...]
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -19,6 +25,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include "../test/perception/allocation_counter.h"
 #include "../test/sim/test_meshes.h"
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/perception/object_segmentation.h"
@@ -46,6 +53,28 @@ std::vector<gs::SceneMesh> benchScene() {
   s.push_back(t::sceneMesh(4, pose(0.245, 0.22, 0.02, -0.3), t::box({0.03, 0.03, 0.02}, 15)));
   s.push_back(t::sceneMesh(5, pose(0.05, 0.225, 0.025, 0.2, 1.5707963), t::cylinder(0.025, 0.09, 64, 22)));
   return s;
+}
+
+/// depth_image_proc's convertDepth loop, as simple as it is written there: per pixel, test the
+/// depth, then x = (u − cx)·d/fx, y = (v − cy)·d/fy (constant 1/f hoisted), into a PCL cloud.
+void plainBackProjection(const cv::Mat& depth, const gs::CameraIntrinsics& k, pcl::PointCloud<pcl::PointXYZ>& cloud) {
+  const float bad = std::numeric_limits<float>::quiet_NaN();
+  const float cx = static_cast<float>(k.cx), cy = static_cast<float>(k.cy);
+  const float inv_fx = 1.0f / static_cast<float>(k.fx), inv_fy = 1.0f / static_cast<float>(k.fy);
+  auto out = cloud.begin();
+  for (int v = 0; v < depth.rows; ++v) {
+    const float* row = depth.ptr<float>(v);
+    for (int u = 0; u < depth.cols; ++u, ++out) {
+      const float d = row[u];
+      if (!std::isfinite(d) || d <= 0.0f) {
+        out->x = out->y = out->z = bad;
+        continue;
+      }
+      out->x = (static_cast<float>(u) - cx) * d * inv_fx;
+      out->y = (static_cast<float>(v) - cy) * d * inv_fy;
+      out->z = d;
+    }
+  }
 }
 
 struct Stats {
@@ -111,6 +140,19 @@ int main(int argc, char** argv) {
   const Stats pcl_cam = stats(timeIt(cloud_repeats, [&] { converter.convert(depth, cloud); }));
   const Stats pcl_world = stats(timeIt(cloud_repeats, [&] { converter.convert(depth, cloud, &world_from_camera); }));
   const Stats mm_world = stats(timeIt(cloud_repeats, [&] { converter.convert(depth_mm, cloud, &world_from_camera); }));
+  pcl::PointCloud<pcl::PointXYZ> plain_cloud(static_cast<std::uint32_t>(k.width), static_cast<std::uint32_t>(k.height));
+  const Stats plain = stats(timeIt(cloud_repeats, [&] { plainBackProjection(depth, k, plain_cloud); }));
+
+  // Heap allocations inside convert() once the outputs are sized (every overload and encoding).
+  const long allocations_before = graspldm_ros::testing::heapAllocations();
+  constexpr int kAllocationFrames = 20;
+  for (int i = 0; i < kAllocationFrames; ++i) {
+    converter.convert(depth, cloud, &world_from_camera);
+    converter.convert(depth_mm, cloud);
+    converter.convert(depth, points, &world_from_camera);
+  }
+  const long allocations = graspldm_ros::testing::heapAllocations() - allocations_before;
+
   Eigen::Matrix3Xf camera_points;
   converter.convert(depth, camera_points);
   Eigen::Matrix3Xf world_points(3, camera_points.cols());
@@ -120,7 +162,17 @@ int main(int argc, char** argv) {
   }));
 
   converter.convert(depth, cloud, &world_from_camera);
-  const gp::SegmentationParams params;
+  // The same pipeline with PCL's Euclidean clustering (octree), for comparison.
+  gp::SegmentationParams params;
+  params.cluster_search = gp::ClusterSearch::kOctree;
+  std::vector<double> pcl_cluster_ms, pcl_pipeline_ms;
+  for (int i = 0; i < std::max(5, frames / 4); ++i) {
+    const auto t = Clock::now();
+    converter.convert(depth, cloud, &world_from_camera);
+    pcl_cluster_ms.push_back(gp::segmentObjects(cloud, params).timings.cluster_ms);
+    pcl_pipeline_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+  }
+  params.cluster_search = gp::ClusterSearch::kGrid;
   std::vector<double> crop, voxel, ransac, removal, cluster, objects, total, pipeline;
   std::size_t n_objects = 0, n_scene = 0, n_cropped = 0, n_above = 0;
   std::string message;
@@ -149,6 +201,7 @@ int main(int argc, char** argv) {
               n_cropped, n_scene, n_above, message.empty() ? "" : "; message: ", message.c_str());
   std::printf("| %-46s | %8s | %8s | %8s |\n", "stage", "median", "min", "p90");
   std::printf("|%s|----------|----------|----------|\n", std::string(48, '-').c_str());
+  row("plain loop (depth_image_proc style, PCL XYZ)", plain, "baseline");
   row("depth->cloud, camera frame (Eigen 3xN)", eigen_cam, "ref. depth_image_proc ~0.25");
   row("depth->cloud, camera frame (PCL XYZ)", pcl_cam);
   row("depth->cloud + transform, fused (Eigen)", eigen_world);
@@ -159,9 +212,15 @@ int main(int argc, char** argv) {
   row("voxel grid (3 mm)", stats(voxel));
   row("RANSAC table plane", stats(ransac));
   row("table band removal + ExtractIndices", stats(removal));
-  row("clustering (octree + Euclidean)", stats(cluster));
+  row("clustering (grid + union-find, used)", stats(cluster));
+  row("clustering (PCL octree Euclidean, same frame)", stats(pcl_cluster_ms), "for comparison");
   row("object descriptors (centroid, AABB, PCA box)", stats(objects));
   row("segmentObjects total", stats(total));
   row("pipeline total (depth->world cloud + segment)", stats(pipeline));
-  return 0;
+  row("pipeline total with PCL clustering", stats(pcl_pipeline_ms), "for comparison");
+  std::printf("DepthToCloud (camera frame, PCL) / plain loop: %.2f (median %.3f / %.3f ms); with the transform fused: %.2f\n",
+              pcl_cam.median / plain.median, pcl_cam.median, plain.median, pcl_world.median / plain.median);
+  std::printf("heap allocations in DepthToCloud::convert: %ld in %d calls (%s)\n", allocations, 3 * kAllocationFrames,
+              allocations == 0 ? "none per frame" : "ALLOCATES PER FRAME");
+  return allocations == 0 ? 0 : 1;
 }

@@ -2,6 +2,7 @@
 target_frame: world          # clouds and objects are published in this frame
 tf_timeout: 0.2              # s to wait for the camera pose at the image stamp
 queue_size: 5                # depth / camera_info synchroniser queue
+warn_period: 5.0             # s between two warnings of the same kind (bad input, missing tf)
 
 # Workspace crop box in target_frame (VGN/GIGA: a 0.30 m cube on the table, origin at a corner).
 # z starts 5 cm below the table so noisy table points still reach the plane fit.
@@ -26,8 +27,12 @@ table_height: 0.0
 table_height_tolerance: 0.05
 table_band: 0.01             # points up to 1 cm above the plane are table (and noise)
 
-# Objects: Euclidean clusters.
-cluster_tolerance: 0.01      # m; objects closer than this merge
+# Objects: Euclidean clusters (points joined when <= cluster_tolerance apart).
+# 5 mm: packed scenes (VGN) place objects a few mm apart, and 1 cm merged two or more of them in
+# 8 of 12 seeds (5 mm: 3 of 12); with 3 mm voxels one object's surface stays connected, also
+# under dex noise (test_perception).
+cluster_tolerance: 0.005     # m; objects closer than this merge
+cluster_method: grid         # grid (cells of the tolerance + union-find) | octree | kdtree (PCL)
 min_cluster_size: 50
 max_cluster_size: 100000
 object_order: centroid       # centroid (x, then y) | size

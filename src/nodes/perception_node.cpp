@@ -4,9 +4,16 @@
 // Subscribes  depth/image_raw (32FC1 m or 16UC1 mm, via image_transport) and depth/camera_info,
 //             synchronised by stamp — remap them to a real RGB-D camera's topics.
 // Publishes   ~scene_cloud (PointCloud2, cropped + voxelised), ~objects (DetectedObjects with
-//             a cloud per object), ~object_markers (MarkerArray of bounding boxes).
-// Parameters  ~target_frame (world), ~queue_size, ~tf_timeout, and every field of
+//             a cloud per object), ~object_cloud (every object's points in one PointCloud2, for
+//             rviz) and ~object_markers (MarkerArray of bounding boxes).
+// Parameters  ~target_frame (world), ~queue_size, ~tf_timeout, ~warn_period, and every field of
 //             perception::SegmentationParams under the same name (config/perception.yaml).
+//
+// Bad input never stops the node: an unsupported encoding, an image whose size differs from its
+// CameraInfo (or whose data is shorter than step × height), unusable intrinsics, a missing
+// transform and a frame without a single valid depth each log their own ROS_WARN_THROTTLE
+// (one per ~warn_period s per kind, so one problem cannot hide another) and publish nothing for
+// that frame.
 #include <memory>
 #include <string>
 
@@ -19,6 +26,7 @@
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
+#include <sensor_msgs/image_encodings.h>
 #include <tf2_eigen/tf2_eigen.h>
 #include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
@@ -66,6 +74,17 @@ gp::SegmentationParams loadParams(const ros::NodeHandle& pnh) {
     throw std::invalid_argument("~object_order must be 'centroid' or 'size', got '" + order + "'");
   }
   p.order = order == "size" ? gp::ObjectOrder::kSize : gp::ObjectOrder::kCentroidXY;
+  std::string method = "grid";
+  pnh.param<std::string>("cluster_method", method, method);
+  if (method == "grid") {
+    p.cluster_search = gp::ClusterSearch::kGrid;
+  } else if (method == "octree") {
+    p.cluster_search = gp::ClusterSearch::kOctree;
+  } else if (method == "kdtree") {
+    p.cluster_search = gp::ClusterSearch::kKdTree;
+  } else {
+    throw std::invalid_argument("~cluster_method must be 'grid', 'octree' or 'kdtree', got '" + method + "'");
+  }
   p.validate();
   return p;
 }
@@ -84,12 +103,14 @@ class PerceptionNode {
       : it_(nh), tf_listener_(tf_buffer_), params_(loadParams(pnh)) {
     pnh.param<std::string>("target_frame", target_frame_, "world");
     pnh.param("tf_timeout", tf_timeout_, 0.2);
+    pnh.param("warn_period", warn_period_, 5.0);
     int queue_size = 5;
     pnh.param("queue_size", queue_size, queue_size);
 
     scene_pub_ = pnh.advertise<sensor_msgs::PointCloud2>("scene_cloud", 1);
     objects_pub_ = pnh.advertise<graspldm_ros::DetectedObjects>("objects", 1);
     markers_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("object_markers", 1);
+    object_cloud_pub_ = pnh.advertise<sensor_msgs::PointCloud2>("object_cloud", 1);
 
     depth_sub_.subscribe(it_, "depth/image_raw", 1);
     info_sub_.subscribe(nh, "depth/camera_info", 1);
@@ -105,6 +126,25 @@ class PerceptionNode {
   using Sync = message_filters::Synchronizer<Policy>;
 
   void onDepth(const sensor_msgs::ImageConstPtr& image, const sensor_msgs::CameraInfoConstPtr& info) {
+    namespace enc = sensor_msgs::image_encodings;
+    const double period = warn_period_;
+    if (image->encoding != enc::TYPE_32FC1 && image->encoding != enc::TYPE_16UC1) {
+      ROS_WARN_THROTTLE(period, "perception_node: dropped a depth image with encoding '%s' (need 32FC1 metres or "
+                        "16UC1 millimetres)", image->encoding.c_str());
+      return;
+    }
+    if (image->width != info->width || image->height != info->height) {
+      ROS_WARN_THROTTLE(period, "perception_node: dropped a depth image of %ux%u: its CameraInfo says %ux%u",
+                        image->width, image->height, info->width, info->height);
+      return;
+    }
+    const std::size_t bytes_per_pixel = image->encoding == enc::TYPE_32FC1 ? 4 : 2;
+    if (image->width == 0 || image->height == 0 || image->step < image->width * bytes_per_pixel ||
+        image->data.size() < static_cast<std::size_t>(image->step) * image->height) {
+      ROS_WARN_THROTTLE(period, "perception_node: dropped a malformed %ux%u depth image (step %u, %zu bytes)",
+                        image->width, image->height, image->step, image->data.size());
+      return;
+    }
     gp::CameraIntrinsics intrinsics;
     intrinsics.width = static_cast<int>(info->width);
     intrinsics.height = static_cast<int>(info->height);
@@ -117,20 +157,33 @@ class PerceptionNode {
           converter_->intrinsics().height != intrinsics.height ||
           converter_->intrinsics().fx != intrinsics.fx || converter_->intrinsics().fy != intrinsics.fy ||
           converter_->intrinsics().cx != intrinsics.cx || converter_->intrinsics().cy != intrinsics.cy) {
+        converter_.reset();
         converter_ = std::make_unique<gp::DepthToCloud>(intrinsics);
       }
-      const cv_bridge::CvImageConstPtr depth = cv_bridge::toCvShare(image);
-      const geometry_msgs::TransformStamped tf = tf_buffer_.lookupTransform(
-          target_frame_, image->header.frame_id, image->header.stamp, ros::Duration(tf_timeout_));
-      const Eigen::Isometry3f world_from_camera = tf2::transformToEigen(tf).cast<float>();
-      converter_->convert(depth->image, points_, &world_from_camera);
-      publish(gp::segmentObjects(points_, params_), image->header.stamp);
-    } catch (const tf2::TransformException& e) {
-      ROS_WARN_THROTTLE(5.0, "perception_node: no transform %s <- %s at %.3f: %s",
-                        target_frame_.c_str(), image->header.frame_id.c_str(),
-                        image->header.stamp.toSec(), e.what());
     } catch (const std::exception& e) {
-      ROS_WARN_THROTTLE(5.0, "perception_node: dropped a depth image (%s, %ux%u): %s",
+      ROS_WARN_THROTTLE(period, "perception_node: unusable CameraInfo: %s", e.what());
+      return;
+    }
+    geometry_msgs::TransformStamped tf;
+    try {
+      tf = tf_buffer_.lookupTransform(target_frame_, image->header.frame_id, image->header.stamp,
+                                      ros::Duration(tf_timeout_));
+    } catch (const tf2::TransformException& e) {
+      ROS_WARN_THROTTLE(period, "perception_node: no transform %s <- '%s' at %.3f: %s", target_frame_.c_str(),
+                        image->header.frame_id.c_str(), image->header.stamp.toSec(), e.what());
+      return;
+    }
+    try {
+      const cv_bridge::CvImageConstPtr depth = cv_bridge::toCvShare(image);
+      const Eigen::Isometry3f world_from_camera = tf2::transformToEigen(tf).cast<float>();
+      if (converter_->convert(depth->image, points_, &world_from_camera) == 0) {
+        ROS_WARN_THROTTLE(period, "perception_node: depth image at %.3f has no valid pixel (all NaN / 0)",
+                          image->header.stamp.toSec());
+        return;
+      }
+      publish(gp::segmentObjects(points_, params_), image->header.stamp);
+    } catch (const std::exception& e) {
+      ROS_WARN_THROTTLE(period, "perception_node: dropped a depth image (%s, %ux%u): %s",
                         image->encoding.c_str(), image->width, image->height, e.what());
     }
   }
@@ -181,6 +234,17 @@ class PerceptionNode {
     }
     objects_pub_.publish(msg);
     markers_pub_.publish(markers);
+    if (object_cloud_pub_.getNumSubscribers() > 0) {
+      Eigen::Index total = 0;
+      for (const auto& object : result.objects) total += object.points.cols();
+      Eigen::Matrix3Xf all(3, total);
+      Eigen::Index at = 0;
+      for (const auto& object : result.objects) {
+        all.middleCols(at, object.points.cols()) = object.points;
+        at += object.points.cols();
+      }
+      object_cloud_pub_.publish(conv::toPointCloud2(all, header));
+    }
     ROS_DEBUG("perception_node: %zu objects in %.1f ms%s%s", result.objects.size(),
               result.timings.total_ms, result.message.empty() ? "" : ": ", result.message.c_str());
   }
@@ -191,10 +255,11 @@ class PerceptionNode {
   std::unique_ptr<Sync> sync_;
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
-  ros::Publisher scene_pub_, objects_pub_, markers_pub_;
+  ros::Publisher scene_pub_, objects_pub_, markers_pub_, object_cloud_pub_;
   gp::SegmentationParams params_;
   std::string target_frame_;
   double tf_timeout_ = 0.2;
+  double warn_period_ = 5.0;
   std::unique_ptr<gp::DepthToCloud> converter_;
   Eigen::Matrix3Xf points_;
 };

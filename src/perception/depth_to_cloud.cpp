@@ -53,6 +53,8 @@ std::size_t backProject(const cv::Mat& depth, const float* column_factor, const 
         p[1] = rf * d;
         p[2] = d;
       }
+      // A full 16-byte point (PCL's homogeneous 1) lets the compiler store it in one go.
+      if constexpr (kStride == 4) p[3] = 1.0f;
     }
     valid += row_valid;
   }

@@ -100,6 +100,25 @@ void describe(SegmentedObject& object, bool oriented_box) {
   object.obb_center = centre.cast<float>();
 }
 
+/// Union-find with path halving; union by smaller root index keeps the result independent of
+/// the order in which pairs are found.
+int findRoot(std::vector<int>& parent, int i) {
+  while (parent[static_cast<std::size_t>(i)] != i) {
+    const int up = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+    parent[static_cast<std::size_t>(i)] = up;
+    i = up;
+  }
+  return i;
+}
+
+void unite(std::vector<int>& parent, int a, int b) {
+  a = findRoot(parent, a);
+  b = findRoot(parent, b);
+  if (a == b) return;
+  if (a < b) std::swap(a, b);
+  parent[static_cast<std::size_t>(a)] = b;
+}
+
 bool lessXY(const SegmentedObject& l, const SegmentedObject& r) {
   if (l.centroid.x() != r.centroid.x()) return l.centroid.x() < r.centroid.x();
   return l.centroid.y() < r.centroid.y();
@@ -137,6 +156,112 @@ void SegmentationParams::validate() const {
 float TablePlane::heightAt(float x, float y) const {
   if (c == 0.0f) return std::numeric_limits<float>::quiet_NaN();
   return -(a * x + b * y + d) / c;
+}
+
+bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float tolerance, int min_size,
+                             int max_size, std::vector<std::vector<int>>& clusters) {
+  clusters.clear();
+  const std::size_t n = cloud.size();
+  if (n == 0) return true;
+  constexpr std::uint64_t kBits = 21, kMask = (1u << kBits) - 1u;
+  Eigen::Array3f lo = cloud[0].getArray3fMap(), hi = lo;
+  for (const auto& p : cloud.points) {
+    lo = lo.min(p.getArray3fMap());
+    hi = hi.max(p.getArray3fMap());
+  }
+  // Cells a hair larger than the tolerance, so float rounding never puts two points within the
+  // tolerance two cells apart.
+  const float inv = 1.0f / (tolerance * 1.0001f);
+  if (((hi - lo) * inv >= static_cast<float>(kMask)).any()) return false;
+
+  // Points sorted by cell key (x in the low bits, z in the high bits).
+  std::vector<std::pair<std::uint64_t, int>> sorted(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Array3f c = (cloud[i].getArray3fMap() - lo) * inv;
+    const auto ix = static_cast<std::uint64_t>(c.x()), iy = static_cast<std::uint64_t>(c.y()),
+               iz = static_cast<std::uint64_t>(c.z());
+    sorted[i] = {ix | (iy << kBits) | (iz << (2 * kBits)), static_cast<int>(i)};
+  }
+  std::sort(sorted.begin(), sorted.end());
+  struct Cell {
+    std::uint64_t key;
+    int begin, end;  // range in `sorted`
+  };
+  std::vector<Cell> cells;
+  for (std::size_t i = 0; i < n;) {
+    std::size_t j = i + 1;
+    while (j < n && sorted[j].first == sorted[i].first) ++j;
+    cells.push_back({sorted[i].first, static_cast<int>(i), static_cast<int>(j)});
+    i = j;
+  }
+
+  // Coordinates in sorted order (contiguous per cell, so the pair loops stream and vectorise).
+  std::vector<float> xs(n), ys(n), zs(n);
+  for (std::size_t s = 0; s < n; ++s) {
+    const auto& p = cloud[static_cast<std::size_t>(sorted[s].second)];
+    xs[s] = p.x;
+    ys[s] = p.y;
+    zs[s] = p.z;
+  }
+  // Float squared distance against the double radius², as PCL's octree radius search; the
+  // union-find is only touched for close pairs whose roots still differ.
+  const double radius2 = static_cast<double>(tolerance) * static_cast<double>(tolerance);
+  std::vector<int> parent(n);  // over positions in `sorted`
+  for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<int>(i);
+  auto join = [&](int a, int b_begin, int b_end) {
+    const float x = xs[static_cast<std::size_t>(a)], y = ys[static_cast<std::size_t>(a)], z = zs[static_cast<std::size_t>(a)];
+    int root = findRoot(parent, a);
+    for (int b = b_begin; b < b_end; ++b) {
+      const auto j = static_cast<std::size_t>(b);
+      const float dx = xs[j] - x, dy = ys[j] - y, dz = zs[j] - z;
+      if (static_cast<double>(dx * dx + dy * dy + dz * dz) > radius2) continue;
+      const int other = findRoot(parent, b);
+      if (other == root) continue;
+      unite(parent, root, other);
+      root = std::min(root, other);
+    }
+  };
+  // The 13 neighbours "after" a cell in key order; each unordered pair of cells is visited once.
+  static const int kForward[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},   {1, 1, 0},  {-1, -1, 1},
+                                      {0, -1, 1}, {1, -1, 1}, {-1, 0, 1},  {0, 0, 1},  {1, 0, 1},
+                                      {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
+  const Cell* cells_begin = cells.data();
+  for (const Cell& cell : cells) {
+    for (int a = cell.begin; a < cell.end; ++a) join(a, a + 1, cell.end);
+    const auto ix = static_cast<std::int64_t>(cell.key & kMask), iy = static_cast<std::int64_t>((cell.key >> kBits) & kMask),
+               iz = static_cast<std::int64_t>(cell.key >> (2 * kBits));
+    // Neighbours lie after this cell in key order: search only there.
+    const Cell* search_begin = &cell + 1;
+    for (const auto& o : kForward) {
+      const std::int64_t jx = ix + o[0], jy = iy + o[1], jz = iz + o[2];
+      if (jx < 0 || jy < 0 || jx > static_cast<std::int64_t>(kMask) || jy > static_cast<std::int64_t>(kMask)) continue;
+      const std::uint64_t key = static_cast<std::uint64_t>(jx) | (static_cast<std::uint64_t>(jy) << kBits) |
+                                (static_cast<std::uint64_t>(jz) << (2 * kBits));
+      const Cell* it = std::lower_bound(search_begin, cells_begin + cells.size(), key,
+                                        [](const Cell& c, std::uint64_t k) { return c.key < k; });
+      if (it == cells_begin + cells.size() || it->key != key) continue;
+      search_begin = it;  // the offsets are in increasing key order
+      for (int a = cell.begin; a < cell.end; ++a) join(a, it->begin, it->end);
+    }
+  }
+
+  // Components in order of their smallest original index, members in increasing index order.
+  std::vector<int> position(n);
+  for (std::size_t s = 0; s < n; ++s) position[static_cast<std::size_t>(sorted[s].second)] = static_cast<int>(s);
+  std::vector<int> size(n, 0);
+  for (std::size_t s = 0; s < n; ++s) ++size[static_cast<std::size_t>(findRoot(parent, static_cast<int>(s)))];
+  std::vector<int> cluster_of_root(n, -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto root = static_cast<std::size_t>(findRoot(parent, position[i]));
+    if (size[root] < min_size || size[root] > max_size) continue;
+    if (cluster_of_root[root] < 0) {
+      cluster_of_root[root] = static_cast<int>(clusters.size());
+      clusters.emplace_back();
+      clusters.back().reserve(static_cast<std::size_t>(size[root]));
+    }
+    clusters[static_cast<std::size_t>(cluster_of_root[root])].push_back(static_cast<int>(i));
+  }
+  return true;
 }
 
 SegmentationResult segmentObjects(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_world,
@@ -298,8 +423,14 @@ SegmentationResult segmentObjects(const pcl::PointCloud<pcl::PointXYZ>& cloud_in
     // ---- clustering --------------------------------------------------------------------------
     stage = "clustering";
     t = Clock::now();
-    std::vector<pcl::PointIndices> clusters;
-    if (!objects_cloud->empty()) {
+    std::vector<std::vector<int>> clusters;
+    bool grid_done = false;
+    if (!objects_cloud->empty() && params.cluster_search == ClusterSearch::kGrid) {
+      grid_done = euclideanClustersOnGrid(*objects_cloud, params.cluster_tolerance, params.min_cluster_size,
+                                          params.max_cluster_size, clusters);
+      if (!grid_done) addMessage(result.message, "cluster grid too large for the cloud's extent; used PCL's octree");
+    }
+    if (!objects_cloud->empty() && !grid_done) {
       pcl::search::Search<pcl::PointXYZ>::Ptr tree;
       if (params.cluster_search == ClusterSearch::kKdTree) {
         tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
@@ -313,7 +444,9 @@ SegmentationResult segmentObjects(const pcl::PointCloud<pcl::PointXYZ>& cloud_in
       ec.setMaxClusterSize(params.max_cluster_size);
       ec.setSearchMethod(tree);
       ec.setInputCloud(objects_cloud);
-      ec.extract(clusters);
+      std::vector<pcl::PointIndices> pcl_clusters;
+      ec.extract(pcl_clusters);
+      for (const auto& c : pcl_clusters) clusters.emplace_back(c.indices.begin(), c.indices.end());
     }
     result.timings.cluster_ms = msSince(t);
 
@@ -323,7 +456,7 @@ SegmentationResult segmentObjects(const pcl::PointCloud<pcl::PointXYZ>& cloud_in
     result.objects.resize(clusters.size());
     for (std::size_t k = 0; k < clusters.size(); ++k) {
       SegmentedObject& object = result.objects[k];
-      const auto& indices = clusters[k].indices;
+      const auto& indices = clusters[k];
       object.points.resize(3, static_cast<Eigen::Index>(indices.size()));
       for (std::size_t i = 0; i < indices.size(); ++i) {
         object.points.col(static_cast<Eigen::Index>(i)) = (*objects_cloud)[static_cast<std::size_t>(indices[i])].getVector3fMap();

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <string>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -19,6 +20,7 @@
 #include <pcl/point_types.h>
 
 #include "../sim/test_meshes.h"
+#include "allocation_counter.h"
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/perception/object_segmentation.h"
 #include "graspldm_ros/sim/depth_noise.h"
@@ -27,6 +29,8 @@
 
 namespace gp = graspldm_ros::perception;
 namespace gs = graspldm_ros::sim;
+
+using graspldm_ros::testing::heapAllocations;
 
 namespace {
 
@@ -320,6 +324,30 @@ TEST(DepthToCloud, TransformInTheSamePassEqualsTransformAfterwards) {
   }
 }
 
+TEST(DepthToCloud, AllocatesNothingPerFrame) {
+  const Frame& f = tableFrame();
+  const gp::DepthToCloud converter(f.intrinsics);
+  Eigen::Matrix3Xf points;
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  std::vector<float> buffer(static_cast<std::size_t>(f.intrinsics.width * f.intrinsics.height) * 4);
+  converter.convert(f.depth, points, &f.world_from_camera);  // first call sizes the outputs
+  converter.convert(f.depth, cloud, &f.world_from_camera);
+  cv::Mat mm(f.depth.size(), CV_16UC1, cv::Scalar(500));
+  const long before = heapAllocations();
+  for (int i = 0; i < 5; ++i) {
+    converter.convert(f.depth, points, &f.world_from_camera);
+    converter.convert(f.depth, points);
+    converter.convert(f.depth, cloud, &f.world_from_camera);
+    converter.convert(mm, cloud);
+    converter.convert(f.depth, buffer.data(), 4, &f.world_from_camera);
+  }
+  EXPECT_EQ(heapAllocations() - before, 0);
+  // The counter does count: a resize allocates.
+  Eigen::Matrix3Xf fresh;
+  converter.convert(f.depth, fresh);
+  EXPECT_GT(heapAllocations() - before, 0);
+}
+
 TEST(DepthToCloud, RejectsBadInputs) {
   gs::CameraIntrinsics k;
   const gp::DepthToCloud converter(k);
@@ -481,6 +509,114 @@ TEST(ObjectSegmentation, OctreeAndKdTreeSearchGiveTheSameClusters) {
   for (std::size_t k = 0; k < octree.objects.size(); ++k) {
     EXPECT_EQ(octree.objects[k].points, kdtree.objects[k].points) << k;
   }
+}
+
+/// Same objects, point for point (the PCL clusters list indices in increasing order too, and
+/// objects are sorted by centroid afterwards).
+void expectSameObjects(const gp::SegmentationResult& a, const gp::SegmentationResult& b, const std::string& what) {
+  ASSERT_EQ(a.objects.size(), b.objects.size()) << what;
+  for (std::size_t k = 0; k < a.objects.size(); ++k) {
+    EXPECT_EQ(a.objects[k].points, b.objects[k].points) << what << ", object " << k;
+  }
+}
+
+TEST(ObjectSegmentation, GridClusteringEqualsPclEuclideanClustering) {
+  const Frame& f = tableFrame();
+  const Frame no_table = renderFrame(/*with_table=*/false);
+  struct Case {
+    std::string name;
+    const Frame* frame;
+    cv::Mat depth;
+    gp::SegmentationParams params;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"clean", &f, f.depth, {}});
+  for (std::uint64_t seed : {2, 5}) {
+    gs::DepthNoise noise("dex", seed);
+    cases.push_back({"dex " + std::to_string(seed), &f, noise.noisy(f.depth), {}});
+  }
+  {
+    gs::DepthNoise noise("depth", 4);  // per-pixel noise: ragged clusters and stray points
+    Case c{"depth noise, tolerance 6 mm, min 5", &f, noise.noisy(f.depth), {}};
+    c.params.cluster_tolerance = 0.006f;
+    c.params.min_cluster_size = 5;
+    cases.push_back(c);
+  }
+  {
+    Case c{"no voxel grid", &f, f.depth, {}};
+    c.params.voxel_leaf = 0.0f;
+    c.params.min_cluster_size = 300;
+    c.params.max_cluster_size = 1000000;
+    c.params.table_min_inliers = 5000;
+    cases.push_back(c);
+  }
+  {
+    Case c{"tolerance 3 cm merges neighbours", &f, f.depth, {}};
+    c.params.cluster_tolerance = 0.03f;
+    cases.push_back(c);
+  }
+  {
+    // Between the smallest and the largest object's size: some objects go, some stay.
+    const gp::SegmentationResult clean = segmentFrame(f, f.depth);
+    Eigen::Index smallest = std::numeric_limits<Eigen::Index>::max(), largest = 0;
+    for (const auto& o : clean.objects) {
+      smallest = std::min(smallest, o.points.cols());
+      largest = std::max(largest, o.points.cols());
+    }
+    Case c{"max_cluster_size drops the big ones", &f, f.depth, {}};
+    c.params.max_cluster_size = static_cast<int>((smallest + largest) / 2);
+    cases.push_back(c);
+  }
+  cases.push_back({"no table", &no_table, no_table.depth, {}});
+  for (Case& c : cases) {
+    c.params.cluster_search = gp::ClusterSearch::kGrid;
+    const gp::SegmentationResult grid = segmentFrame(*c.frame, c.depth, c.params);
+    c.params.cluster_search = gp::ClusterSearch::kOctree;
+    const gp::SegmentationResult octree = segmentFrame(*c.frame, c.depth, c.params);
+    EXPECT_FALSE(octree.objects.empty()) << c.name;
+    if (c.name.rfind("max_cluster_size", 0) == 0) {
+      EXPECT_LT(octree.objects.size(), 5u);
+    }
+    expectSameObjects(grid, octree, c.name);
+    std::printf("  %-40s %zu objects, cluster ms: grid %.3f, PCL octree %.3f\n", c.name.c_str(), grid.objects.size(),
+                grid.timings.cluster_ms, octree.timings.cluster_ms);
+  }
+}
+
+TEST(ObjectSegmentation, GridClusteringJoinsExactlyWithinTheTolerance) {
+  // A chain along a cell diagonal, steps just inside and just outside the tolerance.
+  const float tolerance = 0.01f;
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  const Eigen::Vector3f dir = Eigen::Vector3f(1, 1, 1).normalized();
+  Eigen::Vector3f p(0.003f, 0.007f, -0.002f);
+  auto add = [&](float step) {
+    p += step * dir;
+    cloud.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  };
+  cloud.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  for (int i = 0; i < 4; ++i) add(0.0099f);  // one cluster of 5
+  add(0.0102f);                              // gap: new cluster
+  for (int i = 0; i < 2; ++i) add(0.0098f);  // cluster of 3
+  add(0.05f);                                // a single point
+  std::vector<std::vector<int>> clusters;
+  ASSERT_TRUE(gp::euclideanClustersOnGrid(cloud, tolerance, 1, 100, clusters));
+  ASSERT_EQ(clusters.size(), 3u);
+  EXPECT_EQ(clusters[0], (std::vector<int>{0, 1, 2, 3, 4}));
+  EXPECT_EQ(clusters[1], (std::vector<int>{5, 6, 7}));
+  EXPECT_EQ(clusters[2], (std::vector<int>{8}));
+  ASSERT_TRUE(gp::euclideanClustersOnGrid(cloud, tolerance, 2, 4, clusters));
+  ASSERT_EQ(clusters.size(), 1u);  // the 5 and the single point are outside [2, 4]
+  EXPECT_EQ(clusters[0], (std::vector<int>{5, 6, 7}));
+  // Negative coordinates and an extent of many cells are fine; an absurd extent is refused.
+  pcl::PointCloud<pcl::PointXYZ> far;
+  far.push_back(pcl::PointXYZ(-3.0f, 0.0f, 0.0f));
+  far.push_back(pcl::PointXYZ(-3.0f, 0.005f, 0.0f));
+  far.push_back(pcl::PointXYZ(4.0f, 0.0f, 0.0f));
+  ASSERT_TRUE(gp::euclideanClustersOnGrid(far, tolerance, 1, 100, clusters));
+  EXPECT_EQ(clusters.size(), 2u);
+  far.push_back(pcl::PointXYZ(1e5f, 0.0f, 0.0f));
+  EXPECT_FALSE(gp::euclideanClustersOnGrid(far, tolerance, 1, 100, clusters));
+  EXPECT_TRUE(clusters.empty());
 }
 
 TEST(ObjectSegmentation, IsDeterministic) {

@@ -17,7 +17,9 @@
 //
 // Cost: per-column (u − cx)/fx and per-row (v − cy)/fy factors are precomputed once per
 // DepthToCloud, so a pixel costs one load, a validity test and 3 (6 with the transform)
-// multiply-adds. 640 × 480 ≈ 0.25 ms per frame on one core (bench/bench_perception.cpp).
+// multiply-adds, and no heap allocation once the output is sized (test_perception counts them).
+// 640 × 480 ≈ 0.25 ms per frame on one core, the same as a plain nested loop in depth_image_proc's
+// style; ≈ 0.35 ms with the transform fused in (bench/bench_perception.cpp prints both).
 //
 // ROS-free on purpose (unit-tested without a master). PCL is only forward-declared here: include
 // <pcl/point_cloud.h> and <pcl/point_types.h> where the PCL overloads are called.
@@ -71,7 +73,8 @@ class DepthToCloud {
 
   /// Same into a caller-provided buffer of width·height points with `stride_floats` floats
   /// between consecutive points (3 for packed xyz, 4 for pcl::PointXYZ / PointCloud2 xyz+pad).
-  /// The fourth float of a 4-stride layout is not written. Returns the number of valid points.
+  /// The fourth float of a 4-stride layout is set to 1 (PCL's homogeneous coordinate; a whole
+  /// 16-byte point is one store). Returns the number of valid points.
   std::size_t convert(const cv::Mat& depth, float* xyz, std::size_t stride_floats,
                       const Eigen::Isometry3f* target_from_camera = nullptr) const;
 

@@ -2,10 +2,12 @@
 //   crop to the workspace box → voxel grid → table plane by RANSAC (normal ≈ expected axis) →
 //   drop the table and a thin band above it → Euclidean clusters → one SegmentedObject per cluster.
 //
-// Built on PCL (VoxelGrid, SACSegmentation with SACMODEL_PERPENDICULAR_PLANE, ExtractIndices,
-// EuclideanClusterExtraction on an octree or kd-tree); the crop is a single loop with
-// pcl::CropBox's semantics (CropBox's per-call index arrays cost 10× more than the loop). PCL is
-// only forward-declared here, and results are plain Eigen types.
+// Built on PCL (VoxelGrid, SACSegmentation with SACMODEL_PERPENDICULAR_PLANE, ExtractIndices);
+// the crop is a single loop with pcl::CropBox's semantics (CropBox's per-call index arrays cost
+// 10× more than the loop). Euclidean clustering defaults to a grid of cells of the cluster
+// tolerance (euclideanClustersOnGrid below: the same clusters as pcl::EuclideanClusterExtraction,
+// ≈ 5× faster here); PCL's octree or kd-tree versions stay selectable. PCL is only
+// forward-declared here, and results are plain Eigen types.
 //
 // Determinism: the same input and parameters give bit-identical results on every call. PCL's
 // RANSAC draws samples from boost::mt19937 generators that SACSegmentation seeds with a fixed
@@ -42,10 +44,11 @@ enum class ObjectOrder {
   kSize,        ///< most points first, ties by centroid x then y
 };
 
-/// Neighbour search used by the Euclidean clustering (same clusters either way, see the test).
+/// How the Euclidean clusters are found (the same clusters every way, see the test).
 enum class ClusterSearch {
-  kOctree,  ///< pcl::search::Octree, leaf = 2 × cluster_tolerance (default: ~4× faster here)
-  kKdTree,  ///< pcl::search::KdTree (FLANN); its per-query OpenMP region costs ~5 µs on our machines
+  kGrid,    ///< euclideanClustersOnGrid (default): cells of side cluster_tolerance, union-find
+  kOctree,  ///< pcl::EuclideanClusterExtraction on pcl::search::Octree, leaf = 2 × tolerance
+  kKdTree,  ///< the same on pcl::search::KdTree (FLANN; a per-query OpenMP region costs ~5 µs here)
 };
 
 /// Parameters of segmentObjects(), flat (one scalar per ROS parameter). Lengths in metres, angles
@@ -88,10 +91,10 @@ struct SegmentationParams {
   float table_height = 0.0f;
 
   // --- Euclidean clustering of what is left (after downsampling, so sizes count voxels).
-  float cluster_tolerance = 0.01f;
+  float cluster_tolerance = 0.005f;
   int min_cluster_size = 50;
   int max_cluster_size = 100000;
-  ClusterSearch cluster_search = ClusterSearch::kOctree;
+  ClusterSearch cluster_search = ClusterSearch::kGrid;
 
   // --- output
   ObjectOrder order = ObjectOrder::kCentroidXY;
@@ -142,7 +145,7 @@ struct SegmentationTimings {
   double voxel_ms = 0.0;        ///< VoxelGrid
   double table_ms = 0.0;        ///< RANSAC plane fit (SACSegmentation)
   double table_removal_ms = 0.0;  ///< band test + ExtractIndices
-  double cluster_ms = 0.0;      ///< kd-tree build + EuclideanClusterExtraction
+  double cluster_ms = 0.0;      ///< Euclidean clustering (grid, or search tree build + PCL)
   double objects_ms = 0.0;      ///< per-object points, centroid, boxes, sorting
   double total_ms = 0.0;        ///< the whole call, including copying the scene cloud out
 };
@@ -162,6 +165,19 @@ struct SegmentationResult {
   /// used), voxel grid overflow, no objects found.
   std::string message;
 };
+
+/// Euclidean clustering: the connected components of the graph joining points at distance
+/// <= `tolerance`, exactly pcl::EuclideanClusterExtraction's clusters (its octree search keeps
+/// neighbours with squared distance <= tolerance², computed in float the same way). Two such
+/// points lie in the same or in adjacent cells of a grid of side `tolerance`, so after sorting
+/// the points by cell each occupied cell is compared with itself and its 13 forward neighbours
+/// (found by binary search among the occupied cells), and joined pairs are merged in a
+/// union-find. Clusters with fewer than `min_size` or more than `max_size` points are dropped.
+/// Each cluster lists point indices in increasing order; clusters are ordered by their first
+/// index. Returns false (and no clusters) if the cloud's extent exceeds 2^21 cells on an axis;
+/// non-finite points must not be passed.
+bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float tolerance, int min_size,
+                             int max_size, std::vector<std::vector<int>>& clusters);
 
 /// Runs the pipeline on a cloud in the world frame (organised or not; NaN points are skipped).
 /// Never throws for bad data (empty / all-NaN clouds give an empty result and a message); throws
