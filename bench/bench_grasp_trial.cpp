@@ -1,6 +1,6 @@
 // Grasp-trial throughput on one core (Google Benchmark).
 //
-//   bench_grasp_trial [--benchmark_filter=Mug]
+//   bench_grasp_trial [--benchmark_filter=Mug] [--no_batch] [--batch_size=400]
 //
 // BM_MugTrial: the default protocol on the shared ACRONYM Mug's grasps, cycling through them
 // (items/s = trials per second on this core). BM_MugTrialBulletSat: the same with Bullet's own
@@ -10,14 +10,19 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "graspldm_ros/core/grasp.h"
 #include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/core/mesh.h"
 #include "graspldm_ros/data/acronym_file.h"
+#include "graspldm_ros/evaluator/grasp_evaluator.h"
 #include "graspldm_ros/sim/collision_shapes.h"
 #include "graspldm_ros/sim/grasp_trial.h"
 
@@ -126,6 +131,59 @@ void BM_MugGeometry(benchmark::State& state) {
 }
 BENCHMARK(BM_MugGeometry)->Unit(benchmark::kMillisecond)->Iterations(2);
 
+/// The same batch of Mug grasps through GraspEvaluator with 1 and with 2 threads.
+void batchTable(std::size_t count) {
+  const MugData& d = mug();
+  if (!d.ok) {
+    std::printf("batch: shared Mug data not found\n");
+    return;
+  }
+  std::vector<gs::core::Grasp> grasps;
+  for (std::size_t i = 0; i < count; ++i) {
+    gs::core::Grasp g;
+    g.pose = gs::core::isometryFromMatrix(d.grasps.transforms[(i * 7) % d.grasps.size()]);
+    g.width = 2.0 * d.grasps.gripper_configuration.front();
+    grasps.push_back(g);
+  }
+  double rate[2] = {0.0, 0.0};
+  int successes[2] = {0, 0};
+  for (int threads = 1; threads <= 2; ++threads) {
+    gs::evaluator::EvaluatorConfig config;
+    config.threads = threads;
+    config.density = d.grasps.object.density;
+    config.friction = d.grasps.object.friction;
+    gs::evaluator::GraspEvaluator evaluator(panda(), config);
+    const auto object = evaluator.addObject("mug", d.mesh);  // HACD cached in memory
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto results = evaluator.evaluate(*object, grasps);
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    rate[threads - 1] = static_cast<double>(grasps.size()) / wall;
+    for (const auto& r : results) successes[threads - 1] += r.success ? 1 : 0;
+  }
+  std::printf("\nGraspEvaluator batch, %zu Mug grasps (collision + analytic + trial):\n",
+              grasps.size());
+  std::printf("  threads=1: %8.1f grasps/s  (%d successes)\n", rate[0], successes[0]);
+  std::printf("  threads=2: %8.1f grasps/s  (%d successes)\n", rate[1], successes[1]);
+  std::printf("  speed-up 2 vs 1 threads: %.2fx\n", rate[1] / rate[0]);
+}
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  bool batch = true;
+  std::size_t batch_size = 400;
+  std::vector<char*> args;
+  for (int i = 0; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--no_batch") == 0) batch = false;
+    else if (std::strncmp(argv[i], "--batch_size=", 13) == 0) batch_size = std::stoul(argv[i] + 13);
+    else args.push_back(argv[i]);
+  }
+  int n = static_cast<int>(args.size());
+  benchmark::Initialize(&n, args.data());
+  if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  if (batch) batchTable(batch_size);
+  return 0;
+}

@@ -8,13 +8,14 @@
 
 world:
   # 480 Hz: at 240 Hz the pads push through thin walls (a mug's 3 mm rim) when squeezing a 13 g
-  # object with 35 N, and agreement dropped by ~2 points; 1 kHz gained nothing and costs 2x.
+  # object with 35 N (full Mug, old script: 0.823 instead of 0.8945); 1 kHz gained nothing.
   time_step: 0.0020833333333333333   # 1/480 s (to the last digit: same as the built-in default)
-  # Sequential-impulse iterations per step. 60 and 100 agree with FleX within noise (90.1 / 89.6 %
-  # on the tuning split, 60 is ~25 % faster), but with 60 the two-direction friction used after
-  # closing has not converged: a 4 cm cube held face-on turns 0.4 rad in the shake (0.01 with
-  # 100). Fewer than ~30 leave millimetre penetrations when squeezing.
-  solver_iterations: 100
+  # Sequential-impulse iterations per step. Full Mug (2000 grasps, final script below):
+  # 100 -> 40 costs nothing in agreement (0.8945 / 0.8885 with the old 1.17 s script) and saves
+  # ~40 % of a trial; 30 gave 0.875 and 20 0.856 (objects slip out of pads that have not
+  # converged), while below ~40 collision detection, not the solver, dominates the step anyway.
+  # (At 40 a cube held face-on turns a little more in a shake than at 100.)
+  solver_iterations: 40
   erp: 0.2            # Bullet's defaults for joints and contacts
   contact_erp: 0.2
   split_impulse: true
@@ -26,6 +27,12 @@ world:
   gravity_in_gripper_frame: false
   gravity_after_closing: true
   with_table: false   # ACRONYM has no table
+  # Fingers closing through free space are not simulated: they start 2 mm short of the first
+  # contact (the fingers are stepped by half their thickness and tested with the world's own
+  # contact algorithms), and a hand that meets nothing fails without a step. Same physics up to
+  # rounding (on grasps 0-399 of the Mug 6 marginal labels flip either way, agreement 0.920 in
+  # both); the closed-on-air third of the Mug's grasps then cost no steps at all.
+  skip_free_closing: true
   linear_damping: 0.0
   angular_damping: 0.0
 
@@ -63,7 +70,7 @@ shapes:
   hacd_vertices_per_hull: 64
   hacd_add_faces_points: true
   hacd_add_extra_dist_points: true
-  max_hull_vertices: 64         # 16 or 32 lose a few points of agreement (thin walls thin out)
+  max_hull_vertices: 64         # 32: 0.8775 instead of 0.9055 on the Mug (thin walls thin out)
   cache_dir: ""                 # "" = in memory only; evaluate_acronym --cache-dir sets one
 
 gripper:
@@ -83,18 +90,22 @@ gripper:
                         # rotation of the hand (its angular limit rows let the finger tumble)
   open_margin: 0.0      # start at exactly the grasp width (ACRONYM: fully open, 0.08 m)
 
-# The script. Closing: the motors drive at -finger_speed for the whole phase (0.4 s closes the
-# hand from 8 cm onto a 3 mm wall at its centre, the last 0.1 s lets the object settle). Then an
-# ACRONYM-like shake: one up/down cycle (3 cm at 3 Hz: +-1.1 g on top of gravity), then one
-# rotation cycle about a horizontal axis through the TCP (+-20 deg at 3 Hz). With the
-# two-direction friction after closing these mainly remove heavy or barely touched objects: on
-# the Mug they move the agreement by less than a point either way (its FleX failures happen while
-# closing here). Two cycles each (0.6 s closing) gave 89.1 % instead of 89.5 % on the tuning
-# split at 1.4x the cost.
+# The script. Closing: the motors drive at -finger_speed from the start to the end of the trial
+# (they never stop: the closing phase only marks when gravity and the two-direction friction come
+# on). 0.4 s is the time the fingers need from 8 cm to touch each other, so every wall is reached
+# in it; then one ACRONYM-like up/down cycle of the hand (5 Hz, +-2.16 cm: +-2.2 g on top of
+# gravity, 0.2 s).
+# Full Mug agreement (40 iterations): 0.5 s close + linear + rotational shake at 3 Hz 0.8885;
+# both shakes at 5 Hz (+-1.1 g) 0.8895; close 0.4 s 0.9055; close 0.4 s without the rotational
+# shake 0.9070; the same with +-2.2 g 0.9065 (this script, 0.6 s simulated instead of 1.17 s).
+# The rotational shake only removed grasps FleX keeps. A 0.2 s shake at +-1.1 g was too short to
+# shake a 5.8 kg box out of 35 N pads (it slid 4 cm and stayed between them); at +-2.2 g it
+# drops, as it did with the old 0.33 s shake (test_sim_physics HeavyObjectFailsTheShake...).
+# For objects where turning matters, add:
+#   - {type: shake_angular, frame: world, axis: [1, 0, 0], amplitude_deg: 7.2, frequency: 5.0, cycles: 1}
 phases:
-  - {type: close, duration: 0.5}
-  - {type: shake_linear, frame: world, axis: [0, 0, 1], amplitude: 0.03, frequency: 3.0, cycles: 1}
-  - {type: shake_angular, frame: world, axis: [1, 0, 0], amplitude_deg: 20, frequency: 3.0, cycles: 1}
+  - {type: close, duration: 0.4}
+  - {type: shake_linear, frame: world, axis: [0, 0, 1], amplitude: 0.0216, frequency: 5.0, cycles: 1}
 
 success:
   # Held = both pads (finger links) within 2 mm of the object at the end, and the fingers not

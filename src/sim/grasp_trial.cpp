@@ -28,6 +28,10 @@ constexpr int kGroupFinger = 4;
 constexpr int kGroupTable = 8;
 constexpr int kGroupProbe = 16;
 
+/// Distance (m) short of the first finger contact at which skipped free closing resumes: 10
+/// steps at 0.1 m/s and 480 Hz, more than the ~1 mm at which Bullet starts to make contacts.
+constexpr double kFreeClosingGap = 0.002;
+
 /// Smallest signed distance over the contact points reported by contactPairTest.
 struct MinDistanceCallback : public btCollisionWorld::ContactResultCallback {
   explicit MinDistanceCallback(double threshold) {
@@ -103,6 +107,7 @@ TrialProtocol parseProtocol(const YAML::Node& root, const std::string& where) {
   readScalar(world, "with_table", p.with_table, where);
   readVector(world, "table_normal", p.table_normal, where);
   readScalar(world, "table_offset", p.table_offset, where);
+  readScalar(world, "skip_free_closing", p.skip_free_closing, where);
   readScalar(world, "linear_damping", p.linear_damping, where);
   readScalar(world, "angular_damping", p.angular_damping, where);
 
@@ -322,24 +327,16 @@ TrialProtocol TrialProtocol::defaults() {
   TrialProtocol p;
   TrialPhase close;
   close.type = TrialPhase::Type::kClose;
-  close.duration = 0.5;
+  close.duration = 0.4;
   p.phases.push_back(close);
   TrialPhase shake_z;
   shake_z.type = TrialPhase::Type::kShakeLinear;
   shake_z.world_frame = true;
   shake_z.axis = Eigen::Vector3d::UnitZ();
-  shake_z.amplitude = 0.03;
-  shake_z.frequency = 3.0;
+  shake_z.amplitude = 0.0216;
+  shake_z.frequency = 5.0;
   shake_z.cycles = 1.0;
   p.phases.push_back(shake_z);
-  TrialPhase shake_rot;
-  shake_rot.type = TrialPhase::Type::kShakeAngular;
-  shake_rot.world_frame = true;
-  shake_rot.axis = Eigen::Vector3d::UnitX();
-  shake_rot.amplitude = 20.0 * M_PI / 180.0;
-  shake_rot.frequency = 3.0;
-  shake_rot.cycles = 1.0;
-  p.phases.push_back(shake_rot);
   return p;
 }
 
@@ -432,6 +429,7 @@ struct GraspTrialRunner::Impl {
     double force = 0.0;
     core::CollisionBox pad;  ///< pad box in the finger link frame (pose), size
     core::CollisionBox pad_in_grasp;  ///< the same in the grasp frame at the minimum opening
+    double thickness = 0.0;  ///< thinnest of its boxes along the closing axis, m
   };
   std::array<Finger, 2> fingers;
 
@@ -510,6 +508,8 @@ struct GraspTrialRunner::Impl {
       for (const auto& b : boxes) {
         if (b.link != f.link) continue;
         f.shape->addChildShape(toBt(body_in_grasp.inverse() * b.pose), makeBox(b));
+        const double t = 2.0 * b.halfExtentAlong(Eigen::Vector3d::UnitX());
+        f.thickness = f.thickness > 0.0 ? std::min(f.thickness, t) : t;
       }
       f.pad = pads[static_cast<std::size_t>(k)];
       f.pad_in_grasp = f.pad;
@@ -589,8 +589,18 @@ struct FingerJoint {
 };
 
 /// Everything Bullet for one trial; destroyed in the right order.
+/// Bullet's default pools hold 4096 manifolds and algorithms (~5 MB, every element written
+/// when the pool is built): that alone was ~0.5 ms of page faults per trial. A trial needs a
+/// few dozen; beyond the pool Bullet falls back to the heap.
+btDefaultCollisionConstructionInfo smallPools() {
+  btDefaultCollisionConstructionInfo info;
+  info.m_defaultMaxPersistentManifoldPoolSize = 256;
+  info.m_defaultMaxCollisionAlgorithmPoolSize = 256;
+  return info;
+}
+
 struct World {
-  btDefaultCollisionConfiguration config;
+  btDefaultCollisionConfiguration config{smallPools()};
   btCollisionDispatcher dispatcher{&config};
   btDbvtBroadphase broadphase;
   btSequentialImpulseConstraintSolver solver;
@@ -793,6 +803,86 @@ TrialResult GraspTrialRunner::Impl::run(const core::Grasp& grasp) const {
     return result;
   }
 
+  // ---- free closing --------------------------------------------------------------------------
+  // Until a finger reaches the object nothing in the scene moves but the fingers, at the
+  // motor's speed (the hand is still while closing, gravity is off, nothing touches): those
+  // steps are skipped. The fingers are moved together in steps shorter than half their
+  // thickness (nothing can slip between two tested positions) and tested with the world's own
+  // contact algorithms (a GJK distance sweep disagreed with them by millimetres on thin hull
+  // pieces); they start kFreeClosingGap short of the last contact-free position, at full speed,
+  // and the closing phase is shortened by the same whole number of steps. Fingers that meet
+  // nothing over their whole travel have failed without a step.
+  std::size_t skip_steps = 0;
+  bool closes_on_air = false;
+  const bool quiet_start = !std::isfinite(deepest);
+  if (p.skip_free_closing && quiet_start && !p.phases.empty() &&
+      p.phases.front().type == TrialPhase::Type::kClose && !p.with_table &&
+      (p.gravity_after_closing || p.gravity.norm() == 0.0)) {
+    const double phase_time = p.phases.front().effectiveDuration();
+    const double max_travel = 0.5 * (w0 - gripper.minOpening());
+    const double step_travel = p.finger_speed * p.time_step;
+    const auto phase_steps =
+        static_cast<std::size_t>(std::max(1L, std::lround(phase_time / p.time_step)));
+    std::array<btTransform, 2> start;
+    std::array<btVector3, 2> dir;
+    double probe = 0.01;
+    for (int k = 0; k < 2; ++k) {
+      const std::size_t kk = static_cast<std::size_t>(k);
+      start[kk] = finger_bodies[kk]->getWorldTransform();
+      dir[kk] = toBt(Eigen::Vector3d(-fingers[kk].side * hand0.linear().col(0)));
+      probe = std::min(probe, 0.5 * fingers[kk].thickness);
+    }
+    auto touchesAt = [&](double s) {
+      bool touch = false;
+      for (int k = 0; k < 2 && !touch; ++k) {
+        const std::size_t kk = static_cast<std::size_t>(k);
+        btTransform t = start[kk];
+        t.getOrigin() += dir[kk] * static_cast<btScalar>(s);
+        finger_bodies[kk]->setWorldTransform(t);
+        touch = std::isfinite(minDistance(w.world, object, finger_bodies[kk], 0.0));
+      }
+      return touch;
+    };
+    double free_until = 0.0;  // last tested contact-free travel
+    bool hit = false;
+    for (double s = probe; !hit; s += probe) {
+      const double at = std::min(s, max_travel);
+      if (touchesAt(at)) hit = true;
+      else free_until = at;
+      if (at >= max_travel) break;
+    }
+    if (!hit && max_travel / step_travel < static_cast<double>(phase_steps)) {
+      closes_on_air = true;
+    } else if (free_until > kFreeClosingGap) {
+      skip_steps = std::min(phase_steps - 1, static_cast<std::size_t>(std::floor(
+                                                 (free_until - kFreeClosingGap) / step_travel)));
+    }
+    for (int k = 0; k < 2; ++k) {
+      finger_bodies[static_cast<std::size_t>(k)]->setWorldTransform(start[static_cast<std::size_t>(k)]);
+    }
+  }
+  if (closes_on_air) {
+    result.success = false;
+    result.final_opening = gripper.minOpening();
+    result.failure_reason = "fingers closed on air";
+    return result;
+  }
+  result.skipped_steps = static_cast<int>(skip_steps);
+  if (skip_steps > 0) {
+    const double shift = static_cast<double>(skip_steps) * p.finger_speed * p.time_step;
+    for (int k = 0; k < 2; ++k) {
+      btRigidBody* body = finger_bodies[static_cast<std::size_t>(k)];
+      const Eigen::Vector3d dir = -fingers[static_cast<std::size_t>(k)].side * hand0.linear().col(0);
+      btTransform t = body->getWorldTransform();
+      t.getOrigin() += toBt(Eigen::Vector3d(shift * dir));
+      body->setWorldTransform(t);
+      body->setInterpolationWorldTransform(t);
+      body->setLinearVelocity(toBt(Eigen::Vector3d(p.finger_speed * dir)));
+      body->setInterpolationLinearVelocity(body->getLinearVelocity());
+      w.world.updateSingleAabb(body);
+    }
+  }
+
   // ---- script ---------------------------------------------------------------------------------
   auto relativePose = [&]() {
     return fromBt(hand->getWorldTransform()).inverse() * fromBt(object->getWorldTransform());
@@ -830,7 +920,8 @@ TrialResult GraspTrialRunner::Impl::run(const core::Grasp& grasp) const {
       for (auto& j : joints) j.setTargetVelocity(-p.finger_speed);
     }
     const double duration = ph.effectiveDuration();
-    const int steps = std::max(1, static_cast<int>(std::lround(duration / p.time_step)));
+    int steps = std::max(1, static_cast<int>(std::lround(duration / p.time_step)));
+    if (i == 0) steps -= static_cast<int>(skip_steps);
     const Eigen::Vector3d tug_dir = ph.axis.normalized();
     for (int k = 1; k <= steps; ++k) {
       const double tau = k * p.time_step;
@@ -889,6 +980,10 @@ TrialResult GraspTrialRunner::Impl::run(const core::Grasp& grasp) const {
             }
           }
         }
+      }
+      if (closing_stage && k % 8 == 0 && opening() < p.min_final_opening) {
+        stopped = true;  // closed on air: nothing can open the fingers again
+        break;
       }
       if (!closing_stage && k % 8 == 0) {
         const btVector3& o = object->getWorldTransform().getOrigin();

@@ -147,3 +147,53 @@ TEST_F(GraspEvaluatorTest, BrokenMeshesGiveClearErrors) {
     EXPECT_NE(std::string(e.what()).find("closed"), std::string::npos) << e.what();
   }
 }
+
+// Mug grasps with clear outcomes. 41, 48 and 113 are FleX successes that this evaluator (old and
+// current protocol) holds with under 3 mm of object motion while closing and 2 mm while shaking.
+// Moved 30 cm away the same grasp closes on air; moved 4 cm along its closing axis, one open
+// finger sits where the held wall was and the pre-grasp check reports the collision.
+TEST_F(GraspEvaluatorTest, MugFirmGraspsHoldAirGraspsFailWallGraspsCollide) {
+  const gd::AcronymGrasps file = gd::readAcronym(kMugFile);
+  ASSERT_TRUE(file.hasQuality("flex", gd::kObjectInGripper));
+  const auto& flex = file.quality("flex", gd::kObjectInGripper).values;
+  ge::EvaluatorConfig config;
+  config.density = file.object.density;
+  config.friction = file.object.friction;
+  ge::GraspEvaluator evaluator(panda_, config);
+  const auto mug = evaluator.loadObject(file.object.meshPath(kAcronymDir), file.object.scale);
+  auto grasp = [&](std::size_t index) {
+    gc::Grasp g;
+    g.pose = gc::isometryFromMatrix(file.transforms[index]);
+    g.width = 2.0 * file.gripper_configuration[0];
+    return g;
+  };
+  std::vector<gc::Grasp> batch;
+  for (const std::size_t i : {41u, 48u, 113u}) {
+    ASSERT_EQ(flex[i], 1.0) << i;
+    batch.push_back(grasp(i));
+  }
+  gc::Grasp air = grasp(48);
+  air.pose.translation() += Eigen::Vector3d(0.3, 0.0, 0.0);
+  batch.push_back(air);
+  gc::Grasp wall = grasp(48);
+  wall.pose.translation() += wall.pose.linear().col(0) * 0.04;
+  batch.push_back(wall);
+
+  const auto r = evaluator.evaluate(*mug, batch);
+  ASSERT_EQ(r.size(), 5u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_TRUE(r[k].collision_free) << k << ": " << r[k].message;
+    EXPECT_TRUE(r[k].success) << k << ": " << r[k].message;
+    EXPECT_TRUE(r[k].contacts_found) << k;
+    EXPECT_LT(r[k].motion_shaking_linear, 0.005) << k;
+  }
+  EXPECT_TRUE(r[3].collision_free) << r[3].message;
+  EXPECT_TRUE(r[3].physics_run);
+  EXPECT_FALSE(r[3].success);
+  EXPECT_FALSE(r[3].contacts_found);
+  EXPECT_NE(r[3].message.find("air"), std::string::npos) << r[3].message;
+  EXPECT_FALSE(r[4].collision_free);
+  EXPECT_FALSE(r[4].success);
+  EXPECT_FALSE(r[4].physics_run);
+  EXPECT_NE(r[4].message.find("collides"), std::string::npos) << r[4].message;
+}

@@ -1,12 +1,14 @@
 // rostest: evaluator_node's ~evaluate_grasps on the shared ACRONYM Mug — results per grasp,
 // bad grasps reported in place, bad requests answered with success = false and a reason.
 #include <cmath>
+#include <fstream>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "../support/acronym_example.h"
+#include "../support/temp_dir.h"
 #include <ros/ros.h>
 
 #include "graspldm_ros/EvaluateGrasps.h"
@@ -93,6 +95,30 @@ TEST_F(EvaluatorNodeTest, BadRequestsAreAnsweredWithAReason) {
   ASSERT_TRUE(client_.call(nothing));
   EXPECT_FALSE(nothing.response.success);
   EXPECT_FALSE(nothing.response.message.empty());
+}
+
+// A cube with its top face missing: the service must refuse it with a reason (the evaluator
+// needs a closed mesh for mass properties), not crash or return made-up labels.
+TEST_F(EvaluatorNodeTest, OpenMeshIsRefusedWithAReason) {
+  graspldm_ros::test_support::TempDir dir("evaluator_open_mesh");
+  const std::string path = (dir.path() / "open_cube.obj").string();
+  {
+    std::ofstream obj(path);
+    for (int k = 0; k < 8; ++k) {
+      obj << "v " << (k & 1 ? 0.02 : -0.02) << " " << (k & 2 ? 0.02 : -0.02) << " "
+          << (k & 4 ? 0.02 : -0.02) << "\n";
+    }
+    // 10 of the cube's 12 triangles: the two of the +z face are left out.
+    obj << "f 1 3 2\nf 2 3 4\nf 1 2 5\nf 2 6 5\nf 3 7 4\nf 4 7 8\nf 1 5 3\nf 3 5 7\n"
+           "f 2 4 6\nf 4 8 6\n";
+  }
+  graspldm_ros::EvaluateGrasps open = mugRequest(2);
+  open.request.mesh_path = path;
+  open.request.mesh_scale = 1.0;
+  ASSERT_TRUE(client_.call(open));
+  EXPECT_FALSE(open.response.success);
+  EXPECT_NE(open.response.message.find("closed"), std::string::npos) << open.response.message;
+  EXPECT_TRUE(open.response.results.empty());
 }
 
 // Runs under evaluator_world.test, where sim_world_node is up (skipped under evaluator_node.test).

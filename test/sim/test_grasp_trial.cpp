@@ -246,6 +246,7 @@ TEST(TrialProtocolTest, ConfigFileEqualsBuiltInDefaults) {
   const TrialProtocol def = TrialProtocol::defaults();
   EXPECT_EQ(file.time_step, def.time_step);
   EXPECT_EQ(file.solver_iterations, def.solver_iterations);
+  EXPECT_EQ(file.skip_free_closing, def.skip_free_closing);
   EXPECT_EQ(file.gravity, def.gravity);
   EXPECT_EQ(file.finger_force, def.finger_force);
   EXPECT_EQ(file.finger_inertia, def.finger_inertia);
@@ -377,7 +378,7 @@ TEST_F(GraspTrialTest, SphereGraspedThroughItsCentreSucceeds) {
 
 TEST_F(GraspTrialTest, HeavyObjectFailsTheShakeLightOneSucceeds) {
   // A 4 x 16 x 6 cm box grasped from above across its 4 cm side: 58 g at ACRONYM's
-  // 150 kg/m³, 5.8 kg at 100x. The shake's peak load (gravity + 1.1 g up/down) on the heavy box
+  // 150 kg/m³, 5.8 kg at 100x. The shake's peak load (gravity + 2.2 g up/down) on the heavy box
   // exceeds what two 35 N pads with friction 1 hold; the light box does not notice.
   const Eigen::Matrix3d from_above = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
   const auto grasp = graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08, from_above);

@@ -18,7 +18,7 @@
 // (close, hold, linear / angular shakes of the hand, tugs = constant force on the object) with
 // a fixed time step, one Bullet step at a time, no threads. Gravity (world frame) switches on
 // when closing ends. config/trial_protocol.yaml is the default protocol with the reasons for
-// each value (tuned against FleX labels of the shared ACRONYM Mug: ~89 % agreement).
+// each value (tuned against FleX labels of the shared ACRONYM Mug: ~91 % agreement).
 //
 // Labels (TrialResult): success when, at the end, the fingers are not closed on air
 // (opening > min_final_opening) and the object is held: touching both fingers (a contact point
@@ -91,7 +91,7 @@ struct TrialPhase {
 struct TrialProtocol {
   // ---- world ----
   double time_step = 1.0 / 480.0;  ///< s, fixed; one Bullet step per time_step
-  int solver_iterations = 100;
+  int solver_iterations = 40;
   /// Stop iterating early when the sum of squared impulse changes of one iteration falls below
   /// this (N² s²); 0 = always run solver_iterations.
   double solver_residual = 0.0;
@@ -110,6 +110,11 @@ struct TrialProtocol {
   bool with_table = false;
   Eigen::Vector3d table_normal = Eigen::Vector3d::UnitZ();  ///< world frame
   double table_offset = 0.0;                                 ///< plane n·x = offset
+  /// Skip the steps in which the fingers close through free space (nothing else moves then):
+  /// they start 2 mm short of the first contact found by a GJK sweep, and a hand whose fingers
+  /// meet nothing fails at once. Only when closing comes first, gravity is off while closing,
+  /// there is no table and nothing touches at the start; same labels, fewer steps.
+  bool skip_free_closing = true;
   double linear_damping = 0.0;   ///< object body damping (Bullet fraction per second)
   double angular_damping = 0.0;
 
@@ -161,7 +166,7 @@ struct TrialProtocol {
 
   // ---- script ----
   /// Empty in a default-constructed TrialProtocol; defaults() and fromYaml() (unless the file
-  /// has its own `phases`) give close 0.5 s, one up/down and one rotation shake cycle.
+  /// has its own `phases`) give close 0.4 s and one up/down shake cycle (5 Hz, ±2.16 cm: ±2.2 g).
   std::vector<TrialPhase> phases;
 
   // ---- labels ----
@@ -202,6 +207,7 @@ struct TrialResult {
   Eigen::Vector3d com_in_tcp_closed = Eigen::Vector3d::Zero();
   int pad_contacts_closed = 0;  ///< contact points object–fingers at the end of closing
   int steps = 0;
+  int skipped_steps = 0;  ///< free-closing steps not simulated (skip_free_closing)
   std::string failure_reason;           ///< "" on success
 };
 
