@@ -1,0 +1,26 @@
+# Procedural object library for the Interbotix WidowX gripper (see objects_panda.yaml for the
+# meaning of each key).
+objects:
+  gripper: widowx
+  # Fingers 0.015–0.037 m each: the opening never goes below 0.030 m, so anything narrower
+  # than ~3.4 cm cannot be squeezed; 0.074 m fully open, less ~1 cm of approach clearance.
+  min_graspable_width: 0.034
+  max_graspable_width: 0.065
+  max_extent: 0.15          # m: a small arm (wx200/wx250 payload 0.2–0.25 kg)
+  seed: 50000               # distinct names from the Panda library
+  val_fraction: 0.1
+  test_fraction: 0.1
+  counts:                   # 120 objects
+    box: 12
+    cylinder: 12
+    sphere: 6
+    capsule: 8
+    cone: 8
+    torus: 6
+    mug: 12
+    bowl: 8
+    bottle: 12
+    superquadric: 12
+    convex_blob: 12
+    l_shape: 6
+    t_shape: 6

@@ -1,0 +1,778 @@
+#include "graspldm_ros/data/object_library.h"
+
+#include <algorithm>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+#include "graspldm_ros/core/mesh_primitives.h"
+#include "object_library_geometry.h"
+
+namespace graspldm_ros::data {
+namespace {
+
+using core::Mesh;
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+using geometry::MeshBuilder;
+using geometry::Profile;
+using Params = std::map<std::string, double>;
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kMinTriangles = 200;
+constexpr int kMaxTriangles = 4000;
+/// Longest straight step along a profile or lattice (m): keeps side walls free of needles.
+constexpr double kStep = 0.015;
+
+// ---- hashing and random numbers ---------------------------------------------------------------
+
+std::uint64_t fnv1a(const std::string& text) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+// splitmix64's finaliser: FNV-1a alone leaves the high bits of similar names correlated.
+std::uint64_t mix64(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+/// std::mt19937_64's output sequence is fixed by the standard; the distributions are not, so
+/// uniforms are made here from the top 53 bits.
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed) : engine_(seed) {}
+  double uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
+  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  bool chance(double p) { return uniform() < p; }
+  std::uint64_t bits53() { return engine_() >> 11; }  // exact as a double
+
+ private:
+  std::mt19937_64 engine_;
+};
+
+Rng rngFor(const ObjectDescriptor& object) {
+  return Rng(mix64(object.seed) ^ fnv1a(object.family));
+}
+
+/// What the config allows, with a little room so that polygon approximations of round shapes
+/// (which measure up to 0.5 % narrower than the circle they sample) still land inside.
+struct Limits {
+  double min_width, max_width;
+  double cap;  ///< largest dimension any part may take
+};
+
+Limits limitsOf(const ObjectLibraryConfig& c) {
+  return {c.min_graspable_width * 1.03, c.max_graspable_width * 0.995, c.max_extent * 0.999};
+}
+
+/// The graspable width of a family: its realistic range where that meets the gripper's,
+/// otherwise the end of the gripper's range nearest to it (a family too big or too small for
+/// this gripper is resized to the closest it can hold, not dropped).
+double sampleWidth(Rng& rng, const Limits& limits, double family_lo, double family_hi) {
+  double lo = std::max(limits.min_width, family_lo), hi = std::min(limits.max_width, family_hi);
+  if (lo > hi && family_lo > limits.max_width) {
+    lo = std::max(limits.min_width, 0.8 * limits.max_width);
+    hi = limits.max_width;
+  } else if (lo > hi) {
+    lo = limits.min_width;
+    hi = std::min(limits.max_width, 1.25 * limits.min_width);
+  }
+  return rng.uniform(lo, hi);
+}
+
+double clampTo(double v, double lo, double hi) { return std::max(lo, std::min(v, hi)); }
+
+// cos and sin of 2πk/n, exact at the quarter turns (so symmetric shapes stay exactly symmetric).
+Vector2d unitCircle(int k, int n) {
+  const int m = ((k % n) + n) % n;
+  if (n % 4 == 0 && m % (n / 4) == 0) {
+    static const double c[4] = {1.0, 0.0, -1.0, 0.0}, s[4] = {0.0, 1.0, 0.0, -1.0};
+    return {c[m / (n / 4)], s[m / (n / 4)]};
+  }
+  const double a = 2.0 * kPi * m / n;
+  return {std::cos(a), std::sin(a)};
+}
+
+double signedPow(double x, double e) { return x < 0.0 ? -std::pow(-x, e) : std::pow(x, e); }
+
+// ---- families ---------------------------------------------------------------------------------
+// Each family draws its dimensions from the object's Rng (sample) and turns them into a mesh
+// (build); buildObjectMesh puts the result on the table and checks it.
+
+Params sampleBox(Rng& rng, const Limits& lim) {
+  const double w = sampleWidth(rng, lim, 0.02, 0.10);
+  return {{"size_x", w},
+          {"size_y", std::min(w * rng.uniform(1.0, 3.0), lim.cap)},
+          {"size_z", clampTo(w * rng.uniform(0.4, 3.0), 0.015, lim.cap)}};
+}
+Mesh buildBox(const Params& p) {
+  return core::makeBox(0.5 * Vector3d(p.at("size_x"), p.at("size_y"), p.at("size_z")), 5);
+}
+
+Params sampleCylinder(Rng& rng, const Limits& lim) {
+  const double w = sampleWidth(rng, lim, 0.02, 0.09);
+  return {{"radius", 0.5 * w}, {"height", clampTo(w * rng.uniform(0.6, 3.5), 0.02, lim.cap)}};
+}
+Mesh buildCylinder(const Params& p) {
+  const double h = p.at("height");
+  const int rings = static_cast<int>(clampTo(std::round(h / kStep), 2, 12));
+  return core::makeCylinder(p.at("radius"), h, 48, rings);
+}
+
+Params sampleSphere(Rng& rng, const Limits& lim) {
+  return {{"radius", 0.5 * sampleWidth(rng, lim, 0.03, 0.09)}};
+}
+Mesh buildSphere(const Params& p) { return core::makeIcosphere(p.at("radius"), 3); }
+
+// Lying on its side (its resting pose): axis along x.
+Params sampleCapsule(Rng& rng, const Limits& lim) {
+  const double w = sampleWidth(rng, lim, 0.015, 0.06);
+  return {{"radius", 0.5 * w}, {"length", clampTo(w * rng.uniform(0.5, 3.0), 0.005, lim.cap - w)}};
+}
+Mesh buildCapsule(const Params& p) {
+  const double r = p.at("radius"), half = 0.5 * p.at("length");
+  constexpr int kArc = 10;  // steps per quarter circle
+  Profile profile{{0.0, -half - r}};
+  for (int k = 1; k <= kArc; ++k) {
+    const double b = -0.5 * kPi + 0.5 * kPi * k / kArc;
+    profile.push_back({r * std::cos(b), -half + r * std::sin(b)});
+  }
+  profile.back() = {r, -half};
+  geometry::appendLine(profile, {r, half}, kStep);
+  for (int k = 1; k <= kArc; ++k) {
+    const double b = 0.5 * kPi * k / kArc;
+    profile.push_back({r * std::cos(b), half + r * std::sin(b)});
+  }
+  profile.back() = {0.0, half + r};
+  MeshBuilder builder;
+  geometry::revolve(builder, profile, 40, false);
+  Eigen::Isometry3d lie = Eigen::Isometry3d::Identity();
+  lie.linear() << 0, 0, 1, 0, 1, 0, -1, 0, 0;  // quarter turn about y: exact, det +1
+  return builder.build().transformed(lie);
+}
+
+// Frustum; a third stand on the narrow end (cups, flower pots), the rest on the wide end.
+Params sampleCone(Rng& rng, const Limits& lim) {
+  const double w = sampleWidth(rng, lim, 0.03, 0.09);
+  const double narrow = 0.5 * w * rng.uniform(0.1, 0.7);
+  const bool inverted = rng.chance(0.35);
+  return {{"bottom_radius", inverted ? narrow : 0.5 * w},
+          {"top_radius", inverted ? 0.5 * w : narrow},
+          {"height", clampTo(w * rng.uniform(0.6, 2.5), 0.02, lim.cap)}};
+}
+Mesh buildCone(const Params& p) {
+  const double rb = p.at("bottom_radius"), rt = p.at("top_radius"), h = p.at("height");
+  Profile profile{{0.0, 0.0}};
+  geometry::appendLine(profile, {rb, 0.0}, 2.0 * kStep);
+  geometry::appendLine(profile, {rt, h}, kStep);
+  geometry::appendLine(profile, {0.0, h}, 2.0 * kStep);
+  MeshBuilder builder;
+  geometry::revolve(builder, profile, 48, false);
+  return builder.build();
+}
+
+// A ring lying flat (a roll of tape, a bangle, a donut).
+Params sampleTorus(Rng& rng, const Limits& lim) {
+  const double outer = 0.5 * sampleWidth(rng, lim, 0.035, 0.10);
+  const double tube = outer * rng.uniform(0.18, 0.4);
+  return {{"major_radius", outer - tube}, {"minor_radius", tube}};
+}
+Mesh buildTorus(const Params& p) {
+  const double big = p.at("major_radius"), r = p.at("minor_radius");
+  constexpr int kLoop = 32;
+  Profile profile;
+  for (int k = 0; k < kLoop; ++k) {
+    const Vector2d u = unitCircle(k, kLoop);
+    profile.push_back({big + r * u.x(), r * u.y()});  // counter-clockwise: solid on the left
+  }
+  MeshBuilder builder;
+  geometry::revolve(builder, profile, 48, true);
+  return builder.build();
+}
+
+// Mug: one manifold. The cup is a surface of revolution (outer wall, rim, inner wall, inner
+// bottom); the handle is a tube swept along a half ellipse in the x-z plane whose two end rings
+// ARE the boundaries of two rectangular openings (4 columns × 2 rows of wall quads) left in the
+// outer wall, so there are no overlapping solids and the volume is exact.
+Params sampleMug(Rng& rng, const Limits& lim) {
+  const double w = sampleWidth(rng, lim, 0.045, 0.09);
+  const double radius = 0.5 * w;
+  const double height = clampTo(w * rng.uniform(0.8, 1.4), 0.05, lim.cap);
+  const double wall = std::min(rng.uniform(0.0025, 0.005), 0.15 * radius);
+  const double bottom = std::min(rng.uniform(0.004, 0.008), 0.15 * height);
+  const double hz = clampTo(rng.uniform(0.0035, 0.0055), 0.0015, 0.15 * radius);
+  const double handle_width = clampTo(rng.uniform(0.010, 0.016), 0.3 * radius, 0.8 * radius);
+  // Columns chosen so that 4 of them span the handle's width at the wall.
+  const double dtheta = 0.5 * std::asin(0.5 * handle_width / radius);
+  const int segments = static_cast<int>(clampTo(std::round(2.0 * kPi / dtheta), 40, 64));
+  const double hn = 0.85 * hz;  // tube half thickness in the bending plane
+  const double z_top = height - std::min(rng.uniform(0.008, 0.014), 0.2 * height) - hz;
+  const double z_bot_min = 0.002 + hz + 0.004;
+  // The tube's inner side must not fold: curvature radii of the half ellipse ≥ 1.5 hn.
+  const double b_min = std::max(1.5 * hn, hn + 0.005);
+  const double b_max = std::max(b_min, 0.5 * (z_top - z_bot_min));
+  const double b = clampTo(height * rng.uniform(0.22, 0.33), b_min, b_max);
+  const double offset = std::max(0.002, 0.08 * radius);
+  const double reach_room = lim.cap - 2.0 * radius - offset - hn;
+  const double a = std::min(clampTo(rng.uniform(0.016, 0.026), std::sqrt(1.5 * hn * b),
+                                    b * b / (1.5 * hn)),
+                            reach_room);
+  return {{"radius", radius},
+          {"height", height},
+          {"wall", wall},
+          {"bottom", bottom},
+          {"segments", static_cast<double>(segments)},
+          {"handle_top", z_top},
+          {"handle_bottom", z_top - 2.0 * b},
+          {"handle_half_height", hz},
+          {"handle_reach", a},
+          {"handle_offset", offset}};
+}
+Mesh buildMug(const Params& p) {
+  const double R = p.at("radius"), H = p.at("height"), t = p.at("wall"), tb = p.at("bottom");
+  const int n = static_cast<int>(p.at("segments"));
+  const double zt = p.at("handle_top"), zb = p.at("handle_bottom"), hz = p.at("handle_half_height");
+  const double a = p.at("handle_reach"), offset = p.at("handle_offset");
+  const double chamfer = std::min(0.002, 0.5 * tb);
+  const double fillet = std::min(0.003, 0.3 * (R - t));
+
+  Profile profile{{0.0, 0.0}};
+  geometry::appendLine(profile, {R - chamfer, 0.0}, kStep);
+  profile.push_back({R, chamfer});
+  std::vector<double> zs;
+  geometry::appendSteps(zs, chamfer, zb - hz, kStep);
+  const int first = static_cast<int>(profile.size());  // profile index of zs[0]
+  const int bottom_row = first + static_cast<int>(zs.size()) - 1;  // z = zb − hz
+  zs.push_back(zb);
+  geometry::appendSteps(zs, zb, zb + hz, kStep);
+  geometry::appendSteps(zs, zb + hz, zt - hz, kStep);
+  const int top_row = first + static_cast<int>(zs.size()) - 1;  // z = zt − hz
+  zs.push_back(zt);
+  zs.push_back(zt + hz);
+  geometry::appendSteps(zs, zt + hz, H, kStep);
+  for (double z : zs) profile.push_back({R, z});
+  profile.push_back({R - t, H});
+  geometry::appendLine(profile, {R - t, tb + fillet}, 1.5 * kStep);
+  profile.push_back({R - t - fillet, tb});
+  geometry::appendLine(profile, {0.0, tb}, kStep);
+  if (profile[static_cast<std::size_t>(bottom_row)].y() != zb - hz ||
+      profile[static_cast<std::size_t>(top_row) + 2].y() != zt + hz) {
+    throw std::logic_error("mug: handle rows misplaced");
+  }
+
+  // Openings: profile spans row, row + 1 and columns −2 … 1 (θ from −2Δθ to 2Δθ) at each end.
+  auto in_opening = [&](int i, int j) {
+    const bool column = j >= n - 2 || j <= 1;
+    return column && ((i >= bottom_row && i <= bottom_row + 1) || (i >= top_row && i <= top_row + 1));
+  };
+  MeshBuilder builder;
+  const auto rows = geometry::revolve(builder, profile, n, false, in_opening);
+
+  // Opening boundary as (row offset, column offset) in counter-clockwise order in the tube's
+  // cross-section frame (ŷ, N); at the top end N = +z, at the bottom end N = −z.
+  struct Corner {
+    int dr, dc;
+    double u, v;
+  };
+  std::vector<Corner> loop;
+  const double s2 = unitCircle(2, n).y();
+  for (int dr = -1; dr <= 1; ++dr) {
+    for (int dc = -2; dc <= 2; ++dc) {
+      if (std::abs(dr) == 1 || std::abs(dc) == 2) {
+        loop.push_back({dr, dc, unitCircle(dc, n).y() / s2, static_cast<double>(dr)});
+      }
+    }
+  }
+  std::sort(loop.begin(), loop.end(), [](const Corner& x, const Corner& y) {
+    return std::atan2(x.v, x.u) < std::atan2(y.v, y.u);
+  });
+  auto opening = [&](int centre_row, int sign) {
+    std::vector<int> ring;
+    for (const Corner& c : loop) {
+      ring.push_back(rows[static_cast<std::size_t>(centre_row + sign * c.dr)]
+                         [static_cast<std::size_t>((c.dc + n) % n)]);
+    }
+    return ring;
+  };
+
+  // The tube: elliptic cross-section slightly inside the opening, swept from the top opening
+  // out along the half ellipse and back into the bottom opening.
+  const double hy = 0.85 * R * s2, hn = 0.85 * hz;
+  const double zc = 0.5 * (zt + zb), b = 0.5 * (zt - zb);
+  std::vector<std::vector<int>> tube{opening(top_row + 1, +1)};
+  constexpr int kSweep = 16;
+  for (int m = 0; m <= kSweep; ++m) {
+    const double phi = 0.5 * kPi - kPi * m / kSweep;
+    const Vector3d centre(R + offset + a * std::cos(phi), 0.0, zc + b * std::sin(phi));
+    const Vector3d tangent = Vector3d(a * std::sin(phi), 0.0, -b * std::cos(phi)).normalized();
+    const Vector3d normal(-tangent.z(), 0.0, tangent.x());  // tangent × ŷ
+    std::vector<int> ring;
+    for (const Corner& c : loop) {
+      const double len = std::hypot(c.u, c.v);
+      ring.push_back(builder.addVertex(centre + hy * (c.u / len) * Vector3d::UnitY() +
+                                       hn * (c.v / len) * normal));
+    }
+    tube.push_back(ring);
+  }
+  tube.push_back(opening(bottom_row + 1, -1));
+  geometry::connectRings(builder, tube);
+  return builder.build();
+}
+
+// Small bowl / dish: flaring wall (r grows fast near the foot, vertical at the rim), flat rim.
+Params sampleBowl(Rng& rng, const Limits& lim) {
+  const double w = sampleWidth(rng, lim, 0.05, 0.16);
+  const double radius = 0.5 * w;
+  const double height = clampTo(w * rng.uniform(0.35, 0.6), 0.02, lim.cap);
+  return {{"radius", radius},
+          {"height", height},
+          {"foot_radius", radius * rng.uniform(0.4, 0.6)},
+          {"wall", std::min(rng.uniform(0.003, 0.005), 0.1 * radius)},
+          {"bottom", std::min(rng.uniform(0.004, 0.007), 0.25 * height)}};
+}
+Mesh buildBowl(const Params& p) {
+  const double R = p.at("radius"), H = p.at("height"), rf = p.at("foot_radius");
+  const double t = p.at("wall"), tb = p.at("bottom");
+  const double ri = rf - t;  // inner bottom radius: offsets the wall by ≥ t everywhere
+  auto flare = [](double s) { return 1.0 - (1.0 - s) * (1.0 - s); };
+  constexpr int kRows = 10;
+  Profile profile{{0.0, 0.0}};
+  geometry::appendLine(profile, {rf, 0.0}, kStep);
+  for (int k = 1; k <= kRows; ++k) {
+    const double s = static_cast<double>(k) / kRows;
+    profile.push_back({rf + (R - rf) * flare(s), H * s});
+  }
+  profile.back() = {R, H};
+  profile.push_back({R - t, H});
+  for (int k = kRows - 1; k >= 0; --k) {
+    const double s = static_cast<double>(k) / kRows;
+    profile.push_back({ri + (R - t - ri) * flare(s), tb + (H - tb) * s});
+  }
+  profile.back() = {ri, tb};
+  geometry::appendLine(profile, {0.0, tb}, kStep);
+  MeshBuilder builder;
+  geometry::revolve(builder, profile, 56, false);
+  return builder.build();
+}
+
+// Bottle: body, cosine shoulder, neck and a screw cap slightly wider than the neck, closed.
+Params sampleBottle(Rng& rng, const Limits& lim) {
+  const double w = sampleWidth(rng, lim, 0.03, 0.09);
+  const double radius = 0.5 * w;
+  const double height = clampTo(w * rng.uniform(2.2, 4.5), 0.08, lim.cap);
+  const double neck = clampTo(radius * rng.uniform(0.3, 0.5), std::min(0.008, 0.4 * radius),
+                              0.6 * radius);
+  return {{"radius", radius},
+          {"height", height},
+          {"neck_radius", neck},
+          {"cap_radius", neck + std::min(rng.uniform(0.0008, 0.002), 0.15 * radius)},
+          {"cap_height", height * rng.uniform(0.06, 0.1)},
+          {"neck_height", height * rng.uniform(0.08, 0.15)},
+          {"shoulder_height", height * rng.uniform(0.12, 0.25)}};
+}
+Mesh buildBottle(const Params& p) {
+  const double R = p.at("radius"), H = p.at("height"), rn = p.at("neck_radius");
+  const double rc = p.at("cap_radius"), hc = p.at("cap_height");
+  const double hn = p.at("neck_height"), hs = p.at("shoulder_height");
+  const double body = H - hc - hn - hs, chamfer = std::min(0.003, 0.1 * R);
+  Profile profile{{0.0, 0.0}};
+  geometry::appendLine(profile, {R - chamfer, 0.0}, kStep);
+  profile.push_back({R, chamfer});
+  geometry::appendLine(profile, {R, body}, kStep);
+  constexpr int kShoulder = 8;
+  for (int k = 1; k <= kShoulder; ++k) {
+    const double s = static_cast<double>(k) / kShoulder;
+    profile.push_back({rn + (R - rn) * 0.5 * (1.0 + std::cos(kPi * s)), body + hs * s});
+  }
+  profile.back() = {rn, body + hs};
+  geometry::appendLine(profile, {rn, H - hc}, kStep);
+  profile.push_back({rc, H - hc});
+  geometry::appendLine(profile, {rc, H}, kStep);
+  geometry::appendLine(profile, {0.0, H}, kStep);
+  MeshBuilder builder;
+  geometry::revolve(builder, profile, 48, false);
+  return builder.build();
+}
+
+// Superellipsoid, upright: |x/a|^(2/e2) + |y/b|^(2/e2) raised to e2/e1, plus |z/c|^(2/e1) = 1.
+// e2 ≤ 1 keeps every horizontal section between an ellipse and a rectangle, so the narrowest
+// width is 2a; e1 ≤ 1.4 keeps the solid convex.
+Params sampleSuperquadric(Rng& rng, const Limits& lim) {
+  const double a = 0.5 * sampleWidth(rng, lim, 0.02, 0.09);
+  return {{"semi_x", a},
+          {"semi_y", std::min(a * rng.uniform(1.0, 1.8), 0.5 * lim.cap)},
+          {"semi_z", clampTo(a * rng.uniform(0.5, 2.5), 0.008, 0.5 * lim.cap)},
+          {"exponent_vertical", rng.uniform(0.25, 1.4)},
+          {"exponent_horizontal", rng.uniform(0.25, 1.0)}};
+}
+Mesh buildSuperquadric(const Params& p) {
+  const double a = p.at("semi_x"), b = p.at("semi_y"), c = p.at("semi_z");
+  const double e1 = p.at("exponent_vertical"), e2 = p.at("exponent_horizontal");
+  constexpr int kRows = 25, kColumns = 48;  // rows include the equator; columns the axes
+  MeshBuilder builder;
+  geometry::latLongSurface(builder, kRows, kColumns, [&](int i, int j) {
+    // η = −π/2 + π i/(rows−1), as a point of the unit circle with exact quarter turns.
+    const Vector2d eta = unitCircle(i - (kRows - 1) / 2, 4 * (kRows - 1) / 2);
+    const Vector2d omega = unitCircle(j, kColumns);
+    const double ce = signedPow(eta.x(), e1);
+    return Vector3d(a * ce * signedPow(omega.x(), e2), b * ce * signedPow(omega.y(), e2),
+                    c * signedPow(eta.y(), e1));
+  });
+  return builder.build();
+}
+
+// Convex blob: qhull hull of points near the surface of a random ellipsoid, then stretched in
+// x-y to the drawn graspable width (measured, so exact) and in z to its height.
+Params sampleConvexBlob(Rng& rng, const Limits& lim) {
+  const double w = sampleWidth(rng, lim, 0.02, 0.09);
+  // The long side is at most elongation / 0.9 times the width (radial jitter ≥ 0.9).
+  const double elong = std::min(rng.uniform(1.0, 1.8), 0.9 * lim.cap / w);
+  return {{"width", w},
+          {"elongation", elong},
+          {"height", clampTo(w * rng.uniform(0.6, 1.8), 0.015, lim.cap)},
+          {"points", std::floor(rng.uniform(220.0, 320.0))},
+          {"shape_seed", static_cast<double>(rng.bits53())}};
+}
+Mesh buildConvexBlob(const Params& p) {
+  Rng rng(static_cast<std::uint64_t>(p.at("shape_seed")));
+  const double elong = p.at("elongation");
+  const int count = static_cast<int>(p.at("points"));
+  Mesh hull;
+  for (int attempt = 0; attempt < 8 && !hull.check().closed; ++attempt) {
+    std::vector<Vector3d> points;
+    for (int k = 0; k < count; ++k) {
+      const double z = rng.uniform(-1.0, 1.0), phi = rng.uniform(0.0, 2.0 * kPi);
+      const double s = std::sqrt(std::max(0.0, 1.0 - z * z)), radial = rng.uniform(0.9, 1.0);
+      points.emplace_back(radial * s * std::cos(phi), radial * elong * s * std::sin(phi), radial * z);
+    }
+    hull = geometry::convexHull(points);
+  }
+  if (!hull.check().closed) throw ObjectLibraryError("convex_blob: qhull gave no closed hull");
+  const double scale_xy = p.at("width") / geometry::minHorizontalWidth(hull.vertices());
+  const Eigen::AlignedBox3d box = hull.boundingBox();
+  const double scale_z = p.at("height") / (box.max().z() - box.min().z());
+  Eigen::Isometry3d stretch = Eigen::Isometry3d::Identity();
+  stretch.linear() = Vector3d(scale_xy, scale_xy, scale_z).asDiagonal();  // positive: keeps winding
+  return hull.transformed(stretch);
+}
+
+// L and ⊥ profiles in the x-z plane, standing on the long foot / bar, extruded along y by the
+// graspable depth: a single prism built cell by cell, not overlapping boxes.
+double extrusionStep(double length, double height) { return std::max(length, height) / 16.0; }
+
+Params sampleLShape(Rng& rng, const Limits& lim) {
+  const double depth = sampleWidth(rng, lim, 0.015, 0.06);
+  const double length = clampTo(rng.uniform(0.06, 0.16), 1.3 * depth, lim.cap);
+  const double foot = std::min(rng.uniform(0.012, 0.03), 0.4 * length);
+  const double height = clampTo(rng.uniform(0.05, 0.16), foot + 0.02, lim.cap);
+  return {{"depth", depth},
+          {"length", length},
+          {"height", height},
+          {"foot_thickness", foot},
+          {"arm_thickness", std::min(rng.uniform(0.012, 0.03), 0.4 * length)}};
+}
+Mesh buildLShape(const Params& p) {
+  const double length = p.at("length"), height = p.at("height"), depth = p.at("depth");
+  const double tf = p.at("foot_thickness"), ta = p.at("arm_thickness");
+  const double step = extrusionStep(length, height);
+  std::vector<double> xs{0.0}, zs{0.0};
+  geometry::appendSteps(xs, 0.0, ta, step);
+  geometry::appendSteps(xs, ta, length, step);
+  geometry::appendSteps(zs, 0.0, tf, step);
+  geometry::appendSteps(zs, tf, height, step);
+  const int ny = std::max(1, static_cast<int>(std::ceil(depth / step)));
+  return geometry::extrudeCells(
+      xs, zs, [&](double x, double z) { return x < ta || z < tf; }, depth, ny);
+}
+
+Params sampleTShape(Rng& rng, const Limits& lim) {
+  const double depth = sampleWidth(rng, lim, 0.015, 0.06);
+  const double length = clampTo(rng.uniform(0.06, 0.16), 1.3 * depth, lim.cap);
+  const double bar = rng.uniform(0.012, 0.03);
+  const double stem = std::min(rng.uniform(0.012, 0.03), 0.5 * length);
+  const double height = clampTo(rng.uniform(0.05, 0.15), bar + 0.02, lim.cap);
+  // Stem off centre by up to 20 % of the room either side.
+  const double x0 = 0.5 * (length - stem) * (1.0 + rng.uniform(-0.2, 0.2));
+  return {{"depth", depth},      {"length", length},     {"height", height},
+          {"bar_thickness", bar}, {"stem_thickness", stem}, {"stem_offset", x0}};
+}
+Mesh buildTShape(const Params& p) {
+  const double length = p.at("length"), height = p.at("height"), depth = p.at("depth");
+  const double tb = p.at("bar_thickness"), ts = p.at("stem_thickness"), x0 = p.at("stem_offset");
+  const double step = extrusionStep(length, height);
+  std::vector<double> xs{0.0}, zs{0.0};
+  geometry::appendSteps(xs, 0.0, x0, step);
+  geometry::appendSteps(xs, x0, x0 + ts, step);
+  geometry::appendSteps(xs, x0 + ts, length, step);
+  geometry::appendSteps(zs, 0.0, tb, step);
+  geometry::appendSteps(zs, tb, height, step);
+  const int ny = std::max(1, static_cast<int>(std::ceil(depth / step)));
+  return geometry::extrudeCells(
+      xs, zs, [&](double x, double z) { return z < tb || (x > x0 && x < x0 + ts); }, depth, ny);
+}
+
+struct Family {
+  const char* name;
+  Params (*sample)(Rng&, const Limits&);
+  Mesh (*build)(const Params&);
+};
+
+const std::vector<Family>& familyTable() {
+  static const std::vector<Family> table = {
+      {"box", sampleBox, buildBox},
+      {"cylinder", sampleCylinder, buildCylinder},
+      {"sphere", sampleSphere, buildSphere},
+      {"capsule", sampleCapsule, buildCapsule},
+      {"cone", sampleCone, buildCone},
+      {"torus", sampleTorus, buildTorus},
+      {"mug", sampleMug, buildMug},
+      {"bowl", sampleBowl, buildBowl},
+      {"bottle", sampleBottle, buildBottle},
+      {"superquadric", sampleSuperquadric, buildSuperquadric},
+      {"convex_blob", sampleConvexBlob, buildConvexBlob},
+      {"l_shape", sampleLShape, buildLShape},
+      {"t_shape", sampleTShape, buildTShape},
+  };
+  return table;
+}
+
+std::string familyList() {
+  std::string out;
+  for (const auto& f : familyTable()) out += (out.empty() ? "" : ", ") + std::string(f.name);
+  return out;
+}
+
+const Family& familyOf(const std::string& name) {
+  for (const auto& f : familyTable()) {
+    if (name == f.name) return f;
+  }
+  throw ObjectLibraryError("object library: unknown family '" + name + "' (" + familyList() + ")");
+}
+
+std::string str(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+[[noreturn]] void configFail(const std::string& where, const std::string& key,
+                             const std::string& what) {
+  throw ObjectLibraryError("object library config" + (where.empty() ? "" : " " + where) + ": " +
+                           key + ": " + what);
+}
+
+void validateConfig(const ObjectLibraryConfig& c, const std::string& where) {
+  auto finite = [](double v) { return std::isfinite(v); };
+  if (c.gripper.empty()) configFail(where, "objects.gripper", "must not be empty");
+  if (!finite(c.min_graspable_width) || c.min_graspable_width < 0.005) {
+    configFail(where, "objects.min_graspable_width",
+               "must be at least 0.005 m, got " + str(c.min_graspable_width));
+  }
+  if (!finite(c.max_graspable_width) || c.max_graspable_width < 0.03 ||
+      c.max_graspable_width > 0.2 || c.max_graspable_width < c.min_graspable_width + 0.01) {
+    configFail(where, "objects.max_graspable_width",
+               "must be in [0.03, 0.2] m and at least min_graspable_width + 0.01 m, got " +
+                   str(c.max_graspable_width));
+  }
+  const double need = std::max(2.0 * c.max_graspable_width, 0.08);
+  if (!finite(c.max_extent) || c.max_extent < need) {
+    configFail(where, "objects.max_extent",
+               "must be at least max(2 × max_graspable_width, 0.08) = " + str(need) + " m, got " +
+                   str(c.max_extent));
+  }
+  if (!finite(c.val_fraction) || c.val_fraction < 0.0 || c.val_fraction > 1.0) {
+    configFail(where, "objects.val_fraction", "must be in [0, 1], got " + str(c.val_fraction));
+  }
+  if (!finite(c.test_fraction) || c.test_fraction < 0.0 ||
+      c.val_fraction + c.test_fraction > 1.0) {
+    configFail(where, "objects.test_fraction",
+               "must be in [0, 1 − val_fraction], got " + str(c.test_fraction));
+  }
+  for (const auto& [family, count] : c.counts) {
+    bool known = false;
+    for (const auto& f : familyTable()) known = known || family == f.name;
+    if (!known) {
+      configFail(where, "objects.counts." + family, "unknown family (" + familyList() + ")");
+    }
+    if (count < 0) {
+      configFail(where, "objects.counts." + family, "must be >= 0, got " + std::to_string(count));
+    }
+  }
+}
+
+// ---- YAML ---------------------------------------------------------------------------------------
+
+template <typename T>
+T readScalar(const YAML::Node& node, const std::string& key, const std::string& where) {
+  if (!node.IsScalar()) configFail(where, key, "expected a single value");
+  try {
+    return node.as<T>();
+  } catch (const YAML::Exception&) {
+    configFail(where, key, "bad value '" + node.Scalar() + "'");
+  }
+}
+
+// yaml-cpp reads "-1" into an unsigned type by wrapping round; digits only here.
+std::uint64_t readCount(const YAML::Node& node, const std::string& key, const std::string& where,
+                        std::uint64_t max) {
+  if (!node.IsScalar()) configFail(where, key, "expected a non-negative integer");
+  const std::string text = node.Scalar();
+  if (text.empty() || text.size() > 19 ||
+      text.find_first_not_of("0123456789") != std::string::npos) {
+    configFail(where, key, "expected a non-negative integer, got '" + text + "'");
+  }
+  const std::uint64_t v = std::stoull(text);
+  if (v > max) configFail(where, key, "must be at most " + std::to_string(max) + ", got " + text);
+  return v;
+}
+
+ObjectLibraryConfig parseConfig(const YAML::Node& root, const std::string& where) {
+  if (!root.IsMap() || !root["objects"]) configFail(where, "objects", "missing section");
+  const YAML::Node objects = root["objects"];
+  if (!objects.IsMap()) configFail(where, "objects", "must be a map");
+  ObjectLibraryConfig c;
+  static const std::set<std::string> kKeys = {
+      "gripper", "min_graspable_width", "max_graspable_width", "max_extent", "seed",
+      "val_fraction", "test_fraction", "counts"};
+  for (const auto& entry : objects) {
+    const std::string key = entry.first.as<std::string>();
+    const std::string path = "objects." + key;
+    const YAML::Node& value = entry.second;
+    if (!kKeys.count(key)) {
+      configFail(where, path,
+                 "unknown key (gripper, min_graspable_width, max_graspable_width, max_extent, "
+                 "seed, val_fraction, test_fraction, counts)");
+    }
+    if (key == "gripper") c.gripper = readScalar<std::string>(value, path, where);
+    if (key == "min_graspable_width") c.min_graspable_width = readScalar<double>(value, path, where);
+    if (key == "max_graspable_width") c.max_graspable_width = readScalar<double>(value, path, where);
+    if (key == "max_extent") c.max_extent = readScalar<double>(value, path, where);
+    if (key == "val_fraction") c.val_fraction = readScalar<double>(value, path, where);
+    if (key == "test_fraction") c.test_fraction = readScalar<double>(value, path, where);
+    if (key == "seed") c.seed = readCount(value, path, where, 1ULL << 53);
+    if (key == "counts") {
+      if (!value.IsMap()) configFail(where, path, "must be a map {family: count}");
+      for (const auto& item : value) {
+        const std::string family = item.first.as<std::string>();
+        c.counts[family] = static_cast<int>(
+            readCount(item.second, path + "." + family, where, 1000000));
+      }
+    }
+  }
+  validateConfig(c, where);
+  return c;
+}
+
+void verifyMesh(const Mesh& mesh, const ObjectDescriptor& object, const ObjectLibraryConfig& c) {
+  auto fail = [&](const std::string& what) {
+    throw ObjectLibraryError("object library: " + object.name + " fails its own check: " + what);
+  };
+  const core::MeshCheck check = mesh.check();
+  if (!check.closed) fail(check.describe());
+  if (mesh.massProperties(1.0).flipped) fail("inward oriented");
+  const auto n = static_cast<int>(mesh.numTriangles());
+  if (n < kMinTriangles || n > kMaxTriangles) fail(std::to_string(n) + " triangles");
+  const Vector3d size = mesh.boundingBox().sizes();
+  if (size.maxCoeff() > c.max_extent) fail("extent " + str(size.maxCoeff()) + " m");
+  const double w = graspableWidth(mesh);
+  if (w < c.min_graspable_width || w > c.max_graspable_width) {
+    fail("graspable width " + str(w) + " m");
+  }
+}
+
+}  // namespace
+
+const std::vector<std::string>& objectFamilies() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    for (const auto& f : familyTable()) out.emplace_back(f.name);
+    return out;
+  }();
+  return names;
+}
+
+ObjectLibraryConfig ObjectLibraryConfig::fromYamlFile(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw ObjectLibraryError("object library config " + path + ": " + e.what());
+  }
+  return parseConfig(root, path);
+}
+
+ObjectLibraryConfig ObjectLibraryConfig::fromYamlString(const std::string& yaml) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    throw ObjectLibraryError(std::string("object library config (string): ") + e.what());
+  }
+  return parseConfig(root, "(string)");
+}
+
+void ObjectLibraryConfig::validate() const { validateConfig(*this, ""); }
+
+std::string objectName(const std::string& family, std::uint64_t seed) {
+  char digits[32];
+  std::snprintf(digits, sizeof(digits), "%05" PRIu64, seed);
+  return family + "_" + digits;
+}
+
+std::string splitOf(const std::string& name, double val_fraction, double test_fraction) {
+  const double u = static_cast<double>(mix64(fnv1a(name)) >> 11) * 0x1.0p-53;
+  if (u < test_fraction) return "test";
+  if (u < test_fraction + val_fraction) return "val";
+  return "train";
+}
+
+std::vector<ObjectDescriptor> listObjects(const ObjectLibraryConfig& config) {
+  config.validate();
+  std::vector<ObjectDescriptor> out;
+  for (const auto& family : objectFamilies()) {
+    const auto it = config.counts.find(family);
+    const int count = it == config.counts.end() ? 0 : it->second;
+    for (int k = 0; k < count; ++k) {
+      ObjectDescriptor d;
+      d.family = family;
+      d.seed = config.seed + static_cast<std::uint64_t>(k);
+      d.name = objectName(family, d.seed);
+      d.split = splitOf(d.name, config.val_fraction, config.test_fraction);
+      out.push_back(d);
+    }
+  }
+  return out;
+}
+
+std::map<std::string, double> objectParameters(const ObjectDescriptor& object,
+                                               const ObjectLibraryConfig& config) {
+  config.validate();
+  const Family& family = familyOf(object.family);
+  Rng rng = rngFor(object);
+  return family.sample(rng, limitsOf(config));
+}
+
+core::Mesh buildObjectMesh(const ObjectDescriptor& object, const ObjectLibraryConfig& config) {
+  const Family& family = familyOf(object.family);
+  const Mesh mesh = geometry::placeOnTable(family.build(objectParameters(object, config)));
+  verifyMesh(mesh, object, config);
+  return mesh;
+}
+
+double graspableWidth(const core::Mesh& mesh) {
+  return geometry::minHorizontalWidth(mesh.vertices());
+}
+
+}  // namespace graspldm_ros::data

@@ -1,0 +1,374 @@
+#include "object_library_geometry.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <csetjmp>
+#include <map>
+#include <stdexcept>
+#include <tuple>
+
+#include <Eigen/Geometry>
+
+extern "C" {
+#include <libqhull_r/qhull_ra.h>
+}
+
+namespace graspldm_ros::data::geometry {
+
+int MeshBuilder::addVertex(const Eigen::Vector3d& p) {
+  vertices_.push_back(p);
+  return static_cast<int>(vertices_.size()) - 1;
+}
+
+void MeshBuilder::addTriangle(int a, int b, int c) { triangles_.push_back({a, b, c}); }
+
+void MeshBuilder::addQuad(int a, int b, int c, int d) {
+  addTriangle(a, b, c);
+  addTriangle(a, c, d);
+}
+
+void MeshBuilder::addQuadFacing(int a, int b, int c, int d, const Eigen::Vector3d& outward) {
+  const Eigen::Vector3d n = (vertex(b) - vertex(a)).cross(vertex(c) - vertex(a));
+  if (n.dot(outward) >= 0.0) {
+    addQuad(a, b, c, d);
+  } else {
+    addQuad(a, d, c, b);
+  }
+}
+
+core::Mesh MeshBuilder::build() const {
+  // Renumber in order of first use so unused vertices vanish and the order is deterministic.
+  std::vector<int> remap(vertices_.size(), -1);
+  std::vector<int> order;
+  for (const auto& t : triangles_) {
+    for (int i : t) {
+      if (remap[static_cast<std::size_t>(i)] < 0) {
+        remap[static_cast<std::size_t>(i)] = static_cast<int>(order.size());
+        order.push_back(i);
+      }
+    }
+  }
+  Eigen::Matrix3Xd v(3, static_cast<Eigen::Index>(order.size()));
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    v.col(static_cast<Eigen::Index>(k)) = vertices_[static_cast<std::size_t>(order[k])];
+  }
+  Eigen::Matrix3Xi t(3, static_cast<Eigen::Index>(triangles_.size()));
+  for (std::size_t k = 0; k < triangles_.size(); ++k) {
+    for (int c = 0; c < 3; ++c) {
+      t(c, static_cast<Eigen::Index>(k)) =
+          remap[static_cast<std::size_t>(triangles_[k][static_cast<std::size_t>(c)])];
+    }
+  }
+  return core::Mesh::fromArrays(v, t);
+}
+
+void appendSteps(std::vector<double>& values, double a, double b, double max_step) {
+  const int n = std::max(1, static_cast<int>(std::ceil(std::abs(b - a) / max_step - 1e-9)));
+  for (int i = 1; i < n; ++i) values.push_back(a + (b - a) * i / n);
+  values.push_back(b);
+}
+
+void appendLine(Profile& profile, const Eigen::Vector2d& to, double max_step) {
+  const Eigen::Vector2d from = profile.back();
+  const int n =
+      std::max(1, static_cast<int>(std::ceil((to - from).norm() / max_step - 1e-9)));
+  for (int i = 1; i < n; ++i) profile.push_back(from + (to - from) * (static_cast<double>(i) / n));
+  profile.push_back(to);
+}
+
+std::vector<std::vector<int>> revolve(MeshBuilder& builder, const Profile& profile, int segments,
+                                      bool closed_loop, const std::function<bool(int, int)>& skip) {
+  const int m = static_cast<int>(profile.size());
+  std::vector<bool> pole(static_cast<std::size_t>(m), false);
+  if (!closed_loop) {
+    if (profile.front().x() != 0.0 || profile.back().x() != 0.0) {
+      throw std::logic_error("revolve: an open profile must start and end on the axis");
+    }
+    pole.front() = pole.back() = true;
+  }
+  std::vector<double> c(static_cast<std::size_t>(segments)), s(c.size());
+  for (int j = 0; j < segments; ++j) {
+    const double a = 2.0 * M_PI * j / segments;
+    c[static_cast<std::size_t>(j)] = std::cos(a);
+    s[static_cast<std::size_t>(j)] = std::sin(a);
+  }
+  std::vector<std::vector<int>> rows(static_cast<std::size_t>(m));
+  for (int i = 0; i < m; ++i) {
+    const double r = profile[static_cast<std::size_t>(i)].x();
+    const double z = profile[static_cast<std::size_t>(i)].y();
+    auto& row = rows[static_cast<std::size_t>(i)];
+    if (pole[static_cast<std::size_t>(i)]) {
+      row.assign(static_cast<std::size_t>(segments), builder.addVertex({0.0, 0.0, z}));
+      continue;
+    }
+    if (!(r > 0.0)) throw std::logic_error("revolve: interior profile point on the axis");
+    for (int j = 0; j < segments; ++j) {
+      row.push_back(builder.addVertex(
+          {r * c[static_cast<std::size_t>(j)], r * s[static_cast<std::size_t>(j)], z}));
+    }
+  }
+  // Column j runs counter-clockwise about z and the profile has the solid on its left, so
+  // (column step) × (profile step) points outwards: quads a → b → c → d below are outward.
+  const int spans = closed_loop ? m : m - 1;
+  for (int i = 0; i < spans; ++i) {
+    const int i1 = (i + 1) % m;
+    const auto& lo = rows[static_cast<std::size_t>(i)];
+    const auto& hi = rows[static_cast<std::size_t>(i1)];
+    for (int j = 0; j < segments; ++j) {
+      if (skip && skip(i, j)) continue;
+      const int j1 = (j + 1) % segments;
+      const int a = lo[static_cast<std::size_t>(j)], b = lo[static_cast<std::size_t>(j1)];
+      const int cc = hi[static_cast<std::size_t>(j1)], d = hi[static_cast<std::size_t>(j)];
+      if (pole[static_cast<std::size_t>(i)]) {
+        builder.addTriangle(a, cc, d);
+      } else if (pole[static_cast<std::size_t>(i1)]) {
+        builder.addTriangle(a, b, cc);
+      } else {
+        builder.addQuad(a, b, cc, d);
+      }
+    }
+  }
+  return rows;
+}
+
+void latLongSurface(MeshBuilder& builder, int rows, int columns,
+                    const std::function<Eigen::Vector3d(int, int)>& point) {
+  const int bottom = builder.addVertex(point(0, 0));
+  std::vector<std::vector<int>> ring(static_cast<std::size_t>(rows));
+  ring.front().assign(static_cast<std::size_t>(columns), bottom);
+  for (int i = 1; i + 1 < rows; ++i) {
+    for (int j = 0; j < columns; ++j) ring[static_cast<std::size_t>(i)].push_back(builder.addVertex(point(i, j)));
+  }
+  ring.back().assign(static_cast<std::size_t>(columns), builder.addVertex(point(rows - 1, 0)));
+  for (int i = 0; i + 1 < rows; ++i) {
+    const auto& lo = ring[static_cast<std::size_t>(i)];
+    const auto& hi = ring[static_cast<std::size_t>(i + 1)];
+    for (int j = 0; j < columns; ++j) {
+      const auto j0 = static_cast<std::size_t>(j), j1 = static_cast<std::size_t>((j + 1) % columns);
+      if (i == 0) {
+        builder.addTriangle(lo[j0], hi[j1], hi[j0]);
+      } else if (i + 2 == rows) {
+        builder.addTriangle(lo[j0], lo[j1], hi[j1]);
+      } else {
+        builder.addQuad(lo[j0], lo[j1], hi[j1], hi[j0]);
+      }
+    }
+  }
+}
+
+void connectRings(MeshBuilder& builder, const std::vector<std::vector<int>>& rings) {
+  for (std::size_t r = 0; r + 1 < rings.size(); ++r) {
+    const auto& p = rings[r];
+    const auto& q = rings[r + 1];
+    const std::size_t n = p.size();
+    if (q.size() != n) throw std::logic_error("connectRings: rings of different sizes");
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t k1 = (k + 1) % n;
+      builder.addQuad(p[k], p[k1], q[k1], q[k]);
+    }
+  }
+}
+
+core::Mesh extrudeCells(const std::vector<double>& xs, const std::vector<double>& zs,
+                        const std::function<bool(double, double)>& inside, double depth,
+                        int y_segments) {
+  const int nx = static_cast<int>(xs.size()) - 1, nz = static_cast<int>(zs.size()) - 1;
+  std::vector<char> filled(static_cast<std::size_t>(nx * nz), 0);
+  auto cell = [&](int i, int j) -> bool {
+    if (i < 0 || j < 0 || i >= nx || j >= nz) return false;
+    return filled[static_cast<std::size_t>(i * nz + j)] != 0;
+  };
+  for (int i = 0; i < nx; ++i) {
+    for (int j = 0; j < nz; ++j) {
+      const double x = 0.5 * (xs[static_cast<std::size_t>(i)] + xs[static_cast<std::size_t>(i + 1)]);
+      const double z = 0.5 * (zs[static_cast<std::size_t>(j)] + zs[static_cast<std::size_t>(j + 1)]);
+      filled[static_cast<std::size_t>(i * nz + j)] = inside(x, z) ? 1 : 0;
+    }
+  }
+  std::vector<double> ys{-0.5 * depth};
+  for (int k = 1; k < y_segments; ++k) ys.push_back(-0.5 * depth + depth * k / y_segments);
+  ys.push_back(0.5 * depth);
+
+  MeshBuilder builder;
+  std::map<std::tuple<int, int, int>, int> lattice;  // (i, k, j) → vertex: one per lattice point
+  auto at = [&](int i, int k, int j) {
+    const auto key = std::make_tuple(i, k, j);
+    const auto it = lattice.find(key);
+    if (it != lattice.end()) return it->second;
+    const int v = builder.addVertex({xs[static_cast<std::size_t>(i)], ys[static_cast<std::size_t>(k)],
+                                     zs[static_cast<std::size_t>(j)]});
+    lattice.emplace(key, v);
+    return v;
+  };
+  const int ny = y_segments;
+  for (int i = 0; i < nx; ++i) {
+    for (int j = 0; j < nz; ++j) {
+      if (!cell(i, j)) continue;
+      builder.addQuadFacing(at(i, 0, j), at(i + 1, 0, j), at(i + 1, 0, j + 1), at(i, 0, j + 1),
+                            -Eigen::Vector3d::UnitY());
+      builder.addQuadFacing(at(i, ny, j), at(i + 1, ny, j), at(i + 1, ny, j + 1),
+                            at(i, ny, j + 1), Eigen::Vector3d::UnitY());
+    }
+  }
+  // Side walls wherever a filled cell meets an empty one, as strips across the depth.
+  for (int i = 0; i <= nx; ++i) {
+    for (int j = 0; j < nz; ++j) {
+      const bool left = cell(i - 1, j), right = cell(i, j);
+      if (left == right) continue;
+      const Eigen::Vector3d out(left ? 1.0 : -1.0, 0.0, 0.0);
+      for (int k = 0; k < ny; ++k) {
+        builder.addQuadFacing(at(i, k, j), at(i, k + 1, j), at(i, k + 1, j + 1), at(i, k, j + 1),
+                              out);
+      }
+    }
+  }
+  for (int j = 0; j <= nz; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      const bool below = cell(i, j - 1), above = cell(i, j);
+      if (below == above) continue;
+      const Eigen::Vector3d out(0.0, 0.0, below ? 1.0 : -1.0);
+      for (int k = 0; k < ny; ++k) {
+        builder.addQuadFacing(at(i, k, j), at(i + 1, k, j), at(i + 1, k + 1, j), at(i, k + 1, j),
+                              out);
+      }
+    }
+  }
+  return builder.build();
+}
+
+namespace {
+
+FILE* quietStream() {
+  // qhull must not print from a library; shared, write-only, never read back.
+  static FILE* const stream = [] {
+    FILE* f = std::fopen("/dev/null", "w");
+    if (!f) f = std::tmpfile();
+    return f;
+  }();
+  return stream;
+}
+
+// C-style: qhull reports errors by longjmp, which must not cross C++ objects with destructors.
+// Writes up to max_triangles facets (3 point ids each, outward) and returns their count, or -1.
+int hullTriangles(double* points, int num_points, int* out, int max_triangles) {
+  qhT qh_qh;
+  qhT* qh = &qh_qh;
+  FILE* err = quietStream();
+  qh_zero(qh, err);
+  char options[] = "qhull Qt";
+  int count = -1;
+  const int exitcode = qh_new_qhull(qh, 3, num_points, points, False, options, nullptr, err);
+  if (exitcode == 0) {
+    qh->NOerrexit = False;
+    if (setjmp(qh->errexit) == 0) {
+      count = 0;
+      facetT* facet;
+      FORALLfacets {
+        if (count >= max_triangles || qh_setsize(qh, facet->vertices) != 3) {
+          count = -1;
+          break;
+        }
+        int k = 0;
+        vertexT *vertex, **vertexp;
+        FOREACHvertex_(facet->vertices) { out[3 * count + k++] = qh_pointid(qh, vertex->point); }
+        // Wind the triangle along the facet's outward normal.
+        const double* a = points + 3 * out[3 * count];
+        const double* b = points + 3 * out[3 * count + 1];
+        const double* c = points + 3 * out[3 * count + 2];
+        const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+        const double w[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
+                             u[0] * w[1] - u[1] * w[0]};
+        if (n[0] * facet->normal[0] + n[1] * facet->normal[1] + n[2] * facet->normal[2] < 0.0) {
+          const int tmp = out[3 * count + 1];
+          out[3 * count + 1] = out[3 * count + 2];
+          out[3 * count + 2] = tmp;
+        }
+        ++count;
+      }
+    }
+    qh->NOerrexit = True;
+  }
+  qh_freeqhull(qh, !qh_ALL);
+  int curlong = 0, totlong = 0;
+  qh_memfreeshort(qh, &curlong, &totlong);
+  return count;
+}
+
+double cross2(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+
+}  // namespace
+
+core::Mesh convexHull(const std::vector<Eigen::Vector3d>& points) {
+  const int n = static_cast<int>(points.size());
+  if (n < 4) return core::Mesh();
+  std::vector<double> coords;
+  coords.reserve(3 * points.size());
+  for (const auto& p : points) coords.insert(coords.end(), {p.x(), p.y(), p.z()});
+  const int max_triangles = 2 * n;  // a 3-D hull of n points has at most 2n − 4 facets
+  std::vector<int> ids(static_cast<std::size_t>(3 * max_triangles));
+  const int count = hullTriangles(coords.data(), n, ids.data(), max_triangles);
+  if (count <= 0) return core::Mesh();
+  MeshBuilder builder;
+  std::vector<int> vertex_of(points.size(), -1);
+  for (int t = 0; t < count; ++t) {
+    int v[3];
+    for (int k = 0; k < 3; ++k) {
+      const auto id = static_cast<std::size_t>(ids[static_cast<std::size_t>(3 * t + k)]);
+      if (vertex_of[id] < 0) vertex_of[id] = builder.addVertex(points[id]);
+      v[k] = vertex_of[id];
+    }
+    builder.addTriangle(v[0], v[1], v[2]);
+  }
+  return builder.build();
+}
+
+double minHorizontalWidth(const Eigen::Matrix3Xd& vertices) {
+  std::vector<Eigen::Vector2d> p;
+  p.reserve(static_cast<std::size_t>(vertices.cols()));
+  for (Eigen::Index i = 0; i < vertices.cols(); ++i) p.emplace_back(vertices(0, i), vertices(1, i));
+  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  p.erase(std::unique(p.begin(), p.end()), p.end());
+  if (p.size() < 3) return 0.0;
+  // Andrew's monotone chain.
+  std::vector<Eigen::Vector2d> hull(2 * p.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross2(hull[k - 2], hull[k - 1], p[i]) <= 0.0) --k;
+    hull[k++] = p[i];
+  }
+  for (std::size_t i = p.size() - 1, lower = k + 1; i > 0; --i) {
+    while (k >= lower && cross2(hull[k - 2], hull[k - 1], p[i - 1]) <= 0.0) --k;
+    hull[k++] = p[i - 1];
+  }
+  hull.resize(k - 1);
+  // The minimum width of a convex polygon is attained perpendicular to one of its edges.
+  double best = INFINITY;
+  for (std::size_t e = 0; e < hull.size(); ++e) {
+    const Eigen::Vector2d a = hull[e], b = hull[(e + 1) % hull.size()];
+    const Eigen::Vector2d n = Eigen::Vector2d(b.y() - a.y(), a.x() - b.x()).normalized();
+    double lo = INFINITY, hi = -INFINITY;
+    for (const auto& q : hull) {
+      const double d = n.dot(q - a);
+      lo = std::min(lo, d);
+      hi = std::max(hi, d);
+    }
+    best = std::min(best, hi - lo);
+  }
+  return best;
+}
+
+core::Mesh placeOnTable(const core::Mesh& mesh) {
+  const Eigen::AlignedBox3d box = mesh.boundingBox();
+  Eigen::Isometry3d shift = Eigen::Isometry3d::Identity();
+  shift.translation() << -0.5 * (box.min().x() + box.max().x()),
+      -0.5 * (box.min().y() + box.max().y()), -box.min().z();
+  return mesh.transformed(shift);
+}
+
+}  // namespace graspldm_ros::data::geometry

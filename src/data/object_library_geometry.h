@@ -1,0 +1,86 @@
+// Mesh constructions behind the procedural object library (private to src/data).
+//
+// Every construction here is watertight by design: vertices are shared by index (never merged
+// by position afterwards), surfaces of revolution close at poles or wrap around, tubes are
+// stitched into openings left in another surface, and extrusions are built cell by cell on one
+// lattice, so Mesh::check().closed follows from the construction, not from luck.
+#pragma once
+
+#include <array>
+#include <functional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "graspldm_ros/core/mesh.h"
+
+namespace graspldm_ros::data::geometry {
+
+/// Vertices and triangles under construction; build() drops vertices no triangle uses (the
+/// inside of an opening cut for a handle, say), so the result has no stray points.
+class MeshBuilder {
+ public:
+  int addVertex(const Eigen::Vector3d& p);
+  const Eigen::Vector3d& vertex(int i) const { return vertices_[static_cast<std::size_t>(i)]; }
+  void addTriangle(int a, int b, int c);
+  /// Two triangles (a, b, c) and (a, c, d); counter-clockwise seen from outside.
+  void addQuad(int a, int b, int c, int d);
+  /// Same quad, wound so that its normal points along `outward` (for lattice faces, where the
+  /// outside is known but the corner order is awkward to reason about).
+  void addQuadFacing(int a, int b, int c, int d, const Eigen::Vector3d& outward);
+  core::Mesh build() const;
+
+ private:
+  std::vector<Eigen::Vector3d> vertices_;
+  std::vector<std::array<int, 3>> triangles_;
+};
+
+/// A meridian profile: points (r, z) with r >= 0, ordered so that the solid lies on the left
+/// (counter-clockwise round the cross-section in the (r, z) half-plane).
+using Profile = std::vector<Eigen::Vector2d>;
+
+/// Appends the straight segment from profile.back() to `to`, split into pieces no longer than
+/// max_step (so long flat walls do not become needle triangles).
+void appendLine(Profile& profile, const Eigen::Vector2d& to, double max_step);
+
+/// Surface of revolution about z with `segments` columns at angles 2πj/segments. An open
+/// profile must start and end on the axis (r == 0): those points become single pole vertices.
+/// A closed_loop profile (a torus cross-section) must stay off the axis and wraps around.
+/// skip(i, j) leaves out the quad between profile points i, i+1 and columns j, j+1 (an opening
+/// for a handle). Returns the vertex index of every (profile point, column); a pole row repeats
+/// its one index.
+std::vector<std::vector<int>> revolve(MeshBuilder& builder, const Profile& profile, int segments,
+                                      bool closed_loop,
+                                      const std::function<bool(int, int)>& skip = nullptr);
+
+/// Closed surface over a latitude-longitude grid: rows 0 … rows−1 from bottom pole to top pole
+/// (point(0, ·) and point(rows−1, ·) are evaluated once, at column 0), columns wrapping round
+/// counter-clockwise about z. Outward for a star-shaped surface about the z axis.
+void latLongSurface(MeshBuilder& builder, int rows, int columns,
+                    const std::function<Eigen::Vector3d(int, int)>& point);
+
+/// Joins consecutive rings of equal size by quads: ring r vertex k, k + 1 to ring r + 1. Outward
+/// when, looking along the direction from ring r to r + 1, the ring order runs counter-clockwise.
+void connectRings(MeshBuilder& builder, const std::vector<std::vector<int>>& rings);
+
+/// Rectilinear solid: the cells of the grid xs × zs (in the x-z plane) whose centre satisfies
+/// `inside`, extruded along y over [-depth/2, depth/2] in y_segments steps. The cross-section
+/// must be a single 4-connected region without cells touching only at a corner.
+core::Mesh extrudeCells(const std::vector<double>& xs, const std::vector<double>& zs,
+                        const std::function<bool(double, double)>& inside, double depth,
+                        int y_segments);
+
+/// Splits [a, b] into equal steps no longer than max_step and appends the points after a.
+void appendSteps(std::vector<double>& values, double a, double b, double max_step);
+
+/// Convex hull of the points (qhull, triangulated), outward wound. Empty mesh if qhull fails.
+core::Mesh convexHull(const std::vector<Eigen::Vector3d>& points);
+
+/// Minimum over horizontal directions d of the width max(v·d) − min(v·d): exact, from the 2-D
+/// convex hull of the vertices projected on the x-y plane (rotating-calipers over hull edges).
+double minHorizontalWidth(const Eigen::Matrix3Xd& vertices);
+
+/// Copy translated so that the bounding box's bottom face is centred at the origin.
+core::Mesh placeOnTable(const core::Mesh& mesh);
+
+}  // namespace graspldm_ros::data::geometry
