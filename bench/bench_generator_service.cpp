@@ -1,0 +1,180 @@
+// bench_generator_service: round-trip time of generator_node's ~generate_grasps (target: 100
+// grasps in ≤ 60 ms on one core), and the same core call in-process for comparison.
+//
+//   # against a running node (README "Generating grasps"):
+//   roslaunch graspldm_ros generator.launch &
+//   rosrun graspldm_ros bench_generator_service [--service /generator/generate_grasps]
+//   # in-process, no ROS master:
+//   rosrun graspldm_ros bench_generator_service --in-process [--model DIR] [--threads 1]
+//
+// Common options: --iterations 50, --warmup 3, --num-grasps 100, --steps 10, --filter (with
+// filter_collisions against the object's own cloud + table). The object is the visible surface of
+// a 6 × 4 × 10 cm box (≈ 1600 points, the size of a perception cluster). Prints median and p95.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <ros/ros.h>
+
+#include "graspldm_ros/GenerateGrasps.h"
+#include "graspldm_ros/generator/grasp_generation.h"
+#include "graspldm_ros/ros/cloud_conversions.h"
+
+namespace gen = graspldm_ros::generator;
+
+namespace {
+
+Eigen::Matrix3Xf boxCloud() {
+  std::vector<Eigen::Vector3f> pts;
+  const Eigen::Vector3f c(0.1f, 0.05f, 0.05f), h(0.03f, 0.02f, 0.05f);
+  const float s = 0.004f;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int u = (axis + 1) % 3, w = (axis + 2) % 3;
+    const int nu = static_cast<int>(std::ceil(2 * h(u) / s)), nw = static_cast<int>(std::ceil(2 * h(w) / s));
+    for (int side = -1; side <= 1; side += 2) {
+      if (axis == 2 && side < 0) continue;
+      for (int i = 0; i <= nu; ++i) {
+        for (int j = 0; j <= nw; ++j) {
+          Eigen::Vector3f p;
+          p(axis) = side * h(axis);
+          p(u) = -h(u) + 2 * h(u) * i / nu;
+          p(w) = -h(w) + 2 * h(w) * j / nw;
+          pts.push_back(c + p);
+        }
+      }
+    }
+  }
+  Eigen::Matrix3Xf m(3, static_cast<Eigen::Index>(pts.size()));
+  for (std::size_t i = 0; i < pts.size(); ++i) m.col(static_cast<Eigen::Index>(i)) = pts[i];
+  return m;
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const double rank = p * (v.size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(std::floor(rank));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (rank - lo) * (v[hi] - v[lo]);
+}
+
+void print(const std::string& what, const std::vector<double>& ms) {
+  std::printf("%-34s n=%zu  median %7.2f ms  p95 %7.2f ms  min %7.2f ms\n", what.c_str(), ms.size(),
+              percentile(ms, 0.5), percentile(ms, 0.95), percentile(ms, 0.0));
+}
+
+struct Options {
+  bool in_process = false, filter = false;
+  std::string service = "/generator/generate_grasps";
+  std::string model = GRASPLDM_MODEL_DIR;
+  int iterations = 50, warmup = 3, num_grasps = 100, steps = 10, threads = 1;
+};
+
+int runService(const Options& o) {
+  ros::NodeHandle nh;
+  ros::ServiceClient client = nh.serviceClient<graspldm_ros::GenerateGrasps>(o.service, true);
+  if (!client.waitForExistence(ros::Duration(30.0))) {
+    std::cerr << "no service " << o.service << " (start: roslaunch graspldm_ros generator.launch)\n";
+    return 1;
+  }
+  graspldm_ros::GenerateGrasps srv;
+  std_msgs::Header header;
+  header.frame_id = "world";
+  srv.request.cloud = graspldm_ros::conversions::toPointCloud2(boxCloud(), header);
+  srv.request.object_id = -1;
+  srv.request.num_grasps = o.num_grasps;
+  srv.request.sampling_steps = o.steps;
+  srv.request.filter_collisions = o.filter;
+  std::vector<double> round_trip, model_ms;
+  for (int i = 0; i < o.warmup + o.iterations; ++i) {
+    srv.request.seed = i;
+    const auto start = std::chrono::steady_clock::now();
+    if (!client.call(srv) || !srv.response.success) {
+      std::cerr << "call failed: " << srv.response.message << "\n";
+      return 1;
+    }
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (i < o.warmup) continue;
+    round_trip.push_back(ms);
+    model_ms.push_back(1000.0 * srv.response.generation_time);
+  }
+  std::printf("service %s, %d grasps, %d DDIM steps, %zu-point cloud%s (persistent connection)\n",
+              o.service.c_str(), o.num_grasps, o.steps,
+              static_cast<std::size_t>(srv.request.cloud.width) * srv.request.cloud.height,
+              o.filter ? ", filter_collisions" : "");
+  print("round trip", round_trip);
+  print("  of which in the model", model_ms);
+  std::printf("target: median <= 60 ms on one core (node ~threads 1)\n");
+  return 0;
+}
+
+int runInProcess(const Options& o) {
+  graspldm_ros::model::setNumThreads(o.threads);
+  auto model = std::shared_ptr<const graspldm_ros::model::GraspLdm>(
+      graspldm_ros::model::GraspLdm::load(o.model));
+  const gen::GraspGenerator generator(
+      model, graspldm_ros::core::GripperModel::load(model->info().gripper, GRASPLDM_URDF_DIR));
+  const Eigen::Matrix3Xf cloud = boxCloud();
+  gen::GenerationOptions options;
+  options.num_grasps = o.num_grasps;
+  options.sampling_steps = o.steps;
+  options.filter_collisions = o.filter;
+  options.obstacles.points = cloud;
+  options.obstacles.table = Eigen::Vector4d(0, 0, 1, 0);
+  std::vector<double> total, model_ms, filter_ms;
+  for (int i = 0; i < o.warmup + o.iterations; ++i) {
+    options.seed = i;
+    const auto start = std::chrono::steady_clock::now();
+    const gen::GenerationOutput out = generator.generate(cloud, options);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (i < o.warmup) continue;
+    total.push_back(ms);
+    model_ms.push_back(out.model_ms);
+    filter_ms.push_back(out.filter_ms);
+  }
+  std::printf("in-process GraspGenerator::generate, model %s, %d thread(s), %d grasps, %d DDIM "
+              "steps, %ld-point cloud%s\n", o.model.c_str(), o.threads, o.num_grasps, o.steps,
+              static_cast<long>(cloud.cols()), o.filter ? ", collision filter" : "");
+  print("core call", total);
+  print("  of which in the model", model_ms);
+  if (o.filter) print("  of which collision filter", filter_ms);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
+    if (a == "--in-process") o.in_process = true;
+    else if (a == "--filter") o.filter = true;
+    else if (a == "--service") o.service = next();
+    else if (a == "--model") o.model = next();
+    else if (a == "--iterations") o.iterations = std::stoi(next());
+    else if (a == "--warmup") o.warmup = std::stoi(next());
+    else if (a == "--num-grasps") o.num_grasps = std::stoi(next());
+    else if (a == "--steps") o.steps = std::stoi(next());
+    else if (a == "--threads") o.threads = std::stoi(next());
+    else if (a.rfind("__", 0) == 0 || a.find(":=") != std::string::npos) continue;  // ROS remaps
+    else {
+      std::cerr << "unknown argument " << a << "\n";
+      return 2;
+    }
+  }
+  try {
+    if (o.in_process) return runInProcess(o);
+    ros::init(argc, argv, "bench_generator_service", ros::init_options::AnonymousName);
+    return runService(o);
+  } catch (const std::exception& e) {
+    std::cerr << "bench_generator_service: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,14 @@
+# generator_node parameters (src/nodes/generator_node.cpp). Request fields left at 0 use these.
+#
+# model: the model directory (model.yaml + weights.pt), loaded once at start-up; the node exits
+#        with the path in the message when it is missing. launch/generator.launch sets it.
+threads: 1                 # torch / OpenBLAS threads; more than the free cores is much slower
+num_grasps: 100            # grasps returned (and sampled per round)
+sampling_steps: 10         # DDIM steps; >= the model's diffusion steps means full DDPM
+sampling_rounds: 1         # independent rounds of num_grasps samples merged before ranking
+confidence_threshold: 0.0  # drop grasps below this confidence (0 keeps all)
+# gripper: panda           # default: the model's gripper; another one re-targets (TCP kept)
+tf_timeout: 0.5            # s, waiting for target_frame / scene transforms
+point_radius: 0.003        # m, each scene-cloud point is a ball of this radius (filter_collisions)
+check_approach: false      # filter_collisions also checks the 5 cm approach path
+marker_line_width: 0.002   # m, LINE_LIST width of the gripper markers

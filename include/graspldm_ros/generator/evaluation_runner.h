@@ -1,0 +1,38 @@
+// The loop behind evaluate_generator: for every object of a dataset split and each of its first
+// `views` partial views, generate grasps from the view cloud (world frame) with each sampler,
+// re-label them with the GraspEvaluator (Bullet trial with the table, object placed at the
+// view's world_from_object), map them into the mesh frame and write the report
+// (generator_evaluation.h). ROS-free.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "graspldm_ros/generator/generator_evaluation.h"
+
+namespace graspldm_ros::generator {
+
+struct EvaluationConfig {
+  std::string model_dir;
+  std::string data_dir;
+  std::string out_dir;
+  std::vector<std::string> samplers{"ldm", "vae"};  ///< "ldm" (DDIM) and / or "vae"
+  int num_grasps = 100;
+  int steps = 10;            ///< DDIM steps of the "ldm" sampler
+  std::string split = "test";
+  int max_objects = -1;      ///< < 0: all
+  int views = 2;             ///< first views per object; < 0: all
+  std::uint64_t seed = 0;    ///< object o, view v, sampler s use seed + 1000 o + 10 v + s
+  int jobs = 1;              ///< evaluator threads (results do not depend on it)
+  int model_threads = 1;
+  std::string urdf_dir;      ///< the package's urdf/
+  std::string protocol;      ///< trial protocol YAML ("" = built-in defaults)
+  bool run_physics = true;   ///< false (quick look): label = collision-free and force closure
+};
+
+/// Runs the evaluation and writes the report; returns the metrics per sampler. Throws
+/// std::runtime_error (model, dataset, I/O) with a message naming what is wrong.
+std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& config);
+
+}  // namespace graspldm_ros::generator

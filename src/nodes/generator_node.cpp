@@ -1,0 +1,291 @@
+// generator_node: service ~generate_grasps (graspldm_ros/GenerateGrasps) — GraspLDM grasps for a
+// cloud or a detected object, ranked by confidence, optionally without scene collisions.
+//
+// Parameters  ~model (model directory, required; loaded once at start-up), ~threads (1),
+//             ~num_grasps (100), ~sampling_steps (10), ~sampling_rounds (1),
+//             ~confidence_threshold (0): the defaults for request fields left at 0;
+//             ~gripper (the model's): grasps for another gripper are re-targeted (TCP kept);
+//             ~urdf_dir (the package's urdf/), ~tf_timeout (0.5 s), ~point_radius (0.003 m,
+//             scene points as balls), ~check_approach (false: also the 5 cm approach path),
+//             ~marker_line_width (0.002 m).
+// Subscribes  perception_node/objects (DetectedObjects: object_id requests, table plane) and
+//             perception_node/scene_cloud (PointCloud2: the collision filter's obstacles).
+// Publishes   ~grasps (GraspArray, the last response) and ~grasp_markers (MarkerArray: DELETEALL,
+//             then one gripper-shaped LINE_LIST per grasp, red → green by confidence).
+// config/generator.yaml documents every parameter; README "Generating grasps" the service.
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <ros/package.h>
+#include <ros/ros.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <tf2_eigen/tf2_eigen.h>
+#include <tf2_ros/transform_listener.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include "graspldm_ros/DetectedObjects.h"
+#include "graspldm_ros/GenerateGrasps.h"
+#include "graspldm_ros/GraspArray.h"
+#include "graspldm_ros/generator/grasp_generation.h"
+#include "graspldm_ros/generator/grasp_geometry.h"
+#include "graspldm_ros/model/grasp_ldm.h"
+#include "graspldm_ros/ros/cloud_conversions.h"
+#include "graspldm_ros/ros/grasp_msg_conversions.h"
+
+namespace gen = graspldm_ros::generator;
+namespace gm = graspldm_ros::model;
+namespace gc = graspldm_ros::core;
+namespace conv = graspldm_ros::conversions;
+
+namespace {
+
+/// A request that cannot be served; its message goes into the response.
+struct RequestError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// Plane a x + b y + c z + d = 0 given in frame A → the same plane in frame B (T = B ← A).
+Eigen::Vector4d transformPlane(const Eigen::Vector4d& plane, const Eigen::Isometry3d& b_from_a) {
+  const Eigen::Vector3d n = b_from_a.linear() * plane.head<3>();
+  Eigen::Vector4d out;
+  out << n, plane[3] - n.dot(b_from_a.translation());
+  return out;
+}
+
+class GeneratorNode {
+ public:
+  GeneratorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : tf_listener_(tf_buffer_) {
+    std::string model_dir;
+    if (!pnh.getParam("model", model_dir) || model_dir.empty()) {
+      throw std::runtime_error("~model is not set (the model directory, e.g. models/panda)");
+    }
+    if (!std::filesystem::is_directory(model_dir)) {
+      throw std::runtime_error("model directory '" + model_dir + "' (~model) does not exist");
+    }
+    int threads = 1;
+    pnh.param("threads", threads, 1);
+    pnh.param("num_grasps", defaults_.num_grasps, 100);
+    pnh.param("sampling_steps", defaults_.sampling_steps, 10);
+    pnh.param("sampling_rounds", defaults_.sampling_rounds, 1);
+    pnh.param("confidence_threshold", defaults_.confidence_threshold, 0.0);
+    pnh.param("point_radius", defaults_.collision.point_radius, defaults_.collision.point_radius);
+    pnh.param("check_approach", defaults_.collision.check_approach, false);
+    pnh.param("tf_timeout", tf_timeout_, 0.5);
+    pnh.param("marker_line_width", line_width_, 0.002);
+    gen::validateOptions(defaults_);  // a bad parameter fails at start-up, not per request
+
+    gm::setNumThreads(threads);
+    std::shared_ptr<const gm::GraspLdm> model = gm::GraspLdm::load(model_dir);
+    const std::string urdf_dir = pnh.param<std::string>(
+        "urdf_dir", ros::package::getPath("graspldm_ros") + "/urdf");
+    const std::string model_gripper = model->info().gripper.empty() ? "panda" : model->info().gripper;
+    const std::string gripper = pnh.param<std::string>("gripper", model_gripper);
+    generator_ = std::make_unique<gen::GraspGenerator>(
+        model, gc::GripperModel::load(gripper, urdf_dir),
+        gc::GripperModel::load(model_gripper, urdf_dir));
+    outline_ = gen::outlineDimensions(generator_->gripper());
+
+    objects_sub_ = nh.subscribe("perception_node/objects", 1, &GeneratorNode::onObjects, this);
+    scene_sub_ = nh.subscribe("perception_node/scene_cloud", 1, &GeneratorNode::onScene, this);
+    grasps_pub_ = pnh.advertise<graspldm_ros::GraspArray>("grasps", 1, true);
+    markers_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("grasp_markers", 1, true);
+    service_ = pnh.advertiseService("generate_grasps", &GeneratorNode::generate, this);
+    ROS_INFO("generator_node: model %s (%s, %lld parameters), grasps for %s, %d thread(s); "
+             "objects from %s", model_dir.c_str(), model_gripper.c_str(),
+             static_cast<long long>(model->info().num_parameters), gripper.c_str(), threads,
+             objects_sub_.getTopic().c_str());
+  }
+
+ private:
+  void onObjects(const graspldm_ros::DetectedObjectsConstPtr& msg) { objects_ = msg; }
+  void onScene(const sensor_msgs::PointCloud2ConstPtr& msg) { scene_ = msg; }
+
+  /// target ← source at `stamp` (latest when 0); throws RequestError with tf's reason.
+  Eigen::Isometry3d lookup(const std::string& target, const std::string& source,
+                           const ros::Time& stamp) {
+    if (target == source) return Eigen::Isometry3d::Identity();
+    try {
+      return tf2::transformToEigen(
+          tf_buffer_.lookupTransform(target, source, stamp, ros::Duration(tf_timeout_)));
+    } catch (const tf2::TransformException& e) {
+      throw RequestError("cannot transform from '" + source + "' to '" + target + "': " + e.what());
+    }
+  }
+
+  /// The request's cloud, or the cloud of the requested detected object.
+  sensor_msgs::PointCloud2 requestCloud(const graspldm_ros::GenerateGrasps::Request& request) const {
+    if (request.cloud.width * request.cloud.height > 0) return request.cloud;
+    if (request.object_id < 0) {
+      throw RequestError("the request has an empty cloud and no object_id: give a cloud or the id "
+                         "of a detected object");
+    }
+    if (!objects_) {
+      throw RequestError("the request has an empty cloud, and no DetectedObjects arrived yet on " +
+                         objects_sub_.getTopic() + " to look object_id " +
+                         std::to_string(request.object_id) + " up in");
+    }
+    std::string ids;
+    for (const auto& object : objects_->objects) {
+      if (object.id == request.object_id) {
+        sensor_msgs::PointCloud2 cloud = object.cloud;
+        if (cloud.header.frame_id.empty()) cloud.header = objects_->header;
+        return cloud;
+      }
+      ids += (ids.empty() ? "" : ", ") + std::to_string(object.id);
+    }
+    throw RequestError("no object with id " + std::to_string(request.object_id) +
+                       " in the latest perception output (ids: " + (ids.empty() ? "none" : ids) +
+                       ")");
+  }
+
+  /// Scene cloud and table of the latest perception output, in `frame`; the object's own cloud
+  /// when no scene cloud has arrived.
+  gen::SceneObstacles obstacles(const std::string& frame, const ros::Time& stamp,
+                                const Eigen::Matrix3Xf& object_points, std::string& note) {
+    gen::SceneObstacles out;
+    if (scene_) {
+      const Eigen::Isometry3f T = lookup(frame, scene_->header.frame_id, stamp).cast<float>();
+      out.points = T * conv::fromPointCloud2(*scene_);
+      note = "scene cloud of " + std::to_string(out.points.cols()) + " points";
+    } else {
+      out.points = object_points;
+      note = "the object's own cloud (no scene cloud received on " + scene_sub_.getTopic() + ")";
+    }
+    if (objects_ && objects_->table_found) {
+      const Eigen::Vector4d plane(objects_->table_plane[0], objects_->table_plane[1],
+                                  objects_->table_plane[2], objects_->table_plane[3]);
+      out.table = transformPlane(plane, lookup(frame, objects_->header.frame_id, stamp));
+      note += " and the table";
+    }
+    return out;
+  }
+
+  bool generate(graspldm_ros::GenerateGrasps::Request& request,
+                graspldm_ros::GenerateGrasps::Response& response) {
+    response.success = false;
+    try {
+      const sensor_msgs::PointCloud2 cloud = requestCloud(request);
+      const std::string& cloud_frame = cloud.header.frame_id;
+      const std::string target = request.target_frame.empty() ? cloud_frame : request.target_frame;
+      if (cloud_frame.empty() && !request.target_frame.empty()) {
+        throw RequestError("the cloud has no header.frame_id, so it cannot be transformed to '" +
+                           request.target_frame + "'");
+      }
+      // Frames first: a bad target frame must not cost a model run.
+      const Eigen::Isometry3d target_from_cloud = lookup(target, cloud_frame, cloud.header.stamp);
+
+      Eigen::Matrix3Xf points;
+      try {
+        points = conv::fromPointCloud2(cloud);
+      } catch (const std::invalid_argument& e) {
+        throw RequestError(std::string("unusable cloud: ") + e.what());
+      }
+      const std::string problem =
+          gen::cloudProblem(points, cloud.width * cloud.height,
+                            generator_->model().info().min_points, defaults_.min_extent);
+      if (!problem.empty()) throw RequestError(problem);
+
+      gen::GenerationOptions options = defaults_;
+      if (request.num_grasps > 0) options.num_grasps = request.num_grasps;
+      if (request.sampling_steps > 0) options.sampling_steps = request.sampling_steps;
+      if (request.sampling_rounds > 0) options.sampling_rounds = request.sampling_rounds;
+      if (request.confidence_threshold > 0) options.confidence_threshold = request.confidence_threshold;
+      options.seed = request.seed;
+      options.filter_collisions = request.filter_collisions;
+      std::string obstacle_note;
+      if (request.filter_collisions) {
+        options.obstacles = obstacles(cloud_frame, cloud.header.stamp, points, obstacle_note);
+      }
+
+      const gen::GenerationOutput out = generator_->generate(points, options);
+
+      std::vector<gc::Grasp> grasps = out.grasps;
+      for (gc::Grasp& g : grasps) g.pose = target_from_cloud * g.pose;
+      std_msgs::Header header;
+      header.frame_id = target;
+      header.stamp = cloud.header.stamp.isZero() ? ros::Time::now() : cloud.header.stamp;
+      response.grasps = conv::toMsg(grasps, out.quality_names, generator_->gripper().name(), header);
+      response.generation_time = static_cast<float>(out.model_ms / 1000.0);
+      response.message = out.summary() +
+                         (request.filter_collisions ? "; filtered against " + obstacle_note : "");
+      response.success = true;
+      grasps_pub_.publish(response.grasps);
+      publishMarkers(grasps, header);
+      ROS_DEBUG("generator_node: %s", response.message.c_str());
+    } catch (const RequestError& e) {
+      response.message = e.what();
+    } catch (const gen::GenerationError& e) {
+      response.message = e.what();
+    } catch (const std::exception& e) {
+      response.message = std::string("generation failed: ") + e.what();
+      ROS_ERROR("generator_node: %s", response.message.c_str());
+    }
+    if (!response.success) ROS_WARN("generator_node: %s", response.message.c_str());
+    return true;
+  }
+
+  void publishMarkers(const std::vector<gc::Grasp>& grasps, const std_msgs::Header& header) {
+    visualization_msgs::MarkerArray markers;
+    visualization_msgs::Marker clear;
+    clear.header = header;
+    clear.action = visualization_msgs::Marker::DELETEALL;
+    markers.markers.push_back(clear);
+    for (std::size_t i = 0; i < grasps.size(); ++i) {
+      visualization_msgs::Marker m;
+      m.header = header;
+      m.ns = "grasps";
+      m.id = static_cast<int>(i);
+      m.type = visualization_msgs::Marker::LINE_LIST;
+      m.action = visualization_msgs::Marker::ADD;
+      m.pose.orientation.w = 1.0;
+      m.scale.x = line_width_;
+      const Eigen::Vector3f c = gen::confidenceColour(grasps[i].confidence);
+      m.color.r = c.x();
+      m.color.g = c.y();
+      m.color.b = c.z();
+      m.color.a = 1.0f;
+      for (const auto& [a, b] : gen::gripperOutline(grasps[i], outline_)) {
+        geometry_msgs::Point pa, pb;
+        pa.x = a.x(); pa.y = a.y(); pa.z = a.z();
+        pb.x = b.x(); pb.y = b.y(); pb.z = b.z();
+        m.points.push_back(pa);
+        m.points.push_back(pb);
+      }
+      markers.markers.push_back(m);
+    }
+    markers_pub_.publish(markers);
+  }
+
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  std::unique_ptr<gen::GraspGenerator> generator_;
+  gen::GenerationOptions defaults_;
+  gen::OutlineDimensions outline_;
+  double tf_timeout_ = 0.5, line_width_ = 0.002;
+  ros::Subscriber objects_sub_, scene_sub_;
+  ros::Publisher grasps_pub_, markers_pub_;
+  ros::ServiceServer service_;
+  graspldm_ros::DetectedObjectsConstPtr objects_;
+  sensor_msgs::PointCloud2ConstPtr scene_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "generator_node");
+  // Held outside the try: when the last NodeHandle goes, roscpp shuts down and with it the
+  // console, and the fatal message below would never be printed.
+  ros::NodeHandle nh, pnh("~");
+  try {
+    GeneratorNode node{nh, pnh};
+    ros::spin();
+  } catch (const std::exception& e) {
+    ROS_FATAL("generator_node: %s", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,96 @@
+// evaluate_generator: generates grasps for the test objects of a dataset, re-labels them in the
+// simulator and writes the evaluation report (generator_evaluation.h has the definitions).
+//
+//   evaluate_generator --model DIR --data DIR --out DIR [--sampler vae|ldm|both]
+//                      [--num-grasps 100] [--split test] [--max-objects N] [--views 2]
+//                      [--steps 10] [--seed 0] [--jobs 1] [--threads 1] [--no-physics]
+//                      [--protocol YAML] [--urdf-dir DIR]
+#include <cstdlib>
+#include <iostream>
+#include <string>
+
+#include "graspldm_ros/generator/evaluation_runner.h"
+
+namespace {
+
+#ifdef GRASPLDM_URDF_DIR
+constexpr const char* kDefaultUrdfDir = GRASPLDM_URDF_DIR;
+#else
+constexpr const char* kDefaultUrdfDir = "urdf";
+#endif
+#ifdef GRASPLDM_DEFAULT_PROTOCOL
+constexpr const char* kDefaultProtocol = GRASPLDM_DEFAULT_PROTOCOL;
+#else
+constexpr const char* kDefaultProtocol = "";
+#endif
+
+int usage(const char* message) {
+  if (message) std::cerr << "evaluate_generator: " << message << "\n";
+  std::cerr << "usage: evaluate_generator --model DIR --data DIR --out DIR [--sampler vae|ldm|both]\n"
+               "         [--num-grasps 100] [--split test] [--max-objects N] [--views 2]\n"
+               "         [--steps 10] [--seed 0] [--jobs 1] [--threads 1] [--no-physics]\n"
+               "         [--protocol YAML] [--urdf-dir DIR]\n";
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  graspldm_ros::generator::EvaluationConfig config;
+  config.urdf_dir = kDefaultUrdfDir;
+  config.protocol = kDefaultProtocol;
+  std::string sampler = "both";
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string arg = argv[i];
+      auto value = [&]() -> std::string {
+        if (i + 1 >= argc) throw std::invalid_argument(arg + " needs a value");
+        return argv[++i];
+      };
+      if (arg == "--model") config.model_dir = value();
+      else if (arg == "--data") config.data_dir = value();
+      else if (arg == "--out") config.out_dir = value();
+      else if (arg == "--sampler") sampler = value();
+      else if (arg == "--num-grasps") config.num_grasps = std::stoi(value());
+      else if (arg == "--split") config.split = value();
+      else if (arg == "--max-objects") config.max_objects = std::stoi(value());
+      else if (arg == "--views") config.views = std::stoi(value());
+      else if (arg == "--steps") config.steps = std::stoi(value());
+      else if (arg == "--seed") config.seed = std::stoull(value());
+      else if (arg == "--jobs") config.jobs = std::stoi(value());
+      else if (arg == "--threads") config.model_threads = std::stoi(value());
+      else if (arg == "--protocol") config.protocol = value();
+      else if (arg == "--urdf-dir") config.urdf_dir = value();
+      else if (arg == "--no-physics") config.run_physics = false;
+      else if (arg == "-h" || arg == "--help") {
+        usage(nullptr);
+        return 0;
+      }
+      else return usage(("unknown argument " + arg).c_str());
+    }
+  } catch (const std::exception& e) {
+    return usage(e.what());
+  }
+  if (config.model_dir.empty() || config.data_dir.empty() || config.out_dir.empty()) {
+    return usage("--model, --data and --out are required");
+  }
+  if (sampler == "both") config.samplers = {"ldm", "vae"};
+  else if (sampler == "ldm" || sampler == "vae") config.samplers = {sampler};
+  else return usage(("--sampler must be vae, ldm or both, not " + sampler).c_str());
+
+  try {
+    const auto metrics = graspldm_ros::generator::runGeneratorEvaluation(config);
+    for (const auto& m : metrics) {
+      std::cout << m.sampler << ": grasps=" << m.grasps << " objects=" << m.objects
+                << " success=" << m.success_rate << " top1=" << m.top_k.at(1)
+                << " top10=" << m.top_k.at(10) << " accuracy@0.5=" << m.at_half.accuracy()
+                << " precision=" << m.at_half.precision() << " recall=" << m.at_half.recall()
+                << " coverage=" << m.mean_coverage << " ece=" << m.ece << "\n";
+    }
+    std::cout << "report: " << config.out_dir << "/summary.md\n";
+  } catch (const std::exception& e) {
+    std::cerr << "evaluate_generator: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,225 @@
+// rostest: generator_node's ~generate_grasps — a cloud in, ranked grasps out on the service, on
+// ~grasps and as ~grasp_markers; object_id from a DetectedObjects published here; poses in
+// another tf frame; and bad requests answered with success = false and a reason.
+// Skips (with the path) while the trained model is absent (generator_node.test).
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include <ros/ros.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include "graspldm_ros/DetectedObjects.h"
+#include "graspldm_ros/GenerateGrasps.h"
+#include "graspldm_ros/ros/cloud_conversions.h"
+#include "graspldm_ros/ros/grasp_msg_conversions.h"
+
+namespace conv = graspldm_ros::conversions;
+
+namespace {
+
+/// Visible faces of a 6 × 4 × 10 cm box standing at (0.1, 0.05) on the table, in `frame`.
+sensor_msgs::PointCloud2 boxCloud(const std::string& frame = "world") {
+  std::vector<Eigen::Vector3f> pts;
+  const Eigen::Vector3f c(0.1f, 0.05f, 0.05f), h(0.03f, 0.02f, 0.05f);
+  const float s = 0.004f;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int u = (axis + 1) % 3, w = (axis + 2) % 3;
+    const int nu = static_cast<int>(std::ceil(2 * h(u) / s)), nw = static_cast<int>(std::ceil(2 * h(w) / s));
+    for (int side = -1; side <= 1; side += 2) {
+      if (axis == 2 && side < 0) continue;
+      for (int i = 0; i <= nu; ++i) {
+        for (int j = 0; j <= nw; ++j) {
+          Eigen::Vector3f p;
+          p(axis) = side * h(axis);
+          p(u) = -h(u) + 2 * h(u) * i / nu;
+          p(w) = -h(w) + 2 * h(w) * j / nw;
+          pts.push_back(c + p);
+        }
+      }
+    }
+  }
+  Eigen::Matrix3Xf m(3, static_cast<Eigen::Index>(pts.size()));
+  for (std::size_t i = 0; i < pts.size(); ++i) m.col(static_cast<Eigen::Index>(i)) = pts[i];
+  std_msgs::Header header;
+  header.frame_id = frame;
+  return conv::toPointCloud2(m, header);
+}
+
+class GeneratorNodeTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ros::NodeHandle pnh("~");
+    pnh.param<std::string>("model", model_dir_, "");
+    if (!std::filesystem::exists(model_dir_ + "/model.yaml")) {
+      GTEST_SKIP() << "no trained model at '" << model_dir_
+                   << "' (generator_node exits without one; models/panda is shipped by the lead)";
+    }
+    client_ = nh_.serviceClient<graspldm_ros::GenerateGrasps>("/generator/generate_grasps");
+    ASSERT_TRUE(client_.waitForExistence(ros::Duration(60.0))) << "service did not come up";
+    markers_sub_ = nh_.subscribe("/generator/grasp_markers", 1, &GeneratorNodeTest::onMarkers, this);
+    grasps_sub_ = nh_.subscribe("/generator/grasps", 1, &GeneratorNodeTest::onGrasps, this);
+  }
+
+  graspldm_ros::GenerateGrasps request(const sensor_msgs::PointCloud2& cloud, int n = 20) {
+    graspldm_ros::GenerateGrasps srv;
+    srv.request.cloud = cloud;
+    srv.request.object_id = -1;
+    srv.request.num_grasps = n;
+    srv.request.seed = 5;
+    return srv;
+  }
+
+  void onMarkers(const visualization_msgs::MarkerArrayConstPtr& m) { markers_ = m; }
+  void onGrasps(const graspldm_ros::GraspArrayConstPtr& g) { grasps_ = g; }
+
+  /// Waits (the AsyncSpinner delivers messages) until `done` or 10 s.
+  template <typename F>
+  bool spinUntil(F done) {
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(10.0);
+    while (!done() && ros::WallTime::now() < deadline) ros::WallDuration(0.02).sleep();
+    return done();
+  }
+
+  ros::NodeHandle nh_;
+  ros::ServiceClient client_;
+  ros::Subscriber markers_sub_, grasps_sub_;
+  visualization_msgs::MarkerArrayConstPtr markers_;
+  graspldm_ros::GraspArrayConstPtr grasps_;
+  std::string model_dir_;
+};
+
+TEST_F(GeneratorNodeTest, CloudGivesRankedGraspsTopicAndMarkers) {
+  graspldm_ros::GenerateGrasps srv = request(boxCloud(), 20);
+  ASSERT_TRUE(client_.call(srv));
+  ASSERT_TRUE(srv.response.success) << srv.response.message;
+  const auto& array = srv.response.grasps;
+  EXPECT_EQ(array.header.frame_id, "world");
+  EXPECT_EQ(array.grasps.size(), 20u);
+  EXPECT_EQ(array.quality_names.size(), 5u);
+  EXPECT_FALSE(array.gripper.empty());
+  EXPECT_GT(srv.response.generation_time, 0.0f);
+  for (std::size_t i = 0; i < array.grasps.size(); ++i) {
+    if (i > 0) {
+      EXPECT_GE(array.grasps[i - 1].confidence, array.grasps[i].confidence);
+    }
+    EXPECT_EQ(array.grasps[i].qualities.size(), array.quality_names.size());
+  }
+  EXPECT_NE(srv.response.message.find("seed 5"), std::string::npos) << srv.response.message;
+
+  ASSERT_TRUE(spinUntil([&] { return grasps_ && markers_ && grasps_->grasps.size() == 20; }));
+  EXPECT_EQ(grasps_->header.frame_id, "world");
+  ASSERT_EQ(markers_->markers.size(), 21u);  // DELETEALL + one per grasp
+  EXPECT_EQ(markers_->markers[0].action, visualization_msgs::Marker::DELETEALL);
+  const auto& best = markers_->markers[1];
+  EXPECT_EQ(best.type, visualization_msgs::Marker::LINE_LIST);
+  EXPECT_EQ(best.points.size(), 8u);  // stem, palm, two fingers
+  EXPECT_EQ(best.header.frame_id, "world");
+  // Colour runs red → green with confidence: the best is at least as green as the worst.
+  EXPECT_GE(best.color.g, markers_->markers.back().color.g);
+}
+
+TEST_F(GeneratorNodeTest, TargetFrameTransformsTheSameGrasps) {
+  graspldm_ros::GenerateGrasps world = request(boxCloud(), 10);
+  graspldm_ros::GenerateGrasps camera = world;
+  camera.request.target_frame = "camera";
+  ASSERT_TRUE(client_.call(world));
+  ASSERT_TRUE(client_.call(camera));
+  ASSERT_TRUE(world.response.success) << world.response.message;
+  ASSERT_TRUE(camera.response.success) << camera.response.message;
+  EXPECT_EQ(camera.response.grasps.header.frame_id, "camera");
+  ASSERT_EQ(world.response.grasps.grasps.size(), camera.response.grasps.grasps.size());
+  // camera = world shifted 1 m along x and turned 90° about z (generator_node.test).
+  Eigen::Isometry3d world_from_camera = Eigen::Isometry3d::Identity();
+  world_from_camera.translation() = Eigen::Vector3d(1, 0, 0);
+  world_from_camera.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  for (std::size_t i = 0; i < world.response.grasps.grasps.size(); ++i) {
+    const Eigen::Isometry3d in_world = conv::fromPoseMsg(world.response.grasps.grasps[i].pose);
+    const Eigen::Isometry3d in_camera = conv::fromPoseMsg(camera.response.grasps.grasps[i].pose);
+    EXPECT_TRUE((world_from_camera * in_camera).isApprox(in_world, 1e-4)) << i;
+  }
+  // A cloud given in the camera frame is generated there and returned in the world frame.
+  graspldm_ros::GenerateGrasps from_camera = request(boxCloud("camera"), 10);
+  from_camera.request.target_frame = "world";
+  ASSERT_TRUE(client_.call(from_camera));
+  ASSERT_TRUE(from_camera.response.success) << from_camera.response.message;
+  EXPECT_EQ(from_camera.response.grasps.header.frame_id, "world");
+}
+
+TEST_F(GeneratorNodeTest, ObjectIdUsesTheLatestDetectedObjects) {
+  ros::Publisher pub = nh_.advertise<graspldm_ros::DetectedObjects>("/perception_node/objects", 1, true);
+  graspldm_ros::DetectedObjects objects;
+  objects.header.frame_id = "world";
+  objects.table_found = true;
+  objects.table_plane = {0.0f, 0.0f, 1.0f, 0.0f};
+  for (int id : {0, 1}) {
+    graspldm_ros::DetectedObject o;
+    o.id = id;
+    o.cloud = boxCloud();
+    objects.objects.push_back(o);
+  }
+  pub.publish(objects);
+
+  graspldm_ros::GenerateGrasps srv;
+  srv.request.object_id = 1;
+  srv.request.num_grasps = 10;
+  srv.request.filter_collisions = true;  // no scene cloud: the object's own cloud + the table
+  // The node may not have the message yet: retry for a few seconds.
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(10.0);
+  do {
+    ASSERT_TRUE(client_.call(srv));
+    if (srv.response.success) break;
+    ros::WallDuration(0.2).sleep();
+  } while (ros::WallTime::now() < deadline);
+  ASSERT_TRUE(srv.response.success) << srv.response.message;
+  EXPECT_EQ(srv.response.grasps.header.frame_id, "world");
+  EXPECT_LE(srv.response.grasps.grasps.size(), 10u);
+  EXPECT_NE(srv.response.message.find("the table"), std::string::npos) << srv.response.message;
+
+  graspldm_ros::GenerateGrasps unknown;
+  unknown.request.object_id = 7;
+  ASSERT_TRUE(client_.call(unknown));
+  EXPECT_FALSE(unknown.response.success);
+  EXPECT_NE(unknown.response.message.find("id 7"), std::string::npos) << unknown.response.message;
+  EXPECT_NE(unknown.response.message.find("0, 1"), std::string::npos) << unknown.response.message;
+}
+
+TEST_F(GeneratorNodeTest, BadRequestsAreAnsweredWithAReason) {
+  graspldm_ros::GenerateGrasps empty;
+  empty.request.object_id = -1;
+  ASSERT_TRUE(client_.call(empty));
+  EXPECT_FALSE(empty.response.success);
+  EXPECT_NE(empty.response.message.find("empty cloud"), std::string::npos) << empty.response.message;
+
+  Eigen::Matrix3Xf nan(3, 200);
+  nan.setConstant(std::numeric_limits<float>::quiet_NaN());
+  std_msgs::Header header;
+  header.frame_id = "world";
+  graspldm_ros::GenerateGrasps nan_only = request(conv::toPointCloud2(nan, header));
+  ASSERT_TRUE(client_.call(nan_only));
+  EXPECT_FALSE(nan_only.response.success);
+  EXPECT_NE(nan_only.response.message.find("no finite points"), std::string::npos)
+      << nan_only.response.message;
+
+  graspldm_ros::GenerateGrasps frame = request(boxCloud());
+  frame.request.target_frame = "no_such_frame";
+  ASSERT_TRUE(client_.call(frame));
+  EXPECT_FALSE(frame.response.success);
+  EXPECT_NE(frame.response.message.find("no_such_frame"), std::string::npos)
+      << frame.response.message;
+  EXPECT_TRUE(frame.response.grasps.grasps.empty());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "test_generator_node");
+  ros::AsyncSpinner spinner(1);  // the subscriptions fill while the test calls the service
+  spinner.start();
+  return RUN_ALL_TESTS();
+}
