@@ -10,11 +10,17 @@
 // Services    ~reset_scene (graspldm_ros/ResetScene), ~remove_object (graspldm_ros/RemoveObject):
 //             bad input (unknown scene type, count outside 1..20, unknown object) gives
 //             success = false and a message saying what was wrong; nothing changes then.
+//             ~execute_grasp (graspldm_ros/ExecuteGrasp): a free-floating Panda / WidowX gripper
+//             executes the grasp in this world (sim::PickExecutor, VGN's pre-grasp / approach /
+//             close / lift protocol of ~pick_config); the objects are stepped with it, the
+//             gripper leaves the world afterwards, and a grasped object is removed on request
+//             (its tf frame stops). Poses must be in ~world_frame (or have an empty frame).
 // Parameters  ~scene_type (packed | pile | single), ~seed, ~num_objects, ~rate (camera Hz),
 //             ~physics_rate (Bullet steps per simulated second), ~camera/* (intrinsics, pose as a
 //             sphere viewpoint or eye + look_at, clip range), ~depth_noise + ~noise_seed,
 //             ~world_frame / ~table_frame / ~camera_frame, ~publish_mask, ~object_meshes,
-//             ~workspace/*; config/sim_world.yaml documents each with its default.
+//             ~workspace/*; config/sim_world.yaml documents each with its default;
+//             ~pick_config (config/pick_execution.yaml of the package), ~urdf_dir (its urdf/).
 // Also sets   ~objects (list of the object frame names now in the world) and
 //             ~object_meshes/<name> (an OBJ of that object in its frame, under ~mesh_dir,
 //             default $ROS_HOME/graspldm_sim_world) after every change.
@@ -25,9 +31,11 @@
 // the node), in fixed 1/physics_rate steps. Stamps are ros::Time::now(), so the node works with
 // /use_sim_time false; with /use_sim_time true a /clock source is needed, as for any driver.
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -37,6 +45,7 @@
 #include <cv_bridge/cv_bridge.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <image_transport/image_transport.h>
+#include <ros/package.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
@@ -47,9 +56,12 @@
 #include <visualization_msgs/MarkerArray.h>
 #include <xmlrpcpp/XmlRpcValue.h>
 
+#include "graspldm_ros/ExecuteGrasp.h"
 #include "graspldm_ros/RemoveObject.h"
 #include "graspldm_ros/ResetScene.h"
+#include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/sim/depth_noise.h"
+#include "graspldm_ros/sim/pick_execution.h"
 #include "graspldm_ros/sim/pinhole_camera.h"
 #include "graspldm_ros/sim/scene_builder.h"
 #include "graspldm_ros/sim/sim_world.h"
@@ -130,6 +142,12 @@ class SimWorldNode {
     std::string noise_model;
     pnh_.param<std::string>("depth_noise", noise_model, "none");
     pnh_.param("noise_seed", noise_seed_, 0);
+    const std::string package = ros::package::getPath("graspldm_ros");
+    pnh_.param<std::string>("urdf_dir", urdf_dir_, package + "/urdf");
+    std::string pick_config;
+    pnh_.param<std::string>("pick_config", pick_config, package + "/config/pick_execution.yaml");
+    pick_params_ = std::filesystem::exists(pick_config) ? sim::PickExecutionParams::fromYaml(pick_config)
+                                                        : sim::PickExecutionParams{};
     if (!(rate_ > 0.0)) throw std::invalid_argument("~rate must be positive");
     if (!(physics_rate_ > 0.0)) throw std::invalid_argument("~physics_rate must be positive");
     if (seed_ < 0) throw std::invalid_argument("~seed must be >= 0");
@@ -184,6 +202,7 @@ class SimWorldNode {
     markers_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>("object_markers", 1, true);
     reset_srv_ = pnh_.advertiseService("reset_scene", &SimWorldNode::onReset, this);
     remove_srv_ = pnh_.advertiseService("remove_object", &SimWorldNode::onRemove, this);
+    execute_srv_ = pnh_.advertiseService("execute_grasp", &SimWorldNode::onExecute, this);
 
     publishStaticTf();
     sceneChanged();
@@ -397,12 +416,60 @@ class SimWorldNode {
     return true;
   }
 
+  /// The executor for a gripper name ("" = panda), built on first use.
+  const sim::PickExecutor& executor(std::string name) {
+    std::transform(name.begin(), name.end(), name.begin(), ::tolower);
+    if (name.empty()) name = "panda";
+    auto it = executors_.find(name);
+    if (it == executors_.end()) {
+      if (graspldm_ros::core::GripperModel::urdfFileName(name).empty()) {
+        throw std::invalid_argument("unknown gripper '" + name + "' (panda, widowx)");
+      }
+      const auto model = graspldm_ros::core::GripperModel::load(name, urdf_dir_);
+      it = executors_.emplace(name, std::make_unique<sim::PickExecutor>(model, pick_params_)).first;
+    }
+    return *it->second;
+  }
+
+  bool onExecute(graspldm_ros::ExecuteGrasp::Request& req, graspldm_ros::ExecuteGrasp::Response& res) {
+    res.success = false;
+    res.final_opening = 0.0f;
+    const std::string& frame = req.grasp_pose.header.frame_id;
+    if (!frame.empty() && frame != world_frame_) {
+      res.message = "execute_grasp: the pose must be in '" + world_frame_ + "', got '" + frame + "'";
+      ROS_WARN_STREAM("sim_world: " << res.message);
+      return true;
+    }
+    graspldm_ros::core::Grasp grasp;
+    tf2::fromMsg(req.grasp_pose.pose, grasp.pose);
+    grasp.width = req.width;
+    sim::PickResult result;
+    try {
+      result = executor(req.gripper).execute(*world_, grasp, req.remove_grasped_object);
+    } catch (const std::exception& e) {
+      res.message = std::string("execute_grasp: ") + e.what();
+      ROS_WARN_STREAM("sim_world: " << res.message);
+      return true;
+    }
+    // The pick advanced the world itself: the next frame must not add its wall time again.
+    last_step_ = ros::WallTime::now();
+    res.success = result.success;
+    res.message = result.reason;
+    res.object_name = result.object_name;
+    res.final_opening = static_cast<float>(result.final_opening);
+    ROS_INFO_STREAM("sim_world: execute_grasp: " << result.reason << " (" << result.sim_time
+                    << " s simulated, " << result.wall_time << " s wall)"
+                    << (result.object_removed ? "; removed " + result.object_name : std::string()));
+    if (result.object_removed) sceneChanged();
+    return true;
+  }
+
   ros::NodeHandle nh_, pnh_;
   image_transport::ImageTransport it_;
   image_transport::CameraPublisher camera_pub_;
   image_transport::Publisher mask_pub_;
   ros::Publisher markers_pub_;
-  ros::ServiceServer reset_srv_, remove_srv_;
+  ros::ServiceServer reset_srv_, remove_srv_, execute_srv_;
   tf2_ros::TransformBroadcaster tf_;
   tf2_ros::StaticTransformBroadcaster static_tf_;
   ros::WallTimer timer_;
@@ -418,6 +485,9 @@ class SimWorldNode {
   std::unique_ptr<sim::SimWorld> world_;
   std::unique_ptr<sim::DepthNoise> noise_;
   cv::Mat depth_, mask_;
+  std::string urdf_dir_;
+  sim::PickExecutionParams pick_params_;
+  std::map<std::string, std::unique_ptr<sim::PickExecutor>> executors_;
 };
 
 }  // namespace

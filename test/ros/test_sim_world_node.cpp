@@ -1,6 +1,7 @@
 // rostest: sim_world_node (launch/sim_world.launch) seen from outside, as the perception node and
 // a pick pipeline use it: camera topics with equal stamps at the configured rate, tf of the camera
-// and the objects, and the two services including their answers to bad input.
+// and the objects, the reset / remove services including their answers to bad input, and
+// ~execute_grasp: a top-down Panda grasp at a single object's ground-truth pose from tf lifts it.
 //
 // Private parameters (test/launch/sim_world.test):
 //   node                  the sim world node's name (its services and ~objects live under it)
@@ -24,9 +25,11 @@
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
+#include <tf2_eigen/tf2_eigen.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
+#include "graspldm_ros/ExecuteGrasp.h"
 #include "graspldm_ros/RemoveObject.h"
 #include "graspldm_ros/ResetScene.h"
 
@@ -262,6 +265,88 @@ TEST(SimWorldNode, ResetAndRemoveServices) {
         << unknown.response.message;
   }
   EXPECT_EQ(objectsParam(), expected);
+}
+
+TEST(SimWorldNode, ExecuteGraspPicksASingleObjectAtItsTfPose) {
+  ros::NodeHandle nh;
+  ros::ServiceClient reset = nh.serviceClient<graspldm_ros::ResetScene>(node() + "/reset_scene");
+  ros::ServiceClient execute = nh.serviceClient<graspldm_ros::ExecuteGrasp>(node() + "/execute_grasp");
+  ASSERT_TRUE(reset.waitForExistence(ros::Duration(param("timeout", 30.0))));
+  ASSERT_TRUE(execute.waitForExistence(ros::Duration(5.0)));
+  // A single object low enough for a grasp at its centroid (the palm clears a top less than
+  // 3.7 cm above the TCP): the first seed whose object's centre is below 3.5 cm.
+  const std::string world = param("world_frame", std::string("world"));
+  std::string name;
+  Eigen::Isometry3d object = Eigen::Isometry3d::Identity();
+  for (int seed = 0; seed < 30 && name.empty(); ++seed) {
+    graspldm_ros::ResetScene srv;
+    srv.request.scene_type = "single";
+    srv.request.seed = seed;
+    srv.request.num_objects = 1;
+    ASSERT_TRUE(reset.call(srv));
+    ASSERT_TRUE(srv.response.success) << srv.response.message;
+    ASSERT_EQ(srv.response.object_names.size(), 1u);
+    const std::string candidate = srv.response.object_names[0];
+    const ros::Time after_reset = ros::Time::now();
+    ASSERT_TRUE(g_buffer->canTransform(world, candidate, after_reset, ros::Duration(5.0))) << candidate;
+    // The latest pose (a lookup at after_reset could interpolate with the previous scene's frame).
+    object = tf2::transformToEigen(g_buffer->lookupTransform(world, candidate, ros::Time(0)));
+    if (object.translation().z() < 0.035) name = candidate;
+  }
+  ASSERT_FALSE(name.empty()) << "no low single object in seeds 0..29";
+
+  // Top-down (approach −z), closing along the object's own y axis made horizontal: the narrow
+  // side of every built-in box (all fit the Panda's 8 cm across y); the TCP at the centroid.
+  Eigen::Vector3d closing = object.linear().col(1);
+  closing.z() = 0.0;
+  closing = closing.norm() > 0.1 ? closing.normalized() : Eigen::Vector3d::UnitX();
+  Eigen::Matrix3d r;
+  r.col(0) = closing;
+  r.col(2) = -Eigen::Vector3d::UnitZ();
+  r.col(1) = r.col(2).cross(r.col(0));
+  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
+  base.linear() = r;
+  base.translation() = object.translation() + Eigen::Vector3d(0.0, 0.0, 0.1034);  // Panda TCP depth
+
+  // A pose in another frame is refused and changes nothing.
+  graspldm_ros::ExecuteGrasp wrong;
+  wrong.request.grasp_pose.header.frame_id = "camera_depth_optical_frame";
+  wrong.request.grasp_pose.pose = tf2::toMsg(base);
+  ASSERT_TRUE(execute.call(wrong));
+  EXPECT_FALSE(wrong.response.success);
+  EXPECT_NE(wrong.response.message.find("must be in"), std::string::npos) << wrong.response.message;
+
+  graspldm_ros::ExecuteGrasp pick;
+  pick.request.grasp_pose.header.frame_id = world;
+  pick.request.grasp_pose.pose = tf2::toMsg(base);
+  pick.request.width = 0.08f;
+  pick.request.gripper = "panda";
+  pick.request.remove_grasped_object = true;
+  ASSERT_TRUE(execute.call(pick));
+  EXPECT_TRUE(pick.response.success) << pick.response.message;
+  EXPECT_EQ(pick.response.object_name, name) << pick.response.message;
+  EXPECT_EQ(pick.response.message, "grasped " + name);
+  EXPECT_GT(pick.response.final_opening, 0.01f);
+  EXPECT_LT(pick.response.final_opening, 0.08f);
+  EXPECT_TRUE(objectsParam().empty());
+  // Its frame stops.
+  ros::WallDuration(0.5).sleep();
+  const ros::Time last = latestStamp(name);
+  ros::WallDuration(1.0).sleep();
+  EXPECT_EQ(latestStamp(name), last);
+
+  // Nothing left to grasp: the same grasp closes on air.
+  graspldm_ros::ExecuteGrasp again = pick;
+  ASSERT_TRUE(execute.call(again));
+  EXPECT_FALSE(again.response.success);
+  EXPECT_EQ(again.response.message, "fingers closed on air");
+  EXPECT_TRUE(again.response.object_name.empty());
+  graspldm_ros::ExecuteGrasp unknown = pick;
+  unknown.request.gripper = "robotiq";
+  ASSERT_TRUE(execute.call(unknown));
+  EXPECT_FALSE(unknown.response.success);
+  EXPECT_NE(unknown.response.message.find("unknown gripper 'robotiq'"), std::string::npos)
+      << unknown.response.message;
 }
 
 }  // namespace

@@ -1,0 +1,47 @@
+# pick targets (see CMakeLists.txt); tests inside if(CATKIN_ENABLE_TESTING).
+
+# pick: a free-floating gripper as Bullet bodies and the VGN/GIGA pick protocol in a SimWorld.
+add_library(graspldm_pick
+  src/sim/gripper_bodies.cpp
+  src/sim/pick_execution.cpp)
+target_link_libraries(graspldm_pick graspldm_sim_world graspldm_core ${BULLET_LIBRARIES} yaml-cpp)
+
+# sim_world_node (CMakeLists.txt) serves ~execute_grasp with it.
+target_link_libraries(sim_world_node graspldm_pick)
+
+# eval: declutter records, round-end rules, GSR / DR, results table (no dependencies).
+add_library(graspldm_eval src/eval/declutter_metrics.cpp)
+
+# declutter: the in-process benchmark (render → noise → perception → grasp source → pick) and
+# its resumable result files (CSV, markdown, PNG through graspldm_report).
+add_library(graspldm_declutter
+  src/eval/declutter_runner.cpp
+  src/eval/declutter_results.cpp)
+target_link_libraries(graspldm_declutter graspldm_eval graspldm_pick graspldm_perception
+  graspldm_collision graspldm_sim_world graspldm_report yaml-cpp)
+
+# declutter CLI: --method baseline always; --method ldm once graspldm_model exists.
+add_executable(declutter src/tools/declutter.cpp)
+target_compile_definitions(declutter PRIVATE GRASPLDM_PACKAGE_DIR="${GRASPLDM_REPO_DIR}")
+target_link_libraries(declutter graspldm_declutter)
+if(TARGET graspldm_model)
+  target_compile_definitions(declutter PRIVATE GRASPLDM_DECLUTTER_WITH_MODEL=1)
+  target_link_libraries(declutter graspldm_model)
+endif()
+
+install(TARGETS graspldm_pick graspldm_eval graspldm_declutter declutter
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(test_pick_execution test/sim/test_pick_execution.cpp)
+  target_link_libraries(test_pick_execution graspldm_pick graspldm_sim_world GTest::gtest_main)
+  target_compile_definitions(test_pick_execution PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+
+  catkin_add_gtest(test_declutter test/eval/test_declutter_metrics.cpp
+    test/eval/test_declutter_runner.cpp)
+  target_link_libraries(test_declutter graspldm_declutter graspldm_eval graspldm_report
+    GTest::gtest_main)
+  target_compile_definitions(test_declutter PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+endif()

@@ -1,0 +1,139 @@
+// The clutter-removal benchmark run in-process, without ROS, deterministic (DESIGN.md §9).
+//
+// Per round: SimWorld::reset(scene, scene seed, 5 objects); then until the round ends
+// (eval::RoundState: empty scene, two failures in a row, no grasp found, attempt limit):
+//   render depth from GIGA's side view → depth noise (sim/depth_noise.h, by name, seeded per
+//   round) → world cloud (perception::DepthToCloud) → segmentObjects → targets ordered by the
+//   height of their top (the top of a pile first) → the GraspSource proposes ranked grasps for a
+//   target, optionally filtered by an FCL approach-path check against the observed clusters and
+//   the table (quality/gripper_collision.h) → the first remaining grasp is executed with
+//   sim::PickExecutor (remove the object on success) → the world settles and objects that left
+//   the workspace are removed (VGN's remove_and_wait).
+// The scene seed of round r of seed s is s · 100000 + r, so a round can be re-run on its own.
+//
+// GraspSource is the pluggable part: the GraspLDM model (src/tools/declutter.cpp) or the
+// geometric TopDownBaseline below. The runner writes its records through DeclutterResults
+// (eval/declutter_results.h) when an output folder is given, and skips rounds already there.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "graspldm_ros/core/grasp.h"
+#include "graspldm_ros/core/gripper_model.h"
+#include "graspldm_ros/eval/declutter_metrics.h"
+#include "graspldm_ros/perception/object_segmentation.h"
+#include "graspldm_ros/sim/pick_execution.h"
+#include "graspldm_ros/sim/pinhole_camera.h"
+#include "graspldm_ros/sim/sim_world.h"
+
+namespace graspldm_ros::quality {
+class GripperCollisionChecker;
+}
+
+namespace graspldm_ros::eval {
+
+/// What a grasp source sees: the target cluster and the whole segmentation (world frame).
+struct GraspQuery {
+  const perception::SegmentedObject& object;
+  const perception::SegmentationResult& scene;
+  const core::GripperModel& gripper;
+  std::uint64_t seed = 0;  ///< per attempt, for sampling sources
+};
+
+/// Proposes grasps (project convention, world frame) for one object, best first.
+class GraspSource {
+ public:
+  virtual ~GraspSource() = default;
+  virtual std::string name() const = 0;
+  /// Empty: nothing for this object. May throw; the runner then treats it as "no grasp".
+  virtual std::vector<core::Grasp> propose(const GraspQuery& query) = 0;
+};
+
+/// The geometric baseline ("simple top grasp"): top-down grasps at the centre of the cluster's
+/// horizontal PCA box, the TCP `grasp_depth` below the cluster's top but at least
+/// `min_tcp_height` above the table, closing across the minor axis (the narrow side) and
+/// across `num_angles` − 1 axes turned from it in equal steps over 180°; candidates wider than
+/// the gripper's opening (less `width_margin`) are dropped; narrowest extent first (the runner's
+/// collision filter then skips those whose fingers would hit a neighbour).
+/// Confidence = 1 − extent / maximum opening.
+struct TopDownBaselineOptions {
+  double grasp_depth = 0.025;     ///< m below the top of the cluster
+  double min_tcp_height = 0.015;  ///< m above the table (fingertips clear it)
+  double width_margin = 0.01;     ///< m of opening left beside the object
+  int num_angles = 12;            ///< closing axes tried (15° steps)
+  double table_height = 0.0;
+};
+
+class TopDownBaseline : public GraspSource {
+ public:
+  explicit TopDownBaseline(TopDownBaselineOptions options = {}) : options_(options) {}
+  std::string name() const override { return "baseline"; }
+  std::vector<core::Grasp> propose(const GraspQuery& query) override;
+
+ private:
+  TopDownBaselineOptions options_;
+};
+
+struct DeclutterConfig {
+  std::string method = "baseline";  ///< label in the records
+  std::vector<std::string> scenes = {"packed"};
+  std::vector<std::string> noises = {"dex"};
+  std::vector<std::uint32_t> seeds = {0};
+  int rounds = 1;  ///< per seed
+  int num_objects = 5;
+  std::string gripper = "panda";
+  std::string urdf_dir;  ///< where GripperModel::load finds the URDFs
+  sim::PickExecutionParams pick;
+  perception::SegmentationParams segmentation;
+  sim::CameraIntrinsics camera;  ///< VGN: 640 × 480, f = 540
+  RoundRules rules;
+  TopDownBaselineOptions baseline;        ///< used when the source is the baseline
+  bool filter_collisions = true;          ///< FCL approach check against the clusters + table
+  double collision_point_radius = 0.002;  ///< m
+  double settle_timeout = 2.0;            ///< s simulated after each attempt
+  std::string out_dir;                    ///< "" = no files
+  bool resume = true;                     ///< skip rounds already in out_dir
+
+  /// Reads config/declutter.yaml-style YAML (any subset of its keys) over the defaults;
+  /// the pick protocol may be inline (`pick:` map) or a file (`pick_config: path`).
+  /// Throws std::runtime_error naming the file and key.
+  static DeclutterConfig fromYaml(const std::string& path);
+  void validate() const;  ///< throws std::invalid_argument
+};
+
+class DeclutterRunner {
+ public:
+  /// Loads the gripper, builds the world (world options: SimWorld's defaults unless given).
+  DeclutterRunner(DeclutterConfig config, GraspSource& source, sim::SimWorldOptions world = {});
+  ~DeclutterRunner();
+
+  /// One round from scratch (does not read or write files).
+  RoundRecord runRound(const std::string& scene, const std::string& noise, std::uint32_t seed, int round);
+
+  /// Every (scene, noise, seed, round) of the config in that order; with an out_dir writes
+  /// attempts.csv / rounds.csv after each round and summary.md / summary.csv / results.png
+  /// after each, skipping rounds already recorded there (resume). Returns all records of the
+  /// out_dir (or of this run without one). `log` (optional) gets one line per round.
+  std::vector<RoundRecord> run(std::ostream* log = nullptr);
+
+  const DeclutterConfig& config() const { return config_; }
+  sim::SimWorld& world() { return *world_; }
+
+ private:
+  /// Settles the world and removes objects that left the workspace (VGN remove_and_wait).
+  void settle();
+
+  DeclutterConfig config_;
+  GraspSource& source_;
+  core::GripperModel gripper_;
+  std::unique_ptr<sim::SimWorld> world_;
+  std::unique_ptr<sim::PickExecutor> executor_;
+  std::unique_ptr<quality::GripperCollisionChecker> checker_;
+};
+
+}  // namespace graspldm_ros::eval

@@ -1,0 +1,384 @@
+#include "graspldm_ros/eval/declutter_runner.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ostream>
+#include <stdexcept>
+
+#include "graspldm_ros/eval/declutter_results.h"
+#include "graspldm_ros/perception/depth_to_cloud.h"
+#include "graspldm_ros/quality/gripper_collision.h"
+#include "graspldm_ros/sim/depth_noise.h"
+
+namespace graspldm_ros::eval {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+// ---- YAML -------------------------------------------------------------------------------------
+
+[[noreturn]] void fail(const std::string& where, const std::string& what) {
+  throw std::runtime_error("declutter config " + where + ": " + what);
+}
+
+template <typename T>
+void read(const YAML::Node& node, const char* key, T& out, const std::string& where) {
+  const YAML::Node v = node[key];
+  if (!v) return;
+  try {
+    out = v.as<T>();
+  } catch (const YAML::Exception& e) {
+    fail(where, std::string("bad value for '") + key + "': " + e.what());
+  }
+}
+
+/// A list of strings, or one string (possibly comma-separated).
+void readList(const YAML::Node& node, const char* key, std::vector<std::string>& out,
+              const std::string& where) {
+  const YAML::Node v = node[key];
+  if (!v) return;
+  out.clear();
+  try {
+    if (v.IsSequence()) {
+      for (const auto& item : v) out.push_back(item.as<std::string>());
+    } else {
+      std::string s = v.as<std::string>(), item;
+      for (char c : s + ",") {
+        if (c == ',') {
+          if (!item.empty()) out.push_back(item);
+          item.clear();
+        } else if (c != ' ') {
+          item += c;
+        }
+      }
+    }
+  } catch (const YAML::Exception& e) {
+    fail(where, std::string("bad value for '") + key + "': " + e.what());
+  }
+}
+
+}  // namespace
+
+// ---- baseline ---------------------------------------------------------------------------------
+
+std::vector<core::Grasp> TopDownBaseline::propose(const GraspQuery& query) {
+  const Eigen::Matrix3Xf& pts = query.object.points;
+  std::vector<core::Grasp> grasps;
+  if (pts.cols() < 5) return grasps;
+  // Horizontal PCA of the cluster: the box centre (the centroid of a partial view leans towards
+  // the camera) and the minor axis, the narrow side to close across.
+  const Eigen::Vector2d mean = pts.topRows<2>().cast<double>().rowwise().mean();
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (Eigen::Index i = 0; i < pts.cols(); ++i) {
+    const Eigen::Vector2d d = pts.col(i).head<2>().cast<double>() - mean;
+    cov += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  const Eigen::Vector2d minor = eig.eigenvectors().col(0), major = eig.eigenvectors().col(1);
+  auto extent = [&](const Eigen::Vector2d& axis, double& lo, double& hi) {
+    lo = 1e9;
+    hi = -1e9;
+    for (Eigen::Index i = 0; i < pts.cols(); ++i) {
+      const double u = (pts.col(i).head<2>().cast<double>() - mean).dot(axis);
+      lo = std::min(lo, u);
+      hi = std::max(hi, u);
+    }
+  };
+  double lo0, hi0, lo1, hi1;
+  extent(minor, lo0, hi0);
+  extent(major, lo1, hi1);
+  const Eigen::Vector2d centre = mean + 0.5 * (lo0 + hi0) * minor + 0.5 * (lo1 + hi1) * major;
+  const double top = pts.row(2).maxCoeff();
+  const double tcp_z = std::max(top - options_.grasp_depth, options_.table_height + options_.min_tcp_height);
+  const core::GripperModel& g = query.gripper;
+  // Closing axes turned away from the minor axis in steps, so that a neighbour on one side
+  // still leaves a collision-free candidate; narrowest extent first.
+  struct Candidate {
+    Eigen::Vector2d axis;
+    double extent;
+  };
+  std::vector<Candidate> candidates;
+  for (int k = 0; k < options_.num_angles; ++k) {
+    const double a = M_PI * k / options_.num_angles;
+    const Eigen::Vector2d axis = std::cos(a) * minor + std::sin(a) * major;
+    double lo, hi;
+    extent(axis, lo, hi);
+    candidates.push_back({axis, hi - lo});
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.extent < b.extent; });
+  for (const Candidate& c : candidates) {
+    if (c.extent + options_.width_margin > g.maxOpening()) continue;
+    core::Grasp grasp;
+    Eigen::Matrix3d r;
+    r.col(0) = Eigen::Vector3d(c.axis.x(), c.axis.y(), 0.0).normalized();
+    r.col(2) = -Eigen::Vector3d::UnitZ();
+    r.col(1) = r.col(2).cross(r.col(0));
+    grasp.pose.linear() = r;
+    const Eigen::Vector3d tcp(centre.x(), centre.y(), tcp_z);
+    grasp.pose.translation() = tcp - g.tcpDepth() * r.col(2);
+    grasp.width = g.clampOpening(c.extent + options_.width_margin);
+    grasp.confidence = std::clamp(1.0 - c.extent / g.maxOpening(), 0.0, 1.0);
+    grasps.push_back(grasp);
+  }
+  return grasps;
+}
+
+// ---- config -----------------------------------------------------------------------------------
+
+void DeclutterConfig::validate() const {
+  if (scenes.empty() || noises.empty() || seeds.empty()) {
+    throw std::invalid_argument("declutter: scenes, noises and seeds must not be empty");
+  }
+  for (const auto& s : scenes) sim::parseSceneType(s);
+  for (const auto& n : noises) sim::parseDepthNoiseModel(n);
+  if (rounds < 1) throw std::invalid_argument("declutter: rounds must be >= 1");
+  if (num_objects < 1 || num_objects > sim::kMaxSceneObjects) {
+    throw std::invalid_argument("declutter: num_objects must be in [1, 20]");
+  }
+  if (!(settle_timeout >= 0.0) || !(collision_point_radius > 0.0)) {
+    throw std::invalid_argument("declutter: settle_timeout >= 0 and collision_point_radius > 0 required");
+  }
+  pick.validate();
+  segmentation.validate();
+  rules.validate();
+  camera.validate();
+}
+
+DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    fail(path, e.what());
+  }
+  DeclutterConfig c;
+  if (!root || root.IsNull()) return c;
+  if (!root.IsMap()) fail(path, "top level must be a map");
+  read(root, "method", c.method, path);
+  readList(root, "scenes", c.scenes, path);
+  readList(root, "noises", c.noises, path);
+  if (const YAML::Node s = root["seeds"]) {
+    c.seeds.clear();
+    try {
+      if (s.IsSequence()) {
+        for (const auto& v : s) c.seeds.push_back(v.as<std::uint32_t>());
+      } else {
+        for (std::uint32_t i = 0; i < s.as<std::uint32_t>(); ++i) c.seeds.push_back(i);
+      }
+    } catch (const YAML::Exception& e) {
+      fail(path, std::string("bad value for 'seeds': ") + e.what());
+    }
+  }
+  read(root, "rounds", c.rounds, path);
+  read(root, "num_objects", c.num_objects, path);
+  read(root, "gripper", c.gripper, path);
+  read(root, "urdf_dir", c.urdf_dir, path);
+  read(root, "filter_collisions", c.filter_collisions, path);
+  read(root, "collision_point_radius", c.collision_point_radius, path);
+  read(root, "settle_timeout", c.settle_timeout, path);
+  read(root, "out_dir", c.out_dir, path);
+  read(root, "resume", c.resume, path);
+  if (const YAML::Node rules = root["rules"]) {
+    read(rules, "max_consecutive_failures", c.rules.max_consecutive_failures, path);
+    read(rules, "max_attempts", c.rules.max_attempts, path);
+  }
+  if (const YAML::Node b = root["baseline"]) {
+    read(b, "grasp_depth", c.baseline.grasp_depth, path);
+    read(b, "min_tcp_height", c.baseline.min_tcp_height, path);
+    read(b, "width_margin", c.baseline.width_margin, path);
+    read(b, "num_angles", c.baseline.num_angles, path);
+  }
+  std::string pick_config;
+  read(root, "pick_config", pick_config, path);
+  try {
+    if (!pick_config.empty()) {
+      // Relative to the file that names it.
+      std::string p = pick_config;
+      if (p[0] != '/') {
+        const auto slash = path.find_last_of('/');
+        if (slash != std::string::npos) p = path.substr(0, slash + 1) + p;
+      }
+      c.pick = sim::PickExecutionParams::fromYaml(p);
+    }
+    if (const YAML::Node pick = root["pick"])
+      c.pick = sim::PickExecutionParams::fromYamlString(YAML::Dump(pick));
+  } catch (const sim::PickExecutionError& e) {
+    fail(path, e.what());
+  }
+  try {
+    c.validate();
+  } catch (const std::invalid_argument& e) {
+    fail(path, e.what());
+  }
+  return c;
+}
+
+// ---- runner -----------------------------------------------------------------------------------
+
+DeclutterRunner::DeclutterRunner(DeclutterConfig config, GraspSource& source, sim::SimWorldOptions world)
+    : config_(std::move(config)),
+      source_(source),
+      gripper_(core::GripperModel::load(config_.gripper, config_.urdf_dir)) {
+  config_.validate();
+  world_ = std::make_unique<sim::SimWorld>(std::move(world));
+  executor_ = std::make_unique<sim::PickExecutor>(gripper_, config_.pick);
+  checker_ = std::make_unique<quality::GripperCollisionChecker>(gripper_);
+}
+
+DeclutterRunner::~DeclutterRunner() = default;
+
+void DeclutterRunner::settle() {
+  const sim::SceneOptions& so = world_->options().scene;
+  for (double t = 0.0; t < config_.settle_timeout; t += so.rest_check_interval) {
+    world_->step(so.rest_check_interval);
+    if (world_->atRest(so.rest_linear_velocity, so.rest_angular_velocity)) break;
+  }
+  for (const sim::ObjectPose& p : world_->objectPoses()) {
+    const Eigen::Vector3d com = p.pose * world_->object(p.name).geometry->com;
+    if (!world_->workspace().contains(com)) world_->removeObject(p.name);
+  }
+}
+
+RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::string& noise_name,
+                                      std::uint32_t seed, int round) {
+  const auto wall_start = Clock::now();
+  RoundKey key{config_.method, scene, noise_name, seed, round};
+  const std::uint32_t scene_seed = seed * 100000u + static_cast<std::uint32_t>(round);
+  world_->reset(scene, scene_seed, config_.num_objects);
+  RoundState state(key, static_cast<int>(world_->numObjects()), config_.rules);
+
+  const sim::Workspace& ws = world_->workspace();
+  const Eigen::Isometry3d camera_from_world =
+      sim::SphereViewpoint::gigaSideView(ws.origin, ws.size).cameraFromWorld();
+  const Eigen::Isometry3f world_from_camera = camera_from_world.inverse().cast<float>();
+  const perception::DepthToCloud to_cloud(config_.camera);
+  sim::DepthNoise noise(noise_name, scene_seed);
+  const double opening = config_.pick.open_fully ? gripper_.maxOpening() : -1.0;
+  cv::Mat depth;
+  Eigen::Matrix3Xf cloud;
+
+  while (!state.done()) {
+    state.observeObjects(static_cast<int>(world_->numObjects()));
+    if (state.done()) break;
+    const auto plan_start = Clock::now();
+    world_->renderDepth(camera_from_world, config_.camera, depth);
+    noise.apply(depth);
+    to_cloud.convert(depth, cloud, &world_from_camera);
+    const perception::SegmentationResult seg = perception::segmentObjects(cloud, config_.segmentation);
+
+    // Targets: highest top first (the top of a pile), ties by cluster id.
+    std::vector<const perception::SegmentedObject*> targets;
+    for (const auto& o : seg.objects) targets.push_back(&o);
+    std::stable_sort(targets.begin(), targets.end(),
+                     [](const auto* a, const auto* b) { return a->bbox_max.z() > b->bbox_max.z(); });
+    quality::CollisionScene collision_scene;
+    if (config_.filter_collisions) {
+      Eigen::Index n = 0;
+      for (const auto& o : seg.objects) n += o.points.cols();
+      Eigen::Matrix3Xd points(3, n);
+      n = 0;
+      for (const auto& o : seg.objects) {
+        points.middleCols(n, o.points.cols()) = o.points.cast<double>();
+        n += o.points.cols();
+      }
+      collision_scene.addTable(world_->options().table_height);
+      quality::PointCloudOptions po;
+      po.mode = quality::PointCloudMode::kPoints;
+      if (n > 0) collision_scene.addPointCloud("objects", points, config_.collision_point_radius, po);
+    }
+    core::Grasp chosen;
+    int candidates = 0;
+    std::string target;
+    for (const auto* object : targets) {
+      const GraspQuery query{*object, seg, gripper_,
+                             static_cast<std::uint64_t>(scene_seed) * 1000u + state.record().attempts.size()};
+      std::vector<core::Grasp> grasps;
+      try {
+        grasps = source_.propose(query);
+      } catch (const std::exception&) {
+        grasps.clear();
+      }
+      candidates += static_cast<int>(grasps.size());
+      for (const core::Grasp& g : grasps) {
+        if (config_.filter_collisions) {
+          quality::ApproachOptions ao;
+          ao.distance = config_.pick.pre_grasp_distance;
+          ao.check.first_contact_only = true;
+          const double w = opening > 0 ? opening : gripper_.clampOpening(g.width + config_.pick.open_margin);
+          if (!checker_->checkApproach(g, collision_scene, w, ao).pathFree()) continue;
+        }
+        chosen = g;
+        target = "cluster_" + std::to_string(object->id);
+        break;
+      }
+      if (!target.empty()) break;
+    }
+    const double planning_ms = msSince(plan_start);
+    if (target.empty()) {
+      state.recordNoGrasp();
+      break;
+    }
+    const sim::PickResult result = executor_->execute(*world_, chosen, true);
+    settle();
+    AttemptRecord a;
+    a.success = result.success;
+    a.reason = result.reason;
+    a.object_name = result.object_name;
+    a.target = target;
+    a.final_opening = result.final_opening;
+    a.confidence = chosen.confidence;
+    a.num_candidates = candidates;
+    a.planning_ms = planning_ms;
+    a.execution_s = result.sim_time;
+    state.recordAttempt(a, static_cast<int>(world_->numObjects()));
+  }
+  RoundRecord record = state.record();
+  record.scene_seed = scene_seed;
+  record.objects_left = static_cast<int>(world_->numObjects());
+  record.sim_time = world_->simTime();
+  record.wall_time = msSince(wall_start) / 1000.0;
+  return record;
+}
+
+std::vector<RoundRecord> DeclutterRunner::run(std::ostream* log) {
+  std::unique_ptr<DeclutterResults> results;
+  if (!config_.out_dir.empty()) results = std::make_unique<DeclutterResults>(config_.out_dir, config_.resume);
+  std::vector<RoundRecord> all;
+  for (const std::string& scene : config_.scenes) {
+    for (const std::string& noise : config_.noises) {
+      for (std::uint32_t seed : config_.seeds) {
+        for (int round = 0; round < config_.rounds; ++round) {
+          const RoundKey key{config_.method, scene, noise, seed, round};
+          if (results && results->finished(key)) continue;
+          RoundRecord r = runRound(scene, noise, seed, round);
+          if (log) {
+            *log << key.str() << ": " << r.successes() << "/" << r.numAttempts() << " grasps, "
+                 << r.objects_placed << " objects, " << toString(r.end) << " (" << r.wall_time << " s)\n";
+            log->flush();
+          }
+          if (results) {
+            results->append(r);
+            results->writeSummary();
+          }
+          all.push_back(std::move(r));
+        }
+      }
+    }
+  }
+  if (results) {
+    results->writeSummary();
+    return results->rounds();
+  }
+  return all;
+}
+
+}  // namespace graspldm_ros::eval

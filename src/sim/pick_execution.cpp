@@ -1,0 +1,447 @@
+#include "graspldm_ros/sim/pick_execution.h"
+
+#include <btBulletDynamicsCommon.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <map>
+
+#include "graspldm_ros/sim/bullet_conversions.h"
+#include "graspldm_ros/sim/sim_world.h"
+
+namespace graspldm_ros::sim {
+namespace {
+
+// ---- YAML -------------------------------------------------------------------------------------
+
+[[noreturn]] void yamlFail(const std::string& where, const std::string& what) {
+  throw PickExecutionError("pick execution parameters " + where + ": " + what);
+}
+
+template <typename T>
+void read(const YAML::Node& node, const char* key, T& out, const std::string& where) {
+  const YAML::Node v = node[key];
+  if (!v) return;
+  try {
+    out = v.as<T>();
+  } catch (const YAML::Exception& e) {
+    yamlFail(where, std::string("bad value for '") + key + "': " + e.what());
+  }
+}
+
+PickExecutionParams parse(const YAML::Node& root, const std::string& where) {
+  PickExecutionParams p;
+  if (!root || root.IsNull()) return p;
+  if (!root.IsMap()) yamlFail(where, "top level must be a map");
+  const YAML::Node m = root["motion"] ? root["motion"] : root;
+  read(m, "pre_grasp_distance", p.pre_grasp_distance, where);
+  read(m, "approach_speed", p.approach_speed, where);
+  std::string rule;
+  read(m, "approach_contact", rule, where);
+  if (rule == "stop")
+    p.approach_contact = PickExecutionParams::ApproachContact::kStop;
+  else if (rule == "ignore")
+    p.approach_contact = PickExecutionParams::ApproachContact::kIgnore;
+  else if (!rule.empty())
+    yamlFail(where, "approach_contact must be 'stop' or 'ignore', got '" + rule + "'");
+  read(m, "contact_distance", p.contact_distance, where);
+  std::string lift;
+  read(m, "lift_mode", lift, where);
+  if (lift == "world_z")
+    p.lift_mode = PickExecutionParams::LiftMode::kWorldZ;
+  else if (lift == "retreat")
+    p.lift_mode = PickExecutionParams::LiftMode::kRetreat;
+  else if (lift == "vgn")
+    p.lift_mode = PickExecutionParams::LiftMode::kVgn;
+  else if (!lift.empty())
+    yamlFail(where, "lift_mode must be world_z, retreat or vgn, got '" + lift + "'");
+  read(m, "lift_distance", p.lift_distance, where);
+  read(m, "lift_speed", p.lift_speed, where);
+  read(m, "hold_duration", p.hold_duration, where);
+
+  const YAML::Node f = root["fingers"] ? root["fingers"] : root;
+  read(f, "open_fully", p.open_fully, where);
+  read(f, "open_margin", p.open_margin, where);
+  read(f, "finger_speed", p.finger_speed, where);
+  read(f, "close_duration", p.close_duration, where);
+  read(f, "stall_window", p.stall_window, where);
+  read(f, "stall_tolerance", p.stall_tolerance, where);
+  read(f, "finger_force", p.gripper.finger_force, where);
+  read(f, "max_finger_force", p.gripper.max_finger_force, where);
+  read(f, "finger_mass", p.gripper.finger_mass, where);
+  read(f, "finger_inertia", p.gripper.finger_inertia, where);
+  read(f, "friction", p.gripper.friction, where);
+  read(f, "margin", p.gripper.margin, where);
+  read(f, "couple_fingers", p.gripper.couple_fingers, where);
+
+  const YAML::Node w = root["world"] ? root["world"] : root;
+  read(w, "solver_iterations", p.solver_iterations, where);
+
+  const YAML::Node s = root["success"] ? root["success"] : root;
+  read(s, "contact_tolerance", p.contact_tolerance, where);
+  read(s, "min_opening", p.min_opening, where);
+  read(s, "min_opening_fraction", p.min_opening_fraction, where);
+  try {
+    p.validate();
+  } catch (const PickExecutionError& e) {
+    yamlFail(where, e.what());
+  }
+  return p;
+}
+
+// ---- contacts ---------------------------------------------------------------------------------
+
+/// Smallest signed distance per other collision object (gripper bodies excluded by the filter).
+struct ContactCollector : btCollisionWorld::ContactResultCallback {
+  const btCollisionObject* self = nullptr;
+  std::map<const btCollisionObject*, double> distance;
+  explicit ContactCollector(double threshold) {
+    m_closestDistanceThreshold = static_cast<btScalar>(threshold);
+    m_collisionFilterGroup = kGripperGroup;
+    m_collisionFilterMask = ~kGripperGroup;
+  }
+  btScalar addSingleResult(btManifoldPoint& cp, const btCollisionObjectWrapper* a, int, int,
+                           const btCollisionObjectWrapper* b, int, int) override {
+    const btCollisionObject* other =
+        a->getCollisionObject() == self ? b->getCollisionObject() : a->getCollisionObject();
+    auto it = distance.find(other);
+    const double d = cp.getDistance();
+    if (it == distance.end())
+      distance.emplace(other, d);
+    else
+      it->second = std::min(it->second, d);
+    return 0;
+  }
+};
+
+struct PairDistance : btCollisionWorld::ContactResultCallback {
+  double min_distance = std::numeric_limits<double>::infinity();
+  explicit PairDistance(double threshold) { m_closestDistanceThreshold = static_cast<btScalar>(threshold); }
+  btScalar addSingleResult(btManifoldPoint& cp, const btCollisionObjectWrapper*, int, int,
+                           const btCollisionObjectWrapper*, int, int) override {
+    min_distance = std::min(min_distance, static_cast<double>(cp.getDistance()));
+    return 0;
+  }
+};
+
+std::string nameOf(SimWorld& world, const btCollisionObject* object) {
+  if (object == world.tableBody()) return "table";
+  const int id = SimWorld::objectIdOf(object);
+  return id > 0 ? "object_" + std::to_string(id) : "static";
+}
+
+/// The first thing (in a deterministic order: table, then object ids, then the rest) that one
+/// of the gripper bodies is closer to than `distance`; "" when none.
+std::string firstContact(SimWorld& world, const GripperBodies& gripper, double distance) {
+  std::string best;
+  int best_rank = std::numeric_limits<int>::max();
+  for (btRigidBody* body : gripper.bodies()) {
+    ContactCollector collector(std::max(0.0, distance));
+    collector.self = body;
+    world.dynamicsWorld().contactTest(body, collector);
+    for (const auto& [object, d] : collector.distance) {
+      if (!(d < distance)) continue;
+      const int id = SimWorld::objectIdOf(object);
+      const int rank = object == world.tableBody() ? 0 : id > 0 ? id : std::numeric_limits<int>::max() - 1;
+      if (rank < best_rank) {
+        best_rank = rank;
+        best = nameOf(world, object);
+      }
+    }
+  }
+  return best;
+}
+
+/// Smallest distance between a and b: from the contact manifolds of the last step (what the
+/// solver used) and a fresh query (contactPairTest alone misses some compound–compound
+/// contacts, e.g. a box held between the pads).
+double pairDistance(SimWorld& world, btCollisionObject* a, btCollisionObject* b, double threshold) {
+  PairDistance cb(threshold);
+  world.dynamicsWorld().contactPairTest(a, b, cb);
+  double d = cb.min_distance;
+  btDispatcher* dispatcher = world.dynamicsWorld().getDispatcher();
+  for (int m = 0; m < dispatcher->getNumManifolds(); ++m) {
+    const btPersistentManifold* man = dispatcher->getManifoldByIndexInternal(m);
+    const bool pair =
+        (man->getBody0() == a && man->getBody1() == b) || (man->getBody0() == b && man->getBody1() == a);
+    if (!pair) continue;
+    for (int c = 0; c < man->getNumContacts(); ++c) {
+      d = std::min(d, static_cast<double>(man->getContactPoint(c).getDistance()));
+    }
+  }
+  return d;
+}
+
+bool finite(const GripperBodies& g) {
+  for (btRigidBody* b : g.bodies()) {
+    const btVector3& o = b->getWorldTransform().getOrigin();
+    if (!std::isfinite(o.x()) || !std::isfinite(o.y()) || !std::isfinite(o.z())) return false;
+  }
+  return std::isfinite(g.opening());
+}
+
+/// Restores the solver iterations on every way out of execute().
+struct SolverIterationsGuard {
+  btContactSolverInfo& info;
+  int saved;
+  SolverIterationsGuard(btContactSolverInfo& i, int iterations) : info(i), saved(i.m_numIterations) {
+    if (iterations > 0) info.m_numIterations = iterations;
+  }
+  ~SolverIterationsGuard() { info.m_numIterations = saved; }
+};
+
+void positive(double v, const char* what) {
+  if (!(v > 0.0) || !std::isfinite(v)) {
+    throw PickExecutionError(std::string(what) + " must be positive and finite, got " + std::to_string(v));
+  }
+}
+void nonNegative(double v, const char* what) {
+  if (!(v >= 0.0) || !std::isfinite(v)) {
+    throw PickExecutionError(std::string(what) + " must be >= 0 and finite, got " + std::to_string(v));
+  }
+}
+
+}  // namespace
+
+// ---- parameters -------------------------------------------------------------------------------
+
+void PickExecutionParams::validate() const {
+  nonNegative(pre_grasp_distance, "pre_grasp_distance");
+  positive(approach_speed, "approach_speed");
+  if (!std::isfinite(contact_distance) || std::abs(contact_distance) > 0.01) {
+    throw PickExecutionError("contact_distance must be within [-0.01, 0.01] m");
+  }
+  nonNegative(lift_distance, "lift_distance");
+  positive(lift_speed, "lift_speed");
+  nonNegative(hold_duration, "hold_duration");
+  nonNegative(open_margin, "open_margin");
+  positive(finger_speed, "finger_speed");
+  positive(close_duration, "close_duration");
+  positive(stall_window, "stall_window");
+  nonNegative(stall_tolerance, "stall_tolerance");
+  if (!std::isfinite(gripper.finger_force) || !std::isfinite(gripper.max_finger_force) ||
+      !std::isfinite(gripper.finger_mass) || !std::isfinite(gripper.finger_inertia)) {
+    throw PickExecutionError("finger_force / finger_mass / finger_inertia must be finite");
+  }
+  nonNegative(gripper.friction, "friction");
+  nonNegative(gripper.margin, "margin");
+  if (solver_iterations < 0) throw PickExecutionError("solver_iterations must be >= 0");
+  nonNegative(contact_tolerance, "contact_tolerance");
+  nonNegative(min_opening, "min_opening");
+  if (!(min_opening_fraction >= 0.0 && min_opening_fraction < 1.0)) {
+    throw PickExecutionError("min_opening_fraction must be in [0, 1)");
+  }
+}
+
+PickExecutionParams PickExecutionParams::fromYaml(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw PickExecutionError("pick execution parameters " + path + ": " + e.what());
+  }
+  return parse(root, path);
+}
+
+PickExecutionParams PickExecutionParams::fromYamlString(const std::string& yaml) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    throw PickExecutionError(std::string("pick execution parameters (string): ") + e.what());
+  }
+  return parse(root, "(string)");
+}
+
+std::string toString(PickExecutionParams::LiftMode mode) {
+  switch (mode) {
+    case PickExecutionParams::LiftMode::kWorldZ:
+      return "world_z";
+    case PickExecutionParams::LiftMode::kRetreat:
+      return "retreat";
+    case PickExecutionParams::LiftMode::kVgn:
+      return "vgn";
+  }
+  return "?";
+}
+
+std::string toString(PickResult::Outcome outcome) {
+  using O = PickResult::Outcome;
+  switch (outcome) {
+    case O::kSuccess:
+      return "success";
+    case O::kInvalidGrasp:
+      return "invalid_grasp";
+    case O::kCollisionAtPreGrasp:
+      return "collision_at_pre_grasp";
+    case O::kCollisionDuringApproach:
+      return "collision_during_approach";
+    case O::kClosedOnAir:
+      return "closed_on_air";
+    case O::kObjectLost:
+      return "object_lost";
+    case O::kDiverged:
+      return "diverged";
+  }
+  return "?";
+}
+
+// ---- executor ---------------------------------------------------------------------------------
+
+PickExecutor::PickExecutor(const core::GripperModel& gripper, const PickExecutionParams& params)
+    : params_(params) {
+  params_.validate();
+  shapes_ = std::make_unique<GripperShapes>(gripper, params_.gripper);
+}
+
+PickExecutor::~PickExecutor() = default;
+
+double PickExecutor::successOpening() const {
+  return std::max(params_.min_opening, params_.min_opening_fraction * gripper().maxOpening());
+}
+
+PickResult PickExecutor::execute(SimWorld& world, const core::Grasp& grasp,
+                                 bool remove_grasped_object) const {
+  const auto wall_start = std::chrono::steady_clock::now();
+  // Everything with the gripper in the world happens inside this lambda: its GripperBodies leave
+  // the world on every way out (returns and exceptions) before anything else is changed.
+  PickResult result = [&]() {
+    PickResult r;
+    const PickExecutionParams& p = params_;
+    const core::GripperModel& g = gripper();
+    auto finish = [&](PickResult::Outcome outcome, std::string reason) {
+      r.outcome = outcome;
+      r.success = outcome == PickResult::Outcome::kSuccess;
+      r.reason = std::move(reason);
+      return r;
+    };
+    if (!grasp.pose.matrix().allFinite() || !core::isRotation(grasp.pose.linear(), 1e-4) ||
+        (!p.open_fully && !std::isfinite(grasp.width))) {
+      return finish(PickResult::Outcome::kInvalidGrasp,
+                    "invalid grasp: pose or width not finite / not rigid");
+    }
+    Eigen::Isometry3d target = grasp.pose;
+    target.linear() = Eigen::Quaterniond(grasp.pose.linear()).normalized().toRotationMatrix();
+    const double opening0 = p.open_fully ? g.maxOpening() : g.clampOpening(grasp.width + p.open_margin);
+    r.final_opening = opening0;
+    const Eigen::Vector3d approach = target.linear().col(2);
+    const Eigen::Isometry3d pre = Eigen::Translation3d(-p.pre_grasp_distance * approach) * target;
+    const double dt = world.options().time_step;
+
+    SolverIterationsGuard iterations(world.dynamicsWorld().getSolverInfo(), p.solver_iterations);
+    GripperBodies gripper(world.dynamicsWorld(), *shapes_, pre, opening0);
+    auto step = [&]() {
+      world.stepFixed(1);
+      gripper.finishStep();
+      ++r.steps;
+      r.sim_time += dt;
+    };
+
+    // 1. pre-grasp
+    const std::string at_pre = firstContact(world, gripper, p.contact_distance);
+    if (!at_pre.empty()) {
+      r.contact_name = at_pre;
+      return finish(PickResult::Outcome::kCollisionAtPreGrasp,
+                    "collision at pre-grasp with " + std::string(at_pre == "table" ? "the " : "") + at_pre);
+    }
+
+    // 2. approach: uniform steps that land exactly on the grasp pose.
+    const int approach_steps =
+        p.pre_grasp_distance > 0.0
+            ? static_cast<int>(std::ceil(p.pre_grasp_distance / (p.approach_speed * dt) - 1e-9))
+            : 0;
+    for (int k = 1; k <= approach_steps; ++k) {
+      const double travelled = p.pre_grasp_distance * k / approach_steps;
+      gripper.moveHandTo(Eigen::Translation3d(-(p.pre_grasp_distance - travelled) * approach) * target);
+      step();
+      r.approach_time += dt;
+      r.approach_distance = travelled;
+      if (p.approach_contact == PickExecutionParams::ApproachContact::kStop) {
+        const std::string hit = firstContact(world, gripper, p.contact_distance);
+        if (!hit.empty()) {
+          r.contact_name = hit;
+          return finish(PickResult::Outcome::kCollisionDuringApproach,
+                        "collision during approach with " + std::string(hit == "table" ? "the " : "") + hit);
+        }
+      }
+    }
+
+    // 3. close until stalled or the time is up.
+    gripper.setFingerSpeed(-p.finger_speed);
+    const int window = std::max(1, static_cast<int>(std::lround(p.stall_window / dt)));
+    const int close_steps = std::max(1, static_cast<int>(std::lround(p.close_duration / dt)));
+    std::deque<double> history{gripper.opening()};
+    for (int k = 0; k < close_steps; ++k) {
+      step();
+      r.close_time += dt;
+      history.push_back(gripper.opening());
+      if (static_cast<int>(history.size()) > window + 1) history.pop_front();
+      if (static_cast<int>(history.size()) == window + 1 &&
+          std::abs(history.front() - history.back()) < p.stall_tolerance) {
+        break;
+      }
+    }
+    if (!finite(gripper)) return finish(PickResult::Outcome::kDiverged, "simulation diverged while closing");
+
+    // 4. lift (the motors keep squeezing), then hold.
+    Eigen::Vector3d lift_dir = Eigen::Vector3d::UnitZ();
+    if (p.lift_mode == PickExecutionParams::LiftMode::kRetreat) {
+      lift_dir = -approach;
+    } else if (p.lift_mode == PickExecutionParams::LiftMode::kVgn) {
+      // VGN: grasps within 60° of top-down retreat along the approach, others lift straight up.
+      if (approach.dot(-Eigen::Vector3d::UnitZ()) >= std::cos(M_PI / 3.0)) lift_dir = -approach;
+    }
+    const Eigen::Isometry3d closed_pose = gripper.handPose();
+    const int lift_steps =
+        p.lift_distance > 0.0 ? static_cast<int>(std::ceil(p.lift_distance / (p.lift_speed * dt) - 1e-9)) : 0;
+    for (int k = 1; k <= lift_steps; ++k) {
+      gripper.moveHandTo(Eigen::Translation3d(p.lift_distance * k / lift_steps * lift_dir) * closed_pose);
+      step();
+      r.lift_time += dt;
+    }
+    const int hold_steps = static_cast<int>(std::lround(p.hold_duration / dt));
+    for (int k = 0; k < hold_steps; ++k) step();
+    if (!finite(gripper)) return finish(PickResult::Outcome::kDiverged, "simulation diverged while lifting");
+
+    // 5. what is between the fingers?
+    r.final_opening = gripper.opening();
+    const double threshold = std::max(p.contact_tolerance, 0.0);
+    std::string held;
+    double held_distance = std::numeric_limits<double>::infinity();
+    int one_finger = 0;
+    for (const std::string& name : world.objectNames()) {
+      btRigidBody* body = world.body(name);
+      const double d0 = pairDistance(world, body, gripper.finger(0), threshold);
+      const double d1 = pairDistance(world, body, gripper.finger(1), threshold);
+      const bool t0 = d0 < p.contact_tolerance, t1 = d1 < p.contact_tolerance;
+      if (t0 && t1 && d0 + d1 < held_distance) {
+        held = name;
+        held_distance = d0 + d1;
+      } else if (t0 || t1) {
+        ++one_finger;
+      }
+    }
+    const bool open = r.final_opening > successOpening();
+    if (!held.empty() && open) {
+      r.object_name = held;
+      r.grasped_pose = world.objectPose(held);
+      return finish(PickResult::Outcome::kSuccess, "grasped " + held);
+    }
+    if (!open) return finish(PickResult::Outcome::kClosedOnAir, "fingers closed on air");
+    return finish(PickResult::Outcome::kObjectLost,
+                  one_finger > 0 ? "object touching one finger only" : "object lost");
+  }();
+  // The gripper has left the world; removing the object wakes the others.
+  if (result.success && remove_grasped_object) {
+    world.removeObject(result.object_name);
+    result.object_removed = true;
+  }
+  result.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return result;
+}
+
+}  // namespace graspldm_ros::sim

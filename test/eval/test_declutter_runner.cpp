@@ -1,0 +1,128 @@
+// The in-process declutter benchmark with the geometric top-down baseline: a round runs to one of
+// the end rules with consistent records, is reproducible from its seeds, and a results folder
+// resumes (finished rounds are skipped, a killed round's attempts are dropped).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <string>
+
+#include "../support/temp_dir.h"
+#include "graspldm_ros/eval/declutter_results.h"
+#include "graspldm_ros/eval/declutter_runner.h"
+#include "graspldm_ros/report/csv.h"
+
+namespace graspldm_ros::eval {
+namespace {
+
+DeclutterConfig smallConfig() {
+  DeclutterConfig c;
+  c.scenes = {"packed"};
+  c.noises = {"none"};
+  c.seeds = {0};
+  c.rounds = 1;
+  c.num_objects = 3;
+  c.urdf_dir = GRASPLDM_URDF_DIR;
+  return c;
+}
+
+TEST(DeclutterRunner, BaselineRoundEndsByARuleWithConsistentRecords) {
+  TopDownBaseline baseline;
+  DeclutterRunner runner(smallConfig(), baseline);
+  const RoundRecord r = runner.runRound("packed", "none", 0, 0);
+  EXPECT_EQ(r.key.method, "baseline");
+  EXPECT_EQ(r.scene_seed, 0u);
+  EXPECT_GE(r.objects_placed, 1);
+  EXPECT_NE(r.end, RoundEnd::kRunning);
+  EXPECT_LE(r.successes(), r.objects_placed);
+  EXPECT_GE(r.numAttempts(), 1) << toString(r.end);
+  // Every success names an object; each object is taken at most once.
+  std::set<std::string> taken;
+  for (const AttemptRecord& a : r.attempts) {
+    EXPECT_EQ(a.success, !a.object_name.empty()) << a.reason;
+    if (a.success) {
+      EXPECT_TRUE(taken.insert(a.object_name).second) << a.object_name;
+    }
+    EXPECT_GT(a.num_candidates, 0);
+  }
+  if (r.end == RoundEnd::kCleared) {
+    EXPECT_EQ(r.objects_left, 0);
+  }
+  if (r.end == RoundEnd::kConsecutiveFailures) {
+    ASSERT_GE(r.numAttempts(), 2);
+    EXPECT_FALSE(r.attempts.back().success);
+    EXPECT_FALSE(r.attempts[r.attempts.size() - 2].success);
+  }
+  // The top-down baseline takes most of a 3-object packed scene of box / cylinder primitives.
+  EXPECT_GE(r.successes(), 2) << toString(r.end);
+
+  // Same seeds, same round.
+  const RoundRecord again = runner.runRound("packed", "none", 0, 0);
+  ASSERT_EQ(again.numAttempts(), r.numAttempts());
+  for (int i = 0; i < r.numAttempts(); ++i) {
+    EXPECT_EQ(again.attempts[i].reason, r.attempts[i].reason);
+    EXPECT_EQ(again.attempts[i].final_opening, r.attempts[i].final_opening);
+  }
+  EXPECT_EQ(again.end, r.end);
+}
+
+TEST(DeclutterResults, ResumesAndDropsAKilledRoundsAttempts) {
+  test_support::TempDir dir("declutter");
+  RoundRecord r0;
+  r0.key = {"baseline", "packed", "none", 0, 0};
+  r0.objects_placed = 3;
+  AttemptRecord a;
+  a.success = true;
+  a.reason = "grasped object_1";
+  a.object_name = "object_1";
+  r0.attempts = {a, a};
+  r0.attempts[1].index = 1;
+  r0.end = RoundEnd::kCleared;
+  {
+    DeclutterResults results(dir.path().string(), false);
+    results.append(r0);
+    results.writeSummary();
+  }
+  // A killed run: one attempt of round 1 written, no round row.
+  {
+    std::ofstream out(dir.file("attempts.csv"), std::ios::app);
+    out << "baseline,packed,none,0,1,0,0,fingers closed on air,,cluster_0,0,0,1,1,1\n";
+  }
+  DeclutterResults resumed(dir.path().string(), true);
+  EXPECT_TRUE(resumed.finished(r0.key));
+  EXPECT_FALSE(resumed.finished({"baseline", "packed", "none", 0, 1}));
+  ASSERT_EQ(resumed.rounds().size(), 1u);
+  EXPECT_EQ(resumed.rounds()[0].numAttempts(), 2);
+  EXPECT_EQ(resumed.rounds()[0].successes(), 2);
+  EXPECT_EQ(report::readCsv(dir.file("attempts.csv")).rows.size(), 2u);  // orphan dropped
+  EXPECT_TRUE(std::filesystem::exists(dir.file("summary.md")));
+  EXPECT_TRUE(std::filesystem::exists(dir.file("summary.csv")));
+  EXPECT_TRUE(std::filesystem::exists(dir.file("results.png")));
+}
+
+TEST(DeclutterRunner, RunSkipsFinishedRounds) {
+  test_support::TempDir dir("declutter_run");
+  TopDownBaseline baseline;
+  DeclutterConfig c = smallConfig();
+  c.num_objects = 1;
+  c.out_dir = dir.path().string();
+  {
+    DeclutterRunner runner(c, baseline);
+    EXPECT_EQ(runner.run().size(), 1u);
+  }
+  const auto first = report::readCsv(dir.file("rounds.csv"));
+  c.rounds = 2;
+  DeclutterRunner runner(c, baseline);
+  const std::vector<RoundRecord> all = runner.run();
+  ASSERT_EQ(all.size(), 2u);
+  const auto second = report::readCsv(dir.file("rounds.csv"));
+  ASSERT_EQ(second.rows.size(), 2u);
+  EXPECT_EQ(second.rows[0], first.rows[0]);  // round 0 was not run again
+  std::ifstream md(dir.file("summary.md"));
+  const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("| baseline (none) |"), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace graspldm_ros::eval
