@@ -1,0 +1,51 @@
+# Reduced Panda dataset the shipped models/panda was trained on: dataset_panda.yaml with 400 instead
+# of 1000 grasps per object, so that generation fits the session that trained the shipped model
+# (generate_dataset --config config/dataset_panda_400.yaml --out DIR --jobs 2).
+# Sections: objects (the procedural library, same keys as objects_panda.yaml), gripper, sampling,
+# labelling, views. Layout of the output: include/graspldm_ros/data/grasp_dataset.h.
+objects:
+  gripper: panda
+  min_graspable_width: 0.015
+  max_graspable_width: 0.07
+  max_extent: 0.20
+  seed: 0
+  val_fraction: 0.1         # split by a hash of the name
+  test_fraction: 0.1
+  counts:                   # 260 objects → ≈ 208 train, 26 val, 26 test
+    box: 27
+    cylinder: 26
+    sphere: 13
+    capsule: 17
+    cone: 17
+    torus: 6                # flat rings: few collision-free grasps from the table
+    mug: 28
+    bowl: 17
+    bottle: 28
+    superquadric: 26
+    convex_blob: 26
+    l_shape: 14
+    t_shape: 15
+# Name (panda, widowx) or {urdf: path relative to the package}.
+gripper: panda
+sampling:
+  grasps_per_object: 400    # labelled candidates per object (the full default has 1000)
+  negative_fraction: 0.1    # random near-surface poses (mostly failures)
+  friction: 0.5             # μ of the antipodal test (cone half-angle atan 0.5 = 26.6°)
+  sample_cone_angle: 0.25   # closing direction tilted up to 14° from the inward normal
+  width_margin: 0.005       # far side ≤ 0.075 m (Panda opens 0.08)
+  max_depth_offset: 0.008   # TCP ± 8 mm along the approach (pads are 18.5 mm long)
+  max_colliding_fraction: 0.2   # colliding antipodal candidates kept as failures, ≤ 20 %
+  max_attempts_per_grasp: 150   # surface samples per wanted grasp before giving up (flat or
+                                # small objects; sampling runs at ~5k candidates/s)
+  seed: 1                   # per-object seeds come from this and the object's name
+labelling:
+  physics: true             # Bullet trial per collision-free grasp
+  protocol: config/trial_protocol.yaml
+  with_table: true          # object resting on the table (z = 0 of its mesh frame)
+views:
+  count: 8                  # partial views per object
+  radius: [0.45, 0.75]      # camera distance from the object, m
+  polar_deg: [25, 70]       # from straight above
+  noise:
+    model: dex              # sim/depth_noise.h; "none" for perfect depth
+    fraction: 0.5           # share of views with noise

@@ -1,0 +1,689 @@
+#include "dataset_generator.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include <yaml-cpp/yaml.h>
+
+#include "graspldm_ros/perception/depth_to_cloud.h"
+#include "graspldm_ros/perception/object_segmentation.h"
+#include "graspldm_ros/report/progress.h"
+#include "graspldm_ros/sim/depth_noise.h"
+#include "graspldm_ros/sim/depth_renderer.h"
+
+namespace graspldm_ros::data {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+constexpr double kPi = 3.14159265358979323846;
+
+// Independent random streams of one object (subSeed indices).
+constexpr std::uint64_t kSamplingStream = 1;
+constexpr std::uint64_t kViewStream = 2;
+
+double secondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// ---- config parsing: every key is known, every error names file and key ----------------------
+
+class YamlReader {
+ public:
+  explicit YamlReader(std::string file) : file_(std::move(file)) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw DatasetError("dataset config " + file_ + ": " + key + ": " + what);
+  }
+
+  /// Checks that `node` is a map with only `known` keys.
+  void keys(const YAML::Node& node, const std::string& section,
+            const std::set<std::string>& known) const {
+    if (!node.IsMap()) fail(section, "must be a map");
+    for (const auto& item : node) {
+      const std::string key = item.first.as<std::string>();
+      if (!known.count(key)) {
+        std::string list;
+        for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+        fail(section + "." + key, "unknown key (expected one of: " + list + ")");
+      }
+    }
+  }
+
+  template <typename T>
+  void read(const YAML::Node& node, const std::string& section, const char* key, T& out) const {
+    const YAML::Node value = node[key];
+    if (!value) return;
+    try {
+      out = value.as<T>();
+    } catch (const YAML::Exception&) {
+      fail(section + "." + key, "has the wrong type");
+    }
+  }
+
+  void range(const YAML::Node& node, const std::string& section, const char* key, double& lo,
+             double& hi) const {
+    const YAML::Node value = node[key];
+    if (!value) return;
+    if (!value.IsSequence() || value.size() != 2) fail(section + "." + key, "expected [min, max]");
+    try {
+      lo = value[0].as<double>();
+      hi = value[1].as<double>();
+    } catch (const YAML::Exception&) {
+      fail(section + "." + key, "expected two numbers");
+    }
+    if (!(lo <= hi)) fail(section + "." + key, "min must be <= max");
+  }
+
+ private:
+  std::string file_;
+};
+
+std::string resolve(const std::string& path, const std::string& base) {
+  if (path.empty() || fs::path(path).is_absolute()) return path;
+  const fs::path candidate = fs::path(base) / path;
+  return fs::exists(candidate) ? candidate.lexically_normal().string() : path;
+}
+
+// ---- files ------------------------------------------------------------------------------------
+
+void saveMeshAtomically(const core::Mesh& mesh, const std::string& path) {
+  const std::string tmp = path + ".tmp";
+  mesh.save(tmp);
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw DatasetError("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
+}
+
+QualityColumn column(std::size_t n, bool integer) {
+  QualityColumn c;
+  c.values.assign(n, 0.0);
+  c.is_integer = integer;
+  return c;
+}
+
+/// Keeps the first n grasps (and their quality values) of a file.
+void truncate(AcronymGrasps& g, std::size_t n) {
+  if (g.transforms.size() <= n) return;
+  g.transforms.resize(n);
+  for (auto& [group, columns] : g.qualities) {
+    for (auto& [name, c] : columns) c.values.resize(n);
+  }
+}
+
+}  // namespace
+
+// ---- config -------------------------------------------------------------------------------------
+
+void ViewConfig::validate() const {
+  const auto bad = [](const std::string& what) { throw DatasetError("views: " + what); };
+  if (count < 0) bad("count must be >= 0");
+  if (!(radius_min > 0.0) || !(radius_max >= radius_min)) bad("radius must satisfy 0 < min <= max");
+  if (!(polar_min_deg >= 0.0) || !(polar_max_deg <= 90.0) || !(polar_min_deg <= polar_max_deg)) {
+    bad("polar_deg must lie in [0, 90] with min <= max");
+  }
+  if (!(workspace_size > 0.0)) bad("workspace_size must be > 0");
+  if (!(noise_fraction >= 0.0 && noise_fraction <= 1.0)) bad("noise.fraction must be in [0, 1]");
+  try {
+    sim::parseDepthNoiseModel(noise_model);
+    intrinsics.validate();
+  } catch (const std::invalid_argument& e) {
+    bad(e.what());
+  }
+  if (max_tries < 1) bad("max_tries must be >= 1");
+  if (min_points < 0) bad("min_points must be >= 0");
+}
+
+DatasetConfig DatasetConfig::fromYamlFile(const std::string& path, const std::string& package_dir) {
+  DatasetConfig c;
+  {
+    std::ifstream in(path);
+    if (!in) throw DatasetError("dataset config " + path + " cannot be read");
+    std::ostringstream text;
+    text << in.rdbuf();
+    c.yaml_text = text.str();
+  }
+  YAML::Node root;
+  try {
+    root = YAML::Load(c.yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw DatasetError("dataset config " + path + ": " + e.what());
+  }
+  const YamlReader r(path);
+  r.keys(root, "(top level)", {"objects", "gripper", "sampling", "labelling", "views"});
+  try {
+    c.objects = ObjectLibraryConfig::fromYamlFile(path);
+  } catch (const ObjectLibraryError& e) {
+    throw DatasetError(e.what());
+  }
+
+  // gripper: a name / URDF path, or {name:, urdf:}.
+  c.gripper = c.objects.gripper;
+  if (const YAML::Node g = root["gripper"]) {
+    if (g.IsScalar()) {
+      c.gripper = g.as<std::string>();
+    } else {
+      r.keys(g, "gripper", {"name", "urdf"});
+      r.read(g, "gripper", "name", c.gripper);
+      std::string urdf;
+      r.read(g, "gripper", "urdf", urdf);
+      if (!urdf.empty()) c.gripper = resolve(urdf, package_dir);
+    }
+  }
+
+  if (const YAML::Node s = root["sampling"]) {
+    r.keys(s, "sampling", {"grasps_per_object", "negative_fraction", "friction", "seed",
+                           "sample_cone_angle", "width_margin", "min_width", "max_depth_offset",
+                           "max_colliding_fraction", "negative_offset_sigma",
+                           "max_attempts_per_grasp"});
+    SamplerConfig& sc = c.sampling;
+    r.read(s, "sampling", "grasps_per_object", sc.num_grasps);
+    r.read(s, "sampling", "negative_fraction", sc.negative_fraction);
+    r.read(s, "sampling", "friction", sc.friction);
+    r.read(s, "sampling", "seed", c.seed);
+    r.read(s, "sampling", "sample_cone_angle", sc.sample_cone_angle);
+    r.read(s, "sampling", "width_margin", sc.width_margin);
+    r.read(s, "sampling", "min_width", sc.min_width);
+    r.read(s, "sampling", "max_depth_offset", sc.max_depth_offset);
+    r.read(s, "sampling", "max_colliding_fraction", sc.max_colliding_fraction);
+    r.read(s, "sampling", "negative_offset_sigma", sc.negative_offset_sigma);
+    r.read(s, "sampling", "max_attempts_per_grasp", sc.max_attempts_per_grasp);
+    try {
+      sc.validate();
+    } catch (const std::invalid_argument& e) {
+      r.fail("sampling", e.what());
+    }
+  }
+
+  if (const YAML::Node l = root["labelling"]) {
+    r.keys(l, "labelling", {"physics", "protocol", "with_table"});
+    r.read(l, "labelling", "physics", c.labelling.physics);
+    r.read(l, "labelling", "protocol", c.labelling.protocol_file);
+    r.read(l, "labelling", "with_table", c.labelling.with_table);
+    c.labelling.protocol_file = resolve(c.labelling.protocol_file, package_dir);
+  }
+
+  if (const YAML::Node v = root["views"]) {
+    r.keys(v, "views", {"count", "radius", "polar_deg", "workspace_size", "noise", "min_points",
+                        "max_tries", "width", "height", "focal"});
+    ViewConfig& vc = c.views;
+    r.read(v, "views", "count", vc.count);
+    r.range(v, "views", "radius", vc.radius_min, vc.radius_max);
+    r.range(v, "views", "polar_deg", vc.polar_min_deg, vc.polar_max_deg);
+    r.read(v, "views", "workspace_size", vc.workspace_size);
+    r.read(v, "views", "min_points", vc.min_points);
+    r.read(v, "views", "max_tries", vc.max_tries);
+    r.read(v, "views", "width", vc.intrinsics.width);
+    r.read(v, "views", "height", vc.intrinsics.height);
+    double focal = vc.intrinsics.fx;
+    r.read(v, "views", "focal", focal);
+    vc.intrinsics.fx = vc.intrinsics.fy = focal;
+    vc.intrinsics.cx = vc.intrinsics.width / 2.0;
+    vc.intrinsics.cy = vc.intrinsics.height / 2.0;
+    if (const YAML::Node n = v["noise"]) {
+      r.keys(n, "views.noise", {"model", "fraction"});
+      r.read(n, "views.noise", "model", vc.noise_model);
+      r.read(n, "views.noise", "fraction", vc.noise_fraction);
+    }
+    try {
+      vc.validate();
+    } catch (const DatasetError& e) {
+      r.fail("views", e.what());
+    }
+  }
+  return c;
+}
+
+// ---- generator ------------------------------------------------------------------------------------
+
+Eigen::Isometry3d restingPose(const core::Mesh& mesh) {
+  const Eigen::AlignedBox3d box = mesh.boundingBox();
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.translation() = Eigen::Vector3d(-box.center().x(), -box.center().y(), -box.min().z());
+  return t;
+}
+
+DatasetGenerator::DatasetGenerator(DatasetConfig config, std::string out_dir,
+                                   std::string package_dir)
+    : config_(std::move(config)),
+      out_dir_(std::move(out_dir)),
+      package_dir_(std::move(package_dir)),
+      gripper_([&] {
+        try {
+          return core::GripperModel::load(config_.gripper, package_dir_ + "/urdf");
+        } catch (const core::GripperModelError& e) {
+          throw DatasetError(std::string("gripper: ") + e.what());
+        }
+      }()),
+      protocol_([&] {
+        try {
+          return config_.labelling.protocol_file.empty()
+                     ? sim::TrialProtocol::defaults()
+                     : sim::TrialProtocol::fromYaml(config_.labelling.protocol_file);
+        } catch (const sim::TrialProtocolError& e) {
+          throw DatasetError(std::string("labelling.protocol: ") + e.what());
+        }
+      }()),
+      sampler_(gripper_, config_.sampling) {
+  config_.views.validate();
+  // Decompositions (HACD takes seconds for a mug or a bottle) survive a kill: a resumed run
+  // picks them up for the object it was labelling.
+  if (protocol_.shapes.cache_dir.empty()) {
+    protocol_.shapes.cache_dir = (fs::path(out_dir_) / "cache" / "shapes").string();
+  }
+  std::error_code ec;
+  fs::create_directories(fs::path(out_dir_) / "meshes", ec);
+  fs::create_directories(fs::path(out_dir_) / "grasps", ec);
+  if (ec) throw DatasetError("cannot create '" + out_dir_ + "': " + ec.message());
+}
+
+std::string DatasetGenerator::graspFile(const std::string& name) const {
+  return (fs::path(out_dir_) / "grasps" / (name + ".h5")).string();
+}
+
+std::string DatasetGenerator::meshFile(const std::string& name) const {
+  return (fs::path(out_dir_) / "meshes" / (name + ".obj")).string();
+}
+
+std::vector<ObjectJob> DatasetGenerator::libraryJobs(int limit) const {
+  std::vector<ObjectJob> jobs;
+  for (const ObjectDescriptor& d : listObjects(config_.objects)) {
+    if (limit >= 0 && static_cast<int>(jobs.size()) >= limit) break;
+    ObjectJob job;
+    job.name = d.name;
+    job.family = d.family;
+    job.split = d.split;
+    job.library_seed = d.seed;
+    const ObjectLibraryConfig objects = config_.objects;
+    job.build_mesh = [d, objects] { return buildObjectMesh(d, objects); };
+    jobs.push_back(std::move(job));
+  }
+  return jobs;
+}
+
+std::vector<ObjectJob> DatasetGenerator::acronymJobs(const std::vector<std::string>& files,
+                                                     const std::string& mesh_root,
+                                                     int max_grasps) const {
+  std::vector<ObjectJob> jobs;
+  for (const std::string& file : files) {
+    ObjectJob job;
+    job.name = fs::path(file).stem().string();
+    job.family = "acronym";
+    job.split = splitOf(job.name, config_.objects.val_fraction, config_.objects.test_fraction);
+    AcronymGrasps grasps;
+    {
+      std::lock_guard<std::mutex> lock(hdf5Mutex());
+      grasps = readAcronym(file);
+    }
+    if (max_grasps >= 0) truncate(grasps, static_cast<std::size_t>(max_grasps));
+    const std::string mesh_path = grasps.object.meshPath(mesh_root);
+    const double scale = grasps.object.scale;
+    job.build_mesh = [mesh_path, scale] { return core::Mesh::load(mesh_path, scale); };
+    job.given = std::move(grasps);
+    jobs.push_back(std::move(job));
+  }
+  return jobs;
+}
+
+evaluator::GraspEvaluator DatasetGenerator::makeEvaluator() const {
+  evaluator::EvaluatorConfig config;
+  config.protocol = protocol_;
+  config.quality.friction = config_.sampling.friction;
+  config.threads = 1;  // objects run in parallel instead
+  return evaluator::GraspEvaluator(gripper_, config);
+}
+
+std::vector<GraspCandidate> DatasetGenerator::sample(const core::Mesh& mesh,
+                                                     const quality::ContactFinder& finder,
+                                                     std::uint64_t seed,
+                                                     SamplerStats* stats) const {
+  return sampler_.sample(mesh, finder, seed, stats);
+}
+
+std::size_t DatasetGenerator::label(evaluator::GraspEvaluator& evaluator,
+                                    const evaluator::ObjectModel& model,
+                                    const std::vector<core::Grasp>& grasps, bool with_table,
+                                    AcronymGrasps& out) const {
+  evaluator::EvaluationRequest request;
+  request.with_table = with_table;
+  request.run_physics = config_.labelling.physics;
+  const std::vector<evaluator::GraspEvaluation> results = evaluator.evaluate(model, grasps, request);
+
+  const std::size_t n = grasps.size();
+  QualityGroup& bullet = out.qualities[kBulletGroup];
+  QualityGroup& analytic = out.qualities[kAnalyticGroup];
+  for (const char* name : {kObjectInGripper, "collision_free"}) bullet[name] = column(n, true);
+  for (const char* name :
+       {"object_motion_during_closing_linear", "object_motion_during_closing_angular",
+        "object_motion_during_shaking_linear", "object_motion_during_shaking_angular",
+        "final_opening"}) {
+    bullet[name] = column(n, false);
+  }
+  for (const char* name : {"force_closure", "antipodal"}) analytic[name] = column(n, true);
+  for (const char* name : {"epsilon", "volume", "distance_to_center", "contact_width"}) {
+    analytic[name] = column(n, false);
+  }
+  const quality::ContactParams& contact = evaluator.config().quality.contact;
+  std::size_t trials = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const evaluator::GraspEvaluation& e = results[i];
+    trials += e.physics_run ? 1 : 0;
+    bullet[kObjectInGripper].values[i] = e.success ? 1.0 : 0.0;
+    bullet["collision_free"].values[i] = e.collision_free ? 1.0 : 0.0;
+    bullet["object_motion_during_closing_linear"].values[i] = e.motion_closing_linear;
+    bullet["object_motion_during_closing_angular"].values[i] = e.motion_closing_angular;
+    bullet["object_motion_during_shaking_linear"].values[i] = e.motion_shaking_linear;
+    bullet["object_motion_during_shaking_angular"].values[i] = e.motion_shaking_angular;
+    analytic["force_closure"].values[i] = e.force_closure ? 1.0 : 0.0;
+    analytic["antipodal"].values[i] = e.antipodal ? 1.0 : 0.0;
+    analytic["epsilon"].values[i] = e.epsilon;
+    analytic["volume"].values[i] = e.volume;
+    analytic["distance_to_center"].values[i] = e.distance_to_center;
+    // The evaluator reports neither contacts nor the trial's final opening: both come from the
+    // same pad contact model it uses (central ray, the gripper's pads), on the rigid object.
+    double contact_width = std::numeric_limits<double>::quiet_NaN();
+    double final_opening = 0.0;
+    if (e.valid) {
+      const quality::GraspContacts c =
+          model.contacts->findContacts(grasps[i].pose, std::max(grasps[i].width, 1e-4), contact);
+      final_opening = c.closed_width;
+      if (c.found()) contact_width = c.closed_width;
+    }
+    analytic["contact_width"].values[i] = contact_width;
+    bullet["final_opening"].values[i] = final_opening;
+  }
+  return trials;
+}
+
+std::vector<PartialView> DatasetGenerator::renderViews(const core::Mesh& mesh,
+                                                       std::uint64_t seed) const {
+  const ViewConfig& vc = config_.views;
+  std::vector<PartialView> views;
+  if (vc.count == 0) return views;
+  Random rng(seed);
+  const Eigen::Isometry3d rest = restingPose(mesh);
+  const core::Mesh resting = mesh.transformed(rest);
+  const Eigen::AlignedBox3d box = resting.boundingBox();
+  double radius_xy = 0.0;  // horizontal reach from the resting frame's z axis
+  for (Eigen::Index i = 0; i < resting.vertices().cols(); ++i) {
+    radius_xy = std::max(radius_xy, resting.vertices().col(i).head<2>().norm());
+  }
+  const double s = vc.workspace_size;
+  const double lo = std::min(radius_xy, 0.5 * s), hi = std::max(s - radius_xy, 0.5 * s);
+
+  sim::DepthRenderer renderer(vc.intrinsics);
+  const perception::DepthToCloud to_cloud(vc.intrinsics);
+  const sim::DepthNoiseModel noise_model = sim::parseDepthNoiseModel(vc.noise_model);
+  std::vector<sim::SceneMesh> scene(2);
+  scene[0] = sim::makePlane(0);
+  scene[1].id = 1;
+  scene[1].vertices = mesh.vertices();
+  scene[1].triangles = mesh.triangles();
+  cv::Mat depth;
+  Eigen::Matrix3Xf cloud;
+
+  for (int k = 0; k < vc.count; ++k) {
+    // Placement and noise are drawn once per view, the camera once per try.
+    PartialView view;
+    Eigen::Isometry3d place = Eigen::Isometry3d::Identity();
+    place.translation() = Eigen::Vector3d(rng.uniform(lo, hi), rng.uniform(lo, hi), 0.0);
+    place.linear() = Eigen::AngleAxisd(rng.uniform(0.0, 2.0 * kPi), Eigen::Vector3d::UnitZ())
+                         .toRotationMatrix();
+    view.world_from_object = place * rest;
+    const bool noisy = noise_model != sim::DepthNoiseModel::kNone && rng.uniform() < vc.noise_fraction;
+    const std::uint64_t noise_seed = rng.next();
+    scene[1].world_from_mesh = view.world_from_object;
+    const Eigen::Vector3d centre = place * box.center();
+
+    perception::SegmentationParams seg;
+    const double reach = radius_xy + 0.1;  // object plus enough table for the plane fit
+    seg.crop_min_x = static_cast<float>(centre.x() - reach);
+    seg.crop_max_x = static_cast<float>(centre.x() + reach);
+    seg.crop_min_y = static_cast<float>(centre.y() - reach);
+    seg.crop_max_y = static_cast<float>(centre.y() + reach);
+    seg.crop_max_z = static_cast<float>(box.max().z() + 0.1);
+
+    for (int attempt = 0; attempt < vc.max_tries; ++attempt) {
+      sim::SphereViewpoint viewpoint;
+      viewpoint.centre = centre;
+      viewpoint.radius = rng.uniform(vc.radius_min, vc.radius_max);
+      viewpoint.polar = rng.uniform(vc.polar_min_deg, vc.polar_max_deg) * kPi / 180.0;
+      viewpoint.azimuth = rng.uniform(0.0, 2.0 * kPi);
+      const Eigen::Isometry3d camera_from_world = viewpoint.cameraFromWorld();
+      view.world_from_camera = camera_from_world.inverse();
+      renderer.render(scene, camera_from_world, depth);
+      if (noisy) {
+        sim::DepthNoise noise(noise_model, noise_seed + static_cast<std::uint64_t>(attempt));
+        noise.apply(depth);
+      }
+      const Eigen::Isometry3f world_from_camera = view.world_from_camera.cast<float>();
+      to_cloud.convert(depth, cloud, &world_from_camera);
+      const perception::SegmentationResult result = perception::segmentObjects(cloud, seg);
+      // One object on the table: its cluster is the biggest one.
+      const perception::SegmentedObject* best = nullptr;
+      for (const auto& o : result.objects) {
+        if (!best || o.points.cols() > best->points.cols()) best = &o;
+      }
+      view.points = best ? best->points : Eigen::Matrix3Xf(3, 0);
+      if (view.points.cols() >= vc.min_points) break;
+    }
+    views.push_back(std::move(view));
+  }
+  return views;
+}
+
+ObjectResult DatasetGenerator::processObject(const ObjectJob& job) const {
+  ObjectResult result;
+  ManifestEntry& entry = result.entry;
+  entry.name = job.name;
+  entry.family = job.family;
+  entry.seed = job.library_seed;
+  entry.split = job.split;
+  entry.grasp_file = "grasps/" + job.name + ".h5";
+  entry.mesh_file = "meshes/" + job.name + ".obj";
+  const std::uint64_t seed = seedFromName(job.name, config_.seed);
+
+  auto t = Clock::now();
+  core::Mesh mesh = job.build_mesh();
+  if (!job.given) {
+    // Library meshes already rest on z = 0; enforce it so the table model is right.
+    const Eigen::Isometry3d rest = restingPose(mesh);
+    if (rest.translation().norm() > 1e-9) mesh = mesh.transformed(rest);
+  }
+  saveMeshAtomically(mesh, meshFile(job.name));
+  evaluator::GraspEvaluator evaluator = makeEvaluator();
+  const auto model = evaluator.addObject(job.name, mesh);
+  result.times.mesh = secondsSince(t);
+
+  t = Clock::now();
+  AcronymGrasps grasps;
+  std::vector<core::Grasp> to_label;
+  if (job.given) {
+    grasps = *job.given;
+    for (const Eigen::Matrix4d& m : grasps.transforms) {
+      core::Grasp g;
+      g.pose = core::isometryFromMatrix(m);
+      g.width = gripper_.maxOpening();
+      to_label.push_back(g);
+    }
+  } else {
+    const std::vector<GraspCandidate> candidates =
+        sample(mesh, *model->contacts, subSeed(seed, kSamplingStream), &result.sampler);
+    for (const GraspCandidate& c : candidates) {
+      to_label.push_back(c.grasp);
+      grasps.transforms.push_back(c.grasp.pose.matrix());
+    }
+    grasps.gripper_type = gripper_.name();
+    grasps.gripper_configuration = {0.5 * gripper_.maxOpening()};
+    const double density = evaluator.config().density;
+    const core::MassProperties mp = mesh.massProperties(density);
+    grasps.object.density = density;
+    grasps.object.friction = evaluator.config().friction;
+    grasps.object.mass = mp.mass;
+    grasps.object.volume = mp.volume;
+    grasps.object.com = mp.com;
+    grasps.object.inertia = inertiaToAcronym(mp.inertia);
+  }
+  // The mesh is stored in metres beside the file.
+  grasps.object.file = entry.mesh_file;
+  grasps.object.scale = 1.0;
+  result.times.sampling = secondsSince(t);
+
+  t = Clock::now();
+  const bool with_table = config_.labelling.with_table && !job.given;
+  result.physics_trials = label(evaluator, *model, to_label, with_table, grasps);
+  result.times.labelling = secondsSince(t);
+
+  t = Clock::now();
+  DatasetObject object;
+  object.views = renderViews(mesh, subSeed(seed, kViewStream));
+  result.times.views = secondsSince(t);
+
+  t = Clock::now();
+  entry.num_grasps = static_cast<int>(grasps.size());
+  entry.num_successes = static_cast<int>(grasps.successes(kBulletGroup));
+  entry.num_views = static_cast<int>(object.views.size());
+  object.grasps = std::move(grasps);
+  writeDatasetObject(graspFile(job.name), object);
+  result.times.writing = secondsSince(t);
+  return result;
+}
+
+std::optional<ObjectResult> DatasetGenerator::finishedObject(const ObjectJob& job) const {
+  const std::string path = graspFile(job.name);
+  std::error_code ec;
+  if (!fs::exists(path, ec) || !fs::exists(meshFile(job.name), ec)) return std::nullopt;
+  try {
+    const DatasetObject object = readDatasetObject(path, /*read_views=*/true);
+    ObjectResult r;
+    r.skipped = true;
+    ManifestEntry& e = r.entry;
+    e.name = job.name;
+    e.family = job.family;
+    e.seed = job.library_seed;
+    e.split = job.split;
+    e.grasp_file = "grasps/" + job.name + ".h5";
+    e.mesh_file = "meshes/" + job.name + ".obj";
+    e.num_grasps = static_cast<int>(object.grasps.size());
+    e.num_successes = static_cast<int>(object.grasps.successes(kBulletGroup));
+    e.num_views = static_cast<int>(object.views.size());
+    return r;
+  } catch (const AcronymError&) {
+    return std::nullopt;  // incomplete or damaged: redo it
+  }
+}
+
+RunSummary DatasetGenerator::run(const std::vector<ObjectJob>& jobs, const RunOptions& options) {
+  std::ostream& log = options.log ? *options.log : std::cerr;
+  const auto start = Clock::now();
+  RunSummary summary;
+  const std::size_t n =
+      options.limit >= 0 ? std::min(jobs.size(), static_cast<std::size_t>(options.limit))
+                         : jobs.size();
+  summary.objects = n;
+
+  // Resuming under another config would mix two datasets: say so (the files are kept).
+  if (fs::exists(fs::path(out_dir_) / "manifest.json")) {
+    try {
+      if (DatasetManifest::read(out_dir_).config_yaml != config_.yaml_text) {
+        log << "[generate_dataset] warning: " << out_dir_ << " was generated with another config;"
+            << " finished objects are kept as they are (use a new --out to regenerate)\n";
+      }
+    } catch (const AcronymError&) {
+      // an unreadable manifest is simply rewritten
+    }
+  }
+
+  // Finished objects first (cheap reads), so the progress bar's rate counts real work only.
+  std::vector<std::optional<ManifestEntry>> entries(n);
+  std::vector<std::size_t> todo;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (auto done = finishedObject(jobs[i])) {
+      entries[i] = done->entry;
+      ++summary.skipped;
+    } else {
+      todo.push_back(i);
+    }
+  }
+
+  DatasetManifest manifest;
+  manifest.gripper = gripper_.name();
+  manifest.config_yaml = config_.yaml_text;
+  std::mutex mutex;  // entries, summary, manifest file
+  const auto writeManifest = [&] {
+    manifest.objects.clear();
+    for (const auto& e : entries) {
+      if (e) manifest.objects.push_back(*e);
+    }
+    manifest.write(out_dir_);
+  };
+  writeManifest();
+
+  report::ProgressBar bar("dataset", n, "obj", /*per_minute=*/true, &log, 10.0, summary.skipped);
+  std::atomic<std::size_t> next{0};
+  std::size_t generated_grasps = 0;
+  const auto worker = [&] {
+    while (true) {
+      const std::size_t k = next.fetch_add(1);
+      if (k >= todo.size()) return;
+      const ObjectJob& job = jobs[todo[k]];
+      std::optional<ObjectResult> result;
+      std::string error;
+      try {
+        result = processObject(job);
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      if (result) {
+        entries[todo[k]] = result->entry;
+        ++summary.generated;
+        generated_grasps += static_cast<std::size_t>(result->entry.num_grasps);
+        try {
+          writeManifest();
+        } catch (const std::exception& e) {
+          summary.errors.push_back(std::string("manifest: ") + e.what());
+        }
+      } else {
+        ++summary.failed;
+        summary.errors.push_back(job.name + ": " + error);
+        log << "\n[generate_dataset] " << job.name << " failed: " << error << std::endl;
+      }
+      std::ostringstream suffix;
+      suffix.precision(3);
+      suffix << generated_grasps / std::max(1e-9, secondsSince(start)) << " grasps/s";
+      bar.setSuffix(suffix.str());
+      bar.add();
+    }
+  };
+  const int threads = std::max(1, std::min<int>(options.jobs, static_cast<int>(todo.size())));
+  if (threads <= 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+    for (auto& thread : pool) thread.join();
+  }
+  bar.finish();
+  writeManifest();
+  for (const auto& e : entries) {
+    if (!e) continue;
+    summary.grasps += static_cast<std::size_t>(e->num_grasps);
+    summary.successes += static_cast<std::size_t>(e->num_successes);
+  }
+  if (options.write_stats) writeStats();
+  summary.seconds = secondsSince(start);
+  return summary;
+}
+
+}  // namespace graspldm_ros::data

@@ -1,0 +1,322 @@
+#include "graspldm_ros/data/grasp_sampler.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace graspldm_ros::data {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kInsideStart = 1e-5;  // each ray segment starts this far past the last hit
+constexpr int kMaxCrossings = 16;      // surfaces followed along one ray
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+/// Area-weighted triangle picking and outward normals of one mesh.
+class Surface {
+ public:
+  explicit Surface(const core::Mesh& mesh) : mesh_(mesh) {
+    const Eigen::Matrix3Xd& v = mesh.vertices();
+    const Eigen::Matrix3Xi& t = mesh.triangles();
+    // An inward-wound closed mesh would turn every normal test around.
+    const bool flipped = mesh.check().closed && mesh.massProperties(1.0).flipped;
+    cdf_.reserve(static_cast<std::size_t>(t.cols()));
+    normals_.resize(3, t.cols());
+    double total = 0.0;
+    for (Eigen::Index i = 0; i < t.cols(); ++i) {
+      const Eigen::Vector3d a = v.col(t(0, i)), b = v.col(t(1, i)), c = v.col(t(2, i));
+      const Eigen::Vector3d cross = (b - a).cross(c - a);
+      const double norm = cross.norm();
+      total += 0.5 * norm;
+      cdf_.push_back(total);
+      normals_.col(i) = norm > 0.0 ? Eigen::Vector3d((flipped ? -1.0 : 1.0) * cross / norm)
+                                   : Eigen::Vector3d::Zero();
+    }
+    if (!(total > 0.0)) throw std::invalid_argument("GraspSampler: the mesh has no area");
+  }
+
+  /// A uniformly distributed surface point and its triangle.
+  Eigen::Vector3d point(Random& rng, Eigen::Index* triangle) const {
+    const double target = rng.uniform() * cdf_.back();
+    auto it = std::upper_bound(cdf_.begin(), cdf_.end(), target);
+    if (it == cdf_.end()) --it;
+    const Eigen::Index i = it - cdf_.begin();
+    const Eigen::Matrix3Xd& v = mesh_.vertices();
+    const Eigen::Matrix3Xi& t = mesh_.triangles();
+    const double r1 = std::sqrt(rng.uniform()), r2 = rng.uniform();
+    *triangle = i;
+    return (1.0 - r1) * v.col(t(0, i)) + r1 * (1.0 - r2) * v.col(t(1, i)) + r1 * r2 * v.col(t(2, i));
+  }
+
+  Eigen::Vector3d normal(Eigen::Index triangle) const { return normals_.col(triangle); }
+
+ private:
+  const core::Mesh& mesh_;
+  std::vector<double> cdf_;
+  Eigen::Matrix3Xd normals_;
+};
+
+/// Two unit vectors completing `axis` to an orthonormal basis.
+void orthonormalBasis(const Eigen::Vector3d& axis, Eigen::Vector3d* a, Eigen::Vector3d* b) {
+  *a = axis.unitOrthogonal();
+  *b = axis.cross(*a);
+}
+
+void requireFinite(double value, const char* name, bool positive = false) {
+  if (!std::isfinite(value) || value < 0.0 || (positive && value == 0.0)) {
+    throw std::invalid_argument(std::string("SamplerConfig: ") + name + " must be finite and " +
+                                (positive ? "> 0" : ">= 0"));
+  }
+}
+
+}  // namespace
+
+void SamplerConfig::validate() const {
+  if (num_grasps < 0) throw std::invalid_argument("SamplerConfig: num_grasps must be >= 0");
+  if (!(negative_fraction >= 0.0 && negative_fraction <= 1.0)) {
+    throw std::invalid_argument("SamplerConfig: negative_fraction must be in [0, 1]");
+  }
+  if (!(max_colliding_fraction >= 0.0 && max_colliding_fraction <= 1.0)) {
+    throw std::invalid_argument("SamplerConfig: max_colliding_fraction must be in [0, 1]");
+  }
+  requireFinite(friction, "friction", true);
+  requireFinite(sample_cone_angle, "sample_cone_angle");
+  if (sample_cone_angle > std::atan(friction)) {
+    throw std::invalid_argument("SamplerConfig: sample_cone_angle must be <= atan(friction)");
+  }
+  requireFinite(width_margin, "width_margin");
+  requireFinite(min_width, "min_width");
+  requireFinite(max_depth_offset, "max_depth_offset");
+  requireFinite(negative_offset_sigma, "negative_offset_sigma");
+  if (max_attempts_per_grasp < 1) {
+    throw std::invalid_argument("SamplerConfig: max_attempts_per_grasp must be >= 1");
+  }
+}
+
+GraspSampler::GraspSampler(const core::GripperModel& gripper, SamplerConfig config)
+    : gripper_(gripper), config_(std::move(config)), collision_(gripper) {
+  config_.validate();
+  if (gripper_.maxOpening() - config_.width_margin <=
+      std::max(config_.min_width, gripper_.minOpening() + config_.width_margin)) {
+    throw std::invalid_argument("GraspSampler: width_margin leaves no usable opening");
+  }
+}
+
+std::vector<GraspCandidate> GraspSampler::sample(const core::Mesh& mesh, std::uint64_t seed,
+                                                 SamplerStats* stats) const {
+  const quality::ContactFinder finder(mesh.vertices(), mesh.triangles());
+  return sample(mesh, finder, seed, stats);
+}
+
+std::vector<GraspCandidate> GraspSampler::sample(const core::Mesh& mesh,
+                                                 const quality::ContactFinder& finder,
+                                                 std::uint64_t seed, SamplerStats* stats_out) const {
+  const Surface surface(mesh);
+  quality::CollisionScene scene;
+  scene.addMesh("object", mesh);
+  if (config_.resting_on_table) scene.addTable(0.0);
+  quality::CheckOptions check;
+  check.first_contact_only = true;
+  const double opening = collision_.preGraspOpening();
+  const double tcp_depth = gripper_.tcpDepth();
+  const double max_width = gripper_.maxOpening() - config_.width_margin;
+  // A gripper that closes fully (Panda) holds any thickness; one with a minimum opening (WidowX)
+  // needs the feature that much wider, plus the margin.
+  const double min_width =
+      gripper_.minOpening() > 0.0
+          ? std::max(config_.min_width, gripper_.minOpening() + config_.width_margin)
+          : config_.min_width;
+  const double cos_cone = std::cos(std::atan(config_.friction));
+  const double cos_tilt = std::cos(config_.sample_cone_angle);
+  const double ray_length = 1.01 * finder.bounds().diagonal().norm() + 2.0 * kInsideStart;
+
+  const auto total = static_cast<std::size_t>(config_.num_grasps);
+  const auto antipodal_target = static_cast<std::size_t>(
+      std::llround(static_cast<double>(total) * (1.0 - config_.negative_fraction)));
+  const std::size_t negative_target = total - antipodal_target;
+  const auto colliding_cap = static_cast<std::size_t>(
+      std::floor(config_.max_colliding_fraction * static_cast<double>(antipodal_target)));
+  const std::size_t budget = total * static_cast<std::size_t>(config_.max_attempts_per_grasp);
+
+  SamplerStats stats;
+  std::vector<GraspCandidate> out;
+  out.reserve(total);
+  Random rng(seed);
+  const auto collisionFree = [&](const core::Grasp& g) {
+    return collision_.check(g, scene, opening, check).collisionFree();
+  };
+
+  while (stats.antipodal < antipodal_target && stats.surface_samples < budget) {
+    ++stats.surface_samples;
+    Eigen::Index tri = 0;
+    const Eigen::Vector3d p = surface.point(rng, &tri);
+    const Eigen::Vector3d n_p = surface.normal(tri);
+    // Closing direction: uniform on the cap of half-angle sample_cone_angle around −n.
+    const double cos_a = 1.0 - rng.uniform() * (1.0 - cos_tilt);
+    const double sin_a = std::sqrt(std::max(0.0, 1.0 - cos_a * cos_a));
+    const double beta = 2.0 * kPi * rng.uniform();
+    const double roll = 2.0 * kPi * rng.uniform();
+    const double depth = config_.max_depth_offset * (2.0 * rng.uniform() - 1.0);
+    if (n_p.squaredNorm() == 0.0) continue;
+    Eigen::Vector3d e1, e2;
+    orthonormalBasis(-n_p, &e1, &e2);
+    const Eigen::Vector3d d =
+        (cos_a * -n_p + sin_a * (std::cos(beta) * e1 + std::sin(beta) * e2)).normalized();
+
+    // Every surface where the ray leaves the solid is a possible far side: a mug's ray leaves
+    // its near wall and, after the cavity, its far wall (a rim grasp or a whole-body grasp).
+    int exits_in_range = 0, exits_too_thin = 0, exits_too_wide = 0;
+    double chosen_width = 0.0;
+    int chosen_hit = -1;
+    double travelled = kInsideStart;
+    for (int crossing = 0; crossing < kMaxCrossings; ++crossing) {
+      double t = 0.0;
+      int hit = -1;
+      if (travelled > max_width ||
+          !finder.raycast(p + travelled * d, d, ray_length, &t, &hit)) {
+        break;
+      }
+      travelled += t;
+      if (surface.normal(hit).dot(d) > 0.0) {  // leaving the solid
+        if (travelled < min_width) {
+          ++exits_too_thin;
+        } else if (travelled > max_width) {
+          ++exits_too_wide;
+        } else if (rng.uniform() * ++exits_in_range < 1.0) {  // reservoir: uniform choice
+          chosen_width = travelled;
+          chosen_hit = hit;
+        }
+      }
+      travelled += kInsideStart;
+    }
+    if (exits_in_range == 0) {
+      if (exits_too_wide > 0) {
+        ++stats.rejected_width;
+      } else if (exits_too_thin > 0) {
+        ++stats.rejected_thin;
+      } else {
+        ++stats.rejected_no_hit;
+      }
+      continue;
+    }
+    const double width = chosen_width;
+    const int hit = chosen_hit;
+    const Eigen::Vector3d q = p + width * d;
+    const Eigen::Vector3d n_q = surface.normal(hit);
+    // Entering at p (inward normal −n_p along d), leaving at q (outward n_q along d).
+    if (-n_p.dot(d) < cos_cone || n_q.dot(d) < cos_cone) {
+      ++stats.rejected_friction;
+      continue;
+    }
+    Eigen::Vector3d a, b;
+    orthonormalBasis(d, &a, &b);
+    const Eigen::Vector3d z = std::cos(roll) * a + std::sin(roll) * b;
+    core::Grasp grasp;
+    grasp.width = gripper_.maxOpening();
+    grasp.pose.linear().col(0) = d;
+    grasp.pose.linear().col(1) = z.cross(d);
+    grasp.pose.linear().col(2) = z;
+    const Eigen::Vector3d tcp = 0.5 * (p + q) + depth * z;
+    grasp.pose.translation() = tcp - tcp_depth * z;
+    if (config_.resting_on_table && grasp.pose.translation().z() < 0.0) {
+      ++stats.rejected_below_table;
+      continue;
+    }
+    const bool free = collisionFree(grasp);
+    if (!free) {
+      if (stats.colliding_kept >= colliding_cap) {
+        ++stats.colliding_dropped;
+        continue;
+      }
+      ++stats.colliding_kept;
+    }
+    GraspCandidate c;
+    c.grasp = grasp;
+    c.kind = CandidateKind::kAntipodal;
+    c.collision_free = free;
+    c.contacts[0] = p;
+    c.contacts[1] = q;
+    c.normals[0] = n_p;
+    c.normals[1] = n_q;
+    c.width = width;
+    out.push_back(c);
+    ++stats.antipodal;
+  }
+
+  // Negatives: random orientation, TCP scattered around the surface; the budget only guards
+  // against a table plane that rejects everything.
+  std::size_t negative_attempts = 0;
+  while (stats.negatives < negative_target &&
+         negative_attempts < negative_target * static_cast<std::size_t>(config_.max_attempts_per_grasp)) {
+    ++negative_attempts;
+    Eigen::Index tri = 0;
+    const Eigen::Vector3d p = surface.point(rng, &tri);
+    const Eigen::Vector3d offset(rng.normal(), rng.normal(), rng.normal());
+    core::Grasp grasp;
+    grasp.width = gripper_.maxOpening();
+    grasp.pose.linear() = rng.rotation().toRotationMatrix();
+    const Eigen::Vector3d z = grasp.pose.linear().col(2);
+    grasp.pose.translation() = p + config_.negative_offset_sigma * offset - tcp_depth * z;
+    if (config_.resting_on_table && grasp.pose.translation().z() < 0.0) {
+      ++stats.rejected_below_table;
+      continue;
+    }
+    GraspCandidate c;
+    c.grasp = grasp;
+    c.kind = CandidateKind::kNegative;
+    c.collision_free = collisionFree(grasp);
+    if (!c.collision_free) ++stats.negatives_colliding;
+    out.push_back(c);
+    ++stats.negatives;
+  }
+  if (stats_out) *stats_out = stats;
+  return out;
+}
+
+std::uint64_t seedFromName(const std::string& name, std::uint64_t base) {
+  std::uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a 64
+  for (const unsigned char c : name) {
+    h ^= c;
+    h *= 0x100000001b3ull;
+  }
+  return splitmix64(h ^ splitmix64(base));
+}
+
+std::uint64_t subSeed(std::uint64_t seed, std::uint64_t index) {
+  return splitmix64(seed ^ splitmix64(index + 0x632be59bd9b4e019ull));
+}
+
+Random::Random(std::uint64_t seed) : engine_(seed) {}
+
+double Random::uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
+
+double Random::uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+
+double Random::normal() {
+  if (has_spare_) {
+    has_spare_ = false;
+    return spare_;
+  }
+  const double u1 = 1.0 - uniform();  // (0, 1]: log is finite
+  const double u2 = uniform();
+  const double r = std::sqrt(-2.0 * std::log(u1));
+  spare_ = r * std::sin(2.0 * kPi * u2);
+  has_spare_ = true;
+  return r * std::cos(2.0 * kPi * u2);
+}
+
+Eigen::Quaterniond Random::rotation() {
+  // Shoemake's uniform quaternion.
+  const double u1 = uniform(), u2 = uniform(), u3 = uniform();
+  const double a = std::sqrt(1.0 - u1), b = std::sqrt(u1);
+  return Eigen::Quaterniond(b * std::cos(2.0 * kPi * u3), a * std::sin(2.0 * kPi * u2),
+                            a * std::cos(2.0 * kPi * u2), b * std::sin(2.0 * kPi * u3));
+}
+
+}  // namespace graspldm_ros::data
