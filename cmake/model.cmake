@@ -1,0 +1,51 @@
+# model targets (see CMakeLists.txt); tests inside if(CATKIN_ENABLE_TESTING).
+
+# ---- GraspLDM (issue 6): point encoder, grasp VAE, latent diffusion, training, inference ----
+# Debian's libtorch (libtorch-dev). Only four translation units include torch/torch.h
+# (networks, grasp_ldm, trainer, the test): the public grasp_ldm.h is torch-free, so nodes and
+# tools that link graspldm_model compile without torch headers.
+find_package(Torch REQUIRED PATHS /usr/lib/x86_64-linux-gnu/cmake/Torch)
+
+# model io: cloud preprocessing (FPS, kNN), model.yaml, training data (dataset → memory). No torch.
+add_library(graspldm_model_io
+  src/model/preprocess.cpp
+  src/model/model_config.cpp
+  src/model/training_data.cpp)
+target_link_libraries(graspldm_model_io graspldm_dataset_io graspldm_core yaml-cpp)
+
+# model: the networks and the inference API (GraspLdm::load / generate).
+add_library(graspldm_model
+  src/model/networks.cpp
+  src/model/grasp_ldm.cpp)
+target_include_directories(graspldm_model SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_link_libraries(graspldm_model PUBLIC graspldm_model_io PRIVATE ${TORCH_LIBRARIES}
+  ${CMAKE_DL_LIBS})
+
+# model training: the two-stage loop, checkpoints, CSV + plots.
+add_library(graspldm_model_training src/model/trainer.cpp)
+target_include_directories(graspldm_model_training SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_link_libraries(graspldm_model_training PUBLIC graspldm_model graspldm_report
+  PRIVATE ${TORCH_LIBRARIES})
+
+add_executable(train src/tools/train.cpp)
+target_link_libraries(train graspldm_model_training)
+
+add_executable(sample_grasps src/tools/sample_grasps.cpp)
+target_link_libraries(sample_grasps graspldm_model)
+
+# Latency of encoder + DDIM + decoder for 100 grasps on one core, next to 1000-step DDPM.
+add_executable(bench_generation bench/bench_generation.cpp)
+target_link_libraries(bench_generation graspldm_model)
+
+install(TARGETS graspldm_model_io graspldm_model graspldm_model_training train sample_grasps
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(test_model test/model/test_model.cpp)
+  target_include_directories(test_model SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+  target_link_libraries(test_model graspldm_model_training ${TORCH_LIBRARIES} GTest::gtest_main)
+  target_compile_definitions(test_model PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+endif()
+# ---- end GraspLDM ----------------------------------------------------------------------------

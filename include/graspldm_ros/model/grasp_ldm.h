@@ -1,0 +1,112 @@
+// Inference API of the GraspLDM model (DESIGN.md §7): raw object cloud in, 6-DoF grasps with
+// confidence and named qualities out. This is all that nodes and tools see of the model: torch is
+// hidden behind a pimpl so that including this header costs nothing at compile time.
+//
+// A model directory holds `model.yaml` (architecture, normalisation, gripper, training
+// provenance) and the weights (`weights.pt`, the EMA weights of both stages). Clouds are raw
+// points in metres in any frame (typically `world` from the perception node): NaN / inf points
+// are dropped, the rest are resampled to the model's point count by farthest-point sampling and
+// normalised inside the model, and grasps come back in the same frame as the cloud.
+// ROS-free.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "graspldm_ros/core/grasp.h"
+#include "graspldm_ros/model/model_config.h"
+
+namespace graspldm_ros::model {
+
+/// Missing or corrupt model files, wrong shapes, or a cloud the model cannot use (the message
+/// says which).
+class ModelError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Names of the predicted qualities, in the order of core::Grasp::qualities' keys and of
+/// GraspArray.quality_names.
+const std::vector<std::string>& qualityNames();  // object_in_gripper, epsilon, force_closure, volume, distance_to_center
+
+enum class Sampler {
+  kDdim,  ///< deterministic DDIM with `steps` steps (default 10)
+  kDdpm,  ///< ancestral DDPM over all diffusion steps
+  kVae,   ///< no diffusion: latent drawn from the VAE prior N(0, I) (baseline)
+};
+/// "ddim" | "ddpm" | "vae"; throws ModelError otherwise.
+Sampler parseSampler(const std::string& name);
+std::string toString(Sampler sampler);
+
+struct SampleOptions {
+  int num_grasps = 100;
+  Sampler sampler = Sampler::kDdim;
+  int steps = 10;           ///< DDIM steps; ≥ the model's diffusion steps means full DDPM
+  std::uint64_t seed = 0;   ///< same seed + same cloud → identical grasps
+};
+
+struct ModelInfo {
+  std::string gripper;            ///< "panda" | "widowx"
+  int num_points = 0;             ///< points the encoder sees after FPS
+  int min_points = 0;             ///< fewer finite points → ModelError
+  int grasp_latent_dim = 0;
+  int shape_latent_dim = 0;
+  int diffusion_steps = 0;
+  std::string rotation;           ///< "mrp" | "6d"
+  std::int64_t num_parameters = 0;
+  std::string description;        ///< dataset, seed and command that trained it (from model.yaml)
+};
+
+struct GenerationResult {
+  /// In the frame of the input cloud, in sampling order (not sorted). confidence = sigmoid of
+  /// the classifier logit; qualities keyed by qualityNames().
+  std::vector<core::Grasp> grasps;
+  int finite_points = 0;      ///< finite points of the input
+  double preprocess_ms = 0.0; ///< NaN removal, FPS, normalisation
+  double encode_ms = 0.0;     ///< point encoder
+  double sample_ms = 0.0;     ///< diffusion sampling of the grasp latents
+  double decode_ms = 0.0;     ///< VAE decoder and heads
+};
+
+class GraspLdm {
+ public:
+  /// Loads `model_dir` (model.yaml + weights.pt). Throws ModelError naming the file when either
+  /// is missing, unreadable, or does not match the architecture.
+  static std::unique_ptr<GraspLdm> load(const std::string& model_dir);
+  ~GraspLdm();
+
+  /// Throws ModelError when fewer than info().min_points finite points are given or options are
+  /// invalid (num_grasps < 1, steps < 1). Thread-compatible (const; torch no-grad inference).
+  GenerationResult generate(const Eigen::Matrix3Xf& cloud, const SampleOptions& options = {}) const;
+
+  const ModelInfo& info() const;
+  /// The full model.yaml content (architecture, normalisation, provenance).
+  const ModelConfig& config() const;
+
+  /// A randomly initialised model of `config`'s architecture (seeded; for benchmarks, tests and
+  /// as the starting point of training). Throws ModelError for an invalid config.
+  static std::unique_ptr<GraspLdm> createUntrained(const ModelConfig& config = {},
+                                                   std::uint64_t seed = 0);
+  /// Writes `model_dir`/model.yaml and `model_dir`/weights.pt (each atomically; the folder is
+  /// created). Throws ModelError naming the file on failure.
+  void save(const std::string& model_dir) const;
+
+  struct Impl;
+  /// For the training code (src/model), which owns the networks behind Impl.
+  Impl& impl() const { return *impl_; }
+
+ private:
+  explicit GraspLdm(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Sets torch's intra- and inter-op thread counts (and OpenBLAS's) once per process; call before
+/// the first model is used. Oversubscribing the cores is 10× slower on small MLPs.
+void setNumThreads(int threads);
+
+}  // namespace graspldm_ros::model

@@ -1,0 +1,490 @@
+// GraspLDM model: preprocessing, networks, samplers, save/load, training (issue 6).
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "graspldm_ros/model/grasp_ldm.h"
+#include "graspldm_ros/model/grasp_ldm_impl.h"
+#include "graspldm_ros/model/networks.h"
+#include "graspldm_ros/model/preprocess.h"
+#include "graspldm_ros/model/trainer.h"
+#include "graspldm_ros/report/csv.h"
+
+namespace fs = std::filesystem;
+using namespace graspldm_ros;
+using namespace graspldm_ros::model;
+
+namespace {
+
+// Small enough that every test runs in well under a second per forward pass.
+ModelConfig tinyConfig() {
+  ModelConfig c;
+  c.encoder.num_points = 128;
+  c.encoder.min_points = 16;
+  c.encoder.sa1_centroids = 32;
+  c.encoder.sa1_neighbours = 8;
+  c.encoder.sa1_mlp = {16, 32};
+  c.encoder.sa2_centroids = 8;
+  c.encoder.sa2_neighbours = 8;
+  c.encoder.sa2_mlp = {32, 64};
+  c.encoder.global_mlp = {64};
+  c.encoder.shape_latent = 32;
+  c.vae.hidden = 32;
+  c.vae.encoder_blocks = 1;
+  c.vae.decoder_blocks = 1;
+  c.vae.latent = 8;
+  c.diffusion.steps = 50;
+  c.diffusion.hidden = 32;
+  c.diffusion.blocks = 1;
+  c.diffusion.time_features = 16;
+  return c;
+}
+
+Eigen::Matrix3Xf toyCloud(int n = 500, std::uint64_t seed = 3) {
+  return makeToyTrainingSet(1, 0, 1, 10, seed).train[0].views[0].points.leftCols(n);
+}
+
+std::string tempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("graspldm_model_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+void expectValidGrasps(const std::vector<core::Grasp>& grasps, const ModelConfig& c) {
+  for (const auto& g : grasps) {
+    ASSERT_TRUE(g.pose.matrix().allFinite());
+    EXPECT_TRUE(core::isRotation(g.pose.linear(), 1e-5));
+    EXPECT_GE(g.width, c.min_width);
+    EXPECT_LE(g.width, c.max_width);
+    EXPECT_GE(g.confidence, 0.0);
+    EXPECT_LE(g.confidence, 1.0);
+    ASSERT_EQ(g.qualities.size(), qualityNames().size());
+    for (const auto& [name, value] : g.qualities) EXPECT_TRUE(std::isfinite(value)) << name;
+  }
+}
+
+double maxPoseDifference(const std::vector<core::Grasp>& a, const std::vector<core::Grasp>& b) {
+  double d = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    d = std::max(d, (a[i].pose.matrix() - b[i].pose.matrix()).cwiseAbs().maxCoeff());
+  return d;
+}
+
+TrainConfig tinyTrainConfig() {
+  TrainConfig t;
+  t.model = tinyConfig();
+  t.threads = 1;
+  t.objects_per_batch = 4;
+  t.grasps_per_object = 32;
+  t.vae.steps = 150;
+  t.ldm.steps = 150;
+  t.vae.ema = t.ldm.ema = 0.9;
+  t.log_every = 10;
+  t.checkpoint_every = 50;
+  t.validation_every = 75;
+  return t;
+}
+
+class ModelTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { setNumThreads(1); }
+};
+
+}  // namespace
+
+// ---- preprocessing -------------------------------------------------------------------------
+
+TEST_F(ModelTest, FarthestPointSamplingSpreadsAndCoversAll) {
+  Eigen::Matrix3Xf pts(3, 5);
+  pts << 0, 1, 2, 3, 10,  //
+      0, 0, 0, 0, 0,      //
+      0, 0, 0, 0, 0;
+  const auto order = farthestPointSampling(pts, 3, 0);
+  ASSERT_EQ(order.size(), 3u);
+  EXPECT_EQ(order[0], 0);
+  EXPECT_EQ(order[1], 4);  // the far point first
+  EXPECT_EQ(farthestPointSampling(pts, 10, 0).size(), 5u);
+}
+
+TEST_F(ModelTest, PreparedCloudIsCentredScaledAndGrouped) {
+  const ModelConfig c = tinyConfig();
+  const PreparedCloud p = prepareCloud(toyCloud(), c);
+  EXPECT_EQ(p.points.cols(), c.encoder.num_points);
+  EXPECT_LT(p.points.rowwise().mean().norm(), 1e-4);
+  EXPECT_EQ(p.sa1_groups.size(), static_cast<std::size_t>(c.encoder.sa1_centroids * c.encoder.sa1_neighbours));
+  EXPECT_EQ(p.sa2_groups.size(), static_cast<std::size_t>(c.encoder.sa2_centroids * c.encoder.sa2_neighbours));
+  for (int q = 0; q < c.encoder.sa1_centroids; ++q) EXPECT_EQ(p.sa1_groups[q * c.encoder.sa1_neighbours], q);
+  for (auto i : p.sa2_groups) EXPECT_LT(i, c.encoder.sa1_centroids);
+}
+
+TEST_F(ModelTest, GraspVectorRoundTripsBothRotations) {
+  for (const std::string rotation : {"6d", "mrp"}) {
+    ModelConfig c = tinyConfig();
+    c.rotation = rotation;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = Eigen::AngleAxisd(2.0, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
+    pose.translation() = Eigen::Vector3d(0.1, -0.2, 0.3);
+    const Eigen::Vector3d centre(0.05, 0.0, 0.1);
+    std::vector<float> v(c.graspDim()), f(c.graspDim());
+    graspToVector(pose, centre, c, v.data());
+    const Eigen::Isometry3d back = vectorToGrasp(v.data(), centre, c);
+    EXPECT_LT((back.matrix() - pose.matrix()).cwiseAbs().maxCoeff(), 1e-5) << rotation;
+    // The finger-swapped grasp has the same TCP and approach, opposite closing axis.
+    flippedGraspToVector(pose, centre, c, f.data());
+    const Eigen::Isometry3d flipped = vectorToGrasp(f.data(), centre, c);
+    EXPECT_LT((flipped.translation() - pose.translation()).norm(), 1e-5);
+    EXPECT_LT((flipped.linear().col(2) - pose.linear().col(2)).norm(), 1e-5);
+    EXPECT_LT((flipped.linear().col(0) + pose.linear().col(0)).norm(), 1e-5);
+  }
+}
+
+// ---- networks ------------------------------------------------------------------------------
+
+TEST_F(ModelTest, OutputShapes) {
+  const ModelConfig c = tinyConfig();
+  torch::manual_seed(0);
+  GraspLdmNet net(c);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const PreparedCloud a = prepareCloud(toyCloud(500, 1), c), b = prepareCloud(toyCloud(300, 2), c);
+  const CloudBatch batch = makeCloudBatch({&a, &b}, c.encoder);
+  const auto shape = net->encoder->forward(batch);
+  EXPECT_EQ(shape.sizes().vec(), (std::vector<std::int64_t>{2, c.encoder.shape_latent}));
+  const auto grasp = torch::randn({2, 5, c.graspDim()});
+  const auto [mu, logvar] = net->vae->encode(grasp, shape);
+  EXPECT_EQ(mu.sizes().vec(), (std::vector<std::int64_t>{2, 5, c.vae.latent}));
+  EXPECT_EQ(logvar.sizes().vec(), mu.sizes().vec());
+  const DecodedGrasps d = net->vae->decode(mu, shape);
+  EXPECT_EQ(d.translation.size(-1), 3);
+  EXPECT_EQ(d.rotation.size(-1), 6);
+  EXPECT_EQ(d.width.size(-1), 1);
+  EXPECT_EQ(d.class_logit.size(-1), 1);
+  EXPECT_EQ(d.qualities.size(-1), 5);
+  EXPECT_EQ(d.qualities.size(1), 5);
+  const auto eps = net->denoiser->predict(mu, torch::full({2, 5}, 3.0f), shape);
+  EXPECT_EQ(eps.sizes().vec(), mu.sizes().vec());
+}
+
+TEST_F(ModelTest, EncoderIsPermutationInvariantAndIgnoresNonFinitePoints) {
+  const ModelConfig c = tinyConfig();
+  torch::manual_seed(0);
+  GraspLdmNet net(c);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const Eigen::Matrix3Xf cloud = toyCloud(400);
+  std::vector<int> perm(cloud.cols());
+  std::iota(perm.begin(), perm.end(), 0);
+  std::shuffle(perm.begin(), perm.end(), std::mt19937(5));
+  Eigen::Matrix3Xf shuffled(3, cloud.cols() + 3);
+  for (int i = 0; i < cloud.cols(); ++i) shuffled.col(i) = cloud.col(perm[i]);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  shuffled.col(cloud.cols()) << nan, 0, 0;
+  shuffled.col(cloud.cols() + 1) << std::numeric_limits<float>::infinity(), 1, 1;
+  shuffled.col(cloud.cols() + 2) << nan, nan, nan;
+  const PreparedCloud a = prepareCloud(cloud, c), b = prepareCloud(shuffled, c);
+  EXPECT_EQ(b.finite_points, cloud.cols());
+  const auto sa = net->encoder->forward(makeCloudBatch({&a}, c.encoder));
+  const auto sb = net->encoder->forward(makeCloudBatch({&b}, c.encoder));
+  EXPECT_LT((sa - sb).abs().max().item<float>(), 1e-5);
+}
+
+TEST_F(ModelTest, AnyPointCountAboveTheMinimumWorks) {
+  auto model = GraspLdm::createUntrained(tinyConfig(), 1);
+  SampleOptions o;
+  o.num_grasps = 7;
+  for (int n : {16, 50, 127, 128, 129, 600}) {
+    const GenerationResult r = model->generate(toyCloud(600).leftCols(n), o);
+    EXPECT_EQ(r.finite_points, n);
+    ASSERT_EQ(r.grasps.size(), 7u);
+    expectValidGrasps(r.grasps, model->config());
+  }
+  EXPECT_THROW(model->generate(toyCloud(600).leftCols(15), o), ModelError);
+  Eigen::Matrix3Xf all_nan = Eigen::Matrix3Xf::Constant(3, 100, std::numeric_limits<float>::quiet_NaN());
+  EXPECT_THROW(model->generate(all_nan, o), ModelError);
+}
+
+TEST_F(ModelTest, InvalidOptionsThrow) {
+  auto model = GraspLdm::createUntrained(tinyConfig(), 1);
+  SampleOptions o;
+  o.num_grasps = 0;
+  EXPECT_THROW(model->generate(toyCloud(), o), ModelError);
+  o.num_grasps = 3;
+  o.steps = 0;
+  EXPECT_THROW(model->generate(toyCloud(), o), ModelError);
+  EXPECT_THROW(parseSampler("euler"), ModelError);
+  EXPECT_EQ(parseSampler(toString(Sampler::kDdpm)), Sampler::kDdpm);
+}
+
+// ---- samplers ------------------------------------------------------------------------------
+
+TEST_F(ModelTest, SchedulesAndDdimTimesteps) {
+  DiffusionConfig d;
+  d.schedule = "linear";
+  d.beta_start = 5e-5;
+  d.beta_end = 1e-3;
+  const DiffusionSchedule linear(d);
+  EXPECT_NEAR(linear.alphas_cumprod.back(), 0.59, 0.01);  // the reference never reaches noise
+  d.schedule = "cosine";
+  const DiffusionSchedule cosine(d);
+  EXPECT_LT(cosine.alphas_cumprod.back(), 1e-4);
+  EXPECT_EQ(ddimTimesteps(1000, 10).front(), 999);
+  EXPECT_EQ(ddimTimesteps(1000, 10).back(), 0);
+  EXPECT_EQ(ddimTimesteps(1000, 10).size(), 10u);
+  EXPECT_EQ(ddimTimesteps(50, 200).size(), 50u);
+}
+
+TEST_F(ModelTest, DdimWithAllStepsAndEtaOneEqualsDdpm) {
+  const ModelConfig c = tinyConfig();
+  torch::manual_seed(0);
+  GraspLdmNet net(c);
+  net->eval();
+  {
+    // Non-trivial noise predictions (the output layer starts at zero).
+    torch::NoGradGuard no_grad;
+    net->denoiser->out->weight.normal_(0, 0.3);
+  }
+  const DiffusionSchedule schedule(c.diffusion);
+  const auto shape = torch::randn({1, c.encoder.shape_latent});
+  SamplerSettings ddim, ddpm;
+  ddim.steps = c.diffusion.steps;
+  ddim.eta = 1.0;
+  ddpm.ddpm = true;
+  at::Generator g1 = at::detail::createCPUGenerator(42), g2 = at::detail::createCPUGenerator(42);
+  const auto a = sampleLatents(net->denoiser, schedule, shape, 20, ddim, 3.0, g1);
+  const auto b = sampleLatents(net->denoiser, schedule, shape, 20, ddpm, 3.0, g2);
+  EXPECT_LT((a - b).abs().max().item<float>(), 1e-3);
+  // η = 0 is deterministic given x_T and differs from the stochastic chain.
+  SamplerSettings det;
+  det.steps = c.diffusion.steps;
+  at::Generator g3 = at::detail::createCPUGenerator(42);
+  const auto d = sampleLatents(net->denoiser, schedule, shape, 20, det, 3.0, g3);
+  EXPECT_GT((a - d).abs().max().item<float>(), 1e-3);
+  EXPECT_LE(d.abs().max().item<float>(), 3.0f + 1e-6f);  // final latent clipped
+}
+
+TEST_F(ModelTest, SeededSamplingIsDeterministicAndSeedsDiffer) {
+  auto model = GraspLdm::createUntrained(tinyConfig(), 3);
+  const Eigen::Matrix3Xf cloud = toyCloud();
+  for (Sampler s : {Sampler::kDdim, Sampler::kDdpm, Sampler::kVae}) {
+    SampleOptions o;
+    o.num_grasps = 16;
+    o.sampler = s;
+    o.seed = 11;
+    const auto a = model->generate(cloud, o).grasps;
+    const auto b = model->generate(cloud, o).grasps;
+    o.seed = 12;
+    const auto c = model->generate(cloud, o).grasps;
+    EXPECT_EQ(maxPoseDifference(a, b), 0.0) << toString(s);
+    EXPECT_GT(maxPoseDifference(a, c), 1e-6) << toString(s);
+    expectValidGrasps(a, model->config());
+  }
+}
+
+TEST_F(ModelTest, GraspsFollowTheCloudFrame) {
+  // Translating the cloud translates every grasp (the model works on the centred cloud).
+  auto model = GraspLdm::createUntrained(tinyConfig(), 4);
+  const Eigen::Matrix3Xf cloud = toyCloud();
+  const Eigen::Vector3f shift(0.3f, -0.2f, 0.1f);
+  SampleOptions o;
+  o.num_grasps = 8;
+  const auto a = model->generate(cloud, o).grasps;
+  const auto b = model->generate(cloud.colwise() + shift, o).grasps;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_LT((b[i].pose.translation() - a[i].pose.translation() - shift.cast<double>()).norm(), 1e-4);
+    EXPECT_LT((b[i].pose.linear() - a[i].pose.linear()).cwiseAbs().maxCoeff(), 1e-4);
+  }
+}
+
+// ---- files -----------------------------------------------------------------------------------
+
+TEST_F(ModelTest, SaveThenLoadGivesIdenticalOutputs) {
+  const std::string dir = tempDir("save_load");
+  ModelConfig c = tinyConfig();
+  c.rotation = "mrp";
+  c.training["dataset"] = "unit test";
+  auto model = GraspLdm::createUntrained(c, 5);
+  {
+    torch::NoGradGuard no_grad;  // non-zero everywhere, so a missed tensor would show
+    for (auto& p : model->impl().net->parameters()) p.uniform_(-0.2, 0.2);
+  }
+  model->save(dir);
+  auto loaded = GraspLdm::load(dir);
+  EXPECT_EQ(loaded->info().rotation, "mrp");
+  EXPECT_EQ(loaded->info().num_parameters, model->info().num_parameters);
+  EXPECT_NE(loaded->info().description.find("unit test"), std::string::npos);
+  SampleOptions o;
+  o.num_grasps = 10;
+  o.seed = 9;
+  const auto a = model->generate(toyCloud(), o).grasps;
+  const auto b = loaded->generate(toyCloud(), o).grasps;
+  EXPECT_EQ(maxPoseDifference(a, b), 0.0);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].confidence, b[i].confidence);
+    EXPECT_EQ(a[i].width, b[i].width);
+  }
+  fs::remove_all(dir);
+}
+
+TEST_F(ModelTest, MissingOrCorruptModelFilesThrowModelError) {
+  const std::string dir = tempDir("corrupt");
+  auto expectError = [&](const std::string& needle) {
+    try {
+      GraspLdm::load(dir);
+      ADD_FAILURE() << "no ModelError";
+    } catch (const ModelError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  expectError("model.yaml");  // empty folder
+  GraspLdm::createUntrained(tinyConfig(), 1)->save(dir);
+  ASSERT_NO_THROW(GraspLdm::load(dir));
+  // Corrupt weights: garbage, then a truncated archive.
+  const std::string weights = dir + "/weights.pt";
+  std::string bytes;
+  {
+    std::ifstream in(weights, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  { std::ofstream(weights, std::ios::binary) << "not a torch archive"; }
+  expectError("weights.pt");
+  { std::ofstream(weights, std::ios::binary) << bytes.substr(0, bytes.size() / 2); }
+  expectError("weights.pt");
+  fs::remove(weights);
+  expectError("weights.pt");
+  // Weights of another architecture.
+  ModelConfig other = tinyConfig();
+  other.vae.hidden = 48;
+  GraspLdm::createUntrained(other, 1)->save(dir + "/other");
+  fs::copy_file(dir + "/other/weights.pt", weights);
+  expectError("weights.pt");
+  // Broken model.yaml.
+  { std::ofstream(dir + "/model.yaml") << "encoder: [unclosed"; }
+  expectError("model.yaml");
+  { std::ofstream(dir + "/model.yaml") << "rotation: quaternion\n"; }
+  expectError("rotation");
+  fs::remove_all(dir);
+}
+
+TEST_F(ModelTest, ModelConfigYamlRoundTrip) {
+  ModelConfig c = tinyConfig();
+  c.quality_mean = {0, 0.1, 0, 0.2, 0.3};
+  c.quality_std = {1, 0.5, 1, 0.25, 0.125};
+  c.training["command"] = "train --config x.yaml";
+  const std::string dir = tempDir("yaml");
+  writeModelConfig(dir + "/model.yaml", c);
+  const ModelConfig r = readModelConfig(dir + "/model.yaml");
+  EXPECT_EQ(modelConfigToYaml(r), modelConfigToYaml(c));
+  fs::remove_all(dir);
+}
+
+// ---- training --------------------------------------------------------------------------------
+
+TEST_F(ModelTest, TinyTrainingRunLowersEveryLossAndWritesTheModelFolder) {
+  const std::string dir = tempDir("train");
+  const TrainingSet data = makeToyTrainingSet(8, 2, 2, 300, 21);
+  TrainConfig t = tinyTrainConfig();
+  std::ostringstream log;
+  TrainOptions options;
+  options.log = &log;
+  options.command_line = "unit test";
+  const TrainSummary s = train(t, data, dir, options);
+  for (const char* name : {"classification", "reconstruction", "quality", "vae_total", "denoising",
+                           "ldm_total"}) {
+    ASSERT_TRUE(s.first_loss.count(name)) << name;
+    EXPECT_LT(s.last_loss.at(name), s.first_loss.at(name)) << name << "\n" << log.str();
+  }
+  // The unweighted KL grows while its weight is annealed up (the posterior becomes
+  // informative); it must stay finite and bounded.
+  EXPECT_TRUE(std::isfinite(s.last_loss.at("kld")));
+  EXPECT_LT(s.last_loss.at("kld"), 1e3);
+  EXPECT_GT(s.validation.accuracy, 0.5);
+  for (const char* f : {"model.yaml", "weights.pt", "training.csv", "validation.csv",
+                        "checkpoint/checkpoint.pt", "plots/reconstruction.png", "plots/denoising.png"}) {
+    EXPECT_TRUE(fs::exists(dir + "/" + f)) << f;
+  }
+  const auto csv = report::readCsv(dir + "/training.csv");
+  EXPECT_EQ(csv.rows.size(), static_cast<std::size_t>((t.vae.steps + t.ldm.steps) / t.log_every));
+  for (const char* col : {"classification", "reconstruction", "kld", "latent", "quality",
+                          "denoising", "vae_total", "ldm_total", "lr", "step", "stage"}) {
+    EXPECT_NO_THROW(csv.column(col)) << col;
+  }
+  auto model = GraspLdm::load(dir);
+  EXPECT_EQ(model->config().training.at("command"), "unit test");
+  SampleOptions o;
+  o.num_grasps = 20;
+  expectValidGrasps(model->generate(data.val[0].views[0].points, o).grasps, model->config());
+  fs::remove_all(dir);
+}
+
+TEST_F(ModelTest, ResumeContinuesFromTheCheckpoint) {
+  const std::string dir = tempDir("resume");
+  const TrainingSet data = makeToyTrainingSet(4, 1, 2, 100, 22);
+  TrainConfig t = tinyTrainConfig();
+  t.vae.steps = 40;
+  t.ldm.steps = 40;
+  t.checkpoint_every = 10;
+  std::ostringstream log;
+  TrainOptions options;
+  options.log = &log;
+  options.plots = false;
+  options.stop_after_steps = 55;  // "killed" in stage 2, after its checkpoint at step 15
+  const TrainSummary first = train(t, data, dir, options);
+  EXPECT_TRUE(first.stopped);
+  EXPECT_FALSE(fs::exists(dir + "/weights.pt"));
+  options.stop_after_steps = -1;
+  options.resume = true;
+  const TrainSummary second = train(t, data, dir, options);
+  EXPECT_FALSE(second.stopped);
+  EXPECT_NE(log.str().find("resuming"), std::string::npos);
+  const auto steps = report::readCsv(dir + "/training.csv").numbers("step");
+  ASSERT_EQ(steps.size(), 8u);  // every 10th of 80 steps, none twice
+  for (std::size_t i = 0; i < steps.size(); ++i) EXPECT_EQ(steps[i], 10.0 * (i + 1));
+  EXPECT_NO_THROW(GraspLdm::load(dir));
+  // A corrupt checkpoint is reported, not silently ignored.
+  { std::ofstream(dir + "/checkpoint/checkpoint.pt", std::ios::binary) << "garbage"; }
+  EXPECT_THROW(train(t, data, dir, options), ModelError);
+  fs::remove_all(dir);
+}
+
+TEST_F(ModelTest, TrainConfigErrorsNameTheKey) {
+  try {
+    trainConfigFromYamlString("loss: {classification_loss: hinge}");
+    ADD_FAILURE();
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("classification_loss"), std::string::npos);
+  }
+  EXPECT_THROW(trainConfigFromYamlString("batch: {objects: 0}"), ModelError);
+  EXPECT_THROW(trainConfigFromYamlString("model: {diffusion: {schedule: sigmoid}}"), ModelError);
+  const TrainConfig c = trainConfigFromYamlString("vae: {steps: 7}\nmodel: {rotation: mrp}");
+  EXPECT_EQ(c.vae.steps, 7);
+  EXPECT_EQ(c.model.rotation, "mrp");
+}
+
+#ifdef GRASPLDM_URDF_DIR
+TEST_F(ModelTest, ShippedTrainConfigsParse) {
+  const std::string config_dir = std::string(GRASPLDM_URDF_DIR) + "/../config/";
+  const TrainConfig panda = readTrainConfig(config_dir + "train_panda.yaml");
+  EXPECT_EQ(panda.model.gripper, "panda");
+  EXPECT_DOUBLE_EQ(panda.model.tcp_depth, 0.1034);
+  EXPECT_DOUBLE_EQ(panda.model.max_width, 0.08);
+  EXPECT_EQ(panda.model.rotation, "6d");
+  EXPECT_EQ(panda.model.diffusion.schedule, "cosine");
+  const TrainConfig widowx = readTrainConfig(config_dir + "train_widowx.yaml");
+  EXPECT_EQ(widowx.model.gripper, "widowx");
+  EXPECT_DOUBLE_EQ(widowx.model.tcp_depth, 0.093575);
+  EXPECT_DOUBLE_EQ(widowx.model.min_width, 0.030);
+  EXPECT_DOUBLE_EQ(widowx.model.max_width, 0.074);
+  // The shipped architecture is the default one (bench_generation times that).
+  EXPECT_EQ(modelConfigToYaml(panda.model), modelConfigToYaml(ModelConfig{}));
+}
+#endif
