@@ -1,8 +1,8 @@
 # The two entry points of the README. Both install what is missing and build first.
 .PHONY: demo test build deps clean
 
-demo:
-	bash scripts/demo.sh
+demo:  # make demo ARGS="rviz:=true seed:=3" passes roslaunch args
+	bash scripts/demo.sh $(ARGS)
 
 test:
 	bash scripts/run_tests.sh

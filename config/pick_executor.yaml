@@ -1,0 +1,16 @@
+# pick_executor_node parameters (src/nodes/pick_executor_node.cpp); launch/sim_pick.launch loads
+# this file, then sets gripper, rounds, scene_type, seed, num_objects, max_attempts and
+# shutdown_when_done from its args. Round-end rules as VGN / GIGA (DESIGN.md §9).
+reset_scene: true             # reset the world's scene at the start of every round (seed + round)
+max_attempts: 0               # grasps per round at most; 0 = objects placed + 2
+max_consecutive_failures: 2   # VGN / GIGA: two failed grasps in a row end the round
+num_grasps: 100               # generator candidates per target object
+sampling_steps: 0             # DDIM steps; 0 = the generator's default (config/generator.yaml)
+sampling_rounds: 1            # 9 = IGD's N = 9
+confidence_threshold: 0.0     # drop candidates below this confidence
+filter_collisions: true       # the generator drops grasps colliding with the scene cloud
+seed_grasps: 0                # sampling seed of the first request (+1 per request)
+settle_time: 0.5              # s after a reset / pick before a depth image counts as current
+perception_timeout: 10.0      # s waiting for such an image's objects
+service_timeout: 120.0        # s waiting for the services at start-up (the model loads first)
+results_file: ""              # CSV of every attempt, appended; "" = none

@@ -1,0 +1,86 @@
+<?xml version="1.0"?>
+<!--
+  The simulated pick pipeline (DESIGN.md §9): sim_world_node (Bullet clutter scene + depth
+  camera) → perception_node (objects) → generator_node (GraspLDM grasps) → pick_executor_node,
+  which runs rounds of reset_scene / generate_grasps / execute_grasp (a free-floating gripper in
+  the same Bullet world) and prints one status line per event and finally
+    pick pipeline done: 1 round(s), 4/5 objects picked in 5 attempt(s): GSR 80.0 %, DR 80.0 %
+
+    roslaunch graspldm_ros sim_pick.launch                                # panda, packed, 1 round
+    roslaunch graspldm_ros sim_pick.launch scene_type:=pile rounds:=10 depth_noise:=dex rviz:=true
+    roslaunch graspldm_ros sim_pick.launch gripper:=widowx                # models/widowx
+    roslaunch graspldm_ros sim_pick.launch rounds:=5 bag:=/tmp/pick.bag   # + rosbag record
+
+  The executor is required and (shutdown_when_done) exits after the last round, so roslaunch
+  ends with it. evaluator_node (~evaluate_grasps on world objects) runs alongside for manual
+  checks. Parameters: config/sim_world.yaml, perception.yaml, generator.yaml, pick_executor.yaml.
+-->
+<launch>
+  <arg name="gripper" default="panda" doc="panda | widowx"/>
+  <arg name="model" default="$(find graspldm_ros)/models/$(arg gripper)" doc="model directory"/>
+  <arg name="scene_type" default="packed" doc="packed | pile | single"/>
+  <arg name="seed" default="0" doc="scene seed of round 0; round r uses seed + r"/>
+  <arg name="num_objects" default="5" doc="objects per scene"/>
+  <arg name="rounds" default="1"/>
+  <arg name="max_attempts" default="0" doc="grasps per round at most; 0 = objects + 2"/>
+  <arg name="depth_noise" default="none" doc="none | dex | lateral | blur | depth | stereo"/>
+  <arg name="rate" default="5.0" doc="camera frames per second"/>
+  <arg name="threads" default="1" doc="generator threads"/>
+  <arg name="results_file" default="" doc="CSV of every attempt; '' = none"/>
+  <arg name="evaluator" default="true" doc="also start evaluator_node"/>
+  <arg name="shutdown_when_done" default="true" doc="exit (and end roslaunch) after the rounds"/>
+  <arg name="rviz" default="false" doc="start rviz with config/pipeline.rviz"/>
+  <arg name="bag" default="" doc="record the run into this bag (launch/record.launch); '' = no"/>
+
+  <node name="sim_world" pkg="graspldm_ros" type="sim_world_node" output="screen" required="true">
+    <rosparam command="load" file="$(find graspldm_ros)/config/sim_world.yaml"/>
+    <param name="scene_type" value="$(arg scene_type)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="num_objects" value="$(arg num_objects)"/>
+    <param name="depth_noise" value="$(arg depth_noise)"/>
+    <param name="rate" value="$(arg rate)"/>
+  </node>
+
+  <node name="perception_node" pkg="graspldm_ros" type="perception_node" output="screen"
+        required="true">
+    <rosparam command="load" file="$(find graspldm_ros)/config/perception.yaml"/>
+    <param name="target_frame" value="world"/>
+  </node>
+
+  <!-- Named generator_node: config/pipeline.rviz and record.launch use /generator_node/*. Not
+       required: without a model it exits at start-up and the executor reports that. -->
+  <node name="generator_node" pkg="graspldm_ros" type="generator_node" output="screen">
+    <rosparam command="load" file="$(find graspldm_ros)/config/generator.yaml"/>
+    <param name="model" value="$(arg model)"/>
+    <param name="threads" value="$(arg threads)"/>
+    <param name="gripper" value="$(arg gripper)"/>
+  </node>
+
+  <node if="$(arg evaluator)" name="evaluator" pkg="graspldm_ros" type="evaluator_node"
+        output="screen"/>
+
+  <node name="pick_executor" pkg="graspldm_ros" type="pick_executor_node" output="screen"
+        required="true">
+    <rosparam command="load" file="$(find graspldm_ros)/config/pick_executor.yaml"/>
+    <param name="gripper" value="$(arg gripper)"/>
+    <param name="rounds" value="$(arg rounds)"/>
+    <param name="scene_type" value="$(arg scene_type)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="num_objects" value="$(arg num_objects)"/>
+    <param name="max_attempts" value="$(arg max_attempts)"/>
+    <param name="results_file" value="$(arg results_file)"/>
+    <param name="shutdown_when_done" value="$(arg shutdown_when_done)"/>
+    <remap from="objects" to="/perception_node/objects"/>
+    <remap from="reset_scene" to="/sim_world/reset_scene"/>
+    <remap from="execute_grasp" to="/sim_world/execute_grasp"/>
+    <remap from="generate_grasps" to="/generator_node/generate_grasps"/>
+  </node>
+
+  <include if="$(eval arg('bag') != '')" file="$(find graspldm_ros)/launch/record.launch">
+    <arg name="output" value="$(arg bag)"/>
+    <arg name="extra_topics" value="/pick_executor/status /pick_executor/executed_grasp"/>
+  </include>
+
+  <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz"
+        args="-d $(find graspldm_ros)/config/pipeline.rviz -f world"/>
+</launch>

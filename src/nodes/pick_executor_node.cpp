@@ -1,0 +1,402 @@
+// pick_executor_node: the simulated pick pipeline's driver (issue 8, DESIGN.md §9).
+//
+// Per round: reset the world's scene, then per attempt
+//   wait for a perception result newer than the last action → choose a target object (the
+//   highest one first: in a pile it is the one on top) → ask the generator for grasps on it →
+//   execute the most confident one in the Bullet world (sim_world's ~execute_grasp: pre-grasp
+//   5 cm back, approach, close, lift 10 cm, success check; the grasped object is removed) →
+//   update the round (eval::RoundState: cleared, 2 consecutive failures, no grasp found).
+// Everything goes through topics and services, so the same node drives any world that offers
+// them.
+//
+// Interfaces (relative names, remapped in launch/sim_pick.launch)
+//   subscribes  objects (graspldm_ros/DetectedObjects)
+//   calls       reset_scene (ResetScene), execute_grasp (ExecuteGrasp),
+//               generate_grasps (GenerateGrasps)
+//   publishes   ~status (std_msgs/String, latched: one line per event),
+//               ~executed_grasp (visualization_msgs/MarkerArray, latched)
+// Parameters   ~gripper (panda), ~rounds (1), ~scene_type ("" = the world's), ~seed (-1 = the
+//              world's; round r uses seed + r), ~num_objects (0 = the world's), ~reset_scene
+//              (true), ~max_attempts (0 = objects placed + 2), ~max_consecutive_failures (2),
+//              ~num_grasps (100), ~sampling_steps (0 = generator default), ~sampling_rounds (1),
+//              ~confidence_threshold (0), ~filter_collisions (true), ~seed_grasps (0),
+//              ~settle_time (0.5 s after an action before a new image counts),
+//              ~perception_timeout (10 s), ~service_timeout (60 s),
+//              ~results_file ("" = none: CSV of attempts), ~shutdown_when_done (false).
+//              config/pick_executor.yaml documents each.
+// Status lines (also ROS_INFO): "round R: <reset summary>", "round R: N objects placed, ...",
+//   "round R attempt A: success (object_3) | failure on cluster C, ...: <executor's reason>",
+//   "round R ended (<RoundEnd>): ...", and last the outcome line
+//   "pick pipeline done: 1 round(s), K/N objects picked in A attempt(s): GSR x %, DR y %"
+//   (scripts/demo.sh and test_sim_pick parse these formats).
+// Exit code: 0 when at least one object was picked, 1 when none, 2 when the services were
+// missing or a scene could not be set up.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <ros/ros.h>
+#include <std_msgs/String.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include "graspldm_ros/DetectedObjects.h"
+#include "graspldm_ros/ExecuteGrasp.h"
+#include "graspldm_ros/GenerateGrasps.h"
+#include "graspldm_ros/ResetScene.h"
+#include "graspldm_ros/eval/declutter_metrics.h"
+
+namespace ev = graspldm_ros::eval;
+
+namespace {
+
+class PickExecutorNode {
+ public:
+  PickExecutorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh) {
+    pnh.param<std::string>("gripper", gripper_, "panda");
+    pnh.param("rounds", rounds_, 1);
+    pnh.param<std::string>("scene_type", scene_type_, "");
+    pnh.param("seed", seed_, -1);
+    pnh.param("num_objects", num_objects_, 0);
+    pnh.param("reset_scene", reset_scene_, true);
+    pnh.param("max_attempts", max_attempts_, 0);
+    pnh.param("max_consecutive_failures", rules_.max_consecutive_failures, 2);
+    pnh.param("num_grasps", num_grasps_, 100);
+    pnh.param("sampling_steps", sampling_steps_, 0);
+    pnh.param("sampling_rounds", sampling_rounds_, 1);
+    pnh.param("confidence_threshold", confidence_threshold_, 0.0);
+    pnh.param("filter_collisions", filter_collisions_, true);
+    pnh.param("seed_grasps", seed_grasps_, 0);
+    pnh.param("settle_time", settle_time_, 0.5);
+    pnh.param("perception_timeout", perception_timeout_, 10.0);
+    pnh.param("service_timeout", service_timeout_, 60.0);
+    pnh.param<std::string>("results_file", results_file_, "");
+    pnh.param("shutdown_when_done", shutdown_when_done_, false);
+
+    status_pub_ = pnh.advertise<std_msgs::String>("status", 20, true);
+    marker_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("executed_grasp", 1, true);
+    objects_sub_ = nh.subscribe("objects", 1, &PickExecutorNode::onObjects, this);
+    reset_client_ = nh.serviceClient<graspldm_ros::ResetScene>("reset_scene");
+    execute_client_ = nh.serviceClient<graspldm_ros::ExecuteGrasp>("execute_grasp");
+    generate_client_ = nh.serviceClient<graspldm_ros::GenerateGrasps>("generate_grasps");
+  }
+
+  /// Runs every round; returns the process exit code (0 when at least one object was picked).
+  int run() {
+    const ros::Duration timeout(service_timeout_);
+    for (auto* client : {&execute_client_, &generate_client_}) {
+      if (!client->waitForExistence(timeout)) {
+        status("service " + client->getService() + " not available after " +
+               std::to_string(static_cast<int>(service_timeout_)) + " s");
+        return 2;
+      }
+    }
+    if (reset_scene_ && !reset_client_.waitForExistence(timeout)) {
+      status("service " + reset_client_.getService() + " not available");
+      return 2;
+    }
+    std::vector<ev::RoundRecord> records;
+    for (int r = 0; r < rounds_ && ros::ok(); ++r) {
+      ev::RoundRecord record;
+      if (!runRound(r, record)) return 2;  // the world could not be set up: no outcome to report
+      records.push_back(record);
+    }
+    if (records.empty()) {
+      status("no round run (~rounds " + std::to_string(rounds_) + ")");
+      return 2;
+    }
+
+    int attempts = 0, successes = 0, placed = 0;
+    for (const auto& record : records) {
+      attempts += record.numAttempts();
+      successes += record.successes();
+      placed += record.objects_placed;
+    }
+    char line[256];
+    std::snprintf(line, sizeof(line),
+                  "pick pipeline done: %d round(s), %d/%d objects picked in %d attempt(s): "
+                  "GSR %.1f %%, DR %.1f %%",
+                  static_cast<int>(records.size()), successes, placed, attempts,
+                  attempts > 0 ? 100.0 * successes / attempts : 0.0,
+                  placed > 0 ? 100.0 * successes / placed : 0.0);
+    status(line);
+    return successes > 0 ? 0 : 1;
+  }
+
+  bool shutdownWhenDone() const { return shutdown_when_done_; }
+
+ private:
+  /// One round into `out`; false when the scene could not be reset or observed.
+  bool runRound(int round, ev::RoundRecord& out) {
+    const std::string tag = "round " + std::to_string(round);
+    int placed = 0;
+    if (reset_scene_) {
+      graspldm_ros::ResetScene reset;
+      reset.request.scene_type = scene_type_;
+      reset.request.seed = seed_ < 0 ? -1 : seed_ + round;
+      reset.request.num_objects = num_objects_;
+      if (!reset_client_.call(reset) || !reset.response.success) {
+        status(tag + ": reset_scene failed: " + reset.response.message);
+        return false;
+      }
+      placed = static_cast<int>(reset.response.object_names.size());
+      status(tag + ": " + reset.response.message);
+    }
+    last_action_ = ros::Time::now();
+    graspldm_ros::DetectedObjects objects;
+    if (!reset_scene_) {
+      // Driving a world we do not reset: the first perception result says what is there.
+      if (!waitForObjects(objects)) {
+        status(tag + ": no perception result within " +
+               std::to_string(static_cast<int>(perception_timeout_)) + " s");
+        return false;
+      }
+      placed = static_cast<int>(objects.objects.size());
+    }
+    ev::RoundRules rules = rules_;
+    rules.max_attempts = max_attempts_ > 0 ? max_attempts_ : placed + 2;
+    ev::RoundState state(key(round), placed, rules);  // 0 placed: ends at once as cleared
+    int remaining = placed;
+    status(tag + ": " + std::to_string(placed) + " objects placed, at most " +
+           std::to_string(state.maxAttempts()) + " attempts");
+    const ros::WallTime round_start = ros::WallTime::now();
+
+    while (!state.done() && ros::ok()) {
+      if (!waitForObjects(objects)) {
+        status(tag + ": no perception result within " +
+               std::to_string(static_cast<int>(perception_timeout_)) + " s");
+        state.recordNoGrasp();
+        break;
+      }
+      if (!reset_scene_) remaining = static_cast<int>(objects.objects.size());
+      if (objects.objects.empty()) {
+        // Perception sees nothing although the world may still hold objects (fallen over the
+        // edge, hidden): nothing to aim at ends the round like "no grasp found".
+        if (remaining == 0) {
+          state.observeObjects(0);
+        } else {
+          status(tag + ": perception found no object (" + objects.message + ")");
+          state.recordNoGrasp();
+        }
+        break;
+      }
+      ev::AttemptRecord attempt;
+      attempt.index = state.record().numAttempts();
+      graspldm_ros::Grasp best;
+      std::string gripper;
+      const ros::WallTime plan_start = ros::WallTime::now();
+      if (!planGrasp(objects, attempt, best, gripper)) {
+        status(tag + ": no grasp found on any of " + std::to_string(objects.objects.size()) +
+               " objects");
+        state.recordNoGrasp();
+        break;
+      }
+      attempt.planning_ms = (ros::WallTime::now() - plan_start).toSec() * 1e3;
+
+      graspldm_ros::ExecuteGrasp execute;
+      execute.request.grasp_pose.header.frame_id = objects.header.frame_id;
+      execute.request.grasp_pose.header.stamp = ros::Time::now();
+      execute.request.grasp_pose.pose = best.pose;
+      execute.request.width = best.width;
+      execute.request.gripper = gripper;
+      execute.request.remove_grasped_object = true;
+      publishExecutedGrasp(execute.request.grasp_pose, best);
+      const ros::WallTime exec_start = ros::WallTime::now();
+      if (!execute_client_.call(execute)) {
+        status(tag + ": execute_grasp call failed");
+        state.recordNoGrasp();
+        break;
+      }
+      attempt.execution_s = (ros::WallTime::now() - exec_start).toSec();
+      attempt.success = execute.response.success;
+      attempt.reason = execute.response.message;
+      attempt.object_name = execute.response.object_name;
+      attempt.final_opening = execute.response.final_opening;
+      if (attempt.success) --remaining;
+      last_action_ = ros::Time::now();
+      // Fixed layout: test_sim_pick reads "success (<object>)" back.
+      char line[256];
+      std::snprintf(line, sizeof(line), " attempt %d: %s on %s, confidence %.2f, %d candidates, "
+                    "planned in %.0f ms: ", attempt.index,
+                    attempt.success ? ("success (" + attempt.object_name + ")").c_str() : "failure",
+                    attempt.target.c_str(), attempt.confidence, attempt.num_candidates,
+                    attempt.planning_ms);
+      status(tag + line + attempt.reason);
+      writeAttempt(round, attempt);
+      state.recordAttempt(attempt, reset_scene_ ? remaining : -1);
+    }
+    state.record().objects_left = remaining;
+    state.record().wall_time = (ros::WallTime::now() - round_start).toSec();
+    out = state.record();
+    char line[160];
+    std::snprintf(line, sizeof(line), " ended (%s): %d/%d picked in %d attempt(s), %.1f s",
+                  ev::toString(out.end).c_str(), out.successes(), out.objects_placed,
+                  out.numAttempts(), out.wall_time);
+    status(tag + line);
+    return true;
+  }
+
+  /// Tries the objects from the highest down until the generator returns a grasp.
+  bool planGrasp(const graspldm_ros::DetectedObjects& objects, ev::AttemptRecord& attempt,
+                 graspldm_ros::Grasp& best, std::string& gripper) {
+    std::vector<const graspldm_ros::DetectedObject*> order;
+    for (const auto& object : objects.objects) order.push_back(&object);
+    std::stable_sort(order.begin(), order.end(), [](const auto* a, const auto* b) {
+      return a->bbox_max.z > b->bbox_max.z;
+    });
+    for (const auto* object : order) {
+      graspldm_ros::GenerateGrasps generate;
+      generate.request.cloud = object->cloud;
+      generate.request.cloud.header = objects.header;
+      generate.request.object_id = -1;
+      generate.request.num_grasps = num_grasps_;
+      generate.request.sampling_steps = sampling_steps_;
+      generate.request.sampling_rounds = sampling_rounds_;
+      generate.request.confidence_threshold = static_cast<float>(confidence_threshold_);
+      generate.request.seed = seed_grasps_ + next_grasp_seed_++;
+      generate.request.target_frame = objects.header.frame_id;
+      generate.request.filter_collisions = filter_collisions_;
+      if (!generate_client_.call(generate)) {
+        status("generate_grasps call failed");
+        continue;
+      }
+      if (!generate.response.success || generate.response.grasps.grasps.empty()) {
+        status("no grasp on cluster " + std::to_string(object->id) + ": " +
+               generate.response.message);
+        continue;
+      }
+      // The generator returns grasps sorted by confidence: the first is the best.
+      best = generate.response.grasps.grasps.front();
+      const std::string& returned = generate.response.grasps.gripper;
+      gripper = returned.empty() ? gripper_ : returned;
+      attempt.target = "cluster " + std::to_string(object->id);
+      attempt.confidence = best.confidence;
+      attempt.num_candidates = static_cast<int>(generate.response.grasps.grasps.size());
+      return true;
+    }
+    return false;
+  }
+
+  /// Waits for a DetectedObjects message stamped at least settle_time after the last action.
+  bool waitForObjects(graspldm_ros::DetectedObjects& out) {
+    const ros::Time not_before = last_action_ + ros::Duration(settle_time_);
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(perception_timeout_);
+    while (ros::ok() && ros::WallTime::now() < deadline) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (have_objects_ && latest_.header.stamp >= not_before) {
+          out = latest_;
+          return true;
+        }
+      }
+      ros::WallDuration(0.01).sleep();
+    }
+    return false;
+  }
+
+  void onObjects(const graspldm_ros::DetectedObjects::ConstPtr& msg) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    latest_ = *msg;
+    have_objects_ = true;
+  }
+
+  ev::RoundKey key(int round) const {
+    ev::RoundKey k;
+    k.method = "ldm";
+    k.scene = scene_type_.empty() ? "world" : scene_type_;
+    k.noise = "world";
+    k.seed = static_cast<std::uint32_t>(std::max(seed_, 0));
+    k.round = round;
+    return k;
+  }
+
+  void status(const std::string& text) {
+    ROS_INFO_STREAM("pick_executor: " << text);
+    std_msgs::String msg;
+    msg.data = text;
+    status_pub_.publish(msg);
+  }
+
+  void writeAttempt(int round, const ev::AttemptRecord& a) {
+    if (results_file_.empty()) return;
+    const bool fresh = !std::ifstream(results_file_).good();
+    std::ofstream out(results_file_, std::ios::app);
+    if (fresh) {
+      out << "round,attempt,success,object,confidence,candidates,planning_ms,execution_s,reason\n";
+    }
+    out << round << ',' << a.index << ',' << (a.success ? 1 : 0) << ',' << a.object_name << ','
+        << a.confidence << ',' << a.num_candidates << ',' << a.planning_ms << ',' << a.execution_s
+        << ",\"" << a.reason << "\"\n";
+  }
+
+  void publishExecutedGrasp(const geometry_msgs::PoseStamped& pose,
+                            const graspldm_ros::Grasp& grasp) {
+    visualization_msgs::MarkerArray markers;
+    visualization_msgs::Marker clear;
+    clear.action = visualization_msgs::Marker::DELETEALL;
+    markers.markers.push_back(clear);
+    visualization_msgs::Marker arrow;
+    arrow.header = pose.header;
+    arrow.ns = "executed_grasp";
+    arrow.id = 0;
+    arrow.type = visualization_msgs::Marker::ARROW;  // along the approach axis (+x of an arrow)
+    arrow.action = visualization_msgs::Marker::ADD;
+    arrow.pose = pose.pose;
+    // The arrow points along its +x; rotate the gripper's +z onto it: q · Ry(−90°).
+    const double s = std::sqrt(0.5);
+    const auto& q = pose.pose.orientation;
+    arrow.pose.orientation.w = s * (q.w + q.y);
+    arrow.pose.orientation.x = s * (q.x + q.z);
+    arrow.pose.orientation.y = s * (q.y - q.w);
+    arrow.pose.orientation.z = s * (q.z - q.x);
+    arrow.scale.x = 0.1034;
+    arrow.scale.y = 0.006;
+    arrow.scale.z = 0.01;
+    arrow.color.r = 1.0f - grasp.confidence;
+    arrow.color.g = grasp.confidence;
+    arrow.color.b = 0.2f;
+    arrow.color.a = 1.0f;
+    markers.markers.push_back(arrow);
+    marker_pub_.publish(markers);
+  }
+
+  ros::NodeHandle nh_;
+  ros::Publisher status_pub_, marker_pub_;
+  ros::Subscriber objects_sub_;
+  ros::ServiceClient reset_client_, execute_client_, generate_client_;
+  std::string gripper_, scene_type_, results_file_;
+  int rounds_ = 1, seed_ = -1, num_objects_ = 0, max_attempts_ = 0;
+  int num_grasps_ = 100, sampling_steps_ = 0, sampling_rounds_ = 1, seed_grasps_ = 0;
+  bool reset_scene_ = true, filter_collisions_ = true, shutdown_when_done_ = false;
+  double confidence_threshold_ = 0.0, settle_time_ = 0.5, perception_timeout_ = 10.0;
+  double service_timeout_ = 60.0;
+  ev::RoundRules rules_;
+  std::int64_t next_grasp_seed_ = 0;
+  ros::Time last_action_;
+  std::mutex mutex_;
+  graspldm_ros::DetectedObjects latest_;
+  bool have_objects_ = false;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "pick_executor");
+  ros::NodeHandle nh, pnh("~");
+  PickExecutorNode node(nh, pnh);
+  ros::AsyncSpinner spinner(1);  // the objects callback runs while run() blocks in service calls
+  spinner.start();
+  const int code = node.run();
+  if (node.shutdownWhenDone()) {
+    ros::WallDuration(0.5).sleep();  // lets the latched last status reach late subscribers
+    ros::shutdown();
+    return code;
+  }
+  ros::waitForShutdown();
+  return code;
+}
