@@ -2,8 +2,14 @@
 // (items_per_second). The evaluator labels ~2000 grasps per object, on meshes of up to ~50k
 // triangles, so these are the numbers that decide whether labelling is interactive.
 //
+// Hull methods: every quality benchmark runs with the fast hull (method 0, the default) and
+// with qhull (method 1); the summary printed after the table gives both rates for the same
+// wrench sets and their ratio, in CPU time of this thread (robust to a busy machine).
+//
 // Grasps: random orientations with the TCP jittered ±5 mm around the object centre and an
 // opening of 8 cm (Panda), so nearly every grasp finds both contacts (the expensive case).
+#include <cstdio>
+#include <ctime>
 #include <random>
 #include <vector>
 
@@ -83,17 +89,22 @@ void BM_ContactsNoParity(benchmark::State& state) {
 }
 BENCHMARK(BM_ContactsNoParity)->Arg(2)->Arg(4);
 
-// Contacts + antipodal test + L1 GWS (qhull) + epsilon + volume: one full label.
+HullMethod methodFor(int id) { return id == 0 ? HullMethod::kFast : HullMethod::kQhull; }
+
+// Contacts + antipodal test + L1 GWS + epsilon + volume: one full label. Args: mesh, method.
 void BM_GraspQuality(benchmark::State& state) {
   const TestMesh mesh = meshFor(static_cast<int>(state.range(0)));
   const ContactFinder finder(mesh.vertices, mesh.triangles);
   const Eigen::Vector3d com = Eigen::Vector3d::Zero();
   const double rho = torqueScale(mesh.vertices, com);
   const std::vector<Eigen::Isometry3d> grasps = randomGrasps(512);
+  QualityParams params;
+  params.hull_method = methodFor(static_cast<int>(state.range(1)));
   std::size_t i = 0;
   int closure = 0;
   for (auto _ : state) {
-    const GraspQuality q = evaluateGraspQuality(finder, grasps[i++ % grasps.size()], 0.08, com, rho);
+    const GraspQuality q =
+        evaluateGraspQuality(finder, grasps[i++ % grasps.size()], 0.08, com, rho, params);
     closure += q.force_closure;
     benchmark::DoNotOptimize(q);
   }
@@ -101,7 +112,7 @@ void BM_GraspQuality(benchmark::State& state) {
   state.counters["fc_frac"] = static_cast<double>(closure) / static_cast<double>(state.iterations());
   setLabel(state, finder);
 }
-BENCHMARK(BM_GraspQuality)->DenseRange(0, 4);
+BENCHMARK(BM_GraspQuality)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}});
 
 // The same with QualityParams::hull_only_if_antipodal (no volume for non-antipodal grasps).
 void BM_GraspQualitySkipHull(benchmark::State& state) {
@@ -123,18 +134,20 @@ void BM_GraspQualitySkipHull(benchmark::State& state) {
 BENCHMARK(BM_GraspQualitySkipHull)->Arg(0)->Arg(2);
 
 // The wrench hull alone (2 soft contacts × (8 edges + 2 torsion) = 20 wrenches in 6-D).
+// Arg: method.
 void BM_WrenchHull(benchmark::State& state) {
   const std::vector<WrenchContact> contacts = {
       {Eigen::Vector3d(0.02, 0.001, 0.002), Eigen::Vector3d(-1, 0.05, 0), Eigen::Vector3d::UnitZ()},
       {Eigen::Vector3d(-0.02, 0.0, -0.001), Eigen::Vector3d(1, 0, 0.03), Eigen::Vector3d::UnitZ()}};
   WrenchSpaceParams params;
   params.torsional_friction = 2.0 / 3.0 * 0.5 * 0.005;
+  params.hull_method = methodFor(static_cast<int>(state.range(0)));
   for (auto _ : state) {
     benchmark::DoNotOptimize(graspWrenchSpaceQuality(contacts, Eigen::Vector3d::Zero(), 0.05, params));
   }
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_WrenchHull);
+BENCHMARK(BM_WrenchHull)->Arg(0)->Arg(1);
 
 // One-off cost per object: building the BVH.
 void BM_BuildBvh(benchmark::State& state) {
@@ -147,6 +160,80 @@ void BM_BuildBvh(benchmark::State& state) {
 }
 BENCHMARK(BM_BuildBvh)->Arg(2)->Arg(4)->Unit(benchmark::kMillisecond);
 
+double threadSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// Evaluations per CPU second of `run(i)` over `n` items, repeated for at least `seconds`.
+template <typename Run>
+double ratePerSecond(int n, double seconds, Run run) {
+  const double start = threadSeconds();
+  long count = 0;
+  double elapsed = 0.0;
+  do {
+    for (int i = 0; i < n; ++i) run(i);
+    count += n;
+    elapsed = threadSeconds() - start;
+  } while (elapsed < seconds);
+  return static_cast<double>(count) / elapsed;
+}
+
+void printRates(const char* what, double fast, double qhull) {
+  std::printf("%-58s fast %8.0f /s   qhull %7.0f /s   ratio %5.1f\n", what, fast, qhull,
+              fast / qhull);
+}
+
+// Both hull methods on the same inputs: the wrench sets of 512 random grasps on the
+// 10k-triangle sphere (hull only), and the full label on that sphere and on the box.
+void printSummary() {
+  std::printf("\nSummary (thread CPU time, one core):\n");
+  for (int mesh_id : {2, 0}) {
+    const TestMesh mesh = meshFor(mesh_id);
+    const ContactFinder finder(mesh.vertices, mesh.triangles);
+    const Eigen::Vector3d com = Eigen::Vector3d::Zero();
+    const double rho = torqueScale(mesh.vertices, com);
+    const std::vector<Eigen::Isometry3d> grasps = randomGrasps(512);
+    QualityParams params;
+    WrenchSpaceParams wp;
+    wp.friction = params.friction;
+    wp.torsional_friction = 2.0 / 3.0 * params.friction * params.soft_contact_radius;
+    std::vector<Matrix6Xd> sets;
+    for (const Eigen::Isometry3d& g : grasps) {
+      const GraspContacts c = finder.findContacts(g, 0.08);
+      if (c.found()) sets.push_back(contactWrenches(wrenchContacts(c, g), com, rho, wp));
+    }
+    const std::string name = std::to_string(finder.numTriangles()) + "-triangle " +
+                             (mesh_id == 0 ? "box" : "sphere");
+    if (!sets.empty()) {
+      double rate[2];
+      for (int m = 0; m < 2; ++m) {
+        rate[m] = ratePerSecond(static_cast<int>(sets.size()), 0.5, [&](int i) {
+          benchmark::DoNotOptimize(wrenchHullQuality(sets[i], methodFor(m)));
+        });
+      }
+      printRates(("wrench hull only (" + name + " grasps)").c_str(), rate[0], rate[1]);
+    }
+    double rate[2];
+    for (int m = 0; m < 2; ++m) {
+      QualityParams p = params;
+      p.hull_method = methodFor(m);
+      rate[m] = ratePerSecond(static_cast<int>(grasps.size()), 0.5, [&](int i) {
+        benchmark::DoNotOptimize(evaluateGraspQuality(finder, grasps[i], 0.08, com, rho, p));
+      });
+    }
+    printRates(("full grasp quality (" + name + ")").c_str(), rate[0], rate[1]);
+  }
+}
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  printSummary();
+  return 0;
+}

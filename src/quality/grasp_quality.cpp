@@ -49,6 +49,7 @@ WrenchSpaceParams wrenchParams(const QualityParams& p, double friction) {
   // Uniform pressure on a disc of radius a: the largest twist it resists is (2/3)·μ·a·f_n.
   w.torsional_friction = 2.0 / 3.0 * friction * p.soft_contact_radius;
   w.normalization = p.normalization;
+  w.hull_method = p.hull_method;
   return w;
 }
 

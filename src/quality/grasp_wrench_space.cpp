@@ -9,6 +9,8 @@
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 
+#include "wrench_hull_fast.h"
+
 extern "C" {
 #include <libqhull_r/qhull_ra.h>
 }
@@ -174,7 +176,7 @@ Matrix6Xd contactWrenches(const std::vector<WrenchContact>& contacts,
   return w;
 }
 
-WrenchSpaceQuality wrenchHullQuality(const Matrix6Xd& wrenches) {
+WrenchSpaceQuality wrenchHullQuality(const Matrix6Xd& wrenches, HullMethod method) {
   if (!wrenches.allFinite()) throw QualityError("wrench hull: a wrench is not finite");
   WrenchSpaceQuality q;
   const Eigen::Index n = wrenches.cols();
@@ -196,6 +198,13 @@ WrenchSpaceQuality wrenchHullQuality(const Matrix6Xd& wrenches) {
     q.note = "all wrenches are zero";
     return q;
   }
+  // The fast path certifies full rank itself and declines anything near-flat, so the SVD
+  // below still decides every degenerate case.
+  if (method == HullMethod::kFast && detail::fastWrenchHull(wrenches, scale, &q)) {
+    q.fast_path = true;
+    return q;
+  }
+  q = WrenchSpaceQuality();
   const Matrix6Xd centred = wrenches.colwise() - wrenches.rowwise().mean();
   Eigen::JacobiSVD<Matrix6Xd> svd(centred);
   const auto& sv = svd.singularValues();
@@ -237,7 +246,8 @@ WrenchSpaceQuality wrenchHullQuality(const Matrix6Xd& wrenches) {
 WrenchSpaceQuality graspWrenchSpaceQuality(const std::vector<WrenchContact>& contacts,
                                            const Eigen::Vector3d& center_of_mass,
                                            double torque_scale, const WrenchSpaceParams& params) {
-  return wrenchHullQuality(contactWrenches(contacts, center_of_mass, torque_scale, params));
+  return wrenchHullQuality(contactWrenches(contacts, center_of_mass, torque_scale, params),
+                           params.hull_method);
 }
 
 double torqueScale(const Eigen::Matrix3Xd& vertices, const Eigen::Vector3d& center_of_mass) {

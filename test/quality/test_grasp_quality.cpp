@@ -2,6 +2,7 @@
 // the wrench space of hand-made wrench sets, and the invariances the metrics must have.
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <random>
 #include <string>
 #include <thread>
@@ -11,8 +12,20 @@
 
 #include "graspldm_ros/quality/contacts.h"
 #include "graspldm_ros/quality/grasp_quality.h"
+#include "graspldm_ros/core/mesh.h"
 #include "graspldm_ros/quality/grasp_wrench_space.h"
 #include "quality_test_meshes.h"
+
+// The Mug example path; without the build's definition, shared/ beside the repository this
+// file really lives in (the workspace links to it).
+#ifndef GRASPLDM_SHARED_DIR
+#define GRASPLDM_SHARED_DIR                                                                   \
+  (std::filesystem::weakly_canonical(__FILE__).parent_path().parent_path().parent_path() /  \
+   ".." / "shared")                                                                           \
+      .lexically_normal()                                                                     \
+      .string()
+#endif
+#include "../support/acronym_example.h"
 
 namespace graspldm_ros::quality {
 namespace {
@@ -588,6 +601,141 @@ TEST(Errors, InvalidInputThrowsQualityError) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("width"), std::string::npos) << e.what();
   }
+}
+
+
+// ---- fast hull vs qhull ----------------------------------------------------------------------
+// The fast path must give qhull's answer on the wrench sets the project actually produces:
+// random two-contact grasps on a box (flat faces, many exactly coplanar wrenches), a sphere
+// and the ACRONYM mug, over a range of friction coefficients.
+
+struct HullAgreement {
+  int compared = 0;
+  int fast = 0;  // answered by the fast path (the rest fell back to qhull)
+  int closure = 0;
+};
+
+void expectSameHull(const Matrix6Xd& w, HullAgreement* stats, const std::string& what) {
+  const WrenchSpaceQuality f = wrenchHullQuality(w, HullMethod::kFast);
+  const WrenchSpaceQuality r = wrenchHullQuality(w, HullMethod::kQhull);
+  EXPECT_FALSE(r.fast_path);
+  ++stats->compared;
+  stats->fast += f.fast_path;
+  stats->closure += r.force_closure;
+  const double scale = w.colwise().norm().maxCoeff();
+  ASSERT_EQ(f.degenerate, r.degenerate) << what << " " << f.note << " / " << r.note;
+  ASSERT_EQ(f.force_closure, r.force_closure) << what;
+  EXPECT_EQ(f.rank, r.rank) << what;
+  EXPECT_NEAR(f.epsilon, r.epsilon, 1e-9 * std::max(r.epsilon, 1e-3 * scale)) << what;
+  EXPECT_NEAR(f.volume, r.volume, 1e-9 * r.volume + 1e-300) << what;
+}
+
+// Random grasps through (near) `com` until `count` have both contacts; μ from 0.1 to 1.2.
+HullAgreement compareOnMesh(const Eigen::Matrix3Xd& vertices, const Eigen::Matrix3Xi& triangles,
+                            const Eigen::Vector3d& com, double jitter, int count,
+                            unsigned seed) {
+  const ContactFinder finder(vertices, triangles);
+  const double rho = torqueScale(vertices, com);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> offset(-jitter, jitter);
+  std::uniform_real_distribution<double> mu(0.1, 1.2);
+  HullAgreement stats;
+  for (int tries = 0; stats.compared < count && tries < 50 * count; ++tries) {
+    const Eigen::Vector3d tcp = com + Eigen::Vector3d(offset(rng), offset(rng), offset(rng));
+    const Eigen::Isometry3d pose = graspAt(tcp, randomRotation(rng));
+    const GraspContacts c = finder.findContacts(pose, 0.08);
+    if (!c.found()) continue;
+    QualityParams qp;
+    qp.friction = mu(rng);
+    WrenchSpaceParams wp;
+    wp.friction = qp.friction;
+    wp.torsional_friction = 2.0 / 3.0 * qp.friction * qp.soft_contact_radius;
+    const Matrix6Xd w = contactWrenches(wrenchContacts(c, pose), com, rho, wp);
+    expectSameHull(w, &stats, "grasp " + std::to_string(stats.compared));
+    if (::testing::Test::HasFatalFailure()) break;
+  }
+  ::testing::Test::RecordProperty("fast_path_fraction",
+                                  std::to_string(static_cast<double>(stats.fast) / count));
+  return stats;
+}
+
+TEST(FastHull, AgreesWithQhullOnRandomBoxGrasps) {
+  const TestMesh box = makeBox(Eigen::Vector3d(0.02, 0.03, 0.035));
+  const HullAgreement s =
+      compareOnMesh(box.vertices, box.triangles, Eigen::Vector3d::Zero(), 0.01, 2500, 11);
+  EXPECT_EQ(s.compared, 2500);
+  EXPECT_GT(s.closure, 50);               // both verdicts are exercised
+  EXPECT_GT(s.fast, 0.9 * s.compared);    // and the fast path rarely needs qhull
+}
+
+TEST(FastHull, AgreesWithQhullOnRandomSphereGrasps) {
+  const TestMesh sphere = makeIcosphere(3, 0.03);
+  const HullAgreement s =
+      compareOnMesh(sphere.vertices, sphere.triangles, Eigen::Vector3d::Zero(), 0.02, 2500, 12);
+  EXPECT_EQ(s.compared, 2500);
+  EXPECT_GT(s.closure, 50);
+  EXPECT_LT(s.closure, s.compared);
+  EXPECT_GT(s.fast, 0.9 * s.compared);
+}
+
+TEST(FastHull, AgreesWithQhullOnRandomMugGrasps) {
+  const std::string file = test_support::kAcronymMugFile;
+  const std::string mesh_path =
+      test_support::kAcronymDir + "/meshes/Mug/10f6e09036350e92b3f21f1137c3c347.obj";
+  if (!std::filesystem::exists(mesh_path)) GTEST_SKIP() << "no " << mesh_path;
+  // The ACRONYM file name ends in the mesh scale: ..._<scale>.h5.
+  const std::string stem = std::filesystem::path(file).stem().string();
+  const double scale = std::stod(stem.substr(stem.rfind('_') + 1));
+  const core::Mesh mug = core::Mesh::load(mesh_path, scale);
+  const Eigen::AlignedBox3d bounds = mug.boundingBox();
+  const HullAgreement s = compareOnMesh(mug.vertices(), mug.triangles(), bounds.center(),
+                                        0.3 * bounds.sizes().minCoeff(), 2500, 13);
+  EXPECT_EQ(s.compared, 2500);
+  EXPECT_GT(s.closure, 20);
+  EXPECT_GT(s.fast, 0.9 * s.compared);
+}
+
+TEST(FastHull, AgreesWithQhullOnRandomAndSymmetricWrenchSets) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  HullAgreement s;
+  for (int trial = 0; trial < 500; ++trial) {
+    const int cols = 7 + trial % 40;
+    Matrix6Xd w(6, cols);
+    for (int i = 0; i < cols; ++i)
+      for (int k = 0; k < 6; ++k) w(k, i) = n(rng) + (trial % 3 == 0 ? 0.7 : 0.0);
+    expectSameHull(w, &s, "random set " + std::to_string(trial));
+  }
+  EXPECT_GT(s.fast, 0.99 * s.compared);
+  expectSameHull(crossPolytope(1.0), &s, "cross polytope");
+  Matrix6Xd cube(6, 64);
+  for (int i = 0; i < 64; ++i)
+    for (int k = 0; k < 6; ++k) cube(k, i) = (i >> k) & 1 ? 1.0 : -1.0;
+  expectSameHull(cube, &s, "hypercube");
+  // The perfectly symmetric box grasp (opposite normals through the centre).
+  WrenchSpaceParams wp;
+  wp.torsional_friction = 2.0 / 3.0 * 0.5 * 0.005;
+  const std::vector<WrenchContact> contacts = {
+      {Eigen::Vector3d(0.02, 0, 0), Eigen::Vector3d(-1, 0, 0), Eigen::Vector3d::UnitZ()},
+      {Eigen::Vector3d(-0.02, 0, 0), Eigen::Vector3d(1, 0, 0), Eigen::Vector3d::UnitZ()}};
+  expectSameHull(contactWrenches(contacts, Eigen::Vector3d::Zero(), 0.05, wp), &s, "box centre");
+}
+
+TEST(FastHull, GraspQualityUsesTheFastPathByDefault) {
+  const TestMesh box = makeBox(Eigen::Vector3d(0.02, 0.03, 0.04));
+  const ContactFinder finder(box.vertices, box.triangles);
+  const Eigen::Vector3d com = Eigen::Vector3d::Zero();
+  const Eigen::Isometry3d pose = graspAt(Eigen::Vector3d(0.001, 0.004, -0.003));
+  const GraspQuality fast = evaluateGraspQuality(finder, pose, 0.08, com, rhoOf(box));
+  QualityParams qp;
+  qp.hull_method = HullMethod::kQhull;
+  const GraspQuality ref = evaluateGraspQuality(finder, pose, 0.08, com, rhoOf(box), qp);
+  EXPECT_TRUE(fast.wrench_space.fast_path);
+  EXPECT_FALSE(ref.wrench_space.fast_path);
+  ASSERT_TRUE(ref.force_closure);
+  EXPECT_EQ(fast.force_closure, ref.force_closure);
+  EXPECT_NEAR(fast.epsilon, ref.epsilon, 1e-9 * ref.epsilon);
+  EXPECT_NEAR(fast.volume, ref.volume, 1e-9 * ref.volume);
 }
 
 }  // namespace

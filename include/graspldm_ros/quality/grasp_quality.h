@@ -27,8 +27,9 @@ struct QualityParams {
   /// point contacts, with which a two-finger grasp is never in force closure.
   double soft_contact_radius = 0.005;
   ForceNormalization normalization = ForceNormalization::kUnitForce;
+  HullMethod hull_method = HullMethod::kFast;  ///< see grasp_wrench_space.h
   ContactParams contact;  ///< pad geometry and ray grid (Panda by default)
-  /// Skip the qhull hull (≈ 90 % of the time per grasp) when the antipodal test fails.
+  /// Skip the wrench hull (most of the time per grasp) when the antipodal test fails.
   /// force_closure = false and epsilon = 0 are then still exact: two soft-finger contacts are
   /// in force closure only if the grasp axis lies inside both friction cones (Nguyen 1988),
   /// and the linearised cone is inscribed in the circular one. Only `volume` is lost (0).

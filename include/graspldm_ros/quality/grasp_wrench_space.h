@@ -22,8 +22,13 @@
 // each contact adds the two primitives [n_i ; ((p_i − c) × n_i ± γ n_i) / ρ] (linear coupling of
 // tangential force and torsion, the usual linearised soft-finger model).
 //
-// The hull is computed with qhull (reentrant libqhull_r), quietly: qhull's messages go to
-// /dev/null and its errors become flags in WrenchSpaceQuality, never exceptions or output.
+// The hull is computed by a small Quickhull specialised for these ≤ 64-point 6-D sets
+// (HullMethod::kFast, the default: ~6× faster than a qhull run, src/quality/
+// wrench_hull_fast.cpp) or by qhull (reentrant libqhull_r, the reference). The fast path gives
+// up whenever a decision is not clear-cut (near-coplanar points beyond rounding, nearly flat
+// sets) and qhull then answers, so both give the same metrics up to rounding. qhull runs
+// quietly: its messages go to /dev/null and its errors become flags in WrenchSpaceQuality,
+// never exceptions or output.
 #pragma once
 
 #include <string>
@@ -53,11 +58,18 @@ struct WrenchContact {
   Eigen::Vector3d tangent = Eigen::Vector3d::Zero();
 };
 
+/// How the hull is computed (see the top of this file).
+enum class HullMethod {
+  kFast,   ///< specialised Quickhull, falling back to qhull when unsure. Default.
+  kQhull,  ///< qhull only (the reference).
+};
+
 struct WrenchSpaceParams {
   double friction = 0.5;   ///< μ ≥ 0
   int num_cone_edges = 8;  ///< m ≥ 3
   double torsional_friction = 0.0;  ///< γ ≥ 0, m; 0 = hard point contacts
   ForceNormalization normalization = ForceNormalization::kUnitForce;
+  HullMethod hull_method = HullMethod::kFast;
 };
 
 /// Metrics of one wrench hull.
@@ -73,6 +85,7 @@ struct WrenchSpaceQuality {
   int rank = 0;        ///< numerical rank of the wrench set (6 unless degenerate)
   int num_facets = 0;  ///< hull facets (0 when degenerate)
   std::string note;    ///< why degenerate, e.g. "wrenches span only 5 of 6 dimensions"
+  bool fast_path = false;  ///< the fast hull answered (false: qhull did, or no hull)
 };
 
 /// The primitive wrenches (one column each, contact by contact: m cone edges, then the two
@@ -86,7 +99,8 @@ Matrix6Xd contactWrenches(const std::vector<WrenchContact>& contacts,
 /// general entry point, used directly by tests with hand-made wrench sets. Never throws for
 /// degenerate sets (see WrenchSpaceQuality::degenerate); throws QualityError for non-finite
 /// input.
-WrenchSpaceQuality wrenchHullQuality(const Matrix6Xd& wrenches);
+WrenchSpaceQuality wrenchHullQuality(const Matrix6Xd& wrenches,
+                                     HullMethod method = HullMethod::kFast);
 
 /// contactWrenches() followed by wrenchHullQuality().
 WrenchSpaceQuality graspWrenchSpaceQuality(const std::vector<WrenchContact>& contacts,
