@@ -23,35 +23,13 @@
 #include "graspldm_ros/GenerateGrasps.h"
 #include "graspldm_ros/generator/grasp_generation.h"
 #include "graspldm_ros/ros/cloud_conversions.h"
+#include "../test/support/box_cloud.h"
 
 namespace gen = graspldm_ros::generator;
 
 namespace {
 
-Eigen::Matrix3Xf boxCloud() {
-  std::vector<Eigen::Vector3f> pts;
-  const Eigen::Vector3f c(0.1f, 0.05f, 0.05f), h(0.03f, 0.02f, 0.05f);
-  const float s = 0.004f;
-  for (int axis = 0; axis < 3; ++axis) {
-    const int u = (axis + 1) % 3, w = (axis + 2) % 3;
-    const int nu = static_cast<int>(std::ceil(2 * h(u) / s)), nw = static_cast<int>(std::ceil(2 * h(w) / s));
-    for (int side = -1; side <= 1; side += 2) {
-      if (axis == 2 && side < 0) continue;
-      for (int i = 0; i <= nu; ++i) {
-        for (int j = 0; j <= nw; ++j) {
-          Eigen::Vector3f p;
-          p(axis) = side * h(axis);
-          p(u) = -h(u) + 2 * h(u) * i / nu;
-          p(w) = -h(w) + 2 * h(w) * j / nw;
-          pts.push_back(c + p);
-        }
-      }
-    }
-  }
-  Eigen::Matrix3Xf m(3, static_cast<Eigen::Index>(pts.size()));
-  for (std::size_t i = 0; i < pts.size(); ++i) m.col(static_cast<Eigen::Index>(i)) = pts[i];
-  return m;
-}
+Eigen::Matrix3Xf boxCloud() { return graspldm_ros::test_support::tableBoxCloud(); }
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return NAN;

@@ -1,9 +1,9 @@
 # pick targets (see CMakeLists.txt); tests inside if(CATKIN_ENABLE_TESTING).
 
 # pick: a free-floating gripper as Bullet bodies and the VGN/GIGA pick protocol in a SimWorld.
-add_library(graspldm_pick
-  src/sim/gripper_bodies.cpp
-  src/sim/pick_execution.cpp)
+# The gripper builder lives in sim_physics: the grasp trial builds its shapes with it too.
+target_sources(graspldm_sim_physics PRIVATE src/sim/gripper_bodies.cpp)
+add_library(graspldm_pick src/sim/pick_execution.cpp)
 target_link_libraries(graspldm_pick graspldm_sim_world graspldm_core ${BULLET_LIBRARIES} yaml-cpp)
 
 # sim_world_node (CMakeLists.txt) serves ~execute_grasp with it.

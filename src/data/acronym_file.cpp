@@ -11,31 +11,15 @@
 #include <Eigen/LU>
 #include <H5Cpp.h>
 
+#include "hdf5_util.h"
+
 namespace graspldm_ros::data {
 namespace {
 
 constexpr double kRotationTolerance = 1e-6;      // max |RᵀR − I| entry
 constexpr double kHomogeneousTolerance = 1e-9;   // last row vs (0 0 0 1)
-constexpr int kGzipLevel = 4;                     // as in the original files
 constexpr hsize_t kColumnChunk = 1000;            // chunk rows of the original files (h5py)
 constexpr hsize_t kTransformChunk = 500;
-
-/// Silences HDF5's automatic error-stack printing for the lifetime of the guard (we turn errors
-/// into exceptions with our own messages) and restores the previous handler afterwards.
-class QuietHdf5 {
- public:
-  QuietHdf5() {
-    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
-  QuietHdf5(const QuietHdf5&) = delete;
-  QuietHdf5& operator=(const QuietHdf5&) = delete;
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-};
 
 std::string shapeString(const std::vector<hsize_t>& dims) {
   std::ostringstream s;
@@ -78,20 +62,13 @@ class Reader {
     return file_.openDataSet(name);
   }
 
-  std::vector<hsize_t> shape(const H5::DataSet& ds) const {
-    const H5::DataSpace space = ds.getSpace();
-    std::vector<hsize_t> dims(static_cast<std::size_t>(space.getSimpleExtentNdims()));
-    if (!dims.empty()) space.getSimpleExtentDims(dims.data());
-    return dims;
-  }
-
   /// Reads a floating-point dataset whose shape must equal `expected` (-1 = any extent).
   /// A scalar is expected as {} and also accepted with shape (1,).
   std::vector<double> floats(const std::string& name, const std::vector<long long>& expected,
                              std::vector<hsize_t>* dims_out = nullptr) const {
     const H5::DataSet ds = dataset(name);
     if (ds.getTypeClass() != H5T_FLOAT) fail("dataset '" + name + "' is not floating point");
-    const std::vector<hsize_t> dims = shape(ds);
+    const std::vector<hsize_t> dims = hdf5::shapeOf(ds);
     bool ok = dims.size() == expected.size() || (expected.empty() && dims == std::vector<hsize_t>{1});
     for (std::size_t i = 0; ok && i < expected.size(); ++i) {
       ok = expected[i] < 0 || dims[i] == static_cast<hsize_t>(expected[i]);
@@ -120,7 +97,7 @@ class Reader {
   std::string string(const std::string& name) const {
     const H5::DataSet ds = dataset(name);
     if (ds.getTypeClass() != H5T_STRING) fail("dataset '" + name + "' is not a string");
-    if (!shape(ds).empty()) fail("dataset '" + name + "' is not a scalar string");
+    if (!hdf5::shapeOf(ds).empty()) fail("dataset '" + name + "' is not a scalar string");
     std::string value;
     ds.read(value, ds.getStrType());
     return value;
@@ -133,7 +110,7 @@ class Reader {
     if (type != H5T_INTEGER && type != H5T_FLOAT) {
       fail("quality dataset '" + name + "' is not numeric");
     }
-    const std::vector<hsize_t> dims = shape(ds);
+    const std::vector<hsize_t> dims = hdf5::shapeOf(ds);
     if (dims.size() != 1) {
       fail("quality dataset '" + name + "' has shape " + shapeString(dims) + ", expected (N,)");
     }
@@ -155,23 +132,6 @@ class Reader {
   std::string path_;
   H5::H5File& file_;
 };
-
-/// Creates `dims`-shaped dataset `name` and writes `data` (row-major). Non-empty arrays are
-/// chunked (`chunk`, clipped to `dims`) and gzip-compressed like the originals.
-void writeArray(H5::H5File& file, const std::string& name, const std::vector<hsize_t>& dims,
-                std::vector<hsize_t> chunk, const H5::PredType& file_type,
-                const H5::PredType& memory_type, const void* data) {
-  H5::DataSpace space(static_cast<int>(dims.size()), dims.data());
-  H5::DSetCreatPropList properties;
-  const bool empty = std::any_of(dims.begin(), dims.end(), [](hsize_t d) { return d == 0; });
-  if (!empty) {
-    for (std::size_t i = 0; i < dims.size(); ++i) chunk[i] = std::min(chunk[i], dims[i]);
-    properties.setChunk(static_cast<int>(chunk.size()), chunk.data());
-    properties.setDeflate(kGzipLevel);
-  }
-  H5::DataSet ds = file.createDataSet(name, file_type, space, properties);
-  if (!empty) ds.write(data, memory_type);
-}
 
 void writeScalar(H5::H5File& file, const std::string& name, double value) {
   H5::DataSet ds = file.createDataSet(name, H5::PredType::IEEE_F64LE, H5::DataSpace(H5S_SCALAR));
@@ -201,9 +161,9 @@ void writeFile(const std::string& path, const AcronymGrasps& g) {
     file.createGroup(group);
   }
   writeString(file, "gripper/type", g.gripper_type);
-  writeArray(file, "gripper/configuration", {g.gripper_configuration.size()}, {kColumnChunk},
-             H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE,
-             g.gripper_configuration.data());
+  hdf5::writeArray(file, "gripper/configuration", {g.gripper_configuration.size()}, {kColumnChunk},
+                   H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE,
+                   g.gripper_configuration.data(), /*track_times=*/true);
 
   const AcronymObject& o = g.object;
   writeString(file, "object/file", o.file);
@@ -212,18 +172,19 @@ void writeFile(const std::string& path, const AcronymGrasps& g) {
   writeScalar(file, "object/friction", o.friction);
   writeScalar(file, "object/mass", o.mass);
   writeScalar(file, "object/volume", o.volume);
-  writeArray(file, "object/com", {3}, {3}, H5::PredType::IEEE_F64LE,
-             H5::PredType::NATIVE_DOUBLE, o.com.data());
+  hdf5::writeArray(file, "object/com", {3}, {3}, H5::PredType::IEEE_F64LE,
+                   H5::PredType::NATIVE_DOUBLE, o.com.data(), /*track_times=*/true);
   std::vector<double> inertia;
   appendRowMajor(o.inertia, inertia);
-  writeArray(file, "object/inertia", {3, 3}, {3, 3}, H5::PredType::IEEE_F64LE,
-             H5::PredType::NATIVE_DOUBLE, inertia.data());
+  hdf5::writeArray(file, "object/inertia", {3, 3}, {3, 3}, H5::PredType::IEEE_F64LE,
+                   H5::PredType::NATIVE_DOUBLE, inertia.data(), /*track_times=*/true);
 
   std::vector<double> transforms;
   transforms.reserve(16 * g.transforms.size());
   for (const Eigen::Matrix4d& t : g.transforms) appendRowMajor(t, transforms);
-  writeArray(file, "grasps/transforms", {g.transforms.size(), 4, 4}, {kTransformChunk, 4, 4},
-             H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, transforms.data());
+  hdf5::writeArray(file, "grasps/transforms", {g.transforms.size(), 4, 4}, {kTransformChunk, 4, 4},
+                   H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, transforms.data(),
+                   /*track_times=*/true);
 
   for (const auto& [group, columns] : g.qualities) {
     const std::string prefix = "grasps/qualities/" + group;
@@ -241,11 +202,12 @@ void writeFile(const std::string& path, const AcronymGrasps& g) {
           }
           ints[i] = static_cast<std::int64_t>(v);
         }
-        writeArray(file, dataset, {ints.size()}, {kColumnChunk}, H5::PredType::STD_I64LE,
-                   H5::PredType::NATIVE_INT64, ints.data());
+        hdf5::writeArray(file, dataset, {ints.size()}, {kColumnChunk}, H5::PredType::STD_I64LE,
+                         H5::PredType::NATIVE_INT64, ints.data(), /*track_times=*/true);
       } else {
-        writeArray(file, dataset, {column.values.size()}, {kColumnChunk},
-                   H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, column.values.data());
+        hdf5::writeArray(file, dataset, {column.values.size()}, {kColumnChunk},
+                         H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE,
+                         column.values.data(), /*track_times=*/true);
       }
     }
   }
@@ -339,7 +301,7 @@ AcronymGrasps readAcronym(const std::string& path) {
   if (!std::filesystem::exists(path, ec)) {
     throw AcronymError("ACRONYM file '" + path + "' does not exist");
   }
-  const QuietHdf5 quiet;
+  const hdf5::QuietHdf5 quiet;
   H5::H5File file;
   try {
     file.openFile(path, H5F_ACC_RDONLY);
@@ -405,7 +367,7 @@ void writeAcronym(const std::string& path, const AcronymGrasps& grasps) {
     throw AcronymError("not writing ACRONYM file '" + path + "': " + e.what());
   }
   const std::string tmp = path + ".tmp";
-  const QuietHdf5 quiet;
+  const hdf5::QuietHdf5 quiet;
   try {
     writeFile(tmp, grasps);
   } catch (const H5::Exception& e) {

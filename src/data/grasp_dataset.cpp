@@ -12,49 +12,15 @@
 #include <H5Cpp.h>
 #include <nlohmann/json.hpp>
 
+#include "hdf5_util.h"
+
 namespace graspldm_ros::data {
 namespace {
 
 namespace fs = std::filesystem;
 
-constexpr int kGzipLevel = 4;
 constexpr hsize_t kPointChunk = 4096;  // rows of views/points per chunk
 constexpr hsize_t kPoseChunk = 64;
-
-/// Silences HDF5's error printing while we turn its exceptions into AcronymError.
-class QuietHdf5 {
- public:
-  QuietHdf5() {
-    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
-  QuietHdf5(const QuietHdf5&) = delete;
-  QuietHdf5& operator=(const QuietHdf5&) = delete;
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-};
-
-/// Chunked + gzip like the ACRONYM arrays; no object timestamps, so identical data gives
-/// identical view datasets (the ACRONYM part is written by writeAcronym).
-void writeArray(H5::Group& group, const std::string& name, const std::vector<hsize_t>& dims,
-                std::vector<hsize_t> chunk, const H5::PredType& file_type,
-                const H5::PredType& memory_type, const void* data) {
-  H5::DataSpace space(static_cast<int>(dims.size()), dims.data());
-  H5::DSetCreatPropList properties;
-  H5Pset_obj_track_times(properties.getId(), false);
-  bool empty = false;
-  for (hsize_t d : dims) empty = empty || d == 0;
-  if (!empty) {
-    for (std::size_t i = 0; i < dims.size(); ++i) chunk[i] = std::min(chunk[i], dims[i]);
-    properties.setChunk(static_cast<int>(chunk.size()), chunk.data());
-    properties.setDeflate(kGzipLevel);
-  }
-  H5::DataSet ds = group.createDataSet(name, file_type, space, properties);
-  if (!empty) ds.write(data, memory_type);
-}
 
 void appendPose(const Eigen::Isometry3d& pose, std::vector<double>& out) {
   const Eigen::Matrix4d m = pose.matrix();
@@ -90,22 +56,17 @@ void writeViews(const std::string& path, const std::vector<PartialView>& views) 
     offsets.push_back(offsets.back() + v.points.cols());
   }
   const hsize_t k = views.size();
-  writeArray(group, "world_from_camera", {k, 4, 4}, {kPoseChunk, 4, 4}, H5::PredType::IEEE_F64LE,
-             H5::PredType::NATIVE_DOUBLE, cameras.data());
-  writeArray(group, "world_from_object", {k, 4, 4}, {kPoseChunk, 4, 4}, H5::PredType::IEEE_F64LE,
-             H5::PredType::NATIVE_DOUBLE, objects.data());
-  writeArray(group, "points", {total, 3}, {kPointChunk, 3}, H5::PredType::IEEE_F32LE,
-             H5::PredType::NATIVE_FLOAT, points.data());
-  writeArray(group, "point_offsets", {k + 1}, {kPoseChunk}, H5::PredType::STD_I64LE,
-             H5::PredType::NATIVE_INT64, offsets.data());
+  hdf5::writeArray(group, "world_from_camera", {k, 4, 4}, {kPoseChunk, 4, 4},
+                   H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, cameras.data(),
+                   /*track_times=*/false);
+  hdf5::writeArray(group, "world_from_object", {k, 4, 4}, {kPoseChunk, 4, 4},
+                   H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, objects.data(),
+                   /*track_times=*/false);
+  hdf5::writeArray(group, "points", {total, 3}, {kPointChunk, 3}, H5::PredType::IEEE_F32LE,
+                   H5::PredType::NATIVE_FLOAT, points.data(), /*track_times=*/false);
+  hdf5::writeArray(group, "point_offsets", {k + 1}, {kPoseChunk}, H5::PredType::STD_I64LE,
+                   H5::PredType::NATIVE_INT64, offsets.data(), /*track_times=*/false);
   file.close();
-}
-
-std::vector<hsize_t> shapeOf(const H5::DataSet& ds) {
-  const H5::DataSpace space = ds.getSpace();
-  std::vector<hsize_t> dims(static_cast<std::size_t>(space.getSimpleExtentNdims()));
-  if (!dims.empty()) space.getSimpleExtentDims(dims.data());
-  return dims;
 }
 
 std::vector<PartialView> readViews(const std::string& path) {
@@ -124,7 +85,7 @@ std::vector<PartialView> readViews(const std::string& path) {
     return ds;
   };
   const H5::DataSet offsets_ds = open("point_offsets", H5T_INTEGER);
-  const std::vector<hsize_t> od = shapeOf(offsets_ds);
+  const std::vector<hsize_t> od = hdf5::shapeOf(offsets_ds);
   if (od.size() != 1 || od[0] < 1) throw fail("'views/point_offsets' must have shape (K+1,)");
   const std::size_t k = static_cast<std::size_t>(od[0]) - 1;
   std::vector<std::int64_t> offsets(k + 1);
@@ -133,7 +94,7 @@ std::vector<PartialView> readViews(const std::string& path) {
   std::vector<std::vector<double>> poses;
   for (const char* name : {"world_from_camera", "world_from_object"}) {
     const H5::DataSet ds = open(name, H5T_FLOAT);
-    if (shapeOf(ds) != std::vector<hsize_t>{k, 4, 4}) {
+    if (hdf5::shapeOf(ds) != std::vector<hsize_t>{k, 4, 4}) {
       throw fail(std::string("'views/") + name + "' must have shape (K,4,4) with K = " +
                  std::to_string(k));
     }
@@ -141,7 +102,7 @@ std::vector<PartialView> readViews(const std::string& path) {
     if (k > 0) ds.read(poses.back().data(), H5::PredType::NATIVE_DOUBLE);
   }
   const H5::DataSet points_ds = open("points", H5T_FLOAT);
-  const std::vector<hsize_t> pd = shapeOf(points_ds);
+  const std::vector<hsize_t> pd = hdf5::shapeOf(points_ds);
   if (pd.size() != 2 || pd[1] != 3) throw fail("'views/points' must have shape (P,3)");
   const auto total = static_cast<std::int64_t>(pd[0]);
   if (offsets.front() != 0 || offsets.back() != total) {
@@ -200,7 +161,7 @@ void writeDatasetObject(const std::string& path, const DatasetObject& object) {
   const std::string partial = path + ".partial";
   std::lock_guard<std::mutex> lock(hdf5Mutex());
   writeAcronym(partial, object.grasps);
-  const QuietHdf5 quiet;
+  const hdf5::QuietHdf5 quiet;
   std::error_code ec;
   try {
     writeViews(partial, object.views);
@@ -220,7 +181,7 @@ DatasetObject readDatasetObject(const std::string& path, bool read_views) {
   DatasetObject object;
   object.grasps = readAcronym(path);
   if (read_views) {
-    const QuietHdf5 quiet;
+    const hdf5::QuietHdf5 quiet;
     try {
       object.views = readViews(path);
     } catch (const H5::Exception& e) {

@@ -1,5 +1,6 @@
 #include "graspldm_ros/sim/grasp_trial.h"
 #include "graspldm_ros/sim/bullet_conversions.h"
+#include "graspldm_ros/sim/gripper_bodies.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +8,6 @@
 #include <ostream>
 #include <sstream>
 
-#include <Eigen/Eigenvalues>
 #include <yaml-cpp/yaml.h>
 
 #include <btBulletDynamicsCommon.h>
@@ -292,13 +292,6 @@ class FingerCouplingConstraint : public btTypedConstraint {
   btScalar side0_, side1_;
 };
 
-struct ShapeSet {
-  std::vector<std::unique_ptr<btCollisionShape>> owned;  // destroyed in reverse below
-  ~ShapeSet() {
-    while (!owned.empty()) owned.pop_back();
-  }
-};
-
 }  // namespace
 
 // ---- TrialPhase / TrialProtocol ---------------------------------------------------------------
@@ -416,8 +409,8 @@ struct GraspTrialRunner::Impl {
   core::GripperModel gripper;
   TrialProtocol protocol;
 
-  // Gripper shapes, built once.
-  ShapeSet shapes;
+  // Gripper shapes, built once by the builder the pick executor uses (sim/gripper_bodies.h).
+  std::unique_ptr<GripperShapes> shapes;
   btCompoundShape* hand_shape = nullptr;  ///< in the grasp frame
   struct Finger {
     std::string link;
@@ -446,84 +439,37 @@ struct GraspTrialRunner::Impl {
     buildGripper();
   }
 
-  btBoxShape* makeBox(const core::CollisionBox& box) {
-    auto shape = std::make_unique<btBoxShape>(toBt(0.5 * box.size));
-    const double margin = protocol.gripper_margin >= 0.0 ? protocol.gripper_margin : protocol.margin;
-    shape->setMargin(static_cast<btScalar>(std::min(margin, 0.25 * box.size.minCoeff())));
-    if (protocol.polyhedral_features) shape->initializePolyhedralFeatures();
-    btBoxShape* raw = shape.get();
-    shapes.owned.push_back(std::move(shape));
-    return raw;
-  }
-
   void buildGripper() {
+    GripperBodyOptions o;
+    o.finger_force = protocol.finger_force;
+    o.finger_mass = protocol.finger_mass;
+    o.finger_inertia = protocol.finger_inertia;
+    o.margin = protocol.gripper_margin >= 0.0 ? protocol.gripper_margin : protocol.margin;
+    o.polyhedral_features = protocol.polyhedral_features;
+    shapes = std::make_unique<GripperShapes>(gripper, o);
+    hand_shape = shapes->handShape();
+
     const double w = gripper.minOpening();
     const auto boxes = gripper.collisionBoxes(w);
     const auto pads = gripper.fingerPadBoxes(w);
-    const auto& pad_links = gripper.padLinks();
-
-    auto hand = std::make_unique<btCompoundShape>();
-    hand_shape = hand.get();
-    shapes.owned.push_back(std::move(hand));
-    for (int k = 0; k < 2; ++k) {
-      Finger& f = fingers[static_cast<std::size_t>(k)];
-      f.link = pad_links[static_cast<std::size_t>(k)];
-      f.side = (k == 0) ? +1 : -1;
-      const Eigen::Isometry3d link_pose = gripper.linkPose(f.link, w);
-      // Mass properties: URDF inertial, else the boxes at 1000 kg/m³.
-      const core::LinkInertial& in = gripper.inertial(f.link);
-      Eigen::Vector3d com = Eigen::Vector3d::Zero();
-      Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
-      Eigen::Matrix3d axes_in_link = Eigen::Matrix3d::Identity();
-      if (in.present && in.mass > 0.0) {
-        f.mass = in.mass;
-        com = in.origin.translation();
-        inertia = in.origin.linear() * in.inertia * in.origin.linear().transpose();
-      } else {
-        f.mass = 0.0;
-        for (const auto& b : boxes) {
-          if (b.link != f.link) continue;
-          f.mass += 1000.0 * b.size.prod();
-        }
-        f.mass = std::max(f.mass, 1e-3);
-        inertia = Eigen::Matrix3d::Identity() * 1e-6;
-      }
-      if (protocol.finger_mass > 0.0) {
-        inertia *= protocol.finger_mass / f.mass;
-        f.mass = protocol.finger_mass;
-      }
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(inertia);
-      axes_in_link = eig.eigenvectors();
-      if (axes_in_link.determinant() < 0) axes_in_link.col(2) = -axes_in_link.col(2);
-      f.moments = eig.eigenvalues().cwiseMax(1e-9);
-      if (protocol.finger_inertia > 0.0) f.moments = Eigen::Vector3d::Constant(protocol.finger_inertia);
-      f.body_in_link = Eigen::Isometry3d::Identity();
-      f.body_in_link.linear() = axes_in_link;
-      f.body_in_link.translation() = com;
-      const Eigen::Isometry3d body_in_grasp = link_pose * f.body_in_link;
-
-      auto compound = std::make_unique<btCompoundShape>();
-      f.shape = compound.get();
-      shapes.owned.push_back(std::move(compound));
+    for (std::size_t k = 0; k < 2; ++k) {
+      const GripperShapes::Finger& s = shapes->fingers()[k];
+      Finger& f = fingers[k];
+      f.link = s.link;
+      f.side = s.side;
+      f.shape = s.shape;
+      f.body_in_link = s.body_in_link;
+      f.mass = s.mass;
+      f.moments = s.moments;
+      f.force = s.force;
       for (const auto& b : boxes) {
         if (b.link != f.link) continue;
-        f.shape->addChildShape(toBt(body_in_grasp.inverse() * b.pose), makeBox(b));
         const double t = 2.0 * b.halfExtentAlong(Eigen::Vector3d::UnitX());
         f.thickness = f.thickness > 0.0 ? std::min(f.thickness, t) : t;
       }
-      f.pad = pads[static_cast<std::size_t>(k)];
+      f.pad = pads[k];
       f.pad_in_grasp = f.pad;
-      f.pad.pose = link_pose.inverse() * f.pad.pose;  // pad in the link frame
-      // Finger force: the URDF effort of the joint that moves this finger.
-      f.force = gripper.drivingJoint().effort;
-      for (const auto& j : gripper.fingerJoints()) {
-        if (j.child_link == f.link && j.effort > 0.0) f.force = j.effort;
-      }
-      if (protocol.finger_force > 0.0) f.force = protocol.finger_force;
-    }
-    for (const auto& b : boxes) {
-      if (b.link == fingers[0].link || b.link == fingers[1].link) continue;
-      hand_shape->addChildShape(toBt(b.pose), makeBox(b));
+      f.pad.pose = gripper.linkPose(f.link, w).inverse() * f.pad.pose;  // pad in the link frame
     }
   }
 

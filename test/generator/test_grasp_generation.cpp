@@ -15,6 +15,8 @@
 #include <set>
 #include <vector>
 
+#include "../support/box_cloud.h"
+
 namespace graspldm_ros::generator {
 namespace {
 
@@ -23,28 +25,7 @@ constexpr double kTcp = 0.1034;
 
 core::GripperModel panda() { return core::GripperModel::load("panda", GRASPLDM_URDF_DIR); }
 
-/// Surface points of an axis-aligned box with half extents h centred at c, spacing ≈ s.
-Eigen::Matrix3Xf boxSurface(const Eigen::Vector3f& c, const Eigen::Vector3f& h, float s) {
-  std::vector<Eigen::Vector3f> pts;
-  for (int axis = 0; axis < 3; ++axis) {
-    const int u = (axis + 1) % 3, w = (axis + 2) % 3;
-    const int nu = static_cast<int>(std::ceil(2 * h(u) / s)), nw = static_cast<int>(std::ceil(2 * h(w) / s));
-    for (int side = -1; side <= 1; side += 2) {
-      for (int i = 0; i <= nu; ++i) {
-        for (int j = 0; j <= nw; ++j) {
-          Eigen::Vector3f p;
-          p(axis) = side * h(axis);
-          p(u) = -h(u) + 2 * h(u) * i / nu;
-          p(w) = -h(w) + 2 * h(w) * j / nw;
-          pts.push_back(c + p);
-        }
-      }
-    }
-  }
-  Eigen::Matrix3Xf out(3, static_cast<Eigen::Index>(pts.size()));
-  for (std::size_t i = 0; i < pts.size(); ++i) out.col(static_cast<Eigen::Index>(i)) = pts[i];
-  return out;
-}
+using test_support::boxSurface;
 
 /// Top-down grasp (approach −z of the world, closing along world x) with its TCP at `tcp`.
 core::Grasp topDown(const Eigen::Vector3d& tcp, double confidence = 0.5, double width = 0.04) {

@@ -21,6 +21,7 @@
 #include <mutex>
 #include <sstream>
 
+#include "../support/box_cloud.h"
 #include "../support/temp_dir.h"
 #include "graspldm_ros/model/trainer.h"
 #include "graspldm_ros/model/training_data.h"
@@ -31,28 +32,7 @@ namespace {
 const std::string kModelDir = GRASPLDM_MODEL_DIR;
 
 Eigen::Matrix3Xf boxCloud(const Eigen::Vector3f& offset = Eigen::Vector3f::Zero()) {
-  const Eigen::Vector3f c(0.1f, 0.05f, 0.05f), h(0.03f, 0.02f, 0.05f);
-  std::vector<Eigen::Vector3f> pts;
-  const float s = 0.004f;
-  for (int axis = 0; axis < 3; ++axis) {
-    const int u = (axis + 1) % 3, w = (axis + 2) % 3;
-    const int nu = static_cast<int>(std::ceil(2 * h(u) / s)), nw = static_cast<int>(std::ceil(2 * h(w) / s));
-    for (int side = -1; side <= 1; side += 2) {
-      if (axis == 2 && side < 0) continue;  // the face on the table is never seen
-      for (int i = 0; i <= nu; ++i) {
-        for (int j = 0; j <= nw; ++j) {
-          Eigen::Vector3f p;
-          p(axis) = side * h(axis);
-          p(u) = -h(u) + 2 * h(u) * i / nu;
-          p(w) = -h(w) + 2 * h(w) * j / nw;
-          pts.push_back(c + p + offset);
-        }
-      }
-    }
-  }
-  Eigen::Matrix3Xf out(3, static_cast<Eigen::Index>(pts.size()));
-  for (std::size_t i = 0; i < pts.size(); ++i) out.col(static_cast<Eigen::Index>(i)) = pts[i];
-  return out;
+  return test_support::tableBoxCloud(offset);
 }
 
 /// A model small enough to train in seconds on one core; the numbers only keep shapes valid.

@@ -3,7 +3,6 @@
 // another tf frame; and bad requests answered with success = false and a reason.
 // Skips (with the path) while the trained model is absent (generator_node.test).
 #include <cmath>
-#include <filesystem>
 #include <limits>
 #include <string>
 #include <vector>
@@ -17,6 +16,8 @@
 #include "graspldm_ros/GenerateGrasps.h"
 #include "graspldm_ros/ros/cloud_conversions.h"
 #include "graspldm_ros/ros/grasp_msg_conversions.h"
+#include "../support/box_cloud.h"
+#include "../support/model_dir.h"
 
 namespace conv = graspldm_ros::conversions;
 
@@ -24,27 +25,7 @@ namespace {
 
 /// Visible faces of a 6 × 4 × 10 cm box standing at (0.1, 0.05) on the table, in `frame`.
 sensor_msgs::PointCloud2 boxCloud(const std::string& frame = "world") {
-  std::vector<Eigen::Vector3f> pts;
-  const Eigen::Vector3f c(0.1f, 0.05f, 0.05f), h(0.03f, 0.02f, 0.05f);
-  const float s = 0.004f;
-  for (int axis = 0; axis < 3; ++axis) {
-    const int u = (axis + 1) % 3, w = (axis + 2) % 3;
-    const int nu = static_cast<int>(std::ceil(2 * h(u) / s)), nw = static_cast<int>(std::ceil(2 * h(w) / s));
-    for (int side = -1; side <= 1; side += 2) {
-      if (axis == 2 && side < 0) continue;
-      for (int i = 0; i <= nu; ++i) {
-        for (int j = 0; j <= nw; ++j) {
-          Eigen::Vector3f p;
-          p(axis) = side * h(axis);
-          p(u) = -h(u) + 2 * h(u) * i / nu;
-          p(w) = -h(w) + 2 * h(w) * j / nw;
-          pts.push_back(c + p);
-        }
-      }
-    }
-  }
-  Eigen::Matrix3Xf m(3, static_cast<Eigen::Index>(pts.size()));
-  for (std::size_t i = 0; i < pts.size(); ++i) m.col(static_cast<Eigen::Index>(i)) = pts[i];
+  const Eigen::Matrix3Xf m = graspldm_ros::test_support::tableBoxCloud();
   std_msgs::Header header;
   header.frame_id = frame;
   return conv::toPointCloud2(m, header);
@@ -53,12 +34,9 @@ sensor_msgs::PointCloud2 boxCloud(const std::string& frame = "world") {
 class GeneratorNodeTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    ros::NodeHandle pnh("~");
-    pnh.param<std::string>("model", model_dir_, "");
-    if (!std::filesystem::exists(model_dir_ + "/model.yaml")) {
-      GTEST_SKIP() << "no trained model at '" << model_dir_
-                   << "' (generator_node exits without one; models/panda is shipped by the lead)";
-    }
+    model_dir_ = graspldm_ros::test_support::modelParam();
+    const std::string missing = graspldm_ros::test_support::missingModelReason(model_dir_);
+    if (!missing.empty()) GTEST_SKIP() << missing;
     client_ = nh_.serviceClient<graspldm_ros::GenerateGrasps>("/generator/generate_grasps");
     ASSERT_TRUE(client_.waitForExistence(ros::Duration(60.0))) << "service did not come up";
     markers_sub_ = nh_.subscribe("/generator/grasp_markers", 1, &GeneratorNodeTest::onMarkers, this);

@@ -2,7 +2,6 @@
 // evaluator_node. Grasps generated for a detected object come back in the requested frame, and
 // most of the ten most confident succeed in the evaluator's Bullet trial on the world object
 // the detection belongs to. Skips (with the path) while the trained model is absent.
-#include <filesystem>
 #include <limits>
 #include <string>
 #include <vector>
@@ -16,18 +15,16 @@
 #include "graspldm_ros/DetectedObjects.h"
 #include "graspldm_ros/EvaluateGrasps.h"
 #include "graspldm_ros/GenerateGrasps.h"
+#include "../support/model_dir.h"
 
 namespace {
 
 class PipelineTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    ros::NodeHandle pnh("~");
-    pnh.param<std::string>("model", model_dir_, "");
-    if (!std::filesystem::exists(model_dir_ + "/model.yaml")) {
-      GTEST_SKIP() << "no trained model at '" << model_dir_
-                   << "' (generator_node exits without one; models/panda is shipped by the lead)";
-    }
+    model_dir_ = graspldm_ros::test_support::modelParam();
+    const std::string missing = graspldm_ros::test_support::missingModelReason(model_dir_);
+    if (!missing.empty()) GTEST_SKIP() << missing;
     generate_ = nh_.serviceClient<graspldm_ros::GenerateGrasps>("/generator/generate_grasps");
     evaluate_ = nh_.serviceClient<graspldm_ros::EvaluateGrasps>("/evaluator/evaluate_grasps");
     ASSERT_TRUE(generate_.waitForExistence(ros::Duration(90.0))) << "generator did not come up";
