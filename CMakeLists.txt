@@ -33,7 +33,7 @@ find_package(PCL REQUIRED COMPONENTS common filters segmentation search kdtree o
 
 add_message_files(FILES Grasp.msg GraspArray.msg GraspEvaluation.msg DetectedObject.msg
   DetectedObjects.msg)
-add_service_files(FILES GenerateGrasps.srv EvaluateGrasps.srv ResetScene.srv RemoveObject.srv)
+add_service_files(FILES GenerateGrasps.srv EvaluateGrasps.srv ResetScene.srv RemoveObject.srv ExecuteGrasp.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs)
 
 catkin_package(
@@ -71,13 +71,14 @@ add_library(graspldm_core
 target_link_libraries(graspldm_core ${urdfdom_LIBRARIES} assimp::assimp)
 
 # data: ACRONYM HDF5 grasp files.
-add_library(graspldm_data src/data/acronym_file.cpp)
+add_library(graspldm_data src/data/acronym_file.cpp src/data/hdf5_util.cpp)
 target_link_libraries(graspldm_data graspldm_core ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
 
 # quality: finger-pad contacts, L1 grasp wrench space (qhull), analytic metrics (DESIGN.md §6).
 add_library(graspldm_quality
   src/quality/contacts.cpp
   src/quality/grasp_wrench_space.cpp
+  src/quality/wrench_hull_fast.cpp
   src/quality/grasp_quality.cpp)
 target_link_libraries(graspldm_quality Qhull::qhull_r)
 
@@ -162,7 +163,7 @@ target_link_libraries(bench_perception graspldm_perception graspldm_sim_camera g
 
 add_executable(bench_grasp_trial bench/bench_grasp_trial.cpp)
 target_compile_definitions(bench_grasp_trial PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
-target_link_libraries(bench_grasp_trial graspldm_sim_physics graspldm_data benchmark::benchmark)
+target_link_libraries(bench_grasp_trial graspldm_evaluator graspldm_sim_physics graspldm_data benchmark::benchmark)
 
 install(TARGETS graspldm_core graspldm_data graspldm_quality graspldm_collision graspldm_perception graspldm_sim_camera graspldm_ros_conversions
   graspldm_sim_physics graspldm_sim_world graspldm_evaluator
@@ -193,6 +194,7 @@ if(CATKIN_ENABLE_TESTING)
 
   catkin_add_gtest(test_quality test/quality/test_grasp_quality.cpp)
   target_link_libraries(test_quality graspldm_quality graspldm_core GTest::gtest_main)
+  target_compile_definitions(test_quality PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 
   catkin_add_gtest(test_gripper_collision test/quality/test_gripper_collision.cpp)
   target_link_libraries(test_gripper_collision graspldm_collision graspldm_data GTest::gtest_main)
@@ -201,6 +203,13 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_perception test/perception/test_perception.cpp)
   target_link_libraries(test_perception graspldm_perception graspldm_sim_camera graspldm_core
     GTest::gtest_main)
+  add_rostest_gtest(test_perception_node test/launch/perception_node.test
+    test/ros/test_perception_node.cpp)
+  add_dependencies(test_perception_node ${PROJECT_NAME}_generate_messages_cpp perception_node
+    sim_world_node)
+  target_link_libraries(test_perception_node ${catkin_LIBRARIES})
+  add_rostest(test/launch/bag_regression.test DEPENDENCIES test_perception_node perception_node)
+  add_rostest(test/launch/rviz_pipeline.test DEPENDENCIES perception_node)
 
   catkin_add_gtest(test_sim_physics test/sim/test_grasp_trial.cpp test/sim/test_scene_builder.cpp)
   target_link_libraries(test_sim_physics graspldm_sim_world graspldm_sim_physics graspldm_data
@@ -234,3 +243,11 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_evaluator_node PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
   add_rostest(test/launch/evaluator_world.test DEPENDENCIES test_evaluator_node sim_world_node)
 endif()
+
+# ---- parts added per capability (each file: libraries, tools, benchmarks, tests) ------------
+include(cmake/report.cmake)
+include(cmake/dataset.cmake)
+include(cmake/model.cmake)
+include(cmake/generator.cmake)
+include(cmake/pick.cmake)
+include(cmake/pipeline.cmake)
