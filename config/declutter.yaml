@@ -15,6 +15,7 @@ rules:
 filter_collisions: true     # drop grasps whose approach path hits the observed clusters / table (FCL)
 collision_point_radius: 0.002   # m, each observed point is a ball of this radius
 settle_timeout: 2.0         # s simulated after each attempt (VGN remove_and_wait)
+correct_depth_scale: true   # estimate the depth gain (dex noise: ~ +-3 %) from the table plane and undo it
 baseline:                   # the geometric top-down baseline (eval::TopDownBaseline)
   grasp_depth: 0.025        # m: TCP below the top of the cluster
   min_tcp_height: 0.015     # m above the table (the Panda fingertips reach 9.5 mm past the TCP)

@@ -36,3 +36,8 @@ cluster_method: grid         # grid (cells of the tolerance + union-find) | octr
 min_cluster_size: 50
 max_cluster_size: 100000
 object_order: centroid       # centroid (x, then y) | size
+
+# Depth gain correction: a depth image scaled by a gain alpha (dex noise: ~ +-3 %) scales the
+# cloud about the camera centre; alpha is estimated from the table plane (table_height known,
+# camera origin from the tf) and undone, then the frame is segmented again (~2x the cost).
+correct_depth_scale: false

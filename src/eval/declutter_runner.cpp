@@ -187,6 +187,7 @@ DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
   read(root, "settle_timeout", c.settle_timeout, path);
   read(root, "out_dir", c.out_dir, path);
   read(root, "resume", c.resume, path);
+  read(root, "correct_depth_scale", c.segmentation.correct_depth_scale, path);
   if (const YAML::Node rules = root["rules"]) {
     read(rules, "max_consecutive_failures", c.rules.max_consecutive_failures, path);
     read(rules, "max_attempts", c.rules.max_attempts, path);
@@ -261,6 +262,9 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
       sim::SphereViewpoint::gigaSideView(ws.origin, ws.size).cameraFromWorld();
   const Eigen::Isometry3f world_from_camera = camera_from_world.inverse().cast<float>();
   const perception::DepthToCloud to_cloud(config_.camera);
+  // The camera centre for the depth-gain correction (segmentation.correct_depth_scale).
+  perception::SegmentationParams seg_params = config_.segmentation;
+  seg_params.setCameraOrigin(world_from_camera.translation());
   sim::DepthNoise noise(noise_name, scene_seed);
   const double opening = config_.pick.open_fully ? gripper_.maxOpening() : -1.0;
   cv::Mat depth;
@@ -273,7 +277,7 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
     world_->renderDepth(camera_from_world, config_.camera, depth);
     noise.apply(depth);
     to_cloud.convert(depth, cloud, &world_from_camera);
-    const perception::SegmentationResult seg = perception::segmentObjects(cloud, config_.segmentation);
+    const perception::SegmentationResult seg = perception::segmentObjects(cloud, seg_params);
 
     // Targets: highest top first (the top of a pile), ties by cluster id.
     std::vector<const perception::SegmentedObject*> targets;

@@ -8,6 +8,8 @@
 //             rviz) and ~object_markers (MarkerArray of bounding boxes).
 // Parameters  ~target_frame (world), ~queue_size, ~tf_timeout, ~warn_period, and every field of
 //             perception::SegmentationParams under the same name (config/perception.yaml).
+//             ~correct_depth_scale (false) undoes a depth gain from the table plane, with the
+//             camera origin from the image's tf (camera_x/y/z are not parameters).
 //
 // Bad input never stops the node: an unsupported encoding, an image whose size differs from its
 // CameraInfo (or whose data is shorter than step × height), unusable intrinsics, a missing
@@ -68,6 +70,9 @@ gp::SegmentationParams loadParams(const ros::NodeHandle& pnh) {
   get("cluster_tolerance", p.cluster_tolerance);
   pnh.param("min_cluster_size", p.min_cluster_size, p.min_cluster_size);
   pnh.param("max_cluster_size", p.max_cluster_size, p.max_cluster_size);
+  // Undo a depth gain (DESIGN.md §9 dex noise) from the table plane; the camera origin is taken
+  // per frame from the tf looked up for the image.
+  pnh.param("correct_depth_scale", p.correct_depth_scale, p.correct_depth_scale);
   std::string order = "centroid";
   pnh.param<std::string>("object_order", order, order);
   if (order != "centroid" && order != "size") {
@@ -181,6 +186,7 @@ class PerceptionNode {
                           image->header.stamp.toSec());
         return;
       }
+      params_.setCameraOrigin(world_from_camera.translation());
       publish(gp::segmentObjects(points_, params_), image->header.stamp);
     } catch (const std::exception& e) {
       ROS_WARN_THROTTLE(period, "perception_node: dropped a depth image (%s, %ux%u): %s",

@@ -133,7 +133,9 @@ void SegmentationParams::validate() const {
       {voxel_leaf, "voxel_leaf"}, {table_distance_threshold, "table_distance_threshold"},
       {table_normal_x, "table_normal_x"}, {table_normal_y, "table_normal_y"}, {table_normal_z, "table_normal_z"},
       {table_angle_tolerance, "table_angle_tolerance"}, {table_height_tolerance, "table_height_tolerance"},
-      {table_band, "table_band"}, {table_height, "table_height"}, {cluster_tolerance, "cluster_tolerance"}};
+      {table_band, "table_band"}, {table_height, "table_height"}, {cluster_tolerance, "cluster_tolerance"},
+      {max_depth_scale_error, "max_depth_scale_error"}, {camera_x, "camera_x"}, {camera_y, "camera_y"},
+      {camera_z, "camera_z"}};
   for (const auto& [value, name] : values) requireFinite(value, name);
   auto fail = [](const std::string& what) { throw std::invalid_argument("SegmentationParams: " + what); };
   if (crop_min_x > crop_max_x || crop_min_y > crop_max_y || crop_min_z > crop_max_z) {
@@ -151,6 +153,7 @@ void SegmentationParams::validate() const {
   if (!(cluster_tolerance > 0.0f)) fail("cluster_tolerance must be > 0");
   if (min_cluster_size < 1) fail("min_cluster_size must be >= 1");
   if (max_cluster_size < min_cluster_size) fail("max_cluster_size must be >= min_cluster_size");
+  if (!(max_depth_scale_error > 0.0f && max_depth_scale_error < 1.0f)) fail("max_depth_scale_error must be in (0, 1)");
 }
 
 float TablePlane::heightAt(float x, float y) const {
@@ -264,9 +267,60 @@ bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float 
   return true;
 }
 
+namespace {
+SegmentationResult segmentOnce(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_world,
+                               const SegmentationParams& params);
+}  // namespace
+
 SegmentationResult segmentObjects(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_world,
                                   const SegmentationParams& params) {
   params.validate();
+  if (!params.correct_depth_scale) return segmentOnce(cloud_in_world, params);
+  const auto start = Clock::now();
+  SegmentationParams once = params;
+  once.correct_depth_scale = false;
+  SegmentationResult first = segmentOnce(cloud_in_world, once);
+  if (!first.table.found) {
+    addMessage(first.message, "depth scale not corrected (no table plane)");
+    return first;
+  }
+  // Ray from C through T = (crop centre x, y, table_height); a gain α maps T to C + α (T − C),
+  // which lies on the fitted plane: n·(C + α v) + d = 0.
+  const Eigen::Vector3f c = params.cameraOrigin();
+  const Eigen::Vector3f target(0.5f * (params.crop_min_x + params.crop_max_x),
+                               0.5f * (params.crop_min_y + params.crop_max_y), params.table_height);
+  const Eigen::Vector3d v = (target - c).cast<double>();
+  const Eigen::Vector3d n = first.table.normal().cast<double>();
+  const double nv = n.dot(v);
+  const double alpha = nv != 0.0 ? -(n.dot(c.cast<double>()) + static_cast<double>(first.table.d)) / nv
+                                  : std::numeric_limits<double>::quiet_NaN();
+  if (!std::isfinite(alpha) || !(std::abs(alpha - 1.0) <= params.max_depth_scale_error)) {
+    addMessage(first.message, "depth scale not corrected: estimated gain " + std::to_string(alpha) +
+                                  " is implausible (|gain - 1| > max_depth_scale_error " +
+                                  std::to_string(params.max_depth_scale_error) + "; wrong camera origin?)");
+    return first;
+  }
+  Cloud rescaled;
+  rescaled.reserve(cloud_in_world.size());
+  const Eigen::Vector3d cd = c.cast<double>();
+  const double inv = 1.0 / alpha;
+  for (const auto& p : cloud_in_world.points) {
+    if (!finite(p)) continue;
+    const Eigen::Vector3d q = cd + (p.getVector3fMap().cast<double>() - cd) * inv;
+    rescaled.push_back(pcl::PointXYZ(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())));
+  }
+  rescaled.is_dense = true;
+  SegmentationResult result = segmentOnce(rescaled, once);
+  result.input_points = first.input_points;
+  result.finite_points = first.finite_points;
+  result.depth_scale = static_cast<float>(alpha);
+  result.timings.total_ms = msSince(start);
+  return result;
+}
+
+namespace {
+SegmentationResult segmentOnce(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_world,
+                               const SegmentationParams& params) {
   const auto start = Clock::now();
   SegmentationResult result;
   result.input_points = cloud_in_world.size();
@@ -486,6 +540,7 @@ SegmentationResult segmentObjects(const pcl::PointCloud<pcl::PointXYZ>& cloud_in
   }
   return finish();
 }
+}  // namespace
 
 SegmentationResult segmentObjects(const Eigen::Matrix3Xf& points_in_world, const SegmentationParams& params) {
   const auto start = Clock::now();

@@ -792,4 +792,48 @@ TEST(ObjectSegmentation, RejectsInvalidParams) {
   EXPECT_NO_THROW(gp::SegmentationParams{}.validate());
 }
 
+TEST(ObjectSegmentation, CorrectsADepthGainFromTheTablePlane) {
+  // A depth gain α scales every point about the camera centre; the table plane reveals α.
+  const Frame& f = tableFrame();
+  const Eigen::Vector3f camera = f.world_from_camera.translation();
+  const gp::SegmentationResult clean = segmentFrame(f, f.depth);
+  ASSERT_TRUE(clean.table.found);
+  ASSERT_EQ(clean.objects.size(), 5u) << clean.message;
+  EXPECT_FLOAT_EQ(clean.depth_scale, 1.0f);
+  gp::SegmentationParams corrected;
+  corrected.correct_depth_scale = true;
+  corrected.setCameraOrigin(camera);
+  for (const float gain : {1.03f, 0.97f}) {
+    SCOPED_TRACE("gain " + std::to_string(gain));
+    const cv::Mat depth = f.depth * gain;
+    const gp::SegmentationResult plain = segmentFrame(f, depth);
+    const gp::SegmentationResult fixed = segmentFrame(f, depth, corrected);
+    EXPECT_FLOAT_EQ(plain.depth_scale, 1.0f);
+    EXPECT_NEAR(fixed.depth_scale, gain, 0.002f) << fixed.message;
+    ASSERT_TRUE(fixed.table.found) << fixed.message;
+    EXPECT_NEAR(fixed.table.heightAt(0.15f, 0.15f), 0.0f, 1e-3f);
+    ASSERT_EQ(plain.objects.size(), clean.objects.size()) << plain.message;
+    ASSERT_EQ(fixed.objects.size(), clean.objects.size()) << fixed.message;
+    for (std::size_t k = 0; k < clean.objects.size(); ++k) {
+      const float err_fixed = (fixed.objects[k].centroid - clean.objects[k].centroid).norm();
+      const float err_plain = (plain.objects[k].centroid - clean.objects[k].centroid).norm();
+      EXPECT_LT(err_fixed, 0.002f) << "object " << k;
+      EXPECT_GE(err_plain, 0.005f) << "object " << k;
+    }
+  }
+  // A wrong camera origin gives an implausible gain: rejected, uncorrected result.
+  gp::SegmentationParams wrong = corrected;
+  wrong.setCameraOrigin(Eigen::Vector3f(0.15f, 0.15f, 0.05f));
+  const gp::SegmentationResult rejected = segmentFrame(f, f.depth * 1.03f, wrong);
+  EXPECT_FLOAT_EQ(rejected.depth_scale, 1.0f);
+  EXPECT_NE(rejected.message.find("implausible"), std::string::npos) << rejected.message;
+  EXPECT_THROW(
+      [&] {
+        gp::SegmentationParams p;
+        p.max_depth_scale_error = 0.0f;
+        p.validate();
+      }(),
+      std::invalid_argument);
+}
+
 }  // namespace

@@ -89,6 +89,8 @@ struct DeclutterConfig {
   std::string gripper = "panda";
   std::string urdf_dir;  ///< where GripperModel::load finds the URDFs
   sim::PickExecutionParams pick;
+  /// segmentation.correct_depth_scale (YAML key correct_depth_scale; config/declutter.yaml turns it
+  /// on) undoes a depth gain from the table plane; the camera origin is set per round.
   perception::SegmentationParams segmentation;
   sim::CameraIntrinsics camera;  ///< VGN: 640 × 480, f = 540
   RoundRules rules;

@@ -100,14 +100,35 @@ struct SegmentationParams {
   ObjectOrder order = ObjectOrder::kCentroidXY;
   bool compute_oriented_box = true;  ///< PCA box per object (cheap; off saves ~µs per object)
 
+  // --- depth gain correction (DESIGN.md §9 "dex" noise multiplies the whole depth image by
+  // α ≈ 1 ± 3 %, which scales every point about the camera centre C: p = C + α (p_true − C)).
+  // When enabled and the table plane is found, α is estimated from the fitted plane as the ray
+  // parameter t at which the camera's ray C + t (T − C) through T = (crop box centre x, y,
+  // table_height) meets the plane (exact for a pure gain, also for a tilted fitted plane); all
+  // input points are then rescaled about C by 1/α and the pipeline is run once more.
+  // |α − 1| > max_depth_scale_error is rejected as implausible (message; the uncorrected result
+  // is returned). SegmentationResult::depth_scale reports the α applied (1 if none).
+  bool correct_depth_scale = false;
+  float max_depth_scale_error = 0.1f;
+  /// Camera centre C in the world frame (set per frame; only read if correct_depth_scale).
+  float camera_x = 0.0f;
+  float camera_y = 0.0f;
+  float camera_z = 0.0f;
+
   Eigen::Vector3f cropMin() const { return {crop_min_x, crop_min_y, crop_min_z}; }
   Eigen::Vector3f cropMax() const { return {crop_max_x, crop_max_y, crop_max_z}; }
   Eigen::Vector3f tableNormal() const { return {table_normal_x, table_normal_y, table_normal_z}; }
+  Eigen::Vector3f cameraOrigin() const { return {camera_x, camera_y, camera_z}; }
+  void setCameraOrigin(const Eigen::Vector3f& c) {
+    camera_x = c.x();
+    camera_y = c.y();
+    camera_z = c.z();
+  }
 
   /// Throws std::invalid_argument naming the first parameter that is out of range: non-finite
   /// values, crop min > max, leaf > 0 but < 0.5 mm, threshold <= 0, iterations < 1, zero normal,
   /// angle not in (0, π/2], table_min_inliers < 3, band < threshold, cluster tolerance <= 0,
-  /// min_cluster_size < 1, max < min.
+  /// min_cluster_size < 1, max < min, max_depth_scale_error not in (0, 1).
   void validate() const;
 };
 
@@ -160,6 +181,8 @@ struct SegmentationResult {
   std::size_t finite_points = 0;   ///< of which finite
   std::size_t cropped_points = 0;  ///< inside the crop box
   std::size_t above_table_points = 0;  ///< left for clustering
+  /// Depth gain α estimated and undone (correct_depth_scale); 1 when not applied.
+  float depth_scale = 1.0f;
   /// Empty when everything went as expected; otherwise human-readable notes joined by "; ":
   /// empty input, no finite points, nothing in the crop box, no table found (and the fallback
   /// used), voxel grid overflow, no objects found.
