@@ -1,3 +1,4 @@
+#include "graspldm_ros/core/yaml_util.h"
 #include "graspldm_ros/eval/declutter_runner.h"
 
 #include <yaml-cpp/yaml.h>
@@ -25,19 +26,15 @@ double msSince(Clock::time_point t) {
 
 // ---- YAML -------------------------------------------------------------------------------------
 
+constexpr const char* kYamlPrefix = "declutter config";
+
 [[noreturn]] void fail(const std::string& where, const std::string& what) {
-  throw std::runtime_error("declutter config " + where + ": " + what);
+  core::yaml::fail<std::runtime_error>(kYamlPrefix, where, what);
 }
 
 template <typename T>
 void read(const YAML::Node& node, const char* key, T& out, const std::string& where) {
-  const YAML::Node v = node[key];
-  if (!v) return;
-  try {
-    out = v.as<T>();
-  } catch (const YAML::Exception& e) {
-    fail(where, std::string("bad value for '") + key + "': " + e.what());
-  }
+  core::yaml::readOptional<std::runtime_error>(node, key, out, kYamlPrefix, where);
 }
 
 /// A list of strings, or one string (possibly comma-separated).
@@ -154,12 +151,7 @@ void DeclutterConfig::validate() const {
 }
 
 DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    fail(path, e.what());
-  }
+  const YAML::Node root = core::yaml::loadFile<std::runtime_error>(path, kYamlPrefix);
   DeclutterConfig c;
   if (!root || root.IsNull()) return c;
   if (!root.IsMap()) fail(path, "top level must be a map");

@@ -1,3 +1,4 @@
+#include "graspldm_ros/core/yaml_util.h"
 #include "graspldm_ros/sim/grasp_trial.h"
 #include "graspldm_ros/sim/bullet_conversions.h"
 #include "graspldm_ros/sim/gripper_bodies.h"
@@ -49,19 +50,15 @@ struct MinDistanceCallback : public btCollisionWorld::ContactResultCallback {
 
 // ---- YAML helpers -----------------------------------------------------------------------------
 
+constexpr const char* kYamlPrefix = "trial protocol";
+
 [[noreturn]] void yamlFail(const std::string& where, const std::string& what) {
-  throw TrialProtocolError("trial protocol " + where + ": " + what);
+  core::yaml::fail<TrialProtocolError>(kYamlPrefix, where, what);
 }
 
 template <typename T>
 void readScalar(const YAML::Node& node, const char* key, T& out, const std::string& where) {
-  const YAML::Node v = node[key];
-  if (!v) return;
-  try {
-    out = v.as<T>();
-  } catch (const YAML::Exception& e) {
-    yamlFail(where, std::string("bad value for '") + key + "': " + e.what());
-  }
+  core::yaml::readOptional<TrialProtocolError>(node, key, out, kYamlPrefix, where);
 }
 
 void readVector(const YAML::Node& node, const char* key, Eigen::Vector3d& out,
@@ -334,23 +331,11 @@ TrialProtocol TrialProtocol::defaults() {
 }
 
 TrialProtocol TrialProtocol::fromYaml(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw TrialProtocolError("trial protocol " + path + ": " + e.what());
-  }
-  return parseProtocol(root, path);
+  return parseProtocol(core::yaml::loadFile<TrialProtocolError>(path, kYamlPrefix), path);
 }
 
 TrialProtocol TrialProtocol::fromYamlString(const std::string& yaml) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    throw TrialProtocolError(std::string("trial protocol (string): ") + e.what());
-  }
-  return parseProtocol(root, "(string)");
+  return parseProtocol(core::yaml::loadString<TrialProtocolError>(yaml, kYamlPrefix), "(string)");
 }
 
 double TrialProtocol::duration() const {

@@ -1,3 +1,4 @@
+#include "graspldm_ros/core/yaml_util.h"
 #include "graspldm_ros/sim/pick_execution.h"
 
 #include <btBulletDynamicsCommon.h>
@@ -18,19 +19,15 @@ namespace {
 
 // ---- YAML -------------------------------------------------------------------------------------
 
+constexpr const char* kYamlPrefix = "pick execution parameters";
+
 [[noreturn]] void yamlFail(const std::string& where, const std::string& what) {
-  throw PickExecutionError("pick execution parameters " + where + ": " + what);
+  core::yaml::fail<PickExecutionError>(kYamlPrefix, where, what);
 }
 
 template <typename T>
 void read(const YAML::Node& node, const char* key, T& out, const std::string& where) {
-  const YAML::Node v = node[key];
-  if (!v) return;
-  try {
-    out = v.as<T>();
-  } catch (const YAML::Exception& e) {
-    yamlFail(where, std::string("bad value for '") + key + "': " + e.what());
-  }
+  core::yaml::readOptional<PickExecutionError>(node, key, out, kYamlPrefix, where);
 }
 
 PickExecutionParams parse(const YAML::Node& root, const std::string& where) {
@@ -238,23 +235,11 @@ void PickExecutionParams::validate() const {
 }
 
 PickExecutionParams PickExecutionParams::fromYaml(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw PickExecutionError("pick execution parameters " + path + ": " + e.what());
-  }
-  return parse(root, path);
+  return parse(core::yaml::loadFile<PickExecutionError>(path, kYamlPrefix), path);
 }
 
 PickExecutionParams PickExecutionParams::fromYamlString(const std::string& yaml) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    throw PickExecutionError(std::string("pick execution parameters (string): ") + e.what());
-  }
-  return parse(root, "(string)");
+  return parse(core::yaml::loadString<PickExecutionError>(yaml, kYamlPrefix), "(string)");
 }
 
 std::string toString(PickExecutionParams::LiftMode mode) {
