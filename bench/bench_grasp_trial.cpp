@@ -5,17 +5,20 @@
 // BM_MugTrial: the default protocol on the shared ACRONYM Mug's grasps, cycling through them
 // (items/s = trials per second on this core). BM_MugTrialBulletSat: the same with Bullet's own
 // polyhedral SAT instead of sim::BoxHullCollision, to show what the custom contact algorithm
-// buys. BM_BoxTrial: a 4 cm cube held through its centre. BM_MugGeometry: the one-off HACD
+// buys. BM_MugTrialNoResidual: BM_MugTrial with solver_residual = 0 (the old protocol).
+// BM_BoxTrial: a 4 cm cube held through its centre. BM_MugGeometry: the one-off HACD
 // decomposition of the Mug (what the geometry cache saves).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "graspldm_ros/core/grasp.h"
@@ -100,6 +103,15 @@ void BM_MugTrialBulletSat(benchmark::State& state) {
 }
 BENCHMARK(BM_MugTrialBulletSat)->Unit(benchmark::kMillisecond)->MinTime(5.0);
 
+// The previous protocol: no early exit of the solver (all 40 iterations every step), to show
+// what solver_residual buys in the same run.
+void BM_MugTrialNoResidual(benchmark::State& state) {
+  gs::sim::TrialProtocol p = gs::sim::TrialProtocol::defaults();
+  p.solver_residual = 0.0;
+  runMug(state, p);
+}
+BENCHMARK(BM_MugTrialNoResidual)->Unit(benchmark::kMillisecond)->MinTime(5.0);
+
 void BM_BoxTrial(benchmark::State& state) {
   Eigen::Matrix3Xd v(3, 8);
   for (int k = 0; k < 8; ++k) {
@@ -166,6 +178,12 @@ void batchTable(std::size_t count) {
   std::printf("  threads=1: %8.1f grasps/s  (%d successes)\n", rate[0], successes[0]);
   std::printf("  threads=2: %8.1f grasps/s  (%d successes)\n", rate[1], successes[1]);
   std::printf("  speed-up 2 vs 1 threads: %.2fx\n", rate[1] / rate[0]);
+  // A speed-up means little on a busy machine: say how busy it was.
+  double load[3] = {0.0, 0.0, 0.0};
+  if (getloadavg(load, 3) == 3) {
+    std::printf("  load average at the end: %.2f %.2f %.2f (%u cores)\n", load[0], load[1], load[2],
+                std::thread::hardware_concurrency());
+  }
 }
 
 }  // namespace

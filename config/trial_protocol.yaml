@@ -9,18 +9,24 @@
 world:
   # 480 Hz: at 240 Hz the pads push through thin walls (a mug's 3 mm rim) when squeezing a 13 g
   # object with 35 N (full Mug, old script: 0.823 instead of 0.8945); 1 kHz gained nothing.
+  # With this script: 400 Hz 0.8815, 360 Hz 0.8715 (instead of 0.9065).
   time_step: 0.0020833333333333333   # 1/480 s (to the last digit: same as the built-in default)
   # Sequential-impulse iterations per step. Full Mug (2000 grasps, final script below):
   # 100 -> 40 costs nothing in agreement (0.8945 / 0.8885 with the old 1.17 s script) and saves
   # ~40 % of a trial; 30 gave 0.875 and 20 0.856 (objects slip out of pads that have not
   # converged), while below ~40 collision detection, not the solver, dominates the step anyway.
-  # (At 40 a cube held face-on turns a little more in a shake than at 100.)
+  # (At 40 a cube held face-on turns a little more in a shake than at 100.) This script: 32
+  # gave 0.9005 for ~6 % less work, worse than the early exit below for less gain.
   solver_iterations: 40
   erp: 0.2            # Bullet's defaults for joints and contacts
   contact_erp: 0.2
   split_impulse: true
   split_impulse_depth: 0.04
-  solver_residual: 0.0   # no early exit (thresholds 1e-12..1e-8 N^2 s^2 saved nothing here)
+  # Early exit of the solver once an iteration changes the impulses by less than this (sum of
+  # squares, N^2 s^2; a pad pushes ~0.07 N s per step). Full Mug: 0 -> 0.9065, 1e-5 0.9060,
+  # 3e-5 0.9050, 1e-4 0.9040, 2e-4 0.9010; 1e-4 does ~12 % fewer instructions per trial (most
+  # steps of a settled grip converge long before 40 iterations). 1e-12..1e-8 saved nothing.
+  solver_residual: 1.0e-4
   # Gravity, switched on when closing ends (the hand closes around a floating object, as in
   # ACRONYM's free-floating FleX hand) and "down" along -z of the object/world frame.
   gravity: [0.0, 0.0, -9.81]

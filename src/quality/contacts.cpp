@@ -420,14 +420,24 @@ GraspContacts ContactFinder::findContacts(const Eigen::Isometry3d& grasp_pose, d
     };
     bool inside = false;
     double min_travel = kInf;
+    // Central ray first: it usually gives the first touch, and then every other ray only needs
+    // to look up to min_travel + contact_tolerance (a hit beyond can join neither the patch nor
+    // lower the minimum, which only decreases), which prunes most of the BVH behind the surface.
+    // kGraspAxis reads the central ray's own hit, so that one always looks the whole opening.
+    auto cast = [&](int iy, int iz) {
+      const std::size_t r = static_cast<std::size_t>(iy * params.rays_z + iz);
+      origins[r] = pad_point(sample(iy, params.rays_y, params.pad_size_y),
+                             params.tcp_depth + sample(iz, params.rays_z, params.pad_size_z));
+      // (+ a hair of slack so that rounding in `travel` cannot drop a hit at the boundary)
+      const double reach = std::min(width, min_travel + params.contact_tolerance + 1e-9 * scale_);
+      rays[r] = castPadRay(origins[r], dir, inv, reach, parity, &behind);
+      inside = rays[r].inside;
+      min_travel = std::min(min_travel, rays[r].travel);
+    };
+    if (centre >= 0) cast(params.rays_y / 2, params.rays_z / 2);
     for (int iy = 0; iy < params.rays_y && !inside; ++iy) {
       for (int iz = 0; iz < params.rays_z && !inside; ++iz) {
-        const std::size_t r = static_cast<std::size_t>(iy * params.rays_z + iz);
-        origins[r] = pad_point(sample(iy, params.rays_y, params.pad_size_y),
-                               params.tcp_depth + sample(iz, params.rays_z, params.pad_size_z));
-        rays[r] = castPadRay(origins[r], dir, inv, width, parity, &behind);
-        inside = rays[r].inside;
-        min_travel = std::min(min_travel, rays[r].travel);
+        if (iy * params.rays_z + iz != centre) cast(iy, iz);
       }
     }
     if (inside) {

@@ -57,7 +57,10 @@ struct Workspace {
   double pts[kMaxPoints][kDim];
 };
 
-Workspace& workspace() {
+// Not inlined on purpose: inlined into fastWrenchHull, GCC rematerialises the thread-local
+// address at every use (in a shared library a __tls_get_addr call each time, ~7000 per hull)
+// instead of keeping the pointer: 25 % of the instructions of a hull.
+__attribute__((noinline)) Workspace& workspace() {
   thread_local Workspace ws;
   return ws;
 }
@@ -307,6 +310,7 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
     visible.clear();
     std::vector<int>& queue = ws.queue;
     queue.clear();
+    std::size_t horizon = 0;  // horizon ridges (visible facet, hidden neighbour), counted here
     facets[start].visit = iteration;
     facets[start].visible = iteration;
     facets[start].dist = facets[start].far_dist;
@@ -317,7 +321,10 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
       for (int k = 0; k < kDim; ++k) {
         const int g = facets[fid].nb[k];
         Facet& fg = facets[g];
-        if (fg.visit == iteration) continue;
+        if (fg.visit == iteration) {
+          horizon += fg.visible != iteration;
+          continue;
+        }
         fg.visit = iteration;
         fg.dist = dot6(fg.n, ap) - fg.off;
         if (fg.dist > clear_tol) {
@@ -325,6 +332,8 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
           queue.push_back(g);
         } else if (fg.dist > zero_tol) {
           return false;  // barely outside: qhull's call
+        } else {
+          ++horizon;
         }
       }
     }
@@ -339,9 +348,7 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
     }
     const int stamp = ws.table_stamp;
     // At most a quarter full: 5 keys per horizon ridge.
-    std::size_t ridges = 0;
-    for (int fid : visible)
-      for (int k = 0; k < kDim; ++k) ridges += facets[facets[fid].nb[k]].visible != iteration;
+    const std::size_t ridges = horizon;
     if (ws.table.size() < 20 * ridges) {
       std::size_t size = ws.table.size();
       while (size < 20 * ridges) size *= 2;

@@ -246,6 +246,7 @@ TEST(TrialProtocolTest, ConfigFileEqualsBuiltInDefaults) {
   const TrialProtocol def = TrialProtocol::defaults();
   EXPECT_EQ(file.time_step, def.time_step);
   EXPECT_EQ(file.solver_iterations, def.solver_iterations);
+  EXPECT_EQ(file.solver_residual, def.solver_residual);
   EXPECT_EQ(file.skip_free_closing, def.skip_free_closing);
   EXPECT_EQ(file.gravity, def.gravity);
   EXPECT_EQ(file.finger_force, def.finger_force);
