@@ -1,6 +1,8 @@
-# Reduced Panda dataset the shipped models/panda was trained on: dataset_panda.yaml with 400 instead
-# of 1000 grasps per object, so that generation fits the session that trained the shipped model
-# (generate_dataset --config config/dataset_panda_400.yaml --out DIR --jobs 2).
+# Reduced Panda dataset: dataset_panda.yaml with 400 instead of 1000 grasps per object, for quick
+# experiments (generate_dataset --config config/dataset_panda_400.yaml --out DIR --jobs 2).
+# The shipped models/panda was trained on this config as of commit ea616d5; the object library
+# and the sampler have changed since (every object ≥ 25 % successes), so regenerating it now gives
+# other shapes: check out ea616d5 to reproduce that model's data exactly.
 # Sections: objects (the procedural library, same keys as objects_panda.yaml), gripper, sampling,
 # labelling, views. Layout of the output: include/graspldm_ros/data/grasp_dataset.h.
 objects:
@@ -12,12 +14,13 @@ objects:
   val_fraction: 0.1         # split by a hash of the name
   test_fraction: 0.1
   counts:                   # 260 objects → ≈ 208 train, 26 val, 26 test
-    box: 27
-    cylinder: 26
+    box: 25
+    cylinder: 24
     sphere: 13
     capsule: 17
     cone: 17
-    torus: 6                # flat rings: few collision-free grasps from the table
+    torus: 10               # thick rings (2.2-2.8 cm tubes); fewer: they are the slowest to
+                            # sample (~120 surface samples per grasp, most meet the table)
     mug: 28
     bowl: 17
     bottle: 28
@@ -35,8 +38,12 @@ sampling:
   width_margin: 0.005       # far side ≤ 0.075 m (Panda opens 0.08)
   max_depth_offset: 0.008   # TCP ± 8 mm along the approach (pads are 18.5 mm long)
   max_colliding_fraction: 0.2   # colliding antipodal candidates kept as failures, ≤ 20 %
-  max_attempts_per_grasp: 150   # surface samples per wanted grasp before giving up (flat or
-                                # small objects; sampling runs at ~5k candidates/s)
+  max_attempts_per_grasp: 300   # surface samples per wanted grasp before giving up. Only the
+                                # hard objects use it: a lying torus needs ~120 (most poses
+                                # meet the table), a superquadric up to ~150; most objects < 30.
+                                # Sampling runs at ~5-10k samples/s, so ≤ 30 s at 1000 grasps.
+  refine_closing: true      # a pair failing the friction test is re-cast once along the bisector
+                            # of its two normals (cones, rounded shapes: see grasp_sampler.h)
   seed: 1                   # per-object seeds come from this and the object's name
 labelling:
   physics: true             # Bullet trial per collision-free grasp

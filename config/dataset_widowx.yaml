@@ -33,7 +33,9 @@ sampling:
   width_margin: 0.003       # far side in [0.033, 0.071] m (WidowX opens 0.030–0.074)
   max_depth_offset: 0.008   # TCP ± 8 mm along the approach (keep within the pads)
   max_colliding_fraction: 0.2   # colliding antipodal candidates kept as failures, ≤ 20 %
-  max_attempts_per_grasp: 150   # surface samples per wanted grasp before giving up
+  max_attempts_per_grasp: 300   # surface samples per wanted grasp before giving up (only
+                                # tori and flat superquadrics need more than ~30)
+  refine_closing: true      # re-cast a pair failing the friction test along its normals' bisector
   seed: 1                   # per-object seeds come from this and the object's name
 labelling:
   physics: true             # Bullet trial per collision-free grasp

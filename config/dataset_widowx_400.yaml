@@ -1,5 +1,6 @@
-# Reduced WidowX dataset the shipped models/widowx was trained on: dataset_widowx.yaml with 400
-# instead of 1000 grasps per object (generate_dataset --config config/dataset_widowx_400.yaml --out DIR).
+# Reduced WidowX dataset: dataset_widowx.yaml with 400 instead of 1000 grasps per object
+# (generate_dataset --config config/dataset_widowx_400.yaml --out DIR). The shipped models/widowx
+# was trained on this config as of commit ea616d5 (the object library has changed since).
 # The WidowX grasp dataset: smaller objects (objects_widowx.yaml), same layout as dataset_panda.yaml.
 # Sections: objects (the procedural library, same keys as objects_panda.yaml), gripper, sampling,
 # labelling, views. Layout of the output: include/graspldm_ros/data/grasp_dataset.h.
@@ -35,7 +36,9 @@ sampling:
   width_margin: 0.003       # far side in [0.033, 0.071] m (WidowX opens 0.030–0.074)
   max_depth_offset: 0.008   # TCP ± 8 mm along the approach (keep within the pads)
   max_colliding_fraction: 0.2   # colliding antipodal candidates kept as failures, ≤ 20 %
-  max_attempts_per_grasp: 150   # surface samples per wanted grasp before giving up
+  max_attempts_per_grasp: 300   # surface samples per wanted grasp before giving up (only
+                                # tori and flat superquadrics need more than ~30)
+  refine_closing: true      # re-cast a pair failing the friction test along its normals' bisector
   seed: 1                   # per-object seeds come from this and the object's name
 labelling:
   physics: true             # Bullet trial per collision-free grasp

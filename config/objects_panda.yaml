@@ -2,6 +2,12 @@
 # the dataset config repeats this section). Every object has a graspable width (the narrowest
 # horizontal width of its convex hull, i.e. what a top-down grasp must span) inside
 # [min_graspable_width, max_graspable_width] and no extent above max_extent.
+# Family sizes (src/data/object_library.cpp, reasons there) are chosen so that every object has
+# at least 1000 labelled grasps with >= 25 % successes in the Bullet trial on the table
+# (dataset_panda.yaml): rings, cones, lying capsules, blobs and superquadrics tall enough for the
+# pads to reach their widest part above the table; round objects at most 6 cm across; cones
+# tapered at most 11 degrees; blobs centrally symmetric (parallel opposite facets) with at most
+# 48 hull vertices; L / T profiles 1.5-2.8 cm deep with 1.5-3 cm arms.
 objects:
   gripper: panda
   # Opening 0–0.08 m: 1 cm of room left at the top so the fingers clear the object on approach;

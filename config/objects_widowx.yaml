@@ -1,5 +1,11 @@
 # Procedural object library for the Interbotix WidowX gripper (see objects_panda.yaml for the
 # meaning of each key).
+# Family sizes (src/data/object_library.cpp, reasons there) are chosen so that every object has
+# at least 1000 labelled grasps with >= 25 % successes in the Bullet trial on the table
+# (dataset_panda.yaml): rings, cones, lying capsules, blobs and superquadrics tall enough for the
+# pads to reach their widest part above the table; round objects at most 6 cm across; cones
+# tapered at most 11 degrees; blobs centrally symmetric (parallel opposite facets) with at most
+# 48 hull vertices; L / T profiles 1.5-2.8 cm deep with 1.5-3 cm arms.
 objects:
   gripper: widowx
   # Fingers 0.015–0.037 m each: the opening never goes below 0.030 m, so anything narrower

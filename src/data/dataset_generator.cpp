@@ -185,7 +185,7 @@ DatasetConfig DatasetConfig::fromYamlFile(const std::string& path, const std::st
     r.keys(s, "sampling", {"grasps_per_object", "negative_fraction", "friction", "seed",
                            "sample_cone_angle", "width_margin", "min_width", "max_depth_offset",
                            "max_colliding_fraction", "negative_offset_sigma",
-                           "max_attempts_per_grasp"});
+                           "max_attempts_per_grasp", "refine_closing"});
     SamplerConfig& sc = c.sampling;
     r.read(s, "sampling", "grasps_per_object", sc.num_grasps);
     r.read(s, "sampling", "negative_fraction", sc.negative_fraction);
@@ -198,6 +198,7 @@ DatasetConfig DatasetConfig::fromYamlFile(const std::string& path, const std::st
     r.read(s, "sampling", "max_colliding_fraction", sc.max_colliding_fraction);
     r.read(s, "sampling", "negative_offset_sigma", sc.negative_offset_sigma);
     r.read(s, "sampling", "max_attempts_per_grasp", sc.max_attempts_per_grasp);
+    r.read(s, "sampling", "refine_closing", sc.refine_closing);
     try {
       sc.validate();
     } catch (const std::invalid_argument& e) {

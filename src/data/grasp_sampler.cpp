@@ -152,28 +152,13 @@ std::vector<GraspCandidate> GraspSampler::sample(const core::Mesh& mesh,
     return collision_.check(g, scene, opening, check).collisionFree();
   };
 
-  while (stats.antipodal < antipodal_target && stats.surface_samples < budget) {
-    ++stats.surface_samples;
-    Eigen::Index tri = 0;
-    const Eigen::Vector3d p = surface.point(rng, &tri);
-    const Eigen::Vector3d n_p = surface.normal(tri);
-    // Closing direction: uniform on the cap of half-angle sample_cone_angle around −n.
-    const double cos_a = 1.0 - rng.uniform() * (1.0 - cos_tilt);
-    const double sin_a = std::sqrt(std::max(0.0, 1.0 - cos_a * cos_a));
-    const double beta = 2.0 * kPi * rng.uniform();
-    const double roll = 2.0 * kPi * rng.uniform();
-    const double depth = config_.max_depth_offset * (2.0 * rng.uniform() - 1.0);
-    if (n_p.squaredNorm() == 0.0) continue;
-    Eigen::Vector3d e1, e2;
-    orthonormalBasis(-n_p, &e1, &e2);
-    const Eigen::Vector3d d =
-        (cos_a * -n_p + sin_a * (std::cos(beta) * e1 + std::sin(beta) * e2)).normalized();
-
-    // Every surface where the ray leaves the solid is a possible far side: a mug's ray leaves
-    // its near wall and, after the cavity, its far wall (a rim grasp or a whole-body grasp).
+  // Far side of the ray from p along d: every surface where the ray leaves the solid is a
+  // possible far side (a mug's ray leaves its near wall and, after the cavity, its far wall: a
+  // rim grasp or a whole-body grasp); one in the opening range is chosen at random.
+  enum class Cast { kHit, kTooWide, kTooThin, kNoHit };
+  const auto castFarSide = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& d, double* width,
+                               int* far_hit) {
     int exits_in_range = 0, exits_too_thin = 0, exits_too_wide = 0;
-    double chosen_width = 0.0;
-    int chosen_hit = -1;
     double travelled = kInsideStart;
     for (int crossing = 0; crossing < kMaxCrossings; ++crossing) {
       double t = 0.0;
@@ -189,33 +174,102 @@ std::vector<GraspCandidate> GraspSampler::sample(const core::Mesh& mesh,
         } else if (travelled > max_width) {
           ++exits_too_wide;
         } else if (rng.uniform() * ++exits_in_range < 1.0) {  // reservoir: uniform choice
-          chosen_width = travelled;
-          chosen_hit = hit;
+          *width = travelled;
+          *far_hit = hit;
         }
       }
       travelled += kInsideStart;
     }
-    if (exits_in_range == 0) {
-      if (exits_too_wide > 0) {
+    if (exits_in_range > 0) return Cast::kHit;
+    if (exits_too_wide > 0) return Cast::kTooWide;
+    return exits_too_thin > 0 ? Cast::kTooThin : Cast::kNoHit;
+  };
+  const auto insideCones = [&](const Eigen::Vector3d& d, const Eigen::Vector3d& n_p,
+                               const Eigen::Vector3d& n_q) {
+    // Entering at p (inward normal −n_p along d), leaving at q (outward n_q along d).
+    return -n_p.dot(d) >= cos_cone && n_q.dot(d) >= cos_cone;
+  };
+
+  while (stats.antipodal < antipodal_target && stats.surface_samples < budget) {
+    ++stats.surface_samples;
+    Eigen::Index tri = 0;
+    const Eigen::Vector3d p = surface.point(rng, &tri);
+    const Eigen::Vector3d n_p = surface.normal(tri);
+    // Closing direction: uniform on the cap of half-angle sample_cone_angle around −n.
+    const double cos_a = 1.0 - rng.uniform() * (1.0 - cos_tilt);
+    const double sin_a = std::sqrt(std::max(0.0, 1.0 - cos_a * cos_a));
+    const double beta = 2.0 * kPi * rng.uniform();
+    const double roll_u = rng.uniform();
+    const double depth = config_.max_depth_offset * (2.0 * rng.uniform() - 1.0);
+    if (n_p.squaredNorm() == 0.0) continue;
+    Eigen::Vector3d e1, e2;
+    orthonormalBasis(-n_p, &e1, &e2);
+    Eigen::Vector3d d =
+        (cos_a * -n_p + sin_a * (std::cos(beta) * e1 + std::sin(beta) * e2)).normalized();
+
+    double width = 0.0;
+    int hit = -1;
+    const Cast cast = castFarSide(p, d, &width, &hit);
+    if (cast != Cast::kHit) {
+      if (cast == Cast::kTooWide) {
         ++stats.rejected_width;
-      } else if (exits_too_thin > 0) {
+      } else if (cast == Cast::kTooThin) {
         ++stats.rejected_thin;
       } else {
         ++stats.rejected_no_hit;
       }
       continue;
     }
-    const double width = chosen_width;
-    const int hit = chosen_hit;
+    if (!insideCones(d, n_p, surface.normal(hit))) {
+      // One antipodal refinement: close along the bisector of the two inward normals, which
+      // is the direction both contacts agree on (on a cone or an ellipsoid the first ray's
+      // far side is tilted the other way, so a tilted ray from a sloped side always fails the
+      // test although a nearly level one across the axis passes it). The new ray finds its own
+      // far side, which must pass the same test; nothing is relabelled or forced.
+      bool refined = false;
+      if (config_.refine_closing) {
+        const Eigen::Vector3d bisector = -n_p + surface.normal(hit);
+        if (bisector.squaredNorm() > 1e-12) {
+          const Eigen::Vector3d d2 = bisector.normalized();
+          double width2 = 0.0;
+          int hit2 = -1;
+          if (-n_p.dot(d2) >= cos_cone && castFarSide(p, d2, &width2, &hit2) == Cast::kHit &&
+              insideCones(d2, n_p, surface.normal(hit2))) {
+            d = d2;
+            width = width2;
+            hit = hit2;
+            refined = true;
+            ++stats.refined;
+          }
+        }
+      }
+      if (!refined) {
+        ++stats.rejected_friction;
+        continue;
+      }
+    }
     const Eigen::Vector3d q = p + width * d;
     const Eigen::Vector3d n_q = surface.normal(hit);
-    // Entering at p (inward normal −n_p along d), leaving at q (outward n_q along d).
-    if (-n_p.dot(d) < cos_cone || n_q.dot(d) < cos_cone) {
-      ++stats.rejected_friction;
-      continue;
-    }
     Eigen::Vector3d a, b;
     orthonormalBasis(d, &a, &b);
+    // Roll about the closing axis: uniform, or with a table uniform over the rolls whose base
+    // stays above it (the same distribution as drawing any roll and rejecting those below the
+    // table, without wasting the surface sample). Base height = mid_z + (depth − tcp_depth)·z_z.
+    double roll = 2.0 * kPi * roll_u;
+    if (config_.resting_on_table) {
+      const double mid_z = 0.5 * (p.z() + q.z());
+      const double amplitude = std::hypot(a.z(), b.z());  // z_z = amplitude · cos(roll − phase)
+      const double limit = mid_z / (tcp_depth - depth);  // z_z ≤ limit keeps the base above
+      if (amplitude > 1e-12 && limit < amplitude) {
+        if (limit <= -amplitude) {
+          ++stats.rejected_below_table;
+          continue;
+        }
+        const double phase = std::atan2(b.z(), a.z());
+        const double lo = std::acos(limit / amplitude);  // allowed: roll − phase ∈ [lo, 2π − lo]
+        roll = phase + lo + roll_u * (2.0 * (kPi - lo));
+      }
+    }
     const Eigen::Vector3d z = std::cos(roll) * a + std::sin(roll) * b;
     core::Grasp grasp;
     grasp.width = gripper_.maxOpening();

@@ -131,14 +131,22 @@ Mesh buildCylinder(const Params& p) {
   return core::makeCylinder(p.at("radius"), h, 48, rings);
 }
 
+// Round objects stop at 6 cm: a ball wider than that leaves under 1 cm either side in the
+// Panda's 8 cm opening, and in the trial (table below, one vertical shake) such grasps mostly
+// fail (panda400: spheres of 6-7 cm 44 % of their collision-free grasps, 80 % below).
+constexpr double kMaxRoundWidth = 0.06;
+
 Params sampleSphere(Rng& rng, const Limits& lim) {
-  return {{"radius", 0.5 * sampleWidth(rng, lim, 0.03, 0.09)}};
+  return {{"radius", 0.5 * sampleWidth(rng, lim, 0.03, kMaxRoundWidth)}};
 }
 Mesh buildSphere(const Params& p) { return core::makeIcosphere(p.at("radius"), 3); }
 
-// Lying on its side (its resting pose): axis along x.
+// Lying on its side (its resting pose): axis along x. At least 2.5 cm thick: a top-down grasp
+// meets a lying capsule at its axis height, and the Panda's pads reach about 1 cm below the TCP,
+// so a thinner one (pills of 1.7 cm: 0.4 % of samples collision-free, 22 % successes) can only be
+// held on its upper half, where the normals leave the friction cone.
 Params sampleCapsule(Rng& rng, const Limits& lim) {
-  const double w = sampleWidth(rng, lim, 0.015, 0.06);
+  const double w = sampleWidth(rng, lim, 0.025, 0.06);
   return {{"radius", 0.5 * w}, {"length", clampTo(w * rng.uniform(0.5, 3.0), 0.005, lim.cap - w)}};
 }
 Mesh buildCapsule(const Params& p) {
@@ -163,14 +171,28 @@ Mesh buildCapsule(const Params& p) {
   return builder.build().transformed(lie);
 }
 
-// Frustum; a third stand on the narrow end (cups, flower pots), the rest on the wide end.
+// Frustum (tapered cups, flower pots, lamp shades); a quarter stand on the narrow end, the rest
+// on the wide end. The taper is drawn as the side's slope (radius lost per height, at most 0.2:
+// 11°), as on such real objects: a parallel-jaw pair across the axis is antipodal only while the
+// slope angle stays inside the friction cone (atan 0.5 = 26.6°) with room for the sampler's
+// tilt, and the earlier draw (narrow end 10-70 % of the wide one, height from 0.6 × width) gave
+// squat cones of 20-40° whose sides never were: 0 % successes on 3 of 17 objects.
+// Standing on the narrow end, a frustum is top-heavy on a small base and tips over at the first
+// touch of a pad (side grasps held 20-30 % against 80 % on upright ones), so those are a quarter,
+// 1.1-1.4 widths tall and at least 0.75 as wide at the foot as at the top.
 Params sampleCone(Rng& rng, const Limits& lim) {
   const double w = sampleWidth(rng, lim, 0.03, 0.09);
-  const double narrow = 0.5 * w * rng.uniform(0.1, 0.7);
-  const bool inverted = rng.chance(0.35);
-  return {{"bottom_radius", inverted ? narrow : 0.5 * w},
-          {"top_radius", inverted ? 0.5 * w : narrow},
-          {"height", clampTo(w * rng.uniform(0.6, 2.5), 0.02, lim.cap)}};
+  const double wide = 0.5 * w;
+  const bool inverted = rng.chance(0.25);
+  // At least 5 cm tall (4.5 cm standing on the narrow end): on 3.5-4 cm cones the pads reach the
+  // sloped side only a centimetre or two above the table (25-30 % successes against 35-40 %).
+  const double height = inverted ? clampTo(w * rng.uniform(1.1, 1.4), 0.045, lim.cap)
+                                 : clampTo(w * rng.uniform(1.3, 2.5), 0.05, lim.cap);
+  const double slope = rng.uniform(0.03, 0.2);
+  const double narrow = std::max(wide - slope * height, (inverted ? 0.75 : 0.35) * wide);
+  return {{"bottom_radius", inverted ? narrow : wide},
+          {"top_radius", inverted ? wide : narrow},
+          {"height", height}};
 }
 Mesh buildCone(const Params& p) {
   const double rb = p.at("bottom_radius"), rt = p.at("top_radius"), h = p.at("height");
@@ -178,15 +200,25 @@ Mesh buildCone(const Params& p) {
   geometry::appendLine(profile, {rb, 0.0}, 2.0 * kStep);
   geometry::appendLine(profile, {rt, h}, kStep);
   geometry::appendLine(profile, {0.0, h}, 2.0 * kStep);
+  // 32 columns: the hull has 64 vertices, what the Bullet trial keeps of a convex piece
+  // (trial_protocol.yaml shapes.max_hull_vertices), so the labels are simulated on this mesh,
+  // not on a 64-vertex subset of a 96-vertex one with uneven facets.
   MeshBuilder builder;
-  geometry::revolve(builder, profile, 48, false);
+  geometry::revolve(builder, profile, 32, false);
   return builder.build();
 }
 
-// A ring lying flat (a roll of tape, a bangle, a donut).
+// A thick ring lying flat (a donut, a bagel, a pipe fitting, a teething ring). The tube is at
+// least 2.2 cm thick (where the outer size allows): lying flat, a ring is only as tall as its
+// tube, and a top-down grasp needs the tube's equator about 1 cm above the table for the pads
+// to reach it without touching the table. The earlier tubes of 0.8-1.6 cm (bangles) left under
+// 1 % of the samples collision-free and 11 % successes. The hole stays open (tube ≤ 0.46 of the
+// outer radius) but is too small for a finger, so the grasps span the whole ring: 5-5.5 cm
+// across (at 6-6.4 cm, as with balls, a quarter of them held; rings of 5.6-6 cm kept 29-32 %
+// successes, of 5-5.5 cm 35-40 %).
 Params sampleTorus(Rng& rng, const Limits& lim) {
-  const double outer = 0.5 * sampleWidth(rng, lim, 0.035, 0.10);
-  const double tube = outer * rng.uniform(0.18, 0.4);
+  const double outer = 0.5 * sampleWidth(rng, lim, 0.05, 0.055);
+  const double tube = std::max(outer * rng.uniform(0.38, 0.46), std::min(0.011, 0.46 * outer));
   return {{"major_radius", outer - tube}, {"minor_radius", tube}};
 }
 Mesh buildTorus(const Params& p) {
@@ -408,13 +440,20 @@ Mesh buildBottle(const Params& p) {
 
 // Superellipsoid, upright: |x/a|^(2/e2) + |y/b|^(2/e2) raised to e2/e1, plus |z/c|^(2/e1) = 1.
 // e2 ≤ 1 keeps every horizontal section between an ellipse and a rectangle, so the narrowest
-// width is 2a; e1 ≤ 1.4 keeps the solid convex.
+// width is 2a; e1 ≤ 1.4 would keep the solid convex, 1.1 is drawn (see below).
 Params sampleSuperquadric(Rng& rng, const Limits& lim) {
-  const double a = 0.5 * sampleWidth(rng, lim, 0.02, 0.09);
+  // Rounded like the balls and blobs: at most 6 cm wide (a 6.2 cm one held 33 % of its
+  // collision-free grasps), at most 1.4 times as long as wide (the long rounded ones, 1.5-1.6,
+  // were the weakest left: 25-31 %).
+  const double a = 0.5 * sampleWidth(rng, lim, 0.02, kMaxRoundWidth);
+  // At least 3.2 cm tall: flat ones (1.6-2.4 cm) gave 3-28 % successes, the pads touching the
+  // table before they reach the equator.
   return {{"semi_x", a},
-          {"semi_y", std::min(a * rng.uniform(1.0, 1.8), 0.5 * lim.cap)},
-          {"semi_z", clampTo(a * rng.uniform(0.5, 2.5), 0.008, 0.5 * lim.cap)},
-          {"exponent_vertical", rng.uniform(0.25, 1.4)},
+          {"semi_y", std::min(a * rng.uniform(1.0, 1.4), 0.5 * lim.cap)},
+          {"semi_z", clampTo(a * rng.uniform(0.5, 2.5), 0.016, 0.5 * lim.cap)},
+          // ≤ 1.1: pointed (diamond-like) profiles, up to the convexity limit 1.4, slope the
+          // sides away from the pads (27-35 % successes against 40-55 % for the rest).
+          {"exponent_vertical", rng.uniform(0.25, 1.1)},
           {"exponent_horizontal", rng.uniform(0.25, 1.0)}};
 }
 Mesh buildSuperquadric(const Params& p) {
@@ -433,29 +472,44 @@ Mesh buildSuperquadric(const Params& p) {
   return builder.build();
 }
 
-// Convex blob: qhull hull of points near the surface of a random ellipsoid, then stretched in
-// x-y to the drawn graspable width (measured, so exact) and in z to its height.
+// Convex blob (a pebble, a cut stone): the qhull hull of 13-24 random points near the surface
+// of a random ellipsoid and their mirror images through its centre, stretched in x-y to the
+// drawn graspable width (measured, so exact) and in z to its height, each triangle then split in
+// four (same surface, ≥ 200 triangles). Why this shape:
+//   - centrally symmetric: every facet has a parallel facet opposite it, so an antipodal pair
+//     across the blob meets two parallel faces, as on a box, where the earlier hull of 220-320
+//     unpaired points met two facets at random relative tilts: the pads then touch a point each,
+//     and the object squirts out while they close (10-30 % of collision-free grasps held on
+//     wide or tall blobs; 12 of 26 objects under 25 % successes);
+//   - at most 48 hull vertices: the Bullet trial reduces each convex piece to 64 vertices
+//     (trial_protocol.yaml shapes.max_hull_vertices), so a finer hull is not the shape the
+//     labels are simulated on; this one is, vertex for vertex.
+// Widths stop at 6 cm like the other round objects.
 Params sampleConvexBlob(Rng& rng, const Limits& lim) {
-  const double w = sampleWidth(rng, lim, 0.02, 0.09);
-  // The long side is at most elongation / 0.9 times the width (radial jitter ≥ 0.9).
-  const double elong = std::min(rng.uniform(1.0, 1.8), 0.9 * lim.cap / w);
+  const double w = sampleWidth(rng, lim, 0.02, kMaxRoundWidth);
+  // The long side is at most elongation / 0.85 times the width (radial jitter ≥ 0.85).
+  const double elong = std::min(rng.uniform(1.0, 1.8), 0.85 * lim.cap / w);
   return {{"width", w},
           {"elongation", elong},
-          {"height", clampTo(w * rng.uniform(0.6, 1.8), 0.015, lim.cap)},
-          {"points", std::floor(rng.uniform(220.0, 320.0))},
+          // At least 3 cm tall: a 2.5 cm one needed 220 surface samples per kept grasp (the pads
+          // meet the table), ten times the others.
+          {"height", clampTo(w * rng.uniform(0.6, 1.8), 0.03, lim.cap)},
+          {"points", 2.0 * std::floor(rng.uniform(13.0, 25.0))},  // mirrored pairs × 2
           {"shape_seed", static_cast<double>(rng.bits53())}};
 }
 Mesh buildConvexBlob(const Params& p) {
   Rng rng(static_cast<std::uint64_t>(p.at("shape_seed")));
   const double elong = p.at("elongation");
-  const int count = static_cast<int>(p.at("points"));
+  const int pairs = static_cast<int>(p.at("points")) / 2;
   Mesh hull;
   for (int attempt = 0; attempt < 8 && !hull.check().closed; ++attempt) {
     std::vector<Vector3d> points;
-    for (int k = 0; k < count; ++k) {
+    for (int k = 0; k < pairs; ++k) {
       const double z = rng.uniform(-1.0, 1.0), phi = rng.uniform(0.0, 2.0 * kPi);
-      const double s = std::sqrt(std::max(0.0, 1.0 - z * z)), radial = rng.uniform(0.9, 1.0);
-      points.emplace_back(radial * s * std::cos(phi), radial * elong * s * std::sin(phi), radial * z);
+      const double s = std::sqrt(std::max(0.0, 1.0 - z * z)), radial = rng.uniform(0.85, 1.0);
+      const Vector3d v(radial * s * std::cos(phi), radial * elong * s * std::sin(phi), radial * z);
+      points.push_back(v);
+      points.push_back(-v);
     }
     hull = geometry::convexHull(points);
   }
@@ -465,23 +519,36 @@ Mesh buildConvexBlob(const Params& p) {
   const double scale_z = p.at("height") / (box.max().z() - box.min().z());
   Eigen::Isometry3d stretch = Eigen::Isometry3d::Identity();
   stretch.linear() = Vector3d(scale_xy, scale_xy, scale_z).asDiagonal();  // positive: keeps winding
-  return hull.transformed(stretch);
+  Mesh out = hull.transformed(stretch);
+  while (out.numTriangles() < static_cast<std::size_t>(kMinTriangles)) out = geometry::subdivide(out);
+  return out;
 }
 
 // L and ⊥ profiles in the x-z plane, standing on the long foot / bar, extruded along y by the
 // graspable depth: a single prism built cell by cell, not overlapping boxes.
 double extrusionStep(double length, double height) { return std::max(length, height) / 16.0; }
 
+// Brackets and profiles 1.5-2.8 cm deep, 6-13 cm long, with arms, feet, bars and stems 1.5-3 cm
+// thick. Deeper (3.4-6 cm) and longer (up to 16 cm) ones with 1.2 cm arms (panda400: 7 of 14
+// L-shapes under 25 %) are heavy for their thin parts: held by a pad far from the centre of
+// mass they swing out of the grip, and the thin arms are where the trial's convex decomposition
+// stands proud of the mesh (starts counted as colliding though FCL finds the pose free). Thin
+// profiles (1.5-2 cm deep) hold 70-97 % of their collision-free grasps, 2.4-3.5 cm ones 36-45 %.
+constexpr double kProfileDepthMax = 0.028, kProfileLengthMax = 0.13;
+constexpr double kProfileThicknessMin = 0.015, kProfileThicknessMax = 0.03;
+
 Params sampleLShape(Rng& rng, const Limits& lim) {
-  const double depth = sampleWidth(rng, lim, 0.015, 0.06);
-  const double length = clampTo(rng.uniform(0.06, 0.16), 1.3 * depth, lim.cap);
-  const double foot = std::min(rng.uniform(0.012, 0.03), 0.4 * length);
+  const double depth = sampleWidth(rng, lim, 0.015, kProfileDepthMax);
+  const double length = clampTo(rng.uniform(0.06, kProfileLengthMax), 1.3 * depth, lim.cap);
+  const double foot =
+      std::min(rng.uniform(kProfileThicknessMin, kProfileThicknessMax), 0.4 * length);
   const double height = clampTo(rng.uniform(0.05, 0.16), foot + 0.02, lim.cap);
   return {{"depth", depth},
           {"length", length},
           {"height", height},
           {"foot_thickness", foot},
-          {"arm_thickness", std::min(rng.uniform(0.012, 0.03), 0.4 * length)}};
+          {"arm_thickness",
+           std::min(rng.uniform(kProfileThicknessMin, kProfileThicknessMax), 0.4 * length)}};
 }
 Mesh buildLShape(const Params& p) {
   const double length = p.at("length"), height = p.at("height"), depth = p.at("depth");
@@ -498,10 +565,10 @@ Mesh buildLShape(const Params& p) {
 }
 
 Params sampleTShape(Rng& rng, const Limits& lim) {
-  const double depth = sampleWidth(rng, lim, 0.015, 0.06);
-  const double length = clampTo(rng.uniform(0.06, 0.16), 1.3 * depth, lim.cap);
-  const double bar = rng.uniform(0.012, 0.03);
-  const double stem = std::min(rng.uniform(0.012, 0.03), 0.5 * length);
+  const double depth = sampleWidth(rng, lim, 0.015, kProfileDepthMax);
+  const double length = clampTo(rng.uniform(0.06, kProfileLengthMax), 1.3 * depth, lim.cap);
+  const double bar = rng.uniform(kProfileThicknessMin, kProfileThicknessMax);
+  const double stem = std::min(rng.uniform(kProfileThicknessMin, kProfileThicknessMax), 0.5 * length);
   const double height = clampTo(rng.uniform(0.05, 0.15), bar + 0.02, lim.cap);
   // Stem off centre by up to 20 % of the room either side.
   const double x0 = 0.5 * (length - stem) * (1.0 + rng.uniform(-0.2, 0.2));

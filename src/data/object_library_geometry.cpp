@@ -326,6 +326,31 @@ core::Mesh convexHull(const std::vector<Eigen::Vector3d>& points) {
   return builder.build();
 }
 
+core::Mesh subdivide(const core::Mesh& mesh) {
+  MeshBuilder builder;
+  const Eigen::Matrix3Xd& v = mesh.vertices();
+  const Eigen::Matrix3Xi& t = mesh.triangles();
+  for (Eigen::Index i = 0; i < v.cols(); ++i) builder.addVertex(v.col(i));
+  std::map<std::pair<int, int>, int> midpoint;
+  auto mid = [&](int a, int b) {
+    const std::pair<int, int> key(std::min(a, b), std::max(a, b));
+    const auto it = midpoint.find(key);
+    if (it != midpoint.end()) return it->second;
+    const int m = builder.addVertex(0.5 * (v.col(a) + v.col(b)));
+    midpoint.emplace(key, m);
+    return m;
+  };
+  for (Eigen::Index i = 0; i < t.cols(); ++i) {
+    const int a = t(0, i), b = t(1, i), c = t(2, i);
+    const int ab = mid(a, b), bc = mid(b, c), ca = mid(c, a);
+    builder.addTriangle(a, ab, ca);
+    builder.addTriangle(ab, b, bc);
+    builder.addTriangle(ca, bc, c);
+    builder.addTriangle(ab, bc, ca);
+  }
+  return builder.build();
+}
+
 double minHorizontalWidth(const Eigen::Matrix3Xd& vertices) {
   std::vector<Eigen::Vector2d> p;
   p.reserve(static_cast<std::size_t>(vertices.cols()));

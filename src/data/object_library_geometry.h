@@ -76,6 +76,10 @@ void appendSteps(std::vector<double>& values, double a, double b, double max_ste
 /// Convex hull of the points (qhull, triangulated), outward wound. Empty mesh if qhull fails.
 core::Mesh convexHull(const std::vector<Eigen::Vector3d>& points);
 
+/// Each triangle split into four at its edge midpoints (shared per edge, so a closed mesh stays
+/// closed): the same surface with smaller triangles.
+core::Mesh subdivide(const core::Mesh& mesh);
+
 /// Minimum over horizontal directions d of the width max(v·d) − min(v·d): exact, from the 2-D
 /// convex hull of the vertices projected on the x-y plane (rotating-calipers over hull edges).
 double minHorizontalWidth(const Eigen::Matrix3Xd& vertices);

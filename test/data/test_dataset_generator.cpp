@@ -120,6 +120,42 @@ TEST(DatasetConfig, UnknownKeyIsNamed) {
   }
 }
 
+// Issue 5: every family gives its full quota of candidates, 90 % antipodal of which at most a
+// fifth collide, well inside the attempt budget (no physics: sampling only, ~2 s). Before the
+// sampler's bisector re-cast and the reshaped families, the first cone gave 56 of 200 (all
+// colliding), the first torus 60 and the first capsule 110.
+TEST(DatasetGenerator, FirstObjectOfEveryFamilyFillsItsQuota) {
+  TempDir dir;
+  DatasetConfig config =
+      DatasetConfig::fromYamlFile(kPackage + "/config/dataset_panda.yaml", kPackage);
+  config.sampling.num_grasps = 200;
+  config.labelling.physics = false;
+  const DatasetGenerator generator(config, dir.file("out"), kPackage);
+  std::map<std::string, bool> seen;
+  for (const ObjectJob& job : generator.libraryJobs()) {
+    if (seen[job.family]) continue;
+    seen[job.family] = true;
+    const core::Mesh mesh = job.build_mesh();
+    const quality::ContactFinder finder(mesh.vertices(), mesh.triangles());
+    SamplerStats stats;
+    const auto candidates =
+        generator.sample(mesh, finder, subSeed(seedFromName(job.name, config.seed), 1), &stats);
+    EXPECT_EQ(candidates.size(), 200u) << job.name;
+    EXPECT_EQ(stats.antipodal, 180u) << job.name;
+    EXPECT_EQ(stats.negatives, 20u) << job.name;
+    EXPECT_LE(stats.colliding_kept, 36u) << job.name;
+    std::size_t free_antipodal = 0;
+    for (const auto& c : candidates) {
+      free_antipodal += c.kind == CandidateKind::kAntipodal && c.collision_free;
+    }
+    EXPECT_GE(free_antipodal, 144u) << job.name;
+    // Room to spare: at most 60 % of the budget (200 × max_attempts_per_grasp samples).
+    EXPECT_LE(stats.surface_samples, 0.6 * 200 * config.sampling.max_attempts_per_grasp)
+        << job.name;
+  }
+  EXPECT_EQ(seen.size(), objectFamilies().size());
+}
+
 TEST(DatasetGenerator, ResumeAfterLimitAndDamageEqualsAFreshParallelRun) {
   TempDir dir;
   const fs::path resumed = dir.path() / "resumed", fresh = dir.path() / "fresh";

@@ -138,6 +138,39 @@ TEST(GraspSampler, CylinderCandidatesAreAntipodal) {
   EXPECT_GT(stats.rejected_friction + stats.rejected_width, 0u);
 }
 
+// A frustum's sides slope the same way on both sides of its axis: a closing ray tilted from a
+// sloped side leaves through a side sloped the other way, so almost every first pair fails the
+// friction test and the bisector re-cast finds the level pair across the axis. Its candidates
+// pass every check of the first-ray ones, and it needs far fewer surface samples.
+TEST(GraspSampler, BisectorRecastFindsAntipodalPairsOnAFrustum) {
+  // A 36-sided frustum, radius 3 cm at the foot and 1.9 cm at the top, 5 cm tall (12.4° slope).
+  core::Mesh cylinder = core::makeCylinder(1.0, 1.0, 36, 1);
+  Eigen::Matrix3Xd v = cylinder.vertices();
+  const double z_lo = v.row(2).minCoeff(), z_hi = v.row(2).maxCoeff();
+  for (Eigen::Index i = 0; i < v.cols(); ++i) {
+    const double s = (v(2, i) - z_lo) / (z_hi - z_lo);
+    const double r = 0.03 - 0.011 * s;
+    v(0, i) *= r;
+    v(1, i) *= r;
+    v(2, i) = 0.05 * s;
+  }
+  const core::Mesh frustum = core::Mesh::fromArrays(v, cylinder.triangles());
+  ASSERT_TRUE(frustum.check().closed);
+  SamplerConfig config = smallConfig(150);
+  config.max_attempts_per_grasp = 400;
+  SamplerStats with, without;
+  const auto refined = GraspSampler(panda(), config).sample(frustum, 5, &with);
+  config.refine_closing = false;
+  const GraspSampler plain(panda(), config);
+  const auto first_ray = plain.sample(frustum, 5, &without);
+  ASSERT_EQ(refined.size(), 150u);
+  EXPECT_GT(with.refined, 0u);
+  EXPECT_EQ(without.refined, 0u);
+  EXPECT_LT(2 * with.surface_samples, without.surface_samples);
+  const Checked n = checkCandidates(frustum, refined, plain, true);
+  EXPECT_EQ(n.antipodal, 120);
+}
+
 TEST(GraspSampler, AcronymMugCandidatesAreAntipodal) {
   const AcronymGrasps file = readAcronym(test_support::kAcronymMugFile);
   const core::Mesh mug =

@@ -8,9 +8,16 @@
 //      chosen at random (a mug's near wall gives a rim grasp, its far wall a whole-body one);
 //   3. rejected when |q − p| is outside [min opening + margin, max opening − margin] of the
 //      gripper, or when the surface normals at p and q are not both within atan μ of d (each
-//      normal inside the friction cone: the two-finger antipodal test of DESIGN.md §6);
+//      normal inside the friction cone: the two-finger antipodal test of DESIGN.md §6). With
+//      refine_closing, a pair that fails the friction test gets one more ray from p, along the
+//      bisector of −n_p and n_q (the closing direction both contacts agree on); its own far
+//      side must pass the same width and friction tests. Smooth sloped or curved shapes (cones,
+//      ellipsoids, faceted blobs) need this: a ray tilted from a sloped side meets a far side
+//      tilted the other way, so without it almost every sample there is rejected;
 //   4. pose: closing axis x = d, approach z ⟂ x at a random roll about x, TCP at the midpoint
-//      (p + q) / 2 moved by a random depth offset along z; base = TCP − tcp_depth · z.
+//      (p + q) / 2 moved by a random depth offset along z; base = TCP − tcp_depth · z. On a
+//      table the roll is drawn uniformly among those that keep the base above the table (the
+//      distribution of rejection sampling, without spending surface samples on it).
 // Negatives: a share of random poses near the surface (random rotation, TCP within a few cm of a
 // random surface point) that are mostly failures, so the classifier sees what bad grasps are.
 //
@@ -56,6 +63,9 @@ struct SamplerConfig {
   double negative_offset_sigma = 0.02;  ///< TCP of a negative: surface point + N(0, σ²) per axis
   bool resting_on_table = true;    ///< table z ≤ 0 of the mesh frame (see the file comment)
   int max_attempts_per_grasp = 60; ///< gives up after num_grasps × this surface samples
+  /// When the first ray's pair fails the friction test, cast once more along the bisector of
+  /// the two inward normals (see the file comment); false: reject at once.
+  bool refine_closing = true;
 
   /// Throws std::invalid_argument naming the first bad value.
   void validate() const;
@@ -78,7 +88,8 @@ struct SamplerStats {
   std::size_t rejected_no_hit = 0;    ///< the ray found no far side within the opening
   std::size_t rejected_width = 0;     ///< wider than the gripper opens (minus the margin)
   std::size_t rejected_thin = 0;      ///< thinner than min_width / the minimum opening
-  std::size_t rejected_friction = 0;  ///< a normal outside the friction cone
+  std::size_t rejected_friction = 0;  ///< a normal outside the friction cone (after refining)
+  std::size_t refined = 0;            ///< kept pairs found by the bisector re-cast
   std::size_t rejected_below_table = 0;
   std::size_t colliding_kept = 0;     ///< antipodal, colliding, kept as failures
   std::size_t colliding_dropped = 0;  ///< antipodal, colliding, over the share
