@@ -116,6 +116,7 @@ target_link_libraries(graspldm_evaluator graspldm_sim_physics graspldm_quality g
 # perception: depth → organised cloud → crop → voxel → table RANSAC → object clusters.
 add_library(graspldm_perception
   src/perception/depth_to_cloud.cpp
+  src/perception/depth_filter.cpp
   src/perception/object_segmentation.cpp)
 target_link_libraries(graspldm_perception ${PCL_COMMON_LIBRARIES} ${PCL_FILTERS_LIBRARIES}
   ${PCL_SEGMENTATION_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}

@@ -9,7 +9,9 @@
 // nested loop in depth_image_proc's style (x = (u − cx)·d/fx per pixel into a PCL cloud) and
 // prints DepthToCloud's ratio to it, counts heap allocations per DepthToCloud::convert
 // (allocation_counter.h interposes malloc & co.: expected 0), and times the Euclidean
-// clustering of the same frame both ways (grid vs PCL octree).
+// clustering of the same frame both ways (grid vs PCL octree), and the depth pre-filter
+// (perception/depth_filter.h): median 5 × 5, the flying-pixel test (r = 1, 2), median 5 + r = 1
+// as config/declutter.yaml runs them, and the whole pipeline with that filter in front.
 //
 //   ./bench_perception [frames=200] [noise=none|dex|...]
 #include <algorithm>
@@ -27,6 +29,7 @@
 
 #include "../test/perception/allocation_counter.h"
 #include "../test/sim/test_meshes.h"
+#include "graspldm_ros/perception/depth_filter.h"
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/perception/object_segmentation.h"
 #include "graspldm_ros/sim/depth_noise.h"
@@ -195,6 +198,40 @@ int main(int argc, char** argv) {
     message = r.message;
   }
 
+  // Depth pre-filter stages, and the pipeline with config/declutter.yaml's filter in front.
+  auto filterStats = [&](const gp::DepthFilterParams& p) {
+    gp::DepthFilter filter(p);
+    cv::Mat out;
+    filter.apply(depth, out);  // warm-up: scratch images
+    return stats(timeIt(std::max(frames, 50), [&] { filter.apply(depth, out); }));
+  };
+  gp::DepthFilterParams median_only, jump_r1, jump_r2, declutter_filter;
+  median_only.median_kernel = 5;
+  jump_r1.jump_edge_threshold = 0.02f;
+  jump_r2.jump_edge_threshold = 0.02f;
+  jump_r2.jump_edge_radius = 2;
+  declutter_filter.median_kernel = 5;
+  declutter_filter.jump_edge_threshold = 0.02f;
+  declutter_filter.jump_edge_radius = 1;
+  gp::DepthFilterParams off_filter;
+  const Stats filter_off = filterStats(off_filter);
+  const Stats filter_median = filterStats(median_only);
+  const Stats filter_jump1 = filterStats(jump_r1);
+  const Stats filter_jump2 = filterStats(jump_r2);
+  const Stats filter_declutter = filterStats(declutter_filter);
+  gp::DepthFilter pipeline_filter(declutter_filter);
+  cv::Mat filtered;
+  std::vector<double> filtered_pipeline;
+  std::size_t filtered_objects = 0, filtered_valid = 0;
+  for (int i = 0; i < frames; ++i) {
+    const auto t = Clock::now();
+    filtered_valid = pipeline_filter.apply(depth, filtered);
+    converter.convert(filtered, cloud, &world_from_camera);
+    const gp::SegmentationResult r = gp::segmentObjects(cloud, params);
+    filtered_pipeline.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+    filtered_objects = r.objects.size();
+  }
+
   std::printf("perception, 640x480 GIGA side view, table + 5 objects, noise '%s', %d frames (%d for depth->cloud), one core\n",
               noise_model.c_str(), frames, cloud_repeats);
   std::printf("result: %zu objects; %zu points cropped -> %zu voxels (3 mm) -> %zu above the table%s%s\n", n_objects,
@@ -218,8 +255,16 @@ int main(int argc, char** argv) {
   row("segmentObjects total", stats(total));
   row("pipeline total (depth->world cloud + segment)", stats(pipeline));
   row("pipeline total with PCL clustering", stats(pcl_pipeline_ms), "for comparison");
+  row("depth filter off (copy to metres)", filter_off, "median_kernel 0, jump off");
+  row("depth filter: median 5x5", filter_median);
+  row("depth filter: jump-edge test r = 1", filter_jump1);
+  row("depth filter: jump-edge test r = 2", filter_jump2);
+  row("depth filter: median 5 + jump r = 1", filter_declutter, "config/declutter.yaml");
+  row("pipeline total with that filter in front", stats(filtered_pipeline));
   std::printf("DepthToCloud (camera frame, PCL) / plain loop: %.2f (median %.3f / %.3f ms); with the transform fused: %.2f\n",
               pcl_cam.median / plain.median, pcl_cam.median, plain.median, pcl_world.median / plain.median);
+  std::printf("with the declutter filter: %zu of %d pixels valid, %zu objects\n", filtered_valid,
+              depth.rows * depth.cols, filtered_objects);
   std::printf("heap allocations in DepthToCloud::convert: %ld in %d calls (%s)\n", allocations, 3 * kAllocationFrames,
               allocations == 0 ? "none per frame" : "ALLOCATES PER FRAME");
   return allocations == 0 ? 0 : 1;

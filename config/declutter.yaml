@@ -16,6 +16,17 @@ filter_collisions: true     # drop grasps whose approach path hits the observed 
 collision_point_radius: 0.002   # m, each observed point is a ball of this radius
 settle_timeout: 2.0         # s simulated after each attempt (VGN remove_and_wait)
 correct_depth_scale: true   # estimate the depth gain (dex noise: ~ +-3 %) from the table plane and undo it
+# Depth-image pre-filter before back-projection (perception/depth_filter.h; same names as
+# perception_node's parameters). The same filter runs for every noise type (none and dex too).
+median_kernel: 5            # 0 = off, 3 or 5: median of the valid depths (per-pixel noise, stray pixels)
+median_min_noise: 0.002     # m: only when the estimated per-pixel noise is at least this (see below)
+jump_edge_threshold: 0.02   # 0 = off: drop pixels whose (2r+1)^2 window spans > this fraction of their depth
+jump_edge_radius: 1         # r: flying pixels between an object edge and the table behind it (blur, lateral, stereo)
+# Measured (declutter, 3 seeds x 10 rounds): the filter fixes depth / blur / lateral, but an
+# always-on median cost dex pile GSR ~12 points (66.4 -> 53.9; the jump-edge test alone: 63.4),
+# hence median_min_noise: dex / blur / stereo images estimate well under 1 mm of per-pixel noise,
+# "depth" noise about 9 mm. Stereo is not helped (its missing rims are not flying pixels).
+smooth_sigma: 0.0           # px, Gaussian over valid pixels after the above; 0 = off (did not help here)
 baseline:                   # the geometric top-down baseline (eval::TopDownBaseline)
   grasp_depth: 0.025        # m: TCP below the top of the cluster
   min_tcp_height: 0.015     # m above the table (the Panda fingertips reach 9.5 mm past the TCP)

@@ -146,6 +146,7 @@ void DeclutterConfig::validate() const {
   }
   pick.validate();
   segmentation.validate();
+  depth_filter.validate();
   rules.validate();
   camera.validate();
 }
@@ -180,6 +181,11 @@ DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
   read(root, "out_dir", c.out_dir, path);
   read(root, "resume", c.resume, path);
   read(root, "correct_depth_scale", c.segmentation.correct_depth_scale, path);
+  read(root, "median_kernel", c.depth_filter.median_kernel, path);
+  read(root, "median_min_noise", c.depth_filter.median_min_noise, path);
+  read(root, "jump_edge_threshold", c.depth_filter.jump_edge_threshold, path);
+  read(root, "jump_edge_radius", c.depth_filter.jump_edge_radius, path);
+  read(root, "smooth_sigma", c.depth_filter.smooth_sigma, path);
   if (const YAML::Node rules = root["rules"]) {
     read(rules, "max_consecutive_failures", c.rules.max_consecutive_failures, path);
     read(rules, "max_attempts", c.rules.max_attempts, path);
@@ -254,12 +260,14 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
       sim::SphereViewpoint::gigaSideView(ws.origin, ws.size).cameraFromWorld();
   const Eigen::Isometry3f world_from_camera = camera_from_world.inverse().cast<float>();
   const perception::DepthToCloud to_cloud(config_.camera);
+  perception::DepthFilter depth_filter(config_.depth_filter);
+  const bool filter_depth = config_.depth_filter.enabled();
   // The camera centre for the depth-gain correction (segmentation.correct_depth_scale).
   perception::SegmentationParams seg_params = config_.segmentation;
   seg_params.setCameraOrigin(world_from_camera.translation());
   sim::DepthNoise noise(noise_name, scene_seed);
   const double opening = config_.pick.open_fully ? gripper_.maxOpening() : -1.0;
-  cv::Mat depth;
+  cv::Mat depth, filtered;
   Eigen::Matrix3Xf cloud;
 
   while (!state.done()) {
@@ -268,7 +276,12 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
     const auto plan_start = Clock::now();
     world_->renderDepth(camera_from_world, config_.camera, depth);
     noise.apply(depth);
-    to_cloud.convert(depth, cloud, &world_from_camera);
+    if (filter_depth) {
+      depth_filter.apply(depth, filtered);
+      to_cloud.convert(filtered, cloud, &world_from_camera);
+    } else {
+      to_cloud.convert(depth, cloud, &world_from_camera);
+    }
     const perception::SegmentationResult seg = perception::segmentObjects(cloud, seg_params);
 
     // Targets: highest top first (the top of a pile), ties by cluster id.

@@ -8,6 +8,9 @@
 //             rviz) and ~object_markers (MarkerArray of bounding boxes).
 // Parameters  ~target_frame (world), ~queue_size, ~tf_timeout, ~warn_period, and every field of
 //             perception::SegmentationParams under the same name (config/perception.yaml).
+//             ~median_kernel (0), ~median_min_noise (0), ~jump_edge_threshold (0), ~jump_edge_radius (1), ~smooth_sigma (0):
+//             the depth pre-filter run before back-projection (perception/depth_filter.h; all off
+//             by default, so clean depth goes through unchanged).
 //             ~correct_depth_scale (false) undoes a depth gain from the table plane, with the
 //             camera origin from the image's tf (camera_x/y/z are not parameters).
 //
@@ -34,6 +37,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include "graspldm_ros/DetectedObjects.h"
+#include "graspldm_ros/perception/depth_filter.h"
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/perception/object_segmentation.h"
 #include "graspldm_ros/ros/cloud_conversions.h"
@@ -94,6 +98,23 @@ gp::SegmentationParams loadParams(const ros::NodeHandle& pnh) {
   return p;
 }
 
+gp::DepthFilterParams loadFilterParams(const ros::NodeHandle& pnh) {
+  gp::DepthFilterParams p;
+  pnh.param("median_kernel", p.median_kernel, p.median_kernel);
+  double v = p.median_min_noise;
+  pnh.param("median_min_noise", v, v);
+  p.median_min_noise = static_cast<float>(v);
+  v = p.jump_edge_threshold;
+  pnh.param("jump_edge_threshold", v, v);
+  p.jump_edge_threshold = static_cast<float>(v);
+  pnh.param("jump_edge_radius", p.jump_edge_radius, p.jump_edge_radius);
+  v = p.smooth_sigma;
+  pnh.param("smooth_sigma", v, v);
+  p.smooth_sigma = static_cast<float>(v);
+  p.validate();
+  return p;
+}
+
 geometry_msgs::Point toPoint(const Eigen::Vector3f& v) {
   geometry_msgs::Point p;
   p.x = v.x();
@@ -105,7 +126,7 @@ geometry_msgs::Point toPoint(const Eigen::Vector3f& v) {
 class PerceptionNode {
  public:
   PerceptionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
-      : it_(nh), tf_listener_(tf_buffer_), params_(loadParams(pnh)) {
+      : it_(nh), tf_listener_(tf_buffer_), params_(loadParams(pnh)), filter_(loadFilterParams(pnh)) {
     pnh.param<std::string>("target_frame", target_frame_, "world");
     pnh.param("tf_timeout", tf_timeout_, 0.2);
     pnh.param("warn_period", warn_period_, 5.0);
@@ -181,7 +202,12 @@ class PerceptionNode {
     try {
       const cv_bridge::CvImageConstPtr depth = cv_bridge::toCvShare(image);
       const Eigen::Isometry3f world_from_camera = tf2::transformToEigen(tf).cast<float>();
-      if (converter_->convert(depth->image, points_, &world_from_camera) == 0) {
+      const cv::Mat* input = &depth->image;
+      if (filter_.params().enabled()) {
+        filter_.apply(depth->image, filtered_);
+        input = &filtered_;
+      }
+      if (converter_->convert(*input, points_, &world_from_camera) == 0) {
         ROS_WARN_THROTTLE(period, "perception_node: depth image at %.3f has no valid pixel (all NaN / 0)",
                           image->header.stamp.toSec());
         return;
@@ -263,6 +289,8 @@ class PerceptionNode {
   tf2_ros::TransformListener tf_listener_;
   ros::Publisher scene_pub_, objects_pub_, markers_pub_, object_cloud_pub_;
   gp::SegmentationParams params_;
+  gp::DepthFilter filter_;
+  cv::Mat filtered_;
   std::string target_frame_;
   double tf_timeout_ = 0.2;
   double warn_period_ = 5.0;

@@ -1,24 +1,25 @@
 #include "graspldm_ros/perception/depth_to_cloud.h"
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
+#include <opencv2/imgproc.hpp>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+
+#include "depth_pixels.h"
 
 namespace graspldm_ros::perception {
 
 namespace {
 
-constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-constexpr float kInf = std::numeric_limits<float>::infinity();
-
-/// Depth in metres, or NaN if the pixel is invalid. Branch-free so that the loops vectorise.
-inline float metres(float raw) { return (raw > 0.0f && raw < kInf) ? raw : kNaN; }
-inline float metres(std::uint16_t raw) { return raw != 0 ? 0.001f * static_cast<float>(raw) : kNaN; }
+using detail::metres;
+using detail::typeName;
 
 /// The one pass. kTransform: apply p' = R·p + t; kStride: floats between points.
 template <typename T, bool kTransform, std::size_t kStride>
@@ -73,19 +74,6 @@ std::size_t dispatch(const cv::Mat& depth, const float* cf, const float* rf, con
                      float* out) {
   if (depth.type() == CV_32FC1) return dispatchTransform<float, kStride>(depth, cf, rf, transform, out);
   return dispatchTransform<std::uint16_t, kStride>(depth, cf, rf, transform, out);
-}
-
-std::string typeName(int type) {
-  switch (type) {
-    case CV_8UC1: return "CV_8UC1";
-    case CV_8UC3: return "CV_8UC3";
-    case CV_16UC1: return "CV_16UC1";
-    case CV_16SC1: return "CV_16SC1";
-    case CV_32SC1: return "CV_32SC1";
-    case CV_32FC1: return "CV_32FC1";
-    case CV_64FC1: return "CV_64FC1";
-    default: return "OpenCV type " + std::to_string(type);
-  }
 }
 
 }  // namespace

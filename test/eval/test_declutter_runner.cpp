@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <stdexcept>
 #include <string>
 
 #include "../support/temp_dir.h"
@@ -122,6 +123,46 @@ TEST(DeclutterRunner, RunSkipsFinishedRounds) {
   std::ifstream md(dir.file("summary.md"));
   const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("| baseline (none) |"), std::string::npos) << text;
+}
+
+TEST(DeclutterConfig, ReadsAndValidatesTheDepthFilterKeys) {
+  test_support::TempDir dir("declutter_cfg");
+  {
+    std::ofstream out(dir.file("filter.yaml"));
+    out << "median_kernel: 5\njump_edge_threshold: 0.02\njump_edge_radius: 2\nsmooth_sigma: 0.5\n";
+  }
+  const DeclutterConfig c = DeclutterConfig::fromYaml(dir.file("filter.yaml"));
+  EXPECT_EQ(c.depth_filter.median_kernel, 5);
+  EXPECT_FLOAT_EQ(c.depth_filter.jump_edge_threshold, 0.02f);
+  EXPECT_EQ(c.depth_filter.jump_edge_radius, 2);
+  EXPECT_FLOAT_EQ(c.depth_filter.smooth_sigma, 0.5f);
+  EXPECT_TRUE(c.depth_filter.enabled());
+  EXPECT_FALSE(DeclutterConfig{}.depth_filter.enabled());  // off unless configured
+  {
+    std::ofstream out(dir.file("bad.yaml"));
+    out << "median_kernel: 4\n";
+  }
+  EXPECT_THROW(DeclutterConfig::fromYaml(dir.file("bad.yaml")), std::runtime_error);
+  // The shipped benchmark config turns it on (urdf/ and config/ are siblings in the package).
+  const std::string shipped = std::string(GRASPLDM_URDF_DIR) + "/../config/declutter.yaml";
+  const DeclutterConfig d = DeclutterConfig::fromYaml(shipped);
+  EXPECT_EQ(d.depth_filter.median_kernel, 5);
+  EXPECT_GT(d.depth_filter.jump_edge_threshold, 0.0f);
+}
+
+TEST(DeclutterRunner, FilteredRoundUnderPerPixelNoiseRuns) {
+  // The filter sits between the noise and the cloud: a round under "depth" noise still finds
+  // and grasps objects with the baseline.
+  TopDownBaseline baseline;
+  DeclutterConfig c = smallConfig();
+  c.noises = {"depth"};
+  c.depth_filter.median_kernel = 5;
+  c.depth_filter.jump_edge_threshold = 0.02f;
+  c.depth_filter.jump_edge_radius = 2;
+  DeclutterRunner runner(c, baseline);
+  const RoundRecord r = runner.runRound("packed", "depth", 0, 0);
+  EXPECT_GE(r.numAttempts(), 1) << toString(r.end);
+  EXPECT_GE(r.successes(), 1) << toString(r.end);
 }
 
 }  // namespace

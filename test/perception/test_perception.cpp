@@ -10,17 +10,21 @@
 #include <cstdint>
 #include <limits>
 #include <map>
+#include <memory>
 #include <set>
 #include <stdexcept>
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <pcl/filters/crop_box.h>
+#include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
 #include "../sim/test_meshes.h"
 #include "allocation_counter.h"
+#include "graspldm_ros/perception/depth_filter.h"
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/perception/object_segmentation.h"
 #include "graspldm_ros/sim/depth_noise.h"
@@ -834,6 +838,348 @@ TEST(ObjectSegmentation, CorrectsADepthGainFromTheTablePlane) {
         p.validate();
       }(),
       std::invalid_argument);
+}
+
+// ---------------------------------------------------------------------------------------------
+// depth pre-filter (median + flying-pixel test)
+// ---------------------------------------------------------------------------------------------
+
+/// The filter configuration config/declutter.yaml uses (median 5, jump-edge 0.02, r = 1).
+gp::DepthFilterParams declutterFilter() {
+  gp::DepthFilterParams p;
+  p.median_kernel = 5;
+  p.jump_edge_threshold = 0.02f;
+  p.jump_edge_radius = 1;
+  return p;
+}
+
+/// The same with the wider window r = 2 (removes more: ramps of blur, grazing faces).
+gp::DepthFilterParams wideFilter() {
+  gp::DepthFilterParams p = declutterFilter();
+  p.jump_edge_radius = 2;
+  return p;
+}
+
+/// RMS of (|p − centre| − radius) over the sphere's (object 1) pixels that are valid in `depth`,
+/// back-projected to the world; also their count.
+double sphereSurfaceRms(const Frame& f, const cv::Mat& depth, std::size_t* count = nullptr) {
+  const Eigen::Vector3d centre(0.07, 0.09, 0.035);
+  const double radius = 0.035;
+  const Eigen::Isometry3d world_from_camera = f.camera_from_world.inverse();
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (int v = 0; v < depth.rows; ++v) {
+    for (int u = 0; u < depth.cols; ++u) {
+      const float d = depth.at<float>(v, u);
+      if (f.mask.at<std::int32_t>(v, u) != 1 || !(d > 0.0f) || !std::isfinite(d)) continue;
+      const Eigen::Vector3d p = world_from_camera * gs::backProject(f.intrinsics, u, v, d);
+      const double e = (p - centre).norm() - radius;
+      sum += e * e;
+      ++n;
+    }
+  }
+  if (count != nullptr) *count = n;
+  return n > 0 ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
+}
+
+/// Fraction of the points of `r`'s object clusters more than 5 mm from every visible ground-truth
+/// object point of the frame (points in free space, table speckle, fuzz).
+double farFraction(const Frame& f, const gp::SegmentationResult& r) {
+  auto truth = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (const auto& [id, pts] : visiblePoints(f, 0.0f))
+    for (const auto& t : pts) truth->push_back(pcl::PointXYZ(t.x(), t.y(), t.z()));
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(truth);
+  std::vector<int> index(1);
+  std::vector<float> d2(1);
+  std::size_t n = 0, far = 0;
+  for (const auto& o : r.objects)
+    for (Eigen::Index i = 0; i < o.points.cols(); ++i) {
+      tree.nearestKSearch(pcl::PointXYZ(o.points(0, i), o.points(1, i), o.points(2, i)), 1, index, d2);
+      far += d2[0] > 25e-6f ? 1 : 0;
+      ++n;
+    }
+  return n > 0 ? static_cast<double>(far) / static_cast<double>(n) : 0.0;
+}
+
+TEST(DepthFilter, OffIsTheIdentityInMetres) {
+  const Frame& f = tableFrame();
+  gp::DepthFilter off;
+  EXPECT_FALSE(off.params().enabled());
+  cv::Mat depth = f.depth.clone();
+  depth.at<float>(10, 10) = 0.0f;
+  depth.at<float>(10, 11) = -1.0f;
+  depth.at<float>(10, 12) = kInf;
+  cv::Mat out;
+  const std::size_t valid = off.apply(depth, out);
+  ASSERT_EQ(out.type(), CV_32FC1);
+  std::size_t expected_valid = 0;
+  for (int v = 0; v < depth.rows; ++v) {
+    for (int u = 0; u < depth.cols; ++u) {
+      const float d = depth.at<float>(v, u);
+      const bool ok = d > 0.0f && std::isfinite(d);
+      expected_valid += ok ? 1 : 0;
+      if (ok) {
+        ASSERT_EQ(out.at<float>(v, u), d) << u << ", " << v;
+      } else {
+        ASSERT_TRUE(std::isnan(out.at<float>(v, u))) << u << ", " << v;
+      }
+    }
+  }
+  EXPECT_EQ(valid, expected_valid);
+  EXPECT_EQ(off.stats().jump_edge_invalid, 0u);
+  // 16UC1 millimetres come out in metres, 0 as NaN.
+  cv::Mat mm(2, 2, CV_16UC1);
+  mm.at<std::uint16_t>(0, 0) = 600;
+  mm.at<std::uint16_t>(0, 1) = 0;
+  mm.at<std::uint16_t>(1, 0) = 1234;
+  mm.at<std::uint16_t>(1, 1) = 65535;
+  EXPECT_EQ(off.apply(mm, out), 3u);
+  EXPECT_FLOAT_EQ(out.at<float>(0, 0), 0.6f);
+  EXPECT_TRUE(std::isnan(out.at<float>(0, 1)));
+  EXPECT_FLOAT_EQ(out.at<float>(1, 0), 1.234f);
+}
+
+TEST(DepthFilter, CleanDepthIsUnchangedWithinTolerance) {
+  // Rendered clean depth: the pixels the filter keeps keep their depth (a median of a smooth
+  // surface is the surface); what it removes is a rim along depth steps and surfaces seen at
+  // grazing angles (steeper than ≈ 20° for r = 2, ≈ 10° for r = 1).
+  const Frame& f = tableFrame();
+  for (const gp::DepthFilterParams& params : {declutterFilter(), wideFilter()}) {
+    SCOPED_TRACE("jump_edge_radius " + std::to_string(params.jump_edge_radius));
+    gp::DepthFilter filter(params);
+    cv::Mat out;
+    filter.apply(f.depth, out);
+    std::map<int, std::pair<std::size_t, std::size_t>> per_object;  // id -> (pixels, kept)
+    std::size_t object_pixels = 0, kept = 0, off_by_1mm = 0;
+    double max_error = 0.0;
+    for (int v = 0; v < out.rows; ++v) {
+      for (int u = 0; u < out.cols; ++u) {
+        const float d = out.at<float>(v, u);
+        const float clean = f.depth.at<float>(v, u);
+        if (std::isnan(clean)) {
+          ASSERT_TRUE(std::isnan(d)) << "an invalid pixel became valid at " << u << ", " << v;
+          continue;
+        }
+        const int id = f.mask.at<std::int32_t>(v, u);
+        if (id <= 0) continue;
+        ++object_pixels;
+        ++per_object[id].first;
+        if (std::isnan(d)) continue;
+        ++kept;
+        ++per_object[id].second;
+        const double e = std::abs(static_cast<double>(d) - clean);
+        max_error = std::max(max_error, e);
+        off_by_1mm += e > 0.001 ? 1 : 0;
+      }
+    }
+    ASSERT_GT(object_pixels, 10000u);
+    const double keep_min = params.jump_edge_radius == 1 ? 0.85 : 0.55;
+    for (const auto& [id, counts] : per_object) {
+      EXPECT_GT(static_cast<double>(counts.second), keep_min * static_cast<double>(counts.first)) << "object " << id;
+    }
+    EXPECT_GT(static_cast<double>(kept), (params.jump_edge_radius == 1 ? 0.9 : 0.75) * static_cast<double>(object_pixels));
+    EXPECT_LT(static_cast<double>(off_by_1mm), 0.03 * static_cast<double>(kept));
+    EXPECT_LT(max_error, 0.01);  // never a step's worth
+    EXPECT_NEAR(sphereSurfaceRms(f, out), sphereSurfaceRms(f, f.depth), 2e-4);
+
+    // The pipeline still finds all five objects, near their unfiltered centroids (closer with
+    // r = 1, which removes less of the silhouettes).
+    const gp::SegmentationResult plain = segmentFrame(f, f.depth);
+    const gp::SegmentationResult filtered = segmentFrame(f, out);
+    ASSERT_EQ(plain.objects.size(), 5u) << plain.message;
+    ASSERT_EQ(filtered.objects.size(), 5u) << filtered.message;
+    const float shift_max = params.jump_edge_radius == 1 ? 0.004f : 0.015f;
+    for (std::size_t k = 0; k < 5; ++k) {
+      EXPECT_LT((filtered.objects[k].centroid - plain.objects[k].centroid).norm(), shift_max) << "object " << k;
+    }
+  }
+}
+
+TEST(DepthFilter, MedianShrinksPerPixelNoiseOnASphere) {
+  // DESIGN.md §9 "depth" noise, N(0, 1 cm) per pixel, on the rendered sphere: the filtered
+  // surface error is a fraction of the unfiltered one.
+  const Frame& f = tableFrame();
+  const double clean_rms = sphereSurfaceRms(f, f.depth);
+  EXPECT_LT(clean_rms, 5e-4);  // the icosphere's facets
+  gp::DepthFilterParams median_only;
+  median_only.median_kernel = 5;
+  gp::DepthFilter median(median_only), full(declutterFilter());
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    gs::DepthNoise noise("depth", seed);
+    const cv::Mat noisy = noise.noisy(f.depth);
+    cv::Mat a, b;
+    median.apply(noisy, a);
+    full.apply(noisy, b);
+    std::size_t n_noisy = 0, n_full = 0;
+    const double rms_noisy = sphereSurfaceRms(f, noisy, &n_noisy);
+    const double rms_median = sphereSurfaceRms(f, a);
+    const double rms_full = sphereSurfaceRms(f, b, &n_full);
+    EXPECT_GT(rms_noisy, 0.005);  // σ = 1 cm along the ray, less along the sphere normal
+    EXPECT_LT(rms_median, 0.35 * rms_noisy);
+    EXPECT_LT(rms_full, 0.35 * rms_noisy);
+    EXPECT_GT(static_cast<double>(n_full), 0.5 * static_cast<double>(n_noisy));  // most of it stays
+  }
+}
+
+TEST(DepthFilter, NoiseGateRunsTheMedianOnlyOnPerPixelNoise) {
+  // median_min_noise: σ̂ = 1.4826 · MAD(d − median d). Clean, dex (gain + smooth offset) and
+  // blurred depth estimate far below 2 mm and keep their pixels untouched by the median;
+  // per-pixel N(0, 1 cm) noise estimates near 1 cm and is filtered.
+  const Frame& f = tableFrame();
+  gp::DepthFilterParams gated;
+  gated.median_kernel = 5;
+  gated.median_min_noise = 0.002f;
+  gp::DepthFilter filter(gated);
+  cv::Mat out;
+  filter.apply(f.depth, out);
+  EXPECT_FALSE(filter.stats().median_applied);
+  EXPECT_LT(filter.stats().noise_estimate, 1e-4);
+  for (const char* model : {"dex", "blur"}) {
+    SCOPED_TRACE(model);
+    gs::DepthNoise noise(model, 4);
+    const cv::Mat noisy = noise.noisy(f.depth);
+    filter.apply(noisy, out);
+    EXPECT_FALSE(filter.stats().median_applied) << filter.stats().noise_estimate;
+    EXPECT_LT(filter.stats().noise_estimate, 1e-3);
+    // Unfiltered: the output is the input (same NaN pattern, same values).
+    cv::Mat diff;
+    cv::absdiff(cv::Mat(noisy), out, diff);
+    cv::patchNaNs(diff, 0.0);
+    EXPECT_EQ(cv::countNonZero(diff > 0.0), 0);
+  }
+  gs::DepthNoise noise("depth", 4);
+  const cv::Mat noisy = noise.noisy(f.depth);
+  filter.apply(noisy, out);
+  EXPECT_TRUE(filter.stats().median_applied);
+  EXPECT_NEAR(filter.stats().noise_estimate, 0.01, 0.004);
+  EXPECT_LT(sphereSurfaceRms(f, out), 0.35 * sphereSurfaceRms(f, noisy));
+  gated.median_min_noise = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(gp::DepthFilter{gated}, std::invalid_argument);
+}
+
+TEST(DepthFilter, RemovesFlyingPixelsOfASyntheticStep) {
+  // A fronto-parallel plane at 0.5 m with a square at 0.4 m in front, and one column of mixed
+  // depths (0.45 m) between them on the left edge: a flying pixel column.
+  cv::Mat depth(60, 80, CV_32FC1, cv::Scalar(0.5f));
+  depth(cv::Rect(30, 20, 20, 20)).setTo(0.4f);
+  depth(cv::Rect(29, 20, 1, 20)).setTo(0.45f);
+  gp::DepthFilterParams p;
+  p.jump_edge_threshold = 0.02f;
+  p.jump_edge_radius = 1;
+  gp::DepthFilter filter(p);
+  cv::Mat out;
+  filter.apply(depth, out);
+  for (int v = 21; v < 39; ++v) {
+    EXPECT_TRUE(std::isnan(out.at<float>(v, 29))) << "flying pixel kept at row " << v;
+    EXPECT_TRUE(std::isnan(out.at<float>(v, 30))) << "rim pixel kept at row " << v;  // r = 1 rim
+    EXPECT_FLOAT_EQ(out.at<float>(v, 35), 0.4f);   // inside the square
+    EXPECT_FLOAT_EQ(out.at<float>(v, 10), 0.5f);   // background
+    EXPECT_FLOAT_EQ(out.at<float>(v, 27), 0.5f);   // two pixels from the step
+  }
+  EXPECT_GT(filter.stats().jump_edge_invalid, 18u * 3u);
+  EXPECT_LT(filter.stats().jump_edge_invalid, 200u);
+  // A tilted plane (1 mm per pixel at 0.5 m, i.e. seen at ≈ 45°) is a surface, not an edge.
+  cv::Mat ramp(60, 80, CV_32FC1);
+  for (int v = 0; v < ramp.rows; ++v)
+    for (int u = 0; u < ramp.cols; ++u) ramp.at<float>(v, u) = 0.45f + 0.001f * static_cast<float>(u);
+  EXPECT_EQ(filter.apply(ramp, out), 60u * 80u);
+}
+
+TEST(DepthFilter, RemovesTheMixedEdgeDepthsOfBlur) {
+  // "blur" (5 × 5 Gaussian, σ 1.5 px) mixes object and background depths along every silhouette:
+  // pixels whose depth is far from both. Count the valid pixels more than 5 mm from the clean depth.
+  const Frame& f = tableFrame();
+  gs::DepthNoise blur("blur", 1);
+  const cv::Mat noisy = blur.noisy(f.depth);
+  gp::DepthFilter filter(declutterFilter()), wide(wideFilter());
+  cv::Mat out, out_wide;
+  filter.apply(noisy, out);
+  wide.apply(noisy, out_wide);
+  // Only near the objects (within 5 px of a silhouette): far out on the table, blurring a plane
+  // seen at a grazing angle moves depth by itself (depth is not linear in the pixel there).
+  cv::Mat near_objects;
+  cv::dilate(f.mask > 0, near_objects, cv::Mat::ones(11, 11, CV_8U));
+  auto mixed = [&](const cv::Mat& d) {
+    std::size_t n = 0;
+    for (int v = 0; v < d.rows; ++v)
+      for (int u = 0; u < d.cols; ++u) {
+        const float x = d.at<float>(v, u), c = f.depth.at<float>(v, u);
+        if (near_objects.at<std::uint8_t>(v, u) && std::isfinite(x) && std::isfinite(c) && std::abs(x - c) > 0.005f) ++n;
+      }
+    return n;
+  };
+  const std::size_t before = mixed(noisy), after = mixed(out), after_wide = mixed(out_wide);
+  EXPECT_GT(before, 2000u);
+  EXPECT_LT(static_cast<double>(after), 0.1 * static_cast<double>(before)) << before << " -> " << after;
+  EXPECT_LT(static_cast<double>(after_wide), 0.05 * static_cast<double>(before)) << before << " -> " << after_wide;
+
+  // In the cloud: object clusters no longer carry points in free space behind their edges.
+  const gp::SegmentationResult plain = segmentFrame(f, noisy);
+  const gp::SegmentationResult filtered = segmentFrame(f, out);
+  EXPECT_EQ(filtered.objects.size(), 5u) << filtered.message;
+  const double far_plain = farFraction(f, plain), far_filtered = farFraction(f, filtered);
+  EXPECT_GT(far_plain, 0.03);
+  EXPECT_LT(far_filtered, 0.1 * far_plain) << far_plain << " -> " << far_filtered;
+}
+
+TEST(DepthFilter, PerPixelNoiseWithTheFilterStillGivesEveryObject) {
+  // 1 cm per-pixel noise: unfiltered, about half the clustered points lie more than 5 mm off the
+  // surfaces (fuzz along the rays, table speckle above the 1 cm band). Filtered, almost none,
+  // and every object still has its cluster. With r = 1 (config/declutter.yaml) exactly five
+  // clusters, each near its object's visible centroid; r = 2 also cuts noisy faces seen at
+  // grazing angles, so the lying can may come in two pieces.
+  const Frame& f = tableFrame();
+  std::vector<Eigen::Vector3f> truth;
+  for (const auto& [id, pts] : visiblePoints(f, 0.01f)) truth.push_back(voxelMean(pts, 0.003f));
+  ASSERT_EQ(truth.size(), 5u);
+  gp::DepthFilter filter(wideFilter()), filter_r1(declutterFilter());
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    gs::DepthNoise noise("depth", seed);
+    const cv::Mat noisy = noise.noisy(f.depth);
+    cv::Mat out, out_r1;
+    filter.apply(noisy, out);
+    filter_r1.apply(noisy, out_r1);
+    const gp::SegmentationResult plain = segmentFrame(f, noisy);
+    const gp::SegmentationResult filtered = segmentFrame(f, out);
+    const gp::SegmentationResult filtered_r1 = segmentFrame(f, out_r1);
+    const double far_plain = farFraction(f, plain);
+    EXPECT_GT(far_plain, 0.3);
+    EXPECT_LT(farFraction(f, filtered), 0.05) << "unfiltered: " << far_plain;
+    EXPECT_LT(farFraction(f, filtered_r1), 0.05) << "unfiltered: " << far_plain;
+    EXPECT_TRUE(filtered.table.found) << filtered.message;
+    EXPECT_GE(filtered.objects.size(), 5u) << filtered.message;
+    EXPECT_LE(filtered.objects.size(), 7u) << filtered.message;
+    ASSERT_EQ(filtered_r1.objects.size(), 5u) << filtered_r1.message;
+    for (const auto& t : truth) {
+      float best = 1e9f;
+      for (const auto& o : filtered_r1.objects) best = std::min(best, (o.centroid - t).norm());
+      EXPECT_LT(best, 0.01f) << "no cluster for the object at " << t.transpose();
+    }
+  }
+}
+
+TEST(DepthFilter, RejectsBadParamsAndInputs) {
+  gp::DepthFilterParams p;
+  p.median_kernel = 7;
+  EXPECT_THROW(gp::DepthFilter{p}, std::invalid_argument);
+  p = {};
+  p.jump_edge_radius = 0;
+  EXPECT_THROW(gp::DepthFilter{p}, std::invalid_argument);
+  p = {};
+  p.jump_edge_threshold = kNaN;
+  EXPECT_THROW(gp::DepthFilter{p}, std::invalid_argument);
+  p = {};
+  p.smooth_sigma = 9.0f;
+  EXPECT_THROW(gp::DepthFilter{p}, std::invalid_argument);
+  gp::DepthFilter filter(declutterFilter());
+  cv::Mat out;
+  EXPECT_THROW(filter.apply(cv::Mat(), out), std::invalid_argument);
+  EXPECT_THROW(filter.apply(cv::Mat(4, 4, CV_8UC1, cv::Scalar(1)), out), std::invalid_argument);
+  cv::Mat same(4, 4, CV_32FC1, cv::Scalar(0.5f));
+  EXPECT_THROW(filter.apply(same, same), std::invalid_argument);
 }
 
 }  // namespace

@@ -3,7 +3,8 @@
 // Per round: SimWorld::reset(scene, scene seed, 5 objects); then until the round ends
 // (eval::RoundState: empty scene, two failures in a row, no grasp found, attempt limit):
 //   render depth from GIGA's side view → depth noise (sim/depth_noise.h, by name, seeded per
-//   round) → world cloud (perception::DepthToCloud) → segmentObjects → targets ordered by the
+//   round) → depth pre-filter (perception::DepthFilter: median + flying-pixel test, as
+//   configured; off by default) → world cloud (perception::DepthToCloud) → segmentObjects → targets ordered by the
 //   height of their top (the top of a pile first) → the GraspSource proposes ranked grasps for a
 //   target, optionally filtered by an FCL approach-path check against the observed clusters and
 //   the table (quality/gripper_collision.h) → the first remaining grasp is executed with
@@ -26,6 +27,7 @@
 #include "graspldm_ros/core/grasp.h"
 #include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/eval/declutter_metrics.h"
+#include "graspldm_ros/perception/depth_filter.h"
 #include "graspldm_ros/perception/object_segmentation.h"
 #include "graspldm_ros/sim/pick_execution.h"
 #include "graspldm_ros/sim/pinhole_camera.h"
@@ -92,6 +94,10 @@ struct DeclutterConfig {
   /// segmentation.correct_depth_scale (YAML key correct_depth_scale; config/declutter.yaml turns it
   /// on) undoes a depth gain from the table plane; the camera origin is set per round.
   perception::SegmentationParams segmentation;
+  /// Depth-image pre-filter before back-projection (YAML keys median_kernel, jump_edge_threshold,
+  /// jump_edge_radius, as perception_node's parameters; perception/depth_filter.h). Off by
+  /// default; config/declutter.yaml turns it on.
+  perception::DepthFilterParams depth_filter;
   sim::CameraIntrinsics camera;  ///< VGN: 640 × 480, f = 540
   RoundRules rules;
   TopDownBaselineOptions baseline;        ///< used when the source is the baseline
