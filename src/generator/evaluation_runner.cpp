@@ -110,6 +110,7 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
         GenerationOptions options;
         options.num_grasps = config.num_grasps;
         options.sampling_steps = config.steps;
+        options.temperature = config.temperature;
         options.sampler = samplerFor(sampler);
         options.seed = static_cast<std::int64_t>(config.seed + 1000 * o + 10 * v + s);
         std::vector<core::Grasp> grasps;
@@ -125,7 +126,11 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
         request.object_pose = view.world_from_object;
         request.with_table = true;  // the table is z = 0 of the world, where the views were taken
         request.run_physics = config.run_physics;
-        const auto results = evaluator.evaluate(*mesh, grasps, request);
+        std::vector<core::Grasp> tried = grasps;
+        if (config.open_fully) {
+          for (core::Grasp& g : tried) g.width = gripper.maxOpening();
+        }
+        const auto results = evaluator.evaluate(*mesh, tried, request);
         for (std::size_t i = 0; i < grasps.size(); ++i) {
           EvaluatedGrasp r;
           r.sampler = sampler;
@@ -166,8 +171,10 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
       {"views per object", std::to_string(config.views)},
       {"grasps per view", std::to_string(config.num_grasps)},
       {"DDIM steps (ldm)", std::to_string(config.steps)},
+      {"sampling temperature (ldm)", std::to_string(config.temperature)},
       {"seed", std::to_string(config.seed)},
       {"physics", config.run_physics ? "on" : "off (label = collision-free + force closure)"},
+      {"trial opening", config.open_fully ? "maximum (as labelled and executed)" : "predicted width"},
       {"date", utcNow()}};
   writeReport(config.out_dir, records, metrics, model::qualityNames(), provenance);
   return metrics;

@@ -176,6 +176,9 @@ void validateOptions(const GenerationOptions& options) {
   if (options.num_grasps < 1) throw GenerationError("num_grasps must be at least 1");
   if (options.sampling_steps < 1) throw GenerationError("sampling_steps must be at least 1");
   if (options.sampling_rounds < 1) throw GenerationError("sampling_rounds must be at least 1");
+  if (!(options.temperature > 0.0 && options.temperature <= 2.0)) {
+    throw GenerationError("temperature must be in (0, 2]");
+  }
   if (!(options.confidence_threshold >= 0.0 && options.confidence_threshold <= 1.0)) {
     throw GenerationError("confidence_threshold must be in [0, 1]");
   }

@@ -47,6 +47,7 @@ GenerationOutput GraspGenerator::generate(const Eigen::Matrix3Xf& cloud,
       sample.num_grasps = options.num_grasps;
       sample.sampler = options.sampler;
       sample.steps = options.sampling_steps;
+      sample.temperature = options.temperature;
       sample.seed = roundSeed(out.seed, r);
       // The finite points only: the model would drop NaNs itself, but this way it sees
       // exactly the cloud that was checked above.

@@ -174,6 +174,8 @@ GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
                                     const SampleOptions& options) const {
   if (options.num_grasps < 1) throw ModelError("num_grasps must be ≥ 1");
   if (options.steps < 1) throw ModelError("steps must be ≥ 1");
+  if (!(options.temperature > 0.0 && options.temperature <= 2.0))
+    throw ModelError("temperature must be in (0, 2]");
   Impl& m = *impl_;
   GenerationResult result;
   c10::InferenceMode inference;  // no autograd bookkeeping at all: the small ops run faster
@@ -195,6 +197,7 @@ GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
   } else {
     SamplerSettings settings;
     settings.steps = options.steps;
+    settings.temperature = options.temperature;
     settings.ddpm = options.sampler == Sampler::kDdpm || options.steps >= m.schedule.steps;
     const auto x = sampleLatents(m.net->denoiser, m.schedule, shape, options.num_grasps, settings,
                                  m.config.diffusion.clip, generator);

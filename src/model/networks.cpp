@@ -267,6 +267,7 @@ torch::Tensor sampleLatents(Denoiser& denoiser, const DiffusionSchedule& schedul
   c10::InferenceMode inference;
   const std::int64_t latent = denoiser->in_proj->weight.size(1);
   torch::Tensor x = torch::randn({1, n, latent}, generator, torch::kFloat);
+  if (settings.temperature != 1.0) x = x * settings.temperature;
   const auto shape_hidden = denoiser->shapeHidden(shape).unsqueeze(1);  // once per object
   const std::vector<int> ts =
       settings.ddpm ? ddimTimesteps(schedule.steps, schedule.steps)

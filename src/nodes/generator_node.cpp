@@ -2,7 +2,7 @@
 // cloud or a detected object, ranked by confidence, optionally without scene collisions.
 //
 // Parameters  ~model (model directory, required; loaded once at start-up), ~threads (1),
-//             ~num_grasps (100), ~sampling_steps (10), ~sampling_rounds (1),
+//             ~num_grasps (100), ~sampling_steps (10), ~sampling_rounds (1), ~temperature (0.5),
 //             ~confidence_threshold (0): the defaults for request fields left at 0;
 //             ~gripper (the model's): grasps for another gripper are re-targeted (TCP kept);
 //             ~urdf_dir (the package's urdf/), ~tf_timeout (0.5 s), ~point_radius (0.003 m,
@@ -71,6 +71,7 @@ class GeneratorNode {
     pnh.param("num_grasps", defaults_.num_grasps, 100);
     pnh.param("sampling_steps", defaults_.sampling_steps, 10);
     pnh.param("sampling_rounds", defaults_.sampling_rounds, 1);
+    pnh.param("temperature", defaults_.temperature, defaults_.temperature);
     pnh.param("confidence_threshold", defaults_.confidence_threshold, 0.0);
     pnh.param("point_radius", defaults_.collision.point_radius, defaults_.collision.point_radius);
     pnh.param("check_approach", defaults_.collision.check_approach, false);

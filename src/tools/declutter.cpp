@@ -16,6 +16,7 @@
 //   --gripper NAME          panda | widowx (ldm: the model's gripper)
 //   --sampling-rounds N     ldm: N batches of --num-grasps per attempt, pooled (IGD's N)
 //   --num-grasps K --steps T --sampler ddim|ddpm|vae --confidence C   ldm sampling
+//   --temperature T         ldm: initial-noise scale of the sampler (default 0.5, as the generator)
 //   --threads N             torch threads (ldm)
 //   --out DIR               attempts.csv, rounds.csv, summary.md/.csv, results.png (resumes)
 //   --no-resume             start the output folder afresh
@@ -113,7 +114,7 @@ int main(int argc, char** argv) {
     if (config.urdf_dir.empty()) config.urdf_dir = std::string(GRASPLDM_PACKAGE_DIR) + "/urdf";
     std::string method = "baseline", model_dir, label, sampler = "ddim";
     int sampling_rounds = 1, num_grasps = 100, steps = 10, threads = 1;
-    double confidence = 0.0;
+    double confidence = 0.0, temperature = 0.5;
     bool gripper_given = false;
     for (std::size_t i = 0; i < args.size(); ++i) {
       const std::string& a = args[i];
@@ -150,6 +151,8 @@ int main(int argc, char** argv) {
         sampler = value(i);
       else if (a == "--confidence")
         confidence = std::stod(value(i));
+      else if (a == "--temperature")
+        temperature = std::stod(value(i));
       else if (a == "--threads")
         threads = std::stoi(value(i));
       else if (a == "--out")
@@ -176,6 +179,7 @@ int main(int argc, char** argv) {
       options.num_grasps = num_grasps;
       options.sampler = model::parseSampler(sampler);
       options.steps = steps;
+      options.temperature = temperature;
       auto ldm =
           std::make_unique<LdmSource>(model::GraspLdm::load(model_dir), options, sampling_rounds, confidence);
       if (!gripper_given) config.gripper = ldm->info().gripper;
@@ -187,7 +191,7 @@ int main(int argc, char** argv) {
                       : sampling_rounds > 1 ? "ldm_n" + std::to_string(sampling_rounds)
                                             : "ldm";
 #else
-      (void)threads, (void)gripper_given, (void)num_grasps, (void)steps, (void)confidence;
+      (void)threads, (void)gripper_given, (void)num_grasps, (void)steps, (void)confidence, (void)temperature;
       return usage("this build has no GraspLDM model library (graspldm_model); use --method baseline");
 #endif
     } else {

@@ -4,6 +4,7 @@
 //   evaluate_generator --model DIR --data DIR --out DIR [--sampler vae|ldm|both]
 //                      [--num-grasps 100] [--split test] [--max-objects N] [--views 2]
 //                      [--steps 10] [--seed 0] [--jobs 1] [--threads 1] [--no-physics]
+//                      [--at-predicted-width] [--temperature 0.5]
 //                      [--protocol YAML] [--urdf-dir DIR]
 #include <cstdlib>
 #include <iostream>
@@ -29,6 +30,7 @@ int usage(const char* message) {
   std::cerr << "usage: evaluate_generator --model DIR --data DIR --out DIR [--sampler vae|ldm|both]\n"
                "         [--num-grasps 100] [--split test] [--max-objects N] [--views 2]\n"
                "         [--steps 10] [--seed 0] [--jobs 1] [--threads 1] [--no-physics]\n"
+               "         [--at-predicted-width] [--temperature 0.5]\n"
                "         [--protocol YAML] [--urdf-dir DIR]\n";
   return 2;
 }
@@ -56,12 +58,14 @@ int main(int argc, char** argv) {
       else if (arg == "--max-objects") config.max_objects = std::stoi(value());
       else if (arg == "--views") config.views = std::stoi(value());
       else if (arg == "--steps") config.steps = std::stoi(value());
+      else if (arg == "--temperature") config.temperature = std::stod(value());
       else if (arg == "--seed") config.seed = std::stoull(value());
       else if (arg == "--jobs") config.jobs = std::stoi(value());
       else if (arg == "--threads") config.model_threads = std::stoi(value());
       else if (arg == "--protocol") config.protocol = value();
       else if (arg == "--urdf-dir") config.urdf_dir = value();
       else if (arg == "--no-physics") config.run_physics = false;
+      else if (arg == "--at-predicted-width") config.open_fully = false;
       else if (arg == "-h" || arg == "--help") {
         usage(nullptr);
         return 0;

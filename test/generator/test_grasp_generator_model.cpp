@@ -283,6 +283,34 @@ TEST_F(ShippedModelTest, GraspsAroundTheObjectFollowItsFrame) {
   EXPECT_LT((b - a - shift.cast<double>()).norm(), 0.02);
 }
 
+TEST_F(ShippedModelTest, LowTemperatureConcentratesTheGrasps) {
+  // x_T ~ N(0, τ² I): a colder sampler keeps to the main modes of the learned distribution, so
+  // the TCPs of the same number of grasps spread less around their mean (same seeds).
+  const double tcp_depth = generator_->gripper().tcpDepth();
+  auto spread = [&](double temperature) {
+    double sum = 0.0;
+    int n = 0;
+    for (std::int64_t seed : {3, 4}) {
+      GenerationOptions o = options(100, seed);
+      o.temperature = temperature;
+      const GenerationOutput out = generator_->generate(boxCloud(), o);
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (const auto& g : out.grasps) mean += core::tcpPose(g.pose, tcp_depth).translation();
+      mean /= static_cast<double>(out.grasps.size());
+      for (const auto& g : out.grasps) {
+        sum += (core::tcpPose(g.pose, tcp_depth).translation() - mean).norm();
+        ++n;
+      }
+    }
+    return sum / n;
+  };
+  const double cold = spread(0.3), warm = spread(1.0);
+  EXPECT_LT(cold, 0.9 * warm) << "TCP spread " << cold << " m at 0.3 vs " << warm << " m at 1.0";
+  GenerationOptions bad = options(10);
+  bad.temperature = 0.0;
+  EXPECT_THROW(generator_->generate(boxCloud(), bad), GenerationError);
+}
+
 TEST_F(ShippedModelTest, TopGraspsDoNotHitTheBoxOrTheTable) {
   GenerationOptions f = options(100);
   f.filter_collisions = true;

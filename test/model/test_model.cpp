@@ -1,4 +1,5 @@
 // GraspLDM model: preprocessing, networks, samplers, save/load, training (issue 6).
+#include <limits>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -221,6 +222,11 @@ TEST_F(ModelTest, InvalidOptionsThrow) {
   o.num_grasps = 3;
   o.steps = 0;
   EXPECT_THROW(model->generate(toyCloud(), o), ModelError);
+  o.steps = 10;
+  for (double t : {0.0, -1.0, 2.5, std::numeric_limits<double>::quiet_NaN()}) {
+    o.temperature = t;
+    EXPECT_THROW(model->generate(toyCloud(), o), ModelError) << t;
+  }
   EXPECT_THROW(parseSampler("euler"), ModelError);
   EXPECT_EQ(parseSampler(toString(Sampler::kDdpm)), Sampler::kDdpm);
 }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "graspldm_ros/generator/generator_evaluation.h"
+#include "graspldm_ros/generator/grasp_generation.h"
 
 namespace graspldm_ros::generator {
 
@@ -20,6 +21,7 @@ struct EvaluationConfig {
   std::vector<std::string> samplers{"ldm", "vae"};  ///< "ldm" (DDIM) and / or "vae"
   int num_grasps = 100;
   int steps = 10;            ///< DDIM steps of the "ldm" sampler
+  double temperature = GenerationOptions{}.temperature;  ///< initial-noise scale of the "ldm" sampler
   std::string split = "test";
   int max_objects = -1;      ///< < 0: all
   int views = 2;             ///< first views per object; < 0: all
@@ -29,6 +31,12 @@ struct EvaluationConfig {
   std::string urdf_dir;      ///< the package's urdf/
   std::string protocol;      ///< trial protocol YAML ("" = built-in defaults)
   bool run_physics = true;   ///< false (quick look): label = collision-free and force closure
+  /// true: every grasp is tried from the gripper's maximum opening, as the dataset was labelled
+  /// (ACRONYM) and as the pick pipeline executes (VGN), and where the evaluator checks the
+  /// pre-grasp collision. false: the trial starts at the predicted width, which is the contact
+  /// width the model learned; a few mm of error there put a finger into the object (measured:
+  /// 43 % of the shipped model's grasps failed as "initial contact" that way).
+  bool open_fully = true;
 };
 
 /// Runs the evaluation and writes the report; returns the metrics per sampler. Throws

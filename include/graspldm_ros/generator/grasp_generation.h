@@ -119,6 +119,10 @@ struct GenerationOptions {
   int num_grasps = 100;       ///< returned at most; also the samples per round
   int sampling_steps = 10;    ///< DDIM steps (≥ the model's diffusion steps: full DDPM)
   int sampling_rounds = 1;    ///< rounds of num_grasps samples merged before ranking
+  /// Initial-noise scale of the diffusion sampler (model::SampleOptions::temperature). 0.5 by
+  /// default: on the panda test split it raised the share of successful grasps from 46 % (1.0)
+  /// to 56 % for 5 points less coverage (README, "Model").
+  double temperature = 0.5;
   double confidence_threshold = 0.0;
   std::int64_t seed = -1;     ///< < 0: random
   model::Sampler sampler = model::Sampler::kDdim;  ///< kVae for the VAE-only baseline

@@ -48,6 +48,9 @@ struct SampleOptions {
   Sampler sampler = Sampler::kDdim;
   int steps = 10;           ///< DDIM steps; ≥ the model's diffusion steps means full DDPM
   std::uint64_t seed = 0;   ///< same seed + same cloud → identical grasps
+  /// Initial-noise scale of the diffusion samplers (1 = the trained distribution; < 1 sharper,
+  /// less diverse). Ignored by kVae.
+  double temperature = 1.0;
 };
 
 struct ModelInfo {

@@ -142,6 +142,9 @@ struct SamplerSettings {
   double eta = 0.0;      ///< DDIM stochasticity: 0 deterministic, 1 = DDPM's posterior variance
   bool ddpm = false;     ///< ancestral DDPM over all T steps (ignores steps / eta)
   bool clip = true;      ///< clip the predicted clean latent to ±config.clip every step
+  /// Scale of the initial noise x_T ~ N(0, τ² I): τ < 1 trades diversity for samples nearer the
+  /// modes of the learned grasp distribution (low-temperature sampling).
+  double temperature = 1.0;
 };
 
 /// Samples standardised latents [1, n, L] for one shape latent [1, S] (no grad).
