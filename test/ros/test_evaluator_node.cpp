@@ -40,9 +40,16 @@ class EvaluatorNodeTest : public ::testing::Test {
     srv.request.run_physics = true;
     srv.request.grasps.gripper = "panda";
     srv.request.grasps.header.frame_id = "object";
+    // Grasps FleX labels successful, spread over the file: the Bullet trial agrees on ≈ 93 %
+    // of those (recall on the whole Mug file), so a clear majority must succeed here too.
+    const std::vector<bool> flex = file.successMask("flex");
+    std::vector<std::size_t> good;
+    for (std::size_t i = 0; i < file.size(); ++i) {
+      if (flex[i]) good.push_back(i);
+    }
     for (std::size_t i = 0; i < count; ++i) {
       gc::Grasp grasp;
-      grasp.pose = gc::isometryFromMatrix(file.transforms[i * 97 % file.size()]);
+      grasp.pose = gc::isometryFromMatrix(file.transforms[good[i * 97 % good.size()]]);
       grasp.width = 2.0 * file.gripper_configuration[0];
       srv.request.grasps.grasps.push_back(conv::toMsg(grasp, {}));
     }
@@ -72,7 +79,7 @@ TEST_F(EvaluatorNodeTest, EvaluatesMugGraspsAndReportsBadOnesInPlace) {
     successes += r.success;
   }
   EXPECT_EQ(valid, 10);
-  EXPECT_GT(successes, 2) << srv.response.message;  // FleX: 64.5 % of the file succeed
+  EXPECT_GE(successes, 7) << srv.response.message;  // of 10 valid FleX successes
   EXPECT_NE(srv.response.message.find("12 grasps"), std::string::npos) << srv.response.message;
 }
 

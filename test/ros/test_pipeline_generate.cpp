@@ -98,6 +98,10 @@ TEST_F(PipelineTest, TopGraspsOfADetectedObjectSucceed) {
   eval.request.run_physics = true;
   eval.request.grasps = grasps;
   eval.request.grasps.grasps.resize(10);  // the ten most confident
+  // Tried fully open, as the pick pipeline executes them and the dataset was labelled: the
+  // generated width is the predicted contact width, and a trial starting there puts a finger
+  // into the object whenever it is a few mm short (README, "Model").
+  for (auto& g : eval.request.grasps.grasps) g.width = 0.08f;
   ASSERT_TRUE(evaluate_.call(eval));
   ASSERT_TRUE(eval.response.success) << eval.response.message;
   int successes = 0;
