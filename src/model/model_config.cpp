@@ -7,6 +7,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "config_yaml.h"
 #include "graspldm_ros/model/grasp_ldm.h"
 
 namespace graspldm_ros::model {
@@ -51,13 +52,7 @@ namespace {
 
 template <typename T>
 void get(const YAML::Node& node, const std::string& key, T& value, const std::string& where) {
-  const YAML::Node child = node[key];
-  if (!child) return;
-  try {
-    value = child.as<T>();
-  } catch (const YAML::Exception& e) {
-    throw ModelError("model config: " + where + key + ": " + e.what());
-  }
+  detail::readKey(node, key, value, "model config: " + where);
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "config_yaml.h"
 #include "graspldm_ros/model/grasp_ldm_impl.h"
 #include "graspldm_ros/model/networks.h"
 #include "graspldm_ros/model/preprocess.h"
@@ -50,13 +51,7 @@ namespace {
 
 template <typename T>
 void get(const YAML::Node& node, const std::string& key, T& value, const std::string& where) {
-  const YAML::Node child = node[key];
-  if (!child) return;
-  try {
-    value = child.as<T>();
-  } catch (const YAML::Exception& e) {
-    throw ModelError("train config: " + where + key + ": " + e.what());
-  }
+  detail::readKey(node, key, value, "train config: " + where);
 }
 
 void getStage(const YAML::Node& node, StageConfig& s, const std::string& where) {
