@@ -1,6 +1,7 @@
 // Latency of GraspLDM generation on ONE core: point encoder + DDIM (10 steps) + decoder for 100
 // grasps, median and p95 over repeats, next to 1000-step ancestral DDPM in the same run; plus the
-// model load time and the peak resident memory (getrusage ru_maxrss).
+// model load time and the peak resident memory (getrusage ru_maxrss). With a critic in the model
+// folder the rows include it (column "critic"); one more row times the same call without it.
 //
 //   bench_generation [MODEL_DIR] [--repeats N] [--grasps N] [--steps K] [--ddpm-repeats N]
 //
@@ -38,7 +39,7 @@ double percentile(std::vector<double> v, double p) {
 }
 
 struct Timings {
-  std::vector<double> total, pre, enc, sample, dec;
+  std::vector<double> total, pre, enc, sample, dec, critic;
 };
 
 Timings run(const m::GraspLdm& model, const Eigen::Matrix3Xf& cloud, const m::SampleOptions& base,
@@ -54,16 +55,17 @@ Timings run(const m::GraspLdm& model, const Eigen::Matrix3Xf& cloud, const m::Sa
     t.enc.push_back(res.encode_ms);
     t.sample.push_back(res.sample_ms);
     t.dec.push_back(res.decode_ms);
+    t.critic.push_back(res.critic_ms);
   }
   return t;
 }
 
 void print(const std::string& name, const Timings& t) {
   std::printf("%-14s total median %8.2f ms  p95 %8.2f ms | preprocess %.2f  encoder %.2f  "
-              "sampling %.2f  decoder %.2f (medians, ms)\n",
+              "sampling %.2f  decoder %.2f  critic %.2f (medians, ms)\n",
               name.c_str(), percentile(t.total, 0.5), percentile(t.total, 0.95),
               percentile(t.pre, 0.5), percentile(t.enc, 0.5), percentile(t.sample, 0.5),
-              percentile(t.dec, 0.5));
+              percentile(t.dec, 0.5), percentile(t.critic, 0.5));
 }
 
 }  // namespace
@@ -117,6 +119,11 @@ int main(int argc, char** argv) {
     run(*model, cloud, o, 3);  // warm-up (allocator, OpenBLAS buffers)
     const Timings ddim = run(*model, cloud, o, repeats);
     print("ddim-" + std::to_string(steps), ddim);
+    if (info.has_critic) {
+      o.use_critic = false;
+      print("  no critic", run(*model, cloud, o, repeats));
+      o.use_critic = true;
+    }
     o.sampler = m::Sampler::kVae;
     print("vae (no diff.)", run(*model, cloud, o, repeats));
     if (ddpm_repeats > 0) {

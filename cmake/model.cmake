@@ -1,8 +1,8 @@
 # model targets (see CMakeLists.txt); tests inside if(CATKIN_ENABLE_TESTING).
 
 # ---- GraspLDM (issue 6): point encoder, grasp VAE, latent diffusion, training, inference ----
-# Debian's libtorch (libtorch-dev). Only four translation units include torch/torch.h
-# (networks, grasp_ldm, trainer, the test): the public grasp_ldm.h is torch-free, so nodes and
+# Debian's libtorch (libtorch-dev). Only five translation units include torch/torch.h
+# (networks, grasp_ldm, trainer, critic_trainer, the test): the public grasp_ldm.h is torch-free, so nodes and
 # tools that link graspldm_model compile without torch headers.
 find_package(Torch REQUIRED PATHS /usr/lib/x86_64-linux-gnu/cmake/Torch)
 
@@ -10,6 +10,7 @@ find_package(Torch REQUIRED PATHS /usr/lib/x86_64-linux-gnu/cmake/Torch)
 add_library(graspldm_model_io
   src/model/preprocess.cpp
   src/model/model_config.cpp
+  src/model/grasp_critic.cpp
   src/model/training_data.cpp)
 target_link_libraries(graspldm_model_io graspldm_dataset_io graspldm_core yaml-cpp)
 
@@ -21,14 +22,17 @@ target_include_directories(graspldm_model SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_link_libraries(graspldm_model PUBLIC graspldm_model_io PRIVATE ${TORCH_LIBRARIES}
   ${CMAKE_DL_LIBS})
 
-# model training: the two-stage loop, checkpoints, CSV + plots.
-add_library(graspldm_model_training src/model/trainer.cpp)
+# model training: the two-stage loop and the critic's, checkpoints, CSV + plots.
+add_library(graspldm_model_training src/model/trainer.cpp src/model/critic_trainer.cpp)
 target_include_directories(graspldm_model_training SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_link_libraries(graspldm_model_training PUBLIC graspldm_model graspldm_report
   PRIVATE ${TORCH_LIBRARIES})
 
 add_executable(train src/tools/train.cpp)
 target_link_libraries(train graspldm_model_training)
+
+add_executable(train_critic src/tools/train_critic.cpp)
+target_link_libraries(train_critic graspldm_model_training)
 
 add_executable(sample_grasps src/tools/sample_grasps.cpp)
 target_link_libraries(sample_grasps graspldm_model)
@@ -37,7 +41,7 @@ target_link_libraries(sample_grasps graspldm_model)
 add_executable(bench_generation bench/bench_generation.cpp)
 target_link_libraries(bench_generation graspldm_model)
 
-install(TARGETS graspldm_model_io graspldm_model graspldm_model_training train sample_grasps
+install(TARGETS graspldm_model_io graspldm_model graspldm_model_training train train_critic sample_grasps
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

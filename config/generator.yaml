@@ -7,6 +7,7 @@ num_grasps: 100            # grasps returned (and sampled per round)
 sampling_steps: 10         # DDIM steps; >= the model's diffusion steps means full DDPM
 sampling_rounds: 1         # independent rounds of num_grasps samples merged before ranking
 temperature: 0.5           # initial-noise scale of DDIM: < 1 = fewer, sharper modes (README, "Model")
+use_critic: true           # confidence from the model's local critic (critic.pt) when it has one
 confidence_threshold: 0.0  # drop grasps below this confidence (0 keeps all)
 # gripper: panda           # default: the model's gripper; another one re-targets (TCP kept)
 tf_timeout: 0.5            # s, waiting for target_frame / scene transforms

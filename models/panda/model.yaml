@@ -33,21 +33,21 @@ diffusion:
   clip: 3
 normalisation:
   quality_names: [object_in_gripper, epsilon, force_closure, volume, distance_to_center]
-  quality_mean: [0, 0.0120088624, 0, 0.000607968073, 0.025579404]
-  quality_std: [1, 0.0123112605, 1, 0.000938269174, 0.0224653749]
+  quality_mean: [0, 0.0125498678, 0, 0.000691615886, 0.0235697536]
+  quality_std: [1, 0.0131655641, 1, 0.00101976995, 0.0204918631]
 training:
   batch: 8 objects x 64 grasps
-  command: build_ws/devel/lib/graspldm_ros/train --config config/train_panda.yaml --data /work/datasets/panda400 --out /work/models_out/panda --vae-steps 3500 --ldm-steps 4000 --threads 1
-  dataset: /work/datasets/panda400
+  command: build_ws/devel/lib/graspldm_ros/train --config config/train_panda.yaml --data /work/datasets/panda1000 --out /work/models_out/panda1000 --vae-steps 6000 --ldm-steps 12000 --threads 1
+  dataset: /work/datasets/panda1000
   dataset_seed: objects 0, sampling 1
-  ldm_steps: 4000
-  ldm_steps_per_s: 16.55
-  manifest: /work/datasets/panda400/manifest.json
+  ldm_steps: 12000
+  ldm_steps_per_s: 10.71
+  manifest: /work/datasets/panda1000/manifest.json
   seed: 1
   threads: 1
   train_config: config/train_panda.yaml
-  vae_steps: 3500
-  vae_steps_per_s: 3.181
-  val_accuracy: 0.7541
-  val_generation_precision: 0.832
-  val_vae_precision: 0.4297
+  vae_steps: 6000
+  vae_steps_per_s: 3.046
+  val_accuracy: 0.7589
+  val_generation_precision: 0.793
+  val_vae_precision: 0.3828

@@ -50,6 +50,7 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
   if (config.samplers.empty()) throw std::runtime_error("no sampler selected");
   for (const auto& s : config.samplers) samplerFor(s);  // fail before loading anything
   if (config.num_grasps < 1) throw std::runtime_error("--num-grasps must be at least 1");
+  if (config.sampling_rounds < 1) throw std::runtime_error("--sampling-rounds must be at least 1");
 
   const data::DatasetManifest manifest = data::DatasetManifest::read(config.data_dir);
   std::vector<data::ManifestEntry> objects = manifest.split(config.split);
@@ -109,8 +110,11 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
         const std::string& sampler = config.samplers[s];
         GenerationOptions options;
         options.num_grasps = config.num_grasps;
+        options.sampling_rounds = config.sampling_rounds;
         options.sampling_steps = config.steps;
         options.temperature = config.temperature;
+        options.use_critic = config.use_critic;
+        options.refine_steps = config.refine_steps;
         options.sampler = samplerFor(sampler);
         options.seed = static_cast<std::int64_t>(config.seed + 1000 * o + 10 * v + s);
         std::vector<core::Grasp> grasps;
@@ -170,8 +174,11 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
       {"objects", std::to_string(objects.size())},
       {"views per object", std::to_string(config.views)},
       {"grasps per view", std::to_string(config.num_grasps)},
+      {"sampling rounds (best num_grasps of rounds x num_grasps kept)", std::to_string(config.sampling_rounds)},
       {"DDIM steps (ldm)", std::to_string(config.steps)},
       {"sampling temperature (ldm)", std::to_string(config.temperature)},
+      {"confidence", config.use_critic ? "local critic where the model has one" : "VAE class head"},
+      {"critic refinement steps", std::to_string(config.refine_steps)},
       {"seed", std::to_string(config.seed)},
       {"physics", config.run_physics ? "on" : "off (label = collision-free + force closure)"},
       {"trial opening", config.open_fully ? "maximum (as labelled and executed)" : "predicted width"},

@@ -176,6 +176,7 @@ void validateOptions(const GenerationOptions& options) {
   if (options.num_grasps < 1) throw GenerationError("num_grasps must be at least 1");
   if (options.sampling_steps < 1) throw GenerationError("sampling_steps must be at least 1");
   if (options.sampling_rounds < 1) throw GenerationError("sampling_rounds must be at least 1");
+  if (options.refine_steps < 0) throw GenerationError("refine_steps must be at least 0");
   if (!(options.temperature > 0.0 && options.temperature <= 2.0)) {
     throw GenerationError("temperature must be in (0, 2]");
   }

@@ -48,6 +48,8 @@ GenerationOutput GraspGenerator::generate(const Eigen::Matrix3Xf& cloud,
       sample.sampler = options.sampler;
       sample.steps = options.sampling_steps;
       sample.temperature = options.temperature;
+      sample.use_critic = options.use_critic;
+      sample.refine_steps = options.refine_steps;
       sample.seed = roundSeed(out.seed, r);
       // The finite points only: the model would drop NaNs itself, but this way it sees
       // exactly the cloud that was checked above.

@@ -1,12 +1,15 @@
 #include "graspldm_ros/model/grasp_ldm.h"
 
+#include <malloc.h>
 #include <sys/stat.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <map>
+#include <mutex>
 #include <sstream>
 
 #include "graspldm_ros/model/grasp_ldm_impl.h"
@@ -37,6 +40,70 @@ std::map<std::string, std::vector<std::int64_t>> tensorShapes(torch::nn::Module&
   return shapes;
 }
 
+void checkShapes(torch::nn::Module& module,
+                 const std::map<std::string, std::vector<std::int64_t>>& expected,
+                 const std::string& file, const std::string& yaml_name) {
+  const auto loaded = tensorShapes(module);
+  for (const auto& [name, shape] : expected) {
+    auto it = loaded.find(name);
+    if (it == loaded.end() || it->second != shape) {
+      throw ModelError(file + ": tensor '" + name + "' does not match the architecture in " +
+                       yaml_name);
+    }
+  }
+}
+
+template <typename Module>
+void loadWeights(Module& module, const std::string& file, const std::string& yaml_name) {
+  const auto expected = tensorShapes(*module);
+  try {
+    torch::load(module, file);
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    what = what.substr(0, what.find('\n'));  // c10 messages carry a long backtrace
+    throw ModelError(file + ": corrupt or does not match the architecture in " + yaml_name + " (" +
+                     what + ")");
+  }
+  checkShapes(*module, expected, file, yaml_name);
+}
+
+template <typename Module>
+void saveWeights(Module& module, const std::string& file) {
+  const std::string tmp = file + ".tmp";
+  try {
+    torch::save(module, tmp);
+  } catch (const std::exception& e) {
+    throw ModelError("cannot write " + tmp + ": " + e.what());
+  }
+  if (std::rename(tmp.c_str(), file.c_str()) != 0) throw ModelError("cannot rename to " + file);
+}
+
+/// Keeps torch's activations (a few MB each for 100 grasps × 64 points × 256 channels) on the
+/// heap: glibc serves blocks above its mmap threshold with fresh pages and returns them on free,
+/// and the page faults and zeroing then cost 4× the critic's arithmetic (bench_generation:
+/// critic 48 → 9.5 ms, encoder 8.5 → 1.9 ms). Process-wide, set once when a model is made.
+void keepLargeBlocksOnTheHeap() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mallopt(M_MMAP_THRESHOLD, 64 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  });
+}
+
+/// Finite points of `cloud` and the lowest z among them.
+Eigen::Matrix3Xf finitePoints(const Eigen::Matrix3Xf& cloud, float* min_z) {
+  Eigen::Matrix3Xf out(3, cloud.cols());
+  Eigen::Index n = 0;
+  *min_z = std::numeric_limits<float>::infinity();
+  for (Eigen::Index i = 0; i < cloud.cols(); ++i) {
+    if (!cloud.col(i).allFinite()) continue;
+    out.col(n++) = cloud.col(i);
+    *min_z = std::min(*min_z, cloud(2, i));
+  }
+  out.conservativeResize(3, n);
+  return out;
+}
+
 }  // namespace
 
 const std::vector<std::string>& qualityNames() {
@@ -65,6 +132,7 @@ void setNumThreads(int threads) { applyThreads(threads); }
 
 GraspLdm::Impl::Impl(const ModelConfig& c) : config(c), schedule(c.diffusion) {
   config.validate();
+  keepLargeBlocksOnTheHeap();
   net = GraspLdmNet(config);
   net->eval();
   updateInfo();
@@ -85,6 +153,14 @@ void GraspLdm::Impl::updateInfo() {
     if (it != config.training.end()) d << (d.tellp() > 0 ? "; " : "") << key << ": " << it->second;
   }
   info.description = d.str().empty() ? "untrained" : d.str();
+  info.has_critic = has_critic;
+  info.critic_description.clear();
+  if (has_critic) {
+    std::ostringstream cd;
+    for (const auto& [key, value] : critic_config.training)
+      if (key != "command") cd << (cd.tellp() > 0 ? "; " : "") << key << ": " << value;
+    info.critic_description = cd.str();
+  }
 }
 
 GraspLdm::GraspLdm(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -102,15 +178,14 @@ void GraspLdm::save(const std::string& model_dir) const {
   if (mkdir(model_dir.c_str(), 0755) != 0 && errno != EEXIST) {
     throw ModelError("cannot create model folder " + model_dir);
   }
-  const std::string weights = model_dir + "/weights.pt";
-  const std::string tmp = weights + ".tmp";
-  try {
-    torch::save(impl_->net, tmp);
-  } catch (const std::exception& e) {
-    throw ModelError("cannot write " + tmp + ": " + e.what());
-  }
-  if (std::rename(tmp.c_str(), weights.c_str()) != 0) throw ModelError("cannot rename to " + weights);
+  saveWeights(impl_->net, model_dir + "/weights.pt");
   writeModelConfig(model_dir + "/model.yaml", impl_->config);
+  if (impl_->has_critic) saveCritic(model_dir, impl_->critic, impl_->critic_config);
+}
+
+void saveCritic(const std::string& model_dir, GraspCritic& critic, const CriticConfig& config) {
+  saveWeights(critic, model_dir + "/critic.pt");
+  writeCriticConfig(model_dir + "/critic.yaml", config);
 }
 
 std::unique_ptr<GraspLdm> GraspLdm::load(const std::string& model_dir) {
@@ -119,24 +194,25 @@ std::unique_ptr<GraspLdm> GraspLdm::load(const std::string& model_dir) {
   if (!isReadableFile(yaml)) throw ModelError("model file missing or unreadable: " + yaml);
   if (!isReadableFile(weights)) throw ModelError("model file missing or unreadable: " + weights);
   auto impl = std::make_unique<Impl>(readModelConfig(yaml));
-  const auto expected = tensorShapes(*impl->net);
-  try {
-    torch::load(impl->net, weights);
-  } catch (const std::exception& e) {
-    std::string what = e.what();
-    what = what.substr(0, what.find('\n'));  // c10 messages carry a long backtrace
-    throw ModelError(weights + ": corrupt or does not match the architecture in model.yaml (" +
-                     what + ")");
-  }
-  const auto loaded = tensorShapes(*impl->net);
-  for (const auto& [name, shape] : expected) {
-    auto it = loaded.find(name);
-    if (it == loaded.end() || it->second != shape) {
-      throw ModelError(weights + ": tensor '" + name +
-                       "' does not match the architecture in model.yaml");
-    }
-  }
+  loadWeights(impl->net, weights, "model.yaml");
   impl->net->eval();
+  // The critic is optional: a folder without critic.pt is a model without one.
+  const std::string critic_pt = model_dir + "/critic.pt";
+  const std::string critic_yaml = model_dir + "/critic.yaml";
+  if (isReadableFile(critic_pt)) {
+    if (!isReadableFile(critic_yaml))
+      throw ModelError("model file missing or unreadable: " + critic_yaml + " (next to critic.pt)");
+    impl->critic_config = readCriticConfig(critic_yaml);
+    if (impl->critic_config.gripper != impl->config.gripper) {
+      throw ModelError(critic_yaml + ": critic trained for gripper '" +
+                       impl->critic_config.gripper + "', model is for '" + impl->config.gripper +
+                       "'");
+    }
+    impl->critic = GraspCritic(impl->critic_config);
+    loadWeights(impl->critic, critic_pt, "critic.yaml");
+    impl->critic->eval();
+    impl->has_critic = true;
+  }
   impl->updateInfo();
   return std::unique_ptr<GraspLdm>(new GraspLdm(std::move(impl)));
 }
@@ -174,6 +250,7 @@ GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
                                     const SampleOptions& options) const {
   if (options.num_grasps < 1) throw ModelError("num_grasps must be ≥ 1");
   if (options.steps < 1) throw ModelError("steps must be ≥ 1");
+  if (options.refine_steps < 0) throw ModelError("refine_steps must be ≥ 0");
   if (!(options.temperature > 0.0 && options.temperature <= 2.0))
     throw ModelError("temperature must be in (0, 2]");
   Impl& m = *impl_;
@@ -209,7 +286,149 @@ GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
   const DecodedGrasps decoded = m.net->vae->decode(z, shape);
   result.grasps = decodedToGrasps(decoded, prepared.centre, m.config);
   result.decode_ms = msSince(start);
+
+  if (m.has_critic && options.use_critic) {
+    start = std::chrono::steady_clock::now();
+    std::vector<Eigen::Isometry3d> poses;
+    poses.reserve(result.grasps.size());
+    for (const auto& g : result.grasps) poses.push_back(g.pose);
+    const std::vector<double> p = options.refine_steps > 0
+                                      ? refineGrasps(cloud, poses, options.refine_steps, options.seed)
+                                      : scoreGrasps(cloud, poses, options.seed);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      result.grasps[i].confidence = p[i];
+      result.grasps[i].pose = poses[i];
+    }
+    result.critic_ms = msSince(start);
+  }
   return result;
+}
+
+namespace {
+
+/// The finite points of a cloud the critic can use (throws ModelError otherwise).
+Eigen::Matrix3Xf criticPoints(const GraspLdm::Impl& m, const Eigen::Matrix3Xf& cloud, float* min_z) {
+  if (!m.has_critic) throw ModelError("this model has no critic (critic.pt) to score grasps");
+  Eigen::Matrix3Xf points = finitePoints(cloud, min_z);
+  if (points.cols() < m.config.encoder.min_points) {
+    throw ModelError("cloud has " + std::to_string(points.cols()) + " finite points, the critic needs ≥ " +
+                     std::to_string(m.config.encoder.min_points));
+  }
+  return points;
+}
+
+}  // namespace
+
+std::vector<double> GraspLdm::scoreGrasps(const Eigen::Matrix3Xf& cloud,
+                                          const std::vector<Eigen::Isometry3d>& grasps,
+                                          std::uint64_t seed) const {
+  Impl& m = *impl_;
+  float min_z = 0.0f;
+  const Eigen::Matrix3Xf points = criticPoints(m, cloud, &min_z);
+  if (grasps.empty()) return {};
+  c10::InferenceMode inference;
+  std::mt19937_64 rng(seed);
+  const std::vector<const Eigen::Matrix3Xf*> clouds(grasps.size(), &points);
+  const std::vector<float> lowest(grasps.size(), min_z);
+  const CriticBatch batch = makeCriticBatch(clouds, lowest, grasps, m.critic_config, rng);
+  const auto prob = torch::sigmoid(m.critic->forward(batch.points, batch.features)).contiguous();
+  const float* p = prob.data_ptr<float>();
+  return std::vector<double>(p, p + grasps.size());
+}
+
+std::vector<double> GraspLdm::refineGrasps(const Eigen::Matrix3Xf& cloud,
+                                           std::vector<Eigen::Isometry3d>& grasps, int steps,
+                                           std::uint64_t seed) const {
+  Impl& m = *impl_;
+  const CriticConfig& c = m.critic_config;
+  float min_z = 0.0f;
+  const Eigen::Matrix3Xf points = criticPoints(m, cloud, &min_z);
+  const std::size_t n = grasps.size();
+  if (n == 0) return {};
+  Eigen::Vector3f half, centre;
+  criticBox(c, &half, &centre);
+  const auto q = criticHeightPoints(c);
+  const std::vector<const Eigen::Matrix3Xf*> clouds(n, &points);
+  const std::vector<float> lowest(n, min_z);
+  constexpr double kMaxTranslation = 0.002, kMaxRotation = 2.0 * M_PI / 180.0;
+  // generate() runs in inference mode; the input gradients need autograd back on.
+  c10::InferenceMode inference(false);
+  torch::AutoGradMode autograd(true);
+
+  // Logit and its gradient with respect to a translation (world) and a small rotation (gripper
+  // axes) of every pose: autograd gives d logit / d inputs, the chain rule through the crop's
+  // transform (p_g = Rᵀ (p − t), heights of R q + t) the rest.
+  std::vector<double> logit(n);
+  std::vector<Eigen::Matrix<double, 6, 1>> grad(n);
+  auto evaluate = [&](const std::vector<Eigen::Isometry3d>& poses) {
+    std::mt19937_64 rng(seed);  // the same subsets every step: a step is judged on its own
+    CriticBatch b = makeCriticBatch(clouds, lowest, poses, c, rng, true);
+    b.points.set_requires_grad(true);
+    b.features.set_requires_grad(true);
+    const auto out = m.critic->forward(b.points, b.features);
+    // Gradients of the inputs only: nothing accumulates in the critic's parameters, so
+    // concurrent calls stay independent.
+    const auto grads = torch::autograd::grad({out.sum()}, {b.points, b.features});
+    const auto gp = grads[0].contiguous(), gf = grads[1].contiguous();
+    const auto lo = out.detach().contiguous();
+    const float* pgp = gp.data_ptr<float>();
+    const float* pgf = gf.data_ptr<float>();
+    const float* pl = lo.data_ptr<float>();
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Matrix3d r = poses[i].linear();
+      const Eigen::Vector3d t = poses[i].translation();
+      Eigen::Vector3d g_t = Eigen::Vector3d::Zero(), g_w = Eigen::Vector3d::Zero();
+      for (int k = 0; k < c.points; ++k) {
+        const int src = b.sources[i * c.points + k];
+        if (src < 0) continue;
+        const float* a = pgp + (i * c.points + k) * 3;
+        const Eigen::Vector3d grad_pg(a[0] / half.x(), a[1] / half.y(), a[2] / half.z());
+        const Eigen::Vector3d pg = r.transpose() * (points.col(src).cast<double>() - t);
+        g_t -= r * grad_pg;           // p_g = Rᵀ (p − t − δt)
+        g_w += grad_pg.cross(pg);     // p_g = (I − [δω]×) Rᵀ (p − t)
+      }
+      const float* f = pgf + i * kCriticFeatures;
+      const Eigen::Vector3d up_local = r.transpose() * Eigen::Vector3d::UnitZ();
+      for (int j = 0; j < 4; ++j) {
+        g_t.z() += f[1 + j] / c.height_scale;
+        g_w += f[1 + j] / c.height_scale * q[j].cross(up_local);
+      }
+      g_w += f[5] * Eigen::Vector3d::UnitZ().cross(up_local);
+      grad[i] << g_t, g_w;
+      logit[i] = pl[i];
+    }
+  };
+  auto step = [&](const Eigen::Isometry3d& pose, const Eigen::Matrix<double, 6, 1>& g, double scale) {
+    Eigen::Isometry3d out = pose;
+    const Eigen::Vector3d g_t = g.head<3>(), g_w = g.tail<3>();
+    if (g_t.norm() > 1e-12) out.translation() += scale * kMaxTranslation * g_t.normalized();
+    if (g_w.norm() > 1e-12)
+      out.linear() = pose.linear() * Eigen::AngleAxisd(scale * kMaxRotation, g_w.normalized()).matrix();
+    return out;
+  };
+
+  evaluate(grasps);
+  std::vector<Eigen::Isometry3d> best = grasps, trial(n);
+  std::vector<double> best_logit = logit;
+  std::vector<Eigen::Matrix<double, 6, 1>> best_grad = grad;
+  std::vector<double> scale(n, 1.0);
+  for (int s = 0; s < steps; ++s) {
+    for (std::size_t i = 0; i < n; ++i) trial[i] = step(best[i], best_grad[i], scale[i]);
+    evaluate(trial);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (logit[i] > best_logit[i]) {
+        best[i] = trial[i];
+        best_logit[i] = logit[i];
+        best_grad[i] = grad[i];
+      } else {
+        scale[i] *= 0.5;  // overshot: a smaller step next time
+      }
+    }
+  }
+  grasps = best;
+  std::vector<double> p(n);
+  for (std::size_t i = 0; i < n; ++i) p[i] = 1.0 / (1.0 + std::exp(-best_logit[i]));
+  return p;
 }
 
 }  // namespace graspldm_ros::model

@@ -114,15 +114,7 @@ ModelConfig modelConfigFromYaml(const YAML::Node& node, ModelConfig c) {
 }
 
 ModelConfig readModelConfig(const std::string& path) {
-  YAML::Node node;
-  try {
-    node = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ModelError("cannot read " + path + " (missing or unreadable)");
-  } catch (const YAML::Exception& e) {
-    throw ModelError(path + ": not valid YAML: " + e.what());
-  }
-  if (!node || !node.IsMap()) throw ModelError(path + ": expected a YAML map");
+  const YAML::Node node = detail::loadYamlMap(path);
   try {
     return modelConfigFromYaml(node);
   } catch (const ModelError& e) {
@@ -133,11 +125,7 @@ ModelConfig readModelConfig(const std::string& path) {
 std::string modelConfigToYaml(const ModelConfig& c) {
   YAML::Emitter out;
   out.SetDoublePrecision(9);
-  auto flow = [&out](const auto& values) {
-    out << YAML::Flow << YAML::BeginSeq;
-    for (const auto& v : values) out << v;
-    out << YAML::EndSeq;
-  };
+  auto flow = [&out](const auto& values) { detail::emitFlow(out, values); };
   out << YAML::BeginMap;
   out << YAML::Key << "gripper" << YAML::Value << c.gripper;
   out << YAML::Key << "tcp_depth" << YAML::Value << c.tcp_depth;
@@ -195,14 +183,36 @@ std::string modelConfigToYaml(const ModelConfig& c) {
 }
 
 void writeModelConfig(const std::string& path, const ModelConfig& config) {
+  detail::writeTextAtomically(
+      path, "# GraspLDM model (graspldm_ros): architecture, normalisation and provenance.\n" +
+                modelConfigToYaml(config));
+}
+
+namespace detail {
+
+YAML::Node loadYamlMap(const std::string& path) {
+  YAML::Node node;
+  try {
+    node = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw ModelError("cannot read " + path + " (missing or unreadable)");
+  } catch (const YAML::Exception& e) {
+    throw ModelError(path + ": not valid YAML: " + e.what());
+  }
+  if (!node || !node.IsMap()) throw ModelError(path + ": expected a YAML map");
+  return node;
+}
+
+void writeTextAtomically(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream file(tmp);
-    file << "# GraspLDM model (graspldm_ros): architecture, normalisation and provenance.\n"
-         << modelConfigToYaml(config);
+    file << text;
     if (!file) throw ModelError("cannot write " + tmp);
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) throw ModelError("cannot rename to " + path);
 }
+
+}  // namespace detail
 
 }  // namespace graspldm_ros::model

@@ -312,6 +312,36 @@ std::int64_t countParameters(torch::nn::Module& module) {
   return n;
 }
 
+GraspCriticImpl::GraspCriticImpl(const CriticConfig& c) {
+  point_mlp = register_module("point_mlp", Mlp(3, c.point_mlp, true));
+  head = register_module("head", Mlp(c.point_mlp.back() + kCriticFeatures, c.head_mlp, true));
+  out = register_module("out", torch::nn::Linear(c.head_mlp.back(), 1));
+}
+
+torch::Tensor GraspCriticImpl::forward(const torch::Tensor& points, const torch::Tensor& features) {
+  const auto pooled = std::get<0>(point_mlp->forward(points).max(1));  // [N, C]
+  return out->forward(head->forward(torch::cat({pooled, features}, -1))).squeeze(-1);
+}
+
+CriticBatch makeCriticBatch(const std::vector<const Eigen::Matrix3Xf*>& clouds,
+                            const std::vector<float>& min_z,
+                            const std::vector<Eigen::Isometry3d>& grasps, const CriticConfig& config,
+                            std::mt19937_64& rng, bool with_sources) {
+  const auto n = static_cast<std::int64_t>(grasps.size());
+  CriticBatch b;
+  if (with_sources) b.sources.assign(static_cast<std::size_t>(n * config.points), -1);
+  b.points = torch::empty({n, config.points, 3});
+  b.features = torch::empty({n, kCriticFeatures});
+  float* p = b.points.data_ptr<float>();
+  float* f = b.features.data_ptr<float>();
+  for (std::int64_t i = 0; i < n; ++i) {
+    cropForCritic(*clouds[i], min_z[i], grasps[i], config, rng, p + i * config.points * 3,
+                  f + i * kCriticFeatures,
+                  with_sources ? b.sources.data() + i * config.points : nullptr);
+  }
+  return b;
+}
+
 void applyThreads(int threads) {
   threads = std::max(1, threads);
   const std::string value = std::to_string(threads);

@@ -14,6 +14,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "config_yaml.h"
+#include "training_csv.h"
 #include "graspldm_ros/model/grasp_ldm_impl.h"
 #include "graspldm_ros/model/networks.h"
 #include "graspldm_ros/model/preprocess.h"
@@ -458,29 +459,6 @@ void loadCheckpoint(const std::string& path, GraspLdmNet& net, GraspLdmNet& ema,
   opt.load(a_opt);
 }
 
-/// Keeps the header and the complete rows with step ≤ last_step (a resumed run rewrites what
-/// came after its checkpoint; a row cut by the kill is dropped).
-void truncateCsv(const std::string& path, int last_step) {
-  std::ifstream in(path);
-  if (!in) return;
-  std::string header, line, kept;
-  if (!std::getline(in, header)) return;
-  const auto fields = std::count(header.begin(), header.end(), ',');
-  kept = header + "\n";
-  while (std::getline(in, line)) {
-    if (std::count(line.begin(), line.end(), ',') != fields) continue;
-    try {
-      if (std::stod(line.substr(0, line.find(','))) <= last_step) kept += line + "\n";
-    } catch (const std::exception&) {
-    }
-  }
-  in.close();
-  std::ofstream out(path + ".tmp");
-  out << kept;
-  out.close();
-  std::rename((path + ".tmp").c_str(), path.c_str());
-}
-
 // ---- validation ------------------------------------------------------------------------------
 
 struct ValidationSet {
@@ -781,8 +759,8 @@ TrainSummary train(const TrainConfig& config_in, const TrainingSet& data, const 
   }
   const int resume_global = resume ? (state.stage == 1 ? state.step : c.vae.steps + state.step) : 0;
   if (resume) {
-    truncateCsv(out_dir + "/training.csv", resume_global);
-    truncateCsv(out_dir + "/validation.csv", resume_global);
+    detail::truncateCsv(out_dir + "/training.csv", resume_global);
+    detail::truncateCsv(out_dir + "/validation.csv", resume_global);
   }
   report::CsvWriter csv(out_dir + "/training.csv", trainingHeader(), resume);
   report::CsvWriter val_csv(out_dir + "/validation.csv", validationHeader(), resume);
@@ -965,5 +943,30 @@ TrainSummary train(const TrainConfig& config_in, const TrainingSet& data, const 
   if (options.plots) writePlots(out_dir, log);
   return summary;
 }
+
+namespace detail {
+
+void truncateCsv(const std::string& path, int last_step) {
+  std::ifstream in(path);
+  if (!in) return;
+  std::string header, line, kept;
+  if (!std::getline(in, header)) return;
+  const auto fields = std::count(header.begin(), header.end(), ',');
+  kept = header + "\n";
+  while (std::getline(in, line)) {
+    if (std::count(line.begin(), line.end(), ',') != fields) continue;
+    try {
+      if (std::stod(line.substr(0, line.find(','))) <= last_step) kept += line + "\n";
+    } catch (const std::exception&) {
+    }
+  }
+  in.close();
+  std::ofstream out(path + ".tmp");
+  out << kept;
+  out.close();
+  std::rename((path + ".tmp").c_str(), path.c_str());
+}
+
+}  // namespace detail
 
 }  // namespace graspldm_ros::model

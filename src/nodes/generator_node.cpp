@@ -4,6 +4,8 @@
 // Parameters  ~model (model directory, required; loaded once at start-up), ~threads (1),
 //             ~num_grasps (100), ~sampling_steps (10), ~sampling_rounds (1), ~temperature (0.5),
 //             ~confidence_threshold (0): the defaults for request fields left at 0;
+//             ~use_critic (true): confidence from the model's local critic when it has one;
+//             ~refine_steps (0): critic-gradient pose refinement steps per grasp;
 //             ~gripper (the model's): grasps for another gripper are re-targeted (TCP kept);
 //             ~urdf_dir (the package's urdf/), ~tf_timeout (0.5 s), ~point_radius (0.003 m,
 //             scene points as balls), ~check_approach (false: also the 5 cm approach path),
@@ -73,6 +75,8 @@ class GeneratorNode {
     pnh.param("sampling_rounds", defaults_.sampling_rounds, 1);
     pnh.param("temperature", defaults_.temperature, defaults_.temperature);
     pnh.param("confidence_threshold", defaults_.confidence_threshold, 0.0);
+    pnh.param("use_critic", defaults_.use_critic, true);
+    pnh.param("refine_steps", defaults_.refine_steps, 0);
     pnh.param("point_radius", defaults_.collision.point_radius, defaults_.collision.point_radius);
     pnh.param("check_approach", defaults_.collision.check_approach, false);
     pnh.param("tf_timeout", tf_timeout_, 0.5);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -116,10 +117,11 @@ ContactFinder::ContactFinder(const Eigen::Matrix3Xd& vertices,
 void ContactFinder::build() {
   nodes_.clear();
   nodes_.reserve(2 * tris_.size() / kLeafSize + 16);
-  buildNode(0, static_cast<std::uint32_t>(tris_.size()), 0);
+  buildNode(0, static_cast<std::uint32_t>(tris_.size()), 0, root_lo_, root_hi_);
 }
 
-std::uint32_t ContactFinder::buildNode(std::uint32_t begin, std::uint32_t end, int depth) {
+std::uint32_t ContactFinder::buildNode(std::uint32_t begin, std::uint32_t end, int depth,
+                                       double lo[3], double hi[3]) {
   const std::uint32_t id = static_cast<std::uint32_t>(nodes_.size());
   nodes_.push_back(Node{});
   Eigen::AlignedBox3d box, cbox;
@@ -135,8 +137,8 @@ std::uint32_t ContactFinder::buildNode(std::uint32_t begin, std::uint32_t end, i
   // Pad so that flat nodes (all triangles in one axis plane) are still hit robustly.
   const double pad = 1e-9 * scale_;
   for (int a = 0; a < 3; ++a) {
-    nodes_[id].lo[a] = box.min()[a] - pad;
-    nodes_[id].hi[a] = box.max()[a] + pad;
+    lo[a] = box.min()[a] - pad;
+    hi[a] = box.max()[a] + pad;
   }
   const std::uint32_t count = end - begin;
   auto make_leaf = [&]() {
@@ -212,16 +214,27 @@ std::uint32_t ContactFinder::buildNode(std::uint32_t begin, std::uint32_t end, i
                        return centroid(a.v0, a.e1, a.e2)[axis] < centroid(b.v0, b.e1, b.e2)[axis];
                      });
   }
-  nodes_[id].count = 0;
-  buildNode(begin, mid, depth + 1);  // left child = id + 1
-  const std::uint32_t right = buildNode(mid, end, depth + 1);
-  nodes_[id].first = right;
+  double child_lo[2][3], child_hi[2][3];
+  buildNode(begin, mid, depth + 1, child_lo[0], child_hi[0]);  // left child = id + 1
+  const std::uint32_t right = buildNode(mid, end, depth + 1, child_lo[1], child_hi[1]);
+  Node& node = nodes_[id];
+  node.count = 0;
+  node.first = right;
+  for (int a = 0; a < 3; ++a) {
+    for (int c = 0; c < 2; ++c) {
+      node.bounds[a][0][c] = child_lo[c][a];
+      node.bounds[a][1][c] = child_hi[c][a];
+    }
+  }
   return id;
 }
 
 namespace {
 
-// Entry distance of the ray into the node box clipped to [t0, t1]; false when missed.
+// Two doubles per operation (SSE2 on x86-64, NEON on AArch64; GCC/Clang vector extension).
+typedef double Vec2 __attribute__((vector_size(16)));
+
+// Entry distance of the ray into the box clipped to [t0, t1]; false when missed.
 inline bool slab(const double lo[3], const double hi[3], const Eigen::Vector3d& o,
                  const Eigen::Vector3d& inv, double t0, double t1, double* entry) {
   for (int a = 0; a < 3; ++a) {
@@ -242,9 +255,18 @@ void ContactFinder::traverse(RayQuery& q) const {
   std::uint32_t stack[kStackSize];
   int top = 0;
   double entry = 0.0;
-  if (!slab(nodes_[0].lo, nodes_[0].hi, q.origin, q.inv_dir, 0.0, q.t_max, &entry)) return;
+  if (!slab(root_lo_, root_hi_, q.origin, q.inv_dir, 0.0, q.t_max, &entry)) return;
   stack[top++] = 0;
   const Eigen::Vector3d& d = q.dir;
+  // Per axis, both lanes: the origin, the inverse direction and the box bound entered first
+  // (0: lo, 1: hi), known from the direction's sign since inv_dir is finite and nonzero.
+  Vec2 origin[3], inv[3];
+  int near[3];
+  for (int a = 0; a < 3; ++a) {
+    origin[a] = Vec2{q.origin[a], q.origin[a]};
+    inv[a] = Vec2{q.inv_dir[a], q.inv_dir[a]};
+    near[a] = q.inv_dir[a] < 0.0 ? 1 : 0;
+  }
   while (top > 0) {
     const Node& node = nodes_[stack[--top]];
     if (node.count > 0) {
@@ -278,10 +300,20 @@ void ContactFinder::traverse(RayQuery& q) const {
     const double limit = std::min(q.t_max, q.best_t);
     const std::uint32_t left = static_cast<std::uint32_t>(&node - nodes_.data()) + 1;
     const std::uint32_t right = node.first;
-    double el = 0.0, er = 0.0;
-    const bool hl = slab(nodes_[left].lo, nodes_[left].hi, q.origin, q.inv_dir, 0.0, limit, &el);
-    const bool hr =
-        slab(nodes_[right].lo, nodes_[right].hi, q.origin, q.inv_dir, 0.0, limit, &er);
+    // slab() on both children at once, lane by lane the same arithmetic (its swap is the
+    // choice of `near`: lo <= hi).
+    Vec2 t0 = {0.0, 0.0}, t1 = {limit, limit};
+    for (int a = 0; a < 3; ++a) {
+      Vec2 entry_t, exit_t;
+      std::memcpy(&entry_t, node.bounds[a][near[a]], sizeof entry_t);
+      std::memcpy(&exit_t, node.bounds[a][1 - near[a]], sizeof exit_t);
+      entry_t = (entry_t - origin[a]) * inv[a];
+      exit_t = (exit_t - origin[a]) * inv[a];
+      t0 = entry_t > t0 ? entry_t : t0;
+      t1 = exit_t < t1 ? exit_t : t1;
+    }
+    const bool hl = !(t0[0] > t1[0]), hr = !(t0[1] > t1[1]);
+    const double el = t0[0], er = t0[1];
     if (hl && hr) {
       if (el <= er) {
         stack[top++] = right;

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 namespace graspldm_ros::quality::detail {
@@ -21,40 +22,56 @@ namespace {
 constexpr int kDim = 6;
 constexpr int kMaxPoints = 64;
 
+// Hot fields first: the visibility search reads n, off and nb of many facets.
 struct Facet {
-  int v[kDim];   // vertices
-  int nb[kDim];  // nb[k]: the facet across the ridge opposite v[k]
-  std::uint64_t mask;
   double n[kDim];  // outward unit normal
   double off;      // n·x = off on the plane; the origin's distance inside
+  double dist;     // distance of the current apex (valid when visit == iteration)
+  int nb[kDim];    // nb[k]: the facet across the ridge opposite v[k]
+  int visit;       // iteration stamp of the last distance evaluation
+  int visible;     // iteration stamp when found visible
+  std::uint8_t v[kDim];  // vertices
+  bool alive;
+  std::uint64_t mask;
   double area;     // 5-volume of the parallelotope on the facet's edges (5! × facet area)
   double err;      // bound on the plane's error, in units of 2⁻⁵² × scale
   double area_err; // bound on the area's relative error, in units of 2⁻⁵²
+  double far_dist;
   int out_head;    // first outside point (-1: none)
   int far_point;
-  double far_dist;
-  int visit;       // iteration stamp of the last distance evaluation
-  int visible;     // iteration stamp when found visible
-  double dist;     // distance of the current apex (valid when visit == iteration)
-  bool alive;
 };
 
 // 16 bytes, so that the whole table stays in the L1 cache.
 struct HashSlot {
   std::uint64_t key;
   int stamp;
-  std::int16_t facet;
-  std::int16_t slot;
+  int ref;  // 8 × facet + its slot; -1 once matched
 };
 
-// Per-thread scratch, reused between calls so that a call allocates nothing once warm.
+// Per-thread scratch, reused between calls so that a call allocates nothing once warm. The
+// hot loops work on raw pointers into these (a std::vector's data pointer is reloaded after
+// every store through a double* or int*, which cost ~10 % of the instructions).
 struct Workspace {
-  std::vector<Facet> facets;
-  std::vector<int> free_ids, visible, new_facets, queue, pending;
-  std::vector<HashSlot> table;
+  std::vector<Facet> facets;  // by id; ids of retired facets are reused
+  std::vector<int> free_ids, visible, created;  // each sized like `facets`
+  std::vector<unsigned> hidden_slots;           // sized like `facets`
+  std::vector<int> pending;
+  std::vector<HashSlot> table;  // a power of two in size
   int table_stamp = 0;
   int next_out[kMaxPoints];
   double pts[kMaxPoints][kDim];
+
+  // Room for facet ids below `n` (grows only, by doubling).
+  void reserve(std::size_t n) {
+    if (facets.size() >= n) return;
+    std::size_t size = std::max<std::size_t>(facets.size(), 512);
+    while (size < n) size *= 2;
+    facets.resize(size);
+    free_ids.resize(size);
+    visible.resize(size);
+    created.resize(size);
+    hidden_slots.resize(size);
+  }
 };
 
 // Not inlined on purpose: inlined into fastWrenchHull, GCC rematerialises the thread-local
@@ -65,8 +82,22 @@ __attribute__((noinline)) Workspace& workspace() {
   return ws;
 }
 
+// Two doubles per operation (SSE2 on x86-64, NEON on AArch64; GCC/Clang vector extension):
+// the 6-D dot products, most of the arithmetic here, take three. Loads go through memcpy,
+// which compiles to one unaligned vector load and keeps aliasing rules intact.
+typedef double Vec2 __attribute__((vector_size(16)));
+
+inline Vec2 load2(const double* p) {
+  Vec2 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+inline void store2(double* p, Vec2 v) { std::memcpy(p, &v, sizeof v); }
+
 inline double dot6(const double* a, const double* b) {
-  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] + a[4] * b[4] + a[5] * b[5];
+  const Vec2 s = load2(a) * load2(b) + load2(a + 2) * load2(b + 2) + load2(a + 4) * load2(b + 4);
+  return s[0] + s[1];
 }
 
 // Hyperplane through the facet's 6 vertices by Gaussian elimination with full pivoting on
@@ -150,7 +181,8 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
   int simplex[kDim + 1] = {0, 0, 0, 0, 0, 0, 0};
   double mean[kDim] = {0, 0, 0, 0, 0, 0};
   for (int i = 0; i < np; ++i)
-    for (int c = 0; c < kDim; ++c) mean[c] += pts[i][c] / np;
+    for (int c = 0; c < kDim; ++c) mean[c] += pts[i][c];
+  for (int c = 0; c < kDim; ++c) mean[c] /= np;
   {
     double best = -1.0;
     for (int i = 0; i < np; ++i) {
@@ -216,24 +248,15 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
 
   double interior[kDim] = {0, 0, 0, 0, 0, 0};
   for (int k = 0; k <= kDim; ++k)
-    for (int c = 0; c < kDim; ++c) interior[c] += pts[simplex[k]][c] / (kDim + 1);
+    for (int c = 0; c < kDim; ++c) interior[c] += pts[simplex[k]][c];
+  for (int c = 0; c < kDim; ++c) interior[c] /= kDim + 1;
 
-  std::vector<Facet>& facets = ws.facets;
-  facets.clear();
-  facets.reserve(1024);
-  ws.free_ids.clear();
-  auto newFacet = [&]() -> int {
-    if (!ws.free_ids.empty()) {
-      const int id = ws.free_ids.back();
-      ws.free_ids.pop_back();
-      return id;
-    }
-    facets.emplace_back();
-    return static_cast<int>(facets.size()) - 1;
-  };
-  auto initFacet = [&](Facet& f) {
-    f.mask = 0;
-    for (int k = 0; k < kDim; ++k) f.mask |= 1ULL << f.v[k];
+  ws.reserve(1024);
+  Facet* facets = ws.facets.data();
+  int* free_ids = ws.free_ids.data();
+  int num_free = 0;
+  int high = 0;  // ids below are in use or free
+  auto initFacet = [](Facet& f) {
     f.out_head = -1;
     f.far_point = -1;
     f.far_dist = 0.0;
@@ -244,12 +267,13 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
 
   // The 7 facets of the simplex: facet i is opposite simplex vertex i.
   for (int i = 0; i <= kDim; ++i) {
-    const int id = newFacet();
-    Facet& f = facets[id];
+    Facet& f = facets[high++];
     int k = 0;
+    f.mask = 0;
     for (int j = 0; j <= kDim; ++j) {
       if (j == i) continue;
-      f.v[k] = simplex[j];
+      f.v[k] = static_cast<std::uint8_t>(simplex[j]);
+      f.mask |= 1ULL << simplex[j];
       f.nb[k] = j;  // across the ridge without simplex[j]: the facet opposite simplex[j]
       ++k;
     }
@@ -263,13 +287,14 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
   pending.clear();
   int discarded[kMaxPoints];
   int num_discarded = 0;
-  auto assign = [&](int p, const std::vector<int>& cands) -> bool {
+  auto assign = [&](int p, const int* cands, int num_cands) -> bool {
     int bf = -1;
     double bd = -HUGE_VAL;
-    for (int id : cands) {
-      const Facet& f = facets[id];
-      const double d = dot6(f.n, pts[p]) - f.off;
-      if (d > bd) { bd = d; bf = id; }
+    const double* pp = pts[p];
+    for (int c = 0; c < num_cands; ++c) {
+      const Facet& f = facets[cands[c]];
+      const double d = dot6(f.n, pp) - f.off;
+      if (d > bd) { bd = d; bf = cands[c]; }
       if (d > 0.1 * scale) break;  // far enough outside: good for choosing apexes, and cheap
     }
     if (bd > clear_tol) {
@@ -285,16 +310,12 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
     return true;
   };
   {
-    std::vector<int>& cands = ws.new_facets;
-    cands.clear();
-    for (int i = 0; i <= kDim; ++i) cands.push_back(i);
+    const int first[kDim + 1] = {0, 1, 2, 3, 4, 5, 6};
     for (int p = 0; p < np; ++p) {
       if (used >> p & 1ULL) continue;
-      if (!assign(p, cands)) return false;
+      if (!assign(p, first, kDim + 1)) return false;
     }
   }
-
-  if (ws.table.size() < 1024) ws.table.assign(1024, HashSlot{0, -1, -1, -1});
 
   int iteration = 0;
   while (!pending.empty()) {
@@ -305,70 +326,86 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
     const int apex = facets[start].far_point;
     const double* ap = pts[apex];
 
-    // Visible region by search from `start` (it is connected).
-    std::vector<int>& visible = ws.visible;
-    visible.clear();
-    std::vector<int>& queue = ws.queue;
-    queue.clear();
-    std::size_t horizon = 0;  // horizon ridges (visible facet, hidden neighbour), counted here
+    // Visible region by search from `start` (it is connected); the search queue is the list.
+    int* visible = ws.visible.data();
+    int num_visible = 0;
+    int horizon = 0;  // horizon ridges (visible facet, hidden neighbour), counted here
     facets[start].visit = iteration;
     facets[start].visible = iteration;
     facets[start].dist = facets[start].far_dist;
-    queue.push_back(start);
-    for (std::size_t qi = 0; qi < queue.size(); ++qi) {
-      const int fid = queue[qi];
-      visible.push_back(fid);
+    visible[num_visible++] = start;
+    unsigned* hidden_slots = ws.hidden_slots.data();  // per visible facet: the horizon ridges
+    for (int qi = 0; qi < num_visible; ++qi) {
+      const Facet& fv = facets[visible[qi]];
+      unsigned hidden = 0;
       for (int k = 0; k < kDim; ++k) {
-        const int g = facets[fid].nb[k];
+        const int g = fv.nb[k];
         Facet& fg = facets[g];
-        if (fg.visit == iteration) {
-          horizon += fg.visible != iteration;
-          continue;
+        if (fg.visit != iteration) {
+          fg.visit = iteration;
+          const double d = dot6(fg.n, ap) - fg.off;
+          fg.dist = d;
+          if (d > clear_tol) {
+            fg.visible = iteration;
+            visible[num_visible++] = g;
+          } else if (d > zero_tol) {
+            return false;  // barely outside: qhull's call
+          }
         }
-        fg.visit = iteration;
-        fg.dist = dot6(fg.n, ap) - fg.off;
-        if (fg.dist > clear_tol) {
-          fg.visible = iteration;
-          queue.push_back(g);
-        } else if (fg.dist > zero_tol) {
-          return false;  // barely outside: qhull's call
-        } else {
+        if (fg.visible != iteration) {
+          hidden |= 1u << k;
           ++horizon;
         }
       }
+      hidden_slots[qi] = hidden;
     }
 
-    // New facets on the horizon ridges; neighbours among them matched by their shared
-    // 4-faces (mask of the new facet without the vertex opposite).
-    std::vector<int>& created = ws.new_facets;
-    created.clear();
+    // One new facet per horizon ridge; make room first so that no pointer moves below.
+    if (static_cast<std::size_t>(high + horizon) > ws.facets.size()) {
+      ws.reserve(static_cast<std::size_t>(high + horizon));
+      facets = ws.facets.data();
+      free_ids = ws.free_ids.data();
+      visible = ws.visible.data();
+      hidden_slots = ws.hidden_slots.data();
+    }
+    int* created = ws.created.data();
+    int num_created = 0;
+
+    // New facets find some of their neighbours among each other through a hash table.
     if (++ws.table_stamp == 0x7fffffff) {
-      for (auto& s : ws.table) s.stamp = -1;
+      for (HashSlot& s : ws.table) s.stamp = -1;
       ws.table_stamp = 0;
     }
     const int stamp = ws.table_stamp;
     // At most a quarter full: 5 keys per horizon ridge.
-    const std::size_t ridges = horizon;
-    if (ws.table.size() < 20 * ridges) {
-      std::size_t size = ws.table.size();
-      while (size < 20 * ridges) size *= 2;
-      ws.table.assign(size, HashSlot{0, -1, -1, -1});
+    int hash_bits = 10;
+    while ((std::size_t{1} << hash_bits) < 20 * static_cast<std::size_t>(horizon)) ++hash_bits;
+    if (ws.table.size() < (std::size_t{1} << hash_bits)) {
+      ws.table.assign(std::size_t{1} << hash_bits, HashSlot{0, -1, -1});
     }
-    const std::size_t table_mask = ws.table.size() - 1;
+    const int hash_shift = 64 - hash_bits;
+    const std::size_t table_mask = (std::size_t{1} << hash_bits) - 1;
+    HashSlot* table = ws.table.data();
     int unmatched = 0;
-    for (int fid : visible) {
-      for (int k = 0; k < kDim; ++k) {
-        const int g = facets[fid].nb[k];
-        if (facets[g].visible == iteration) continue;
-        const int id = newFacet();
-        if (id > 32000) return false;  // beyond the hash table's facet ids: qhull's job
+    const std::uint64_t apex_bit = 1ULL << apex;
+    for (int qi = 0; qi < num_visible; ++qi) {
+      const int fid = visible[qi];
+      const Facet& old = facets[fid];
+      int made[kDim], made_k[kDim];  // the new facets on old's horizon ridges, and their slots
+      int num_made = 0;
+      const unsigned visible_slots = ~hidden_slots[qi] & ((1u << kDim) - 1);
+      for (unsigned rest = hidden_slots[qi]; rest != 0; rest &= rest - 1) {
+        const int k = __builtin_ctz(rest);
+        const int g = old.nb[k];
+        Facet& fg = facets[g];
+        const int id = num_free > 0 ? free_ids[--num_free] : high++;
         Facet& f = facets[id];
-        const Facet& old = facets[fid];  // (no reallocation after newFacet above)
-        for (int j = 0; j < kDim; ++j) f.v[j] = old.v[j];
-        f.v[k] = apex;
+        std::memcpy(f.v, old.v, sizeof f.v);
+        f.v[k] = static_cast<std::uint8_t>(apex);
+        const std::uint64_t ridge = old.mask & ~(1ULL << old.v[k]);
+        f.mask = ridge | apex_bit;
         f.nb[k] = g;
         initFacet(f);
-        Facet& fg = facets[g];
         for (int j = 0; j < kDim; ++j) {
           if (fg.nb[j] == fid) { fg.nb[j] = id; break; }
         }
@@ -378,91 +415,107 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
         // off R)|. Far cheaper than solving for the plane; used while the error bounds stay
         // small, otherwise the plane is solved afresh.
         const double da = old.dist, dg = fg.dist;
-        double raw[kDim];
-        for (int c = 0; c < kDim; ++c) raw[c] = da * fg.n[c] - dg * old.n[c];
-        const double rn = std::sqrt(dot6(raw, raw));
+        Vec2 raw[3];
+        for (int c = 0; c < 3; ++c) raw[c] = da * load2(fg.n + 2 * c) - dg * load2(old.n + 2 * c);
+        const Vec2 rr = raw[0] * raw[0] + raw[1] * raw[1] + raw[2] * raw[2];
+        const double rn = std::sqrt(rr[0] + rr[1]);
         const double e = std::fabs(dot6(fg.n, pts[old.v[k]]) - fg.off);
-        const double kappa = (da + std::fabs(dg)) / rn;
+        // (Two divisions instead of four: they are slow, and this runs ~500 times a hull.)
+        const double inv = 1.0 / rn, inv_e = 1.0 / e;
+        const double kappa = (da + std::fabs(dg)) * inv;
         const double err = kappa * std::max(old.err, fg.err) + 1.0;
-        const double area_err = old.area_err + fg.err * scale / e + kappa + 2.0;
+        const double area_err = old.area_err + fg.err * scale * inv_e + kappa + 2.0;
         if (rn > 0.0 && e > 0.0 && err < 1e5 && area_err < 1e6) {
-          const double inv = 1.0 / rn;
-          for (int c = 0; c < kDim; ++c) f.n[c] = raw[c] * inv;
+          for (int c = 0; c < 3; ++c) store2(f.n + 2 * c, raw[c] * inv);
           f.off = (da * fg.off - dg * old.off) * inv;
-          f.area = old.area * rn / e;
+          f.area = old.area * rn * inv_e;
           f.err = err;
           f.area_err = area_err;
         } else if (!setPlane(&f, pts, interior)) {
           return false;
         }
-        created.push_back(id);
-        for (int j = 0; j < kDim; ++j) {
-          if (j == k) continue;
-          const std::uint64_t key = f.mask & ~(1ULL << f.v[j]);
-          std::size_t h =
-              static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ULL) >> 40) & table_mask;
+        created[num_created++] = id;
+        made[num_made] = id;
+        made_k[num_made++] = k;
+      }
+      // The new facets on two horizon ridges of one visible facet share a ridge: the facet
+      // without both vertices, plus the apex (a third of the pairs, linked without hashing).
+      for (int a = 0; a < num_made; ++a) {
+        for (int b = a + 1; b < num_made; ++b) {
+          facets[made[a]].nb[made_k[b]] = made[b];
+          facets[made[b]].nb[made_k[a]] = made[a];
+        }
+      }
+      // Across a visible neighbour the partner comes from another visible facet: found by the
+      // 3-face of the horizon that both ridges contain.
+      for (int a = 0; a < num_made && visible_slots != 0; ++a) {
+        const int id = made[a];
+        const std::uint64_t ridge = old.mask & ~(1ULL << old.v[made_k[a]]);
+        for (unsigned rest = visible_slots; rest != 0; rest &= rest - 1) {
+          const int j = __builtin_ctz(rest);
+          const std::uint64_t key = ridge & ~(1ULL << old.v[j]);
+          std::size_t h = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ULL) >> hash_shift);
           for (;;) {
-            HashSlot& s = ws.table[h];
+            HashSlot& s = table[h];
             if (s.stamp != stamp) {
-              s = HashSlot{key, stamp, static_cast<std::int16_t>(id), static_cast<std::int16_t>(j)};
+              s = HashSlot{key, stamp, 8 * id + j};
               ++unmatched;
               break;
             }
-            if (s.key == key && s.facet >= 0) {
-              f.nb[j] = s.facet;
-              facets[s.facet].nb[s.slot] = id;
-              s.facet = -1;  // a 4-face is shared by exactly two new facets
+            if (s.key == key) {
+              if (s.ref < 0) return false;  // a third facet on one ridge: broken topology
+              facets[id].nb[j] = s.ref >> 3;
+              facets[s.ref >> 3].nb[s.ref & 7] = id;
+              s.ref = -1;
               --unmatched;
               break;
             }
-            if (s.key == key) return false;  // a third facet on one 4-face: broken topology
             h = (h + 1) & table_mask;
           }
         }
       }
     }
+
     if (unmatched != 0) return false;
 
     // Retire the visible facets; their outside points go to the new facets or are inside.
-    for (int fid : visible) {
-      Facet& f = facets[fid];
+    for (int qi = 0; qi < num_visible; ++qi) {
+      Facet& f = facets[visible[qi]];
       f.alive = false;
       f.visible = -1;
       int p = f.out_head;
       f.out_head = -1;
       while (p >= 0) {
         const int next = ws.next_out[p];
-        if (p != apex && !assign(p, created)) return false;
+        if (p != apex && !assign(p, created, num_created)) return false;
         p = next;
       }
     }
-    for (int fid : visible) ws.free_ids.push_back(fid);
+    for (int qi = 0; qi < num_visible; ++qi) free_ids[num_free++] = visible[qi];
   }
 
   // Points dropped as inside were tested against the hull of their time; check them against
   // the final one (cheap: usually none or a few).
   for (int i = 0; i < num_discarded; ++i) {
     const double* p = pts[discarded[i]];
-    for (const Facet& f : facets) {
+    for (int id = 0; id < high; ++id) {
+      const Facet& f = facets[id];
       if (!f.alive) continue;
       if (dot6(f.n, p) - f.off > zero_tol) return false;
     }
   }
 
   // Every plane must pass through its own vertices (the pencil's error bounds are estimates).
-  for (const Facet& f : facets) {
-    if (!f.alive) continue;
-    for (int k = 0; k < kDim; ++k) {
-      if (std::fabs(dot6(f.n, pts[f.v[k]]) - f.off) > zero_tol) return false;
-    }
-  }
-
   // Metrics: V = (1/6) Σ h_f A_f with signed heights h_f = off (any origin works) and the
   // facet areas A_f = area/5!.
   double min_off = HUGE_VAL, vol = 0.0;
   int count = 0;
-  for (const Facet& f : facets) {
+  for (int id = 0; id < high; ++id) {
+    const Facet& f = facets[id];
     if (!f.alive) continue;
+    for (int k = 0; k < kDim; ++k) {
+      if (std::fabs(dot6(f.n, pts[f.v[k]]) - f.off) > zero_tol) return false;
+    }
     ++count;
     if (f.off < min_off) min_off = f.off;
     vol += f.off * f.area;

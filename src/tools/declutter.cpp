@@ -17,6 +17,7 @@
 //   --sampling-rounds N     ldm: N batches of --num-grasps per attempt, pooled (IGD's N)
 //   --num-grasps K --steps T --sampler ddim|ddpm|vae --confidence C   ldm sampling
 //   --temperature T         ldm: initial-noise scale of the sampler (default 0.5, as the generator)
+//   --no-critic             ldm: rank by the VAE class head even when the model has a critic
 //   --threads N             torch threads (ldm)
 //   --out DIR               attempts.csv, rounds.csv, summary.md/.csv, results.png (resumes)
 //   --no-resume             start the output folder afresh
@@ -91,7 +92,8 @@ int usage(const char* why) {
       << "usage: declutter [--config FILE] [--method ldm|baseline] [--model DIR] [--scene packed,pile]\n"
       << "       [--noise dex,...] [--rounds R] [--seeds S] [--objects N] [--gripper panda|widowx]\n"
       << "       [--sampling-rounds N] [--num-grasps K] [--steps T] [--sampler ddim|ddpm|vae]\n"
-      << "       [--confidence C] [--threads N] [--label NAME] [--out DIR] [--no-resume]\n";
+      << "       [--confidence C] [--temperature T] [--no-critic] [--threads N] [--label NAME]\n"
+      << "       [--out DIR] [--no-resume]\n";
   return 2;
 }
 
@@ -115,7 +117,7 @@ int main(int argc, char** argv) {
     std::string method = "baseline", model_dir, label, sampler = "ddim";
     int sampling_rounds = 1, num_grasps = 100, steps = 10, threads = 1;
     double confidence = 0.0, temperature = 0.5;
-    bool gripper_given = false;
+    bool gripper_given = false, use_critic = true;
     for (std::size_t i = 0; i < args.size(); ++i) {
       const std::string& a = args[i];
       if (a == "--config")
@@ -155,6 +157,8 @@ int main(int argc, char** argv) {
         temperature = std::stod(value(i));
       else if (a == "--threads")
         threads = std::stoi(value(i));
+      else if (a == "--no-critic")
+        use_critic = false;
       else if (a == "--out")
         config.out_dir = value(i);
       else if (a == "--no-resume")
@@ -180,6 +184,7 @@ int main(int argc, char** argv) {
       options.sampler = model::parseSampler(sampler);
       options.steps = steps;
       options.temperature = temperature;
+      options.use_critic = use_critic;
       auto ldm =
           std::make_unique<LdmSource>(model::GraspLdm::load(model_dir), options, sampling_rounds, confidence);
       if (!gripper_given) config.gripper = ldm->info().gripper;
@@ -191,7 +196,7 @@ int main(int argc, char** argv) {
                       : sampling_rounds > 1 ? "ldm_n" + std::to_string(sampling_rounds)
                                             : "ldm";
 #else
-      (void)threads, (void)gripper_given, (void)num_grasps, (void)steps, (void)confidence, (void)temperature;
+      (void)threads, (void)gripper_given, (void)num_grasps, (void)steps, (void)confidence, (void)temperature, (void)use_critic;
       return usage("this build has no GraspLDM model library (graspldm_model); use --method baseline");
 #endif
     } else {

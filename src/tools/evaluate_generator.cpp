@@ -4,7 +4,8 @@
 //   evaluate_generator --model DIR --data DIR --out DIR [--sampler vae|ldm|both]
 //                      [--num-grasps 100] [--split test] [--max-objects N] [--views 2]
 //                      [--steps 10] [--seed 0] [--jobs 1] [--threads 1] [--no-physics]
-//                      [--at-predicted-width] [--temperature 0.5]
+//                      [--at-predicted-width] [--temperature 0.5] [--no-critic]
+//                      [--sampling-rounds 1] [--refine-steps 0]
 //                      [--protocol YAML] [--urdf-dir DIR]
 #include <cstdlib>
 #include <iostream>
@@ -30,7 +31,8 @@ int usage(const char* message) {
   std::cerr << "usage: evaluate_generator --model DIR --data DIR --out DIR [--sampler vae|ldm|both]\n"
                "         [--num-grasps 100] [--split test] [--max-objects N] [--views 2]\n"
                "         [--steps 10] [--seed 0] [--jobs 1] [--threads 1] [--no-physics]\n"
-               "         [--at-predicted-width] [--temperature 0.5]\n"
+               "         [--at-predicted-width] [--temperature 0.5] [--no-critic]\n"
+               "         [--sampling-rounds 1] [--refine-steps 0]\n"
                "         [--protocol YAML] [--urdf-dir DIR]\n";
   return 2;
 }
@@ -66,6 +68,9 @@ int main(int argc, char** argv) {
       else if (arg == "--urdf-dir") config.urdf_dir = value();
       else if (arg == "--no-physics") config.run_physics = false;
       else if (arg == "--at-predicted-width") config.open_fully = false;
+      else if (arg == "--no-critic") config.use_critic = false;
+      else if (arg == "--sampling-rounds") config.sampling_rounds = std::stoi(value());
+      else if (arg == "--refine-steps") config.refine_steps = std::stoi(value());
       else if (arg == "-h" || arg == "--help") {
         usage(nullptr);
         return 0;

@@ -283,6 +283,42 @@ TEST_F(ShippedModelTest, GraspsAroundTheObjectFollowItsFrame) {
   EXPECT_LT((b - a - shift.cast<double>()).norm(), 0.02);
 }
 
+TEST_F(ShippedModelTest, ShippedCriticPrefersFirmGraspsToEmptyAndCollidingOnes) {
+  ASSERT_TRUE(model_->info().has_critic) << "models/panda ships critic.yaml + critic.pt";
+  // Top-down grasps across the box's 4 cm side (closing along world y), TCP 2 cm below its top,
+  // at five places along its 6 cm length, both finger orders; then the same grasps 15 cm beside
+  // the box (nothing between the fingers) and 4.5 cm lower (the palm inside the box).
+  const double tcp_depth = model_->config().tcp_depth;
+  auto topDown = [&](double x, double tcp_z, bool swapped) {
+    Eigen::Isometry3d g = Eigen::Isometry3d::Identity();
+    Eigen::Matrix3d r;
+    r.col(0) = Eigen::Vector3d(0, swapped ? -1 : 1, 0);  // closing axis
+    r.col(2) = Eigen::Vector3d(0, 0, -1);                // approach
+    r.col(1) = r.col(2).cross(r.col(0));
+    g.linear() = r;
+    g.translation() = Eigen::Vector3d(x, 0.05, tcp_z) - tcp_depth * r.col(2);
+    return g;
+  };
+  std::vector<Eigen::Isometry3d> firm, empty, palm_in_box;
+  for (double x : {0.09, 0.095, 0.1, 0.105, 0.11}) {
+    for (bool swapped : {false, true}) {
+      firm.push_back(topDown(x, 0.08, swapped));
+      empty.push_back(topDown(x + 0.15, 0.08, swapped));
+      palm_in_box.push_back(topDown(x, 0.035, swapped));
+    }
+  }
+  auto mean = [&](const std::vector<Eigen::Isometry3d>& grasps) {
+    const std::vector<double> p = model_->scoreGrasps(boxCloud(), grasps, 1);
+    double sum = 0;
+    for (double v : p) sum += v;
+    return sum / static_cast<double>(p.size());
+  };
+  const double p_firm = mean(firm), p_empty = mean(empty), p_palm = mean(palm_in_box);
+  EXPECT_GT(p_firm, 0.5);
+  EXPECT_GT(p_firm, p_empty + 0.3) << "firm " << p_firm << " empty " << p_empty;
+  EXPECT_GT(p_firm, p_palm + 0.2) << "firm " << p_firm << " palm in the box " << p_palm;
+}
+
 TEST_F(ShippedModelTest, LowTemperatureConcentratesTheGrasps) {
   // x_T ~ N(0, τ² I): a colder sampler keeps to the main modes of the learned distribution, so
   // the TCPs of the same number of grasps spread less around their mean (same seeds).

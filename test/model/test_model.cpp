@@ -16,6 +16,8 @@
 #include "graspldm_ros/model/grasp_ldm_impl.h"
 #include "graspldm_ros/model/networks.h"
 #include "graspldm_ros/model/preprocess.h"
+#include "graspldm_ros/model/critic_trainer.h"
+#include "graspldm_ros/model/grasp_critic.h"
 #include "graspldm_ros/model/trainer.h"
 #include "graspldm_ros/report/csv.h"
 
@@ -94,6 +96,16 @@ TrainConfig tinyTrainConfig() {
   t.checkpoint_every = 50;
   t.validation_every = 75;
   return t;
+}
+
+/// GraspLdm::load(dir) must throw a ModelError whose message contains `needle`.
+void expectLoadError(const std::string& dir, const std::string& needle) {
+  try {
+    GraspLdm::load(dir);
+    ADD_FAILURE() << "no ModelError";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
 }
 
 class ModelTest : public ::testing::Test {
@@ -343,14 +355,7 @@ TEST_F(ModelTest, SaveThenLoadGivesIdenticalOutputs) {
 
 TEST_F(ModelTest, MissingOrCorruptModelFilesThrowModelError) {
   const std::string dir = tempDir("corrupt");
-  auto expectError = [&](const std::string& needle) {
-    try {
-      GraspLdm::load(dir);
-      ADD_FAILURE() << "no ModelError";
-    } catch (const ModelError& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
-  };
+  auto expectError = [&](const std::string& needle) { expectLoadError(dir, needle); };
   expectError("model.yaml");  // empty folder
   GraspLdm::createUntrained(tinyConfig(), 1)->save(dir);
   ASSERT_NO_THROW(GraspLdm::load(dir));
@@ -492,5 +497,196 @@ TEST_F(ModelTest, ShippedTrainConfigsParse) {
   EXPECT_DOUBLE_EQ(widowx.model.max_width, 0.074);
   // The shipped architecture is the default one (bench_generation times that).
   EXPECT_EQ(modelConfigToYaml(panda.model), modelConfigToYaml(ModelConfig{}));
+}
+#endif
+
+// ---- local critic ------------------------------------------------------------------------------
+
+namespace {
+
+CriticTrainConfig tinyCriticConfig() {
+  CriticTrainConfig c;
+  c.critic.points = 32;
+  c.critic.point_mlp = {32, 64};
+  c.critic.head_mlp = {32};
+  c.steps = 300;
+  c.batch = 64;
+  c.lr = 3e-3;
+  c.log_every = 10;
+  c.checkpoint_every = 50;
+  c.validation_every = 100;
+  c.val_views_per_object = 2;
+  c.val_grasps_per_view = 40;
+  return c;
+}
+
+}  // namespace
+
+TEST_F(ModelTest, CriticCropKeepsThePointsInTheGripperBox) {
+  CriticConfig c;  // Panda: TCP 0.1034 m, opening 0.08 m
+  c.points = 8;
+  // A top-down grasp whose base is 0.2 m above the table: approach −z, TCP at z = 0.0966.
+  Eigen::Isometry3d grasp = Eigen::Isometry3d::Identity();
+  grasp.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).matrix();
+  grasp.translation() = Eigen::Vector3d(0.3, 0.1, 0.2);
+  const Eigen::Vector3d tcp = grasp * Eigen::Vector3d(0, 0, c.tcp_depth);
+  Eigen::Matrix3Xf cloud(3, 6);
+  cloud.col(0) = tcp.cast<float>();                                          // between the pads
+  cloud.col(1) = (grasp * Eigen::Vector3d(0.059, 0.0, c.tcp_depth)).cast<float>();  // by a finger
+  cloud.col(2) = (grasp * Eigen::Vector3d(0.07, 0.0, c.tcp_depth)).cast<float>();   // beyond it
+  cloud.col(3) = (grasp * Eigen::Vector3d(0.0, 0.04, c.tcp_depth)).cast<float>();   // beside the pads
+  cloud.col(4) = (grasp * Eigen::Vector3d(0.0, 0.0, c.tcp_depth + 0.04)).cast<float>();  // past the tips
+  cloud.col(5) = (grasp * Eigen::Vector3d(0.0, 0.0, 0.02)).cast<float>();   // behind the palm
+  std::vector<float> points(c.points * 3, -9.0f), features(kCriticFeatures, -9.0f);
+  std::mt19937_64 rng(1);
+  const float min_z = 0.0f;
+  EXPECT_EQ(cropForCritic(cloud, min_z, grasp, c, rng, points.data(), features.data()), 2);
+  // Point 0 maps to x = y = 0 and z = (TCP − box centre) / half height = 0.02 / 0.05.
+  EXPECT_NEAR(points[0], 0.0f, 1e-5);
+  EXPECT_NEAR(points[1], 0.0f, 1e-5);
+  EXPECT_NEAR(points[2], 0.4f, 1e-5);
+  EXPECT_NEAR(points[3], 0.059f / 0.06f, 1e-5);
+  for (int k = 2; k < c.points; ++k)  // padded by repeating the two points
+    for (int d = 0; d < 3; ++d) EXPECT_EQ(points[3 * k + d], points[3 * (k % 2) + d]);
+  EXPECT_NEAR(features[0], std::log1p(2.0) / std::log1p(1024.0), 1e-6);
+  EXPECT_NEAR(features[3], tcp.z() / c.height_scale, 1e-5);  // TCP height above min_z
+  EXPECT_NEAR(features[4], (0.2 - (c.tcp_depth - 0.04)) / c.height_scale, 1e-5);  // palm
+  EXPECT_NEAR(features[5], -1.0f, 1e-6);  // approaching downwards
+
+  // Many points inside: a random subset of distinct points, the same for the same seed.
+  Eigen::Matrix3Xf dense(3, 500);
+  for (int i = 0; i < 500; ++i)
+    dense.col(i) = (grasp * Eigen::Vector3d(-0.05 + 0.0002 * i, 0.0, c.tcp_depth)).cast<float>();
+  std::vector<float> a(c.points * 3), b(c.points * 3), f(kCriticFeatures);
+  std::mt19937_64 r1(5), r2(5);
+  EXPECT_EQ(cropForCritic(dense, min_z, grasp, c, r1, a.data(), f.data()), 500);
+  cropForCritic(dense, min_z, grasp, c, r2, b.data(), f.data());
+  EXPECT_EQ(a, b);
+  std::vector<float> xs;
+  for (int k = 0; k < c.points; ++k) xs.push_back(a[3 * k]);
+  std::sort(xs.begin(), xs.end());
+  EXPECT_EQ(std::unique(xs.begin(), xs.end()), xs.end());
+  // Nothing inside: zeros and a zero count.
+  std::vector<float> none(c.points * 3, 1.0f);
+  EXPECT_EQ(cropForCritic(Eigen::Matrix3Xf::Zero(3, 10), min_z, grasp, c, rng, none.data(), f.data()), 0);
+  for (float v : none) EXPECT_EQ(v, 0.0f);
+  EXPECT_EQ(f[0], 0.0f);
+}
+
+TEST_F(ModelTest, CriticTrainsOnTheToySetAndGenerateUsesIt) {
+  const std::string dir = tempDir("critic");
+  const TrainingSet data = makeToyTrainingSet(8, 2, 2, 300, 21);
+  GraspLdm::createUntrained(tinyConfig(), 1)->save(dir);
+  std::ostringstream log;
+  TrainOptions options;
+  options.log = &log;
+  options.command_line = "critic unit test";
+  const CriticTrainSummary s = trainCritic(tinyCriticConfig(), data, dir, options);
+  EXPECT_LT(s.last_loss, s.first_loss) << log.str();
+  // The toy labels are local geometry (fingers across a narrow side, inside the box, off the
+  // table): the critic must learn them well above chance on held-out boxes.
+  EXPECT_GT(s.validation.accuracy, 0.75) << log.str();
+  EXPECT_GT(s.validation.top10, 0.75) << log.str();
+  for (const char* f : {"critic.yaml", "critic.pt", "critic_training.csv", "critic_validation.csv",
+                        "plots/critic_loss.png", "checkpoint/critic_checkpoint.pt"}) {
+    EXPECT_TRUE(fs::exists(dir + "/" + f)) << f;
+  }
+  auto model = GraspLdm::load(dir);
+  ASSERT_TRUE(model->info().has_critic);
+  EXPECT_NE(model->info().critic_description.find("val_accuracy"), std::string::npos);
+  const Eigen::Matrix3Xf& cloud = data.val[0].views[0].points;
+  SampleOptions o;
+  o.num_grasps = 30;
+  const GenerationResult with = model->generate(cloud, o);
+  o.use_critic = false;
+  const GenerationResult without = model->generate(cloud, o);
+  expectValidGrasps(with.grasps, model->config());
+  EXPECT_GT(with.critic_ms, 0.0);
+  EXPECT_EQ(without.critic_ms, 0.0);
+  EXPECT_LT(maxPoseDifference(with.grasps, without.grasps), 1e-9);  // same samples, other confidence
+  std::vector<Eigen::Isometry3d> poses;
+  for (const auto& g : with.grasps) poses.push_back(g.pose);
+  const std::vector<double> scores = model->scoreGrasps(cloud, poses, o.seed);
+  double confidence_change = 0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    EXPECT_DOUBLE_EQ(scores[i], with.grasps[i].confidence);
+    confidence_change += std::abs(with.grasps[i].confidence - without.grasps[i].confidence);
+  }
+  EXPECT_GT(confidence_change, 0.0);
+  // The critic scores the labelled val grasps: successes above failures on average.
+  const TrainingObject& obj = data.val[0];
+  std::vector<Eigen::Isometry3d> labelled;
+  for (const auto& g : obj.grasps) labelled.push_back(obj.views[0].world_from_object * g);
+  const std::vector<double> p = model->scoreGrasps(cloud, labelled);
+  double ps = 0, pf = 0, ns = 0, nf = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    (obj.success[i] ? ps : pf) += p[i];
+    (obj.success[i] ? ns : nf) += 1;
+  }
+  ASSERT_GT(ns * nf, 0);
+  EXPECT_GT(ps / ns, pf / nf + 0.2);
+  EXPECT_THROW(model->scoreGrasps(cloud.leftCols(3), poses), ModelError);
+  // Saving the model keeps its critic.
+  model->save(dir + "/copy");
+  EXPECT_TRUE(GraspLdm::load(dir + "/copy")->info().has_critic);
+  fs::remove_all(dir);
+}
+
+TEST_F(ModelTest, CriticResumesAfterAKillAndBadCriticFilesThrow) {
+  const std::string dir = tempDir("critic_resume");
+  const TrainingSet data = makeToyTrainingSet(4, 1, 2, 100, 22);
+  GraspLdm::createUntrained(tinyConfig(), 1)->save(dir);
+  CriticTrainConfig c = tinyCriticConfig();
+  c.steps = 60;
+  c.checkpoint_every = 20;
+  std::ostringstream log;
+  TrainOptions options;
+  options.log = &log;
+  options.plots = false;
+  options.stop_after_steps = 30;  // killed after the checkpoint at step 20
+  EXPECT_TRUE(trainCritic(c, data, dir, options).stopped);
+  EXPECT_FALSE(fs::exists(dir + "/critic.pt"));
+  EXPECT_FALSE(GraspLdm::load(dir)->info().has_critic);
+  EXPECT_THROW(GraspLdm::load(dir)->scoreGrasps(toyCloud(), {Eigen::Isometry3d::Identity()}), ModelError);
+  options.stop_after_steps = -1;
+  options.resume = true;
+  EXPECT_FALSE(trainCritic(c, data, dir, options).stopped);
+  EXPECT_NE(log.str().find("resuming"), std::string::npos);
+  const auto steps = report::readCsv(dir + "/critic_training.csv").numbers("step");
+  ASSERT_EQ(steps.size(), 6u);  // every 10th of 60 steps, none twice
+  for (std::size_t i = 0; i < steps.size(); ++i) EXPECT_EQ(steps[i], 10.0 * (i + 1));
+  ASSERT_TRUE(GraspLdm::load(dir)->info().has_critic);
+
+  auto expectError = [&](const std::string& needle) { expectLoadError(dir, needle); };
+  const CriticConfig saved = readCriticConfig(dir + "/critic.yaml");
+  CriticConfig other = saved;
+  other.gripper = "widowx";
+  writeCriticConfig(dir + "/critic.yaml", other);
+  expectError("gripper");
+  other = saved;
+  other.point_mlp = {16, 64};
+  writeCriticConfig(dir + "/critic.yaml", other);
+  expectError("critic.pt");  // weights of another architecture
+  fs::remove(dir + "/critic.yaml");
+  expectError("critic.yaml");
+  writeCriticConfig(dir + "/critic.yaml", saved);
+  { std::ofstream(dir + "/critic.pt", std::ios::binary) << "not a torch archive"; }
+  expectError("critic.pt");
+  { std::ofstream(dir + "/critic.yaml") << "points: many\n"; }
+  expectError("points");
+  // A corrupt checkpoint is reported on resume.
+  { std::ofstream(dir + "/checkpoint/critic_checkpoint.pt", std::ios::binary) << "garbage"; }
+  EXPECT_THROW(trainCritic(c, data, dir, options), ModelError);
+  fs::remove_all(dir);
+}
+
+#ifdef GRASPLDM_URDF_DIR
+TEST_F(ModelTest, ShippedCriticConfigParses) {
+  const CriticTrainConfig c =
+      readCriticTrainConfig(std::string(GRASPLDM_URDF_DIR) + "/../config/critic_panda.yaml");
+  EXPECT_EQ(c.critic.points, 64);
+  EXPECT_EQ(c.batch, 128);
+  EXPECT_THROW(readCriticTrainConfig(std::string(GRASPLDM_URDF_DIR) + "/../config/nope.yaml"),
+               ModelError);
 }
 #endif

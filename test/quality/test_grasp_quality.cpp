@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <random>
 #include <string>
 #include <thread>
@@ -604,6 +605,61 @@ TEST(Errors, InvalidInputThrowsQualityError) {
 }
 
 
+// ---- BVH ray casts vs testing every triangle ---------------------------------------------
+
+// First hit of a segment by testing every triangle, with the finder's test (Möller–Trumbore,
+// the same barycentric slack and edge-on cut-off). Unit `dir`; NaN for no hit.
+double bruteForceHit(const TestMesh& m, const Eigen::Vector3d& o, const Eigen::Vector3d& dir,
+                     double max_t) {
+  double best = std::numeric_limits<double>::quiet_NaN();
+  for (Eigen::Index j = 0; j < m.triangles.cols(); ++j) {
+    const Eigen::Vector3d v0 = m.vertices.col(m.triangles(0, j));
+    const Eigen::Vector3d e1 = m.vertices.col(m.triangles(1, j)) - v0;
+    const Eigen::Vector3d e2 = m.vertices.col(m.triangles(2, j)) - v0;
+    const Eigen::Vector3d nrm = e1.cross(e2);
+    if (!(nrm.norm() > 0.0) || std::abs(dir.dot(nrm.normalized())) < 1e-12) continue;
+    const Eigen::Vector3d p = dir.cross(e2);
+    const double inv_det = 1.0 / e1.dot(p);
+    const Eigen::Vector3d s = o - v0;
+    const double u = s.dot(p) * inv_det;
+    if (u < -1e-9 || u > 1.0 + 1e-9) continue;
+    const Eigen::Vector3d q = s.cross(e1);
+    const double v = dir.dot(q) * inv_det;
+    if (v < -1e-9 || u + v > 1.0 + 1e-9) continue;
+    const double t = e2.dot(q) * inv_det;
+    if (t >= 0.0 && t <= max_t && !(t >= best)) best = t;
+  }
+  return best;
+}
+
+TEST(Bvh, RaycastMatchesTestingEveryTriangle) {
+  std::mt19937 rng(21);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const std::vector<TestMesh> meshes = {makeBox(Eigen::Vector3d(0.02, 0.03, 0.04)),
+                                        makeIcosphere(3, 0.03), test::makeUvSphere(20, 40, 0.03)};
+  int hits = 0;
+  for (const TestMesh& mesh : meshes) {
+    const ContactFinder finder(mesh.vertices, mesh.triangles);
+    for (int trial = 0; trial < 400; ++trial) {
+      // From outside towards a point near the object (hits and misses), or from inside.
+      const double spread = trial % 4 == 0 ? 0.01 : 0.1;
+      const Eigen::Vector3d o = spread * Eigen::Vector3d(n(rng), n(rng), n(rng));
+      const Eigen::Vector3d dir =
+          (0.03 * Eigen::Vector3d(n(rng), n(rng), n(rng)) - o).normalized();
+      const double max_t = trial % 3 == 0 ? 0.05 : 1.0;
+      double t = 0.0;
+      const bool hit = finder.raycast(o, dir, max_t, &t);
+      const double ref = bruteForceHit(mesh, o, dir, max_t);
+      ASSERT_EQ(hit, !std::isnan(ref)) << "trial " << trial;
+      if (hit) {
+        EXPECT_NEAR(t, ref, 1e-12) << "trial " << trial;
+        ++hits;
+      }
+    }
+  }
+  EXPECT_GT(hits, 400);
+}
+
 // ---- fast hull vs qhull ----------------------------------------------------------------------
 // The fast path must give qhull's answer on the wrench sets the project actually produces:
 // random two-contact grasps on a box (flat faces, many exactly coplanar wrenches), a sphere
@@ -693,6 +749,47 @@ TEST(FastHull, AgreesWithQhullOnRandomMugGrasps) {
   EXPECT_EQ(s.compared, 2500);
   EXPECT_GT(s.closure, 20);
   EXPECT_GT(s.fast, 0.9 * s.compared);
+}
+
+// The benchmark's mesh: on a sphere every contact normal passes through the centre, so each
+// contact's torsion wrenches have no moment part and the hull is highly structured.
+TEST(FastHull, AgreesWithQhullOnRandomUvSphereGrasps) {
+  const TestMesh sphere = test::makeUvSphere(50, 100, 0.03);
+  const HullAgreement s =
+      compareOnMesh(sphere.vertices, sphere.triangles, Eigen::Vector3d::Zero(), 0.005, 1500, 14);
+  EXPECT_EQ(s.compared, 1500);
+  EXPECT_GT(s.closure, 50);
+  EXPECT_GT(s.fast, 0.9 * s.compared);
+}
+
+// Two or three contacts anywhere, with any normals, cone sizes and both normalisations: hull
+// structures that no mesh above produces.
+TEST(FastHull, AgreesWithQhullOnRandomContactSets) {
+  std::mt19937 rng(15);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_real_distribution<double> mu(0.05, 1.5);
+  HullAgreement s;
+  for (int trial = 0; trial < 1500; ++trial) {
+    std::vector<WrenchContact> contacts(2 + trial % 2);
+    for (WrenchContact& c : contacts) {
+      c.position = 0.03 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+      c.normal = -c.position + 0.02 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+      c.tangent = Eigen::Vector3d(n(rng), n(rng), n(rng));
+    }
+    WrenchSpaceParams wp;
+    wp.friction = mu(rng);
+    wp.num_cone_edges = 4 + trial % 9;
+    wp.torsional_friction = trial % 5 == 0 ? 0.0 : 2.0 / 3.0 * wp.friction * 0.005;
+    wp.normalization = trial % 4 == 0 ? ForceNormalization::kUnitNormalForce
+                                      : ForceNormalization::kUnitForce;
+    expectSameHull(contactWrenches(contacts, Eigen::Vector3d::Zero(), 0.05, wp), &s,
+                   "contact set " + std::to_string(trial));
+    if (::testing::Test::HasFatalFailure()) break;
+  }
+  EXPECT_GT(s.closure, 100);
+  EXPECT_LT(s.closure, s.compared);
+  // A tenth are two hard contacts, flat sets that only the rank test answers.
+  EXPECT_GT(s.fast, 0.85 * s.compared);
 }
 
 TEST(FastHull, AgreesWithQhullOnRandomAndSymmetricWrenchSets) {

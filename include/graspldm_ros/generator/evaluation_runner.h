@@ -20,8 +20,13 @@ struct EvaluationConfig {
   std::string out_dir;
   std::vector<std::string> samplers{"ldm", "vae"};  ///< "ldm" (DDIM) and / or "vae"
   int num_grasps = 100;
+  /// Rounds of num_grasps samples pooled before ranking; the num_grasps most confident are
+  /// evaluated (GenerationOptions::sampling_rounds; 1 = every sample as drawn).
+  int sampling_rounds = 1;
   int steps = 10;            ///< DDIM steps of the "ldm" sampler
   double temperature = GenerationOptions{}.temperature;  ///< initial-noise scale of the "ldm" sampler
+  bool use_critic = true;    ///< confidence from the model's critic when it has one
+  int refine_steps = 0;      ///< critic-gradient pose refinement steps (0 = off)
   std::string split = "test";
   int max_objects = -1;      ///< < 0: all
   int views = 2;             ///< first views per object; < 0: all

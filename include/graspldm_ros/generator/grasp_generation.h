@@ -123,6 +123,10 @@ struct GenerationOptions {
   /// default: on the panda test split it raised the share of successful grasps from 46 % (1.0)
   /// to 56 % for 5 points less coverage (README, "Model").
   double temperature = 0.5;
+  /// Confidence from the model's local critic when it has one (model::SampleOptions::use_critic).
+  bool use_critic = true;
+  /// Critic-gradient pose refinement steps (model::SampleOptions::refine_steps; 0 = off).
+  int refine_steps = 0;
   double confidence_threshold = 0.0;
   std::int64_t seed = -1;     ///< < 0: random
   model::Sampler sampler = model::Sampler::kDdim;  ///< kVae for the VAE-only baseline

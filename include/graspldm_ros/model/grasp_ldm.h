@@ -17,6 +17,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "graspldm_ros/core/grasp.h"
 #include "graspldm_ros/model/model_config.h"
@@ -51,6 +52,12 @@ struct SampleOptions {
   /// Initial-noise scale of the diffusion samplers (1 = the trained distribution; < 1 sharper,
   /// less diverse). Ignored by kVae.
   double temperature = 1.0;
+  /// With a critic in the model folder (grasp_critic.h), confidence is the critic's success
+  /// probability; false keeps the VAE class head's (for comparisons).
+  bool use_critic = true;
+  /// With a critic: this many gradient steps on each grasp's pose up the critic's success
+  /// logit (≤ 2 mm and 2° per step, a step kept only when it raises the logit); 0 = off.
+  int refine_steps = 0;
 };
 
 struct ModelInfo {
@@ -63,6 +70,8 @@ struct ModelInfo {
   std::string rotation;           ///< "mrp" | "6d"
   std::int64_t num_parameters = 0;
   std::string description;        ///< dataset, seed and command that trained it (from model.yaml)
+  bool has_critic = false;        ///< critic.yaml + critic.pt were loaded
+  std::string critic_description; ///< its dataset, steps and validation metrics
 };
 
 struct GenerationResult {
@@ -74,6 +83,7 @@ struct GenerationResult {
   double encode_ms = 0.0;     ///< point encoder
   double sample_ms = 0.0;     ///< diffusion sampling of the grasp latents
   double decode_ms = 0.0;     ///< VAE decoder and heads
+  double critic_ms = 0.0;     ///< cropping + critic, refinement included (0 without one)
 };
 
 class GraspLdm {
@@ -86,6 +96,18 @@ class GraspLdm {
   /// Throws ModelError when fewer than info().min_points finite points are given or options are
   /// invalid (num_grasps < 1, steps < 1). Thread-compatible (const; torch no-grad inference).
   GenerationResult generate(const Eigen::Matrix3Xf& cloud, const SampleOptions& options = {}) const;
+
+  /// The critic's success probability of each grasp (gripper base poses in the cloud's frame,
+  /// z up) on `cloud`; `seed` picks the point subsets. Throws ModelError without a critic or
+  /// with fewer than info().min_points finite points.
+  std::vector<double> scoreGrasps(const Eigen::Matrix3Xf& cloud,
+                                  const std::vector<Eigen::Isometry3d>& grasps,
+                                  std::uint64_t seed = 0) const;
+  /// Moves `grasps` up the critic's success logit (SampleOptions::refine_steps) and returns their
+  /// final success probabilities. Same errors as scoreGrasps.
+  std::vector<double> refineGrasps(const Eigen::Matrix3Xf& cloud,
+                                   std::vector<Eigen::Isometry3d>& grasps, int steps,
+                                   std::uint64_t seed = 0) const;
 
   const ModelInfo& info() const;
   /// The full model.yaml content (architecture, normalisation, provenance).

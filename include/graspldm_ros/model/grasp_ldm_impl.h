@@ -16,7 +16,14 @@ struct GraspLdm::Impl {
   ModelInfo info;
   GraspLdmNet net{nullptr};
   DiffusionSchedule schedule;
+  /// The optional local critic (critic.yaml + critic.pt in the model folder).
+  bool has_critic = false;
+  CriticConfig critic_config;
+  GraspCritic critic{nullptr};
 };
+
+/// Writes `model_dir`/critic.yaml and critic.pt (each atomically). Throws ModelError.
+void saveCritic(const std::string& model_dir, GraspCritic& critic, const CriticConfig& config);
 
 /// Decoder output [1, n, ·] → grasps in the cloud's input frame (centre = PreparedCloud::centre).
 std::vector<core::Grasp> decodedToGrasps(const DecodedGrasps& decoded, const Eigen::Vector3d& centre,

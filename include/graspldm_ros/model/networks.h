@@ -8,6 +8,8 @@
 //                 class logit (confidence), qualities.
 //   Denoiser      ε-prediction residual MLP with FiLM from sinusoidal time features + shape.
 //   Diffusion     β schedule and the DDPM / DDIM samplers on standardised latents.
+//   GraspCritic   PointNet over the points in the gripper's crop box (grasp_critic.h) + global
+//                 features → success logit; optional, saved as critic.pt.
 // Tensors are float32 on the CPU. Batch layout: clouds [B, ...], grasps [B, G, ...].
 #pragma once
 
@@ -16,6 +18,7 @@
 
 #include <torch/torch.h>
 
+#include "graspldm_ros/model/grasp_critic.h"
 #include "graspldm_ros/model/model_config.h"
 #include "graspldm_ros/model/preprocess.h"
 
@@ -154,6 +157,28 @@ torch::Tensor sampleLatents(Denoiser& denoiser, const DiffusionSchedule& schedul
 
 /// The DDIM timesteps used for k steps (descending, first T−1, last 0).
 std::vector<int> ddimTimesteps(int total_steps, int k);
+
+struct GraspCriticImpl : torch::nn::Module {
+  explicit GraspCriticImpl(const CriticConfig& config);
+  /// points [N, K, 3], features [N, kCriticFeatures] → success logits [N].
+  torch::Tensor forward(const torch::Tensor& points, const torch::Tensor& features);
+  Mlp point_mlp{nullptr}, head{nullptr};
+  torch::nn::Linear out{nullptr};
+};
+TORCH_MODULE(GraspCritic);
+
+/// Critic inputs: item i is `grasps[i]` on `*clouds[i]` whose lowest point is `min_z[i]`
+/// (cropForCritic for each).
+struct CriticBatch {
+  torch::Tensor points;    ///< [N, K, 3]
+  torch::Tensor features;  ///< [N, kCriticFeatures]
+  std::vector<int> sources;  ///< N × K cloud columns behind the slots (with_sources only)
+};
+CriticBatch makeCriticBatch(const std::vector<const Eigen::Matrix3Xf*>& clouds,
+                            const std::vector<float>& min_z,
+                            const std::vector<Eigen::Isometry3d>& grasps,
+                            const CriticConfig& config, std::mt19937_64& rng,
+                            bool with_sources = false);
 
 std::int64_t countParameters(torch::nn::Module& module);
 

@@ -154,14 +154,18 @@ class ContactFinder {
     int index;                    // into the input triangles
   };
   struct Node {
-    double lo[3], hi[3];
+    // Inner node: the boxes of both children, bounds[axis][0: lo, 1: hi][0: left, 1: right],
+    // so that the traversal tests both in one pass of two-lane arithmetic (its main cost).
+    double bounds[3][2][2];
     std::uint32_t first;  // leaf: first triangle; inner: index of the right child (left = +1)
     std::uint32_t count;  // leaf: number of triangles; inner: 0
   };
   struct RayQuery;  // defined in contacts.cpp
 
   void build();
-  std::uint32_t buildNode(std::uint32_t begin, std::uint32_t end, int depth);
+  // Builds the subtree of tris_[begin, end) and returns its index and (padded) box.
+  std::uint32_t buildNode(std::uint32_t begin, std::uint32_t end, int depth, double lo[3],
+                          double hi[3]);
   void traverse(RayQuery& query) const;
   struct PadRay;  // defined in contacts.cpp
   PadRay castPadRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
@@ -170,6 +174,7 @@ class ContactFinder {
 
   std::vector<Triangle> tris_;
   std::vector<Node> nodes_;
+  double root_lo_[3] = {0, 0, 0}, root_hi_[3] = {0, 0, 0};  // the root's box
   Eigen::AlignedBox3d bounds_;
   double scale_ = 1.0;  // bounding-box diagonal, for relative tolerances
 };

@@ -23,7 +23,7 @@
 // tangential force and torsion, the usual linearised soft-finger model).
 //
 // The hull is computed by a small Quickhull specialised for these ≤ 64-point 6-D sets
-// (HullMethod::kFast, the default: ~6× faster than a qhull run, src/quality/
+// (HullMethod::kFast, the default: ~12× faster than a qhull run, src/quality/
 // wrench_hull_fast.cpp) or by qhull (reentrant libqhull_r, the reference). The fast path gives
 // up whenever a decision is not clear-cut (near-coplanar points beyond rounding, nearly flat
 // sets) and qhull then answers, so both give the same metrics up to rounding. qhull runs

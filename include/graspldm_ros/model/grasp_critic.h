@@ -1,0 +1,83 @@
+// Local grasp critic: a second opinion on every grasp the VAE decodes, from the points that the
+// gripper would actually meet (torch-free part: configuration, cropping, critic.yaml).
+//
+// Why: the VAE's class head sees the grasp only through a global shape latent, and the trial is
+// millimetre-sensitive (labelled successes moved by 4 mm succeed 62 %, README "Model"), so that
+// head ranks generated grasps barely better than chance (top-10 66 % vs 56 % overall). The critic
+// looks at the observed points inside a box around the open gripper, in the gripper frame
+// (PointNet: shared MLP + max pool), plus where the fingertips and palm are above the lowest
+// observed point (the table is removed from object clouds, so its height is only implied), as in
+// the evaluator networks of 6-DOF GraspNet and GPD. It is trained on the labelled grasps of the
+// dataset, successes and failures, on partial views (train_critic, critic_trainer.h).
+//
+// A model folder may hold `critic.yaml` + `critic.pt` next to model.yaml / weights.pt;
+// GraspLdm::load picks them up and generate() then reports the critic's probability as the
+// confidence. Clouds must be in a z-up frame (the perception node's `world`).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace YAML {
+class Node;
+}
+
+namespace graspldm_ros::model {
+
+struct CriticConfig {
+  int points = 64;            ///< points per grasp after cropping (random subset / repeated)
+  // The crop box in the gripper base frame (x closing, z approach, TCP at tcp_depth):
+  double margin_x = 0.02;     ///< beyond each fully open finger, m
+  double half_y = 0.03;       ///< across the pads, m
+  double behind_tcp = 0.07;   ///< towards the palm, m (covers the palm of both grippers)
+  double beyond_tcp = 0.03;   ///< past the fingertips, m
+  double height_scale = 0.05; ///< m: heights above the lowest point are divided by this
+  std::vector<int> point_mlp{64, 128, 256};
+  std::vector<int> head_mlp{256, 128};
+  // Gripper geometry, copied from the model's config by train_critic.
+  std::string gripper = "panda";
+  double tcp_depth = 0.1034;
+  double max_width = 0.08;
+  /// Provenance written under `training:` (dataset, steps, seed, command, validation metrics).
+  std::map<std::string, std::string> training;
+
+  void validate() const;  ///< throws ModelError naming the key
+};
+
+/// Per-grasp input: `points` × 3 normalised coordinates and kCriticFeatures global features.
+constexpr int kCriticFeatures = 6;
+
+/// The observed points of `cloud` (3 × N, metres, z up; finite points only) inside the critic's
+/// box around the gripper at `grasp` (base pose in the cloud's frame), written to `points_out`
+/// (config.points × 3, box-normalised gripper coordinates: a random subset when more, repeated
+/// when fewer, zeros when none), and the global features to `features_out`: number of points
+/// inside (log-scaled), heights of the fingertips, TCP and palm above `min_z` (the lowest
+/// observed point), and the approach direction's z component. Returns the points inside.
+/// `index_out` (optional, config.points entries) receives the cloud column behind each slot
+/// (−1 for none): the pose refinement maps gradients back through it.
+int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isometry3d& grasp,
+                  const CriticConfig& config, std::mt19937_64& rng, float* points_out,
+                  float* features_out, int* index_out = nullptr);
+
+/// The gripper points whose heights are features 1–4 (fingertips, TCP, palm), gripper frame.
+std::array<Eigen::Vector3d, 4> criticHeightPoints(const CriticConfig& config);
+
+/// Per-axis half extents and centre of the crop box (gripper frame): normalised = (p − centre) / half.
+void criticBox(const CriticConfig& config, Eigen::Vector3f* half, Eigen::Vector3f* centre);
+
+/// The keys of `node` that name critic settings (crop box, layers, gripper geometry) over
+/// `config`; keys left out keep their values. Throws ModelError "<context><key>: …".
+void readCriticKeys(const YAML::Node& node, CriticConfig& config, const std::string& context);
+
+/// critic.yaml: throws ModelError naming the file or the key.
+CriticConfig readCriticConfig(const std::string& path);
+void writeCriticConfig(const std::string& path, const CriticConfig& config);
+
+}  // namespace graspldm_ros::model
