@@ -686,6 +686,9 @@ TEST_F(ModelTest, ShippedCriticConfigParses) {
       readCriticTrainConfig(std::string(GRASPLDM_URDF_DIR) + "/../config/critic_panda.yaml");
   EXPECT_EQ(c.critic.points, 64);
   EXPECT_EQ(c.batch, 128);
+  const CriticTrainConfig w =
+      readCriticTrainConfig(std::string(GRASPLDM_URDF_DIR) + "/../config/critic_widowx.yaml");
+  EXPECT_EQ(w.critic.point_mlp, c.critic.point_mlp);
   EXPECT_THROW(readCriticTrainConfig(std::string(GRASPLDM_URDF_DIR) + "/../config/nope.yaml"),
                ModelError);
 }
