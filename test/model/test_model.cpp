@@ -626,6 +626,31 @@ TEST_F(ModelTest, CriticTrainsOnTheToySetAndGenerateUsesIt) {
   ASSERT_GT(ns * nf, 0);
   EXPECT_GT(ps / ns, pf / nf + 0.2);
   EXPECT_THROW(model->scoreGrasps(cloud.leftCols(3), poses), ModelError);
+  // Refinement only keeps steps that raise the critic's logit, each ≤ 2 mm: no grasp ends less
+  // likely than it started, none moves further than steps × 2 mm, and generate() reports the
+  // refined poses with their probabilities.
+  std::vector<Eigen::Isometry3d> refined = poses;
+  const std::vector<double> after = model->refineGrasps(cloud, refined, 4, o.seed);
+  double gained = 0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    EXPECT_GE(after[i], scores[i] - 1e-6);
+    EXPECT_LE((refined[i].translation() - poses[i].translation()).norm(), 4 * 0.002 + 1e-9);
+    EXPECT_TRUE(core::isRotation(refined[i].linear(), 1e-6));
+    gained += after[i] - scores[i];
+  }
+  EXPECT_GT(gained, 0.0);
+  o.use_critic = true;
+  o.refine_steps = 4;
+  const GenerationResult r = model->generate(cloud, o);
+  EXPECT_LT(maxPoseDifference(r.grasps, [&] {
+              std::vector<core::Grasp> g = with.grasps;
+              for (std::size_t i = 0; i < g.size(); ++i) g[i].pose = refined[i];
+              return g;
+            }()),
+            1e-9);
+  for (std::size_t i = 0; i < after.size(); ++i) EXPECT_NEAR(r.grasps[i].confidence, after[i], 1e-9);
+  o.refine_steps = -1;
+  EXPECT_THROW(model->generate(cloud, o), ModelError);
   // Saving the model keeps its critic.
   model->save(dir + "/copy");
   EXPECT_TRUE(GraspLdm::load(dir + "/copy")->info().has_critic);
