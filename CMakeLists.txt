@@ -117,6 +117,7 @@ target_link_libraries(graspldm_evaluator graspldm_sim_physics graspldm_quality g
 add_library(graspldm_perception
   src/perception/depth_to_cloud.cpp
   src/perception/depth_filter.cpp
+  src/perception/occlusion_shadow.cpp
   src/perception/object_segmentation.cpp)
 target_link_libraries(graspldm_perception ${PCL_COMMON_LIBRARIES} ${PCL_FILTERS_LIBRARIES}
   ${PCL_SEGMENTATION_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
@@ -208,7 +209,7 @@ if(CATKIN_ENABLE_TESTING)
     test/ros/test_perception_node.cpp)
   add_dependencies(test_perception_node ${PROJECT_NAME}_generate_messages_cpp perception_node
     sim_world_node)
-  target_link_libraries(test_perception_node ${catkin_LIBRARIES})
+  target_link_libraries(test_perception_node graspldm_ros_conversions ${catkin_LIBRARIES})
   add_rostest(test/launch/bag_regression.test DEPENDENCIES test_perception_node perception_node)
   add_rostest(test/launch/rviz_pipeline.test DEPENDENCIES perception_node)
 

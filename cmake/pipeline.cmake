@@ -6,7 +6,8 @@
 
 add_executable(pick_executor_node src/nodes/pick_executor_node.cpp)
 add_dependencies(pick_executor_node ${PROJECT_NAME}_generate_messages_cpp)
-target_link_libraries(pick_executor_node graspldm_eval ${catkin_LIBRARIES})
+target_link_libraries(pick_executor_node graspldm_eval graspldm_screening graspldm_ros_conversions
+  ${catkin_LIBRARIES})
 
 install(TARGETS pick_executor_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 

@@ -14,6 +14,21 @@ rules:
   max_attempts: 0               # <= 0: 3 x objects placed
 filter_collisions: true     # drop grasps whose approach path hits the observed clusters / table (FCL)
 collision_point_radius: 0.002   # m, each observed point is a ball of this radius
+# Grasp screening before execution (eval::DeclutterConfig; each 0 = off). Measured with
+# models/panda, 3 seeds x 10 rounds, packed / pile GSR under dex and stereo noise:
+#   none of the four                        85.0 / 71.5   stereo 72.4 / 57.0
+#   + collision_fill_holes_radius 4         84.6 / 71.0   stereo 76.8 / 65.1
+#   + collision_shadow_depth 0.04           85.7 / 73.0   stereo 82.4 / 65.3
+#   + approach_push 0.01                    87.4 / 78.3   stereo 84.9 / 76.0
+#   + min_pad_depth 0.008                   91.7 / 84.6   stereo 87.2 / 84.3
+# Failures that passed the approach check were neighbours' hidden backs (shadow) and grasps
+# placed high or rolled over low objects, which close over them (push, pad depth).
+collision_fill_holes_radius: 4  # px: approach check against the depth with rims refilled from the nearer side
+collision_shadow_depth: 0.04    # m behind each visible neighbour point (along the camera ray) counts as occupied
+approach_push: 0.01             # m: execute the deepest free pose up to this far along the approach ...
+approach_push_step: 0.005       # m ... in these steps back to the proposed pose
+min_pad_depth: 0.008            # m: every box of both fingers dips this far below the target's top (top-down: the whole pad)
+target_selection: height        # height = highest cluster with a free grasp; confidence = best grasp over all
 settle_timeout: 2.0         # s simulated after each attempt (VGN remove_and_wait)
 correct_depth_scale: true   # estimate the depth gain (dex noise: ~ +-3 %) from the table plane and undo it
 # Depth-image pre-filter before back-projection (perception/depth_filter.h; same names as

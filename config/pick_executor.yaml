@@ -14,3 +14,18 @@ settle_time: 0.5              # s after a reset / pick before a depth image coun
 perception_timeout: 10.0      # s waiting for such an image's objects
 service_timeout: 120.0        # s waiting for the services at start-up (the model loads first)
 results_file: ""              # CSV of every attempt, appended; "" = none
+# Screening of the generator's grasps before one is executed (eval::GraspScreen, the same checks
+# as the declutter benchmark and config/declutter.yaml's values): approach path against every
+# detected object and the table, the occlusion shadow of the other objects, the deepest free pose
+# up to approach_push along the approach, and every finger box min_pad_depth below the target's
+# top; a relaxed pass without shadow and pad test when no object has a grasp that passes.
+screen: true                  # false: execute the generator's first grasp as it is
+best_over_objects: false      # false: highest object first; true: best passing grasp of all objects
+camera_frame: camera_depth_optical_frame   # the shadow's viewpoint (tf); without it no shadow
+table_height: 0.0             # m, world z of the table top
+collision_point_radius: 0.002 # m, each observed point is a ball of this radius
+pre_grasp_distance: 0.05      # m, approach path checked (sim_world executes from 5 cm back)
+shadow_depth: 0.04            # m behind each visible point of the other objects; 0 = off
+approach_push: 0.01           # m; 0 = the grasp as generated
+approach_push_step: 0.005     # m
+min_pad_depth: 0.008          # m; 0 = off

@@ -30,6 +30,8 @@
   <arg name="evaluator" default="true" doc="also start evaluator_node"/>
   <arg name="shutdown_when_done" default="true" doc="exit (and end roslaunch) after the rounds"/>
   <arg name="rviz" default="false" doc="start rviz with config/pipeline.rviz"/>
+  <arg name="screen" default="true" doc="screen the generator's grasps before executing (eval::GraspScreen)"/>
+  <arg name="correct_depth_scale" default="true" doc="perception undoes a depth gain (dex noise) from the table plane"/>
   <arg name="bag" default="" doc="record the run into this bag (launch/record.launch); '' = no"/>
 
   <node name="sim_world" pkg="graspldm_ros" type="sim_world_node" output="screen" required="true">
@@ -45,6 +47,15 @@
         required="true">
     <rosparam command="load" file="$(find graspldm_ros)/config/perception.yaml"/>
     <param name="target_frame" value="world"/>
+    <!-- The declutter benchmark's perception (config/declutter.yaml): the simulated sensor's
+         depth gain undone from the known table, the gated median, the flying-pixel test, and
+         the hole-filled obstacle cloud for pick_executor's grasp screen. -->
+    <param name="correct_depth_scale" value="$(arg correct_depth_scale)"/>
+    <param name="median_kernel" value="5"/>
+    <param name="median_min_noise" value="0.002"/>
+    <param name="jump_edge_threshold" value="0.02"/>
+    <param name="jump_edge_radius" value="1"/>
+    <param name="obstacle_fill_holes_radius" value="4"/>
   </node>
 
   <!-- Named generator_node: config/pipeline.rviz and record.launch use /generator_node/*. Not
@@ -70,7 +81,9 @@
     <param name="max_attempts" value="$(arg max_attempts)"/>
     <param name="results_file" value="$(arg results_file)"/>
     <param name="shutdown_when_done" value="$(arg shutdown_when_done)"/>
+    <param name="screen" value="$(arg screen)"/>
     <remap from="objects" to="/perception_node/objects"/>
+    <remap from="obstacle_cloud" to="/perception_node/obstacle_cloud"/>
     <remap from="reset_scene" to="/sim_world/reset_scene"/>
     <remap from="execute_grasp" to="/sim_world/execute_grasp"/>
     <remap from="generate_grasps" to="/generator_node/generate_grasps"/>

@@ -5,6 +5,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <limits>
 #include <chrono>
 #include <cmath>
 #include <ostream>
@@ -131,6 +132,19 @@ std::vector<core::Grasp> TopDownBaseline::propose(const GraspQuery& query) {
 
 // ---- config -----------------------------------------------------------------------------------
 
+GraspScreeningParams DeclutterConfig::screening() const {
+  GraspScreeningParams sp;
+  sp.point_radius = collision_point_radius;
+  sp.pre_grasp_distance = pick.pre_grasp_distance;
+  sp.open_fully = pick.open_fully;
+  sp.open_margin = pick.open_margin;
+  sp.shadow_depth = collision_shadow_depth;
+  sp.approach_push = approach_push;
+  sp.approach_push_step = approach_push_step;
+  sp.min_pad_depth = min_pad_depth;
+  return sp;
+}
+
 void DeclutterConfig::validate() const {
   if (scenes.empty() || noises.empty() || seeds.empty()) {
     throw std::invalid_argument("declutter: scenes, noises and seeds must not be empty");
@@ -141,6 +155,14 @@ void DeclutterConfig::validate() const {
   if (num_objects < 1 || num_objects > sim::kMaxSceneObjects) {
     throw std::invalid_argument("declutter: num_objects must be in [1, 20]");
   }
+  if (target_selection != "height" && target_selection != "confidence") {
+    throw std::invalid_argument("declutter: target_selection must be 'height' or 'confidence', got '" +
+                                target_selection + "'");
+  }
+  if (collision_fill_holes_radius < 0 || collision_fill_holes_radius > 8) {
+    throw std::invalid_argument("declutter: collision_fill_holes_radius must be in [0, 8]");
+  }
+  screening().validate();
   if (!(settle_timeout >= 0.0) || !(collision_point_radius > 0.0)) {
     throw std::invalid_argument("declutter: settle_timeout >= 0 and collision_point_radius > 0 required");
   }
@@ -177,6 +199,12 @@ DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
   read(root, "urdf_dir", c.urdf_dir, path);
   read(root, "filter_collisions", c.filter_collisions, path);
   read(root, "collision_point_radius", c.collision_point_radius, path);
+  read(root, "target_selection", c.target_selection, path);
+  read(root, "collision_fill_holes_radius", c.collision_fill_holes_radius, path);
+  read(root, "collision_shadow_depth", c.collision_shadow_depth, path);
+  read(root, "approach_push", c.approach_push, path);
+  read(root, "min_pad_depth", c.min_pad_depth, path);
+  read(root, "approach_push_step", c.approach_push_step, path);
   read(root, "settle_timeout", c.settle_timeout, path);
   read(root, "out_dir", c.out_dir, path);
   read(root, "resume", c.resume, path);
@@ -185,6 +213,7 @@ DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
   read(root, "median_min_noise", c.depth_filter.median_min_noise, path);
   read(root, "jump_edge_threshold", c.depth_filter.jump_edge_threshold, path);
   read(root, "jump_edge_radius", c.depth_filter.jump_edge_radius, path);
+  read(root, "fill_holes_radius", c.depth_filter.fill_holes_radius, path);
   read(root, "smooth_sigma", c.depth_filter.smooth_sigma, path);
   if (const YAML::Node rules = root["rules"]) {
     read(rules, "max_consecutive_failures", c.rules.max_consecutive_failures, path);
@@ -230,7 +259,7 @@ DeclutterRunner::DeclutterRunner(DeclutterConfig config, GraspSource& source, si
   config_.validate();
   world_ = std::make_unique<sim::SimWorld>(std::move(world));
   executor_ = std::make_unique<sim::PickExecutor>(gripper_, config_.pick);
-  checker_ = std::make_unique<quality::GripperCollisionChecker>(gripper_);
+  screen_ = std::make_unique<GraspScreen>(gripper_, config_.screening());
 }
 
 DeclutterRunner::~DeclutterRunner() = default;
@@ -247,6 +276,7 @@ void DeclutterRunner::settle() {
   }
 }
 
+
 RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::string& noise_name,
                                       std::uint32_t seed, int round) {
   const auto wall_start = Clock::now();
@@ -262,13 +292,17 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
   const perception::DepthToCloud to_cloud(config_.camera);
   perception::DepthFilter depth_filter(config_.depth_filter);
   const bool filter_depth = config_.depth_filter.enabled();
+  perception::DepthFilterParams fill_params = config_.depth_filter;
+  fill_params.fill_holes_radius = config_.collision_fill_holes_radius;
+  perception::DepthFilter collision_filter(fill_params);
+  const bool fill_for_collisions = config_.filter_collisions && config_.collision_fill_holes_radius > 0;
   // The camera centre for the depth-gain correction (segmentation.correct_depth_scale).
   perception::SegmentationParams seg_params = config_.segmentation;
   seg_params.setCameraOrigin(world_from_camera.translation());
   sim::DepthNoise noise(noise_name, scene_seed);
-  const double opening = config_.pick.open_fully ? gripper_.maxOpening() : -1.0;
   cv::Mat depth, filtered;
   Eigen::Matrix3Xf cloud;
+  perception::SegmentationResult filled_seg;
 
   while (!state.done()) {
     state.observeObjects(static_cast<int>(world_->numObjects()));
@@ -283,58 +317,82 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
       to_cloud.convert(depth, cloud, &world_from_camera);
     }
     const perception::SegmentationResult seg = perception::segmentObjects(cloud, seg_params);
+    if (fill_for_collisions) {
+      collision_filter.apply(depth, filtered);
+      to_cloud.convert(filtered, cloud, &world_from_camera);
+      filled_seg = perception::segmentObjects(cloud, seg_params);
+    }
+    const perception::SegmentationResult& obstacles = fill_for_collisions ? filled_seg : seg;
 
     // Targets: highest top first (the top of a pile), ties by cluster id.
     std::vector<const perception::SegmentedObject*> targets;
     for (const auto& o : seg.objects) targets.push_back(&o);
     std::stable_sort(targets.begin(), targets.end(),
                      [](const auto* a, const auto* b) { return a->bbox_max.z() > b->bbox_max.z(); });
-    quality::CollisionScene collision_scene;
     if (config_.filter_collisions) {
       Eigen::Index n = 0;
-      for (const auto& o : seg.objects) n += o.points.cols();
+      for (const auto& o : obstacles.objects) n += o.points.cols();
       Eigen::Matrix3Xd points(3, n);
       n = 0;
-      for (const auto& o : seg.objects) {
+      for (const auto& o : obstacles.objects) {
         points.middleCols(n, o.points.cols()) = o.points.cast<double>();
         n += o.points.cols();
       }
-      collision_scene.addTable(world_->options().table_height);
-      quality::PointCloudOptions po;
-      po.mode = quality::PointCloudMode::kPoints;
-      if (n > 0) collision_scene.addPointCloud("objects", points, config_.collision_point_radius, po);
+      screen_->setScene(points, world_->options().table_height, world_from_camera.translation().cast<double>());
     }
-    core::Grasp chosen;
+    ScreenedGrasp pick;
     int candidates = 0;
-    std::string target;
-    for (const auto* object : targets) {
-      const GraspQuery query{*object, seg, gripper_,
-                             static_cast<std::uint64_t>(scene_seed) * 1000u + state.record().attempts.size()};
-      std::vector<core::Grasp> grasps;
-      try {
-        grasps = source_.propose(query);
-      } catch (const std::exception&) {
-        grasps.clear();
-      }
-      candidates += static_cast<int>(grasps.size());
-      for (const core::Grasp& g : grasps) {
-        if (config_.filter_collisions) {
-          quality::ApproachOptions ao;
-          ao.distance = config_.pick.pre_grasp_distance;
-          ao.check.first_contact_only = true;
-          const double w = opening > 0 ? opening : gripper_.clampOpening(g.width + config_.pick.open_margin);
-          if (!checker_->checkApproach(g, collision_scene, w, ao).pathFree()) continue;
+    if (config_.filter_collisions) {
+      pick = screen_->select(
+          targets.size(),
+          [&](std::size_t t) {
+            const GraspQuery query{*targets[t], seg, gripper_,
+                                   static_cast<std::uint64_t>(scene_seed) * 1000u + state.record().attempts.size()};
+            try {
+              return source_.propose(query);
+            } catch (const std::exception&) {
+              return std::vector<core::Grasp>{};
+            }
+          },
+          [&](std::size_t t) -> const Eigen::Matrix3Xf& { return targets[t]->points; },
+          config_.target_selection == "confidence");
+      candidates = static_cast<int>(screen_->lastCandidates());
+    } else {
+      // Unscreened: the best proposal of the first target that has one.
+      for (std::size_t t = 0; t < targets.size() && !pick.found; ++t) {
+        const GraspQuery query{*targets[t], seg, gripper_,
+                               static_cast<std::uint64_t>(scene_seed) * 1000u + state.record().attempts.size()};
+        std::vector<core::Grasp> grasps;
+        try {
+          grasps = source_.propose(query);
+        } catch (const std::exception&) {
         }
-        chosen = g;
-        target = "cluster_" + std::to_string(object->id);
-        break;
+        candidates += static_cast<int>(grasps.size());
+        if (grasps.empty()) continue;
+        pick.found = true;
+        pick.target = t;
+        pick.grasp = grasps.front();
       }
-      if (!target.empty()) break;
     }
     const double planning_ms = msSince(plan_start);
-    if (target.empty()) {
+    if (!pick.found) {
       state.recordNoGrasp();
       break;
+    }
+    const perception::SegmentedObject* aimed = targets[pick.target];
+    const core::Grasp& chosen = pick.grasp;
+    // With the world object nearest to the cluster's centroid, for the record: tells a collision
+    // with a neighbour from one with the target itself.
+    std::string target = "cluster_" + std::to_string(aimed->id) + (pick.relaxed ? " relaxed" : "");
+    {
+      double best = std::numeric_limits<double>::infinity();
+      std::string nearest;
+      for (const sim::ObjectPose& p : world_->objectPoses()) {
+        const Eigen::Vector3d com = p.pose * world_->object(p.name).geometry->com;
+        const double d = (com - aimed->centroid.cast<double>()).norm();
+        if (d < best) best = d, nearest = p.name;
+      }
+      if (!nearest.empty()) target += " (" + nearest + " " + world_->object(nearest).type + ")";
     }
     const sim::PickResult result = executor_->execute(*world_, chosen, true);
     settle();

@@ -5,12 +5,17 @@
 //             synchronised by stamp — remap them to a real RGB-D camera's topics.
 // Publishes   ~scene_cloud (PointCloud2, cropped + voxelised), ~objects (DetectedObjects with
 //             a cloud per object), ~object_cloud (every object's points in one PointCloud2, for
-//             rviz) and ~object_markers (MarkerArray of bounding boxes).
+//             rviz), ~object_markers (MarkerArray of bounding boxes) and, with
+//             ~obstacle_fill_holes_radius > 0, ~obstacle_cloud (every object's points segmented
+//             again from the image with its holes filled from the nearer side: the rims stereo
+//             and the flying-pixel test cut come back; for collision checks, published just
+//             before ~objects with the same stamp).
 // Parameters  ~target_frame (world), ~queue_size, ~tf_timeout, ~warn_period, and every field of
 //             perception::SegmentationParams under the same name (config/perception.yaml).
-//             ~median_kernel (0), ~median_min_noise (0), ~jump_edge_threshold (0), ~jump_edge_radius (1), ~smooth_sigma (0):
+//             ~median_kernel (0), ~median_min_noise (0), ~jump_edge_threshold (0), ~jump_edge_radius (1), ~fill_holes_radius (0), ~smooth_sigma (0):
 //             the depth pre-filter run before back-projection (perception/depth_filter.h; all off
 //             by default, so clean depth goes through unchanged).
+//             ~obstacle_fill_holes_radius (0 = no ~obstacle_cloud): r of that fill (1 .. 8).
 //             ~correct_depth_scale (false) undoes a depth gain from the table plane, with the
 //             camera origin from the image's tf (camera_x/y/z are not parameters).
 //
@@ -108,9 +113,17 @@ gp::DepthFilterParams loadFilterParams(const ros::NodeHandle& pnh) {
   pnh.param("jump_edge_threshold", v, v);
   p.jump_edge_threshold = static_cast<float>(v);
   pnh.param("jump_edge_radius", p.jump_edge_radius, p.jump_edge_radius);
+  pnh.param("fill_holes_radius", p.fill_holes_radius, p.fill_holes_radius);
   v = p.smooth_sigma;
   pnh.param("smooth_sigma", v, v);
   p.smooth_sigma = static_cast<float>(v);
+  p.validate();
+  return p;
+}
+
+/// The depth filter's stages plus hole filling of ~obstacle_fill_holes_radius (0 = none).
+gp::DepthFilterParams obstacleFilterParams(const ros::NodeHandle& pnh, gp::DepthFilterParams p) {
+  pnh.param("obstacle_fill_holes_radius", p.fill_holes_radius, 0);
   p.validate();
   return p;
 }
@@ -126,7 +139,8 @@ geometry_msgs::Point toPoint(const Eigen::Vector3f& v) {
 class PerceptionNode {
  public:
   PerceptionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
-      : it_(nh), tf_listener_(tf_buffer_), params_(loadParams(pnh)), filter_(loadFilterParams(pnh)) {
+      : it_(nh), tf_listener_(tf_buffer_), params_(loadParams(pnh)), filter_(loadFilterParams(pnh)),
+        obstacle_filter_(obstacleFilterParams(pnh, filter_.params())) {
     pnh.param<std::string>("target_frame", target_frame_, "world");
     pnh.param("tf_timeout", tf_timeout_, 0.2);
     pnh.param("warn_period", warn_period_, 5.0);
@@ -137,6 +151,9 @@ class PerceptionNode {
     objects_pub_ = pnh.advertise<graspldm_ros::DetectedObjects>("objects", 1);
     markers_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("object_markers", 1);
     object_cloud_pub_ = pnh.advertise<sensor_msgs::PointCloud2>("object_cloud", 1);
+    if (obstacle_filter_.params().fill_holes_radius > 0) {
+      obstacle_pub_ = pnh.advertise<sensor_msgs::PointCloud2>("obstacle_cloud", 1);
+    }
 
     depth_sub_.subscribe(it_, "depth/image_raw", 1);
     info_sub_.subscribe(nh, "depth/camera_info", 1);
@@ -213,11 +230,32 @@ class PerceptionNode {
         return;
       }
       params_.setCameraOrigin(world_from_camera.translation());
-      publish(gp::segmentObjects(points_, params_), image->header.stamp);
+      const gp::SegmentationResult result = gp::segmentObjects(points_, params_);
+      if (obstacle_pub_) publishObstacles(depth->image, world_from_camera, image->header.stamp);
+      publish(result, image->header.stamp);
     } catch (const std::exception& e) {
       ROS_WARN_THROTTLE(period, "perception_node: dropped a depth image (%s, %ux%u): %s",
                         image->encoding.c_str(), image->width, image->height, e.what());
     }
+  }
+
+  /// ~obstacle_cloud: the objects of the hole-filled image, all in one cloud.
+  void publishObstacles(const cv::Mat& depth, const Eigen::Isometry3f& world_from_camera, const ros::Time& stamp) {
+    obstacle_filter_.apply(depth, obstacle_depth_);
+    converter_->convert(obstacle_depth_, obstacle_points_, &world_from_camera);
+    const gp::SegmentationResult filled = gp::segmentObjects(obstacle_points_, params_);
+    Eigen::Index n = 0;
+    for (const auto& o : filled.objects) n += o.points.cols();
+    Eigen::Matrix3Xf all(3, n);
+    n = 0;
+    for (const auto& o : filled.objects) {
+      all.middleCols(n, o.points.cols()) = o.points;
+      n += o.points.cols();
+    }
+    std_msgs::Header header;
+    header.stamp = stamp;
+    header.frame_id = target_frame_;
+    obstacle_pub_.publish(conv::toPointCloud2(all, header));
   }
 
   void publish(const gp::SegmentationResult& result, const ros::Time& stamp) {
@@ -287,10 +325,12 @@ class PerceptionNode {
   std::unique_ptr<Sync> sync_;
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
-  ros::Publisher scene_pub_, objects_pub_, markers_pub_, object_cloud_pub_;
+  ros::Publisher scene_pub_, objects_pub_, markers_pub_, object_cloud_pub_, obstacle_pub_;
   gp::SegmentationParams params_;
   gp::DepthFilter filter_;
-  cv::Mat filtered_;
+  gp::DepthFilter obstacle_filter_;  // filter_'s stages + hole filling (~obstacle_fill_holes_radius)
+  cv::Mat filtered_, obstacle_depth_;
+  Eigen::Matrix3Xf obstacle_points_;
   std::string target_frame_;
   double tf_timeout_ = 0.2;
   double warn_period_ = 5.0;

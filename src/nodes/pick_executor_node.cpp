@@ -3,14 +3,21 @@
 // Per round: reset the world's scene, then per attempt
 //   wait for a perception result newer than the last action → choose a target object (the
 //   highest one first: in a pile it is the one on top) → ask the generator for grasps on it →
-//   execute the most confident one in the Bullet world (sim_world's ~execute_grasp: pre-grasp
-//   5 cm back, approach, close, lift 10 cm, success check; the grasped object is removed) →
-//   update the round (eval::RoundState: cleared, 2 consecutive failures, no grasp found).
+//   screen them (eval::GraspScreen, the same checks as the declutter benchmark: approach path
+//   against every detected object and the table, the occlusion shadow of the other objects seen
+//   from the camera, the deepest free pose up to ~approach_push along the approach, both pads
+//   ~min_pad_depth below the target's top; the next object when none passes, and a relaxed pass
+//   without shadow and pad test when no object has a passing grasp) → execute the first that
+//   passes in the Bullet world (sim_world's ~execute_grasp: pre-grasp 5 cm back, approach,
+//   close, lift 10 cm, success check; the grasped object is removed) → update the round
+//   (eval::RoundState: cleared, 2 consecutive failures, no grasp found).
 // Everything goes through topics and services, so the same node drives any world that offers
 // them.
 //
 // Interfaces (relative names, remapped in launch/sim_pick.launch)
-//   subscribes  objects (graspldm_ros/DetectedObjects)
+//   subscribes  objects (graspldm_ros/DetectedObjects), obstacle_cloud (PointCloud2, optional:
+//               perception_node's hole-filled objects; the screen's obstacles when one with the
+//               objects' stamp arrived, else the objects' own clouds)
 //   calls       reset_scene (ResetScene), execute_grasp (ExecuteGrasp),
 //               generate_grasps (GenerateGrasps)
 //   publishes   ~status (std_msgs/String, latched: one line per event),
@@ -22,7 +29,12 @@
 //              ~confidence_threshold (0), ~filter_collisions (true), ~seed_grasps (0),
 //              ~settle_time (0.5 s after an action before a new image counts),
 //              ~perception_timeout (10 s), ~service_timeout (60 s),
-//              ~results_file ("" = none: CSV of attempts), ~shutdown_when_done (false).
+//              ~results_file ("" = none: CSV of attempts), ~shutdown_when_done (false),
+//              ~screen (true), ~urdf_dir (the package's urdf/), ~camera_frame
+//              (camera_depth_optical_frame: the shadow's viewpoint, from tf), ~table_height (0),
+//              ~collision_point_radius (0.002), ~pre_grasp_distance (0.05), ~shadow_depth (0.04),
+//              ~approach_push (0.01), ~approach_push_step (0.005), ~min_pad_depth (0.008),
+//              ~best_over_objects (false: highest object first; true: best grasp of all).
 //              config/pick_executor.yaml documents each.
 // Status lines (also ROS_INFO): "round R: <reset summary>", "round R: N objects placed, ...",
 //   "round R attempt A: success (object_3) | failure on cluster C, ...: <executor's reason>",
@@ -36,13 +48,20 @@
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include <ros/package.h>
 #include <ros/ros.h>
+#include <sensor_msgs/PointCloud2.h>
 #include <std_msgs/String.h>
+#include <tf2_eigen/tf2_eigen.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
 
 #include "graspldm_ros/DetectedObjects.h"
@@ -50,14 +69,19 @@
 #include "graspldm_ros/GenerateGrasps.h"
 #include "graspldm_ros/ResetScene.h"
 #include "graspldm_ros/eval/declutter_metrics.h"
+#include "graspldm_ros/eval/grasp_screening.h"
+#include "graspldm_ros/ros/cloud_conversions.h"
+#include "graspldm_ros/ros/grasp_msg_conversions.h"
 
 namespace ev = graspldm_ros::eval;
+namespace gc = graspldm_ros::core;
+namespace conv = graspldm_ros::conversions;
 
 namespace {
 
 class PickExecutorNode {
  public:
-  PickExecutorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh) {
+  PickExecutorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), tf_listener_(tf_buffer_) {
     pnh.param<std::string>("gripper", gripper_, "panda");
     pnh.param("rounds", rounds_, 1);
     pnh.param<std::string>("scene_type", scene_type_, "");
@@ -78,9 +102,35 @@ class PickExecutorNode {
     pnh.param<std::string>("results_file", results_file_, "");
     pnh.param("shutdown_when_done", shutdown_when_done_, false);
 
+    pnh.param("screen", screen_enabled_, true);
+    pnh.param("best_over_objects", best_over_objects_, false);
+    pnh.param<std::string>("camera_frame", camera_frame_, "camera_depth_optical_frame");
+    pnh.param("table_height", table_height_, 0.0);
+    if (screen_enabled_) {
+      ev::GraspScreeningParams sp;
+      pnh.param("collision_point_radius", sp.point_radius, sp.point_radius);
+      pnh.param("pre_grasp_distance", sp.pre_grasp_distance, sp.pre_grasp_distance);
+      sp.shadow_depth = 0.04;
+      sp.approach_push = 0.01;
+      sp.min_pad_depth = 0.008;
+      pnh.param("shadow_depth", sp.shadow_depth, sp.shadow_depth);
+      pnh.param("approach_push", sp.approach_push, sp.approach_push);
+      pnh.param("approach_push_step", sp.approach_push_step, sp.approach_push_step);
+      pnh.param("min_pad_depth", sp.min_pad_depth, sp.min_pad_depth);
+      const std::string urdf_dir =
+          pnh.param<std::string>("urdf_dir", ros::package::getPath("graspldm_ros") + "/urdf");
+      // Throws (and the node exits with the message) for bad parameters or an unknown gripper.
+      const gc::GripperModel model = gc::GripperModel::load(gripper_, urdf_dir);
+      screen_ = std::make_unique<ev::GraspScreen>(model, sp);
+      ev::GraspScreeningParams no_shadow = sp;
+      no_shadow.shadow_depth = 0.0;
+      screen_without_camera_ = std::make_unique<ev::GraspScreen>(model, no_shadow);
+    }
+
     status_pub_ = pnh.advertise<std_msgs::String>("status", 20, true);
     marker_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("executed_grasp", 1, true);
     objects_sub_ = nh.subscribe("objects", 1, &PickExecutorNode::onObjects, this);
+    obstacles_sub_ = nh.subscribe("obstacle_cloud", 2, &PickExecutorNode::onObstacles, this);
     reset_client_ = nh.serviceClient<graspldm_ros::ResetScene>("reset_scene");
     execute_client_ = nh.serviceClient<graspldm_ros::ExecuteGrasp>("execute_grasp");
     generate_client_ = nh.serviceClient<graspldm_ros::GenerateGrasps>("generate_grasps");
@@ -187,7 +237,7 @@ class PickExecutorNode {
       }
       ev::AttemptRecord attempt;
       attempt.index = state.record().numAttempts();
-      graspldm_ros::Grasp best;
+      gc::Grasp best;
       std::string gripper;
       const ros::WallTime plan_start = ros::WallTime::now();
       if (!planGrasp(objects, attempt, best, gripper)) {
@@ -201,11 +251,12 @@ class PickExecutorNode {
       graspldm_ros::ExecuteGrasp execute;
       execute.request.grasp_pose.header.frame_id = objects.header.frame_id;
       execute.request.grasp_pose.header.stamp = ros::Time::now();
-      execute.request.grasp_pose.pose = best.pose;
-      execute.request.width = best.width;
+      const graspldm_ros::Grasp best_msg = conv::toMsg(best, {});
+      execute.request.grasp_pose.pose = best_msg.pose;
+      execute.request.width = best_msg.width;
       execute.request.gripper = gripper;
       execute.request.remove_grasped_object = true;
-      publishExecutedGrasp(execute.request.grasp_pose, best);
+      publishExecutedGrasp(execute.request.grasp_pose, best_msg);
       const ros::WallTime exec_start = ros::WallTime::now();
       if (!execute_client_.call(execute)) {
         status(tag + ": execute_grasp call failed");
@@ -241,45 +292,108 @@ class PickExecutorNode {
     return true;
   }
 
-  /// Tries the objects from the highest down until the generator returns a grasp.
+  /// Generator call for one object: its grasps (target frame = the objects' frame), best first.
+  std::vector<gc::Grasp> requestGrasps(const graspldm_ros::DetectedObjects& objects,
+                                       const graspldm_ros::DetectedObject& object, std::string& gripper) {
+    graspldm_ros::GenerateGrasps generate;
+    generate.request.cloud = object.cloud;
+    generate.request.cloud.header = objects.header;
+    generate.request.object_id = -1;
+    generate.request.num_grasps = num_grasps_;
+    generate.request.sampling_steps = sampling_steps_;
+    generate.request.sampling_rounds = sampling_rounds_;
+    generate.request.confidence_threshold = static_cast<float>(confidence_threshold_);
+    generate.request.seed = seed_grasps_ + next_grasp_seed_++;
+    generate.request.target_frame = objects.header.frame_id;
+    generate.request.filter_collisions = filter_collisions_;
+    if (!generate_client_.call(generate)) {
+      status("generate_grasps call failed");
+      return {};
+    }
+    if (!generate.response.success || generate.response.grasps.grasps.empty()) {
+      status("no grasp on cluster " + std::to_string(object.id) + ": " + generate.response.message);
+      return {};
+    }
+    const std::string& returned = generate.response.grasps.gripper;
+    if (!returned.empty()) gripper = returned;
+    // The generator returns grasps sorted by confidence: the first is the best.
+    return conv::fromMsg(generate.response.grasps);
+  }
+
+  /// The screen for this frame: with the camera's position from tf for the shadow, or without
+  /// the shadow when tf has no camera (a warning says so).
+  const ev::GraspScreen& prepareScreen(const graspldm_ros::DetectedObjects& objects,
+                                       const std::vector<Eigen::Matrix3Xf>& clouds) {
+    Eigen::Matrix3Xd obstacles;
+    const sensor_msgs::PointCloud2::ConstPtr filled = obstaclesAt(objects.header.stamp);
+    if (filled && filled->header.frame_id == objects.header.frame_id) {
+      obstacles = conv::fromPointCloud2(*filled).cast<double>();
+    } else {
+      Eigen::Index n = 0;
+      for (const auto& c : clouds) n += c.cols();
+      obstacles.resize(3, n);
+      n = 0;
+      for (const auto& c : clouds) {
+        obstacles.middleCols(n, c.cols()) = c.cast<double>();
+        n += c.cols();
+      }
+    }
+    Eigen::Vector3d camera = Eigen::Vector3d::Zero();
+    bool have_camera = false;
+    try {
+      const geometry_msgs::TransformStamped t = tf_buffer_.lookupTransform(
+          objects.header.frame_id, camera_frame_, objects.header.stamp, ros::Duration(0.5));
+      camera = tf2::transformToEigen(t).translation();
+      have_camera = true;
+    } catch (const tf2::TransformException& e) {
+      ROS_WARN_THROTTLE(10.0, "pick_executor: no camera pose (%s): grasps screened without the occlusion shadow",
+                        e.what());
+    }
+    ev::GraspScreen& screen = have_camera ? *screen_ : *screen_without_camera_;
+    screen.setScene(obstacles, table_height_, camera);
+    return screen;
+  }
+
+  /// Tries the objects from the highest down until one has a grasp that passes the screen.
   bool planGrasp(const graspldm_ros::DetectedObjects& objects, ev::AttemptRecord& attempt,
-                 graspldm_ros::Grasp& best, std::string& gripper) {
+                 gc::Grasp& best, std::string& gripper) {
     std::vector<const graspldm_ros::DetectedObject*> order;
     for (const auto& object : objects.objects) order.push_back(&object);
     std::stable_sort(order.begin(), order.end(), [](const auto* a, const auto* b) {
       return a->bbox_max.z > b->bbox_max.z;
     });
-    for (const auto* object : order) {
-      graspldm_ros::GenerateGrasps generate;
-      generate.request.cloud = object->cloud;
-      generate.request.cloud.header = objects.header;
-      generate.request.object_id = -1;
-      generate.request.num_grasps = num_grasps_;
-      generate.request.sampling_steps = sampling_steps_;
-      generate.request.sampling_rounds = sampling_rounds_;
-      generate.request.confidence_threshold = static_cast<float>(confidence_threshold_);
-      generate.request.seed = seed_grasps_ + next_grasp_seed_++;
-      generate.request.target_frame = objects.header.frame_id;
-      generate.request.filter_collisions = filter_collisions_;
-      if (!generate_client_.call(generate)) {
-        status("generate_grasps call failed");
-        continue;
+    gripper = gripper_;
+    if (!screen_) {  // ~screen false: the generator's first grasp on the highest object that has one
+      for (const auto* object : order) {
+        const std::vector<gc::Grasp> grasps = requestGrasps(objects, *object, gripper);
+        if (grasps.empty()) continue;
+        best = grasps.front();
+        attempt.target = "cluster " + std::to_string(object->id);
+        attempt.confidence = best.confidence;
+        attempt.num_candidates = static_cast<int>(grasps.size());
+        return true;
       }
-      if (!generate.response.success || generate.response.grasps.grasps.empty()) {
-        status("no grasp on cluster " + std::to_string(object->id) + ": " +
-               generate.response.message);
-        continue;
-      }
-      // The generator returns grasps sorted by confidence: the first is the best.
-      best = generate.response.grasps.grasps.front();
-      const std::string& returned = generate.response.grasps.gripper;
-      gripper = returned.empty() ? gripper_ : returned;
-      attempt.target = "cluster " + std::to_string(object->id);
-      attempt.confidence = best.confidence;
-      attempt.num_candidates = static_cast<int>(generate.response.grasps.grasps.size());
-      return true;
+      return false;
     }
-    return false;
+    std::vector<Eigen::Matrix3Xf> clouds;
+    for (const auto* object : order) {
+      try {
+        clouds.push_back(conv::fromPointCloud2(object->cloud));
+      } catch (const std::invalid_argument& e) {
+        status("cluster " + std::to_string(object->id) + ": unusable cloud (" + e.what() + ")");
+        clouds.emplace_back(3, 0);
+      }
+    }
+    const ev::GraspScreen& screen = prepareScreen(objects, clouds);
+    const ev::ScreenedGrasp pick = screen.select(
+        order.size(), [&](std::size_t t) { return requestGrasps(objects, *order[t], gripper); },
+        [&](std::size_t t) -> const Eigen::Matrix3Xf& { return clouds[t]; }, best_over_objects_);
+    attempt.num_candidates = static_cast<int>(screen.lastCandidates());
+    if (!pick.found) return false;
+    best = pick.grasp;
+    attempt.target = "cluster " + std::to_string(order[pick.target]->id) + (pick.relaxed ? " (relaxed)" : "");
+    attempt.confidence = best.confidence;
+    return true;
   }
 
   /// Waits for a DetectedObjects message stamped at least settle_time after the last action.
@@ -297,6 +411,28 @@ class PickExecutorNode {
       ros::WallDuration(0.01).sleep();
     }
     return false;
+  }
+
+  void onObstacles(const sensor_msgs::PointCloud2::ConstPtr& msg) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    obstacles_[msg->header.stamp] = msg;
+    while (obstacles_.size() > 4) obstacles_.erase(obstacles_.begin());
+  }
+
+  /// perception_node's obstacle cloud for this stamp, waiting up to 0.3 s for it once one was
+  /// ever received; null when there is none.
+  sensor_msgs::PointCloud2::ConstPtr obstaclesAt(const ros::Time& stamp) {
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(0.3);
+    while (ros::ok()) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        const auto it = obstacles_.find(stamp);
+        if (it != obstacles_.end()) return it->second;
+        if (obstacles_.empty() || ros::WallTime::now() > deadline) return nullptr;
+      }
+      ros::WallDuration(0.005).sleep();
+    }
+    return nullptr;
   }
 
   void onObjects(const graspldm_ros::DetectedObjects::ConstPtr& msg) {
@@ -366,8 +502,15 @@ class PickExecutorNode {
   }
 
   ros::NodeHandle nh_;
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  std::unique_ptr<ev::GraspScreen> screen_, screen_without_camera_;
+  bool screen_enabled_ = true, best_over_objects_ = false;
+  std::string camera_frame_;
+  double table_height_ = 0.0;
   ros::Publisher status_pub_, marker_pub_;
-  ros::Subscriber objects_sub_;
+  ros::Subscriber objects_sub_, obstacles_sub_;
+  std::map<ros::Time, sensor_msgs::PointCloud2::ConstPtr> obstacles_;
   ros::ServiceClient reset_client_, execute_client_, generate_client_;
   std::string gripper_, scene_type_, results_file_;
   int rounds_ = 1, seed_ = -1, num_objects_ = 0, max_attempts_ = 0;

@@ -33,6 +33,10 @@ void DepthFilterParams::validate() const {
   if (!(std::isfinite(smooth_sigma) && smooth_sigma <= 5.0f)) {
     throw std::invalid_argument("DepthFilterParams: smooth_sigma must be finite and <= 5 px");
   }
+  if (fill_holes_radius < 0 || fill_holes_radius > 8) {
+    throw std::invalid_argument("DepthFilterParams: fill_holes_radius must be in [0, 8], got " +
+                                std::to_string(fill_holes_radius));
+  }
   if (jump_edge_radius < 1 || jump_edge_radius > 3) {
     throw std::invalid_argument("DepthFilterParams: jump_edge_radius must be in [1, 3], got " +
                                 std::to_string(jump_edge_radius));
@@ -43,6 +47,8 @@ DepthFilter::DepthFilter(const DepthFilterParams& params) : params_(params) {
   params_.validate();
   const int side = 2 * params_.jump_edge_radius + 1;
   kernel_ = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(side, side));
+  const int fill_side = 2 * params_.fill_holes_radius + 1;
+  fill_kernel_ = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(fill_side, fill_side));
 }
 
 std::size_t DepthFilter::apply(const cv::Mat& depth, cv::Mat& filtered) {
@@ -159,6 +165,30 @@ std::size_t DepthFilter::apply(const cv::Mat& depth, cv::Mat& filtered) {
     stats_.jump_edge_invalid = cut;
     stats_.jump_edge_ms = ms(t);
   }
+  if (params_.fill_holes_radius > 0) {
+    const auto t = FilterClock::now();
+    // Window min of the valid depths (invalid → +inf), taken only by invalid pixels.
+    low_.create(rows, cols, CV_32FC1);
+    for (int v = 0; v < rows; ++v) {
+      const float* in = filtered.ptr<float>(v);
+      float* lo = low_.ptr<float>(v);
+      for (int u = 0; u < cols; ++u) lo[u] = in[u] == in[u] ? in[u] : kInf;
+    }
+    cv::erode(low_, zero_filled_, fill_kernel_, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT,
+              cv::Scalar(kInf));
+    std::size_t filled = 0;
+    for (int v = 0; v < rows; ++v) {
+      float* out = filtered.ptr<float>(v);
+      const float* lo = zero_filled_.ptr<float>(v);
+      for (int u = 0; u < cols; ++u) {
+        if (out[u] == out[u] || !(lo[u] < kInf)) continue;
+        out[u] = lo[u];
+        ++filled;
+      }
+    }
+    stats_.holes_filled = filled;
+    stats_.fill_holes_ms = ms(t);
+  }
   if (params_.smooth_sigma > 0.0f) {
     const auto t = FilterClock::now();
     // Normalised convolution: blur(depth · valid) / blur(valid), at valid pixels only.
@@ -189,7 +219,7 @@ std::size_t DepthFilter::apply(const cv::Mat& depth, cv::Mat& filtered) {
     }
     stats_.smooth_ms = ms(t);
   }
-  stats_.output_valid = valid - stats_.median_invalid - stats_.jump_edge_invalid;
+  stats_.output_valid = valid - stats_.median_invalid - stats_.jump_edge_invalid + stats_.holes_filled;
   stats_.total_ms = ms(start);
   return stats_.output_valid;
 }

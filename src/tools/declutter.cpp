@@ -93,7 +93,7 @@ int usage(const char* why) {
       << "       [--noise dex,...] [--rounds R] [--seeds S] [--objects N] [--gripper panda|widowx]\n"
       << "       [--sampling-rounds N] [--num-grasps K] [--steps T] [--sampler ddim|ddpm|vae]\n"
       << "       [--confidence C] [--temperature T] [--no-critic] [--threads N] [--label NAME]\n"
-      << "       [--out DIR] [--no-resume]\n";
+      << "       [--target-selection height|confidence] [--out DIR] [--no-resume]\n";
   return 2;
 }
 
@@ -159,6 +159,8 @@ int main(int argc, char** argv) {
         threads = std::stoi(value(i));
       else if (a == "--no-critic")
         use_critic = false;
+      else if (a == "--target-selection")
+        config.target_selection = value(i);
       else if (a == "--out")
         config.out_dir = value(i);
       else if (a == "--no-resume")

@@ -150,6 +150,39 @@ TEST(DeclutterConfig, ReadsAndValidatesTheDepthFilterKeys) {
   EXPECT_GT(d.depth_filter.jump_edge_threshold, 0.0f);
 }
 
+TEST(DeclutterConfig, ReadsAndValidatesTheGraspScreeningKeys) {
+  test_support::TempDir dir("declutter_screen");
+  {
+    std::ofstream out(dir.file("screen.yaml"));
+    out << "collision_fill_holes_radius: 3\ncollision_shadow_depth: 0.05\napproach_push: 0.02\n"
+           "approach_push_step: 0.004\nmin_pad_depth: 0.01\ntarget_selection: confidence\n";
+  }
+  const DeclutterConfig c = DeclutterConfig::fromYaml(dir.file("screen.yaml"));
+  EXPECT_EQ(c.collision_fill_holes_radius, 3);
+  EXPECT_DOUBLE_EQ(c.collision_shadow_depth, 0.05);
+  EXPECT_DOUBLE_EQ(c.approach_push, 0.02);
+  EXPECT_DOUBLE_EQ(c.approach_push_step, 0.004);
+  EXPECT_DOUBLE_EQ(c.min_pad_depth, 0.01);
+  EXPECT_EQ(c.target_selection, "confidence");
+  const auto rejects = [&](const std::string& yaml) {
+    std::ofstream(dir.file("bad.yaml")) << yaml << "\n";
+    EXPECT_THROW(DeclutterConfig::fromYaml(dir.file("bad.yaml")), std::runtime_error) << yaml;
+  };
+  rejects("target_selection: nearest");
+  rejects("collision_fill_holes_radius: 9");
+  rejects("collision_shadow_depth: -0.01");
+  rejects("approach_push: 0.2");
+  rejects("approach_push_step: 0");
+  rejects("min_pad_depth: -1");
+  // The shipped benchmark config uses every screening step (the README's declutter figures).
+  const DeclutterConfig d =
+      DeclutterConfig::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/declutter.yaml");
+  EXPECT_GT(d.collision_fill_holes_radius, 0);
+  EXPECT_GT(d.collision_shadow_depth, 0.0);
+  EXPECT_GT(d.approach_push, 0.0);
+  EXPECT_GT(d.min_pad_depth, 0.0);
+}
+
 TEST(DeclutterRunner, FilteredRoundUnderPerPixelNoiseRuns) {
   // The filter sits between the noise and the cloud: a round under "depth" noise still finds
   // and grasps objects with the baseline.
@@ -159,6 +192,11 @@ TEST(DeclutterRunner, FilteredRoundUnderPerPixelNoiseRuns) {
   c.depth_filter.median_kernel = 5;
   c.depth_filter.jump_edge_threshold = 0.02f;
   c.depth_filter.jump_edge_radius = 2;
+  // ... and with every grasp-screening step on (filled rims, shadows, push, pad depth).
+  c.collision_fill_holes_radius = 4;
+  c.collision_shadow_depth = 0.04;
+  c.approach_push = 0.01;
+  c.min_pad_depth = 0.008;
   DeclutterRunner runner(c, baseline);
   const RoundRecord r = runner.runRound("packed", "depth", 0, 0);
   EXPECT_GE(r.numAttempts(), 1) << toString(r.end);

@@ -25,6 +25,7 @@
 #include "../sim/test_meshes.h"
 #include "allocation_counter.h"
 #include "graspldm_ros/perception/depth_filter.h"
+#include "graspldm_ros/perception/occlusion_shadow.h"
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/perception/object_segmentation.h"
 #include "graspldm_ros/sim/depth_noise.h"
@@ -1161,8 +1162,93 @@ TEST(DepthFilter, PerPixelNoiseWithTheFilterStillGivesEveryObject) {
   }
 }
 
+TEST(DepthFilter, FillsRimHolesFromTheNearerSurfaceOnly) {
+  // Background at 0.5 m, a square at 0.4 m, and a 3-pixel invalid band around the square (what
+  // active stereo's window test leaves at a silhouette). r = 4 fills the band with the square's
+  // depth (the nearer surface, conservative for collision checks); a hole wider than 2r stays.
+  cv::Mat depth(80, 100, CV_32FC1, cv::Scalar(0.5f));
+  depth(cv::Rect(27, 17, 26, 26)).setTo(kNaN);
+  depth(cv::Rect(30, 20, 20, 20)).setTo(0.4f);
+  depth(cv::Rect(70, 10, 20, 60)).setTo(kNaN);  // 20 px wide: far more than 2r = 8
+  gp::DepthFilterParams p;
+  p.fill_holes_radius = 4;
+  EXPECT_TRUE(p.enabled());
+  gp::DepthFilter filter(p);
+  cv::Mat out;
+  filter.apply(depth, out);
+  for (int v = 17; v < 43; ++v) {
+    for (int u = 27; u < 53; ++u) {
+      ASSERT_FALSE(std::isnan(out.at<float>(v, u))) << "hole left at " << v << ", " << u;
+      EXPECT_FLOAT_EQ(out.at<float>(v, u), 0.4f) << v << ", " << u;  // never the background's 0.5
+    }
+  }
+  EXPECT_FLOAT_EQ(out.at<float>(40, 10), 0.5f);   // untouched background
+  EXPECT_FLOAT_EQ(out.at<float>(40, 35), 0.4f);   // untouched square
+  EXPECT_FLOAT_EQ(out.at<float>(40, 72), 0.5f);   // the wide hole's rim: filled from the left ...
+  EXPECT_TRUE(std::isnan(out.at<float>(40, 80)));  // ... its middle, 6 px from every valid pixel, not
+  const std::size_t band = 26u * 26u - 20u * 20u;
+  EXPECT_EQ(filter.stats().holes_filled, band + 2u * 4u * 60u + 2u * 4u * (20u - 8u));
+  EXPECT_EQ(filter.stats().output_valid, filter.stats().input_valid + filter.stats().holes_filled);
+  // Off: the band stays.
+  gp::DepthFilter off(gp::DepthFilterParams{});
+  off.apply(depth, out);
+  EXPECT_TRUE(std::isnan(out.at<float>(18, 28)));
+}
+
+TEST(OcclusionShadow, ExtrudesAlongTheRayAwayFromTheCameraAndSparesTheTarget) {
+  // Camera 0.5 m above and 0.5 m in front of a point at 5 cm height: the shadow runs along the
+  // ray (down and away), in step spacing, up to `depth`, and stops at min_z.
+  const Eigen::Vector3d camera(0.0, -0.5, 0.55);
+  Eigen::Matrix3Xd obstacles(3, 2);
+  obstacles.col(0) = Eigen::Vector3d(0.0, 0.0, 0.05);
+  obstacles.col(1) = Eigen::Vector3d(0.2, 0.0, 0.05);
+  gp::OcclusionShadowParams p;
+  p.depth = 0.03;
+  p.step = 0.005;
+  p.voxel = 0.001;
+  p.min_z = 0.0;
+  const Eigen::Matrix3Xf no_target;
+  const Eigen::Matrix3Xd all = gp::occlusionShadow(obstacles, no_target, camera, p);
+  ASSERT_EQ(all.cols(), 12);  // 6 steps of 5 mm behind each of the two points
+  for (Eigen::Index i = 0; i < all.cols(); ++i) {
+    const Eigen::Vector3d q = all.col(i);
+    const Eigen::Vector3d origin = obstacles.col(i < 6 ? 0 : 1);
+    const Eigen::Vector3d ray = (origin - camera).normalized();
+    EXPECT_NEAR(((q - origin) - (q - origin).dot(ray) * ray).norm(), 0.0, 1e-12);  // on the ray
+    EXPECT_GT((q - origin).dot(ray), 0.0);                                          // behind the point
+    EXPECT_LE((q - origin).norm(), p.depth + 1e-12);
+    EXPECT_LT(q.z(), origin.z());  // the camera looks down
+  }
+  // min_z cuts the shadow where it would go under the table.
+  p.min_z = 0.04;
+  const Eigen::Matrix3Xd cut = gp::occlusionShadow(obstacles, no_target, camera, p);
+  EXPECT_GT(cut.cols(), 0);
+  EXPECT_LT(cut.cols(), all.cols());
+  for (Eigen::Index i = 0; i < cut.cols(); ++i) EXPECT_GE(cut(2, i), 0.04);
+  // A point within target_clearance of the target is not extruded; one farther away is.
+  p.min_z = 0.0;
+  Eigen::Matrix3Xf target(3, 1);
+  target.col(0) = Eigen::Vector3f(0.0f, 0.004f, 0.05f);
+  p.target_clearance = 0.006;
+  const Eigen::Matrix3Xd spared = gp::occlusionShadow(obstacles, target, camera, p);
+  ASSERT_EQ(spared.cols(), 6);
+  EXPECT_GT(spared(0, 0), 0.15);  // only the shadow of the point at x = 0.2
+  // A coarse voxel merges nearby shadow points; NaN points are ignored.
+  Eigen::Matrix3Xd with_nan = obstacles;
+  with_nan(0, 1) = std::numeric_limits<double>::quiet_NaN();
+  p.voxel = 0.5;
+  EXPECT_EQ(gp::occlusionShadow(with_nan, no_target, camera, p).cols(), 1);
+  p.step = 0.0;
+  EXPECT_THROW(gp::occlusionShadow(obstacles, no_target, camera, p), std::invalid_argument);
+}
+
 TEST(DepthFilter, RejectsBadParamsAndInputs) {
   gp::DepthFilterParams p;
+  p.fill_holes_radius = 9;
+  EXPECT_THROW(gp::DepthFilter{p}, std::invalid_argument);
+  p.fill_holes_radius = -1;
+  EXPECT_THROW(gp::DepthFilter{p}, std::invalid_argument);
+  p = {};
   p.median_kernel = 7;
   EXPECT_THROW(gp::DepthFilter{p}, std::invalid_argument);
   p = {};

@@ -42,6 +42,7 @@
 #include <rosgraph_msgs/Log.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
+#include <sensor_msgs/PointCloud2.h>
 #include <sensor_msgs/image_encodings.h>
 #include <tf2_eigen/tf2_eigen.h>
 #include <tf2_ros/buffer.h>
@@ -49,6 +50,7 @@
 #include <tf2_ros/transform_listener.h>
 
 #include "graspldm_ros/DetectedObjects.h"
+#include "graspldm_ros/ros/cloud_conversions.h"
 
 namespace {
 
@@ -372,6 +374,49 @@ TEST(PerceptionNode, BadInputGivesAWarningAndNoOutputNeverACrash) {
     EXPECT_NEAR(c.y(), 0.15, 0.005);
     EXPECT_NEAR(c.z(), 0.05, 0.005);  // only the box's top is seen
   }
+}
+
+TEST(PerceptionNode, PublishesTheHoleFilledObstacleCloudBeforeTheObjectsOfTheSameImage) {
+  // ~obstacle_fill_holes_radius > 0 (perception_node.test sets it): ~obstacle_cloud carries every
+  // object point of the filled image — at least the objects' own points, all above the table —
+  // with the stamp of the DetectedObjects of that image.
+  ros::NodeHandle nh, pnh("~");
+  const std::string topic = pnh.param<std::string>("obstacle_topic", "");
+  if (topic.empty()) GTEST_SKIP() << "~obstacle_topic not set (this launch file runs no obstacle cloud)";
+  std::mutex mutex;
+  std::map<ros::Time, sensor_msgs::PointCloud2::ConstPtr> clouds;
+  std::map<ros::Time, graspldm_ros::DetectedObjects::ConstPtr> objects;
+  ros::Subscriber a = nh.subscribe<sensor_msgs::PointCloud2>(topic, 10, [&](const sensor_msgs::PointCloud2::ConstPtr& m) {
+    std::lock_guard<std::mutex> lock(mutex);
+    clouds[m->header.stamp] = m;
+  });
+  ros::Subscriber b = nh.subscribe<graspldm_ros::DetectedObjects>(
+      pnh.param<std::string>("objects_topic", "/perception_node/objects"), 10,
+      [&](const graspldm_ros::DetectedObjects::ConstPtr& m) {
+        std::lock_guard<std::mutex> lock(mutex);
+        objects[m->header.stamp] = m;
+      });
+  ros::Time matched;
+  ASSERT_TRUE(waitFor([&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& [stamp, msg] : objects) {
+      if (clouds.count(stamp)) {
+        matched = stamp;
+        return true;
+      }
+    }
+    return false;
+  }, 30.0)) << "no " << topic << " with the stamp of an objects message";
+  std::lock_guard<std::mutex> lock(mutex);
+  const sensor_msgs::PointCloud2& cloud = *clouds[matched];
+  const graspldm_ros::DetectedObjects& det = *objects[matched];
+  EXPECT_EQ(cloud.header.frame_id, det.header.frame_id);
+  std::size_t object_points = 0;
+  for (const auto& o : det.objects) object_points += o.cloud.width * o.cloud.height;
+  ASSERT_GT(object_points, 0u);
+  EXPECT_GE(static_cast<std::size_t>(cloud.width) * cloud.height, object_points);
+  const Eigen::Matrix3Xf points = graspldm_ros::conversions::fromPointCloud2(cloud);
+  EXPECT_GT(points.row(2).minCoeff(), 0.005f);  // table removed
 }
 
 }  // namespace

@@ -6,10 +6,12 @@
 //   round) → depth pre-filter (perception::DepthFilter: median + flying-pixel test, as
 //   configured; off by default) → world cloud (perception::DepthToCloud) → segmentObjects → targets ordered by the
 //   height of their top (the top of a pile first) → the GraspSource proposes ranked grasps for a
-//   target, optionally filtered by an FCL approach-path check against the observed clusters and
-//   the table (quality/gripper_collision.h) → the first remaining grasp is executed with
-//   sim::PickExecutor (remove the object on success) → the world settles and objects that left
-//   the workspace are removed (VGN's remove_and_wait).
+//   target → with filter_collisions, eval::GraspScreen (eval/grasp_screening.h: approach path
+//   against the table and the observed objects — optionally of a hole-filled second
+//   segmentation —, occlusion shadow, push, pad depth, a relaxed pass) keeps the first that
+//   passes, the next target when none does → it is executed with sim::PickExecutor (remove the
+//   object on success) → the world settles and objects that left the workspace are removed
+//   (VGN's remove_and_wait).
 // The scene seed of round r of seed s is s · 100000 + r, so a round can be re-run on its own.
 //
 // GraspSource is the pluggable part: the GraspLDM model (src/tools/declutter.cpp) or the
@@ -27,6 +29,7 @@
 #include "graspldm_ros/core/grasp.h"
 #include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/eval/declutter_metrics.h"
+#include "graspldm_ros/eval/grasp_screening.h"
 #include "graspldm_ros/perception/depth_filter.h"
 #include "graspldm_ros/perception/object_segmentation.h"
 #include "graspldm_ros/sim/pick_execution.h"
@@ -103,6 +106,33 @@ struct DeclutterConfig {
   TopDownBaselineOptions baseline;        ///< used when the source is the baseline
   bool filter_collisions = true;          ///< FCL approach check against the clusters + table
   double collision_point_radius = 0.002;  ///< m
+  /// > 0: the approach check runs against a second segmentation of the depth image whose holes
+  /// were filled from the nearest surface within this many pixels (DepthFilterParams::
+  /// fill_holes_radius): the rims that stereo, blur and the flying-pixel test cut come back, so
+  /// the fingers keep clear of where a neighbour's edge really is. The generator still sees the
+  /// clusters of the unfilled image (filling closes narrow gaps and joins neighbours). 0 = the
+  /// generator's clusters.
+  int collision_fill_holes_radius = 0;
+  /// > 0: also the space up to this many metres behind every visible obstacle point along the
+  /// camera's ray (perception/occlusion_shadow.h), except near the target, counts as occupied in
+  /// the approach check: a neighbour's hidden back. 0 = visible points only.
+  double collision_shadow_depth = 0.0;
+  /// > 0: each grasp is first tried this many metres deeper along its approach, then in
+  /// approach_push_step steps back to its own pose; the deepest pose whose approach is free is
+  /// executed (more of the object between the pads; a grasp placed a centimetre high on a low
+  /// object closes over it). 0 = the grasp as proposed.
+  double approach_push = 0.0;
+  double approach_push_step = 0.005;  ///< m
+  /// > 0: a grasp is executed only if every collision box of both fingers dips this many metres
+  /// below the top of the target cluster (world z; eval::padsReachBelow; top-down: the whole pad). A grasp placed high on a low object, or rolled about
+  /// its approach so that one finger rides higher, closes over the object ("fingers closed on
+  /// air"). When no grasp of any cluster passes, a second pass over the same proposals drops
+  /// this test and the shadow. 0 = no test.
+  double min_pad_depth = 0.0;
+  /// Which object is tried: "height" = the highest cluster that has a collision-free grasp (its
+  /// best one; the top of a pile is the freest), "confidence" = the collision-free grasp of
+  /// highest confidence over all clusters (one generator call per cluster and attempt).
+  std::string target_selection = "height";
   double settle_timeout = 2.0;            ///< s simulated after each attempt
   std::string out_dir;                    ///< "" = no files
   bool resume = true;                     ///< skip rounds already in out_dir
@@ -112,6 +142,9 @@ struct DeclutterConfig {
   /// Throws std::runtime_error naming the file and key.
   static DeclutterConfig fromYaml(const std::string& path);
   void validate() const;  ///< throws std::invalid_argument
+  /// The grasp screen's parameters (collision_point_radius, the pick's pre-grasp and opening,
+  /// collision_shadow_depth, approach_push, approach_push_step, min_pad_depth).
+  GraspScreeningParams screening() const;
 };
 
 class DeclutterRunner {
@@ -141,7 +174,7 @@ class DeclutterRunner {
   core::GripperModel gripper_;
   std::unique_ptr<sim::SimWorld> world_;
   std::unique_ptr<sim::PickExecutor> executor_;
-  std::unique_ptr<quality::GripperCollisionChecker> checker_;
+  std::unique_ptr<GraspScreen> screen_;
 };
 
 }  // namespace graspldm_ros::eval

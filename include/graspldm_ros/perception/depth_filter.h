@@ -1,6 +1,6 @@
 // Depth-image pre-filter run before back-projection (DepthToCloud): per-pixel noise and flying
 // pixels are much cheaper to deal with in the image, where neighbours are adjacent in memory,
-// than in the cloud. Three stages, each off by default, in this order:
+// than in the cloud. Four stages, each off by default, in this order:
 //
 //  1. median (median_kernel = 3 or 5): cv::medianBlur of the depth with invalid pixels as 0; a
 //     pixel that was invalid stays invalid, and one whose median is 0 (mostly invalid
@@ -26,8 +26,18 @@
 //     3 pixels) and cut every step of more than ≈ 2 % of d (1.2 cm at 0.6 m). The window min
 //     and max are cv::erode / cv::dilate (invalid pixels never take part), so the cost is two
 //     separable morphology passes and a compare.
-//  3. smoothing (smooth_sigma > 0): Gaussian normalised over the valid pixels (the rims the
-//     previous stage removed keep it from mixing across depth steps). Measured no gain in the
+//  3. hole filling (fill_holes_radius = r > 0): an invalid pixel with a valid pixel within r
+//     (Chebyshev) takes the smallest valid depth of its (2r + 1)² window, i.e. the nearest
+//     surface around it (RealSense's "nearest from around", one cv::erode). Active stereo loses a
+//     band of a few pixels on both sides of every silhouette (its window test), blur and the
+//     previous stage cut rims too: without them the fingers' approach is collision-checked
+//     against objects that look a few millimetres slimmer than they are and the generator sees
+//     clipped shapes. Filling from the nearer side is the conservative choice for collisions: a
+//     rim comes back at the foreground's depth, the object grows by at most r pixels (≈ r mm at
+//     0.6 m and f = 540 px) and no point is placed in the free space behind it. Holes wider than
+//     2r stay holes (out of range, real shadows).
+//  4. smoothing (smooth_sigma > 0): Gaussian normalised over the valid pixels (the rims the
+//     jump-edge stage removed keep it from mixing across depth steps). Measured no gain in the
 //     declutter benchmark on top of the median, so config/declutter.yaml leaves it off.
 //
 // Choice of r: r = 1 (config/declutter.yaml) keeps ≈ 90 % of the object pixels of clean depth
@@ -69,13 +79,19 @@ struct DepthFilterParams {
   float jump_edge_threshold = 0.0f;
   /// Half-size r of the (2r + 1)² window of the flying-pixel test, 1 .. 3.
   int jump_edge_radius = 1;
+  /// Hole filling: invalid pixels within this many pixels of a valid one take the smallest valid
+  /// depth of their (2r + 1)² window; 0 = off, at most 8.
+  int fill_holes_radius = 0;
   /// Gaussian smoothing after the other stages, σ in pixels (window 2·ceil(2σ) + 1), normalised
   /// over the valid pixels only; <= 0 = off.
   float smooth_sigma = 0.0f;
 
-  bool enabled() const { return median_kernel > 1 || jump_edge_threshold > 0.0f || smooth_sigma > 0.0f; }
+  bool enabled() const {
+    return median_kernel > 1 || jump_edge_threshold > 0.0f || fill_holes_radius > 0 || smooth_sigma > 0.0f;
+  }
   /// Throws std::invalid_argument naming the parameter: median_kernel not in {0, 1, 3, 5},
-  /// jump_edge_threshold or median_min_noise not finite, jump_edge_radius not in [1, 3].
+  /// jump_edge_threshold or median_min_noise not finite, jump_edge_radius not in [1, 3],
+  /// fill_holes_radius not in [0, 8].
   void validate() const;
 };
 
@@ -87,9 +103,11 @@ struct DepthFilterStats {
   double noise_estimate = 0.0;
   bool median_applied = false;       ///< false when off or when σ̂ < median_min_noise
   std::size_t jump_edge_invalid = 0; ///< valid pixels the flying-pixel test made invalid
+  std::size_t holes_filled = 0;      ///< invalid pixels the hole-filling stage gave a depth
   std::size_t output_valid = 0;      ///< valid pixels in the output
   double median_ms = 0.0;
   double jump_edge_ms = 0.0;
+  double fill_holes_ms = 0.0;
   double smooth_ms = 0.0;
   double total_ms = 0.0;             ///< including the conversion to metres
 };
@@ -112,7 +130,7 @@ class DepthFilter {
   DepthFilterParams params_;
   DepthFilterStats stats_;
   cv::Mat metres_, zero_filled_, median_, low_, high_;
-  cv::Mat kernel_;
+  cv::Mat kernel_, fill_kernel_;
   std::vector<float> residuals_;
 };
 

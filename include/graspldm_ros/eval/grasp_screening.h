@@ -1,0 +1,118 @@
+// Screening of proposed grasps before one is executed, in a scene seen by one depth camera: the
+// fast checks between the generator's ranking and the robot (issue 8's "re-rank the top
+// candidates"). Used by the declutter benchmark (eval::DeclutterRunner) and by
+// pick_executor_node, so that both execute the same grasp for the same proposals.
+//
+// For each grasp, best first:
+//  1. approach path (quality::GripperCollisionChecker::checkApproach, pre-grasp distance back
+//     along the approach) against the table and the observed obstacle points (balls);
+//  2. strict pass only: also against the occlusion shadow of everything but the target
+//     (perception/occlusion_shadow.h) — the hidden backs of neighbours;
+//  3. approach_push: the deepest of pose + k · step along the approach (k = n .. 0) whose path is
+//     free is the one kept; a grasp proposed a centimetre high on a low object otherwise closes
+//     over it;
+//  4. strict pass only: min_pad_depth — every box of both fingers must dip at least that far
+//     below the top of the target (padsReachBelow; top-down: the whole pad), which rejects grasps
+//     placed high on a low object or rolled so that one finger rides over it.
+// select() runs the strict pass over every target's proposals and, only when nothing passes, the
+// relaxed one (1 and 3), so a scene is not given up while a plainly collision-free grasp exists.
+//
+// Measured (declutter, models/panda, 3 seeds × 10 rounds, config/declutter.yaml documents the
+// steps one by one): packed / pile GSR under dex noise 85.0 / 71.5 → 90.7 / 83.5.
+//
+// ROS-free (unit-tested without a master).
+#ifndef GRASPLDM_ROS_EVAL_GRASP_SCREENING_H
+#define GRASPLDM_ROS_EVAL_GRASP_SCREENING_H
+
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "graspldm_ros/core/grasp.h"
+#include "graspldm_ros/core/gripper_model.h"
+#include "graspldm_ros/perception/occlusion_shadow.h"
+#include "graspldm_ros/quality/gripper_collision.h"
+
+namespace graspldm_ros::eval {
+
+struct GraspScreeningParams {
+  double point_radius = 0.002;        ///< m, each obstacle point is a ball of this radius
+  double pre_grasp_distance = 0.05;   ///< m, the approach path checked (VGN's pre-grasp)
+  bool open_fully = true;             ///< fingers at the maximum opening, else width + open_margin
+  double open_margin = 0.01;          ///< m
+  double shadow_depth = 0.0;          ///< m behind each non-target obstacle point; 0 = off
+  double approach_push = 0.0;         ///< m; 0 = the grasp as proposed
+  double approach_push_step = 0.005;  ///< m
+  double min_pad_depth = 0.0;         ///< m below the target's top; 0 = off
+
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+  /// True when the strict pass checks more than the relaxed one (shadow or pad test on).
+  bool hasStrictChecks() const { return shadow_depth > 0.0 || min_pad_depth > 0.0; }
+};
+
+/// True when the lowest point of every collision box of both finger links (pad and finger body)
+/// lies at world z <= `z`, for `grasp` (world frame) with the fingers at `opening`. For a
+/// top-down grasp the whole pad is then below z; for a side grasp the lower part of the finger.
+bool padsReachBelow(const core::GripperModel& gripper, const core::Grasp& grasp, double opening, double z);
+
+/// What select() found: `grasp` is the (pushed) pose to execute.
+struct ScreenedGrasp {
+  bool found = false;
+  std::size_t target = 0;  ///< index into the targets given to select()
+  std::size_t index = 0;   ///< index into that target's proposals
+  core::Grasp grasp;
+  bool relaxed = false;    ///< found by the relaxed pass
+};
+
+class GraspScreen {
+ public:
+  /// Throws std::invalid_argument for bad params.
+  GraspScreen(const core::GripperModel& gripper, const GraspScreeningParams& params);
+  ~GraspScreen();
+
+  /// The scene, world frame (z up): observed obstacle points (every object, NaN skipped), the
+  /// table height and the camera centre (for the shadow).
+  void setScene(const Eigen::Matrix3Xd& obstacles, double table_height, const Eigen::Vector3d& camera);
+
+  /// The first grasp of `grasps` (best first) that passes, for the target cluster `target`
+  /// (world frame, its top = the highest point); `strict` selects the pass. `stop_below`: grasps
+  /// with confidence <= it are not tried (for picking the best over several targets).
+  ScreenedGrasp first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target, bool strict,
+                      double stop_below = -1.0) const;
+
+  /// Strict pass over targets 0 .. num_targets − 1, then (if nothing passed and the strict pass
+  /// checks more) the relaxed one. proposals(t) returns target t's grasps, best first (called at
+  /// most once per target, lazily: with best_over_targets = false the targets after the first
+  /// with a passing grasp are never asked); points(t) its cloud (world frame).
+  /// best_over_targets = false: the first target with a passing grasp wins (callers order the
+  /// targets, e.g. highest first); true: the passing grasp of highest confidence over all.
+  ScreenedGrasp select(std::size_t num_targets,
+                       const std::function<std::vector<core::Grasp>(std::size_t)>& proposals,
+                       const std::function<const Eigen::Matrix3Xf&(std::size_t)>& points,
+                       bool best_over_targets) const;
+  /// Targets asked for proposals by the last select() and the grasps they returned in total.
+  std::size_t lastProposalCalls() const { return last_calls_; }
+  std::size_t lastCandidates() const { return last_candidates_; }
+
+  const GraspScreeningParams& params() const { return params_; }
+
+ private:
+  double openingFor(const core::Grasp& grasp) const;
+
+  core::GripperModel gripper_;
+  GraspScreeningParams params_;
+  std::unique_ptr<quality::GripperCollisionChecker> checker_;
+  quality::CollisionScene scene_;
+  Eigen::Matrix3Xd obstacles_;
+  Eigen::Vector3d camera_ = Eigen::Vector3d::Zero();
+  double table_height_ = 0.0;
+  mutable std::size_t last_calls_ = 0, last_candidates_ = 0;
+};
+
+}  // namespace graspldm_ros::eval
+
+#endif  // GRASPLDM_ROS_EVAL_GRASP_SCREENING_H

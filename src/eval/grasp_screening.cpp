@@ -1,0 +1,144 @@
+#include "graspldm_ros/eval/grasp_screening.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Geometry>
+
+namespace graspldm_ros::eval {
+
+void GraspScreeningParams::validate() const {
+  const auto check = [](bool ok, const char* what) {
+    if (!ok) throw std::invalid_argument(std::string("GraspScreeningParams: ") + what);
+  };
+  check(std::isfinite(point_radius) && point_radius > 0.0, "point_radius must be finite and > 0");
+  check(std::isfinite(pre_grasp_distance) && pre_grasp_distance >= 0.0, "pre_grasp_distance must be >= 0");
+  check(std::isfinite(open_margin) && open_margin >= 0.0, "open_margin must be >= 0");
+  check(shadow_depth >= 0.0 && shadow_depth < 1.0, "shadow_depth must be in [0, 1) m");
+  check(approach_push >= 0.0 && approach_push < 0.1, "approach_push must be in [0, 0.1) m");
+  check(std::isfinite(approach_push_step) && approach_push_step > 0.0, "approach_push_step must be > 0");
+  check(min_pad_depth >= 0.0 && min_pad_depth < 0.1, "min_pad_depth must be in [0, 0.1) m");
+}
+
+bool padsReachBelow(const core::GripperModel& gripper, const core::Grasp& grasp, double opening, double z) {
+  // Every collision box of both finger links (pad and finger body) must dip below z.
+  const auto& pads = gripper.padLinks();
+  int boxes = 0;
+  for (const core::CollisionBox& box : gripper.collisionBoxes(opening)) {
+    if (box.link != pads[0] && box.link != pads[1]) continue;
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& c : box.corners()) lowest = std::min(lowest, (grasp.pose * c).z());
+    if (lowest > z) return false;
+    ++boxes;
+  }
+  return boxes > 0;
+}
+
+GraspScreen::GraspScreen(const core::GripperModel& gripper, const GraspScreeningParams& params)
+    : gripper_(gripper), params_(params) {
+  params_.validate();
+  checker_ = std::make_unique<quality::GripperCollisionChecker>(gripper_);
+  setScene(Eigen::Matrix3Xd(3, 0), 0.0, Eigen::Vector3d::Zero());
+}
+
+GraspScreen::~GraspScreen() = default;
+
+void GraspScreen::setScene(const Eigen::Matrix3Xd& obstacles, double table_height, const Eigen::Vector3d& camera) {
+  if (!std::isfinite(table_height) || !camera.allFinite()) {
+    throw std::invalid_argument("GraspScreen::setScene: table height and camera centre must be finite");
+  }
+  scene_ = quality::CollisionScene();
+  scene_.addTable(table_height);
+  quality::PointCloudOptions po;
+  po.mode = quality::PointCloudMode::kPoints;
+  if (obstacles.cols() > 0) scene_.addPointCloud("objects", obstacles, params_.point_radius, po);
+  obstacles_ = obstacles;
+  table_height_ = table_height;
+  camera_ = camera;
+}
+
+double GraspScreen::openingFor(const core::Grasp& grasp) const {
+  return params_.open_fully ? gripper_.maxOpening() : gripper_.clampOpening(grasp.width + params_.open_margin);
+}
+
+ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target,
+                                 bool strict, double stop_below) const {
+  ScreenedGrasp out;
+  if (grasps.empty()) return out;
+  quality::CollisionScene shadowed;
+  const bool use_shadow = strict && params_.shadow_depth > 0.0;
+  if (use_shadow) {
+    shadowed = scene_;
+    perception::OcclusionShadowParams sp;
+    sp.depth = params_.shadow_depth;
+    sp.step = sp.voxel = 2.0 * params_.point_radius;
+    sp.min_z = table_height_ + params_.point_radius;
+    const Eigen::Matrix3Xd hidden = perception::occlusionShadow(obstacles_, target, camera_, sp);
+    quality::PointCloudOptions po;
+    po.mode = quality::PointCloudMode::kPoints;
+    if (hidden.cols() > 0) shadowed.addPointCloud("hidden", hidden, params_.point_radius, po);
+  }
+  const quality::CollisionScene& scene = use_shadow ? shadowed : scene_;
+  double top = -std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < target.cols(); ++i) {
+    if (std::isfinite(target(2, i))) top = std::max(top, static_cast<double>(target(2, i)));
+  }
+  const bool pad_test = strict && params_.min_pad_depth > 0.0 && std::isfinite(top);
+  const int pushes = static_cast<int>(std::floor(params_.approach_push / params_.approach_push_step + 1e-9));
+  quality::ApproachOptions ao;
+  ao.distance = params_.pre_grasp_distance;
+  ao.check.first_contact_only = true;
+  for (std::size_t i = 0; i < grasps.size(); ++i) {
+    const core::Grasp& g = grasps[i];
+    if (!(g.confidence > stop_below)) break;  // best first: nothing better follows
+    const double w = openingFor(g);
+    core::Grasp moved = g;
+    bool free = false;
+    for (int k = pushes; k >= 0 && !free; --k) {
+      moved.pose = Eigen::Translation3d(k * params_.approach_push_step * g.pose.linear().col(2)) * g.pose;
+      free = checker_->checkApproach(moved, scene, w, ao).pathFree();
+    }
+    if (!free) continue;
+    if (pad_test && !padsReachBelow(gripper_, moved, w, top - params_.min_pad_depth)) continue;
+    out.found = true;
+    out.index = i;
+    out.grasp = moved;
+    out.relaxed = !strict;
+    return out;
+  }
+  return out;
+}
+
+ScreenedGrasp GraspScreen::select(std::size_t num_targets,
+                                  const std::function<std::vector<core::Grasp>(std::size_t)>& proposals,
+                                  const std::function<const Eigen::Matrix3Xf&(std::size_t)>& points,
+                                  bool best_over_targets) const {
+  std::vector<std::vector<core::Grasp>> cache(num_targets);
+  std::vector<bool> asked(num_targets, false);
+  last_calls_ = last_candidates_ = 0;
+  ScreenedGrasp best;
+  const int passes = params_.hasStrictChecks() ? 2 : 1;
+  for (int pass = 0; pass < passes && !best.found; ++pass) {
+    const bool strict = pass == 0;
+    for (std::size_t t = 0; t < num_targets; ++t) {
+      if (!asked[t]) {
+        asked[t] = true;
+        cache[t] = proposals(t);
+        ++last_calls_;
+        last_candidates_ += cache[t].size();
+      }
+      const double stop = best_over_targets && best.found ? best.grasp.confidence : -1.0;
+      ScreenedGrasp s = first(cache[t], points(t), strict, stop);
+      if (!s.found) continue;
+      s.target = t;
+      best = s;
+      if (!best_over_targets) break;
+    }
+  }
+  return best;
+}
+
+}  // namespace graspldm_ros::eval

@@ -1,0 +1,180 @@
+// eval::GraspScreen on synthetic scenes with the Panda: the push, the pad test, the occlusion
+// shadow of a neighbour and the relaxed pass each change which grasp is executed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "graspldm_ros/eval/grasp_screening.h"
+
+namespace graspldm_ros::eval {
+namespace {
+
+const core::GripperModel& panda() {
+  static const core::GripperModel g = core::GripperModel::load("panda", GRASPLDM_URDF_DIR);
+  return g;
+}
+
+/// Top-down grasp with its TCP at `tcp`, closing along the horizontal `closing` axis.
+core::Grasp topDown(const Eigen::Vector3d& tcp, const Eigen::Vector3d& closing, double confidence) {
+  core::Grasp g;
+  Eigen::Matrix3d r;
+  r.col(2) = -Eigen::Vector3d::UnitZ();
+  r.col(0) = closing.normalized();
+  r.col(1) = r.col(2).cross(r.col(0));
+  g.pose.linear() = r;
+  g.pose.translation() = tcp - panda().tcpDepth() * r.col(2);
+  g.width = 0.05;
+  g.confidence = confidence;
+  return g;
+}
+
+/// A 5 cm square puck top at z = 0.03 around (0.1, 0.1), 2.5 mm grid.
+Eigen::Matrix3Xf puckTop() {
+  std::vector<Eigen::Vector3f> p;
+  for (float x = 0.075f; x <= 0.125f; x += 0.0025f)
+    for (float y = 0.075f; y <= 0.125f; y += 0.0025f) p.emplace_back(x, y, 0.03f);
+  Eigen::Matrix3Xf m(3, static_cast<Eigen::Index>(p.size()));
+  for (std::size_t i = 0; i < p.size(); ++i) m.col(static_cast<Eigen::Index>(i)) = p[i];
+  return m;
+}
+
+/// A wall of points facing the camera at y = 0.025, x 0.05 .. 0.15, z 0 .. 0.04 (below the palm):
+/// a neighbour in front of the puck whose hidden back lies where the near finger comes down.
+Eigen::Matrix3Xd wall() {
+  std::vector<Eigen::Vector3d> p;
+  for (double x = 0.05; x <= 0.15; x += 0.003)
+    for (double z = 0.0; z <= 0.04; z += 0.002) p.emplace_back(x, 0.025, z);
+  Eigen::Matrix3Xd m(3, static_cast<Eigen::Index>(p.size()));
+  for (std::size_t i = 0; i < p.size(); ++i) m.col(static_cast<Eigen::Index>(i)) = p[i];
+  return m;
+}
+
+const Eigen::Vector3d kCamera(0.1, -0.4, 0.5);
+
+TEST(GraspScreen, PushesAHighGraspDownAndThePadTestRejectsItWhenItStillRidesHigh) {
+  const Eigen::Matrix3Xf target = puckTop();
+  const std::vector<core::Grasp> grasps = {topDown({0.1, 0.1, 0.045}, Eigen::Vector3d::UnitX(), 0.9),
+                                           topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitX(), 0.8)};
+  GraspScreeningParams plain;
+  GraspScreen screen(panda(), plain);
+  screen.setScene(target.cast<double>(), 0.0, kCamera);
+  ScreenedGrasp s = screen.first(grasps, target, true);
+  ASSERT_TRUE(s.found);
+  EXPECT_EQ(s.index, 0u);  // nothing but collisions checked: the most confident one
+  EXPECT_NEAR((s.grasp.pose * Eigen::Vector3d(0, 0, panda().tcpDepth())).z(), 0.045, 1e-9);
+
+  GraspScreeningParams p;
+  p.approach_push = 0.01;
+  p.min_pad_depth = 0.008;
+  GraspScreen strict(panda(), p);
+  strict.setScene(target.cast<double>(), 0.0, kCamera);
+  s = strict.first(grasps, target, true);
+  ASSERT_TRUE(s.found);
+  EXPECT_EQ(s.index, 1u);  // pushed 1 cm the first still has its pads above 0.022
+  // The low one is not pushed: 5 mm deeper its fingertips would be in the table.
+  EXPECT_NEAR((s.grasp.pose * Eigen::Vector3d(0, 0, panda().tcpDepth())).z(), 0.012, 1e-9);
+  // Relaxed (no pad test): the first, 1 cm deeper than proposed.
+  s = strict.first(grasps, target, false);
+  ASSERT_TRUE(s.found);
+  EXPECT_EQ(s.index, 0u);
+  EXPECT_TRUE(s.relaxed);
+  EXPECT_NEAR((s.grasp.pose * Eigen::Vector3d(0, 0, panda().tcpDepth())).z(), 0.035, 1e-9);
+  // select(): with only the high grasp the strict pass finds nothing, the relaxed one does.
+  const std::vector<core::Grasp> high_only = {grasps[0]};
+  int calls = 0;
+  s = strict.select(
+      1, [&](std::size_t) { ++calls; return high_only; },
+      [&](std::size_t) -> const Eigen::Matrix3Xf& { return target; }, false);
+  ASSERT_TRUE(s.found);
+  EXPECT_TRUE(s.relaxed);
+  EXPECT_EQ(calls, 1);  // proposals are asked for once, not per pass
+  EXPECT_EQ(strict.lastCandidates(), 1u);
+}
+
+TEST(GraspScreen, TheShadowOfANeighbourBlocksTheFingerBehindItUntilTheRelaxedPass) {
+  const Eigen::Matrix3Xf target = puckTop();
+  Eigen::Matrix3Xd obstacles(3, target.cols() + wall().cols());
+  obstacles << target.cast<double>(), wall();
+  // Closing along y: the near finger comes down at y ≈ 0.04 .. 0.06, 1.3 cm behind the wall.
+  const std::vector<core::Grasp> grasps = {topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitY(), 0.8)};
+  GraspScreeningParams p;
+  GraspScreen visible_only(panda(), p);
+  visible_only.setScene(obstacles, 0.0, kCamera);
+  EXPECT_TRUE(visible_only.first(grasps, target, true).found);
+  p.shadow_depth = 0.04;
+  GraspScreen shadowed(panda(), p);
+  shadowed.setScene(obstacles, 0.0, kCamera);
+  EXPECT_FALSE(shadowed.first(grasps, target, true).found);
+  EXPECT_TRUE(shadowed.first(grasps, target, false).found);
+  // Seen from above the puck the wall hides nothing the finger needs.
+  shadowed.setScene(obstacles, 0.0, Eigen::Vector3d(0.1, 0.1, 0.6));
+  EXPECT_TRUE(shadowed.first(grasps, target, true).found);
+}
+
+TEST(GraspScreen, BestOverTargetsTakesTheMostConfidentPassingGrasp) {
+  const Eigen::Matrix3Xf a = puckTop();
+  const Eigen::Matrix3Xf b = (puckTop().colwise() + Eigen::Vector3f(0.0f, 0.15f, 0.0f)).eval();
+  Eigen::Matrix3Xd obstacles(3, a.cols() + b.cols());
+  obstacles << a.cast<double>(), b.cast<double>();
+  const std::vector<std::vector<core::Grasp>> proposals = {
+      {topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitX(), 0.6)},
+      {topDown({0.1, 0.25, 0.012}, Eigen::Vector3d::UnitX(), 0.9)}};
+  const std::vector<const Eigen::Matrix3Xf*> points = {&a, &b};
+  GraspScreen screen(panda(), GraspScreeningParams{});
+  screen.setScene(obstacles, 0.0, kCamera);
+  const auto propose = [&](std::size_t t) { return proposals[t]; };
+  const auto cloud = [&](std::size_t t) -> const Eigen::Matrix3Xf& { return *points[t]; };
+  const ScreenedGrasp first = screen.select(2, propose, cloud, false);
+  ASSERT_TRUE(first.found);
+  EXPECT_EQ(first.target, 0u);
+  EXPECT_EQ(screen.lastProposalCalls(), 1u);  // the second target was never asked
+  const ScreenedGrasp best = screen.select(2, propose, cloud, true);
+  ASSERT_TRUE(best.found);
+  EXPECT_EQ(best.target, 1u);
+  EXPECT_DOUBLE_EQ(best.grasp.confidence, 0.9);
+}
+
+TEST(PadsReachBelow, RejectsAGraspThatIsHighOrRolledOverALowObject) {
+  // A top-down Panda grasp over a 3 cm puck (top at z = 0.03, test height 0.022): with the TCP
+  // 1 cm up, both pads (18.5 mm long, tips 9.5 mm past the TCP; the finger body starts 9 mm
+  // above the TCP) lie below 0.022; 2.5 cm up they do not; rolled 15 degrees in the closing
+  // plane, one finger rises above it.
+  const core::GripperModel& gripper = panda();
+  const double opening = gripper.maxOpening();
+  const auto topDown = [&](double tcp_z, double roll) {
+    core::Grasp g;
+    Eigen::Matrix3d r;
+    r.col(2) = -Eigen::Vector3d::UnitZ();
+    r.col(0) = Eigen::Vector3d::UnitX();
+    r.col(1) = r.col(2).cross(r.col(0));
+    g.pose.linear() = Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitY()) * r;
+    g.pose.translation() = Eigen::Vector3d(0.1, 0.1, tcp_z) - gripper.tcpDepth() * g.pose.linear().col(2);
+    g.width = opening;
+    return g;
+  };
+  EXPECT_TRUE(padsReachBelow(gripper, topDown(0.010, 0.0), opening, 0.022));
+  EXPECT_FALSE(padsReachBelow(gripper, topDown(0.025, 0.0), opening, 0.022));
+  EXPECT_FALSE(padsReachBelow(gripper, topDown(0.010, 15.0 * M_PI / 180.0), opening, 0.022));
+  EXPECT_FALSE(padsReachBelow(gripper, topDown(0.010, -15.0 * M_PI / 180.0), opening, 0.022));
+  EXPECT_TRUE(padsReachBelow(gripper, topDown(0.010, 15.0 * M_PI / 180.0), opening, 0.035));
+}
+
+TEST(GraspScreen, RejectsBadParamsAndScenes) {
+  GraspScreeningParams p;
+  p.approach_push_step = 0.0;
+  EXPECT_THROW(GraspScreen(panda(), p), std::invalid_argument);
+  p = {};
+  p.min_pad_depth = -0.01;
+  EXPECT_THROW(GraspScreen(panda(), p), std::invalid_argument);
+  p = {};
+  p.shadow_depth = 2.0;
+  EXPECT_THROW(GraspScreen(panda(), p), std::invalid_argument);
+  GraspScreen screen(panda(), GraspScreeningParams{});
+  EXPECT_THROW(screen.setScene(Eigen::Matrix3Xd(3, 0), std::nan(""), kCamera), std::invalid_argument);
+  EXPECT_FALSE(screen.first({}, puckTop(), true).found);
+}
+
+}  // namespace
+}  // namespace graspldm_ros::eval
