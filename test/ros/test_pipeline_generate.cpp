@@ -60,7 +60,14 @@ TEST_F(PipelineTest, TopGraspsOfADetectedObjectSucceed) {
   srv.request.seed = 1;
   srv.request.target_frame = "world";
   srv.request.filter_collisions = true;
-  ASSERT_TRUE(generate_.call(srv));
+  // The generator looks object_id up in the latest DetectedObjects it received itself; its
+  // subscription may connect after the message this test saw, so give it a few frames (2 Hz).
+  const ros::WallTime seen_deadline = ros::WallTime::now() + ros::WallDuration(10.0);
+  do {
+    ASSERT_TRUE(generate_.call(srv));
+    if (srv.response.success || srv.response.message.find("no DetectedObjects arrived yet") == std::string::npos) break;
+    ros::WallDuration(0.25).sleep();
+  } while (ros::WallTime::now() < seen_deadline);
   ASSERT_TRUE(srv.response.success) << srv.response.message;
   const graspldm_ros::GraspArray& grasps = srv.response.grasps;
   EXPECT_EQ(grasps.header.frame_id, "world");
