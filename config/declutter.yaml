@@ -37,6 +37,10 @@ median_kernel: 5            # 0 = off, 3 or 5: median of the valid depths (per-p
 median_min_noise: 0.002     # m: only when the estimated per-pixel noise is at least this (see below)
 jump_edge_threshold: 0.02   # 0 = off: drop pixels whose (2r+1)^2 window spans > this fraction of their depth
 jump_edge_radius: 1         # r: flying pixels between an object edge and the table behind it (blur, lateral, stereo)
+# With the grasp screen, r = 2 (3 seeds x 10 rounds): packed GSR dex 88.7, blur 91.6, depth 88.5
+# (every packed drop within 5 points), pile dex 82.0, blur 74.4, depth 74.0 (-7.6 / -8.0); r = 1:
+# packed 90.7 / 78.0 / 82.6, pile 83.5 / 79.4 / 78.8. r = 2 cuts faces seen at < 20 deg, which
+# piles have more of. Kept at 1 (the dex targets).
 # Measured (declutter, 3 seeds x 10 rounds): the filter fixes depth / blur / lateral, but an
 # always-on median cost dex pile GSR ~12 points (66.4 -> 53.9; the jump-edge test alone: 63.4),
 # hence median_min_noise: dex / blur / stereo images estimate well under 1 mm of per-pixel noise,
