@@ -330,15 +330,8 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
     std::stable_sort(targets.begin(), targets.end(),
                      [](const auto* a, const auto* b) { return a->bbox_max.z() > b->bbox_max.z(); });
     if (config_.filter_collisions) {
-      Eigen::Index n = 0;
-      for (const auto& o : obstacles.objects) n += o.points.cols();
-      Eigen::Matrix3Xd points(3, n);
-      n = 0;
-      for (const auto& o : obstacles.objects) {
-        points.middleCols(n, o.points.cols()) = o.points.cast<double>();
-        n += o.points.cols();
-      }
-      screen_->setScene(points, world_->options().table_height, world_from_camera.translation().cast<double>());
+      screen_->setScene(perception::allObjectPoints(obstacles).cast<double>(), world_->options().table_height,
+                        world_from_camera.translation().cast<double>());
     }
     ScreenedGrasp pick;
     int candidates = 0;

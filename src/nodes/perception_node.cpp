@@ -243,19 +243,10 @@ class PerceptionNode {
   void publishObstacles(const cv::Mat& depth, const Eigen::Isometry3f& world_from_camera, const ros::Time& stamp) {
     obstacle_filter_.apply(depth, obstacle_depth_);
     converter_->convert(obstacle_depth_, obstacle_points_, &world_from_camera);
-    const gp::SegmentationResult filled = gp::segmentObjects(obstacle_points_, params_);
-    Eigen::Index n = 0;
-    for (const auto& o : filled.objects) n += o.points.cols();
-    Eigen::Matrix3Xf all(3, n);
-    n = 0;
-    for (const auto& o : filled.objects) {
-      all.middleCols(n, o.points.cols()) = o.points;
-      n += o.points.cols();
-    }
     std_msgs::Header header;
     header.stamp = stamp;
     header.frame_id = target_frame_;
-    obstacle_pub_.publish(conv::toPointCloud2(all, header));
+    obstacle_pub_.publish(conv::toPointCloud2(gp::allObjectPoints(gp::segmentObjects(obstacle_points_, params_)), header));
   }
 
   void publish(const gp::SegmentationResult& result, const ros::Time& stamp) {
@@ -305,15 +296,7 @@ class PerceptionNode {
     objects_pub_.publish(msg);
     markers_pub_.publish(markers);
     if (object_cloud_pub_.getNumSubscribers() > 0) {
-      Eigen::Index total = 0;
-      for (const auto& object : result.objects) total += object.points.cols();
-      Eigen::Matrix3Xf all(3, total);
-      Eigen::Index at = 0;
-      for (const auto& object : result.objects) {
-        all.middleCols(at, object.points.cols()) = object.points;
-        at += object.points.cols();
-      }
-      object_cloud_pub_.publish(conv::toPointCloud2(all, header));
+      object_cloud_pub_.publish(conv::toPointCloud2(gp::allObjectPoints(result), header));
     }
     ROS_DEBUG("perception_node: %zu objects in %.1f ms%s%s", result.objects.size(),
               result.timings.total_ms, result.message.empty() ? "" : ": ", result.message.c_str());

@@ -564,4 +564,16 @@ SegmentationResult segmentObjects(const Eigen::Matrix3Xf& points_in_world, const
   return result;
 }
 
+Eigen::Matrix3Xf allObjectPoints(const SegmentationResult& result) {
+  Eigen::Index total = 0;
+  for (const SegmentedObject& object : result.objects) total += object.points.cols();
+  Eigen::Matrix3Xf all(3, total);
+  Eigen::Index at = 0;
+  for (const SegmentedObject& object : result.objects) {
+    all.middleCols(at, object.points.cols()) = object.points;
+    at += object.points.cols();
+  }
+  return all;
+}
+
 }  // namespace graspldm_ros::perception

@@ -479,6 +479,16 @@ TEST(ObjectSegmentation, EigenAndPclEntryPointsAgree) {
     EXPECT_EQ(a.objects[k].points.cols(), b.objects[k].points.cols());
     EXPECT_LT((a.objects[k].centroid - b.objects[k].centroid).norm(), 1e-5f);
   }
+  // allObjectPoints: every object's points, objects in order.
+  const Eigen::Matrix3Xf all = gp::allObjectPoints(a);
+  Eigen::Index at = 0;
+  for (const auto& o : a.objects) {
+    ASSERT_LE(at + o.points.cols(), all.cols());
+    EXPECT_TRUE(all.middleCols(at, o.points.cols()).isApprox(o.points));
+    at += o.points.cols();
+  }
+  EXPECT_EQ(at, all.cols());
+  EXPECT_EQ(gp::allObjectPoints(gp::SegmentationResult{}).cols(), 0);
 }
 
 TEST(ObjectSegmentation, CropMatchesPclCropBox) {

@@ -212,6 +212,9 @@ SegmentationResult segmentObjects(const pcl::PointCloud<pcl::PointXYZ>& cloud_in
 /// the finite points into a PCL cloud first (~0.3 ms for 640 × 480, counted in crop_ms).
 SegmentationResult segmentObjects(const Eigen::Matrix3Xf& points_in_world, const SegmentationParams& params = {});
 
+/// Every object's points in one 3 × N matrix (world frame), objects in their order.
+Eigen::Matrix3Xf allObjectPoints(const SegmentationResult& result);
+
 }  // namespace graspldm_ros::perception
 
 #endif  // GRASPLDM_ROS_PERCEPTION_OBJECT_SEGMENTATION_H
