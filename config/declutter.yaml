@@ -28,6 +28,16 @@ collision_shadow_depth: 0.04    # m behind each visible neighbour point (along t
 approach_push: 0.01             # m: execute the deepest free pose up to this far along the approach ...
 approach_push_step: 0.005       # m ... in these steps back to the proposed pose
 min_pad_depth: 0.008            # m: every box of both fingers dips this far below the target's top (top-down: the whole pad)
+# Memory of the round's failed grasps (5 seeds x 20 rounds, dex / blur GSR, DR in brackets):
+# without it packed 89.6 (92.4) / 84.4 (84.7), pile 80.7 (75.0) / 79.2 (73.4); skipping grasps
+# within 2 cm / 30 deg of a failed one 90.5 (94.6) / 85.3 (88.4), 81.8 (78.4) / 78.8 (73.0); and
+# trying objects with a failed grasp last 89.8 (94.8) / 85.5 (90.5), 80.8 (81.2) / 80.5 (79.0).
+failed_grasp_radius: 0.02       # m between TCPs; 0 = no memory (the same grasp on an unmoved object fails the same way)
+failed_grasp_angle_deg: 30      # deg between approach axes
+failed_target_distance: 0.02    # m: an object this close to a failed TCP is tried after the others; 0 = off
+# true: a pass with the pad test but without the shadow before the relaxed one. 5 x 20 rounds:
+# packed blur 85.5 -> 87.2, stereo 90.9 -> 90.7, pile blur 80.5 -> 81.1, stereo 78.6 -> 79.1.
+pass_without_shadow: false
 target_selection: height        # height = highest cluster with a free grasp; confidence = best grasp over all
 settle_timeout: 2.0         # s simulated after each attempt (VGN remove_and_wait)
 correct_depth_scale: true   # estimate the depth gain (dex noise: ~ +-3 %) from the table plane and undo it

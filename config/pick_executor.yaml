@@ -29,3 +29,7 @@ shadow_depth: 0.04            # m behind each visible point of the other objects
 approach_push: 0.01           # m; 0 = the grasp as generated
 approach_push_step: 0.005     # m
 min_pad_depth: 0.008          # m; 0 = off
+failed_grasp_radius: 0.02     # m: grasps within this (TCP) and 30 deg of one that failed this round are skipped; 0 = off
+failed_grasp_angle_deg: 30    # deg between approach axes
+failed_target_distance: 0.02  # m: objects this close to a failed grasp's TCP are tried after the others; 0 = off
+pass_without_shadow: false   # true: a pass with the pad test but no shadow before the relaxed one

@@ -142,6 +142,10 @@ GraspScreeningParams DeclutterConfig::screening() const {
   sp.approach_push = approach_push;
   sp.approach_push_step = approach_push_step;
   sp.min_pad_depth = min_pad_depth;
+  sp.failed_grasp_radius = failed_grasp_radius;
+  sp.failed_grasp_angle = failed_grasp_angle_deg * M_PI / 180.0;
+  sp.failed_target_distance = failed_target_distance;
+  sp.pass_without_shadow = pass_without_shadow;
   return sp;
 }
 
@@ -205,6 +209,10 @@ DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
   read(root, "approach_push", c.approach_push, path);
   read(root, "min_pad_depth", c.min_pad_depth, path);
   read(root, "approach_push_step", c.approach_push_step, path);
+  read(root, "failed_grasp_radius", c.failed_grasp_radius, path);
+  read(root, "failed_grasp_angle_deg", c.failed_grasp_angle_deg, path);
+  read(root, "failed_target_distance", c.failed_target_distance, path);
+  read(root, "pass_without_shadow", c.pass_without_shadow, path);
   read(root, "settle_timeout", c.settle_timeout, path);
   read(root, "out_dir", c.out_dir, path);
   read(root, "resume", c.resume, path);
@@ -303,6 +311,7 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
   cv::Mat depth, filtered;
   Eigen::Matrix3Xf cloud;
   perception::SegmentationResult filled_seg;
+  if (screen_) screen_->clearFailures();
 
   while (!state.done()) {
     state.observeObjects(static_cast<int>(world_->numObjects()));
@@ -329,6 +338,13 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
     for (const auto& o : seg.objects) targets.push_back(&o);
     std::stable_sort(targets.begin(), targets.end(),
                      [](const auto* a, const auto* b) { return a->bbox_max.z() > b->bbox_max.z(); });
+    if (config_.filter_collisions && screen_->numFailures() > 0) {
+      const std::vector<std::size_t> order =
+          screen_->retryOrder(targets.size(), [&](std::size_t t) -> const Eigen::Matrix3Xf& { return targets[t]->points; });
+      std::vector<const perception::SegmentedObject*> reordered;
+      for (std::size_t t : order) reordered.push_back(targets[t]);
+      targets.swap(reordered);
+    }
     if (config_.filter_collisions) {
       screen_->setScene(perception::allObjectPoints(obstacles).cast<double>(), world_->options().table_height,
                         world_from_camera.translation().cast<double>());
@@ -376,7 +392,8 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
     const core::Grasp& chosen = pick.grasp;
     // With the world object nearest to the cluster's centroid, for the record: tells a collision
     // with a neighbour from one with the target itself.
-    std::string target = "cluster_" + std::to_string(aimed->id) + (pick.relaxed ? " relaxed" : "");
+    std::string target = "cluster_" + std::to_string(aimed->id) +
+                         (pick.relaxed ? " relaxed" : pick.pass == ScreenPass::kWithoutShadow ? " unshadowed" : "");
     {
       double best = std::numeric_limits<double>::infinity();
       std::string nearest;
@@ -388,6 +405,7 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
       if (!nearest.empty()) target += " (" + nearest + " " + world_->object(nearest).type + ")";
     }
     const sim::PickResult result = executor_->execute(*world_, chosen, true);
+    if (!result.success && screen_) screen_->rememberFailure(chosen);
     settle();
     AttemptRecord a;
     a.success = result.success;

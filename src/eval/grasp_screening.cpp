@@ -21,7 +21,11 @@ void GraspScreeningParams::validate() const {
   check(approach_push >= 0.0 && approach_push < 0.1, "approach_push must be in [0, 0.1) m");
   check(std::isfinite(approach_push_step) && approach_push_step > 0.0, "approach_push_step must be > 0");
   check(min_pad_depth >= 0.0 && min_pad_depth < 0.1, "min_pad_depth must be in [0, 0.1) m");
+  check(failed_grasp_radius >= 0.0 && failed_grasp_radius < 1.0, "failed_grasp_radius must be in [0, 1) m");
+  check(failed_grasp_angle >= 0.0 && failed_grasp_angle <= M_PI, "failed_grasp_angle must be in [0, pi] rad");
+  check(failed_target_distance >= 0.0 && failed_target_distance < 1.0, "failed_target_distance must be in [0, 1) m");
 }
+
 
 bool padsReachBelow(const core::GripperModel& gripper, const core::Grasp& grasp, double opening, double z) {
   // Every collision box of both finger links (pad and finger body) must dip below z.
@@ -60,16 +64,63 @@ void GraspScreen::setScene(const Eigen::Matrix3Xd& obstacles, double table_heigh
   camera_ = camera;
 }
 
+void GraspScreen::rememberFailure(const core::Grasp& grasp) {
+  if (!grasp.pose.matrix().allFinite()) throw std::invalid_argument("GraspScreen::rememberFailure: pose must be finite");
+  failures_.push_back(grasp);
+}
+
+bool GraspScreen::nearFailure(const core::Grasp& grasp) const {
+  if (params_.failed_grasp_radius <= 0.0) return false;
+  const double min_cos = std::cos(params_.failed_grasp_angle);
+  const double d = gripper_.tcpDepth();
+  const auto tcp_of = [d](const core::Grasp& g) -> Eigen::Vector3d { return g.pose * Eigen::Vector3d(0.0, 0.0, d); };
+  const Eigen::Vector3d tcp = tcp_of(grasp);
+  const Eigen::Vector3d approach = grasp.pose.linear().col(2);
+  for (const core::Grasp& f : failures_) {
+    if ((tcp_of(f) - tcp).norm() <= params_.failed_grasp_radius && f.pose.linear().col(2).dot(approach) >= min_cos) {
+      return true;
+    }
+  }
+  return false;
+}
+
+bool GraspScreen::failedOn(const Eigen::Matrix3Xf& target) const {
+  if (params_.failed_target_distance <= 0.0 || failures_.empty()) return false;
+  const double d = gripper_.tcpDepth();
+  const float r2 = static_cast<float>(params_.failed_target_distance * params_.failed_target_distance);
+  for (const core::Grasp& f : failures_) {
+    const Eigen::Vector3f tcp = (f.pose * Eigen::Vector3d(0.0, 0.0, d)).cast<float>();
+    for (Eigen::Index i = 0; i < target.cols(); ++i) {
+      if ((target.col(i) - tcp).squaredNorm() <= r2) return true;  // NaN compares false
+    }
+  }
+  return false;
+}
+
+std::vector<std::size_t> GraspScreen::retryOrder(
+    std::size_t n, const std::function<const Eigen::Matrix3Xf&(std::size_t)>& points) const {
+  std::vector<std::size_t> fresh, tried;
+  for (std::size_t t = 0; t < n; ++t) (failedOn(points(t)) ? tried : fresh).push_back(t);
+  fresh.insert(fresh.end(), tried.begin(), tried.end());
+  return fresh;
+}
+
 double GraspScreen::openingFor(const core::Grasp& grasp) const {
   return params_.open_fully ? gripper_.maxOpening() : gripper_.clampOpening(grasp.width + params_.open_margin);
 }
 
 ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target,
                                  bool strict, double stop_below) const {
+  return first(grasps, target, strict ? ScreenPass::kStrict : ScreenPass::kRelaxed, stop_below);
+}
+
+ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target,
+                                 ScreenPass pass, double stop_below) const {
   ScreenedGrasp out;
   if (grasps.empty()) return out;
+  const bool strict = pass != ScreenPass::kRelaxed;
   quality::CollisionScene shadowed;
-  const bool use_shadow = strict && params_.shadow_depth > 0.0;
+  const bool use_shadow = pass == ScreenPass::kStrict && params_.shadow_depth > 0.0;
   if (use_shadow) {
     shadowed = scene_;
     perception::OcclusionShadowParams sp;
@@ -94,6 +145,7 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps, const E
   for (std::size_t i = 0; i < grasps.size(); ++i) {
     const core::Grasp& g = grasps[i];
     if (!(g.confidence > stop_below)) break;  // best first: nothing better follows
+    if (nearFailure(g)) continue;
     const double w = openingFor(g);
     core::Grasp moved = g;
     bool free = false;
@@ -107,6 +159,7 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps, const E
     out.index = i;
     out.grasp = moved;
     out.relaxed = !strict;
+    out.pass = pass;
     return out;
   }
   return out;
@@ -120,9 +173,13 @@ ScreenedGrasp GraspScreen::select(std::size_t num_targets,
   std::vector<bool> asked(num_targets, false);
   last_calls_ = last_candidates_ = 0;
   ScreenedGrasp best;
-  const int passes = params_.hasStrictChecks() ? 2 : 1;
-  for (int pass = 0; pass < passes && !best.found; ++pass) {
-    const bool strict = pass == 0;
+  std::vector<ScreenPass> passes = {ScreenPass::kStrict};
+  if (params_.pass_without_shadow && params_.shadow_depth > 0.0 && params_.min_pad_depth > 0.0) {
+    passes.push_back(ScreenPass::kWithoutShadow);
+  }
+  if (params_.hasStrictChecks()) passes.push_back(ScreenPass::kRelaxed);
+  for (std::size_t p = 0; p < passes.size() && !best.found; ++p) {
+    const ScreenPass strict = passes[p];
     for (std::size_t t = 0; t < num_targets; ++t) {
       if (!asked[t]) {
         asked[t] = true;

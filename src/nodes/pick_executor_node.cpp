@@ -7,7 +7,8 @@
 //   against every detected object and the table, the occlusion shadow of the other objects seen
 //   from the camera, the deepest free pose up to ~approach_push along the approach, both pads
 //   ~min_pad_depth below the target's top; the next object when none passes, and a relaxed pass
-//   without shadow and pad test when no object has a passing grasp) → execute the first that
+//   without shadow and pad test when no object has a passing grasp; grasps near one that failed
+//   earlier in the round are skipped) → execute the first that
 //   passes in the Bullet world (sim_world's ~execute_grasp: pre-grasp 5 cm back, approach,
 //   close, lift 10 cm, success check; the grasped object is removed) → update the round
 //   (eval::RoundState: cleared, 2 consecutive failures, no grasp found).
@@ -34,6 +35,9 @@
 //              (camera_depth_optical_frame: the shadow's viewpoint, from tf), ~table_height (0),
 //              ~collision_point_radius (0.002), ~pre_grasp_distance (0.05), ~shadow_depth (0.04),
 //              ~approach_push (0.01), ~approach_push_step (0.005), ~min_pad_depth (0.008),
+//              ~failed_grasp_radius (0.02 m, 0 = off), ~failed_grasp_angle_deg (30),
+//              ~failed_target_distance (0.02 m: objects with a failed grasp tried last),
+//              ~pass_without_shadow (false),
 //              ~best_over_objects (false: highest object first; true: best grasp of all).
 //              config/pick_executor.yaml documents each.
 // Status lines (also ROS_INFO): "round R: <reset summary>", "round R: N objects placed, ...",
@@ -117,6 +121,14 @@ class PickExecutorNode {
       pnh.param("approach_push", sp.approach_push, sp.approach_push);
       pnh.param("approach_push_step", sp.approach_push_step, sp.approach_push_step);
       pnh.param("min_pad_depth", sp.min_pad_depth, sp.min_pad_depth);
+      sp.failed_grasp_radius = 0.02;
+      double failed_angle_deg = sp.failed_grasp_angle * 180.0 / M_PI;
+      pnh.param("failed_grasp_radius", sp.failed_grasp_radius, sp.failed_grasp_radius);
+      pnh.param("failed_grasp_angle_deg", failed_angle_deg, failed_angle_deg);
+      sp.failed_grasp_angle = failed_angle_deg * M_PI / 180.0;
+      sp.failed_target_distance = 0.02;
+      pnh.param("failed_target_distance", sp.failed_target_distance, sp.failed_target_distance);
+      pnh.param("pass_without_shadow", sp.pass_without_shadow, sp.pass_without_shadow);
       const std::string urdf_dir =
           pnh.param<std::string>("urdf_dir", ros::package::getPath("graspldm_ros") + "/urdf");
       // Throws (and the node exits with the message) for bad parameters or an unknown gripper.
@@ -215,6 +227,7 @@ class PickExecutorNode {
     status(tag + ": " + std::to_string(placed) + " objects placed, at most " +
            std::to_string(state.maxAttempts()) + " attempts");
     const ros::WallTime round_start = ros::WallTime::now();
+    forEachScreen([](ev::GraspScreen& s) { s.clearFailures(); });
 
     while (!state.done() && ros::ok()) {
       if (!waitForObjects(objects)) {
@@ -269,6 +282,8 @@ class PickExecutorNode {
       attempt.object_name = execute.response.object_name;
       attempt.final_opening = execute.response.final_opening;
       if (attempt.success) --remaining;
+      // The same grasp on an object that did not move fails the same way: not again this round.
+      if (!attempt.success) forEachScreen([&](ev::GraspScreen& s) { s.rememberFailure(best); });
       last_action_ = ros::Time::now();
       // Fixed layout: test_sim_pick reads "success (<object>)" back.
       char line[256];
@@ -354,6 +369,12 @@ class PickExecutorNode {
     return screen;
   }
 
+  template <typename F>
+  void forEachScreen(F f) {
+    if (screen_) f(*screen_);
+    if (screen_without_camera_) f(*screen_without_camera_);
+  }
+
   /// Tries the objects from the highest down until one has a grasp that passes the screen.
   bool planGrasp(const graspldm_ros::DetectedObjects& objects, ev::AttemptRecord& attempt,
                  gc::Grasp& best, std::string& gripper) {
@@ -385,6 +406,15 @@ class PickExecutorNode {
       }
     }
     const ev::GraspScreen& screen = prepareScreen(objects, clouds);
+    if (screen.numFailures() > 0) {  // objects with a failed grasp this round go last
+      const std::vector<std::size_t> retry =
+          screen.retryOrder(order.size(), [&](std::size_t t) -> const Eigen::Matrix3Xf& { return clouds[t]; });
+      std::vector<const graspldm_ros::DetectedObject*> o;
+      std::vector<Eigen::Matrix3Xf> c;
+      for (std::size_t t : retry) o.push_back(order[t]), c.push_back(std::move(clouds[t]));
+      order.swap(o);
+      clouds.swap(c);
+    }
     const ev::ScreenedGrasp pick = screen.select(
         order.size(), [&](std::size_t t) { return requestGrasps(objects, *order[t], gripper); },
         [&](std::size_t t) -> const Eigen::Matrix3Xf& { return clouds[t]; }, best_over_objects_);

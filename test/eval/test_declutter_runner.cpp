@@ -155,7 +155,8 @@ TEST(DeclutterConfig, ReadsAndValidatesTheGraspScreeningKeys) {
   {
     std::ofstream out(dir.file("screen.yaml"));
     out << "collision_fill_holes_radius: 3\ncollision_shadow_depth: 0.05\napproach_push: 0.02\n"
-           "approach_push_step: 0.004\nmin_pad_depth: 0.01\ntarget_selection: confidence\n";
+           "approach_push_step: 0.004\nmin_pad_depth: 0.01\ntarget_selection: confidence\n"
+           "failed_grasp_radius: 0.03\nfailed_grasp_angle_deg: 45\nfailed_target_distance: 0.01\n";
   }
   const DeclutterConfig c = DeclutterConfig::fromYaml(dir.file("screen.yaml"));
   EXPECT_EQ(c.collision_fill_holes_radius, 3);
@@ -164,6 +165,9 @@ TEST(DeclutterConfig, ReadsAndValidatesTheGraspScreeningKeys) {
   EXPECT_DOUBLE_EQ(c.approach_push_step, 0.004);
   EXPECT_DOUBLE_EQ(c.min_pad_depth, 0.01);
   EXPECT_EQ(c.target_selection, "confidence");
+  EXPECT_DOUBLE_EQ(c.screening().failed_grasp_radius, 0.03);
+  EXPECT_NEAR(c.screening().failed_grasp_angle, M_PI / 4.0, 1e-12);
+  EXPECT_DOUBLE_EQ(c.screening().failed_target_distance, 0.01);
   const auto rejects = [&](const std::string& yaml) {
     std::ofstream(dir.file("bad.yaml")) << yaml << "\n";
     EXPECT_THROW(DeclutterConfig::fromYaml(dir.file("bad.yaml")), std::runtime_error) << yaml;
@@ -174,6 +178,9 @@ TEST(DeclutterConfig, ReadsAndValidatesTheGraspScreeningKeys) {
   rejects("approach_push: 0.2");
   rejects("approach_push_step: 0");
   rejects("min_pad_depth: -1");
+  rejects("failed_grasp_radius: -0.02");
+  rejects("failed_grasp_angle_deg: 200");
+  rejects("failed_target_distance: 2");
   // The shipped benchmark config uses every screening step (the README's declutter figures).
   const DeclutterConfig d =
       DeclutterConfig::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/declutter.yaml");
@@ -181,6 +188,8 @@ TEST(DeclutterConfig, ReadsAndValidatesTheGraspScreeningKeys) {
   EXPECT_GT(d.collision_shadow_depth, 0.0);
   EXPECT_GT(d.approach_push, 0.0);
   EXPECT_GT(d.min_pad_depth, 0.0);
+  EXPECT_GT(d.failed_grasp_radius, 0.0);
+  EXPECT_GT(d.failed_target_distance, 0.0);
 }
 
 TEST(DeclutterRunner, FilteredRoundUnderPerPixelNoiseRuns) {

@@ -113,6 +113,45 @@ TEST(GraspScreen, TheShadowOfANeighbourBlocksTheFingerBehindItUntilTheRelaxedPas
   EXPECT_TRUE(shadowed.first(grasps, target, true).found);
 }
 
+TEST(GraspScreen, APassWithoutTheShadowKeepsThePadTestBeforeTheRelaxedOne) {
+  const Eigen::Matrix3Xf target = puckTop();
+  Eigen::Matrix3Xd obstacles(3, target.cols() + wall().cols());
+  obstacles << target.cast<double>(), wall();
+  // Both close along y behind the wall's shadow; the first rides 2.5 cm high (pads above the
+  // pad-test height even pushed 1 cm), the second is low enough.
+  const std::vector<core::Grasp> grasps = {topDown({0.1, 0.1, 0.045}, Eigen::Vector3d::UnitY(), 0.9),
+                                           topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitY(), 0.8)};
+  GraspScreeningParams p;
+  p.shadow_depth = 0.04;
+  p.approach_push = 0.01;
+  p.min_pad_depth = 0.008;
+  const auto select = [&](const GraspScreen& screen) {
+    return screen.select(
+        1, [&](std::size_t) { return grasps; }, [&](std::size_t) -> const Eigen::Matrix3Xf& { return target; },
+        false);
+  };
+  GraspScreen two_passes(panda(), p);
+  two_passes.setScene(obstacles, 0.0, kCamera);
+  ScreenedGrasp s = select(two_passes);
+  ASSERT_TRUE(s.found);
+  EXPECT_EQ(s.pass, ScreenPass::kRelaxed);
+  EXPECT_EQ(s.index, 0u);  // the relaxed pass takes the high one
+  p.pass_without_shadow = true;
+  GraspScreen three_passes(panda(), p);
+  three_passes.setScene(obstacles, 0.0, kCamera);
+  s = select(three_passes);
+  ASSERT_TRUE(s.found);
+  EXPECT_EQ(s.pass, ScreenPass::kWithoutShadow);
+  EXPECT_FALSE(s.relaxed);
+  EXPECT_EQ(s.index, 1u);
+  // Nothing changes where the strict pass already finds one.
+  three_passes.setScene(obstacles, 0.0, Eigen::Vector3d(0.1, 0.1, 0.6));
+  s = select(three_passes);
+  ASSERT_TRUE(s.found);
+  EXPECT_EQ(s.pass, ScreenPass::kStrict);
+  EXPECT_EQ(s.index, 1u);
+}
+
 TEST(GraspScreen, BestOverTargetsTakesTheMostConfidentPassingGrasp) {
   const Eigen::Matrix3Xf a = puckTop();
   const Eigen::Matrix3Xf b = (puckTop().colwise() + Eigen::Vector3f(0.0f, 0.15f, 0.0f)).eval();
@@ -134,6 +173,69 @@ TEST(GraspScreen, BestOverTargetsTakesTheMostConfidentPassingGrasp) {
   ASSERT_TRUE(best.found);
   EXPECT_EQ(best.target, 1u);
   EXPECT_DOUBLE_EQ(best.grasp.confidence, 0.9);
+}
+
+TEST(GraspScreen, SkipsGraspsNearOneThatFailedUntilTheFailuresAreCleared) {
+  const Eigen::Matrix3Xf target = puckTop();
+  // The best grasp, the same one 1 cm over and rolled 90° about the approach (still within the
+  // memory), and one 3 cm away.
+  const std::vector<core::Grasp> grasps = {topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitX(), 0.9),
+                                           topDown({0.11, 0.1, 0.012}, Eigen::Vector3d::UnitY(), 0.85),
+                                           topDown({0.1, 0.07, 0.012}, Eigen::Vector3d::UnitX(), 0.8)};
+  GraspScreeningParams p;
+  p.failed_grasp_radius = 0.02;
+  GraspScreen screen(panda(), p);
+  screen.setScene(target.cast<double>(), 0.0, kCamera);
+  ASSERT_EQ(screen.first(grasps, target, true).index, 0u);
+  screen.rememberFailure(grasps[0]);
+  EXPECT_EQ(screen.numFailures(), 1u);
+  EXPECT_TRUE(screen.nearFailure(grasps[1]));
+  ScreenedGrasp s = screen.first(grasps, target, true);
+  ASSERT_TRUE(s.found);
+  EXPECT_EQ(s.index, 2u);
+  EXPECT_EQ(screen.first(grasps, target, false).index, 2u);  // the relaxed pass remembers too
+  // A grasp from the side at the same TCP is another grasp.
+  core::Grasp side = grasps[0];
+  side.pose = Eigen::Translation3d(side.pose * Eigen::Vector3d(0, 0, panda().tcpDepth())) *
+              Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()) *
+              Eigen::Translation3d(0, 0, -panda().tcpDepth());
+  EXPECT_FALSE(screen.nearFailure(side));
+  // setScene() keeps the memory (a new image of the same round); clearFailures() drops it.
+  screen.setScene(target.cast<double>(), 0.0, kCamera);
+  EXPECT_EQ(screen.first(grasps, target, true).index, 2u);
+  screen.clearFailures();
+  EXPECT_EQ(screen.first(grasps, target, true).index, 0u);
+  // Off by default.
+  GraspScreen forgetful(panda(), GraspScreeningParams{});
+  forgetful.setScene(target.cast<double>(), 0.0, kCamera);
+  forgetful.rememberFailure(grasps[0]);
+  EXPECT_EQ(forgetful.first(grasps, target, true).index, 0u);
+  core::Grasp broken = grasps[0];
+  broken.pose.translation().x() = std::nan("");
+  EXPECT_THROW(screen.rememberFailure(broken), std::invalid_argument);
+}
+
+TEST(GraspScreen, TriesObjectsWithAFailedGraspLast) {
+  const Eigen::Matrix3Xf a = puckTop();
+  const Eigen::Matrix3Xf b = (puckTop().colwise() + Eigen::Vector3f(0.0f, 0.15f, 0.0f)).eval();
+  const std::vector<const Eigen::Matrix3Xf*> clouds = {&a, &b};
+  const auto cloud = [&](std::size_t t) -> const Eigen::Matrix3Xf& { return *clouds[t]; };
+  GraspScreeningParams p;
+  p.failed_target_distance = 0.02;
+  GraspScreen screen(panda(), p);
+  EXPECT_EQ(screen.retryOrder(2, cloud), (std::vector<std::size_t>{0, 1}));
+  // A failed grasp on a (TCP 1.8 cm under its top): a goes last, b is untouched.
+  screen.rememberFailure(topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitX(), 0.9));
+  EXPECT_TRUE(screen.failedOn(a));
+  EXPECT_FALSE(screen.failedOn(b));
+  EXPECT_EQ(screen.retryOrder(2, cloud), (std::vector<std::size_t>{1, 0}));
+  screen.clearFailures();
+  EXPECT_EQ(screen.retryOrder(2, cloud), (std::vector<std::size_t>{0, 1}));
+  // Off (distance 0): the order is kept whatever failed.
+  GraspScreen keep(panda(), GraspScreeningParams{});
+  keep.rememberFailure(topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitX(), 0.9));
+  EXPECT_FALSE(keep.failedOn(a));
+  EXPECT_EQ(keep.retryOrder(2, cloud), (std::vector<std::size_t>{0, 1}));
 }
 
 TEST(PadsReachBelow, RejectsAGraspThatIsHighOrRolledOverALowObject) {
@@ -170,6 +272,12 @@ TEST(GraspScreen, RejectsBadParamsAndScenes) {
   EXPECT_THROW(GraspScreen(panda(), p), std::invalid_argument);
   p = {};
   p.shadow_depth = 2.0;
+  EXPECT_THROW(GraspScreen(panda(), p), std::invalid_argument);
+  p = {};
+  p.failed_grasp_radius = -0.01;
+  EXPECT_THROW(GraspScreen(panda(), p), std::invalid_argument);
+  p = {};
+  p.failed_grasp_angle = 4.0;
   EXPECT_THROW(GraspScreen(panda(), p), std::invalid_argument);
   GraspScreen screen(panda(), GraspScreeningParams{});
   EXPECT_THROW(screen.setScene(Eigen::Matrix3Xd(3, 0), std::nan(""), kCamera), std::invalid_argument);

@@ -129,6 +129,14 @@ struct DeclutterConfig {
   /// air"). When no grasp of any cluster passes, a second pass over the same proposals drops
   /// this test and the shadow. 0 = no test.
   double min_pad_depth = 0.0;
+  /// > 0: a grasp within this TCP distance (and failed_grasp_angle of approach) of one that
+  /// failed earlier in the round is not executed again (GraspScreen::rememberFailure). 0 = off.
+  double failed_grasp_radius = 0.0;
+  double failed_grasp_angle_deg = 30.0;
+  /// > 0: after a failure, objects within this of a failed grasp's TCP are tried last (m).
+  double failed_target_distance = 0.0;
+  /// true: a pass with the pad test but without the shadow between the strict and the relaxed one.
+  bool pass_without_shadow = false;
   /// Which object is tried: "height" = the highest cluster that has a collision-free grasp (its
   /// best one; the top of a pile is the freest), "confidence" = the collision-free grasp of
   /// highest confidence over all clusters (one generator call per cluster and attempt).

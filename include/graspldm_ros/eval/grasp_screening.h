@@ -15,10 +15,14 @@
 //     below the top of the target (padsReachBelow; top-down: the whole pad), which rejects grasps
 //     placed high on a low object or rolled so that one finger rides over it.
 // select() runs the strict pass over every target's proposals and, only when nothing passes, the
-// relaxed one (1 and 3), so a scene is not given up while a plainly collision-free grasp exists.
+// relaxed one (1 and 3), so a scene is not given up while a plainly collision-free grasp exists
+// (optionally a pass with 4 but without 2 in between: pass_without_shadow).
+// Failure memory: grasps near one that failed earlier in the round (rememberFailure) are skipped
+// in every pass, and retryOrder() puts the objects with a failed grasp last.
 //
-// Measured (declutter, models/panda, 3 seeds × 10 rounds, config/declutter.yaml documents the
-// steps one by one): packed / pile GSR under dex noise 85.0 / 71.5 → 90.7 / 83.5.
+// Measured (declutter, models/panda, config/declutter.yaml documents the steps one by one):
+// packed / pile GSR under dex noise 85.0 / 71.5 → 90.7 / 83.5 (3 seeds × 10 rounds); with the
+// failure memory 92.0 / 84.6 on 5 seeds × 100 rounds.
 //
 // ROS-free (unit-tested without a master).
 #ifndef GRASPLDM_ROS_EVAL_GRASP_SCREENING_H
@@ -47,6 +51,17 @@ struct GraspScreeningParams {
   double approach_push = 0.0;         ///< m; 0 = the grasp as proposed
   double approach_push_step = 0.005;  ///< m
   double min_pad_depth = 0.0;         ///< m below the target's top; 0 = off
+  /// > 0: a grasp whose TCP lies within this distance of a grasp that failed earlier in the same
+  /// scene (rememberFailure) and whose approach is within failed_grasp_angle of it is skipped:
+  /// the same grasp on an object that did not move fails the same way. 0 = no memory.
+  double failed_grasp_radius = 0.0;
+  double failed_grasp_angle = 0.5236;  ///< rad (30°)
+  /// m: an object within this of a failed grasp's TCP counts as tried (failedOn); 0 = the order
+  /// of the targets is kept.
+  double failed_target_distance = 0.0;
+  /// true: when no target passes the strict pass, a pass with the pad test but without the
+  /// shadow runs before the relaxed one (noisy images: neighbours' stray points cast shadows).
+  bool pass_without_shadow = false;
 
   /// Throws std::invalid_argument naming the field.
   void validate() const;
@@ -59,6 +74,10 @@ struct GraspScreeningParams {
 /// top-down grasp the whole pad is then below z; for a side grasp the lower part of the finger.
 bool padsReachBelow(const core::GripperModel& gripper, const core::Grasp& grasp, double opening, double z);
 
+/// Which checks a pass runs: strict = all; without shadow = all but the occlusion shadow;
+/// relaxed = the approach path (and push) only.
+enum class ScreenPass { kStrict, kWithoutShadow, kRelaxed };
+
 /// What select() found: `grasp` is the (pushed) pose to execute.
 struct ScreenedGrasp {
   bool found = false;
@@ -66,6 +85,7 @@ struct ScreenedGrasp {
   std::size_t index = 0;   ///< index into that target's proposals
   core::Grasp grasp;
   bool relaxed = false;    ///< found by the relaxed pass
+  ScreenPass pass = ScreenPass::kStrict;
 };
 
 class GraspScreen {
@@ -78,10 +98,26 @@ class GraspScreen {
   /// table height and the camera centre (for the shadow).
   void setScene(const Eigen::Matrix3Xd& obstacles, double table_height, const Eigen::Vector3d& camera);
 
+  /// A grasp (world frame, as executed) that failed: similar ones are skipped until
+  /// clearFailures() (both passes; a new scene or round clears it).
+  void rememberFailure(const core::Grasp& grasp);
+  void clearFailures() { failures_.clear(); }
+  std::size_t numFailures() const { return failures_.size(); }
+  /// True when `grasp` is near a remembered failure (failed_grasp_radius / _angle).
+  bool nearFailure(const core::Grasp& grasp) const;
+  /// True when a remembered failure's TCP lies within failed_target_distance of a point of
+  /// `target` (world frame): that object was tried and is still there. Callers try such
+  /// targets last (a retry on another object succeeds more often than on the same one).
+  bool failedOn(const Eigen::Matrix3Xf& target) const;
+  /// Stable order of targets 0 .. n − 1 with those failedOn() last.
+  std::vector<std::size_t> retryOrder(std::size_t n, const std::function<const Eigen::Matrix3Xf&(std::size_t)>& points) const;
+
   /// The first grasp of `grasps` (best first) that passes, for the target cluster `target`
   /// (world frame, its top = the highest point); `strict` selects the pass. `stop_below`: grasps
   /// with confidence <= it are not tried (for picking the best over several targets).
   ScreenedGrasp first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target, bool strict,
+                      double stop_below = -1.0) const;
+  ScreenedGrasp first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target, ScreenPass pass,
                       double stop_below = -1.0) const;
 
   /// Strict pass over targets 0 .. num_targets − 1, then (if nothing passed and the strict pass
@@ -110,6 +146,7 @@ class GraspScreen {
   Eigen::Matrix3Xd obstacles_;
   Eigen::Vector3d camera_ = Eigen::Vector3d::Zero();
   double table_height_ = 0.0;
+  std::vector<core::Grasp> failures_;
   mutable std::size_t last_calls_ = 0, last_candidates_ = 0;
 };
 
