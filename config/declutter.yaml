@@ -35,9 +35,10 @@ min_pad_depth: 0.008            # m: every box of both fingers dips this far bel
 failed_grasp_radius: 0.02       # m between TCPs; 0 = no memory (the same grasp on an unmoved object fails the same way)
 failed_grasp_angle_deg: 30      # deg between approach axes
 failed_target_distance: 0.02    # m: an object this close to a failed TCP is tried after the others; 0 = off
-# true: a pass with the pad test but without the shadow before the relaxed one. 5 x 20 rounds:
-# packed blur 85.5 -> 87.2, stereo 90.9 -> 90.7, pile blur 80.5 -> 81.1, stereo 78.6 -> 79.1.
-pass_without_shadow: false
+# true: a pass with the pad test but without the shadow before the relaxed one. 5 seeds x 100
+# rounds, GSR off -> on: packed dex 92.0 -> 92.2, blur 88.3 -> 89.4, depth 87.0 -> 88.3, stereo
+# 90.0 -> 90.4; pile dex 84.6 -> 84.9, blur 79.5 -> 79.5, depth 80.1 -> 80.1, stereo 78.8 -> 78.7.
+pass_without_shadow: true
 target_selection: height        # height = highest cluster with a free grasp; confidence = best grasp over all
 settle_timeout: 2.0         # s simulated after each attempt (VGN remove_and_wait)
 correct_depth_scale: true   # estimate the depth gain (dex noise: ~ +-3 %) from the table plane and undo it

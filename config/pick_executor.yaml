@@ -18,7 +18,7 @@ results_file: ""              # CSV of every attempt, appended; "" = none
 # as the declutter benchmark and config/declutter.yaml's values): approach path against every
 # detected object and the table, the occlusion shadow of the other objects, the deepest free pose
 # up to approach_push along the approach, and every finger box min_pad_depth below the target's
-# top; a relaxed pass without shadow and pad test when no object has a grasp that passes.
+# top; when no object has a grasp that passes, a pass without the shadow, then one without shadow and pad test.
 screen: true                  # false: execute the generator's first grasp as it is
 best_over_objects: false      # false: highest object first; true: best passing grasp of all objects
 camera_frame: camera_depth_optical_frame   # the shadow's viewpoint (tf); without it no shadow
@@ -32,4 +32,4 @@ min_pad_depth: 0.008          # m; 0 = off
 failed_grasp_radius: 0.02     # m: grasps within this (TCP) and 30 deg of one that failed this round are skipped; 0 = off
 failed_grasp_angle_deg: 30    # deg between approach axes
 failed_target_distance: 0.02  # m: objects this close to a failed grasp's TCP are tried after the others; 0 = off
-pass_without_shadow: false   # true: a pass with the pad test but no shadow before the relaxed one
+pass_without_shadow: true    # a pass with the pad test but no shadow before the relaxed one; false = strict, then relaxed

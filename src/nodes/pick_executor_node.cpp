@@ -37,7 +37,7 @@
 //              ~approach_push (0.01), ~approach_push_step (0.005), ~min_pad_depth (0.008),
 //              ~failed_grasp_radius (0.02 m, 0 = off), ~failed_grasp_angle_deg (30),
 //              ~failed_target_distance (0.02 m: objects with a failed grasp tried last),
-//              ~pass_without_shadow (false),
+//              ~pass_without_shadow (true: a pass without the shadow before the relaxed one),
 //              ~best_over_objects (false: highest object first; true: best grasp of all).
 //              config/pick_executor.yaml documents each.
 // Status lines (also ROS_INFO): "round R: <reset summary>", "round R: N objects placed, ...",
@@ -128,6 +128,7 @@ class PickExecutorNode {
       sp.failed_grasp_angle = failed_angle_deg * M_PI / 180.0;
       sp.failed_target_distance = 0.02;
       pnh.param("failed_target_distance", sp.failed_target_distance, sp.failed_target_distance);
+      sp.pass_without_shadow = true;
       pnh.param("pass_without_shadow", sp.pass_without_shadow, sp.pass_without_shadow);
       const std::string urdf_dir =
           pnh.param<std::string>("urdf_dir", ros::package::getPath("graspldm_ros") + "/urdf");

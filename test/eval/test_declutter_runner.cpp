@@ -156,7 +156,8 @@ TEST(DeclutterConfig, ReadsAndValidatesTheGraspScreeningKeys) {
     std::ofstream out(dir.file("screen.yaml"));
     out << "collision_fill_holes_radius: 3\ncollision_shadow_depth: 0.05\napproach_push: 0.02\n"
            "approach_push_step: 0.004\nmin_pad_depth: 0.01\ntarget_selection: confidence\n"
-           "failed_grasp_radius: 0.03\nfailed_grasp_angle_deg: 45\nfailed_target_distance: 0.01\n";
+           "failed_grasp_radius: 0.03\nfailed_grasp_angle_deg: 45\nfailed_target_distance: 0.01\n"
+           "pass_without_shadow: true\n";
   }
   const DeclutterConfig c = DeclutterConfig::fromYaml(dir.file("screen.yaml"));
   EXPECT_EQ(c.collision_fill_holes_radius, 3);
@@ -168,6 +169,8 @@ TEST(DeclutterConfig, ReadsAndValidatesTheGraspScreeningKeys) {
   EXPECT_DOUBLE_EQ(c.screening().failed_grasp_radius, 0.03);
   EXPECT_NEAR(c.screening().failed_grasp_angle, M_PI / 4.0, 1e-12);
   EXPECT_DOUBLE_EQ(c.screening().failed_target_distance, 0.01);
+  EXPECT_TRUE(c.screening().pass_without_shadow);
+  EXPECT_FALSE(DeclutterConfig{}.screening().pass_without_shadow);  // off unless configured
   const auto rejects = [&](const std::string& yaml) {
     std::ofstream(dir.file("bad.yaml")) << yaml << "\n";
     EXPECT_THROW(DeclutterConfig::fromYaml(dir.file("bad.yaml")), std::runtime_error) << yaml;
@@ -181,6 +184,7 @@ TEST(DeclutterConfig, ReadsAndValidatesTheGraspScreeningKeys) {
   rejects("failed_grasp_radius: -0.02");
   rejects("failed_grasp_angle_deg: 200");
   rejects("failed_target_distance: 2");
+  rejects("pass_without_shadow: sometimes");
   // The shipped benchmark config uses every screening step (the README's declutter figures).
   const DeclutterConfig d =
       DeclutterConfig::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/declutter.yaml");
@@ -190,6 +194,7 @@ TEST(DeclutterConfig, ReadsAndValidatesTheGraspScreeningKeys) {
   EXPECT_GT(d.min_pad_depth, 0.0);
   EXPECT_GT(d.failed_grasp_radius, 0.0);
   EXPECT_GT(d.failed_target_distance, 0.0);
+  EXPECT_TRUE(d.screening().pass_without_shadow);
 }
 
 TEST(DeclutterRunner, FilteredRoundUnderPerPixelNoiseRuns) {
