@@ -1,7 +1,8 @@
 // Latency of GraspLDM generation on ONE core: point encoder + DDIM (10 steps) + decoder for 100
 // grasps, median and p95 over repeats, next to 1000-step ancestral DDPM in the same run; plus the
 // model load time and the peak resident memory (getrusage ru_maxrss). With a critic in the model
-// folder the rows include it (column "critic"); one more row times the same call without it.
+// folder the rows include it (column "critic"); more rows time the same call without it and with
+// the critic scoring 4 and 16 perturbed copies of every grasp.
 //
 //   bench_generation [MODEL_DIR] [--repeats N] [--grasps N] [--steps K] [--ddpm-repeats N]
 //
@@ -123,6 +124,13 @@ int main(int argc, char** argv) {
       o.use_critic = false;
       print("  no critic", run(*model, cloud, o, repeats));
       o.use_critic = true;
+      // The critic under execution noise (SampleOptions::critic_perturbations): its cost grows
+      // with the copies scored, the rest of the call does not.
+      for (int copies : {4, 16}) {
+        o.critic_perturbations = copies;
+        print("  + " + std::to_string(copies) + " copies", run(*model, cloud, o, repeats));
+      }
+      o.critic_perturbations = 0;
     }
     o.sampler = m::Sampler::kVae;
     print("vae (no diff.)", run(*model, cloud, o, repeats));

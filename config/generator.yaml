@@ -8,6 +8,10 @@ sampling_steps: 10         # DDIM steps; >= the model's diffusion steps means fu
 sampling_rounds: 1         # independent rounds of num_grasps samples merged before ranking
 temperature: 0.5           # initial-noise scale of DDIM: < 1 = fewer, sharper modes (README, "Model")
 use_critic: true           # confidence from the model's local critic (critic.pt) when it has one
+refine_steps: 0            # critic-gradient pose refinement steps per grasp (0 = off)
+critic_perturbations: 0    # > 0: confidence = mean critic score of the grasp and this many copies
+                           # moved about its TCP (sigma 2 mm, 3 deg per axis); ~12 ms per 100
+                           # grasps per copy on one core (README, "Model")
 confidence_threshold: 0.0  # drop grasps below this confidence (0 keeps all)
 # gripper: panda           # default: the model's gripper; another one re-targets (TCP kept)
 tf_timeout: 0.5            # s, waiting for target_frame / scene transforms

@@ -594,11 +594,21 @@ RunSummary DatasetGenerator::run(const std::vector<ObjectJob>& jobs, const RunOp
   summary.objects = n;
 
   // Resuming under another config would mix two datasets: say so (the files are kept).
+  // Objects of an earlier run that this one does not cover (--split, --limit) stay listed.
+  std::vector<ManifestEntry> earlier_entries;
   if (fs::exists(fs::path(out_dir_) / "manifest.json")) {
     try {
-      if (DatasetManifest::read(out_dir_).config_yaml != config_.yaml_text) {
+      const DatasetManifest earlier = DatasetManifest::read(out_dir_);
+      if (earlier.config_yaml != config_.yaml_text) {
         log << "[generate_dataset] warning: " << out_dir_ << " was generated with another config;"
             << " finished objects are kept as they are (use a new --out to regenerate)\n";
+      }
+      std::set<std::string> covered;
+      for (std::size_t i = 0; i < n; ++i) covered.insert(jobs[i].name);
+      for (const ManifestEntry& e : earlier.objects) {
+        if (!covered.count(e.name) && fs::exists(fs::path(out_dir_) / e.grasp_file)) {
+          earlier_entries.push_back(e);
+        }
       }
     } catch (const AcronymError&) {
       // an unreadable manifest is simply rewritten
@@ -622,7 +632,7 @@ RunSummary DatasetGenerator::run(const std::vector<ObjectJob>& jobs, const RunOp
   manifest.config_yaml = config_.yaml_text;
   std::mutex mutex;  // entries, summary, manifest file
   const auto writeManifest = [&] {
-    manifest.objects.clear();
+    manifest.objects = earlier_entries;
     for (const auto& e : entries) {
       if (e) manifest.objects.push_back(*e);
     }

@@ -115,6 +115,14 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
         options.temperature = config.temperature;
         options.use_critic = config.use_critic;
         options.refine_steps = config.refine_steps;
+        options.critic_perturbations = config.critic_perturbations;
+        if (config.filter_collisions) {
+          options.filter_collisions = true;
+          options.obstacles.points = view.points;
+          options.obstacles.table = Eigen::Vector4d(0.0, 0.0, 1.0, 0.0);  // views: table at z = 0
+        }
+        options.perturbation_translation = config.perturbation_translation;
+        options.perturbation_rotation_deg = config.perturbation_rotation_deg;
         options.sampler = samplerFor(sampler);
         options.seed = static_cast<std::int64_t>(config.seed + 1000 * o + 10 * v + s);
         std::vector<core::Grasp> grasps;
@@ -179,6 +187,11 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
       {"sampling temperature (ldm)", std::to_string(config.temperature)},
       {"confidence", config.use_critic ? "local critic where the model has one" : "VAE class head"},
       {"critic refinement steps", std::to_string(config.refine_steps)},
+      {"critic perturbations", std::to_string(config.critic_perturbations) + " (σ " +
+                                   std::to_string(config.perturbation_translation * 1000.0) +
+                                   " mm, " + std::to_string(config.perturbation_rotation_deg) +
+                                   "°)"},
+      {"scene collision filter", config.filter_collisions ? "on (view cloud + table)" : "off"},
       {"seed", std::to_string(config.seed)},
       {"physics", config.run_physics ? "on" : "off (label = collision-free + force closure)"},
       {"trial opening", config.open_fully ? "maximum (as labelled and executed)" : "predicted width"},

@@ -3,6 +3,7 @@
 #include <malloc.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -251,6 +252,11 @@ GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
   if (options.num_grasps < 1) throw ModelError("num_grasps must be ≥ 1");
   if (options.steps < 1) throw ModelError("steps must be ≥ 1");
   if (options.refine_steps < 0) throw ModelError("refine_steps must be ≥ 0");
+  if (options.critic_perturbations < 0) throw ModelError("critic_perturbations must be ≥ 0");
+  if (!(options.perturbation_translation >= 0.0 && options.perturbation_translation <= 0.05))
+    throw ModelError("perturbation_translation must be in [0, 0.05] m");
+  if (!(options.perturbation_rotation_deg >= 0.0 && options.perturbation_rotation_deg <= 45.0))
+    throw ModelError("perturbation_rotation_deg must be in [0, 45]");
   if (!(options.temperature > 0.0 && options.temperature <= 2.0))
     throw ModelError("temperature must be in (0, 2]");
   Impl& m = *impl_;
@@ -292,9 +298,15 @@ GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
     std::vector<Eigen::Isometry3d> poses;
     poses.reserve(result.grasps.size());
     for (const auto& g : result.grasps) poses.push_back(g.pose);
-    const std::vector<double> p = options.refine_steps > 0
-                                      ? refineGrasps(cloud, poses, options.refine_steps, options.seed)
-                                      : scoreGrasps(cloud, poses, options.seed);
+    CriticPerturbation perturbation;
+    perturbation.count = options.critic_perturbations;
+    perturbation.translation = options.perturbation_translation;
+    perturbation.rotation_deg = options.perturbation_rotation_deg;
+    std::vector<double> p = options.refine_steps > 0
+                                ? refineGrasps(cloud, poses, options.refine_steps, options.seed)
+                                : std::vector<double>{};
+    if (options.refine_steps == 0 || perturbation.count > 0)
+      p = scoreGrasps(cloud, poses, options.seed, perturbation);
     for (std::size_t i = 0; i < p.size(); ++i) {
       result.grasps[i].confidence = p[i];
       result.grasps[i].pose = poses[i];
@@ -321,19 +333,58 @@ Eigen::Matrix3Xf criticPoints(const GraspLdm::Impl& m, const Eigen::Matrix3Xf& c
 
 std::vector<double> GraspLdm::scoreGrasps(const Eigen::Matrix3Xf& cloud,
                                           const std::vector<Eigen::Isometry3d>& grasps,
-                                          std::uint64_t seed) const {
+                                          std::uint64_t seed,
+                                          const CriticPerturbation& perturbation) const {
   Impl& m = *impl_;
+  if (perturbation.count < 0) throw ModelError("critic perturbation count must be ≥ 0");
   float min_z = 0.0f;
   const Eigen::Matrix3Xf points = criticPoints(m, cloud, &min_z);
   if (grasps.empty()) return {};
   c10::InferenceMode inference;
   std::mt19937_64 rng(seed);
-  const std::vector<const Eigen::Matrix3Xf*> clouds(grasps.size(), &points);
-  const std::vector<float> lowest(grasps.size(), min_z);
-  const CriticBatch batch = makeCriticBatch(clouds, lowest, grasps, m.critic_config, rng);
-  const auto prob = torch::sigmoid(m.critic->forward(batch.points, batch.features)).contiguous();
-  const float* p = prob.data_ptr<float>();
-  return std::vector<double>(p, p + grasps.size());
+  // Copy k of grasp i sits at k * n + i; copy 0 is the grasp itself.
+  std::vector<Eigen::Isometry3d> poses = grasps;
+  if (perturbation.count > 0) {
+    // Its own stream, so the crops of the unperturbed grasps match a call without copies.
+    std::mt19937_64 noise_rng(seed ^ 0x9e3779b97f4a7c15ULL);
+    std::normal_distribution<double> normal;
+    const double sigma_r = perturbation.rotation_deg * M_PI / 180.0;
+    const Eigen::Vector3d tcp_offset(0.0, 0.0, m.critic_config.tcp_depth);
+    poses.reserve(grasps.size() * (perturbation.count + 1));
+    for (int k = 0; k < perturbation.count; ++k) {
+      for (const Eigen::Isometry3d& g : grasps) {
+        const Eigen::Vector3d rv(normal(noise_rng), normal(noise_rng), normal(noise_rng));
+        const Eigen::Vector3d dt(normal(noise_rng), normal(noise_rng), normal(noise_rng));
+        const Eigen::Vector3d w = rv * sigma_r;
+        const Eigen::Matrix3d turn =
+            w.norm() > 0.0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix()
+                           : Eigen::Matrix3d::Identity();
+        Eigen::Isometry3d moved = Eigen::Isometry3d::Identity();
+        moved.linear() = turn * g.linear();
+        const Eigen::Vector3d tcp = g * tcp_offset + dt * perturbation.translation;
+        moved.translation() = tcp - moved.linear() * tcp_offset;
+        poses.push_back(moved);
+      }
+    }
+  }
+  // Chunks of a few hundred grasps: one batch of all copies (1700 × 64 points × 256 channels)
+  // spends more time in page faults than in arithmetic (bench_generation, 16 copies: 654 →
+  // 187 ms). The crops draw from `rng` in grasp order either way.
+  constexpr std::size_t kChunk = 256;
+  const std::size_t n = grasps.size();
+  std::vector<double> mean(n, 0.0);
+  for (std::size_t begin = 0; begin < poses.size(); begin += kChunk) {
+    const std::size_t end = std::min(poses.size(), begin + kChunk);
+    const std::vector<Eigen::Isometry3d> chunk(poses.begin() + begin, poses.begin() + end);
+    const std::vector<const Eigen::Matrix3Xf*> clouds(chunk.size(), &points);
+    const std::vector<float> lowest(chunk.size(), min_z);
+    const CriticBatch batch = makeCriticBatch(clouds, lowest, chunk, m.critic_config, rng);
+    const auto prob = torch::sigmoid(m.critic->forward(batch.points, batch.features)).contiguous();
+    const float* p = prob.data_ptr<float>();
+    for (std::size_t j = begin; j < end; ++j) mean[j % n] += p[j - begin];
+  }
+  for (double& v : mean) v /= static_cast<double>(perturbation.count + 1);
+  return mean;
 }
 
 std::vector<double> GraspLdm::refineGrasps(const Eigen::Matrix3Xf& cloud,

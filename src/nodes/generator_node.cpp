@@ -6,6 +6,7 @@
 //             ~confidence_threshold (0): the defaults for request fields left at 0;
 //             ~use_critic (true): confidence from the model's local critic when it has one;
 //             ~refine_steps (0): critic-gradient pose refinement steps per grasp;
+//             ~critic_perturbations (0): confidence averaged over this many moved copies;
 //             ~gripper (the model's): grasps for another gripper are re-targeted (TCP kept);
 //             ~urdf_dir (the package's urdf/), ~tf_timeout (0.5 s), ~point_radius (0.003 m,
 //             scene points as balls), ~check_approach (false: also the 5 cm approach path),
@@ -77,6 +78,7 @@ class GeneratorNode {
     pnh.param("confidence_threshold", defaults_.confidence_threshold, 0.0);
     pnh.param("use_critic", defaults_.use_critic, true);
     pnh.param("refine_steps", defaults_.refine_steps, 0);
+    pnh.param("critic_perturbations", defaults_.critic_perturbations, 0);
     pnh.param("point_radius", defaults_.collision.point_radius, defaults_.collision.point_radius);
     pnh.param("check_approach", defaults_.collision.check_approach, false);
     pnh.param("tf_timeout", tf_timeout_, 0.5);

@@ -6,6 +6,8 @@
 //                      [--steps 10] [--seed 0] [--jobs 1] [--threads 1] [--no-physics]
 //                      [--at-predicted-width] [--temperature 0.5] [--no-critic]
 //                      [--sampling-rounds 1] [--refine-steps 0]
+//                      [--critic-perturbations 0] [--perturbation-mm 2] [--perturbation-deg 3]
+//                      [--filter-collisions]
 //                      [--protocol YAML] [--urdf-dir DIR]
 #include <cstdlib>
 #include <iostream>
@@ -33,6 +35,8 @@ int usage(const char* message) {
                "         [--steps 10] [--seed 0] [--jobs 1] [--threads 1] [--no-physics]\n"
                "         [--at-predicted-width] [--temperature 0.5] [--no-critic]\n"
                "         [--sampling-rounds 1] [--refine-steps 0]\n"
+               "         [--critic-perturbations 0] [--perturbation-mm 2] [--perturbation-deg 3]\n"
+               "         [--filter-collisions]\n"
                "         [--protocol YAML] [--urdf-dir DIR]\n";
   return 2;
 }
@@ -69,8 +73,12 @@ int main(int argc, char** argv) {
       else if (arg == "--no-physics") config.run_physics = false;
       else if (arg == "--at-predicted-width") config.open_fully = false;
       else if (arg == "--no-critic") config.use_critic = false;
+      else if (arg == "--filter-collisions") config.filter_collisions = true;
       else if (arg == "--sampling-rounds") config.sampling_rounds = std::stoi(value());
       else if (arg == "--refine-steps") config.refine_steps = std::stoi(value());
+      else if (arg == "--critic-perturbations") config.critic_perturbations = std::stoi(value());
+      else if (arg == "--perturbation-mm") config.perturbation_translation = std::stod(value()) / 1000.0;
+      else if (arg == "--perturbation-deg") config.perturbation_rotation_deg = std::stod(value());
       else if (arg == "-h" || arg == "--help") {
         usage(nullptr);
         return 0;

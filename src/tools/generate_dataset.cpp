@@ -3,6 +3,8 @@
 // src/data/dataset_generator.cpp; this file only parses arguments.
 #include <cstdlib>
 #include <iostream>
+#include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -15,13 +17,16 @@
 namespace {
 
 const char* kUsage =
-    "usage: generate_dataset --config FILE.yaml --out DIR [--jobs N] [--limit N] [--no-stats]\n"
+    "usage: generate_dataset --config FILE.yaml --out DIR [--jobs N] [--limit N] [--split S,...]\n"
+    "                        [--no-stats]\n"
     "                        [--acronym FILE.h5 ... --mesh-root DIR [--max-grasps N]]\n"
     "                        [--package-dir DIR]\n"
     "  --config       dataset config (config/dataset_panda.yaml, dataset_widowx.yaml, dataset_tiny.yaml)\n"
     "  --out          dataset folder: manifest.json, meshes/, grasps/, stats/\n"
     "  --jobs N       objects processed in parallel (default 1)\n"
     "  --limit N      only the first N objects of the library (a later run adds the rest)\n"
+    "  --split S,...  only the objects of these splits (train, val, test), e.g. --split test for\n"
+    "                 an evaluation set in minutes (a later run without it adds the rest)\n"
     "  --acronym F    re-label ACRONYM files instead of the library (repeatable; family 'acronym')\n"
     "  --mesh-root D  mesh root of the ACRONYM files (object/file is relative to it)\n"
     "  --max-grasps N keep the first N grasps of each ACRONYM file\n"
@@ -39,6 +44,23 @@ int toInt(const std::string& flag, const std::string& value) {
   std::exit(2);
 }
 
+std::set<std::string> parseSplits(const std::string& value) {
+  std::set<std::string> splits;
+  std::stringstream in(value);
+  for (std::string s; std::getline(in, s, ',');) {
+    if (s != "train" && s != "val" && s != "test") {
+      std::cerr << "generate_dataset: --split takes train, val and test, got '" << s << "'\n";
+      std::exit(2);
+    }
+    splits.insert(s);
+  }
+  if (splits.empty()) {
+    std::cerr << "generate_dataset: --split needs at least one of train, val, test\n";
+    std::exit(2);
+  }
+  return splits;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -47,6 +69,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> acronym_files;
   RunOptions options;
   int max_grasps = -1;
+  std::set<std::string> splits;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     const auto value = [&]() -> std::string {
@@ -60,6 +83,7 @@ int main(int argc, char** argv) {
     else if (arg == "--out") out_dir = value();
     else if (arg == "--jobs") options.jobs = toInt(arg, value());
     else if (arg == "--limit") options.limit = toInt(arg, value());
+    else if (arg == "--split") splits = parseSplits(value());
     else if (arg == "--acronym") acronym_files.push_back(value());
     else if (arg == "--mesh-root") mesh_root = value();
     else if (arg == "--max-grasps") max_grasps = toInt(arg, value());
@@ -88,9 +112,16 @@ int main(int argc, char** argv) {
   try {
     DatasetGenerator generator(DatasetConfig::fromYamlFile(config_path, package_dir), out_dir,
                                package_dir);
-    const std::vector<ObjectJob> jobs =
+    std::vector<ObjectJob> jobs =
         acronym_files.empty() ? generator.libraryJobs()
                               : generator.acronymJobs(acronym_files, mesh_root, max_grasps);
+    if (!splits.empty()) {
+      std::vector<ObjectJob> kept;
+      for (ObjectJob& job : jobs) {
+        if (splits.count(job.split)) kept.push_back(std::move(job));
+      }
+      jobs = std::move(kept);
+    }
     const RunSummary s = generator.run(jobs, options);
     std::cerr << "[generate_dataset] " << s.objects << " objects: " << s.generated
               << " generated, " << s.skipped << " already done, " << s.failed << " failed; "

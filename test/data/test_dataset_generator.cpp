@@ -202,6 +202,42 @@ TEST(DatasetGenerator, ResumeAfterLimitAndDamageEqualsAFreshParallelRun) {
   }
 }
 
+TEST(DatasetGenerator, SplitRunsOnlyTheirObjectsAndKeepTheOthersListed) {
+  TempDir dir;
+  const fs::path out = dir.path() / "split";
+  const DatasetConfig config = DatasetConfig::fromYamlFile(kTiny, kPackage);
+  const std::vector<ObjectDescriptor> all = listObjects(config.objects);
+  const std::string first_split = all.front().split;
+  std::size_t in_first = 0;
+  for (const auto& d : all) in_first += d.split == first_split;
+  ASSERT_LT(in_first, all.size()) << "the tiny set needs objects of two splits";
+
+  ASSERT_EQ(runCli("--config " + kTiny + " --out " + out.string() + " --split " + first_split +
+                   " --no-stats"),
+            0);
+  const DatasetManifest one = DatasetManifest::read(out.string());
+  ASSERT_EQ(one.objects.size(), in_first);
+  for (const auto& e : one.objects) EXPECT_EQ(e.split, first_split) << e.name;
+
+  // The other splits in a second run: the first run's objects stay in the manifest.
+  std::string others;
+  for (const char* s : {"train", "val", "test"}) {
+    if (s != first_split) others += (others.empty() ? "" : ",") + std::string(s);
+  }
+  ASSERT_EQ(runCli("--config " + kTiny + " --out " + out.string() + " --split " + others +
+                   " --no-stats"),
+            0);
+  EXPECT_EQ(DatasetManifest::read(out.string()).objects.size(), all.size());
+  // A full run finds everything done and lists it in library order.
+  ASSERT_EQ(runCli("--config " + kTiny + " --out " + out.string() + " --no-stats"), 0);
+  const DatasetManifest full = DatasetManifest::read(out.string());
+  ASSERT_EQ(full.objects.size(), all.size());
+  for (std::size_t i = 0; i < all.size(); ++i) EXPECT_EQ(full.objects[i].name, all[i].name);
+
+  EXPECT_EQ(runCli("--config " + kTiny + " --out " + out.string() + " --split training"), 2);
+  EXPECT_EQ(runCli("--config " + kTiny + " --out " + out.string() + " --split ,"), 2);
+}
+
 TEST(DatasetGenerator, FilesHoldLabelledGraspsAndViewsOfTheObject) {
   TempDir dir;
   const DatasetConfig config = DatasetConfig::fromYamlFile(kTiny, kPackage);

@@ -154,6 +154,18 @@ TEST(Options, InvalidOptionsAreRejected) {
   o = {};
   o.confidence_threshold = 1.5;
   EXPECT_THROW(validateOptions(o), GenerationError);
+  o = {};
+  o.critic_perturbations = -1;
+  EXPECT_THROW(validateOptions(o), GenerationError);
+  o = {};
+  o.perturbation_translation = -0.001;
+  EXPECT_THROW(validateOptions(o), GenerationError);
+  o = {};
+  o.perturbation_rotation_deg = 90.0;
+  EXPECT_THROW(validateOptions(o), GenerationError);
+  o = {};
+  o.critic_perturbations = 16;
+  EXPECT_NO_THROW(validateOptions(o));
 }
 
 TEST(Table, PoseFromPlanePutsZAlongTheNormal) {

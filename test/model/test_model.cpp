@@ -651,6 +651,39 @@ TEST_F(ModelTest, CriticTrainsOnTheToySetAndGenerateUsesIt) {
   for (std::size_t i = 0; i < after.size(); ++i) EXPECT_NEAR(r.grasps[i].confidence, after[i], 1e-9);
   o.refine_steps = -1;
   EXPECT_THROW(model->generate(cloud, o), ModelError);
+  // Scoring under execution noise: no copies is the plain score; copies are seeded, stay
+  // probabilities and change the scores; copies 3 cm / 30° off pull the labelled successes
+  // down (most of them miss), and generate() reports the same means for the same seed.
+  EXPECT_EQ(model->scoreGrasps(cloud, poses, o.seed, CriticPerturbation{}), scores);
+  CriticPerturbation near;
+  near.count = 8;
+  const std::vector<double> robust = model->scoreGrasps(cloud, poses, o.seed, near);
+  EXPECT_EQ(robust, model->scoreGrasps(cloud, poses, o.seed, near));
+  double moved = 0;
+  for (std::size_t i = 0; i < robust.size(); ++i) {
+    EXPECT_GE(robust[i], 0.0);
+    EXPECT_LE(robust[i], 1.0);
+    moved += std::abs(robust[i] - scores[i]);
+  }
+  EXPECT_GT(moved, 0.0);
+  CriticPerturbation far;
+  far.count = 8;
+  far.translation = 0.03;
+  far.rotation_deg = 30.0;
+  const std::vector<double> p_far = model->scoreGrasps(cloud, labelled, 3, far);
+  double far_s = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) far_s += obj.success[i] ? p_far[i] : 0.0;
+  EXPECT_LT(far_s / ns, ps / ns - 0.05);
+  o.refine_steps = 0;
+  o.critic_perturbations = 8;
+  const GenerationResult rg = model->generate(cloud, o);
+  ASSERT_EQ(rg.grasps.size(), robust.size());
+  for (std::size_t i = 0; i < robust.size(); ++i) EXPECT_NEAR(rg.grasps[i].confidence, robust[i], 1e-9);
+  o.critic_perturbations = -1;
+  EXPECT_THROW(model->generate(cloud, o), ModelError);
+  o.critic_perturbations = 0;
+  o.perturbation_translation = 0.2;
+  EXPECT_THROW(model->generate(cloud, o), ModelError);
   // Saving the model keeps its critic.
   model->save(dir + "/copy");
   EXPECT_TRUE(GraspLdm::load(dir + "/copy")->info().has_critic);

@@ -127,6 +127,11 @@ struct GenerationOptions {
   bool use_critic = true;
   /// Critic-gradient pose refinement steps (model::SampleOptions::refine_steps; 0 = off).
   int refine_steps = 0;
+  /// Confidence averaged over the grasp and this many copies moved about its TCP by
+  /// N(0, σ²) (model::SampleOptions::critic_perturbations; 0 = off).
+  int critic_perturbations = 0;
+  double perturbation_translation = 0.002;  ///< σ per axis, m
+  double perturbation_rotation_deg = 3.0;   ///< σ per axis, degrees
   double confidence_threshold = 0.0;
   std::int64_t seed = -1;     ///< < 0: random
   model::Sampler sampler = model::Sampler::kDdim;  ///< kVae for the VAE-only baseline

@@ -58,6 +58,20 @@ struct SampleOptions {
   /// With a critic: this many gradient steps on each grasp's pose up the critic's success
   /// logit (≤ 2 mm and 2° per step, a step kept only when it raises the logit); 0 = off.
   int refine_steps = 0;
+  /// With a critic: the confidence becomes the mean success probability of the grasp and of
+  /// this many copies moved about its TCP (CriticPerturbation), i.e. the chance that it still
+  /// holds when executed a little off. 0 = the grasp alone.
+  int critic_perturbations = 0;
+  double perturbation_translation = 0.002;  ///< σ of the TCP offset per axis, m
+  double perturbation_rotation_deg = 3.0;   ///< σ of the rotation vector per axis, degrees
+};
+
+/// Copies of grasps for scoring under execution noise: each copy's TCP moves by N(0, σ_t²) per
+/// axis and its orientation turns by a rotation vector of N(0, σ_r²) per axis about the TCP.
+struct CriticPerturbation {
+  int count = 0;
+  double translation = 0.002;  ///< m
+  double rotation_deg = 3.0;
 };
 
 struct ModelInfo {
@@ -100,9 +114,12 @@ class GraspLdm {
   /// The critic's success probability of each grasp (gripper base poses in the cloud's frame,
   /// z up) on `cloud`; `seed` picks the point subsets. Throws ModelError without a critic or
   /// with fewer than info().min_points finite points.
+  /// With `perturbation.count` > 0 each probability is the mean over the grasp and its
+  /// perturbed copies (seeded by `seed` as well).
   std::vector<double> scoreGrasps(const Eigen::Matrix3Xf& cloud,
                                   const std::vector<Eigen::Isometry3d>& grasps,
-                                  std::uint64_t seed = 0) const;
+                                  std::uint64_t seed = 0,
+                                  const CriticPerturbation& perturbation = {}) const;
   /// Moves `grasps` up the critic's success logit (SampleOptions::refine_steps) and returns their
   /// final success probabilities. Same errors as scoreGrasps.
   std::vector<double> refineGrasps(const Eigen::Matrix3Xf& cloud,
