@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 
 #include "graspldm_ros/core/gripper_model.h"
@@ -35,6 +36,17 @@ std::map<std::string, double> truthOf(const evaluator::GraspEvaluation& e, bool 
           {"force_closure", e.force_closure ? 1.0 : 0.0},
           {"volume", e.volume},
           {"distance_to_center", e.distance_to_center}};
+}
+
+/// `value` with at most `digits` decimals ("2", "0.5", "3.25"), for the report's settings.
+std::string shortNumber(double value, int digits = 3) {
+  std::ostringstream out;
+  out.precision(digits);
+  out << std::fixed << value;
+  std::string s = out.str();
+  s.erase(s.find_last_not_of('0') + 1);
+  if (!s.empty() && s.back() == '.') s.pop_back();
+  return s;
 }
 
 std::string utcNow() {
@@ -118,6 +130,7 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
         options.critic_perturbations = config.critic_perturbations;
         if (config.filter_collisions) {
           options.filter_collisions = true;
+          options.collision.point_radius = config.point_radius;
           options.obstacles.points = view.points;
           options.obstacles.table = Eigen::Vector4d(0.0, 0.0, 1.0, 0.0);  // views: table at z = 0
         }
@@ -188,10 +201,13 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
       {"confidence", config.use_critic ? "local critic where the model has one" : "VAE class head"},
       {"critic refinement steps", std::to_string(config.refine_steps)},
       {"critic perturbations", std::to_string(config.critic_perturbations) + " (σ " +
-                                   std::to_string(config.perturbation_translation * 1000.0) +
-                                   " mm, " + std::to_string(config.perturbation_rotation_deg) +
+                                   shortNumber(config.perturbation_translation * 1000.0) +
+                                   " mm, " + shortNumber(config.perturbation_rotation_deg) +
                                    "°)"},
-      {"scene collision filter", config.filter_collisions ? "on (view cloud + table)" : "off"},
+      {"scene collision filter",
+       config.filter_collisions ? "on (view cloud as " + shortNumber(config.point_radius * 1000.0) +
+                                      " mm balls + table)"
+                                : std::string("off")},
       {"seed", std::to_string(config.seed)},
       {"physics", config.run_physics ? "on" : "off (label = collision-free + force closure)"},
       {"trial opening", config.open_fully ? "maximum (as labelled and executed)" : "predicted width"},

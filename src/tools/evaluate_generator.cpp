@@ -7,7 +7,7 @@
 //                      [--at-predicted-width] [--temperature 0.5] [--no-critic]
 //                      [--sampling-rounds 1] [--refine-steps 0]
 //                      [--critic-perturbations 0] [--perturbation-mm 2] [--perturbation-deg 3]
-//                      [--filter-collisions]
+//                      [--filter-collisions [--point-radius 0.003]]
 //                      [--protocol YAML] [--urdf-dir DIR]
 #include <cstdlib>
 #include <iostream>
@@ -36,7 +36,7 @@ int usage(const char* message) {
                "         [--at-predicted-width] [--temperature 0.5] [--no-critic]\n"
                "         [--sampling-rounds 1] [--refine-steps 0]\n"
                "         [--critic-perturbations 0] [--perturbation-mm 2] [--perturbation-deg 3]\n"
-               "         [--filter-collisions]\n"
+               "         [--filter-collisions [--point-radius 0.003]]\n"
                "         [--protocol YAML] [--urdf-dir DIR]\n";
   return 2;
 }
@@ -74,6 +74,7 @@ int main(int argc, char** argv) {
       else if (arg == "--at-predicted-width") config.open_fully = false;
       else if (arg == "--no-critic") config.use_critic = false;
       else if (arg == "--filter-collisions") config.filter_collisions = true;
+      else if (arg == "--point-radius") config.point_radius = std::stod(value());
       else if (arg == "--sampling-rounds") config.sampling_rounds = std::stoi(value());
       else if (arg == "--refine-steps") config.refine_steps = std::stoi(value());
       else if (arg == "--critic-perturbations") config.critic_perturbations = std::stoi(value());

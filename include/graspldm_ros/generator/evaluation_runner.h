@@ -31,6 +31,7 @@ struct EvaluationConfig {
   /// The generator's scene collision filter (GenerationOptions::filter_collisions) against the
   /// view's own cloud and the table (z = 0 of the world), before the best num_grasps are kept.
   bool filter_collisions = false;
+  double point_radius = CollisionFilterOptions{}.point_radius;  ///< m, per view point (filter)
   double perturbation_translation = GenerationOptions{}.perturbation_translation;
   double perturbation_rotation_deg = GenerationOptions{}.perturbation_rotation_deg;
   std::string split = "test";
