@@ -18,6 +18,7 @@
 //   --num-grasps K --steps T --sampler ddim|ddpm|vae --confidence C   ldm sampling
 //   --temperature T         ldm: initial-noise scale of the sampler (default 0.5, as the generator)
 //   --no-critic             ldm: rank by the VAE class head even when the model has a critic
+//   --critic-perturbations K  ldm: critic averaged over K copies moved about the TCP
 //   --threads N             torch threads (ldm)
 //   --out DIR               attempts.csv, rounds.csv, summary.md/.csv, results.png (resumes)
 //   --no-resume             start the output folder afresh
@@ -92,7 +93,8 @@ int usage(const char* why) {
       << "usage: declutter [--config FILE] [--method ldm|baseline] [--model DIR] [--scene packed,pile]\n"
       << "       [--noise dex,...] [--rounds R] [--seeds S] [--objects N] [--gripper panda|widowx]\n"
       << "       [--sampling-rounds N] [--num-grasps K] [--steps T] [--sampler ddim|ddpm|vae]\n"
-      << "       [--confidence C] [--temperature T] [--no-critic] [--threads N] [--label NAME]\n"
+      << "       [--confidence C] [--temperature T] [--no-critic] [--critic-perturbations K]\n"
+      << "       [--threads N] [--label NAME]\n"
       << "       [--target-selection height|confidence] [--out DIR] [--no-resume]\n";
   return 2;
 }
@@ -115,7 +117,7 @@ int main(int argc, char** argv) {
                                        : eval::DeclutterConfig{};
     if (config.urdf_dir.empty()) config.urdf_dir = std::string(GRASPLDM_PACKAGE_DIR) + "/urdf";
     std::string method = "baseline", model_dir, label, sampler = "ddim";
-    int sampling_rounds = 1, num_grasps = 100, steps = 10, threads = 1;
+    int sampling_rounds = 1, num_grasps = 100, steps = 10, threads = 1, perturbations = 0;
     double confidence = 0.0, temperature = 0.5;
     bool gripper_given = false, use_critic = true;
     for (std::size_t i = 0; i < args.size(); ++i) {
@@ -159,6 +161,8 @@ int main(int argc, char** argv) {
         threads = std::stoi(value(i));
       else if (a == "--no-critic")
         use_critic = false;
+      else if (a == "--critic-perturbations")
+        perturbations = std::stoi(value(i));
       else if (a == "--target-selection")
         config.target_selection = value(i);
       else if (a == "--out")
@@ -171,6 +175,7 @@ int main(int argc, char** argv) {
         return usage(("unknown option " + a).c_str());
     }
     if (sampling_rounds < 1) return usage("--sampling-rounds must be >= 1");
+    if (perturbations < 0) return usage("--critic-perturbations must be >= 0");
 
     std::unique_ptr<eval::GraspSource> source;
     if (method == "baseline") {
@@ -187,6 +192,7 @@ int main(int argc, char** argv) {
       options.steps = steps;
       options.temperature = temperature;
       options.use_critic = use_critic;
+      options.critic_perturbations = perturbations;
       auto ldm =
           std::make_unique<LdmSource>(model::GraspLdm::load(model_dir), options, sampling_rounds, confidence);
       if (!gripper_given) config.gripper = ldm->info().gripper;
