@@ -124,13 +124,13 @@ int main(int argc, char** argv) {
       o.use_critic = false;
       print("  no critic", run(*model, cloud, o, repeats));
       o.use_critic = true;
-      // The critic under execution noise (SampleOptions::critic_perturbations): its cost grows
+      // The critic under execution noise (SampleOptions::critic_perturbation): its cost grows
       // with the copies scored, the rest of the call does not.
       for (int copies : {4, 16}) {
-        o.critic_perturbations = copies;
+        o.critic_perturbation.count = copies;
         print("  + " + std::to_string(copies) + " copies", run(*model, cloud, o, repeats));
       }
-      o.critic_perturbations = 0;
+      o.critic_perturbation.count = 0;
     }
     o.sampler = m::Sampler::kVae;
     print("vae (no diff.)", run(*model, cloud, o, repeats));

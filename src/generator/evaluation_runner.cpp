@@ -127,15 +127,13 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
         options.temperature = config.temperature;
         options.use_critic = config.use_critic;
         options.refine_steps = config.refine_steps;
-        options.critic_perturbations = config.critic_perturbations;
+        options.critic_perturbation = config.critic_perturbation;
         if (config.filter_collisions) {
           options.filter_collisions = true;
           options.collision.point_radius = config.point_radius;
           options.obstacles.points = view.points;
           options.obstacles.table = Eigen::Vector4d(0.0, 0.0, 1.0, 0.0);  // views: table at z = 0
         }
-        options.perturbation_translation = config.perturbation_translation;
-        options.perturbation_rotation_deg = config.perturbation_rotation_deg;
         options.sampler = samplerFor(sampler);
         options.seed = static_cast<std::int64_t>(config.seed + 1000 * o + 10 * v + s);
         std::vector<core::Grasp> grasps;
@@ -200,9 +198,9 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
       {"sampling temperature (ldm)", std::to_string(config.temperature)},
       {"confidence", config.use_critic ? "local critic where the model has one" : "VAE class head"},
       {"critic refinement steps", std::to_string(config.refine_steps)},
-      {"critic perturbations", std::to_string(config.critic_perturbations) + " (σ " +
-                                   shortNumber(config.perturbation_translation * 1000.0) +
-                                   " mm, " + shortNumber(config.perturbation_rotation_deg) +
+      {"critic perturbations", std::to_string(config.critic_perturbation.count) + " (σ " +
+                                   shortNumber(config.critic_perturbation.translation * 1000.0) +
+                                   " mm, " + shortNumber(config.critic_perturbation.rotation_deg) +
                                    "°)"},
       {"scene collision filter",
        config.filter_collisions ? "on (view cloud as " + shortNumber(config.point_radius * 1000.0) +

@@ -177,12 +177,9 @@ void validateOptions(const GenerationOptions& options) {
   if (options.sampling_steps < 1) throw GenerationError("sampling_steps must be at least 1");
   if (options.sampling_rounds < 1) throw GenerationError("sampling_rounds must be at least 1");
   if (options.refine_steps < 0) throw GenerationError("refine_steps must be at least 0");
-  if (options.critic_perturbations < 0)
-    throw GenerationError("critic_perturbations must be at least 0");
-  if (!(options.perturbation_translation >= 0.0 && options.perturbation_translation <= 0.05))
-    throw GenerationError("perturbation_translation must be in [0, 0.05] m");
-  if (!(options.perturbation_rotation_deg >= 0.0 && options.perturbation_rotation_deg <= 45.0))
-    throw GenerationError("perturbation_rotation_deg must be in [0, 45] degrees");
+  if (const std::string why = model::criticPerturbationProblem(options.critic_perturbation);
+      !why.empty())
+    throw GenerationError(why);
   if (!(options.temperature > 0.0 && options.temperature <= 2.0)) {
     throw GenerationError("temperature must be in (0, 2]");
   }

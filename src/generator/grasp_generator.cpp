@@ -50,9 +50,7 @@ GenerationOutput GraspGenerator::generate(const Eigen::Matrix3Xf& cloud,
       sample.temperature = options.temperature;
       sample.use_critic = options.use_critic;
       sample.refine_steps = options.refine_steps;
-      sample.critic_perturbations = options.critic_perturbations;
-      sample.perturbation_translation = options.perturbation_translation;
-      sample.perturbation_rotation_deg = options.perturbation_rotation_deg;
+      sample.critic_perturbation = options.critic_perturbation;
       sample.seed = roundSeed(out.seed, r);
       // The finite points only: the model would drop NaNs itself, but this way it sees
       // exactly the cloud that was checked above.

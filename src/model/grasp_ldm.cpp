@@ -247,16 +247,22 @@ std::vector<core::Grasp> decodedToGrasps(const DecodedGrasps& d, const Eigen::Ve
   return grasps;
 }
 
+std::string criticPerturbationProblem(const CriticPerturbation& p) {
+  if (p.count < 0) return "critic perturbation count must be ≥ 0";
+  if (!(p.translation >= 0.0 && p.translation <= 0.05))
+    return "critic perturbation translation must be in [0, 0.05] m";
+  if (!(p.rotation_deg >= 0.0 && p.rotation_deg <= 45.0))
+    return "critic perturbation rotation must be in [0, 45] degrees";
+  return {};
+}
+
 GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
                                     const SampleOptions& options) const {
   if (options.num_grasps < 1) throw ModelError("num_grasps must be ≥ 1");
   if (options.steps < 1) throw ModelError("steps must be ≥ 1");
   if (options.refine_steps < 0) throw ModelError("refine_steps must be ≥ 0");
-  if (options.critic_perturbations < 0) throw ModelError("critic_perturbations must be ≥ 0");
-  if (!(options.perturbation_translation >= 0.0 && options.perturbation_translation <= 0.05))
-    throw ModelError("perturbation_translation must be in [0, 0.05] m");
-  if (!(options.perturbation_rotation_deg >= 0.0 && options.perturbation_rotation_deg <= 45.0))
-    throw ModelError("perturbation_rotation_deg must be in [0, 45]");
+  if (const std::string why = criticPerturbationProblem(options.critic_perturbation); !why.empty())
+    throw ModelError(why);
   if (!(options.temperature > 0.0 && options.temperature <= 2.0))
     throw ModelError("temperature must be in (0, 2]");
   Impl& m = *impl_;
@@ -298,10 +304,7 @@ GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
     std::vector<Eigen::Isometry3d> poses;
     poses.reserve(result.grasps.size());
     for (const auto& g : result.grasps) poses.push_back(g.pose);
-    CriticPerturbation perturbation;
-    perturbation.count = options.critic_perturbations;
-    perturbation.translation = options.perturbation_translation;
-    perturbation.rotation_deg = options.perturbation_rotation_deg;
+    const CriticPerturbation& perturbation = options.critic_perturbation;
     std::vector<double> p = options.refine_steps > 0
                                 ? refineGrasps(cloud, poses, options.refine_steps, options.seed)
                                 : std::vector<double>{};
@@ -336,7 +339,8 @@ std::vector<double> GraspLdm::scoreGrasps(const Eigen::Matrix3Xf& cloud,
                                           std::uint64_t seed,
                                           const CriticPerturbation& perturbation) const {
   Impl& m = *impl_;
-  if (perturbation.count < 0) throw ModelError("critic perturbation count must be ≥ 0");
+  if (const std::string why = criticPerturbationProblem(perturbation); !why.empty())
+    throw ModelError(why);
   float min_z = 0.0f;
   const Eigen::Matrix3Xf points = criticPoints(m, cloud, &min_z);
   if (grasps.empty()) return {};

@@ -78,7 +78,7 @@ class GeneratorNode {
     pnh.param("confidence_threshold", defaults_.confidence_threshold, 0.0);
     pnh.param("use_critic", defaults_.use_critic, true);
     pnh.param("refine_steps", defaults_.refine_steps, 0);
-    pnh.param("critic_perturbations", defaults_.critic_perturbations, 0);
+    pnh.param("critic_perturbations", defaults_.critic_perturbation.count, 0);
     pnh.param("point_radius", defaults_.collision.point_radius, defaults_.collision.point_radius);
     pnh.param("check_approach", defaults_.collision.check_approach, false);
     pnh.param("tf_timeout", tf_timeout_, 0.5);

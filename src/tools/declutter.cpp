@@ -192,7 +192,7 @@ int main(int argc, char** argv) {
       options.steps = steps;
       options.temperature = temperature;
       options.use_critic = use_critic;
-      options.critic_perturbations = perturbations;
+      options.critic_perturbation.count = perturbations;
       auto ldm =
           std::make_unique<LdmSource>(model::GraspLdm::load(model_dir), options, sampling_rounds, confidence);
       if (!gripper_given) config.gripper = ldm->info().gripper;

@@ -77,9 +77,9 @@ int main(int argc, char** argv) {
       else if (arg == "--point-radius") config.point_radius = std::stod(value());
       else if (arg == "--sampling-rounds") config.sampling_rounds = std::stoi(value());
       else if (arg == "--refine-steps") config.refine_steps = std::stoi(value());
-      else if (arg == "--critic-perturbations") config.critic_perturbations = std::stoi(value());
-      else if (arg == "--perturbation-mm") config.perturbation_translation = std::stod(value()) / 1000.0;
-      else if (arg == "--perturbation-deg") config.perturbation_rotation_deg = std::stod(value());
+      else if (arg == "--critic-perturbations") config.critic_perturbation.count = std::stoi(value());
+      else if (arg == "--perturbation-mm") config.critic_perturbation.translation = std::stod(value()) / 1000.0;
+      else if (arg == "--perturbation-deg") config.critic_perturbation.rotation_deg = std::stod(value());
       else if (arg == "-h" || arg == "--help") {
         usage(nullptr);
         return 0;

@@ -155,16 +155,16 @@ TEST(Options, InvalidOptionsAreRejected) {
   o.confidence_threshold = 1.5;
   EXPECT_THROW(validateOptions(o), GenerationError);
   o = {};
-  o.critic_perturbations = -1;
+  o.critic_perturbation.count = -1;
   EXPECT_THROW(validateOptions(o), GenerationError);
   o = {};
-  o.perturbation_translation = -0.001;
+  o.critic_perturbation.translation = -0.001;
   EXPECT_THROW(validateOptions(o), GenerationError);
   o = {};
-  o.perturbation_rotation_deg = 90.0;
+  o.critic_perturbation.rotation_deg = 90.0;
   EXPECT_THROW(validateOptions(o), GenerationError);
   o = {};
-  o.critic_perturbations = 16;
+  o.critic_perturbation.count = 16;
   EXPECT_NO_THROW(validateOptions(o));
 }
 

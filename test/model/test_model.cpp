@@ -675,14 +675,14 @@ TEST_F(ModelTest, CriticTrainsOnTheToySetAndGenerateUsesIt) {
   for (std::size_t i = 0; i < p.size(); ++i) far_s += obj.success[i] ? p_far[i] : 0.0;
   EXPECT_LT(far_s / ns, ps / ns - 0.05);
   o.refine_steps = 0;
-  o.critic_perturbations = 8;
+  o.critic_perturbation.count = 8;
   const GenerationResult rg = model->generate(cloud, o);
   ASSERT_EQ(rg.grasps.size(), robust.size());
   for (std::size_t i = 0; i < robust.size(); ++i) EXPECT_NEAR(rg.grasps[i].confidence, robust[i], 1e-9);
-  o.critic_perturbations = -1;
+  o.critic_perturbation.count = -1;
   EXPECT_THROW(model->generate(cloud, o), ModelError);
-  o.critic_perturbations = 0;
-  o.perturbation_translation = 0.2;
+  o.critic_perturbation.count = 0;
+  o.critic_perturbation.translation = 0.2;
   EXPECT_THROW(model->generate(cloud, o), ModelError);
   // Saving the model keeps its critic.
   model->save(dir + "/copy");

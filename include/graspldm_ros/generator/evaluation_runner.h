@@ -27,13 +27,12 @@ struct EvaluationConfig {
   double temperature = GenerationOptions{}.temperature;  ///< initial-noise scale of the "ldm" sampler
   bool use_critic = true;    ///< confidence from the model's critic when it has one
   int refine_steps = 0;      ///< critic-gradient pose refinement steps (0 = off)
-  int critic_perturbations = 0;  ///< confidence averaged over this many moved copies (0 = off)
+  /// Confidence averaged over moved copies of each grasp (count 0 = off).
+  model::CriticPerturbation critic_perturbation;
   /// The generator's scene collision filter (GenerationOptions::filter_collisions) against the
   /// view's own cloud and the table (z = 0 of the world), before the best num_grasps are kept.
   bool filter_collisions = false;
   double point_radius = CollisionFilterOptions{}.point_radius;  ///< m, per view point (filter)
-  double perturbation_translation = GenerationOptions{}.perturbation_translation;
-  double perturbation_rotation_deg = GenerationOptions{}.perturbation_rotation_deg;
   std::string split = "test";
   int max_objects = -1;      ///< < 0: all
   int views = 2;             ///< first views per object; < 0: all

@@ -127,11 +127,9 @@ struct GenerationOptions {
   bool use_critic = true;
   /// Critic-gradient pose refinement steps (model::SampleOptions::refine_steps; 0 = off).
   int refine_steps = 0;
-  /// Confidence averaged over the grasp and this many copies moved about its TCP by
-  /// N(0, σ²) (model::SampleOptions::critic_perturbations; 0 = off).
-  int critic_perturbations = 0;
-  double perturbation_translation = 0.002;  ///< σ per axis, m
-  double perturbation_rotation_deg = 3.0;   ///< σ per axis, degrees
+  /// Confidence averaged over the grasp and copies moved about its TCP
+  /// (model::SampleOptions::critic_perturbation; count 0 = off).
+  model::CriticPerturbation critic_perturbation;
   double confidence_threshold = 0.0;
   std::int64_t seed = -1;     ///< < 0: random
   model::Sampler sampler = model::Sampler::kDdim;  ///< kVae for the VAE-only baseline

@@ -44,6 +44,17 @@ enum class Sampler {
 Sampler parseSampler(const std::string& name);
 std::string toString(Sampler sampler);
 
+/// Copies of grasps for scoring under execution noise: each copy's TCP moves by N(0, σ_t²) per
+/// axis and its orientation turns by a rotation vector of N(0, σ_r²) per axis about the TCP.
+struct CriticPerturbation {
+  int count = 0;               ///< copies per grasp; 0 = the grasp alone
+  double translation = 0.002;  ///< σ_t, m (0 … 0.05)
+  double rotation_deg = 3.0;   ///< σ_r, degrees (0 … 45)
+};
+
+/// Empty when `p` is usable, else what is wrong with it (for the caller's own error type).
+std::string criticPerturbationProblem(const CriticPerturbation& p);
+
 struct SampleOptions {
   int num_grasps = 100;
   Sampler sampler = Sampler::kDdim;
@@ -58,20 +69,10 @@ struct SampleOptions {
   /// With a critic: this many gradient steps on each grasp's pose up the critic's success
   /// logit (≤ 2 mm and 2° per step, a step kept only when it raises the logit); 0 = off.
   int refine_steps = 0;
-  /// With a critic: the confidence becomes the mean success probability of the grasp and of
-  /// this many copies moved about its TCP (CriticPerturbation), i.e. the chance that it still
-  /// holds when executed a little off. 0 = the grasp alone.
-  int critic_perturbations = 0;
-  double perturbation_translation = 0.002;  ///< σ of the TCP offset per axis, m
-  double perturbation_rotation_deg = 3.0;   ///< σ of the rotation vector per axis, degrees
-};
-
-/// Copies of grasps for scoring under execution noise: each copy's TCP moves by N(0, σ_t²) per
-/// axis and its orientation turns by a rotation vector of N(0, σ_r²) per axis about the TCP.
-struct CriticPerturbation {
-  int count = 0;
-  double translation = 0.002;  ///< m
-  double rotation_deg = 3.0;
+  /// With a critic and count > 0: the confidence becomes the mean success probability of the
+  /// grasp and of its moved copies, i.e. the chance that it still holds when executed a little
+  /// off.
+  CriticPerturbation critic_perturbation;
 };
 
 struct ModelInfo {
