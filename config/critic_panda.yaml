@@ -21,6 +21,8 @@ critic:
   height_scale: 0.05
   point_mlp: [64, 128, 256]  # [32, 64, 128]: 4x cheaper, but 7.7 points less packed GSR (README)
   head_mlp: [256, 128]
+  view_features: false      # true: + the camera direction per point (README "Model": no gain
+                            # measured); view_dropout (0.1) then sets how often it is hidden
 
 logging:
   log_every: 10

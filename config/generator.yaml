@@ -13,6 +13,8 @@ critic_perturbations: 0    # > 0: confidence = mean critic score of the grasp an
                            # moved about its TCP (sigma 2 mm, 3 deg per axis); ~12 ms per 100
                            # grasps per copy on one core (README, "Model")
 confidence_threshold: 0.0  # drop grasps below this confidence (0 keeps all)
+camera_frame: camera_depth_optical_frame  # the cloud's viewpoint, for a critic with view features
+                           # (looked up in tf at the cloud's stamp; unknown = scored without it)
 # gripper: panda           # default: the model's gripper; another one re-targets (TCP kept)
 tf_timeout: 0.5            # s, waiting for target_frame / scene transforms
 point_radius: 0.003        # m, each scene-cloud point is a ball of this radius (filter_collisions)

@@ -297,6 +297,7 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
   const Eigen::Isometry3d camera_from_world =
       sim::SphereViewpoint::gigaSideView(ws.origin, ws.size).cameraFromWorld();
   const Eigen::Isometry3f world_from_camera = camera_from_world.inverse().cast<float>();
+  const Eigen::Vector3d camera_position = world_from_camera.translation().cast<double>();
   const perception::DepthToCloud to_cloud(config_.camera);
   perception::DepthFilter depth_filter(config_.depth_filter);
   const bool filter_depth = config_.depth_filter.enabled();
@@ -356,7 +357,8 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
           targets.size(),
           [&](std::size_t t) {
             const GraspQuery query{*targets[t], seg, gripper_,
-                                   static_cast<std::uint64_t>(scene_seed) * 1000u + state.record().attempts.size()};
+                                   static_cast<std::uint64_t>(scene_seed) * 1000u + state.record().attempts.size(),
+                                   camera_position};
             try {
               return source_.propose(query);
             } catch (const std::exception&) {
@@ -370,7 +372,8 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
       // Unscreened: the best proposal of the first target that has one.
       for (std::size_t t = 0; t < targets.size() && !pick.found; ++t) {
         const GraspQuery query{*targets[t], seg, gripper_,
-                               static_cast<std::uint64_t>(scene_seed) * 1000u + state.record().attempts.size()};
+                               static_cast<std::uint64_t>(scene_seed) * 1000u + state.record().attempts.size(),
+                                   camera_position};
         std::vector<core::Grasp> grasps;
         try {
           grasps = source_.propose(query);

@@ -128,6 +128,7 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
         options.use_critic = config.use_critic;
         options.refine_steps = config.refine_steps;
         options.critic_perturbation = config.critic_perturbation;
+        if (config.use_camera) options.camera = view.world_from_camera.translation();
         if (config.filter_collisions) {
           options.filter_collisions = true;
           options.collision.point_radius = config.point_radius;
@@ -198,6 +199,7 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
       {"sampling temperature (ldm)", std::to_string(config.temperature)},
       {"confidence", config.use_critic ? "local critic where the model has one" : "VAE class head"},
       {"critic refinement steps", std::to_string(config.refine_steps)},
+      {"camera position for the critic", config.use_camera ? "given (used by critics with view features)" : "withheld"},
       {"critic perturbations", std::to_string(config.critic_perturbation.count) + " (σ " +
                                    shortNumber(config.critic_perturbation.translation * 1000.0) +
                                    " mm, " + shortNumber(config.critic_perturbation.rotation_deg) +

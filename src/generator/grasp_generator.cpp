@@ -51,6 +51,7 @@ GenerationOutput GraspGenerator::generate(const Eigen::Matrix3Xf& cloud,
       sample.use_critic = options.use_critic;
       sample.refine_steps = options.refine_steps;
       sample.critic_perturbation = options.critic_perturbation;
+      sample.camera = options.camera;
       sample.seed = roundSeed(out.seed, r);
       // The finite points only: the model would drop NaNs itself, but this way it sees
       // exactly the cloud that was checked above.

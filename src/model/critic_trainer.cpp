@@ -38,6 +38,7 @@ void CriticTrainConfig::validate() const {
   if (val_views_per_object < 1 || val_grasps_per_view < 10)
     fail("val_views_per_object must be ≥ 1 and val_grasps_per_view ≥ 10");
   if (!(generated_fraction >= 0 && generated_fraction < 1)) fail("generated_fraction must be in [0, 1)");
+  if (!(view_dropout >= 0 && view_dropout < 1)) fail("view_dropout must be in [0, 1)");
 }
 
 CriticTrainConfig readCriticTrainConfig(const std::string& path) {
@@ -55,6 +56,7 @@ CriticTrainConfig readCriticTrainConfig(const std::string& path) {
   detail::readKey(node, "lr_milestones", c.lr_milestones, where);
   detail::readKey(node, "lr_gamma", c.lr_gamma, where);
   detail::readKey(node, "grad_clip", c.grad_clip, where);
+  detail::readKey(node, "view_dropout", c.view_dropout, where);
   if (const YAML::Node l = node["logging"]) {
     const std::string w = where + "logging.";
     detail::readKey(l, "log_every", c.log_every, w);
@@ -81,6 +83,7 @@ struct CriticView {
   Eigen::Matrix3Xf points;  // finite points, world frame
   float min_z = 0.0f;
   Eigen::Isometry3d world_from_object;
+  Eigen::Vector3d camera;   // world frame
   bool usable = false;      // enough points
 };
 
@@ -89,6 +92,7 @@ struct Sample {
   const CriticView* view;
   Eigen::Isometry3d pose;
   float label;
+  bool hide_camera = false;  // view dropout: trained as if the camera were unknown
 };
 
 /// A generated grasp re-labelled in physics: its view index and pose in the mesh frame.
@@ -132,6 +136,7 @@ std::vector<CriticObject> prepare(const std::vector<TrainingObject>& objects, in
       }
       cv.points.conservativeResize(3, n);
       cv.world_from_object = v.world_from_object;
+      cv.camera = v.camera;
       cv.usable = n >= min_points;
       if (cv.usable) c.usable_views.push_back(static_cast<int>(c.views.size()));
       c.views.push_back(std::move(cv));
@@ -193,14 +198,16 @@ Batch makeBatch(const std::vector<Sample>& samples, const CriticConfig& config, 
   std::vector<const Eigen::Matrix3Xf*> clouds;
   std::vector<float> min_z, labels;
   std::vector<Eigen::Isometry3d> poses;
+  std::vector<const Eigen::Vector3d*> cameras;
   for (const Sample& s : samples) {
     clouds.push_back(&s.view->points);
+    cameras.push_back(s.hide_camera ? nullptr : &s.view->camera);
     min_z.push_back(s.view->min_z);
     poses.push_back(s.pose);
     labels.push_back(s.label);
   }
   Batch b;
-  b.input = makeCriticBatch(clouds, min_z, poses, config, rng);
+  b.input = makeCriticBatch(clouds, min_z, poses, config, rng, false, cameras);
   b.label = torch::tensor(labels);
   return b;
 }
@@ -235,6 +242,9 @@ class BatchSampler {
         const CriticObject& o = objects_[object(rng)];
         out.push_back(o.labelled(pick(o.usable_views, rng), pick(label ? o.successes : o.failures, rng)));
       }
+      // Drawn only for critics that see the camera, so other runs keep their streams.
+      if (c_.critic.view_features && c_.view_dropout > 0)
+        out.back().hide_camera = std::bernoulli_distribution(c_.view_dropout)(rng);
     }
     return out;
   }
@@ -515,6 +525,7 @@ CriticTrainSummary trainCritic(const CriticTrainConfig& config_in, const Trainin
   c.critic.training["steps"] = std::to_string(c.steps);
   c.critic.training["batch"] = std::to_string(c.batch);
   c.critic.training["threads"] = std::to_string(c.threads);
+  if (c.critic.view_features) c.critic.training["view_dropout"] = fmt(c.view_dropout);
   if (ran > 0) c.critic.training["steps_per_s"] = fmt(summary.steps_per_s);
   c.critic.training["val_accuracy"] = fmt(summary.validation.accuracy);
   c.critic.training["val_top10"] = fmt(summary.validation.top10);

@@ -37,9 +37,12 @@ std::array<Eigen::Vector3d, 4> criticHeightPoints(const CriticConfig& c) {
           Eigen::Vector3d(0.0, 0.0, c.tcp_depth), Eigen::Vector3d(0.0, 0.0, palm)};
 }
 
+int criticPointDims(const CriticConfig& c) { return c.view_features ? 6 : 3; }
+int criticFeatureCount(const CriticConfig& c) { return kCriticFeatures + (c.view_features ? 3 : 0); }
+
 int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isometry3d& grasp,
                   const CriticConfig& c, std::mt19937_64& rng, float* points_out,
-                  float* features_out, int* index_out) {
+                  float* features_out, int* index_out, const Eigen::Vector3d* camera) {
   Eigen::Vector3f half, centre;
   criticBox(c, &half, &centre);
   const float hx = half.x(), hy = half.y(), hz = half.z(), zc = centre.z();
@@ -48,7 +51,7 @@ int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isome
   const Eigen::Vector3f t = grasp.translation().cast<float>();
 
   // Reservoir sampling keeps a uniform subset of the inside points in one pass.
-  const int k = c.points;
+  const int k = c.points, dims = criticPointDims(c);
   int inside = 0;
   for (Eigen::Index i = 0; i < cloud.cols(); ++i) {
     const Eigen::Vector3f p = r_t * (cloud.col(i) - t);
@@ -60,16 +63,17 @@ int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isome
     }
     if (slot >= 0) {
       if (index_out) index_out[slot] = static_cast<int>(i);
-      points_out[3 * slot + 0] = p.x() / hx;
-      points_out[3 * slot + 1] = p.y() / hy;
-      points_out[3 * slot + 2] = (p.z() - zc) / hz;
+      points_out[dims * slot + 0] = p.x() / hx;
+      points_out[dims * slot + 1] = p.y() / hy;
+      points_out[dims * slot + 2] = (p.z() - zc) / hz;
     }
     ++inside;
   }
   const int kept = std::min(inside, k);
   // Repeating points does not change a max pool, so fewer points are padded by cycling.
   for (int slot = kept; slot < k; ++slot) {
-    for (int d = 0; d < 3; ++d) points_out[3 * slot + d] = kept > 0 ? points_out[3 * (slot % kept) + d] : 0.0f;
+    for (int d = 0; d < 3; ++d)
+      points_out[dims * slot + d] = kept > 0 ? points_out[dims * (slot % kept) + d] : 0.0f;
     if (index_out) index_out[slot] = kept > 0 ? index_out[slot % kept] : -1;
   }
 
@@ -81,6 +85,16 @@ int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isome
   features_out[0] = static_cast<float>(std::log1p(inside) / std::log1p(1024.0));
   for (int j = 0; j < 4; ++j) features_out[1 + j] = height(q[j]);
   features_out[5] = static_cast<float>(grasp.linear()(2, 2));  // approach · world z
+  if (c.view_features) {
+    Eigen::Vector3f view = Eigen::Vector3f::Zero();
+    if (camera) {
+      const Eigen::Vector3d to_camera = *camera - grasp * Eigen::Vector3d(0.0, 0.0, c.tcp_depth);
+      if (to_camera.norm() > 1e-6) view = (grasp.linear().transpose() * to_camera.normalized()).cast<float>();
+    }
+    for (int slot = 0; slot < k; ++slot)
+      for (int d = 0; d < 3; ++d) points_out[dims * slot + 3 + d] = view[d];
+    for (int d = 0; d < 3; ++d) features_out[kCriticFeatures + d] = view[d];
+  }
   return inside;
 }
 
@@ -96,6 +110,7 @@ void readCriticKeys(const YAML::Node& node, CriticConfig& c, const std::string& 
   detail::readKey(node, "gripper", c.gripper, where);
   detail::readKey(node, "tcp_depth", c.tcp_depth, where);
   detail::readKey(node, "max_width", c.max_width, where);
+  detail::readKey(node, "view_features", c.view_features, where);
 }
 
 CriticConfig readCriticConfig(const std::string& path) {
@@ -132,6 +147,7 @@ void writeCriticConfig(const std::string& path, const CriticConfig& c) {
   out << YAML::Key << "gripper" << YAML::Value << c.gripper;
   out << YAML::Key << "tcp_depth" << YAML::Value << c.tcp_depth;
   out << YAML::Key << "max_width" << YAML::Value << c.max_width;
+  if (c.view_features) out << YAML::Key << "view_features" << YAML::Value << true;
   if (!c.training.empty()) {
     out << YAML::Key << "training" << YAML::Value << YAML::BeginMap;
     for (const auto& [key, value] : c.training) out << YAML::Key << key << YAML::Value << value;

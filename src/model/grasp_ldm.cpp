@@ -155,6 +155,7 @@ void GraspLdm::Impl::updateInfo() {
   }
   info.description = d.str().empty() ? "untrained" : d.str();
   info.has_critic = has_critic;
+  info.critic_uses_camera = has_critic && critic_config.view_features;
   info.critic_description.clear();
   if (has_critic) {
     std::ostringstream cd;
@@ -306,10 +307,10 @@ GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
     for (const auto& g : result.grasps) poses.push_back(g.pose);
     const CriticPerturbation& perturbation = options.critic_perturbation;
     std::vector<double> p = options.refine_steps > 0
-                                ? refineGrasps(cloud, poses, options.refine_steps, options.seed)
+                                ? refineGrasps(cloud, poses, options.refine_steps, options.seed, options.camera)
                                 : std::vector<double>{};
     if (options.refine_steps == 0 || perturbation.count > 0)
-      p = scoreGrasps(cloud, poses, options.seed, perturbation);
+      p = scoreGrasps(cloud, poses, options.seed, perturbation, options.camera);
     for (std::size_t i = 0; i < p.size(); ++i) {
       result.grasps[i].confidence = p[i];
       result.grasps[i].pose = poses[i];
@@ -337,7 +338,8 @@ Eigen::Matrix3Xf criticPoints(const GraspLdm::Impl& m, const Eigen::Matrix3Xf& c
 std::vector<double> GraspLdm::scoreGrasps(const Eigen::Matrix3Xf& cloud,
                                           const std::vector<Eigen::Isometry3d>& grasps,
                                           std::uint64_t seed,
-                                          const CriticPerturbation& perturbation) const {
+                                          const CriticPerturbation& perturbation,
+                                          const std::optional<Eigen::Vector3d>& camera) const {
   Impl& m = *impl_;
   if (const std::string why = criticPerturbationProblem(perturbation); !why.empty())
     throw ModelError(why);
@@ -382,7 +384,8 @@ std::vector<double> GraspLdm::scoreGrasps(const Eigen::Matrix3Xf& cloud,
     const std::vector<Eigen::Isometry3d> chunk(poses.begin() + begin, poses.begin() + end);
     const std::vector<const Eigen::Matrix3Xf*> clouds(chunk.size(), &points);
     const std::vector<float> lowest(chunk.size(), min_z);
-    const CriticBatch batch = makeCriticBatch(clouds, lowest, chunk, m.critic_config, rng);
+    const std::vector<const Eigen::Vector3d*> cameras(chunk.size(), camera ? &*camera : nullptr);
+    const CriticBatch batch = makeCriticBatch(clouds, lowest, chunk, m.critic_config, rng, false, cameras);
     const auto prob = torch::sigmoid(m.critic->forward(batch.points, batch.features)).contiguous();
     const float* p = prob.data_ptr<float>();
     for (std::size_t j = begin; j < end; ++j) mean[j % n] += p[j - begin];
@@ -393,7 +396,8 @@ std::vector<double> GraspLdm::scoreGrasps(const Eigen::Matrix3Xf& cloud,
 
 std::vector<double> GraspLdm::refineGrasps(const Eigen::Matrix3Xf& cloud,
                                            std::vector<Eigen::Isometry3d>& grasps, int steps,
-                                           std::uint64_t seed) const {
+                                           std::uint64_t seed,
+                                           const std::optional<Eigen::Vector3d>& camera) const {
   Impl& m = *impl_;
   const CriticConfig& c = m.critic_config;
   float min_z = 0.0f;
@@ -405,6 +409,8 @@ std::vector<double> GraspLdm::refineGrasps(const Eigen::Matrix3Xf& cloud,
   const auto q = criticHeightPoints(c);
   const std::vector<const Eigen::Matrix3Xf*> clouds(n, &points);
   const std::vector<float> lowest(n, min_z);
+  const std::vector<const Eigen::Vector3d*> cameras(n, camera ? &*camera : nullptr);
+  const int dims = criticPointDims(c), features = criticFeatureCount(c);
   constexpr double kMaxTranslation = 0.002, kMaxRotation = 2.0 * M_PI / 180.0;
   // generate() runs in inference mode; the input gradients need autograd back on.
   c10::InferenceMode inference(false);
@@ -417,7 +423,7 @@ std::vector<double> GraspLdm::refineGrasps(const Eigen::Matrix3Xf& cloud,
   std::vector<Eigen::Matrix<double, 6, 1>> grad(n);
   auto evaluate = [&](const std::vector<Eigen::Isometry3d>& poses) {
     std::mt19937_64 rng(seed);  // the same subsets every step: a step is judged on its own
-    CriticBatch b = makeCriticBatch(clouds, lowest, poses, c, rng, true);
+    CriticBatch b = makeCriticBatch(clouds, lowest, poses, c, rng, true, cameras);
     b.points.set_requires_grad(true);
     b.features.set_requires_grad(true);
     const auto out = m.critic->forward(b.points, b.features);
@@ -436,13 +442,15 @@ std::vector<double> GraspLdm::refineGrasps(const Eigen::Matrix3Xf& cloud,
       for (int k = 0; k < c.points; ++k) {
         const int src = b.sources[i * c.points + k];
         if (src < 0) continue;
-        const float* a = pgp + (i * c.points + k) * 3;
+        const float* a = pgp + (i * c.points + k) * dims;
         const Eigen::Vector3d grad_pg(a[0] / half.x(), a[1] / half.y(), a[2] / half.z());
         const Eigen::Vector3d pg = r.transpose() * (points.col(src).cast<double>() - t);
         g_t -= r * grad_pg;           // p_g = Rᵀ (p − t − δt)
         g_w += grad_pg.cross(pg);     // p_g = (I − [δω]×) Rᵀ (p − t)
       }
-      const float* f = pgf + i * kCriticFeatures;
+      // The view direction's own gradient is left out: it turns with the gripper only, and the
+      // steps are small enough that the points and heights dominate.
+      const float* f = pgf + i * features;
       const Eigen::Vector3d up_local = r.transpose() * Eigen::Vector3d::UnitZ();
       for (int j = 0; j < 4; ++j) {
         g_t.z() += f[1 + j] / c.height_scale;

@@ -313,8 +313,8 @@ std::int64_t countParameters(torch::nn::Module& module) {
 }
 
 GraspCriticImpl::GraspCriticImpl(const CriticConfig& c) {
-  point_mlp = register_module("point_mlp", Mlp(3, c.point_mlp, true));
-  head = register_module("head", Mlp(c.point_mlp.back() + kCriticFeatures, c.head_mlp, true));
+  point_mlp = register_module("point_mlp", Mlp(criticPointDims(c), c.point_mlp, true));
+  head = register_module("head", Mlp(c.point_mlp.back() + criticFeatureCount(c), c.head_mlp, true));
   out = register_module("out", torch::nn::Linear(c.head_mlp.back(), 1));
 }
 
@@ -326,18 +326,20 @@ torch::Tensor GraspCriticImpl::forward(const torch::Tensor& points, const torch:
 CriticBatch makeCriticBatch(const std::vector<const Eigen::Matrix3Xf*>& clouds,
                             const std::vector<float>& min_z,
                             const std::vector<Eigen::Isometry3d>& grasps, const CriticConfig& config,
-                            std::mt19937_64& rng, bool with_sources) {
+                            std::mt19937_64& rng, bool with_sources,
+                            const std::vector<const Eigen::Vector3d*>& cameras) {
   const auto n = static_cast<std::int64_t>(grasps.size());
+  const int dims = criticPointDims(config), features = criticFeatureCount(config);
   CriticBatch b;
   if (with_sources) b.sources.assign(static_cast<std::size_t>(n * config.points), -1);
-  b.points = torch::empty({n, config.points, 3});
-  b.features = torch::empty({n, kCriticFeatures});
+  b.points = torch::empty({n, config.points, dims});
+  b.features = torch::empty({n, features});
   float* p = b.points.data_ptr<float>();
   float* f = b.features.data_ptr<float>();
   for (std::int64_t i = 0; i < n; ++i) {
-    cropForCritic(*clouds[i], min_z[i], grasps[i], config, rng, p + i * config.points * 3,
-                  f + i * kCriticFeatures,
-                  with_sources ? b.sources.data() + i * config.points : nullptr);
+    cropForCritic(*clouds[i], min_z[i], grasps[i], config, rng, p + i * config.points * dims,
+                  f + i * features, with_sources ? b.sources.data() + i * config.points : nullptr,
+                  cameras.empty() ? nullptr : cameras[i]);
   }
   return b;
 }

@@ -93,7 +93,7 @@ TrainingSet loadTrainingSet(const std::string& dir, int* skipped) {
     }
     for (const auto& v : object.views) {
       if (v.points.cols() == 0) continue;
-      t.views.push_back({v.points, v.world_from_object});
+      t.views.push_back({v.points, v.world_from_object, v.world_from_camera.translation()});
     }
     if (t.views.empty() || t.numSuccesses() == 0) {
       ++skip;
@@ -224,7 +224,7 @@ TrainingSet makeToyTrainingSet(int train_objects, int val_objects, int views_per
       Eigen::Isometry3d w = Eigen::Isometry3d::Identity();
       w.linear() = Eigen::AngleAxisd(2 * M_PI * uni(rng), Eigen::Vector3d::UnitZ()).matrix();
       w.translation() = Eigen::Vector3d(0.2 * uni(rng) - 0.1, 0.2 * uni(rng) - 0.1, 0.0);
-      t.views.push_back({sampleBoxView(box, w, camera, 600 + static_cast<int>(400 * uni(rng)), rng), w});
+      t.views.push_back({sampleBoxView(box, w, camera, 600 + static_cast<int>(400 * uni(rng)), rng), w, camera});
     }
     t.validate();
     (o < train_objects ? set.train : set.val).push_back(std::move(t));

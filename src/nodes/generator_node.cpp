@@ -7,6 +7,9 @@
 //             ~use_critic (true): confidence from the model's local critic when it has one;
 //             ~refine_steps (0): critic-gradient pose refinement steps per grasp;
 //             ~critic_perturbations (0): confidence averaged over this many moved copies;
+//             ~camera_frame (camera_depth_optical_frame): where the cloud was seen from, for
+//             a critic with view features (looked up in the cloud's frame at its stamp;
+//             unknown when tf has no such frame, and the response says so);
 //             ~gripper (the model's): grasps for another gripper are re-targeted (TCP kept);
 //             ~urdf_dir (the package's urdf/), ~tf_timeout (0.5 s), ~point_radius (0.003 m,
 //             scene points as balls), ~check_approach (false: also the 5 cm approach path),
@@ -19,6 +22,7 @@
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -82,6 +86,7 @@ class GeneratorNode {
     pnh.param("point_radius", defaults_.collision.point_radius, defaults_.collision.point_radius);
     pnh.param("check_approach", defaults_.collision.check_approach, false);
     pnh.param("tf_timeout", tf_timeout_, 0.5);
+    pnh.param<std::string>("camera_frame", camera_frame_, "camera_depth_optical_frame");
     pnh.param("marker_line_width", line_width_, 0.002);
     gen::validateOptions(defaults_);  // a bad parameter fails at start-up, not per request
 
@@ -171,6 +176,25 @@ class GeneratorNode {
     return out;
   }
 
+  /// The camera's position in `frame` for a critic that uses it; unset (with `note` saying
+  /// why) when the model does not need it or tf does not know the camera frame.
+  std::optional<Eigen::Vector3d> cameraPosition(const std::string& frame, const ros::Time& stamp,
+                                                std::string& note) {
+    if (!generator_->model().info().critic_uses_camera) return std::nullopt;
+    if (camera_frame_.empty() || frame.empty()) {
+      note = "; camera position unknown (~camera_frame or the cloud's frame is empty)";
+      return std::nullopt;
+    }
+    try {
+      const Eigen::Isometry3d frame_from_camera = tf2::transformToEigen(
+          tf_buffer_.lookupTransform(frame, camera_frame_, stamp, ros::Duration(tf_timeout_)));
+      return frame_from_camera.translation();
+    } catch (const tf2::TransformException& e) {
+      note = "; camera position unknown (" + std::string(e.what()) + ")";
+      return std::nullopt;
+    }
+  }
+
   bool generate(graspldm_ros::GenerateGrasps::Request& request,
                 graspldm_ros::GenerateGrasps::Response& response) {
     response.success = false;
@@ -208,6 +232,9 @@ class GeneratorNode {
         options.obstacles = obstacles(cloud_frame, cloud.header.stamp, points, obstacle_note);
       }
 
+      std::string camera_note;
+      options.camera = cameraPosition(cloud_frame, cloud.header.stamp, camera_note);
+
       const gen::GenerationOutput out = generator_->generate(points, options);
 
       std::vector<gc::Grasp> grasps = out.grasps;
@@ -218,7 +245,8 @@ class GeneratorNode {
       response.grasps = conv::toMsg(grasps, out.quality_names, generator_->gripper().name(), header);
       response.generation_time = static_cast<float>(out.model_ms / 1000.0);
       response.message = out.summary() +
-                         (request.filter_collisions ? "; filtered against " + obstacle_note : "");
+                         (request.filter_collisions ? "; filtered against " + obstacle_note : "") +
+                         camera_note;
       response.success = true;
       grasps_pub_.publish(response.grasps);
       publishMarkers(grasps, header);
@@ -273,6 +301,7 @@ class GeneratorNode {
   gen::GenerationOptions defaults_;
   gen::OutlineDimensions outline_;
   double tf_timeout_ = 0.5, line_width_ = 0.002;
+  std::string camera_frame_;
   ros::Subscriber objects_sub_, scene_sub_;
   ros::Publisher grasps_pub_, markers_pub_;
   ros::ServiceServer service_;

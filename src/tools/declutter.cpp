@@ -55,6 +55,7 @@ class LdmSource : public eval::GraspSource {
     for (int r = 0; r < rounds_; ++r) {
       model::SampleOptions o = options_;
       o.seed = q.seed * 131u + static_cast<std::uint64_t>(r);
+      o.camera = q.camera;
       for (core::Grasp& g : model_->generate(q.object.points, o).grasps) {
         if (g.confidence >= threshold_) all.push_back(std::move(g));
       }

@@ -4,7 +4,7 @@
 //   evaluate_generator --model DIR --data DIR --out DIR [--sampler vae|ldm|both]
 //                      [--num-grasps 100] [--split test] [--max-objects N] [--views 2]
 //                      [--steps 10] [--seed 0] [--jobs 1] [--threads 1] [--no-physics]
-//                      [--at-predicted-width] [--temperature 0.5] [--no-critic]
+//                      [--at-predicted-width] [--temperature 0.5] [--no-critic] [--no-camera]
 //                      [--sampling-rounds 1] [--refine-steps 0]
 //                      [--critic-perturbations 0] [--perturbation-mm 2] [--perturbation-deg 3]
 //                      [--filter-collisions [--point-radius 0.003]]
@@ -33,7 +33,7 @@ int usage(const char* message) {
   std::cerr << "usage: evaluate_generator --model DIR --data DIR --out DIR [--sampler vae|ldm|both]\n"
                "         [--num-grasps 100] [--split test] [--max-objects N] [--views 2]\n"
                "         [--steps 10] [--seed 0] [--jobs 1] [--threads 1] [--no-physics]\n"
-               "         [--at-predicted-width] [--temperature 0.5] [--no-critic]\n"
+               "         [--at-predicted-width] [--temperature 0.5] [--no-critic] [--no-camera]\n"
                "         [--sampling-rounds 1] [--refine-steps 0]\n"
                "         [--critic-perturbations 0] [--perturbation-mm 2] [--perturbation-deg 3]\n"
                "         [--filter-collisions [--point-radius 0.003]]\n"
@@ -73,6 +73,7 @@ int main(int argc, char** argv) {
       else if (arg == "--no-physics") config.run_physics = false;
       else if (arg == "--at-predicted-width") config.open_fully = false;
       else if (arg == "--no-critic") config.use_critic = false;
+      else if (arg == "--no-camera") config.use_camera = false;
       else if (arg == "--filter-collisions") config.filter_collisions = true;
       else if (arg == "--point-radius") config.point_radius = std::stod(value());
       else if (arg == "--sampling-rounds") config.sampling_rounds = std::stoi(value());

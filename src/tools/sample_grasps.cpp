@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
     if (view < 0 || view >= static_cast<int>(obj.views.size()))
       throw std::runtime_error("object has " + std::to_string(obj.views.size()) + " views");
     const auto model = m::GraspLdm::load(model_dir);
+    options.camera = obj.views[view].world_from_camera.translation();  // for a critic with view features
     m::GenerationResult r = model->generate(obj.views[view].points, options);
     std::sort(r.grasps.begin(), r.grasps.end(),
               [](const auto& a, const auto& b) { return a.confidence > b.confidence; });

@@ -573,6 +573,51 @@ TEST_F(ModelTest, CriticCropKeepsThePointsInTheGripperBox) {
   EXPECT_EQ(f[0], 0.0f);
 }
 
+TEST_F(ModelTest, CriticViewFeaturesGiveTheCameraDirectionInTheGripperFrame) {
+  CriticConfig c;
+  c.points = 4;
+  c.view_features = true;
+  ASSERT_EQ(criticPointDims(c), 6);
+  ASSERT_EQ(criticFeatureCount(c), kCriticFeatures + 3);
+  // Top-down grasp (approach −z, closing along world x): a camera straight above the TCP lies
+  // along the gripper's −z, one beside it along world +x = the gripper's +x.
+  Eigen::Isometry3d grasp = Eigen::Isometry3d::Identity();
+  grasp.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).matrix();
+  grasp.translation() = Eigen::Vector3d(0.3, 0.1, 0.2);
+  const Eigen::Vector3d tcp = grasp * Eigen::Vector3d(0, 0, c.tcp_depth);
+  Eigen::Matrix3Xf cloud(3, 1);
+  cloud.col(0) = tcp.cast<float>();
+  std::vector<float> points(c.points * 6, -9.0f), features(criticFeatureCount(c), -9.0f);
+  std::mt19937_64 rng(1);
+  const Eigen::Vector3d above = tcp + Eigen::Vector3d(0, 0, 0.7);
+  EXPECT_EQ(cropForCritic(cloud, 0.0f, grasp, c, rng, points.data(), features.data(), nullptr, &above), 1);
+  for (int k = 0; k < c.points; ++k) {
+    EXPECT_NEAR(points[6 * k + 2], 0.4f, 1e-5);  // coordinates as without view features
+    EXPECT_NEAR(points[6 * k + 3], 0.0f, 1e-6);
+    EXPECT_NEAR(points[6 * k + 4], 0.0f, 1e-6);
+    EXPECT_NEAR(points[6 * k + 5], -1.0f, 1e-6);
+  }
+  EXPECT_NEAR(features[kCriticFeatures + 2], -1.0f, 1e-6);
+  EXPECT_NEAR(features[5], -1.0f, 1e-6);  // the six shared features keep their places
+  const Eigen::Vector3d beside = tcp + Eigen::Vector3d(0.5, 0, 0);
+  cropForCritic(cloud, 0.0f, grasp, c, rng, points.data(), features.data(), nullptr, &beside);
+  EXPECT_NEAR(points[3], 1.0f, 1e-6);
+  EXPECT_NEAR(features[kCriticFeatures + 0], 1.0f, 1e-6);
+  // Unknown camera: zeros in the view slots.
+  cropForCritic(cloud, 0.0f, grasp, c, rng, points.data(), features.data());
+  for (int k = 0; k < c.points; ++k)
+    for (int d = 3; d < 6; ++d) EXPECT_EQ(points[6 * k + d], 0.0f);
+  for (int d = 0; d < 3; ++d) EXPECT_EQ(features[kCriticFeatures + d], 0.0f);
+  // critic.yaml keeps the switch; files without it load as before.
+  const std::string dir = tempDir("critic_view_yaml");
+  writeCriticConfig(dir + "/critic.yaml", c);
+  EXPECT_TRUE(readCriticConfig(dir + "/critic.yaml").view_features);
+  c.view_features = false;
+  writeCriticConfig(dir + "/critic.yaml", c);
+  EXPECT_FALSE(readCriticConfig(dir + "/critic.yaml").view_features);
+  fs::remove_all(dir);
+}
+
 TEST_F(ModelTest, CriticTrainsOnTheToySetAndGenerateUsesIt) {
   const std::string dir = tempDir("critic");
   const TrainingSet data = makeToyTrainingSet(8, 2, 2, 300, 21);
@@ -687,6 +732,57 @@ TEST_F(ModelTest, CriticTrainsOnTheToySetAndGenerateUsesIt) {
   // Saving the model keeps its critic.
   model->save(dir + "/copy");
   EXPECT_TRUE(GraspLdm::load(dir + "/copy")->info().has_critic);
+  fs::remove_all(dir);
+}
+
+TEST_F(ModelTest, CriticWithViewFeaturesTrainsAndScoresWithAndWithoutACamera) {
+  const std::string dir = tempDir("critic_view");
+  const TrainingSet data = makeToyTrainingSet(8, 2, 2, 300, 21);
+  GraspLdm::createUntrained(tinyConfig(), 1)->save(dir);
+  CriticTrainConfig c = tinyCriticConfig();
+  c.critic.view_features = true;
+  c.view_dropout = 0.2;
+  std::ostringstream log;
+  TrainOptions options;
+  options.log = &log;
+  const CriticTrainSummary s = trainCritic(c, data, dir, options);
+  EXPECT_LT(s.last_loss, s.first_loss) << log.str();
+  EXPECT_GT(s.validation.accuracy, 0.75) << log.str();
+  auto model = GraspLdm::load(dir);
+  ASSERT_TRUE(model->info().critic_uses_camera);
+  EXPECT_NE(model->info().critic_description.find("view_dropout: 0.2"), std::string::npos);
+  const TrainingObject& obj = data.val[0];
+  const TrainingView& view = obj.views[0];
+  std::vector<Eigen::Isometry3d> labelled;
+  for (const auto& g : obj.grasps) labelled.push_back(view.world_from_object * g);
+  const std::vector<double> seen = model->scoreGrasps(view.points, labelled, 0, {}, view.camera);
+  const std::vector<double> blind = model->scoreGrasps(view.points, labelled, 0, {});
+  // Both separate successes from failures (view dropout taught the blind case), and the camera
+  // changes the scores.
+  for (const auto* p : {&seen, &blind}) {
+    double ps = 0, pf = 0, ns = 0, nf = 0;
+    for (std::size_t i = 0; i < p->size(); ++i) {
+      (obj.success[i] ? ps : pf) += (*p)[i];
+      (obj.success[i] ? ns : nf) += 1;
+    }
+    ASSERT_GT(ns * nf, 0);
+    EXPECT_GT(ps / ns, pf / nf + 0.2);
+  }
+  double changed = 0;
+  for (std::size_t i = 0; i < seen.size(); ++i) changed += std::abs(seen[i] - blind[i]);
+  EXPECT_GT(changed, 0.0);
+  SampleOptions o;
+  o.num_grasps = 20;
+  o.camera = view.camera;
+  const GenerationResult r = model->generate(view.points, o);
+  std::vector<Eigen::Isometry3d> poses;
+  for (const auto& g : r.grasps) poses.push_back(g.pose);
+  const std::vector<double> again = model->scoreGrasps(view.points, poses, o.seed, {}, view.camera);
+  for (std::size_t i = 0; i < poses.size(); ++i) EXPECT_DOUBLE_EQ(again[i], r.grasps[i].confidence);
+  // Refinement runs on the wider inputs too.
+  std::vector<Eigen::Isometry3d> refined = poses;
+  const std::vector<double> after = model->refineGrasps(view.points, refined, 2, o.seed, view.camera);
+  for (std::size_t i = 0; i < poses.size(); ++i) EXPECT_GE(after[i], again[i] - 1e-6);
   fs::remove_all(dir);
 }
 

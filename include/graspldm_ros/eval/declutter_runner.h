@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,7 @@ struct GraspQuery {
   const perception::SegmentationResult& scene;
   const core::GripperModel& gripper;
   std::uint64_t seed = 0;  ///< per attempt, for sampling sources
+  std::optional<Eigen::Vector3d> camera;  ///< the depth camera's position, world frame
 };
 
 /// Proposes grasps (project convention, world frame) for one object, best first.

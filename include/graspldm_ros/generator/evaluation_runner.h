@@ -26,6 +26,8 @@ struct EvaluationConfig {
   int steps = 10;            ///< DDIM steps of the "ldm" sampler
   double temperature = GenerationOptions{}.temperature;  ///< initial-noise scale of the "ldm" sampler
   bool use_critic = true;    ///< confidence from the model's critic when it has one
+  /// Give the critic each view's camera position (a critic with view features uses it).
+  bool use_camera = true;
   int refine_steps = 0;      ///< critic-gradient pose refinement steps (0 = off)
   /// Confidence averaged over moved copies of each grasp (count 0 = off).
   model::CriticPerturbation critic_perturbation;

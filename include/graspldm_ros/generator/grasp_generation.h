@@ -130,6 +130,9 @@ struct GenerationOptions {
   /// Confidence averaged over the grasp and copies moved about its TCP
   /// (model::SampleOptions::critic_perturbation; count 0 = off).
   model::CriticPerturbation critic_perturbation;
+  /// The camera's position in the cloud's frame, for a critic that uses it
+  /// (model::SampleOptions::camera); unset = unknown.
+  std::optional<Eigen::Vector3d> camera;
   double confidence_threshold = 0.0;
   std::int64_t seed = -1;     ///< < 0: random
   model::Sampler sampler = model::Sampler::kDdim;  ///< kVae for the VAE-only baseline

@@ -37,6 +37,9 @@ struct CriticTrainConfig {
   std::vector<double> lr_milestones{0.6, 0.85};  ///< fractions of the steps
   double lr_gamma = 0.1;
   double grad_clip = 1.0;
+  /// With critic.view_features: share of training grasps scored as if the camera were unknown,
+  /// so that callers without a camera pose still get a working critic.
+  double view_dropout = 0.1;
   int log_every = 10;
   int checkpoint_every = 250;
   int validation_every = 500;

@@ -45,26 +45,39 @@ struct CriticConfig {
   std::string gripper = "panda";
   double tcp_depth = 0.1034;
   double max_width = 0.08;
+  /// Free-space evidence: the direction from the TCP to the camera, in the gripper frame, is
+  /// appended to every point and to the global features. With it the network can tell which
+  /// side of the observed surface was seen empty and which lies in its shadow (a finger behind
+  /// the visible face may meet hidden parts). Unknown camera → zeros (trained with
+  /// view_dropout so that still works).
+  bool view_features = false;
   /// Provenance written under `training:` (dataset, steps, seed, command, validation metrics).
   std::map<std::string, std::string> training;
 
   void validate() const;  ///< throws ModelError naming the key
 };
 
-/// Per-grasp input: `points` × 3 normalised coordinates and kCriticFeatures global features.
+/// Per-grasp input: `points` × criticPointDims normalised coordinates (+ view direction) and
+/// criticFeatureCount global features; the first kCriticFeatures are always the same six.
 constexpr int kCriticFeatures = 6;
+int criticPointDims(const CriticConfig& config);     ///< 3, or 6 with view_features
+int criticFeatureCount(const CriticConfig& config);  ///< kCriticFeatures (+ 3 with view_features)
 
 /// The observed points of `cloud` (3 × N, metres, z up; finite points only) inside the critic's
 /// box around the gripper at `grasp` (base pose in the cloud's frame), written to `points_out`
-/// (config.points × 3, box-normalised gripper coordinates: a random subset when more, repeated
-/// when fewer, zeros when none), and the global features to `features_out`: number of points
-/// inside (log-scaled), heights of the fingertips, TCP and palm above `min_z` (the lowest
-/// observed point), and the approach direction's z component. Returns the points inside.
+/// (config.points × criticPointDims, box-normalised gripper coordinates: a random subset when
+/// more, repeated when fewer, zeros when none), and the global features to `features_out`:
+/// number of points inside (log-scaled), heights of the fingertips, TCP and palm above `min_z`
+/// (the lowest observed point), and the approach direction's z component. Returns the points
+/// inside. With config.view_features, `camera` (the camera's position in the cloud's frame;
+/// nullptr: unknown) gives the unit direction TCP → camera in the gripper frame, appended to
+/// every point and to the features (zeros when unknown).
 /// `index_out` (optional, config.points entries) receives the cloud column behind each slot
 /// (−1 for none): the pose refinement maps gradients back through it.
 int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isometry3d& grasp,
                   const CriticConfig& config, std::mt19937_64& rng, float* points_out,
-                  float* features_out, int* index_out = nullptr);
+                  float* features_out, int* index_out = nullptr,
+                  const Eigen::Vector3d* camera = nullptr);
 
 /// The gripper points whose heights are features 1–4 (fingertips, TCP, palm), gripper frame.
 std::array<Eigen::Vector3d, 4> criticHeightPoints(const CriticConfig& config);

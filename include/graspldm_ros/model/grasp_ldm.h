@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <memory>
 #include <stdexcept>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -73,6 +74,10 @@ struct SampleOptions {
   /// grasp and of its moved copies, i.e. the chance that it still holds when executed a little
   /// off.
   CriticPerturbation critic_perturbation;
+  /// Where the camera that saw the cloud was, in the cloud's frame: a critic with view
+  /// features (CriticConfig::view_features) uses it to tell seen-empty space from the shadow
+  /// behind the observed surface. Unset: unknown (such a critic then scores without it).
+  std::optional<Eigen::Vector3d> camera;
 };
 
 struct ModelInfo {
@@ -86,6 +91,7 @@ struct ModelInfo {
   std::int64_t num_parameters = 0;
   std::string description;        ///< dataset, seed and command that trained it (from model.yaml)
   bool has_critic = false;        ///< critic.yaml + critic.pt were loaded
+  bool critic_uses_camera = false;  ///< the critic has view features (SampleOptions::camera)
   std::string critic_description; ///< its dataset, steps and validation metrics
 };
 
@@ -120,12 +126,14 @@ class GraspLdm {
   std::vector<double> scoreGrasps(const Eigen::Matrix3Xf& cloud,
                                   const std::vector<Eigen::Isometry3d>& grasps,
                                   std::uint64_t seed = 0,
-                                  const CriticPerturbation& perturbation = {}) const;
+                                  const CriticPerturbation& perturbation = {},
+                                  const std::optional<Eigen::Vector3d>& camera = std::nullopt) const;
   /// Moves `grasps` up the critic's success logit (SampleOptions::refine_steps) and returns their
   /// final success probabilities. Same errors as scoreGrasps.
   std::vector<double> refineGrasps(const Eigen::Matrix3Xf& cloud,
                                    std::vector<Eigen::Isometry3d>& grasps, int steps,
-                                   std::uint64_t seed = 0) const;
+                                   std::uint64_t seed = 0,
+                                   const std::optional<Eigen::Vector3d>& camera = std::nullopt) const;
 
   const ModelInfo& info() const;
   /// The full model.yaml content (architecture, normalisation, provenance).

@@ -160,7 +160,7 @@ std::vector<int> ddimTimesteps(int total_steps, int k);
 
 struct GraspCriticImpl : torch::nn::Module {
   explicit GraspCriticImpl(const CriticConfig& config);
-  /// points [N, K, 3], features [N, kCriticFeatures] → success logits [N].
+  /// points [N, K, criticPointDims], features [N, criticFeatureCount] → success logits [N].
   torch::Tensor forward(const torch::Tensor& points, const torch::Tensor& features);
   Mlp point_mlp{nullptr}, head{nullptr};
   torch::nn::Linear out{nullptr};
@@ -168,17 +168,19 @@ struct GraspCriticImpl : torch::nn::Module {
 TORCH_MODULE(GraspCritic);
 
 /// Critic inputs: item i is `grasps[i]` on `*clouds[i]` whose lowest point is `min_z[i]`
-/// (cropForCritic for each).
+/// (cropForCritic for each); `cameras` (empty, or one entry per item, nullptr = unknown) feeds
+/// the view features of a critic that has them.
 struct CriticBatch {
-  torch::Tensor points;    ///< [N, K, 3]
-  torch::Tensor features;  ///< [N, kCriticFeatures]
+  torch::Tensor points;    ///< [N, K, criticPointDims]
+  torch::Tensor features;  ///< [N, criticFeatureCount]
   std::vector<int> sources;  ///< N × K cloud columns behind the slots (with_sources only)
 };
 CriticBatch makeCriticBatch(const std::vector<const Eigen::Matrix3Xf*>& clouds,
                             const std::vector<float>& min_z,
                             const std::vector<Eigen::Isometry3d>& grasps,
                             const CriticConfig& config, std::mt19937_64& rng,
-                            bool with_sources = false);
+                            bool with_sources = false,
+                            const std::vector<const Eigen::Vector3d*>& cameras = {});
 
 std::int64_t countParameters(torch::nn::Module& module);
 

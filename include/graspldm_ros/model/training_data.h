@@ -18,6 +18,7 @@ namespace graspldm_ros::model {
 struct TrainingView {
   Eigen::Matrix3Xf points;  ///< world frame, m
   Eigen::Isometry3d world_from_object = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d camera = Eigen::Vector3d::Zero();  ///< the camera's position, world frame
 };
 
 struct TrainingObject {
