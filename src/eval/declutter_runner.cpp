@@ -348,37 +348,31 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
     }
     if (config_.filter_collisions) {
       screen_->setScene(perception::allObjectPoints(obstacles).cast<double>(), world_->options().table_height,
-                        world_from_camera.translation().cast<double>());
+                        camera_position);
     }
+    // The source's grasps for target t; a source that throws has none.
+    const auto propose = [&](std::size_t t) {
+      const GraspQuery query{*targets[t], seg, gripper_,
+                             static_cast<std::uint64_t>(scene_seed) * 1000u + state.record().attempts.size(),
+                             camera_position};
+      try {
+        return source_.propose(query);
+      } catch (const std::exception&) {
+        return std::vector<core::Grasp>{};
+      }
+    };
     ScreenedGrasp pick;
     int candidates = 0;
     if (config_.filter_collisions) {
       pick = screen_->select(
-          targets.size(),
-          [&](std::size_t t) {
-            const GraspQuery query{*targets[t], seg, gripper_,
-                                   static_cast<std::uint64_t>(scene_seed) * 1000u + state.record().attempts.size(),
-                                   camera_position};
-            try {
-              return source_.propose(query);
-            } catch (const std::exception&) {
-              return std::vector<core::Grasp>{};
-            }
-          },
+          targets.size(), propose,
           [&](std::size_t t) -> const Eigen::Matrix3Xf& { return targets[t]->points; },
           config_.target_selection == "confidence");
       candidates = static_cast<int>(screen_->lastCandidates());
     } else {
       // Unscreened: the best proposal of the first target that has one.
       for (std::size_t t = 0; t < targets.size() && !pick.found; ++t) {
-        const GraspQuery query{*targets[t], seg, gripper_,
-                               static_cast<std::uint64_t>(scene_seed) * 1000u + state.record().attempts.size(),
-                                   camera_position};
-        std::vector<core::Grasp> grasps;
-        try {
-          grasps = source_.propose(query);
-        } catch (const std::exception&) {
-        }
+        const std::vector<core::Grasp> grasps = propose(t);
         candidates += static_cast<int>(grasps.size());
         if (grasps.empty()) continue;
         pick.found = true;

@@ -186,10 +186,8 @@ class GeneratorNode {
       return std::nullopt;
     }
     try {
-      const Eigen::Isometry3d frame_from_camera = tf2::transformToEigen(
-          tf_buffer_.lookupTransform(frame, camera_frame_, stamp, ros::Duration(tf_timeout_)));
-      return frame_from_camera.translation();
-    } catch (const tf2::TransformException& e) {
+      return lookup(frame, camera_frame_, stamp).translation();
+    } catch (const RequestError& e) {  // not fatal: the critic then scores without it
       note = "; camera position unknown (" + std::string(e.what()) + ")";
       return std::nullopt;
     }
