@@ -51,3 +51,7 @@ views:
   noise:
     model: dex              # sim/depth_noise.h; "none" for perfect depth
     fraction: 0.5           # share of views with noise
+  # Undo the dex gain from the table plane as perception does in sim_pick and declutter
+  # (SegmentationParams::correct_depth_scale): without it half the views sit 1-2 cm off the
+  # object along the camera's rays. false (the key absent) until 2026-12 (models/README.md).
+  correct_depth_scale: true

@@ -37,17 +37,17 @@ normalisation:
   quality_std: [1, 0.0131655641, 1, 0.00101976995, 0.0204918631]
 training:
   batch: 8 objects x 64 grasps
-  command: build_ws/devel/lib/graspldm_ros/train --config config/train_panda.yaml --data /work/datasets/panda1000 --out /work/models_out/panda1000 --vae-steps 6000 --ldm-steps 12000 --threads 1
-  dataset: /work/datasets/panda1000
+  command: ./build_ws/devel/lib/graspldm_ros/train --config config/train_panda.yaml --data /work/datasets/panda1000_dsc --out /work/models_out/panda_dsc --vae-steps 6000 --ldm-steps 12000 --threads 1
+  dataset: /work/datasets/panda1000_dsc
   dataset_seed: objects 0, sampling 1
   ldm_steps: 12000
-  ldm_steps_per_s: 10.71
-  manifest: /work/datasets/panda1000/manifest.json
+  ldm_steps_per_s: 16.63
+  manifest: /work/datasets/panda1000_dsc/manifest.json
   seed: 1
   threads: 1
   train_config: config/train_panda.yaml
   vae_steps: 6000
-  vae_steps_per_s: 3.046
-  val_accuracy: 0.7589
-  val_generation_precision: 0.793
-  val_vae_precision: 0.3828
+  vae_steps_per_s: 10.95
+  val_accuracy: 0.7823
+  val_generation_precision: 0.9629
+  val_vae_precision: 0.6152

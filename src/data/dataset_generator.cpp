@@ -216,7 +216,7 @@ DatasetConfig DatasetConfig::fromYamlFile(const std::string& path, const std::st
 
   if (const YAML::Node v = root["views"]) {
     r.keys(v, "views", {"count", "radius", "polar_deg", "workspace_size", "noise", "min_points",
-                        "max_tries", "width", "height", "focal"});
+                        "max_tries", "width", "height", "focal", "correct_depth_scale"});
     ViewConfig& vc = c.views;
     r.read(v, "views", "count", vc.count);
     r.range(v, "views", "radius", vc.radius_min, vc.radius_max);
@@ -224,6 +224,7 @@ DatasetConfig DatasetConfig::fromYamlFile(const std::string& path, const std::st
     r.read(v, "views", "workspace_size", vc.workspace_size);
     r.read(v, "views", "min_points", vc.min_points);
     r.read(v, "views", "max_tries", vc.max_tries);
+    r.read(v, "views", "correct_depth_scale", vc.correct_depth_scale);
     r.read(v, "views", "width", vc.intrinsics.width);
     r.read(v, "views", "height", vc.intrinsics.height);
     double focal = vc.intrinsics.fx;
@@ -453,6 +454,7 @@ std::vector<PartialView> DatasetGenerator::renderViews(const core::Mesh& mesh,
     seg.crop_min_y = static_cast<float>(centre.y() - reach);
     seg.crop_max_y = static_cast<float>(centre.y() + reach);
     seg.crop_max_z = static_cast<float>(box.max().z() + 0.1);
+    seg.correct_depth_scale = vc.correct_depth_scale;
 
     for (int attempt = 0; attempt < vc.max_tries; ++attempt) {
       sim::SphereViewpoint viewpoint;
@@ -462,6 +464,7 @@ std::vector<PartialView> DatasetGenerator::renderViews(const core::Mesh& mesh,
       viewpoint.azimuth = rng.uniform(0.0, 2.0 * kPi);
       const Eigen::Isometry3d camera_from_world = viewpoint.cameraFromWorld();
       view.world_from_camera = camera_from_world.inverse();
+      seg.setCameraOrigin(view.world_from_camera.translation().cast<float>());
       renderer.render(scene, camera_from_world, depth);
       if (noisy) {
         sim::DepthNoise noise(noise_model, noise_seed + static_cast<std::uint64_t>(attempt));

@@ -49,6 +49,10 @@ struct ViewConfig {
   /// up to max_tries; after that the last one is kept (possibly empty).
   int min_points = 100;
   int max_tries = 4;
+  /// Undo the depth gain ("dex" noise) from the table plane as the pick pipeline's perception
+  /// does (SegmentationParams::correct_depth_scale, camera known): views then look like what
+  /// the generator gets in sim_pick / declutter. Off keeps the gain in the stored clouds.
+  bool correct_depth_scale = false;
   void validate() const;
 };
 

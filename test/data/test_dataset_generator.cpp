@@ -15,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include "graspldm_ros/core/mesh_primitives.h"
 #include "graspldm_ros/report/csv.h"
 #include "../support/acronym_example.h"
 #include "../support/temp_dir.h"
@@ -102,8 +103,12 @@ TEST(DatasetConfig, TinyConfigParses) {
   EXPECT_EQ(c.views.noise_model, "dex");
   EXPECT_TRUE(fs::exists(c.labelling.protocol_file)) << c.labelling.protocol_file;
   EXPECT_NE(c.yaml_text.find("grasps_per_object"), std::string::npos);
-  for (const char* name : {"dataset_panda.yaml", "dataset_widowx.yaml"}) {
-    EXPECT_NO_THROW(DatasetConfig::fromYamlFile(kPackage + "/config/" + name, kPackage)) << name;
+  EXPECT_FALSE(c.views.correct_depth_scale);  // the key absent: the gain stays in the views
+  for (const char* name : {"dataset_panda.yaml", "dataset_widowx.yaml", "dataset_panda_400.yaml",
+                           "dataset_widowx_400.yaml"}) {
+    DatasetConfig full;
+    EXPECT_NO_THROW(full = DatasetConfig::fromYamlFile(kPackage + "/config/" + name, kPackage)) << name;
+    EXPECT_TRUE(full.views.correct_depth_scale) << name << ": views as the pick pipeline sees them";
   }
 }
 
@@ -292,6 +297,48 @@ TEST(DatasetGenerator, FilesHoldLabelledGraspsAndViewsOfTheObject) {
     }
     EXPECT_GE(inside, 0.95 * v.points.cols());
   }
+}
+
+// views.correct_depth_scale: "dex" noise scales a view's depth by a gain of about ±3 %, which
+// moves the whole cloud 1–2 cm along the camera's rays; the pick pipeline's perception undoes it
+// from the table plane, and so must the dataset when its views are to look like that input.
+// Same seed, so the same cameras and noise with and without the correction: every view of a
+// 3 cm sphere, all of them noisy, is then on the sphere to within its smooth noise.
+TEST(DatasetGenerator, DepthGainCorrectionPutsNoisyViewsBackOnTheObject) {
+  TempDir dir;
+  DatasetConfig config = DatasetConfig::fromYamlFile(kTiny, kPackage);
+  config.views.count = 6;
+  config.views.noise_fraction = 1.0;
+  const double radius = 0.03;
+  const core::Mesh sphere = core::makeIcosphere(radius, 3);
+  // Mean |distance to the sphere| of each view's points (mm), the sphere resting on the table.
+  auto surfaceErrors = [&](bool correct) {
+    config.views.correct_depth_scale = correct;
+    const DatasetGenerator generator(config, dir.path().string(), kPackage);
+    std::vector<double> errors;
+    for (const PartialView& v : generator.renderViews(sphere, 11)) {
+      EXPECT_GE(v.points.cols(), 100);
+      double sum = 0.0;
+      for (Eigen::Index i = 0; i < v.points.cols(); ++i) {
+        const Eigen::Vector3d p = v.world_from_object.inverse() * v.points.col(i).cast<double>();
+        sum += std::abs(p.norm() - radius);  // the icosphere is centred on its mesh origin
+      }
+      errors.push_back(1000.0 * sum / std::max<Eigen::Index>(1, v.points.cols()));
+    }
+    return errors;
+  };
+  const std::vector<double> raw = surfaceErrors(false), corrected = surfaceErrors(true);
+  ASSERT_EQ(raw.size(), 6u);
+  ASSERT_EQ(corrected.size(), 6u);
+  double worst_raw = 0.0, worst_corrected = 0.0;
+  for (std::size_t k = 0; k < raw.size(); ++k) {
+    SCOPED_TRACE(k);
+    worst_raw = std::max(worst_raw, raw[k]);
+    worst_corrected = std::max(worst_corrected, corrected[k]);
+    EXPECT_LT(corrected[k], raw[k] + 0.5);
+  }
+  EXPECT_GT(worst_raw, 6.0);  // the gain shows (measured: 0.7–8.9 mm)
+  EXPECT_LT(worst_corrected, 2.5);  // measured: 0.1 mm, 1.8 mm where the smooth noise is on
 }
 
 TEST(DatasetGenerator, AcronymFileIsRelabelledWithViews) {
