@@ -7,7 +7,8 @@
 //   # in-process, no ROS master:
 //   rosrun graspldm_ros bench_generator_service --in-process [--model DIR] [--threads 1]
 //
-// Common options: --iterations 50, --warmup 3, --num-grasps 100, --steps 10, --filter (with
+// Common options: --iterations 50, --warmup 3, --num-grasps 100, --steps 10, --rounds N (service:
+// default 0 = the node's ~sampling_rounds; in-process: default rows for 1 and 2), --filter (with
 // filter_collisions against the object's own cloud + table). The object is the visible surface of
 // a 6 × 4 × 10 cm box (≈ 1600 points, the size of a perception cluster). Prints median and p95.
 #include <algorithm>
@@ -50,6 +51,7 @@ struct Options {
   std::string service = "/generator/generate_grasps";
   std::string model = GRASPLDM_MODEL_DIR;
   int iterations = 50, warmup = 3, num_grasps = 100, steps = 10, threads = 1;
+  int rounds = 0;  ///< service: 0 = the node's ~sampling_rounds; in-process: 0 = both 1 and 2
 };
 
 int runService(const Options& o) {
@@ -67,6 +69,7 @@ int runService(const Options& o) {
   srv.request.num_grasps = o.num_grasps;
   srv.request.sampling_steps = o.steps;
   srv.request.filter_collisions = o.filter;
+  srv.request.sampling_rounds = o.rounds;
   std::vector<double> round_trip, model_ms;
   for (int i = 0; i < o.warmup + o.iterations; ++i) {
     srv.request.seed = i;
@@ -81,8 +84,9 @@ int runService(const Options& o) {
     round_trip.push_back(ms);
     model_ms.push_back(1000.0 * srv.response.generation_time);
   }
-  std::printf("service %s, %d grasps, %d DDIM steps, %zu-point cloud%s (persistent connection)\n",
-              o.service.c_str(), o.num_grasps, o.steps,
+  std::printf("service %s, %d grasps, %d DDIM steps, sampling rounds %s, %zu-point cloud%s "
+              "(persistent connection)\n", o.service.c_str(), o.num_grasps, o.steps,
+              o.rounds > 0 ? std::to_string(o.rounds).c_str() : "(node default)",
               static_cast<std::size_t>(srv.request.cloud.width) * srv.request.cloud.height,
               o.filter ? ", filter_collisions" : "");
   print("round trip", round_trip);
@@ -104,24 +108,35 @@ int runInProcess(const Options& o) {
   options.filter_collisions = o.filter;
   options.obstacles.points = cloud;
   options.obstacles.table = Eigen::Vector4d(0, 0, 1, 0);
-  std::vector<double> total, model_ms, filter_ms;
-  for (int i = 0; i < o.warmup + o.iterations; ++i) {
-    options.seed = i;
-    const auto start = std::chrono::steady_clock::now();
-    const gen::GenerationOutput out = generator.generate(cloud, options);
-    const double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    if (i < o.warmup) continue;
-    total.push_back(ms);
-    model_ms.push_back(out.model_ms);
-    filter_ms.push_back(out.filter_ms);
-  }
   std::printf("in-process GraspGenerator::generate, model %s, %d thread(s), %d grasps, %d DDIM "
               "steps, %ld-point cloud%s\n", o.model.c_str(), o.threads, o.num_grasps, o.steps,
               static_cast<long>(cloud.cols()), o.filter ? ", collision filter" : "");
-  print("core call", total);
-  print("  of which in the model", model_ms);
-  if (o.filter) print("  of which collision filter", filter_ms);
+  // Interleaved, so that both settings see the same machine load.
+  const std::vector<int> rounds = o.rounds > 0 ? std::vector<int>{o.rounds} : std::vector<int>{1, 2};
+  std::vector<std::vector<double>> total(rounds.size()), model_ms(rounds.size()),
+      filter_ms(rounds.size());
+  for (int i = 0; i < o.warmup + o.iterations; ++i) {
+    for (std::size_t r = 0; r < rounds.size(); ++r) {
+      options.seed = i;
+      options.sampling_rounds = rounds[r];
+      const auto start = std::chrono::steady_clock::now();
+      const gen::GenerationOutput out = generator.generate(cloud, options);
+      const double ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      if (i < o.warmup) continue;
+      total[r].push_back(ms);
+      model_ms[r].push_back(out.model_ms);
+      filter_ms[r].push_back(out.filter_ms);
+    }
+  }
+  for (std::size_t r = 0; r < rounds.size(); ++r) {
+    print("core call, " + std::to_string(rounds[r]) + " sampling round(s)", total[r]);
+    print("  of which in the model", model_ms[r]);
+    if (o.filter) print("  of which collision filter", filter_ms[r]);
+  }
+  if (rounds.size() == 2)
+    std::printf("2 rounds / 1 round: %.2fx (median)\n",
+                percentile(total[1], 0.5) / percentile(total[0], 0.5));
   return 0;
 }
 
@@ -140,6 +155,7 @@ int main(int argc, char** argv) {
     else if (a == "--warmup") o.warmup = std::stoi(next());
     else if (a == "--num-grasps") o.num_grasps = std::stoi(next());
     else if (a == "--steps") o.steps = std::stoi(next());
+    else if (a == "--rounds") o.rounds = std::stoi(next());
     else if (a == "--threads") o.threads = std::stoi(next());
     else if (a.rfind("__", 0) == 0 || a.find(":=") != std::string::npos) continue;  // ROS remaps
     else {

@@ -23,6 +23,10 @@ critic:
   head_mlp: [256, 128]
   view_features: false      # true: + the camera direction per point (README "Model": no gain
                             # measured); view_dropout (0.1) then sets how often it is hidden
+  collision_features: true  # + hits / clearance of the open fingers and hand over every observed
+                            # point, and the gripper's lowest corner (boxes from the URDF in
+                            # urdf_dir, copied into critic.yaml); README "Model"
+  collision_margin: 0.003   # m, a point this close to a box counts as a hit (the filter's radius)
 
 logging:
   log_every: 10

@@ -15,6 +15,7 @@
 
 #include "config_yaml.h"
 #include "training_csv.h"
+#include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/model/grasp_ldm.h"
 #include "graspldm_ros/model/grasp_ldm_impl.h"
 #include "graspldm_ros/model/networks.h"
@@ -28,7 +29,12 @@ namespace fs = std::filesystem;
 
 void CriticTrainConfig::validate() const {
   auto fail = [](const std::string& what) { throw ModelError("critic train config: " + what); };
-  critic.validate();
+  // The gripper's boxes come from its URDF when training starts (trainCritic), not the file.
+  CriticConfig architecture = critic;
+  if (architecture.collision_features && architecture.gripper_boxes.empty())
+    architecture.gripper_boxes.emplace_back().half = Eigen::Vector3d::Ones();
+  architecture.validate();
+  if (urdf_dir.empty()) fail("urdf_dir must not be empty");
   if (threads < 1) fail("threads must be ≥ 1");
   if (steps < 0 || batch < 2) fail("steps must be ≥ 0 and batch ≥ 2");
   if (!(success_fraction > 0 && success_fraction < 1)) fail("success_fraction must be in (0, 1)");
@@ -57,6 +63,7 @@ CriticTrainConfig readCriticTrainConfig(const std::string& path) {
   detail::readKey(node, "lr_gamma", c.lr_gamma, where);
   detail::readKey(node, "grad_clip", c.grad_clip, where);
   detail::readKey(node, "view_dropout", c.view_dropout, where);
+  detail::readKey(node, "urdf_dir", c.urdf_dir, where);
   if (const YAML::Node l = node["logging"]) {
     const std::string w = where + "logging.";
     detail::readKey(l, "log_every", c.log_every, w);
@@ -408,6 +415,14 @@ CriticTrainSummary trainCritic(const CriticTrainConfig& config_in, const Trainin
   c.critic.gripper = model.gripper;
   c.critic.tcp_depth = model.tcp_depth;
   c.critic.max_width = model.max_width;
+  if (c.critic.collision_features) {
+    try {
+      c.critic.gripper_boxes = criticGripperBoxes(core::GripperModel::load(model.gripper, c.urdf_dir));
+    } catch (const core::GripperModelError& e) {
+      throw ModelError("collision_features need the gripper's URDF (urdf_dir '" + c.urdf_dir +
+                       "'): " + e.what());
+    }
+  }
   c.validate();
   applyThreads(c.threads);
   const auto wall_start = std::chrono::steady_clock::now();

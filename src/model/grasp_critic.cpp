@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <yaml-cpp/yaml.h>
 
 #include "config_yaml.h"
+#include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/model/grasp_ldm.h"
 
 namespace graspldm_ros::model {
@@ -22,6 +24,31 @@ void CriticConfig::validate() const {
   for (int w : head_mlp)
     if (w < 1) fail("layer widths must be ≥ 1");
   if (!(tcp_depth > 0) || !(max_width > 0)) fail("tcp_depth and max_width must be positive");
+  if (collision_features) {
+    if (!(collision_margin >= 0)) fail("collision_margin must be ≥ 0");
+    if (gripper_boxes.empty())
+      fail("collision_features needs gripper_boxes (train_critic fills them from the gripper's URDF)");
+    for (const auto& b : gripper_boxes) {
+      if (!b.centre.allFinite() || !b.rotation.coeffs().allFinite() || !(b.half.minCoeff() > 0) ||
+          !b.half.allFinite() || std::abs(b.rotation.norm() - 1.0) > 1e-3)
+        fail("gripper_boxes need finite centres, unit rotations and positive half sizes");
+    }
+  }
+}
+
+std::vector<CriticGripperBox> criticGripperBoxes(const core::GripperModel& gripper) {
+  std::vector<std::string> finger_links(gripper.padLinks().begin(), gripper.padLinks().end());
+  for (const auto& j : gripper.fingerJoints()) finger_links.push_back(j.child_link);
+  std::vector<CriticGripperBox> boxes;
+  for (const auto& b : gripper.collisionBoxes(gripper.maxOpening())) {
+    CriticGripperBox out;
+    out.finger = std::find(finger_links.begin(), finger_links.end(), b.link) != finger_links.end();
+    out.centre = b.pose.translation();
+    out.rotation = Eigen::Quaterniond(b.pose.linear()).normalized();
+    out.half = b.size / 2;
+    boxes.push_back(out);
+  }
+  return boxes;
 }
 
 void criticBox(const CriticConfig& c, Eigen::Vector3f* half, Eigen::Vector3f* centre) {
@@ -38,7 +65,65 @@ std::array<Eigen::Vector3d, 4> criticHeightPoints(const CriticConfig& c) {
 }
 
 int criticPointDims(const CriticConfig& c) { return c.view_features ? 6 : 3; }
-int criticFeatureCount(const CriticConfig& c) { return kCriticFeatures + (c.view_features ? 3 : 0); }
+int criticFeatureCount(const CriticConfig& c) {
+  return kCriticFeatures + (c.view_features ? 3 : 0) + (c.collision_features ? kCriticCollisionFeatures : 0);
+}
+
+namespace {
+
+/// The open gripper's boxes in float, with the region (grasp frame, axis-aligned) beyond which
+/// a point can neither touch a box nor change a clamped clearance.
+struct GripperBoxes {
+  static constexpr float kClearanceCap = 0.02f;  ///< m: clearances are clamped to [−1, 2] cm
+  std::vector<Eigen::Matrix3f> r_t;
+  std::vector<Eigen::Vector3f> centre, half;
+  std::vector<bool> finger;
+  Eigen::Vector3f lo, hi;
+
+  explicit GripperBoxes(const CriticConfig& c) {
+    lo.setConstant(1e9f);
+    hi.setConstant(-1e9f);
+    for (const auto& b : c.gripper_boxes) {
+      const Eigen::Matrix3f r = b.rotation.toRotationMatrix().cast<float>();
+      r_t.push_back(r.transpose());
+      centre.push_back(b.centre.cast<float>());
+      half.push_back(b.half.cast<float>());
+      finger.push_back(b.finger);
+      const Eigen::Vector3f extent = r.cwiseAbs() * b.half.cast<float>();
+      lo = lo.cwiseMin(centre.back() - extent);
+      hi = hi.cwiseMax(centre.back() + extent);
+    }
+    lo.array() -= kClearanceCap;
+    hi.array() += kClearanceCap;
+  }
+
+  /// Signed distance of a grasp-frame point to box `i` (negative inside).
+  float signedDistance(std::size_t i, const Eigen::Vector3f& p) const {
+    const Eigen::Vector3f d = (r_t[i] * (p - centre[i])).cwiseAbs() - half[i];
+    return d.cwiseMax(0.0f).norm() + std::min(d.maxCoeff(), 0.0f);
+  }
+};
+
+/// Accumulates the collision features over the points of one grasp.
+struct CollisionStats {
+  int hits[2] = {0, 0};                      ///< [0] fingers, [1] hand
+  float clearance[2] = {GripperBoxes::kClearanceCap, GripperBoxes::kClearanceCap};
+
+  void add(const GripperBoxes& boxes, const Eigen::Vector3f& p, float margin) {
+    if ((p.array() < boxes.lo.array()).any() || (p.array() > boxes.hi.array()).any()) return;
+    float nearest[2] = {GripperBoxes::kClearanceCap, GripperBoxes::kClearanceCap};
+    for (std::size_t i = 0; i < boxes.centre.size(); ++i) {
+      const int g = boxes.finger[i] ? 0 : 1;
+      nearest[g] = std::min(nearest[g], boxes.signedDistance(i, p));
+    }
+    for (int g = 0; g < 2; ++g) {
+      if (nearest[g] < margin) ++hits[g];
+      clearance[g] = std::min(clearance[g], nearest[g]);
+    }
+  }
+};
+
+}  // namespace
 
 int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isometry3d& grasp,
                   const CriticConfig& c, std::mt19937_64& rng, float* points_out,
@@ -50,11 +135,17 @@ int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isome
   const Eigen::Matrix3f r_t = grasp.linear().transpose().cast<float>();
   const Eigen::Vector3f t = grasp.translation().cast<float>();
 
+  std::optional<GripperBoxes> boxes;
+  if (c.collision_features) boxes.emplace(c);
+  CollisionStats collision;
+  const float margin = static_cast<float>(c.collision_margin);
+
   // Reservoir sampling keeps a uniform subset of the inside points in one pass.
   const int k = c.points, dims = criticPointDims(c);
   int inside = 0;
   for (Eigen::Index i = 0; i < cloud.cols(); ++i) {
     const Eigen::Vector3f p = r_t * (cloud.col(i) - t);
+    if (boxes) collision.add(*boxes, p, margin);
     if (std::abs(p.x()) > hx || std::abs(p.y()) > hy || p.z() < z_lo || p.z() > z_hi) continue;
     int slot = inside;
     if (inside >= k) {
@@ -95,6 +186,20 @@ int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isome
       for (int d = 0; d < 3; ++d) points_out[dims * slot + 3 + d] = view[d];
     for (int d = 0; d < 3; ++d) features_out[kCriticFeatures + d] = view[d];
   }
+  if (boxes) {
+    float* f = features_out + kCriticFeatures + (c.view_features ? 3 : 0);
+    const double log_scale = std::log1p(64.0);
+    double lowest = 1e9;  // the lowest box corner, world z: centre z − Σ |R_z·axis_j| half_j
+    for (const auto& b : c.gripper_boxes) {
+      const Eigen::Matrix3d r = grasp.linear() * b.rotation.toRotationMatrix();
+      lowest = std::min(lowest, (grasp * b.centre).z() - r.row(2).cwiseAbs().dot(b.half));
+    }
+    for (int g = 0; g < 2; ++g) {
+      f[2 * g] = static_cast<float>(std::log1p(collision.hits[g]) / log_scale);
+      f[2 * g + 1] = std::max(collision.clearance[g], -0.01f) / 0.01f;
+    }
+    f[4] = static_cast<float>(std::clamp((lowest - min_z) / c.height_scale, -4.0, 4.0));
+  }
   return inside;
 }
 
@@ -111,6 +216,27 @@ void readCriticKeys(const YAML::Node& node, CriticConfig& c, const std::string& 
   detail::readKey(node, "tcp_depth", c.tcp_depth, where);
   detail::readKey(node, "max_width", c.max_width, where);
   detail::readKey(node, "view_features", c.view_features, where);
+  detail::readKey(node, "collision_features", c.collision_features, where);
+  detail::readKey(node, "collision_margin", c.collision_margin, where);
+  if (const YAML::Node boxes = node["gripper_boxes"]) {
+    if (!boxes.IsSequence()) throw ModelError(where + "gripper_boxes must be a list");
+    c.gripper_boxes.clear();
+    for (std::size_t i = 0; i < boxes.size(); ++i) {
+      const std::string at = where + "gripper_boxes[" + std::to_string(i) + "].";
+      std::vector<double> centre, rotation, half;
+      CriticGripperBox b;
+      detail::readKey(boxes[i], "finger", b.finger, at);
+      detail::readKey(boxes[i], "centre", centre, at);
+      detail::readKey(boxes[i], "rotation", rotation, at);
+      detail::readKey(boxes[i], "half", half, at);
+      if (centre.size() != 3 || rotation.size() != 4 || half.size() != 3)
+        throw ModelError(at + "centre, half: 3 numbers, rotation: 4 (x y z w)");
+      b.centre = Eigen::Vector3d(centre[0], centre[1], centre[2]);
+      b.rotation = Eigen::Quaterniond(rotation[3], rotation[0], rotation[1], rotation[2]);
+      b.half = Eigen::Vector3d(half[0], half[1], half[2]);
+      c.gripper_boxes.push_back(b);
+    }
+  }
 }
 
 CriticConfig readCriticConfig(const std::string& path) {
@@ -148,6 +274,24 @@ void writeCriticConfig(const std::string& path, const CriticConfig& c) {
   out << YAML::Key << "tcp_depth" << YAML::Value << c.tcp_depth;
   out << YAML::Key << "max_width" << YAML::Value << c.max_width;
   if (c.view_features) out << YAML::Key << "view_features" << YAML::Value << true;
+  if (c.collision_features) {
+    out << YAML::Key << "collision_features" << YAML::Value << true;
+    out << YAML::Key << "collision_margin" << YAML::Value << c.collision_margin;
+    out << YAML::Key << "gripper_boxes" << YAML::Value << YAML::BeginSeq;
+    for (const auto& b : c.gripper_boxes) {
+      out << YAML::Flow << YAML::BeginMap;
+      out << YAML::Key << "finger" << YAML::Value << b.finger;
+      out << YAML::Key << "centre" << YAML::Value;
+      detail::emitFlow(out, std::vector<double>{b.centre.x(), b.centre.y(), b.centre.z()});
+      out << YAML::Key << "rotation" << YAML::Value;
+      detail::emitFlow(out, std::vector<double>{b.rotation.x(), b.rotation.y(), b.rotation.z(),
+                                                b.rotation.w()});
+      out << YAML::Key << "half" << YAML::Value;
+      detail::emitFlow(out, std::vector<double>{b.half.x(), b.half.y(), b.half.z()});
+      out << YAML::EndMap;
+    }
+    out << YAML::EndSeq;
+  }
   if (!c.training.empty()) {
     out << YAML::Key << "training" << YAML::Value << YAML::BeginMap;
     for (const auto& [key, value] : c.training) out << YAML::Key << key << YAML::Value << value;

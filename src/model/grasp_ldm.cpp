@@ -449,7 +449,9 @@ std::vector<double> GraspLdm::refineGrasps(const Eigen::Matrix3Xf& cloud,
         g_w += grad_pg.cross(pg);     // p_g = (I − [δω]×) Rᵀ (p − t)
       }
       // The view direction's own gradient is left out: it turns with the gripper only, and the
-      // steps are small enough that the points and heights dominate.
+      // steps are small enough that the points and heights dominate. So are the collision
+      // features' (counts are piecewise constant; a step that runs into points is judged by the
+      // logit it gives, and rejected when that falls).
       const float* f = pgf + i * features;
       const Eigen::Vector3d up_local = r.transpose() * Eigen::Vector3d::UnitZ();
       for (int j = 0; j < 4; ++j) {

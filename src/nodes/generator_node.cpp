@@ -2,7 +2,7 @@
 // cloud or a detected object, ranked by confidence, optionally without scene collisions.
 //
 // Parameters  ~model (model directory, required; loaded once at start-up), ~threads (1),
-//             ~num_grasps (100), ~sampling_steps (10), ~sampling_rounds (1), ~temperature (0.5),
+//             ~num_grasps (100), ~sampling_steps (10), ~sampling_rounds (2), ~temperature (0.5),
 //             ~confidence_threshold (0): the defaults for request fields left at 0;
 //             ~use_critic (true): confidence from the model's local critic when it has one;
 //             ~refine_steps (0): critic-gradient pose refinement steps per grasp;
@@ -77,7 +77,7 @@ class GeneratorNode {
     pnh.param("threads", threads, 1);
     pnh.param("num_grasps", defaults_.num_grasps, 100);
     pnh.param("sampling_steps", defaults_.sampling_steps, 10);
-    pnh.param("sampling_rounds", defaults_.sampling_rounds, 1);
+    pnh.param("sampling_rounds", defaults_.sampling_rounds, 2);
     pnh.param("temperature", defaults_.temperature, defaults_.temperature);
     pnh.param("confidence_threshold", defaults_.confidence_threshold, 0.0);
     pnh.param("use_critic", defaults_.use_critic, true);

@@ -1,5 +1,5 @@
 // train_critic --config config/critic_panda.yaml --data DATASET_DIR --model MODEL_DIR [--resume]
-//              [--steps N] [--threads N] [--generated GRASPS.csv ...]
+//              [--steps N] [--threads N] [--generated GRASPS.csv ...] [--urdf-dir DIR]
 //
 // Trains the local grasp critic (graspldm_ros/model/grasp_critic.h) of an existing GraspLDM model
 // folder on a dataset written by generate_dataset and writes MODEL_DIR/{critic.yaml, critic.pt,
@@ -20,7 +20,7 @@ int usage(const char* argv0) {
   std::cerr << "usage: " << argv0
             << " --config FILE --data DATASET_DIR --model MODEL_DIR [--resume] [--steps N]"
                " [--threads N]\n"
-               "       [--generated GRASPS.csv ...]\n";
+               "       [--generated GRASPS.csv ...] [--urdf-dir DIR]\n";
   return 2;
 }
 
@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   std::string config_path, data_dir, model_dir, command;
   bool resume = false;
   int steps = -1, threads = -1;
+  std::string urdf_dir;
   std::vector<std::string> generated;
   for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
   for (int i = 1; i < argc; ++i) {
@@ -47,6 +48,7 @@ int main(int argc, char** argv) {
       else if (a == "--steps") steps = std::stoi(value());
       else if (a == "--threads") threads = std::stoi(value());
       else if (a == "--generated") generated.push_back(value());
+      else if (a == "--urdf-dir") urdf_dir = value();
       else if (a == "-h" || a == "--help") return usage(argv[0]), 0;
       else {
         std::cerr << "unknown argument " << a << "\n";
@@ -62,6 +64,7 @@ int main(int argc, char** argv) {
     m::CriticTrainConfig config = m::readCriticTrainConfig(config_path);
     if (steps >= 0) config.steps = steps;
     if (threads > 0) config.threads = threads;
+    if (!urdf_dir.empty()) config.urdf_dir = urdf_dir;
     for (const auto& g : generated) config.generated.push_back(g);
     int skipped = 0;
     const m::TrainingSet data = m::loadTrainingSet(data_dir, &skipped);

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/model/grasp_ldm.h"
 #include "graspldm_ros/model/grasp_ldm_impl.h"
 #include "graspldm_ros/model/networks.h"
@@ -618,6 +619,89 @@ TEST_F(ModelTest, CriticViewFeaturesGiveTheCameraDirectionInTheGripperFrame) {
   fs::remove_all(dir);
 }
 
+#ifdef GRASPLDM_URDF_DIR
+TEST_F(ModelTest, CriticCollisionFeaturesSeeEveryPointTheOpenGripperWouldMeet) {
+  const core::GripperModel panda = core::GripperModel::load("panda", GRASPLDM_URDF_DIR);
+  CriticConfig c;
+  c.points = 4;  // fewer than the points below: the features must not depend on the subset
+  c.collision_features = true;
+  c.gripper_boxes = criticGripperBoxes(panda);
+  ASSERT_NO_THROW(c.validate());
+  ASSERT_EQ(criticFeatureCount(c), kCriticFeatures + kCriticCollisionFeatures);
+  int fingers = 0;
+  for (const auto& b : c.gripper_boxes) fingers += b.finger;
+  EXPECT_EQ(fingers, 4);  // body + pad of each finger
+  EXPECT_EQ(c.gripper_boxes.size(), 6u);  // + the hand's palm and mount
+
+  Eigen::Isometry3d grasp = Eigen::Isometry3d::Identity();  // top-down, base 0.2 m up
+  grasp.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).matrix();
+  grasp.translation() = Eigen::Vector3d(0.3, 0.1, 0.2);
+  const auto pads = panda.fingerPadBoxes(panda.maxOpening());
+  std::vector<float> points(c.points * 3), f(criticFeatureCount(c));
+  std::mt19937_64 rng(1);
+  const float* col = f.data() + kCriticFeatures;
+  auto run = [&](const Eigen::Matrix3Xf& cloud) {
+    cropForCritic(cloud, 0.0f, grasp, c, rng, points.data(), f.data());
+  };
+  // Points between the open pads touch nothing: no hits, clearances at the 2 cm cap.
+  Eigen::Matrix3Xf between(3, 20);
+  for (int i = 0; i < 20; ++i)
+    between.col(i) = (grasp * Eigen::Vector3d(-0.01 + 0.001 * i, 0.0, c.tcp_depth)).cast<float>();
+  run(between);
+  EXPECT_EQ(col[0], 0.0f);
+  EXPECT_EQ(col[2], 0.0f);
+  EXPECT_NEAR(col[1], 2.0f, 1e-5);  // nearest pad face 3 cm away
+  // The same points plus three inside the +x pad: three finger hits, a negative clearance, and
+  // no hand hit.
+  Eigen::Matrix3Xf hit(3, 23);
+  hit.leftCols(20) = between;
+  for (int i = 0; i < 3; ++i)
+    hit.col(20 + i) = (grasp * (pads[0].pose * Eigen::Vector3d(0.0, 0.0, 0.002 * (i - 1)))).cast<float>();
+  run(hit);
+  EXPECT_NEAR(col[0], std::log1p(3.0) / std::log1p(64.0), 1e-6);
+  EXPECT_LT(col[1], -0.5f);  // ≥ 5 mm deep
+  EXPECT_EQ(col[2], 0.0f);
+  // A point 2 mm off the pad's inner face (within the 3 mm margin) hits, one 5 mm off does not.
+  const Eigen::Vector3d pad = pads[0].pose.translation();
+  const Eigen::Vector3d inner(panda.maxOpening() / 2, pad.y(), pad.z());  // inner face, grasp x
+  Eigen::Matrix3Xf near(3, 1);
+  near.col(0) = (grasp * (inner - Eigen::Vector3d(0.002, 0, 0))).cast<float>();
+  run(near);
+  EXPECT_NEAR(col[1], 0.2f, 1e-3);
+  EXPECT_GT(col[0], 0.0f);
+  near.col(0) = (grasp * (inner - Eigen::Vector3d(0.005, 0, 0))).cast<float>();
+  run(near);
+  EXPECT_NEAR(col[1], 0.5f, 1e-3);
+  EXPECT_EQ(col[0], 0.0f);
+  // A point in the palm is a hand hit.
+  Eigen::Matrix3Xf palm(3, 1);
+  palm.col(0) = (grasp * Eigen::Vector3d(0.0, 0.0, c.tcp_depth - 0.07)).cast<float>();
+  run(palm);
+  EXPECT_EQ(col[0], 0.0f);
+  EXPECT_GT(col[2], 0.0f);
+  EXPECT_LT(col[3], 0.0f);
+  // The lowest corner of the open gripper above the lowest point: against the URDF's corners.
+  double lowest = 1e9;
+  for (const auto& b : panda.collisionBoxes(panda.maxOpening()))
+    for (const auto& corner : b.corners()) lowest = std::min(lowest, (grasp * corner).z());
+  EXPECT_NEAR(col[4], lowest / c.height_scale, 1e-4);
+  // critic.yaml keeps the boxes; a switch without boxes is refused.
+  const std::string dir = tempDir("critic_collision_yaml");
+  writeCriticConfig(dir + "/critic.yaml", c);
+  const CriticConfig back = readCriticConfig(dir + "/critic.yaml");
+  ASSERT_TRUE(back.collision_features);
+  ASSERT_EQ(back.gripper_boxes.size(), c.gripper_boxes.size());
+  std::vector<float> again(f.size());
+  cropForCritic(hit, 0.0f, grasp, back, rng, points.data(), again.data());
+  run(hit);
+  for (std::size_t j = 0; j < f.size(); ++j) EXPECT_NEAR(again[j], f[j], 1e-5) << j;
+  CriticConfig empty = c;
+  empty.gripper_boxes.clear();
+  EXPECT_THROW(empty.validate(), ModelError);
+  fs::remove_all(dir);
+}
+#endif
+
 TEST_F(ModelTest, CriticTrainsOnTheToySetAndGenerateUsesIt) {
   const std::string dir = tempDir("critic");
   const TrainingSet data = makeToyTrainingSet(8, 2, 2, 300, 21);
@@ -785,6 +869,43 @@ TEST_F(ModelTest, CriticWithViewFeaturesTrainsAndScoresWithAndWithoutACamera) {
   for (std::size_t i = 0; i < poses.size(); ++i) EXPECT_GE(after[i], again[i] - 1e-6);
   fs::remove_all(dir);
 }
+
+#ifdef GRASPLDM_URDF_DIR
+TEST_F(ModelTest, CriticWithCollisionFeaturesTakesTheBoxesFromTheUrdfAndScoresWithoutIt) {
+  const std::string dir = tempDir("critic_collision");
+  const TrainingSet data = makeToyTrainingSet(8, 2, 2, 300, 23);
+  GraspLdm::createUntrained(tinyConfig(), 1)->save(dir);
+  CriticTrainConfig c = tinyCriticConfig();
+  c.critic.collision_features = true;
+  std::ostringstream log;
+  TrainOptions options;
+  options.log = &log;
+  options.plots = false;
+  c.urdf_dir = dir + "/no_such_dir";
+  try {
+    trainCritic(c, data, dir, options);
+    FAIL() << "expected a ModelError for a missing URDF";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("URDF"), std::string::npos) << e.what();
+  }
+  c.urdf_dir = GRASPLDM_URDF_DIR;
+  const CriticTrainSummary s = trainCritic(c, data, dir, options);
+  EXPECT_LT(s.last_loss, s.first_loss) << log.str();
+  EXPECT_GT(s.validation.accuracy, 0.75) << log.str();
+  const CriticConfig saved = readCriticConfig(dir + "/critic.yaml");
+  EXPECT_TRUE(saved.collision_features);
+  EXPECT_EQ(saved.gripper_boxes.size(), 6u);
+  auto model = GraspLdm::load(dir);  // scores from critic.yaml's boxes alone
+  ASSERT_TRUE(model->info().has_critic);
+  const TrainingView& view = data.val[0].views[0];
+  SampleOptions o;
+  o.num_grasps = 20;
+  const GenerationResult r = model->generate(view.points, o);
+  ASSERT_EQ(r.grasps.size(), 20u);
+  for (const auto& g : r.grasps) EXPECT_TRUE(g.confidence >= 0 && g.confidence <= 1);
+  fs::remove_all(dir);
+}
+#endif
 
 TEST_F(ModelTest, CriticResumesAfterAKillAndBadCriticFilesThrow) {
   const std::string dir = tempDir("critic_resume");

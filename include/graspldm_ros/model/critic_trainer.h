@@ -40,6 +40,9 @@ struct CriticTrainConfig {
   /// With critic.view_features: share of training grasps scored as if the camera were unknown,
   /// so that callers without a camera pose still get a working critic.
   double view_dropout = 0.1;
+  /// With critic.collision_features: where the gripper's URDF is (GripperModel::load), whose
+  /// open collision boxes are copied into critic.yaml.
+  std::string urdf_dir = "urdf";
   int log_every = 10;
   int checkpoint_every = 250;
   int validation_every = 500;

@@ -29,7 +29,23 @@ namespace YAML {
 class Node;
 }
 
+namespace graspldm_ros::core {
+class GripperModel;
+}
+
 namespace graspldm_ros::model {
+
+/// One collision box of the fully open gripper, in the grasp frame, for the collision features.
+struct CriticGripperBox {
+  bool finger = false;  ///< on a finger link (else the hand: palm, mount)
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();  ///< box axes in the grasp frame
+  Eigen::Vector3d half = Eigen::Vector3d::Zero();                ///< half edge lengths, box axes
+};
+
+/// The collision boxes of `gripper` at its maximum opening (how every grasp is tried and
+/// executed), fingers marked: the pad links and the children of the finger joints.
+std::vector<CriticGripperBox> criticGripperBoxes(const core::GripperModel& gripper);
 
 struct CriticConfig {
   int points = 64;            ///< points per grasp after cropping (random subset / repeated)
@@ -51,6 +67,16 @@ struct CriticConfig {
   /// the visible face may meet hidden parts). Unknown camera → zeros (trained with
   /// view_dropout so that still works).
   bool view_features = false;
+  /// Collision evidence from every observed point, not only the `points` sampled for the
+  /// PointNet: of a few hundred points in the box, the handful a finger would hit are often not
+  /// among them, and those grasps fail. With it five global features are appended: for the
+  /// fingers and for the hand, how many points lie within `collision_margin` of their boxes
+  /// (log-scaled) and the smallest signed distance of any point to them; and the lowest corner
+  /// of any box above the lowest observed point (the table). `gripper_boxes` holds the open
+  /// gripper (train_critic fills it from the gripper's URDF), so scoring needs no URDF.
+  bool collision_features = false;
+  double collision_margin = 0.003;  ///< m, as the scene filter's point radius
+  std::vector<CriticGripperBox> gripper_boxes;
   /// Provenance written under `training:` (dataset, steps, seed, command, validation metrics).
   std::map<std::string, std::string> training;
 
@@ -58,10 +84,12 @@ struct CriticConfig {
 };
 
 /// Per-grasp input: `points` × criticPointDims normalised coordinates (+ view direction) and
-/// criticFeatureCount global features; the first kCriticFeatures are always the same six.
+/// criticFeatureCount global features; the first kCriticFeatures are always the same six, then
+/// 3 view features (view_features), then kCriticCollisionFeatures (collision_features).
 constexpr int kCriticFeatures = 6;
+constexpr int kCriticCollisionFeatures = 5;
 int criticPointDims(const CriticConfig& config);     ///< 3, or 6 with view_features
-int criticFeatureCount(const CriticConfig& config);  ///< kCriticFeatures (+ 3 with view_features)
+int criticFeatureCount(const CriticConfig& config);  ///< kCriticFeatures (+ 3) (+ 5)
 
 /// The observed points of `cloud` (3 × N, metres, z up; finite points only) inside the critic's
 /// box around the gripper at `grasp` (base pose in the cloud's frame), written to `points_out`
@@ -71,7 +99,8 @@ int criticFeatureCount(const CriticConfig& config);  ///< kCriticFeatures (+ 3 w
 /// (the lowest observed point), and the approach direction's z component. Returns the points
 /// inside. With config.view_features, `camera` (the camera's position in the cloud's frame;
 /// nullptr: unknown) gives the unit direction TCP → camera in the gripper frame, appended to
-/// every point and to the features (zeros when unknown).
+/// every point and to the features (zeros when unknown). With config.collision_features the
+/// collision features (CriticConfig) follow, computed from every point of `cloud`.
 /// `index_out` (optional, config.points entries) receives the cloud column behind each slot
 /// (−1 for none): the pose refinement maps gradients back through it.
 int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isometry3d& grasp,
