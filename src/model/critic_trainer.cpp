@@ -29,11 +29,7 @@ namespace fs = std::filesystem;
 
 void CriticTrainConfig::validate() const {
   auto fail = [](const std::string& what) { throw ModelError("critic train config: " + what); };
-  // The gripper's boxes come from its URDF when training starts (trainCritic), not the file.
-  CriticConfig architecture = critic;
-  if (architecture.collision_features && architecture.gripper_boxes.empty())
-    architecture.gripper_boxes.emplace_back().half = Eigen::Vector3d::Ones();
-  architecture.validate();
+  critic.validate(/*boxes_required=*/false);  // trainCritic takes them from the URDF
   if (urdf_dir.empty()) fail("urdf_dir must not be empty");
   if (threads < 1) fail("threads must be ≥ 1");
   if (steps < 0 || batch < 2) fail("steps must be ≥ 0 and batch ≥ 2");
@@ -424,6 +420,7 @@ CriticTrainSummary trainCritic(const CriticTrainConfig& config_in, const Trainin
     }
   }
   c.validate();
+  c.critic.validate();  // now with the gripper's boxes
   applyThreads(c.threads);
   const auto wall_start = std::chrono::steady_clock::now();
 

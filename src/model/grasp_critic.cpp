@@ -12,7 +12,7 @@
 
 namespace graspldm_ros::model {
 
-void CriticConfig::validate() const {
+void CriticConfig::validate(bool boxes_required) const {
   auto fail = [](const std::string& what) { throw ModelError("critic config: " + what); };
   if (points < 1) fail("points must be ≥ 1");
   if (!(margin_x >= 0) || !(half_y > 0) || !(behind_tcp > 0) || !(beyond_tcp > 0))
@@ -26,7 +26,7 @@ void CriticConfig::validate() const {
   if (!(tcp_depth > 0) || !(max_width > 0)) fail("tcp_depth and max_width must be positive");
   if (collision_features) {
     if (!(collision_margin >= 0)) fail("collision_margin must be ≥ 0");
-    if (gripper_boxes.empty())
+    if (gripper_boxes.empty() && boxes_required)
       fail("collision_features needs gripper_boxes (train_critic fills them from the gripper's URDF)");
     for (const auto& b : gripper_boxes) {
       if (!b.centre.allFinite() || !b.rotation.coeffs().allFinite() || !(b.half.minCoeff() > 0) ||

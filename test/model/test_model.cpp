@@ -961,6 +961,10 @@ TEST_F(ModelTest, ShippedCriticConfigParses) {
       readCriticTrainConfig(std::string(GRASPLDM_URDF_DIR) + "/../config/critic_panda.yaml");
   EXPECT_EQ(c.critic.points, 64);
   EXPECT_EQ(c.batch, 128);
+  // The shipped critic's switch; its boxes come from the URDF when training starts.
+  EXPECT_TRUE(c.critic.collision_features);
+  EXPECT_TRUE(c.critic.gripper_boxes.empty());
+  EXPECT_THROW(c.critic.validate(), ModelError);
   const CriticTrainConfig w =
       readCriticTrainConfig(std::string(GRASPLDM_URDF_DIR) + "/../config/critic_widowx.yaml");
   EXPECT_EQ(w.critic.point_mlp, c.critic.point_mlp);

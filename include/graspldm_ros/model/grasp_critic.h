@@ -80,7 +80,9 @@ struct CriticConfig {
   /// Provenance written under `training:` (dataset, steps, seed, command, validation metrics).
   std::map<std::string, std::string> training;
 
-  void validate() const;  ///< throws ModelError naming the key
+  /// Throws ModelError naming the key. `boxes_required` false: collision_features may still lack
+  /// gripper_boxes (a training config: train_critic fills them from the URDF).
+  void validate(bool boxes_required = true) const;
 };
 
 /// Per-grasp input: `points` × criticPointDims normalised coordinates (+ view direction) and
