@@ -67,7 +67,8 @@ add_library(graspldm_core
   src/core/gripper_model.cpp
   src/core/gripper_mapping.cpp
   src/core/mesh.cpp
-  src/core/mesh_primitives.cpp)
+  src/core/mesh_primitives.cpp
+  src/core/mesh_roots.cpp)
 target_link_libraries(graspldm_core ${urdfdom_LIBRARIES} assimp::assimp)
 
 # data: ACRONYM HDF5 grasp files.
@@ -126,7 +127,8 @@ target_link_libraries(graspldm_perception ${PCL_COMMON_LIBRARIES} ${PCL_FILTERS_
 # ---- ROS glue ------------------------------------------------------------------------------
 add_library(graspldm_ros_conversions
   src/ros/grasp_msg_conversions.cpp
-  src/ros/cloud_conversions.cpp)
+  src/ros/cloud_conversions.cpp
+  src/ros/node_params.cpp)
 add_dependencies(graspldm_ros_conversions ${PROJECT_NAME}_generate_messages_cpp)
 target_link_libraries(graspldm_ros_conversions graspldm_core ${catkin_LIBRARIES})
 
@@ -137,7 +139,7 @@ target_link_libraries(perception_node graspldm_perception graspldm_ros_conversio
 
 add_executable(sim_world_node src/nodes/sim_world_node.cpp)
 add_dependencies(sim_world_node ${PROJECT_NAME}_generate_messages_cpp)
-target_link_libraries(sim_world_node graspldm_sim_world ${catkin_LIBRARIES})
+target_link_libraries(sim_world_node graspldm_sim_world graspldm_ros_conversions ${catkin_LIBRARIES})
 
 add_executable(evaluator_node src/nodes/evaluator_node.cpp)
 add_dependencies(evaluator_node ${PROJECT_NAME}_generate_messages_cpp)
@@ -186,7 +188,8 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_gripper_model.cpp
     test/core/test_gripper_mapping.cpp
     test/core/test_mesh.cpp
-    test/core/test_mesh_primitives.cpp)
+    test/core/test_mesh_primitives.cpp
+    test/core/test_mesh_roots.cpp)
   target_link_libraries(test_core graspldm_core graspldm_data GTest::gtest_main)
   target_compile_definitions(test_core PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 
@@ -226,8 +229,20 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_sim_camera graspldm_sim_camera graspldm_core GTest::gtest_main)
 
   catkin_add_gtest(test_ros_conversions test/ros/test_grasp_msg_conversions.cpp
-    test/ros/test_cloud_conversions.cpp)
+    test/ros/test_cloud_conversions.cpp test/ros/test_node_params.cpp)
   target_link_libraries(test_ros_conversions graspldm_ros_conversions GTest::gtest_main)
+
+  # The cloud reader parses bytes straight from requests: its tests also run built with
+  # AddressSanitizer and UBSan, where any stray read or undefined behaviour aborts the test.
+  catkin_add_gtest(test_cloud_reader_sanitized test/ros/test_cloud_conversions.cpp
+    src/ros/cloud_conversions.cpp
+  src/ros/node_params.cpp)
+  # -fno-sanitize=alignment: sensor_msgs' PointCloud2Iterator, which the tests use to build
+  # padded float64 clouds, binds references to unaligned doubles; the reader itself memcpy's.
+  target_compile_options(test_cloud_reader_sanitized PRIVATE -O1 -fno-omit-frame-pointer
+    -fsanitize=address,undefined -fno-sanitize=alignment -fno-sanitize-recover=all)
+  target_link_options(test_cloud_reader_sanitized PRIVATE -fsanitize=address,undefined)
+  target_link_libraries(test_cloud_reader_sanitized GTest::gtest_main ${catkin_LIBRARIES})
 
   # rostest: robot_state_publisher with each URDF, finger frames checked in tf.
   add_rostest_gtest(test_gripper_tf test/launch/gripper_tf_panda.test test/ros/test_gripper_tf.cpp)

@@ -22,3 +22,13 @@ tf_timeout: 0.5            # s, waiting for target_frame / scene transforms
 point_radius: 0.003        # m, each scene-cloud point is a ball of this radius (filter_collisions)
 check_approach: false      # filter_collisions also checks the 5 cm approach path
 marker_line_width: 0.002   # m, LINE_LIST width of the gripper markers
+# Request limits: a request beyond one is refused with the limit named (bounds what one client
+# can make the node do; raise them on purpose, e.g. max_sampling_steps 1000 for full DDPM).
+max_grasps: 1000           # num_grasps
+max_sampling_rounds: 16    # sampling_rounds
+max_sampling_steps: 100    # sampling_steps (the default sampler takes 10)
+max_cloud_points: 1000000  # width x height of a request's cloud
+max_point_range: 100.0     # m, a finite point farther from the frame's origin refuses the cloud
+time_budget: 10.0          # s per request, checked before each sampling round
+busy_timeout: 5.0          # s a request waits while another one generates, then "busy"
+service_threads: 4         # threads answering ~generate_grasps (one generates at a time)

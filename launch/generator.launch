@@ -10,6 +10,8 @@
   Every parameter with its default is in config/generator.yaml.
 -->
 <launch>
+  <!-- ROS 1 has no authentication: loopback only unless ROS_IP / ROS_HOSTNAME say otherwise. -->
+  <env name="ROS_IP" value="$(optenv ROS_IP 127.0.0.1)"/>
   <arg name="model" default="$(find graspldm_ros)/models/panda" doc="model directory"/>
   <arg name="threads" default="1"/>
   <arg name="gripper" default="" doc="'' = the model's gripper; panda | widowx"/>

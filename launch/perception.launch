@@ -10,6 +10,8 @@
   /<name>/object_markers.
 -->
 <launch>
+  <!-- ROS 1 has no authentication: loopback only unless ROS_IP / ROS_HOSTNAME say otherwise. -->
+  <env name="ROS_IP" value="$(optenv ROS_IP 127.0.0.1)"/>
   <arg name="name" default="perception_node" doc="node name (its outputs live under /name)"/>
   <arg name="depth" default="/depth/image_raw" doc="depth image topic (32FC1 m or 16UC1 mm)"/>
   <arg name="camera_info" default="/depth/camera_info" doc="its CameraInfo topic"/>

@@ -14,6 +14,8 @@
   message's time (the one message would be skipped).
 -->
 <launch>
+  <!-- ROS 1 has no authentication: loopback only unless ROS_IP / ROS_HOSTNAME say otherwise. -->
+  <env name="ROS_IP" value="$(optenv ROS_IP 127.0.0.1)"/>
   <arg name="output" default="$(env HOME)/graspldm_pipeline.bag" doc="bag file to write"/>
   <arg name="duration" default="0" doc="seconds to record; 0 = until stopped"/>
   <arg name="compression" default="lz4" doc="lz4 | bz2 | none"/>

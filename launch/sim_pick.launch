@@ -16,6 +16,8 @@
   checks. Parameters: config/sim_world.yaml, perception.yaml, generator.yaml, pick_executor.yaml.
 -->
 <launch>
+  <!-- ROS 1 has no authentication: loopback only unless ROS_IP / ROS_HOSTNAME say otherwise. -->
+  <env name="ROS_IP" value="$(optenv ROS_IP 127.0.0.1)"/>
   <arg name="gripper" default="panda" doc="panda | widowx"/>
   <arg name="model" default="$(find graspldm_ros)/models/$(arg gripper)" doc="model directory"/>
   <arg name="scene_type" default="packed" doc="packed | pile | single"/>

@@ -11,6 +11,8 @@
   args below override the most used ones.
 -->
 <launch>
+  <!-- ROS 1 has no authentication: loopback only unless ROS_IP / ROS_HOSTNAME say otherwise. -->
+  <env name="ROS_IP" value="$(optenv ROS_IP 127.0.0.1)"/>
   <arg name="scene_type" default="packed" doc="packed | pile | single"/>
   <arg name="seed" default="0" doc="scene seed"/>
   <arg name="num_objects" default="5" doc="objects per scene, 1 .. 20"/>

@@ -15,6 +15,8 @@
   in time.
 -->
 <launch>
+  <!-- ROS 1 has no authentication: loopback only unless ROS_IP / ROS_HOSTNAME say otherwise. -->
+  <env name="ROS_IP" value="$(optenv ROS_IP 127.0.0.1)"/>
   <arg name="bag" doc="bag file to play"/>
   <arg name="rate" default="1.0" doc="playback speed factor"/>
   <arg name="loop" default="false"/>

@@ -18,6 +18,8 @@
   their limits.
 -->
 <launch>
+  <!-- ROS 1 has no authentication: loopback only unless ROS_IP / ROS_HOSTNAME say otherwise. -->
+  <env name="ROS_IP" value="$(optenv ROS_IP 127.0.0.1)"/>
   <arg name="gripper" default="panda" doc="panda | widowx"/>
   <arg name="opening" default="0.04" doc="finger opening in m (Panda 0 .. 0.08, WidowX 0.03 .. 0.074)"/>
   <arg name="rviz" default="true" doc="start rviz with config/view_gripper.rviz"/>

@@ -132,7 +132,11 @@ Mesh Mesh::load(const std::string& path, double scale) {
       importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
   if (scene == nullptr || scene->mRootNode == nullptr ||
       (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0) {
-    throw MeshError("cannot read mesh file '" + path + "': " + importer.GetErrorString());
+    const std::string extension = std::filesystem::path(path).extension().string().substr(0, 16);
+    throw MeshError("cannot read mesh file '" + path + "': not a mesh the importer can parse (" +
+                        (extension.empty() ? std::string("no extension") : "'" + extension + "'") +
+                        ", " + std::to_string(std::filesystem::file_size(path, ec)) + " bytes)",
+                    importer.GetErrorString());
   }
   std::vector<std::array<double, 3>> positions;
   std::vector<std::array<int, 3>> faces;

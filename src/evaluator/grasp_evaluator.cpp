@@ -49,31 +49,76 @@ std::shared_ptr<const ObjectModel> GraspEvaluator::build(const std::string& key,
   model->torque_scale = quality::torqueScale(mesh.vertices(), model->mass_properties.com);
   model->contacts = std::make_shared<quality::ContactFinder>(mesh.vertices(), mesh.triangles());
   model->geometry = sim::objectGeometry(mesh, config_.protocol.shapes);
+  // An estimate, not an exact count: the mesh arrays, about as much again for the contact
+  // finder's BVH and triangle data, and the vertices of the collision shapes.
+  const std::size_t mesh_bytes = static_cast<std::size_t>(mesh.vertices().size()) * sizeof(double) +
+                                 static_cast<std::size_t>(mesh.triangles().size()) * sizeof(int);
+  std::size_t shape_bytes = 0;
+  if (model->geometry) {
+    for (const auto& hull : model->geometry->hulls) {
+      shape_bytes += static_cast<std::size_t>(hull.size()) * sizeof(double);
+    }
+    shape_bytes += static_cast<std::size_t>(model->geometry->mesh_vertices.size()) * sizeof(double) +
+                   static_cast<std::size_t>(model->geometry->mesh_triangles.size()) * sizeof(int);
+  }
+  model->bytes = 3 * mesh_bytes + shape_bytes + 4096;
   model->mesh = std::move(mesh);
   return model;
+}
+
+std::shared_ptr<const ObjectModel> GraspEvaluator::store(const std::string& key,
+                                                         std::shared_ptr<const ObjectModel> model,
+                                                         bool pinned) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (auto it = objects_.find(key); it != objects_.end()) {  // replaced (or loaded twice at once)
+    bytes_ -= it->second.model->bytes;
+    recency_.erase(it->second.recency);
+    objects_.erase(it);
+  }
+  recency_.push_front(key);
+  objects_[key] = Entry{model, pinned, recency_.begin()};
+  bytes_ += model->bytes;
+  // Evict the least recently used loaded objects until the budget holds (the new one may go
+  // too when it alone is over budget: the caller still holds it for this call).
+  for (auto it = recency_.end(); bytes_ > config_.cache_bytes && it != recency_.begin();) {
+    --it;
+    const auto entry = objects_.find(*it);
+    if (entry->second.pinned) continue;
+    bytes_ -= entry->second.model->bytes;
+    objects_.erase(entry);
+    it = recency_.erase(it);
+  }
+  return model;
+}
+
+std::size_t GraspEvaluator::cachedObjects() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return objects_.size();
+}
+
+std::size_t GraspEvaluator::cachedBytes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return bytes_;
 }
 
 std::shared_ptr<const ObjectModel> GraspEvaluator::loadObject(const std::string& mesh_path,
                                                               double scale) {
   const std::string key = cacheKey(mesh_path, scale);
   if (auto found = findObject(key)) return found;
-  auto model = build(key, core::Mesh::load(mesh_path, scale));
-  std::lock_guard<std::mutex> lock(mutex_);
-  return objects_.emplace(key, std::move(model)).first->second;
+  return store(key, build(key, core::Mesh::load(mesh_path, scale)), false);
 }
 
 std::shared_ptr<const ObjectModel> GraspEvaluator::addObject(const std::string& key,
                                                              const core::Mesh& mesh) {
-  auto model = build(key, mesh);
-  std::lock_guard<std::mutex> lock(mutex_);
-  objects_[key] = model;
-  return model;
+  return store(key, build(key, mesh), true);
 }
 
 std::shared_ptr<const ObjectModel> GraspEvaluator::findObject(const std::string& key) const {
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = objects_.find(key);
-  return it == objects_.end() ? nullptr : it->second;
+  if (it == objects_.end()) return nullptr;
+  recency_.splice(recency_.begin(), recency_, it->second.recency);  // now the most recent
+  return it->second.model;
 }
 
 std::vector<GraspEvaluation> GraspEvaluator::evaluate(const ObjectModel& object,
@@ -116,6 +161,11 @@ std::vector<GraspEvaluation> GraspEvaluator::evaluate(const ObjectModel& object,
     for (std::size_t i = thread_index; i < grasps.size(); i += threads) {
       GraspEvaluation& out = results[i];
       const core::Grasp& grasp = grasps[i];
+      if (request.deadline && std::chrono::steady_clock::now() > *request.deadline) {
+        out.valid = false;
+        out.message = "not evaluated: the time budget ran out";
+        continue;
+      }
       const std::string problem =
           core::graspProblem(grasp, gripper_.minOpening(), gripper_.maxOpening());
       if (!problem.empty()) {

@@ -191,10 +191,76 @@ void validateOptions(const GenerationOptions& options) {
   }
 }
 
+namespace {
+
+/// `value` of request field `name` into `out` (0 keeps the default); negative or above `limit`
+/// throws GenerationError naming the field, the value and the parameter that sets the limit.
+void applyCount(const char* name, long long value, int limit, const char* limit_param, int& out) {
+  if (value < 0) {
+    throw GenerationError(std::string(name) + " " + std::to_string(value) +
+                          " is negative (0 = the node's default, " + std::to_string(out) + ")");
+  }
+  if (value > limit) {
+    throw GenerationError(std::string(name) + " " + std::to_string(value) +
+                          " is above the limit of " + std::to_string(limit) + " (" + limit_param +
+                          ")");
+  }
+  if (value > 0) out = static_cast<int>(value);
+}
+
+}  // namespace
+
+GenerationOptions applyRequest(const GenerationOptions& defaults, const RequestFields& fields,
+                               const RequestLimits& limits) {
+  GenerationOptions options = defaults;
+  applyCount("num_grasps", fields.num_grasps, limits.max_grasps, "~max_grasps", options.num_grasps);
+  applyCount("sampling_steps", fields.sampling_steps, limits.max_sampling_steps,
+             "~max_sampling_steps", options.sampling_steps);
+  applyCount("sampling_rounds", fields.sampling_rounds, limits.max_sampling_rounds,
+             "~max_sampling_rounds", options.sampling_rounds);
+  const double threshold = fields.confidence_threshold;
+  if (!(std::isfinite(threshold) && threshold >= 0.0 && threshold <= 1.0)) {
+    char buffer[120];
+    std::snprintf(buffer, sizeof buffer,
+                  "confidence_threshold %g is not in [0, 1] (0 = the node's default)", threshold);
+    throw GenerationError(buffer);
+  }
+  if (threshold > 0.0) options.confidence_threshold = threshold;
+  options.time_budget_s = limits.time_budget_s;
+  // The node's own defaults may exceed a limit set below them: the limits bind those too.
+  applyCount("the default num_grasps", options.num_grasps, limits.max_grasps, "~max_grasps",
+             options.num_grasps);
+  applyCount("the default sampling_steps", options.sampling_steps, limits.max_sampling_steps,
+             "~max_sampling_steps", options.sampling_steps);
+  applyCount("the default sampling_rounds", options.sampling_rounds, limits.max_sampling_rounds,
+             "~max_sampling_rounds", options.sampling_rounds);
+  return options;
+}
+
+bool isFiniteGrasp(const core::Grasp& grasp) {
+  if (!grasp.pose.matrix().allFinite() || !std::isfinite(grasp.width) ||
+      !std::isfinite(grasp.confidence)) {
+    return false;
+  }
+  for (const auto& [name, value] : grasp.qualities) {
+    if (!std::isfinite(value)) return false;
+  }
+  return core::isRotation(grasp.pose.linear(), 1e-4);
+}
+
+std::size_t dropNonFinite(std::vector<core::Grasp>& grasps) {
+  const std::size_t before = grasps.size();
+  grasps.erase(std::remove_if(grasps.begin(), grasps.end(),
+                              [](const core::Grasp& g) { return !isFiniteGrasp(g); }),
+               grasps.end());
+  return before - grasps.size();
+}
+
 std::string GenerationOutput::summary() const {
   std::ostringstream s;
   s.precision(3);
   s << grasps.size() << " grasps (" << sampled << " sampled";
+  if (non_finite > 0) s << ", " << non_finite << " non-finite dropped";
   if (below_threshold > 0) s << ", " << below_threshold << " below threshold";
   if (in_collision > 0) s << ", " << in_collision << " in collision";
   s << ")";

@@ -1,6 +1,8 @@
 // GraspGenerator: the model call between the pure steps of grasp_generation.cpp.
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <utility>
 
 #include "graspldm_ros/generator/grasp_generation.h"
@@ -43,6 +45,14 @@ GenerationOutput GraspGenerator::generate(const Eigen::Matrix3Xf& cloud,
   const auto start = std::chrono::steady_clock::now();
   try {
     for (int r = 0; r < options.sampling_rounds; ++r) {
+      if (options.time_budget_s > 0 && r > 0 && msSince(start) > options.time_budget_s * 1e3) {
+        char buffer[160];
+        std::snprintf(buffer, sizeof buffer,
+                      "time budget of %.3g s (~time_budget) ran out after %d of %d sampling "
+                      "rounds; ask for fewer grasps, steps or rounds",
+                      options.time_budget_s, r, options.sampling_rounds);
+        throw GenerationError(buffer);
+      }
       model::SampleOptions sample;
       sample.num_grasps = options.num_grasps;
       sample.sampler = options.sampler;
@@ -69,6 +79,14 @@ GenerationOutput GraspGenerator::generate(const Eigen::Matrix3Xf& cloud,
     if (std::isfinite(g.width)) g.width = gripper_.clampOpening(g.width);
   }
   out.sampled = static_cast<int>(grasps.size());
+  // A sample the model could not make finite (it happens for clouds far outside the training
+  // distribution) is dropped here, so no caller ever sees a NaN grasp reported as a success.
+  out.non_finite = static_cast<int>(dropNonFinite(grasps));
+  if (grasps.empty()) {
+    throw GenerationError("the model produced no finite grasp for this cloud (" +
+                          std::to_string(out.sampled) +
+                          " sampled, all with a non-finite pose, width or score)");
+  }
   sortByConfidence(grasps);
   out.below_threshold = static_cast<int>(applyThreshold(grasps, options.confidence_threshold));
   if (options.filter_collisions && !grasps.empty()) {

@@ -46,13 +46,14 @@
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/perception/object_segmentation.h"
 #include "graspldm_ros/ros/cloud_conversions.h"
+#include "graspldm_ros/ros/node_params.h"
 
 namespace gp = graspldm_ros::perception;
 namespace conv = graspldm_ros::conversions;
 
 namespace {
 
-gp::SegmentationParams loadParams(const ros::NodeHandle& pnh) {
+gp::SegmentationParams loadParams(graspldm_ros::params::ParamReader& pnh) {
   gp::SegmentationParams p;
   auto get = [&](const char* name, float& value) {
     double v = value;
@@ -103,7 +104,7 @@ gp::SegmentationParams loadParams(const ros::NodeHandle& pnh) {
   return p;
 }
 
-gp::DepthFilterParams loadFilterParams(const ros::NodeHandle& pnh) {
+gp::DepthFilterParams loadFilterParams(graspldm_ros::params::ParamReader& pnh) {
   gp::DepthFilterParams p;
   pnh.param("median_kernel", p.median_kernel, p.median_kernel);
   double v = p.median_min_noise;
@@ -122,7 +123,8 @@ gp::DepthFilterParams loadFilterParams(const ros::NodeHandle& pnh) {
 }
 
 /// The depth filter's stages plus hole filling of ~obstacle_fill_holes_radius (0 = none).
-gp::DepthFilterParams obstacleFilterParams(const ros::NodeHandle& pnh, gp::DepthFilterParams p) {
+gp::DepthFilterParams obstacleFilterParams(graspldm_ros::params::ParamReader& pnh,
+                                           gp::DepthFilterParams p) {
   pnh.param("obstacle_fill_holes_radius", p.fill_holes_radius, 0);
   p.validate();
   return p;
@@ -138,14 +140,17 @@ geometry_msgs::Point toPoint(const Eigen::Vector3f& v) {
 
 class PerceptionNode {
  public:
-  PerceptionNode(ros::NodeHandle nh, ros::NodeHandle pnh)
-      : it_(nh), tf_listener_(tf_buffer_), params_(loadParams(pnh)), filter_(loadFilterParams(pnh)),
-        obstacle_filter_(obstacleFilterParams(pnh, filter_.params())) {
-    pnh.param<std::string>("target_frame", target_frame_, "world");
-    pnh.param("tf_timeout", tf_timeout_, 0.2);
-    pnh.param("warn_period", warn_period_, 5.0);
+  /// `reader` holds pnh's parameters; the caller rejects unknown ones after construction.
+  PerceptionNode(ros::NodeHandle nh, ros::NodeHandle pnh, graspldm_ros::params::ParamReader& reader)
+      : it_(nh), tf_listener_(tf_buffer_), params_(loadParams(reader)),
+        filter_(loadFilterParams(reader)),
+        obstacle_filter_(obstacleFilterParams(reader, filter_.params())) {
+    reader.param<std::string>("target_frame", target_frame_, "world");
+    reader.param("tf_timeout", tf_timeout_, 0.2);
+    reader.param("warn_period", warn_period_, 5.0);
     int queue_size = 5;
-    pnh.param("queue_size", queue_size, queue_size);
+    reader.param("queue_size", queue_size, queue_size);
+    reader.allow({"image_transport"});  // read by image_transport's subscriber
 
     scene_pub_ = pnh.advertise<sensor_msgs::PointCloud2>("scene_cloud", 1);
     objects_pub_ = pnh.advertise<graspldm_ros::DetectedObjects>("objects", 1);
@@ -325,8 +330,14 @@ class PerceptionNode {
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "perception_node");
+  ros::NodeHandle nh, pnh("~");  // held outside the try so that a start-up error is printed
   try {
-    PerceptionNode node{ros::NodeHandle(), ros::NodeHandle("~")};
+    graspldm_ros::params::ParamReader reader(pnh);
+    PerceptionNode node{nh, pnh, reader};
+    for (const std::string& unknown : reader.rejectUnknown()) {
+      ROS_WARN("perception_node: ignoring unknown parameter %s/%s", reader.ns().c_str(),
+               unknown.c_str());
+    }
     ros::spin();
   } catch (const std::exception& e) {
     ROS_FATAL("perception_node: %s", e.what());

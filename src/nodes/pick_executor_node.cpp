@@ -75,6 +75,7 @@
 #include "graspldm_ros/eval/declutter_metrics.h"
 #include "graspldm_ros/eval/grasp_screening.h"
 #include "graspldm_ros/ros/cloud_conversions.h"
+#include "graspldm_ros/ros/node_params.h"
 #include "graspldm_ros/ros/grasp_msg_conversions.h"
 
 namespace ev = graspldm_ros::eval;
@@ -86,58 +87,69 @@ namespace {
 class PickExecutorNode {
  public:
   PickExecutorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), tf_listener_(tf_buffer_) {
-    pnh.param<std::string>("gripper", gripper_, "panda");
-    pnh.param("rounds", rounds_, 1);
-    pnh.param<std::string>("scene_type", scene_type_, "");
-    pnh.param("seed", seed_, -1);
-    pnh.param("num_objects", num_objects_, 0);
-    pnh.param("reset_scene", reset_scene_, true);
-    pnh.param("max_attempts", max_attempts_, 0);
-    pnh.param("max_consecutive_failures", rules_.max_consecutive_failures, 2);
-    pnh.param("num_grasps", num_grasps_, 100);
-    pnh.param("sampling_steps", sampling_steps_, 0);
-    pnh.param("sampling_rounds", sampling_rounds_, 1);
-    pnh.param("confidence_threshold", confidence_threshold_, 0.0);
-    pnh.param("filter_collisions", filter_collisions_, true);
-    pnh.param("seed_grasps", seed_grasps_, 0);
-    pnh.param("settle_time", settle_time_, 0.5);
-    pnh.param("perception_timeout", perception_timeout_, 10.0);
-    pnh.param("service_timeout", service_timeout_, 60.0);
-    pnh.param<std::string>("results_file", results_file_, "");
-    pnh.param("shutdown_when_done", shutdown_when_done_, false);
+    graspldm_ros::params::ParamReader reader(pnh);
+    reader.param<std::string>("gripper", gripper_, "panda");
+    reader.param("rounds", rounds_, 1);
+    reader.param<std::string>("scene_type", scene_type_, "");
+    reader.param("seed", seed_, -1);
+    reader.param("num_objects", num_objects_, 0);
+    reader.param("reset_scene", reset_scene_, true);
+    reader.param("max_attempts", max_attempts_, 0);
+    reader.param("max_consecutive_failures", rules_.max_consecutive_failures, 2);
+    reader.param("num_grasps", num_grasps_, 100);
+    reader.param("sampling_steps", sampling_steps_, 0);
+    reader.param("sampling_rounds", sampling_rounds_, 1);
+    reader.param("confidence_threshold", confidence_threshold_, 0.0);
+    reader.param("filter_collisions", filter_collisions_, true);
+    reader.param("seed_grasps", seed_grasps_, 0);
+    reader.param("settle_time", settle_time_, 0.5);
+    reader.param("perception_timeout", perception_timeout_, 10.0);
+    reader.param("service_timeout", service_timeout_, 60.0);
+    reader.param<std::string>("results_file", results_file_, "");
+    reader.param("shutdown_when_done", shutdown_when_done_, false);
 
-    pnh.param("screen", screen_enabled_, true);
-    pnh.param("best_over_objects", best_over_objects_, false);
-    pnh.param<std::string>("camera_frame", camera_frame_, "camera_depth_optical_frame");
-    pnh.param("table_height", table_height_, 0.0);
+    reader.param("screen", screen_enabled_, true);
+    reader.param("best_over_objects", best_over_objects_, false);
+    reader.param<std::string>("camera_frame", camera_frame_, "camera_depth_optical_frame");
+    reader.param("table_height", table_height_, 0.0);
     if (screen_enabled_) {
       ev::GraspScreeningParams sp;
-      pnh.param("collision_point_radius", sp.point_radius, sp.point_radius);
-      pnh.param("pre_grasp_distance", sp.pre_grasp_distance, sp.pre_grasp_distance);
+      reader.param("collision_point_radius", sp.point_radius, sp.point_radius);
+      reader.param("pre_grasp_distance", sp.pre_grasp_distance, sp.pre_grasp_distance);
       sp.shadow_depth = 0.04;
       sp.approach_push = 0.01;
       sp.min_pad_depth = 0.008;
-      pnh.param("shadow_depth", sp.shadow_depth, sp.shadow_depth);
-      pnh.param("approach_push", sp.approach_push, sp.approach_push);
-      pnh.param("approach_push_step", sp.approach_push_step, sp.approach_push_step);
-      pnh.param("min_pad_depth", sp.min_pad_depth, sp.min_pad_depth);
+      reader.param("shadow_depth", sp.shadow_depth, sp.shadow_depth);
+      reader.param("approach_push", sp.approach_push, sp.approach_push);
+      reader.param("approach_push_step", sp.approach_push_step, sp.approach_push_step);
+      reader.param("min_pad_depth", sp.min_pad_depth, sp.min_pad_depth);
       sp.failed_grasp_radius = 0.02;
       double failed_angle_deg = sp.failed_grasp_angle * 180.0 / M_PI;
-      pnh.param("failed_grasp_radius", sp.failed_grasp_radius, sp.failed_grasp_radius);
-      pnh.param("failed_grasp_angle_deg", failed_angle_deg, failed_angle_deg);
+      reader.param("failed_grasp_radius", sp.failed_grasp_radius, sp.failed_grasp_radius);
+      reader.param("failed_grasp_angle_deg", failed_angle_deg, failed_angle_deg);
       sp.failed_grasp_angle = failed_angle_deg * M_PI / 180.0;
       sp.failed_target_distance = 0.02;
-      pnh.param("failed_target_distance", sp.failed_target_distance, sp.failed_target_distance);
+      reader.param("failed_target_distance", sp.failed_target_distance, sp.failed_target_distance);
       sp.pass_without_shadow = true;
-      pnh.param("pass_without_shadow", sp.pass_without_shadow, sp.pass_without_shadow);
+      reader.param("pass_without_shadow", sp.pass_without_shadow, sp.pass_without_shadow);
       const std::string urdf_dir =
-          pnh.param<std::string>("urdf_dir", ros::package::getPath("graspldm_ros") + "/urdf");
+          reader.param<std::string>("urdf_dir", ros::package::getPath("graspldm_ros") + "/urdf");
       // Throws (and the node exits with the message) for bad parameters or an unknown gripper.
       const gc::GripperModel model = gc::GripperModel::load(gripper_, urdf_dir);
       screen_ = std::make_unique<ev::GraspScreen>(model, sp);
       ev::GraspScreeningParams no_shadow = sp;
       no_shadow.shadow_depth = 0.0;
       screen_without_camera_ = std::make_unique<ev::GraspScreen>(model, no_shadow);
+    }
+    if (!screen_enabled_) {  // the screen's parameters are valid names even when it is off
+      reader.allow({"collision_point_radius", "pre_grasp_distance", "shadow_depth", "approach_push",
+                    "approach_push_step", "min_pad_depth", "failed_grasp_radius",
+                    "failed_grasp_angle_deg", "failed_target_distance", "pass_without_shadow",
+                    "urdf_dir"});
+    }
+    for (const std::string& unknown : reader.rejectUnknown()) {
+      ROS_WARN("pick_executor: ignoring unknown parameter %s/%s", reader.ns().c_str(),
+               unknown.c_str());
     }
 
     status_pub_ = pnh.advertise<std_msgs::String>("status", 20, true);
@@ -562,7 +574,14 @@ class PickExecutorNode {
 int main(int argc, char** argv) {
   ros::init(argc, argv, "pick_executor");
   ros::NodeHandle nh, pnh("~");
-  PickExecutorNode node(nh, pnh);
+  std::unique_ptr<PickExecutorNode> holder;
+  try {
+    holder = std::make_unique<PickExecutorNode>(nh, pnh);
+  } catch (const std::exception& e) {
+    ROS_FATAL("pick_executor: %s", e.what());
+    return 1;
+  }
+  PickExecutorNode& node = *holder;
   ros::AsyncSpinner spinner(1);  // the objects callback runs while run() blocks in service calls
   spinner.start();
   const int code = node.run();

@@ -60,6 +60,7 @@
 #include "graspldm_ros/RemoveObject.h"
 #include "graspldm_ros/ResetScene.h"
 #include "graspldm_ros/core/gripper_model.h"
+#include "graspldm_ros/ros/node_params.h"
 #include "graspldm_ros/sim/depth_noise.h"
 #include "graspldm_ros/sim/pick_execution.h"
 #include "graspldm_ros/sim/pinhole_camera.h"
@@ -70,11 +71,11 @@ namespace sim = graspldm_ros::sim;
 
 namespace {
 
-/// A 3-vector parameter; `fallback` when unset. Throws std::invalid_argument for a wrong size.
-Eigen::Vector3d vectorParam(const ros::NodeHandle& pnh, const std::string& name,
+/// A 3-vector parameter; `fallback` when unset. Throws for a wrong size or type.
+Eigen::Vector3d vectorParam(graspldm_ros::params::ParamReader& params, const std::string& name,
                             const Eigen::Vector3d& fallback) {
   std::vector<double> v;
-  if (!pnh.getParam(name, v)) return fallback;
+  if (!params.get(name, v)) return fallback;
   if (v.size() != 3) {
     throw std::invalid_argument("~" + name + " must be a list of 3 numbers, got " +
                                 std::to_string(v.size()));
@@ -90,10 +91,10 @@ double numberOf(XmlRpc::XmlRpcValue& v, const std::string& what) {
 
 /// ~object_meshes: a list of {path, scale (1), type (file stem), density (150), friction (0.75)}
 /// or of plain path strings. Empty / unset = the built-in primitives.
-std::vector<sim::ObjectSpec> loadObjectSet(const ros::NodeHandle& pnh, double density,
-                                           double friction) {
+std::vector<sim::ObjectSpec> loadObjectSet(graspldm_ros::params::ParamReader& params,
+                                           double density, double friction) {
   XmlRpc::XmlRpcValue list;
-  if (!pnh.getParam("object_meshes", list)) return sim::makeObjectSet(sim::builtinPrimitives(), density, friction);
+  if (!params.get("object_meshes", list)) return sim::makeObjectSet(sim::builtinPrimitives(), density, friction);
   if (list.getType() != XmlRpc::XmlRpcValue::TypeArray) {
     throw std::invalid_argument("~object_meshes must be a list");
   }
@@ -109,6 +110,17 @@ std::vector<sim::ObjectSpec> loadObjectSet(const ros::NodeHandle& pnh, double de
     if (item.getType() != XmlRpc::XmlRpcValue::TypeStruct || !item.hasMember("path")) {
       throw std::invalid_argument(where + " must be a path or a {path, scale, ...} map");
     }
+    for (auto key = item.begin(); key != item.end(); ++key) {
+      const std::string& k = key->first;
+      if (k != "path" && k != "scale" && k != "type" && k != "density" && k != "friction") {
+        throw std::invalid_argument(where + ": unknown key '" + k +
+                                    "' (known: path, scale, type, density, friction)");
+      }
+    }
+    if (item["path"].getType() != XmlRpc::XmlRpcValue::TypeString ||
+        (item.hasMember("type") && item["type"].getType() != XmlRpc::XmlRpcValue::TypeString)) {
+      throw std::invalid_argument(where + ": path and type must be strings");
+    }
     const std::string path = static_cast<std::string>(item["path"]);
     const double scale = item.hasMember("scale") ? numberOf(item["scale"], where + ".scale") : 1.0;
     const std::string type = item.hasMember("type") ? static_cast<std::string>(item["type"]) : "";
@@ -123,73 +135,81 @@ class SimWorldNode {
  public:
   SimWorldNode(ros::NodeHandle nh, ros::NodeHandle pnh)
       : nh_(nh), pnh_(pnh), it_(nh) {
-    pnh_.param<std::string>("scene_type", scene_type_, "packed");
-    pnh_.param("seed", seed_, 0);
-    pnh_.param("num_objects", num_objects_, 5);
-    pnh_.param("rate", rate_, 5.0);
-    pnh_.param("physics_rate", physics_rate_, 240.0);
-    pnh_.param("max_catch_up", max_catch_up_, 0.5);
-    pnh_.param<std::string>("world_frame", world_frame_, "world");
-    pnh_.param<std::string>("table_frame", table_frame_, "table");
-    pnh_.param<std::string>("camera_frame", camera_frame_, "camera_depth_optical_frame");
-    pnh_.param("publish_mask", publish_mask_, true);
+    graspldm_ros::params::ParamReader reader(pnh_);
+    reader.param<std::string>("scene_type", scene_type_, "packed");
+    reader.param("seed", seed_, 0);
+    reader.param("num_objects", num_objects_, 5);
+    reader.param("rate", rate_, 5.0);
+    reader.param("physics_rate", physics_rate_, 240.0);
+    reader.param("max_catch_up", max_catch_up_, 0.5);
+    reader.param<std::string>("world_frame", world_frame_, "world");
+    reader.param<std::string>("table_frame", table_frame_, "table");
+    reader.param<std::string>("camera_frame", camera_frame_, "camera_depth_optical_frame");
+    reader.param("publish_mask", publish_mask_, true);
     const char* ros_home = std::getenv("ROS_HOME");
     const char* home = std::getenv("HOME");
     const std::string default_mesh_dir =
         (ros_home ? std::string(ros_home) : std::string(home ? home : "/tmp") + "/.ros") +
         "/graspldm_sim_world";
-    pnh_.param<std::string>("mesh_dir", mesh_dir_, default_mesh_dir);
+    reader.param<std::string>("mesh_dir", mesh_dir_, default_mesh_dir);
     std::string noise_model;
-    pnh_.param<std::string>("depth_noise", noise_model, "none");
-    pnh_.param("noise_seed", noise_seed_, 0);
+    reader.param<std::string>("depth_noise", noise_model, "none");
+    reader.param("noise_seed", noise_seed_, 0);
     const std::string package = ros::package::getPath("graspldm_ros");
-    pnh_.param<std::string>("urdf_dir", urdf_dir_, package + "/urdf");
+    reader.param<std::string>("urdf_dir", urdf_dir_, package + "/urdf");
     std::string pick_config;
-    pnh_.param<std::string>("pick_config", pick_config, package + "/config/pick_execution.yaml");
-    pick_params_ = std::filesystem::exists(pick_config) ? sim::PickExecutionParams::fromYaml(pick_config)
-                                                        : sim::PickExecutionParams{};
+    reader.param<std::string>("pick_config", pick_config, package + "/config/pick_execution.yaml");
+    // A missing config is an error, never a silent fall-back to built-in defaults.
+    pick_params_ = sim::PickExecutionParams::fromYaml(pick_config);
     if (!(rate_ > 0.0)) throw std::invalid_argument("~rate must be positive");
     if (!(physics_rate_ > 0.0)) throw std::invalid_argument("~physics_rate must be positive");
     if (seed_ < 0) throw std::invalid_argument("~seed must be >= 0");
     if (noise_seed_ < 0) throw std::invalid_argument("~noise_seed must be >= 0");
 
     // Camera: intrinsics, then the pose (eye + look_at if both are given, else a sphere view).
-    pnh_.param("camera/width", intrinsics_.width, 640);
-    pnh_.param("camera/height", intrinsics_.height, 480);
-    pnh_.param("camera/fx", intrinsics_.fx, 540.0);
-    pnh_.param("camera/fy", intrinsics_.fy, 540.0);
-    pnh_.param("camera/cx", intrinsics_.cx, -1.0);
-    pnh_.param("camera/cy", intrinsics_.cy, -1.0);
+    reader.param("camera/width", intrinsics_.width, 640);
+    reader.param("camera/height", intrinsics_.height, 480);
+    reader.param("camera/fx", intrinsics_.fx, 540.0);
+    reader.param("camera/fy", intrinsics_.fy, 540.0);
+    reader.param("camera/cx", intrinsics_.cx, -1.0);
+    reader.param("camera/cy", intrinsics_.cy, -1.0);
     if (intrinsics_.cx < 0) intrinsics_.cx = 0.5 * intrinsics_.width;
     if (intrinsics_.cy < 0) intrinsics_.cy = 0.5 * intrinsics_.height;
     intrinsics_.validate();
 
     sim::SimWorldOptions options;
     options.time_step = 1.0 / physics_rate_;
-    pnh_.param("camera/z_near", options.render.z_near, options.render.z_near);
-    pnh_.param("camera/z_far", options.render.z_far, options.render.z_far);
+    reader.param("camera/z_near", options.render.z_near, options.render.z_near);
+    reader.param("camera/z_far", options.render.z_far, options.render.z_far);
     options.scene.workspace.origin =
-        vectorParam(pnh_, "workspace/origin", options.scene.workspace.origin);
-    pnh_.param("workspace/size", options.scene.workspace.size, options.scene.workspace.size);
+        vectorParam(reader, "workspace/origin", options.scene.workspace.origin);
+    reader.param("workspace/size", options.scene.workspace.size, options.scene.workspace.size);
     options.table_height = options.scene.workspace.origin.z();
     double density = 150.0, friction = 0.75;
-    pnh_.param("density", density, density);
-    pnh_.param("friction", friction, friction);
-    options.object_set = loadObjectSet(pnh_, density, friction);
+    reader.param("density", density, density);
+    reader.param("friction", friction, friction);
+    options.object_set = loadObjectSet(reader, density, friction);
 
     const sim::Workspace& ws = options.scene.workspace;
     sim::SphereViewpoint view = sim::SphereViewpoint::gigaSideView(ws.origin, ws.size);
-    pnh_.param("camera/radius", view.radius, view.radius);
-    pnh_.param("camera/polar", view.polar, view.polar);
-    pnh_.param("camera/azimuth", view.azimuth, view.azimuth);
-    view.centre = vectorParam(pnh_, "camera/target", view.centre);
-    if (pnh_.hasParam("camera/eye") || pnh_.hasParam("camera/look_at")) {
-      camera_from_world_ = sim::lookAt(vectorParam(pnh_, "camera/eye", view.eye()),
-                                       vectorParam(pnh_, "camera/look_at", view.centre));
+    reader.param("camera/radius", view.radius, view.radius);
+    reader.param("camera/polar", view.polar, view.polar);
+    reader.param("camera/azimuth", view.azimuth, view.azimuth);
+    view.centre = vectorParam(reader, "camera/target", view.centre);
+    std::vector<double> unused;
+    const bool has_eye = reader.get("camera/eye", unused), has_look = reader.get("camera/look_at", unused);
+    if (has_eye || has_look) {
+      camera_from_world_ = sim::lookAt(vectorParam(reader, "camera/eye", view.eye()),
+                                       vectorParam(reader, "camera/look_at", view.centre));
     } else {
       camera_from_world_ = view.cameraFromWorld();
     }
 
+    // Written by this node itself (a restarted node finds them): ~objects, ~object_meshes/<name>.
+    reader.allow({"objects", "image_transport"});
+    for (const std::string& unknown : reader.rejectUnknown()) {
+      ROS_WARN("sim_world: ignoring unknown parameter %s/%s", reader.ns().c_str(), unknown.c_str());
+    }
     world_ = std::make_unique<sim::SimWorld>(options);
     noise_ = std::make_unique<sim::DepthNoise>(noise_model, static_cast<std::uint64_t>(noise_seed_));
 

@@ -173,6 +173,11 @@ int main(int argc, char** argv) {
         }
       }
     }
+  } catch (const gc::MeshError& e) {
+    // A local tool on the user's own file: the importer's words are shown too.
+    std::cerr << "inspect_assets: " << e.what() << "\n";
+    if (!e.detail().empty()) std::cerr << "  importer: " << e.detail() << "\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "inspect_assets: " << e.what() << "\n";
     return 1;

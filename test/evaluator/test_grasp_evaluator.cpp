@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "../support/acronym_example.h"
+#include "../support/temp_dir.h"
 
 #include "graspldm_ros/core/mesh_primitives.h"
 #include "graspldm_ros/data/acronym_file.h"
@@ -196,4 +197,39 @@ TEST_F(GraspEvaluatorTest, MugFirmGraspsHoldAirGraspsFailWallGraspsCollide) {
   EXPECT_FALSE(r[4].success);
   EXPECT_FALSE(r[4].physics_run);
   EXPECT_NE(r[4].message.find("collides"), std::string::npos) << r[4].message;
+}
+
+// Loaded objects are kept within EvaluatorConfig::cache_bytes (each distinct scale of a file is
+// its own object), least recently used out first; objects registered in memory stay.
+TEST_F(GraspEvaluatorTest, ObjectCacheStaysWithinItsBudget) {
+  graspldm_ros::test_support::TempDir dir("evaluator_cache");
+  const std::string box = dir.file("box.obj");
+  gc::makeBox(Eigen::Vector3d(0.02, 0.03, 0.04), 2).save(box);
+
+  ge::EvaluatorConfig unbounded;
+  ge::GraspEvaluator probe(panda_, unbounded);
+  const std::size_t one = probe.loadObject(box, 1.0)->bytes;
+  ASSERT_GT(one, 1000u);
+
+  ge::EvaluatorConfig config;
+  config.cache_bytes = 3 * one + one / 2;  // room for three boxes
+  ge::GraspEvaluator evaluator(panda_, config);
+  const auto pinned = evaluator.addObject("world_box", gc::makeBox(Eigen::Vector3d(0.05, 0.05, 0.05)));
+  for (int i = 0; i < 40; ++i) {
+    const double scale = 1.0 + 0.01 * i;
+    const auto object = evaluator.loadObject(box, scale);
+    ASSERT_TRUE(object);
+    EXPECT_LE(evaluator.cachedBytes(), config.cache_bytes + pinned->bytes) << i;
+  }
+  EXPECT_LE(evaluator.cachedObjects(), 4u);
+  EXPECT_EQ(evaluator.findObject("world_box"), pinned);  // never evicted
+  // The most recent scales are still there: loading one again returns the cached object.
+  const auto recent = evaluator.loadObject(box, 1.39);
+  EXPECT_EQ(evaluator.loadObject(box, 1.39), recent);
+
+  // A budget of 0 keeps nothing beyond the call that loaded it.
+  config.cache_bytes = 0;
+  ge::GraspEvaluator none(panda_, config);
+  EXPECT_TRUE(none.loadObject(box, 1.0));
+  EXPECT_EQ(none.cachedObjects(), 0u);
 }

@@ -310,5 +310,69 @@ TEST(Geometry, PlannerGraspCarriesMoveItFields) {
   EXPECT_DOUBLE_EQ(toPlannerGrasp(wide, gripper, "w").grasp_posture.at("panda_finger_joint1"), 0.04);
 }
 
+
+// The request fields of ~generate_grasps: 0 keeps the node's default, negative, non-finite and
+// out-of-limit values are refused with the field and the limit named (they used to fall back
+// to the defaults silently, or to run for minutes).
+TEST(RequestFields, ZeroKeepsTheDefaultAndBadValuesAreRefusedWithTheLimitNamed) {
+  GenerationOptions defaults;
+  defaults.num_grasps = 100;
+  defaults.sampling_rounds = 2;
+  RequestLimits limits;
+  const GenerationOptions same = applyRequest(defaults, {}, limits);
+  EXPECT_EQ(same.num_grasps, 100);
+  EXPECT_EQ(same.sampling_steps, 10);
+  EXPECT_EQ(same.sampling_rounds, 2);
+  EXPECT_DOUBLE_EQ(same.time_budget_s, 10.0);
+
+  const GenerationOptions set = applyRequest(defaults, {30, 20, 3, 0.25}, limits);
+  EXPECT_EQ(set.num_grasps, 30);
+  EXPECT_EQ(set.sampling_steps, 20);
+  EXPECT_EQ(set.sampling_rounds, 3);
+  EXPECT_DOUBLE_EQ(set.confidence_threshold, 0.25);
+
+  auto message = [&](RequestFields fields) {
+    try {
+      applyRequest(defaults, fields, limits);
+    } catch (const GenerationError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message({1000000000, 0, 0, 0}),
+            "num_grasps 1000000000 is above the limit of 1000 (~max_grasps)");
+  EXPECT_EQ(message({0, 1000000, 0, 0}),
+            "sampling_steps 1000000 is above the limit of 100 (~max_sampling_steps)");
+  EXPECT_EQ(message({0, 0, 1000000, 0}),
+            "sampling_rounds 1000000 is above the limit of 16 (~max_sampling_rounds)");
+  EXPECT_EQ(message({-5, 0, 0, 0}), "num_grasps -5 is negative (0 = the node's default, 100)");
+  EXPECT_EQ(message({0, -1, 0, 0}), "sampling_steps -1 is negative (0 = the node's default, 10)");
+  EXPECT_EQ(message({0, 0, -2, 0}), "sampling_rounds -2 is negative (0 = the node's default, 2)");
+  EXPECT_EQ(message({0, 0, 0, std::nan("")}),
+            "confidence_threshold nan is not in [0, 1] (0 = the node's default)");
+  EXPECT_NE(message({0, 0, 0, -0.5}).find("not in [0, 1]"), std::string::npos);
+  EXPECT_NE(message({0, 0, 0, INFINITY}).find("not in [0, 1]"), std::string::npos);
+  EXPECT_EQ(message({1000, 100, 16, 1.0}), "");  // the limits themselves are allowed
+
+  limits.max_grasps = 50;  // a node default above its own limit is refused too
+  EXPECT_EQ(message({}), "the default num_grasps 100 is above the limit of 50 (~max_grasps)");
+}
+
+TEST(RequestFields, NonFiniteGraspsAreDroppedAndCounted) {
+  std::vector<core::Grasp> grasps{withConfidence(0.9, 1), withConfidence(0.8, 2),
+                                  withConfidence(0.7, 3), withConfidence(0.6, 4),
+                                  withConfidence(0.5, 5), withConfidence(0.4, 6)};
+  grasps[1].pose.translation().x() = kNaN;
+  grasps[2].width = INFINITY;
+  grasps[3].confidence = kNaN;
+  grasps[4].qualities["epsilon"] = kNaN;
+  grasps[5].pose.linear() *= 2.0;  // finite, but not a rotation
+  EXPECT_FALSE(isFiniteGrasp(grasps[1]));
+  EXPECT_TRUE(isFiniteGrasp(grasps[0]));
+  EXPECT_EQ(dropNonFinite(grasps), 5u);
+  ASSERT_EQ(grasps.size(), 1u);
+  EXPECT_DOUBLE_EQ(grasps[0].confidence, 0.9);
+}
+
 }  // namespace
 }  // namespace graspldm_ros::generator

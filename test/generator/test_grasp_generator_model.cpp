@@ -178,6 +178,24 @@ TEST_F(ToyModelTest, SeedsReproduceAndRoundsOnlyAddCandidates) {
   EXPECT_TRUE(x.grasps.front().pose.isApprox(y.grasps.front().pose, 1e-9));
 }
 
+// A request over its time budget ends before its next round with the budget named; the rounds
+// already run are not reported as a partial success.
+TEST_F(ToyModelTest, TimeBudgetEndsALongRequestBetweenRounds) {
+  GenerationOptions slow = options(20, 3);
+  slow.sampling_rounds = 5;
+  slow.time_budget_s = 1e-9;
+  try {
+    generator_->generate(boxCloud(), slow);
+    FAIL() << "a request over its budget must fail";
+  } catch (const GenerationError& e) {
+    EXPECT_NE(std::string(e.what()).find("time budget of 1e-09 s (~time_budget) ran out after 1 of 5"),
+              std::string::npos)
+        << e.what();
+  }
+  slow.time_budget_s = 60.0;
+  EXPECT_EQ(generator_->generate(boxCloud(), slow).sampled, 100);
+}
+
 TEST_F(ToyModelTest, ThresholdAndCollisionFilter) {
   const GenerationOutput all = generator_->generate(boxCloud(), options(60));
   // A threshold between the best and the worst confidence splits the set.

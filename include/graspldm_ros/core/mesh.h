@@ -21,7 +21,15 @@ namespace graspldm_ros::core {
 /// or a mesh whose topology does not allow the requested computation.
 class MeshError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit MeshError(const std::string& what, std::string detail = {})
+      : std::runtime_error(what), detail_(std::move(detail)) {}
+  /// The importer's own words about a file it could not parse. They may quote the file's
+  /// content, so what() never includes them: show them only to whoever owns the file (a local
+  /// tool), never in a reply to a remote caller.
+  const std::string& detail() const { return detail_; }
+
+ private:
+  std::string detail_;
 };
 
 /// Result of Mesh::check(): the topological defects that make volume integrals meaningless.

@@ -11,9 +11,12 @@
 // ROS-free. Objects are loaded once (mesh, BVH for contacts, Bullet decomposition) and shared.
 #pragma once
 
+#include <chrono>
+#include <list>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,6 +45,10 @@ struct EvaluatorConfig {
   /// false: at each grasp's own width.
   bool collision_at_max_opening = true;
   int threads = 1;  ///< worker threads for a batch (results do not depend on it)
+  /// Objects loaded with loadObject are kept, least recently used first out, while their
+  /// estimated size (ObjectModel::bytes) stays within this; 0 keeps none beyond the call.
+  /// Objects registered with addObject are never evicted (they cannot be reloaded).
+  std::size_t cache_bytes = std::size_t{256} << 20;
 };
 
 /// What the evaluator derives from one mesh, once.
@@ -52,6 +59,8 @@ struct ObjectModel {
   double torque_scale = 0.0;              ///< ρ = max vertex distance from the COM
   std::shared_ptr<const quality::ContactFinder> contacts;
   std::shared_ptr<const sim::ObjectGeometry> geometry;
+  /// Estimated memory: mesh, contact BVH and collision shapes (for the cache's budget).
+  std::size_t bytes = 0;
 };
 
 struct EvaluationRequest {
@@ -61,6 +70,9 @@ struct EvaluationRequest {
   bool run_physics = true;
   double density = -1.0;   ///< ≤ 0: EvaluatorConfig::density
   double friction = -1.0;  ///< ≤ 0: EvaluatorConfig::friction
+  /// Grasps not started by then are returned valid = false, "not evaluated: the time budget
+  /// ran out" (the ones under way finish). Unset = no limit.
+  std::optional<std::chrono::steady_clock::time_point> deadline;
 };
 
 struct GraspEvaluation {
@@ -83,8 +95,9 @@ class GraspEvaluator {
  public:
   GraspEvaluator(const core::GripperModel& gripper, EvaluatorConfig config = EvaluatorConfig());
 
-  /// Loads (once; later calls return the cached model) a mesh file scaled to metres.
-  /// Throws core::MeshError / sim::CollisionShapeError with a message naming the file.
+  /// Loads a mesh file scaled to metres; later calls return the cached model while it is in the
+  /// cache (EvaluatorConfig::cache_bytes). Throws core::MeshError / sim::CollisionShapeError
+  /// with a message naming the file.
   std::shared_ptr<const ObjectModel> loadObject(const std::string& mesh_path, double scale = 1.0);
   /// Registers an in-memory mesh under `key` (e.g. a simulated world's object name).
   std::shared_ptr<const ObjectModel> addObject(const std::string& key, const core::Mesh& mesh);
@@ -100,14 +113,28 @@ class GraspEvaluator {
   const core::GripperModel& gripper() const { return gripper_; }
   const EvaluatorConfig& config() const { return config_; }
 
+  /// Objects held now and their estimated bytes (loaded + registered).
+  std::size_t cachedObjects() const;
+  std::size_t cachedBytes() const;
+
  private:
+  struct Entry {
+    std::shared_ptr<const ObjectModel> model;
+    bool pinned = false;  ///< registered with addObject: never evicted
+    std::list<std::string>::iterator recency;
+  };
   std::shared_ptr<const ObjectModel> build(const std::string& key, core::Mesh mesh) const;
+  /// Inserts (or replaces) under the lock and evicts down to the budget.
+  std::shared_ptr<const ObjectModel> store(const std::string& key,
+                                           std::shared_ptr<const ObjectModel> model, bool pinned);
 
   core::GripperModel gripper_;
   EvaluatorConfig config_;
   quality::GripperCollisionChecker collision_;
   mutable std::mutex mutex_;
-  std::map<std::string, std::shared_ptr<const ObjectModel>> objects_;
+  std::map<std::string, Entry> objects_;
+  mutable std::list<std::string> recency_;  ///< most recently used first
+  std::size_t bytes_ = 0;
 };
 
 }  // namespace graspldm_ros::evaluator

@@ -115,6 +115,43 @@ class CollisionFilter {
 /// for a zero / non-finite normal.
 Eigen::Isometry3d tablePoseFromPlane(const Eigen::Vector4d& plane);
 
+/// Upper bounds on what one request may ask for: every request field beyond them is refused with
+/// the limit named, so no request can hold the model (or memory) for long. The defaults keep the
+/// longest allowed request to a few seconds on one core; a node exposes each as a parameter.
+struct RequestLimits {
+  int max_grasps = 1000;          ///< num_grasps (also the samples per round)
+  int max_sampling_rounds = 16;
+  /// DDIM steps; the default sampler takes 10. Full DDPM (the model's 1000 steps) needs this
+  /// raised on purpose: it costs about 1.2 s per round of 100 grasps.
+  int max_sampling_steps = 100;
+  /// Wall-clock budget of one generate() call, checked before each sampling round (so a call
+  /// ends at most one round after it); ≤ 0 = no budget.
+  double time_budget_s = 10.0;
+};
+
+/// The request's own values (0 = the node's default), as they arrive.
+struct RequestFields {
+  long long num_grasps = 0;
+  long long sampling_steps = 0;
+  long long sampling_rounds = 0;
+  double confidence_threshold = 0.0;  ///< 0 = the default; must be finite, in [0, 1]
+};
+
+struct GenerationOptions;
+
+/// `defaults` with the request's non-zero fields applied; throws GenerationError naming the
+/// field for a negative, non-finite or out-of-limit value, e.g. "num_grasps 1000000000 is above
+/// the limit of 1000 (~max_grasps)". The limits' time budget becomes options.time_budget_s.
+GenerationOptions applyRequest(const GenerationOptions& defaults, const RequestFields& fields,
+                               const RequestLimits& limits);
+
+/// True when the pose, width, confidence and every quality of `grasp` are finite and the pose's
+/// rotation is a rotation.
+bool isFiniteGrasp(const core::Grasp& grasp);
+
+/// Removes grasps that are not isFiniteGrasp, keeping order; returns how many were removed.
+std::size_t dropNonFinite(std::vector<core::Grasp>& grasps);
+
 struct GenerationOptions {
   int num_grasps = 100;       ///< returned at most; also the samples per round
   int sampling_steps = 10;    ///< DDIM steps (≥ the model's diffusion steps: full DDPM)
@@ -140,6 +177,9 @@ struct GenerationOptions {
   SceneObstacles obstacles;   ///< used when filter_collisions; empty points → table only
   CollisionFilterOptions collision;
   double min_extent = kMinCloudExtent;
+  /// Wall-clock budget (s), checked before each sampling round; ≤ 0 = none. A call over budget
+  /// throws GenerationError naming the budget and the rounds done.
+  double time_budget_s = 0.0;
 };
 
 struct GenerationOutput {
@@ -150,9 +190,10 @@ struct GenerationOutput {
   int sampled = 0;                  ///< grasps drawn over all rounds
   int below_threshold = 0;
   int in_collision = 0;
+  int non_finite = 0;               ///< samples dropped for a NaN / inf pose, width or score
   double model_ms = 0.0;            ///< wall time inside the model
   double filter_ms = 0.0;           ///< collision filtering
-  /// "100 grasps (200 sampled, 37 below threshold, 63 in collision), best 0.93, seed 7,
+  /// "100 grasps (200 sampled, 2 non-finite dropped, 37 below threshold, 63 in collision), best 0.93, seed 7,
   /// 41.2 ms model + 3.1 ms collision filter"
   std::string summary() const;
 };
@@ -170,8 +211,10 @@ class GraspGenerator {
   GraspGenerator(std::shared_ptr<const model::GraspLdm> model, core::GripperModel gripper,
                  std::optional<core::GripperModel> model_gripper = std::nullopt);
 
-  /// Steps 1–5 above. Throws GenerationError for a bad cloud or options; model::ModelError
-  /// from the model is rethrown as GenerationError with its message.
+  /// Steps 1–5 above; samples with a non-finite pose, width or score are dropped and counted
+  /// (GenerationOutput::non_finite). Throws GenerationError for a bad cloud or options, when no
+  /// finite sample is left, or when options.time_budget_s runs out; model::ModelError from the
+  /// model is rethrown as GenerationError with its message.
   GenerationOutput generate(const Eigen::Matrix3Xf& cloud, const GenerationOptions& options) const;
 
   const model::GraspLdm& model() const { return *model_; }
