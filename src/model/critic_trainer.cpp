@@ -14,6 +14,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "config_yaml.h"
+#include "resume_state.h"
 #include "training_csv.h"
 #include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/model/grasp_ldm.h"
@@ -339,19 +340,36 @@ std::string fmt(double v) {
   return s.str();
 }
 
-void saveCheckpoint(const std::string& path, GraspCritic& critic, torch::optim::Adam& opt, int step) {
+/// Besides weights and optimiser: everything else that decides the rest of a run (a resumed run
+/// is bit-identical to an uninterrupted one).
+struct RunState {
+  torch::Tensor rng;        ///< the batch and crop std::mt19937_64
+  torch::Tensor torch_rng;  ///< torch's default CPU generator
+  double loss_sum = 0, acc_sum = 0;  ///< the open log interval
+  int interval = 0;
+};
+
+void saveCheckpoint(const std::string& path, GraspCritic& critic, torch::optim::Adam& opt, int step,
+                    const std::mt19937_64& rng, double loss_sum, double acc_sum, int interval) {
   torch::serialize::OutputArchive archive, a_net, a_opt;
   critic->save(a_net);
   opt.save(a_opt);
   archive.write("critic", a_net);
   archive.write("optimizer", a_opt);
   archive.write("step", torch::tensor(static_cast<std::int64_t>(step)));
+  archive.write("rng", detail::engineState(rng));
+  archive.write("torch_rng", detail::torchRngState());
+  archive.write("log_sums", torch::tensor(std::vector<double>{loss_sum, acc_sum}, torch::kFloat64));
+  archive.write("log_count", torch::tensor(static_cast<std::int64_t>(interval)));
   const std::string tmp = path + ".tmp";
   archive.save_to(tmp);
   if (std::rename(tmp.c_str(), path.c_str()) != 0) throw ModelError("cannot rename to " + path);
 }
 
-int loadCheckpoint(const std::string& path, GraspCritic& critic, torch::optim::Adam& opt) {
+/// Restores weights and optimiser and returns the step; `has_run` tells whether `run` was filled
+/// (checkpoints written before the run state was recorded lack it).
+int loadCheckpoint(const std::string& path, GraspCritic& critic, torch::optim::Adam& opt,
+                   RunState& run, bool& has_run) {
   try {
     torch::serialize::InputArchive archive, a_net, a_opt;
     archive.load_from(path);
@@ -361,6 +379,16 @@ int loadCheckpoint(const std::string& path, GraspCritic& critic, torch::optim::A
     archive.read("step", step);
     critic->load(a_net);
     opt.load(a_opt);
+    torch::Tensor sums, count;
+    has_run = archive.try_read("rng", run.rng) && archive.try_read("torch_rng", run.torch_rng) &&
+              archive.try_read("log_sums", sums) && archive.try_read("log_count", count);
+    if (has_run) {
+      const auto s = sums.to(torch::kFloat64).contiguous();
+      if (s.numel() != 2) throw ModelError("log_sums must hold 2 values");
+      run.loss_sum = s.data_ptr<double>()[0];
+      run.acc_sum = s.data_ptr<double>()[1];
+      run.interval = static_cast<int>(count.item<std::int64_t>());
+    }
     return static_cast<int>(step.item<std::int64_t>());
   } catch (const std::exception& e) {
     throw ModelError(path + ": corrupt critic checkpoint (" +
@@ -447,10 +475,12 @@ CriticTrainSummary trainCritic(const CriticTrainConfig& config_in, const Trainin
   critic->train();
   torch::optim::Adam opt(critic->parameters(), torch::optim::AdamOptions(c.lr));
   int start = 0;
+  RunState run;
+  bool run_restored = false;
   const bool resume = options.resume && fs::exists(ckpt);
   if (options.resume && !resume) log << "[train_critic] --resume: no checkpoint, starting fresh\n";
   if (resume) {
-    start = loadCheckpoint(ckpt, critic, opt);
+    start = loadCheckpoint(ckpt, critic, opt, run, run_restored);
     log << "[train_critic] resuming from " << ckpt << " (step " << start << ")\n";
     detail::truncateCsv(model_dir + "/critic_training.csv", start);
     detail::truncateCsv(model_dir + "/critic_validation.csv", start);
@@ -470,6 +500,23 @@ CriticTrainSummary trainCritic(const CriticTrainConfig& config_in, const Trainin
   report::ProgressBar bar("critic", c.steps, "steps", false, &log, 10.0, start);
   double loss_sum = 0, acc_sum = 0;
   int interval = 0, ran = 0;
+  if (resume && run_restored) {
+    // The random streams and the open log interval continue where the checkpoint left them.
+    try {
+      detail::setEngineState(rng, run.rng);
+      detail::setTorchRngState(run.torch_rng);
+    } catch (const std::exception& e) {
+      throw ModelError(ckpt + ": cannot restore the random state (" +
+                       std::string(e.what()).substr(0, std::string(e.what()).find('\n')) + ")");
+    }
+    loss_sum = run.loss_sum;
+    acc_sum = run.acc_sum;
+    interval = run.interval;
+  } else if (resume) {
+    log << "[train_critic] warning: " << ckpt << " has no random state (written by an older "
+        << "version): training continues from its weights with fresh random streams, not "
+        << "bit-identical to an uninterrupted run\n";
+  }
   auto interval_start = std::chrono::steady_clock::now();
   const auto run_start = interval_start;
   auto runValidation = [&](int step) {
@@ -517,7 +564,8 @@ CriticTrainSummary trainCritic(const CriticTrainConfig& config_in, const Trainin
     }
     if (done % c.validation_every == 0 || done == c.steps) runValidation(done);
     const bool stop = options.stop_after_steps >= 0 && ran >= options.stop_after_steps;
-    if (done % c.checkpoint_every == 0 || done == c.steps || stop) saveCheckpoint(ckpt, critic, opt, done);
+    if (done % c.checkpoint_every == 0 || done == c.steps || stop)
+      saveCheckpoint(ckpt, critic, opt, done, rng, loss_sum, acc_sum, interval);
     if (stop && done < c.steps) {
       summary.stopped = true;
       log << "[train_critic] stopped after " << ran << " steps (checkpoint at step " << done << ")\n";

@@ -14,6 +14,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "config_yaml.h"
+#include "resume_state.h"
 #include "training_csv.h"
 #include "graspldm_ros/model/grasp_ldm_impl.h"
 #include "graspldm_ros/model/networks.h"
@@ -271,6 +272,15 @@ class BatchSampler {
     return picks;
   }
 
+  /// The rest of the current shuffled pass (drawn from the back), for checkpoints.
+  const std::vector<int>& order() const { return order_; }
+  void setOrder(std::vector<int> order) {
+    for (int k : order)
+      if (k < 0 || k >= static_cast<int>(objects_.size()))
+        throw ModelError("sampler order out of range (another dataset?)");
+    order_ = std::move(order);
+  }
+
  private:
   const std::vector<PreparedObject>& objects_;
   const TrainConfig& config_;
@@ -418,9 +428,43 @@ std::vector<torch::Tensor> stageParameters(GraspLdmNet& net, int stage) {
   return params;
 }
 
+const std::vector<std::string>& lossColumns() {
+  static const std::vector<std::string> c{"classification", "reconstruction", "kld", "latent",
+                                          "quality", "denoising", "vae_total", "ldm_total"};
+  return c;
+}
+
+/// Loss terms of the steps since the last training.csv row.
+struct Accumulator {
+  std::map<std::string, double> sum;
+  int count = 0;
+  void add(const std::map<std::string, double>& values) {
+    for (const auto& [k, v] : values) sum[k] += v;
+    ++count;
+  }
+  double mean(const std::string& k) const {
+    auto it = sum.find(k);
+    return it == sum.end() || count == 0 ? kNaN : it->second / count;
+  }
+  void clear() {
+    sum.clear();
+    count = 0;
+  }
+};
+
+/// Besides weights and optimiser: everything else that decides the rest of a run, so that a
+/// resumed run is bit-identical to an uninterrupted one.
+struct RunState {
+  torch::Tensor rng;        ///< the batch sampler's std::mt19937_64
+  torch::Tensor torch_rng;  ///< torch's default CPU generator (latent and diffusion noise)
+  std::vector<int> order;   ///< the sampler's remaining shuffled pass
+  Accumulator acc;          ///< loss rows not yet logged
+};
+
 void saveCheckpoint(const std::string& path, GraspLdmNet& net, GraspLdmNet& ema,
-                    torch::optim::Adam& opt, int stage, int step) {
-  torch::serialize::OutputArchive archive, a_net, a_ema, a_opt;
+                    torch::optim::Adam& opt, int stage, int step, const std::mt19937_64& rng,
+                    const std::vector<int>& order, const Accumulator& acc) {
+  torch::serialize::OutputArchive archive, a_net, a_ema, a_opt, a_log;
   net->save(a_net);
   ema->save(a_ema);
   opt.save(a_opt);
@@ -429,6 +473,15 @@ void saveCheckpoint(const std::string& path, GraspLdmNet& net, GraspLdmNet& ema,
   archive.write("optimizer", a_opt);
   archive.write("stage", torch::tensor(static_cast<std::int64_t>(stage)));
   archive.write("step", torch::tensor(static_cast<std::int64_t>(step)));
+  archive.write("rng", detail::engineState(rng));
+  archive.write("torch_rng", detail::torchRngState());
+  auto order_tensor = torch::empty({static_cast<std::int64_t>(order.size())}, torch::kLong);
+  std::copy(order.begin(), order.end(), order_tensor.data_ptr<std::int64_t>());
+  archive.write("sampler_order", order_tensor);
+  a_log.write("count", torch::tensor(static_cast<std::int64_t>(acc.count)));
+  for (const auto& [name, sum] : acc.sum)
+    a_log.write("sum_" + name, torch::tensor(sum, torch::kFloat64));
+  archive.write("log", a_log);
   const std::string tmp = path + ".tmp";
   archive.save_to(tmp);
   if (std::rename(tmp.c_str(), path.c_str()) != 0) throw ModelError("cannot rename to " + path);
@@ -447,9 +500,11 @@ CheckpointState peekCheckpoint(const std::string& path) {
   return {static_cast<int>(stage.item<std::int64_t>()), static_cast<int>(step.item<std::int64_t>())};
 }
 
-void loadCheckpoint(const std::string& path, GraspLdmNet& net, GraspLdmNet& ema,
-                    torch::optim::Adam& opt) {
-  torch::serialize::InputArchive archive, a_net, a_ema, a_opt;
+/// Restores weights and optimiser; fills `run` and returns true when the checkpoint holds the
+/// run state (checkpoints written before it was recorded do not).
+bool loadCheckpoint(const std::string& path, GraspLdmNet& net, GraspLdmNet& ema,
+                    torch::optim::Adam& opt, RunState& run) {
+  torch::serialize::InputArchive archive, a_net, a_ema, a_opt, a_log;
   archive.load_from(path);
   archive.read("net", a_net);
   archive.read("ema", a_ema);
@@ -457,6 +512,24 @@ void loadCheckpoint(const std::string& path, GraspLdmNet& net, GraspLdmNet& ema,
   net->load(a_net);
   ema->load(a_ema);
   opt.load(a_opt);
+  torch::Tensor order;
+  if (!archive.try_read("rng", run.rng) || !archive.try_read("torch_rng", run.torch_rng) ||
+      !archive.try_read("sampler_order", order) || !archive.try_read("log", a_log)) {
+    return false;
+  }
+  run.order.clear();
+  const auto o = order.to(torch::kLong).contiguous();
+  const std::int64_t* po = o.data_ptr<std::int64_t>();
+  for (std::int64_t i = 0; i < o.numel(); ++i) run.order.push_back(static_cast<int>(po[i]));
+  torch::Tensor count;
+  a_log.read("count", count);
+  run.acc.clear();
+  run.acc.count = static_cast<int>(count.item<std::int64_t>());
+  for (const auto& name : lossColumns()) {
+    torch::Tensor sum;
+    if (a_log.try_read("sum_" + name, sum)) run.acc.sum[name] = sum.item<double>();
+  }
+  return true;
 }
 
 // ---- validation ------------------------------------------------------------------------------
@@ -593,12 +666,6 @@ ValidationMetrics validate(GraspLdm& model, const ValidationSet& set, const Trai
 
 // ---- helpers ---------------------------------------------------------------------------------
 
-const std::vector<std::string>& lossColumns() {
-  static const std::vector<std::string> c{"classification", "reconstruction", "kld", "latent",
-                                          "quality", "denoising", "vae_total", "ldm_total"};
-  return c;
-}
-
 std::vector<std::string> trainingHeader() {
   std::vector<std::string> h{"step", "stage", "lr", "kl_weight"};
   for (const auto& c : lossColumns()) h.push_back(c);
@@ -677,23 +744,6 @@ std::string fmt(double v, int precision = 4) {
   s << v;
   return s.str();
 }
-
-struct Accumulator {
-  std::map<std::string, double> sum;
-  int count = 0;
-  void add(const std::map<std::string, double>& values) {
-    for (const auto& [k, v] : values) sum[k] += v;
-    ++count;
-  }
-  double mean(const std::string& k) const {
-    auto it = sum.find(k);
-    return it == sum.end() || count == 0 ? kNaN : it->second / count;
-  }
-  void clear() {
-    sum.clear();
-    count = 0;
-  }
-};
 
 }  // namespace
 
@@ -826,9 +876,11 @@ TrainSummary train(const TrainConfig& config_in, const TrainingSet& data, const 
     const auto params = stageParameters(net, stage);
     torch::optim::Adam opt(params, torch::optim::AdamOptions(sc.lr));
     int start_step = 0;
+    RunState run;
+    bool run_restored = false;
     if (restore) {
       try {
-        loadCheckpoint(ckpt_path, net, m.net, opt);
+        run_restored = loadCheckpoint(ckpt_path, net, m.net, opt, run);
       } catch (const std::exception& e) {
         throw ModelError(ckpt_path + ": cannot restore (" +
                          std::string(e.what()).substr(0, std::string(e.what()).find('\n')) + ")");
@@ -843,6 +895,23 @@ TrainSummary train(const TrainConfig& config_in, const TrainingSet& data, const 
     const int offset = stage == 1 ? 0 : c.vae.steps;
     std::mt19937_64 rng(c.seed * 1000003ULL + static_cast<std::uint64_t>(offset + start_step));
     torch::manual_seed(c.seed + offset + start_step);
+    if (restore && run_restored) {
+      // Continue the random streams, the data order and the open log interval exactly where
+      // the checkpoint left them: the rest of the run is the uninterrupted run's.
+      try {
+        detail::setEngineState(rng, run.rng);
+        detail::setTorchRngState(run.torch_rng);
+        sampler.setOrder(std::move(run.order));
+      } catch (const std::exception& e) {
+        throw ModelError(ckpt_path + ": cannot restore the random state (" +
+                         std::string(e.what()).substr(0, std::string(e.what()).find('\n')) + ")");
+      }
+      acc = run.acc;
+    } else if (restore) {
+      log << "[train] warning: " << ckpt_path << " has no random/data-order state (written by an "
+          << "older version): training continues from its weights with fresh random streams, "
+          << "not bit-identical to an uninterrupted run\n";
+    }
     if (sc.steps == 0) continue;
     report::ProgressBar bar(stage == 1 ? "vae" : "ldm", sc.steps, "steps", false, &log, 10.0,
                             start_step);
@@ -897,7 +966,7 @@ TrainSummary train(const TrainConfig& config_in, const TrainingSet& data, const 
       ++steps_this_run;
       const bool stop = options.stop_after_steps >= 0 && steps_this_run >= options.stop_after_steps;
       if (done % c.checkpoint_every == 0 || done == sc.steps || stop) {
-        saveCheckpoint(ckpt_path, net, m.net, opt, stage, done);
+        saveCheckpoint(ckpt_path, net, m.net, opt, stage, done, rng, sampler.order(), acc);
       }
       if (stop) {
         summary.stopped = true;

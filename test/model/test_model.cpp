@@ -99,6 +99,63 @@ TrainConfig tinyTrainConfig() {
   return t;
 }
 
+std::string fileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  EXPECT_TRUE(in.good()) << path;
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// A CSV log's fields as written, without the timing column (which no two runs share).
+std::vector<std::vector<std::string>> csvWithoutTiming(const std::string& path) {
+  const report::CsvTable t = report::readCsv(path);
+  const std::size_t drop = t.column("steps_per_s");
+  std::vector<std::vector<std::string>> rows{t.header};
+  for (auto row : t.rows) rows.push_back(row);
+  for (auto& row : rows) row.erase(row.begin() + static_cast<std::ptrdiff_t>(drop));
+  return rows;
+}
+
+/// Runs `run` once to the end and, for each kill schedule, once with `stop_after_steps` set to
+/// each entry in turn (each a kill, then --resume) and finally to the end; every interrupted run
+/// must leave exactly the uninterrupted run's files. `run(dir, options)` trains into `dir`.
+template <typename Run>
+void expectResumeIsBitIdentical(const std::string& name, const std::vector<std::vector<int>>& kills,
+                                const std::vector<std::string>& weights,
+                                const std::vector<std::string>& logs, const std::string& timed_log,
+                                Run run) {
+  const std::string ref = tempDir(name + "_ref");
+  std::ostringstream log;
+  TrainOptions options;
+  options.log = &log;
+  options.plots = false;
+  options.progress = false;
+  EXPECT_FALSE(run(ref, options));
+  for (const auto& schedule : kills) {
+    std::string label = "killed after";
+    for (int k : schedule) label += " " + std::to_string(k);
+    SCOPED_TRACE(label);
+    const std::string dir = tempDir(name + "_kill");
+    std::ostringstream kill_log;
+    TrainOptions o = options;
+    o.log = &kill_log;
+    for (std::size_t i = 0; i <= schedule.size(); ++i) {
+      o.resume = i > 0;
+      o.stop_after_steps = i < schedule.size() ? schedule[i] : -1;
+      EXPECT_EQ(run(dir, o), i < schedule.size());
+    }
+    EXPECT_NE(kill_log.str().find("resuming"), std::string::npos);
+    EXPECT_EQ(kill_log.str().find("warning"), std::string::npos) << kill_log.str();
+    for (const auto& f : weights)
+      EXPECT_TRUE(fileBytes(ref + "/" + f) == fileBytes(dir + "/" + f)) << f << " differs";
+    for (const auto& f : logs) EXPECT_EQ(fileBytes(ref + "/" + f), fileBytes(dir + "/" + f)) << f;
+    EXPECT_EQ(csvWithoutTiming(ref + "/" + timed_log), csvWithoutTiming(dir + "/" + timed_log));
+    fs::remove_all(dir);
+  }
+  fs::remove_all(ref);
+}
+
 /// GraspLdm::load(dir) must throw a ModelError whose message contains `needle`.
 void expectLoadError(const std::string& dir, const std::string& needle) {
   try {
@@ -465,6 +522,74 @@ TEST_F(ModelTest, ResumeContinuesFromTheCheckpoint) {
   // A corrupt checkpoint is reported, not silently ignored.
   { std::ofstream(dir + "/checkpoint/checkpoint.pt", std::ios::binary) << "garbage"; }
   EXPECT_THROW(train(t, data, dir, options), ModelError);
+  fs::remove_all(dir);
+}
+
+TEST_F(ModelTest, ResumeAfterAKillIsBitIdenticalToAnUninterruptedRun) {
+  const TrainingSet data = makeToyTrainingSet(4, 1, 2, 100, 22);
+  TrainConfig t = tinyTrainConfig();
+  t.vae.steps = 30;
+  t.ldm.steps = 30;
+  t.objects_per_batch = 3;  // 4 objects: the shuffled pass is half used at the kills
+  t.checkpoint_every = 1000;  // checkpoints only at the kills and the stage ends
+  t.validation_every = 25;
+  // In stage 1 between log rows, at the stage boundary, in stage 2 between log rows, and twice.
+  expectResumeIsBitIdentical(
+      "resume_exact", {{23}, {30}, {47}, {13, 22}}, {"weights.pt"}, {"validation.csv"},
+      "training.csv", [&](const std::string& dir, const TrainOptions& o) {
+        return train(t, data, dir, o).stopped;
+      });
+}
+
+TEST_F(ModelTest, ResumeFromACheckpointWithoutRandomStateWarnsAndFinishes) {
+  const std::string dir = tempDir("resume_old");
+  const TrainingSet data = makeToyTrainingSet(4, 1, 2, 100, 22);
+  TrainConfig t = tinyTrainConfig();
+  t.vae.steps = 20;
+  t.ldm.steps = 20;
+  std::ostringstream log;
+  TrainOptions options;
+  options.log = &log;
+  options.plots = false;
+  options.stop_after_steps = 27;
+  ASSERT_TRUE(train(t, data, dir, options).stopped);
+  // Rewrite the checkpoint as older versions wrote it: weights, optimiser, stage and step only.
+  const std::string path = dir + "/checkpoint/checkpoint.pt";
+  {
+    GraspLdmNet net(t.model), ema(t.model);
+    std::vector<torch::Tensor> denoiser;
+    for (const auto& p : net->named_parameters())
+      if (p.key().rfind("denoiser.", 0) == 0) denoiser.push_back(p.value());
+    torch::optim::Adam opt(denoiser, torch::optim::AdamOptions(1e-3));
+    torch::serialize::InputArchive in, i_net, i_ema, i_opt;
+    in.load_from(path);
+    in.read("net", i_net);
+    in.read("ema", i_ema);
+    in.read("optimizer", i_opt);
+    net->load(i_net);
+    ema->load(i_ema);
+    opt.load(i_opt);
+    torch::Tensor stage, step, rng;
+    in.read("stage", stage);
+    in.read("step", step);
+    ASSERT_TRUE(in.try_read("rng", rng));
+    torch::serialize::OutputArchive out, o_net, o_ema, o_opt;
+    net->save(o_net);
+    ema->save(o_ema);
+    opt.save(o_opt);
+    out.write("net", o_net);
+    out.write("ema", o_ema);
+    out.write("optimizer", o_opt);
+    out.write("stage", stage);
+    out.write("step", step);
+    out.save_to(path);
+  }
+  options.stop_after_steps = -1;
+  options.resume = true;
+  EXPECT_FALSE(train(t, data, dir, options).stopped);
+  EXPECT_NE(log.str().find("warning"), std::string::npos) << log.str();
+  EXPECT_NO_THROW(GraspLdm::load(dir));
+  EXPECT_EQ(report::readCsv(dir + "/training.csv").rows.size(), 4u);
   fs::remove_all(dir);
 }
 
@@ -953,6 +1078,22 @@ TEST_F(ModelTest, CriticResumesAfterAKillAndBadCriticFilesThrow) {
   { std::ofstream(dir + "/checkpoint/critic_checkpoint.pt", std::ios::binary) << "garbage"; }
   EXPECT_THROW(trainCritic(c, data, dir, options), ModelError);
   fs::remove_all(dir);
+}
+
+TEST_F(ModelTest, CriticResumeAfterAKillIsBitIdenticalToAnUninterruptedRun) {
+  const TrainingSet data = makeToyTrainingSet(4, 1, 2, 100, 22);
+  CriticTrainConfig c = tinyCriticConfig();
+  c.steps = 40;
+  c.checkpoint_every = 1000;  // checkpoints only at the kills and the end
+  c.validation_every = 15;
+  c.critic.view_features = true;  // also the view-dropout draws
+  // Between log rows, and twice (the second resumed run is killed again).
+  expectResumeIsBitIdentical(
+      "critic_resume_exact", {{13}, {7, 20}}, {"critic.pt"}, {"critic_validation.csv"},
+      "critic_training.csv", [&](const std::string& dir, const TrainOptions& o) {
+        if (!o.resume) GraspLdm::createUntrained(tinyConfig(), 1)->save(dir);
+        return trainCritic(c, data, dir, o).stopped;
+      });
 }
 
 #ifdef GRASPLDM_URDF_DIR

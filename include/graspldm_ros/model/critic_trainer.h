@@ -11,7 +11,7 @@
 // ranks highest, for labelled and (when given) generated grasps. Writes into the
 // model folder critic.yaml + critic.pt, critic_training.csv, critic_validation.csv,
 // plots/critic_*.png and checkpoint/critic_checkpoint.pt (atomically every N steps; --resume
-// continues from it after a kill).
+// continues from it after a kill, bit-identically: it also holds the random-number state).
 #pragma once
 
 #include <cstdint>

@@ -11,7 +11,7 @@
 // Output folder: model.yaml + weights.pt (EMA weights; GraspLdm::load reads them),
 // training.csv (one row per logged step, every loss term), validation.csv, plots/*.png and
 // checkpoint/checkpoint.pt (written atomically every N steps and at the end; resume continues
-// from it after a kill).
+// from it after a kill, bit-identically: it also holds the random-number and data-order state).
 #pragma once
 
 #include <cstdint>
