@@ -259,6 +259,9 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_evaluator_node graspldm_ros_conversions graspldm_data ${catkin_LIBRARIES})
   target_compile_definitions(test_evaluator_node PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
   add_rostest(test/launch/evaluator_world.test DEPENDENCIES test_evaluator_node sim_world_node)
+  # A few hundred hostile requests (scripts/fuzz_services.py) with a liveness check after each
+  # category; the generator's needs models/panda like generator_node.test.
+  add_rostest(test/launch/fuzz_evaluator.test DEPENDENCIES evaluator_node)
 endif()
 
 # ---- parts added per capability (each file: libraries, tools, benchmarks, tests) ------------

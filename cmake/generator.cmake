@@ -96,5 +96,7 @@ if(CATKIN_ENABLE_TESTING)
     add_dependencies(test_pipeline_generate ${PROJECT_NAME}_generate_messages_cpp generator_node
       sim_world_node perception_node evaluator_node)
     target_link_libraries(test_pipeline_generate graspldm_ros_conversions ${catkin_LIBRARIES})
+
+    add_rostest(test/launch/fuzz_generator.test DEPENDENCIES generator_node)
   endif()
 endif()

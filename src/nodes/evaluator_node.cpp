@@ -39,6 +39,7 @@
 #include "graspldm_ros/evaluator/grasp_evaluator.h"
 #include "graspldm_ros/ros/grasp_msg_conversions.h"
 #include "graspldm_ros/ros/node_params.h"
+#include "graspldm_ros/ros/reply_text.h"
 
 namespace ge = graspldm_ros::evaluator;
 namespace gc = graspldm_ros::core;
@@ -177,6 +178,8 @@ class EvaluatorNode {
       response.message = "evaluation failed: " + what.substr(0, std::min<std::size_t>(what.find('\n'), 300));
     }
     if (!response.success) response.results.clear();
+    response.message = conv::replyText(response.message);
+    for (auto& result : response.results) result.message = conv::replyText(result.message, 300);
     return true;
   }
 

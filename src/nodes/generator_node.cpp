@@ -56,6 +56,7 @@
 #include "graspldm_ros/ros/cloud_conversions.h"
 #include "graspldm_ros/ros/grasp_msg_conversions.h"
 #include "graspldm_ros/ros/node_params.h"
+#include "graspldm_ros/ros/reply_text.h"
 
 namespace gen = graspldm_ros::generator;
 namespace gm = graspldm_ros::model;
@@ -373,6 +374,8 @@ class GeneratorNode {
       response.message = "generation failed: " + what.substr(0, std::min<std::size_t>(what.find('\n'), 300));
       ROS_ERROR("generator_node: generation failed: %s", what.c_str());
     }
+    // Frame names and paths from the request may be echoed: the reply stays bounded.
+    response.message = conv::replyText(response.message);
     // A large request leaves freed pages in the heap; hand them back so RSS returns.
     if (work > 200000) malloc_trim(0);
     if (!response.success) ROS_WARN("generator_node: %s", response.message.c_str());

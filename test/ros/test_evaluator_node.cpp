@@ -85,10 +85,10 @@ TEST_F(EvaluatorNodeTest, EvaluatesMugGraspsAndReportsBadOnesInPlace) {
 
 TEST_F(EvaluatorNodeTest, BadRequestsAreAnsweredWithAReason) {
   graspldm_ros::EvaluateGrasps missing = mugRequest(1);
-  missing.request.mesh_path = "/nonexistent/mug.obj";
+  missing.request.mesh_path = kAcronymDir + "/meshes/no_such_mug.obj";
   ASSERT_TRUE(client_.call(missing));
   EXPECT_FALSE(missing.response.success);
-  EXPECT_NE(missing.response.message.find("/nonexistent/mug.obj"), std::string::npos)
+  EXPECT_NE(missing.response.message.find("no_such_mug.obj' does not exist"), std::string::npos)
       << missing.response.message;
 
   graspldm_ros::EvaluateGrasps robotiq = mugRequest(1);
@@ -102,6 +102,58 @@ TEST_F(EvaluatorNodeTest, BadRequestsAreAnsweredWithAReason) {
   ASSERT_TRUE(client_.call(nothing));
   EXPECT_FALSE(nothing.response.success);
   EXPECT_FALSE(nothing.response.message.empty());
+}
+
+// Paths outside ~mesh_roots (here: the shared ACRONYM folder and the temp folder) get one
+// answer whether they exist or not; a parser error never quotes the file; bad scales and too
+// many grasps are refused; the node keeps serving.
+TEST_F(EvaluatorNodeTest, PathsAreConfinedAndNothingOfAFileComesBack) {
+  auto message = [&](graspldm_ros::EvaluateGrasps srv) {
+    EXPECT_TRUE(client_.call(srv)) << "no answer for " << srv.request.mesh_path;
+    EXPECT_FALSE(srv.response.success) << srv.response.message;
+    EXPECT_TRUE(srv.response.results.empty());
+    return srv.response.message;
+  };
+  const std::string outside = "mesh_path is not under any configured mesh root (~mesh_roots)";
+  for (const std::string& path : std::vector<std::string>{
+           "/etc/shadow", "/etc/no_such_file", "/nonexistent/mug.obj", kAcronymDir + "/../../DESIGN.md",
+           kAcronymDir + "/../no_such.obj", "/proc/self/environ"}) {
+    graspldm_ros::EvaluateGrasps srv = mugRequest(1);
+    srv.request.mesh_path = path;
+    EXPECT_EQ(message(srv), outside) << path;
+  }
+  graspldm_ros::EvaluateGrasps missing = mugRequest(1);
+  missing.request.mesh_path = kAcronymDir + "/meshes/no_such_mug.obj";
+  EXPECT_NE(message(missing).find("does not exist"), std::string::npos);
+
+  // A file under a root whose content the importer rejects: the reply names the file, never
+  // its content.
+  graspldm_ros::test_support::TempDir dir("evaluator_secret");
+  const std::string marker = "TOPSECRET_5f3a9c";
+  for (const std::string name : {"secret.off", "secret.ply", "secret.stl", "secret"}) {
+    const std::string path = (dir.path() / name).string();
+    std::ofstream(path) << (name == "secret.stl" ? "solid " : name == "secret.ply" ? "ply\n" : "OFF\n")
+                        << marker << " 1 0\n" << marker << "\n";
+    graspldm_ros::EvaluateGrasps srv = mugRequest(1);
+    srv.request.mesh_path = path;
+    const std::string reply = message(srv);
+    EXPECT_EQ(reply.find(marker), std::string::npos) << reply;
+    EXPECT_NE(reply.find(name), std::string::npos) << reply;
+  }
+
+  for (const double scale : {std::nan(""), -1.0, 1e30}) {
+    graspldm_ros::EvaluateGrasps srv = mugRequest(1);
+    srv.request.mesh_scale = scale;
+    EXPECT_NE(message(srv).find("mesh_scale"), std::string::npos) << scale;
+  }
+  graspldm_ros::EvaluateGrasps too_many = mugRequest(1);
+  too_many.request.grasps.grasps.resize(10001, too_many.request.grasps.grasps[0]);
+  EXPECT_EQ(message(too_many), "10001 grasps is above the limit of 10000 per request (~max_grasps)");
+
+  graspldm_ros::EvaluateGrasps good = mugRequest(2);
+  ASSERT_TRUE(client_.call(good));
+  EXPECT_TRUE(good.response.success) << good.response.message;
+  EXPECT_EQ(good.response.results.size(), 2u);
 }
 
 // A cube with its top face missing: the service must refuse it with a reason (the evaluator

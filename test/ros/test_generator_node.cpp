@@ -192,6 +192,86 @@ TEST_F(GeneratorNodeTest, BadRequestsAreAnsweredWithAReason) {
   EXPECT_TRUE(frame.response.grasps.grasps.empty());
 }
 
+// The requests that crashed the node, returned NaN grasps as a success or ran for minutes: each
+// is answered with success = false and a reason now, and the node keeps serving.
+TEST_F(GeneratorNodeTest, HostileRequestsAreRefusedAndTheNodeKeepsServing) {
+  auto field = [](const std::string& name, uint32_t offset, uint8_t datatype) {
+    sensor_msgs::PointField f;
+    f.name = name;
+    f.offset = offset;
+    f.datatype = datatype;
+    f.count = 1;
+    return f;
+  };
+  auto refused = [&](graspldm_ros::GenerateGrasps srv, const std::string& expected) {
+    ASSERT_TRUE(client_.call(srv)) << "no answer: the node died on a request expecting " << expected;
+    EXPECT_FALSE(srv.response.success) << srv.response.message;
+    EXPECT_NE(srv.response.message.find(expected), std::string::npos) << srv.response.message;
+    EXPECT_TRUE(srv.response.grasps.grasps.empty());
+    EXPECT_LE(srv.response.message.size(), 1100u);
+  };
+
+  // 1000 points, point_step 0, no data (a segfault before).
+  graspldm_ros::GenerateGrasps zero_step = request(boxCloud());
+  zero_step.request.cloud.height = 1;
+  zero_step.request.cloud.width = 1000;
+  zero_step.request.cloud.fields = {field("x", 0, 7), field("y", 4, 7), field("z", 8, 7)};
+  zero_step.request.cloud.point_step = 0;
+  zero_step.request.cloud.row_step = 0;
+  zero_step.request.cloud.data.clear();
+  refused(zero_step, "point_step is 0");
+
+  graspldm_ros::GenerateGrasps huge_offset = request(boxCloud());
+  huge_offset.request.cloud.fields[2].offset = 0x7FFFFFF0u;
+  refused(huge_offset, "ends past point_step");
+
+  graspldm_ros::GenerateGrasps past_step = request(boxCloud());
+  past_step.request.cloud.fields[2] = field("z", 4096, sensor_msgs::PointField::FLOAT64);
+  refused(past_step, "ends past point_step");
+
+  // Finite but absurd coordinates gave 100 all-NaN grasps as a success.
+  Eigen::Matrix3Xf far = graspldm_ros::test_support::tableBoxCloud() * 1e20f;
+  std_msgs::Header header;
+  header.frame_id = "world";
+  refused(request(conv::toPointCloud2(far, header)), "beyond the limit of 100 m");
+
+  // The big-endian flag is honoured: the same bytes read the other way are other numbers, and
+  // here such absurd ones that the cloud is refused.
+  graspldm_ros::GenerateGrasps big_endian = request(boxCloud());
+  big_endian.request.cloud.is_bigendian = true;
+  ASSERT_TRUE(client_.call(big_endian));
+  EXPECT_FALSE(big_endian.response.success) << big_endian.response.message;
+
+  graspldm_ros::GenerateGrasps rounds = request(boxCloud());
+  rounds.request.sampling_rounds = 1000000;
+  refused(rounds, "sampling_rounds 1000000 is above the limit of 16 (~max_sampling_rounds)");
+  graspldm_ros::GenerateGrasps many = request(boxCloud());
+  many.request.num_grasps = 1000000000;
+  refused(many, "num_grasps 1000000000 is above the limit of 1000 (~max_grasps)");
+  graspldm_ros::GenerateGrasps steps = request(boxCloud());
+  steps.request.sampling_steps = 1000000;
+  refused(steps, "sampling_steps 1000000 is above the limit of 100 (~max_sampling_steps)");
+  graspldm_ros::GenerateGrasps negative = request(boxCloud());
+  negative.request.num_grasps = -3;
+  refused(negative, "num_grasps -3 is negative");
+  graspldm_ros::GenerateGrasps nan_threshold = request(boxCloud());
+  nan_threshold.request.confidence_threshold = std::numeric_limits<float>::quiet_NaN();
+  refused(nan_threshold, "confidence_threshold nan is not in [0, 1]");
+
+  // An echoed frame name does not make the reply grow with the request.
+  graspldm_ros::GenerateGrasps long_frame = request(boxCloud());
+  long_frame.request.target_frame = std::string(5000, 'f');
+  refused(long_frame, "bytes cut]");
+
+  // Still serving, and every grasp it returns is finite.
+  graspldm_ros::GenerateGrasps good = request(boxCloud(), 10);
+  ASSERT_TRUE(client_.call(good));
+  ASSERT_TRUE(good.response.success) << good.response.message;
+  for (const auto& g : good.response.grasps.grasps) {
+    EXPECT_TRUE(std::isfinite(g.pose.position.x) && std::isfinite(g.width) && std::isfinite(g.confidence));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {

@@ -1,6 +1,7 @@
 // Strict ~ parameters: types are not converted behind the user's back and unknown names (typos)
 // are reported with the known ones. Runs on XmlRpc values, without a ROS master.
 #include "graspldm_ros/ros/node_params.h"
+#include "graspldm_ros/ros/reply_text.h"
 
 #include <gtest/gtest.h>
 
@@ -89,4 +90,14 @@ TEST(NodeParams, UnknownNamesAreReportedWithTheKnownOnes) {
   lenient.get("camera", camera);
   lenient.allow({"threads", "temperature", "use_critic", "model", "roots"});
   EXPECT_EQ(lenient.rejectUnknown(), std::vector<std::string>{"num_grasp"});
+}
+
+TEST(ReplyText, BoundedValidUtf8) {
+  namespace conv = graspldm_ros::conversions;
+  EXPECT_EQ(conv::replyText("plain reply"), "plain reply");
+  EXPECT_EQ(conv::replyText(std::string(5000, 'f'), 100), std::string(100, 'f') + " [4900 bytes cut]");
+  // A multi-byte character is never cut in half; invalid bytes and controls become '?'.
+  EXPECT_EQ(conv::replyText("ab\xc3\xbc", 3), "ab [2 bytes cut]");
+  EXPECT_EQ(conv::replyText("a\xc3\xbc"), "a\xc3\xbc");
+  EXPECT_EQ(conv::replyText("x\xff\xc3y\x01z\n"), "x??y?z\n");
 }
