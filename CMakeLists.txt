@@ -253,3 +253,15 @@ include(cmake/model.cmake)
 include(cmake/generator.cmake)
 include(cmake/pick.cmake)
 include(cmake/pipeline.cmake)
+
+# The strict config reader and the command-line number helper (both header-only, core/), and
+# every shipped config (config/, models/) loading with its parser.
+if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(test_config_parsing test/core/test_config_parsing.cpp)
+  target_link_libraries(test_config_parsing yaml-cpp GTest::gtest_main)
+
+  catkin_add_gtest(test_shipped_configs test/config/test_shipped_configs.cpp)
+  target_link_libraries(test_shipped_configs graspldm_declutter graspldm_sim_physics
+    graspldm_model_training graspldm_dataset_generator graspldm_object_library GTest::gtest_main)
+  target_compile_definitions(test_shipped_configs PRIVATE GRASPLDM_REPO_DIR="${GRASPLDM_REPO_DIR}")
+endif()

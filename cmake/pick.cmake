@@ -47,5 +47,7 @@ if(CATKIN_ENABLE_TESTING)
     test/eval/test_declutter_runner.cpp test/eval/test_grasp_screening.cpp)
   target_link_libraries(test_declutter graspldm_declutter graspldm_eval graspldm_report
     GTest::gtest_main)
-  target_compile_definitions(test_declutter PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+  add_dependencies(test_declutter declutter)
+  target_compile_definitions(test_declutter PRIVATE ${GRASPLDM_TEST_DEFINITIONS}
+    GRASPLDM_DECLUTTER="$<TARGET_FILE:declutter>")
 endif()

@@ -1,4 +1,5 @@
 #include "dataset_generator.h"
+#include "graspldm_ros/core/yaml_util.h"
 
 #include <algorithm>
 #include <atomic>
@@ -36,58 +37,19 @@ double secondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-// ---- config parsing: every key is known, every error names file and key ----------------------
+// ---- config parsing: every key is known, every error names file, key and line ------------------
 
-class YamlReader {
- public:
-  explicit YamlReader(std::string file) : file_(std::move(file)) {}
+using YamlMap = core::yaml::Map<DatasetError>;
 
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw DatasetError("dataset config " + file_ + ": " + key + ": " + what);
-  }
-
-  /// Checks that `node` is a map with only `known` keys.
-  void keys(const YAML::Node& node, const std::string& section,
-            const std::set<std::string>& known) const {
-    if (!node.IsMap()) fail(section, "must be a map");
-    for (const auto& item : node) {
-      const std::string key = item.first.as<std::string>();
-      if (!known.count(key)) {
-        std::string list;
-        for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-        fail(section + "." + key, "unknown key (expected one of: " + list + ")");
-      }
-    }
-  }
-
-  template <typename T>
-  void read(const YAML::Node& node, const std::string& section, const char* key, T& out) const {
-    const YAML::Node value = node[key];
-    if (!value) return;
-    try {
-      out = value.as<T>();
-    } catch (const YAML::Exception&) {
-      fail(section + "." + key, "has the wrong type");
-    }
-  }
-
-  void range(const YAML::Node& node, const std::string& section, const char* key, double& lo,
-             double& hi) const {
-    const YAML::Node value = node[key];
-    if (!value) return;
-    if (!value.IsSequence() || value.size() != 2) fail(section + "." + key, "expected [min, max]");
-    try {
-      lo = value[0].as<double>();
-      hi = value[1].as<double>();
-    } catch (const YAML::Exception&) {
-      fail(section + "." + key, "expected two numbers");
-    }
-    if (!(lo <= hi)) fail(section + "." + key, "min must be <= max");
-  }
-
- private:
-  std::string file_;
-};
+/// `[min, max]` into lo, hi when the key is present.
+void readRange(YamlMap& node, const char* key, double& lo, double& hi) {
+  std::vector<double> v;
+  if (!node.read(key, v)) return;
+  if (v.size() != 2) node.fail(key, "must be [min, max]");
+  if (!(v[0] <= v[1])) node.fail(key, "must have min <= max");
+  lo = v[0];
+  hi = v[1];
+}
 
 std::string resolve(const std::string& path, const std::string& base) {
   if (path.empty() || fs::path(path).is_absolute()) return path;
@@ -148,101 +110,94 @@ DatasetConfig DatasetConfig::fromYamlFile(const std::string& path, const std::st
   DatasetConfig c;
   {
     std::ifstream in(path);
-    if (!in) throw DatasetError("dataset config " + path + " cannot be read");
+    if (!in) throw DatasetError("dataset config " + path + ": cannot read the file (missing or unreadable)");
     std::ostringstream text;
     text << in.rdbuf();
     c.yaml_text = text.str();
   }
-  YAML::Node root;
-  try {
-    root = YAML::Load(c.yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw DatasetError("dataset config " + path + ": " + e.what());
-  }
-  const YamlReader r(path);
-  r.keys(root, "(top level)", {"objects", "gripper", "sampling", "labelling", "views"});
+  YamlMap root = YamlMap::loadString(c.yaml_text, "dataset config", path);
   try {
     c.objects = ObjectLibraryConfig::fromYamlFile(path);
   } catch (const ObjectLibraryError& e) {
     throw DatasetError(e.what());
   }
+  root.value("objects");  // read above
 
   // gripper: a name / URDF path, or {name:, urdf:}.
   c.gripper = c.objects.gripper;
-  if (const YAML::Node g = root["gripper"]) {
+  if (const YAML::Node g = root.value("gripper")) {
     if (g.IsScalar()) {
-      c.gripper = g.as<std::string>();
+      root.read("gripper", c.gripper);
     } else {
-      r.keys(g, "gripper", {"name", "urdf"});
-      r.read(g, "gripper", "name", c.gripper);
+      YamlMap gm = root.section("gripper");
+      gm.read("name", c.gripper);
       std::string urdf;
-      r.read(g, "gripper", "urdf", urdf);
+      gm.read("urdf", urdf);
       if (!urdf.empty()) c.gripper = resolve(urdf, package_dir);
     }
   }
 
-  if (const YAML::Node s = root["sampling"]) {
-    r.keys(s, "sampling", {"grasps_per_object", "negative_fraction", "friction", "seed",
-                           "sample_cone_angle", "width_margin", "min_width", "max_depth_offset",
-                           "max_colliding_fraction", "negative_offset_sigma",
-                           "max_attempts_per_grasp", "refine_closing"});
+  if (root.has("sampling")) {
+    YamlMap s = root.section("sampling");
     SamplerConfig& sc = c.sampling;
-    r.read(s, "sampling", "grasps_per_object", sc.num_grasps);
-    r.read(s, "sampling", "negative_fraction", sc.negative_fraction);
-    r.read(s, "sampling", "friction", sc.friction);
-    r.read(s, "sampling", "seed", c.seed);
-    r.read(s, "sampling", "sample_cone_angle", sc.sample_cone_angle);
-    r.read(s, "sampling", "width_margin", sc.width_margin);
-    r.read(s, "sampling", "min_width", sc.min_width);
-    r.read(s, "sampling", "max_depth_offset", sc.max_depth_offset);
-    r.read(s, "sampling", "max_colliding_fraction", sc.max_colliding_fraction);
-    r.read(s, "sampling", "negative_offset_sigma", sc.negative_offset_sigma);
-    r.read(s, "sampling", "max_attempts_per_grasp", sc.max_attempts_per_grasp);
-    r.read(s, "sampling", "refine_closing", sc.refine_closing);
+    s.read("grasps_per_object", sc.num_grasps);
+    s.read("negative_fraction", sc.negative_fraction);
+    s.read("friction", sc.friction);
+    s.read("seed", c.seed);
+    s.read("sample_cone_angle", sc.sample_cone_angle);
+    s.read("width_margin", sc.width_margin);
+    s.read("min_width", sc.min_width);
+    s.read("max_depth_offset", sc.max_depth_offset);
+    s.read("max_colliding_fraction", sc.max_colliding_fraction);
+    s.read("negative_offset_sigma", sc.negative_offset_sigma);
+    s.read("max_attempts_per_grasp", sc.max_attempts_per_grasp);
+    s.read("refine_closing", sc.refine_closing);
+    s.finish();
     try {
       sc.validate();
     } catch (const std::invalid_argument& e) {
-      r.fail("sampling", e.what());
+      s.failHere(std::string("sampling: ") + e.what());
     }
   }
 
-  if (const YAML::Node l = root["labelling"]) {
-    r.keys(l, "labelling", {"physics", "protocol", "with_table"});
-    r.read(l, "labelling", "physics", c.labelling.physics);
-    r.read(l, "labelling", "protocol", c.labelling.protocol_file);
-    r.read(l, "labelling", "with_table", c.labelling.with_table);
+  if (root.has("labelling")) {
+    YamlMap l = root.section("labelling");
+    l.read("physics", c.labelling.physics);
+    l.read("protocol", c.labelling.protocol_file);
+    l.read("with_table", c.labelling.with_table);
     c.labelling.protocol_file = resolve(c.labelling.protocol_file, package_dir);
   }
 
-  if (const YAML::Node v = root["views"]) {
-    r.keys(v, "views", {"count", "radius", "polar_deg", "workspace_size", "noise", "min_points",
-                        "max_tries", "width", "height", "focal", "correct_depth_scale"});
+  if (root.has("views")) {
+    YamlMap v = root.section("views");
     ViewConfig& vc = c.views;
-    r.read(v, "views", "count", vc.count);
-    r.range(v, "views", "radius", vc.radius_min, vc.radius_max);
-    r.range(v, "views", "polar_deg", vc.polar_min_deg, vc.polar_max_deg);
-    r.read(v, "views", "workspace_size", vc.workspace_size);
-    r.read(v, "views", "min_points", vc.min_points);
-    r.read(v, "views", "max_tries", vc.max_tries);
-    r.read(v, "views", "correct_depth_scale", vc.correct_depth_scale);
-    r.read(v, "views", "width", vc.intrinsics.width);
-    r.read(v, "views", "height", vc.intrinsics.height);
+    v.read("count", vc.count);
+    readRange(v, "radius", vc.radius_min, vc.radius_max);
+    readRange(v, "polar_deg", vc.polar_min_deg, vc.polar_max_deg);
+    v.read("workspace_size", vc.workspace_size);
+    v.read("min_points", vc.min_points);
+    v.read("max_tries", vc.max_tries);
+    v.read("correct_depth_scale", vc.correct_depth_scale);
+    v.read("width", vc.intrinsics.width);
+    v.read("height", vc.intrinsics.height);
     double focal = vc.intrinsics.fx;
-    r.read(v, "views", "focal", focal);
+    v.read("focal", focal);
     vc.intrinsics.fx = vc.intrinsics.fy = focal;
     vc.intrinsics.cx = vc.intrinsics.width / 2.0;
     vc.intrinsics.cy = vc.intrinsics.height / 2.0;
-    if (const YAML::Node n = v["noise"]) {
-      r.keys(n, "views.noise", {"model", "fraction"});
-      r.read(n, "views.noise", "model", vc.noise_model);
-      r.read(n, "views.noise", "fraction", vc.noise_fraction);
+    if (v.has("noise")) {
+      YamlMap n = v.section("noise");
+      n.read("model", vc.noise_model);
+      n.read("fraction", vc.noise_fraction);
     }
+    v.finish();
     try {
       vc.validate();
     } catch (const DatasetError& e) {
-      r.fail("views", e.what());
+      v.failHere(e.what());
     }
   }
+  root.finish();
   return c;
 }
 

@@ -1,3 +1,4 @@
+#include "graspldm_ros/core/yaml_util.h"
 #include "graspldm_ros/data/object_library.h"
 
 #include <algorithm>
@@ -681,63 +682,46 @@ void validateConfig(const ObjectLibraryConfig& c, const std::string& where) {
 
 // ---- YAML ---------------------------------------------------------------------------------------
 
-template <typename T>
-T readScalar(const YAML::Node& node, const std::string& key, const std::string& where) {
-  if (!node.IsScalar()) configFail(where, key, "expected a single value");
-  try {
-    return node.as<T>();
-  } catch (const YAML::Exception&) {
-    configFail(where, key, "bad value '" + node.Scalar() + "'");
-  }
-}
+using YamlMap = core::yaml::Map<ObjectLibraryError>;
 
-// yaml-cpp reads "-1" into an unsigned type by wrapping round; digits only here.
-std::uint64_t readCount(const YAML::Node& node, const std::string& key, const std::string& where,
+/// A count read from `node` (digits only), at most `max`.
+std::uint64_t readCount(const YamlMap& map, const YAML::Node& node, const std::string& key,
                         std::uint64_t max) {
-  if (!node.IsScalar()) configFail(where, key, "expected a non-negative integer");
-  const std::string text = node.Scalar();
-  if (text.empty() || text.size() > 19 ||
-      text.find_first_not_of("0123456789") != std::string::npos) {
-    configFail(where, key, "expected a non-negative integer, got '" + text + "'");
+  std::uint64_t v = 0;
+  map.convertValue(node, key, v);
+  if (v > max) {
+    map.failNode(node, "'" + key + "' must be at most " + std::to_string(max) + ", got " + node.Scalar());
   }
-  const std::uint64_t v = std::stoull(text);
-  if (v > max) configFail(where, key, "must be at most " + std::to_string(max) + ", got " + text);
   return v;
 }
 
-ObjectLibraryConfig parseConfig(const YAML::Node& root, const std::string& where) {
-  if (!root.IsMap() || !root["objects"]) configFail(where, "objects", "missing section");
-  const YAML::Node objects = root["objects"];
-  if (!objects.IsMap()) configFail(where, "objects", "must be a map");
+ObjectLibraryConfig parseConfig(YamlMap root) {
+  const std::string where = root.source().file;
+  if (!root.has("objects")) root.failHere("missing section 'objects'");
+  // The other sections of a dataset config, which embeds an object library (dataset_generator.cpp
+  // reads and checks them).
+  for (const char* section : {"gripper", "sampling", "labelling", "views"}) root.value(section);
+  YamlMap objects = root.section("objects");
   ObjectLibraryConfig c;
-  static const std::set<std::string> kKeys = {
-      "gripper", "min_graspable_width", "max_graspable_width", "max_extent", "seed",
-      "val_fraction", "test_fraction", "counts"};
-  for (const auto& entry : objects) {
-    const std::string key = entry.first.as<std::string>();
-    const std::string path = "objects." + key;
-    const YAML::Node& value = entry.second;
-    if (!kKeys.count(key)) {
-      configFail(where, path,
-                 "unknown key (gripper, min_graspable_width, max_graspable_width, max_extent, "
-                 "seed, val_fraction, test_fraction, counts)");
-    }
-    if (key == "gripper") c.gripper = readScalar<std::string>(value, path, where);
-    if (key == "min_graspable_width") c.min_graspable_width = readScalar<double>(value, path, where);
-    if (key == "max_graspable_width") c.max_graspable_width = readScalar<double>(value, path, where);
-    if (key == "max_extent") c.max_extent = readScalar<double>(value, path, where);
-    if (key == "val_fraction") c.val_fraction = readScalar<double>(value, path, where);
-    if (key == "test_fraction") c.test_fraction = readScalar<double>(value, path, where);
-    if (key == "seed") c.seed = readCount(value, path, where, 1ULL << 53);
-    if (key == "counts") {
-      if (!value.IsMap()) configFail(where, path, "must be a map {family: count}");
-      for (const auto& item : value) {
-        const std::string family = item.first.as<std::string>();
-        c.counts[family] = static_cast<int>(
-            readCount(item.second, path + "." + family, where, 1000000));
-      }
+  objects.read("gripper", c.gripper);
+  objects.read("min_graspable_width", c.min_graspable_width);
+  objects.read("max_graspable_width", c.max_graspable_width);
+  objects.read("max_extent", c.max_extent);
+  objects.read("val_fraction", c.val_fraction);
+  objects.read("test_fraction", c.test_fraction);
+  if (const YAML::Node seed = objects.value("seed")) {
+    c.seed = readCount(objects, seed, objects.path("seed"), 1ULL << 53);
+  }
+  // Counts per family: the family names are checked by validateConfig.
+  if (const YAML::Node counts = objects.value("counts")) {
+    if (!counts.IsMap()) objects.fail("counts", "must be a map {family: count}, got " + core::yaml::describe(counts));
+    for (const auto& item : counts) {
+      const std::string family = item.first.as<std::string>();
+      c.counts[family] = static_cast<int>(
+          readCount(objects, item.second, objects.path("counts." + family), 1000000));
     }
   }
+  root.finish();
   validateConfig(c, where);
   return c;
 }
@@ -771,23 +755,11 @@ const std::vector<std::string>& objectFamilies() {
 }
 
 ObjectLibraryConfig ObjectLibraryConfig::fromYamlFile(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw ObjectLibraryError("object library config " + path + ": " + e.what());
-  }
-  return parseConfig(root, path);
+  return parseConfig(YamlMap::loadFile(path, "object library config"));
 }
 
 ObjectLibraryConfig ObjectLibraryConfig::fromYamlString(const std::string& yaml) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    throw ObjectLibraryError(std::string("object library config (string): ") + e.what());
-  }
-  return parseConfig(root, "(string)");
+  return parseConfig(YamlMap::loadString(yaml, "object library config"));
 }
 
 void ObjectLibraryConfig::validate() const { validateConfig(*this, ""); }

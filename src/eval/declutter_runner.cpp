@@ -28,38 +28,27 @@ double msSince(Clock::time_point t) {
 // ---- YAML -------------------------------------------------------------------------------------
 
 constexpr const char* kYamlPrefix = "declutter config";
-
-[[noreturn]] void fail(const std::string& where, const std::string& what) {
-  core::yaml::fail<std::runtime_error>(kYamlPrefix, where, what);
-}
-
-template <typename T>
-void read(const YAML::Node& node, const char* key, T& out, const std::string& where) {
-  core::yaml::readOptional<std::runtime_error>(node, key, out, kYamlPrefix, where);
-}
+using YamlMap = core::yaml::Map<std::runtime_error>;
 
 /// A list of strings, or one string (possibly comma-separated).
-void readList(const YAML::Node& node, const char* key, std::vector<std::string>& out,
-              const std::string& where) {
-  const YAML::Node v = node[key];
+void readList(YamlMap& node, const char* key, std::vector<std::string>& out) {
+  const YAML::Node v = node.value(key);
   if (!v) return;
   out.clear();
-  try {
-    if (v.IsSequence()) {
-      for (const auto& item : v) out.push_back(item.as<std::string>());
-    } else {
-      std::string s = v.as<std::string>(), item;
-      for (char c : s + ",") {
-        if (c == ',') {
-          if (!item.empty()) out.push_back(item);
-          item.clear();
-        } else if (c != ' ') {
-          item += c;
-        }
-      }
+  if (v.IsSequence()) {
+    node.convertValue(v, node.path(key), out);
+    return;
+  }
+  std::string s;
+  node.convertValue(v, node.path(key), s);
+  std::string item;
+  for (char c : s + ",") {
+    if (c == ',') {
+      if (!item.empty()) out.push_back(item);
+      item.clear();
+    } else if (c != ' ') {
+      item += c;
     }
-  } catch (const YAML::Exception& e) {
-    fail(where, std::string("bad value for '") + key + "': " + e.what());
   }
 }
 
@@ -178,82 +167,91 @@ void DeclutterConfig::validate() const {
 }
 
 DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
-  const YAML::Node root = core::yaml::loadFile<std::runtime_error>(path, kYamlPrefix);
+  YamlMap root = YamlMap::loadFile(path, kYamlPrefix);
   DeclutterConfig c;
-  if (!root || root.IsNull()) return c;
-  if (!root.IsMap()) fail(path, "top level must be a map");
-  read(root, "method", c.method, path);
-  readList(root, "scenes", c.scenes, path);
-  readList(root, "noises", c.noises, path);
-  if (const YAML::Node s = root["seeds"]) {
-    c.seeds.clear();
-    try {
-      if (s.IsSequence()) {
-        for (const auto& v : s) c.seeds.push_back(v.as<std::uint32_t>());
-      } else {
-        for (std::uint32_t i = 0; i < s.as<std::uint32_t>(); ++i) c.seeds.push_back(i);
-      }
-    } catch (const YAML::Exception& e) {
-      fail(path, std::string("bad value for 'seeds': ") + e.what());
+  if (root.empty()) return c;
+  root.read("method", c.method);
+  readList(root, "scenes", c.scenes);
+  readList(root, "noises", c.noises);
+  if (const YAML::Node s = root.value("seeds")) {
+    // A list of seeds, or a count n for the seeds 0 .. n-1.
+    if (s.IsSequence()) {
+      root.convertValue(s, "seeds", c.seeds);
+    } else {
+      std::uint32_t n = 0;
+      root.convertValue(s, "seeds", n);
+      c.seeds.clear();
+      for (std::uint32_t i = 0; i < n; ++i) c.seeds.push_back(i);
     }
   }
-  read(root, "rounds", c.rounds, path);
-  read(root, "num_objects", c.num_objects, path);
-  read(root, "gripper", c.gripper, path);
-  read(root, "urdf_dir", c.urdf_dir, path);
-  read(root, "filter_collisions", c.filter_collisions, path);
-  read(root, "collision_point_radius", c.collision_point_radius, path);
-  read(root, "target_selection", c.target_selection, path);
-  read(root, "collision_fill_holes_radius", c.collision_fill_holes_radius, path);
-  read(root, "collision_shadow_depth", c.collision_shadow_depth, path);
-  read(root, "approach_push", c.approach_push, path);
-  read(root, "min_pad_depth", c.min_pad_depth, path);
-  read(root, "approach_push_step", c.approach_push_step, path);
-  read(root, "failed_grasp_radius", c.failed_grasp_radius, path);
-  read(root, "failed_grasp_angle_deg", c.failed_grasp_angle_deg, path);
-  read(root, "failed_target_distance", c.failed_target_distance, path);
-  read(root, "pass_without_shadow", c.pass_without_shadow, path);
-  read(root, "settle_timeout", c.settle_timeout, path);
-  read(root, "out_dir", c.out_dir, path);
-  read(root, "resume", c.resume, path);
-  read(root, "correct_depth_scale", c.segmentation.correct_depth_scale, path);
-  read(root, "median_kernel", c.depth_filter.median_kernel, path);
-  read(root, "median_min_noise", c.depth_filter.median_min_noise, path);
-  read(root, "jump_edge_threshold", c.depth_filter.jump_edge_threshold, path);
-  read(root, "jump_edge_radius", c.depth_filter.jump_edge_radius, path);
-  read(root, "fill_holes_radius", c.depth_filter.fill_holes_radius, path);
-  read(root, "smooth_sigma", c.depth_filter.smooth_sigma, path);
-  if (const YAML::Node rules = root["rules"]) {
-    read(rules, "max_consecutive_failures", c.rules.max_consecutive_failures, path);
-    read(rules, "max_attempts", c.rules.max_attempts, path);
+  root.read("rounds", c.rounds);
+  root.read("num_objects", c.num_objects);
+  root.read("gripper", c.gripper);
+  root.read("urdf_dir", c.urdf_dir);
+  root.read("filter_collisions", c.filter_collisions);
+  root.read("collision_point_radius", c.collision_point_radius);
+  root.read("target_selection", c.target_selection);
+  root.read("collision_fill_holes_radius", c.collision_fill_holes_radius);
+  root.read("collision_shadow_depth", c.collision_shadow_depth);
+  root.read("approach_push", c.approach_push);
+  root.read("min_pad_depth", c.min_pad_depth);
+  root.read("approach_push_step", c.approach_push_step);
+  root.read("failed_grasp_radius", c.failed_grasp_radius);
+  root.read("failed_grasp_angle_deg", c.failed_grasp_angle_deg);
+  root.read("failed_target_distance", c.failed_target_distance);
+  root.read("pass_without_shadow", c.pass_without_shadow);
+  root.read("settle_timeout", c.settle_timeout);
+  root.read("out_dir", c.out_dir);
+  root.read("resume", c.resume);
+  root.read("correct_depth_scale", c.segmentation.correct_depth_scale);
+  root.read("median_kernel", c.depth_filter.median_kernel);
+  root.read("median_min_noise", c.depth_filter.median_min_noise);
+  root.read("jump_edge_threshold", c.depth_filter.jump_edge_threshold);
+  root.read("jump_edge_radius", c.depth_filter.jump_edge_radius);
+  root.read("fill_holes_radius", c.depth_filter.fill_holes_radius);
+  root.read("smooth_sigma", c.depth_filter.smooth_sigma);
+  if (root.has("rules")) {
+    YamlMap rules = root.section("rules");
+    rules.read("max_consecutive_failures", c.rules.max_consecutive_failures);
+    rules.read("max_attempts", c.rules.max_attempts);
   }
-  if (const YAML::Node b = root["baseline"]) {
-    read(b, "grasp_depth", c.baseline.grasp_depth, path);
-    read(b, "min_tcp_height", c.baseline.min_tcp_height, path);
-    read(b, "width_margin", c.baseline.width_margin, path);
-    read(b, "num_angles", c.baseline.num_angles, path);
+  if (root.has("baseline")) {
+    YamlMap b = root.section("baseline");
+    b.read("grasp_depth", c.baseline.grasp_depth);
+    b.read("min_tcp_height", c.baseline.min_tcp_height);
+    b.read("width_margin", c.baseline.width_margin);
+    b.read("num_angles", c.baseline.num_angles);
   }
   std::string pick_config;
-  read(root, "pick_config", pick_config, path);
-  try {
-    if (!pick_config.empty()) {
-      // Relative to the file that names it.
-      std::string p = pick_config;
-      if (p[0] != '/') {
-        const auto slash = path.find_last_of('/');
-        if (slash != std::string::npos) p = path.substr(0, slash + 1) + p;
-      }
-      c.pick = sim::PickExecutionParams::fromYaml(p);
+  root.read("pick_config", pick_config);
+  const YAML::Node pick = root.value("pick");
+  // Unknown keys first: a typo there is the likelier cause of a failing value below.
+  root.finish();
+  if (!pick_config.empty()) {
+    // Relative to the file that names it.
+    std::string p = pick_config;
+    if (p[0] != '/') {
+      const auto slash = path.find_last_of('/');
+      if (slash != std::string::npos) p = path.substr(0, slash + 1) + p;
     }
-    if (const YAML::Node pick = root["pick"])
-      c.pick = sim::PickExecutionParams::fromYamlString(YAML::Dump(pick));
-  } catch (const sim::PickExecutionError& e) {
-    fail(path, e.what());
+    try {
+      c.pick = sim::PickExecutionParams::fromYaml(p);
+    } catch (const sim::PickExecutionError& e) {
+      core::yaml::raise<std::runtime_error>(root.source(), core::yaml::lineOf(root.value("pick_config")),
+                                            std::string("pick_config: ") + e.what());
+    }
+  }
+  if (pick) {
+    try {
+      c.pick = sim::PickExecutionParams::fromYamlNode(pick, path, "pick");
+    } catch (const sim::PickExecutionError& e) {
+      throw std::runtime_error(e.what());  // names this file, the key below `pick` and its line
+    }
   }
   try {
     c.validate();
   } catch (const std::invalid_argument& e) {
-    fail(path, e.what());
+    core::yaml::raise<std::runtime_error>(root.source(), 0, e.what());
   }
   return c;
 }

@@ -1,8 +1,7 @@
-// YAML helpers shared by the model config (model_config.cpp), the training config (trainer.cpp)
-// and the critic config (grasp_critic.cpp): an optional-key reader that throws ModelError
-// "<context><key>: <yaml error>" for a value of the wrong type and leaves the default when the key
-// is absent, a file loader with the same error style, and an atomic text writer. Internal to
-// src/model.
+// YAML helpers shared by the model config (model_config.cpp), the training configs (trainer.cpp,
+// critic_trainer.cpp) and the critic config (grasp_critic.cpp): the strict map reader of
+// core/yaml_util.h throwing ModelError, the readers of the sections that several configs share,
+// and an atomic text writer. Internal to src/model.
 #pragma once
 
 #include <string>
@@ -10,23 +9,28 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "graspldm_ros/core/yaml_util.h"
+#include "graspldm_ros/model/grasp_critic.h"
 #include "graspldm_ros/model/grasp_ldm.h"
+#include "graspldm_ros/model/model_config.h"
 
 namespace graspldm_ros::model::detail {
 
-template <typename T>
-void readKey(const YAML::Node& node, const std::string& key, T& value, const std::string& context) {
-  const YAML::Node child = node[key];
-  if (!child) return;
-  try {
-    value = child.as<T>();
-  } catch (const YAML::Exception& e) {
-    throw ModelError(context + key + ": " + e.what());
-  }
-}
+/// A config mapping read strictly: unknown keys and values of the wrong type throw ModelError
+/// "<prefix> <file>:<line>: …".
+using ConfigMap = core::yaml::Map<ModelError>;
 
-/// The YAML map in `path`; throws ModelError "cannot read PATH …" / "PATH: not valid YAML …".
-YAML::Node loadYamlMap(const std::string& path);
+/// The top-level map of `path`; a missing file, invalid YAML or an empty file throws ModelError
+/// naming the path.
+ConfigMap loadConfigMap(const std::string& path, const std::string& prefix);
+
+/// The keys of a model config (model.yaml, or a training config's `model:`) over `config`; keys
+/// left out keep their values. Does not validate.
+void readModelKeys(ConfigMap& node, ModelConfig& config);
+
+/// The keys of `node` that name critic settings (crop box, layers, gripper geometry) over
+/// `config`; keys left out keep their values. Does not validate.
+void readCriticKeys(ConfigMap& node, CriticConfig& config);
 
 /// Writes `text` to `path` through a temporary file and a rename (a crash never leaves half a
 /// file); throws ModelError naming the file.

@@ -44,36 +44,39 @@ void CriticTrainConfig::validate() const {
 }
 
 CriticTrainConfig readCriticTrainConfig(const std::string& path) {
-  const YAML::Node node = detail::loadYamlMap(path);
+  detail::ConfigMap node = detail::loadConfigMap(path, "critic train config");
   CriticTrainConfig c;
-  const std::string where = path + ": ";
   // The gripper geometry is the model's (trainCritic copies it), whatever the file says.
-  if (const YAML::Node k = node["critic"]) readCriticKeys(k, c.critic, where + "critic.");
-  detail::readKey(node, "threads", c.threads, where);
-  detail::readKey(node, "seed", c.seed, where);
-  detail::readKey(node, "steps", c.steps, where);
-  detail::readKey(node, "batch", c.batch, where);
-  detail::readKey(node, "success_fraction", c.success_fraction, where);
-  detail::readKey(node, "lr", c.lr, where);
-  detail::readKey(node, "lr_milestones", c.lr_milestones, where);
-  detail::readKey(node, "lr_gamma", c.lr_gamma, where);
-  detail::readKey(node, "grad_clip", c.grad_clip, where);
-  detail::readKey(node, "view_dropout", c.view_dropout, where);
-  detail::readKey(node, "urdf_dir", c.urdf_dir, where);
-  if (const YAML::Node l = node["logging"]) {
-    const std::string w = where + "logging.";
-    detail::readKey(l, "log_every", c.log_every, w);
-    detail::readKey(l, "checkpoint_every", c.checkpoint_every, w);
-    detail::readKey(l, "validation_every", c.validation_every, w);
-    detail::readKey(l, "val_views_per_object", c.val_views_per_object, w);
-    detail::readKey(l, "val_grasps_per_view", c.val_grasps_per_view, w);
+  if (node.has("critic")) {
+    detail::ConfigMap k = node.section("critic");
+    detail::readCriticKeys(k, c.critic);
   }
-  detail::readKey(node, "generated", c.generated, where);
-  detail::readKey(node, "generated_fraction", c.generated_fraction, where);
+  node.read("threads", c.threads);
+  node.read("seed", c.seed);
+  node.read("steps", c.steps);
+  node.read("batch", c.batch);
+  node.read("success_fraction", c.success_fraction);
+  node.read("lr", c.lr);
+  node.read("lr_milestones", c.lr_milestones);
+  node.read("lr_gamma", c.lr_gamma);
+  node.read("grad_clip", c.grad_clip);
+  node.read("view_dropout", c.view_dropout);
+  node.read("urdf_dir", c.urdf_dir);
+  if (node.has("logging")) {
+    detail::ConfigMap l = node.section("logging");
+    l.read("log_every", c.log_every);
+    l.read("checkpoint_every", c.checkpoint_every);
+    l.read("validation_every", c.validation_every);
+    l.read("val_views_per_object", c.val_views_per_object);
+    l.read("val_grasps_per_view", c.val_grasps_per_view);
+  }
+  node.read("generated", c.generated);
+  node.read("generated_fraction", c.generated_fraction);
+  node.finish();
   try {
     c.validate();
   } catch (const ModelError& e) {
-    throw ModelError(path + ": " + e.what());
+    core::yaml::raise<ModelError>({"", path}, 0, e.what());  // "critic train config: …"
   }
   return c;
 }

@@ -203,34 +203,34 @@ int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isome
   return inside;
 }
 
-void readCriticKeys(const YAML::Node& node, CriticConfig& c, const std::string& where) {
-  detail::readKey(node, "points", c.points, where);
-  detail::readKey(node, "margin_x", c.margin_x, where);
-  detail::readKey(node, "half_y", c.half_y, where);
-  detail::readKey(node, "behind_tcp", c.behind_tcp, where);
-  detail::readKey(node, "beyond_tcp", c.beyond_tcp, where);
-  detail::readKey(node, "height_scale", c.height_scale, where);
-  detail::readKey(node, "point_mlp", c.point_mlp, where);
-  detail::readKey(node, "head_mlp", c.head_mlp, where);
-  detail::readKey(node, "gripper", c.gripper, where);
-  detail::readKey(node, "tcp_depth", c.tcp_depth, where);
-  detail::readKey(node, "max_width", c.max_width, where);
-  detail::readKey(node, "view_features", c.view_features, where);
-  detail::readKey(node, "collision_features", c.collision_features, where);
-  detail::readKey(node, "collision_margin", c.collision_margin, where);
-  if (const YAML::Node boxes = node["gripper_boxes"]) {
-    if (!boxes.IsSequence()) throw ModelError(where + "gripper_boxes must be a list");
+namespace detail {
+
+void readCriticKeys(ConfigMap& node, CriticConfig& c) {
+  node.read("points", c.points);
+  node.read("margin_x", c.margin_x);
+  node.read("half_y", c.half_y);
+  node.read("behind_tcp", c.behind_tcp);
+  node.read("beyond_tcp", c.beyond_tcp);
+  node.read("height_scale", c.height_scale);
+  node.read("point_mlp", c.point_mlp);
+  node.read("head_mlp", c.head_mlp);
+  node.read("gripper", c.gripper);
+  node.read("tcp_depth", c.tcp_depth);
+  node.read("max_width", c.max_width);
+  node.read("view_features", c.view_features);
+  node.read("collision_features", c.collision_features);
+  node.read("collision_margin", c.collision_margin);
+  if (node.has("gripper_boxes")) {
     c.gripper_boxes.clear();
-    for (std::size_t i = 0; i < boxes.size(); ++i) {
-      const std::string at = where + "gripper_boxes[" + std::to_string(i) + "].";
+    for (ConfigMap& box : node.list("gripper_boxes")) {
       std::vector<double> centre, rotation, half;
       CriticGripperBox b;
-      detail::readKey(boxes[i], "finger", b.finger, at);
-      detail::readKey(boxes[i], "centre", centre, at);
-      detail::readKey(boxes[i], "rotation", rotation, at);
-      detail::readKey(boxes[i], "half", half, at);
+      box.read("finger", b.finger);
+      box.read("centre", centre);
+      box.read("rotation", rotation);
+      box.read("half", half);
       if (centre.size() != 3 || rotation.size() != 4 || half.size() != 3)
-        throw ModelError(at + "centre, half: 3 numbers, rotation: 4 (x y z w)");
+        box.failHere("'" + box.path("centre") + "', 'half': 3 numbers each, 'rotation': 4 (x y z w)");
       b.centre = Eigen::Vector3d(centre[0], centre[1], centre[2]);
       b.rotation = Eigen::Quaterniond(rotation[3], rotation[0], rotation[1], rotation[2]);
       b.half = Eigen::Vector3d(half[0], half[1], half[2]);
@@ -239,19 +239,26 @@ void readCriticKeys(const YAML::Node& node, CriticConfig& c, const std::string& 
   }
 }
 
+}  // namespace detail
+
 CriticConfig readCriticConfig(const std::string& path) {
-  const YAML::Node node = detail::loadYamlMap(path);
+  detail::ConfigMap node = detail::loadConfigMap(path, "critic config");
   CriticConfig c;
-  const std::string where = path + ": critic config: ";
-  readCriticKeys(node, c, where);
-  if (const YAML::Node t = node["training"]) {
-    if (!t.IsMap()) throw ModelError(where + "training must be a map");
-    for (const auto& kv : t) c.training[kv.first.as<std::string>()] = kv.second.as<std::string>();
+  detail::readCriticKeys(node, c);
+  // Provenance: free keys.
+  if (const YAML::Node t = node.value("training")) {
+    if (!t.IsMap()) node.fail("training", "must be a map, got " + core::yaml::describe(t));
+    for (const auto& kv : t) {
+      std::string value;
+      node.convertValue(kv.second, node.path("training." + kv.first.as<std::string>()), value);
+      c.training[kv.first.as<std::string>()] = value;
+    }
   }
+  node.finish();
   try {
     c.validate();
   } catch (const ModelError& e) {
-    throw ModelError(path + ": " + e.what());
+    core::yaml::raise<ModelError>({"", path}, 0, e.what());  // "critic config: …"
   }
   return c;
 }

@@ -48,78 +48,95 @@ void ModelConfig::validate() const {
     if (!(s > 0) || !std::isfinite(s)) fail("quality_std must be positive");
 }
 
+namespace detail {
+
+void readModelKeys(ConfigMap& node, ModelConfig& c) {
+  node.read("gripper", c.gripper);
+  node.read("tcp_depth", c.tcp_depth);
+  node.read("min_width", c.min_width);
+  node.read("max_width", c.max_width);
+  node.read("position_scale", c.position_scale);
+  node.read("rotation", c.rotation);
+  node.read("mrp_scale", c.mrp_scale);
+  if (node.has("encoder")) {
+    ConfigMap e = node.section("encoder");
+    e.read("num_points", c.encoder.num_points);
+    e.read("min_points", c.encoder.min_points);
+    e.read("sa1_centroids", c.encoder.sa1_centroids);
+    e.read("sa1_neighbours", c.encoder.sa1_neighbours);
+    e.read("sa1_mlp", c.encoder.sa1_mlp);
+    e.read("sa2_centroids", c.encoder.sa2_centroids);
+    e.read("sa2_neighbours", c.encoder.sa2_neighbours);
+    e.read("sa2_mlp", c.encoder.sa2_mlp);
+    e.read("global_mlp", c.encoder.global_mlp);
+    e.read("shape_latent", c.encoder.shape_latent);
+  }
+  if (node.has("vae")) {
+    ConfigMap v = node.section("vae");
+    v.read("hidden", c.vae.hidden);
+    v.read("encoder_blocks", c.vae.encoder_blocks);
+    v.read("decoder_blocks", c.vae.decoder_blocks);
+    v.read("latent", c.vae.latent);
+  }
+  if (node.has("diffusion")) {
+    ConfigMap d = node.section("diffusion");
+    d.read("steps", c.diffusion.steps);
+    d.read("schedule", c.diffusion.schedule);
+    d.read("beta_start", c.diffusion.beta_start);
+    d.read("beta_end", c.diffusion.beta_end);
+    d.read("hidden", c.diffusion.hidden);
+    d.read("blocks", c.diffusion.blocks);
+    d.read("time_features", c.diffusion.time_features);
+    d.read("clip", c.diffusion.clip);
+  }
+  if (node.has("normalisation")) {
+    ConfigMap q = node.section("normalisation");
+    // Written for the reader's benefit; when present it must be the order the values are in.
+    std::vector<std::string> names;
+    if (q.read("quality_names", names) && names != qualityNames()) {
+      std::string expected;
+      for (const auto& n : qualityNames()) expected += (expected.empty() ? "" : ", ") + n;
+      q.fail("quality_names", "must be [" + expected + "]");
+    }
+    q.read("quality_mean", c.quality_mean);
+    q.read("quality_std", c.quality_std);
+  }
+  // Provenance: free keys, any values (a nested value is kept as its YAML text).
+  if (const YAML::Node t = node.value("training")) {
+    if (!t.IsMap()) node.fail("training", "must be a map, got " + core::yaml::describe(t));
+    for (const auto& kv : t) {
+      c.training[kv.first.as<std::string>()] = kv.second.IsScalar() ? kv.second.as<std::string>()
+                                                                   : YAML::Dump(kv.second);
+    }
+  }
+}
+
+}  // namespace detail
+
 namespace {
 
-template <typename T>
-void get(const YAML::Node& node, const std::string& key, T& value, const std::string& where) {
-  detail::readKey(node, key, value, "model config: " + where);
+ModelConfig finishModelConfig(detail::ConfigMap& node, ModelConfig c) {
+  detail::readModelKeys(node, c);
+  node.finish();
+  try {
+    c.validate();
+  } catch (const ModelError& e) {
+    core::yaml::raise<ModelError>({"", node.source().file}, 0, e.what());  // "model config: …"
+  }
+  return c;
 }
 
 }  // namespace
 
 ModelConfig modelConfigFromYaml(const YAML::Node& node, ModelConfig c) {
   if (!node) return c;
-  if (!node.IsMap()) throw ModelError("model config: expected a map");
-  get(node, "gripper", c.gripper, "");
-  get(node, "tcp_depth", c.tcp_depth, "");
-  get(node, "min_width", c.min_width, "");
-  get(node, "max_width", c.max_width, "");
-  get(node, "position_scale", c.position_scale, "");
-  get(node, "rotation", c.rotation, "");
-  get(node, "mrp_scale", c.mrp_scale, "");
-  if (const YAML::Node e = node["encoder"]) {
-    const std::string w = "encoder.";
-    get(e, "num_points", c.encoder.num_points, w);
-    get(e, "min_points", c.encoder.min_points, w);
-    get(e, "sa1_centroids", c.encoder.sa1_centroids, w);
-    get(e, "sa1_neighbours", c.encoder.sa1_neighbours, w);
-    get(e, "sa1_mlp", c.encoder.sa1_mlp, w);
-    get(e, "sa2_centroids", c.encoder.sa2_centroids, w);
-    get(e, "sa2_neighbours", c.encoder.sa2_neighbours, w);
-    get(e, "sa2_mlp", c.encoder.sa2_mlp, w);
-    get(e, "global_mlp", c.encoder.global_mlp, w);
-    get(e, "shape_latent", c.encoder.shape_latent, w);
-  }
-  if (const YAML::Node v = node["vae"]) {
-    const std::string w = "vae.";
-    get(v, "hidden", c.vae.hidden, w);
-    get(v, "encoder_blocks", c.vae.encoder_blocks, w);
-    get(v, "decoder_blocks", c.vae.decoder_blocks, w);
-    get(v, "latent", c.vae.latent, w);
-  }
-  if (const YAML::Node d = node["diffusion"]) {
-    const std::string w = "diffusion.";
-    get(d, "steps", c.diffusion.steps, w);
-    get(d, "schedule", c.diffusion.schedule, w);
-    get(d, "beta_start", c.diffusion.beta_start, w);
-    get(d, "beta_end", c.diffusion.beta_end, w);
-    get(d, "hidden", c.diffusion.hidden, w);
-    get(d, "blocks", c.diffusion.blocks, w);
-    get(d, "time_features", c.diffusion.time_features, w);
-    get(d, "clip", c.diffusion.clip, w);
-  }
-  if (const YAML::Node q = node["normalisation"]) {
-    get(q, "quality_mean", c.quality_mean, "normalisation.");
-    get(q, "quality_std", c.quality_std, "normalisation.");
-  }
-  if (const YAML::Node t = node["training"]) {
-    if (!t.IsMap()) throw ModelError("model config: training must be a map");
-    for (const auto& kv : t) {
-      c.training[kv.first.as<std::string>()] = kv.second.IsScalar() ? kv.second.as<std::string>()
-                                                                   : YAML::Dump(kv.second);
-    }
-  }
-  c.validate();
-  return c;
+  detail::ConfigMap map(node, {"model config", "(YAML node)"});
+  return finishModelConfig(map, std::move(c));
 }
 
 ModelConfig readModelConfig(const std::string& path) {
-  const YAML::Node node = detail::loadYamlMap(path);
-  try {
-    return modelConfigFromYaml(node);
-  } catch (const ModelError& e) {
-    throw ModelError(path + ": " + e.what());
-  }
+  detail::ConfigMap map = detail::loadConfigMap(path, "model config");
+  return finishModelConfig(map, ModelConfig{});
 }
 
 std::string modelConfigToYaml(const ModelConfig& c) {
@@ -190,17 +207,10 @@ void writeModelConfig(const std::string& path, const ModelConfig& config) {
 
 namespace detail {
 
-YAML::Node loadYamlMap(const std::string& path) {
-  YAML::Node node;
-  try {
-    node = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ModelError("cannot read " + path + " (missing or unreadable)");
-  } catch (const YAML::Exception& e) {
-    throw ModelError(path + ": not valid YAML: " + e.what());
-  }
-  if (!node || !node.IsMap()) throw ModelError(path + ": expected a YAML map");
-  return node;
+ConfigMap loadConfigMap(const std::string& path, const std::string& prefix) {
+  ConfigMap map = ConfigMap::loadFile(path, prefix);
+  if (map.empty()) map.failHere("empty file (expected a YAML map)");
+  return map;
 }
 
 void writeTextAtomically(const std::string& path, const std::string& text) {

@@ -50,85 +50,75 @@ void TrainConfig::validate() const {
 
 namespace {
 
-template <typename T>
-void get(const YAML::Node& node, const std::string& key, T& value, const std::string& where) {
-  detail::readKey(node, key, value, "train config: " + where);
+void readStage(detail::ConfigMap& root, const char* key, StageConfig& s) {
+  if (!root.has(key)) return;
+  detail::ConfigMap node = root.section(key);
+  node.read("steps", s.steps);
+  node.read("lr", s.lr);
+  node.read("lr_milestones", s.lr_milestones);
+  node.read("lr_gamma", s.lr_gamma);
+  node.read("grad_clip", s.grad_clip);
+  node.read("ema", s.ema);
 }
 
-void getStage(const YAML::Node& node, StageConfig& s, const std::string& where) {
-  if (!node) return;
-  get(node, "steps", s.steps, where);
-  get(node, "lr", s.lr, where);
-  get(node, "lr_milestones", s.lr_milestones, where);
-  get(node, "lr_gamma", s.lr_gamma, where);
-  get(node, "grad_clip", s.grad_clip, where);
-  get(node, "ema", s.ema, where);
-}
-
-TrainConfig trainConfigFromNode(const YAML::Node& node) {
+TrainConfig trainConfigFromMap(detail::ConfigMap node) {
   TrainConfig c;
-  if (!node || !node.IsMap()) throw ModelError("train config: expected a YAML map");
-  c.model = modelConfigFromYaml(node["model"], c.model);
-  get(node, "threads", c.threads, "");
-  get(node, "seed", c.seed, "");
-  if (const YAML::Node b = node["batch"]) {
-    get(b, "objects", c.objects_per_batch, "batch.");
-    get(b, "grasps_per_object", c.grasps_per_object, "batch.");
-    get(b, "success_fraction", c.success_fraction, "batch.");
-    get(b, "rotate_z", c.rotate_z, "batch.");
+  if (node.has("model")) {
+    detail::ConfigMap m = node.section("model");
+    detail::readModelKeys(m, c.model);
   }
-  getStage(node["vae"], c.vae, "vae.");
-  getStage(node["ldm"], c.ldm, "ldm.");
-  if (const YAML::Node l = node["loss"]) {
-    const std::string w = "loss.";
-    get(l, "translation_weight", c.translation_weight, w);
-    get(l, "rotation_weight", c.rotation_weight, w);
-    get(l, "width_weight", c.width_weight, w);
-    get(l, "kl_start", c.kl_start, w);
-    get(l, "kl_end", c.kl_end, w);
-    get(l, "kl_anneal_fraction", c.kl_anneal_fraction, w);
-    get(l, "classification_weight", c.classification_weight, w);
-    get(l, "classification_loss", c.classification_loss, w);
-    get(l, "focal_alpha", c.focal_alpha, w);
-    get(l, "focal_gamma", c.focal_gamma, w);
-    get(l, "quality_weight", c.quality_weight, w);
+  node.read("threads", c.threads);
+  node.read("seed", c.seed);
+  if (node.has("batch")) {
+    detail::ConfigMap b = node.section("batch");
+    b.read("objects", c.objects_per_batch);
+    b.read("grasps_per_object", c.grasps_per_object);
+    b.read("success_fraction", c.success_fraction);
+    b.read("rotate_z", c.rotate_z);
   }
-  if (const YAML::Node l = node["logging"]) {
-    const std::string w = "logging.";
-    get(l, "log_every", c.log_every, w);
-    get(l, "checkpoint_every", c.checkpoint_every, w);
-    get(l, "validation_every", c.validation_every, w);
-    get(l, "val_views_per_object", c.val_views_per_object, w);
-    get(l, "val_grasps_per_view", c.val_grasps_per_view, w);
+  readStage(node, "vae", c.vae);
+  readStage(node, "ldm", c.ldm);
+  if (node.has("loss")) {
+    detail::ConfigMap l = node.section("loss");
+    l.read("translation_weight", c.translation_weight);
+    l.read("rotation_weight", c.rotation_weight);
+    l.read("width_weight", c.width_weight);
+    l.read("kl_start", c.kl_start);
+    l.read("kl_end", c.kl_end);
+    l.read("kl_anneal_fraction", c.kl_anneal_fraction);
+    l.read("classification_weight", c.classification_weight);
+    l.read("classification_loss", c.classification_loss);
+    l.read("focal_alpha", c.focal_alpha);
+    l.read("focal_gamma", c.focal_gamma);
+    l.read("quality_weight", c.quality_weight);
   }
-  c.validate();
+  if (node.has("logging")) {
+    detail::ConfigMap l = node.section("logging");
+    l.read("log_every", c.log_every);
+    l.read("checkpoint_every", c.checkpoint_every);
+    l.read("validation_every", c.validation_every);
+    l.read("val_views_per_object", c.val_views_per_object);
+    l.read("val_grasps_per_view", c.val_grasps_per_view);
+  }
+  node.finish();
+  try {
+    c.validate();
+  } catch (const ModelError& e) {
+    core::yaml::raise<ModelError>({"", node.source().file}, 0, e.what());  // "train config: …"
+  }
   return c;
 }
 
 }  // namespace
 
 TrainConfig trainConfigFromYamlString(const std::string& yaml) {
-  try {
-    return trainConfigFromNode(YAML::Load(yaml));
-  } catch (const YAML::Exception& e) {
-    throw ModelError(std::string("train config: not valid YAML: ") + e.what());
-  }
+  detail::ConfigMap map = detail::ConfigMap::loadString(yaml, "train config");
+  if (map.empty()) map.failHere("expected a YAML map");
+  return trainConfigFromMap(map);
 }
 
 TrainConfig readTrainConfig(const std::string& path) {
-  YAML::Node node;
-  try {
-    node = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ModelError("cannot read train config " + path);
-  } catch (const YAML::Exception& e) {
-    throw ModelError(path + ": not valid YAML: " + e.what());
-  }
-  try {
-    return trainConfigFromNode(node);
-  } catch (const ModelError& e) {
-    throw ModelError(path + ": " + e.what());
-  }
+  return trainConfigFromMap(detail::loadConfigMap(path, "train config"));
 }
 
 // ---- data ------------------------------------------------------------------------------------

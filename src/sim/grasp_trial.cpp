@@ -48,167 +48,145 @@ struct MinDistanceCallback : public btCollisionWorld::ContactResultCallback {
   int count = 0;
 };
 
-// ---- YAML helpers -----------------------------------------------------------------------------
+// ---- YAML -------------------------------------------------------------------------------------
 
 constexpr const char* kYamlPrefix = "trial protocol";
+using YamlMap = core::yaml::Map<TrialProtocolError>;
 
-[[noreturn]] void yamlFail(const std::string& where, const std::string& what) {
-  core::yaml::fail<TrialProtocolError>(kYamlPrefix, where, what);
+void readVector(YamlMap& node, const char* key, Eigen::Vector3d& out) {
+  std::vector<double> v;
+  if (!node.read(key, v)) return;
+  if (v.size() != 3) node.fail(key, "must be a list of 3 numbers");
+  out = Eigen::Vector3d(v[0], v[1], v[2]);
 }
 
-template <typename T>
-void readScalar(const YAML::Node& node, const char* key, T& out, const std::string& where) {
-  core::yaml::readOptional<TrialProtocolError>(node, key, out, kYamlPrefix, where);
-}
-
-void readVector(const YAML::Node& node, const char* key, Eigen::Vector3d& out,
-                const std::string& where) {
-  const YAML::Node v = node[key];
-  if (!v) return;
-  if (!v.IsSequence() || v.size() != 3) {
-    yamlFail(where, std::string("'") + key + "' must be a list of 3 numbers");
-  }
-  try {
-    out = Eigen::Vector3d(v[0].as<double>(), v[1].as<double>(), v[2].as<double>());
-  } catch (const YAML::Exception& e) {
-    yamlFail(where, std::string("bad value for '") + key + "': " + e.what());
-  }
-}
-
-TrialPhase::Type phaseType(const std::string& name, const std::string& where) {
+TrialPhase::Type phaseType(YamlMap& ph) {
   using T = TrialPhase::Type;
+  const std::string name = ph.get<std::string>("type");
   if (name == "close") return T::kClose;
   if (name == "hold") return T::kHold;
   if (name == "shake_linear") return T::kShakeLinear;
   if (name == "shake_angular") return T::kShakeAngular;
   if (name == "tug") return T::kTug;
-  yamlFail(where, "unknown phase type '" + name +
-                      "' (close, hold, shake_linear, shake_angular, tug)");
+  ph.fail("type", "must be close, hold, shake_linear, shake_angular or tug, got '" + name + "'");
 }
 
-TrialProtocol parseProtocol(const YAML::Node& root, const std::string& where) {
+// Each section (world, contact, shapes, gripper, success) may be left out and its keys written
+// at the top level instead.
+TrialProtocol parseProtocol(YamlMap root) {
   TrialProtocol p = TrialProtocol::defaults();
-  if (!root || root.IsNull()) return p;
-  if (!root.IsMap()) yamlFail(where, "top level must be a map");
-  const YAML::Node world = root["world"] ? root["world"] : root;
-  readScalar(world, "time_step", p.time_step, where);
-  readScalar(world, "solver_iterations", p.solver_iterations, where);
-  readScalar(world, "solver_residual", p.solver_residual, where);
-  readScalar(world, "erp", p.erp, where);
-  readScalar(world, "contact_erp", p.contact_erp, where);
-  readScalar(world, "split_impulse", p.split_impulse, where);
-  readScalar(world, "split_impulse_depth", p.split_impulse_depth, where);
-  readVector(world, "gravity", p.gravity, where);
-  readScalar(world, "gravity_in_gripper_frame", p.gravity_in_gripper_frame, where);
-  readScalar(world, "gravity_after_closing", p.gravity_after_closing, where);
-  readScalar(world, "with_table", p.with_table, where);
-  readVector(world, "table_normal", p.table_normal, where);
-  readScalar(world, "table_offset", p.table_offset, where);
-  readScalar(world, "skip_free_closing", p.skip_free_closing, where);
-  readScalar(world, "linear_damping", p.linear_damping, where);
-  readScalar(world, "angular_damping", p.angular_damping, where);
+  if (root.empty()) return p;
+  YamlMap world = root.sectionOr("world");
+  world.read("time_step", p.time_step);
+  world.read("solver_iterations", p.solver_iterations);
+  world.read("solver_residual", p.solver_residual);
+  world.read("erp", p.erp);
+  world.read("contact_erp", p.contact_erp);
+  world.read("split_impulse", p.split_impulse);
+  world.read("split_impulse_depth", p.split_impulse_depth);
+  readVector(world, "gravity", p.gravity);
+  world.read("gravity_in_gripper_frame", p.gravity_in_gripper_frame);
+  world.read("gravity_after_closing", p.gravity_after_closing);
+  world.read("with_table", p.with_table);
+  readVector(world, "table_normal", p.table_normal);
+  world.read("table_offset", p.table_offset);
+  world.read("skip_free_closing", p.skip_free_closing);
+  world.read("linear_damping", p.linear_damping);
+  world.read("angular_damping", p.angular_damping);
 
-  const YAML::Node contact = root["contact"] ? root["contact"] : root;
-  readScalar(contact, "gripper_friction", p.gripper_friction, where);
-  readScalar(contact, "spinning_friction", p.spinning_friction, where);
-  readScalar(contact, "rolling_friction", p.rolling_friction, where);
-  readScalar(contact, "restitution", p.restitution, where);
-  readScalar(contact, "two_friction_directions", p.two_friction_directions, where);
-  readScalar(contact, "two_friction_directions_after_closing",
-             p.two_friction_directions_after_closing, where);
-  readScalar(contact, "friction_direction_caching", p.friction_direction_caching, where);
-  readScalar(contact, "margin", p.margin, where);
-  readScalar(contact, "gripper_margin", p.gripper_margin, where);
-  readScalar(contact, "polyhedral_features", p.polyhedral_features, where);
-  readScalar(contact, "sat_convex", p.sat_convex, where);
-  readScalar(contact, "fast_box_hull", p.fast_box_hull, where);
+  YamlMap contact = root.sectionOr("contact");
+  contact.read("gripper_friction", p.gripper_friction);
+  contact.read("spinning_friction", p.spinning_friction);
+  contact.read("rolling_friction", p.rolling_friction);
+  contact.read("restitution", p.restitution);
+  contact.read("two_friction_directions", p.two_friction_directions);
+  contact.read("two_friction_directions_after_closing", p.two_friction_directions_after_closing);
+  contact.read("friction_direction_caching", p.friction_direction_caching);
+  contact.read("margin", p.margin);
+  contact.read("gripper_margin", p.gripper_margin);
+  contact.read("polyhedral_features", p.polyhedral_features);
+  contact.read("sat_convex", p.sat_convex);
+  contact.read("fast_box_hull", p.fast_box_hull);
 
-  const YAML::Node shapes = root["shapes"];
-  if (shapes) {
+  if (root.has("shapes")) {
+    YamlMap shapes = root.section("shapes");
     std::string method;
-    readScalar(shapes, "method", method, where);
+    shapes.read("method", method);
     using M = CollisionShapeOptions::Method;
     if (method == "auto") p.shapes.method = M::kAuto;
     else if (method == "convex_hull") p.shapes.method = M::kConvexHull;
     else if (method == "hacd") p.shapes.method = M::kHacd;
     else if (method == "gimpact") p.shapes.method = M::kGImpact;
-    else if (!method.empty()) yamlFail(where, "unknown shapes.method '" + method + "'");
-    readScalar(shapes, "convex_volume_ratio", p.shapes.convex_volume_ratio, where);
-    readScalar(shapes, "hacd_concavity", p.shapes.hacd_concavity, where);
-    readScalar(shapes, "hacd_min_clusters", p.shapes.hacd_min_clusters, where);
-    readScalar(shapes, "hacd_vertices_per_hull", p.shapes.hacd_vertices_per_hull, where);
-    readScalar(shapes, "hacd_add_faces_points", p.shapes.hacd_add_faces_points, where);
-    readScalar(shapes, "hacd_add_extra_dist_points", p.shapes.hacd_add_extra_dist_points, where);
-    readScalar(shapes, "max_hull_vertices", p.shapes.max_hull_vertices, where);
-    readScalar(shapes, "cache_dir", p.shapes.cache_dir, where);
+    else if (!method.empty())
+      shapes.fail("method", "must be auto, convex_hull, hacd or gimpact, got '" + method + "'");
+    shapes.read("convex_volume_ratio", p.shapes.convex_volume_ratio);
+    shapes.read("hacd_concavity", p.shapes.hacd_concavity);
+    shapes.read("hacd_min_clusters", p.shapes.hacd_min_clusters);
+    shapes.read("hacd_vertices_per_hull", p.shapes.hacd_vertices_per_hull);
+    shapes.read("hacd_add_faces_points", p.shapes.hacd_add_faces_points);
+    shapes.read("hacd_add_extra_dist_points", p.shapes.hacd_add_extra_dist_points);
+    shapes.read("max_hull_vertices", p.shapes.max_hull_vertices);
+    shapes.read("cache_dir", p.shapes.cache_dir);
   }
 
-  const YAML::Node gripper = root["gripper"] ? root["gripper"] : root;
-  readScalar(gripper, "finger_force", p.finger_force, where);
-  readScalar(gripper, "finger_speed", p.finger_speed, where);
-  readScalar(gripper, "finger_mass", p.finger_mass, where);
-  readScalar(gripper, "finger_inertia", p.finger_inertia, where);
-  readScalar(gripper, "couple_fingers", p.couple_fingers, where);
+  YamlMap gripper = root.sectionOr("gripper");
+  gripper.read("finger_force", p.finger_force);
+  gripper.read("finger_speed", p.finger_speed);
+  gripper.read("finger_mass", p.finger_mass);
+  gripper.read("finger_inertia", p.finger_inertia);
+  gripper.read("couple_fingers", p.couple_fingers);
   {
     std::string joint;
-    readScalar(gripper, "finger_joint", joint, where);
+    gripper.read("finger_joint", joint);
     if (joint == "slider") p.finger_joint = TrialProtocol::FingerJointType::kSlider;
     else if (joint == "6dof") p.finger_joint = TrialProtocol::FingerJointType::kSixDof;
-    else if (!joint.empty()) yamlFail(where, "gripper.finger_joint must be 'slider' or '6dof'");
+    else if (!joint.empty()) gripper.fail("finger_joint", "must be 'slider' or '6dof', got '" + joint + "'");
   }
-  readScalar(gripper, "open_margin", p.open_margin, where);
+  gripper.read("open_margin", p.open_margin);
 
-  const YAML::Node success = root["success"] ? root["success"] : root;
+  YamlMap success = root.sectionOr("success");
   std::string criterion;
-  readScalar(success, "criterion", criterion, where);
+  success.read("criterion", criterion);
   if (criterion == "contact_both_pads") p.criterion = TrialProtocol::Criterion::kContactBothPads;
   else if (criterion == "between_pads") p.criterion = TrialProtocol::Criterion::kBetweenPads;
   else if (criterion == "either") p.criterion = TrialProtocol::Criterion::kEither;
-  else if (!criterion.empty()) yamlFail(where, "unknown success.criterion '" + criterion + "'");
-  readScalar(success, "contact_tolerance", p.contact_tolerance, where);
-  readScalar(success, "min_final_opening", p.min_final_opening, where);
-  readScalar(success, "initial_contact_depth", p.initial_contact_depth, where);
-  readScalar(success, "fail_on_initial_contact", p.fail_on_initial_contact, where);
+  else if (!criterion.empty())
+    success.fail("criterion",
+                 "must be contact_both_pads, between_pads or either, got '" + criterion + "'");
+  success.read("contact_tolerance", p.contact_tolerance);
+  success.read("min_final_opening", p.min_final_opening);
+  success.read("initial_contact_depth", p.initial_contact_depth);
+  success.read("fail_on_initial_contact", p.fail_on_initial_contact);
 
-  const YAML::Node phases = root["phases"];
-  if (phases) {
-    if (!phases.IsSequence()) yamlFail(where, "'phases' must be a list");
+  if (root.has("phases")) {
     p.phases.clear();
-    for (std::size_t i = 0; i < phases.size(); ++i) {
-      const YAML::Node ph = phases[i];
-      const std::string at = where + " phases[" + std::to_string(i) + "]";
-      if (!ph.IsMap() || !ph["type"]) yamlFail(at, "each phase needs a 'type'");
+    for (YamlMap& ph : root.list("phases")) {
       TrialPhase phase;
-      phase.type = phaseType(ph["type"].as<std::string>(), at);
-      readScalar(ph, "name", phase.name, at);
-      readScalar(ph, "duration", phase.duration, at);
-      readVector(ph, "axis", phase.axis, at);
-      readVector(ph, "direction", phase.axis, at);
+      phase.type = phaseType(ph);
+      ph.read("name", phase.name);
+      ph.read("duration", phase.duration);
+      readVector(ph, "axis", phase.axis);
+      readVector(ph, "direction", phase.axis);
       std::string frame;
-      readScalar(ph, "frame", frame, at);
+      ph.read("frame", frame);
       if (frame == "world") phase.world_frame = true;
-      else if (!frame.empty() && frame != "gripper") yamlFail(at, "frame must be 'gripper' or 'world'");
-      readScalar(ph, "amplitude", phase.amplitude, at);
-      if (ph["amplitude_deg"]) {
-        double deg = 0.0;
-        readScalar(ph, "amplitude_deg", deg, at);
-        phase.amplitude = deg * M_PI / 180.0;
-      }
-      readScalar(ph, "frequency", phase.frequency, at);
-      readScalar(ph, "cycles", phase.cycles, at);
-      readScalar(ph, "acceleration", phase.acceleration, at);
-      if (ph["acceleration_g"]) {
-        double g = 0.0;
-        readScalar(ph, "acceleration_g", g, at);
-        phase.acceleration = g * 9.81;
-      }
+      else if (!frame.empty() && frame != "gripper") ph.fail("frame", "must be 'gripper' or 'world', got '" + frame + "'");
+      ph.read("amplitude", phase.amplitude);
+      double deg = 0.0;
+      if (ph.read("amplitude_deg", deg)) phase.amplitude = deg * M_PI / 180.0;
+      ph.read("frequency", phase.frequency);
+      ph.read("cycles", phase.cycles);
+      ph.read("acceleration", phase.acceleration);
+      double g = 0.0;
+      if (ph.read("acceleration_g", g)) phase.acceleration = g * 9.81;
       p.phases.push_back(phase);
     }
   }
+  root.finish();
   try {
     p.validate();
   } catch (const TrialProtocolError& e) {
-    yamlFail(where, e.what());
+    core::yaml::raise<TrialProtocolError>(root.source(), 0, e.what());
   }
   return p;
 }
@@ -331,11 +309,11 @@ TrialProtocol TrialProtocol::defaults() {
 }
 
 TrialProtocol TrialProtocol::fromYaml(const std::string& path) {
-  return parseProtocol(core::yaml::loadFile<TrialProtocolError>(path, kYamlPrefix), path);
+  return parseProtocol(YamlMap::loadFile(path, kYamlPrefix));
 }
 
 TrialProtocol TrialProtocol::fromYamlString(const std::string& yaml) {
-  return parseProtocol(core::yaml::loadString<TrialProtocolError>(yaml, kYamlPrefix), "(string)");
+  return parseProtocol(YamlMap::loadString(yaml, kYamlPrefix));
 }
 
 double TrialProtocol::duration() const {

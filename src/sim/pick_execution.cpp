@@ -20,34 +20,27 @@ namespace {
 // ---- YAML -------------------------------------------------------------------------------------
 
 constexpr const char* kYamlPrefix = "pick execution parameters";
+using YamlMap = core::yaml::Map<PickExecutionError>;
 
-[[noreturn]] void yamlFail(const std::string& where, const std::string& what) {
-  core::yaml::fail<PickExecutionError>(kYamlPrefix, where, what);
-}
-
-template <typename T>
-void read(const YAML::Node& node, const char* key, T& out, const std::string& where) {
-  core::yaml::readOptional<PickExecutionError>(node, key, out, kYamlPrefix, where);
-}
-
-PickExecutionParams parse(const YAML::Node& root, const std::string& where) {
+// Each section (motion, fingers, world, success) may be left out and its keys written at the
+// top level instead.
+PickExecutionParams parse(YamlMap root) {
   PickExecutionParams p;
-  if (!root || root.IsNull()) return p;
-  if (!root.IsMap()) yamlFail(where, "top level must be a map");
-  const YAML::Node m = root["motion"] ? root["motion"] : root;
-  read(m, "pre_grasp_distance", p.pre_grasp_distance, where);
-  read(m, "approach_speed", p.approach_speed, where);
+  if (root.empty()) return p;
+  YamlMap m = root.sectionOr("motion");
+  m.read("pre_grasp_distance", p.pre_grasp_distance);
+  m.read("approach_speed", p.approach_speed);
   std::string rule;
-  read(m, "approach_contact", rule, where);
+  m.read("approach_contact", rule);
   if (rule == "stop")
     p.approach_contact = PickExecutionParams::ApproachContact::kStop;
   else if (rule == "ignore")
     p.approach_contact = PickExecutionParams::ApproachContact::kIgnore;
   else if (!rule.empty())
-    yamlFail(where, "approach_contact must be 'stop' or 'ignore', got '" + rule + "'");
-  read(m, "contact_distance", p.contact_distance, where);
+    m.fail("approach_contact", "must be 'stop' or 'ignore', got '" + rule + "'");
+  m.read("contact_distance", p.contact_distance);
   std::string lift;
-  read(m, "lift_mode", lift, where);
+  m.read("lift_mode", lift);
   if (lift == "world_z")
     p.lift_mode = PickExecutionParams::LiftMode::kWorldZ;
   else if (lift == "retreat")
@@ -55,37 +48,38 @@ PickExecutionParams parse(const YAML::Node& root, const std::string& where) {
   else if (lift == "vgn")
     p.lift_mode = PickExecutionParams::LiftMode::kVgn;
   else if (!lift.empty())
-    yamlFail(where, "lift_mode must be world_z, retreat or vgn, got '" + lift + "'");
-  read(m, "lift_distance", p.lift_distance, where);
-  read(m, "lift_speed", p.lift_speed, where);
-  read(m, "hold_duration", p.hold_duration, where);
+    m.fail("lift_mode", "must be world_z, retreat or vgn, got '" + lift + "'");
+  m.read("lift_distance", p.lift_distance);
+  m.read("lift_speed", p.lift_speed);
+  m.read("hold_duration", p.hold_duration);
 
-  const YAML::Node f = root["fingers"] ? root["fingers"] : root;
-  read(f, "open_fully", p.open_fully, where);
-  read(f, "open_margin", p.open_margin, where);
-  read(f, "finger_speed", p.finger_speed, where);
-  read(f, "close_duration", p.close_duration, where);
-  read(f, "stall_window", p.stall_window, where);
-  read(f, "stall_tolerance", p.stall_tolerance, where);
-  read(f, "finger_force", p.gripper.finger_force, where);
-  read(f, "max_finger_force", p.gripper.max_finger_force, where);
-  read(f, "finger_mass", p.gripper.finger_mass, where);
-  read(f, "finger_inertia", p.gripper.finger_inertia, where);
-  read(f, "friction", p.gripper.friction, where);
-  read(f, "margin", p.gripper.margin, where);
-  read(f, "couple_fingers", p.gripper.couple_fingers, where);
+  YamlMap f = root.sectionOr("fingers");
+  f.read("open_fully", p.open_fully);
+  f.read("open_margin", p.open_margin);
+  f.read("finger_speed", p.finger_speed);
+  f.read("close_duration", p.close_duration);
+  f.read("stall_window", p.stall_window);
+  f.read("stall_tolerance", p.stall_tolerance);
+  f.read("finger_force", p.gripper.finger_force);
+  f.read("max_finger_force", p.gripper.max_finger_force);
+  f.read("finger_mass", p.gripper.finger_mass);
+  f.read("finger_inertia", p.gripper.finger_inertia);
+  f.read("friction", p.gripper.friction);
+  f.read("margin", p.gripper.margin);
+  f.read("couple_fingers", p.gripper.couple_fingers);
 
-  const YAML::Node w = root["world"] ? root["world"] : root;
-  read(w, "solver_iterations", p.solver_iterations, where);
+  YamlMap w = root.sectionOr("world");
+  w.read("solver_iterations", p.solver_iterations);
 
-  const YAML::Node s = root["success"] ? root["success"] : root;
-  read(s, "contact_tolerance", p.contact_tolerance, where);
-  read(s, "min_opening", p.min_opening, where);
-  read(s, "min_opening_fraction", p.min_opening_fraction, where);
+  YamlMap s = root.sectionOr("success");
+  s.read("contact_tolerance", p.contact_tolerance);
+  s.read("min_opening", p.min_opening);
+  s.read("min_opening_fraction", p.min_opening_fraction);
+  root.finish();
   try {
     p.validate();
   } catch (const PickExecutionError& e) {
-    yamlFail(where, e.what());
+    core::yaml::raise<PickExecutionError>(root.source(), 0, e.what());
   }
   return p;
 }
@@ -235,11 +229,16 @@ void PickExecutionParams::validate() const {
 }
 
 PickExecutionParams PickExecutionParams::fromYaml(const std::string& path) {
-  return parse(core::yaml::loadFile<PickExecutionError>(path, kYamlPrefix), path);
+  return parse(YamlMap::loadFile(path, kYamlPrefix));
 }
 
 PickExecutionParams PickExecutionParams::fromYamlString(const std::string& yaml) {
-  return parse(core::yaml::loadString<PickExecutionError>(yaml, kYamlPrefix), "(string)");
+  return parse(YamlMap::loadString(yaml, kYamlPrefix));
+}
+
+PickExecutionParams PickExecutionParams::fromYamlNode(const YAML::Node& node, const std::string& file,
+                                                      const std::string& path) {
+  return parse(YamlMap(node, {kYamlPrefix, file}, path));
 }
 
 std::string toString(PickExecutionParams::LiftMode mode) {

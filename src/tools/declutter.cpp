@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "graspldm_ros/core/cli_numbers.h"
 #include "graspldm_ros/eval/declutter_runner.h"
 #ifdef GRASPLDM_DECLUTTER_WITH_MODEL
 #include "graspldm_ros/model/grasp_ldm.h"
@@ -37,6 +38,7 @@
 
 namespace eval = graspldm_ros::eval;
 namespace core = graspldm_ros::core;
+namespace cli = graspldm_ros::core::cli;
 
 namespace {
 
@@ -111,11 +113,10 @@ int main(int argc, char** argv) {
   try {
     std::string config_path = std::string(GRASPLDM_PACKAGE_DIR) + "/config/declutter.yaml";
     for (std::size_t i = 0; i < args.size(); ++i) {
-      if (args[i] == "--config") config_path = value(i);
+      if (args[i] == "--config") config_path = cli::requireFile("--config", value(i));
     }
-    eval::DeclutterConfig config = std::filesystem::exists(config_path)
-                                       ? eval::DeclutterConfig::fromYaml(config_path)
-                                       : eval::DeclutterConfig{};
+    // A missing file is an error (naming it), never the built-in defaults.
+    eval::DeclutterConfig config = eval::DeclutterConfig::fromYaml(config_path);
     if (config.urdf_dir.empty()) config.urdf_dir = std::string(GRASPLDM_PACKAGE_DIR) + "/urdf";
     std::string method = "baseline", model_dir, label, sampler = "ddim";
     int sampling_rounds = 1, num_grasps = 100, steps = 10, threads = 1, perturbations = 0;
@@ -136,34 +137,34 @@ int main(int argc, char** argv) {
       else if (a == "--noise")
         config.noises = split(value(i));
       else if (a == "--rounds")
-        config.rounds = std::stoi(value(i));
+        config.rounds = cli::parseInt(a, value(i), 1);
       else if (a == "--seeds") {
         config.seeds.clear();
-        for (int s = 0, n = std::stoi(value(i)); s < n; ++s)
+        for (int s = 0, n = cli::parseInt(a, value(i), 1); s < n; ++s)
           config.seeds.push_back(static_cast<std::uint32_t>(s));
       } else if (a == "--objects")
-        config.num_objects = std::stoi(value(i));
+        config.num_objects = cli::parseInt(a, value(i), 1);
       else if (a == "--gripper") {
         config.gripper = value(i);
         gripper_given = true;
       } else if (a == "--sampling-rounds")
-        sampling_rounds = std::stoi(value(i));
+        sampling_rounds = cli::parseInt(a, value(i), 1);
       else if (a == "--num-grasps")
-        num_grasps = std::stoi(value(i));
+        num_grasps = cli::parseInt(a, value(i), 1);
       else if (a == "--steps")
-        steps = std::stoi(value(i));
+        steps = cli::parseInt(a, value(i), 1);
       else if (a == "--sampler")
         sampler = value(i);
       else if (a == "--confidence")
-        confidence = std::stod(value(i));
+        confidence = cli::parseDouble(a, value(i));
       else if (a == "--temperature")
-        temperature = std::stod(value(i));
+        temperature = cli::parseDouble(a, value(i), 0.0);
       else if (a == "--threads")
-        threads = std::stoi(value(i));
+        threads = cli::parseInt(a, value(i), 1);
       else if (a == "--no-critic")
         use_critic = false;
       else if (a == "--critic-perturbations")
-        perturbations = std::stoi(value(i));
+        perturbations = cli::parseInt(a, value(i), 0);
       else if (a == "--target-selection")
         config.target_selection = value(i);
       else if (a == "--out")

@@ -32,6 +32,7 @@
 #include <thread>
 #include <vector>
 
+#include "graspldm_ros/core/cli_numbers.h"
 #include "graspldm_ros/core/grasp.h"
 #include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/core/mesh.h"
@@ -43,6 +44,7 @@
 namespace {
 
 namespace gs = graspldm_ros;
+namespace cli = graspldm_ros::core::cli;
 
 #ifdef GRASPLDM_URDF_DIR
 constexpr const char* kDefaultUrdfDir = GRASPLDM_URDF_DIR;
@@ -76,10 +78,10 @@ bool parseArgs(int argc, char** argv, Options& o) {
       std::exit(0);
     } else if (a == "--mesh-root") o.mesh_root = value("--mesh-root");
     else if (a == "--out") o.out = value("--out");
-    else if (a == "--jobs") o.jobs = std::stoi(value("--jobs"));
+    else if (a == "--jobs") o.jobs = cli::parseInt(a, value("--jobs"), 1);
     else if (a == "--protocol") o.protocol = value("--protocol");
-    else if (a == "--limit") o.limit = std::stol(value("--limit"));
-    else if (a == "--offset") o.offset = std::stol(value("--offset"));
+    else if (a == "--limit") o.limit = static_cast<long>(cli::parseInteger(a, value("--limit")));
+    else if (a == "--offset") o.offset = static_cast<long>(cli::parseInteger(a, value("--offset"), 0));
     else if (a == "--gripper") o.gripper = value("--gripper");
     else if (a == "--urdf-dir") o.urdf_dir = value("--urdf-dir");
     else if (a == "--cache-dir") o.cache_dir = value("--cache-dir");

@@ -13,9 +13,12 @@
 #include <iostream>
 #include <string>
 
+#include "graspldm_ros/core/cli_numbers.h"
 #include "graspldm_ros/generator/evaluation_runner.h"
 
 namespace {
+
+namespace cli = graspldm_ros::core::cli;
 
 #ifdef GRASPLDM_URDF_DIR
 constexpr const char* kDefaultUrdfDir = GRASPLDM_URDF_DIR;
@@ -59,15 +62,15 @@ int main(int argc, char** argv) {
       else if (arg == "--data") config.data_dir = value();
       else if (arg == "--out") config.out_dir = value();
       else if (arg == "--sampler") sampler = value();
-      else if (arg == "--num-grasps") config.num_grasps = std::stoi(value());
+      else if (arg == "--num-grasps") config.num_grasps = cli::parseInt(arg, value(), 1);
       else if (arg == "--split") config.split = value();
-      else if (arg == "--max-objects") config.max_objects = std::stoi(value());
-      else if (arg == "--views") config.views = std::stoi(value());
-      else if (arg == "--steps") config.steps = std::stoi(value());
-      else if (arg == "--temperature") config.temperature = std::stod(value());
-      else if (arg == "--seed") config.seed = std::stoull(value());
-      else if (arg == "--jobs") config.jobs = std::stoi(value());
-      else if (arg == "--threads") config.model_threads = std::stoi(value());
+      else if (arg == "--max-objects") config.max_objects = cli::parseInt(arg, value());
+      else if (arg == "--views") config.views = cli::parseInt(arg, value());
+      else if (arg == "--steps") config.steps = cli::parseInt(arg, value(), 1);
+      else if (arg == "--temperature") config.temperature = cli::parseDouble(arg, value(), 0.0);
+      else if (arg == "--seed") config.seed = cli::parseUint64(arg, value());
+      else if (arg == "--jobs") config.jobs = cli::parseInt(arg, value(), 1);
+      else if (arg == "--threads") config.model_threads = cli::parseInt(arg, value(), 1);
       else if (arg == "--protocol") config.protocol = value();
       else if (arg == "--urdf-dir") config.urdf_dir = value();
       else if (arg == "--no-physics") config.run_physics = false;
@@ -75,12 +78,12 @@ int main(int argc, char** argv) {
       else if (arg == "--no-critic") config.use_critic = false;
       else if (arg == "--no-camera") config.use_camera = false;
       else if (arg == "--filter-collisions") config.filter_collisions = true;
-      else if (arg == "--point-radius") config.point_radius = std::stod(value());
-      else if (arg == "--sampling-rounds") config.sampling_rounds = std::stoi(value());
-      else if (arg == "--refine-steps") config.refine_steps = std::stoi(value());
-      else if (arg == "--critic-perturbations") config.critic_perturbation.count = std::stoi(value());
-      else if (arg == "--perturbation-mm") config.critic_perturbation.translation = std::stod(value()) / 1000.0;
-      else if (arg == "--perturbation-deg") config.critic_perturbation.rotation_deg = std::stod(value());
+      else if (arg == "--point-radius") config.point_radius = cli::parseDouble(arg, value(), 0.0);
+      else if (arg == "--sampling-rounds") config.sampling_rounds = cli::parseInt(arg, value(), 1);
+      else if (arg == "--refine-steps") config.refine_steps = cli::parseInt(arg, value(), 0);
+      else if (arg == "--critic-perturbations") config.critic_perturbation.count = cli::parseInt(arg, value(), 0);
+      else if (arg == "--perturbation-mm") config.critic_perturbation.translation = cli::parseDouble(arg, value(), 0.0) / 1000.0;
+      else if (arg == "--perturbation-deg") config.critic_perturbation.rotation_deg = cli::parseDouble(arg, value(), 0.0);
       else if (arg == "-h" || arg == "--help") {
         usage(nullptr);
         return 0;

@@ -3,12 +3,14 @@
 // src/data/dataset_generator.cpp; this file only parses arguments.
 #include <cstdlib>
 #include <iostream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "data/dataset_generator.h"
+#include "graspldm_ros/core/cli_numbers.h"
 
 #ifndef GRASPLDM_PACKAGE_DIR
 #error "GRASPLDM_PACKAGE_DIR must be defined by the build"
@@ -33,15 +35,14 @@ const char* kUsage =
     "  --no-stats     skip stats/ at the end\n"
     "Objects whose grasps/<name>.h5 already reads back are skipped (resume after a kill).\n";
 
-int toInt(const std::string& flag, const std::string& value) {
+/// An integer option of at least `min`; a bad value ends the tool with its usage.
+int toInt(const std::string& flag, const std::string& value, int min) {
   try {
-    std::size_t used = 0;
-    const int v = std::stoi(value, &used);
-    if (used == value.size()) return v;
-  } catch (const std::exception&) {
+    return graspldm_ros::core::cli::parseInt(flag, value, min);
+  } catch (const graspldm_ros::core::cli::BadValue& e) {
+    std::cerr << "generate_dataset: " << e.what() << "\n";
+    std::exit(2);
   }
-  std::cerr << "generate_dataset: " << flag << " expects an integer, got '" << value << "'\n";
-  std::exit(2);
 }
 
 std::set<std::string> parseSplits(const std::string& value) {
@@ -81,12 +82,12 @@ int main(int argc, char** argv) {
     };
     if (arg == "--config") config_path = value();
     else if (arg == "--out") out_dir = value();
-    else if (arg == "--jobs") options.jobs = toInt(arg, value());
-    else if (arg == "--limit") options.limit = toInt(arg, value());
+    else if (arg == "--jobs") options.jobs = toInt(arg, value(), 1);
+    else if (arg == "--limit") options.limit = toInt(arg, value(), std::numeric_limits<int>::min());
     else if (arg == "--split") splits = parseSplits(value());
     else if (arg == "--acronym") acronym_files.push_back(value());
     else if (arg == "--mesh-root") mesh_root = value();
-    else if (arg == "--max-grasps") max_grasps = toInt(arg, value());
+    else if (arg == "--max-grasps") max_grasps = toInt(arg, value(), std::numeric_limits<int>::min());
     else if (arg == "--package-dir") package_dir = value();
     else if (arg == "--no-stats") options.write_stats = false;
     else if (arg == "--help" || arg == "-h") {

@@ -11,6 +11,7 @@
 #include <map>
 #include <string>
 
+#include "graspldm_ros/core/cli_numbers.h"
 #include "graspldm_ros/data/object_library.h"
 
 namespace gd = graspldm_ros::data;
@@ -41,9 +42,12 @@ int main(int argc, char** argv) {
     } else if (arg == "--family") {
       family = argv[++i];
     } else if (arg == "--limit") {
-      char* end = nullptr;
-      limit = std::strtol(argv[++i], &end, 10);
-      if (*end != '\0' || limit < 0) return usage(argv[0]);
+      try {
+        limit = static_cast<long>(graspldm_ros::core::cli::parseInteger(arg, argv[++i], 0));
+      } catch (const graspldm_ros::core::cli::BadValue& e) {
+        std::cerr << e.what() << "\n";
+        return usage(argv[0]);
+      }
     } else {
       return usage(argv[0]);
     }

@@ -11,10 +11,12 @@
 #include <string>
 #include <vector>
 
+#include "graspldm_ros/core/cli_numbers.h"
 #include "graspldm_ros/report/csv.h"
 #include "graspldm_ros/report/plot.h"
 
 namespace rp = graspldm_ros::report;
+namespace cli = graspldm_ros::core::cli;
 
 namespace {
 
@@ -31,13 +33,6 @@ std::vector<std::string> splitComma(const std::string& text) {
     if (!part.empty()) parts.push_back(part);
   }
   return parts;
-}
-
-int parseInt(const std::string& flag, const std::string& value) {
-  char* end = nullptr;
-  const long v = std::strtol(value.c_str(), &end, 10);
-  if (value.empty() || *end != '\0') throw std::invalid_argument(flag + " needs an integer, got '" + value + "'");
-  return static_cast<int>(v);
 }
 
 }  // namespace
@@ -66,11 +61,11 @@ int main(int argc, char** argv) {
       } else if (arg == "--log-y") {
         options.log_y = true;
       } else if (arg == "--smooth") {
-        options.smooth = parseInt(arg, value());
+        options.smooth = cli::parseInt(arg, value(), 1);
       } else if (arg == "--width") {
-        options.width = parseInt(arg, value());
+        options.width = cli::parseInt(arg, value(), 1);
       } else if (arg == "--height") {
-        options.height = parseInt(arg, value());
+        options.height = cli::parseInt(arg, value(), 1);
       } else if (arg == "-h" || arg == "--help") {
         usage(std::cout);
         return 0;

@@ -11,6 +11,7 @@
 
 #include <Eigen/Geometry>
 
+#include "graspldm_ros/core/cli_numbers.h"
 #include "graspldm_ros/data/grasp_dataset.h"
 #include "graspldm_ros/model/grasp_ldm.h"
 
@@ -21,26 +22,32 @@ int main(int argc, char** argv) {
   int view = 0, threads = 1;
   m::SampleOptions options;
   std::string sampler = "ddim";
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (i + 1 >= argc) {
-      std::cerr << a << " needs a value\n";
-      return 2;
+  namespace cli = graspldm_ros::core::cli;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      if (i + 1 >= argc) {
+        std::cerr << a << " needs a value\n";
+        return 2;
+      }
+      const std::string v = argv[++i];
+      if (a == "--model") model_dir = v;
+      else if (a == "--data") data_dir = v;
+      else if (a == "--object") object = v;
+      else if (a == "--view") view = cli::parseInt(a, v, 0);
+      else if (a == "--num") options.num_grasps = cli::parseInt(a, v, 1);
+      else if (a == "--sampler") sampler = v;
+      else if (a == "--steps") options.steps = cli::parseInt(a, v, 1);
+      else if (a == "--seed") options.seed = cli::parseUint64(a, v);
+      else if (a == "--threads") threads = cli::parseInt(a, v, 1);
+      else {
+        std::cerr << "unknown argument " << a << "\n";
+        return 2;
+      }
     }
-    const std::string v = argv[++i];
-    if (a == "--model") model_dir = v;
-    else if (a == "--data") data_dir = v;
-    else if (a == "--object") object = v;
-    else if (a == "--view") view = std::stoi(v);
-    else if (a == "--num") options.num_grasps = std::stoi(v);
-    else if (a == "--sampler") sampler = v;
-    else if (a == "--steps") options.steps = std::stoi(v);
-    else if (a == "--seed") options.seed = std::stoull(v);
-    else if (a == "--threads") threads = std::stoi(v);
-    else {
-      std::cerr << "unknown argument " << a << "\n";
-      return 2;
-    }
+  } catch (const cli::BadValue& e) {
+    std::cerr << "sample_grasps: " << e.what() << "\n";
+    return 2;
   }
   if (model_dir.empty() || data_dir.empty() || object.empty()) {
     std::cerr << "usage: sample_grasps --model DIR --data DATASET --object NAME [--view K] [--num N]"

@@ -9,6 +9,7 @@
 #include <iostream>
 #include <string>
 
+#include "graspldm_ros/core/cli_numbers.h"
 #include "graspldm_ros/model/grasp_ldm.h"
 #include "graspldm_ros/model/trainer.h"
 
@@ -25,6 +26,7 @@ int usage(const char* argv0) {
 
 int main(int argc, char** argv) {
   namespace m = graspldm_ros::model;
+  namespace cli = graspldm_ros::core::cli;
   std::string config_path, data_dir, out_dir;
   bool resume = false;
   int vae_steps = -1, ldm_steps = -1, threads = -1;
@@ -37,13 +39,13 @@ int main(int argc, char** argv) {
       return argv[++i];
     };
     try {
-      if (a == "--config") config_path = value();
+      if (a == "--config") config_path = cli::requireFile(a, value());
       else if (a == "--data") data_dir = value();
       else if (a == "--out") out_dir = value();
       else if (a == "--resume") resume = true;
-      else if (a == "--vae-steps") vae_steps = std::stoi(value());
-      else if (a == "--ldm-steps") ldm_steps = std::stoi(value());
-      else if (a == "--threads") threads = std::stoi(value());
+      else if (a == "--vae-steps") vae_steps = cli::parseInt(a, value(), 0);
+      else if (a == "--ldm-steps") ldm_steps = cli::parseInt(a, value(), 0);
+      else if (a == "--threads") threads = cli::parseInt(a, value(), 1);
       else if (a == "-h" || a == "--help") return usage(argv[0]), 0;
       else {
         std::cerr << "unknown argument " << a << "\n";

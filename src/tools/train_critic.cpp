@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "graspldm_ros/core/cli_numbers.h"
 #include "graspldm_ros/model/critic_trainer.h"
 #include "graspldm_ros/model/grasp_ldm.h"
 
@@ -28,6 +29,7 @@ int usage(const char* argv0) {
 
 int main(int argc, char** argv) {
   namespace m = graspldm_ros::model;
+  namespace cli = graspldm_ros::core::cli;
   std::string config_path, data_dir, model_dir, command;
   bool resume = false;
   int steps = -1, threads = -1;
@@ -41,12 +43,12 @@ int main(int argc, char** argv) {
       return argv[++i];
     };
     try {
-      if (a == "--config") config_path = value();
+      if (a == "--config") config_path = cli::requireFile(a, value());
       else if (a == "--data") data_dir = value();
       else if (a == "--model") model_dir = value();
       else if (a == "--resume") resume = true;
-      else if (a == "--steps") steps = std::stoi(value());
-      else if (a == "--threads") threads = std::stoi(value());
+      else if (a == "--steps") steps = cli::parseInt(a, value(), 0);
+      else if (a == "--threads") threads = cli::parseInt(a, value(), 1);
       else if (a == "--generated") generated.push_back(value());
       else if (a == "--urdf-dir") urdf_dir = value();
       else if (a == "-h" || a == "--help") return usage(argv[0]), 0;

@@ -123,6 +123,35 @@ TEST(DatasetConfig, UnknownKeyIsNamed) {
   } catch (const DatasetError& e) {
     EXPECT_NE(std::string(e.what()).find("views.grasp_per_objet"), std::string::npos) << e.what();
   }
+  // The message names the file, the key path and its line; a close known key is suggested.
+  const auto error = [&](const std::string& yaml) -> std::string {
+    std::ofstream(dir.file("bad.yaml")) << yaml;
+    try {
+      DatasetConfig::fromYamlFile(dir.file("bad.yaml"), kPackage);
+    } catch (const DatasetError& e) {
+      return e.what();
+    }
+    return "(no error)";
+  };
+  const std::string file = dir.file("bad.yaml");
+  EXPECT_EQ(error("objects: {seed: 1}\nsampling:\n  seed: 2\n  negative_fractoin: 0.1\n"),
+            "dataset config " + file +
+                ":4: unknown key 'sampling.negative_fractoin' (did you mean 'negative_fraction'?)");
+  EXPECT_EQ(error("objects: {seed: 1}\nviews:\n  noise: {model: dex, fracton: 0.5}\n"),
+            "dataset config " + file + ":3: unknown key 'views.noise.fracton' (did you mean 'fraction'?)");
+  EXPECT_EQ(error("objects: {seed: 1}\nsampling:\n  grasps_per_object: many\n"),
+            "dataset config " + file + ":3: 'sampling.grasps_per_object' must be an integer, got 'many'");
+  EXPECT_EQ(error("objects: {seed: 1}\nlabelling: {physics: sometimes}\n"),
+            "dataset config " + file + ":2: 'labelling.physics' must be true or false, got 'sometimes'");
+  EXPECT_EQ(error("objects: {seed: 1}\nviews: {radius: [0.5]}\n"),
+            "dataset config " + file + ":2: 'views.radius' must be [min, max]");
+  try {
+    DatasetConfig::fromYamlFile(dir.file("missing.yaml"), kPackage);
+    ADD_FAILURE() << "expected DatasetError";
+  } catch (const DatasetError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "dataset config " + dir.file("missing.yaml") + ": cannot read the file (missing or unreadable)");
+  }
 }
 
 // Issue 5: every family gives its full quota of candidates, 90 % antipodal of which at most a

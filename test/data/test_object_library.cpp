@@ -304,9 +304,9 @@ TEST(ObjectLibrary, ReferenceConfigsLoad) {
   const auto widowx = gd::ObjectLibraryConfig::fromYamlFile(kConfigDir + "/objects_widowx.yaml");
   EXPECT_EQ(widowx.gripper, "widowx");
   EXPECT_EQ(gd::listObjects(widowx).size(), 120u);
-  // Partial sections keep the defaults; other sections of a dataset config are ignored.
+  // Partial sections keep the defaults; the other sections of a dataset config are left to it.
   const auto partial = gd::ObjectLibraryConfig::fromYamlString(
-      "dataset: {grasps: 100}\nobjects:\n  seed: 9\n  counts: {mug: 2}\n");
+      "sampling: {grasps: 100}\nobjects:\n  seed: 9\n  counts: {mug: 2}\n");
   EXPECT_EQ(partial.seed, 9u);
   EXPECT_EQ(partial.counts.at("mug"), 2);
   EXPECT_DOUBLE_EQ(partial.max_graspable_width, gd::ObjectLibraryConfig().max_graspable_width);
@@ -341,6 +341,23 @@ TEST(ObjectLibrary, ConfigErrorsNameTheKey) {
   expectNamed("objects: {val_fraction: 0.6, test_fraction: 0.6}\n", "objects.test_fraction");
   EXPECT_THROW(gd::ObjectLibraryConfig::fromYamlFile("/nonexistent/objects.yaml"),
                gd::ObjectLibraryError);
+  // Unknown keys: the file, the key path, the line and the closest known key.
+  EXPECT_EQ(message("objects:\n  seed: 1\n  max_extnt: 0.2\n"),
+            "object library config (string):3: unknown key 'objects.max_extnt' (did you mean "
+            "'max_extent'?)");
+  EXPECT_EQ(message("objects: {seed: 1}\nsamplin: {}\n"),
+            "object library config (string):2: unknown key 'samplin' (did you mean 'sampling'?)");
+  EXPECT_EQ(message("objects:\n  seed: 1\n  max_extent: wide\n"),
+            "object library config (string):3: 'objects.max_extent' must be a number, got 'wide'");
+  EXPECT_EQ(message("objects: {counts: {box: lots}}\n"),
+            "object library config (string):1: 'objects.counts.box' must be a non-negative integer, "
+            "got 'lots'");
+  try {
+    gd::ObjectLibraryConfig::fromYamlFile("/nonexistent/objects.yaml");
+  } catch (const gd::ObjectLibraryError& e) {
+    EXPECT_STREQ(e.what(), "object library config /nonexistent/objects.yaml: cannot read the file "
+                           "(missing or unreadable)");
+  }
   EXPECT_THROW(gd::buildObjectMesh(object("spoon", 1), gd::ObjectLibraryConfig()),
                gd::ObjectLibraryError);
   gd::ObjectLibraryConfig bad;

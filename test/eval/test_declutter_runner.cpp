@@ -3,11 +3,14 @@
 // resumes (finished rounds are skipped, a killed round's attempts are dropped).
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <tuple>
+#include <utility>
 
 #include "../support/temp_dir.h"
 #include "graspldm_ros/eval/declutter_results.h"
@@ -196,6 +199,81 @@ TEST(DeclutterConfig, ReadsAndValidatesTheGraspScreeningKeys) {
   EXPECT_GT(d.failed_target_distance, 0.0);
   EXPECT_TRUE(d.screening().pass_without_shadow);
 }
+
+/// The message of the error DeclutterConfig::fromYaml throws for a file holding `yaml`.
+std::string declutterError(const test_support::TempDir& dir, const std::string& yaml) {
+  std::ofstream(dir.file("c.yaml")) << yaml;
+  try {
+    DeclutterConfig::fromYaml(dir.file("c.yaml"));
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(DeclutterConfig, RejectsUnknownKeysWrongTypesAndMissingFiles) {
+  test_support::TempDir dir("declutter_strict");
+  const std::string file = dir.file("c.yaml");
+  EXPECT_EQ(declutterError(dir, "rounds: 1\nnum_object: 5\n"),
+            "declutter config " + file + ":2: unknown key 'num_object' (did you mean 'num_objects'?)");
+  EXPECT_EQ(declutterError(dir, "rounds: 1\nrules:\n  max_attempt: 4\n"),
+            "declutter config " + file +
+                ":3: unknown key 'rules.max_attempt' (did you mean 'max_attempts'?)");
+  EXPECT_EQ(declutterError(dir, "baseline: {grasp_depth: 0.02, num_angle: 4}\n"),
+            "declutter config " + file +
+                ":1: unknown key 'baseline.num_angle' (did you mean 'num_angles'?)");
+  EXPECT_EQ(declutterError(dir, "rounds: ten\n"),
+            "declutter config " + file + ":1: 'rounds' must be an integer, got 'ten'");
+  EXPECT_EQ(declutterError(dir, "seeds: [1, x]\n"),
+            "declutter config " + file + ":1: 'seeds[1]' must be a non-negative integer, got 'x'");
+  EXPECT_EQ(declutterError(dir, "scenes: {packed: 1}\n"),
+            "declutter config " + file + ":1: 'scenes' must be a string, got a map");
+  EXPECT_EQ(declutterError(dir, "filter_collisions: maybe\n"),
+            "declutter config " + file + ":1: 'filter_collisions' must be true or false, got 'maybe'");
+  // The inline pick map: its own keys, named below `pick`.
+  EXPECT_EQ(declutterError(dir, "rounds: 1\npick:\n  motion: {lift_mode: vgn}\n  fingers: {opne_fully: true}\n"),
+            "pick execution parameters " + file +
+                ":4: unknown key 'pick.fingers.opne_fully' (did you mean 'open_fully'?)");
+  EXPECT_EQ(declutterError(dir, "rounds: 1\npick_config: nope.yaml\n"),
+            "declutter config " + file + ":2: pick_config: pick execution parameters " +
+                dir.file("nope.yaml") + ": cannot read the file (missing or unreadable)");
+  try {
+    DeclutterConfig::fromYaml(dir.file("missing.yaml"));
+    ADD_FAILURE() << "no error for a missing file";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "declutter config " + dir.file("missing.yaml") +
+                                         ": cannot read the file (missing or unreadable)");
+  }
+}
+
+#ifdef GRASPLDM_DECLUTTER
+/// Exit status and output (stdout and stderr) of the declutter tool with `args`.
+std::pair<int, std::string> runDeclutter(const std::string& args) {
+  const std::string cmd = std::string(GRASPLDM_DECLUTTER) + " " + args + " 2>&1";
+  std::string out;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) return {-1, ""};
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof(buffer), pipe)) out += buffer;
+  return {::pclose(pipe), out};
+}
+
+TEST(DeclutterTool, BadNumbersAndMissingConfigsAreErrorsNamingOptionAndValue) {
+  auto [status, out] = runDeclutter("--rounds ten");
+  EXPECT_NE(status, 0);
+  EXPECT_NE(out.find("--rounds: expected an integer, got 'ten'"), std::string::npos) << out;
+  EXPECT_EQ(out.find("stoi"), std::string::npos) << out;
+  std::tie(status, out) = runDeclutter("--objects 12x");
+  EXPECT_NE(status, 0);
+  EXPECT_NE(out.find("--objects: expected an integer, got '12x'"), std::string::npos) << out;
+  std::tie(status, out) = runDeclutter("--threads -3");
+  EXPECT_NE(status, 0);
+  EXPECT_NE(out.find("--threads: must be at least 1, got '-3'"), std::string::npos) << out;
+  std::tie(status, out) = runDeclutter("--config /nonexistent/declutter.yaml --rounds 1");
+  EXPECT_NE(status, 0);
+  EXPECT_NE(out.find("--config: no such file '/nonexistent/declutter.yaml'"), std::string::npos) << out;
+}
+#endif
 
 TEST(DeclutterRunner, FilteredRoundUnderPerPixelNoiseRuns) {
   // The filter sits between the noise and the cloud: a round under "depth" noise still finds

@@ -482,6 +482,65 @@ TEST_F(ModelTest, TrainConfigErrorsNameTheKey) {
   EXPECT_EQ(c.model.rotation, "mrp");
 }
 
+/// The message of the ModelError `f` throws, or "(no error)".
+template <typename F>
+std::string modelErrorOf(F f) {
+  try {
+    f();
+  } catch (const ModelError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST_F(ModelTest, ConfigsRejectUnknownKeysWrongTypesAndMissingFiles) {
+  const std::string dir = tempDir("strict");
+  const auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir + "/" + name) << text;
+    return dir + "/" + name;
+  };
+  // model.yaml: nested typo, wrong type, free provenance keys.
+  std::string f = write("model.yaml", "gripper: panda\nvae:\n  hidden: 64\n  hiden: 3\n");
+  EXPECT_EQ(modelErrorOf([&] { readModelConfig(f); }),
+            "model config " + f + ":4: unknown key 'vae.hiden' (did you mean 'hidden'?)");
+  f = write("model.yaml", "gripper: panda\ndiffusion:\n  steps: many\n");
+  EXPECT_EQ(modelErrorOf([&] { readModelConfig(f); }),
+            "model config " + f + ":3: 'diffusion.steps' must be an integer, got 'many'");
+  f = write("model.yaml", "gripper: panda\nnormalisation: {quality_std: [1, 1, 1, 1, x]}\n");
+  EXPECT_EQ(modelErrorOf([&] { readModelConfig(f); }),
+            "model config " + f + ":2: 'normalisation.quality_std[4]' must be a number, got 'x'");
+  f = write("model.yaml", "gripper: panda\ntraining: {anything: 1, nested: {a: b}}\n");
+  EXPECT_EQ(readModelConfig(f).training.size(), 2u);
+  EXPECT_EQ(modelErrorOf([&] { readModelConfig(dir + "/none.yaml"); }),
+            "model config " + dir + "/none.yaml: cannot read the file (missing or unreadable)");
+  // Training config: the model section's keys are named below `model`.
+  EXPECT_EQ(modelErrorOf([] { trainConfigFromYamlString("seed: 1\nmodel:\n  vae:\n    hiden: 3\n"); }),
+            "train config (string):4: unknown key 'model.vae.hiden' (did you mean 'hidden'?)");
+  EXPECT_EQ(modelErrorOf([] { trainConfigFromYamlString("loss:\n  kl_strat: 0.1\n"); }),
+            "train config (string):2: unknown key 'loss.kl_strat' (did you mean 'kl_start'?)");
+  EXPECT_EQ(modelErrorOf([] { trainConfigFromYamlString("vae: {steps: 1e3}\n"); }),
+            "train config (string):1: 'vae.steps' must be an integer, got '1e3'");
+  EXPECT_EQ(modelErrorOf([] { trainConfigFromYamlString("batch: {rotate_z: 1}\n"); }),
+            "train config (string):1: 'batch.rotate_z' must be true or false, got '1'");
+  EXPECT_EQ(modelErrorOf([] { readTrainConfig("/nonexistent/train.yaml"); }),
+            "train config /nonexistent/train.yaml: cannot read the file (missing or unreadable)");
+  // critic.yaml and the critic training config.
+  f = write("critic.yaml", "points: 64\ntraining: {command: x}\nheight_scal: 1\n");
+  EXPECT_EQ(modelErrorOf([&] { readCriticConfig(f); }),
+            "critic config " + f + ":3: unknown key 'height_scal' (did you mean 'height_scale'?)");
+  f = write("critic.yaml", "points: 64\ngripper_boxes:\n  - {finger: true, centre: [0, 0, 0], "
+                           "rotation: [0, 0, 0, 1], half: [1, 1, 1], colour: red}\n");
+  EXPECT_EQ(modelErrorOf([&] { readCriticConfig(f); }),
+            "critic config " + f + ":3: unknown key 'gripper_boxes[0].colour'");
+  f = write("critic_train.yaml", "steps: 10\ncritic:\n  pionts: 3\n");
+  EXPECT_EQ(modelErrorOf([&] { readCriticTrainConfig(f); }),
+            "critic train config " + f + ":3: unknown key 'critic.pionts' (did you mean 'points'?)");
+  f = write("critic_train.yaml", "steps: 10\nlogging: {log_every: often}\n");
+  EXPECT_EQ(modelErrorOf([&] { readCriticTrainConfig(f); }),
+            "critic train config " + f + ":2: 'logging.log_every' must be an integer, got 'often'");
+  fs::remove_all(dir);
+}
+
 #ifdef GRASPLDM_URDF_DIR
 TEST_F(ModelTest, ShippedTrainConfigsParse) {
   const std::string config_dir = std::string(GRASPLDM_URDF_DIR) + "/../config/";

@@ -289,6 +289,45 @@ TEST(TrialProtocolTest, PartialYamlKeepsDefaultsAndBadYamlThrows) {
   EXPECT_THROW(TrialProtocol::fromYaml("/nonexistent/protocol.yaml"), gs::sim::TrialProtocolError);
 }
 
+/// The message of the TrialProtocolError that parsing `yaml` throws, or "(no error)".
+std::string protocolError(const std::string& yaml) {
+  try {
+    TrialProtocol::fromYamlString(yaml);
+  } catch (const gs::sim::TrialProtocolError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(TrialProtocolTest, UnknownKeysWrongTypesAndMissingFilesAreErrors) {
+  EXPECT_EQ(protocolError("world: {time_step: 0.002}\nwrold: {erp: 0.2}\n"),
+            "trial protocol (string):2: unknown key 'wrold' (did you mean 'world'?)");
+  EXPECT_EQ(protocolError("world:\n  time_step: 0.002\n  time_stpe: 0.001\n"),
+            "trial protocol (string):3: unknown key 'world.time_stpe' (did you mean 'time_step'?)");
+  EXPECT_EQ(protocolError("phases:\n  - {type: close, duration: 0.4, duraton: 1}\n"),
+            "trial protocol (string):2: unknown key 'phases[0].duraton' (did you mean 'duration'?)");
+  // Flat keys (no section) are still accepted, typos among them are not.
+  EXPECT_EQ(protocolError("finger_force: 12\n"), "(no error)");
+  EXPECT_EQ(protocolError("finger_forse: 12\n"),
+            "trial protocol (string):1: unknown key 'finger_forse' (did you mean 'finger_force'?)");
+  EXPECT_EQ(protocolError("world:\n  solver_iterations: many\n"),
+            "trial protocol (string):2: 'world.solver_iterations' must be an integer, got 'many'");
+  EXPECT_EQ(protocolError("contact: {sat_convex: 1}\n"),
+            "trial protocol (string):1: 'contact.sat_convex' must be true or false, got '1'");
+  EXPECT_EQ(protocolError("gripper: {finger_force: {newton: 3}}\n"),
+            "trial protocol (string):1: 'gripper.finger_force' must be a number, got a map");
+  EXPECT_EQ(protocolError("phases: [{type: close, duration: 0.4}]\nshapes: {method: voxels}\n"),
+            "trial protocol (string):2: 'shapes.method' must be auto, convex_hull, hacd or gimpact, "
+            "got 'voxels'");
+  try {
+    TrialProtocol::fromYaml("/nonexistent/protocol.yaml");
+    ADD_FAILURE() << "no error for a missing file";
+  } catch (const gs::sim::TrialProtocolError& e) {
+    EXPECT_STREQ(e.what(), "trial protocol /nonexistent/protocol.yaml: cannot read the file "
+                           "(missing or unreadable)");
+  }
+}
+
 // ---- trials ---------------------------------------------------------------------------------------
 
 TEST_F(GraspTrialTest, BoxGraspedThroughItsCentreSucceeds) {

@@ -9,6 +9,8 @@
 #include <memory>
 #include <string>
 
+#include <yaml-cpp/yaml.h>
+
 #include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/core/mesh_primitives.h"
 #include "graspldm_ros/sim/pick_execution.h"
@@ -252,6 +254,48 @@ TEST(PickExecutionParams, YamlFileHasTheDefaults) {
     FAIL();
   } catch (const PickExecutionError& e) {
     EXPECT_NE(std::string(e.what()).find("approach_speed"), std::string::npos) << e.what();
+  }
+}
+
+/// The message of the PickExecutionError that parsing `yaml` throws, or "(no error)".
+std::string pickError(const std::string& yaml) {
+  try {
+    PickExecutionParams::fromYamlString(yaml);
+  } catch (const PickExecutionError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(PickExecution, YamlRejectsUnknownKeysAndWrongTypes) {
+  EXPECT_EQ(pickError("motion: {lift_mode: vgn}\nfinger: {open_fully: true}\n"),
+            "pick execution parameters (string):2: unknown key 'finger' (did you mean 'fingers'?)");
+  EXPECT_EQ(pickError("motion:\n  lift_mode: vgn\n  lift_mod: retreat\n"),
+            "pick execution parameters (string):3: unknown key 'motion.lift_mod' (did you mean "
+            "'lift_mode'?)");
+  EXPECT_EQ(pickError("fingers:\n  open_fully: no\n  close_duration: half\n"),
+            "pick execution parameters (string):3: 'fingers.close_duration' must be a number, got "
+            "'half'");
+  EXPECT_EQ(pickError("world: {solver_iterations: 1.5}\n"),
+            "pick execution parameters (string):1: 'world.solver_iterations' must be an integer, got "
+            "'1.5'");
+  EXPECT_EQ(pickError("fingers: {open_fully: 1}\n"),
+            "pick execution parameters (string):1: 'fingers.open_fully' must be true or false, got '1'");
+  EXPECT_EQ(pickError("hold_duration: 0.2\n"), "(no error)");  // flat keys: no sections
+  // A map inside another config: the key path starts at the map's key.
+  const YAML::Node inline_map = YAML::Load("pick:\n  motion: {lift_mode: vgn, speed: 1}\n")["pick"];
+  try {
+    PickExecutionParams::fromYamlNode(inline_map, "declutter.yaml", "pick");
+    ADD_FAILURE() << "no error for pick.motion.speed";
+  } catch (const PickExecutionError& e) {
+    EXPECT_STREQ(e.what(), "pick execution parameters declutter.yaml:2: unknown key 'pick.motion.speed'");
+  }
+  try {
+    PickExecutionParams::fromYaml("/nonexistent/pick.yaml");
+    ADD_FAILURE() << "no error for a missing file";
+  } catch (const PickExecutionError& e) {
+    EXPECT_STREQ(e.what(), "pick execution parameters /nonexistent/pick.yaml: cannot read the file "
+                           "(missing or unreadable)");
   }
 }
 

@@ -40,8 +40,10 @@ struct ObjectLibraryConfig {
   double val_fraction = 0.1;
   double test_fraction = 0.1;
   /// Reads the `objects:` section of a dataset config (gripper, widths, seed, counts per family,
-  /// fractions); throws ObjectLibraryError naming the key that is wrong (unknown family, ...).
-  /// Keys left out keep the defaults above; other sections of the file are ignored.
+  /// fractions); throws ObjectLibraryError naming the file, the key that is wrong (unknown key
+  /// or family, value of the wrong type, ...) and its line, or the missing file. Keys left out
+  /// keep the defaults above; the other sections of a dataset config (gripper, sampling,
+  /// labelling, views) are left to DatasetConfig, any other top-level key is an error.
   static ObjectLibraryConfig fromYamlFile(const std::string& path);
   /// Same, from YAML text (tests, embedded configs).
   static ObjectLibraryConfig fromYamlString(const std::string& yaml);

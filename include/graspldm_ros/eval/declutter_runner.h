@@ -149,7 +149,8 @@ struct DeclutterConfig {
 
   /// Reads config/declutter.yaml-style YAML (any subset of its keys) over the defaults;
   /// the pick protocol may be inline (`pick:` map) or a file (`pick_config: path`).
-  /// Throws std::runtime_error naming the file and key.
+  /// Throws std::runtime_error naming the file, key and line for a missing file, an unknown
+  /// key or a value of the wrong type (core/yaml_util.h).
   static DeclutterConfig fromYaml(const std::string& path);
   void validate() const;  ///< throws std::invalid_argument
   /// The grasp screen's parameters (collision_point_radius, the pick's pre-grasp and opening,

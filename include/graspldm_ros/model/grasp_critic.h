@@ -25,10 +25,6 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-namespace YAML {
-class Node;
-}
-
 namespace graspldm_ros::core {
 class GripperModel;
 }
@@ -116,11 +112,9 @@ std::array<Eigen::Vector3d, 4> criticHeightPoints(const CriticConfig& config);
 /// Per-axis half extents and centre of the crop box (gripper frame): normalised = (p − centre) / half.
 void criticBox(const CriticConfig& config, Eigen::Vector3f* half, Eigen::Vector3f* centre);
 
-/// The keys of `node` that name critic settings (crop box, layers, gripper geometry) over
-/// `config`; keys left out keep their values. Throws ModelError "<context><key>: …".
-void readCriticKeys(const YAML::Node& node, CriticConfig& config, const std::string& context);
-
-/// critic.yaml: throws ModelError naming the file or the key.
+/// critic.yaml: throws ModelError naming the file, key and line for a missing file, an unknown
+/// key or a value of the wrong type (core/yaml_util.h), and naming the file for an inconsistent
+/// value.
 CriticConfig readCriticConfig(const std::string& path);
 void writeCriticConfig(const std::string& path, const CriticConfig& config);
 

@@ -80,10 +80,11 @@ struct ModelConfig {
 /// Which qualities are probabilities (sigmoid of a logit, BCE) rather than regressions.
 bool qualityIsProbability(int index);
 
-/// Throws ModelError naming the key for a missing or malformed value. Keys that are absent from
-/// the node keep their defaults, so a training config only names what it changes.
+/// Throws ModelError naming the key (and line) for an unknown key or a value of the wrong type,
+/// and for an inconsistent config. Keys that are absent from the node keep their defaults.
 ModelConfig modelConfigFromYaml(const YAML::Node& node, ModelConfig defaults = {});
-/// Reads `path` (a model.yaml): throws ModelError naming the file.
+/// Reads `path` (a model.yaml): throws ModelError naming the file (and the key and line, for an
+/// unknown key or a value of the wrong type).
 ModelConfig readModelConfig(const std::string& path);
 /// The YAML text of model.yaml (architecture, normalisation, gripper, training provenance).
 std::string modelConfigToYaml(const ModelConfig& config);

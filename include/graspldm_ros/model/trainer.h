@@ -67,6 +67,8 @@ struct TrainConfig {
 };
 
 /// Reads a train_*.yaml (keys left out keep the defaults above; `model:` as in model.yaml).
+/// Throws ModelError naming the file, key and line for a missing file, an unknown key or a value
+/// of the wrong type (core/yaml_util.h), and naming the file for an inconsistent value.
 TrainConfig readTrainConfig(const std::string& path);
 TrainConfig trainConfigFromYamlString(const std::string& yaml);
 

@@ -180,7 +180,8 @@ struct TrialProtocol {
   /// The default protocol (same as config/trial_protocol.yaml).
   static TrialProtocol defaults();
   /// Reads YAML (any subset of the fields; see config/trial_protocol.yaml). Throws
-  /// TrialProtocolError naming the file and key for a malformed file or value.
+  /// TrialProtocolError naming the file, key and line for a missing or malformed file, an
+  /// unknown key or a value of the wrong type (core/yaml_util.h).
   static TrialProtocol fromYaml(const std::string& path);
   static TrialProtocol fromYamlString(const std::string& yaml);
 

@@ -32,6 +32,10 @@
 #include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/sim/gripper_bodies.h"
 
+namespace YAML {
+class Node;
+}
+
 namespace graspldm_ros::sim {
 
 class SimWorld;
@@ -86,9 +90,14 @@ struct PickExecutionParams {
   /// Throws PickExecutionError naming the first bad value.
   void validate() const;
   /// Any subset of the keys of config/pick_execution.yaml; throws PickExecutionError naming the
-  /// file and key for a malformed file or value.
+  /// file, key and line for a missing or malformed file, an unknown key or a value of the wrong
+  /// type (core/yaml_util.h).
   static PickExecutionParams fromYaml(const std::string& path);
   static PickExecutionParams fromYamlString(const std::string& yaml);
+  /// The same keys from a map inside another config (declutter's `pick:`): errors name `file`
+  /// and the key path below `path` ("pick.motion.lift_mode").
+  static PickExecutionParams fromYamlNode(const YAML::Node& node, const std::string& file,
+                                          const std::string& path);
 };
 
 std::string toString(PickExecutionParams::LiftMode mode);  ///< "world_z" | "retreat" | "vgn"

@@ -1,0 +1,111 @@
+// Every YAML config shipped in config/ and every model.yaml / critic.yaml in models/ loads with
+// its own (strict) parser: a key a parser no longer knows, or a config without a parser, fails
+// here rather than in a user's run.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "data/dataset_generator.h"
+#include "graspldm_ros/data/object_library.h"
+#include "graspldm_ros/eval/declutter_runner.h"
+#include "graspldm_ros/model/critic_trainer.h"
+#include "graspldm_ros/model/grasp_critic.h"
+#include "graspldm_ros/model/model_config.h"
+#include "graspldm_ros/model/trainer.h"
+#include "graspldm_ros/sim/grasp_trial.h"
+#include "graspldm_ros/sim/pick_execution.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace gs = graspldm_ros;
+
+const std::string kRepo = GRASPLDM_REPO_DIR;
+
+/// The parser of a shipped config file, by its name; nullptr for node parameter files (ROS
+/// parameters, checked by the nodes), "" when the name is not known here.
+std::function<void(const std::string&)> parserFor(const std::string& name) {
+  const auto starts = [&](const char* prefix) { return name.rfind(prefix, 0) == 0; };
+  if (name == "trial_protocol.yaml") return [](const std::string& p) { gs::sim::TrialProtocol::fromYaml(p); };
+  if (name == "pick_execution.yaml")
+    return [](const std::string& p) { gs::sim::PickExecutionParams::fromYaml(p); };
+  if (name == "declutter.yaml") return [](const std::string& p) { gs::eval::DeclutterConfig::fromYaml(p); };
+  if (starts("train_")) return [](const std::string& p) { gs::model::readTrainConfig(p); };
+  if (starts("critic_")) return [](const std::string& p) { gs::model::readCriticTrainConfig(p); };
+  if (starts("objects_"))
+    return [](const std::string& p) { gs::data::ObjectLibraryConfig::fromYamlFile(p); };
+  if (starts("dataset_"))
+    return [](const std::string& p) { gs::data::DatasetConfig::fromYamlFile(p, kRepo); };
+  if (name == "model.yaml") return [](const std::string& p) { gs::model::readModelConfig(p); };
+  if (name == "critic.yaml") return [](const std::string& p) { gs::model::readCriticConfig(p); };
+  return {};
+}
+
+/// ROS parameter files of the nodes (rosparam, not these parsers).
+const std::set<std::string> kNodeParameterFiles = {"generator.yaml", "perception.yaml",
+                                                   "pick_executor.yaml", "sim_world.yaml"};
+
+std::vector<fs::path> yamlFiles(const fs::path& dir, bool recursive) {
+  std::vector<fs::path> out;
+  const auto add = [&](const fs::directory_entry& e) {
+    if (e.is_regular_file() && e.path().extension() == ".yaml") out.push_back(e.path());
+  };
+  if (recursive) {
+    for (const auto& e : fs::recursive_directory_iterator(dir)) add(e);
+  } else {
+    for (const auto& e : fs::directory_iterator(dir)) add(e);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(ShippedConfigs, EveryConfigAndModelFileLoadsWithItsParser) {
+  std::map<std::string, int> loaded;
+  for (const fs::path& file : yamlFiles(kRepo + "/config", false)) {
+    const std::string name = file.filename().string();
+    if (kNodeParameterFiles.count(name)) continue;
+    const auto parse = parserFor(name);
+    if (!parse) {
+      ADD_FAILURE() << file << ": no parser known for this config (add it to parserFor)";
+      continue;
+    }
+    try {
+      parse(file.string());
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << file << " does not load: " << e.what();
+    }
+    ++loaded[name.substr(0, name.find_first_of("_."))];
+  }
+  for (const fs::path& file : yamlFiles(kRepo + "/models", true)) {
+    const std::string name = file.filename().string();
+    const auto parse = parserFor(name);
+    if (name != "model.yaml" && name != "critic.yaml") {
+      ADD_FAILURE() << file << ": a model folder holds model.yaml and critic.yaml only";
+      continue;
+    }
+    try {
+      parse(file.string());
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << file << " does not load: " << e.what();
+    }
+    ++loaded[name];
+  }
+  // What is shipped today; fewer means the listing above found less than it should.
+  EXPECT_EQ(loaded["trial"], 1);
+  EXPECT_EQ(loaded["pick"], 1);
+  EXPECT_EQ(loaded["declutter"], 1);
+  EXPECT_EQ(loaded["train"], 2);
+  EXPECT_EQ(loaded["critic"], 2);
+  EXPECT_EQ(loaded["objects"], 2);
+  EXPECT_GE(loaded["dataset"], 5);
+  EXPECT_EQ(loaded["model.yaml"], 2);
+  EXPECT_EQ(loaded["critic.yaml"], 2);
+}
+
+}  // namespace
