@@ -293,19 +293,22 @@ class Context(object):
         self.tmpdir = None
 
     def outside_roots(self, path):
-        """True when `path` (absolute) resolves outside every mesh root; None = unknown."""
+        """True when `path` resolves outside every mesh root; None = unknown. A relative path is
+        resolved against each root in turn, as evaluator_node does."""
         if not self.mesh_roots:
             return None
-        if not path.startswith('/') or '\x00' in path or len(path) >= 4096:
-            return True   # relative, NUL-cut or beyond PATH_MAX: no file under a root
-        try:
-            real = os.path.realpath(path)
-        except (OSError, ValueError):
-            return True
-        for root in self.mesh_roots:
-            r = os.path.realpath(root)
-            if real == r or real.startswith(r.rstrip('/') + '/'):
-                return False
+        if '\x00' in path or len(path) >= 4096 or not path:
+            return True   # NUL-cut, beyond PATH_MAX or empty: no file under a root
+        candidates = [path] if path.startswith('/') else [os.path.join(r, path) for r in self.mesh_roots]
+        for candidate in candidates:
+            try:
+                real = os.path.realpath(candidate)
+            except (OSError, ValueError):
+                continue
+            for root in self.mesh_roots:
+                r = os.path.realpath(root)
+                if real == r or real.startswith(r.rstrip('/') + '/'):
+                    return False
         return True
 
     # ---- clouds -------------------------------------------------------------------------------

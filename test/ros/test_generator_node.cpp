@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -270,6 +271,37 @@ TEST_F(GeneratorNodeTest, HostileRequestsAreRefusedAndTheNodeKeepsServing) {
   for (const auto& g : good.response.grasps.grasps) {
     EXPECT_TRUE(std::isfinite(g.pose.position.x) && std::isfinite(g.width) && std::isfinite(g.confidence));
   }
+}
+
+// One long request (1000 grasps x 16 rounds) does not hold a short one up for longer than
+// ~busy_timeout (0.5 s in generator_node.test): the short one is answered "busy" at once and
+// served as soon as the long one is done.
+TEST_F(GeneratorNodeTest, ALongRequestDoesNotHoldOthersUpBeyondTheBusyTimeout) {
+  graspldm_ros::GenerateGrasps long_request = request(boxCloud(), 1000);
+  long_request.request.sampling_rounds = 16;
+  bool long_ok = false;
+  std::thread worker([&] { long_ok = client_.call(long_request); });
+  ros::WallDuration(0.5).sleep();  // the long one holds the model now
+  graspldm_ros::GenerateGrasps quick = request(boxCloud(), 5);
+  ros::ServiceClient second = nh_.serviceClient<graspldm_ros::GenerateGrasps>("/generator/generate_grasps");
+  const ros::WallTime start = ros::WallTime::now();
+  ASSERT_TRUE(second.call(quick));
+  const double waited = (ros::WallTime::now() - start).toSec();
+  worker.join();
+  ASSERT_TRUE(long_ok);
+  if (!long_request.response.success) {
+    // On a slow machine the long one may run out of its time budget instead; say so.
+    EXPECT_NE(long_request.response.message.find("time budget"), std::string::npos)
+        << long_request.response.message;
+  }
+  if (quick.response.success) {
+    GTEST_SKIP() << "the long request finished within " << waited << " s; nothing to wait for";
+  }
+  EXPECT_NE(quick.response.message.find("busy"), std::string::npos) << quick.response.message;
+  EXPECT_LT(waited, 2.0);
+  graspldm_ros::GenerateGrasps again = request(boxCloud(), 5);
+  ASSERT_TRUE(second.call(again));
+  EXPECT_TRUE(again.response.success) << again.response.message;
 }
 
 }  // namespace
