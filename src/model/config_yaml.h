@@ -32,6 +32,20 @@ void readModelKeys(ConfigMap& node, ModelConfig& config);
 /// `config`; keys left out keep their values. Does not validate.
 void readCriticKeys(ConfigMap& node, CriticConfig& config);
 
+/// The `logging:` section the training and the critic training configs share (log_every,
+/// checkpoint_every, validation_every, val_views_per_object, val_grasps_per_view), when present.
+/// Its unknown keys are reported by `node`'s finish().
+template <typename Config>
+void readLoggingKeys(ConfigMap& node, Config& c) {
+  if (!node.has("logging")) return;
+  ConfigMap l = node.section("logging");
+  l.read("log_every", c.log_every);
+  l.read("checkpoint_every", c.checkpoint_every);
+  l.read("validation_every", c.validation_every);
+  l.read("val_views_per_object", c.val_views_per_object);
+  l.read("val_grasps_per_view", c.val_grasps_per_view);  // checked by the parent's finish()
+}
+
 /// Writes `text` to `path` through a temporary file and a rename (a crash never leaves half a
 /// file); throws ModelError naming the file.
 void writeTextAtomically(const std::string& path, const std::string& text);

@@ -63,14 +63,7 @@ CriticTrainConfig readCriticTrainConfig(const std::string& path) {
   node.read("grad_clip", c.grad_clip);
   node.read("view_dropout", c.view_dropout);
   node.read("urdf_dir", c.urdf_dir);
-  if (node.has("logging")) {
-    detail::ConfigMap l = node.section("logging");
-    l.read("log_every", c.log_every);
-    l.read("checkpoint_every", c.checkpoint_every);
-    l.read("validation_every", c.validation_every);
-    l.read("val_views_per_object", c.val_views_per_object);
-    l.read("val_grasps_per_view", c.val_grasps_per_view);
-  }
+  detail::readLoggingKeys(node, c);
   node.read("generated", c.generated);
   node.read("generated_fraction", c.generated_fraction);
   node.finish();

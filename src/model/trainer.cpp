@@ -93,14 +93,7 @@ TrainConfig trainConfigFromMap(detail::ConfigMap node) {
     l.read("focal_gamma", c.focal_gamma);
     l.read("quality_weight", c.quality_weight);
   }
-  if (node.has("logging")) {
-    detail::ConfigMap l = node.section("logging");
-    l.read("log_every", c.log_every);
-    l.read("checkpoint_every", c.checkpoint_every);
-    l.read("validation_every", c.validation_every);
-    l.read("val_views_per_object", c.val_views_per_object);
-    l.read("val_grasps_per_view", c.val_grasps_per_view);
-  }
+  detail::readLoggingKeys(node, c);
   node.finish();
   try {
     c.validate();
