@@ -16,6 +16,8 @@
 // Objects: a mesh file (mesh_path, mesh_scale, object_pose in the grasps' frame) or a named
 // object of the simulated world (object_name: its mesh from <sim_world>/object_meshes/<name>,
 // its pose from tf at the grasps' stamp). Meshes are loaded once and reused.
+#include <malloc.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -180,6 +182,8 @@ class EvaluatorNode {
     if (!response.success) response.results.clear();
     response.message = conv::replyText(response.message);
     for (auto& result : response.results) result.message = conv::replyText(result.message, 300);
+    if (built_object_) malloc_trim(0);
+    built_object_ = false;
     return true;
   }
 
@@ -226,7 +230,11 @@ class EvaluatorNode {
       }
       scale = request.mesh_scale > 0 ? request.mesh_scale : 1.0;
       mesh_path = confinedPath(request.mesh_path);
-      options.object_pose = conv::fromPoseMsg(request.object_pose);
+      try {
+        options.object_pose = conv::fromPoseMsg(request.object_pose);
+      } catch (const std::exception& e) {
+        throw RequestError(std::string("object_pose: ") + e.what());
+      }
     } else {
       if (request.object_name.size() > 256 ||
           request.object_name.find_first_not_of(
@@ -252,7 +260,11 @@ class EvaluatorNode {
     if (!options.object_pose.matrix().allFinite()) {
       throw RequestError("object_pose is not a finite pose");
     }
+    const std::size_t cached_before = evaluator.cachedBytes();
     const auto object = evaluator.loadObject(mesh_path, scale);
+    // Building an object (decomposition, BVH) leaves freed temporaries in the heap; hand them
+    // back so that RSS follows the cache's budget.
+    built_object_ = evaluator.cachedBytes() != cached_before;
 
     options.with_table = request.with_table;
     options.run_physics = request.run_physics;
@@ -315,6 +327,7 @@ class EvaluatorNode {
   std::string sim_world_ns_ = "/sim_world";
   double tf_timeout_ = 1.0, time_budget_ = 30.0, busy_timeout_ = 5.0;
   int max_grasps_ = 10000;
+  bool built_object_ = false;  ///< this request built (and cached) a new object
 };
 
 }  // namespace

@@ -146,6 +146,10 @@ class ContactFinder {
 
   std::size_t numTriangles() const { return tris_.size(); }  ///< non-degenerate ones
   const Eigen::AlignedBox3d& bounds() const { return bounds_; }
+  /// Heap bytes held (triangle data and BVH nodes), for caches that budget memory.
+  std::size_t bytes() const {
+    return tris_.capacity() * sizeof(Triangle) + nodes_.capacity() * sizeof(Node);
+  }
 
  private:
   struct Triangle {  // Möller–Trumbore data, in BVH order
