@@ -333,6 +333,10 @@ class EvaluatorNode {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // One malloc arena: objects are built on the service threads, and glibc keeps a thread
+  // arena's freed decomposition temporaries where malloc_trim cannot return them (measured:
+  // RSS after 20 new objects 272 MB with per-thread arenas, 98 MB with one).
+  mallopt(M_ARENA_MAX, 1);
   ros::init(argc, argv, "evaluator_node");
   // Held outside the try, so that a start-up error is still printed (see generator_node).
   ros::NodeHandle pnh("~");
