@@ -685,7 +685,8 @@ def eval_paths(ctx, rng, index):
     if rng.random() < 0.3:
         r.object_name = rng.choice(['object_1', 'mug', ''])
     computed = ctx.outside_roots(path)
-    if computed is not None and path.startswith('/') and '\x00' not in path and path == path.strip():
+    # Relative paths count too: the node resolves them against each root, as outside_roots does.
+    if computed is not None and '\x00' not in path:
         outside = computed
     return Case('eval_paths', index, r, eval_summary(r, 'path'), outside=outside, path=path)
 
