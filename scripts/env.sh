@@ -21,3 +21,6 @@ set +u
 # shellcheck disable=SC1091
 source "$WS/devel/setup.bash"
 set -u
+# The package's tools (evaluate_acronym, generate_dataset, declutter, ...) by name, as the README
+# writes them; `rosrun graspldm_ros TOOL` works as well.
+export PATH="$WS/devel/lib/graspldm_ros:$PATH"
