@@ -199,7 +199,7 @@ class GeneratorNode {
 
   /// The request's cloud, or the cloud of the requested detected object.
   sensor_msgs::PointCloud2 requestCloud(const graspldm_ros::GenerateGrasps::Request& request,
-                                        const graspldm_ros::DetectedObjectsConstPtr& objects_) const {
+                                        const graspldm_ros::DetectedObjectsConstPtr& objects) const {
     // 64 bits: width × height may wrap to 0 in 32 and hide a cloud behind object_id.
     if (static_cast<std::uint64_t>(request.cloud.width) * request.cloud.height > 0 ||
         !request.cloud.data.empty()) {
@@ -209,16 +209,16 @@ class GeneratorNode {
       throw RequestError("the request has an empty cloud and no object_id: give a cloud or the id "
                          "of a detected object");
     }
-    if (!objects_) {
+    if (!objects) {
       throw RequestError("the request has an empty cloud, and no DetectedObjects arrived yet on " +
                          objects_sub_.getTopic() + " to look object_id " +
                          std::to_string(request.object_id) + " up in");
     }
     std::string ids;
-    for (const auto& object : objects_->objects) {
+    for (const auto& object : objects->objects) {
       if (object.id == request.object_id) {
         sensor_msgs::PointCloud2 cloud = object.cloud;
-        if (cloud.header.frame_id.empty()) cloud.header = objects_->header;
+        if (cloud.header.frame_id.empty()) cloud.header = objects->header;
         return cloud;
       }
       ids += (ids.empty() ? "" : ", ") + std::to_string(object.id);
@@ -232,21 +232,21 @@ class GeneratorNode {
   /// when no scene cloud has arrived.
   gen::SceneObstacles obstacles(const std::string& frame, const ros::Time& stamp,
                                 const Eigen::Matrix3Xf& object_points,
-                                const graspldm_ros::DetectedObjectsConstPtr& objects_,
-                                const sensor_msgs::PointCloud2ConstPtr& scene_, std::string& note) {
+                                const graspldm_ros::DetectedObjectsConstPtr& objects,
+                                const sensor_msgs::PointCloud2ConstPtr& scene, std::string& note) {
     gen::SceneObstacles out;
-    if (scene_) {
-      const Eigen::Isometry3f T = lookup(frame, scene_->header.frame_id, stamp).cast<float>();
-      out.points = T * readCloud(*scene_, "scene cloud");
+    if (scene) {
+      const Eigen::Isometry3f T = lookup(frame, scene->header.frame_id, stamp).cast<float>();
+      out.points = T * readCloud(*scene, "scene cloud");
       note = "scene cloud of " + std::to_string(out.points.cols()) + " points";
     } else {
       out.points = object_points;
       note = "the object's own cloud (no scene cloud received on " + scene_sub_.getTopic() + ")";
     }
-    if (objects_ && objects_->table_found) {
-      const Eigen::Vector4d plane(objects_->table_plane[0], objects_->table_plane[1],
-                                  objects_->table_plane[2], objects_->table_plane[3]);
-      out.table = transformPlane(plane, lookup(frame, objects_->header.frame_id, stamp));
+    if (objects && objects->table_found) {
+      const Eigen::Vector4d plane(objects->table_plane[0], objects->table_plane[1],
+                                  objects->table_plane[2], objects->table_plane[3]);
+      out.table = transformPlane(plane, lookup(frame, objects->header.frame_id, stamp));
       note += " and the table";
     }
     return out;
@@ -314,14 +314,9 @@ class GeneratorNode {
       } catch (const gen::GenerationError& e) {
         throw RequestError(e.what());
       }
-      const std::string cloud_problem = conv::cloudLayoutProblem(cloud, cloud_limits_);
-      if (!cloud_problem.empty()) {
-        throw RequestError("unusable cloud: " + cloud_problem +
-                           " (limits: ~max_cloud_points, ~max_point_range)");
-      }
+      const Eigen::Matrix3Xf points = readCloud(cloud, "cloud");
       const Eigen::Isometry3d target_from_cloud = lookup(target, cloud_frame, cloud.header.stamp);
 
-      const Eigen::Matrix3Xf points = readCloud(cloud, "cloud");
       work = static_cast<std::size_t>(points.cols()) +
              static_cast<std::size_t>(options.num_grasps) * options.sampling_rounds * 100;
       const std::string problem =
