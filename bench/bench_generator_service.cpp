@@ -1,7 +1,7 @@
 // bench_generator_service: round-trip time of generator_node's ~generate_grasps (target: 100
 // grasps in ≤ 60 ms on one core), and the same core call in-process for comparison.
 //
-//   # against a running node (README "Generating grasps"):
+//   # against a running node (docs/generator.md):
 //   roslaunch graspldm_ros generator.launch &
 //   rosrun graspldm_ros bench_generator_service [--service /generator/generate_grasps]
 //   # in-process, no ROS master:

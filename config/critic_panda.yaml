@@ -19,13 +19,13 @@ critic:
   behind_tcp: 0.07          # m towards the palm
   beyond_tcp: 0.03          # m past the fingertips
   height_scale: 0.05
-  point_mlp: [64, 128, 256]  # [32, 64, 128]: 4x cheaper, but 7.7 points less packed GSR (README)
+  point_mlp: [64, 128, 256]  # [32, 64, 128]: 4x cheaper, but 7.7 points less packed GSR (docs/model.md)
   head_mlp: [256, 128]
-  view_features: false      # true: + the camera direction per point (README "Model": no gain
+  view_features: false      # true: + the camera direction per point (docs/model.md: no gain
                             # measured); view_dropout (0.1) then sets how often it is hidden
   collision_features: true  # + hits / clearance of the open fingers and hand over every observed
                             # point, and the gripper's lowest corner (boxes from the URDF in
-                            # urdf_dir, copied into critic.yaml); README "Model"
+                            # urdf_dir, copied into critic.yaml); docs/model.md
   collision_margin: 0.003   # m, a point this close to a box counts as a hit (the filter's radius)
 
 logging:

@@ -20,7 +20,7 @@ critic:
   behind_tcp: 0.07          # m towards the palm
   beyond_tcp: 0.03          # m past the fingertips
   height_scale: 0.05
-  point_mlp: [64, 128, 256]  # [32, 64, 128]: 4x cheaper, but 7.7 points less packed GSR (README)
+  point_mlp: [64, 128, 256]  # [32, 64, 128]: 4x cheaper, but 7.7 points less packed GSR (docs/model.md)
   head_mlp: [256, 128]
 
 logging:

@@ -7,13 +7,13 @@ num_grasps: 100            # grasps returned (and sampled per round)
 sampling_steps: 10         # DDIM steps; >= the model's diffusion steps means full DDPM
 sampling_rounds: 2         # independent rounds of num_grasps samples merged before ranking: the
                            # best 100 of 200 by confidence meet issue 6's targets, one round's
-                           # accuracy does not (README "Model"); 1 halves the time
-temperature: 0.5           # initial-noise scale of DDIM: < 1 = fewer, sharper modes (README, "Model")
+                           # accuracy does not (docs/model.md); 1 halves the time
+temperature: 0.5           # initial-noise scale of DDIM: < 1 = fewer, sharper modes (docs/model.md)
 use_critic: true           # confidence from the model's local critic (critic.pt) when it has one
 refine_steps: 0            # critic-gradient pose refinement steps per grasp (0 = off)
 critic_perturbations: 0    # > 0: confidence = mean critic score of the grasp and this many copies
                            # moved about its TCP (sigma 2 mm, 3 deg per axis); ~12 ms per 100
-                           # grasps per copy on one core (README, "Model")
+                           # grasps per copy on one core (docs/model.md)
 confidence_threshold: 0.0  # drop grasps below this confidence (0 keeps all)
 camera_frame: camera_depth_optical_frame  # the cloud's viewpoint, for a critic with view features
                            # (looked up in tf at the cloud's stamp; unknown = scored without it)

@@ -3,7 +3,7 @@
 #         [--vae-steps N] [--ldm-steps N] [--threads N]
 # Two stages (trainer.h): the point encoder + grasp VAE, then the latent denoiser on the frozen
 # (EMA) VAE. Sized for the 2-core CPU machine: ≈ 2.3 VAE steps/s and ≈ 12 LDM steps/s on one
-# loaded core (README, "Model"), so the defaults below take ≈ 37 min; the step counts are the
+# loaded core (docs/model.md), so the defaults below take ≈ 37 min; the step counts are the
 # knob for other budgets (LR milestones and the KL ramp are fractions of a stage's steps).
 threads: 1          # torch intra-op + OpenBLAS threads. 2 threads were 6-20x SLOWER than 1 while
                     # other jobs shared the 2 cores (OpenMP spin-waits); use 2 on an idle machine.
@@ -11,11 +11,11 @@ seed: 1
 
 model:              # architecture: every key as in model.yaml (defaults in model_config.h)
   gripper: panda
-  tcp_depth: 0.1034         # grasps are learned at the pad centre (TCP), see README
+  tcp_depth: 0.1034         # grasps are learned at the pad centre (TCP), see docs/model.md
   min_width: 0.0
   max_width: 0.08
   position_scale: 0.1       # m: cloud and TCP coordinates are divided by this
-  rotation: 6d              # 6d | mrp (measured on the toy set: README)
+  rotation: 6d              # 6d | mrp (measured on the toy set: docs/model.md)
   encoder:
     num_points: 512         # farthest-point sampled from the (any-size) cloud
     min_points: 32          # fewer finite points → ModelError
@@ -72,7 +72,7 @@ loss:
   classification_loss: focal
   focal_alpha: 0.5
   focal_gamma: 2.0
-  classification_weight: 1.0 # reference: 0.1 (top-5 precision on the toy set 0.02 vs 0.32, README)
+  classification_weight: 1.0 # reference: 0.1 (top-5 precision on the toy set 0.02 vs 0.32, docs/model.md)
   quality_weight: 0.1
 
 logging:

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The main job (README "Simulated pick pipeline"): builds (installing the Debian packages when
+# The main job (docs/pick_pipeline.md): builds (installing the Debian packages when
 # missing), then runs launch/sim_pick.launch headless with the shipped model: one round of a
 # packed 5-object scene. Prints the executor's status lines and the outcome; exits 0 when at
 # least one object was picked, 1 when none, 2 when the pipeline did not finish.
@@ -18,7 +18,7 @@ source "$REPO/scripts/env.sh"
 if [ ! -f "$MODEL/model.yaml" ]; then
   cat >&2 <<MSG
 demo: no trained model at $MODEL (model.yaml + weights.pt).
-      Train it (README "Model"), e.g.
+      Train it (docs/model.md), e.g.
         source scripts/env.sh
         generate_dataset --config config/dataset_panda.yaml --out /tmp/ds_panda --jobs 2
         train --config config/train_panda.yaml --data /tmp/ds_panda --out models/panda

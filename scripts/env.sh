@@ -9,7 +9,7 @@ if [ -z "${GRASPLDM_SHARED_DIR:-}" ] && [ -d "$REPO/../shared" ]; then
 fi
 # ROS 1 has no authentication: by default every node (and a roscore started from here) talks on
 # the loopback interface only. Set ROS_IP / ROS_HOSTNAME yourself to run across machines
-# (docs: README "Running across machines").
+# (docs: docs/safety.md).
 if [ -z "${ROS_IP:-}" ] && [ -z "${ROS_HOSTNAME:-}" ]; then
   export ROS_IP=127.0.0.1
 fi

@@ -23,7 +23,7 @@
 //             perception_node/scene_cloud (PointCloud2: the collision filter's obstacles).
 // Publishes   ~grasps (GraspArray, the last response) and ~grasp_markers (MarkerArray: DELETEALL,
 //             then one gripper-shaped LINE_LIST per grasp, red → green by confidence).
-// config/generator.yaml documents every parameter; README "Generating grasps" the service.
+// config/generator.yaml documents every parameter; docs/generator.md the service.
 #include <malloc.h>
 
 #include <chrono>

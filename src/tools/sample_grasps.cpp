@@ -23,9 +23,16 @@ int main(int argc, char** argv) {
   m::SampleOptions options;
   std::string sampler = "ddim";
   namespace cli = graspldm_ros::core::cli;
+  const char* usage =
+      "usage: sample_grasps --model DIR --data DATASET --object NAME [--view K] [--num N]"
+      " [--sampler ddim|ddpm|vae] [--steps K] [--seed S] [--threads N]\n";
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
+      if (a == "--help" || a == "-h") {
+        std::cout << usage;
+        return 0;
+      }
       if (i + 1 >= argc) {
         std::cerr << a << " needs a value\n";
         return 2;
@@ -50,8 +57,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (model_dir.empty() || data_dir.empty() || object.empty()) {
-    std::cerr << "usage: sample_grasps --model DIR --data DATASET --object NAME [--view K] [--num N]"
-                 " [--sampler ddim|ddpm|vae] [--steps K] [--seed S] [--threads N]\n";
+    std::cerr << usage;
     return 2;
   }
   try {

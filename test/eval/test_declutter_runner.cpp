@@ -188,7 +188,7 @@ TEST(DeclutterConfig, ReadsAndValidatesTheGraspScreeningKeys) {
   rejects("failed_grasp_angle_deg: 200");
   rejects("failed_target_distance: 2");
   rejects("pass_without_shadow: sometimes");
-  // The shipped benchmark config uses every screening step (the README's declutter figures).
+  // The shipped benchmark config uses every screening step (docs/pick_pipeline.md's declutter figures).
   const DeclutterConfig d =
       DeclutterConfig::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/declutter.yaml");
   EXPECT_GT(d.collision_fill_holes_radius, 0);

@@ -372,7 +372,7 @@ TEST_F(ShippedModelTest, TopGraspsDoNotHitTheBoxOrTheTable) {
   f.obstacles.table = Eigen::Vector4d(0, 0, 1, 0);
   // Training has to show in where the grasps go: the shipped model keeps clearly more grasps
   // clear of the box and the table than an untrained model of the same architecture (same
-  // seeds). The shipped panda keeps ~42 of 100 on this box (README, "Model": its placement is
+  // seeds). The shipped panda keeps ~42 of 100 on this box (docs/model.md: its placement is
   // the weak point), an untrained one almost none.
   const auto untrained_model = std::shared_ptr<const model::GraspLdm>(
       model::GraspLdm::createUntrained(model_->config(), 3));

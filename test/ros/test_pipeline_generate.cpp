@@ -107,7 +107,7 @@ TEST_F(PipelineTest, TopGraspsOfADetectedObjectSucceed) {
   eval.request.grasps.grasps.resize(10);  // the ten most confident
   // Tried fully open, as the pick pipeline executes them and the dataset was labelled: the
   // generated width is the predicted contact width, and a trial starting there puts a finger
-  // into the object whenever it is a few mm short (README, "Model").
+  // into the object whenever it is a few mm short (docs/model.md).
   for (auto& g : eval.request.grasps.grasps) g.width = 0.08f;
   ASSERT_TRUE(evaluate_.call(eval));
   ASSERT_TRUE(eval.response.success) << eval.response.message;

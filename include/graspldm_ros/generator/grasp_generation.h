@@ -158,7 +158,7 @@ struct GenerationOptions {
   int sampling_rounds = 1;    ///< rounds of num_grasps samples merged before ranking
   /// Initial-noise scale of the diffusion sampler (model::SampleOptions::temperature). 0.5 by
   /// default: on the panda test split it raised the share of successful grasps from 46 % (1.0)
-  /// to 56 % for 5 points less coverage (README, "Model").
+  /// to 56 % for 5 points less coverage (docs/model.md).
   double temperature = 0.5;
   /// Confidence from the model's local critic when it has one (model::SampleOptions::use_critic).
   bool use_critic = true;

@@ -3,8 +3,8 @@
 //     the grasp width, approach stem), which generator_node turns into one LINE_LIST per grasp;
 //   - confidenceColour(): red (0) → yellow → green (1);
 //   - PlannerGrasp: the fields of moveit_msgs/Grasp (moveit_msgs is not packaged for Debian),
-//     filled from a grasp so a MoveIt user can copy them over one by one (README "Generating
-//     grasps").
+//     filled from a grasp so a MoveIt user can copy them over one by one
+//     (docs/generator.md).
 #pragma once
 
 #include <map>

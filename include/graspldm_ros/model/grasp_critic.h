@@ -2,7 +2,7 @@
 // gripper would actually meet (torch-free part: configuration, cropping, critic.yaml).
 //
 // Why: the VAE's class head sees the grasp only through a global shape latent, and the trial is
-// millimetre-sensitive (labelled successes moved by 4 mm succeed 62 %, README "Model"), so that
+// millimetre-sensitive (labelled successes moved by 4 mm succeed 62 %, docs/model.md), so that
 // head ranks generated grasps barely better than chance (top-10 66 % vs 56 % overall). The critic
 // looks at the observed points inside a box around the open gripper, in the gripper frame
 // (PointNet: shared MLP + max pool), plus where the fingertips and palm are above the lowest

@@ -55,7 +55,7 @@ struct DiffusionConfig {
 
 struct ModelConfig {
   std::string gripper = "panda";
-  double tcp_depth = 0.1034;   ///< grasps are learned at the TCP (pad centre), see README
+  double tcp_depth = 0.1034;   ///< grasps are learned at the TCP (pad centre), see docs/model.md
   double min_width = 0.0;
   double max_width = 0.08;
   double position_scale = 0.1; ///< m: cloud and TCP positions are divided by this

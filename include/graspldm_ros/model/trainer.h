@@ -51,7 +51,7 @@ struct TrainConfig {
   double kl_start = 1e-7;            ///< KL weight at step 0 …
   double kl_end = 1e-2;              ///< … rising log-linearly to this …
   double kl_anneal_fraction = 0.5;   ///< … over this share of the VAE steps
-  double classification_weight = 1.0;  // 0.1 in the reference; 1.0 ranks far better (README)
+  double classification_weight = 1.0;  // 0.1 in the reference; 1.0 ranks far better (docs/model.md)
   std::string classification_loss = "focal";  ///< "focal" | "bce"
   double focal_alpha = 0.5;          ///< weight of the positive class (0.5 = balanced)
   double focal_gamma = 2.0;
