@@ -18,3 +18,9 @@ if(CATKIN_ENABLE_TESTING AND TARGET generator_node)
     generator_node sim_world_node perception_node evaluator_node)
   target_link_libraries(test_sim_pick ${catkin_LIBRARIES})
 endif()
+
+if(CATKIN_ENABLE_TESTING)
+  # docs/interfaces.md against every node's accepted ~ parameters (both directions).
+  add_rostest(test/launch/interfaces_doc.test DEPENDENCIES perception_node sim_world_node
+    evaluator_node generator_node pick_executor_node)
+endif()

@@ -1,4 +1,4 @@
-# Clutter-removal benchmark (eval::DeclutterConfig; `declutter` CLI, DESIGN.md §9). Every key is
+# Clutter-removal benchmark (eval::DeclutterConfig; `declutter` CLI, docs/pick_pipeline.md). Every key is
 # optional; the CLI's options override them. VGN / GIGA / IGD report 100 rounds x 5 seeds of
 # 5 objects, single side view, dex noise.
 method: baseline            # label in the records (the CLI sets it from --method / --label)

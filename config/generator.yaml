@@ -6,7 +6,7 @@ threads: 1                 # torch / OpenBLAS threads; more than the free cores 
 num_grasps: 100            # grasps returned (and sampled per round)
 sampling_steps: 10         # DDIM steps; >= the model's diffusion steps means full DDPM
 sampling_rounds: 2         # independent rounds of num_grasps samples merged before ranking: the
-                           # best 100 of 200 by confidence meet issue 6's targets, one round's
+                           # best 100 of 200 by confidence meet the accuracy target, one round's
                            # accuracy does not (docs/model.md); 1 halves the time
 temperature: 0.5           # initial-noise scale of DDIM: < 1 = fewer, sharper modes (docs/model.md)
 use_critic: true           # confidence from the model's local critic (critic.pt) when it has one

@@ -1,5 +1,5 @@
 # Pick execution in the simulated world (sim::PickExecutionParams; the same values are the
-# struct's defaults). VGN / GIGA's clutter-removal protocol (DESIGN.md §5). Every key is
+# struct's defaults). VGN / GIGA's clutter-removal protocol (docs/simulation.md, Grasp execution). Every key is
 # optional; a missing key keeps its default. Units: SI.
 
 motion:

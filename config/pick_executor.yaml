@@ -1,6 +1,6 @@
 # pick_executor_node parameters (src/nodes/pick_executor_node.cpp); launch/sim_pick.launch loads
 # this file, then sets gripper, rounds, scene_type, seed, num_objects, max_attempts and
-# shutdown_when_done from its args. Round-end rules as VGN / GIGA (DESIGN.md §9).
+# shutdown_when_done from its args. Round-end rules as VGN / GIGA (docs/pick_pipeline.md).
 reset_scene: true             # reset the world's scene at the start of every round (seed + round)
 max_attempts: 0               # grasps per round at most; 0 = objects placed + 2
 max_consecutive_failures: 2   # VGN / GIGA: two failed grasps in a row end the round

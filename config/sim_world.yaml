@@ -1,5 +1,5 @@
 # sim_world_node parameters (loaded into the node's private namespace by launch/sim_world.launch).
-# Defaults follow VGN / GIGA's clutter-removal set-up (DESIGN.md §9).
+# Defaults follow VGN / GIGA's clutter-removal set-up (docs/simulation.md).
 
 # ---- scene (sim/scene_builder.h) ----
 scene_type: packed        # packed | pile | single; ~reset_scene may ask for another

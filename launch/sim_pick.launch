@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!--
-  The simulated pick pipeline (DESIGN.md §9): sim_world_node (Bullet clutter scene + depth
+  The simulated pick pipeline (docs/pick_pipeline.md): sim_world_node (Bullet clutter scene + depth
   camera) → perception_node (objects) → generator_node (GraspLDM grasps) → pick_executor_node,
   which runs rounds of reset_scene / generate_grasps / execute_grasp (a free-floating gripper in
   the same Bullet world) and prints one status line per event and finally

@@ -1,6 +1,6 @@
 # One 6-DoF parallel-jaw grasp.
 #
-# pose: pose of the gripper base frame in the project's grasp convention (DESIGN.md §2), in the
+# pose: pose of the gripper base frame in the project's grasp convention (docs/conventions.md), in the
 #       frame named by the enclosing GraspArray header: +z is the approach direction, +x the finger
 #       closing axis, and the point between the finger pads (TCP) lies tcp_depth along +z
 #       (0.1034 m for the Panda hand, 0.093575 m for the WidowX gripper).

@@ -16,7 +16,7 @@ float32 object_motion_during_closing_angular   # rad
 float32 object_motion_during_shaking_linear    # m
 float32 object_motion_during_shaking_angular   # rad
 
-# Analytic quality (DESIGN.md §6) from the two finger-pad contacts.
+# Analytic quality (docs/evaluation.md) from the two finger-pad contacts.
 bool antipodal
 bool force_closure
 float32 epsilon              # Ferrari-Canny, L1 grasp wrench space; 0 without force closure

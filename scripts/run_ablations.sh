@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Confidence-head ablations in the IGD spirit (issue 8): the Panda model trained three ways that
+# Confidence-head ablations in the IGD spirit: the Panda model trained three ways that
 # differ in ONE training key each, then judged by evaluate_generator (test split, physics) and by
 # the declutter benchmark (packed + pile, dex noise).
 #

@@ -5,7 +5,7 @@
   Link and joint names follow franka_description (panda_hand, panda_leftfinger,
   panda_rightfinger, panda_finger_joint1/2, panda_hand_tcp). The geometry is NOT the
   Franka meshes: it is a simplified, own-made set of boxes and one cylinder with the
-  published key dimensions (see the project's DESIGN.md section 3):
+  published key dimensions (docs/simulation.md, Grippers):
     - fingers mounted at z = 0.0584 of panda_hand, prismatic along +y / -y,
       0 .. 0.04 m each, so the opening between the pads is 2 q = 0 .. 0.08 m;
     - palm top at z = 0.066;
@@ -14,7 +14,7 @@
     - the inner pad faces lie exactly at y = +q (left) and y = -q (right);
     - TCP panda_hand_tcp at z = 0.1034 (the point between the finger pads).
 
-  Grasp convention frame (project-wide, DESIGN.md section 2, ACRONYM convention):
+  Grasp convention frame (project-wide, docs/conventions.md, ACRONYM convention):
   panda_grasp_frame sits at the panda_hand origin, rotated +90 deg about z, so that
     x(panda_grasp_frame) = +y(panda_hand)   (finger closing axis),
     y(panda_grasp_frame) = -x(panda_hand),

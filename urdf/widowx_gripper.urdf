@@ -6,7 +6,7 @@
   namespace prefix): gripper_link -> ee_arm_link -> fingers_link -> ee_gripper_link, fingers
   left_finger_link / right_finger_link on joints left_finger / right_finger. The geometry is
   NOT the Interbotix meshes: it is a simplified, own-made set of boxes with the published
-  frame offsets (the project's DESIGN.md section 3):
+  frame offsets (docs/simulation.md, Grippers):
     - ee_arm_link     +0.043    m along x of gripper_link (front face of the gripper servo);
     - fingers_link    +0.023    m along x of ee_arm_link (the finger rail);
     - ee_gripper_link +0.027575 m along x of fingers_link (TCP between the finger pads),
@@ -23,7 +23,7 @@
   Finger effort 5 N and velocity 1 m/s are estimates (a small hobby-servo gripper), not
   datasheet values: use them as order-of-magnitude limits only.
 
-  Grasp convention frame (project-wide, DESIGN.md section 2: +z approach, +x closing axis):
+  Grasp convention frame (project-wide, docs/conventions.md: +z approach, +x closing axis):
   widowx_grasp_frame sits at the gripper_link origin with
     x(widowx_grasp_frame) = +y(gripper_link)  (closing axis, towards the left finger),
     y(widowx_grasp_frame) = +z(gripper_link),

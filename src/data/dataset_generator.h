@@ -1,4 +1,4 @@
-// The per-object dataset pipeline behind `generate_dataset` (issue 5), ROS-free:
+// The per-object dataset pipeline behind `generate_dataset`, ROS-free:
 //
 //   mesh → meshes/<name>.obj → antipodal candidates (grasp_sampler.h) → labels from the
 //   GraspEvaluator (FCL, analytic, Bullet trial; one thread per object) → K partial views of the
@@ -42,7 +42,7 @@ struct ViewConfig {
   double polar_min_deg = 25.0;  ///< from world +z (0 = straight down)
   double polar_max_deg = 70.0;
   double workspace_size = 0.30; ///< the object is placed inside [0, s]² on the table (VGN / GIGA)
-  sim::CameraIntrinsics intrinsics;  ///< 640 × 480, f = 540 (DESIGN.md §9)
+  sim::CameraIntrinsics intrinsics;  ///< 640 × 480, f = 540 (docs/simulation.md)
   std::string noise_model = "dex";   ///< sim/depth_noise.h name; "none" = perfect depth
   double noise_fraction = 0.5;       ///< share of views that get the noise
   /// A view whose segmented object has fewer points than this is redrawn (new camera),

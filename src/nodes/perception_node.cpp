@@ -80,7 +80,7 @@ gp::SegmentationParams loadParams(graspldm_ros::params::ParamReader& pnh) {
   get("cluster_tolerance", p.cluster_tolerance);
   pnh.param("min_cluster_size", p.min_cluster_size, p.min_cluster_size);
   pnh.param("max_cluster_size", p.max_cluster_size, p.max_cluster_size);
-  // Undo a depth gain (DESIGN.md §9 dex noise) from the table plane; the camera origin is taken
+  // Undo a depth gain (dex noise, docs/simulation.md) from the table plane; the camera origin is taken
   // per frame from the tf looked up for the image.
   pnh.param("correct_depth_scale", p.correct_depth_scale, p.correct_depth_scale);
   std::string order = "centroid";

@@ -386,7 +386,7 @@ TEST(GripperModel, WidowxCollisionBoxesInGraspFrame) {
 }
 
 TEST(GripperModel, ContactGraspNetControlPointsLieOnThePandaFingers) {
-  // DESIGN.md §3: (±0.05269, ∓0.00006, 0.07527) and (±0.05269, ∓0.00006, 0.10527), fully open.
+  // The Panda's control points (docs/simulation.md): (±0.05269, ∓0.00006, 0.07527) and (±0.05269, ∓0.00006, 0.10527), fully open.
   const auto boxes = panda().collisionBoxes(0.08);
   auto inside_some = [&](const Eigen::Vector3d& p, const std::string& link) {
     for (const auto& b : boxes) {

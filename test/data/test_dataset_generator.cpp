@@ -154,7 +154,7 @@ TEST(DatasetConfig, UnknownKeyIsNamed) {
   }
 }
 
-// Issue 5: every family gives its full quota of candidates, 90 % antipodal of which at most a
+// Every family gives its full quota of candidates, 90 % antipodal of which at most a
 // fifth collide, well inside the attempt budget (no physics: sampling only, ~2 s). Before the
 // sampler's bisector re-cast and the reshaped families, the first cone gave 56 of 200 (all
 // colliding), the first torus 60 and the first capsule 110.

@@ -1,4 +1,4 @@
-// GraspLDM model: preprocessing, networks, samplers, save/load, training (issue 6).
+// GraspLDM model: preprocessing, networks, samplers, save/load, training.
 #include <limits>
 #include <cmath>
 #include <cstdio>

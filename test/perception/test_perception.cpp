@@ -1,6 +1,6 @@
 // Tests of the ROS-free perception core: depth → organised cloud (depth_image_proc semantics) and
 // table-top object segmentation, on depth rendered by the simulated camera from GIGA's side view
-// (DESIGN.md §9) with known ground truth. No ROS master needed.
+// (docs/simulation.md) with known ground truth. No ROS master needed.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -1008,7 +1008,7 @@ TEST(DepthFilter, CleanDepthIsUnchangedWithinTolerance) {
 }
 
 TEST(DepthFilter, MedianShrinksPerPixelNoiseOnASphere) {
-  // DESIGN.md §9 "depth" noise, N(0, 1 cm) per pixel, on the rendered sphere: the filtered
+  // The "depth" noise model, N(0, 1 cm) per pixel, on the rendered sphere: the filtered
   // surface error is a fraction of the unfiltered one.
   const Frame& f = tableFrame();
   const double clean_rms = sphereSurfaceRms(f, f.depth);

@@ -4,7 +4,7 @@
 // Ground truth, per frame: the instance mask published (or recorded) with the depth image gives
 // each object's visible pixels; back-projected with the CameraInfo and the camera's tf, kept above
 // the table band and averaged per 3 mm voxel (the grid the node uses), they give the centroid of
-// the visible surface the node must find (DESIGN.md §2 conventions). Objects whose visible part
+// the visible surface the node must find (docs/conventions.md). Objects whose visible part
 // has fewer voxels than the node's min_cluster_size are "not visible". The object's tf frame
 // (object_<id>, the mesh frame, whose origin is the centre of the built-in primitives) is checked
 // too, in x and y only and with a looser bound: a camera sees one side, so the visible centroid

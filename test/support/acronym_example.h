@@ -1,4 +1,4 @@
-// The shared ACRONYM example (DESIGN.md §4): 2000 Panda grasps on a ShapeNetSem mug with FleX
+// The shared ACRONYM example (docs/evaluation.md): 2000 Panda grasps on a ShapeNetSem mug with FleX
 // labels. GRASPLDM_SHARED_DIR comes from the build (CMakeLists.txt).
 #pragma once
 

@@ -1,6 +1,6 @@
 // The project's grasp type and the pose representations the rest of the code converts between.
 //
-// Convention (DESIGN.md §2): a grasp pose is the pose of the gripper base frame with +z the
+// Convention (docs/conventions.md): a grasp pose is the pose of the gripper base frame with +z the
 // approach direction and +x the finger closing axis (the ACRONYM convention for the Panda hand).
 // The point between the finger pads (TCP) lies `tcp_depth` along +z.
 #pragma once

@@ -1,7 +1,7 @@
 // Parallel-jaw gripper model read from a plain URDF (urdfdom), ROS-free.
 //
 // Every pose and axis this class returns is expressed in the project's grasp convention frame
-// (DESIGN.md §2): origin at the gripper base, +z the approach direction, +x the finger closing
+// (docs/conventions.md): origin at the gripper base, +z the approach direction, +x the finger closing
 // axis. The URDFs keep their upstream frames (panda_hand closes along y; the WidowX
 // gripper_link approaches along x) and carry a fixed `<name>_grasp_frame` link in the project
 // convention; graspFrameInBase() is the one transform between the two.

@@ -1,4 +1,4 @@
-// Reading and writing ACRONYM grasp files (NVlabs/acronym HDF5 layout, DESIGN.md §4).
+// Reading and writing ACRONYM grasp files (NVlabs/acronym HDF5 layout, docs/evaluation.md).
 //
 // ACRONYM is the dataset format the generator is trained on and the format our own dataset
 // generation writes, so files written here must be readable by the original Python tools and

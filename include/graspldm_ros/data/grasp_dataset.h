@@ -1,8 +1,8 @@
-// The project's grasp dataset on disk (issue 5; read by training and evaluation, issue 6–7).
+// The project's grasp dataset on disk (read by training and evaluation).
 //
 // <dataset>/manifest.json                 what is there: gripper, config, objects with split
 // <dataset>/meshes/<name>.obj             the object meshes (metres, see object_library.h)
-// <dataset>/grasps/<name>.h5              one ACRONYM-schema file per object (DESIGN.md §4)
+// <dataset>/grasps/<name>.h5              one ACRONYM-schema file per object (docs/evaluation.md)
 //
 // The .h5 file is a valid ACRONYM file (object/file = "meshes/<name>.obj", scale 1, grasps in the
 // mesh frame) with these quality groups, one value per grasp:

@@ -1,4 +1,4 @@
-// Grasp candidates for dataset generation (issue 5), ACRONYM-style antipodal sampling.
+// Grasp candidates for dataset generation, ACRONYM-style antipodal sampling.
 //
 // Antipodal candidate:
 //   1. a surface point p, area-weighted over the triangles, and the inward normal −n there;
@@ -8,7 +8,7 @@
 //      chosen at random (a mug's near wall gives a rim grasp, its far wall a whole-body one);
 //   3. rejected when |q − p| is outside [min opening + margin, max opening − margin] of the
 //      gripper, or when the surface normals at p and q are not both within atan μ of d (each
-//      normal inside the friction cone: the two-finger antipodal test of DESIGN.md §6). With
+//      normal inside the friction cone: the two-finger antipodal test of docs/evaluation.md). With
 //      refine_closing, a pair that fails the friction test gets one more ray from p, along the
 //      bisector of −n_p and n_q (the closing direction both contacts agree on); its own far
 //      side must pass the same width and friction tests. Smooth sloped or curved shapes (cones,

@@ -1,4 +1,4 @@
-// Procedural object library (issue 5): seeded families of realistic, graspable shapes as
+// Procedural object library: seeded families of realistic, graspable shapes as
 // watertight meshes, with a fixed train / val / test split by object name.
 //
 // Every object is a pure function of (family, seed, gripper limits): the same inputs give the

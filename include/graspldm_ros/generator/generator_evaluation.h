@@ -1,4 +1,4 @@
-// Evaluation of the generator against the simulator (DESIGN.md §7, issue 7), ROS-free.
+// Evaluation of the generator against the simulator (docs/generator.md), ROS-free.
 //
 // For every test object and view the generator samples N grasps from the view's cloud; each is
 // re-labelled by the GraspEvaluator (Bullet trial, table included): that label is the ground

@@ -1,4 +1,4 @@
-// The generation service core (issue 7): a raw object cloud in, ranked grasps out. ROS-free.
+// The generation service core: a raw object cloud in, ranked grasps out. ROS-free.
 //
 // What generator_node's ~generate_grasps does, minus the messages and tf:
 //   1. keep the finite points and reject clouds the model cannot use, with a message that says

@@ -1,4 +1,4 @@
-// Inference API of the GraspLDM model (DESIGN.md §7): raw object cloud in, 6-DoF grasps with
+// Inference API of the GraspLDM model (docs/model.md): raw object cloud in, 6-DoF grasps with
 // confidence and named qualities out. This is all that nodes and tools see of the model: torch is
 // hidden behind a pimpl so that including this header costs nothing at compile time.
 //

@@ -4,7 +4,7 @@
 //
 //  1. median (median_kernel = 3 or 5): cv::medianBlur of the depth with invalid pixels as 0; a
 //     pixel that was invalid stays invalid, and one whose median is 0 (mostly invalid
-//     neighbours) becomes invalid. Removes per-pixel noise (DESIGN.md §9 "depth": N(0, 1 cm);
+//     neighbours) becomes invalid. Removes per-pixel noise (the "depth" noise model: N(0, 1 cm);
 //     a 5 × 5 median leaves ≈ 3 mm) and isolated outliers (the stray edge pixels of "lateral"
 //     and "stereo") while keeping depth steps sharp — a mean or Gaussian would smear them.
 //     With median_min_noise > 0 the median is only applied when the image needs it: the per-pixel

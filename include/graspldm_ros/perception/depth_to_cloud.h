@@ -4,11 +4,11 @@
 //   x = (u − cx)·d/fx,  y = (v − cy)·d/fy,  z = d
 // in the camera optical frame (z forward, x right, y down), exactly as depth_image_proc's
 // point_cloud_xyz nodelet and sim::backProject() do (pixel centres at integer (u, v), see
-// sim/pinhole_camera.h). Accepted encodings (DESIGN.md §2):
+// sim/pinhole_camera.h). Accepted encodings (docs/conventions.md):
 //   * CV_32FC1 ("32FC1"): metres; NaN, ±inf, 0 and negative values are invalid;
 //   * CV_16UC1 ("16UC1"): millimetres; 0 is invalid (d = 0.001·raw, as depth_image_proc).
 // (depth_image_proc itself only rejects non-finite floats; 0 and negative float depths are treated
-//  as invalid here because DESIGN.md §2 says so and because a point at the camera centre is never
+//  as invalid here because docs/conventions.md says so and because a point at the camera centre is never
 //  a measurement.) Invalid pixels become NaN points; the cloud stays organised: point index
 // v·width + u, width × height points, in row-major order like sensor_msgs/PointCloud2.
 //

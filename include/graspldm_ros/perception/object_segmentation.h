@@ -1,4 +1,4 @@
-// Table-top object segmentation of a point cloud in the world frame (DESIGN.md §1):
+// Table-top object segmentation of a point cloud in the world frame (docs/perception.md):
 //   crop to the workspace box → voxel grid → table plane by RANSAC (normal ≈ expected axis) →
 //   drop the table and a thin band above it → Euclidean clusters → one SegmentedObject per cluster.
 //
@@ -52,7 +52,7 @@ enum class ClusterSearch {
 };
 
 /// Parameters of segmentObjects(), flat (one scalar per ROS parameter). Lengths in metres, angles
-/// in radians. Defaults fit the VGN / GIGA workspace of DESIGN.md §9: a 0.30 m cube whose lower
+/// in radians. Defaults fit the VGN / GIGA workspace (docs/simulation.md): a 0.30 m cube whose lower
 /// corner (at table level, z = 0) is the world origin, seen from ~0.6 m.
 struct SegmentationParams {
   // --- workspace crop box (world frame, inclusive). The box must contain part of the table for
@@ -100,7 +100,7 @@ struct SegmentationParams {
   ObjectOrder order = ObjectOrder::kCentroidXY;
   bool compute_oriented_box = true;  ///< PCA box per object (cheap; off saves ~µs per object)
 
-  // --- depth gain correction (DESIGN.md §9 "dex" noise multiplies the whole depth image by
+  // --- depth gain correction ("dex" noise multiplies the whole depth image by
   // α ≈ 1 ± 3 %, which scales every point about the camera centre C: p = C + α (p_true − C)).
   // When enabled and the table plane is found, α is estimated from the fitted plane as the ray
   // parameter t at which the camera's ray C + t (T − C) through T = (crop box centre x, y,

@@ -5,7 +5,7 @@
 // mesh is put into a bounding volume hierarchy once (ContactFinder) and each grasp costs only
 // a few dozen ray casts.
 //
-// Closing model (project convention, DESIGN.md §2: +z approach, +x closing axis, the TCP
+// Closing model (project convention, docs/conventions.md: +z approach, +x closing axis, the TCP
 // between the pads at `tcp_depth` along +z):
 //   - each pad is a rectangle in the y–z plane of the grasp frame, centred on the TCP's y–z
 //     position, of extent pad_size_y × pad_size_z;

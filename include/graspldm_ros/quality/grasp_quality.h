@@ -1,5 +1,5 @@
 // Analytic quality of one parallel-jaw grasp on a mesh: the labels the evaluator and the
-// dataset tools attach to a grasp (DESIGN.md §2: epsilon, force_closure, volume,
+// dataset tools attach to a grasp (docs/evaluation.md: epsilon, force_closure, volume,
 // distance_to_center), plus the antipodal test and the GraspNet-1Billion friction score.
 //
 // One call = close the pads on the mesh (contacts.h), then the wrench space of the two

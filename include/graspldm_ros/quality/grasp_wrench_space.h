@@ -1,5 +1,5 @@
 // The L1 grasp wrench space (GWS) of a set of frictional contacts and the metrics read off it:
-// force closure, the Ferrari–Canny epsilon and the hull volume (DESIGN.md §6).
+// force closure, the Ferrari–Canny epsilon and the hull volume (docs/evaluation.md).
 //
 // Convention. Contact i has position p_i and unit INWARD normal n_i (pointing into the object,
 // the direction the finger pushes). Its friction cone is linearised by m edges

@@ -2,11 +2,11 @@
 //
 // Why: grasp networks trained and evaluated on perfect rendered depth overrate themselves; VGN,
 // GIGA and IGD report their clutter-removal numbers with "dex" noise, and the other models let
-// the evaluation sweep sensor imperfections (DESIGN.md §9). Everything here is deterministic for
+// the evaluation sweep sensor imperfections (docs/simulation.md). Everything here is deterministic for
 // a given seed, on every platform (cv::RNG, not the implementation-defined std distributions).
 //
 // Conventions shared by all models:
-//  * input and output are CV_32FC1 depth in metres (DESIGN.md §2);
+//  * input and output are CV_32FC1 depth in metres (docs/conventions.md);
 //  * a pixel that is NaN, ±inf or <= 0 on input is invalid; every model except "none" writes
 //    invalid pixels as NaN and leaves them invalid (noise never fills holes);
 //  * noise never produces depth <= 0: such a result is written as NaN (invalid) instead;
@@ -43,7 +43,7 @@ DepthNoiseModel parseDepthNoiseModel(const std::string& name);
 /// The name of a model, e.g. "dex".
 std::string toString(DepthNoiseModel model);
 
-/// Parameters of all models; the defaults are the values of DESIGN.md §9 (VGN / GIGA / IGD).
+/// Parameters of all models; the defaults are the published values (VGN / GIGA / IGD; docs/simulation.md).
 struct DepthNoiseParams {
   // dex: depth ← α · depth, α ~ Gamma(shape, scale) once per image (mean shape·scale = 1,
   // std sqrt(shape)·scale ≈ 0.032); then with probability gp_probability add N(0, gp_sigma²)
@@ -56,7 +56,7 @@ struct DepthNoiseParams {
   int dex_gp_downsample = 4;
 
   // lateral: each pixel takes the bilinearly interpolated value at (u + δu, v + δv),
-  // δu, δv ~ N(0, lateral_sigma_px²) independent per pixel. DESIGN.md gives 0.5–1 px; 0.75 px is
+  // δu, δv ~ N(0, lateral_sigma_px²) independent per pixel. The published range is 0.5–1 px; 0.75 px is
   // the middle of that range (and 0.5 px is what "stereo" uses for the same step).
   double lateral_sigma_px = 0.75;
 

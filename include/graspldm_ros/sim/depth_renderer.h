@@ -49,7 +49,7 @@ struct SceneMesh {
 };
 
 /// A square of side 2·half_extent in the xy plane of `world_from_plane` (normal = its +z), as two
-/// triangles: the table is makePlane(0, Identity) (z = 0, the world convention of DESIGN.md §2).
+/// triangles: the table is makePlane(0, Identity) (z = 0, the world convention of docs/conventions.md).
 /// Make it larger than the far plane reaches so that it looks infinite.
 /// Throws std::invalid_argument unless half_extent > 0 and id >= 0.
 SceneMesh makePlane(std::int32_t id, const Eigen::Isometry3d& world_from_plane = Eigen::Isometry3d::Identity(),
@@ -82,7 +82,7 @@ class DepthRenderer {
   /// Renders `scene` seen by a camera at `camera_from_world` (world → optical frame, e.g. from
   /// lookAt() or SphereViewpoint::cameraFromWorld()).
   ///  depth: CV_32FC1, height×width, metres along the optical axis; NaN where no surface lies
-  ///         between z_near and z_far (DESIGN.md §2 allows NaN or 0 for 32FC1; NaN is chosen
+  ///         between z_near and z_far (docs/conventions.md allows NaN or 0 for 32FC1; NaN is chosen
   ///         because 0 is a plausible-looking number that silently biases averages, and
   ///         NaN is what depth_image_proc produces for invalid points anyway).
   ///  mask:  if not null, CV_32SC1 (ROS encoding "32SC1"), the id of the visible mesh per pixel,

@@ -1,5 +1,5 @@
 // Executes one grasp in the simulated world (sim::SimWorld) with a free-floating gripper, VGN /
-// GIGA's clutter-removal protocol (DESIGN.md §5), ROS-free:
+// GIGA's clutter-removal protocol (docs/simulation.md), ROS-free:
 //
 //   1. spawn the gripper open at the pre-grasp pose, `pre_grasp_distance` back along the
 //      approach; any contact there (table or object)       → failure "collision at pre-grasp";

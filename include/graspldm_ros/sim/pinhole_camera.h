@@ -16,7 +16,7 @@ namespace graspldm_ros::sim {
 
 /// Intrinsics of an ideal (distortion-free) pinhole camera, in pixels.
 /// Defaults are VGN's simulated camera (vgn/simulation.py: CameraIntrinsic(640, 480, 540, 540,
-/// 320, 240)), the camera DESIGN.md §9 specifies. cx = width/2, cy = height/2 as in VGN; under the
+/// 320, 240)), the benchmark's camera (docs/simulation.md). cx = width/2, cy = height/2 as in VGN; under the
 /// pixel-centre convention above the exact middle of the image is ((w−1)/2, (h−1)/2), but the
 /// half-pixel difference is harmless because rendering and back-projection use the same numbers.
 struct CameraIntrinsics {
@@ -60,7 +60,7 @@ Eigen::Isometry3d lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& targ
 /// eye = centre + radius · (sin θ cos φ, sin θ sin φ, cos θ), θ = polar angle from world +z
 /// (0 = straight down onto the centre), φ = azimuth about +z from world +x.
 /// Same parametrisation as VGN's camera_on_sphere. Defaults: GIGA's single side view, which is
-/// the view DESIGN.md §9 describes ("one side-view camera at r = 0.6 m from the workspace
+/// the clutter benchmark's view ("one side-view camera at r = 0.6 m from the workspace
 /// centre") and that GIGA and IGD report their single-view results with:
 ///   target (s/2, s/2, s/3), r = 2s, θ = π/3, φ = −π/2 for the workspace cube of side s = 0.30 m
 ///   whose lower corner is the world origin (GIGA simulation.py, `sideview`),

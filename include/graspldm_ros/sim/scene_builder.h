@@ -1,5 +1,5 @@
 // Clutter scenes for the simulated world: the objects that can appear, the scene types of the
-// VGN / GIGA clutter-removal benchmark (DESIGN.md §9), and the seeded procedure that places and
+// VGN / GIGA clutter-removal benchmark (docs/simulation.md), and the seeded procedure that places and
 // settles them in a SimWorld.
 //
 // Why a separate piece: the scene procedure is what makes results comparable with the published
