@@ -5,7 +5,7 @@
 //   and segmentObjects' stages: crop, voxel grid, RANSAC table fit, table removal, clustering,
 //   object descriptors, total,
 // each repeated and reported as median / min / p90 in milliseconds. Reference: depth_image_proc's
-// back-projection ≈ 0.25 ms for 640×480 on one core (depth_image_proc's figure for one core); the same run times a plain
+// back-projection ≈ 0.25 ms for 640×480 on one core; the same run times a plain
 // nested loop in depth_image_proc's style (x = (u − cx)·d/fx per pixel into a PCL cloud) and
 // prints DepthToCloud's ratio to it, counts heap allocations per DepthToCloud::convert
 // (allocation_counter.h interposes malloc & co.: expected 0), and times the Euclidean
