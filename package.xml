@@ -43,6 +43,8 @@
 
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>rviz</exec_depend>
+  <!-- report figures: the PNG plots are drawn by gnuplot (pngcairo) -->
+  <exec_depend>gnuplot-nox</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>gtest</test_depend>

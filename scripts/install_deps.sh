@@ -23,6 +23,8 @@ PACKAGES=(
   libtorch-dev libopenblas0-pthread libopenblas-pthread-dev
   # tests, benchmarks, headless rviz and screenshots
   libgtest-dev libgmock-dev googletest libbenchmark-dev xvfb imagemagick
+  # report figures (PNG through gnuplot's pngcairo terminal)
+  gnuplot-nox
 )
 
 missing=()

@@ -146,18 +146,24 @@ void DeclutterResults::writeSummary(const std::string& reference_noise) const {
     fs::rename(tmp, fs::path(dir_) / "summary.csv");
   }
   if (table.rows.empty()) return;
-  std::vector<std::vector<double>> groups;
+  std::vector<std::vector<double>> groups, spread;
   std::vector<std::string> names;
   for (const ResultsTable::Row& row : table.rows) {
     groups.push_back(row.mean);
+    std::vector<double> s = row.stddev;  // over seeds; no error bar with a single seed
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (row.seeds[i] < 2) s[i] = std::nan("");
+    }
+    spread.push_back(s);
     names.push_back(row.label);
   }
   report::PlotOptions options;
-  options.title = "Clutter removal (GSR / DR, %)";
+  options.title = "Clutter removal (GSR / DR in %, mean ± std over seeds)";
   options.y_label = "%";
   options.y_min = 0.0;
   options.y_max = 100.0;
-  report::saveBarChart((fs::path(dir_) / "results.png").string(), table.columns, groups, names, options);
+  report::saveBarChart((fs::path(dir_) / "results.png").string(), table.columns, groups, names, options,
+                       spread);
 }
 
 }  // namespace graspldm_ros::eval

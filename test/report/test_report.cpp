@@ -1,5 +1,5 @@
-// Report helpers: CSV round trips and resume, PNG plots that decode with the requested size and
-// ink where the data is, and the progress line's content and throttling.
+// Report helpers: CSV round trips and resume, PNG plots (drawn by gnuplot) that decode with the
+// requested size and ink where the data is, and the progress line's content and throttling.
 #include <unistd.h>
 
 #include <algorithm>
@@ -66,6 +66,17 @@ int colouredIn(const cv::Mat& img, const cv::Rect& r) {
   cv::inRange(hsv, cv::Scalar(0, 80, 60), cv::Scalar(180, 255, 255), mask);
   return cv::countNonZero(mask);
 }
+
+// Pixels within a small distance of `rgb` (0xRRGGBB): one series' colour.
+int pixelsOf(const cv::Mat& img, unsigned rgb) {
+  const cv::Scalar c(rgb & 0xff, (rgb >> 8) & 0xff, (rgb >> 16) & 0xff);
+  cv::Mat mask;
+  cv::inRange(img, c - cv::Scalar(12, 12, 12), c + cv::Scalar(12, 12, 12), mask);
+  return cv::countNonZero(mask);
+}
+
+// The first three colours of the plots' palette.
+constexpr unsigned kBlue = 0x1f77b4, kOrange = 0xff7f0e, kGreen = 0x2ca02c;
 
 int countLines(const std::string& text) {
   return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
@@ -217,30 +228,6 @@ TEST(Csv, ReaderHandlesCrlfAndRejectsRaggedRows) {
 
 // ---- plots -------------------------------------------------------------------------------------
 
-TEST(Plot, NiceTicksAreMultiplesOfOneTwoFive) {
-  EXPECT_EQ(rp::niceTicks(0, 10, 5), (std::vector<double>{0, 2, 4, 6, 8, 10}));
-  const auto unit = rp::niceTicks(0, 1, 5);
-  ASSERT_EQ(unit.size(), 6u);
-  for (std::size_t i = 0; i < unit.size(); ++i) EXPECT_NEAR(unit[i], 0.2 * i, 1e-12);
-  const auto big = rp::niceTicks(0, 95000, 6);
-  ASSERT_GE(big.size(), 2u);
-  EXPECT_DOUBLE_EQ(big[1] - big[0], 20000.0);
-  const auto odd = rp::niceTicks(-0.037, 0.112, 6);
-  ASSERT_GE(odd.size(), 3u);
-  const double step = odd[1] - odd[0];
-  const double mantissa = step / std::pow(10.0, std::floor(std::log10(step) + 1e-9));
-  EXPECT_TRUE(std::abs(mantissa - 1) < 1e-9 || std::abs(mantissa - 2) < 1e-9 ||
-              std::abs(mantissa - 5) < 1e-9)
-      << step;
-  for (double t : odd) {
-    EXPECT_GE(t, -0.037);
-    EXPECT_LE(t, 0.112);
-    EXPECT_NEAR(std::remainder(t, step), 0.0, 1e-12);
-  }
-  EXPECT_TRUE(rp::niceTicks(1, 1).empty());
-  EXPECT_TRUE(rp::niceTicks(0, NAN).empty());
-}
-
 TEST(Plot, MovingAverageSkipsNaN) {
   const std::vector<double> v = {1, 2, 3, NAN, 5, 6};
   const auto m = rp::movingAverage(v, 3);
@@ -327,6 +314,43 @@ TEST(Plot, LogYSmoothingAndSeveralSeries) {
   ASSERT_FALSE(img.empty());
   EXPECT_EQ(img.size(), cv::Size(900, 560));
   EXPECT_GT(colouredIn(img, cv::Rect(0, 0, img.cols, img.rows)), 1000);
+  // One colour per series, each clearly drawn (curve and legend swatch).
+  for (unsigned c : {kBlue, kOrange, kGreen}) EXPECT_GT(pixelsOf(img, c), 300) << std::hex << c;
+
+  // Only non-positive values on a log axis: nothing to draw, still a figure; a log axis
+  // ignores a non-positive fixed end instead of failing.
+  rp::Series none{"zeros", {0, 1, 2}, {0, -1, 0}};
+  o.y_min = 0.0;
+  rp::saveLinePlot(dir.file("log_empty.png"), {none}, o);
+  const cv::Mat empty = cv::imread(dir.file("log_empty.png"));
+  ASSERT_FALSE(empty.empty());
+  EXPECT_EQ(pixelsOf(empty, kBlue), 0);
+}
+
+TEST(Plot, SparseCurveShowsASinglePoint) {
+  TempDir dir;
+  rp::Series one{"validation", {3}, {0.5}};
+  rp::saveLinePlot(dir.file("one.png"), {one});
+  const cv::Mat img = cv::imread(dir.file("one.png"));
+  ASSERT_FALSE(img.empty());
+  EXPECT_GT(pixelsOf(img, kBlue), 10);  // a marker, not an invisible zero-length line
+}
+
+TEST(Plot, TitlesAndLabelsAreQuotedForGnuplot) {
+  TempDir dir;
+  rp::PlotOptions o;
+  // Quotes, backslashes, a newline, gnuplot syntax and enhanced-text markup are all text.
+  o.title = "it's a \"test\"; plot sin(x) \\n $d0 @ a_b^c {x}";
+  o.x_label = "step'\nnext";
+  o.y_label = "loss [`date`]";
+  rp::Series s{"o'clock \\ series", {0, 1, 2}, {1, 2, 3}}, t{"second; set output '/tmp/x.png'", {0, 1, 2}, {3, 2, 1}};
+  const std::string path = dir.file("it's here/quoted.png");
+  rp::saveLinePlot(path, {s, t}, o);
+  const cv::Mat img = cv::imread(path);
+  ASSERT_FALSE(img.empty());
+  EXPECT_GT(pixelsOf(img, kBlue), 50);
+  EXPECT_GT(pixelsOf(img, kOrange), 50);
+  EXPECT_FALSE(fs::exists("/tmp/x.png") && fs::last_write_time("/tmp/x.png") > fs::last_write_time(path));
 }
 
 TEST(Plot, InvalidInputsThrow) {
@@ -342,6 +366,22 @@ TEST(Plot, InvalidInputsThrow) {
   std::ofstream(dir.file("afile")) << "x";
   EXPECT_THROW(rp::saveLinePlot(dir.file("afile/plot.png"), {ok}), std::runtime_error);
   EXPECT_THROW(rp::saveLinePlot(dir.file("plot.unknownext"), {ok}), std::runtime_error);
+  rp::PlotOptions empty_range;
+  empty_range.x_min = empty_range.x_max = 1.0;
+  EXPECT_THROW(rp::saveLinePlot(dir.file("range.png"), {ok}, empty_range), std::invalid_argument);
+  // gnuplot itself cannot open the output (a folder of that name): its message reaches the
+  // caller with the file name, and no file is left behind.
+  fs::create_directories(dir.file("folder.png"));
+  try {
+    rp::saveLinePlot(dir.file("folder.png"), {ok});
+    ADD_FAILURE() << "no error for an output that is a folder";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(dir.file("folder.png")), std::string::npos) << what;
+    EXPECT_NE(what.find("gnuplot"), std::string::npos) << what;
+    EXPECT_NE(what.find("cannot open"), std::string::npos) << what;
+  }
+  EXPECT_TRUE(fs::is_directory(dir.file("folder.png")));
 }
 
 TEST(Plot, FixedRangesClipFarOffPoints) {
@@ -410,8 +450,31 @@ TEST(Plot, GroupedBarChartAndManyLongLabels) {
   EXPECT_GT(colouredIn(many, cv::Rect(0, 100, many.cols, 150)), 500);
 
   EXPECT_THROW(rp::saveBarChart(dir.file("x.png"), {"a", "b"}, {{1}}, {}), std::invalid_argument);
+  EXPECT_THROW(rp::saveBarChart(dir.file("x.png"), {"a", "b"}, {{1, 2}}, {}, o, {{1}}),
+               std::invalid_argument);
   EXPECT_THROW(rp::saveBarChart(dir.file("x.png"), {"a"}, {{1}, {2}}, {"one"}),
                std::invalid_argument);
+}
+
+TEST(Plot, BarChartErrorBars) {
+  TempDir dir;
+  rp::PlotOptions o;
+  o.y_min = 0.0;
+  o.y_max = 100.0;
+  o.width = 600;
+  o.height = 400;
+  const std::vector<std::string> columns = {"packed GSR", "packed DR"};
+  const std::vector<std::vector<double>> means = {{60, 50}, {40, 30}};
+  rp::saveBarChart(dir.file("plain.png"), columns, means, {"a", "b"}, o);
+  rp::saveBarChart(dir.file("spread.png"), columns, means, {"a", "b"}, o, {{15, 10}, {NAN, 20}});
+  const cv::Mat plain = cv::imread(dir.file("plain.png")), spread = cv::imread(dir.file("spread.png"));
+  ASSERT_FALSE(plain.empty());
+  ASSERT_FALSE(spread.empty());
+  EXPECT_EQ(spread.size(), cv::Size(600, 400));
+  // Same bars, plus dark error bars (three: the NaN one draws none).
+  EXPECT_EQ(pixelsOf(plain, kBlue) > 0, pixelsOf(spread, kBlue) > 0);
+  const cv::Rect all(0, 0, 600, 400);
+  EXPECT_GT(inkIn(spread, all), inkIn(plain, all) + 3 * 20);
 }
 
 TEST(Plot, HistogramSingleAndOverlaid) {
@@ -431,7 +494,10 @@ TEST(Plot, HistogramSingleAndOverlaid) {
   EXPECT_EQ(h1.size(), cv::Size(600, 400));
   EXPECT_GT(colouredIn(h1, cv::Rect(0, 0, 600, 400)), 10000);  // filled bins
   rp::saveHistogram(dir.file("h2.png"), {a, b}, 20, o);
-  EXPECT_FALSE(cv::imread(dir.file("h2.png")).empty());
+  const cv::Mat h2 = cv::imread(dir.file("h2.png"));
+  ASSERT_FALSE(h2.empty());
+  EXPECT_GT(pixelsOf(h2, kBlue), 100);    // outlines
+  EXPECT_GT(pixelsOf(h2, kOrange), 100);
   o.log_y = true;
   rp::saveHistogram(dir.file("h3.png"), {a, b}, 50, o);
   EXPECT_FALSE(cv::imread(dir.file("h3.png")).empty());

@@ -1,10 +1,12 @@
 // PNG plots for the project's reports (training curves, dataset statistics, evaluation
-// reports, declutter results), drawn with OpenCV so reports need nothing beyond the C++ build.
+// reports, declutter results), drawn by gnuplot (Debian package gnuplot-nox, pngcairo
+// terminal) run as a child process per figure, with the data piped in; no temporary files.
 //
 // Every function writes one PNG, creating missing parent folders, and throws std::runtime_error
-// naming the file if it cannot be written. Non-finite values are skipped (a curve with a NaN
-// gap is drawn as two pieces). Axes get "nice" ticks (1, 2, 5 × 10^k) and a legend when a plot
-// has more than one series. ROS-free.
+// naming the file if it cannot be written (gnuplot missing or failing: its message is in the
+// error). Non-finite values are skipped (a curve with a NaN gap is drawn as two pieces), and so
+// are non-positive values on a log axis. A plot with more than one series gets a legend right of
+// the plot area, where it hides no data. ROS-free.
 #pragma once
 
 #include <optional>
@@ -43,18 +45,17 @@ void saveScatterPlot(const std::string& png_path, const std::vector<Series>& ser
 
 /// Bar chart with one bar per label (e.g. per-object accuracy). With several groups, bars of
 /// the same label are drawn side by side, one colour per group (legend from group_names).
+/// `errors`, when given, has the shape of `groups`: each bar gets an error bar of ± that value
+/// (e.g. the standard deviation over seeds); NaN draws none.
 void saveBarChart(const std::string& png_path, const std::vector<std::string>& labels,
                   const std::vector<std::vector<double>>& groups,
-                  const std::vector<std::string>& group_names, const PlotOptions& options = {});
+                  const std::vector<std::string>& group_names, const PlotOptions& options = {},
+                  const std::vector<std::vector<double>>& errors = {});
 
 /// Histogram of `values` with `bins` equal bins over [min, max] of the data (or the fixed
 /// x range); several series are overlaid as outlines.
 void saveHistogram(const std::string& png_path, const std::vector<Series>& series_values_in_y,
                    int bins, const PlotOptions& options = {});
-
-/// Tick positions at multiples of a nice step (1, 2 or 5 × 10^k) inside [lo, hi], about
-/// `target` of them; what the axes use. Empty when the range is not finite or empty.
-std::vector<double> niceTicks(double lo, double hi, int target = 6);
 
 /// Centred moving average over the finite values (window in samples, clamped at the ends);
 /// non-finite inputs stay NaN in the output and are not averaged in. window <= 1 copies.
