@@ -512,8 +512,9 @@ void saveBarChart(const std::string& png_path, const std::vector<std::string>& l
   const double bar = 0.8 / static_cast<double>(G);
   script.set("set boxwidth " + num(bar) + " absolute");
   script.set("set style fill solid 0.9 noborder");
-  // Values over the bars while there are few enough to read and they fit the bar.
-  const bool values = n * G <= 24 && 4.5 * char_px * 0.9 <= bar * slot_px;
+  // Values over the bars while there are few enough to read and they fit the bar; error bars
+  // would run through them.
+  const bool values = errors.empty() && n * G <= 24 && 4.5 * char_px * 0.9 <= bar * slot_px;
   std::vector<std::string> spreads, texts;
   for (std::size_t g = 0; g < G; ++g) {
     const std::string title =
@@ -529,8 +530,6 @@ void saveBarChart(const std::string& png_path, const std::vector<std::string>& l
       put(block, v);
       block += ' ';
       put(block, e);
-      block += ' ';
-      put(block, std::isfinite(e) ? (v >= 0 ? v + e : v - e) : v);  // where the value is written
       block += '\n';
       ++points;
     }
@@ -547,7 +546,7 @@ void saveBarChart(const std::string& png_path, const std::vector<std::string>& l
                                "lc rgb '#303030' lw 1.2 notitle");
     }
     if (values) {
-      texts.push_back(name + " using 1:4:(sprintf('%.3g', $2)) with labels offset 0,0.7 font '," +
+      texts.push_back(name + " using 1:2:(sprintf('%.3g', $2)) with labels offset 0,0.7 font '," +
                       std::to_string(script.font() - 1) + "' notitle");
     }
   }

@@ -465,14 +465,15 @@ TEST(Plot, BarChartErrorBars) {
   o.height = 400;
   const std::vector<std::string> columns = {"packed GSR", "packed DR"};
   const std::vector<std::vector<double>> means = {{60, 50}, {40, 30}};
-  rp::saveBarChart(dir.file("plain.png"), columns, means, {"a", "b"}, o);
+  // All-NaN errors: no error bars (and, as with any error bars, no values over the bars).
+  rp::saveBarChart(dir.file("plain.png"), columns, means, {"a", "b"}, o, {{NAN, NAN}, {NAN, NAN}});
   rp::saveBarChart(dir.file("spread.png"), columns, means, {"a", "b"}, o, {{15, 10}, {NAN, 20}});
   const cv::Mat plain = cv::imread(dir.file("plain.png")), spread = cv::imread(dir.file("spread.png"));
   ASSERT_FALSE(plain.empty());
   ASSERT_FALSE(spread.empty());
   EXPECT_EQ(spread.size(), cv::Size(600, 400));
   // Same bars, plus dark error bars (three: the NaN one draws none).
-  EXPECT_EQ(pixelsOf(plain, kBlue) > 0, pixelsOf(spread, kBlue) > 0);
+  EXPECT_NEAR(pixelsOf(plain, kBlue), pixelsOf(spread, kBlue), 0.05 * pixelsOf(plain, kBlue));
   const cv::Rect all(0, 0, 600, 400);
   EXPECT_GT(inkIn(spread, all), inkIn(plain, all) + 3 * 20);
 }
