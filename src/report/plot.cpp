@@ -373,20 +373,21 @@ void saveLinePlot(const std::string& png_path, const std::vector<Series>& series
   checkSeries(series);
   Script script(options);
   script.ranges(options.x_min, options.x_max, options.y_min, options.y_max);
-  const bool smooth = options.smooth > 1;
   std::vector<std::string> faint, curves;
   for (std::size_t i = 0; i < series.size(); ++i) {
     const Series& s = series[i];
     const std::string title = " title " + quote(seriesName(s.label, i));
-    std::vector<double> averaged;
-    if (smooth) {
-      // Averaged in value space, so a log axis shows the mean loss, not the geometric mean.
-      std::vector<double> masked(s.y.size());
-      for (std::size_t k = 0; k < s.y.size(); ++k) {
-        masked[k] = std::isfinite(s.x[k]) && usable(s.y[k], options.log_y) ? s.y[k] : kNaN;
-      }
-      averaged = movingAverage(masked, options.smooth);
+    std::vector<double> masked(s.y.size());
+    std::size_t finite = 0;
+    for (std::size_t k = 0; k < s.y.size(); ++k) {
+      masked[k] = std::isfinite(s.x[k]) && usable(s.y[k], options.log_y) ? s.y[k] : kNaN;
+      finite += std::isfinite(masked[k]);
     }
+    // Sparse curves (validation every few epochs) get markers and no smoothing, so each of
+    // their few points shows.
+    const bool sparse = finite <= 40, smooth = options.smooth > 1 && !sparse;
+    // Averaged in value space, so a log axis shows the mean loss, not the geometric mean.
+    const std::vector<double> averaged = smooth ? movingAverage(masked, options.smooth) : std::vector<double>{};
     std::size_t points = 0;
     const std::string block = rows(s.x, s.y, options.log_y, averaged, points, options.width);
     if (points == 0) {  // still in the legend
@@ -398,11 +399,18 @@ void saveLinePlot(const std::string& png_path, const std::vector<Series>& series
       faint.push_back(name + " using 1:2 with lines lw 1 lc " + colour(i, 0.3) + " notitle");
       curves.push_back(name + " using 1:3 with lines lw 2 lc " + colour(i) + title);
     } else {
-      // Sparse curves (validation every few epochs) get markers, so one point is visible too.
-      const std::string style = points <= 40 ? "linespoints pt 7 ps 0.6" : "lines";
-      curves.push_back(name + " using 1:2 with " + style + " lw " + (points > 4000 ? "1" : "2") +
-                       " lc " + colour(i) + title);
+      curves.push_back(name + " using 1:2 with " + (sparse ? "linespoints pt 7 ps 0.8" : "lines") +
+                       " lw " + (points > 4000 ? "1" : "2") + " lc " + colour(i) + title);
     }
+    // A point between two gaps draws no line: it gets a marker.
+    std::vector<double> lone_x, lone_y;
+    for (std::size_t k = 0; k < masked.size() && !sparse; ++k) {
+      const bool before = k > 0 && std::isfinite(masked[k - 1]), after = k + 1 < masked.size() && std::isfinite(masked[k + 1]);
+      if (std::isfinite(masked[k]) && !before && !after) lone_x.push_back(s.x[k]), lone_y.push_back(s.y[k]);
+    }
+    std::size_t lone = 0;
+    const std::string lone_rows = rows(lone_x, lone_y, options.log_y, {}, lone);
+    if (lone) curves.push_back(script.data(lone_rows) + " using 1:2 with points pt 7 ps 0.8 lc " + colour(i) + " notitle");
   }
   // All faint raw curves first, so no series' noise hides another's average.
   for (const auto& c : faint) script.plot(c);

@@ -334,6 +334,24 @@ TEST(Plot, SparseCurveShowsASinglePoint) {
   const cv::Mat img = cv::imread(dir.file("one.png"));
   ASSERT_FALSE(img.empty());
   EXPECT_GT(pixelsOf(img, kBlue), 10);  // a marker, not an invisible zero-length line
+
+  // In a long curve, a point between two gaps gets a marker too.
+  rp::Series run{"run", {}, {}};
+  for (int i = 0; i < 100; ++i) {
+    run.x.push_back(i);
+    run.y.push_back(i < 50 || i == 99 ? 1.0 : NAN);
+  }
+  rp::PlotOptions fixed;  // the same axes for both
+  fixed.x_min = 0.0;
+  fixed.x_max = 100.0;
+  rp::saveLinePlot(dir.file("with_lone.png"), {run}, fixed);
+  run.y[99] = NAN;
+  rp::saveLinePlot(dir.file("without.png"), {run}, fixed);
+  const cv::Mat with_lone = cv::imread(dir.file("with_lone.png")), without = cv::imread(dir.file("without.png"));
+  ASSERT_FALSE(with_lone.empty());
+  ASSERT_FALSE(without.empty());
+  const cv::Rect all(0, 0, with_lone.cols, with_lone.rows);
+  EXPECT_GT(colouredIn(with_lone, all), colouredIn(without, all) + 10);
 }
 
 TEST(Plot, TitlesAndLabelsAreQuotedForGnuplot) {
