@@ -16,6 +16,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -296,7 +297,7 @@ std::string rows(const std::vector<double>& xs, const std::vector<double>& ys, b
   const auto column = [&](std::size_t i) { return std::floor((xs[i] - lo) / (hi - lo) * columns); };
 
   std::string out;
-  out.reserve(std::min<std::size_t>(finite, 8 * columns + 16) * 24);
+  out.reserve((thin ? 4 * static_cast<std::size_t>(columns) : finite) * 24);
   points = 0;
   bool gap = true;
   const auto emit = [&](std::size_t i) {
