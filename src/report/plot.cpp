@@ -523,7 +523,9 @@ void saveBarChart(const std::string& png_path, const std::vector<std::string>& l
   script.set("set style fill solid 0.9 noborder");
   // Values over the bars while there are few enough to read and they fit the bar; error bars
   // would run through them.
-  const bool values = errors.empty() && n * G <= 24 && 4.5 * char_px * 0.9 <= bar * slot_px;
+  bool spread = false;
+  for (const auto& g : errors) spread = spread || std::any_of(g.begin(), g.end(), [](double e) { return std::isfinite(e); });
+  const bool values = !spread && n * G <= 24 && 4.5 * char_px * 0.9 <= bar * slot_px;
   std::vector<std::string> spreads, texts;
   for (std::size_t g = 0; g < G; ++g) {
     const std::string title =
@@ -550,7 +552,7 @@ void saveBarChart(const std::string& png_path, const std::vector<std::string>& l
     const std::string name = script.data(block);
     script.plot(name + " using 1:2 with boxes lc " + fill + title);
     // Drawn as capped vectors: gnuplot's yerrorbars leave a hole where the point would be.
-    if (!errors.empty()) {
+    if (spread) {
       spreads.push_back(name + " using 1:($2-$3):(0):(2*$3) with vectors heads size screen 0.008,90 "
                                "lc rgb '#303030' lw 1.2 notitle");
     }

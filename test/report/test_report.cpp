@@ -481,19 +481,35 @@ TEST(Plot, BarChartErrorBars) {
   o.y_max = 100.0;
   o.width = 600;
   o.height = 400;
-  const std::vector<std::string> columns = {"packed GSR", "packed DR"};
-  const std::vector<std::vector<double>> means = {{60, 50}, {40, 30}};
-  // All-NaN errors: no error bars (and, as with any error bars, no values over the bars).
-  rp::saveBarChart(dir.file("plain.png"), columns, means, {"a", "b"}, o, {{NAN, NAN}, {NAN, NAN}});
-  rp::saveBarChart(dir.file("spread.png"), columns, means, {"a", "b"}, o, {{15, 10}, {NAN, 20}});
-  const cv::Mat plain = cv::imread(dir.file("plain.png")), spread = cv::imread(dir.file("spread.png"));
+  // 26 bars: too many for values over the bars, so only the error bars differ.
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> means(2), spread(2);
+  for (int i = 0; i < 13; ++i) {
+    columns.push_back("c" + std::to_string(i));
+    means[0].push_back(60);
+    means[1].push_back(40);
+    spread[0].push_back(15);
+    spread[1].push_back(i % 2 ? NAN : 20);
+  }
+  rp::saveBarChart(dir.file("plain.png"), columns, means, {"a", "b"}, o);
+  rp::saveBarChart(dir.file("spread.png"), columns, means, {"a", "b"}, o, spread);
+  const cv::Mat plain = cv::imread(dir.file("plain.png")), with = cv::imread(dir.file("spread.png"));
   ASSERT_FALSE(plain.empty());
-  ASSERT_FALSE(spread.empty());
-  EXPECT_EQ(spread.size(), cv::Size(600, 400));
-  // Same bars, plus dark error bars (three: the NaN one draws none).
-  EXPECT_NEAR(pixelsOf(plain, kBlue), pixelsOf(spread, kBlue), 0.05 * pixelsOf(plain, kBlue));
+  ASSERT_FALSE(with.empty());
+  EXPECT_EQ(with.size(), cv::Size(600, 400));
+  // Same bars, plus 20 dark error bars (the NaN ones draw none).
+  EXPECT_NEAR(pixelsOf(plain, kBlue), pixelsOf(with, kBlue), 0.05 * pixelsOf(plain, kBlue));
   const cv::Rect all(0, 0, 600, 400);
-  EXPECT_GT(inkIn(spread, all), inkIn(plain, all) + 3 * 20);
+  EXPECT_GT(inkIn(with, all), inkIn(plain, all) + 20 * 15);
+
+  // All-NaN errors draw the same picture as none (values over the bars included).
+  const std::vector<std::string> two = {"x", "y"};
+  rp::saveBarChart(dir.file("none.png"), two, {{60, 50}}, {}, o);
+  rp::saveBarChart(dir.file("nan.png"), two, {{60, 50}}, {}, o, {{NAN, NAN}});
+  const cv::Mat none = cv::imread(dir.file("none.png")), nan = cv::imread(dir.file("nan.png"));
+  ASSERT_EQ(none.size(), nan.size());
+  EXPECT_EQ(cv::norm(none, nan, cv::NORM_L1), 0.0);
+  EXPECT_GT(inkIn(none, cv::Rect(0, 0, 600, 400)), 0);
 }
 
 TEST(Plot, HistogramSingleAndOverlaid) {

@@ -46,7 +46,7 @@ void saveScatterPlot(const std::string& png_path, const std::vector<Series>& ser
 /// Bar chart with one bar per label (e.g. per-object accuracy). With several groups, bars of
 /// the same label are drawn side by side, one colour per group (legend from group_names).
 /// `errors`, when given, has the shape of `groups`: each bar gets an error bar of ± that value
-/// (e.g. the standard deviation over seeds); NaN draws none. Without error bars, a chart of
+/// (e.g. the standard deviation over seeds); NaN draws none. Without (finite) error bars, a chart of
 /// at most 24 bars has each value written over its bar.
 void saveBarChart(const std::string& png_path, const std::vector<std::string>& labels,
                   const std::vector<std::vector<double>>& groups,
