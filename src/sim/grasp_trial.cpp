@@ -452,6 +452,8 @@ struct GraspTrialRunner::Impl {
   }
 
   TrialResult run(const core::Grasp& grasp) const;
+
+  class Trial;  ///< one trial's world and state (below)
 };
 
 namespace {
@@ -564,9 +566,82 @@ bool manifoldContact(btCollisionDispatcher& dispatcher, const btCollisionObject*
 
 }  // namespace
 
+/// One trial: its Bullet world and the state its phases hand on to each other (world setup,
+/// initial contact, skipped free closing, the phase script, the labels), one method per phase.
+/// Built per trial so that a trial never depends on an earlier one.
+class GraspTrialRunner::Impl::Trial {
+ public:
+  /// Builds the world: solver, object, kinematic hand, fingers on their joints, table.
+  Trial(const Impl& runner, const core::Grasp& grasp);
+  TrialResult run();
+
+ private:
+  void configureSolver();
+  void addObject();
+  void addHand();
+  void addFinger(std::size_t k);
+  void addFingerJoint(std::size_t k, btRigidBody& body, const Eigen::Isometry3d& body_in_grasp);
+  void coupleFingers();
+  void addTable();
+
+  bool failsOnInitialContact();
+  std::size_t freeClosingSteps(bool& closes_on_air);
+  bool fingersTouchAt(double travel, const std::array<btTransform, 2>& start,
+                      const std::array<btVector3, 2>& dir);
+  void skipFreeClosing();
+
+  void runScript();
+  bool runPhase(std::size_t i);
+  void step(const TrialPhase& ph, int k, double duration, const Eigen::Vector3d& tug_dir);
+  void setHandVelocity(const Eigen::Isometry3d& hand_pose);
+  bool outcomeDecided(bool closing_stage, int k);
+  void recordClosed();
+  void setGravity(const Eigen::Isometry3d& hand_pose);
+  void traceStep(const TrialPhase& ph);
+
+  void label();
+  bool objectBetweenPads();
+
+  /// Object pose in the hand frame.
+  Eigen::Isometry3d relativePose() const {
+    return fromBt(hand_->getWorldTransform()).inverse() * fromBt(object_->getWorldTransform());
+  }
+  /// Opening between the pads from the joints' positions.
+  double opening() const {
+    double o = w0_;
+    for (auto& j : joints_) o += j.position();
+    return o;
+  }
+
+  const Impl& r_;
+  const TrialProtocol& p_;
+  const std::array<Finger, 2>& fingers_;
+  TrialResult result_;
+  const double w0_;         ///< start opening
+  const double tcp_depth_;
+  const Eigen::Isometry3d hand0_;  ///< grasp frame in the world
+
+  World w_;
+  HandVelocity hand_velocity_;
+  btRigidBody* object_ = nullptr;
+  btRigidBody* hand_ = nullptr;
+  btRigidBody* table_ = nullptr;
+  std::array<btRigidBody*, 2> finger_bodies_{};
+  std::array<FingerJoint, 2> joints_{};
+
+  double deepest_ = std::numeric_limits<double>::infinity();  ///< signed distance at t = 0
+  std::size_t skip_steps_ = 0;
+  std::size_t last_close_ = 0;  ///< index of the last close phase; phases.size() when none
+  Eigen::Isometry3d rel_start_ = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d rel_closed_ = Eigen::Isometry3d::Identity();
+  bool gravity_on_ = false;
+  Eigen::Isometry3d hand_base_ = Eigen::Isometry3d::Identity();  ///< at the current phase's start
+  Eigen::Isometry3d hand_previous_ = Eigen::Isometry3d::Identity();  ///< at the current step's start
+};
+
 TrialResult GraspTrialRunner::Impl::run(const core::Grasp& grasp) const {
+  // Rejected before any Bullet world is built.
   TrialResult result;
-  const TrialProtocol& p = protocol;
   if (!object_shape) {
     result.valid = false;
     result.failure_reason = "no object set";
@@ -579,420 +654,484 @@ TrialResult GraspTrialRunner::Impl::run(const core::Grasp& grasp) const {
     result.failure_reason = "invalid grasp: " + problem;
     return result;
   }
-  const double w0 = std::clamp(grasp.width + p.open_margin, gripper.minOpening(),
-                               gripper.maxOpening());
-  const double tcp_depth = gripper.tcpDepth();
-  const Eigen::Isometry3d hand0 = object_pose * grasp.pose;  // grasp frame in the world
+  return Trial(*this, grasp).run();
+}
 
-  World w;
-  if (geometry->method == "gimpact") btGImpactCollisionAlgorithm::registerAlgorithm(&w.dispatcher);
-  if (p.fast_box_hull) w.box_hull = std::make_unique<BoxHullCollision>(w.dispatcher, w.config);
-  btContactSolverInfo& info = w.world.getSolverInfo();
-  info.m_numIterations = p.solver_iterations;
-  info.m_leastSquaresResidualThreshold = static_cast<btScalar>(p.solver_residual);
-  info.m_erp = static_cast<btScalar>(p.erp);
-  info.m_erp2 = static_cast<btScalar>(p.contact_erp);
-  info.m_splitImpulse = p.split_impulse ? 1 : 0;
-  info.m_splitImpulsePenetrationThreshold = static_cast<btScalar>(-p.split_impulse_depth);
-  if (p.two_friction_directions) info.m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
-  if (p.friction_direction_caching) info.m_solverMode |= SOLVER_ENABLE_FRICTION_DIRECTION_CACHING;
-  w.world.setGravity(btVector3(0, 0, 0));
-  w.world.getDispatchInfo().m_enableSatConvex = p.sat_convex;
+// ---- world setup ----------------------------------------------------------------------------
 
-  // Object.
-  const btTransform object_start = toBt(object_pose * object_shape->principal_in_mesh);
-  btRigidBody* object = w.addBody(object_shape->mass, object_shape->shape, object_start,
-                                  toBt(object_shape->principal_moments), kGroupObject,
-                                  kGroupHand | kGroupFinger | kGroupTable | kGroupProbe);
-  object->setFriction(static_cast<btScalar>(friction));
-  object->setSpinningFriction(static_cast<btScalar>(p.spinning_friction));
-  object->setRollingFriction(static_cast<btScalar>(p.rolling_friction));
-  object->setRestitution(static_cast<btScalar>(p.restitution));
-  object->setDamping(static_cast<btScalar>(p.linear_damping),
-                     static_cast<btScalar>(p.angular_damping));
+GraspTrialRunner::Impl::Trial::Trial(const Impl& runner, const core::Grasp& grasp)
+    : r_(runner),
+      p_(runner.protocol),
+      fingers_(runner.fingers),
+      w0_(std::clamp(grasp.width + runner.protocol.open_margin, runner.gripper.minOpening(),
+                     runner.gripper.maxOpening())),
+      tcp_depth_(runner.gripper.tcpDepth()),
+      hand0_(runner.object_pose * grasp.pose) {
+  configureSolver();
+  addObject();
+  addHand();
+  for (std::size_t k = 0; k < 2; ++k) addFinger(k);
+  if (p_.couple_fingers) coupleFingers();
+  w_.bodies[2]->setIgnoreCollisionCheck(w_.bodies[3].get(), true);
+  w_.bodies[3]->setIgnoreCollisionCheck(w_.bodies[2].get(), true);
+  if (p_.with_table) addTable();
+}
 
-  // Hand: kinematic, follows the script exactly.
-  btRigidBody* hand = w.addBody(0.0, hand_shape, toBt(hand0), btVector3(0, 0, 0), kGroupHand,
-                                kGroupObject | kGroupTable);
-  hand->setCollisionFlags(hand->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
-  HandVelocity hand_velocity;
-  hand_velocity.hand = hand;
-  w.world.setInternalTickCallback(&handVelocityTick, &hand_velocity, true);
-  hand->setFriction(static_cast<btScalar>(p.gripper_friction));
+void GraspTrialRunner::Impl::Trial::configureSolver() {
+  if (r_.geometry->method == "gimpact") btGImpactCollisionAlgorithm::registerAlgorithm(&w_.dispatcher);
+  if (p_.fast_box_hull) w_.box_hull = std::make_unique<BoxHullCollision>(w_.dispatcher, w_.config);
+  btContactSolverInfo& info = w_.world.getSolverInfo();
+  info.m_numIterations = p_.solver_iterations;
+  info.m_leastSquaresResidualThreshold = static_cast<btScalar>(p_.solver_residual);
+  info.m_erp = static_cast<btScalar>(p_.erp);
+  info.m_erp2 = static_cast<btScalar>(p_.contact_erp);
+  info.m_splitImpulse = p_.split_impulse ? 1 : 0;
+  info.m_splitImpulsePenetrationThreshold = static_cast<btScalar>(-p_.split_impulse_depth);
+  if (p_.two_friction_directions) info.m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
+  if (p_.friction_direction_caching) info.m_solverMode |= SOLVER_ENABLE_FRICTION_DIRECTION_CACHING;
+  w_.world.setGravity(btVector3(0, 0, 0));  // switched on by the script (runScript)
+  w_.world.getDispatchInfo().m_enableSatConvex = p_.sat_convex;
+}
 
-  // Fingers: each on a prismatic joint to the hand along its opening direction, velocity motor
-  // capped at the finger force.
-  std::array<btRigidBody*, 2> finger_bodies{};
-  std::array<FingerJoint, 2> joints{};
-  for (int k = 0; k < 2; ++k) {
-    const Finger& f = fingers[static_cast<std::size_t>(k)];
-    const Eigen::Isometry3d body_in_grasp = gripper.linkPose(f.link, w0) * f.body_in_link;
-    btRigidBody* body = w.addBody(f.mass, f.shape, toBt(hand0 * body_in_grasp), toBt(f.moments),
-                                  kGroupFinger, kGroupObject | kGroupTable | kGroupProbe);
-    body->setFriction(static_cast<btScalar>(p.gripper_friction));
-    body->setRestitution(static_cast<btScalar>(p.restitution));
-    finger_bodies[static_cast<std::size_t>(k)] = body;
-    // Joint frames: x axis = the finger's opening direction (side * x of the grasp frame), at
-    // the finger body's start position; joint position 0 = opening w0.
-    Eigen::Isometry3d frame_in_hand = Eigen::Isometry3d::Identity();
-    if (f.side < 0) frame_in_hand.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    frame_in_hand.translation() = body_in_grasp.translation();
-    const Eigen::Isometry3d frame_in_finger = body_in_grasp.inverse() * frame_in_hand;
-    const btScalar lo = static_cast<btScalar>(0.5 * (gripper.minOpening() - w0));
-    const btScalar hi = static_cast<btScalar>(0.5 * (gripper.maxOpening() - w0));
-    FingerJoint& joint = joints[static_cast<std::size_t>(k)];
-    if (p.finger_joint == TrialProtocol::FingerJointType::kSlider) {
-      auto slider = std::make_unique<btSliderConstraint>(*hand, *body, toBt(frame_in_hand),
-                                                         toBt(frame_in_finger), true);
-      slider->setLowerLinLimit(lo);
-      slider->setUpperLinLimit(hi);
-      slider->setLowerAngLimit(0);
-      slider->setUpperAngLimit(0);
-      slider->setPoweredLinMotor(true);
-      slider->setTargetLinMotorVelocity(0);
-      slider->setMaxLinMotorForce(static_cast<btScalar>(f.force));
-      joint.slider = slider.get();
-      w.world.addConstraint(slider.get(), true);
-      w.constraints.push_back(std::move(slider));
-    } else {
-      auto dof = std::make_unique<btGeneric6DofSpring2Constraint>(*hand, *body, toBt(frame_in_hand),
-                                                                  toBt(frame_in_finger));
-      dof->setLinearLowerLimit(btVector3(lo, 0, 0));
-      dof->setLinearUpperLimit(btVector3(hi, 0, 0));
-      dof->setAngularLowerLimit(btVector3(0, 0, 0));
-      dof->setAngularUpperLimit(btVector3(0, 0, 0));
-      dof->enableMotor(0, true);
-      dof->setTargetVelocity(0, 0);
-      dof->setMaxMotorForce(0, static_cast<btScalar>(f.force));
-      joint.dof = dof.get();
-      w.world.addConstraint(dof.get(), true);
-      w.constraints.push_back(std::move(dof));
-    }
+void GraspTrialRunner::Impl::Trial::addObject() {
+  const BulletObjectShape& s = *r_.object_shape;
+  const btTransform object_start = toBt(r_.object_pose * s.principal_in_mesh);
+  object_ = w_.addBody(s.mass, s.shape, object_start, toBt(s.principal_moments), kGroupObject,
+                       kGroupHand | kGroupFinger | kGroupTable | kGroupProbe);
+  object_->setFriction(static_cast<btScalar>(r_.friction));
+  object_->setSpinningFriction(static_cast<btScalar>(p_.spinning_friction));
+  object_->setRollingFriction(static_cast<btScalar>(p_.rolling_friction));
+  object_->setRestitution(static_cast<btScalar>(p_.restitution));
+  object_->setDamping(static_cast<btScalar>(p_.linear_damping),
+                      static_cast<btScalar>(p_.angular_damping));
+}
+
+/// Kinematic: follows the script exactly, with the velocity set before every step.
+void GraspTrialRunner::Impl::Trial::addHand() {
+  hand_ = w_.addBody(0.0, r_.hand_shape, toBt(hand0_), btVector3(0, 0, 0), kGroupHand,
+                     kGroupObject | kGroupTable);
+  hand_->setCollisionFlags(hand_->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+  hand_velocity_.hand = hand_;
+  w_.world.setInternalTickCallback(&handVelocityTick, &hand_velocity_, true);
+  hand_->setFriction(static_cast<btScalar>(p_.gripper_friction));
+}
+
+void GraspTrialRunner::Impl::Trial::addFinger(std::size_t k) {
+  const Finger& f = fingers_[k];
+  const Eigen::Isometry3d body_in_grasp = r_.gripper.linkPose(f.link, w0_) * f.body_in_link;
+  btRigidBody* body = w_.addBody(f.mass, f.shape, toBt(hand0_ * body_in_grasp), toBt(f.moments),
+                                 kGroupFinger, kGroupObject | kGroupTable | kGroupProbe);
+  body->setFriction(static_cast<btScalar>(p_.gripper_friction));
+  body->setRestitution(static_cast<btScalar>(p_.restitution));
+  finger_bodies_[k] = body;
+  addFingerJoint(k, *body, body_in_grasp);
+}
+
+/// A prismatic joint to the hand along the finger's opening direction, velocity motor capped at
+/// the finger force.
+void GraspTrialRunner::Impl::Trial::addFingerJoint(std::size_t k, btRigidBody& body,
+                                                   const Eigen::Isometry3d& body_in_grasp) {
+  const Finger& f = fingers_[k];
+  // Joint frames: x axis = the finger's opening direction (side * x of the grasp frame), at
+  // the finger body's start position; joint position 0 = opening w0.
+  Eigen::Isometry3d frame_in_hand = Eigen::Isometry3d::Identity();
+  if (f.side < 0) frame_in_hand.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  frame_in_hand.translation() = body_in_grasp.translation();
+  const Eigen::Isometry3d frame_in_finger = body_in_grasp.inverse() * frame_in_hand;
+  const btScalar lo = static_cast<btScalar>(0.5 * (r_.gripper.minOpening() - w0_));
+  const btScalar hi = static_cast<btScalar>(0.5 * (r_.gripper.maxOpening() - w0_));
+  FingerJoint& joint = joints_[k];
+  if (p_.finger_joint == TrialProtocol::FingerJointType::kSlider) {
+    auto slider = std::make_unique<btSliderConstraint>(*hand_, body, toBt(frame_in_hand),
+                                                       toBt(frame_in_finger), true);
+    slider->setLowerLinLimit(lo);
+    slider->setUpperLinLimit(hi);
+    slider->setLowerAngLimit(0);
+    slider->setUpperAngLimit(0);
+    slider->setPoweredLinMotor(true);
+    slider->setTargetLinMotorVelocity(0);
+    slider->setMaxLinMotorForce(static_cast<btScalar>(f.force));
+    joint.slider = slider.get();
+    w_.world.addConstraint(slider.get(), true);
+    w_.constraints.push_back(std::move(slider));
+  } else {
+    auto dof = std::make_unique<btGeneric6DofSpring2Constraint>(*hand_, body, toBt(frame_in_hand),
+                                                                toBt(frame_in_finger));
+    dof->setLinearLowerLimit(btVector3(lo, 0, 0));
+    dof->setLinearUpperLimit(btVector3(hi, 0, 0));
+    dof->setAngularLowerLimit(btVector3(0, 0, 0));
+    dof->setAngularUpperLimit(btVector3(0, 0, 0));
+    dof->enableMotor(0, true);
+    dof->setTargetVelocity(0, 0);
+    dof->setMaxMotorForce(0, static_cast<btScalar>(f.force));
+    joint.dof = dof.get();
+    w_.world.addConstraint(dof.get(), true);
+    w_.constraints.push_back(std::move(dof));
   }
-  if (p.couple_fingers) {
-    std::array<btVector3, 2> refs;
-    for (int k = 0; k < 2; ++k) {
-      const Finger& f = fingers[static_cast<std::size_t>(k)];
-      refs[static_cast<std::size_t>(k)] =
-          toBt((gripper.linkPose(f.link, w0) * f.body_in_link).translation());
-    }
-    auto coupling = std::make_unique<FingerCouplingConstraint>(
-        *finger_bodies[0], *finger_bodies[1], *hand, refs[0], refs[1], fingers[0].side,
-        fingers[1].side);
-    w.world.addConstraint(coupling.get(), true);
-    w.constraints.push_back(std::move(coupling));
-  }
-  w.bodies[2]->setIgnoreCollisionCheck(w.bodies[3].get(), true);
-  w.bodies[3]->setIgnoreCollisionCheck(w.bodies[2].get(), true);
+}
 
-  btRigidBody* table = nullptr;
-  if (p.with_table) {
-    const Eigen::Vector3d n = p.table_normal.normalized();
-    w.table_shape = std::make_unique<btStaticPlaneShape>(toBt(n), static_cast<btScalar>(p.table_offset));
-    btTransform id;
-    id.setIdentity();
-    table = w.addBody(0.0, w.table_shape.get(), id, btVector3(0, 0, 0), kGroupTable,
+void GraspTrialRunner::Impl::Trial::coupleFingers() {
+  std::array<btVector3, 2> refs;
+  for (std::size_t k = 0; k < 2; ++k) {
+    const Finger& f = fingers_[k];
+    refs[k] = toBt((r_.gripper.linkPose(f.link, w0_) * f.body_in_link).translation());
+  }
+  auto coupling = std::make_unique<FingerCouplingConstraint>(
+      *finger_bodies_[0], *finger_bodies_[1], *hand_, refs[0], refs[1], fingers_[0].side,
+      fingers_[1].side);
+  w_.world.addConstraint(coupling.get(), true);
+  w_.constraints.push_back(std::move(coupling));
+}
+
+void GraspTrialRunner::Impl::Trial::addTable() {
+  const Eigen::Vector3d n = p_.table_normal.normalized();
+  w_.table_shape = std::make_unique<btStaticPlaneShape>(toBt(n), static_cast<btScalar>(p_.table_offset));
+  btTransform id;
+  id.setIdentity();
+  table_ = w_.addBody(0.0, w_.table_shape.get(), id, btVector3(0, 0, 0), kGroupTable,
                       kGroupObject | kGroupHand | kGroupFinger);
-    table->setFriction(static_cast<btScalar>(p.gripper_friction));
-  }
+  table_->setFriction(static_cast<btScalar>(p_.gripper_friction));
+}
 
-  // ---- initial contact -----------------------------------------------------------------------
-  double deepest = std::numeric_limits<double>::infinity();
-  for (btRigidBody* g : {hand, finger_bodies[0], finger_bodies[1]}) {
-    deepest = std::min(deepest, minDistance(w.world, object, g, 0.0));
-    if (table) deepest = std::min(deepest, minDistance(w.world, table, g, 0.0));
-  }
-  result.initial_penetration = std::isfinite(deepest) ? std::max(0.0, -deepest) : 0.0;
-  result.initial_contact = result.initial_penetration > p.initial_contact_depth;
-  if (result.initial_contact && p.fail_on_initial_contact) {
-    result.success = false;
-    result.final_opening = w0;
-    result.failure_reason = "initial contact: gripper overlaps the object by " +
-                            std::to_string(result.initial_penetration * 1000.0) + " mm";
-    return result;
-  }
+// ---- the trial --------------------------------------------------------------------------------
 
-  // ---- free closing --------------------------------------------------------------------------
-  // Until a finger reaches the object nothing in the scene moves but the fingers, at the
-  // motor's speed (the hand is still while closing, gravity is off, nothing touches): those
-  // steps are skipped. The fingers are moved together in steps shorter than half their
-  // thickness (nothing can slip between two tested positions) and tested with the world's own
-  // contact algorithms (a GJK distance sweep disagreed with them by millimetres on thin hull
-  // pieces); they start kFreeClosingGap short of the last contact-free position, at full speed,
-  // and the closing phase is shortened by the same whole number of steps. Fingers that meet
-  // nothing over their whole travel have failed without a step.
-  std::size_t skip_steps = 0;
+TrialResult GraspTrialRunner::Impl::Trial::run() {
+  if (failsOnInitialContact()) return result_;
   bool closes_on_air = false;
-  const bool quiet_start = !std::isfinite(deepest);
-  if (p.skip_free_closing && quiet_start && !p.phases.empty() &&
-      p.phases.front().type == TrialPhase::Type::kClose && !p.with_table &&
-      (p.gravity_after_closing || p.gravity.norm() == 0.0)) {
-    const double phase_time = p.phases.front().effectiveDuration();
-    const double max_travel = 0.5 * (w0 - gripper.minOpening());
-    const double step_travel = p.finger_speed * p.time_step;
-    const auto phase_steps =
-        static_cast<std::size_t>(std::max(1L, std::lround(phase_time / p.time_step)));
-    std::array<btTransform, 2> start;
-    std::array<btVector3, 2> dir;
-    double probe = 0.01;
-    for (int k = 0; k < 2; ++k) {
-      const std::size_t kk = static_cast<std::size_t>(k);
-      start[kk] = finger_bodies[kk]->getWorldTransform();
-      dir[kk] = toBt(Eigen::Vector3d(-fingers[kk].side * hand0.linear().col(0)));
-      probe = std::min(probe, 0.5 * fingers[kk].thickness);
-    }
-    auto touchesAt = [&](double s) {
-      bool touch = false;
-      for (int k = 0; k < 2 && !touch; ++k) {
-        const std::size_t kk = static_cast<std::size_t>(k);
-        btTransform t = start[kk];
-        t.getOrigin() += dir[kk] * static_cast<btScalar>(s);
-        finger_bodies[kk]->setWorldTransform(t);
-        touch = std::isfinite(minDistance(w.world, object, finger_bodies[kk], 0.0));
-      }
-      return touch;
-    };
-    double free_until = 0.0;  // last tested contact-free travel
-    bool hit = false;
-    for (double s = probe; !hit; s += probe) {
-      const double at = std::min(s, max_travel);
-      if (touchesAt(at)) hit = true;
-      else free_until = at;
-      if (at >= max_travel) break;
-    }
-    if (!hit && max_travel / step_travel < static_cast<double>(phase_steps)) {
-      closes_on_air = true;
-    } else if (free_until > kFreeClosingGap) {
-      skip_steps = std::min(phase_steps - 1, static_cast<std::size_t>(std::floor(
-                                                 (free_until - kFreeClosingGap) / step_travel)));
-    }
-    for (int k = 0; k < 2; ++k) {
-      finger_bodies[static_cast<std::size_t>(k)]->setWorldTransform(start[static_cast<std::size_t>(k)]);
-    }
-  }
+  skip_steps_ = freeClosingSteps(closes_on_air);
   if (closes_on_air) {
-    result.success = false;
-    result.final_opening = gripper.minOpening();
-    result.failure_reason = "fingers closed on air";
-    return result;
+    result_.success = false;
+    result_.final_opening = r_.gripper.minOpening();
+    result_.failure_reason = "fingers closed on air";
+    return result_;
   }
-  result.skipped_steps = static_cast<int>(skip_steps);
-  if (skip_steps > 0) {
-    const double shift = static_cast<double>(skip_steps) * p.finger_speed * p.time_step;
-    for (int k = 0; k < 2; ++k) {
-      btRigidBody* body = finger_bodies[static_cast<std::size_t>(k)];
-      const Eigen::Vector3d dir = -fingers[static_cast<std::size_t>(k)].side * hand0.linear().col(0);
-      btTransform t = body->getWorldTransform();
-      t.getOrigin() += toBt(Eigen::Vector3d(shift * dir));
-      body->setWorldTransform(t);
-      body->setInterpolationWorldTransform(t);
-      body->setLinearVelocity(toBt(Eigen::Vector3d(p.finger_speed * dir)));
-      body->setInterpolationLinearVelocity(body->getLinearVelocity());
-      w.world.updateSingleAabb(body);
-    }
-  }
+  result_.skipped_steps = static_cast<int>(skip_steps_);
+  if (skip_steps_ > 0) skipFreeClosing();
+  runScript();
+  label();
+  return result_;
+}
 
-  // ---- script ---------------------------------------------------------------------------------
-  auto relativePose = [&]() {
-    return fromBt(hand->getWorldTransform()).inverse() * fromBt(object->getWorldTransform());
-  };
-  auto opening = [&]() {
-    double o = w0;
-    for (auto& j : joints) o += j.position();
-    return o;
-  };
-  std::size_t last_close = p.phases.size();
-  for (std::size_t i = 0; i < p.phases.size(); ++i) {
-    if (p.phases[i].type == TrialPhase::Type::kClose) last_close = i;
+/// Records the deepest gripper overlap at t = 0; true when the protocol fails the trial on it.
+bool GraspTrialRunner::Impl::Trial::failsOnInitialContact() {
+  for (btRigidBody* g : {hand_, finger_bodies_[0], finger_bodies_[1]}) {
+    deepest_ = std::min(deepest_, minDistance(w_.world, object_, g, 0.0));
+    if (table_) deepest_ = std::min(deepest_, minDistance(w_.world, table_, g, 0.0));
   }
-  const Eigen::Isometry3d rel_start = relativePose();
-  Eigen::Isometry3d rel_closed = rel_start;
-  bool gravity_on = false;
-  auto setGravity = [&](const Eigen::Isometry3d& hand_pose) {
-    const Eigen::Vector3d g =
-        p.gravity_in_gripper_frame ? Eigen::Vector3d(hand_pose.linear() * p.gravity) : p.gravity;
-    w.world.setGravity(toBt(g));
-  };
-  if (!p.gravity_after_closing || last_close == p.phases.size()) {
-    gravity_on = true;
-    setGravity(hand0);
-  }
+  result_.initial_penetration = std::isfinite(deepest_) ? std::max(0.0, -deepest_) : 0.0;
+  result_.initial_contact = result_.initial_penetration > p_.initial_contact_depth;
+  if (!(result_.initial_contact && p_.fail_on_initial_contact)) return false;
+  result_.success = false;
+  result_.final_opening = w0_;
+  result_.failure_reason = "initial contact: gripper overlaps the object by " +
+                           std::to_string(result_.initial_penetration * 1000.0) + " mm";
+  return true;
+}
 
-  Eigen::Isometry3d hand_base = hand0;  // hand pose at the start of the current phase
-  Eigen::Isometry3d hand_previous = hand0;  // hand pose at the start of the current step
-  bool stopped = false;
-  for (std::size_t i = 0; i < p.phases.size() && !stopped; ++i) {
-    TrialPhase ph = p.phases[i];
-    if (ph.world_frame) ph.axis = hand_base.linear().transpose() * ph.axis;  // into the grasp frame
-    const bool closing_stage = last_close != p.phases.size() && i <= last_close;
-    if (ph.type == TrialPhase::Type::kClose) {
-      for (auto& j : joints) j.setTargetVelocity(-p.finger_speed);
-    }
-    const double duration = ph.effectiveDuration();
-    int steps = std::max(1, static_cast<int>(std::lround(duration / p.time_step)));
-    if (i == 0) steps -= static_cast<int>(skip_steps);
-    const Eigen::Vector3d tug_dir = ph.axis.normalized();
-    for (int k = 1; k <= steps; ++k) {
-      const double tau = k * p.time_step;
-      Eigen::Isometry3d hand_pose = hand_base;
-      if (ph.type == TrialPhase::Type::kShakeLinear || ph.type == TrialPhase::Type::kShakeAngular) {
-        hand_pose = hand_base * shakeOffset(ph, std::min(tau, duration), tcp_depth);
-      }
-      {
-        const Eigen::Isometry3d& prev = hand_previous;
-        const Eigen::Vector3d lin = (hand_pose.translation() - prev.translation()) / p.time_step;
-        const Eigen::AngleAxisd turn(hand_pose.linear() * prev.linear().transpose());
-        const Eigen::Vector3d ang = turn.axis() * (turn.angle() / p.time_step);
-        hand_velocity.linear = toBt(lin);
-        hand_velocity.angular = toBt(ang);
-        hand_previous = hand_pose;
-      }
-      // The hand stays at the step's start pose while Bullet solves the step with the velocity
-      // above, and is moved to the end pose afterwards: every body's pose then refers to the same
-      // instant when the constraints measure their errors. (Moving a kinematic body first, as
-      // Bullet's kinematic bodies usually are, puts it one step ahead of the fingers it carries,
-      // which the fingers' slider and coupling constraints then fight.)
-      if (gravity_on && p.gravity_in_gripper_frame) setGravity(hand_pose);
-      if (ph.type == TrialPhase::Type::kTug) {
-        object->applyCentralForce(
-            toBt(Eigen::Vector3d(hand_pose.linear() * (object_shape->mass * ph.acceleration * tug_dir))));
-      }
-      w.world.stepSimulation(static_cast<btScalar>(p.time_step), 0,
-                             static_cast<btScalar>(p.time_step));
-      hand->setWorldTransform(toBt(hand_pose));
-      hand->setInterpolationWorldTransform(hand->getWorldTransform());
-      ++result.steps;
-      if (trace && result.steps % trace_every == 0) {
-        const Eigen::Isometry3d rel = relativePose();
-        *trace << "t=" << result.steps * p.time_step << " " << TrialPhase::typeName(ph.type)
-               << " obj=" << rel.translation().transpose()
-               << " rot=" << rotationAngle(rel_start.linear().transpose() * rel.linear())
-               << " open=" << opening() << " pads=" << manifoldContact(w.dispatcher, object, finger_bodies[0], p.contact_tolerance)
-               << manifoldContact(w.dispatcher, object, finger_bodies[1], p.contact_tolerance)
-               << " hand=" << manifoldContact(w.dispatcher, object, hand, p.contact_tolerance) << "\n";
-        if (trace_every == 1) {  // every contact point, in the hand frame
-          const Eigen::Isometry3d hand_inv = fromBt(hand->getWorldTransform()).inverse();
-          auto name = [&](const btCollisionObject* o) {
-            return o == object ? "object" : o == hand ? "hand" : o == finger_bodies[0] ? "finger0" : "finger1";
-          };
-          for (int m = 0; m < w.dispatcher.getNumManifolds(); ++m) {
-            const btPersistentManifold* man = w.dispatcher.getManifoldByIndexInternal(m);
-            for (int c = 0; c < man->getNumContacts(); ++c) {
-              const btManifoldPoint& pt = man->getContactPoint(c);
-              const btVector3 pb = pt.getPositionWorldOnB();
-              const btVector3 nb = pt.m_normalWorldOnB;
-              *trace << "  " << name(man->getBody0()) << "-" << name(man->getBody1())
-                     << " d=" << pt.getDistance()
-                     << " p=" << (hand_inv * Eigen::Vector3d(pb.x(), pb.y(), pb.z())).transpose()
-                     << " n=" << (hand_inv.linear() * Eigen::Vector3d(nb.x(), nb.y(), nb.z())).transpose()
-                     << " impulse=" << pt.getAppliedImpulse() << "\n";
-            }
-          }
-        }
-      }
-      if (closing_stage && k % 8 == 0 && opening() < p.min_final_opening) {
-        stopped = true;  // closed on air: nothing can open the fingers again
-        break;
-      }
-      if (!closing_stage && k % 8 == 0) {
-        const btVector3& o = object->getWorldTransform().getOrigin();
-        if (!std::isfinite(o.x()) || !std::isfinite(o.y()) || !std::isfinite(o.z())) {
-          result.failure_reason = "simulation diverged";
-          stopped = true;
-          break;
-        }
-        // Fingers closed on nothing, or the object far away: the outcome is decided.
-        const Eigen::Vector3d rel = relativePose().translation();
-        if (opening() < p.min_final_opening ||
-            (rel - Eigen::Vector3d(0, 0, tcp_depth)).norm() > 0.5) {
-          stopped = true;
-          break;
-        }
-      }
-    }
-    if (ph.type == TrialPhase::Type::kShakeLinear || ph.type == TrialPhase::Type::kShakeAngular) {
-      hand_base = hand_base * shakeOffset(ph, duration, tcp_depth);
-    }
-    if (closing_stage && i == last_close) {
-      rel_closed = relativePose();
-      result.com_in_tcp_closed = rel_closed.translation() - Eigen::Vector3d(0, 0, tcp_depth);
-      result.pad_contacts_closed = 0;
-      for (int m = 0; m < w.dispatcher.getNumManifolds(); ++m) {
-        const btPersistentManifold* man = w.dispatcher.getManifoldByIndexInternal(m);
-        const bool finger = man->getBody0() == finger_bodies[0] || man->getBody0() == finger_bodies[1] ||
-                            man->getBody1() == finger_bodies[0] || man->getBody1() == finger_bodies[1];
-        if (!finger) continue;
-        for (int c = 0; c < man->getNumContacts(); ++c) {
-          if (man->getContactPoint(c).getDistance() < p.contact_tolerance) ++result.pad_contacts_closed;
-        }
-      }
-      if (!gravity_on) {
-        gravity_on = true;
-        setGravity(fromBt(hand->getWorldTransform()));
-      }
-      if (p.two_friction_directions_after_closing) {
-        info.m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
-      }
+/// Free closing. Until a finger reaches the object nothing in the scene moves but the fingers,
+/// at the motor's speed (the hand is still while closing, gravity is off, nothing touches):
+/// those steps are skipped. The fingers are moved together in steps shorter than half their
+/// thickness (nothing can slip between two tested positions) and tested with the world's own
+/// contact algorithms (a GJK distance sweep disagreed with them by millimetres on thin hull
+/// pieces); they start kFreeClosingGap short of the last contact-free position, at full speed,
+/// and the closing phase is shortened by the same whole number of steps. Fingers that meet
+/// nothing over their whole travel have failed without a step (`closes_on_air`). Returns the
+/// number of steps to skip; leaves the fingers where they were.
+std::size_t GraspTrialRunner::Impl::Trial::freeClosingSteps(bool& closes_on_air) {
+  closes_on_air = false;
+  const bool quiet_start = !std::isfinite(deepest_);
+  if (!(p_.skip_free_closing && quiet_start && !p_.phases.empty() &&
+        p_.phases.front().type == TrialPhase::Type::kClose && !p_.with_table &&
+        (p_.gravity_after_closing || p_.gravity.norm() == 0.0))) {
+    return 0;
+  }
+  const double phase_time = p_.phases.front().effectiveDuration();
+  const double max_travel = 0.5 * (w0_ - r_.gripper.minOpening());
+  const double step_travel = p_.finger_speed * p_.time_step;
+  const auto phase_steps =
+      static_cast<std::size_t>(std::max(1L, std::lround(phase_time / p_.time_step)));
+  std::array<btTransform, 2> start;
+  std::array<btVector3, 2> dir;
+  double probe = 0.01;
+  for (std::size_t k = 0; k < 2; ++k) {
+    start[k] = finger_bodies_[k]->getWorldTransform();
+    dir[k] = toBt(Eigen::Vector3d(-fingers_[k].side * hand0_.linear().col(0)));
+    probe = std::min(probe, 0.5 * fingers_[k].thickness);
+  }
+  double free_until = 0.0;  // last tested contact-free travel
+  bool hit = false;
+  for (double s = probe; !hit; s += probe) {
+    const double at = std::min(s, max_travel);
+    if (fingersTouchAt(at, start, dir)) hit = true;
+    else free_until = at;
+    if (at >= max_travel) break;
+  }
+  std::size_t skip = 0;
+  if (!hit && max_travel / step_travel < static_cast<double>(phase_steps)) {
+    closes_on_air = true;
+  } else if (free_until > kFreeClosingGap) {
+    skip = std::min(phase_steps - 1, static_cast<std::size_t>(std::floor(
+                                         (free_until - kFreeClosingGap) / step_travel)));
+  }
+  for (std::size_t k = 0; k < 2; ++k) finger_bodies_[k]->setWorldTransform(start[k]);
+  return skip;
+}
+
+/// Moves the fingers `travel` along their closing directions from `start`; true when one of
+/// them touches the object there.
+bool GraspTrialRunner::Impl::Trial::fingersTouchAt(double travel,
+                                                   const std::array<btTransform, 2>& start,
+                                                   const std::array<btVector3, 2>& dir) {
+  bool touch = false;
+  for (std::size_t k = 0; k < 2 && !touch; ++k) {
+    btTransform t = start[k];
+    t.getOrigin() += dir[k] * static_cast<btScalar>(travel);
+    finger_bodies_[k]->setWorldTransform(t);
+    touch = std::isfinite(minDistance(w_.world, object_, finger_bodies_[k], 0.0));
+  }
+  return touch;
+}
+
+/// Puts the fingers where skip_steps_ steps of free closing would have taken them, moving at
+/// the motor's speed.
+void GraspTrialRunner::Impl::Trial::skipFreeClosing() {
+  const double shift = static_cast<double>(skip_steps_) * p_.finger_speed * p_.time_step;
+  for (std::size_t k = 0; k < 2; ++k) {
+    btRigidBody* body = finger_bodies_[k];
+    const Eigen::Vector3d dir = -fingers_[k].side * hand0_.linear().col(0);
+    btTransform t = body->getWorldTransform();
+    t.getOrigin() += toBt(Eigen::Vector3d(shift * dir));
+    body->setWorldTransform(t);
+    body->setInterpolationWorldTransform(t);
+    body->setLinearVelocity(toBt(Eigen::Vector3d(p_.finger_speed * dir)));
+    body->setInterpolationLinearVelocity(body->getLinearVelocity());
+    w_.world.updateSingleAabb(body);
+  }
+}
+
+// ---- the phase script -------------------------------------------------------------------------
+
+void GraspTrialRunner::Impl::Trial::runScript() {
+  last_close_ = p_.phases.size();
+  for (std::size_t i = 0; i < p_.phases.size(); ++i) {
+    if (p_.phases[i].type == TrialPhase::Type::kClose) last_close_ = i;
+  }
+  rel_start_ = relativePose();
+  rel_closed_ = rel_start_;
+  if (!p_.gravity_after_closing || last_close_ == p_.phases.size()) {
+    gravity_on_ = true;
+    setGravity(hand0_);
+  }
+  hand_base_ = hand0_;
+  hand_previous_ = hand0_;
+  for (std::size_t i = 0; i < p_.phases.size(); ++i) {
+    if (!runPhase(i)) break;
+  }
+}
+
+/// One phase of the script; false when the outcome was decided during it (the rest is skipped).
+bool GraspTrialRunner::Impl::Trial::runPhase(std::size_t i) {
+  TrialPhase ph = p_.phases[i];
+  if (ph.world_frame) ph.axis = hand_base_.linear().transpose() * ph.axis;  // into the grasp frame
+  const bool closing_stage = last_close_ != p_.phases.size() && i <= last_close_;
+  if (ph.type == TrialPhase::Type::kClose) {
+    for (auto& j : joints_) j.setTargetVelocity(-p_.finger_speed);
+  }
+  const double duration = ph.effectiveDuration();
+  int steps = std::max(1, static_cast<int>(std::lround(duration / p_.time_step)));
+  if (i == 0) steps -= static_cast<int>(skip_steps_);
+  const Eigen::Vector3d tug_dir = ph.axis.normalized();
+  bool decided = false;
+  for (int k = 1; k <= steps && !decided; ++k) {
+    step(ph, k, duration, tug_dir);
+    decided = outcomeDecided(closing_stage, k);
+  }
+  if (ph.type == TrialPhase::Type::kShakeLinear || ph.type == TrialPhase::Type::kShakeAngular) {
+    hand_base_ = hand_base_ * shakeOffset(ph, duration, tcp_depth_);
+  }
+  if (closing_stage && i == last_close_) recordClosed();
+  return !decided;
+}
+
+/// Step k of a phase.
+void GraspTrialRunner::Impl::Trial::step(const TrialPhase& ph, int k, double duration,
+                                         const Eigen::Vector3d& tug_dir) {
+  const double tau = k * p_.time_step;
+  Eigen::Isometry3d hand_pose = hand_base_;
+  if (ph.type == TrialPhase::Type::kShakeLinear || ph.type == TrialPhase::Type::kShakeAngular) {
+    hand_pose = hand_base_ * shakeOffset(ph, std::min(tau, duration), tcp_depth_);
+  }
+  setHandVelocity(hand_pose);
+  // The hand stays at the step's start pose while Bullet solves the step with the velocity
+  // above, and is moved to the end pose afterwards: every body's pose then refers to the same
+  // instant when the constraints measure their errors. (Moving a kinematic body first, as
+  // Bullet's kinematic bodies usually are, puts it one step ahead of the fingers it carries,
+  // which the fingers' slider and coupling constraints then fight.)
+  if (gravity_on_ && p_.gravity_in_gripper_frame) setGravity(hand_pose);
+  if (ph.type == TrialPhase::Type::kTug) {
+    object_->applyCentralForce(toBt(
+        Eigen::Vector3d(hand_pose.linear() * (r_.object_shape->mass * ph.acceleration * tug_dir))));
+  }
+  w_.world.stepSimulation(static_cast<btScalar>(p_.time_step), 0,
+                          static_cast<btScalar>(p_.time_step));
+  hand_->setWorldTransform(toBt(hand_pose));
+  hand_->setInterpolationWorldTransform(hand_->getWorldTransform());
+  ++result_.steps;
+  if (r_.trace && result_.steps % r_.trace_every == 0) traceStep(ph);
+}
+
+/// The hand's exact velocity from the current pose to `hand_pose` (see HandVelocity).
+void GraspTrialRunner::Impl::Trial::setHandVelocity(const Eigen::Isometry3d& hand_pose) {
+  const Eigen::Isometry3d& prev = hand_previous_;
+  const Eigen::Vector3d lin = (hand_pose.translation() - prev.translation()) / p_.time_step;
+  const Eigen::AngleAxisd turn(hand_pose.linear() * prev.linear().transpose());
+  const Eigen::Vector3d ang = turn.axis() * (turn.angle() / p_.time_step);
+  hand_velocity_.linear = toBt(lin);
+  hand_velocity_.angular = toBt(ang);
+  hand_previous_ = hand_pose;
+}
+
+/// Checked every 8 steps: true when the rest of the script cannot change the outcome.
+bool GraspTrialRunner::Impl::Trial::outcomeDecided(bool closing_stage, int k) {
+  if (k % 8 != 0) return false;
+  if (closing_stage) {
+    return opening() < p_.min_final_opening;  // closed on air: nothing can open the fingers again
+  }
+  const btVector3& o = object_->getWorldTransform().getOrigin();
+  if (!std::isfinite(o.x()) || !std::isfinite(o.y()) || !std::isfinite(o.z())) {
+    result_.failure_reason = "simulation diverged";
+    return true;
+  }
+  // Fingers closed on nothing, or the object far away: the outcome is decided.
+  const Eigen::Vector3d rel = relativePose().translation();
+  return opening() < p_.min_final_opening ||
+         (rel - Eigen::Vector3d(0, 0, tcp_depth_)).norm() > 0.5;
+}
+
+/// End of the last close phase: where the fingers hold the object, then gravity (when it waits
+/// for the closing) and the second friction direction are switched on.
+void GraspTrialRunner::Impl::Trial::recordClosed() {
+  rel_closed_ = relativePose();
+  result_.com_in_tcp_closed = rel_closed_.translation() - Eigen::Vector3d(0, 0, tcp_depth_);
+  result_.pad_contacts_closed = 0;
+  for (int m = 0; m < w_.dispatcher.getNumManifolds(); ++m) {
+    const btPersistentManifold* man = w_.dispatcher.getManifoldByIndexInternal(m);
+    const bool finger = man->getBody0() == finger_bodies_[0] || man->getBody0() == finger_bodies_[1] ||
+                        man->getBody1() == finger_bodies_[0] || man->getBody1() == finger_bodies_[1];
+    if (!finger) continue;
+    for (int c = 0; c < man->getNumContacts(); ++c) {
+      if (man->getContactPoint(c).getDistance() < p_.contact_tolerance) ++result_.pad_contacts_closed;
     }
   }
+  if (!gravity_on_) {
+    gravity_on_ = true;
+    setGravity(fromBt(hand_->getWorldTransform()));
+  }
+  if (p_.two_friction_directions_after_closing) {
+    w_.world.getSolverInfo().m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
+  }
+}
 
-  // ---- labels ---------------------------------------------------------------------------------
+void GraspTrialRunner::Impl::Trial::setGravity(const Eigen::Isometry3d& hand_pose) {
+  const Eigen::Vector3d g =
+      p_.gravity_in_gripper_frame ? Eigen::Vector3d(hand_pose.linear() * p_.gravity) : p_.gravity;
+  w_.world.setGravity(toBt(g));
+}
+
+/// One trace line per traced step; with trace_every == 1 also every contact point, in the hand
+/// frame.
+void GraspTrialRunner::Impl::Trial::traceStep(const TrialPhase& ph) {
+  std::ostream& trace = *r_.trace;
+  const double tol = p_.contact_tolerance;
+  const Eigen::Isometry3d rel = relativePose();
+  trace << "t=" << result_.steps * p_.time_step << " " << TrialPhase::typeName(ph.type)
+        << " obj=" << rel.translation().transpose()
+        << " rot=" << rotationAngle(rel_start_.linear().transpose() * rel.linear())
+        << " open=" << opening() << " pads=" << manifoldContact(w_.dispatcher, object_, finger_bodies_[0], tol)
+        << manifoldContact(w_.dispatcher, object_, finger_bodies_[1], tol)
+        << " hand=" << manifoldContact(w_.dispatcher, object_, hand_, tol) << "\n";
+  if (r_.trace_every != 1) return;
+  const Eigen::Isometry3d hand_inv = fromBt(hand_->getWorldTransform()).inverse();
+  auto name = [&](const btCollisionObject* o) {
+    return o == object_ ? "object" : o == hand_ ? "hand" : o == finger_bodies_[0] ? "finger0" : "finger1";
+  };
+  for (int m = 0; m < w_.dispatcher.getNumManifolds(); ++m) {
+    const btPersistentManifold* man = w_.dispatcher.getManifoldByIndexInternal(m);
+    for (int c = 0; c < man->getNumContacts(); ++c) {
+      const btManifoldPoint& pt = man->getContactPoint(c);
+      const btVector3 pb = pt.getPositionWorldOnB();
+      const btVector3 nb = pt.m_normalWorldOnB;
+      trace << "  " << name(man->getBody0()) << "-" << name(man->getBody1())
+            << " d=" << pt.getDistance()
+            << " p=" << (hand_inv * Eigen::Vector3d(pb.x(), pb.y(), pb.z())).transpose()
+            << " n=" << (hand_inv.linear() * Eigen::Vector3d(nb.x(), nb.y(), nb.z())).transpose()
+            << " impulse=" << pt.getAppliedImpulse() << "\n";
+    }
+  }
+}
+
+// ---- labels -----------------------------------------------------------------------------------
+
+void GraspTrialRunner::Impl::Trial::label() {
   const Eigen::Isometry3d rel_end = relativePose();
   if (!rel_end.matrix().allFinite()) {
-    result.failure_reason = "simulation diverged";
-    return result;
+    result_.failure_reason = "simulation diverged";
+    return;
   }
-  result.motion_closing_linear = (rel_closed.translation() - rel_start.translation()).norm();
-  result.motion_closing_angular = rotationAngle(rel_start.linear().transpose() * rel_closed.linear());
-  result.motion_shaking_linear = (rel_end.translation() - rel_closed.translation()).norm();
-  result.motion_shaking_angular = rotationAngle(rel_closed.linear().transpose() * rel_end.linear());
-  result.final_opening = opening();
+  result_.motion_closing_linear = (rel_closed_.translation() - rel_start_.translation()).norm();
+  result_.motion_closing_angular = rotationAngle(rel_start_.linear().transpose() * rel_closed_.linear());
+  result_.motion_shaking_linear = (rel_end.translation() - rel_closed_.translation()).norm();
+  result_.motion_shaking_angular = rotationAngle(rel_closed_.linear().transpose() * rel_end.linear());
+  result_.final_opening = opening();
   // Pad contact: the simulation's own contact manifolds from the last step (what the solver
   // used), or else a fresh contact query (which misses some compound-compound contacts).
-  result.contact_left = manifoldContact(w.dispatcher, object, finger_bodies[0], p.contact_tolerance) ||
-      minDistance(w.world, object, finger_bodies[0], p.contact_tolerance) < p.contact_tolerance;
-  result.contact_right = manifoldContact(w.dispatcher, object, finger_bodies[1], p.contact_tolerance) ||
-      minDistance(w.world, object, finger_bodies[1], p.contact_tolerance) < p.contact_tolerance;
-  bool between = false;
-  if (p.criterion != TrialProtocol::Criterion::kContactBothPads) {
-    // The volume between the pads: pad cross-section, from one inner face to the other.
-    const Finger& f0 = fingers[0];
-    const Eigen::Isometry3d pad0 = fromBt(finger_bodies[0]->getWorldTransform()) *
-                                   f0.body_in_link.inverse() * f0.pad.pose;
-    const Eigen::Isometry3d pad1 = fromBt(finger_bodies[1]->getWorldTransform()) *
-                                   fingers[1].body_in_link.inverse() * fingers[1].pad.pose;
-    const double gap = std::max(result.final_opening, 1e-4);
-    Eigen::Isometry3d region = fromBt(hand->getWorldTransform());
-    region.translation() = 0.5 * (pad0.translation() + pad1.translation());
-    const double ext_y = f0.pad_in_grasp.halfExtentAlong(Eigen::Vector3d::UnitY());
-    const double ext_z = f0.pad_in_grasp.halfExtentAlong(Eigen::Vector3d::UnitZ());
-    btBoxShape box(btVector3(static_cast<btScalar>(0.5 * gap), static_cast<btScalar>(ext_y),
-                             static_cast<btScalar>(ext_z)));
-    box.setMargin(0);
-    btCollisionObject probe;
-    probe.setCollisionShape(&box);
-    probe.setWorldTransform(toBt(region));
-    between = minDistance(w.world, &probe, object, 0.0) < 0.0;
-  }
-  const bool touching = result.contact_left && result.contact_right;
+  const double tol = p_.contact_tolerance;
+  result_.contact_left = manifoldContact(w_.dispatcher, object_, finger_bodies_[0], tol) ||
+      minDistance(w_.world, object_, finger_bodies_[0], tol) < tol;
+  result_.contact_right = manifoldContact(w_.dispatcher, object_, finger_bodies_[1], tol) ||
+      minDistance(w_.world, object_, finger_bodies_[1], tol) < tol;
+  const bool between =
+      p_.criterion != TrialProtocol::Criterion::kContactBothPads && objectBetweenPads();
+  const bool touching = result_.contact_left && result_.contact_right;
   bool held = false;
-  switch (p.criterion) {
+  switch (p_.criterion) {
     case TrialProtocol::Criterion::kContactBothPads: held = touching; break;
     case TrialProtocol::Criterion::kBetweenPads: held = between; break;
     case TrialProtocol::Criterion::kEither: held = touching || between; break;
   }
-  const bool open = result.final_opening > p.min_final_opening;
-  result.success = held && open && result.failure_reason.empty();
-  if (!result.success && result.failure_reason.empty()) {
+  const bool open = result_.final_opening > p_.min_final_opening;
+  result_.success = held && open && result_.failure_reason.empty();
+  if (!result_.success && result_.failure_reason.empty()) {
     if (!open) {
-      result.failure_reason = "fingers closed on air";
-    } else if (!result.contact_left && !result.contact_right) {
-      result.failure_reason = "object lost";
+      result_.failure_reason = "fingers closed on air";
+    } else if (!result_.contact_left && !result_.contact_right) {
+      result_.failure_reason = "object lost";
     } else {
-      result.failure_reason = "object touching one pad only";
+      result_.failure_reason = "object touching one pad only";
     }
   }
-  return result;
+}
+
+/// True when the object overlaps the volume between the pads: the pad cross-section, from one
+/// inner face to the other.
+bool GraspTrialRunner::Impl::Trial::objectBetweenPads() {
+  const Finger& f0 = fingers_[0];
+  const Eigen::Isometry3d pad0 = fromBt(finger_bodies_[0]->getWorldTransform()) *
+                                 f0.body_in_link.inverse() * f0.pad.pose;
+  const Eigen::Isometry3d pad1 = fromBt(finger_bodies_[1]->getWorldTransform()) *
+                                 fingers_[1].body_in_link.inverse() * fingers_[1].pad.pose;
+  const double gap = std::max(result_.final_opening, 1e-4);
+  Eigen::Isometry3d region = fromBt(hand_->getWorldTransform());
+  region.translation() = 0.5 * (pad0.translation() + pad1.translation());
+  const double ext_y = f0.pad_in_grasp.halfExtentAlong(Eigen::Vector3d::UnitY());
+  const double ext_z = f0.pad_in_grasp.halfExtentAlong(Eigen::Vector3d::UnitZ());
+  btBoxShape box(btVector3(static_cast<btScalar>(0.5 * gap), static_cast<btScalar>(ext_y),
+                           static_cast<btScalar>(ext_z)));
+  box.setMargin(0);
+  btCollisionObject probe;
+  probe.setCollisionShape(&box);
+  probe.setWorldTransform(toBt(region));
+  return minDistance(w_.world, &probe, object_, 0.0) < 0.0;
 }
 
 GraspTrialRunner::GraspTrialRunner(const core::GripperModel& gripper, const TrialProtocol& protocol)
