@@ -23,7 +23,8 @@ target_link_libraries(graspldm_model PUBLIC graspldm_model_io PRIVATE ${TORCH_LI
   ${CMAKE_DL_LIBS})
 
 # model training: the two-stage loop and the critic's, checkpoints, CSV + plots.
-add_library(graspldm_model_training src/model/trainer.cpp src/model/critic_trainer.cpp)
+add_library(graspldm_model_training src/model/trainer.cpp src/model/trainer_checkpoint.cpp
+  src/model/critic_trainer.cpp)
 target_include_directories(graspldm_model_training SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_link_libraries(graspldm_model_training PUBLIC graspldm_model graspldm_report
   PRIVATE ${TORCH_LIBRARIES})

@@ -15,6 +15,7 @@
 
 #include "config_yaml.h"
 #include "resume_state.h"
+#include "trainer_checkpoint.h"
 #include "training_csv.h"
 #include "graspldm_ros/model/grasp_ldm_impl.h"
 #include "graspldm_ros/model/networks.h"
@@ -348,7 +349,15 @@ torch::Tensor denoisingLoss(GraspLdmNet& net, const Batch& batch, const torch::T
   return (pred - noise).pow(2).mean();
 }
 
-// ---- EMA, LR, checkpoints --------------------------------------------------------------------
+using detail::Accumulator;
+using detail::CheckpointState;
+using detail::RunState;
+using detail::loadCheckpoint;
+using detail::lossColumns;
+using detail::peekCheckpoint;
+using detail::saveCheckpoint;
+
+// ---- EMA, LR ---------------------------------------------------------------------------------
 
 class Ema {
  public:
@@ -411,110 +420,6 @@ std::vector<torch::Tensor> stageParameters(GraspLdmNet& net, int stage) {
   return params;
 }
 
-const std::vector<std::string>& lossColumns() {
-  static const std::vector<std::string> c{"classification", "reconstruction", "kld", "latent",
-                                          "quality", "denoising", "vae_total", "ldm_total"};
-  return c;
-}
-
-/// Loss terms of the steps since the last training.csv row.
-struct Accumulator {
-  std::map<std::string, double> sum;
-  int count = 0;
-  void add(const std::map<std::string, double>& values) {
-    for (const auto& [k, v] : values) sum[k] += v;
-    ++count;
-  }
-  double mean(const std::string& k) const {
-    auto it = sum.find(k);
-    return it == sum.end() || count == 0 ? kNaN : it->second / count;
-  }
-  void clear() {
-    sum.clear();
-    count = 0;
-  }
-};
-
-/// Besides weights and optimiser: everything else that decides the rest of a run, so that a
-/// resumed run is bit-identical to an uninterrupted one.
-struct RunState {
-  torch::Tensor rng;        ///< the batch sampler's std::mt19937_64
-  torch::Tensor torch_rng;  ///< torch's default CPU generator (latent and diffusion noise)
-  std::vector<int> order;   ///< the sampler's remaining shuffled pass
-  Accumulator acc;          ///< loss rows not yet logged
-};
-
-void saveCheckpoint(const std::string& path, GraspLdmNet& net, GraspLdmNet& ema,
-                    torch::optim::Adam& opt, int stage, int step, const std::mt19937_64& rng,
-                    const std::vector<int>& order, const Accumulator& acc) {
-  torch::serialize::OutputArchive archive, a_net, a_ema, a_opt, a_log;
-  net->save(a_net);
-  ema->save(a_ema);
-  opt.save(a_opt);
-  archive.write("net", a_net);
-  archive.write("ema", a_ema);
-  archive.write("optimizer", a_opt);
-  archive.write("stage", torch::tensor(static_cast<std::int64_t>(stage)));
-  archive.write("step", torch::tensor(static_cast<std::int64_t>(step)));
-  archive.write("rng", detail::engineState(rng));
-  archive.write("torch_rng", detail::torchRngState());
-  auto order_tensor = torch::empty({static_cast<std::int64_t>(order.size())}, torch::kLong);
-  std::copy(order.begin(), order.end(), order_tensor.data_ptr<std::int64_t>());
-  archive.write("sampler_order", order_tensor);
-  a_log.write("count", torch::tensor(static_cast<std::int64_t>(acc.count)));
-  for (const auto& [name, sum] : acc.sum)
-    a_log.write("sum_" + name, torch::tensor(sum, torch::kFloat64));
-  archive.write("log", a_log);
-  const std::string tmp = path + ".tmp";
-  archive.save_to(tmp);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw ModelError("cannot rename to " + path);
-}
-
-struct CheckpointState {
-  int stage = 1, step = 0;  // stage's completed steps
-};
-
-CheckpointState peekCheckpoint(const std::string& path) {
-  torch::serialize::InputArchive archive;
-  archive.load_from(path);
-  torch::Tensor stage, step;
-  archive.read("stage", stage);
-  archive.read("step", step);
-  return {static_cast<int>(stage.item<std::int64_t>()), static_cast<int>(step.item<std::int64_t>())};
-}
-
-/// Restores weights and optimiser; fills `run` and returns true when the checkpoint holds the
-/// run state (checkpoints written before it was recorded do not).
-bool loadCheckpoint(const std::string& path, GraspLdmNet& net, GraspLdmNet& ema,
-                    torch::optim::Adam& opt, RunState& run) {
-  torch::serialize::InputArchive archive, a_net, a_ema, a_opt, a_log;
-  archive.load_from(path);
-  archive.read("net", a_net);
-  archive.read("ema", a_ema);
-  archive.read("optimizer", a_opt);
-  net->load(a_net);
-  ema->load(a_ema);
-  opt.load(a_opt);
-  torch::Tensor order;
-  if (!archive.try_read("rng", run.rng) || !archive.try_read("torch_rng", run.torch_rng) ||
-      !archive.try_read("sampler_order", order) || !archive.try_read("log", a_log)) {
-    return false;
-  }
-  run.order.clear();
-  const auto o = order.to(torch::kLong).contiguous();
-  const std::int64_t* po = o.data_ptr<std::int64_t>();
-  for (std::int64_t i = 0; i < o.numel(); ++i) run.order.push_back(static_cast<int>(po[i]));
-  torch::Tensor count;
-  a_log.read("count", count);
-  run.acc.clear();
-  run.acc.count = static_cast<int>(count.item<std::int64_t>());
-  for (const auto& name : lossColumns()) {
-    torch::Tensor sum;
-    if (a_log.try_read("sum_" + name, sum)) run.acc.sum[name] = sum.item<double>();
-  }
-  return true;
-}
-
 // ---- validation ------------------------------------------------------------------------------
 
 struct ValidationSet {
@@ -553,101 +458,132 @@ double rotationAngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return std::acos(c) * 180.0 / M_PI;
 }
 
+/// Rotation error to `target` or its 180° turn about the approach, whichever is nearer (both
+/// are the same parallel-jaw grasp).
+double symmetricRotationErrorDeg(const Eigen::Matrix3d& r, const Eigen::Matrix3d& target) {
+  Eigen::Matrix3d flipped = target;
+  flipped.col(0) = -flipped.col(0);
+  flipped.col(1) = -flipped.col(1);
+  return std::min(rotationAngleDeg(r, target), rotationAngleDeg(r, flipped));
+}
+
+/// Running sums over the validation batches, summed in batch order.
+struct ValidationSums {
+  double correct = 0, total = 0, recon = 0, recon_n = 0, t_err = 0, r_err = 0, n_s = 0;
+  double denoise = 0, denoise_n = 0, gen_ok = 0, gen_n = 0, vae_ok = 0, vae_n = 0;
+  int generation_views = 0;
+
+  ValidationMetrics metrics() const {
+    ValidationMetrics out;
+    out.denoising = out.generation_precision = out.vae_precision = kNaN;
+    out.accuracy = total > 0 ? correct / total : kNaN;
+    out.reconstruction = recon_n > 0 ? recon / recon_n : kNaN;
+    out.translation_error_mm = n_s > 0 ? t_err / n_s : kNaN;
+    out.rotation_error_deg = n_s > 0 ? r_err / n_s : kNaN;
+    if (denoise_n > 0) out.denoising = denoise / denoise_n;
+    if (gen_n > 0) out.generation_precision = gen_ok / gen_n;
+    if (vae_n > 0) out.vae_precision = vae_ok / vae_n;
+    return out;
+  }
+};
+
+/// Classification accuracy, reconstruction error and the pose errors of the reconstructed
+/// successful grasps of one batch (posterior means, no sampling).
+void addReconstruction(GraspLdmNet& net, const Batch& batch, const torch::Tensor& shape,
+                       const TrainConfig& c, ValidationSums& s) {
+  const int d = c.model.graspDim();
+  const auto mu = net->vae->encode(batch.grasp, shape).first;
+  const DecodedGrasps dec = net->vae->decode(mu, shape);
+  const auto pred = (dec.class_logit.squeeze(-1) > 0).to(torch::kFloat);
+  s.correct += (pred == batch.success).sum().item<double>();
+  s.total += static_cast<double>(batch.success.numel());
+  const auto per = reconstructionError(dec, batch, c);
+  s.recon += (per * batch.success).sum().item<double>();
+  s.recon_n += batch.success.sum().item<double>();
+  const auto out_vec = torch::cat({dec.translation, dec.rotation}, -1).contiguous();
+  const auto gt = batch.grasp.contiguous();
+  const float* po = out_vec.data_ptr<float>();
+  const float* pg = gt.data_ptr<float>();
+  const float* ps = batch.success.data_ptr<float>();
+  for (std::int64_t i = 0; i < batch.success.numel(); ++i) {
+    if (ps[i] < 0.5f) continue;
+    const Eigen::Isometry3d a = vectorToGrasp(po + i * d, Eigen::Vector3d::Zero(), c.model);
+    const Eigen::Isometry3d b = vectorToGrasp(pg + i * d, Eigen::Vector3d::Zero(), c.model);
+    const Eigen::Vector3d ta = a * Eigen::Vector3d(0, 0, c.model.tcp_depth);
+    const Eigen::Vector3d tb = b * Eigen::Vector3d(0, 0, c.model.tcp_depth);
+    s.t_err += (ta - tb).norm() * 1000.0;
+    s.r_err += symmetricRotationErrorDeg(a.linear(), b.linear());
+    s.n_s += 1;
+  }
+}
+
+/// True when `pose` lies within 2 cm (TCP) and 30° of one of `goods`.
+bool nearSuccess(const Eigen::Isometry3d& pose, const std::vector<Eigen::Isometry3d>& goods,
+                 double tcp_depth) {
+  const Eigen::Vector3d tcp = pose * Eigen::Vector3d(0, 0, tcp_depth);
+  for (const auto& good : goods) {
+    if ((good * Eigen::Vector3d(0, 0, tcp_depth) - tcp).norm() > 0.02) continue;
+    if (symmetricRotationErrorDeg(pose.linear(), good.linear()) <= 30.0) return true;
+  }
+  return false;
+}
+
+/// Generation check on the first 16 views of all batches: share of DDIM-10 samples near some
+/// successful grasp of the view's object, and the same for latents from the VAE prior N(0, I)
+/// (what diffusion adds).
+void addGenerationCheck(GraspLdm::Impl& m, const std::vector<Pick>& picks,
+                        const torch::Tensor& shape, const TrainConfig& c, at::Generator& gen,
+                        ValidationSums& s) {
+  GraspLdmNet& net = m.net;
+  for (std::size_t b = 0; b < picks.size() && s.generation_views < 16; ++b, ++s.generation_views) {
+    const Pick& p = picks[b];
+    const TrainingObject& o = *p.object->object;
+    const PreparedCloud& cloud = p.object->views[p.view];
+    const Eigen::Isometry3d frame = Eigen::Translation3d(-cloud.centre) * o.views[p.view].world_from_object;
+    std::vector<Eigen::Isometry3d> goods;
+    for (int k : p.object->successes) goods.push_back(frame * o.grasps[k]);
+    const auto view_shape = shape.narrow(0, static_cast<std::int64_t>(b), 1);
+    SamplerSettings settings;
+    settings.steps = 10;
+    const auto x = sampleLatents(net->denoiser, m.schedule, view_shape, 32, settings,
+                                 c.model.diffusion.clip, gen);
+    const auto z_prior = torch::randn({1, 32, c.model.vae.latent}, gen, torch::kFloat);
+    for (int source = 0; source < 2; ++source) {
+      const auto z = source == 0 ? x * net->latent_std + net->latent_mean : z_prior;
+      const auto grasps = decodedToGrasps(net->vae->decode(z, view_shape), Eigen::Vector3d::Zero(), c.model);
+      for (const auto& g : grasps) {
+        const bool ok = nearSuccess(g.pose, goods, c.model.tcp_depth);
+        (source == 0 ? s.gen_ok : s.vae_ok) += ok ? 1 : 0;
+        (source == 0 ? s.gen_n : s.vae_n) += 1;
+      }
+    }
+  }
+}
+
 ValidationMetrics validate(GraspLdm& model, const ValidationSet& set, const TrainConfig& c,
                            bool with_diffusion) {
   GraspLdm::Impl& m = model.impl();
   GraspLdmNet& net = m.net;
   torch::NoGradGuard no_grad;
-  ValidationMetrics out;
-  out.denoising = out.generation_precision = out.vae_precision = kNaN;
-  double correct = 0, total = 0, recon = 0, recon_n = 0, t_err = 0, r_err = 0, n_s = 0;
-  double denoise = 0, denoise_n = 0, gen_ok = 0, gen_n = 0, vae_ok = 0, vae_n = 0;
+  ValidationSums sums;
   const auto ac = torch::tensor(std::vector<float>(m.schedule.alphas_cumprod.begin(),
                                                    m.schedule.alphas_cumprod.end()));
+  // One generator for the denoising loss and the samples, seeded: validation never moves the
+  // training's random streams and gives the same numbers for the same weights.
   at::Generator gen = at::detail::createCPUGenerator(c.seed + 999);
-  const int d = c.model.graspDim();
-  int generation_views = 0;
   for (const auto& picks : set.batches) {
     const Batch batch = makeBatch(picks, c.model);
     const auto shape = net->encoder->forward(batch.clouds);
-    const auto mu = net->vae->encode(batch.grasp, shape).first;
-    const DecodedGrasps dec = net->vae->decode(mu, shape);
-    const auto pred = (dec.class_logit.squeeze(-1) > 0).to(torch::kFloat);
-    correct += (pred == batch.success).sum().item<double>();
-    total += static_cast<double>(batch.success.numel());
-    const auto per = reconstructionError(dec, batch, c);
-    recon += (per * batch.success).sum().item<double>();
-    recon_n += batch.success.sum().item<double>();
-    // Pose errors of the reconstructed successful grasps.
-    const auto out_vec = torch::cat({dec.translation, dec.rotation}, -1).contiguous();
-    const auto gt = batch.grasp.contiguous();
-    const float* po = out_vec.data_ptr<float>();
-    const float* pg = gt.data_ptr<float>();
-    const float* ps = batch.success.data_ptr<float>();
-    for (std::int64_t i = 0; i < batch.success.numel(); ++i) {
-      if (ps[i] < 0.5f) continue;
-      const Eigen::Isometry3d a = vectorToGrasp(po + i * d, Eigen::Vector3d::Zero(), c.model);
-      const Eigen::Isometry3d b = vectorToGrasp(pg + i * d, Eigen::Vector3d::Zero(), c.model);
-      const Eigen::Vector3d ta = a * Eigen::Vector3d(0, 0, c.model.tcp_depth);
-      const Eigen::Vector3d tb = b * Eigen::Vector3d(0, 0, c.model.tcp_depth);
-      t_err += (ta - tb).norm() * 1000.0;
-      Eigen::Matrix3d flipped = b.linear();
-      flipped.col(0) = -flipped.col(0);
-      flipped.col(1) = -flipped.col(1);
-      r_err += std::min(rotationAngleDeg(a.linear(), b.linear()), rotationAngleDeg(a.linear(), flipped));
-      n_s += 1;
-    }
+    addReconstruction(net, batch, shape, c, sums);
     if (!with_diffusion) continue;
-    denoise += denoisingLoss(net, batch, ac, m.schedule.steps, &gen).item<double>();
-    denoise_n += 1;
-    // Generation check on a few views: DDIM-10 samples near some successful grasp?
-    for (std::size_t b = 0; b < picks.size() && generation_views < 16; ++b, ++generation_views) {
-      const Pick& p = picks[b];
-      const TrainingObject& o = *p.object->object;
-      const PreparedCloud& cloud = p.object->views[p.view];
-      const Eigen::Isometry3d frame = Eigen::Translation3d(-cloud.centre) * o.views[p.view].world_from_object;
-      std::vector<Eigen::Isometry3d> goods;
-      for (int k : p.object->successes) goods.push_back(frame * o.grasps[k]);
-      const auto s = shape.narrow(0, static_cast<std::int64_t>(b), 1);
-      SamplerSettings settings;
-      settings.steps = 10;
-      const auto x = sampleLatents(net->denoiser, m.schedule, s, 32, settings, c.model.diffusion.clip, gen);
-      // The same check for latents from the VAE prior N(0, I): what diffusion adds.
-      const auto z_prior = torch::randn({1, 32, c.model.vae.latent}, gen, torch::kFloat);
-      for (int source = 0; source < 2; ++source) {
-        const auto z = source == 0 ? x * net->latent_std + net->latent_mean : z_prior;
-        const auto grasps = decodedToGrasps(net->vae->decode(z, s), Eigen::Vector3d::Zero(), c.model);
-        for (const auto& g : grasps) {
-          const Eigen::Vector3d tcp = g.pose * Eigen::Vector3d(0, 0, c.model.tcp_depth);
-          bool ok = false;
-          for (const auto& good : goods) {
-            if ((good * Eigen::Vector3d(0, 0, c.model.tcp_depth) - tcp).norm() > 0.02) continue;
-            Eigen::Matrix3d flipped = good.linear();
-            flipped.col(0) = -flipped.col(0);
-            flipped.col(1) = -flipped.col(1);
-            if (std::min(rotationAngleDeg(g.pose.linear(), good.linear()),
-                         rotationAngleDeg(g.pose.linear(), flipped)) <= 30.0) {
-              ok = true;
-              break;
-            }
-          }
-          (source == 0 ? gen_ok : vae_ok) += ok ? 1 : 0;
-          (source == 0 ? gen_n : vae_n) += 1;
-        }
-      }
-    }
+    sums.denoise += denoisingLoss(net, batch, ac, m.schedule.steps, &gen).item<double>();
+    sums.denoise_n += 1;
+    addGenerationCheck(m, picks, shape, c, gen, sums);
   }
-  out.accuracy = total > 0 ? correct / total : kNaN;
-  out.reconstruction = recon_n > 0 ? recon / recon_n : kNaN;
-  out.translation_error_mm = n_s > 0 ? t_err / n_s : kNaN;
-  out.rotation_error_deg = n_s > 0 ? r_err / n_s : kNaN;
-  if (denoise_n > 0) out.denoising = denoise / denoise_n;
-  if (gen_n > 0) out.generation_precision = gen_ok / gen_n;
-  if (vae_n > 0) out.vae_precision = vae_ok / vae_n;
-  return out;
+  return sums.metrics();
 }
 
-// ---- helpers ---------------------------------------------------------------------------------
+// ---- logs and plots --------------------------------------------------------------------------
 
 std::vector<std::string> trainingHeader() {
   std::vector<std::string> h{"step", "stage", "lr", "kl_weight"};
@@ -728,297 +664,383 @@ std::string fmt(double v, int precision = 4) {
   return s.str();
 }
 
-}  // namespace
+/// First line of an exception's message (torch's carry a C++ backtrace after it).
+std::string firstLine(const std::exception& e) {
+  const std::string what = e.what();
+  return what.substr(0, what.find('\n'));
+}
 
 // ---- the loop --------------------------------------------------------------------------------
 
-TrainSummary train(const TrainConfig& config_in, const TrainingSet& data, const std::string& out_dir,
-                   const TrainOptions& options) {
-  std::ostream& log = options.log ? *options.log : std::cerr;
-  TrainConfig c = config_in;
-  c.validate();
-  if (data.gripper != c.model.gripper) {
-    throw ModelError("dataset gripper '" + data.gripper + "' differs from the config's '" +
-                     c.model.gripper + "'");
+/// One call of train(): the state both stages share, and one method per job (setup, resume,
+/// a stage, a step, logging, validation, the model folder). The order of every random draw is
+/// the one of an uninterrupted run, resumed or not.
+class TrainingRun {
+ public:
+  TrainingRun(const TrainConfig& config, const TrainingSet& data, const std::string& out_dir,
+              const TrainOptions& options);
+  TrainSummary run();
+
+ private:
+  void createNetworks();
+  void prepareData();
+  void findCheckpoint();
+  void openLogs();
+  bool runStage(int stage);
+  void standardiseLatents();
+  void restoreRunState(const RunState& run, bool run_restored, std::mt19937_64& rng);
+  bool trainSteps(int stage, const StageConfig& sc, const std::vector<torch::Tensor>& params,
+                  torch::optim::Adam& opt, Ema& ema, std::mt19937_64& rng, int start_step);
+  std::map<std::string, double> optimise(int stage, int step, const StageConfig& sc,
+                                         const std::vector<torch::Tensor>& params,
+                                         torch::optim::Adam& opt, std::mt19937_64& rng,
+                                         double& kl);
+  void logRow(int global_step, int stage, double lr, double kl, double rate);
+  void runValidation(int global_step, int stage, bool write_row = true);
+  void saveModel();
+
+  GraspLdm::Impl& m() { return model_->impl(); }
+
+  TrainConfig c_;
+  const TrainingSet& data_;
+  const std::string out_dir_;
+  const TrainOptions& options_;
+  std::ostream& log_;
+  const std::string ckpt_path_;
+  const std::chrono::steady_clock::time_point wall_start_;
+
+  std::unique_ptr<GraspLdm> model_;  ///< holds the EMA weights: what is shipped
+  GraspLdmNet net_{nullptr};         ///< the weights the optimiser updates
+  std::vector<PreparedObject> train_objects_, val_objects_;
+  int val_every_ = 100;
+  ValidationSet val_set_;
+
+  CheckpointState state_;
+  bool resume_ = false;
+  std::unique_ptr<report::CsvWriter> csv_, val_csv_;
+
+  TrainSummary summary_;
+  Accumulator acc_;
+  int steps_this_run_ = 0;
+  torch::Tensor ac_tensor_;
+  std::unique_ptr<BatchSampler> sampler_;
+};
+
+TrainingRun::TrainingRun(const TrainConfig& config, const TrainingSet& data,
+                         const std::string& out_dir, const TrainOptions& options)
+    : c_(config),
+      data_(data),
+      out_dir_(out_dir),
+      options_(options),
+      log_(options.log ? *options.log : std::cerr),
+      ckpt_path_(out_dir + "/checkpoint/checkpoint.pt"),
+      wall_start_(std::chrono::steady_clock::now()) {
+  c_.validate();
+  if (data_.gripper != c_.model.gripper) {
+    throw ModelError("dataset gripper '" + data_.gripper + "' differs from the config's '" +
+                     c_.model.gripper + "'");
   }
-  for (const auto& o : data.train) o.validate();
-  applyThreads(c.threads);
-  fs::create_directories(out_dir + "/checkpoint");
-  const std::string ckpt_path = out_dir + "/checkpoint/checkpoint.pt";
-  const auto wall_start = std::chrono::steady_clock::now();
+  for (const auto& o : data_.train) o.validate();
+  applyThreads(c_.threads);
+  fs::create_directories(out_dir_ + "/checkpoint");
 
-  computeQualityNormalisation(data.train, c.model);
-  for (const auto& [k, v] : data.provenance) c.model.training[k] = v;
-  c.model.training["seed"] = std::to_string(c.seed);
-  if (!options.command_line.empty()) c.model.training["command"] = options.command_line;
+  computeQualityNormalisation(data_.train, c_.model);
+  for (const auto& [k, v] : data_.provenance) c_.model.training[k] = v;
+  c_.model.training["seed"] = std::to_string(c_.seed);
+  if (!options_.command_line.empty()) c_.model.training["command"] = options_.command_line;
 
-  // The shipped model holds the EMA weights; `net` is the one the optimiser updates.
-  auto model = GraspLdm::createUntrained(c.model, c.seed);
-  GraspLdm::Impl& m = model->impl();
-  torch::manual_seed(c.seed);
-  GraspLdmNet net(c.model);
+  createNetworks();
+  prepareData();
+  findCheckpoint();
+  openLogs();
+  summary_.num_parameters = countParameters(*net_);
+  ac_tensor_ = torch::tensor(std::vector<float>(m().schedule.alphas_cumprod.begin(),
+                                                m().schedule.alphas_cumprod.end()));
+  sampler_ = std::make_unique<BatchSampler>(train_objects_, c_);
+}
+
+/// The shipped model (EMA weights) and the trained copy, both with the seeded initialisation.
+void TrainingRun::createNetworks() {
+  model_ = GraspLdm::createUntrained(c_.model, c_.seed);
+  torch::manual_seed(c_.seed);
+  net_ = GraspLdmNet(c_.model);
   {
     torch::NoGradGuard no_grad;
-    auto dst = m.net->named_parameters();
-    for (const auto& p : net->named_parameters()) dst[p.key()].copy_(p.value());
+    auto dst = m().net->named_parameters();
+    for (const auto& p : net_->named_parameters()) dst[p.key()].copy_(p.value());
   }
-  net->train();
+  net_->train();
+}
 
-  const auto train_objects = prepareObjects(data.train, c.model, 1 << 30);
-  const auto val_objects = prepareObjects(data.val, c.model, c.val_views_per_object);
-  if (train_objects.empty()) throw ModelError("no usable training objects (views with enough points and successes)");
+void TrainingRun::prepareData() {
+  train_objects_ = prepareObjects(data_.train, c_.model, 1 << 30);
+  val_objects_ = prepareObjects(data_.val, c_.model, c_.val_views_per_object);
+  if (train_objects_.empty()) throw ModelError("no usable training objects (views with enough points and successes)");
   std::size_t train_views = 0;
-  for (const auto& o : train_objects) train_views += o.views.size();
-  const int epoch_steps = std::max<int>(1, static_cast<int>(train_views / c.objects_per_batch));
+  for (const auto& o : train_objects_) train_views += o.views.size();
+  const int epoch_steps = std::max<int>(1, static_cast<int>(train_views / c_.objects_per_batch));
   // Tiny datasets have epochs of a few steps: validate at most every 100 steps then.
-  const int val_every = c.validation_every > 0 ? c.validation_every : std::max(epoch_steps, 100);
-  const ValidationSet val_set = makeValidationSet(val_objects, c);
-  log << "[train] " << train_objects.size() << " train objects (" << train_views << " views), "
-      << val_objects.size() << " val objects; " << countParameters(*net) << " parameters; epoch = "
-      << epoch_steps << " steps\n";
+  val_every_ = c_.validation_every > 0 ? c_.validation_every : std::max(epoch_steps, 100);
+  val_set_ = makeValidationSet(val_objects_, c_);
+  log_ << "[train] " << train_objects_.size() << " train objects (" << train_views << " views), "
+       << val_objects_.size() << " val objects; " << countParameters(*net_) << " parameters; epoch = "
+       << epoch_steps << " steps\n";
+}
 
-  // Resume: which stage / step the checkpoint holds.
-  CheckpointState state;
-  const bool resume = options.resume && fs::exists(ckpt_path);
-  if (options.resume && !resume) log << "[train] --resume: no checkpoint in " << out_dir << ", starting fresh\n";
-  if (resume) {
+/// Resume: which stage / step the checkpoint holds.
+void TrainingRun::findCheckpoint() {
+  resume_ = options_.resume && fs::exists(ckpt_path_);
+  if (options_.resume && !resume_) log_ << "[train] --resume: no checkpoint in " << out_dir_ << ", starting fresh\n";
+  if (!resume_) return;
+  try {
+    state_ = peekCheckpoint(ckpt_path_);
+  } catch (const std::exception& e) {
+    throw ModelError(ckpt_path_ + ": corrupt checkpoint (" + firstLine(e) + ")");
+  }
+  log_ << "[train] resuming from " << ckpt_path_ << " (stage " << state_.stage << ", step " << state_.step << ")\n";
+}
+
+/// training.csv and validation.csv; a resumed run drops the rows after its checkpoint.
+void TrainingRun::openLogs() {
+  if (resume_) {
+    const int resume_global = state_.stage == 1 ? state_.step : c_.vae.steps + state_.step;
+    detail::truncateCsv(out_dir_ + "/training.csv", resume_global);
+    detail::truncateCsv(out_dir_ + "/validation.csv", resume_global);
+  }
+  csv_ = std::make_unique<report::CsvWriter>(out_dir_ + "/training.csv", trainingHeader(), resume_);
+  val_csv_ = std::make_unique<report::CsvWriter>(out_dir_ + "/validation.csv", validationHeader(), resume_);
+}
+
+TrainSummary TrainingRun::run() {
+  for (int stage = 1; stage <= 2; ++stage) {
+    if (!runStage(stage)) return summary_;  // stopped (stop_after_steps)
+  }
+  // A resumed run with nothing left to train still reports (and records) the validation.
+  if (std::isnan(summary_.validation.accuracy)) {
+    m().net->eval();
+    runValidation(c_.vae.steps + c_.ldm.steps, 2, false);
+  }
+  summary_.vae_steps = c_.vae.steps;
+  summary_.ldm_steps = c_.ldm.steps;
+  summary_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
+  saveModel();
+  if (options_.plots) writePlots(out_dir_, log_);
+  return summary_;
+}
+
+/// Stage 1 trains encoder + VAE, stage 2 the denoiser on the frozen EMA VAE. False when the run
+/// stopped inside the stage.
+bool TrainingRun::runStage(int stage) {
+  const StageConfig& sc = stage == 1 ? c_.vae : c_.ldm;
+  if (resume_ && state_.stage > stage) return true;  // stage 1 finished before the kill
+  const bool restore = resume_ && state_.stage == stage;
+  const std::vector<std::string> prefixes =
+      stage == 1 ? std::vector<std::string>{"encoder.", "vae."} : std::vector<std::string>{"denoiser."};
+  if (stage == 2 && !restore) standardiseLatents();
+  const auto params = stageParameters(net_, stage);
+  torch::optim::Adam opt(params, torch::optim::AdamOptions(sc.lr));
+  int start_step = 0;
+  RunState run;
+  bool run_restored = false;
+  if (restore) {
     try {
-      state = peekCheckpoint(ckpt_path);
+      run_restored = loadCheckpoint(ckpt_path_, net_, m().net, opt, run);
     } catch (const std::exception& e) {
-      throw ModelError(ckpt_path + ": corrupt checkpoint (" +
-                       std::string(e.what()).substr(0, std::string(e.what()).find('\n')) + ")");
+      throw ModelError(ckpt_path_ + ": cannot restore (" + firstLine(e) + ")");
     }
-    log << "[train] resuming from " << ckpt_path << " (stage " << state.stage << ", step " << state.step << ")\n";
+    start_step = state_.step;
   }
-  const int resume_global = resume ? (state.stage == 1 ? state.step : c.vae.steps + state.step) : 0;
-  if (resume) {
-    detail::truncateCsv(out_dir + "/training.csv", resume_global);
-    detail::truncateCsv(out_dir + "/validation.csv", resume_global);
+  if (stage == 2) {
+    net_->eval();  // frozen encoder / VAE; only the denoiser trains
+    net_->denoiser->train();
   }
-  report::CsvWriter csv(out_dir + "/training.csv", trainingHeader(), resume);
-  report::CsvWriter val_csv(out_dir + "/validation.csv", validationHeader(), resume);
+  Ema ema(net_, m().net, prefixes, sc.ema);
+  const int offset = stage == 1 ? 0 : c_.vae.steps;
+  std::mt19937_64 rng(c_.seed * 1000003ULL + static_cast<std::uint64_t>(offset + start_step));
+  torch::manual_seed(c_.seed + offset + start_step);
+  if (restore) restoreRunState(run, run_restored, rng);
+  if (sc.steps == 0) return true;
+  return trainSteps(stage, sc, params, opt, ema, rng, start_step);
+}
 
-  TrainSummary summary;
-  summary.num_parameters = countParameters(*net);
-  Accumulator acc;
-  int steps_this_run = 0;
-  const auto ac_tensor = torch::tensor(std::vector<float>(m.schedule.alphas_cumprod.begin(),
-                                                          m.schedule.alphas_cumprod.end()));
-  BatchSampler sampler(train_objects, c);
+/// Before stage 2: freezes the shipped (EMA) stage-1 networks and standardises their latents
+/// (mean and std of the posterior means of successful training grasps).
+void TrainingRun::standardiseLatents() {
+  Ema(net_, m().net, {"encoder.", "vae."}, 0.0).copyToSource();
+  torch::NoGradGuard no_grad;
+  net_->eval();
+  std::mt19937_64 rng(c_.seed + 77);
+  std::vector<torch::Tensor> mus;
+  const int batches = std::max(4, 4096 / (c_.objects_per_batch * c_.grasps_per_object));
+  for (int i = 0; i < batches; ++i) {
+    const Batch batch = makeBatch(sampler_->sample(rng, true), c_.model);
+    const auto shape = net_->encoder->forward(batch.clouds);
+    mus.push_back(net_->vae->encode(batch.grasp, shape).first.reshape({-1, c_.model.vae.latent}));
+  }
+  const auto all = torch::cat(mus, 0);
+  const auto mean = all.mean(0), std = all.std(0).clamp_min(1e-3);
+  net_->latent_mean.copy_(mean);
+  net_->latent_std.copy_(std);
+  m().net->latent_mean.copy_(mean);
+  m().net->latent_std.copy_(std);
+}
 
-  auto logRow = [&](int global_step, int stage, double lr, double kl, double rate) {
-    std::vector<double> row{static_cast<double>(global_step), static_cast<double>(stage), lr, kl};
-    for (const auto& name : lossColumns()) row.push_back(acc.mean(name));
-    row.push_back(rate);
-    csv.row(row);
-    for (const auto& name : lossColumns()) {
-      const double v = acc.mean(name);
-      if (!std::isfinite(v)) continue;
-      if (!summary.first_loss.count(name)) summary.first_loss[name] = v;
-      summary.last_loss[name] = v;
+/// Continues the random streams, the data order and the open log interval exactly where the
+/// checkpoint left them: the rest of the run is the uninterrupted run's.
+void TrainingRun::restoreRunState(const RunState& run, bool run_restored, std::mt19937_64& rng) {
+  if (!run_restored) {
+    log_ << "[train] warning: " << ckpt_path_ << " has no random/data-order state (written by an "
+         << "older version): training continues from its weights with fresh random streams, "
+         << "not bit-identical to an uninterrupted run\n";
+    return;
+  }
+  try {
+    detail::setEngineState(rng, run.rng);
+    detail::setTorchRngState(run.torch_rng);
+    sampler_->setOrder(run.order);
+  } catch (const std::exception& e) {
+    throw ModelError(ckpt_path_ + ": cannot restore the random state (" + firstLine(e) + ")");
+  }
+  acc_ = run.acc;
+}
+
+/// The steps of one stage from `start_step`, with logging, validation and checkpoints. False
+/// when the run stopped (stop_after_steps).
+bool TrainingRun::trainSteps(int stage, const StageConfig& sc,
+                             const std::vector<torch::Tensor>& params, torch::optim::Adam& opt,
+                             Ema& ema, std::mt19937_64& rng, int start_step) {
+  report::ProgressBar bar(stage == 1 ? "vae" : "ldm", sc.steps, "steps", false, &log_, 10.0,
+                          start_step);
+  const int offset = stage == 1 ? 0 : c_.vae.steps;
+  const auto stage_start = std::chrono::steady_clock::now();
+  auto interval_start = stage_start;
+  for (int step = start_step; step < sc.steps; ++step) {
+    const double lr = stageLr(sc, step);
+    setLr(opt, lr);
+    double kl = kNaN;
+    const auto values = optimise(stage, step, sc, params, opt, rng, kl);
+    ema.update(step);
+    acc_.add(values);
+    const int done = step + 1;
+    const int global = offset + done;
+    bar.add();
+    if (done % c_.log_every == 0 || done == sc.steps) {
+      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - interval_start).count();
+      const double rate = acc_.count / std::max(1e-9, secs);
+      interval_start = std::chrono::steady_clock::now();
+      bar.setSuffix((stage == 1 ? "loss " + fmt(acc_.mean("vae_total"), 3) : "loss " + fmt(acc_.mean("denoising"), 3)));
+      logRow(global, stage, lr, kl, rate);
     }
-    acc.clear();
-  };
-  auto runValidation = [&](int global_step, int stage, bool write_row = true) {
-    if (val_set.batches.empty()) return;
-    const ValidationMetrics v = validate(*model, val_set, c, stage == 2);
-    summary.validation = v;
-    if (!write_row) return;
-    val_csv.row(std::vector<double>{static_cast<double>(global_step), static_cast<double>(stage),
+    if (done % val_every_ == 0 || done == sc.steps) {
+      m().net->eval();
+      runValidation(global, stage);
+    }
+    ++steps_this_run_;
+    const bool stop = options_.stop_after_steps >= 0 && steps_this_run_ >= options_.stop_after_steps;
+    if (done % c_.checkpoint_every == 0 || done == sc.steps || stop) {
+      saveCheckpoint(ckpt_path_, net_, m().net, opt, stage, done, rng, sampler_->order(), acc_);
+    }
+    if (stop) {
+      summary_.stopped = true;
+      log_ << "[train] stopped after " << steps_this_run_ << " steps (checkpoint at stage " << stage
+           << ")\n";
+      return false;
+    }
+  }
+  bar.finish();
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - stage_start).count();
+  const int ran = sc.steps - start_step;
+  (stage == 1 ? summary_.vae_steps_per_s : summary_.ldm_steps_per_s) = ran / std::max(1e-9, secs);
+  log_ << "[train] stage " << stage << ": " << ran << " steps in " << fmt(secs, 4) << " s ("
+       << fmt(ran / std::max(1e-9, secs), 3) << " steps/s)\n";
+  return true;
+}
+
+/// One optimiser step on a fresh batch; returns the loss terms for the log (`kl`: the KL weight
+/// of stage 1, NaN in stage 2).
+std::map<std::string, double> TrainingRun::optimise(int stage, int step, const StageConfig& sc,
+                                                    const std::vector<torch::Tensor>& params,
+                                                    torch::optim::Adam& opt,
+                                                    std::mt19937_64& rng, double& kl) {
+  const Batch batch = makeBatch(sampler_->sample(rng, stage == 2), c_.model);
+  std::map<std::string, double> values;
+  torch::Tensor total;
+  if (stage == 1) {
+    kl = klWeight(c_, step);
+    const VaeLosses l = vaeLosses(net_, batch, c_, true);
+    total = l.reconstruction + kl * l.kld + c_.classification_weight * l.classification +
+            c_.quality_weight * l.quality;
+    values = {{"classification", l.classification.item<double>()},
+              {"reconstruction", l.reconstruction.item<double>()},
+              {"kld", l.kld.item<double>()},
+              {"latent", kl * l.kld.item<double>()},
+              {"quality", l.quality.item<double>()},
+              {"vae_total", total.item<double>()}};
+  } else {
+    total = denoisingLoss(net_, batch, ac_tensor_, m().schedule.steps, nullptr);
+    values = {{"denoising", total.item<double>()}, {"ldm_total", total.item<double>()}};
+  }
+  if (!std::isfinite(total.item<double>())) {
+    throw ModelError("training diverged at stage " + std::to_string(stage) + " step " +
+                     std::to_string(step) + " (non-finite loss); lower the learning rate");
+  }
+  opt.zero_grad();
+  total.backward();
+  torch::nn::utils::clip_grad_norm_(params, sc.grad_clip);
+  opt.step();
+  return values;
+}
+
+/// One training.csv row: the means of the steps since the last row.
+void TrainingRun::logRow(int global_step, int stage, double lr, double kl, double rate) {
+  std::vector<double> row{static_cast<double>(global_step), static_cast<double>(stage), lr, kl};
+  for (const auto& name : lossColumns()) row.push_back(acc_.mean(name));
+  row.push_back(rate);
+  csv_->row(row);
+  for (const auto& name : lossColumns()) {
+    const double v = acc_.mean(name);
+    if (!std::isfinite(v)) continue;
+    if (!summary_.first_loss.count(name)) summary_.first_loss[name] = v;
+    summary_.last_loss[name] = v;
+  }
+  acc_.clear();
+}
+
+void TrainingRun::runValidation(int global_step, int stage, bool write_row) {
+  if (val_set_.batches.empty()) return;
+  const ValidationMetrics v = validate(*model_, val_set_, c_, stage == 2);
+  summary_.validation = v;
+  if (!write_row) return;
+  val_csv_->row(std::vector<double>{static_cast<double>(global_step), static_cast<double>(stage),
                                     v.accuracy, v.reconstruction, v.translation_error_mm,
                                     v.rotation_error_deg, v.denoising, v.generation_precision,
                                     v.vae_precision});
-  };
+}
 
-  for (int stage = 1; stage <= 2; ++stage) {
-    const StageConfig& sc = stage == 1 ? c.vae : c.ldm;
-    if (resume && state.stage > stage) continue;  // stage 1 finished before the kill
-    const bool restore = resume && state.stage == stage;
-    const std::vector<std::string> prefixes =
-        stage == 1 ? std::vector<std::string>{"encoder.", "vae."} : std::vector<std::string>{"denoiser."};
-    if (stage == 2 && !restore) {
-      // Freeze the shipped (EMA) stage-1 networks and standardise their latents.
-      Ema(net, m.net, {"encoder.", "vae."}, 0.0).copyToSource();
-      torch::NoGradGuard no_grad;
-      net->eval();
-      std::mt19937_64 rng(c.seed + 77);
-      std::vector<torch::Tensor> mus;
-      const int batches = std::max(4, 4096 / (c.objects_per_batch * c.grasps_per_object));
-      for (int i = 0; i < batches; ++i) {
-        const Batch batch = makeBatch(sampler.sample(rng, true), c.model);
-        const auto shape = net->encoder->forward(batch.clouds);
-        mus.push_back(net->vae->encode(batch.grasp, shape).first.reshape({-1, c.model.vae.latent}));
-      }
-      const auto all = torch::cat(mus, 0);
-      const auto mean = all.mean(0), std = all.std(0).clamp_min(1e-3);
-      net->latent_mean.copy_(mean);
-      net->latent_std.copy_(std);
-      m.net->latent_mean.copy_(mean);
-      m.net->latent_std.copy_(std);
-    }
-    const auto params = stageParameters(net, stage);
-    torch::optim::Adam opt(params, torch::optim::AdamOptions(sc.lr));
-    int start_step = 0;
-    RunState run;
-    bool run_restored = false;
-    if (restore) {
-      try {
-        run_restored = loadCheckpoint(ckpt_path, net, m.net, opt, run);
-      } catch (const std::exception& e) {
-        throw ModelError(ckpt_path + ": cannot restore (" +
-                         std::string(e.what()).substr(0, std::string(e.what()).find('\n')) + ")");
-      }
-      start_step = state.step;
-    }
-    if (stage == 2) {
-      net->eval();  // frozen encoder / VAE; only the denoiser trains
-      net->denoiser->train();
-    }
-    Ema ema(net, m.net, prefixes, sc.ema);
-    const int offset = stage == 1 ? 0 : c.vae.steps;
-    std::mt19937_64 rng(c.seed * 1000003ULL + static_cast<std::uint64_t>(offset + start_step));
-    torch::manual_seed(c.seed + offset + start_step);
-    if (restore && run_restored) {
-      // Continue the random streams, the data order and the open log interval exactly where
-      // the checkpoint left them: the rest of the run is the uninterrupted run's.
-      try {
-        detail::setEngineState(rng, run.rng);
-        detail::setTorchRngState(run.torch_rng);
-        sampler.setOrder(std::move(run.order));
-      } catch (const std::exception& e) {
-        throw ModelError(ckpt_path + ": cannot restore the random state (" +
-                         std::string(e.what()).substr(0, std::string(e.what()).find('\n')) + ")");
-      }
-      acc = run.acc;
-    } else if (restore) {
-      log << "[train] warning: " << ckpt_path << " has no random/data-order state (written by an "
-          << "older version): training continues from its weights with fresh random streams, "
-          << "not bit-identical to an uninterrupted run\n";
-    }
-    if (sc.steps == 0) continue;
-    report::ProgressBar bar(stage == 1 ? "vae" : "ldm", sc.steps, "steps", false, &log, 10.0,
-                            start_step);
-    const auto stage_start = std::chrono::steady_clock::now();
-    auto interval_start = stage_start;
-    for (int step = start_step; step < sc.steps; ++step) {
-      const double lr = stageLr(sc, step);
-      setLr(opt, lr);
-      const Batch batch = makeBatch(sampler.sample(rng, stage == 2), c.model);
-      std::map<std::string, double> values;
-      torch::Tensor total;
-      double kl = kNaN;
-      if (stage == 1) {
-        kl = klWeight(c, step);
-        const VaeLosses l = vaeLosses(net, batch, c, true);
-        total = l.reconstruction + kl * l.kld + c.classification_weight * l.classification +
-                c.quality_weight * l.quality;
-        values = {{"classification", l.classification.item<double>()},
-                  {"reconstruction", l.reconstruction.item<double>()},
-                  {"kld", l.kld.item<double>()},
-                  {"latent", kl * l.kld.item<double>()},
-                  {"quality", l.quality.item<double>()},
-                  {"vae_total", total.item<double>()}};
-      } else {
-        total = denoisingLoss(net, batch, ac_tensor, m.schedule.steps, nullptr);
-        values = {{"denoising", total.item<double>()}, {"ldm_total", total.item<double>()}};
-      }
-      if (!std::isfinite(total.item<double>())) {
-        throw ModelError("training diverged at stage " + std::to_string(stage) + " step " +
-                         std::to_string(step) + " (non-finite loss); lower the learning rate");
-      }
-      opt.zero_grad();
-      total.backward();
-      torch::nn::utils::clip_grad_norm_(params, sc.grad_clip);
-      opt.step();
-      ema.update(step);
-      acc.add(values);
-      const int done = step + 1;
-      const int global = offset + done;
-      bar.add();
-      if (done % c.log_every == 0 || done == sc.steps) {
-        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - interval_start).count();
-        const double rate = acc.count / std::max(1e-9, secs);
-        interval_start = std::chrono::steady_clock::now();
-        bar.setSuffix((stage == 1 ? "loss " + fmt(acc.mean("vae_total"), 3) : "loss " + fmt(acc.mean("denoising"), 3)));
-        logRow(global, stage, lr, kl, rate);
-      }
-      if (done % val_every == 0 || done == sc.steps) {
-        m.net->eval();
-        runValidation(global, stage);
-      }
-      ++steps_this_run;
-      const bool stop = options.stop_after_steps >= 0 && steps_this_run >= options.stop_after_steps;
-      if (done % c.checkpoint_every == 0 || done == sc.steps || stop) {
-        saveCheckpoint(ckpt_path, net, m.net, opt, stage, done, rng, sampler.order(), acc);
-      }
-      if (stop) {
-        summary.stopped = true;
-        break;
-      }
-    }
-    if (summary.stopped) {
-      log << "[train] stopped after " << steps_this_run << " steps (checkpoint at stage " << stage
-          << ")\n";
-      return summary;
-    }
-    bar.finish();
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - stage_start).count();
-    const int ran = sc.steps - start_step;
-    (stage == 1 ? summary.vae_steps_per_s : summary.ldm_steps_per_s) = ran / std::max(1e-9, secs);
-    log << "[train] stage " << stage << ": " << ran << " steps in " << fmt(secs, 4) << " s ("
-        << fmt(ran / std::max(1e-9, secs), 3) << " steps/s)\n";
-  }
-  // A resumed run with nothing left to train still reports (and records) the validation.
-  if (std::isnan(summary.validation.accuracy)) {
-    m.net->eval();
-    runValidation(c.vae.steps + c.ldm.steps, 2, false);
-  }
-  summary.vae_steps = c.vae.steps;
-  summary.ldm_steps = c.ldm.steps;
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-
-  // The model folder: EMA weights + model.yaml with provenance.
-  m.config.training["vae_steps"] = std::to_string(c.vae.steps);
-  m.config.training["ldm_steps"] = std::to_string(c.ldm.steps);
+/// The model folder: EMA weights + model.yaml with provenance.
+void TrainingRun::saveModel() {
+  GraspLdm::Impl& m = model_->impl();
+  m.config.training["vae_steps"] = std::to_string(c_.vae.steps);
+  m.config.training["ldm_steps"] = std::to_string(c_.ldm.steps);
   // Speeds of the stages that ran in this process (a resumed run keeps what it can measure).
-  if (summary.vae_steps_per_s > 0) m.config.training["vae_steps_per_s"] = fmt(summary.vae_steps_per_s);
-  if (summary.ldm_steps_per_s > 0) m.config.training["ldm_steps_per_s"] = fmt(summary.ldm_steps_per_s);
-  m.config.training["threads"] = std::to_string(c.threads);
-  m.config.training["batch"] = std::to_string(c.objects_per_batch) + " objects x " +
-                               std::to_string(c.grasps_per_object) + " grasps";
-  m.config.training["val_accuracy"] = fmt(summary.validation.accuracy);
-  m.config.training["val_generation_precision"] = fmt(summary.validation.generation_precision);
-  m.config.training["val_vae_precision"] = fmt(summary.validation.vae_precision);
+  if (summary_.vae_steps_per_s > 0) m.config.training["vae_steps_per_s"] = fmt(summary_.vae_steps_per_s);
+  if (summary_.ldm_steps_per_s > 0) m.config.training["ldm_steps_per_s"] = fmt(summary_.ldm_steps_per_s);
+  m.config.training["threads"] = std::to_string(c_.threads);
+  m.config.training["batch"] = std::to_string(c_.objects_per_batch) + " objects x " +
+                               std::to_string(c_.grasps_per_object) + " grasps";
+  m.config.training["val_accuracy"] = fmt(summary_.validation.accuracy);
+  m.config.training["val_generation_precision"] = fmt(summary_.validation.generation_precision);
+  m.config.training["val_vae_precision"] = fmt(summary_.validation.vae_precision);
   m.updateInfo();
   m.net->eval();
-  model->save(out_dir);
-  if (options.plots) writePlots(out_dir, log);
-  return summary;
+  model_->save(out_dir_);
 }
 
-namespace detail {
+}  // namespace
 
-void truncateCsv(const std::string& path, int last_step) {
-  std::ifstream in(path);
-  if (!in) return;
-  std::string header, line, kept;
-  if (!std::getline(in, header)) return;
-  const auto fields = std::count(header.begin(), header.end(), ',');
-  kept = header + "\n";
-  while (std::getline(in, line)) {
-    if (std::count(line.begin(), line.end(), ',') != fields) continue;
-    try {
-      if (std::stod(line.substr(0, line.find(','))) <= last_step) kept += line + "\n";
-    } catch (const std::exception&) {
-    }
-  }
-  in.close();
-  std::ofstream out(path + ".tmp");
-  out << kept;
-  out.close();
-  std::rename((path + ".tmp").c_str(), path.c_str());
+TrainSummary train(const TrainConfig& config, const TrainingSet& data, const std::string& out_dir,
+                   const TrainOptions& options) {
+  return TrainingRun(config, data, out_dir, options).run();
 }
-
-}  // namespace detail
 
 }  // namespace graspldm_ros::model

@@ -1,5 +1,5 @@
 // Resuming a CSV log after a kill, shared by the GraspLDM trainer and the critic trainer.
-// Internal to src/model (defined in trainer.cpp).
+// Internal to src/model (defined in trainer_checkpoint.cpp).
 #pragma once
 
 #include <string>
