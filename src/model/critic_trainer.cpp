@@ -421,17 +421,8 @@ void writePlots(const std::string& model_dir, std::ostream& log) {
   }
 }
 
-}  // namespace
-
-CriticTrainSummary trainCritic(const CriticTrainConfig& config_in, const TrainingSet& data,
-                               const std::string& model_dir, const TrainOptions& options) {
-  std::ostream& log = options.log ? *options.log : std::cerr;
-  CriticTrainConfig c = config_in;
-  const ModelConfig model = readModelConfig(model_dir + "/model.yaml");
-  if (data.gripper != model.gripper) {
-    throw ModelError("dataset gripper '" + data.gripper + "' differs from the model's '" +
-                     model.gripper + "'");
-  }
+/// The critic's gripper and normalisation come from the GraspLDM model it ranks for.
+void adoptModel(CriticTrainConfig& c, const ModelConfig& model) {
   c.critic.gripper = model.gripper;
   c.critic.tcp_depth = model.tcp_depth;
   c.critic.max_width = model.max_width;
@@ -445,6 +436,76 @@ CriticTrainSummary trainCritic(const CriticTrainConfig& config_in, const Trainin
   }
   c.validate();
   c.critic.validate();  // now with the gripper's boxes
+}
+
+double criticLr(const CriticTrainConfig& c, int step) {
+  double lr = c.lr;
+  for (double m : c.lr_milestones)
+    if (step >= m * c.steps) lr *= c.lr_gamma;
+  return lr;
+}
+
+void setLr(torch::optim::Adam& opt, double lr) {
+  for (auto& group : opt.param_groups())
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+}
+
+/// One optimiser step; returns the batch's loss and sets `accuracy` (share classified right).
+double optimiseStep(GraspCritic& critic, torch::optim::Adam& opt, const Batch& b,
+                    const CriticTrainConfig& c, int step, double& accuracy) {
+  const auto logit = critic->forward(b.input.points, b.input.features);
+  const auto loss = torch::binary_cross_entropy_with_logits(logit, b.label);
+  const double loss_value = loss.item<double>();
+  if (!std::isfinite(loss_value))
+    throw ModelError("critic training diverged at step " + std::to_string(step) + "; lower lr");
+  opt.zero_grad();
+  loss.backward();
+  torch::nn::utils::clip_grad_norm_(critic->parameters(), c.grad_clip);
+  opt.step();
+  accuracy = ((logit > 0).to(torch::kFloat) == b.label).to(torch::kFloat).mean().item<double>();
+  return loss_value;
+}
+
+/// critic.yaml's provenance: data, settings, speed, validation, generated grasps, command.
+void recordProvenance(CriticTrainConfig& c, const CriticTrainSummary& summary,
+                      const TrainingSet& data, std::size_t gen_train, std::size_t gen_val, int ran,
+                      const TrainOptions& options) {
+  for (const auto& [k, v] : data.provenance) c.critic.training[k] = v;
+  c.critic.training["seed"] = std::to_string(c.seed);
+  c.critic.training["steps"] = std::to_string(c.steps);
+  c.critic.training["batch"] = std::to_string(c.batch);
+  c.critic.training["threads"] = std::to_string(c.threads);
+  if (c.critic.view_features) c.critic.training["view_dropout"] = fmt(c.view_dropout);
+  if (ran > 0) c.critic.training["steps_per_s"] = fmt(summary.steps_per_s);
+  c.critic.training["val_accuracy"] = fmt(summary.validation.accuracy);
+  c.critic.training["val_top10"] = fmt(summary.validation.top10);
+  if (gen_train > 0) {
+    c.critic.training["generated_grasps"] = std::to_string(gen_train) + " train, " +
+                                            std::to_string(gen_val) + " val";
+    std::string files;
+    for (const auto& f : c.generated) files += (files.empty() ? "" : ", ") + f;
+    c.critic.training["generated_files"] = files;
+    c.critic.training["generated_fraction"] = fmt(c.generated_fraction);
+  }
+  if (!std::isnan(summary.validation.generated_accuracy)) {
+    c.critic.training["val_generated_accuracy"] = fmt(summary.validation.generated_accuracy);
+    c.critic.training["val_generated_top10"] = fmt(summary.validation.generated_top10);
+  }
+  if (!options.command_line.empty()) c.critic.training["command"] = options.command_line;
+}
+
+}  // namespace
+
+CriticTrainSummary trainCritic(const CriticTrainConfig& config_in, const TrainingSet& data,
+                               const std::string& model_dir, const TrainOptions& options) {
+  std::ostream& log = options.log ? *options.log : std::cerr;
+  CriticTrainConfig c = config_in;
+  const ModelConfig model = readModelConfig(model_dir + "/model.yaml");
+  if (data.gripper != model.gripper) {
+    throw ModelError("dataset gripper '" + data.gripper + "' differs from the model's '" +
+                     model.gripper + "'");
+  }
+  adoptModel(c, model);
   applyThreads(c.threads);
   const auto wall_start = std::chrono::steady_clock::now();
 
@@ -524,23 +585,12 @@ CriticTrainSummary trainCritic(const CriticTrainConfig& config_in, const Trainin
                                     v.generated_top10, v.generated_base_rate});
   };
   for (int step = start; step < c.steps; ++step) {
-    double lr = c.lr;
-    for (double m : c.lr_milestones)
-      if (step >= m * c.steps) lr *= c.lr_gamma;
-    for (auto& group : opt.param_groups())
-      static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+    const double lr = criticLr(c, step);
+    setLr(opt, lr);
     const Batch b = makeBatch(sampler.batch(rng), c.critic, rng);
-    const auto logit = critic->forward(b.input.points, b.input.features);
-    const auto loss = torch::binary_cross_entropy_with_logits(logit, b.label);
-    const double loss_value = loss.item<double>();
-    if (!std::isfinite(loss_value))
-      throw ModelError("critic training diverged at step " + std::to_string(step) + "; lower lr");
-    opt.zero_grad();
-    loss.backward();
-    torch::nn::utils::clip_grad_norm_(critic->parameters(), c.grad_clip);
-    opt.step();
-    loss_sum += loss_value;
-    acc_sum += ((logit > 0).to(torch::kFloat) == b.label).to(torch::kFloat).mean().item<double>();
+    double accuracy = 0;
+    loss_sum += optimiseStep(critic, opt, b, c, step, accuracy);
+    acc_sum += accuracy;
     ++interval;
     ++ran;
     const int done = step + 1;
@@ -576,28 +626,7 @@ CriticTrainSummary trainCritic(const CriticTrainConfig& config_in, const Trainin
   summary.steps_per_s = ran / std::max(1e-9, run_secs);
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
-  for (const auto& [k, v] : data.provenance) c.critic.training[k] = v;
-  c.critic.training["seed"] = std::to_string(c.seed);
-  c.critic.training["steps"] = std::to_string(c.steps);
-  c.critic.training["batch"] = std::to_string(c.batch);
-  c.critic.training["threads"] = std::to_string(c.threads);
-  if (c.critic.view_features) c.critic.training["view_dropout"] = fmt(c.view_dropout);
-  if (ran > 0) c.critic.training["steps_per_s"] = fmt(summary.steps_per_s);
-  c.critic.training["val_accuracy"] = fmt(summary.validation.accuracy);
-  c.critic.training["val_top10"] = fmt(summary.validation.top10);
-  if (gen_train > 0) {
-    c.critic.training["generated_grasps"] = std::to_string(gen_train) + " train, " +
-                                            std::to_string(gen_val) + " val";
-    std::string files;
-    for (const auto& f : c.generated) files += (files.empty() ? "" : ", ") + f;
-    c.critic.training["generated_files"] = files;
-    c.critic.training["generated_fraction"] = fmt(c.generated_fraction);
-  }
-  if (!std::isnan(summary.validation.generated_accuracy)) {
-    c.critic.training["val_generated_accuracy"] = fmt(summary.validation.generated_accuracy);
-    c.critic.training["val_generated_top10"] = fmt(summary.validation.generated_top10);
-  }
-  if (!options.command_line.empty()) c.critic.training["command"] = options.command_line;
+  recordProvenance(c, summary, data, gen_train, gen_val, ran, options);
   critic->eval();
   saveCritic(model_dir, critic, c.critic);
   if (options.plots) writePlots(model_dir, log);
