@@ -319,6 +319,231 @@ SegmentationResult segmentObjects(const pcl::PointCloud<pcl::PointXYZ>& cloud_in
 }
 
 namespace {
+
+// The stages of segmentOnce, in order; each records its points, timing and problems in `result`.
+
+/// Crop: one pass, finite test + inclusive axis-aligned box test, the semantics of pcl::CropBox
+/// (no rotation / translation) on an organised or unorganised cloud. pcl::CropBox itself is not
+/// used because it allocates and fills three index arrays of the full input size per call
+/// (307 200 for 640 × 480): 7–13 ms a frame on our machines against 0.5 ms for this loop
+/// (bench/bench_perception.cpp; the test checks both give the same points). nullptr when
+/// nothing is left (the message says why).
+Cloud::Ptr cropToWorkspace(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_world,
+                           const SegmentationParams& params, SegmentationResult& result) {
+  const auto t = Clock::now();
+  const Eigen::Array3f box_lo = params.cropMin().array(), box_hi = params.cropMax().array();
+  auto cropped = std::make_shared<Cloud>();
+  // Reserving the input size only maps address space; growing by doubling instead would copy
+  // and page-fault several times per frame (4 ms instead of 0.5 ms here).
+  cropped->reserve(cloud_in_world.size());
+  std::size_t finite_count = 0;
+  for (const auto& p : cloud_in_world.points) {
+    if (!finite(p)) continue;
+    ++finite_count;
+    const Eigen::Array3f q = p.getArray3fMap();
+    if ((q >= box_lo).all() && (q <= box_hi).all()) cropped->push_back(p);
+  }
+  cropped->is_dense = true;
+  result.finite_points = finite_count;
+  result.cropped_points = cropped->size();
+  result.timings.crop_ms = msSince(t);
+  if (finite_count == 0) {
+    addMessage(result.message, "input cloud has no finite points (" + std::to_string(result.input_points) +
+                                   " points, all NaN/inf: no valid depth?)");
+    return nullptr;
+  }
+  if (cropped->empty()) {
+    addMessage(result.message, "no points inside the workspace crop box " + vec(params.cropMin()) + " .. " +
+                                   vec(params.cropMax()) + " (" + std::to_string(finite_count) +
+                                   " finite points outside it: wrong camera -> world transform or crop box?)");
+    return nullptr;
+  }
+  return cropped;
+}
+
+/// Voxel grid of the cropped points (the cropped cloud itself when voxel_leaf is 0 or the grid
+/// would overflow PCL's voxel index).
+Cloud::Ptr voxelGrid(const Cloud::Ptr& cropped, const SegmentationParams& params,
+                     SegmentationResult& result) {
+  const auto t = Clock::now();
+  Cloud::Ptr scene = cropped;
+  if (params.voxel_leaf > 0.0f) {
+    Eigen::Vector4f lo, hi;
+    pcl::getMinMax3D(*cropped, lo, hi);
+    const double inv = 1.0 / params.voxel_leaf;
+    const double voxels = (std::floor((hi[0] - lo[0]) * inv) + 1.0) * (std::floor((hi[1] - lo[1]) * inv) + 1.0) *
+                          (std::floor((hi[2] - lo[2]) * inv) + 1.0);
+    if (voxels > static_cast<double>(std::numeric_limits<std::int32_t>::max())) {
+      addMessage(result.message, "voxel grid skipped: leaf " + std::to_string(params.voxel_leaf) +
+                                     " m is too small for the cropped extent (PCL's voxel index would overflow)");
+    } else {
+      scene = std::make_shared<Cloud>();
+      pcl::VoxelGrid<pcl::PointXYZ> grid;
+      grid.setInputCloud(cropped);
+      grid.setLeafSize(params.voxel_leaf, params.voxel_leaf, params.voxel_leaf);
+      grid.filter(*scene);
+    }
+  }
+  result.timings.voxel_ms = msSince(t);
+  return scene;
+}
+
+/// RANSAC plane with a normal near the expected one, checked against the inlier count and the
+/// expected height. Returns "" when the table is found, else why not.
+std::string fitTablePlane(const Cloud::Ptr& scene, const SegmentationParams& params,
+                          SegmentationResult& result) {
+  const Eigen::Vector3f expected = params.tableNormal().normalized();
+  if (scene->size() < 3) return "only " + std::to_string(scene->size()) + " points to fit";
+  pcl::SACSegmentation<pcl::PointXYZ> sac(/*random=*/false);  // fixed seed 12345, see header
+  sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
+  sac.setMethodType(pcl::SAC_RANSAC);
+  sac.setAxis(expected);
+  sac.setEpsAngle(params.table_angle_tolerance);
+  sac.setDistanceThreshold(params.table_distance_threshold);
+  sac.setMaxIterations(params.table_max_iterations);
+  sac.setOptimizeCoefficients(true);
+  sac.setNumberOfThreads(-1);  // sequential: the parallel loop's result depends on scheduling
+  sac.setInputCloud(scene);
+  pcl::PointIndices inliers;
+  pcl::ModelCoefficients coefficients;
+  sac.segment(inliers, coefficients);
+  if (coefficients.values.size() != 4 || inliers.indices.empty()) {
+    return "RANSAC found no plane with a normal within " +
+           std::to_string(params.table_angle_tolerance * 57.29578f) + " deg of " + vec(expected);
+  }
+  Eigen::Vector4f c(coefficients.values[0], coefficients.values[1], coefficients.values[2],
+                    coefficients.values[3]);
+  const float norm = c.head<3>().norm();
+  if (norm > 0.0f) c /= norm;
+  if (c.head<3>().dot(expected) < 0.0f) c = -c;
+  result.table.a = c[0];
+  result.table.b = c[1];
+  result.table.c = c[2];
+  result.table.d = c[3];
+  result.table.inlier_count = inliers.indices.size();
+  const float centre_x = 0.5f * (params.crop_min_x + params.crop_max_x);
+  const float centre_y = 0.5f * (params.crop_min_y + params.crop_max_y);
+  const float height = result.table.heightAt(centre_x, centre_y);
+  if (static_cast<int>(inliers.indices.size()) < params.table_min_inliers) {
+    return "best plane has " + std::to_string(inliers.indices.size()) + " inliers < table_min_inliers " +
+           std::to_string(params.table_min_inliers);
+  }
+  if (params.table_height_tolerance > 0.0f &&
+      !(std::abs(height - params.table_height) <= params.table_height_tolerance)) {
+    return "best plane lies at z = " + std::to_string(height) + ", more than table_height_tolerance " +
+           std::to_string(params.table_height_tolerance) + " from table_height " +
+           std::to_string(params.table_height);
+  }
+  result.table.found = true;
+  return "";
+}
+
+void findTable(const Cloud::Ptr& scene, const SegmentationParams& params,
+               SegmentationResult& result) {
+  const auto t = Clock::now();
+  const std::string table_problem = fitTablePlane(scene, params, result);
+  result.timings.table_ms = msSince(t);
+  if (!result.table.found) {
+    addMessage(result.message, "no table found (" + table_problem + "); clustering the points above z > " +
+                                   std::to_string(params.table_height + params.table_band) +
+                                   " (table_height + table_band)");
+  }
+}
+
+/// The points at least table_band above the table (above table_height + table_band without one).
+Cloud::Ptr removeTable(const Cloud::Ptr& scene, const SegmentationParams& params,
+                       SegmentationResult& result) {
+  const auto t = Clock::now();
+  auto keep = std::make_shared<pcl::PointIndices>();
+  keep->indices.reserve(scene->size());
+  const float fallback_z = params.table_height + params.table_band;
+  for (std::size_t i = 0; i < scene->size(); ++i) {
+    const Eigen::Vector3f p = (*scene)[i].getVector3fMap();
+    const bool above = result.table.found ? result.table.signedDistance(p) >= params.table_band : p.z() > fallback_z;
+    if (above) keep->indices.push_back(static_cast<pcl::index_t>(i));
+  }
+  auto objects_cloud = std::make_shared<Cloud>();
+  {
+    pcl::ExtractIndices<pcl::PointXYZ> extract;
+    extract.setInputCloud(scene);
+    extract.setIndices(keep);
+    extract.setNegative(false);
+    extract.filter(*objects_cloud);
+  }
+  result.above_table_points = objects_cloud->size();
+  result.timings.table_removal_ms = msSince(t);
+  return objects_cloud;
+}
+
+/// Euclidean clusters (point indices): on the grid when asked and it fits, else with PCL's
+/// octree or kd-tree.
+std::vector<std::vector<int>> clusterObjects(const Cloud::Ptr& objects_cloud,
+                                             const SegmentationParams& params,
+                                             SegmentationResult& result) {
+  const auto t = Clock::now();
+  std::vector<std::vector<int>> clusters;
+  bool grid_done = false;
+  if (!objects_cloud->empty() && params.cluster_search == ClusterSearch::kGrid) {
+    grid_done = euclideanClustersOnGrid(*objects_cloud, params.cluster_tolerance, params.min_cluster_size,
+                                        params.max_cluster_size, clusters);
+    if (!grid_done) addMessage(result.message, "cluster grid too large for the cloud's extent; used PCL's octree");
+  }
+  if (!objects_cloud->empty() && !grid_done) {
+    pcl::search::Search<pcl::PointXYZ>::Ptr tree;
+    if (params.cluster_search == ClusterSearch::kKdTree) {
+      tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+    } else {
+      tree = std::make_shared<pcl::search::Octree<pcl::PointXYZ>>(2.0 * params.cluster_tolerance);
+    }
+    tree->setInputCloud(objects_cloud);
+    pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+    ec.setClusterTolerance(params.cluster_tolerance);
+    ec.setMinClusterSize(params.min_cluster_size);
+    ec.setMaxClusterSize(params.max_cluster_size);
+    ec.setSearchMethod(tree);
+    ec.setInputCloud(objects_cloud);
+    std::vector<pcl::PointIndices> pcl_clusters;
+    ec.extract(pcl_clusters);
+    for (const auto& c : pcl_clusters) clusters.emplace_back(c.indices.begin(), c.indices.end());
+  }
+  result.timings.cluster_ms = msSince(t);
+  return clusters;
+}
+
+/// One described object per cluster, ordered (by size or position) and numbered; the scene
+/// points go to the result as well.
+void describeObjects(const std::vector<std::vector<int>>& clusters, const Cloud& objects_cloud,
+                     const Cloud& scene, const SegmentationParams& params,
+                     SegmentationResult& result) {
+  const auto t = Clock::now();
+  result.objects.resize(clusters.size());
+  for (std::size_t k = 0; k < clusters.size(); ++k) {
+    SegmentedObject& object = result.objects[k];
+    const auto& indices = clusters[k];
+    object.points.resize(3, static_cast<Eigen::Index>(indices.size()));
+    for (std::size_t i = 0; i < indices.size(); ++i) {
+      object.points.col(static_cast<Eigen::Index>(i)) = objects_cloud[static_cast<std::size_t>(indices[i])].getVector3fMap();
+    }
+    describe(object, params.compute_oriented_box);
+  }
+  if (params.order == ObjectOrder::kSize) {
+    std::stable_sort(result.objects.begin(), result.objects.end(), [](const SegmentedObject& l, const SegmentedObject& r) {
+      if (l.points.cols() != r.points.cols()) return l.points.cols() > r.points.cols();
+      return lessXY(l, r);
+    });
+  } else {
+    std::stable_sort(result.objects.begin(), result.objects.end(), lessXY);
+  }
+  for (std::size_t k = 0; k < result.objects.size(); ++k) result.objects[k].id = static_cast<int>(k);
+  if (result.objects.empty()) {
+    addMessage(result.message, "no objects found: " + std::to_string(result.above_table_points) +
+                                   " points above the table, no cluster of " + std::to_string(params.min_cluster_size) +
+                                   " to " + std::to_string(params.max_cluster_size) + " points");
+  }
+  result.scene = toMatrix(scene);
+  result.timings.objects_ms = msSince(t);
+}
+
 SegmentationResult segmentOnce(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_world,
                                const SegmentationParams& params) {
   const auto start = Clock::now();
@@ -335,204 +560,18 @@ SegmentationResult segmentOnce(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_wo
 
   const char* stage = "crop";
   try {
-    // ---- crop --------------------------------------------------------------------------------
-    // One pass: finite test + inclusive axis-aligned box test, the semantics of pcl::CropBox
-    // (no rotation / translation) on an organised or unorganised cloud. pcl::CropBox itself is not
-    // used because it allocates and fills three index arrays of the full input size per call
-    // (307 200 for 640 × 480): 7–13 ms a frame on our machines against 0.5 ms for this loop
-    // (bench/bench_perception.cpp; the test checks both give the same points).
-    auto t = Clock::now();
-    const Eigen::Array3f box_lo = params.cropMin().array(), box_hi = params.cropMax().array();
-    auto cropped = std::make_shared<Cloud>();
-    // Reserving the input size only maps address space; growing by doubling instead would copy
-    // and page-fault several times per frame (4 ms instead of 0.5 ms here).
-    cropped->reserve(cloud_in_world.size());
-    std::size_t finite_count = 0;
-    for (const auto& p : cloud_in_world.points) {
-      if (!finite(p)) continue;
-      ++finite_count;
-      const Eigen::Array3f q = p.getArray3fMap();
-      if ((q >= box_lo).all() && (q <= box_hi).all()) cropped->push_back(p);
-    }
-    cropped->is_dense = true;
-    result.finite_points = finite_count;
-    result.cropped_points = cropped->size();
-    result.timings.crop_ms = msSince(t);
-    if (finite_count == 0) {
-      addMessage(result.message, "input cloud has no finite points (" + std::to_string(result.input_points) +
-                                     " points, all NaN/inf: no valid depth?)");
-      return finish();
-    }
-    if (cropped->empty()) {
-      addMessage(result.message, "no points inside the workspace crop box " + vec(params.cropMin()) + " .. " +
-                                     vec(params.cropMax()) + " (" + std::to_string(finite_count) +
-                                     " finite points outside it: wrong camera -> world transform or crop box?)");
-      return finish();
-    }
-
-    // ---- voxel grid --------------------------------------------------------------------------
+    const Cloud::Ptr cropped = cropToWorkspace(cloud_in_world, params, result);
+    if (!cropped) return finish();
     stage = "voxel grid";
-    t = Clock::now();
-    Cloud::Ptr scene = cropped;
-    if (params.voxel_leaf > 0.0f) {
-      Eigen::Vector4f lo, hi;
-      pcl::getMinMax3D(*cropped, lo, hi);
-      const double inv = 1.0 / params.voxel_leaf;
-      const double voxels = (std::floor((hi[0] - lo[0]) * inv) + 1.0) * (std::floor((hi[1] - lo[1]) * inv) + 1.0) *
-                            (std::floor((hi[2] - lo[2]) * inv) + 1.0);
-      if (voxels > static_cast<double>(std::numeric_limits<std::int32_t>::max())) {
-        addMessage(result.message, "voxel grid skipped: leaf " + std::to_string(params.voxel_leaf) +
-                                       " m is too small for the cropped extent (PCL's voxel index would overflow)");
-      } else {
-        scene = std::make_shared<Cloud>();
-        pcl::VoxelGrid<pcl::PointXYZ> grid;
-        grid.setInputCloud(cropped);
-        grid.setLeafSize(params.voxel_leaf, params.voxel_leaf, params.voxel_leaf);
-        grid.filter(*scene);
-      }
-    }
-    result.timings.voxel_ms = msSince(t);
-
-    // ---- table plane -------------------------------------------------------------------------
+    const Cloud::Ptr scene = voxelGrid(cropped, params, result);
     stage = "table plane fit";
-    t = Clock::now();
-    const Eigen::Vector3f expected = params.tableNormal().normalized();
-    std::string table_problem;
-    if (scene->size() < 3) {
-      table_problem = "only " + std::to_string(scene->size()) + " points to fit";
-    } else {
-      pcl::SACSegmentation<pcl::PointXYZ> sac(/*random=*/false);  // fixed seed 12345, see header
-      sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
-      sac.setMethodType(pcl::SAC_RANSAC);
-      sac.setAxis(expected);
-      sac.setEpsAngle(params.table_angle_tolerance);
-      sac.setDistanceThreshold(params.table_distance_threshold);
-      sac.setMaxIterations(params.table_max_iterations);
-      sac.setOptimizeCoefficients(true);
-      sac.setNumberOfThreads(-1);  // sequential: the parallel loop's result depends on scheduling
-      sac.setInputCloud(scene);
-      pcl::PointIndices inliers;
-      pcl::ModelCoefficients coefficients;
-      sac.segment(inliers, coefficients);
-      if (coefficients.values.size() != 4 || inliers.indices.empty()) {
-        table_problem = "RANSAC found no plane with a normal within " +
-                        std::to_string(params.table_angle_tolerance * 57.29578f) +
-                        " deg of " + vec(expected);
-      } else {
-        Eigen::Vector4f c(coefficients.values[0], coefficients.values[1], coefficients.values[2],
-                          coefficients.values[3]);
-        const float norm = c.head<3>().norm();
-        if (norm > 0.0f) c /= norm;
-        if (c.head<3>().dot(expected) < 0.0f) c = -c;
-        result.table.a = c[0];
-        result.table.b = c[1];
-        result.table.c = c[2];
-        result.table.d = c[3];
-        result.table.inlier_count = inliers.indices.size();
-        const float centre_x = 0.5f * (params.crop_min_x + params.crop_max_x);
-        const float centre_y = 0.5f * (params.crop_min_y + params.crop_max_y);
-        const float height = result.table.heightAt(centre_x, centre_y);
-        if (static_cast<int>(inliers.indices.size()) < params.table_min_inliers) {
-          table_problem = "best plane has " + std::to_string(inliers.indices.size()) + " inliers < table_min_inliers " +
-                          std::to_string(params.table_min_inliers);
-        } else if (params.table_height_tolerance > 0.0f &&
-                   !(std::abs(height - params.table_height) <= params.table_height_tolerance)) {
-          table_problem = "best plane lies at z = " + std::to_string(height) + ", more than table_height_tolerance " +
-                          std::to_string(params.table_height_tolerance) + " from table_height " +
-                          std::to_string(params.table_height);
-        } else {
-          result.table.found = true;
-        }
-      }
-    }
-    result.timings.table_ms = msSince(t);
-    if (!result.table.found) {
-      addMessage(result.message, "no table found (" + table_problem + "); clustering the points above z > " +
-                                     std::to_string(params.table_height + params.table_band) +
-                                     " (table_height + table_band)");
-    }
-
-    // ---- table removal -----------------------------------------------------------------------
+    findTable(scene, params, result);
     stage = "table removal";
-    t = Clock::now();
-    auto keep = std::make_shared<pcl::PointIndices>();
-    keep->indices.reserve(scene->size());
-    const float fallback_z = params.table_height + params.table_band;
-    for (std::size_t i = 0; i < scene->size(); ++i) {
-      const Eigen::Vector3f p = (*scene)[i].getVector3fMap();
-      const bool above = result.table.found ? result.table.signedDistance(p) >= params.table_band : p.z() > fallback_z;
-      if (above) keep->indices.push_back(static_cast<pcl::index_t>(i));
-    }
-    auto objects_cloud = std::make_shared<Cloud>();
-    {
-      pcl::ExtractIndices<pcl::PointXYZ> extract;
-      extract.setInputCloud(scene);
-      extract.setIndices(keep);
-      extract.setNegative(false);
-      extract.filter(*objects_cloud);
-    }
-    result.above_table_points = objects_cloud->size();
-    result.timings.table_removal_ms = msSince(t);
-
-    // ---- clustering --------------------------------------------------------------------------
+    const Cloud::Ptr objects_cloud = removeTable(scene, params, result);
     stage = "clustering";
-    t = Clock::now();
-    std::vector<std::vector<int>> clusters;
-    bool grid_done = false;
-    if (!objects_cloud->empty() && params.cluster_search == ClusterSearch::kGrid) {
-      grid_done = euclideanClustersOnGrid(*objects_cloud, params.cluster_tolerance, params.min_cluster_size,
-                                          params.max_cluster_size, clusters);
-      if (!grid_done) addMessage(result.message, "cluster grid too large for the cloud's extent; used PCL's octree");
-    }
-    if (!objects_cloud->empty() && !grid_done) {
-      pcl::search::Search<pcl::PointXYZ>::Ptr tree;
-      if (params.cluster_search == ClusterSearch::kKdTree) {
-        tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
-      } else {
-        tree = std::make_shared<pcl::search::Octree<pcl::PointXYZ>>(2.0 * params.cluster_tolerance);
-      }
-      tree->setInputCloud(objects_cloud);
-      pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
-      ec.setClusterTolerance(params.cluster_tolerance);
-      ec.setMinClusterSize(params.min_cluster_size);
-      ec.setMaxClusterSize(params.max_cluster_size);
-      ec.setSearchMethod(tree);
-      ec.setInputCloud(objects_cloud);
-      std::vector<pcl::PointIndices> pcl_clusters;
-      ec.extract(pcl_clusters);
-      for (const auto& c : pcl_clusters) clusters.emplace_back(c.indices.begin(), c.indices.end());
-    }
-    result.timings.cluster_ms = msSince(t);
-
-    // ---- objects -----------------------------------------------------------------------------
+    const auto clusters = clusterObjects(objects_cloud, params, result);
     stage = "object description";
-    t = Clock::now();
-    result.objects.resize(clusters.size());
-    for (std::size_t k = 0; k < clusters.size(); ++k) {
-      SegmentedObject& object = result.objects[k];
-      const auto& indices = clusters[k];
-      object.points.resize(3, static_cast<Eigen::Index>(indices.size()));
-      for (std::size_t i = 0; i < indices.size(); ++i) {
-        object.points.col(static_cast<Eigen::Index>(i)) = (*objects_cloud)[static_cast<std::size_t>(indices[i])].getVector3fMap();
-      }
-      describe(object, params.compute_oriented_box);
-    }
-    if (params.order == ObjectOrder::kSize) {
-      std::stable_sort(result.objects.begin(), result.objects.end(), [](const SegmentedObject& l, const SegmentedObject& r) {
-        if (l.points.cols() != r.points.cols()) return l.points.cols() > r.points.cols();
-        return lessXY(l, r);
-      });
-    } else {
-      std::stable_sort(result.objects.begin(), result.objects.end(), lessXY);
-    }
-    for (std::size_t k = 0; k < result.objects.size(); ++k) result.objects[k].id = static_cast<int>(k);
-    if (result.objects.empty()) {
-      addMessage(result.message, "no objects found: " + std::to_string(result.above_table_points) +
-                                     " points above the table, no cluster of " + std::to_string(params.min_cluster_size) +
-                                     " to " + std::to_string(params.max_cluster_size) + " points");
-    }
-    result.scene = toMatrix(*scene);
-    result.timings.objects_ms = msSince(t);
+    describeObjects(clusters, *objects_cloud, *scene, params, result);
   } catch (const std::exception& e) {
     // PCL reports some failures by throwing (pcl::PCLException); never let them escape a frame.
     result.objects.clear();
