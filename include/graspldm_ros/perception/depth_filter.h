@@ -127,6 +127,13 @@ class DepthFilter {
   std::size_t apply(const cv::Mat& depth, cv::Mat& filtered);
 
  private:
+  // The stages of apply(), in order (depth_filter.cpp).
+  std::size_t toMetres(const cv::Mat& depth, cv::Mat& filtered);
+  void medianStage(cv::Mat& filtered);
+  void cutJumpEdges(cv::Mat& filtered);
+  void fillHoles(cv::Mat& filtered);
+  void smooth(cv::Mat& filtered);
+
   DepthFilterParams params_;
   DepthFilterStats stats_;
   cv::Mat metres_, zero_filled_, median_, low_, high_;
