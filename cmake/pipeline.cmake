@@ -1,12 +1,12 @@
 # pipeline targets (see CMakeLists.txt): the simulated pick pipeline's driver and its rostest.
-# Included last: it needs the generator's messages only, but the eval library from pick.cmake.
+# Included last: it needs the generator's messages only, but the clutter libraries from pick.cmake.
 #
 # pick_executor_node   rounds of reset_scene → perception → generate_grasps → execute_grasp,
-#                      round-end rules and GSR / DR from graspldm_eval (launch/sim_pick.launch)
+#                      round-end rules and GSR / DR from graspldm_clutter (launch/sim_pick.launch)
 
 add_executable(pick_executor_node src/nodes/pick_executor_node.cpp)
 add_dependencies(pick_executor_node ${PROJECT_NAME}_generate_messages_cpp)
-target_link_libraries(pick_executor_node graspldm_eval graspldm_screening graspldm_ros_conversions
+target_link_libraries(pick_executor_node graspldm_screening graspldm_ros_conversions
   ${catkin_LIBRARIES})
 
 install(TARGETS pick_executor_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

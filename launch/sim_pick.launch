@@ -32,7 +32,7 @@
   <arg name="evaluator" default="true" doc="also start evaluator_node"/>
   <arg name="shutdown_when_done" default="true" doc="exit (and end roslaunch) after the rounds"/>
   <arg name="rviz" default="false" doc="start rviz with config/pipeline.rviz"/>
-  <arg name="screen" default="true" doc="screen the generator's grasps before executing (eval::GraspScreen)"/>
+  <arg name="screen" default="true" doc="screen the generator's grasps before executing (clutter::GraspScreen)"/>
   <arg name="correct_depth_scale" default="true" doc="perception undoes a depth gain (dex noise) from the table plane"/>
   <arg name="bag" default="" doc="record the run into this bag (launch/record.launch); '' = no"/>
 

@@ -1,19 +1,14 @@
-// pick_executor_node: the simulated pick pipeline's driver (issue 8, DESIGN.md §9).
+// pick_executor_node: the simulated pick pipeline's driver (docs/pick_pipeline.md).
 //
 // Per round: reset the world's scene, then per attempt
-//   wait for a perception result newer than the last action → choose a target object (the
-//   highest one first: in a pile it is the one on top) → ask the generator for grasps on it →
-//   screen them (eval::GraspScreen, the same checks as the declutter benchmark: approach path
-//   against every detected object and the table, the occlusion shadow of the other objects seen
-//   from the camera, the deepest free pose up to ~approach_push along the approach, both pads
-//   ~min_pad_depth below the target's top; the next object when none passes, and a relaxed pass
-//   without shadow and pad test when no object has a passing grasp; grasps near one that failed
-//   earlier in the round are skipped) → execute the first that
-//   passes in the Bullet world (sim_world's ~execute_grasp: pre-grasp 5 cm back, approach,
-//   close, lift 10 cm, success check; the grasped object is removed) → update the round
-//   (eval::RoundState: cleared, 2 consecutive failures, no grasp found).
-// Everything goes through topics and services, so the same node drives any world that offers
-// them.
+//   wait for a perception result newer than the last action → clutter::PickPlanner, the planner
+//   the declutter benchmark runs (clutter/pick_planner.h: target order, grasps from the
+//   generator's ~generate_grasps per target, the grasp screen, failure memory) → execute the
+//   grasp it returns in the Bullet world (sim_world's ~execute_grasp: pre-grasp 5 cm back,
+//   approach, close, lift 10 cm, success check; the grasped object is removed) → update the
+//   round (clutter::RoundState: cleared, 2 consecutive failures, no grasp found).
+// This node converts messages and reads parameters; everything goes through topics and
+// services, so the same node drives any world that offers them.
 //
 // Interfaces (relative names, remapped in launch/sim_pick.launch)
 //   subscribes  objects (graspldm_ros/DetectedObjects), obstacle_cloud (PointCloud2, optional:
@@ -29,17 +24,13 @@
 //              ~num_grasps (100), ~sampling_steps (0 = generator default), ~sampling_rounds (1),
 //              ~confidence_threshold (0), ~filter_collisions (true), ~seed_grasps (0),
 //              ~settle_time (0.5 s after an action before a new image counts),
-//              ~perception_timeout (10 s), ~service_timeout (60 s),
-//              ~results_file ("" = none: CSV of attempts), ~shutdown_when_done (false),
-//              ~screen (true), ~urdf_dir (the package's urdf/), ~camera_frame
+//              ~perception_timeout (10 s), ~service_timeout (120 s),
+//              ~results_file ("" = none: attempts.csv rows, as the benchmark writes them),
+//              ~shutdown_when_done (false), ~urdf_dir (the package's urdf/), ~camera_frame
 //              (camera_depth_optical_frame: the shadow's viewpoint, from tf), ~table_height (0),
-//              ~collision_point_radius (0.002), ~pre_grasp_distance (0.05), ~shadow_depth (0.04),
-//              ~approach_push (0.01), ~approach_push_step (0.005), ~min_pad_depth (0.008),
-//              ~failed_grasp_radius (0.02 m, 0 = off), ~failed_grasp_angle_deg (30),
-//              ~failed_target_distance (0.02 m: objects with a failed grasp tried last),
-//              ~pass_without_shadow (true: a pass without the shadow before the relaxed one),
-//              ~best_over_objects (false: highest object first; true: best grasp of all).
-//              config/pick_executor.yaml documents each.
+//              ~pre_grasp_distance (0.05), ~planner_config ("" = config/pick_planner.yaml) and
+//              every key of that file (~screen, ~shadow_depth, ~failed_grasp_radius, ...), which
+//              overrides the file. config/pick_executor.yaml documents each.
 // Status lines (also ROS_INFO): "round R: <reset summary>", "round R: N objects placed, ...",
 //   "round R attempt A: success (object_3) | failure on cluster C, ...: <executor's reason>",
 //   "round R ended (<RoundEnd>): ...", and last the outcome line
@@ -72,13 +63,13 @@
 #include "graspldm_ros/ExecuteGrasp.h"
 #include "graspldm_ros/GenerateGrasps.h"
 #include "graspldm_ros/ResetScene.h"
-#include "graspldm_ros/eval/declutter_metrics.h"
-#include "graspldm_ros/eval/grasp_screening.h"
+#include "graspldm_ros/clutter/declutter_metrics.h"
+#include "graspldm_ros/clutter/pick_planner.h"
 #include "graspldm_ros/ros/cloud_conversions.h"
 #include "graspldm_ros/ros/node_params.h"
 #include "graspldm_ros/ros/grasp_msg_conversions.h"
 
-namespace ev = graspldm_ros::eval;
+namespace cl = graspldm_ros::clutter;
 namespace gc = graspldm_ros::core;
 namespace conv = graspldm_ros::conversions;
 
@@ -104,49 +95,27 @@ class PickExecutorNode {
     reader.param("seed_grasps", seed_grasps_, 0);
     reader.param("settle_time", settle_time_, 0.5);
     reader.param("perception_timeout", perception_timeout_, 10.0);
-    reader.param("service_timeout", service_timeout_, 60.0);
+    // config/pick_executor.yaml sets 120 s (the model loads first); the same fallback here.
+    reader.param("service_timeout", service_timeout_, 120.0);
     reader.param<std::string>("results_file", results_file_, "");
+    // The benchmark's attempts.csv columns; an existing file with other columns is an error.
+    if (!results_file_.empty()) results_ = std::make_unique<cl::AttemptCsv>(results_file_, true);
     reader.param("shutdown_when_done", shutdown_when_done_, false);
-
-    reader.param("screen", screen_enabled_, true);
-    reader.param("best_over_objects", best_over_objects_, false);
     reader.param<std::string>("camera_frame", camera_frame_, "camera_depth_optical_frame");
     reader.param("table_height", table_height_, 0.0);
-    if (screen_enabled_) {
-      ev::GraspScreeningParams sp;
-      reader.param("collision_point_radius", sp.point_radius, sp.point_radius);
-      reader.param("pre_grasp_distance", sp.pre_grasp_distance, sp.pre_grasp_distance);
-      sp.shadow_depth = 0.04;
-      sp.approach_push = 0.01;
-      sp.min_pad_depth = 0.008;
-      reader.param("shadow_depth", sp.shadow_depth, sp.shadow_depth);
-      reader.param("approach_push", sp.approach_push, sp.approach_push);
-      reader.param("approach_push_step", sp.approach_push_step, sp.approach_push_step);
-      reader.param("min_pad_depth", sp.min_pad_depth, sp.min_pad_depth);
-      sp.failed_grasp_radius = 0.02;
-      double failed_angle_deg = sp.failed_grasp_angle * 180.0 / M_PI;
-      reader.param("failed_grasp_radius", sp.failed_grasp_radius, sp.failed_grasp_radius);
-      reader.param("failed_grasp_angle_deg", failed_angle_deg, failed_angle_deg);
-      sp.failed_grasp_angle = failed_angle_deg * M_PI / 180.0;
-      sp.failed_target_distance = 0.02;
-      reader.param("failed_target_distance", sp.failed_target_distance, sp.failed_target_distance);
-      sp.pass_without_shadow = true;
-      reader.param("pass_without_shadow", sp.pass_without_shadow, sp.pass_without_shadow);
-      const std::string urdf_dir =
-          reader.param<std::string>("urdf_dir", ros::package::getPath("graspldm_ros") + "/urdf");
-      // Throws (and the node exits with the message) for bad parameters or an unknown gripper.
-      const gc::GripperModel model = gc::GripperModel::load(gripper_, urdf_dir);
-      screen_ = std::make_unique<ev::GraspScreen>(model, sp);
-      ev::GraspScreeningParams no_shadow = sp;
-      no_shadow.shadow_depth = 0.0;
-      screen_without_camera_ = std::make_unique<ev::GraspScreen>(model, no_shadow);
-    }
-    if (!screen_enabled_) {  // the screen's parameters are valid names even when it is off
-      reader.allow({"collision_point_radius", "pre_grasp_distance", "shadow_depth", "approach_push",
-                    "approach_push_step", "min_pad_depth", "failed_grasp_radius",
-                    "failed_grasp_angle_deg", "failed_target_distance", "pass_without_shadow",
-                    "urdf_dir"});
-    }
+    double pre_grasp_distance = 0.05;
+    reader.param("pre_grasp_distance", pre_grasp_distance, pre_grasp_distance);
+    // The planner's keys and defaults are config/pick_planner.yaml's (the benchmark's too); a
+    // `~` parameter of the same name overrides the file.
+    const std::string package = ros::package::getPath("graspldm_ros");
+    std::string planner_config = reader.param<std::string>("planner_config", "");
+    if (planner_config.empty()) planner_config = package + "/config/pick_planner.yaml";
+    cl::PickPlannerParams planner = cl::PickPlannerParams::fromYaml(planner_config);
+    planner.forEachField([&](const char* key, auto& field) { reader.param(key, field, field); });
+    const std::string urdf_dir = reader.param<std::string>("urdf_dir", package + "/urdf");
+    // Throws (and the node exits with the message) for bad parameters or an unknown gripper.
+    const gc::GripperModel model = gc::GripperModel::load(gripper_, urdf_dir);
+    planner_ = std::make_unique<cl::PickPlanner>(model, planner, pre_grasp_distance);
     for (const std::string& unknown : reader.rejectUnknown()) {
       ROS_WARN("pick_executor: ignoring unknown parameter %s/%s", reader.ns().c_str(),
                unknown.c_str());
@@ -175,9 +144,9 @@ class PickExecutorNode {
       status("service " + reset_client_.getService() + " not available");
       return 2;
     }
-    std::vector<ev::RoundRecord> records;
+    std::vector<cl::RoundRecord> records;
     for (int r = 0; r < rounds_ && ros::ok(); ++r) {
-      ev::RoundRecord record;
+      cl::RoundRecord record;
       if (!runRound(r, record)) return 2;  // the world could not be set up: no outcome to report
       records.push_back(record);
     }
@@ -207,7 +176,7 @@ class PickExecutorNode {
 
  private:
   /// One round into `out`; false when the scene could not be reset or observed.
-  bool runRound(int round, ev::RoundRecord& out) {
+  bool runRound(int round, cl::RoundRecord& out) {
     const std::string tag = "round " + std::to_string(round);
     int placed = 0;
     if (reset_scene_) {
@@ -233,14 +202,14 @@ class PickExecutorNode {
       }
       placed = static_cast<int>(objects.objects.size());
     }
-    ev::RoundRules rules = rules_;
+    cl::RoundRules rules = rules_;
     rules.max_attempts = max_attempts_ > 0 ? max_attempts_ : placed + 2;
-    ev::RoundState state(key(round), placed, rules);  // 0 placed: ends at once as cleared
+    cl::RoundState state(key(round), placed, rules);  // 0 placed: ends at once as cleared
     int remaining = placed;
     status(tag + ": " + std::to_string(placed) + " objects placed, at most " +
            std::to_string(state.maxAttempts()) + " attempts");
     const ros::WallTime round_start = ros::WallTime::now();
-    forEachScreen([](ev::GraspScreen& s) { s.clearFailures(); });
+    planner_->startRound();
 
     while (!state.done() && ros::ok()) {
       if (!waitForObjects(objects)) {
@@ -261,12 +230,12 @@ class PickExecutorNode {
         }
         break;
       }
-      ev::AttemptRecord attempt;
+      cl::AttemptRecord attempt;
       attempt.index = state.record().numAttempts();
       gc::Grasp best;
-      std::string gripper;
+      std::string gripper, aimed;
       const ros::WallTime plan_start = ros::WallTime::now();
-      if (!planGrasp(objects, attempt, best, gripper)) {
+      if (!planGrasp(objects, attempt, best, gripper, aimed)) {
         status(tag + ": no grasp found on any of " + std::to_string(objects.objects.size()) +
                " objects");
         state.recordNoGrasp();
@@ -296,17 +265,17 @@ class PickExecutorNode {
       attempt.final_opening = execute.response.final_opening;
       if (attempt.success) --remaining;
       // The same grasp on an object that did not move fails the same way: not again this round.
-      if (!attempt.success) forEachScreen([&](ev::GraspScreen& s) { s.rememberFailure(best); });
+      planner_->recordOutcome(best, attempt.success);
       last_action_ = ros::Time::now();
       // Fixed layout: test_sim_pick reads "success (<object>)" back.
       char line[256];
       std::snprintf(line, sizeof(line), " attempt %d: %s on %s, confidence %.2f, %d candidates, "
                     "planned in %.0f ms: ", attempt.index,
                     attempt.success ? ("success (" + attempt.object_name + ")").c_str() : "failure",
-                    attempt.target.c_str(), attempt.confidence, attempt.num_candidates,
+                    aimed.c_str(), attempt.confidence, attempt.num_candidates,
                     attempt.planning_ms);
       status(tag + line + attempt.reason);
-      writeAttempt(round, attempt);
+      if (results_) results_->write(key(round), attempt);
       state.recordAttempt(attempt, reset_scene_ ? remaining : -1);
     }
     state.record().objects_left = remaining;
@@ -314,7 +283,7 @@ class PickExecutorNode {
     out = state.record();
     char line[160];
     std::snprintf(line, sizeof(line), " ended (%s): %d/%d picked in %d attempt(s), %.1f s",
-                  ev::toString(out.end).c_str(), out.successes(), out.objects_placed,
+                  cl::toString(out.end).c_str(), out.successes(), out.objects_placed,
                   out.numAttempts(), out.wall_time);
     status(tag + line);
     return true;
@@ -322,7 +291,8 @@ class PickExecutorNode {
 
   /// Generator call for one object: its grasps (target frame = the objects' frame), best first.
   std::vector<gc::Grasp> requestGrasps(const graspldm_ros::DetectedObjects& objects,
-                                       const graspldm_ros::DetectedObject& object, std::string& gripper) {
+                                       const graspldm_ros::DetectedObject& object, std::int64_t seed,
+                                       std::string& gripper) {
     graspldm_ros::GenerateGrasps generate;
     generate.request.cloud = object.cloud;
     generate.request.cloud.header = objects.header;
@@ -331,7 +301,7 @@ class PickExecutorNode {
     generate.request.sampling_steps = sampling_steps_;
     generate.request.sampling_rounds = sampling_rounds_;
     generate.request.confidence_threshold = static_cast<float>(confidence_threshold_);
-    generate.request.seed = seed_grasps_ + next_grasp_seed_++;
+    generate.request.seed = seed;
     generate.request.target_frame = objects.header.frame_id;
     generate.request.filter_collisions = filter_collisions_;
     if (!generate_client_.call(generate)) {
@@ -348,94 +318,89 @@ class PickExecutorNode {
     return conv::fromMsg(generate.response.grasps);
   }
 
-  /// The screen for this frame: with the camera's position from tf for the shadow, or without
-  /// the shadow when tf has no camera (a warning says so).
-  const ev::GraspScreen& prepareScreen(const graspldm_ros::DetectedObjects& objects,
-                                       const std::vector<Eigen::Matrix3Xf>& clouds) {
-    Eigen::Matrix3Xd obstacles;
+  /// The planner's grasp source: one generate_grasps call per target.
+  class ServiceSource : public cl::GraspSource {
+   public:
+    ServiceSource(PickExecutorNode& node, const graspldm_ros::DetectedObjects& objects,
+                  const std::vector<const graspldm_ros::DetectedObject*>& targets, std::string& gripper)
+        : node_(node), objects_(objects), targets_(targets), gripper_(gripper) {}
+    std::string name() const override { return "generate_grasps"; }
+    std::vector<gc::Grasp> propose(const cl::GraspQuery& q) override {
+      const std::size_t t = static_cast<std::size_t>(&q.target - q.scene.targets.data());
+      return node_.requestGrasps(objects_, *targets_.at(t), static_cast<std::int64_t>(q.seed), gripper_);
+    }
+
+   private:
+    PickExecutorNode& node_;
+    const graspldm_ros::DetectedObjects& objects_;
+    const std::vector<const graspldm_ros::DetectedObject*>& targets_;
+    std::string& gripper_;
+  };
+
+  /// The planner's view of a perception result: the objects' clouds, the obstacles (the
+  /// hole-filled cloud of the same image, else the objects' own clouds) and the camera's
+  /// position from tf (unknown: screened without the shadow, a warning says so).
+  cl::PickScene makeScene(const graspldm_ros::DetectedObjects& objects) {
+    cl::PickScene scene;
+    scene.table_height = table_height_;
+    Eigen::Index n = 0;
+    for (const auto& object : objects.objects) {
+      cl::PickTarget t;
+      t.id = object.id;
+      t.top = object.bbox_max.z;
+      try {
+        t.points = conv::fromPointCloud2(object.cloud);
+      } catch (const std::invalid_argument& e) {
+        status("cluster " + std::to_string(object.id) + ": unusable cloud (" + e.what() + ")");
+        t.points.resize(3, 0);
+      }
+      n += t.points.cols();
+      scene.targets.push_back(std::move(t));
+    }
+    if (!planner_->params().screen) return scene;
     const sensor_msgs::PointCloud2::ConstPtr filled = obstaclesAt(objects.header.stamp);
     if (filled && filled->header.frame_id == objects.header.frame_id) {
-      obstacles = conv::fromPointCloud2(*filled).cast<double>();
+      scene.obstacles = conv::fromPointCloud2(*filled).cast<double>();
     } else {
-      Eigen::Index n = 0;
-      for (const auto& c : clouds) n += c.cols();
-      obstacles.resize(3, n);
+      scene.obstacles.resize(3, n);
       n = 0;
-      for (const auto& c : clouds) {
-        obstacles.middleCols(n, c.cols()) = c.cast<double>();
-        n += c.cols();
+      for (const cl::PickTarget& t : scene.targets) {
+        scene.obstacles.middleCols(n, t.points.cols()) = t.points.cast<double>();
+        n += t.points.cols();
       }
     }
-    Eigen::Vector3d camera = Eigen::Vector3d::Zero();
-    bool have_camera = false;
     try {
       const geometry_msgs::TransformStamped t = tf_buffer_.lookupTransform(
           objects.header.frame_id, camera_frame_, objects.header.stamp, ros::Duration(0.5));
-      camera = tf2::transformToEigen(t).translation();
-      have_camera = true;
+      scene.camera = tf2::transformToEigen(t).translation();
     } catch (const tf2::TransformException& e) {
       ROS_WARN_THROTTLE(10.0, "pick_executor: no camera pose (%s): grasps screened without the occlusion shadow",
                         e.what());
     }
-    ev::GraspScreen& screen = have_camera ? *screen_ : *screen_without_camera_;
-    screen.setScene(obstacles, table_height_, camera);
-    return screen;
+    return scene;
   }
 
-  template <typename F>
-  void forEachScreen(F f) {
-    if (screen_) f(*screen_);
-    if (screen_without_camera_) f(*screen_without_camera_);
-  }
-
-  /// Tries the objects from the highest down until one has a grasp that passes the screen.
-  bool planGrasp(const graspldm_ros::DetectedObjects& objects, ev::AttemptRecord& attempt,
-                 gc::Grasp& best, std::string& gripper) {
-    std::vector<const graspldm_ros::DetectedObject*> order;
-    for (const auto& object : objects.objects) order.push_back(&object);
-    std::stable_sort(order.begin(), order.end(), [](const auto* a, const auto* b) {
-      return a->bbox_max.z > b->bbox_max.z;
-    });
+  /// The planner's grasp for this perception result; false when no object has one. `aimed`:
+  /// the status lines' "cluster C" (with the pass that chose it).
+  bool planGrasp(const graspldm_ros::DetectedObjects& objects, cl::AttemptRecord& attempt,
+                 gc::Grasp& best, std::string& gripper, std::string& aimed) {
+    const cl::PickScene scene = makeScene(objects);
+    std::vector<const graspldm_ros::DetectedObject*> targets;
+    for (const auto& object : objects.objects) targets.push_back(&object);
     gripper = gripper_;
-    if (!screen_) {  // ~screen false: the generator's first grasp on the highest object that has one
-      for (const auto* object : order) {
-        const std::vector<gc::Grasp> grasps = requestGrasps(objects, *object, gripper);
-        if (grasps.empty()) continue;
-        best = grasps.front();
-        attempt.target = "cluster " + std::to_string(object->id);
-        attempt.confidence = best.confidence;
-        attempt.num_candidates = static_cast<int>(grasps.size());
-        return true;
-      }
-      return false;
-    }
-    std::vector<Eigen::Matrix3Xf> clouds;
-    for (const auto* object : order) {
-      try {
-        clouds.push_back(conv::fromPointCloud2(object->cloud));
-      } catch (const std::invalid_argument& e) {
-        status("cluster " + std::to_string(object->id) + ": unusable cloud (" + e.what() + ")");
-        clouds.emplace_back(3, 0);
-      }
-    }
-    const ev::GraspScreen& screen = prepareScreen(objects, clouds);
-    if (screen.numFailures() > 0) {  // objects with a failed grasp this round go last
-      const std::vector<std::size_t> retry =
-          screen.retryOrder(order.size(), [&](std::size_t t) -> const Eigen::Matrix3Xf& { return clouds[t]; });
-      std::vector<const graspldm_ros::DetectedObject*> o;
-      std::vector<Eigen::Matrix3Xf> c;
-      for (std::size_t t : retry) o.push_back(order[t]), c.push_back(std::move(clouds[t]));
-      order.swap(o);
-      clouds.swap(c);
-    }
-    const ev::ScreenedGrasp pick = screen.select(
-        order.size(), [&](std::size_t t) { return requestGrasps(objects, *order[t], gripper); },
-        [&](std::size_t t) -> const Eigen::Matrix3Xf& { return clouds[t]; }, best_over_objects_);
-    attempt.num_candidates = static_cast<int>(screen.lastCandidates());
+    ServiceSource source(*this, objects, targets, gripper);
+    // Request seeds: ~seed_grasps, then +1 per generate_grasps call of the run.
+    const cl::PlannedPick pick = planner_->plan(scene, source, static_cast<std::uint64_t>(seed_grasps_ + next_grasp_seed_));
+    next_grasp_seed_ += pick.proposal_calls;
+    attempt.num_candidates = pick.candidates;
     if (!pick.found) return false;
     best = pick.grasp;
-    attempt.target = "cluster " + std::to_string(order[pick.target]->id) + (pick.relaxed ? " (relaxed)" : "");
+    attempt.target = pick.label;
     attempt.confidence = best.confidence;
+    aimed = "cluster " + std::to_string(scene.targets[pick.target].id) +
+            (pick.pass == cl::ScreenPass::kRelaxed         ? " (relaxed)"
+             : pick.pass == cl::ScreenPass::kWithoutShadow ? " (unshadowed)"
+                                                           : "");
     return true;
   }
 
@@ -484,8 +449,8 @@ class PickExecutorNode {
     have_objects_ = true;
   }
 
-  ev::RoundKey key(int round) const {
-    ev::RoundKey k;
+  cl::RoundKey key(int round) const {
+    cl::RoundKey k;
     k.method = "ldm";
     k.scene = scene_type_.empty() ? "world" : scene_type_;
     k.noise = "world";
@@ -499,18 +464,6 @@ class PickExecutorNode {
     std_msgs::String msg;
     msg.data = text;
     status_pub_.publish(msg);
-  }
-
-  void writeAttempt(int round, const ev::AttemptRecord& a) {
-    if (results_file_.empty()) return;
-    const bool fresh = !std::ifstream(results_file_).good();
-    std::ofstream out(results_file_, std::ios::app);
-    if (fresh) {
-      out << "round,attempt,success,object,confidence,candidates,planning_ms,execution_s,reason\n";
-    }
-    out << round << ',' << a.index << ',' << (a.success ? 1 : 0) << ',' << a.object_name << ','
-        << a.confidence << ',' << a.num_candidates << ',' << a.planning_ms << ',' << a.execution_s
-        << ",\"" << a.reason << "\"\n";
   }
 
   void publishExecutedGrasp(const geometry_msgs::PoseStamped& pose,
@@ -547,8 +500,8 @@ class PickExecutorNode {
   ros::NodeHandle nh_;
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
-  std::unique_ptr<ev::GraspScreen> screen_, screen_without_camera_;
-  bool screen_enabled_ = true, best_over_objects_ = false;
+  std::unique_ptr<cl::PickPlanner> planner_;
+  std::unique_ptr<cl::AttemptCsv> results_;  ///< ~results_file, appended
   std::string camera_frame_;
   double table_height_ = 0.0;
   ros::Publisher status_pub_, marker_pub_;
@@ -561,7 +514,7 @@ class PickExecutorNode {
   bool reset_scene_ = true, filter_collisions_ = true, shutdown_when_done_ = false;
   double confidence_threshold_ = 0.0, settle_time_ = 0.5, perception_timeout_ = 10.0;
   double service_timeout_ = 60.0;
-  ev::RoundRules rules_;
+  cl::RoundRules rules_;
   std::int64_t next_grasp_seed_ = 0;
   ros::Time last_action_;
   std::mutex mutex_;

@@ -11,7 +11,7 @@
 //             bad input (unknown scene type, count outside 1..20, unknown object) gives
 //             success = false and a message saying what was wrong; nothing changes then.
 //             ~execute_grasp (graspldm_ros/ExecuteGrasp): a free-floating Panda / WidowX gripper
-//             executes the grasp in this world (sim::PickExecutor, VGN's pre-grasp / approach /
+//             executes the grasp in this world (sim::PickSimulator, VGN's pre-grasp / approach /
 //             close / lift protocol of ~pick_config); the objects are stepped with it, the
 //             gripper leaves the world afterwards, and a grasped object is removed on request
 //             (its tf frame stops). Poses must be in ~world_frame (or have an empty frame).
@@ -437,7 +437,7 @@ class SimWorldNode {
   }
 
   /// The executor for a gripper name ("" = panda), built on first use.
-  const sim::PickExecutor& executor(std::string name) {
+  const sim::PickSimulator& executor(std::string name) {
     std::transform(name.begin(), name.end(), name.begin(), ::tolower);
     if (name.empty()) name = "panda";
     auto it = executors_.find(name);
@@ -446,7 +446,7 @@ class SimWorldNode {
         throw std::invalid_argument("unknown gripper '" + name + "' (panda, widowx)");
       }
       const auto model = graspldm_ros::core::GripperModel::load(name, urdf_dir_);
-      it = executors_.emplace(name, std::make_unique<sim::PickExecutor>(model, pick_params_)).first;
+      it = executors_.emplace(name, std::make_unique<sim::PickSimulator>(model, pick_params_)).first;
     }
     return *it->second;
   }
@@ -507,7 +507,7 @@ class SimWorldNode {
   cv::Mat depth_, mask_;
   std::string urdf_dir_;
   sim::PickExecutionParams pick_params_;
-  std::map<std::string, std::unique_ptr<sim::PickExecutor>> executors_;
+  std::map<std::string, std::unique_ptr<sim::PickSimulator>> executors_;
 };
 
 }  // namespace

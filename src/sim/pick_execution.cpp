@@ -276,19 +276,19 @@ std::string toString(PickResult::Outcome outcome) {
 
 // ---- executor ---------------------------------------------------------------------------------
 
-PickExecutor::PickExecutor(const core::GripperModel& gripper, const PickExecutionParams& params)
+PickSimulator::PickSimulator(const core::GripperModel& gripper, const PickExecutionParams& params)
     : params_(params) {
   params_.validate();
   shapes_ = std::make_unique<GripperShapes>(gripper, params_.gripper);
 }
 
-PickExecutor::~PickExecutor() = default;
+PickSimulator::~PickSimulator() = default;
 
-double PickExecutor::successOpening() const {
+double PickSimulator::successOpening() const {
   return std::max(params_.min_opening, params_.min_opening_fraction * gripper().maxOpening());
 }
 
-PickResult PickExecutor::execute(SimWorld& world, const core::Grasp& grasp,
+PickResult PickSimulator::execute(SimWorld& world, const core::Grasp& grasp,
                                  bool remove_grasped_object) const {
   const auto wall_start = std::chrono::steady_clock::now();
   // Everything with the gripper in the world happens inside this lambda: its GripperBodies leave

@@ -1,5 +1,6 @@
-// declutter: the clutter-removal benchmark (VGN / GIGA / IGD protocol, DESIGN.md §9) run in-process
-// with eval::DeclutterRunner — no ROS, deterministic, resumable.
+// declutter: the clutter-removal benchmark (VGN / GIGA / IGD protocol, docs/pick_pipeline.md) run in-process
+// with clutter::DeclutterRunner — no ROS, deterministic, resumable; the LDM through
+// generator::GraspGenerator, the generation service's core (clutter/generator_source.h).
 //
 //   declutter --method ldm --model DIR --scene packed,pile --rounds 100 --seeds 5 --noise dex
 //             --sampling-rounds 9 --out results/ldm_n9
@@ -14,7 +15,8 @@
 //   --rounds R --seeds S    R rounds for each of the seeds 0 .. S-1
 //   --objects N             objects per scene (5)
 //   --gripper NAME          panda | widowx (ldm: the model's gripper)
-//   --sampling-rounds N     ldm: N batches of --num-grasps per attempt, pooled (IGD's N)
+//   --sampling-rounds N     ldm: N batches of --num-grasps per attempt, the best --num-grasps
+//                           of them kept (generator::GraspGenerator, as the service samples)
 //   --num-grasps K --steps T --sampler ddim|ddpm|vae --confidence C   ldm sampling
 //   --temperature T         ldm: initial-noise scale of the sampler (default 0.5, as the generator)
 //   --no-critic             ldm: rank by the VAE class head even when the model has a critic
@@ -31,50 +33,17 @@
 #include <vector>
 
 #include "graspldm_ros/core/cli_numbers.h"
-#include "graspldm_ros/eval/declutter_runner.h"
+#include "graspldm_ros/clutter/declutter_runner.h"
 #ifdef GRASPLDM_DECLUTTER_WITH_MODEL
+#include "graspldm_ros/clutter/generator_source.h"
 #include "graspldm_ros/model/grasp_ldm.h"
 #endif
 
-namespace eval = graspldm_ros::eval;
+namespace clutter = graspldm_ros::clutter;
 namespace core = graspldm_ros::core;
 namespace cli = graspldm_ros::core::cli;
 
 namespace {
-
-#ifdef GRASPLDM_DECLUTTER_WITH_MODEL
-namespace model = graspldm_ros::model;
-
-/// GraspLDM as a grasp source: N sampling rounds of K grasps on the target cluster, pooled,
-/// ranked by confidence, those below the threshold dropped.
-class LdmSource : public eval::GraspSource {
- public:
-  LdmSource(std::unique_ptr<model::GraspLdm> m, model::SampleOptions options, int rounds, double threshold)
-      : model_(std::move(m)), options_(options), rounds_(rounds), threshold_(threshold) {}
-  std::string name() const override { return "ldm"; }
-  std::vector<core::Grasp> propose(const eval::GraspQuery& q) override {
-    std::vector<core::Grasp> all;
-    for (int r = 0; r < rounds_; ++r) {
-      model::SampleOptions o = options_;
-      o.seed = q.seed * 131u + static_cast<std::uint64_t>(r);
-      o.camera = q.camera;
-      for (core::Grasp& g : model_->generate(q.object.points, o).grasps) {
-        if (g.confidence >= threshold_) all.push_back(std::move(g));
-      }
-    }
-    std::stable_sort(all.begin(), all.end(),
-                     [](const core::Grasp& a, const core::Grasp& b) { return a.confidence > b.confidence; });
-    return all;
-  }
-  const model::ModelInfo& info() const { return model_->info(); }
-
- private:
-  std::unique_ptr<model::GraspLdm> model_;
-  model::SampleOptions options_;
-  int rounds_;
-  double threshold_;
-};
-#endif
 
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
@@ -116,7 +85,7 @@ int main(int argc, char** argv) {
       if (args[i] == "--config") config_path = cli::requireFile("--config", value(i));
     }
     // A missing file is an error (naming it), never the built-in defaults.
-    eval::DeclutterConfig config = eval::DeclutterConfig::fromYaml(config_path);
+    clutter::DeclutterConfig config = clutter::DeclutterConfig::fromYaml(config_path);
     if (config.urdf_dir.empty()) config.urdf_dir = std::string(GRASPLDM_PACKAGE_DIR) + "/urdf";
     std::string method = "baseline", model_dir, label, sampler = "ddim";
     int sampling_rounds = 1, num_grasps = 100, steps = 10, threads = 1, perturbations = 0;
@@ -166,7 +135,7 @@ int main(int argc, char** argv) {
       else if (a == "--critic-perturbations")
         perturbations = cli::parseInt(a, value(i), 0);
       else if (a == "--target-selection")
-        config.target_selection = value(i);
+        config.planner.target_selection = value(i);
       else if (a == "--out")
         config.out_dir = value(i);
       else if (a == "--no-resume")
@@ -179,28 +148,35 @@ int main(int argc, char** argv) {
     if (sampling_rounds < 1) return usage("--sampling-rounds must be >= 1");
     if (perturbations < 0) return usage("--critic-perturbations must be >= 0");
 
-    std::unique_ptr<eval::GraspSource> source;
+    std::unique_ptr<clutter::GraspSource> source;
     if (method == "baseline") {
       config.baseline.table_height = 0.0;
-      source = std::make_unique<eval::TopDownBaseline>(config.baseline);
+      source = std::make_unique<clutter::TopDownBaseline>(config.baseline);
       config.method = label.empty() ? "baseline" : label;
     } else if (method == "ldm") {
 #ifdef GRASPLDM_DECLUTTER_WITH_MODEL
       if (model_dir.empty()) return usage("--method ldm needs --model DIR");
+      namespace model = graspldm_ros::model;
+      namespace generator = graspldm_ros::generator;
       model::setNumThreads(threads);
-      model::SampleOptions options;
+      // The service's core and options (generator_node: its defaults with a request's fields).
+      generator::GenerationOptions options;
       options.num_grasps = num_grasps;
       options.sampler = model::parseSampler(sampler);
-      options.steps = steps;
+      options.sampling_steps = steps;
+      options.sampling_rounds = sampling_rounds;
       options.temperature = temperature;
       options.use_critic = use_critic;
       options.critic_perturbation.count = perturbations;
-      auto ldm =
-          std::make_unique<LdmSource>(model::GraspLdm::load(model_dir), options, sampling_rounds, confidence);
-      if (!gripper_given) config.gripper = ldm->info().gripper;
-      if (config.gripper != ldm->info().gripper) {
-        return usage(("the model is for the " + ldm->info().gripper + " gripper").c_str());
+      options.confidence_threshold = confidence;
+      std::shared_ptr<const model::GraspLdm> m = model::GraspLdm::load(model_dir);
+      if (!gripper_given) config.gripper = m->info().gripper;
+      if (config.gripper != m->info().gripper) {
+        return usage(("the model is for the " + m->info().gripper + " gripper").c_str());
       }
+      auto gen = std::make_shared<const generator::GraspGenerator>(
+          m, core::GripperModel::load(config.gripper, config.urdf_dir));
+      auto ldm = std::make_unique<clutter::GeneratorSource>(gen, options);
       source = std::move(ldm);
       config.method = !label.empty()        ? label
                       : sampling_rounds > 1 ? "ldm_n" + std::to_string(sampling_rounds)
@@ -212,9 +188,9 @@ int main(int argc, char** argv) {
     } else {
       return usage(("unknown --method " + method).c_str());
     }
-    eval::DeclutterRunner runner(config, *source);
-    const std::vector<eval::RoundRecord> records = runner.run(&std::cout);
-    const auto table = eval::makeResultsTable(eval::computeMetrics(records));
+    clutter::DeclutterRunner runner(config, *source);
+    const std::vector<clutter::RoundRecord> records = runner.run(&std::cout);
+    const auto table = clutter::makeResultsTable(clutter::computeMetrics(records));
     std::cout << "\n" << table.markdown();
     if (!config.out_dir.empty()) std::cout << "results in " << config.out_dir << "\n";
     return 0;

@@ -13,7 +13,8 @@
 
 #include "data/dataset_generator.h"
 #include "graspldm_ros/data/object_library.h"
-#include "graspldm_ros/eval/declutter_runner.h"
+#include "graspldm_ros/clutter/declutter_runner.h"
+#include "graspldm_ros/clutter/pick_planner.h"
 #include "graspldm_ros/model/critic_trainer.h"
 #include "graspldm_ros/model/grasp_critic.h"
 #include "graspldm_ros/model/model_config.h"
@@ -35,7 +36,9 @@ std::function<void(const std::string&)> parserFor(const std::string& name) {
   if (name == "trial_protocol.yaml") return [](const std::string& p) { gs::sim::TrialProtocol::fromYaml(p); };
   if (name == "pick_execution.yaml")
     return [](const std::string& p) { gs::sim::PickExecutionParams::fromYaml(p); };
-  if (name == "declutter.yaml") return [](const std::string& p) { gs::eval::DeclutterConfig::fromYaml(p); };
+  if (name == "declutter.yaml") return [](const std::string& p) { gs::clutter::DeclutterConfig::fromYaml(p); };
+  if (name == "pick_planner.yaml")
+    return [](const std::string& p) { gs::clutter::PickPlannerParams::fromYaml(p); };
   if (starts("train_")) return [](const std::string& p) { gs::model::readTrainConfig(p); };
   if (starts("critic_")) return [](const std::string& p) { gs::model::readCriticTrainConfig(p); };
   if (starts("objects_"))
@@ -98,7 +101,7 @@ TEST(ShippedConfigs, EveryConfigAndModelFileLoadsWithItsParser) {
   }
   // What is shipped today; fewer means the listing above found less than it should.
   EXPECT_EQ(loaded["trial"], 1);
-  EXPECT_EQ(loaded["pick"], 1);
+  EXPECT_EQ(loaded["pick"], 2);  // pick_execution.yaml, pick_planner.yaml
   EXPECT_EQ(loaded["declutter"], 1);
   EXPECT_EQ(loaded["train"], 2);
   EXPECT_EQ(loaded["critic"], 2);

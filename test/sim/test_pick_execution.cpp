@@ -57,7 +57,7 @@ int numConstraints(SimWorld& world) { return world.dynamicsWorld().getNumConstra
 TEST(PickExecution, PandaTopDownGraspLiftsTheCube) {
   auto world = cubeWorld(0.05);
   const core::GripperModel panda = gripper("panda");
-  const PickExecutor executor(panda);
+  const PickSimulator executor(panda);
   const int bodies = numBodies(*world), constraints = numConstraints(*world);
   const double z0 = world->objectPose("object_1").translation().z();
   const double t0 = world->simTime();
@@ -86,7 +86,7 @@ TEST(PickExecution, PandaTopDownGraspLiftsTheCube) {
 TEST(PickExecution, RemovesTheGraspedObjectWhenAsked) {
   auto world = cubeWorld(0.05);
   const core::GripperModel panda = gripper("panda");
-  const PickExecutor executor(panda);
+  const PickSimulator executor(panda);
   const PickResult r =
       executor.execute(*world, topDown(panda, kCubeCentreXY + Eigen::Vector3d(0, 0, 0.025)), true);
   ASSERT_TRUE(r.success) << r.reason;
@@ -98,7 +98,7 @@ TEST(PickExecution, RemovesTheGraspedObjectWhenAsked) {
 TEST(PickExecution, GraspBesideTheCubeClosesOnAir) {
   auto world = cubeWorld(0.05);
   const core::GripperModel panda = gripper("panda");
-  const PickExecutor executor(panda);
+  const PickSimulator executor(panda);
   const Eigen::Isometry3d before = world->objectPose("object_1");
   const PickResult r =
       executor.execute(*world, topDown(panda, kCubeCentreXY + Eigen::Vector3d(0, 0.10, 0.025)));
@@ -113,7 +113,7 @@ TEST(PickExecution, GraspBesideTheCubeClosesOnAir) {
 TEST(PickExecution, PreGraspInsideTheCubeIsACollision) {
   auto world = cubeWorld(0.05);
   const core::GripperModel panda = gripper("panda");
-  const PickExecutor executor(panda);
+  const PickSimulator executor(panda);
   const int bodies = numBodies(*world);
   const double t0 = world->simTime();
   // TCP 4 cm beside the centre and 5 cm under it: at the pre-grasp (5 cm back = up) the −x
@@ -132,7 +132,7 @@ TEST(PickExecution, FingerHittingTheCubeStopsTheApproach) {
   auto world = cubeWorld(0.05);
   const core::GripperModel panda = gripper("panda");
   const PickResult r =
-      PickExecutor(panda).execute(*world, topDown(panda, kCubeCentreXY + Eigen::Vector3d(0.03, 0, 0.025)));
+      PickSimulator(panda).execute(*world, topDown(panda, kCubeCentreXY + Eigen::Vector3d(0.03, 0, 0.025)));
   EXPECT_EQ(r.outcome, PickResult::Outcome::kCollisionDuringApproach) << r.reason;
   EXPECT_EQ(r.reason, "collision during approach with object_1");
   EXPECT_GT(r.approach_distance, 0.0);
@@ -144,7 +144,7 @@ TEST(PickExecution, FingerHittingTheCubeStopsTheApproach) {
   ignore.approach_contact = PickExecutionParams::ApproachContact::kIgnore;
   auto world2 = cubeWorld(0.05);
   const PickResult r2 =
-      PickExecutor(panda, ignore)
+      PickSimulator(panda, ignore)
           .execute(*world2, topDown(panda, kCubeCentreXY + Eigen::Vector3d(0.03, 0, 0.025)));
   EXPECT_NE(r2.outcome, PickResult::Outcome::kCollisionDuringApproach);
   EXPECT_NEAR(r2.approach_distance, 0.05, 1e-9);
@@ -154,7 +154,7 @@ TEST(PickExecution, TableUnderTheFingertipsIsACollision) {
   auto world = cubeWorld(0.05);
   const core::GripperModel panda = gripper("panda");
   const PickResult r =
-      PickExecutor(panda).execute(*world, topDown(panda, kCubeCentreXY + Eigen::Vector3d(0, 0.12, 0.002)));
+      PickSimulator(panda).execute(*world, topDown(panda, kCubeCentreXY + Eigen::Vector3d(0, 0.12, 0.002)));
   EXPECT_EQ(r.outcome, PickResult::Outcome::kCollisionDuringApproach) << r.reason;
   EXPECT_EQ(r.contact_name, "table");
   EXPECT_EQ(r.reason, "collision during approach with the table");
@@ -168,7 +168,7 @@ TEST(PickExecution, WidowXLiftsASmallCube) {
   const core::GripperModel widowx = gripper("widowx");
   const double z0 = world->objectPose("object_1").translation().z();
   const PickResult r =
-      PickExecutor(widowx).execute(*world, topDown(widowx, kCubeCentreXY + Eigen::Vector3d(0, 0, 0.02)));
+      PickSimulator(widowx).execute(*world, topDown(widowx, kCubeCentreXY + Eigen::Vector3d(0, 0, 0.02)));
   EXPECT_TRUE(r.success) << r.reason;
   EXPECT_EQ(r.object_name, "object_1");
   EXPECT_NEAR(r.grasped_pose.translation().z() - z0, 0.10, 0.01);
@@ -188,7 +188,7 @@ TEST(PickExecution, PandaHoldsTheBallAtItsEquator) {
   world->step(0.5);
   const Eigen::Vector3d centre = world->objectPose("object_1").translation();
   const core::GripperModel panda = gripper("panda");
-  const PickResult r = PickExecutor(panda).execute(*world, topDown(panda, centre));
+  const PickResult r = PickSimulator(panda).execute(*world, topDown(panda, centre));
   EXPECT_TRUE(r.success) << r.reason;
   EXPECT_NEAR(r.final_opening, 0.06, 0.004);
   EXPECT_NEAR(r.grasped_pose.translation().z() - centre.z(), 0.10, 0.01);
@@ -196,7 +196,7 @@ TEST(PickExecution, PandaHoldsTheBallAtItsEquator) {
 
 TEST(PickExecution, SameWorldStateGivesTheSameResult) {
   const core::GripperModel panda = gripper("panda");
-  const PickExecutor executor(panda);
+  const PickSimulator executor(panda);
   // Slightly off-centre and turned, so contacts are not symmetric.
   core::Grasp grasp = topDown(panda, kCubeCentreXY + Eigen::Vector3d(0.004, -0.003, 0.02));
   grasp.pose.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) * grasp.pose.linear();
@@ -219,7 +219,7 @@ TEST(PickExecution, InvalidGraspIsReportedNotThrown) {
   const core::GripperModel panda = gripper("panda");
   core::Grasp grasp = topDown(panda, kCubeCentreXY);
   grasp.pose.translation().x() = std::nan("");
-  const PickResult r = PickExecutor(panda).execute(*world, grasp);
+  const PickResult r = PickSimulator(panda).execute(*world, grasp);
   EXPECT_EQ(r.outcome, PickResult::Outcome::kInvalidGrasp);
   EXPECT_FALSE(r.success);
   EXPECT_EQ(numBodies(*world), 2);

@@ -130,13 +130,13 @@ struct PickResult {
 };
 std::string toString(PickResult::Outcome outcome);  ///< "success", "collision_at_pre_grasp", ...
 
-class PickExecutor {
+class PickSimulator {
  public:
   /// Builds the gripper's Bullet shapes once. Throws PickExecutionError for invalid parameters.
-  PickExecutor(const core::GripperModel& gripper, const PickExecutionParams& params = {});
-  ~PickExecutor();
-  PickExecutor(const PickExecutor&) = delete;
-  PickExecutor& operator=(const PickExecutor&) = delete;
+  PickSimulator(const core::GripperModel& gripper, const PickExecutionParams& params = {});
+  ~PickSimulator();
+  PickSimulator(const PickSimulator&) = delete;
+  PickSimulator& operator=(const PickSimulator&) = delete;
 
   /// Executes `grasp` (pose = gripper base frame in the world, project convention; width is
   /// used only with open_fully = false). Never throws for a bad grasp (outcome kInvalidGrasp);

@@ -13,11 +13,11 @@
 #include <utility>
 
 #include "../support/temp_dir.h"
-#include "graspldm_ros/eval/declutter_results.h"
-#include "graspldm_ros/eval/declutter_runner.h"
+#include "graspldm_ros/clutter/declutter_results.h"
+#include "graspldm_ros/clutter/declutter_runner.h"
 #include "graspldm_ros/report/csv.h"
 
-namespace graspldm_ros::eval {
+namespace graspldm_ros::clutter {
 namespace {
 
 DeclutterConfig smallConfig() {
@@ -153,50 +153,58 @@ TEST(DeclutterConfig, ReadsAndValidatesTheDepthFilterKeys) {
   EXPECT_GT(d.depth_filter.jump_edge_threshold, 0.0f);
 }
 
-TEST(DeclutterConfig, ReadsAndValidatesTheGraspScreeningKeys) {
+TEST(DeclutterConfig, ReadsAndValidatesThePlannerKeys) {
   test_support::TempDir dir("declutter_screen");
   {
     std::ofstream out(dir.file("screen.yaml"));
-    out << "collision_fill_holes_radius: 3\ncollision_shadow_depth: 0.05\napproach_push: 0.02\n"
-           "approach_push_step: 0.004\nmin_pad_depth: 0.01\ntarget_selection: confidence\n"
-           "failed_grasp_radius: 0.03\nfailed_grasp_angle_deg: 45\nfailed_target_distance: 0.01\n"
-           "pass_without_shadow: true\n";
+    out << "collision_fill_holes_radius: 3\nplanner:\n  shadow_depth: 0.05\n  approach_push: 0.02\n"
+           "  approach_push_step: 0.004\n  min_pad_depth: 0.01\n  target_selection: confidence\n"
+           "  failed_grasp_radius: 0.03\n  failed_grasp_angle_deg: 45\n  failed_target_distance: 0.01\n"
+           "  pass_without_shadow: false\n";
   }
   const DeclutterConfig c = DeclutterConfig::fromYaml(dir.file("screen.yaml"));
   EXPECT_EQ(c.collision_fill_holes_radius, 3);
-  EXPECT_DOUBLE_EQ(c.collision_shadow_depth, 0.05);
-  EXPECT_DOUBLE_EQ(c.approach_push, 0.02);
-  EXPECT_DOUBLE_EQ(c.approach_push_step, 0.004);
-  EXPECT_DOUBLE_EQ(c.min_pad_depth, 0.01);
-  EXPECT_EQ(c.target_selection, "confidence");
+  EXPECT_DOUBLE_EQ(c.planner.shadow_depth, 0.05);
+  EXPECT_DOUBLE_EQ(c.screening().shadow_depth, 0.05);
+  EXPECT_DOUBLE_EQ(c.planner.approach_push, 0.02);
+  EXPECT_DOUBLE_EQ(c.planner.approach_push_step, 0.004);
+  EXPECT_DOUBLE_EQ(c.planner.min_pad_depth, 0.01);
+  EXPECT_EQ(c.planner.target_selection, "confidence");
   EXPECT_DOUBLE_EQ(c.screening().failed_grasp_radius, 0.03);
   EXPECT_NEAR(c.screening().failed_grasp_angle, M_PI / 4.0, 1e-12);
   EXPECT_DOUBLE_EQ(c.screening().failed_target_distance, 0.01);
-  EXPECT_TRUE(c.screening().pass_without_shadow);
-  EXPECT_FALSE(DeclutterConfig{}.screening().pass_without_shadow);  // off unless configured
+  EXPECT_FALSE(c.screening().pass_without_shadow);
+  EXPECT_TRUE(DeclutterConfig{}.screening().pass_without_shadow);  // the planner's defaults
+  // The pick protocol's approach geometry is the screen's.
+  EXPECT_DOUBLE_EQ(c.screening().pre_grasp_distance, c.pick.pre_grasp_distance);
   const auto rejects = [&](const std::string& yaml) {
     std::ofstream(dir.file("bad.yaml")) << yaml << "\n";
     EXPECT_THROW(DeclutterConfig::fromYaml(dir.file("bad.yaml")), std::runtime_error) << yaml;
   };
-  rejects("target_selection: nearest");
+  rejects("planner: {target_selection: nearest}");
   rejects("collision_fill_holes_radius: 9");
-  rejects("collision_shadow_depth: -0.01");
-  rejects("approach_push: 0.2");
-  rejects("approach_push_step: 0");
-  rejects("min_pad_depth: -1");
-  rejects("failed_grasp_radius: -0.02");
-  rejects("failed_grasp_angle_deg: 200");
-  rejects("failed_target_distance: 2");
-  rejects("pass_without_shadow: sometimes");
-  // The shipped benchmark config uses every screening step (docs/pick_pipeline.md's declutter figures).
+  rejects("planner: {shadow_depth: -0.01}");
+  rejects("planner: {approach_push: 0.2}");
+  rejects("planner: {approach_push_step: 0}");
+  rejects("planner: {min_pad_depth: -1}");
+  rejects("planner: {failed_grasp_radius: -0.02}");
+  rejects("planner: {failed_grasp_angle_deg: 200}");
+  rejects("planner: {failed_target_distance: 2}");
+  rejects("planner: {pass_without_shadow: sometimes}");
+  rejects("collision_shadow_depth: 0.04");  // moved into the planner's schema
+  rejects("planner_config: nope.yaml");
+  // The shipped benchmark config names the shipped planner file: the same values the node loads.
   const DeclutterConfig d =
       DeclutterConfig::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/declutter.yaml");
+  const PickPlannerParams shipped =
+      PickPlannerParams::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/pick_planner.yaml");
   EXPECT_GT(d.collision_fill_holes_radius, 0);
-  EXPECT_GT(d.collision_shadow_depth, 0.0);
-  EXPECT_GT(d.approach_push, 0.0);
-  EXPECT_GT(d.min_pad_depth, 0.0);
-  EXPECT_GT(d.failed_grasp_radius, 0.0);
-  EXPECT_GT(d.failed_target_distance, 0.0);
+  EXPECT_DOUBLE_EQ(d.planner.shadow_depth, shipped.shadow_depth);
+  EXPECT_GT(d.planner.shadow_depth, 0.0);
+  EXPECT_GT(d.planner.approach_push, 0.0);
+  EXPECT_GT(d.planner.min_pad_depth, 0.0);
+  EXPECT_GT(d.planner.failed_grasp_radius, 0.0);
+  EXPECT_GT(d.planner.failed_target_distance, 0.0);
   EXPECT_TRUE(d.screening().pass_without_shadow);
 }
 
@@ -228,8 +236,8 @@ TEST(DeclutterConfig, RejectsUnknownKeysWrongTypesAndMissingFiles) {
             "declutter config " + file + ":1: 'seeds[1]' must be a non-negative integer, got 'x'");
   EXPECT_EQ(declutterError(dir, "scenes: {packed: 1}\n"),
             "declutter config " + file + ":1: 'scenes' must be a string, got a map");
-  EXPECT_EQ(declutterError(dir, "filter_collisions: maybe\n"),
-            "declutter config " + file + ":1: 'filter_collisions' must be true or false, got 'maybe'");
+  EXPECT_EQ(declutterError(dir, "planner:\n  screen: maybe\n"),
+            "pick planner config " + file + ":2: 'planner.screen' must be true or false, got 'maybe'");
   // The inline pick map: its own keys, named below `pick`.
   EXPECT_EQ(declutterError(dir, "rounds: 1\npick:\n  motion: {lift_mode: vgn}\n  fingers: {opne_fully: true}\n"),
             "pick execution parameters " + file +
@@ -286,9 +294,9 @@ TEST(DeclutterRunner, FilteredRoundUnderPerPixelNoiseRuns) {
   c.depth_filter.jump_edge_radius = 2;
   // ... and with every grasp-screening step on (filled rims, shadows, push, pad depth).
   c.collision_fill_holes_radius = 4;
-  c.collision_shadow_depth = 0.04;
-  c.approach_push = 0.01;
-  c.min_pad_depth = 0.008;
+  c.planner.shadow_depth = 0.04;
+  c.planner.approach_push = 0.01;
+  c.planner.min_pad_depth = 0.008;
   DeclutterRunner runner(c, baseline);
   const RoundRecord r = runner.runRound("packed", "depth", 0, 0);
   EXPECT_GE(r.numAttempts(), 1) << toString(r.end);
@@ -296,4 +304,4 @@ TEST(DeclutterRunner, FilteredRoundUnderPerPixelNoiseRuns) {
 }
 
 }  // namespace
-}  // namespace graspldm_ros::eval
+}  // namespace graspldm_ros::clutter

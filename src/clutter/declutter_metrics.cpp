@@ -1,4 +1,4 @@
-#include "graspldm_ros/eval/declutter_metrics.h"
+#include "graspldm_ros/clutter/declutter_metrics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <tuple>
 
-namespace graspldm_ros::eval {
+namespace graspldm_ros::clutter {
 namespace {
 
 const std::vector<std::pair<RoundEnd, std::string>>& endNames() {
@@ -300,4 +300,4 @@ std::vector<std::vector<std::string>> ResultsTable::csvRows() const {
   return out;
 }
 
-}  // namespace graspldm_ros::eval
+}  // namespace graspldm_ros::clutter

@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "graspldm_ros/eval/declutter_metrics.h"
+#include "graspldm_ros/clutter/declutter_metrics.h"
 
-namespace graspldm_ros::eval {
+namespace graspldm_ros::clutter {
 namespace {
 
 AttemptRecord attempt(bool success) {
@@ -207,4 +207,4 @@ TEST(ResultsTable, CellFormat) {
 }
 
 }  // namespace
-}  // namespace graspldm_ros::eval
+}  // namespace graspldm_ros::clutter

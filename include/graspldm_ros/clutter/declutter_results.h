@@ -3,7 +3,7 @@
 //   attempts.csv  one row per executed grasp (round key, index, success, reason, object, ...)
 //   rounds.csv    one row per finished round (key, scene seed, objects placed, attempts,
 //                 successes, end reason, times) — a round counts as done once its row is here;
-//   summary.md    the IGD Table 1 layout (eval::ResultsTable) plus per-seed GSR / DR;
+//   summary.md    the IGD Table 1 layout (clutter::ResultsTable) plus per-seed GSR / DR;
 //   summary.csv   the same table as numbers;
 //   results.png   bar chart of GSR / DR per method (noise).
 // A round's attempts are written just before its round row; attempts of a round without a row
@@ -15,13 +15,13 @@
 #include <string>
 #include <vector>
 
-#include "graspldm_ros/eval/declutter_metrics.h"
+#include "graspldm_ros/clutter/declutter_metrics.h"
 
 namespace graspldm_ros::report {
 class CsvWriter;
 }
 
-namespace graspldm_ros::eval {
+namespace graspldm_ros::clutter {
 
 class DeclutterResults {
  public:
@@ -48,4 +48,4 @@ class DeclutterResults {
   std::unique_ptr<report::CsvWriter> attempts_, rounds_csv_;
 };
 
-}  // namespace graspldm_ros::eval
+}  // namespace graspldm_ros::clutter

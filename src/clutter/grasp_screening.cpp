@@ -1,4 +1,4 @@
-#include "graspldm_ros/eval/grasp_screening.h"
+#include "graspldm_ros/clutter/grasp_screening.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include <Eigen/Geometry>
 
-namespace graspldm_ros::eval {
+namespace graspldm_ros::clutter {
 
 void GraspScreeningParams::validate() const {
   const auto check = [](bool ok, const char* what) {
@@ -198,4 +198,4 @@ ScreenedGrasp GraspScreen::select(std::size_t num_targets,
   return best;
 }
 
-}  // namespace graspldm_ros::eval
+}  // namespace graspldm_ros::clutter

@@ -1,7 +1,7 @@
 // Screening of proposed grasps before one is executed, in a scene seen by one depth camera: the
-// fast checks between the generator's ranking and the robot (issue 8's "re-rank the top
-// candidates"). Used by the declutter benchmark (eval::DeclutterRunner) and by
-// pick_executor_node, so that both execute the same grasp for the same proposals.
+// fast checks between the generator's ranking and the robot (re-ranking the top candidates).
+// clutter::PickPlanner runs it for the declutter benchmark and for pick_executor_node, so that
+// both execute the same grasp for the same proposals.
 //
 // For each grasp, best first:
 //  1. approach path (quality::GripperCollisionChecker::checkApproach, pre-grasp distance back
@@ -25,8 +25,8 @@
 // failure memory 92.0 / 84.6 on 5 seeds × 100 rounds.
 //
 // ROS-free (unit-tested without a master).
-#ifndef GRASPLDM_ROS_EVAL_GRASP_SCREENING_H
-#define GRASPLDM_ROS_EVAL_GRASP_SCREENING_H
+#ifndef GRASPLDM_ROS_CLUTTER_GRASP_SCREENING_H
+#define GRASPLDM_ROS_CLUTTER_GRASP_SCREENING_H
 
 #include <cstddef>
 #include <functional>
@@ -40,7 +40,7 @@
 #include "graspldm_ros/perception/occlusion_shadow.h"
 #include "graspldm_ros/quality/gripper_collision.h"
 
-namespace graspldm_ros::eval {
+namespace graspldm_ros::clutter {
 
 struct GraspScreeningParams {
   double point_radius = 0.002;        ///< m, each obstacle point is a ball of this radius
@@ -150,6 +150,6 @@ class GraspScreen {
   mutable std::size_t last_calls_ = 0, last_candidates_ = 0;
 };
 
-}  // namespace graspldm_ros::eval
+}  // namespace graspldm_ros::clutter
 
-#endif  // GRASPLDM_ROS_EVAL_GRASP_SCREENING_H
+#endif  // GRASPLDM_ROS_CLUTTER_GRASP_SCREENING_H

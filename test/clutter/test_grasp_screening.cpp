@@ -1,4 +1,4 @@
-// eval::GraspScreen on synthetic scenes with the Panda: the push, the pad test, the occlusion
+// clutter::GraspScreen on synthetic scenes with the Panda: the push, the pad test, the occlusion
 // shadow of a neighbour and the relaxed pass each change which grasp is executed.
 #include <gtest/gtest.h>
 
@@ -6,9 +6,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include "graspldm_ros/eval/grasp_screening.h"
+#include "graspldm_ros/clutter/grasp_screening.h"
 
-namespace graspldm_ros::eval {
+namespace graspldm_ros::clutter {
 namespace {
 
 const core::GripperModel& panda() {
@@ -285,4 +285,4 @@ TEST(GraspScreen, RejectsBadParamsAndScenes) {
 }
 
 }  // namespace
-}  // namespace graspldm_ros::eval
+}  // namespace graspldm_ros::clutter

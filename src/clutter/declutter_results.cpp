@@ -1,4 +1,4 @@
-#include "graspldm_ros/eval/declutter_results.h"
+#include "graspldm_ros/clutter/declutter_results.h"
 
 #include <cmath>
 #include <filesystem>
@@ -7,18 +7,17 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "graspldm_ros/clutter/pick_planner.h"
 #include "graspldm_ros/report/csv.h"
 #include "graspldm_ros/report/plot.h"
 
-namespace graspldm_ros::eval {
+namespace graspldm_ros::clutter {
 namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kAttemptHeader = {
-    "method",        "scene",      "noise",          "seed",        "round",
-    "attempt",       "success",    "reason",         "object_name", "target",
-    "final_opening", "confidence", "num_candidates", "planning_ms", "execution_s"};
+// The attempt rows are pick_executor_node's too (clutter::AttemptCsv).
+const std::vector<std::string>& kAttemptHeader = attemptCsvHeader();
 const std::vector<std::string> kRoundHeader = {
     "method",   "scene",     "noise", "seed",         "round",    "scene_seed", "objects_placed",
     "attempts", "successes", "end",   "objects_left", "sim_time", "wall_time"};
@@ -105,10 +104,7 @@ DeclutterResults::~DeclutterResults() = default;
 void DeclutterResults::append(const RoundRecord& r) {
   const RoundKey& k = r.key;
   for (const AttemptRecord& a : r.attempts) {
-    attempts_->row({k.method, k.scene, k.noise, std::to_string(k.seed), std::to_string(k.round),
-                    std::to_string(a.index), a.success ? "1" : "0", a.reason, a.object_name, a.target,
-                    num(a.final_opening), num(a.confidence), std::to_string(a.num_candidates),
-                    num(a.planning_ms), num(a.execution_s)});
+    attempts_->row(attemptCsvRow(k, a));
   }
   rounds_csv_->row({k.method, k.scene, k.noise, std::to_string(k.seed), std::to_string(k.round),
                     std::to_string(r.scene_seed), std::to_string(r.objects_placed),
@@ -160,4 +156,4 @@ void DeclutterResults::writeSummary(const std::string& reference_noise) const {
   report::saveBarChart((fs::path(dir_) / "results.png").string(), table.columns, groups, names, options);
 }
 
-}  // namespace graspldm_ros::eval
+}  // namespace graspldm_ros::clutter

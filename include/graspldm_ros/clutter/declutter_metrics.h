@@ -1,4 +1,4 @@
-// Clutter-removal ("declutter") benchmark bookkeeping, ROS-free (DESIGN.md §9): the records of
+// Clutter-removal ("declutter") benchmark bookkeeping, ROS-free (docs/pick_pipeline.md): the records of
 // rounds and attempts, the round-end rules as a small state machine (shared by the in-process
 // declutter runner and the ROS pick executor node), and the metrics and results table.
 //
@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-namespace graspldm_ros::eval {
+namespace graspldm_ros::clutter {
 
 /// Why a round ended.
 enum class RoundEnd {
@@ -172,4 +172,4 @@ ResultsTable makeResultsTable(const std::vector<ConfigMetrics>& metrics,
 /// "88.1", "88.1 ± 1.3", "88.1 (−2.3)" (U+2212 minus, one decimal).
 std::string formatCell(double mean, double stddev, int seeds, double delta);
 
-}  // namespace graspldm_ros::eval
+}  // namespace graspldm_ros::clutter

@@ -1,22 +1,21 @@
-// The clutter-removal benchmark run in-process, without ROS, deterministic (DESIGN.md §9).
+// The clutter-removal benchmark run in-process, without ROS, deterministic (docs/pick_pipeline.md).
 //
 // Per round: SimWorld::reset(scene, scene seed, 5 objects); then until the round ends
-// (eval::RoundState: empty scene, two failures in a row, no grasp found, attempt limit):
+// (clutter::RoundState: empty scene, two failures in a row, no grasp found, attempt limit):
 //   render depth from GIGA's side view → depth noise (sim/depth_noise.h, by name, seeded per
 //   round) → depth pre-filter (perception::DepthFilter: median + flying-pixel test, as
-//   configured; off by default) → world cloud (perception::DepthToCloud) → segmentObjects → targets ordered by the
-//   height of their top (the top of a pile first) → the GraspSource proposes ranked grasps for a
-//   target → with filter_collisions, eval::GraspScreen (eval/grasp_screening.h: approach path
-//   against the table and the observed objects — optionally of a hole-filled second
-//   segmentation —, occlusion shadow, push, pad depth, a relaxed pass) keeps the first that
-//   passes, the next target when none does → it is executed with sim::PickExecutor (remove the
-//   object on success) → the world settles and objects that left the workspace are removed
-//   (VGN's remove_and_wait).
+//   configured; off by default) → world cloud (perception::DepthToCloud) → segmentObjects →
+//   clutter::PickPlanner (clutter/pick_planner.h, the planner pick_executor_node runs: target
+//   order, the GraspSource's grasps, the grasp screen against the observed objects — optionally
+//   of a hole-filled second segmentation —, failure memory) → the grasp is executed with
+//   sim::PickSimulator (remove the object on success) → the world settles and objects that left
+//   the workspace are removed (VGN's remove_and_wait).
 // The scene seed of round r of seed s is s · 100000 + r, so a round can be re-run on its own.
 //
-// GraspSource is the pluggable part: the GraspLDM model (src/tools/declutter.cpp) or the
-// geometric TopDownBaseline below. The runner writes its records through DeclutterResults
-// (eval/declutter_results.h) when an output folder is given, and skips rounds already there.
+// GraspSource is the pluggable part: the GraspLDM model through generator::GraspGenerator
+// (clutter/generator_source.h, as the generation service samples) or the geometric
+// TopDownBaseline below. The runner writes its records through DeclutterResults
+// (clutter/declutter_results.h) when an output folder is given, and skips rounds already there.
 #pragma once
 
 #include <Eigen/Core>
@@ -29,8 +28,9 @@
 
 #include "graspldm_ros/core/grasp.h"
 #include "graspldm_ros/core/gripper_model.h"
-#include "graspldm_ros/eval/declutter_metrics.h"
-#include "graspldm_ros/eval/grasp_screening.h"
+#include "graspldm_ros/clutter/declutter_metrics.h"
+#include "graspldm_ros/clutter/grasp_screening.h"
+#include "graspldm_ros/clutter/pick_planner.h"
 #include "graspldm_ros/perception/depth_filter.h"
 #include "graspldm_ros/perception/object_segmentation.h"
 #include "graspldm_ros/sim/pick_execution.h"
@@ -41,25 +41,7 @@ namespace graspldm_ros::quality {
 class GripperCollisionChecker;
 }
 
-namespace graspldm_ros::eval {
-
-/// What a grasp source sees: the target cluster and the whole segmentation (world frame).
-struct GraspQuery {
-  const perception::SegmentedObject& object;
-  const perception::SegmentationResult& scene;
-  const core::GripperModel& gripper;
-  std::uint64_t seed = 0;  ///< per attempt, for sampling sources
-  std::optional<Eigen::Vector3d> camera;  ///< the depth camera's position, world frame
-};
-
-/// Proposes grasps (project convention, world frame) for one object, best first.
-class GraspSource {
- public:
-  virtual ~GraspSource() = default;
-  virtual std::string name() const = 0;
-  /// Empty: nothing for this object. May throw; the runner then treats it as "no grasp".
-  virtual std::vector<core::Grasp> propose(const GraspQuery& query) = 0;
-};
+namespace graspldm_ros::clutter {
 
 /// The geometric baseline ("simple top grasp"): top-down grasps at the centre of the cluster's
 /// horizontal PCA box, the TCP `grasp_depth` below the cluster's top but at least
@@ -106,8 +88,9 @@ struct DeclutterConfig {
   sim::CameraIntrinsics camera;  ///< VGN: 640 × 480, f = 540
   RoundRules rules;
   TopDownBaselineOptions baseline;        ///< used when the source is the baseline
-  bool filter_collisions = true;          ///< FCL approach check against the clusters + table
-  double collision_point_radius = 0.002;  ///< m
+  /// Target order, grasp screen and failure memory, as pick_executor_node plans them (YAML:
+  /// `planner_config: FILE` relative to this file, or an inline `planner:` map).
+  PickPlannerParams planner;
   /// > 0: the approach check runs against a second segmentation of the depth image whose holes
   /// were filled from the nearest surface within this many pixels (DepthFilterParams::
   /// fill_holes_radius): the rims that stereo, blur and the flying-pixel test cut come back, so
@@ -115,46 +98,18 @@ struct DeclutterConfig {
   /// clusters of the unfilled image (filling closes narrow gaps and joins neighbours). 0 = the
   /// generator's clusters.
   int collision_fill_holes_radius = 0;
-  /// > 0: also the space up to this many metres behind every visible obstacle point along the
-  /// camera's ray (perception/occlusion_shadow.h), except near the target, counts as occupied in
-  /// the approach check: a neighbour's hidden back. 0 = visible points only.
-  double collision_shadow_depth = 0.0;
-  /// > 0: each grasp is first tried this many metres deeper along its approach, then in
-  /// approach_push_step steps back to its own pose; the deepest pose whose approach is free is
-  /// executed (more of the object between the pads; a grasp placed a centimetre high on a low
-  /// object closes over it). 0 = the grasp as proposed.
-  double approach_push = 0.0;
-  double approach_push_step = 0.005;  ///< m
-  /// > 0: a grasp is executed only if every collision box of both fingers dips this many metres
-  /// below the top of the target cluster (world z; eval::padsReachBelow; top-down: the whole pad). A grasp placed high on a low object, or rolled about
-  /// its approach so that one finger rides higher, closes over the object ("fingers closed on
-  /// air"). When no grasp of any cluster passes, a second pass over the same proposals drops
-  /// this test and the shadow. 0 = no test.
-  double min_pad_depth = 0.0;
-  /// > 0: a grasp within this TCP distance (and failed_grasp_angle of approach) of one that
-  /// failed earlier in the round is not executed again (GraspScreen::rememberFailure). 0 = off.
-  double failed_grasp_radius = 0.0;
-  double failed_grasp_angle_deg = 30.0;
-  /// > 0: after a failure, objects within this of a failed grasp's TCP are tried last (m).
-  double failed_target_distance = 0.0;
-  /// true: a pass with the pad test but without the shadow between the strict and the relaxed one.
-  bool pass_without_shadow = false;
-  /// Which object is tried: "height" = the highest cluster that has a collision-free grasp (its
-  /// best one; the top of a pile is the freest), "confidence" = the collision-free grasp of
-  /// highest confidence over all clusters (one generator call per cluster and attempt).
-  std::string target_selection = "height";
   double settle_timeout = 2.0;            ///< s simulated after each attempt
   std::string out_dir;                    ///< "" = no files
   bool resume = true;                     ///< skip rounds already in out_dir
 
   /// Reads config/declutter.yaml-style YAML (any subset of its keys) over the defaults;
-  /// the pick protocol may be inline (`pick:` map) or a file (`pick_config: path`).
+  /// the pick protocol and the planner may be inline (`pick:` / `planner:` maps) or files
+  /// (`pick_config:` / `planner_config:` paths relative to this file).
   /// Throws std::runtime_error naming the file, key and line for a missing file, an unknown
   /// key or a value of the wrong type (core/yaml_util.h).
   static DeclutterConfig fromYaml(const std::string& path);
   void validate() const;  ///< throws std::invalid_argument
-  /// The grasp screen's parameters (collision_point_radius, the pick's pre-grasp and opening,
-  /// collision_shadow_depth, approach_push, approach_push_step, min_pad_depth).
+  /// The grasp screen's parameters: the planner's with the pick's pre-grasp and opening.
   GraspScreeningParams screening() const;
 };
 
@@ -184,8 +139,8 @@ class DeclutterRunner {
   GraspSource& source_;
   core::GripperModel gripper_;
   std::unique_ptr<sim::SimWorld> world_;
-  std::unique_ptr<sim::PickExecutor> executor_;
-  std::unique_ptr<GraspScreen> screen_;
+  std::unique_ptr<sim::PickSimulator> executor_;
+  std::unique_ptr<PickPlanner> planner_;
 };
 
-}  // namespace graspldm_ros::eval
+}  // namespace graspldm_ros::clutter

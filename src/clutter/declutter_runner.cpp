@@ -1,5 +1,5 @@
 #include "graspldm_ros/core/yaml_util.h"
-#include "graspldm_ros/eval/declutter_runner.h"
+#include "graspldm_ros/clutter/declutter_runner.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -11,12 +11,12 @@
 #include <ostream>
 #include <stdexcept>
 
-#include "graspldm_ros/eval/declutter_results.h"
+#include "graspldm_ros/clutter/declutter_results.h"
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/quality/gripper_collision.h"
 #include "graspldm_ros/sim/depth_noise.h"
 
-namespace graspldm_ros::eval {
+namespace graspldm_ros::clutter {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -57,7 +57,7 @@ void readList(YamlMap& node, const char* key, std::vector<std::string>& out) {
 // ---- baseline ---------------------------------------------------------------------------------
 
 std::vector<core::Grasp> TopDownBaseline::propose(const GraspQuery& query) {
-  const Eigen::Matrix3Xf& pts = query.object.points;
+  const Eigen::Matrix3Xf& pts = query.target.points;
   std::vector<core::Grasp> grasps;
   if (pts.cols() < 5) return grasps;
   // Horizontal PCA of the cluster: the box centre (the centroid of a partial view leans towards
@@ -122,20 +122,7 @@ std::vector<core::Grasp> TopDownBaseline::propose(const GraspQuery& query) {
 // ---- config -----------------------------------------------------------------------------------
 
 GraspScreeningParams DeclutterConfig::screening() const {
-  GraspScreeningParams sp;
-  sp.point_radius = collision_point_radius;
-  sp.pre_grasp_distance = pick.pre_grasp_distance;
-  sp.open_fully = pick.open_fully;
-  sp.open_margin = pick.open_margin;
-  sp.shadow_depth = collision_shadow_depth;
-  sp.approach_push = approach_push;
-  sp.approach_push_step = approach_push_step;
-  sp.min_pad_depth = min_pad_depth;
-  sp.failed_grasp_radius = failed_grasp_radius;
-  sp.failed_grasp_angle = failed_grasp_angle_deg * M_PI / 180.0;
-  sp.failed_target_distance = failed_target_distance;
-  sp.pass_without_shadow = pass_without_shadow;
-  return sp;
+  return planner.screening(pick.pre_grasp_distance, pick.open_fully, pick.open_margin);
 }
 
 void DeclutterConfig::validate() const {
@@ -148,17 +135,12 @@ void DeclutterConfig::validate() const {
   if (num_objects < 1 || num_objects > sim::kMaxSceneObjects) {
     throw std::invalid_argument("declutter: num_objects must be in [1, 20]");
   }
-  if (target_selection != "height" && target_selection != "confidence") {
-    throw std::invalid_argument("declutter: target_selection must be 'height' or 'confidence', got '" +
-                                target_selection + "'");
-  }
   if (collision_fill_holes_radius < 0 || collision_fill_holes_radius > 8) {
     throw std::invalid_argument("declutter: collision_fill_holes_radius must be in [0, 8]");
   }
+  planner.validate();
   screening().validate();
-  if (!(settle_timeout >= 0.0) || !(collision_point_radius > 0.0)) {
-    throw std::invalid_argument("declutter: settle_timeout >= 0 and collision_point_radius > 0 required");
-  }
+  if (!(settle_timeout >= 0.0)) throw std::invalid_argument("declutter: settle_timeout must be >= 0");
   pick.validate();
   segmentation.validate();
   depth_filter.validate();
@@ -188,18 +170,7 @@ DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
   root.read("num_objects", c.num_objects);
   root.read("gripper", c.gripper);
   root.read("urdf_dir", c.urdf_dir);
-  root.read("filter_collisions", c.filter_collisions);
-  root.read("collision_point_radius", c.collision_point_radius);
-  root.read("target_selection", c.target_selection);
   root.read("collision_fill_holes_radius", c.collision_fill_holes_radius);
-  root.read("collision_shadow_depth", c.collision_shadow_depth);
-  root.read("approach_push", c.approach_push);
-  root.read("min_pad_depth", c.min_pad_depth);
-  root.read("approach_push_step", c.approach_push_step);
-  root.read("failed_grasp_radius", c.failed_grasp_radius);
-  root.read("failed_grasp_angle_deg", c.failed_grasp_angle_deg);
-  root.read("failed_target_distance", c.failed_target_distance);
-  root.read("pass_without_shadow", c.pass_without_shadow);
   root.read("settle_timeout", c.settle_timeout);
   root.read("out_dir", c.out_dir);
   root.read("resume", c.resume);
@@ -222,18 +193,30 @@ DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
     b.read("width_margin", c.baseline.width_margin);
     b.read("num_angles", c.baseline.num_angles);
   }
-  std::string pick_config;
+  std::string pick_config, planner_config;
   root.read("pick_config", pick_config);
+  root.read("planner_config", planner_config);
   const YAML::Node pick = root.value("pick");
+  const YAML::Node planner = root.value("planner");
   // Unknown keys first: a typo there is the likelier cause of a failing value below.
   root.finish();
-  if (!pick_config.empty()) {
-    // Relative to the file that names it.
-    std::string p = pick_config;
-    if (p[0] != '/') {
-      const auto slash = path.find_last_of('/');
-      if (slash != std::string::npos) p = path.substr(0, slash + 1) + p;
+  // Relative to the file that names it.
+  const auto relative = [&](const std::string& name) {
+    if (name[0] == '/') return name;
+    const auto slash = path.find_last_of('/');
+    return slash == std::string::npos ? name : path.substr(0, slash + 1) + name;
+  };
+  if (!planner_config.empty()) {
+    try {
+      c.planner = PickPlannerParams::fromYaml(relative(planner_config));
+    } catch (const std::runtime_error& e) {
+      core::yaml::raise<std::runtime_error>(root.source(), core::yaml::lineOf(root.value("planner_config")),
+                                            std::string("planner_config: ") + e.what());
     }
+  }
+  if (planner) c.planner = PickPlannerParams::fromYamlNode(planner, path, "planner");
+  if (!pick_config.empty()) {
+    const std::string p = relative(pick_config);
     try {
       c.pick = sim::PickExecutionParams::fromYaml(p);
     } catch (const sim::PickExecutionError& e) {
@@ -264,8 +247,9 @@ DeclutterRunner::DeclutterRunner(DeclutterConfig config, GraspSource& source, si
       gripper_(core::GripperModel::load(config_.gripper, config_.urdf_dir)) {
   config_.validate();
   world_ = std::make_unique<sim::SimWorld>(std::move(world));
-  executor_ = std::make_unique<sim::PickExecutor>(gripper_, config_.pick);
-  screen_ = std::make_unique<GraspScreen>(gripper_, config_.screening());
+  executor_ = std::make_unique<sim::PickSimulator>(gripper_, config_.pick);
+  planner_ = std::make_unique<PickPlanner>(gripper_, config_.planner, config_.pick.pre_grasp_distance,
+                                           config_.pick.open_fully, config_.pick.open_margin);
 }
 
 DeclutterRunner::~DeclutterRunner() = default;
@@ -302,7 +286,7 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
   perception::DepthFilterParams fill_params = config_.depth_filter;
   fill_params.fill_holes_radius = config_.collision_fill_holes_radius;
   perception::DepthFilter collision_filter(fill_params);
-  const bool fill_for_collisions = config_.filter_collisions && config_.collision_fill_holes_radius > 0;
+  const bool fill_for_collisions = config_.planner.screen && config_.collision_fill_holes_radius > 0;
   // The camera centre for the depth-gain correction (segmentation.correct_depth_scale).
   perception::SegmentationParams seg_params = config_.segmentation;
   seg_params.setCameraOrigin(world_from_camera.translation());
@@ -310,7 +294,7 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
   cv::Mat depth, filtered;
   Eigen::Matrix3Xf cloud;
   perception::SegmentationResult filled_seg;
-  if (screen_) screen_->clearFailures();
+  planner_->startRound();
 
   while (!state.done()) {
     state.observeObjects(static_cast<int>(world_->numObjects()));
@@ -332,75 +316,42 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
     }
     const perception::SegmentationResult& obstacles = fill_for_collisions ? filled_seg : seg;
 
-    // Targets: highest top first (the top of a pile), ties by cluster id.
-    std::vector<const perception::SegmentedObject*> targets;
-    for (const auto& o : seg.objects) targets.push_back(&o);
-    std::stable_sort(targets.begin(), targets.end(),
-                     [](const auto* a, const auto* b) { return a->bbox_max.z() > b->bbox_max.z(); });
-    if (config_.filter_collisions && screen_->numFailures() > 0) {
-      const std::vector<std::size_t> order =
-          screen_->retryOrder(targets.size(), [&](std::size_t t) -> const Eigen::Matrix3Xf& { return targets[t]->points; });
-      std::vector<const perception::SegmentedObject*> reordered;
-      for (std::size_t t : order) reordered.push_back(targets[t]);
-      targets.swap(reordered);
-    }
-    if (config_.filter_collisions) {
-      screen_->setScene(perception::allObjectPoints(obstacles).cast<double>(), world_->options().table_height,
-                        camera_position);
-    }
-    // The source's grasps for target t; a source that throws has none.
-    const auto propose = [&](std::size_t t) {
-      const GraspQuery query{*targets[t], seg, gripper_,
-                             static_cast<std::uint64_t>(scene_seed) * 1000u + state.record().attempts.size(),
-                             camera_position};
-      try {
-        return source_.propose(query);
-      } catch (const std::exception&) {
-        return std::vector<core::Grasp>{};
+    PickScene scene;
+    scene.table_height = world_->options().table_height;
+    scene.camera = camera_position;
+    if (config_.planner.screen) scene.obstacles = perception::allObjectPoints(obstacles).cast<double>();
+    for (const perception::SegmentedObject& o : seg.objects) {
+      PickTarget t;
+      t.id = o.id;
+      t.points = o.points;
+      t.top = o.bbox_max.z();
+      // The world object nearest to the cluster's centroid, for the record: tells a collision
+      // with a neighbour from one with the target itself.
+      double best = std::numeric_limits<double>::infinity();
+      std::string nearest;
+      for (const sim::ObjectPose& p : world_->objectPoses()) {
+        const Eigen::Vector3d com = p.pose * world_->object(p.name).geometry->com;
+        const double d = (com - o.centroid.cast<double>()).norm();
+        if (d < best) best = d, nearest = p.name;
       }
-    };
-    ScreenedGrasp pick;
-    int candidates = 0;
-    if (config_.filter_collisions) {
-      pick = screen_->select(
-          targets.size(), propose,
-          [&](std::size_t t) -> const Eigen::Matrix3Xf& { return targets[t]->points; },
-          config_.target_selection == "confidence");
-      candidates = static_cast<int>(screen_->lastCandidates());
-    } else {
-      // Unscreened: the best proposal of the first target that has one.
-      for (std::size_t t = 0; t < targets.size() && !pick.found; ++t) {
-        const std::vector<core::Grasp> grasps = propose(t);
-        candidates += static_cast<int>(grasps.size());
-        if (grasps.empty()) continue;
-        pick.found = true;
-        pick.target = t;
-        pick.grasp = grasps.front();
-      }
+      if (!nearest.empty()) t.label = nearest + " " + world_->object(nearest).type;
+      scene.targets.push_back(std::move(t));
     }
+    // Source calls of attempt a are seeded from (scene seed · 1000 + a) · 100 on: reproducible
+    // per round, distinct per attempt and target.
+    const std::uint64_t plan_seed =
+        (static_cast<std::uint64_t>(scene_seed) * 1000u + state.record().attempts.size()) * 100u;
+    const PlannedPick pick = planner_->plan(scene, source_, plan_seed);
     const double planning_ms = msSince(plan_start);
     if (!pick.found) {
       state.recordNoGrasp();
       break;
     }
-    const perception::SegmentedObject* aimed = targets[pick.target];
     const core::Grasp& chosen = pick.grasp;
-    // With the world object nearest to the cluster's centroid, for the record: tells a collision
-    // with a neighbour from one with the target itself.
-    std::string target = "cluster_" + std::to_string(aimed->id) +
-                         (pick.relaxed ? " relaxed" : pick.pass == ScreenPass::kWithoutShadow ? " unshadowed" : "");
-    {
-      double best = std::numeric_limits<double>::infinity();
-      std::string nearest;
-      for (const sim::ObjectPose& p : world_->objectPoses()) {
-        const Eigen::Vector3d com = p.pose * world_->object(p.name).geometry->com;
-        const double d = (com - aimed->centroid.cast<double>()).norm();
-        if (d < best) best = d, nearest = p.name;
-      }
-      if (!nearest.empty()) target += " (" + nearest + " " + world_->object(nearest).type + ")";
-    }
+    const int candidates = pick.candidates;
+    const std::string& target = pick.label;
     const sim::PickResult result = executor_->execute(*world_, chosen, true);
-    if (!result.success && screen_) screen_->rememberFailure(chosen);
+    planner_->recordOutcome(chosen, result.success);
     settle();
     AttemptRecord a;
     a.success = result.success;
@@ -454,4 +405,4 @@ std::vector<RoundRecord> DeclutterRunner::run(std::ostream* log) {
   return all;
 }
 
-}  // namespace graspldm_ros::eval
+}  // namespace graspldm_ros::clutter

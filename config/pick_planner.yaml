@@ -1,0 +1,22 @@
+# The pick planner (clutter::PickPlannerParams, include/graspldm_ros/clutter/pick_planner.h): target
+# order, screening of the proposed grasps and the round's failure memory. One schema and one set of
+# defaults for the declutter benchmark (config/declutter.yaml: planner_config) and
+# pick_executor_node (~planner_config; a `~` parameter of the same name overrides a key). Every key
+# is optional; an unknown key or a bad value is an error. docs/pick_pipeline.md measures each step.
+screen: true                  # false: execute the source's first grasp on the first target that has one
+target_selection: height      # height = highest target with a passing grasp; confidence = best passing grasp over all
+collision_point_radius: 0.002 # m, each observed point is a ball of this radius
+# Screening (0 = off). 3 seeds x 10 rounds, models/panda, packed / pile GSR (dex; stereo):
+#   approach check on the clusters     85.0 / 71.5   stereo 72.4 / 57.0
+#   + shadow 0.04 (and filled rims)     85.7 / 73.0   stereo 82.4 / 65.3
+#   + approach_push 0.01                87.4 / 78.3   stereo 84.9 / 76.0
+#   + min_pad_depth 0.008               91.7 / 84.6   stereo 87.2 / 84.3
+shadow_depth: 0.04            # m behind each visible neighbour point (along the camera ray) counts as occupied
+approach_push: 0.01           # m: execute the deepest free pose up to this far along the approach ...
+approach_push_step: 0.005     # m ... in these steps back to the proposed pose
+min_pad_depth: 0.008          # m: every box of both fingers dips this far below the target's top
+# Failure memory: the same grasp on an object that did not move fails the same way.
+failed_grasp_radius: 0.02     # m between TCPs (and within failed_grasp_angle_deg): skipped for the round; 0 = off
+failed_grasp_angle_deg: 30    # deg between approach axes
+failed_target_distance: 0.02  # m: objects this close to a failed grasp's TCP are tried after the others; 0 = off
+pass_without_shadow: true     # a pass with the pad test but without the shadow between the strict and the relaxed one

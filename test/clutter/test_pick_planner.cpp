@@ -1,0 +1,266 @@
+// clutter::PickPlanner on real scenes: a simulated packed / pile scene rendered from the
+// benchmark's side view and segmented by the perception, grasps from the geometric baseline.
+// Target order, retry order after a failure, the grasp memory, the screen's pass order, the
+// seeds given to the source, and the attempt records both callers write.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "../support/temp_dir.h"
+#include "graspldm_ros/clutter/declutter_results.h"
+#include "graspldm_ros/clutter/declutter_runner.h"
+#include "graspldm_ros/clutter/pick_planner.h"
+#include "graspldm_ros/perception/depth_to_cloud.h"
+#include "graspldm_ros/perception/object_segmentation.h"
+#include "graspldm_ros/report/csv.h"
+#include "graspldm_ros/sim/pinhole_camera.h"
+#include "graspldm_ros/sim/sim_world.h"
+
+namespace graspldm_ros::clutter {
+namespace {
+
+/// A scene as the benchmark sees it: rendered, back-projected, segmented (no noise).
+PickScene observe(const std::string& type, std::uint32_t seed, int objects) {
+  sim::SimWorld world;
+  world.reset(type, seed, objects);
+  const sim::Workspace& ws = world.workspace();
+  const Eigen::Isometry3d camera_from_world =
+      sim::SphereViewpoint::gigaSideView(ws.origin, ws.size).cameraFromWorld();
+  const Eigen::Isometry3f world_from_camera = camera_from_world.inverse().cast<float>();
+  const sim::CameraIntrinsics intrinsics;
+  cv::Mat depth;
+  world.renderDepth(camera_from_world, intrinsics, depth);
+  Eigen::Matrix3Xf cloud;
+  perception::DepthToCloud(intrinsics).convert(depth, cloud, &world_from_camera);
+  perception::SegmentationParams sp;
+  sp.setCameraOrigin(world_from_camera.translation());
+  const perception::SegmentationResult seg = perception::segmentObjects(cloud, sp);
+  PickScene scene;
+  scene.table_height = world.options().table_height;
+  scene.camera = world_from_camera.translation().cast<double>();
+  scene.obstacles = perception::allObjectPoints(seg).cast<double>();
+  for (const auto& o : seg.objects) scene.targets.push_back({o.id, o.points, o.bbox_max.z(), ""});
+  return scene;
+}
+
+/// The baseline, recording what it was asked.
+class RecordingSource : public GraspSource {
+ public:
+  explicit RecordingSource(TopDownBaselineOptions o = {}) : baseline_(o) {}
+  std::string name() const override { return "recording baseline"; }
+  std::vector<core::Grasp> propose(const GraspQuery& q) override {
+    targets.push_back(static_cast<std::size_t>(&q.target - q.scene.targets.data()));
+    seeds.push_back(q.seed);
+    return baseline_.propose(q);
+  }
+  std::vector<std::size_t> targets;
+  std::vector<std::uint64_t> seeds;
+
+ private:
+  TopDownBaseline baseline_;
+};
+
+core::GripperModel panda() { return core::GripperModel::load("panda", GRASPLDM_URDF_DIR); }
+
+Eigen::Vector3d tcp(const core::GripperModel& g, const core::Grasp& grasp) {
+  return grasp.pose * Eigen::Vector3d(0.0, 0.0, g.tcpDepth());
+}
+
+TEST(PickPlanner, TargetsHighestFirstAndTheSourceAskedInThatOrderWithConsecutiveSeeds) {
+  const PickScene scene = observe("pile", 3, 5);
+  ASSERT_GE(scene.targets.size(), 2u);
+  PickPlanner planner(panda(), PickPlannerParams{});
+  const std::vector<std::size_t> order = planner.targetOrder(scene);
+  ASSERT_EQ(order.size(), scene.targets.size());
+  for (std::size_t k = 1; k < order.size(); ++k) {
+    EXPECT_GE(scene.targets[order[k - 1]].top, scene.targets[order[k]].top) << k;
+  }
+  RecordingSource source;
+  const PlannedPick pick = planner.plan(scene, source, 500);
+  ASSERT_TRUE(pick.found);
+  ASSERT_FALSE(source.targets.empty());
+  EXPECT_EQ(pick.proposal_calls, static_cast<int>(source.targets.size()));
+  for (std::size_t k = 0; k < source.targets.size(); ++k) {
+    EXPECT_EQ(source.targets[k], order[k]);  // asked lazily, in the order
+    EXPECT_EQ(source.seeds[k], 500u + k);
+  }
+  // Height selection: the first target asked that has a passing grasp is the one aimed at.
+  EXPECT_EQ(pick.target, source.targets.back());
+  EXPECT_EQ(pick.pass, ScreenPass::kStrict);
+  EXPECT_EQ(pick.label, "cluster_" + std::to_string(scene.targets[pick.target].id));
+  EXPECT_GT(pick.candidates, 0);
+}
+
+TEST(PickPlanner, AFailedGraspIsNotProposedAgainAndItsTargetIsTriedLast) {
+  const PickScene scene = observe("packed", 1, 5);
+  ASSERT_GE(scene.targets.size(), 2u);
+  const core::GripperModel gripper = panda();
+  PickPlanner planner(gripper, PickPlannerParams{});
+  RecordingSource source;
+  const PlannedPick first = planner.plan(scene, source, 0);
+  ASSERT_TRUE(first.found);
+  // A success is not remembered: the same plan again.
+  planner.recordOutcome(first.grasp, true);
+  EXPECT_EQ(planner.numFailures(), 0u);
+  const PlannedPick same = planner.plan(scene, source, 0);
+  ASSERT_TRUE(same.found);
+  EXPECT_TRUE(same.grasp.pose.isApprox(first.grasp.pose));
+
+  planner.recordOutcome(first.grasp, false);
+  EXPECT_EQ(planner.numFailures(), 1u);
+  const std::vector<std::size_t> order = planner.targetOrder(scene);
+  EXPECT_EQ(order.back(), first.target);  // the object with the failed grasp goes last
+  const PlannedPick retry = planner.plan(scene, source, 0);
+  ASSERT_TRUE(retry.found);
+  const PickPlannerParams& p = planner.params();
+  const bool near = (tcp(gripper, retry.grasp) - tcp(gripper, first.grasp)).norm() <= p.failed_grasp_radius &&
+                    retry.grasp.pose.linear().col(2).dot(first.grasp.pose.linear().col(2)) >=
+                        std::cos(p.failed_grasp_angle_deg * M_PI / 180.0);
+  EXPECT_FALSE(near) << "the failed grasp came back";
+  EXPECT_NE(retry.target, first.target);
+
+  // A new round forgets.
+  planner.startRound();
+  EXPECT_EQ(planner.numFailures(), 0u);
+  const PlannedPick again = planner.plan(scene, source, 0);
+  ASSERT_TRUE(again.found);
+  EXPECT_TRUE(again.grasp.pose.isApprox(first.grasp.pose));
+  EXPECT_EQ(again.target, first.target);
+}
+
+TEST(PickPlanner, GraspsTooHighForThePadTestComeFromTheRelaxedPassAfterTheOthers) {
+  const PickScene scene = observe("packed", 2, 4);
+  ASSERT_FALSE(scene.targets.empty());
+  // TCP at the target's very top: no pad dips min_pad_depth below it, so the strict pass and
+  // the pass without the shadow fail on every target; the relaxed pass (no pad test) takes one.
+  TopDownBaselineOptions high;
+  high.grasp_depth = -0.02;
+  RecordingSource source(high);
+  PickPlannerParams params;
+  params.min_pad_depth = 0.05;
+  PickPlanner planner(panda(), params);
+  const PlannedPick pick = planner.plan(scene, source, 0);
+  ASSERT_TRUE(pick.found);
+  EXPECT_EQ(pick.pass, ScreenPass::kRelaxed);
+  EXPECT_NE(pick.label.find(" relaxed"), std::string::npos) << pick.label;
+  // Every target was asked once (the passes reuse the proposals).
+  EXPECT_EQ(source.targets.size(), scene.targets.size());
+  // Without the relaxed fallback's trigger (no strict checks) the same grasps pass at once.
+  params.shadow_depth = 0.0;
+  params.min_pad_depth = 0.0;
+  PickPlanner plain(panda(), params);
+  const PlannedPick direct = plain.plan(scene, source, 0);
+  ASSERT_TRUE(direct.found);
+  EXPECT_EQ(direct.pass, ScreenPass::kStrict);
+}
+
+TEST(PickPlanner, UnscreenedTakesTheSourcesFirstGraspOfTheHighestTargetThatHasOne) {
+  const PickScene scene = observe("pile", 4, 5);
+  ASSERT_FALSE(scene.targets.empty());
+  PickPlannerParams params;
+  params.screen = false;
+  const core::GripperModel gripper = panda();
+  PickPlanner planner(gripper, params);
+  RecordingSource source;
+  const PlannedPick pick = planner.plan(scene, source, 9);
+  ASSERT_TRUE(pick.found);
+  // The first target in order for which the baseline has a grasp (one too wide has none).
+  TopDownBaseline baseline;
+  std::vector<core::Grasp> expected;
+  std::size_t first = scene.targets.size();
+  for (std::size_t t : planner.targetOrder(scene)) {
+    expected = baseline.propose(GraspQuery{scene.targets[t], scene, gripper, 9});
+    if (!expected.empty()) {
+      first = t;
+      break;
+    }
+  }
+  ASSERT_LT(first, scene.targets.size());
+  EXPECT_EQ(pick.target, first);
+  EXPECT_EQ(source.targets.back(), first);
+  EXPECT_TRUE(pick.grasp.pose.isApprox(expected.front().pose));
+  // No memory without the screen.
+  planner.recordOutcome(pick.grasp, false);
+  EXPECT_EQ(planner.numFailures(), 0u);
+}
+
+TEST(PickPlannerParams, OneSchemaStrictAndTheShippedFileHoldsTheDefaults) {
+  const std::string file = std::string(GRASPLDM_URDF_DIR) + "/../config/pick_planner.yaml";
+  const PickPlannerParams shipped = PickPlannerParams::fromYaml(file);
+  const PickPlannerParams defaults;
+  EXPECT_EQ(shipped.screen, defaults.screen);
+  EXPECT_EQ(shipped.target_selection, defaults.target_selection);
+  EXPECT_DOUBLE_EQ(shipped.collision_point_radius, defaults.collision_point_radius);
+  EXPECT_DOUBLE_EQ(shipped.shadow_depth, defaults.shadow_depth);
+  EXPECT_DOUBLE_EQ(shipped.approach_push, defaults.approach_push);
+  EXPECT_DOUBLE_EQ(shipped.approach_push_step, defaults.approach_push_step);
+  EXPECT_DOUBLE_EQ(shipped.min_pad_depth, defaults.min_pad_depth);
+  EXPECT_DOUBLE_EQ(shipped.failed_grasp_radius, defaults.failed_grasp_radius);
+  EXPECT_DOUBLE_EQ(shipped.failed_grasp_angle_deg, defaults.failed_grasp_angle_deg);
+  EXPECT_DOUBLE_EQ(shipped.failed_target_distance, defaults.failed_target_distance);
+  EXPECT_EQ(shipped.pass_without_shadow, defaults.pass_without_shadow);
+  EXPECT_EQ(PickPlannerParams::keys().size(), 11u);
+
+  test_support::TempDir dir("pick_planner_yaml");
+  const auto error = [&](const std::string& yaml) -> std::string {
+    std::ofstream(dir.file("p.yaml")) << yaml;
+    try {
+      PickPlannerParams::fromYaml(dir.file("p.yaml"));
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    return "(no error)";
+  };
+  EXPECT_EQ(error("shadow_dept: 0.03\n"), "pick planner config " + dir.file("p.yaml") +
+                                             ":1: unknown key 'shadow_dept' (did you mean 'shadow_depth'?)");
+  EXPECT_NE(error("target_selection: nearest\n").find("target_selection must be 'height' or 'confidence'"),
+            std::string::npos);
+  EXPECT_EQ(error("approach_push: 0.02\n"), "(no error)");
+}
+
+TEST(AttemptCsv, TheBenchmarkAndTheNodeWriteTheSameRows) {
+  test_support::TempDir dir("attempt_csv");
+  AttemptRecord a;
+  a.index = 2;
+  a.success = true;
+  a.reason = "grasped object_3";
+  a.object_name = "object_3";
+  a.target = "cluster_1 relaxed";
+  a.confidence = 0.5;
+  a.num_candidates = 12;
+  const RoundKey key{"ldm", "packed", "world", 4, 1};
+  {
+    AttemptCsv csv(dir.file("node.csv"), true);
+    csv.write(key, a);
+  }
+  {
+    AttemptCsv csv(dir.file("node.csv"), true);  // appends to its own file
+    csv.write(key, a);
+  }
+  const report::CsvTable t = report::readCsv(dir.file("node.csv"));
+  EXPECT_EQ(t.header, attemptCsvHeader());
+  ASSERT_EQ(t.rows.size(), 2u);
+  EXPECT_EQ(t.rows[0], attemptCsvRow(key, a));
+  EXPECT_EQ(t.rows[0][t.column("target")], "cluster_1 relaxed");
+  EXPECT_EQ(t.rows[0][t.column("attempt")], "2");
+  // The benchmark's attempts.csv has the same columns.
+  RoundRecord r;
+  r.key = key;
+  r.objects_placed = 1;
+  r.attempts = {a};
+  {
+    DeclutterResults results(dir.file("bench"), false);
+    results.append(r);
+  }
+  const report::CsvTable b = report::readCsv(dir.file("bench") + "/attempts.csv");
+  EXPECT_EQ(b.header, attemptCsvHeader());
+  ASSERT_EQ(b.rows.size(), 1u);
+  EXPECT_EQ(b.rows[0], t.rows[0]);
+}
+
+}  // namespace
+}  // namespace graspldm_ros::clutter
