@@ -25,6 +25,7 @@ find_package(fcl REQUIRED)
 find_package(octomap REQUIRED)
 find_package(Threads REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)  # header-only; only src/core/cli.cpp includes it
 # CMake's FindBullet (absolute paths); HACD from libbullet-extras-dev is not in BULLET_LIBRARIES.
 find_package(Bullet REQUIRED)
 find_library(BULLET_HACD_LIBRARY NAMES HACD REQUIRED)
@@ -68,8 +69,9 @@ add_library(graspldm_core
   src/core/gripper_mapping.cpp
   src/core/mesh.cpp
   src/core/mesh_primitives.cpp
-  src/core/mesh_roots.cpp)
-target_link_libraries(graspldm_core ${urdfdom_LIBRARIES} assimp::assimp)
+  src/core/mesh_roots.cpp
+  src/core/cli.cpp)
+target_link_libraries(graspldm_core ${urdfdom_LIBRARIES} assimp::assimp CLI11::CLI11)
 
 # data: ACRONYM HDF5 grasp files.
 add_library(graspldm_data src/data/acronym_file.cpp src/data/hdf5_util.cpp)
@@ -189,7 +191,8 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_gripper_mapping.cpp
     test/core/test_mesh.cpp
     test/core/test_mesh_primitives.cpp
-    test/core/test_mesh_roots.cpp)
+    test/core/test_mesh_roots.cpp
+    test/core/test_cli.cpp)
   target_link_libraries(test_core graspldm_core graspldm_data GTest::gtest_main)
   target_compile_definitions(test_core PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 

@@ -39,6 +39,7 @@
   <depend>yaml-cpp</depend>
   <depend>libpcl-all-dev</depend>
   <depend>nlohmann-json-dev</depend>
+  <build_depend>libcli11-dev</build_depend>
   <depend>libtorch-dev</depend>
 
   <exec_depend>robot_state_publisher</exec_depend>

@@ -23,6 +23,8 @@ PACKAGES=(
   libtorch-dev libopenblas0-pthread libopenblas-pthread-dev
   # tests, benchmarks, headless rviz and screenshots
   libgtest-dev libgmock-dev googletest libbenchmark-dev xvfb imagemagick
+  # command-line parsing of the tools (header-only)
+  libcli11-dev
 )
 
 missing=()
