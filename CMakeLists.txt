@@ -192,7 +192,8 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_mesh.cpp
     test/core/test_mesh_primitives.cpp
     test/core/test_mesh_roots.cpp
-    test/core/test_cli.cpp)
+    test/core/test_cli.cpp
+    test/core/test_worker_pool.cpp)
   target_link_libraries(test_core graspldm_core graspldm_data GTest::gtest_main)
   target_compile_definitions(test_core PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 

@@ -2,7 +2,6 @@
 #include "graspldm_ros/core/yaml_util.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -12,10 +11,10 @@
 #include <mutex>
 #include <set>
 #include <sstream>
-#include <thread>
 
 #include <yaml-cpp/yaml.h>
 
+#include "graspldm_ros/core/worker_pool.h"
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/perception/object_segmentation.h"
 #include "graspldm_ros/report/progress.h"
@@ -599,50 +598,37 @@ RunSummary DatasetGenerator::run(const std::vector<ObjectJob>& jobs, const RunOp
   writeManifest();
 
   report::ProgressBar bar("dataset", n, "obj", /*per_minute=*/true, &log, 10.0, summary.skipped);
-  std::atomic<std::size_t> next{0};
   std::size_t generated_grasps = 0;
-  const auto worker = [&] {
-    while (true) {
-      const std::size_t k = next.fetch_add(1);
-      if (k >= todo.size()) return;
-      const ObjectJob& job = jobs[todo[k]];
-      std::optional<ObjectResult> result;
-      std::string error;
-      try {
-        result = processObject(job);
-      } catch (const std::exception& e) {
-        error = e.what();
-      }
-      std::lock_guard<std::mutex> lock(mutex);
-      if (result) {
-        entries[todo[k]] = result->entry;
-        ++summary.generated;
-        generated_grasps += static_cast<std::size_t>(result->entry.num_grasps);
-        try {
-          writeManifest();
-        } catch (const std::exception& e) {
-          summary.errors.push_back(std::string("manifest: ") + e.what());
-        }
-      } else {
-        ++summary.failed;
-        summary.errors.push_back(job.name + ": " + error);
-        log << "\n[generate_dataset] " << job.name << " failed: " << error << std::endl;
-      }
-      std::ostringstream suffix;
-      suffix.precision(3);
-      suffix << generated_grasps / std::max(1e-9, secondsSince(start)) << " grasps/s";
-      bar.setSuffix(suffix.str());
-      bar.add();
+  core::parallelFor(todo.size(), options.jobs, [&](std::size_t k, std::size_t /*worker*/) {
+    const ObjectJob& job = jobs[todo[k]];
+    std::optional<ObjectResult> result;
+    std::string error;
+    try {
+      result = processObject(job);
+    } catch (const std::exception& e) {
+      error = e.what();
     }
-  };
-  const int threads = std::max(1, std::min<int>(options.jobs, static_cast<int>(todo.size())));
-  if (threads <= 1) {
-    worker();
-  } else {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-    for (auto& thread : pool) thread.join();
-  }
+    std::lock_guard<std::mutex> lock(mutex);
+    if (result) {
+      entries[todo[k]] = result->entry;
+      ++summary.generated;
+      generated_grasps += static_cast<std::size_t>(result->entry.num_grasps);
+      try {
+        writeManifest();
+      } catch (const std::exception& e) {
+        summary.errors.push_back(std::string("manifest: ") + e.what());
+      }
+    } else {
+      ++summary.failed;
+      summary.errors.push_back(job.name + ": " + error);
+      log << "\n[generate_dataset] " << job.name << " failed: " << error << std::endl;
+    }
+    std::ostringstream suffix;
+    suffix.precision(3);
+    suffix << generated_grasps / std::max(1e-9, secondsSince(start)) << " grasps/s";
+    bar.setSuffix(suffix.str());
+    bar.add();
+  });
   bar.finish();
   writeManifest();
   for (const auto& e : entries) {
