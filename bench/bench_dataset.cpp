@@ -16,6 +16,7 @@
 #include <string>
 
 #include "data/dataset_generator.h"
+#include "graspldm_ros/core/cli.h"
 
 #ifndef GRASPLDM_PACKAGE_DIR
 #error "GRASPLDM_PACKAGE_DIR must be defined by the build"
@@ -31,16 +32,13 @@ int main(int argc, char** argv) {
   using namespace graspldm_ros::data;
   std::string config_path = std::string(GRASPLDM_PACKAGE_DIR) + "/config/dataset_panda.yaml";
   int num_objects = 13, grasps = 200;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string arg = argv[i];
-    if (arg == "--config") config_path = argv[i + 1];
-    else if (arg == "--objects") num_objects = std::atoi(argv[i + 1]);
-    else if (arg == "--grasps") grasps = std::atoi(argv[i + 1]);
-    else {
-      std::cerr << "usage: bench_dataset [--config FILE] [--objects N] [--grasps N]\n";
-      return 2;
-    }
-  }
+  core::cli::Parser cli("bench_dataset",
+                        "Objects/min and labelled grasps/s of each dataset stage on one core, one object "
+                        "per family (printed table).");
+  cli.config(config_path, "dataset config");
+  cli.add("--objects", num_objects, "objects timed (one per family)", 1);
+  cli.add("--grasps", grasps, "candidates per object (the config's when 0)", 0);
+  if (const auto exit = cli.parse(argc, argv)) return *exit;
   DatasetConfig config = DatasetConfig::fromYamlFile(config_path, GRASPLDM_PACKAGE_DIR);
   const int config_grasps = config.sampling.num_grasps;
   if (grasps > 0) config.sampling.num_grasps = grasps;

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/model/grasp_ldm.h"
 #include "graspldm_ros/model/training_data.h"
 
@@ -74,20 +75,15 @@ void print(const std::string& name, const Timings& t) {
 int main(int argc, char** argv) {
   std::string model_dir;
   int repeats = 30, grasps = 100, steps = 10, ddpm_repeats = 3;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() { return i + 1 < argc ? std::stoi(argv[++i]) : 0; };
-    if (a == "--repeats") repeats = std::max(1, next());
-    else if (a == "--grasps") grasps = std::max(1, next());
-    else if (a == "--steps") steps = std::max(1, next());
-    else if (a == "--ddpm-repeats") ddpm_repeats = std::max(0, next());
-    else if (!a.empty() && a[0] != '-') model_dir = a;
-    else {
-      std::cerr << "usage: bench_generation [MODEL_DIR] [--repeats N] [--grasps N] [--steps K] "
-                   "[--ddpm-repeats N]\n";
-      return 2;
-    }
-  }
+  graspldm_ros::core::cli::Parser cli("bench_generation",
+                                      "Timings of GraspLdm::generate on one core (an untrained model when "
+                                      "no MODEL_DIR is given).");
+  cli.positional("MODEL_DIR", model_dir, "model directory (an untrained model when empty)");
+  cli.add("--repeats", repeats, "timed DDIM/VAE calls", 1);
+  cli.add("--grasps", grasps, "grasps per call", 1);
+  cli.add("--steps", steps, "denoising steps", 1);
+  cli.add("--ddpm-repeats", ddpm_repeats, "timed DDPM calls", 0);
+  if (const auto exit = cli.parse(argc, argv)) return *exit;
   m::setNumThreads(1);  // the target is one core
   try {
     std::string dir = model_dir;

@@ -5,9 +5,9 @@
 //   roslaunch graspldm_ros generator.launch &
 //   rosrun graspldm_ros bench_generator_service [--service /generator/generate_grasps]
 //   # in-process, no ROS master:
-//   rosrun graspldm_ros bench_generator_service --in-process [--model DIR] [--threads 1]
+//   rosrun graspldm_ros bench_generator_service --in-process [--model DIR] [--jobs 1]
 //
-// Common options: --iterations 50, --warmup 3, --num-grasps 100, --steps 10, --rounds N (service:
+// Common options (--help lists them): --iterations 50, --warmup 3, --num-grasps 100, --steps 10, --rounds N (service:
 // default 0 = the node's ~sampling_rounds; in-process: default rows for 1 and 2), --filter (with
 // filter_collisions against the object's own cloud + table). The object is the visible surface of
 // a 6 × 4 × 10 cm box (≈ 1600 points, the size of a perception cluster). Prints median and p95.
@@ -22,6 +22,7 @@
 #include <ros/ros.h>
 
 #include "graspldm_ros/GenerateGrasps.h"
+#include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/generator/grasp_generation.h"
 #include "graspldm_ros/ros/cloud_conversions.h"
 #include "../test/support/box_cloud.h"
@@ -144,25 +145,25 @@ int runInProcess(const Options& o) {
 
 int main(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
-    if (a == "--in-process") o.in_process = true;
-    else if (a == "--filter") o.filter = true;
-    else if (a == "--service") o.service = next();
-    else if (a == "--model") o.model = next();
-    else if (a == "--iterations") o.iterations = std::stoi(next());
-    else if (a == "--warmup") o.warmup = std::stoi(next());
-    else if (a == "--num-grasps") o.num_grasps = std::stoi(next());
-    else if (a == "--steps") o.steps = std::stoi(next());
-    else if (a == "--rounds") o.rounds = std::stoi(next());
-    else if (a == "--threads") o.threads = std::stoi(next());
-    else if (a.rfind("__", 0) == 0 || a.find(":=") != std::string::npos) continue;  // ROS remaps
-    else {
-      std::cerr << "unknown argument " << a << "\n";
-      return 2;
-    }
-  }
+  graspldm_ros::core::cli::Parser cli(
+      "bench_generator_service",
+      "Round-trip time of generator_node's ~generate_grasps (100 grasps in <= 60 ms on one core), or the "
+      "same core call in-process; prints median and p95.");
+  cli.flag("--in-process", o.in_process, "time the core call in-process (no ROS master)");
+  cli.flag("--filter", o.filter, "with filter_collisions against the object's own cloud + table");
+  cli.add("--service", o.service, "service called", "NAME");
+  cli.add("--model", o.model, "in-process: model directory", "DIR");
+  cli.add("--iterations", o.iterations, "timed calls", 1);
+  cli.add("--warmup", o.warmup, "untimed calls first", 0);
+  cli.add("--num-grasps", o.num_grasps, "grasps per call", 1);
+  cli.add("--steps", o.steps, "denoising steps", 1);
+  cli.add("--rounds", o.rounds, "sampling rounds (service: 0 = the node's; in-process: 0 = rows for 1 and 2)", 0);
+  cli.jobs(o.threads, "in-process: torch threads").alias("--threads");
+  // ROS remappings (__name:=..., topic:=...) are ros::init's.
+  std::vector<std::string> args;
+  ros::removeROSArgs(argc, argv, args);
+  args.erase(args.begin());
+  if (const auto exit = cli.parse(args)) return *exit;
   try {
     if (o.in_process) return runInProcess(o);
     ros::init(argc, argv, "bench_generator_service", ros::init_options::AnonymousName);

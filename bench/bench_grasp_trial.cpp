@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/core/grasp.h"
 #include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/core/mesh.h"
@@ -190,18 +191,26 @@ void batchTable(std::size_t count) {
 
 int main(int argc, char** argv) {
   bool batch = true;
-  std::size_t batch_size = 400;
-  std::vector<char*> args;
-  for (int i = 0; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--no_batch") == 0) batch = false;
-    else if (std::strncmp(argv[i], "--batch_size=", 13) == 0) batch_size = std::stoul(argv[i] + 13);
-    else args.push_back(argv[i]);
+  int batch_size = 400;
+  // --benchmark_* go to Google Benchmark, the rest to this tool's parser.
+  std::vector<char*> args{argv[0]};
+  std::vector<std::string> own;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strncmp(argv[i], "--benchmark_", 12) == 0) args.push_back(argv[i]);
+    else own.emplace_back(argv[i]);
   }
+  graspldm_ros::core::cli::Parser cli("bench_grasp_trial",
+                                      "One Bullet grasp trial on the Mug (Google Benchmark), then a GraspEvaluator "
+                                      "batch with 1 and 2 threads.");
+  cli.footer("Google Benchmark's --benchmark_* flags are passed on (e.g. --benchmark_filter=Mug).");
+  cli.flag("--no_batch", batch, "skip the batch table", false);
+  cli.add("--batch_size", batch_size, "grasps of the batch table", 1);
+  if (const auto exit = cli.parse(own)) return *exit;
   int n = static_cast<int>(args.size());
   benchmark::Initialize(&n, args.data());
   if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 1;
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
-  if (batch) batchTable(batch_size);
+  if (batch) batchTable(static_cast<std::size_t>(batch_size));
   return 0;
 }

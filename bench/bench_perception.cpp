@@ -1,11 +1,11 @@
 // Per-stage timing of the perception core on ONE core (everything here is single-threaded; PCL's
-// RANSAC runs sequentially): a 640×480 frame of the GIGA side view (DESIGN.md §9) with the table
+// RANSAC runs sequentially): a 640×480 frame of the GIGA side view (docs/perception.md) with the table
 // and five objects, rendered once by the simulated camera, then
 //   depth → cloud (camera frame), the same pass with the transform to world fused in,
 //   and segmentObjects' stages: crop, voxel grid, RANSAC table fit, table removal, clustering,
 //   object descriptors, total,
 // each repeated and reported as median / min / p90 in milliseconds. Reference: depth_image_proc's
-// back-projection ≈ 0.25 ms for 640×480 on one core (DESIGN.md §10); the same run times a plain
+// back-projection ≈ 0.25 ms for 640×480 on one core (docs/perception.md); the same run times a plain
 // nested loop in depth_image_proc's style (x = (u − cx)·d/fx per pixel into a PCL cloud) and
 // prints DepthToCloud's ratio to it, counts heap allocations per DepthToCloud::convert
 // (allocation_counter.h interposes malloc & co.: expected 0), and times the Euclidean
@@ -29,6 +29,7 @@
 
 #include "../test/perception/allocation_counter.h"
 #include "../test/sim/test_meshes.h"
+#include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/perception/depth_filter.h"
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/perception/object_segmentation.h"
@@ -112,8 +113,19 @@ void row(const char* name, const Stats& s, const char* note = "") {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int frames = argc > 1 ? std::max(5, std::atoi(argv[1])) : 200;
-  const std::string noise_model = argc > 2 ? argv[2] : "none";
+  std::string frames_text = "200", noise_model = "none";
+  graspldm_ros::core::cli::Parser cli("bench_perception",
+                                      "Per-stage timing of the perception core on one core (640x480 GIGA side "
+                                      "view, five objects): median / min / p90 in ms.");
+  cli.positional("FRAMES", frames_text, "frames timed (at least 5)");
+  cli.positional("NOISE", noise_model, "depth noise model of the frame (none dex lateral blur depth stereo)");
+  if (const auto exit = cli.parse(argc, argv)) return *exit;
+  int frames = 0;
+  try {
+    frames = std::max(5, graspldm_ros::core::cli::parseInt("FRAMES", frames_text));
+  } catch (const graspldm_ros::core::cli::BadValue& e) {
+    return cli.fail(e.what());
+  }
   cv::setNumThreads(1);
 
   const gs::CameraIntrinsics k;

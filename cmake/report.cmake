@@ -11,7 +11,7 @@ target_link_libraries(graspldm_report opencv_core opencv_imgproc opencv_imgcodec
 
 # plot_csv: plots columns of any CSV log as a PNG.
 add_executable(plot_csv src/tools/plot_csv.cpp)
-target_link_libraries(plot_csv graspldm_report)
+target_link_libraries(plot_csv graspldm_report graspldm_core)
 
 install(TARGETS graspldm_report plot_csv
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

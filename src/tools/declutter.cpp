@@ -1,27 +1,6 @@
-// declutter: the clutter-removal benchmark (VGN / GIGA / IGD protocol, DESIGN.md §9) run in-process
-// with eval::DeclutterRunner — no ROS, deterministic, resumable.
-//
-//   declutter --method ldm --model DIR --scene packed,pile --rounds 100 --seeds 5 --noise dex
-//             --sampling-rounds 9 --out results/ldm_n9
-//   declutter --method baseline --scene packed --rounds 10 --seeds 2 --out results/baseline
-//
-// Options (each overrides config/declutter.yaml or --config FILE):
-//   --method ldm|baseline   grasp source: the GraspLDM model or the geometric top-down baseline
-//   --label NAME            method name in the records (default: ldm, ldm_nN for N > 1, baseline)
-//   --model DIR             model directory (model.yaml + weights.pt), for --method ldm
-//   --scene LIST            packed | pile | both comma-separated
-//   --noise LIST            none dex lateral blur depth stereo (comma-separated)
-//   --rounds R --seeds S    R rounds for each of the seeds 0 .. S-1
-//   --objects N             objects per scene (5)
-//   --gripper NAME          panda | widowx (ldm: the model's gripper)
-//   --sampling-rounds N     ldm: N batches of --num-grasps per attempt, pooled (IGD's N)
-//   --num-grasps K --steps T --sampler ddim|ddpm|vae --confidence C   ldm sampling
-//   --temperature T         ldm: initial-noise scale of the sampler (default 0.5, as the generator)
-//   --no-critic             ldm: rank by the VAE class head even when the model has a critic
-//   --critic-perturbations K  ldm: critic averaged over K copies moved about the TCP
-//   --threads N             torch threads (ldm)
-//   --out DIR               attempts.csv, rounds.csv, summary.md/.csv, results.png (resumes)
-//   --no-resume             start the output folder afresh
+// declutter: the clutter-removal benchmark (VGN / GIGA / IGD protocol, docs/pick_pipeline.md) run
+// in-process with eval::DeclutterRunner: no ROS, deterministic, resumable. `declutter --help`
+// lists the options; each overrides config/declutter.yaml (or --config FILE).
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
@@ -30,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "graspldm_ros/core/cli_numbers.h"
+#include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/eval/declutter_runner.h"
 #ifdef GRASPLDM_DECLUTTER_WITH_MODEL
 #include "graspldm_ros/model/grasp_ldm.h"
@@ -90,30 +69,24 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
-int usage(const char* why) {
-  std::cerr
-      << "declutter: " << why << "\n"
-      << "usage: declutter [--config FILE] [--method ldm|baseline] [--model DIR] [--scene packed,pile]\n"
-      << "       [--noise dex,...] [--rounds R] [--seeds S] [--objects N] [--gripper panda|widowx]\n"
-      << "       [--sampling-rounds N] [--num-grasps K] [--steps T] [--sampler ddim|ddpm|vae]\n"
-      << "       [--confidence C] [--temperature T] [--no-critic] [--critic-perturbations K]\n"
-      << "       [--threads N] [--label NAME]\n"
-      << "       [--target-selection height|confidence] [--out DIR] [--no-resume]\n";
-  return 2;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
-  auto value = [&](std::size_t& i) -> std::string {
-    if (i + 1 >= args.size()) throw std::invalid_argument(args[i] + " needs a value");
-    return args[++i];
-  };
+  cli::Parser cli("declutter",
+                  "The clutter-removal benchmark run in-process: rounds of packed or piled scenes "
+                  "cleared by a grasp source; every option overrides the config file.");
+  cli.footer("examples:\n"
+             "  declutter --method baseline --scene packed --rounds 10 --seeds 2 --out results/baseline\n"
+             "  declutter --method ldm --model DIR --scene packed,pile --rounds 100 --seeds 5 --noise dex\n"
+             "            --sampling-rounds 9 --out results/ldm_n9");
   try {
-    std::string config_path = std::string(GRASPLDM_PACKAGE_DIR) + "/config/declutter.yaml";
-    for (std::size_t i = 0; i < args.size(); ++i) {
-      if (args[i] == "--config") config_path = cli::requireFile("--config", value(i));
+    // The config's values are the defaults of the options, so it is read first.
+    std::string config_path = cli::Parser::peek(argc, argv, "--config")
+                                  .value_or(std::string(GRASPLDM_PACKAGE_DIR) + "/config/declutter.yaml");
+    try {
+      cli::requireFile("--config", config_path);
+    } catch (const cli::BadValue& e) {
+      return cli.fail(e.what());
     }
     // A missing file is an error (naming it), never the built-in defaults.
     eval::DeclutterConfig config = eval::DeclutterConfig::fromYaml(config_path);
@@ -121,63 +94,53 @@ int main(int argc, char** argv) {
     std::string method = "baseline", model_dir, label, sampler = "ddim";
     int sampling_rounds = 1, num_grasps = 100, steps = 10, threads = 1, perturbations = 0;
     double confidence = 0.0, temperature = 0.5;
-    bool gripper_given = false, use_critic = true;
-    for (std::size_t i = 0; i < args.size(); ++i) {
-      const std::string& a = args[i];
-      if (a == "--config")
-        ++i;
-      else if (a == "--method")
-        method = value(i);
-      else if (a == "--model")
-        model_dir = value(i);
-      else if (a == "--label")
-        label = value(i);
-      else if (a == "--scene")
-        config.scenes = split(value(i));
-      else if (a == "--noise")
-        config.noises = split(value(i));
-      else if (a == "--rounds")
-        config.rounds = cli::parseInt(a, value(i), 1);
-      else if (a == "--seeds") {
-        config.seeds.clear();
-        for (int s = 0, n = cli::parseInt(a, value(i), 1); s < n; ++s)
-          config.seeds.push_back(static_cast<std::uint32_t>(s));
-      } else if (a == "--objects")
-        config.num_objects = cli::parseInt(a, value(i), 1);
-      else if (a == "--gripper") {
-        config.gripper = value(i);
-        gripper_given = true;
-      } else if (a == "--sampling-rounds")
-        sampling_rounds = cli::parseInt(a, value(i), 1);
-      else if (a == "--num-grasps")
-        num_grasps = cli::parseInt(a, value(i), 1);
-      else if (a == "--steps")
-        steps = cli::parseInt(a, value(i), 1);
-      else if (a == "--sampler")
-        sampler = value(i);
-      else if (a == "--confidence")
-        confidence = cli::parseDouble(a, value(i));
-      else if (a == "--temperature")
-        temperature = cli::parseDouble(a, value(i), 0.0);
-      else if (a == "--threads")
-        threads = cli::parseInt(a, value(i), 1);
-      else if (a == "--no-critic")
-        use_critic = false;
-      else if (a == "--critic-perturbations")
-        perturbations = cli::parseInt(a, value(i), 0);
-      else if (a == "--target-selection")
-        config.target_selection = value(i);
-      else if (a == "--out")
-        config.out_dir = value(i);
-      else if (a == "--no-resume")
-        config.resume = false;
-      else if (a == "-h" || a == "--help")
-        return usage("help");
-      else
-        return usage(("unknown option " + a).c_str());
-    }
-    if (sampling_rounds < 1) return usage("--sampling-rounds must be >= 1");
-    if (perturbations < 0) return usage("--critic-perturbations must be >= 0");
+    bool use_critic = true, no_resume = false;
+    auto join = [](const std::vector<std::string>& v) {
+      std::string out;
+      for (const auto& s : v) out += (out.empty() ? "" : ",") + s;
+      return out;
+    };
+    cli.config(config_path, "benchmark config (scenes, protocol, baseline); its values are the defaults below");
+    cli.add("--method", method, "grasp source: ldm (the GraspLDM model) or baseline (geometric top-down)",
+            "ldm|baseline");
+    cli.add("--label", label, "method name in the records (ldm, ldm_nN for N > 1, baseline when empty)", "NAME");
+    cli.add("--model", model_dir, "model directory (model.yaml + weights.pt), for --method ldm", "DIR");
+    cli.add("--scene", [&](const std::string& v) { config.scenes = split(v); },
+            "scene types, comma-separated: packed, pile", "LIST", join(config.scenes));
+    cli.add("--noise", [&](const std::string& v) { config.noises = split(v); },
+            "depth noise models, comma-separated: none dex lateral blur depth stereo", "LIST",
+            join(config.noises));
+    cli.add("--rounds", config.rounds, "rounds for each seed", 1);
+    cli.add("--seeds",
+            [&](const std::string& v) {
+              config.seeds.clear();
+              for (int s = 0, n = cli::parseInt("--seeds", v, 1); s < n; ++s)
+                config.seeds.push_back(static_cast<std::uint32_t>(s));
+            },
+            "run the seeds 0 .. S-1", "S", std::to_string(config.seeds.size()));
+    cli.add("--objects", config.num_objects, "objects per scene", 1);
+    bool gripper_given = false;
+    cli.add("--gripper",
+            [&](const std::string& v) {
+              config.gripper = v;
+              gripper_given = true;
+            },
+            "panda | widowx (ldm: the model's gripper)", "NAME", config.gripper);
+    cli.add("--sampling-rounds", sampling_rounds, "ldm: N batches of --num-grasps per attempt, pooled", 1);
+    cli.add("--num-grasps", num_grasps, "ldm: grasps per sampling round", 1);
+    cli.add("--steps", steps, "ldm: denoising steps", 1);
+    cli.add("--sampler", sampler, "ldm: sampler", "ddim|ddpm|vae");
+    cli.add("--confidence", confidence, "ldm: grasps below this confidence are dropped");
+    cli.add("--temperature", temperature, "ldm: initial-noise scale of the sampler", 0.0);
+    cli.flag("--no-critic", use_critic, "ldm: rank by the VAE class head even when the model has a critic", false);
+    cli.add("--critic-perturbations", perturbations, "ldm: critic averaged over K copies moved about the TCP", 0);
+    cli.jobs(threads, "torch threads (ldm)").alias("--threads");
+    cli.add("--target-selection", config.target_selection, "which object is grasped next", "height|confidence");
+    cli.out(config.out_dir, "attempts.csv, rounds.csv, summary.md/.csv, results.png; resumes a run there");
+    cli.resume(config.resume, "skip the rounds already recorded in --out (the default)");
+    cli.flag("--no-resume", no_resume, "start the output folder afresh");
+    if (const auto exit = cli.parse(argc, argv)) return *exit;
+    if (no_resume) config.resume = false;
 
     std::unique_ptr<eval::GraspSource> source;
     if (method == "baseline") {
@@ -186,7 +149,7 @@ int main(int argc, char** argv) {
       config.method = label.empty() ? "baseline" : label;
     } else if (method == "ldm") {
 #ifdef GRASPLDM_DECLUTTER_WITH_MODEL
-      if (model_dir.empty()) return usage("--method ldm needs --model DIR");
+      if (model_dir.empty()) return cli.fail("--method ldm needs --model DIR");
       model::setNumThreads(threads);
       model::SampleOptions options;
       options.num_grasps = num_grasps;
@@ -199,7 +162,7 @@ int main(int argc, char** argv) {
           std::make_unique<LdmSource>(model::GraspLdm::load(model_dir), options, sampling_rounds, confidence);
       if (!gripper_given) config.gripper = ldm->info().gripper;
       if (config.gripper != ldm->info().gripper) {
-        return usage(("the model is for the " + ldm->info().gripper + " gripper").c_str());
+        return cli.fail("the model is for the " + ldm->info().gripper + " gripper");
       }
       source = std::move(ldm);
       config.method = !label.empty()        ? label
@@ -207,10 +170,10 @@ int main(int argc, char** argv) {
                                             : "ldm";
 #else
       (void)threads, (void)gripper_given, (void)num_grasps, (void)steps, (void)confidence, (void)temperature, (void)use_critic;
-      return usage("this build has no GraspLDM model library (graspldm_model); use --method baseline");
+      return cli.fail("this build has no GraspLDM model library (graspldm_model); use --method baseline");
 #endif
     } else {
-      return usage(("unknown --method " + method).c_str());
+      return cli.fail("--method: expected ldm or baseline, got '" + method + "'");
     }
     eval::DeclutterRunner runner(config, *source);
     const std::vector<eval::RoundRecord> records = runner.run(&std::cout);

@@ -1,19 +1,11 @@
 // evaluate_generator: generates grasps for the test objects of a dataset, re-labels them in the
 // simulator and writes the evaluation report (generator_evaluation.h has the definitions).
-//
-//   evaluate_generator --model DIR --data DIR --out DIR [--sampler vae|ldm|both]
-//                      [--num-grasps 100] [--split test] [--max-objects N] [--views 2]
-//                      [--steps 10] [--seed 0] [--jobs 1] [--threads 1] [--no-physics]
-//                      [--at-predicted-width] [--temperature 0.5] [--no-critic] [--no-camera]
-//                      [--sampling-rounds 1] [--refine-steps 0]
-//                      [--critic-perturbations 0] [--perturbation-mm 2] [--perturbation-deg 3]
-//                      [--filter-collisions [--point-radius 0.003]]
-//                      [--protocol YAML] [--urdf-dir DIR]
+// `evaluate_generator --help` lists the options.
 #include <cstdlib>
 #include <iostream>
 #include <string>
 
-#include "graspldm_ros/core/cli_numbers.h"
+#include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/generator/evaluation_runner.h"
 
 namespace {
@@ -31,19 +23,6 @@ constexpr const char* kDefaultProtocol = GRASPLDM_DEFAULT_PROTOCOL;
 constexpr const char* kDefaultProtocol = "";
 #endif
 
-int usage(const char* message) {
-  if (message) std::cerr << "evaluate_generator: " << message << "\n";
-  std::cerr << "usage: evaluate_generator --model DIR --data DIR --out DIR [--sampler vae|ldm|both]\n"
-               "         [--num-grasps 100] [--split test] [--max-objects N] [--views 2]\n"
-               "         [--steps 10] [--seed 0] [--jobs 1] [--threads 1] [--no-physics]\n"
-               "         [--at-predicted-width] [--temperature 0.5] [--no-critic] [--no-camera]\n"
-               "         [--sampling-rounds 1] [--refine-steps 0]\n"
-               "         [--critic-perturbations 0] [--perturbation-mm 2] [--perturbation-deg 3]\n"
-               "         [--filter-collisions [--point-radius 0.003]]\n"
-               "         [--protocol YAML] [--urdf-dir DIR]\n";
-  return 2;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -51,54 +30,50 @@ int main(int argc, char** argv) {
   config.urdf_dir = kDefaultUrdfDir;
   config.protocol = kDefaultProtocol;
   std::string sampler = "both";
-  try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string arg = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(arg + " needs a value");
-        return argv[++i];
-      };
-      if (arg == "--model") config.model_dir = value();
-      else if (arg == "--data") config.data_dir = value();
-      else if (arg == "--out") config.out_dir = value();
-      else if (arg == "--sampler") sampler = value();
-      else if (arg == "--num-grasps") config.num_grasps = cli::parseInt(arg, value(), 1);
-      else if (arg == "--split") config.split = value();
-      else if (arg == "--max-objects") config.max_objects = cli::parseInt(arg, value());
-      else if (arg == "--views") config.views = cli::parseInt(arg, value());
-      else if (arg == "--steps") config.steps = cli::parseInt(arg, value(), 1);
-      else if (arg == "--temperature") config.temperature = cli::parseDouble(arg, value(), 0.0);
-      else if (arg == "--seed") config.seed = cli::parseUint64(arg, value());
-      else if (arg == "--jobs") config.jobs = cli::parseInt(arg, value(), 1);
-      else if (arg == "--threads") config.model_threads = cli::parseInt(arg, value(), 1);
-      else if (arg == "--protocol") config.protocol = value();
-      else if (arg == "--urdf-dir") config.urdf_dir = value();
-      else if (arg == "--no-physics") config.run_physics = false;
-      else if (arg == "--at-predicted-width") config.open_fully = false;
-      else if (arg == "--no-critic") config.use_critic = false;
-      else if (arg == "--no-camera") config.use_camera = false;
-      else if (arg == "--filter-collisions") config.filter_collisions = true;
-      else if (arg == "--point-radius") config.point_radius = cli::parseDouble(arg, value(), 0.0);
-      else if (arg == "--sampling-rounds") config.sampling_rounds = cli::parseInt(arg, value(), 1);
-      else if (arg == "--refine-steps") config.refine_steps = cli::parseInt(arg, value(), 0);
-      else if (arg == "--critic-perturbations") config.critic_perturbation.count = cli::parseInt(arg, value(), 0);
-      else if (arg == "--perturbation-mm") config.critic_perturbation.translation = cli::parseDouble(arg, value(), 0.0) / 1000.0;
-      else if (arg == "--perturbation-deg") config.critic_perturbation.rotation_deg = cli::parseDouble(arg, value(), 0.0);
-      else if (arg == "-h" || arg == "--help") {
-        usage(nullptr);
-        return 0;
-      }
-      else return usage(("unknown argument " + arg).c_str());
-    }
-  } catch (const std::exception& e) {
-    return usage(e.what());
-  }
-  if (config.model_dir.empty() || config.data_dir.empty() || config.out_dir.empty()) {
-    return usage("--model, --data and --out are required");
-  }
+  bool no_physics = false, at_predicted_width = false, no_critic = false, no_camera = false;
+  const double perturbation_mm = config.critic_perturbation.translation * 1000.0;
+  cli::Parser cli("evaluate_generator",
+                  "Generates grasps for the test objects of a dataset, re-labels them in the simulator "
+                  "and writes the evaluation report (summary.md, grasps.csv, plots) to --out.");
+  cli.add("--model", config.model_dir, "model directory (model.yaml + weights.pt)", "DIR").required();
+  cli.add("--data", config.data_dir, "dataset folder written by generate_dataset", "DIR").required();
+  cli.out(config.out_dir, "report folder").required();
+  cli.add("--sampler", sampler, "which samplers are evaluated", "vae|ldm|both");
+  cli.add("--num-grasps", config.num_grasps, "grasps generated per view", 1);
+  cli.add("--split", config.split, "dataset split evaluated", "NAME");
+  cli.add("--max-objects", config.max_objects, "at most N objects (all when < 0)");
+  cli.add("--views", config.views, "partial views per object");
+  cli.add("--steps", config.steps, "denoising steps", 1);
+  cli.add("--temperature", config.temperature, "initial-noise scale of the sampler", 0.0);
+  cli.seed(config.seed);
+  cli.jobs(config.jobs, "worker threads re-labelling grasps in the simulator");
+  cli.add("--threads", config.model_threads, "torch threads of the model (not an alias of --jobs)", 1);
+  cli.add("--protocol", config.protocol, "grasp-trial protocol YAML", "FILE");
+  cli.add("--urdf-dir", config.urdf_dir, "gripper URDF folder", "DIR");
+  cli.flag("--no-physics", no_physics, "skip the Bullet re-labelling (analytic metrics only)");
+  cli.flag("--at-predicted-width", at_predicted_width, "close from the predicted width, not fully open");
+  cli.flag("--no-critic", no_critic, "rank by the VAE class head even when the model has a critic");
+  cli.flag("--no-camera", no_camera, "do not give the camera position to the model");
+  cli.flag("--filter-collisions", config.filter_collisions, "drop grasps that collide with the view's points");
+  cli.add("--point-radius", config.point_radius, "radius of a point for --filter-collisions (m)", 0.0);
+  cli.add("--sampling-rounds", config.sampling_rounds, "batches of --num-grasps per view, pooled", 1);
+  cli.add("--refine-steps", config.refine_steps, "critic-guided refinement steps", 0);
+  cli.add("--critic-perturbations", config.critic_perturbation.count,
+          "critic averaged over K copies moved about the TCP", 0);
+  cli.add("--perturbation-mm",
+          [&](const std::string& v) {
+            config.critic_perturbation.translation = cli::parseDouble("--perturbation-mm", v, 0.0) / 1000.0;
+          },
+          "translation of those copies (mm)", "X", std::to_string(perturbation_mm).substr(0, 4));
+  cli.add("--perturbation-deg", config.critic_perturbation.rotation_deg, "rotation of those copies (deg)", 0.0);
+  if (const auto exit = cli.parse(argc, argv)) return *exit;
+  if (no_physics) config.run_physics = false;
+  if (at_predicted_width) config.open_fully = false;
+  if (no_critic) config.use_critic = false;
+  if (no_camera) config.use_camera = false;
   if (sampler == "both") config.samplers = {"ldm", "vae"};
   else if (sampler == "ldm" || sampler == "vae") config.samplers = {sampler};
-  else return usage(("--sampler must be vae, ldm or both, not " + sampler).c_str());
+  else return cli.fail("--sampler: expected vae, ldm or both, got '" + sampler + "'");
 
   try {
     const auto metrics = graspldm_ros::generator::runGeneratorEvaluation(config);

@@ -10,7 +10,9 @@
 #include <vector>
 
 #include "data/dataset_generator.h"
-#include "graspldm_ros/core/cli_numbers.h"
+#include "graspldm_ros/core/cli.h"
+
+namespace cli = graspldm_ros::core::cli;
 
 #ifndef GRASPLDM_PACKAGE_DIR
 #error "GRASPLDM_PACKAGE_DIR must be defined by the build"
@@ -18,47 +20,16 @@
 
 namespace {
 
-const char* kUsage =
-    "usage: generate_dataset --config FILE.yaml --out DIR [--jobs N] [--limit N] [--split S,...]\n"
-    "                        [--no-stats]\n"
-    "                        [--acronym FILE.h5 ... --mesh-root DIR [--max-grasps N]]\n"
-    "                        [--package-dir DIR]\n"
-    "  --config       dataset config (config/dataset_panda.yaml, dataset_widowx.yaml, dataset_tiny.yaml)\n"
-    "  --out          dataset folder: manifest.json, meshes/, grasps/, stats/\n"
-    "  --jobs N       objects processed in parallel (default 1)\n"
-    "  --limit N      only the first N objects of the library (a later run adds the rest)\n"
-    "  --split S,...  only the objects of these splits (train, val, test), e.g. --split test for\n"
-    "                 an evaluation set in minutes (a later run without it adds the rest)\n"
-    "  --acronym F    re-label ACRONYM files instead of the library (repeatable; family 'acronym')\n"
-    "  --mesh-root D  mesh root of the ACRONYM files (object/file is relative to it)\n"
-    "  --max-grasps N keep the first N grasps of each ACRONYM file\n"
-    "  --no-stats     skip stats/ at the end\n"
-    "Objects whose grasps/<name>.h5 already reads back are skipped (resume after a kill).\n";
-
-/// An integer option of at least `min`; a bad value ends the tool with its usage.
-int toInt(const std::string& flag, const std::string& value, int min) {
-  try {
-    return graspldm_ros::core::cli::parseInt(flag, value, min);
-  } catch (const graspldm_ros::core::cli::BadValue& e) {
-    std::cerr << "generate_dataset: " << e.what() << "\n";
-    std::exit(2);
-  }
-}
-
 std::set<std::string> parseSplits(const std::string& value) {
   std::set<std::string> splits;
   std::stringstream in(value);
   for (std::string s; std::getline(in, s, ',');) {
     if (s != "train" && s != "val" && s != "test") {
-      std::cerr << "generate_dataset: --split takes train, val and test, got '" << s << "'\n";
-      std::exit(2);
+      throw cli::BadValue("--split: expected train, val or test, got '" + s + "'");
     }
     splits.insert(s);
   }
-  if (splits.empty()) {
-    std::cerr << "generate_dataset: --split needs at least one of train, val, test\n";
-    std::exit(2);
-  }
+  if (splits.empty()) throw cli::BadValue("--split: needs at least one of train, val, test");
   return splits;
 }
 
@@ -71,45 +42,26 @@ int main(int argc, char** argv) {
   RunOptions options;
   int max_grasps = -1;
   std::set<std::string> splits;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::cerr << "generate_dataset: " << arg << " needs a value\n" << kUsage;
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (arg == "--config") config_path = value();
-    else if (arg == "--out") out_dir = value();
-    else if (arg == "--jobs") options.jobs = toInt(arg, value(), 1);
-    else if (arg == "--limit") options.limit = toInt(arg, value(), std::numeric_limits<int>::min());
-    else if (arg == "--split") splits = parseSplits(value());
-    else if (arg == "--acronym") acronym_files.push_back(value());
-    else if (arg == "--mesh-root") mesh_root = value();
-    else if (arg == "--max-grasps") max_grasps = toInt(arg, value(), std::numeric_limits<int>::min());
-    else if (arg == "--package-dir") package_dir = value();
-    else if (arg == "--no-stats") options.write_stats = false;
-    else if (arg == "--help" || arg == "-h") {
-      std::cout << kUsage;
-      return 0;
-    } else {
-      std::cerr << "generate_dataset: unknown argument '" << arg << "'\n" << kUsage;
-      return 2;
-    }
-  }
-  if (config_path.empty() || out_dir.empty()) {
-    std::cerr << "generate_dataset: --config and --out are required\n" << kUsage;
-    return 2;
-  }
-  if (!acronym_files.empty() && mesh_root.empty()) {
-    std::cerr << "generate_dataset: --acronym needs --mesh-root\n";
-    return 2;
-  }
-  if (options.jobs < 1) {
-    std::cerr << "generate_dataset: --jobs must be >= 1\n";
-    return 2;
-  }
+  cli::Parser cli("generate_dataset",
+                  "Builds the grasp dataset of a config (objects, candidates, Bullet labels, partial views, "
+                  "stats), resuming where an earlier run stopped.");
+  cli.footer("Objects whose grasps/<name>.h5 already reads back are skipped (resume after a kill).");
+  cli.config(config_path, "dataset config (config/dataset_panda.yaml, dataset_widowx.yaml, dataset_tiny.yaml)")
+      .required();
+  cli.out(out_dir, "dataset folder: manifest.json, meshes/, grasps/, stats/").required();
+  cli.jobs(options.jobs, "objects processed in parallel");
+  cli.add("--limit", options.limit, "only the first N objects of the library (a later run adds the rest; all when < 0)");
+  cli.add("--split", [&](const std::string& v) { splits = parseSplits(v); },
+          "only the objects of these splits (train, val, test), e.g. test for an evaluation set in minutes",
+          "S,...", "all");
+  cli.add("--acronym", acronym_files, "re-label this ACRONYM file instead of the library (family 'acronym')",
+          "FILE.h5");
+  cli.add("--mesh-root", mesh_root, "mesh root of the ACRONYM files (object/file is relative to it)", "DIR");
+  cli.add("--max-grasps", max_grasps, "keep the first N grasps of each ACRONYM file (all when < 0)");
+  cli.add("--package-dir", package_dir, "package folder that relative paths of the config start from", "DIR");
+  cli.flag("--no-stats", options.write_stats, "skip stats/ at the end", false);
+  if (const auto exit = cli.parse(argc, argv)) return *exit;
+  if (!acronym_files.empty() && mesh_root.empty()) return cli.fail("--acronym needs --mesh-root");
   try {
     DatasetGenerator generator(DatasetConfig::fromYamlFile(config_path, package_dir), out_dir,
                                package_dir);

@@ -2,6 +2,7 @@
 // and prints what they contain, checking the file's object properties against its mesh.
 //
 //   inspect_assets --urdf-dir DIR --acronym FILE.h5 [--mesh-root DIR] [--grippers panda,widowx]
+//   (`inspect_assets --help` describes the options)
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -9,11 +10,14 @@
 #include <string>
 #include <vector>
 
+#include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/core/grasp.h"
 #include "graspldm_ros/core/gripper_mapping.h"
 #include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/core/mesh.h"
 #include "graspldm_ros/data/acronym_file.h"
+
+namespace cli = graspldm_ros::core::cli;
 
 namespace gc = graspldm_ros::core;
 namespace gd = graspldm_ros::data;
@@ -27,11 +31,6 @@ struct Options {
   std::vector<std::string> grippers{"panda", "widowx"};
 };
 
-void usage(std::ostream& out) {
-  out << "usage: inspect_assets --urdf-dir DIR --acronym FILE.h5 [--mesh-root DIR]"
-         " [--grippers panda,widowx]\n";
-}
-
 std::vector<std::string> splitComma(const std::string& text) {
   std::vector<std::string> parts;
   std::stringstream stream(text);
@@ -39,27 +38,6 @@ std::vector<std::string> splitComma(const std::string& text) {
     if (!part.empty()) parts.push_back(part);
   }
   return parts;
-}
-
-Options parse(int argc, char** argv) {
-  Options options;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(arg + " needs a value");
-      return argv[++i];
-    };
-    if (arg == "--urdf-dir") options.urdf_dir = value();
-    else if (arg == "--acronym") options.acronym = value();
-    else if (arg == "--mesh-root") options.mesh_root = value();
-    else if (arg == "--grippers") options.grippers = splitComma(value());
-    else if (arg == "-h" || arg == "--help") { usage(std::cout); std::exit(0); }
-    else throw std::invalid_argument("unknown argument " + arg);
-  }
-  if (options.urdf_dir.empty() || options.acronym.empty()) {
-    throw std::invalid_argument("--urdf-dir and --acronym are required");
-  }
-  return options;
 }
 
 double relativeError(double value, double reference) {
@@ -92,13 +70,15 @@ void printGripper(const gc::GripperModel& g) {
 
 int main(int argc, char** argv) {
   Options options;
-  try {
-    options = parse(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "inspect_assets: " << e.what() << "\n";
-    usage(std::cerr);
-    return 2;
-  }
+  cli::Parser cli("inspect_assets",
+                  "Loads the gripper models and an ACRONYM grasp file through the core libraries and prints "
+                  "what they contain, checking the file's object properties against its mesh.");
+  cli.add("--urdf-dir", options.urdf_dir, "gripper URDF folder", "DIR").required();
+  cli.add("--acronym", options.acronym, "ACRONYM grasp file", "FILE.h5").required();
+  cli.add("--mesh-root", options.mesh_root, "mesh root of the file (checks mass, volume, COM)", "DIR");
+  cli.add("--grippers", [&](const std::string& v) { options.grippers = splitComma(v); },
+          "grippers loaded, comma-separated", "LIST", "panda,widowx");
+  if (const auto exit = cli.parse(argc, argv)) return *exit;
   try {
     std::printf("Grippers (URDF in %s)\n", options.urdf_dir.c_str());
     std::vector<gc::GripperModel> grippers;

@@ -1,4 +1,4 @@
-// object_library_tool --config FILE --out DIR [--family F] [--limit N]
+// object_library_tool --config FILE --out DIR [--family F] [--limit N]  (--help lists them)
 //
 // Writes the procedural objects of a config (its `objects:` section) as OBJ meshes into DIR,
 // plus DIR/objects.csv with one row per object, so that the library can be looked at in any
@@ -11,57 +11,35 @@
 #include <map>
 #include <string>
 
-#include "graspldm_ros/core/cli_numbers.h"
+#include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/data/object_library.h"
 
 namespace gd = graspldm_ros::data;
+namespace cli = graspldm_ros::core::cli;
 
 namespace {
 
-constexpr double kDensity = 150.0;  // kg/m³, ACRONYM's object density (DESIGN.md §4)
-
-int usage(const char* argv0) {
-  std::cerr << "usage: " << argv0 << " --config FILE --out DIR [--family F] [--limit N]\n"
-            << "  writes DIR/<name>.obj and DIR/objects.csv for the objects of FILE's `objects:`\n"
-            << "  section; --limit N keeps the first N objects of each family\n";
-  return 2;
-}
+constexpr double kDensity = 150.0;  // kg/m³, ACRONYM's object density
 
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string config_path, out_dir, family;
   long limit = -1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (i + 1 >= argc) return usage(argv[0]);
-    if (arg == "--config") {
-      config_path = argv[++i];
-    } else if (arg == "--out") {
-      out_dir = argv[++i];
-    } else if (arg == "--family") {
-      family = argv[++i];
-    } else if (arg == "--limit") {
-      try {
-        limit = static_cast<long>(graspldm_ros::core::cli::parseInteger(arg, argv[++i], 0));
-      } catch (const graspldm_ros::core::cli::BadValue& e) {
-        std::cerr << e.what() << "\n";
-        return usage(argv[0]);
-      }
-    } else {
-      return usage(argv[0]);
-    }
-  }
-  if (config_path.empty() || out_dir.empty()) return usage(argv[0]);
+  cli::Parser cli("object_library_tool",
+                  "Writes the procedural objects of a config (its `objects:` section) as OBJ meshes into "
+                  "--out, plus objects.csv with one row per object.");
+  cli.config(config_path, "config with an `objects:` section (e.g. config/dataset_tiny.yaml)").required();
+  cli.out(out_dir, "folder for <name>.obj and objects.csv").required();
+  cli.add("--family", family, "keep only this family (all when empty)", "NAME");
+  cli.add("--limit", limit, "keep the first N objects of each family (all when < 0)", -1L);
+  if (const auto exit = cli.parse(argc, argv)) return *exit;
 
   try {
     const gd::ObjectLibraryConfig config = gd::ObjectLibraryConfig::fromYamlFile(config_path);
     bool known = family.empty();
     for (const auto& f : gd::objectFamilies()) known = known || f == family;
-    if (!known) {
-      std::cerr << "unknown family '" << family << "'\n";
-      return 2;
-    }
+    if (!known) return cli.fail("--family: no family '" + family + "'");
     std::filesystem::create_directories(out_dir);
     const std::string csv_path = out_dir + "/objects.csv";
     std::ofstream csv(csv_path);

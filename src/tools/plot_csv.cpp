@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "graspldm_ros/core/cli_numbers.h"
+#include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/report/csv.h"
 #include "graspldm_ros/report/plot.h"
 
@@ -19,11 +19,6 @@ namespace rp = graspldm_ros::report;
 namespace cli = graspldm_ros::core::cli;
 
 namespace {
-
-void usage(std::ostream& out) {
-  out << "usage: plot_csv --csv FILE [--x COLUMN] --y COL1,COL2,... --out PNG\n"
-         "                [--title T] [--log-y] [--smooth N] [--width W] [--height H]\n";
-}
 
 std::vector<std::string> splitComma(const std::string& text) {
   std::vector<std::string> parts;
@@ -41,46 +36,19 @@ int main(int argc, char** argv) {
   std::string csv, x_column, out;
   std::vector<std::string> y_args;
   rp::PlotOptions options;
-  try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string arg = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(arg + " needs a value");
-        return argv[++i];
-      };
-      if (arg == "--csv") {
-        csv = value();
-      } else if (arg == "--x") {
-        x_column = value();
-      } else if (arg == "--y") {
-        y_args.push_back(value());
-      } else if (arg == "--out") {
-        out = value();
-      } else if (arg == "--title") {
-        options.title = value();
-      } else if (arg == "--log-y") {
-        options.log_y = true;
-      } else if (arg == "--smooth") {
-        options.smooth = cli::parseInt(arg, value(), 1);
-      } else if (arg == "--width") {
-        options.width = cli::parseInt(arg, value(), 1);
-      } else if (arg == "--height") {
-        options.height = cli::parseInt(arg, value(), 1);
-      } else if (arg == "-h" || arg == "--help") {
-        usage(std::cout);
-        return 0;
-      } else {
-        throw std::invalid_argument("unknown argument '" + arg + "'");
-      }
-    }
-    if (csv.empty() || y_args.empty() || out.empty()) {
-      throw std::invalid_argument("--csv, --y and --out are required");
-    }
-  } catch (const std::exception& e) {
-    std::cerr << "plot_csv: " << e.what() << "\n";
-    usage(std::cerr);
-    return 2;
-  }
+  cli::Parser cli("plot_csv", "Plots columns of a CSV log (training losses, dataset statistics) as a PNG line plot.");
+  cli.add("--csv", csv, "CSV file with a header row", "FILE").required();
+  cli.add("--x", x_column, "x column (the row number when empty)", "COLUMN");
+  cli.add("--y", y_args,
+          "y columns, comma-separated; a value that is exactly a column name is taken whole", "COL1,COL2,...")
+      .required();
+  cli.out(out, "PNG file written").valueName("PNG").required();
+  cli.add("--title", options.title, "plot title (the CSV file name when empty)", "T");
+  cli.flag("--log-y", options.log_y, "logarithmic y axis");
+  cli.add("--smooth", options.smooth, "moving average over N rows", 1);
+  cli.add("--width", options.width, "image width (pixels)", 1);
+  cli.add("--height", options.height, "image height (pixels)", 1);
+  if (const auto exit = cli.parse(argc, argv)) return *exit;
 
   try {
     const rp::CsvTable table = rp::readCsv(csv);

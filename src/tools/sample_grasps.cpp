@@ -1,5 +1,5 @@
 // sample_grasps --model MODEL_DIR --data DATASET_DIR --object NAME [--view K] [--num N]
-//               [--sampler ddim|ddpm|vae] [--steps K] [--seed S]
+//               [--sampler ddim|ddpm|vae] [--steps K] [--seed S] [--jobs N]  (--help lists them)
 //
 // Runs GraspLdm::generate on one partial view of a dataset object (its world-frame cloud, as the
 // perception node would deliver it) and prints the grasps sorted by confidence: base position,
@@ -11,9 +11,11 @@
 
 #include <Eigen/Geometry>
 
-#include "graspldm_ros/core/cli_numbers.h"
+#include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/data/grasp_dataset.h"
 #include "graspldm_ros/model/grasp_ldm.h"
+
+namespace cli = graspldm_ros::core::cli;
 
 int main(int argc, char** argv) {
   namespace m = graspldm_ros::model;
@@ -22,44 +24,19 @@ int main(int argc, char** argv) {
   int view = 0, threads = 1;
   m::SampleOptions options;
   std::string sampler = "ddim";
-  namespace cli = graspldm_ros::core::cli;
-  const char* usage =
-      "usage: sample_grasps --model DIR --data DATASET --object NAME [--view K] [--num N]"
-      " [--sampler ddim|ddpm|vae] [--steps K] [--seed S] [--threads N]\n";
-  try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      if (a == "--help" || a == "-h") {
-        std::cout << usage;
-        return 0;
-      }
-      if (i + 1 >= argc) {
-        std::cerr << a << " needs a value\n";
-        return 2;
-      }
-      const std::string v = argv[++i];
-      if (a == "--model") model_dir = v;
-      else if (a == "--data") data_dir = v;
-      else if (a == "--object") object = v;
-      else if (a == "--view") view = cli::parseInt(a, v, 0);
-      else if (a == "--num") options.num_grasps = cli::parseInt(a, v, 1);
-      else if (a == "--sampler") sampler = v;
-      else if (a == "--steps") options.steps = cli::parseInt(a, v, 1);
-      else if (a == "--seed") options.seed = cli::parseUint64(a, v);
-      else if (a == "--threads") threads = cli::parseInt(a, v, 1);
-      else {
-        std::cerr << "unknown argument " << a << "\n";
-        return 2;
-      }
-    }
-  } catch (const cli::BadValue& e) {
-    std::cerr << "sample_grasps: " << e.what() << "\n";
-    return 2;
-  }
-  if (model_dir.empty() || data_dir.empty() || object.empty()) {
-    std::cerr << usage;
-    return 2;
-  }
+  cli::Parser cli("sample_grasps",
+                  "Runs GraspLdm::generate on one partial view of a dataset object and prints the grasps "
+                  "sorted by confidence (position, quaternion x y z w, width, confidence, qualities).");
+  cli.add("--model", model_dir, "model directory (model.yaml + weights.pt)", "DIR").required();
+  cli.add("--data", data_dir, "dataset folder written by generate_dataset", "DATASET").required();
+  cli.add("--object", object, "object name in the dataset's manifest", "NAME").required();
+  cli.add("--view", view, "partial view index", 0);
+  cli.add("--num", options.num_grasps, "grasps generated", 1);
+  cli.add("--sampler", sampler, "sampler", "ddim|ddpm|vae");
+  cli.add("--steps", options.steps, "denoising steps", 1);
+  cli.seed(options.seed, "sampling seed");
+  cli.jobs(threads, "torch threads").alias("--threads");
+  if (const auto exit = cli.parse(argc, argv)) return *exit;
   try {
     m::setNumThreads(threads);
     options.sampler = m::parseSampler(sampler);

@@ -1,5 +1,5 @@
 // train --config config/train_panda.yaml --data DATASET_DIR --out MODEL_DIR [--resume]
-//       [--vae-steps N] [--ldm-steps N] [--threads N]
+//       [--vae-steps N] [--ldm-steps N] [--jobs N]  (--help lists them)
 //
 // Two-stage GraspLDM training (VAE, then latent diffusion on the frozen VAE) on a dataset written
 // by generate_dataset; writes MODEL_DIR/{model.yaml, weights.pt, training.csv, validation.csv,
@@ -9,54 +9,35 @@
 #include <iostream>
 #include <string>
 
-#include "graspldm_ros/core/cli_numbers.h"
+#include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/model/grasp_ldm.h"
 #include "graspldm_ros/model/trainer.h"
 
-namespace {
+namespace cli = graspldm_ros::core::cli;
 
-int usage(const char* argv0) {
-  std::cerr << "usage: " << argv0
-            << " --config FILE --data DATASET_DIR --out MODEL_DIR [--resume] [--vae-steps N]"
-               " [--ldm-steps N] [--threads N]\n";
-  return 2;
-}
+namespace {
 
 }  // namespace
 
 int main(int argc, char** argv) {
   namespace m = graspldm_ros::model;
-  namespace cli = graspldm_ros::core::cli;
   std::string config_path, data_dir, out_dir;
   bool resume = false;
   int vae_steps = -1, ldm_steps = -1, threads = -1;
   std::string command;
   for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-      return argv[++i];
-    };
-    try {
-      if (a == "--config") config_path = cli::requireFile(a, value());
-      else if (a == "--data") data_dir = value();
-      else if (a == "--out") out_dir = value();
-      else if (a == "--resume") resume = true;
-      else if (a == "--vae-steps") vae_steps = cli::parseInt(a, value(), 0);
-      else if (a == "--ldm-steps") ldm_steps = cli::parseInt(a, value(), 0);
-      else if (a == "--threads") threads = cli::parseInt(a, value(), 1);
-      else if (a == "-h" || a == "--help") return usage(argv[0]), 0;
-      else {
-        std::cerr << "unknown argument " << a << "\n";
-        return usage(argv[0]);
-      }
-    } catch (const std::exception& e) {
-      std::cerr << e.what() << "\n";
-      return usage(argv[0]);
-    }
-  }
-  if (config_path.empty() || data_dir.empty() || out_dir.empty()) return usage(argv[0]);
+  cli::Parser cli("train",
+                  "Two-stage GraspLDM training (VAE, then latent diffusion on the frozen VAE) on a dataset "
+                  "written by generate_dataset; writes model.yaml, weights.pt, training.csv, validation.csv "
+                  "and plots/ to --out.");
+  cli.config(config_path, "training config (config/train_panda.yaml, ...)").required();
+  cli.add("--data", data_dir, "dataset folder written by generate_dataset", "DATASET_DIR").required();
+  cli.out(out_dir, "model folder").valueName("MODEL_DIR").required();
+  cli.resume(resume, "continue from MODEL_DIR/checkpoint/checkpoint.pt after a kill");
+  cli.add("--vae-steps", vae_steps, "VAE steps", 0).defaultText("from --config");
+  cli.add("--ldm-steps", ldm_steps, "diffusion steps", 0).defaultText("from --config");
+  cli.jobs(threads, "torch threads").defaultText("from --config").alias("--threads");
+  if (const auto exit = cli.parse(argc, argv)) return *exit;
   try {
     m::TrainConfig config = m::readTrainConfig(config_path);
     if (vae_steps >= 0) config.vae.steps = vae_steps;

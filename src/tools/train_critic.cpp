@@ -1,5 +1,5 @@
 // train_critic --config config/critic_panda.yaml --data DATASET_DIR --model MODEL_DIR [--resume]
-//              [--steps N] [--threads N] [--generated GRASPS.csv ...] [--urdf-dir DIR]
+//              [--steps N] [--jobs N] [--generated GRASPS.csv ...] [--urdf-dir DIR]  (--help lists them)
 //
 // Trains the local grasp critic (graspldm_ros/model/grasp_critic.h) of an existing GraspLDM model
 // folder on a dataset written by generate_dataset and writes MODEL_DIR/{critic.yaml, critic.pt,
@@ -11,57 +11,37 @@
 #include <string>
 #include <vector>
 
-#include "graspldm_ros/core/cli_numbers.h"
+#include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/model/critic_trainer.h"
 #include "graspldm_ros/model/grasp_ldm.h"
 
-namespace {
+namespace cli = graspldm_ros::core::cli;
 
-int usage(const char* argv0) {
-  std::cerr << "usage: " << argv0
-            << " --config FILE --data DATASET_DIR --model MODEL_DIR [--resume] [--steps N]"
-               " [--threads N]\n"
-               "       [--generated GRASPS.csv ...] [--urdf-dir DIR]\n";
-  return 2;
-}
+namespace {
 
 }  // namespace
 
 int main(int argc, char** argv) {
   namespace m = graspldm_ros::model;
-  namespace cli = graspldm_ros::core::cli;
   std::string config_path, data_dir, model_dir, command;
   bool resume = false;
   int steps = -1, threads = -1;
   std::string urdf_dir;
   std::vector<std::string> generated;
   for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-      return argv[++i];
-    };
-    try {
-      if (a == "--config") config_path = cli::requireFile(a, value());
-      else if (a == "--data") data_dir = value();
-      else if (a == "--model") model_dir = value();
-      else if (a == "--resume") resume = true;
-      else if (a == "--steps") steps = cli::parseInt(a, value(), 0);
-      else if (a == "--threads") threads = cli::parseInt(a, value(), 1);
-      else if (a == "--generated") generated.push_back(value());
-      else if (a == "--urdf-dir") urdf_dir = value();
-      else if (a == "-h" || a == "--help") return usage(argv[0]), 0;
-      else {
-        std::cerr << "unknown argument " << a << "\n";
-        return usage(argv[0]);
-      }
-    } catch (const std::exception& e) {
-      std::cerr << e.what() << "\n";
-      return usage(argv[0]);
-    }
-  }
-  if (config_path.empty() || data_dir.empty() || model_dir.empty()) return usage(argv[0]);
+  cli::Parser cli("train_critic",
+                  "Trains the local grasp critic of an existing GraspLDM model folder on a dataset written "
+                  "by generate_dataset; writes critic.yaml, critic.pt, the critic CSV logs and plots there.");
+  cli.config(config_path, "critic training config (config/critic_panda.yaml, ...)").required();
+  cli.add("--data", data_dir, "dataset folder written by generate_dataset", "DATASET_DIR").required();
+  cli.add("--model", model_dir, "model folder the critic is added to", "MODEL_DIR").required();
+  cli.resume(resume, "continue from MODEL_DIR/checkpoint/critic_checkpoint.pt after a kill");
+  cli.add("--steps", steps, "training steps", 0).defaultText("from --config");
+  cli.jobs(threads, "torch threads").defaultText("from --config").alias("--threads");
+  cli.add("--generated", generated,
+          "generated grasps re-labelled in physics (evaluate_generator's grasps.csv)", "GRASPS.csv");
+  cli.add("--urdf-dir", urdf_dir, "gripper URDF folder", "DIR").defaultText("from --config");
+  if (const auto exit = cli.parse(argc, argv)) return *exit;
   try {
     m::CriticTrainConfig config = m::readCriticTrainConfig(config_path);
     if (steps >= 0) config.steps = steps;
