@@ -152,7 +152,7 @@ add_executable(inspect_assets src/tools/inspect_assets.cpp)
 target_link_libraries(inspect_assets graspldm_core graspldm_data)
 add_executable(evaluate_acronym src/tools/evaluate_acronym.cpp)
 target_compile_definitions(evaluate_acronym PRIVATE GRASPLDM_URDF_DIR="${GRASPLDM_REPO_DIR}/urdf")
-target_link_libraries(evaluate_acronym graspldm_evaluator graspldm_data Threads::Threads)
+target_link_libraries(evaluate_acronym graspldm_evaluator graspldm_data graspldm_report Threads::Threads)
 
 # ---- benchmarks (Google Benchmark; run by hand, never timed inside a test) ------------------
 add_executable(bench_depth_renderer bench/bench_depth_renderer.cpp)
