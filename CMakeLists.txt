@@ -286,4 +286,17 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_shipped_configs graspldm_declutter graspldm_sim_physics
     graspldm_model_training graspldm_dataset_generator graspldm_object_library GTest::gtest_main)
   target_compile_definitions(test_shipped_configs PRIVATE GRASPLDM_REPO_DIR="${GRASPLDM_REPO_DIR}")
+
+  # Every tool's --help and bad options, and the docs' ```bash quick-check blocks, run as a user would.
+  catkin_add_gtest(test_tool_cli test/tools/test_tool_cli.cpp TIMEOUT 300)
+  target_link_libraries(test_tool_cli GTest::gtest_main)
+  target_compile_definitions(test_tool_cli PRIVATE GRASPLDM_REPO_DIR="${GRASPLDM_REPO_DIR}"
+    GRASPLDM_TOOL_DIR="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}")
+  foreach(tool declutter evaluate_acronym evaluate_generator generate_dataset inspect_assets
+      object_library_tool plot_csv sample_grasps train train_critic bench_dataset bench_generation
+      bench_generator_service bench_grasp_trial bench_perception)
+    if(TARGET ${tool})
+      add_dependencies(test_tool_cli ${tool})
+    endif()
+  endforeach()
 endif()
