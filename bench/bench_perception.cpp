@@ -1,11 +1,11 @@
 // Per-stage timing of the perception core on ONE core (everything here is single-threaded; PCL's
-// RANSAC runs sequentially): a 640×480 frame of the GIGA side view (docs/perception.md) with the table
+// RANSAC runs sequentially): a 640×480 frame of the GIGA side view (docs/simulation.md) with the table
 // and five objects, rendered once by the simulated camera, then
 //   depth → cloud (camera frame), the same pass with the transform to world fused in,
 //   and segmentObjects' stages: crop, voxel grid, RANSAC table fit, table removal, clustering,
 //   object descriptors, total,
 // each repeated and reported as median / min / p90 in milliseconds. Reference: depth_image_proc's
-// back-projection ≈ 0.25 ms for 640×480 on one core (docs/perception.md); the same run times a plain
+// back-projection ≈ 0.25 ms for 640×480 on one core; the same run times a plain
 // nested loop in depth_image_proc's style (x = (u − cx)·d/fx per pixel into a PCL cloud) and
 // prints DepthToCloud's ratio to it, counts heap allocations per DepthToCloud::convert
 // (allocation_counter.h interposes malloc & co.: expected 0), and times the Euclidean
