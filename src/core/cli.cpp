@@ -40,7 +40,8 @@ Option& Option::defaultText(const std::string& text) {
 
 Option& Option::valueName(const std::string& name) {
   value_name_ = name;
-  if (option_->get_type_size() != 0) option_->option_text(name + (option_->get_required() ? " (required)" : ""));
+  if (option_->get_type_size() != 0)
+    option_->option_text(name + (option_->get_required() ? " (required)" : ""));
   return *this;
 }
 
@@ -48,7 +49,8 @@ Option& Option::alias(const std::string& name) {
   CLI::Option* alias = nullptr;
   auto set = set_;
   if (option_->get_type_size() == 0) {
-    alias = parser_->app_->add_flag_callback(name, [set, name] { set(name, ""); }, "alias of " + name_);
+    alias = parser_->app_->add_flag_callback(
+        name, [set, name] { set(name, ""); }, "alias of " + name_);
   } else {
     alias = parser_->app_->add_option(
         name,
@@ -75,13 +77,15 @@ Parser::~Parser() = default;
 Option& Parser::remember(CLI::Option* option, const std::string& name,
                          std::function<void(const std::string&, const std::string&)> set,
                          const std::string& value_name) {
-  options_.push_back(std::unique_ptr<Option>(new Option(this, option, name, std::move(set), value_name)));
+  options_.push_back(
+      std::unique_ptr<Option>(new Option(this, option, name, std::move(set), value_name)));
   return *options_.back();
 }
 
-Option& Parser::addValue(const std::string& name, const std::string& help, const std::string& value_name,
-                         const std::string& default_text,
-                         std::function<void(const std::string&, const std::string&)> set, bool repeatable) {
+Option& Parser::addValue(const std::string& name, const std::string& help,
+                         const std::string& value_name, const std::string& default_text,
+                         std::function<void(const std::string&, const std::string&)> set,
+                         bool repeatable) {
   CLI::Option* option = app_->add_option(
       name,
       [set, name, repeatable](const CLI::results_t& values) {
@@ -94,7 +98,8 @@ Option& Parser::addValue(const std::string& name, const std::string& help, const
       },
       describe(help, default_text));
   option->type_size(1)->expected(1);
-  option->multi_option_policy(repeatable ? CLI::MultiOptionPolicy::TakeAll : CLI::MultiOptionPolicy::TakeLast);
+  option->multi_option_policy(repeatable ? CLI::MultiOptionPolicy::TakeAll
+                                         : CLI::MultiOptionPolicy::TakeLast);
   option->option_text(value_name);
   return remember(option, name, std::move(set), value_name);
 }
@@ -105,14 +110,16 @@ Option& Parser::add(const std::string& name, std::string& target, const std::str
                   [&target](const std::string&, const std::string& v) { target = v; });
 }
 
-Option& Parser::add(const std::string& name, int& target, const std::string& help, int min, int max) {
+Option& Parser::add(const std::string& name, int& target, const std::string& help, int min,
+                    int max) {
   return addValue(name, help, "N", text(static_cast<long long>(target)),
                   [&target, min, max](const std::string& as, const std::string& v) {
                     target = parseInt(as, v, min, max);
                   });
 }
 
-Option& Parser::add(const std::string& name, long& target, const std::string& help, long min, long max) {
+Option& Parser::add(const std::string& name, long& target, const std::string& help, long min,
+                    long max) {
   return addValue(name, help, "N", text(static_cast<long long>(target)),
                   [&target, min, max](const std::string& as, const std::string& v) {
                     target = static_cast<long>(parseInteger(as, v, min, max));
@@ -120,19 +127,21 @@ Option& Parser::add(const std::string& name, long& target, const std::string& he
 }
 
 Option& Parser::add(const std::string& name, std::uint64_t& target, const std::string& help) {
-  return addValue(name, help, "N", std::to_string(target),
-                  [&target](const std::string& as, const std::string& v) { target = parseUint64(as, v); });
+  return addValue(
+      name, help, "N", std::to_string(target),
+      [&target](const std::string& as, const std::string& v) { target = parseUint64(as, v); });
 }
 
-Option& Parser::add(const std::string& name, double& target, const std::string& help, double min, double max) {
+Option& Parser::add(const std::string& name, double& target, const std::string& help, double min,
+                    double max) {
   return addValue(name, help, "X", text(target),
                   [&target, min, max](const std::string& as, const std::string& v) {
                     target = parseDouble(as, v, min, max);
                   });
 }
 
-Option& Parser::add(const std::string& name, std::vector<std::string>& target, const std::string& help,
-                    const std::string& value_name) {
+Option& Parser::add(const std::string& name, std::vector<std::string>& target,
+                    const std::string& help, const std::string& value_name) {
   std::string defaults;
   for (const std::string& v : target) defaults += (defaults.empty() ? "" : " ") + v;
   // Given values replace the defaults (the first occurrence clears them).
@@ -147,14 +156,16 @@ Option& Parser::add(const std::string& name, std::vector<std::string>& target, c
 }
 
 Option& Parser::add(const std::string& name, std::function<void(const std::string&)> set,
-                    const std::string& help, const std::string& value_name, const std::string& default_text) {
+                    const std::string& help, const std::string& value_name,
+                    const std::string& default_text) {
   return addValue(name, help, value_name, default_text,
                   [set = std::move(set)](const std::string&, const std::string& v) { set(v); });
 }
 
 Option& Parser::flag(const std::string& name, bool& target, const std::string& help, bool value) {
   auto set = [&target, value](const std::string&, const std::string&) { target = value; };
-  CLI::Option* option = app_->add_flag_callback(name, [set] { set("", ""); }, help);
+  CLI::Option* option = app_->add_flag_callback(
+      name, [set] { set("", ""); }, help);
   return remember(option, name, set, "");
 }
 
@@ -167,22 +178,31 @@ Option& Parser::positional(const std::string& name, std::string& target, const s
       },
       describe(help, target));
   option->type_size(1)->expected(1);
-  return remember(option, name, [&target](const std::string&, const std::string& v) { target = v; }, name);
+  return remember(
+      option, name, [&target](const std::string&, const std::string& v) { target = v; }, name);
 }
 
-Option& Parser::jobs(int& target, const std::string& help) { return add("--jobs", target, help, 1); }
+Option& Parser::jobs(int& target, const std::string& help) {
+  return add("--jobs", target, help, 1);
+}
 
-Option& Parser::out(std::string& target, const std::string& help) { return add("--out", target, help, "DIR"); }
+Option& Parser::out(std::string& target, const std::string& help) {
+  return add("--out", target, help, "DIR");
+}
 
 Option& Parser::config(std::string& target, const std::string& help) {
-  return addValue("--config", help, "FILE", target, [&target](const std::string& as, const std::string& v) {
-    target = requireFile(as, v);
-  });
+  return addValue(
+      "--config", help, "FILE", target,
+      [&target](const std::string& as, const std::string& v) { target = requireFile(as, v); });
 }
 
-Option& Parser::resume(bool& target, const std::string& help) { return flag("--resume", target, help); }
+Option& Parser::resume(bool& target, const std::string& help) {
+  return flag("--resume", target, help);
+}
 
-Option& Parser::seed(std::uint64_t& target, const std::string& help) { return add("--seed", target, help); }
+Option& Parser::seed(std::uint64_t& target, const std::string& help) {
+  return add("--seed", target, help);
+}
 
 void Parser::footer(const std::string& text) { app_->footer(text); }
 
@@ -221,7 +241,9 @@ std::optional<std::string> Parser::unknownArguments() const {
   if (rest.empty()) return std::nullopt;
   std::string list;
   for (const std::string& a : rest) list += (list.empty() ? "'" : ", '") + a + "'";
-  return (rest.size() == 1 ? "unknown option or extra argument " : "unknown options or extra arguments ") + list;
+  return (rest.size() == 1 ? "unknown option or extra argument "
+                           : "unknown options or extra arguments ") +
+         list;
 }
 
 int Parser::fail(const std::string& message) const {
@@ -232,12 +254,15 @@ int Parser::fail(const std::string& message) const {
 
 std::string Parser::help() const { return app_->help(); }
 
-std::optional<std::string> Parser::peek(int argc, const char* const* argv, const std::string& name) {
+std::optional<std::string> Parser::peek(int argc, const char* const* argv,
+                                        const std::string& name) {
   std::optional<std::string> value;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == name && i + 1 < argc) value = argv[++i];
-    else if (a.rfind(name + "=", 0) == 0) value = a.substr(name.size() + 1);
+    if (a == name && i + 1 < argc)
+      value = argv[++i];
+    else if (a.rfind(name + "=", 0) == 0)
+      value = a.substr(name.size() + 1);
   }
   return value;
 }

@@ -63,20 +63,26 @@ struct Options {
 
 /// Fills `o` from the command line; the exit status when the tool should stop.
 std::optional<int> parseArgs(int argc, char** argv, Options& o) {
-  cli::Parser cli("evaluate_acronym",
-                  "Re-labels every grasp of an ACRONYM file with the Bullet grasp trial (and, with --out, "
-                  "the analytic metrics and the FCL pre-grasp check) and compares the labels with FleX's.");
+  cli::Parser cli(
+      "evaluate_acronym",
+      "Re-labels every grasp of an ACRONYM file with the Bullet grasp trial (and, with --out, "
+      "the analytic metrics and the FCL pre-grasp check) and compares the labels with FleX's.");
   cli.positional("FILE.h5", o.file, "ACRONYM grasp file").required();
-  cli.add("--mesh-root", o.mesh_root, "mesh root of the file (object/file is relative to it)", "DIR").required();
-  cli.add("--out", o.out, "copy of the file with grasps/qualities/bullet and analytic (metrics.json beside it)",
+  cli.add("--mesh-root", o.mesh_root, "mesh root of the file (object/file is relative to it)",
+          "DIR")
+      .required();
+  cli.add("--out", o.out,
+          "copy of the file with grasps/qualities/bullet and analytic (metrics.json beside it)",
           "OUT.h5");
   cli.jobs(o.jobs, "worker threads, one Bullet world each (outputs are the same for any N)");
-  cli.add("--protocol", o.protocol, "grasp-trial protocol YAML (the built-in defaults when empty)", "YAML");
+  cli.add("--protocol", o.protocol, "grasp-trial protocol YAML (the built-in defaults when empty)",
+          "YAML");
   cli.add("--limit", o.limit, "evaluate at most N grasps (all when < 0)");
   cli.add("--offset", o.offset, "first grasp evaluated", 0L);
   cli.add("--gripper", o.gripper, "gripper model", "NAME");
   cli.add("--urdf-dir", o.urdf_dir, "gripper URDF folder", "DIR");
-  cli.add("--cache-dir", o.cache_dir, "cache of convex decompositions (the protocol's when empty)", "DIR");
+  cli.add("--cache-dir", o.cache_dir, "cache of convex decompositions (the protocol's when empty)",
+          "DIR");
   cli.add("--csv", o.csv, "per-grasp results as CSV", "PER_GRASP.csv");
   cli.flag("--quiet", o.quiet, "no progress line");
   return cli.parse(argc, argv);
@@ -108,8 +114,9 @@ gs::data::AcronymGrasps slice(const gs::data::AcronymGrasps& in, std::size_t beg
                         in.transforms.begin() + static_cast<long>(end));
   for (auto& [group, columns] : out.qualities) {
     for (auto& [name, column] : columns) {
-      column.values.assign(in.qualities.at(group).at(name).values.begin() + static_cast<long>(begin),
-                           in.qualities.at(group).at(name).values.begin() + static_cast<long>(end));
+      column.values.assign(
+          in.qualities.at(group).at(name).values.begin() + static_cast<long>(begin),
+          in.qualities.at(group).at(name).values.begin() + static_cast<long>(end));
     }
   }
   return out;
@@ -125,7 +132,8 @@ Range evaluatedRange(const Options& opt, std::size_t all) {
   Range r;
   r.all = all;
   r.begin = std::min<std::size_t>(static_cast<std::size_t>(opt.offset), all);
-  r.end = opt.limit < 0 ? all : std::min<std::size_t>(all, r.begin + static_cast<std::size_t>(opt.limit));
+  r.end = opt.limit < 0 ? all
+                        : std::min<std::size_t>(all, r.begin + static_cast<std::size_t>(opt.limit));
   return r;
 }
 
@@ -141,14 +149,16 @@ struct Setup {
 
 Setup loadSetup(const Options& opt, const gs::data::AcronymGrasps& grasps) {
   const auto t_load = std::chrono::steady_clock::now();
-  gs::sim::TrialProtocol protocol = opt.protocol.empty() ? gs::sim::TrialProtocol::defaults()
-                                                         : gs::sim::TrialProtocol::fromYaml(opt.protocol);
+  gs::sim::TrialProtocol protocol = opt.protocol.empty()
+                                        ? gs::sim::TrialProtocol::defaults()
+                                        : gs::sim::TrialProtocol::fromYaml(opt.protocol);
   if (!opt.cache_dir.empty()) protocol.shapes.cache_dir = opt.cache_dir;
   const std::string mesh_path = grasps.object.meshPath(opt.mesh_root);
   Setup s{gs::core::GripperModel::load(opt.gripper, opt.urdf_dir), protocol, mesh_path,
-          gs::core::Mesh::load(mesh_path, grasps.object.scale), nullptr, 0.0};
+          gs::core::Mesh::load(mesh_path, grasps.object.scale),    nullptr,  0.0};
   s.geometry = gs::sim::objectGeometry(s.mesh, s.protocol.shapes);
-  const double t_geometry = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
+  const double t_geometry =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
   // ACRONYM grasps are executed from the fully open configuration stored in the file.
   s.width = s.gripper.clampOpening(2.0 * (grasps.gripper_configuration.empty()
                                               ? 0.5 * s.gripper.maxOpening()
@@ -156,16 +166,19 @@ Setup loadSetup(const Options& opt, const gs::data::AcronymGrasps& grasps) {
   std::cerr << "object: " << mesh_path << " (" << s.mesh.numTriangles() << " triangles, scale "
             << grasps.object.scale << ", density " << grasps.object.density << ", friction "
             << grasps.object.friction << ")\n"
-            << "collision geometry: " << s.geometry->describe() << " [" << fmt(t_geometry, 2) << " s]\n";
+            << "collision geometry: " << s.geometry->describe() << " [" << fmt(t_geometry, 2)
+            << " s]\n";
   return s;
 }
 
 /// One Bullet trial per grasp of `range` on `opt.jobs` workers (one runner each), stored by index.
-std::vector<gs::sim::TrialResult> runTrials(const Options& opt, const gs::data::AcronymGrasps& grasps,
+std::vector<gs::sim::TrialResult> runTrials(const Options& opt,
+                                            const gs::data::AcronymGrasps& grasps,
                                             const Range& range, const Setup& setup) {
   const std::size_t n = range.size();
   std::vector<gs::sim::TrialResult> results(n);
-  std::vector<std::unique_ptr<gs::sim::GraspTrialRunner>> runners(static_cast<std::size_t>(opt.jobs));
+  std::vector<std::unique_ptr<gs::sim::GraspTrialRunner>> runners(
+      static_cast<std::size_t>(opt.jobs));
   std::ostream quiet(nullptr);  // discards the progress line under --quiet
   gs::report::ProgressBar bar("trials", n, "grasps", false, opt.quiet ? &quiet : &std::cerr, 10.0);
   gs::core::parallelFor(n, opt.jobs, [&](std::size_t i, std::size_t worker) {
@@ -224,9 +237,15 @@ BulletLabels bulletLabels(const std::vector<gs::sim::TrialResult>& results) {
 struct Confusion {
   bool have_flex = false;
   long tp = 0, fp = 0, fn = 0, tn = 0, initial_contact_on_flex_success = 0;
-  double agreement(std::size_t n) const { return n ? static_cast<double>(tp + tn) / static_cast<double>(n) : 0.0; }
-  double precision() const { return (tp + fp) ? static_cast<double>(tp) / static_cast<double>(tp + fp) : 0.0; }
-  double recall() const { return (tp + fn) ? static_cast<double>(tp) / static_cast<double>(tp + fn) : 0.0; }
+  double agreement(std::size_t n) const {
+    return n ? static_cast<double>(tp + tn) / static_cast<double>(n) : 0.0;
+  }
+  double precision() const {
+    return (tp + fp) ? static_cast<double>(tp) / static_cast<double>(tp + fp) : 0.0;
+  }
+  double recall() const {
+    return (tp + fn) ? static_cast<double>(tp) / static_cast<double>(tp + fn) : 0.0;
+  }
 };
 
 Confusion compareWithFlex(const gs::data::AcronymGrasps& grasps, const Range& range,
@@ -238,10 +257,14 @@ Confusion compareWithFlex(const gs::data::AcronymGrasps& grasps, const Range& ra
   for (std::size_t i = 0; i < range.size(); ++i) {
     const bool f = flex[range.begin + i] == 1.0;
     const bool b = results[i].success;
-    if (b && f) ++c.tp;
-    else if (b && !f) ++c.fp;
-    else if (!b && f) ++c.fn;
-    else ++c.tn;
+    if (b && f)
+      ++c.tp;
+    else if (b && !f)
+      ++c.fp;
+    else if (!b && f)
+      ++c.fn;
+    else
+      ++c.tn;
     if (results[i].initial_contact && f) ++c.initial_contact_on_flex_success;
   }
   return c;
@@ -274,18 +297,21 @@ void writeCsv(const std::string& path, const gs::data::AcronymGrasps& grasps, co
     const auto& r = results[i];
     const std::size_t index = range.begin + i;
     csv << index << ',' << (flex ? static_cast<int>((*flex)[index]) : -1) << ',' << r.success << ','
-        << r.valid << ',' << r.initial_contact << ',' << r.initial_penetration << ',' << r.final_opening
-        << ',' << r.contact_left << ',' << r.contact_right << ',' << r.motion_closing_linear << ','
-        << r.motion_closing_angular << ',' << r.motion_shaking_linear << ',' << r.motion_shaking_angular
-        << ',' << r.steps << ',' << r.com_in_tcp_closed.x() << ',' << r.com_in_tcp_closed.y() << ','
-        << r.com_in_tcp_closed.z() << ',' << r.pad_contacts_closed << ",\"" << r.failure_reason << "\"\n";
+        << r.valid << ',' << r.initial_contact << ',' << r.initial_penetration << ','
+        << r.final_opening << ',' << r.contact_left << ',' << r.contact_right << ','
+        << r.motion_closing_linear << ',' << r.motion_closing_angular << ','
+        << r.motion_shaking_linear << ',' << r.motion_shaking_angular << ',' << r.steps << ','
+        << r.com_in_tcp_closed.x() << ',' << r.com_in_tcp_closed.y() << ','
+        << r.com_in_tcp_closed.z() << ',' << r.pad_contacts_closed << ",\"" << r.failure_reason
+        << "\"\n";
   }
 }
 
 /// grasps/qualities/analytic: the analytic quality and the FCL pre-grasp check, computed as the
 /// evaluator node does.
 gs::data::QualityGroup analyticQualities(const Options& opt, const Setup& setup,
-                                         const gs::data::AcronymGrasps& grasps, const Range& range) {
+                                         const gs::data::AcronymGrasps& grasps,
+                                         const Range& range) {
   const std::size_t n = range.size();
   gs::evaluator::EvaluatorConfig config;
   config.protocol = setup.protocol;
@@ -337,8 +363,8 @@ std::filesystem::path writeMetrics(const Options& opt, const Setup& setup, const
   std::ofstream js(path);
   js << "{\n"
      << "  \"file\": \"" << jsonEscape(opt.file) << "\",\n"
-     << "  \"protocol\": \"" << jsonEscape(opt.protocol.empty() ? "(built-in defaults)" : opt.protocol)
-     << "\",\n"
+     << "  \"protocol\": \""
+     << jsonEscape(opt.protocol.empty() ? "(built-in defaults)" : opt.protocol) << "\",\n"
      << "  \"gripper\": \"" << jsonEscape(setup.gripper.name()) << "\",\n"
      << "  \"grasps\": " << n << ",\n"
      << "  \"offset\": " << range.begin << ",\n"
@@ -375,21 +401,25 @@ int main(int argc, char** argv) {
 
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<gs::sim::TrialResult> results = runTrials(opt, grasps, range, setup);
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::cerr << n << " trials in " << fmt(wall, 2) << " s: " << fmt(n / std::max(wall, 1e-9), 1)
               << " grasps/s with " << opt.jobs << " job(s), "
-              << fmt(1000.0 * wall * opt.jobs / std::max<std::size_t>(n, 1), 2) << " ms per trial per job\n";
+              << fmt(1000.0 * wall * opt.jobs / std::max<std::size_t>(n, 1), 2)
+              << " ms per trial per job\n";
 
     const BulletLabels labels = bulletLabels(results);
-    std::cout << "bullet successes: " << labels.successes << " / " << n << " (" << labels.initial_contacts
-              << " with initial contact, " << labels.invalid << " invalid)\n";
+    std::cout << "bullet successes: " << labels.successes << " / " << n << " ("
+              << labels.initial_contacts << " with initial contact, " << labels.invalid
+              << " invalid)\n";
     const Confusion confusion = compareWithFlex(grasps, range, results);
     printComparison(confusion, n);
 
     if (!opt.csv.empty()) writeCsv(opt.csv, grasps, range, results);
     if (!opt.out.empty()) {
-      gs::data::AcronymGrasps out =
-          (range.begin == 0 && range.end == range.all) ? grasps : slice(grasps, range.begin, range.end);
+      gs::data::AcronymGrasps out = (range.begin == 0 && range.end == range.all)
+                                        ? grasps
+                                        : slice(grasps, range.begin, range.end);
       out.qualities["bullet"] = labels.group;
       out.qualities["analytic"] = analyticQualities(opt, setup, grasps, range);
       gs::data::writeAcronym(opt.out, out);

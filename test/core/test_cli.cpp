@@ -88,10 +88,14 @@ TEST(CliParser, OptionsNotGivenKeepTheirDefaults) {
 
 TEST(CliParser, GivenValuesAreStored) {
   Tool t;
-  const Outcome r = parse({"--rounds", "3", "--temperature=0.25", "--method", "ldm", "--out", "/tmp/x", "--seed",
-                       "42", "--jobs", "4", "--resume", "--no-critic", "--file", "a", "--file", "b",
-                       "--offset", "5", "in.h5"},
-                      &t);
+  const Outcome r = parse({"--rounds",    "3",      "--temperature=0.25",
+                           "--method",    "ldm",    "--out",
+                           "/tmp/x",      "--seed", "42",
+                           "--jobs",      "4",      "--resume",
+                           "--no-critic", "--file", "a",
+                           "--file",      "b",      "--offset",
+                           "5",           "in.h5"},
+                          &t);
   EXPECT_FALSE(r.exit.has_value()) << r.err;
   EXPECT_EQ(t.rounds, 3);
   EXPECT_DOUBLE_EQ(t.temperature, 0.25);
@@ -120,7 +124,8 @@ TEST(CliParser, AnAliasSetsTheSameValueAndIsNamedInItsErrors) {
   EXPECT_EQ(t.jobs, 3);
   r = parse({"--threads", "-3"});
   EXPECT_EQ(r.exit, 2);
-  EXPECT_NE(r.err.find("tool: --threads: must be at least 1, got '-3'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("tool: --threads: must be at least 1, got '-3'"), std::string::npos)
+      << r.err;
   r = parse({"--jobs", "0"});
   EXPECT_EQ(r.exit, 2);
   EXPECT_NE(r.err.find("tool: --jobs: must be at least 1, got '0'"), std::string::npos) << r.err;
@@ -137,7 +142,8 @@ TEST(CliParser, UnknownOptionsExitTwoNamingThem) {
 TEST(CliParser, BadNumbersExitTwoNamingOptionAndValue) {
   Outcome r = parse({"--rounds", "ten"});
   EXPECT_EQ(r.exit, 2);
-  EXPECT_NE(r.err.find("tool: --rounds: expected an integer, got 'ten'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("tool: --rounds: expected an integer, got 'ten'"), std::string::npos)
+      << r.err;
   r = parse({"--rounds", "1.5"});
   EXPECT_NE(r.err.find("--rounds: expected an integer, got '1.5'"), std::string::npos) << r.err;
   r = parse({"--rounds=0x10"});
@@ -149,7 +155,8 @@ TEST(CliParser, BadNumbersExitTwoNamingOptionAndValue) {
   EXPECT_NE(r.err.find("--temperature: expected a number, got 'warm'"), std::string::npos) << r.err;
   r = parse({"--seed", "-1"});
   EXPECT_EQ(r.exit, 2);
-  EXPECT_NE(r.err.find("--seed: expected a non-negative integer, got '-1'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--seed: expected a non-negative integer, got '-1'"), std::string::npos)
+      << r.err;
   r = parse({"--offset", "-2"});
   EXPECT_NE(r.err.find("--offset: must be at least 0, got '-2'"), std::string::npos) << r.err;
 }
@@ -185,7 +192,8 @@ TEST(CliParser, RequiredOptionsAreErrorsWhenMissingButNotForHelp) {
   q.add("--model", model, "model folder", "DIR").required();
   testing::internal::CaptureStdout();
   EXPECT_EQ(q.parse(std::vector<std::string>{"--help"}), 0);
-  EXPECT_NE(testing::internal::GetCapturedStdout().find("--model DIR (required)"), std::string::npos);
+  EXPECT_NE(testing::internal::GetCapturedStdout().find("--model DIR (required)"),
+            std::string::npos);
 }
 
 TEST(CliParser, HelpListsEveryOptionWithItsDefaultAndExitsZero) {
@@ -194,11 +202,28 @@ TEST(CliParser, HelpListsEveryOptionWithItsDefaultAndExitsZero) {
   EXPECT_EQ(r.out, help());
   const std::string h = r.out;
   EXPECT_NE(h.find("A tool for the tests."), std::string::npos) << h;
-  for (const char* line : {"--rounds N", "rounds per seed (default: 10)", "--temperature X", "noise scale (default: 0.5)",
-                           "--method ldm|baseline", "grasp source (default: baseline)", "--out DIR", "--config FILE",
-                           "--seed N", "random seed (default: 7)", "--jobs N", "worker threads (default: 1)",
-                           "--threads N", "alias of --jobs", "--resume", "continue in --out", "--no-critic",
-                           "--file FILE", "(repeatable)", "--offset N", "first grasp (default: 0)", "INPUT",
+  for (const char* line : {"--rounds N",
+                           "rounds per seed (default: 10)",
+                           "--temperature X",
+                           "noise scale (default: 0.5)",
+                           "--method ldm|baseline",
+                           "grasp source (default: baseline)",
+                           "--out DIR",
+                           "--config FILE",
+                           "--seed N",
+                           "random seed (default: 7)",
+                           "--jobs N",
+                           "worker threads (default: 1)",
+                           "--threads N",
+                           "alias of --jobs",
+                           "--resume",
+                           "continue in --out",
+                           "--no-critic",
+                           "--file FILE",
+                           "(repeatable)",
+                           "--offset N",
+                           "first grasp (default: 0)",
+                           "INPUT",
                            "-h,--help"}) {
     EXPECT_NE(h.find(line), std::string::npos) << "'" << line << "' missing in\n" << h;
   }
@@ -218,7 +243,8 @@ TEST(CliParser, FailPrintsTheToolAndReturnsTwo) {
   cli::Parser p("tool", "");
   testing::internal::CaptureStderr();
   EXPECT_EQ(p.fail("--method ldm needs --model DIR"), 2);
-  EXPECT_NE(testing::internal::GetCapturedStderr().find("tool: --method ldm needs --model DIR"), std::string::npos);
+  EXPECT_NE(testing::internal::GetCapturedStderr().find("tool: --method ldm needs --model DIR"),
+            std::string::npos);
 }
 
 TEST(CliParser, PeekFindsAValueBeforeParsing) {

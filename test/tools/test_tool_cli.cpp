@@ -94,7 +94,8 @@ std::set<std::string> registeredOptions(const std::string& source) {
   }
   // The common flags of core/cli.h, added without a literal.
   for (const char* common : {"jobs", "out", "config", "resume", "seed"}) {
-    if (source.find(std::string("cli.") + common + "(") != std::string::npos) names.insert(std::string("--") + common);
+    if (source.find(std::string("cli.") + common + "(") != std::string::npos)
+      names.insert(std::string("--") + common);
   }
   return names;
 }
@@ -108,11 +109,13 @@ TEST_P(ToolHelp, ListsEveryOptionAndRejectsUnknownOnes) {
   const auto [status, help] = run(quote(binary.string()) + " --help");
   EXPECT_EQ(status, 0) << help;
   EXPECT_NE(help.find("-h,--help"), std::string::npos) << help;
-  const std::set<std::string> options = registeredOptions(readFile(fs::path(GRASPLDM_REPO_DIR) / tool.source));
+  const std::set<std::string> options =
+      registeredOptions(readFile(fs::path(GRASPLDM_REPO_DIR) / tool.source));
   EXPECT_FALSE(options.empty()) << tool.source;
   for (const std::string& option : options) {
     const std::string escaped = std::regex_replace(option, std::regex("\\."), "\\.");
-    EXPECT_TRUE(std::regex_search(help, std::regex("(^|[ ,])" + escaped + "([ =,]|$)", std::regex::multiline)))
+    EXPECT_TRUE(std::regex_search(
+        help, std::regex("(^|[ ,])" + escaped + "([ =,]|$)", std::regex::multiline)))
         << tool.name << " --help does not list " << option << ":\n"
         << help;
   }
@@ -155,7 +158,8 @@ std::vector<Block> quickChecks() {
     while (std::getline(in, line)) {
       ++number;
       if (open) {
-        if (line.find("```") != std::string::npos && line.find_first_not_of(" `") == std::string::npos) {
+        if (line.find("```") != std::string::npos &&
+            line.find_first_not_of(" `") == std::string::npos) {
           open = nullptr;
         } else {
           open->script += line + "\n";
@@ -173,9 +177,9 @@ class QuickChecks : public testing::TestWithParam<Block> {};
 
 TEST_P(QuickChecks, Runs) {
   const Block& block = GetParam();
-  const std::string command = "cd " + quote(GRASPLDM_REPO_DIR) +
-                              " && bash -c " +
-                              quote("set -eo pipefail; source scripts/env.sh >/dev/null; set -x\n" + block.script);
+  const std::string command =
+      "cd " + quote(GRASPLDM_REPO_DIR) + " && bash -c " +
+      quote("set -eo pipefail; source scripts/env.sh >/dev/null; set -x\n" + block.script);
   const auto [status, out] = run(command);
   EXPECT_EQ(status, 0) << block.where() << ": the quick check failed (exit " << status << "):\n"
                        << block.script << "---- output ----\n"
@@ -184,7 +188,8 @@ TEST_P(QuickChecks, Runs) {
 
 INSTANTIATE_TEST_SUITE_P(Docs, QuickChecks, testing::ValuesIn(quickChecks()),
                          [](const testing::TestParamInfo<Block>& info) {
-                           std::string name = info.param.file + "_" + std::to_string(info.param.line);
+                           std::string name =
+                               info.param.file + "_" + std::to_string(info.param.line);
                            for (char& c : name) {
                              if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
                            }

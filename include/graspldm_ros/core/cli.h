@@ -52,9 +52,12 @@ class Option {
 
  private:
   friend class Parser;
-  Option(Parser* parser, CLI::Option* option, std::string name, std::function<void(const std::string&, const std::string&)> set,
-         std::string value_name)
-      : parser_(parser), option_(option), name_(std::move(name)), set_(std::move(set)),
+  Option(Parser* parser, CLI::Option* option, std::string name,
+         std::function<void(const std::string&, const std::string&)> set, std::string value_name)
+      : parser_(parser),
+        option_(option),
+        name_(std::move(name)),
+        set_(std::move(set)),
         value_name_(std::move(value_name)) {}
   Parser* parser_;
   CLI::Option* option_;
@@ -79,7 +82,8 @@ class Parser {
   Option& add(const std::string& name, int& target, const std::string& help,
               int min = std::numeric_limits<int>::min(), int max = std::numeric_limits<int>::max());
   Option& add(const std::string& name, long& target, const std::string& help,
-              long min = std::numeric_limits<long>::min(), long max = std::numeric_limits<long>::max());
+              long min = std::numeric_limits<long>::min(),
+              long max = std::numeric_limits<long>::max());
   /// A non-negative 64-bit integer option (seeds).
   Option& add(const std::string& name, std::uint64_t& target, const std::string& help);
   /// A finite number option in [min, max].
@@ -92,7 +96,8 @@ class Parser {
   /// An option whose value `set` converts and stores (throw BadValue for a bad one);
   /// `default_text` is shown in --help.
   Option& add(const std::string& name, std::function<void(const std::string& value)> set,
-              const std::string& help, const std::string& value_name, const std::string& default_text);
+              const std::string& help, const std::string& value_name,
+              const std::string& default_text);
   /// A switch without a value: `target = value` when given.
   Option& flag(const std::string& name, bool& target, const std::string& help, bool value = true);
   /// A positional argument (in the order added).
@@ -125,7 +130,8 @@ class Parser {
 
   /// The value given for `name` ("--config X" or "--config=X"), before parse(); for a tool
   /// whose other defaults come from that file.
-  static std::optional<std::string> peek(int argc, const char* const* argv, const std::string& name);
+  static std::optional<std::string> peek(int argc, const char* const* argv,
+                                         const std::string& name);
 
  private:
   friend class Option;
@@ -134,7 +140,8 @@ class Parser {
                    const std::string& value_name);
   Option& addValue(const std::string& name, const std::string& help, const std::string& value_name,
                    const std::string& default_text,
-                   std::function<void(const std::string&, const std::string&)> set, bool repeatable = false);
+                   std::function<void(const std::string&, const std::string&)> set,
+                   bool repeatable = false);
 
   /// "unknown option '--x'" when arguments were left over by the last parse.
   std::optional<std::string> unknownArguments() const;

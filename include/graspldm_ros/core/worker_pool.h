@@ -20,7 +20,8 @@ namespace graspldm_ros::core {
 /// indices and is rethrown here once every thread has finished.
 template <typename Body>
 void parallelFor(std::size_t n, int jobs, Body&& body) {
-  const std::size_t threads = std::max<std::size_t>(1, std::min<std::size_t>(n, static_cast<std::size_t>(std::max(jobs, 1))));
+  const std::size_t threads = std::max<std::size_t>(
+      1, std::min<std::size_t>(n, static_cast<std::size_t>(std::max(jobs, 1))));
   std::atomic<std::size_t> next{0};
   std::exception_ptr error;
   std::mutex error_mutex;
