@@ -25,6 +25,7 @@ find_package(fcl REQUIRED)
 find_package(octomap REQUIRED)
 find_package(Threads REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)  # header-only; only src/core/cli.cpp includes it
 # CMake's FindBullet (absolute paths); HACD from libbullet-extras-dev is not in BULLET_LIBRARIES.
 find_package(Bullet REQUIRED)
 find_library(BULLET_HACD_LIBRARY NAMES HACD REQUIRED)
@@ -68,8 +69,9 @@ add_library(graspldm_core
   src/core/gripper_mapping.cpp
   src/core/mesh.cpp
   src/core/mesh_primitives.cpp
-  src/core/mesh_roots.cpp)
-target_link_libraries(graspldm_core ${urdfdom_LIBRARIES} assimp::assimp)
+  src/core/mesh_roots.cpp
+  src/core/cli.cpp)
+target_link_libraries(graspldm_core ${urdfdom_LIBRARIES} assimp::assimp CLI11::CLI11)
 
 # data: ACRONYM HDF5 grasp files.
 add_library(graspldm_data src/data/acronym_file.cpp src/data/hdf5_util.cpp)
@@ -150,7 +152,7 @@ add_executable(inspect_assets src/tools/inspect_assets.cpp)
 target_link_libraries(inspect_assets graspldm_core graspldm_data)
 add_executable(evaluate_acronym src/tools/evaluate_acronym.cpp)
 target_compile_definitions(evaluate_acronym PRIVATE GRASPLDM_URDF_DIR="${GRASPLDM_REPO_DIR}/urdf")
-target_link_libraries(evaluate_acronym graspldm_evaluator graspldm_data Threads::Threads)
+target_link_libraries(evaluate_acronym graspldm_evaluator graspldm_data graspldm_report Threads::Threads)
 
 # ---- benchmarks (Google Benchmark; run by hand, never timed inside a test) ------------------
 add_executable(bench_depth_renderer bench/bench_depth_renderer.cpp)
@@ -189,7 +191,9 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_gripper_mapping.cpp
     test/core/test_mesh.cpp
     test/core/test_mesh_primitives.cpp
-    test/core/test_mesh_roots.cpp)
+    test/core/test_mesh_roots.cpp
+    test/core/test_cli.cpp
+    test/core/test_worker_pool.cpp)
   target_link_libraries(test_core graspldm_core graspldm_data GTest::gtest_main)
   target_compile_definitions(test_core PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 
@@ -282,4 +286,17 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_shipped_configs graspldm_declutter graspldm_sim_physics
     graspldm_model_training graspldm_dataset_generator graspldm_object_library GTest::gtest_main)
   target_compile_definitions(test_shipped_configs PRIVATE GRASPLDM_REPO_DIR="${GRASPLDM_REPO_DIR}")
+
+  # Every tool's --help and bad options, and the docs' ```bash quick-check blocks, run as a user would.
+  catkin_add_gtest(test_tool_cli test/tools/test_tool_cli.cpp TIMEOUT 300)
+  target_link_libraries(test_tool_cli GTest::gtest_main)
+  target_compile_definitions(test_tool_cli PRIVATE GRASPLDM_REPO_DIR="${GRASPLDM_REPO_DIR}"
+    GRASPLDM_TOOL_DIR="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}")
+  foreach(tool declutter evaluate_acronym evaluate_generator generate_dataset inspect_assets
+      object_library_tool plot_csv sample_grasps train train_critic bench_dataset bench_generation
+      bench_generator_service bench_grasp_trial bench_perception)
+    if(TARGET ${tool})
+      add_dependencies(test_tool_cli ${tool})
+    endif()
+  endforeach()
 endif()

@@ -25,6 +25,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev xvfb imagemagick
   # report figures (PNG through gnuplot's pngcairo terminal)
   gnuplot-nox
+  # command-line parsing of the tools (header-only)
+  libcli11-dev
 )
 
 missing=()
