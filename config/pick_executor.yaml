@@ -2,7 +2,7 @@
 # this file, then sets gripper, rounds, scene_type, seed, num_objects, max_attempts and
 # shutdown_when_done from its args. Round-end rules as VGN / GIGA (docs/pick_pipeline.md).
 reset_scene: true             # reset the world's scene at the start of every round (seed + round)
-max_attempts: 0               # grasps per round at most; 0 = objects placed + 2
+max_attempts: 0               # grasps per round at most; 0 = 3 x objects placed (as config/declutter.yaml)
 max_consecutive_failures: 2   # VGN / GIGA: two failed grasps in a row end the round
 num_grasps: 100               # generator candidates per target object
 sampling_steps: 0             # DDIM steps; 0 = the generator's default (config/generator.yaml)

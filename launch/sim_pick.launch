@@ -24,7 +24,7 @@
   <arg name="seed" default="0" doc="scene seed of round 0; round r uses seed + r"/>
   <arg name="num_objects" default="5" doc="objects per scene"/>
   <arg name="rounds" default="1"/>
-  <arg name="max_attempts" default="0" doc="grasps per round at most; 0 = objects + 2"/>
+  <arg name="max_attempts" default="0" doc="grasps per round at most; 0 = 3 x objects placed"/>
   <arg name="depth_noise" default="none" doc="none | dex | lateral | blur | depth | stereo"/>
   <arg name="rate" default="5.0" doc="camera frames per second"/>
   <arg name="threads" default="1" doc="generator threads"/>

@@ -20,7 +20,7 @@
 //               ~executed_grasp (visualization_msgs/MarkerArray, latched)
 // Parameters   ~gripper (panda), ~rounds (1), ~scene_type ("" = the world's), ~seed (-1 = the
 //              world's; round r uses seed + r), ~num_objects (0 = the world's), ~reset_scene
-//              (true), ~max_attempts (0 = objects placed + 2), ~max_consecutive_failures (2),
+//              (true), ~max_attempts (0 = 3 × objects placed, as the benchmark), ~max_consecutive_failures (2),
 //              ~num_grasps (100), ~sampling_steps (0 = generator default), ~sampling_rounds (1),
 //              ~confidence_threshold (0), ~filter_collisions (true), ~seed_grasps (0),
 //              ~settle_time (0.5 s after an action before a new image counts),
@@ -201,7 +201,7 @@ class PickExecutorNode {
       placed = static_cast<int>(objects.objects.size());
     }
     cl::RoundRules rules = rules_;
-    rules.max_attempts = max_attempts_ > 0 ? max_attempts_ : placed + 2;
+    rules.max_attempts = max_attempts_;  // 0: RoundState's default, as in the benchmark
     cl::RoundState state(key(round), placed, rules);  // 0 placed: ends at once as cleared
     int remaining = placed;
     status(tag + ": " + std::to_string(placed) + " objects placed, at most " +
