@@ -11,7 +11,7 @@
 // (allocation_counter.h interposes malloc & co.: expected 0), and times the Euclidean
 // clustering of the same frame both ways (grid vs PCL octree), and the depth pre-filter
 // (perception/depth_filter.h): median 5 × 5, the flying-pixel test (r = 1, 2), median 5 + r = 1
-// as config/declutter.yaml runs them, and the whole pipeline with that filter in front.
+// as config/tools/declutter.yaml runs them, and the whole pipeline with that filter in front.
 //
 //   ./bench_perception [frames=200] [noise=none|dex|...]
 #include <algorithm>
@@ -198,7 +198,7 @@ int main(int argc, char** argv) {
     message = r.message;
   }
 
-  // Depth pre-filter stages, and the pipeline with config/declutter.yaml's filter in front.
+  // Depth pre-filter stages, and the pipeline with config/tools/declutter.yaml's filter in front.
   auto filterStats = [&](const gp::DepthFilterParams& p) {
     gp::DepthFilter filter(p);
     cv::Mat out;
@@ -259,7 +259,7 @@ int main(int argc, char** argv) {
   row("depth filter: median 5x5", filter_median);
   row("depth filter: jump-edge test r = 1", filter_jump1);
   row("depth filter: jump-edge test r = 2", filter_jump2);
-  row("depth filter: median 5 + jump r = 1", filter_declutter, "config/declutter.yaml");
+  row("depth filter: median 5 + jump r = 1", filter_declutter, "config/tools/declutter.yaml");
   row("pipeline total with that filter in front", stats(filtered_pipeline));
   std::printf("DepthToCloud (camera frame, PCL) / plain loop: %.2f (median %.3f / %.3f ms); with the transform fused: %.2f\n",
               pcl_cam.median / plain.median, pcl_cam.median, plain.median, pcl_world.median / plain.median);

@@ -7,7 +7,7 @@
     roslaunch graspldm_ros generator.launch                        # models/panda, 1 thread
     roslaunch graspldm_ros generator.launch model:=/path/to/model threads:=2
 
-  Every parameter with its default is in config/generator.yaml.
+  Every parameter with its default is in config/nodes/generator.yaml.
 -->
 <launch>
   <!-- ROS 1 has no authentication: loopback only unless ROS_IP / ROS_HOSTNAME say otherwise. -->
@@ -17,7 +17,7 @@
   <arg name="gripper" default="" doc="'' = the model's gripper; panda | widowx"/>
 
   <node name="generator" pkg="graspldm_ros" type="generator_node" output="screen" required="true">
-    <rosparam command="load" file="$(find graspldm_ros)/config/generator.yaml"/>
+    <rosparam command="load" file="$(find graspldm_ros)/config/nodes/generator.yaml"/>
     <param name="model" value="$(arg model)"/>
     <param name="threads" value="$(arg threads)"/>
     <param if="$(eval arg('gripper') != '')" name="gripper" value="$(arg gripper)"/>

@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!--
-  perception_node with config/perception.yaml: depth image + CameraInfo -> objects in target_frame.
+  perception_node with config/nodes/perception.yaml: depth image + CameraInfo -> objects in target_frame.
 
     roslaunch graspldm_ros perception.launch                                # on sim_world.launch
     roslaunch graspldm_ros perception.launch depth:=/camera/depth/image_rect_raw \
@@ -19,7 +19,7 @@
   <arg name="required" default="false"/>
 
   <node name="$(arg name)" pkg="graspldm_ros" type="perception_node" output="screen" required="$(arg required)">
-    <rosparam command="load" file="$(find graspldm_ros)/config/perception.yaml"/>
+    <rosparam command="load" file="$(find graspldm_ros)/config/nodes/perception.yaml"/>
     <param name="target_frame" value="$(arg target_frame)"/>
     <remap from="depth/image_raw" to="$(arg depth)"/>
     <remap from="depth/camera_info" to="$(arg camera_info)"/>

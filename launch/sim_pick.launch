@@ -13,7 +13,7 @@
 
   The executor is required and (shutdown_when_done) exits after the last round, so roslaunch
   ends with it. evaluator_node (~evaluate_grasps on world objects) runs alongside for manual
-  checks. Parameters: config/sim_world.yaml, perception.yaml, generator.yaml, pick_executor.yaml.
+  checks. Parameters: config/nodes/sim_world.yaml, perception.yaml, generator.yaml, pick_executor.yaml.
 -->
 <launch>
   <!-- ROS 1 has no authentication: loopback only unless ROS_IP / ROS_HOSTNAME say otherwise. -->
@@ -31,13 +31,13 @@
   <arg name="results_file" default="" doc="CSV of every attempt; '' = none"/>
   <arg name="evaluator" default="true" doc="also start evaluator_node"/>
   <arg name="shutdown_when_done" default="true" doc="exit (and end roslaunch) after the rounds"/>
-  <arg name="rviz" default="false" doc="start rviz with config/pipeline.rviz"/>
+  <arg name="rviz" default="false" doc="start rviz with config/rviz/pipeline.rviz"/>
   <arg name="screen" default="true" doc="screen the generator's grasps before executing (eval::GraspScreen)"/>
   <arg name="correct_depth_scale" default="true" doc="perception undoes a depth gain (dex noise) from the table plane"/>
   <arg name="bag" default="" doc="record the run into this bag (launch/record.launch); '' = no"/>
 
   <node name="sim_world" pkg="graspldm_ros" type="sim_world_node" output="screen" required="true">
-    <rosparam command="load" file="$(find graspldm_ros)/config/sim_world.yaml"/>
+    <rosparam command="load" file="$(find graspldm_ros)/config/nodes/sim_world.yaml"/>
     <param name="scene_type" value="$(arg scene_type)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="num_objects" value="$(arg num_objects)"/>
@@ -47,9 +47,9 @@
 
   <node name="perception_node" pkg="graspldm_ros" type="perception_node" output="screen"
         required="true">
-    <rosparam command="load" file="$(find graspldm_ros)/config/perception.yaml"/>
+    <rosparam command="load" file="$(find graspldm_ros)/config/nodes/perception.yaml"/>
     <param name="target_frame" value="world"/>
-    <!-- The declutter benchmark's perception (config/declutter.yaml): the simulated sensor's
+    <!-- The declutter benchmark's perception (config/tools/declutter.yaml): the simulated sensor's
          depth gain undone from the known table, the gated median, the flying-pixel test, and
          the hole-filled obstacle cloud for pick_executor's grasp screen. -->
     <param name="correct_depth_scale" value="$(arg correct_depth_scale)"/>
@@ -60,10 +60,10 @@
     <param name="obstacle_fill_holes_radius" value="4"/>
   </node>
 
-  <!-- Named generator_node: config/pipeline.rviz and record.launch use /generator_node/*. Not
+  <!-- Named generator_node: config/rviz/pipeline.rviz and record.launch use /generator_node/*. Not
        required: without a model it exits at start-up and the executor reports that. -->
   <node name="generator_node" pkg="graspldm_ros" type="generator_node" output="screen">
-    <rosparam command="load" file="$(find graspldm_ros)/config/generator.yaml"/>
+    <rosparam command="load" file="$(find graspldm_ros)/config/nodes/generator.yaml"/>
     <param name="model" value="$(arg model)"/>
     <param name="threads" value="$(arg threads)"/>
     <param name="gripper" value="$(arg gripper)"/>
@@ -74,7 +74,7 @@
 
   <node name="pick_executor" pkg="graspldm_ros" type="pick_executor_node" output="screen"
         required="true">
-    <rosparam command="load" file="$(find graspldm_ros)/config/pick_executor.yaml"/>
+    <rosparam command="load" file="$(find graspldm_ros)/config/nodes/pick_executor.yaml"/>
     <param name="gripper" value="$(arg gripper)"/>
     <param name="rounds" value="$(arg rounds)"/>
     <param name="scene_type" value="$(arg scene_type)"/>
@@ -97,5 +97,5 @@
   </include>
 
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz"
-        args="-d $(find graspldm_ros)/config/pipeline.rviz -f world"/>
+        args="-d $(find graspldm_ros)/config/rviz/pipeline.rviz -f world"/>
 </launch>

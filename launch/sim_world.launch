@@ -7,7 +7,7 @@
 
   Publishes depth/image_raw + depth/camera_info (+ instance_mask) and tf world -> table,
   camera_depth_optical_frame, object_<id>; services /sim_world/reset_scene and
-  /sim_world/remove_object. Every parameter with its default is in config/sim_world.yaml; the
+  /sim_world/remove_object. Every parameter with its default is in config/nodes/sim_world.yaml; the
   args below override the most used ones.
 -->
 <launch>
@@ -19,10 +19,10 @@
   <arg name="depth_noise" default="none" doc="none | dex | lateral | blur | depth | stereo"/>
   <arg name="noise_seed" default="0"/>
   <arg name="rate" default="5.0" doc="camera frames per second"/>
-  <arg name="rviz" default="false" doc="start rviz with config/sim_world.rviz"/>
+  <arg name="rviz" default="false" doc="start rviz with config/rviz/sim_world.rviz"/>
 
   <node name="sim_world" pkg="graspldm_ros" type="sim_world_node" output="screen" required="true">
-    <rosparam command="load" file="$(find graspldm_ros)/config/sim_world.yaml"/>
+    <rosparam command="load" file="$(find graspldm_ros)/config/nodes/sim_world.yaml"/>
     <param name="scene_type" value="$(arg scene_type)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="num_objects" value="$(arg num_objects)"/>
@@ -32,5 +32,5 @@
   </node>
 
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz"
-        args="-d $(find graspldm_ros)/config/sim_world.rviz -f world"/>
+        args="-d $(find graspldm_ros)/config/rviz/sim_world.rviz -f world"/>
 </launch>

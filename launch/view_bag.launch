@@ -1,13 +1,13 @@
 <?xml version="1.0"?>
 <!--
   Replays a bag of the pipeline (record.launch, or test/data/packed_seed1.bag) into rviz with
-  config/pipeline.rviz, on the bag's clock.
+  config/rviz/pipeline.rviz, on the bag's clock.
 
     roslaunch graspldm_ros view_bag.launch bag:=/tmp/run.bag
     roslaunch graspldm_ros view_bag.launch bag:=$(rospack find graspldm_ros)/test/data/packed_seed1.bag \
         perception:=true loop:=true
 
-  perception:=true re-runs perception_node (config/perception.yaml) on the bag's depth images; the
+  perception:=true re-runs perception_node (config/nodes/perception.yaml) on the bag's depth images; the
   bag's own /perception_node/* topics are then replayed under /recorded/perception_node/* so the two never
   mix. /tf_static was recorded latched and is replayed latched by rosbag play (record.launch
   explains), so rviz and perception_node get the camera pose even though it is played once; with
@@ -33,5 +33,5 @@
 
   <include if="$(arg perception)" file="$(find graspldm_ros)/launch/perception.launch"/>
 
-  <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find graspldm_ros)/config/pipeline.rviz"/>
+  <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find graspldm_ros)/config/rviz/pipeline.rviz"/>
 </launch>

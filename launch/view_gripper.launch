@@ -22,7 +22,7 @@
   <env name="ROS_IP" value="$(optenv ROS_IP 127.0.0.1)"/>
   <arg name="gripper" default="panda" doc="panda | widowx"/>
   <arg name="opening" default="0.04" doc="finger opening in m (Panda 0 .. 0.08, WidowX 0.03 .. 0.074)"/>
-  <arg name="rviz" default="true" doc="start rviz with config/view_gripper.rviz"/>
+  <arg name="rviz" default="true" doc="start rviz with config/rviz/view_gripper.rviz"/>
   <arg name="joint_states" default="true" doc="publish the finger joint states for `opening`"/>
   <arg name="rate" default="10" doc="joint state publishing rate, Hz"/>
 
@@ -46,5 +46,5 @@
         args="$(eval 'pub -r %s -s /joint_states sensor_msgs/JointState &quot;{header: auto, name: [%s], position: [%s]}&quot;' % (rate, finger_joints, finger_positions))"/>
 
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz"
-        args="-d $(find graspldm_ros)/config/view_gripper.rviz -f $(arg base_frame)"/>
+        args="-d $(find graspldm_ros)/config/rviz/view_gripper.rviz -f $(arg base_frame)"/>
 </launch>

@@ -20,8 +20,8 @@ if [ ! -f "$MODEL/model.yaml" ]; then
 demo: no trained model at $MODEL (model.yaml + weights.pt).
       Train it (docs/model.md), e.g.
         source scripts/env.sh
-        generate_dataset --config config/dataset_panda.yaml --out /tmp/ds_panda --jobs 2
-        train --config config/train_panda.yaml --data /tmp/ds_panda --out models/panda
+        generate_dataset --config config/tools/dataset_panda.yaml --out /tmp/ds_panda --jobs 2
+        train --config config/tools/train_panda.yaml --data /tmp/ds_panda --out models/panda
       or point GRASPLDM_MODEL at a model directory.
 MSG
   exit 2

@@ -3,7 +3,7 @@
 # differ in ONE training key each, then judged by evaluate_generator (test split, physics) and by
 # the declutter benchmark (packed + pile, dex noise).
 #
-#   focal   config/train_panda.yaml as shipped: focal loss (α 0.5, γ 2), half failures per batch
+#   focal   config/tools/train_panda.yaml as shipped: focal loss (α 0.5, γ 2), half failures per batch
 #   bce     loss.classification_loss: bce
 #   noneg   batch.success_fraction: 1.0 (no failed grasps in training: the confidence head never
 #           sees a negative)
@@ -31,13 +31,13 @@ mkdir -p "$OUT"
 make_config() {
   local variant="$1" dst="$2"
   case "$variant" in
-    focal) cp "$REPO/config/train_panda.yaml" "$dst" ;;
-    bce) sed -E 's/^(  classification_loss:) *focal/\1 bce/' "$REPO/config/train_panda.yaml" > "$dst" ;;
-    noneg) sed -E 's/^(  success_fraction:) *[0-9.]+/\1 1.0/' "$REPO/config/train_panda.yaml" > "$dst" ;;
+    focal) cp "$REPO/config/tools/train_panda.yaml" "$dst" ;;
+    bce) sed -E 's/^(  classification_loss:) *focal/\1 bce/' "$REPO/config/tools/train_panda.yaml" > "$dst" ;;
+    noneg) sed -E 's/^(  success_fraction:) *[0-9.]+/\1 1.0/' "$REPO/config/tools/train_panda.yaml" > "$dst" ;;
     *) echo "unknown variant $variant (focal, bce, noneg)" >&2; return 2 ;;
   esac
-  if cmp -s "$REPO/config/train_panda.yaml" "$dst" && [ "$variant" != focal ]; then
-    echo "run_ablations: the $variant edit did not apply to config/train_panda.yaml" >&2
+  if cmp -s "$REPO/config/tools/train_panda.yaml" "$dst" && [ "$variant" != focal ]; then
+    echo "run_ablations: the $variant edit did not apply to config/tools/train_panda.yaml" >&2
     return 1
   fi
 }

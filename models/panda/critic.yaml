@@ -21,7 +21,7 @@ gripper_boxes:
   - {finger: true, centre: [-0.0476, -1.05693232e-17, 0.10365], rotation: [0, 0, -0.707106781, 0.707106781], half: [0.00875, 0.0076, 0.00925]}
 training:
   batch: 128
-  command: ./build_ws/devel/lib/graspldm_ros/train_critic --config config/critic_panda.yaml --data /work/datasets/panda1000_dsc --model /work/models_out/critic_dsc_col --steps 10000 --generated /work/eval/dsc_gen_train_s7/grasps.csv --generated /work/eval/dsc_gen_val_s7/grasps.csv --generated /work/eval/dsc_gen_train_s8fc/grasps.csv --generated /work/eval/dsc_gen_val_s8fc/grasps.csv
+  command: ./build_ws/devel/lib/graspldm_ros/train_critic --config config/tools/critic_panda.yaml --data /work/datasets/panda1000_dsc --model /work/models_out/critic_dsc_col --steps 10000 --generated /work/eval/dsc_gen_train_s7/grasps.csv --generated /work/eval/dsc_gen_val_s7/grasps.csv --generated /work/eval/dsc_gen_train_s8fc/grasps.csv --generated /work/eval/dsc_gen_val_s8fc/grasps.csv
   dataset: /work/datasets/panda1000_dsc
   dataset_seed: objects 0, sampling 1
   generated_files: /work/eval/dsc_gen_train_s7/grasps.csv, /work/eval/dsc_gen_val_s7/grasps.csv, /work/eval/dsc_gen_train_s8fc/grasps.csv, /work/eval/dsc_gen_val_s8fc/grasps.csv

@@ -37,7 +37,7 @@ normalisation:
   quality_std: [1, 0.0131655641, 1, 0.00101976995, 0.0204918631]
 training:
   batch: 8 objects x 64 grasps
-  command: ./build_ws/devel/lib/graspldm_ros/train --config config/train_panda.yaml --data /work/datasets/panda1000_dsc --out /work/models_out/panda_dsc --vae-steps 6000 --ldm-steps 12000 --threads 1
+  command: ./build_ws/devel/lib/graspldm_ros/train --config config/tools/train_panda.yaml --data /work/datasets/panda1000_dsc --out /work/models_out/panda_dsc --vae-steps 6000 --ldm-steps 12000 --threads 1
   dataset: /work/datasets/panda1000_dsc
   dataset_seed: objects 0, sampling 1
   ldm_steps: 12000
@@ -45,7 +45,7 @@ training:
   manifest: /work/datasets/panda1000_dsc/manifest.json
   seed: 1
   threads: 1
-  train_config: config/train_panda.yaml
+  train_config: config/tools/train_panda.yaml
   vae_steps: 6000
   vae_steps_per_s: 10.95
   val_accuracy: 0.7823

@@ -12,7 +12,7 @@ tcp_depth: 0.093575
 max_width: 0.074
 training:
   batch: 128
-  command: build_ws/devel/lib/graspldm_ros/train_critic --config config/critic_widowx.yaml --data /work/datasets/widowx400 --model /work/models_out/wx_critic --steps 6000 --generated /work/eval/wx_gen_train/grasps.csv --generated /work/eval/wx_gen_val/grasps.csv
+  command: build_ws/devel/lib/graspldm_ros/train_critic --config config/tools/critic_widowx.yaml --data /work/datasets/widowx400 --model /work/models_out/wx_critic --steps 6000 --generated /work/eval/wx_gen_train/grasps.csv --generated /work/eval/wx_gen_val/grasps.csv
   dataset: /work/datasets/widowx400
   dataset_seed: objects 50000, sampling 1
   generated_files: /work/eval/wx_gen_train/grasps.csv, /work/eval/wx_gen_val/grasps.csv

@@ -37,7 +37,7 @@ normalisation:
   quality_std: [1, 0.0104341036, 1, 0.000843279885, 0.0161956235]
 training:
   batch: 8 objects x 64 grasps
-  command: build_ws/devel/lib/graspldm_ros/train --config config/train_widowx.yaml --data /work/datasets/widowx400 --out /work/models_out/widowx --vae-steps 2500 --ldm-steps 3000 --threads 1
+  command: build_ws/devel/lib/graspldm_ros/train --config config/tools/train_widowx.yaml --data /work/datasets/widowx400 --out /work/models_out/widowx --vae-steps 2500 --ldm-steps 3000 --threads 1
   dataset: /work/datasets/widowx400
   dataset_seed: objects 50000, sampling 1
   ldm_steps: 3000
@@ -45,7 +45,7 @@ training:
   manifest: /work/datasets/widowx400/manifest.json
   seed: 1
   threads: 1
-  train_config: config/train_widowx.yaml
+  train_config: config/tools/train_widowx.yaml
   vae_steps: 2500
   vae_steps_per_s: 3.362
   val_accuracy: 0.7594

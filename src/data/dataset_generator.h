@@ -72,7 +72,7 @@ struct DatasetConfig {
   std::string yaml_text;          ///< the file, verbatim (goes into the manifest)
 
   /// Reads a dataset config (sections objects, gripper, sampling, labelling, views; see
-  /// config/dataset_panda.yaml). Relative paths (gripper URDF, protocol) are resolved against
+  /// config/tools/dataset_panda.yaml). Relative paths (gripper URDF, protocol) are resolved against
   /// `package_dir`. Throws DatasetError naming the file and the offending key.
   static DatasetConfig fromYamlFile(const std::string& path, const std::string& package_dir);
 };

@@ -11,7 +11,7 @@
 //             and the flying-pixel test cut come back; for collision checks, published just
 //             before ~objects with the same stamp).
 // Parameters  ~target_frame (world), ~queue_size, ~tf_timeout, ~warn_period, and every field of
-//             perception::SegmentationParams under the same name (config/perception.yaml).
+//             perception::SegmentationParams under the same name (config/nodes/perception.yaml).
 //             ~median_kernel (0), ~median_min_noise (0), ~jump_edge_threshold (0), ~jump_edge_radius (1), ~fill_holes_radius (0), ~smooth_sigma (0):
 //             the depth pre-filter run before back-projection (perception/depth_filter.h; all off
 //             by default, so clean depth goes through unchanged).

@@ -291,7 +291,7 @@ double TrialPhase::effectiveDuration() const {
 }
 
 TrialProtocol TrialProtocol::defaults() {
-  // Field defaults are the tuned values (config/trial_protocol.yaml explains them); the script:
+  // Field defaults are the tuned values (config/tools/trial_protocol.yaml explains them); the script:
   TrialProtocol p;
   TrialPhase close;
   close.type = TrialPhase::Type::kClose;

@@ -1,4 +1,4 @@
-// train --config config/train_panda.yaml --data DATASET_DIR --out MODEL_DIR [--resume]
+// train --config config/tools/train_panda.yaml --data DATASET_DIR --out MODEL_DIR [--resume]
 //       [--vae-steps N] [--ldm-steps N] [--threads N]
 //
 // Two-stage GraspLDM training (VAE, then latent diffusion on the frozen VAE) on a dataset written

@@ -1,4 +1,4 @@
-// train_critic --config config/critic_panda.yaml --data DATASET_DIR --model MODEL_DIR [--resume]
+// train_critic --config config/tools/critic_panda.yaml --data DATASET_DIR --model MODEL_DIR [--resume]
 //              [--steps N] [--threads N] [--generated GRASPS.csv ...] [--urdf-dir DIR]
 //
 // Trains the local grasp critic (graspldm_ros/model/grasp_critic.h) of an existing GraspLDM model

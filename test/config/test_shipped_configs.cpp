@@ -1,4 +1,4 @@
-// Every YAML config shipped in config/ and every model.yaml / critic.yaml in models/ loads with
+// Every YAML config shipped in config/tools/ and every model.yaml / critic.yaml in models/ loads with
 // its own (strict) parser: a key a parser no longer knows, or a config without a parser, fails
 // here rather than in a user's run.
 #include <gtest/gtest.h>
@@ -47,7 +47,7 @@ std::function<void(const std::string&)> parserFor(const std::string& name) {
   return {};
 }
 
-/// ROS parameter files of the nodes (rosparam, not these parsers).
+/// ROS parameter files of the nodes in config/nodes/ (rosparam, not these parsers).
 const std::set<std::string> kNodeParameterFiles = {"generator.yaml", "perception.yaml",
                                                    "pick_executor.yaml", "sim_world.yaml"};
 
@@ -67,9 +67,18 @@ std::vector<fs::path> yamlFiles(const fs::path& dir, bool recursive) {
 
 TEST(ShippedConfigs, EveryConfigAndModelFileLoadsWithItsParser) {
   std::map<std::string, int> loaded;
-  for (const fs::path& file : yamlFiles(kRepo + "/config", false)) {
+  // Configs live in the subfolder of their consumer; none is left at the top.
+  for (const fs::path& file : yamlFiles(kRepo + "/config", false))
+    ADD_FAILURE() << file << ": configs belong in config/nodes/ or config/tools/";
+  for (const fs::path& file : yamlFiles(kRepo + "/config/nodes", false)) {
     const std::string name = file.filename().string();
-    if (kNodeParameterFiles.count(name)) continue;
+    if (kNodeParameterFiles.count(name))
+      ++loaded["nodes"];
+    else
+      ADD_FAILURE() << file << ": not a node parameter file (tool configs go in config/tools/)";
+  }
+  for (const fs::path& file : yamlFiles(kRepo + "/config/tools", false)) {
+    const std::string name = file.filename().string();
     const auto parse = parserFor(name);
     if (!parse) {
       ADD_FAILURE() << file << ": no parser known for this config (add it to parserFor)";
@@ -97,6 +106,7 @@ TEST(ShippedConfigs, EveryConfigAndModelFileLoadsWithItsParser) {
     ++loaded[name];
   }
   // What is shipped today; fewer means the listing above found less than it should.
+  EXPECT_EQ(loaded["nodes"], 4);
   EXPECT_EQ(loaded["trial"], 1);
   EXPECT_EQ(loaded["pick"], 1);
   EXPECT_EQ(loaded["declutter"], 1);

@@ -1,4 +1,4 @@
-// The dataset pipeline end to end on config/dataset_tiny.yaml, through the real CLI: resume
+// The dataset pipeline end to end on config/tools/dataset_tiny.yaml, through the real CLI: resume
 // after --limit and after a damaged file, determinism (fresh run with --jobs 2 equals the
 // resumed serial one), the ACRONYM re-labelling mode, stats, and what the files contain.
 #include "data/dataset_generator.h"
@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 using test_support::TempDir;
 
 const std::string kPackage = GRASPLDM_PACKAGE_DIR;
-const std::string kTiny = kPackage + "/config/dataset_tiny.yaml";
+const std::string kTiny = kPackage + "/config/tools/dataset_tiny.yaml";
 
 int runCli(const std::string& args) {
   const std::string cmd = std::string(GRASPLDM_GENERATE_DATASET) + " " + args + " 2>/dev/null";
@@ -107,7 +107,7 @@ TEST(DatasetConfig, TinyConfigParses) {
   for (const char* name : {"dataset_panda.yaml", "dataset_widowx.yaml", "dataset_panda_400.yaml",
                            "dataset_widowx_400.yaml"}) {
     DatasetConfig full;
-    EXPECT_NO_THROW(full = DatasetConfig::fromYamlFile(kPackage + "/config/" + name, kPackage)) << name;
+    EXPECT_NO_THROW(full = DatasetConfig::fromYamlFile(kPackage + "/config/tools/" + name, kPackage)) << name;
     EXPECT_TRUE(full.views.correct_depth_scale) << name << ": views as the pick pipeline sees them";
   }
 }
@@ -161,7 +161,7 @@ TEST(DatasetConfig, UnknownKeyIsNamed) {
 TEST(DatasetGenerator, FirstObjectOfEveryFamilyFillsItsQuota) {
   TempDir dir;
   DatasetConfig config =
-      DatasetConfig::fromYamlFile(kPackage + "/config/dataset_panda.yaml", kPackage);
+      DatasetConfig::fromYamlFile(kPackage + "/config/tools/dataset_panda.yaml", kPackage);
   config.sampling.num_grasps = 200;
   config.labelling.physics = false;
   const DatasetGenerator generator(config, dir.file("out"), kPackage);

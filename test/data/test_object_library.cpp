@@ -19,7 +19,7 @@ namespace gd = graspldm_ros::data;
 
 namespace {
 
-const std::string kConfigDir = std::string(GRASPLDM_URDF_DIR) + "/../config";
+const std::string kConfigDir = std::string(GRASPLDM_URDF_DIR) + "/../config/tools";
 
 gd::ObjectLibraryConfig limits(double min_width, double max_width, double max_extent) {
   gd::ObjectLibraryConfig c;

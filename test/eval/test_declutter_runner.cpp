@@ -147,7 +147,7 @@ TEST(DeclutterConfig, ReadsAndValidatesTheDepthFilterKeys) {
   }
   EXPECT_THROW(DeclutterConfig::fromYaml(dir.file("bad.yaml")), std::runtime_error);
   // The shipped benchmark config turns it on (urdf/ and config/ are siblings in the package).
-  const std::string shipped = std::string(GRASPLDM_URDF_DIR) + "/../config/declutter.yaml";
+  const std::string shipped = std::string(GRASPLDM_URDF_DIR) + "/../config/tools/declutter.yaml";
   const DeclutterConfig d = DeclutterConfig::fromYaml(shipped);
   EXPECT_EQ(d.depth_filter.median_kernel, 5);
   EXPECT_GT(d.depth_filter.jump_edge_threshold, 0.0f);
@@ -190,7 +190,7 @@ TEST(DeclutterConfig, ReadsAndValidatesTheGraspScreeningKeys) {
   rejects("pass_without_shadow: sometimes");
   // The shipped benchmark config uses every screening step (docs/pick_pipeline.md's declutter figures).
   const DeclutterConfig d =
-      DeclutterConfig::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/declutter.yaml");
+      DeclutterConfig::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/tools/declutter.yaml");
   EXPECT_GT(d.collision_fill_holes_radius, 0);
   EXPECT_GT(d.collision_shadow_depth, 0.0);
   EXPECT_GT(d.approach_push, 0.0);

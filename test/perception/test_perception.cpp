@@ -855,7 +855,7 @@ TEST(ObjectSegmentation, CorrectsADepthGainFromTheTablePlane) {
 // depth pre-filter (median + flying-pixel test)
 // ---------------------------------------------------------------------------------------------
 
-/// The filter configuration config/declutter.yaml uses (median 5, jump-edge 0.02, r = 1).
+/// The filter configuration config/tools/declutter.yaml uses (median 5, jump-edge 0.02, r = 1).
 gp::DepthFilterParams declutterFilter() {
   gp::DepthFilterParams p;
   p.median_kernel = 5;
@@ -1138,7 +1138,7 @@ TEST(DepthFilter, RemovesTheMixedEdgeDepthsOfBlur) {
 TEST(DepthFilter, PerPixelNoiseWithTheFilterStillGivesEveryObject) {
   // 1 cm per-pixel noise: unfiltered, about half the clustered points lie more than 5 mm off the
   // surfaces (fuzz along the rays, table speckle above the 1 cm band). Filtered, almost none,
-  // and every object still has its cluster. With r = 1 (config/declutter.yaml) exactly five
+  // and every object still has its cluster. With r = 1 (config/tools/declutter.yaml) exactly five
   // clusters, each near its object's visible centroid; r = 2 also cuts noisy faces seen at
   // grazing angles, so the lying can may come in two pieces.
   const Frame& f = tableFrame();

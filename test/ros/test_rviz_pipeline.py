@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""rostest: rviz with config/pipeline.rviz runs headless and subscribes to the pipeline's topics.
+"""rostest: rviz with config/rviz/pipeline.rviz runs headless and subscribes to the pipeline's topics.
 
 Started by test/launch/rviz_pipeline.test next to a looping test bag and perception_node. This
 test starts its own X server (Xvfb on a free display, found with -displayfd, so it works in CI
@@ -64,7 +64,7 @@ class RvizPipeline(unittest.TestCase):
         repo = os.path.realpath(os.path.join(rospkg.RosPack().get_path(PKG), "package.xml"))
         output_dir = rospy.get_param("~output_dir", os.path.join(os.path.dirname(repo), "test_output"))
         os.makedirs(output_dir, exist_ok=True)
-        config = os.path.join(rospkg.RosPack().get_path(PKG), "config", "pipeline.rviz")
+        config = os.path.join(rospkg.RosPack().get_path(PKG), "config", "rviz", "pipeline.rviz")
 
         xvfb, display = start_xvfb()
         self.procs.append(xvfb)

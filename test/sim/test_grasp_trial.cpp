@@ -241,7 +241,7 @@ TEST(CollisionShapes, RejectsDegenerateInput) {
 // ---- protocol -----------------------------------------------------------------------------------
 
 TEST(TrialProtocolTest, ConfigFileEqualsBuiltInDefaults) {
-  const std::string path = std::string(GRASPLDM_URDF_DIR) + "/../config/trial_protocol.yaml";
+  const std::string path = std::string(GRASPLDM_URDF_DIR) + "/../config/tools/trial_protocol.yaml";
   const TrialProtocol file = TrialProtocol::fromYaml(path);
   const TrialProtocol def = TrialProtocol::defaults();
   EXPECT_EQ(file.time_step, def.time_step);

@@ -177,7 +177,7 @@ TEST(PickExecution, WidowXLiftsASmallCube) {
 
 TEST(PickExecution, PandaHoldsTheBallAtItsEquator) {
   // A 6 cm sphere: with the URDF's 100 N per finger Bullet squeezes it out of the pads; the
-  // default 20 N cap and 150 solver iterations hold it (config/pick_execution.yaml).
+  // default 20 N cap and 150 solver iterations hold it (config/tools/pick_execution.yaml).
   auto world = std::make_unique<SimWorld>();
   ObjectSpec spec;
   spec.type = "sphere";
@@ -227,7 +227,7 @@ TEST(PickExecution, InvalidGraspIsReportedNotThrown) {
 
 TEST(PickExecutionParams, YamlFileHasTheDefaults) {
   const PickExecutionParams file =
-      PickExecutionParams::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/pick_execution.yaml");
+      PickExecutionParams::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/tools/pick_execution.yaml");
   const PickExecutionParams d;
   EXPECT_EQ(file.pre_grasp_distance, d.pre_grasp_distance);
   EXPECT_EQ(file.approach_speed, d.approach_speed);

@@ -9,7 +9,7 @@
 //
 // Values are converted strictly, and errors name the file, the key path and the line:
 //
-//   declutter config config/declutter.yaml:5: 'rounds' must be an integer, got 'ten'
+//   declutter config config/tools/declutter.yaml:5: 'rounds' must be an integer, got 'ten'
 //
 // How strict the conversions are:
 //   * integers: decimal digits with an optional sign ("12", "-3"); "1.5", "12x", "0x10", "ten"

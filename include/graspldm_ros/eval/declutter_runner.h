@@ -96,12 +96,12 @@ struct DeclutterConfig {
   std::string gripper = "panda";
   std::string urdf_dir;  ///< where GripperModel::load finds the URDFs
   sim::PickExecutionParams pick;
-  /// segmentation.correct_depth_scale (YAML key correct_depth_scale; config/declutter.yaml turns it
+  /// segmentation.correct_depth_scale (YAML key correct_depth_scale; config/tools/declutter.yaml turns it
   /// on) undoes a depth gain from the table plane; the camera origin is set per round.
   perception::SegmentationParams segmentation;
   /// Depth-image pre-filter before back-projection (YAML keys median_kernel, jump_edge_threshold,
   /// jump_edge_radius, as perception_node's parameters; perception/depth_filter.h). Off by
-  /// default; config/declutter.yaml turns it on.
+  /// default; config/tools/declutter.yaml turns it on.
   perception::DepthFilterParams depth_filter;
   sim::CameraIntrinsics camera;  ///< VGN: 640 × 480, f = 540
   RoundRules rules;
@@ -147,7 +147,7 @@ struct DeclutterConfig {
   std::string out_dir;                    ///< "" = no files
   bool resume = true;                     ///< skip rounds already in out_dir
 
-  /// Reads config/declutter.yaml-style YAML (any subset of its keys) over the defaults;
+  /// Reads config/tools/declutter.yaml-style YAML (any subset of its keys) over the defaults;
   /// the pick protocol may be inline (`pick:` map) or a file (`pick_config: path`).
   /// Throws std::runtime_error naming the file, key and line for a missing file, an unknown
   /// key or a value of the wrong type (core/yaml_util.h).

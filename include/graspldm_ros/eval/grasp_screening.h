@@ -20,7 +20,7 @@
 // Failure memory: grasps near one that failed earlier in the round (rememberFailure) are skipped
 // in every pass, and retryOrder() puts the objects with a failed grasp last.
 //
-// Measured (declutter, models/panda, config/declutter.yaml documents the steps one by one):
+// Measured (declutter, models/panda, config/tools/declutter.yaml documents the steps one by one):
 // packed / pile GSR under dex noise 85.0 / 71.5 → 90.7 / 83.5 (3 seeds × 10 rounds); with the
 // failure memory 92.0 / 84.6 on 5 seeds × 100 rounds.
 //

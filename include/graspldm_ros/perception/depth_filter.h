@@ -38,9 +38,9 @@
 //     2r stay holes (out of range, real shadows).
 //  4. smoothing (smooth_sigma > 0): Gaussian normalised over the valid pixels (the rims the
 //     jump-edge stage removed keep it from mixing across depth steps). Measured no gain in the
-//     declutter benchmark on top of the median, so config/declutter.yaml leaves it off.
+//     declutter benchmark on top of the median, so config/tools/declutter.yaml leaves it off.
 //
-// Choice of r: r = 1 (config/declutter.yaml) keeps ≈ 90 % of the object pixels of clean depth
+// Choice of r: r = 1 (config/tools/declutter.yaml) keeps ≈ 90 % of the object pixels of clean depth
 // and removes most of the mixed edge depths of "blur"; r = 2 also removes the 2–4 px ramps that
 // remain but cuts faces seen at < ≈ 20° and may split a lying cylinder under per-pixel noise
 // (test_perception checks both).
@@ -67,7 +67,7 @@
 namespace graspldm_ros::perception {
 
 /// Parameters of DepthFilter, flat (one scalar per ROS parameter, same names in
-/// config/perception.yaml and config/declutter.yaml). Defaults: everything off.
+/// config/nodes/perception.yaml and config/tools/declutter.yaml). Defaults: everything off.
 struct DepthFilterParams {
   /// Median window (pixels): 0 or 1 = off, 3 or 5 (OpenCV's float median supports no more).
   int median_kernel = 0;

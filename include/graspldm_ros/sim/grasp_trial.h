@@ -17,7 +17,7 @@
 // The fingers start at the grasp's width. A trial then runs the protocol's phases in order
 // (close, hold, linear / angular shakes of the hand, tugs = constant force on the object) with
 // a fixed time step, one Bullet step at a time, no threads. Gravity (world frame) switches on
-// when closing ends. config/trial_protocol.yaml is the default protocol with the reasons for
+// when closing ends. config/tools/trial_protocol.yaml is the default protocol with the reasons for
 // each value (tuned against FleX labels of the shared ACRONYM Mug: ~91 % agreement).
 //
 // Labels (TrialResult): success when, at the end, the fingers are not closed on air
@@ -87,7 +87,7 @@ struct TrialPhase {
 };
 
 /// The whole protocol: world settings, gripper actuation, phases and the success criterion.
-/// Every field has a default (the values of config/trial_protocol.yaml, which explains them).
+/// Every field has a default (the values of config/tools/trial_protocol.yaml, which explains them).
 struct TrialProtocol {
   // ---- world ----
   double time_step = 1.0 / 480.0;  ///< s, fixed; one Bullet step per time_step
@@ -177,9 +177,9 @@ struct TrialProtocol {
   double initial_contact_depth = 0.001;  ///< m of penetration that counts as initial contact
   bool fail_on_initial_contact = true;
 
-  /// The default protocol (same as config/trial_protocol.yaml).
+  /// The default protocol (same as config/tools/trial_protocol.yaml).
   static TrialProtocol defaults();
-  /// Reads YAML (any subset of the fields; see config/trial_protocol.yaml). Throws
+  /// Reads YAML (any subset of the fields; see config/tools/trial_protocol.yaml). Throws
   /// TrialProtocolError naming the file, key and line for a missing or malformed file, an
   /// unknown key or a value of the wrong type (core/yaml_util.h).
   static TrialProtocol fromYaml(const std::string& path);

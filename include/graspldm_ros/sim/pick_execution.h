@@ -45,7 +45,7 @@ class PickExecutionError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Every parameter of the protocol; defaults = config/pick_execution.yaml (which explains them).
+/// Every parameter of the protocol; defaults = config/tools/pick_execution.yaml (which explains them).
 struct PickExecutionParams {
   // ---- motion ----
   double pre_grasp_distance = 0.05;  ///< m back along the approach (VGN 5 cm)
@@ -69,7 +69,7 @@ struct PickExecutionParams {
   /// Closing stops early when the opening changed less than stall_tolerance over stall_window.
   double stall_window = 0.05;       ///< s
   double stall_tolerance = 0.0002;  ///< m
-  /// Finger force: the URDF effort capped at 20 N (see config/pick_execution.yaml), masses,
+  /// Finger force: the URDF effort capped at 20 N (see config/tools/pick_execution.yaml), masses,
   /// friction.
   GripperBodyOptions gripper = defaultGripperOptions();
   static GripperBodyOptions defaultGripperOptions() {
@@ -89,7 +89,7 @@ struct PickExecutionParams {
 
   /// Throws PickExecutionError naming the first bad value.
   void validate() const;
-  /// Any subset of the keys of config/pick_execution.yaml; throws PickExecutionError naming the
+  /// Any subset of the keys of config/tools/pick_execution.yaml; throws PickExecutionError naming the
   /// file, key and line for a missing or malformed file, an unknown key or a value of the wrong
   /// type (core/yaml_util.h).
   static PickExecutionParams fromYaml(const std::string& path);

@@ -1,45 +1,49 @@
-# The WidowX grasp dataset: smaller objects (objects_widowx.yaml), same layout as dataset_panda.yaml.
+# The default Panda grasp dataset (generate_dataset --config config/tools/dataset_panda.yaml --out DIR).
 # Sections: objects (the procedural library, same keys as objects_panda.yaml), gripper, sampling,
 # labelling, views. Layout of the output: include/graspldm_ros/data/grasp_dataset.h.
 objects:
-  gripper: widowx
-  min_graspable_width: 0.034   # the WidowX never opens less than 0.030 m
-  max_graspable_width: 0.065   # 0.074 m fully open
-  max_extent: 0.15
-  seed: 50000
-  val_fraction: 0.1
+  gripper: panda
+  min_graspable_width: 0.015
+  max_graspable_width: 0.07
+  max_extent: 0.20
+  seed: 0
+  val_fraction: 0.1         # split by a hash of the name
   test_fraction: 0.1
-  counts:                      # 130 objects
-    box: 13
-    cylinder: 13
-    sphere: 7
-    capsule: 9
-    cone: 9
-    torus: 6
-    mug: 13
-    bowl: 8
-    bottle: 13
-    superquadric: 13
-    convex_blob: 13
-    l_shape: 6
-    t_shape: 7
+  counts:                   # 260 objects → ≈ 208 train, 26 val, 26 test
+    box: 25
+    cylinder: 24
+    sphere: 13
+    capsule: 17
+    cone: 17
+    torus: 10               # thick rings (2.2-2.8 cm tubes); fewer: they are the slowest to
+                            # sample (~120 surface samples per grasp, most meet the table)
+    mug: 28
+    bowl: 17
+    bottle: 28
+    superquadric: 26
+    convex_blob: 26
+    l_shape: 14
+    t_shape: 15
 # Name (panda, widowx) or {urdf: path relative to the package}.
-gripper: widowx
+gripper: panda
 sampling:
   grasps_per_object: 1000   # labelled candidates per object
   negative_fraction: 0.1    # random near-surface poses (mostly failures)
   friction: 0.5             # μ of the antipodal test (cone half-angle atan 0.5 = 26.6°)
   sample_cone_angle: 0.25   # closing direction tilted up to 14° from the inward normal
-  width_margin: 0.003       # far side in [0.033, 0.071] m (WidowX opens 0.030–0.074)
-  max_depth_offset: 0.008   # TCP ± 8 mm along the approach (keep within the pads)
+  width_margin: 0.005       # far side ≤ 0.075 m (Panda opens 0.08)
+  max_depth_offset: 0.008   # TCP ± 8 mm along the approach (pads are 18.5 mm long)
   max_colliding_fraction: 0.2   # colliding antipodal candidates kept as failures, ≤ 20 %
-  max_attempts_per_grasp: 300   # surface samples per wanted grasp before giving up (only
-                                # tori and flat superquadrics need more than ~30)
-  refine_closing: true      # re-cast a pair failing the friction test along its normals' bisector
+  max_attempts_per_grasp: 300   # surface samples per wanted grasp before giving up. Only the
+                                # hard objects use it: a lying torus needs ~120 (most poses
+                                # meet the table), a superquadric up to ~150; most objects < 30.
+                                # Sampling runs at ~5-10k samples/s, so ≤ 30 s at 1000 grasps.
+  refine_closing: true      # a pair failing the friction test is re-cast once along the bisector
+                            # of its two normals (cones, rounded shapes: see grasp_sampler.h)
   seed: 1                   # per-object seeds come from this and the object's name
 labelling:
   physics: true             # Bullet trial per collision-free grasp
-  protocol: config/trial_protocol.yaml
+  protocol: config/tools/trial_protocol.yaml
   with_table: true          # object resting on the table (z = 0 of its mesh frame)
 views:
   count: 8                  # partial views per object

@@ -1,5 +1,5 @@
 # Reduced WidowX dataset: dataset_widowx.yaml with 400 instead of 1000 grasps per object
-# (generate_dataset --config config/dataset_widowx_400.yaml --out DIR). The shipped models/widowx
+# (generate_dataset --config config/tools/dataset_widowx_400.yaml --out DIR). The shipped models/widowx
 # was trained on this config as of commit ea616d5 (the object library has changed since).
 # The WidowX grasp dataset: smaller objects (objects_widowx.yaml), same layout as dataset_panda.yaml.
 # Sections: objects (the procedural library, same keys as objects_panda.yaml), gripper, sampling,
@@ -42,7 +42,7 @@ sampling:
   seed: 1                   # per-object seeds come from this and the object's name
 labelling:
   physics: true             # Bullet trial per collision-free grasp
-  protocol: config/trial_protocol.yaml
+  protocol: config/tools/trial_protocol.yaml
   with_table: true          # object resting on the table (z = 0 of its mesh frame)
 views:
   count: 8                  # partial views per object

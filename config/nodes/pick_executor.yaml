@@ -5,7 +5,7 @@ reset_scene: true             # reset the world's scene at the start of every ro
 max_attempts: 0               # grasps per round at most; 0 = objects placed + 2
 max_consecutive_failures: 2   # VGN / GIGA: two failed grasps in a row end the round
 num_grasps: 100               # generator candidates per target object
-sampling_steps: 0             # DDIM steps; 0 = the generator's default (config/generator.yaml)
+sampling_steps: 0             # DDIM steps; 0 = the generator's default (config/nodes/generator.yaml)
 sampling_rounds: 1            # 9 = IGD's N = 9
 confidence_threshold: 0.0     # drop candidates below this confidence
 filter_collisions: true       # the generator drops grasps colliding with the scene cloud
@@ -15,7 +15,7 @@ perception_timeout: 10.0      # s waiting for such an image's objects
 service_timeout: 120.0        # s waiting for the services at start-up (the model loads first)
 results_file: ""              # CSV of every attempt, appended; "" = none
 # Screening of the generator's grasps before one is executed (eval::GraspScreen, the same checks
-# as the declutter benchmark and config/declutter.yaml's values): approach path against every
+# as the declutter benchmark and config/tools/declutter.yaml's values): approach path against every
 # detected object and the table, the occlusion shadow of the other objects, the deepest free pose
 # up to approach_push along the approach, and every finger box min_pad_depth below the target's
 # top; when no object has a grasp that passes, a pass without the shadow, then one without shadow and pad test.

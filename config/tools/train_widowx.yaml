@@ -1,5 +1,5 @@
-# GraspLDM training for the Panda hand:
-#   train --config config/train_panda.yaml --data DATASET_DIR --out MODEL_DIR [--resume]
+# GraspLDM training for the Interbotix WidowX gripper:
+#   train --config config/tools/train_widowx.yaml --data DATASET_DIR --out MODEL_DIR [--resume]
 #         [--vae-steps N] [--ldm-steps N] [--threads N]
 # Two stages (trainer.h): the point encoder + grasp VAE, then the latent denoiser on the frozen
 # (EMA) VAE. Sized for the 2-core CPU machine: ≈ 2.3 VAE steps/s and ≈ 12 LDM steps/s on one
@@ -10,10 +10,10 @@ threads: 1          # torch intra-op + OpenBLAS threads. 2 threads were 6-20x SL
 seed: 1
 
 model:              # architecture: every key as in model.yaml (defaults in model_config.h)
-  gripper: panda
-  tcp_depth: 0.1034         # grasps are learned at the pad centre (TCP), see docs/model.md
-  min_width: 0.0
-  max_width: 0.08
+  gripper: widowx
+  tcp_depth: 0.093575       # grasps are learned at the pad centre (TCP), see docs/model.md
+  min_width: 0.030          # fingers 0.015–0.037 m from the centre
+  max_width: 0.074
   position_scale: 0.1       # m: cloud and TCP coordinates are divided by this
   rotation: 6d              # 6d | mrp (measured on the toy set: docs/model.md)
   encoder:

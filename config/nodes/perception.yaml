@@ -15,7 +15,7 @@ crop_max_z: 0.30
 
 # Depth pre-filter before back-projection (perception/depth_filter.h), all off by default: clean
 # depth passes unchanged. For a noisy real sensor (per-pixel noise, flying pixels at edges) try
-# median_kernel: 5, jump_edge_threshold: 0.02, jump_edge_radius: 1 (config/declutter.yaml also
+# median_kernel: 5, jump_edge_threshold: 0.02, jump_edge_radius: 1 (config/tools/declutter.yaml also
 # gates the median with median_min_noise: 0.002); cost on 640x480, one core: median 5x5 ~1-2 ms, jump-edge test ~0.5 ms.
 median_kernel: 0             # 0 = off, 3 or 5: median of the valid depths (per-pixel noise, stray pixels)
 median_min_noise: 0.0        # m: median only when the estimated per-pixel noise is at least this (0 = always)

@@ -1,6 +1,6 @@
 # Local grasp critic for a WidowX GraspLDM model (grasp_critic.h), the Panda settings: the crop
 # box scales with the model's opening and TCP depth (MODEL_DIR/model.yaml):
-#   train_critic --config config/critic_widowx.yaml --data DATASET_DIR --model MODEL_DIR [--resume]
+#   train_critic --config config/tools/critic_widowx.yaml --data DATASET_DIR --model MODEL_DIR [--resume]
 # The crop box is in the gripper base frame around the fully open fingers; the gripper's TCP depth
 # and opening come from MODEL_DIR/model.yaml.
 threads: 1

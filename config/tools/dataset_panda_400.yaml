@@ -1,4 +1,8 @@
-# The default Panda grasp dataset (generate_dataset --config config/dataset_panda.yaml --out DIR).
+# Reduced Panda dataset: dataset_panda.yaml with 400 instead of 1000 grasps per object, for quick
+# experiments (generate_dataset --config config/tools/dataset_panda_400.yaml --out DIR --jobs 2).
+# The shipped models/panda was trained on this config as of commit ea616d5; the object library
+# and the sampler have changed since (every object ≥ 25 % successes), so regenerating it now gives
+# other shapes: check out ea616d5 to reproduce that model's data exactly.
 # Sections: objects (the procedural library, same keys as objects_panda.yaml), gripper, sampling,
 # labelling, views. Layout of the output: include/graspldm_ros/data/grasp_dataset.h.
 objects:
@@ -27,7 +31,7 @@ objects:
 # Name (panda, widowx) or {urdf: path relative to the package}.
 gripper: panda
 sampling:
-  grasps_per_object: 1000   # labelled candidates per object
+  grasps_per_object: 400    # labelled candidates per object (the full default has 1000)
   negative_fraction: 0.1    # random near-surface poses (mostly failures)
   friction: 0.5             # μ of the antipodal test (cone half-angle atan 0.5 = 26.6°)
   sample_cone_angle: 0.25   # closing direction tilted up to 14° from the inward normal
@@ -43,7 +47,7 @@ sampling:
   seed: 1                   # per-object seeds come from this and the object's name
 labelling:
   physics: true             # Bullet trial per collision-free grasp
-  protocol: config/trial_protocol.yaml
+  protocol: config/tools/trial_protocol.yaml
   with_table: true          # object resting on the table (z = 0 of its mesh frame)
 views:
   count: 8                  # partial views per object

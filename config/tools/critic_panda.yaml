@@ -1,5 +1,5 @@
 # Local grasp critic for a Panda GraspLDM model (grasp_critic.h):
-#   train_critic --config config/critic_panda.yaml --data DATASET_DIR --model MODEL_DIR [--resume]
+#   train_critic --config config/tools/critic_panda.yaml --data DATASET_DIR --model MODEL_DIR [--resume]
 # The crop box is in the gripper base frame around the fully open fingers; the gripper's TCP depth
 # and opening come from MODEL_DIR/model.yaml.
 threads: 1

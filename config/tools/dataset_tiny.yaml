@@ -22,7 +22,7 @@ sampling:
   seed: 7
 labelling:
   physics: true
-  protocol: config/trial_protocol.yaml
+  protocol: config/tools/trial_protocol.yaml
   with_table: true
 views:
   count: 2
