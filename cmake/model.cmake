@@ -1,10 +1,7 @@
-# model targets (see CMakeLists.txt); tests inside if(CATKIN_ENABLE_TESTING).
-
-# ---- GraspLDM (issue 6): point encoder, grasp VAE, latent diffusion, training, inference ----
-# Debian's libtorch (libtorch-dev). Only five translation units include torch/torch.h
-# (networks, grasp_ldm, trainer, critic_trainer, the test): the public grasp_ldm.h is torch-free, so nodes and
-# tools that link graspldm_model compile without torch headers.
-find_package(Torch REQUIRED PATHS /usr/lib/x86_64-linux-gnu/cmake/Torch)
+# model: GraspLDM (point encoder, grasp VAE, latent diffusion), training, inference
+# (docs/model.md). Debian's libtorch (libtorch-dev). Torch stays internal: the networks and
+# GraspLdm's pimpl are in src/model/ (not installed), the public grasp_ldm.h is torch-free, so
+# nodes and tools that link graspldm_model compile without torch headers.
 
 # model io: cloud preprocessing (FPS, kNN), model.yaml, training data (dataset → memory). No torch.
 add_library(graspldm_model_io
@@ -37,19 +34,20 @@ target_link_libraries(train_critic graspldm_model_training)
 add_executable(sample_grasps src/tools/sample_grasps.cpp)
 target_link_libraries(sample_grasps graspldm_model)
 
-# Latency of encoder + DDIM + decoder for 100 grasps on one core, next to 1000-step DDPM.
-add_executable(bench_generation bench/bench_generation.cpp)
-target_link_libraries(bench_generation graspldm_model)
+graspldm_install(graspldm_model_io graspldm_model graspldm_model_training train train_critic
+  sample_grasps)
 
-install(TARGETS graspldm_model_io graspldm_model graspldm_model_training train train_critic sample_grasps
-  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+if(GRASPLDM_BUILD_BENCHMARKS)
+  # Latency of encoder + DDIM + decoder for 100 grasps on one core, next to 1000-step DDPM.
+  add_executable(bench_generation bench/bench_generation.cpp)
+  target_link_libraries(bench_generation graspldm_model)
+endif()
 
 if(CATKIN_ENABLE_TESTING)
+  # The networks themselves: the internal headers in src/model/.
   catkin_add_gtest(test_model test/model/test_model.cpp)
+  target_include_directories(test_model PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_include_directories(test_model SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
   target_link_libraries(test_model graspldm_model_training ${TORCH_LIBRARIES} GTest::gtest_main)
   target_compile_definitions(test_model PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 endif()
-# ---- end GraspLDM ----------------------------------------------------------------------------

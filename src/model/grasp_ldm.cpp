@@ -13,7 +13,7 @@
 #include <mutex>
 #include <sstream>
 
-#include "graspldm_ros/model/grasp_ldm_impl.h"
+#include "grasp_ldm_impl.h"
 #include "graspldm_ros/model/preprocess.h"
 
 namespace graspldm_ros::model {

@@ -1,4 +1,4 @@
-#include "graspldm_ros/model/networks.h"
+#include "networks.h"
 
 #include <dlfcn.h>
 

@@ -14,8 +14,8 @@
 
 #include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/model/grasp_ldm.h"
-#include "graspldm_ros/model/grasp_ldm_impl.h"
-#include "graspldm_ros/model/networks.h"
+#include "model/grasp_ldm_impl.h"
+#include "model/networks.h"
 #include "graspldm_ros/model/preprocess.h"
 #include "graspldm_ros/model/critic_trainer.h"
 #include "graspldm_ros/model/grasp_critic.h"
@@ -668,7 +668,7 @@ TEST_F(ModelTest, ConfigsRejectUnknownKeysWrongTypesAndMissingFiles) {
 
 #ifdef GRASPLDM_URDF_DIR
 TEST_F(ModelTest, ShippedTrainConfigsParse) {
-  const std::string config_dir = std::string(GRASPLDM_URDF_DIR) + "/../config/";
+  const std::string config_dir = std::string(GRASPLDM_URDF_DIR) + "/../config/tools/";
   const TrainConfig panda = readTrainConfig(config_dir + "train_panda.yaml");
   EXPECT_EQ(panda.model.gripper, "panda");
   EXPECT_DOUBLE_EQ(panda.model.tcp_depth, 0.1034);
@@ -1158,7 +1158,7 @@ TEST_F(ModelTest, CriticResumeAfterAKillIsBitIdenticalToAnUninterruptedRun) {
 #ifdef GRASPLDM_URDF_DIR
 TEST_F(ModelTest, ShippedCriticConfigParses) {
   const CriticTrainConfig c =
-      readCriticTrainConfig(std::string(GRASPLDM_URDF_DIR) + "/../config/critic_panda.yaml");
+      readCriticTrainConfig(std::string(GRASPLDM_URDF_DIR) + "/../config/tools/critic_panda.yaml");
   EXPECT_EQ(c.critic.points, 64);
   EXPECT_EQ(c.batch, 128);
   // The shipped critic's switch; its boxes come from the URDF when training starts.
@@ -1166,9 +1166,9 @@ TEST_F(ModelTest, ShippedCriticConfigParses) {
   EXPECT_TRUE(c.critic.gripper_boxes.empty());
   EXPECT_THROW(c.critic.validate(), ModelError);
   const CriticTrainConfig w =
-      readCriticTrainConfig(std::string(GRASPLDM_URDF_DIR) + "/../config/critic_widowx.yaml");
+      readCriticTrainConfig(std::string(GRASPLDM_URDF_DIR) + "/../config/tools/critic_widowx.yaml");
   EXPECT_EQ(w.critic.point_mlp, c.critic.point_mlp);
-  EXPECT_THROW(readCriticTrainConfig(std::string(GRASPLDM_URDF_DIR) + "/../config/nope.yaml"),
+  EXPECT_THROW(readCriticTrainConfig(std::string(GRASPLDM_URDF_DIR) + "/../config/tools/nope.yaml"),
                ModelError);
 }
 #endif

@@ -3,7 +3,7 @@
 #pragma once
 
 #include "graspldm_ros/model/grasp_ldm.h"
-#include "graspldm_ros/model/networks.h"
+#include "networks.h"
 
 namespace graspldm_ros::model {
 
