@@ -1,5 +1,5 @@
 // bench_dataset: how fast the dataset pipeline runs on one core, stage by stage, on library
-// objects of a dataset config (default config/dataset_panda.yaml, the first object of each
+// objects of a dataset config (default config/tools/dataset_panda.yaml, the first object of each
 // family, up to --objects). Prints a table: per stage the time per object and the throughput,
 // the resulting objects/min and labelled grasps/s, and the time the whole config would take
 // (sampling and labelling scaled from --grasps to the config's grasps_per_object).
@@ -16,10 +16,7 @@
 #include <string>
 
 #include "data/dataset_generator.h"
-
-#ifndef GRASPLDM_PACKAGE_DIR
-#error "GRASPLDM_PACKAGE_DIR must be defined by the build"
-#endif
+#include "graspldm_ros/core/package_paths.h"
 
 namespace {
 using Clock = std::chrono::steady_clock;
@@ -29,7 +26,9 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 int main(int argc, char** argv) {
   using namespace graspldm_ros;
   using namespace graspldm_ros::data;
-  std::string config_path = std::string(GRASPLDM_PACKAGE_DIR) + "/config/dataset_panda.yaml";
+  namespace paths = graspldm_ros::paths;
+  const std::string package_dir = paths::packageDir();
+  std::string config_path = package_dir + "/config/tools/dataset_panda.yaml";
   int num_objects = 13, grasps = 200;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string arg = argv[i];
@@ -41,7 +40,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  DatasetConfig config = DatasetConfig::fromYamlFile(config_path, GRASPLDM_PACKAGE_DIR);
+  DatasetConfig config = DatasetConfig::fromYamlFile(config_path, package_dir);
   const int config_grasps = config.sampling.num_grasps;
   if (grasps > 0) config.sampling.num_grasps = grasps;
   // A fresh output folder, so no decomposition comes from an earlier run's cache.
@@ -50,7 +49,7 @@ int main(int argc, char** argv) {
     std::cerr << "bench_dataset: cannot create a temporary folder\n";
     return 1;
   }
-  DatasetGenerator generator(config, tmp, GRASPLDM_PACKAGE_DIR);
+  DatasetGenerator generator(config, tmp, package_dir);
 
   // One object per family, in library order, until num_objects.
   std::vector<ObjectJob> jobs;

@@ -24,6 +24,7 @@
 #include "graspldm_ros/GenerateGrasps.h"
 #include "graspldm_ros/generator/grasp_generation.h"
 #include "graspldm_ros/ros/cloud_conversions.h"
+#include "graspldm_ros/core/package_paths.h"
 #include "../test/support/box_cloud.h"
 
 namespace gen = graspldm_ros::generator;
@@ -49,7 +50,7 @@ void print(const std::string& what, const std::vector<double>& ms) {
 struct Options {
   bool in_process = false, filter = false;
   std::string service = "/generator/generate_grasps";
-  std::string model = GRASPLDM_MODEL_DIR;
+  std::string model;  ///< "" = the package's models/panda
   int iterations = 50, warmup = 3, num_grasps = 100, steps = 10, threads = 1;
   int rounds = 0;  ///< service: 0 = the node's ~sampling_rounds; in-process: 0 = both 1 and 2
 };
@@ -96,11 +97,14 @@ int runService(const Options& o) {
 }
 
 int runInProcess(const Options& o) {
+  const std::string model_dir =
+      o.model.empty() ? graspldm_ros::paths::packagePath("models/panda") : o.model;
   graspldm_ros::model::setNumThreads(o.threads);
   auto model = std::shared_ptr<const graspldm_ros::model::GraspLdm>(
-      graspldm_ros::model::GraspLdm::load(o.model));
+      graspldm_ros::model::GraspLdm::load(model_dir));
   const gen::GraspGenerator generator(
-      model, graspldm_ros::core::GripperModel::load(model->info().gripper, GRASPLDM_URDF_DIR));
+      model, graspldm_ros::core::GripperModel::load(model->info().gripper,
+                                                graspldm_ros::paths::packagePath("urdf")));
   const Eigen::Matrix3Xf cloud = boxCloud();
   gen::GenerationOptions options;
   options.num_grasps = o.num_grasps;
@@ -109,7 +113,7 @@ int runInProcess(const Options& o) {
   options.obstacles.points = cloud;
   options.obstacles.table = Eigen::Vector4d(0, 0, 1, 0);
   std::printf("in-process GraspGenerator::generate, model %s, %d thread(s), %d grasps, %d DDIM "
-              "steps, %ld-point cloud%s\n", o.model.c_str(), o.threads, o.num_grasps, o.steps,
+              "steps, %ld-point cloud%s\n", model_dir.c_str(), o.threads, o.num_grasps, o.steps,
               static_cast<long>(cloud.cols()), o.filter ? ", collision filter" : "");
   // Interleaved, so that both settings see the same machine load.
   const std::vector<int> rounds = o.rounds > 0 ? std::vector<int>{o.rounds} : std::vector<int>{1, 2};

@@ -28,10 +28,8 @@
 #include "graspldm_ros/evaluator/grasp_evaluator.h"
 #include "graspldm_ros/sim/collision_shapes.h"
 #include "graspldm_ros/sim/grasp_trial.h"
+#include "graspldm_ros/core/package_paths.h"
 
-#ifndef GRASPLDM_URDF_DIR
-#error "GRASPLDM_URDF_DIR must be defined by the build"
-#endif
 #ifndef GRASPLDM_SHARED_DIR
 #error "GRASPLDM_SHARED_DIR must be defined by the build"
 #endif
@@ -62,7 +60,8 @@ const MugData& mug() {
 }
 
 const gs::core::GripperModel& panda() {
-  static const gs::core::GripperModel g = gs::core::GripperModel::load("panda", GRASPLDM_URDF_DIR);
+  static const gs::core::GripperModel g =
+      gs::core::GripperModel::load("panda", graspldm_ros::paths::packagePath("urdf"));
   return g;
 }
 

@@ -12,10 +12,8 @@
 #include "graspldm_ros/core/mesh.h"
 #include "graspldm_ros/data/acronym_file.h"
 #include "graspldm_ros/quality/gripper_collision.h"
+#include "graspldm_ros/core/package_paths.h"
 
-#ifndef GRASPLDM_URDF_DIR
-#error "GRASPLDM_URDF_DIR must be defined (the package's urdf/ folder)"
-#endif
 #ifndef GRASPLDM_SHARED_DIR
 #error "GRASPLDM_SHARED_DIR must be defined (the shared data folder)"
 #endif
@@ -26,7 +24,7 @@ using namespace graspldm_ros;
 
 struct Fixture {
   Fixture()
-      : checker(core::GripperModel::load("panda", GRASPLDM_URDF_DIR)) {
+      : checker(core::GripperModel::load("panda", graspldm_ros::paths::packagePath("urdf"))) {
     const std::string root = std::string(GRASPLDM_SHARED_DIR) + "/data/acronym";
     const data::AcronymGrasps file = data::readAcronym(
         root + "/Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5");

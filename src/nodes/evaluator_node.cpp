@@ -2,7 +2,8 @@
 // Bullet grasp trial and analytic metrics for every grasp of a request.
 //
 // Parameters  ~urdf_dir (the package's urdf/), ~grippers ([panda, widowx]: loaded at start-up),
-//             ~protocol (trial protocol YAML; default config/trial_protocol.yaml), ~threads (1),
+//             ~protocol (trial protocol YAML; default config/tools/trial_protocol.yaml),
+//             ~threads (1),
 //             ~density (150), ~friction (1.0), ~sim_world (namespace of sim_world_node,
 //             /sim_world), ~tf_timeout (1 s).
 // Limits      ~mesh_roots (list; default: the package's share folder and the simulated world's
@@ -31,7 +32,6 @@
 #include <vector>
 
 #include <ros/callback_queue.h>
-#include <ros/package.h>
 #include <ros/ros.h>
 #include <tf2_eigen/tf2_eigen.h>
 #include <tf2_ros/transform_listener.h>
@@ -40,6 +40,7 @@
 #include "graspldm_ros/core/mesh_roots.h"
 #include "graspldm_ros/evaluator/grasp_evaluator.h"
 #include "graspldm_ros/ros/grasp_msg_conversions.h"
+#include "graspldm_ros/core/package_paths.h"
 #include "graspldm_ros/ros/node_params.h"
 #include "graspldm_ros/ros/reply_text.h"
 
@@ -84,9 +85,10 @@ class EvaluatorNode {
  public:
   explicit EvaluatorNode(ros::NodeHandle pnh)
       : tf_listener_(tf_buffer_), mesh_roots_(std::vector<std::string>{}) {
-    const std::string package = ros::package::getPath("graspldm_ros");
+    const std::string package = graspldm_ros::paths::packageDir();
     graspldm_ros::params::ParamReader p(pnh);
-    std::string urdf_dir = package + "/urdf", protocol_path = package + "/config/trial_protocol.yaml";
+    std::string urdf_dir = package + "/urdf";
+    std::string protocol_path = package + "/config/tools/trial_protocol.yaml";
     std::vector<std::string> grippers{"panda", "widowx"};
     std::vector<std::string> roots{package, defaultSimWorldMeshDir()};
     p.get("urdf_dir", urdf_dir);

@@ -23,7 +23,7 @@
 //             perception_node/scene_cloud (PointCloud2: the collision filter's obstacles).
 // Publishes   ~grasps (GraspArray, the last response) and ~grasp_markers (MarkerArray: DELETEALL,
 //             then one gripper-shaped LINE_LIST per grasp, red → green by confidence).
-// config/generator.yaml documents every parameter; docs/generator.md the service.
+// config/nodes/generator.yaml documents every parameter; docs/generator.md the service.
 #include <malloc.h>
 
 #include <chrono>
@@ -40,7 +40,6 @@
 #include <vector>
 
 #include <ros/callback_queue.h>
-#include <ros/package.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2_eigen/tf2_eigen.h>
@@ -54,6 +53,7 @@
 #include "graspldm_ros/generator/grasp_geometry.h"
 #include "graspldm_ros/model/grasp_ldm.h"
 #include "graspldm_ros/ros/cloud_conversions.h"
+#include "graspldm_ros/core/package_paths.h"
 #include "graspldm_ros/ros/grasp_msg_conversions.h"
 #include "graspldm_ros/ros/node_params.h"
 #include "graspldm_ros/ros/reply_text.h"
@@ -113,7 +113,7 @@ class GeneratorNode {
     int max_points = static_cast<int>(cloud_limits_.max_points);
     p.get("max_cloud_points", max_points);
     p.get("max_point_range", cloud_limits_.max_range);
-    std::string urdf_dir = ros::package::getPath("graspldm_ros") + "/urdf", gripper;
+    std::string urdf_dir = graspldm_ros::paths::packageDir() + "/urdf", gripper;
     p.get("urdf_dir", urdf_dir);
     const bool gripper_set = p.get("gripper", gripper);
     for (const std::string& unknown : p.rejectUnknown()) {

@@ -39,7 +39,7 @@
 //              ~failed_target_distance (0.02 m: objects with a failed grasp tried last),
 //              ~pass_without_shadow (true: a pass without the shadow before the relaxed one),
 //              ~best_over_objects (false: highest object first; true: best grasp of all).
-//              config/pick_executor.yaml documents each.
+//              config/nodes/pick_executor.yaml documents each.
 // Status lines (also ROS_INFO): "round R: <reset summary>", "round R: N objects placed, ...",
 //   "round R attempt A: success (object_3) | failure on cluster C, ...: <executor's reason>",
 //   "round R ended (<RoundEnd>): ...", and last the outcome line
@@ -59,7 +59,6 @@
 #include <string>
 #include <vector>
 
-#include <ros/package.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <std_msgs/String.h>
@@ -75,6 +74,7 @@
 #include "graspldm_ros/eval/declutter_metrics.h"
 #include "graspldm_ros/eval/grasp_screening.h"
 #include "graspldm_ros/ros/cloud_conversions.h"
+#include "graspldm_ros/core/package_paths.h"
 #include "graspldm_ros/ros/node_params.h"
 #include "graspldm_ros/ros/grasp_msg_conversions.h"
 
@@ -133,7 +133,7 @@ class PickExecutorNode {
       sp.pass_without_shadow = true;
       reader.param("pass_without_shadow", sp.pass_without_shadow, sp.pass_without_shadow);
       const std::string urdf_dir =
-          reader.param<std::string>("urdf_dir", ros::package::getPath("graspldm_ros") + "/urdf");
+          reader.param<std::string>("urdf_dir", graspldm_ros::paths::packageDir() + "/urdf");
       // Throws (and the node exits with the message) for bad parameters or an unknown gripper.
       const gc::GripperModel model = gc::GripperModel::load(gripper_, urdf_dir);
       screen_ = std::make_unique<ev::GraspScreen>(model, sp);

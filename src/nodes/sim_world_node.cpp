@@ -19,8 +19,8 @@
 //             ~physics_rate (Bullet steps per simulated second), ~camera/* (intrinsics, pose as a
 //             sphere viewpoint or eye + look_at, clip range), ~depth_noise + ~noise_seed,
 //             ~world_frame / ~table_frame / ~camera_frame, ~publish_mask, ~object_meshes,
-//             ~workspace/*; config/sim_world.yaml documents each with its default;
-//             ~pick_config (config/pick_execution.yaml of the package), ~urdf_dir (its urdf/).
+//             ~workspace/*; config/nodes/sim_world.yaml documents each with its default;
+//             ~pick_config (config/tools/pick_execution.yaml of the package), ~urdf_dir (its urdf/).
 // Also sets   ~objects (list of the object frame names now in the world) and
 //             ~object_meshes/<name> (an OBJ of that object in its frame, under ~mesh_dir,
 //             default $ROS_HOME/graspldm_sim_world) after every change.
@@ -45,7 +45,6 @@
 #include <cv_bridge/cv_bridge.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <image_transport/image_transport.h>
-#include <ros/package.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
@@ -61,6 +60,7 @@
 #include "graspldm_ros/ResetScene.h"
 #include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/ros/node_params.h"
+#include "graspldm_ros/core/package_paths.h"
 #include "graspldm_ros/sim/depth_noise.h"
 #include "graspldm_ros/sim/pick_execution.h"
 #include "graspldm_ros/sim/pinhole_camera.h"
@@ -155,10 +155,10 @@ class SimWorldNode {
     std::string noise_model;
     reader.param<std::string>("depth_noise", noise_model, "none");
     reader.param("noise_seed", noise_seed_, 0);
-    const std::string package = ros::package::getPath("graspldm_ros");
+    const std::string package = graspldm_ros::paths::packageDir();
     reader.param<std::string>("urdf_dir", urdf_dir_, package + "/urdf");
     std::string pick_config;
-    reader.param<std::string>("pick_config", pick_config, package + "/config/pick_execution.yaml");
+    reader.param<std::string>("pick_config", pick_config, package + "/config/tools/pick_execution.yaml");
     // A missing config is an error, never a silent fall-back to built-in defaults.
     pick_params_ = sim::PickExecutionParams::fromYaml(pick_config);
     if (!(rate_ > 0.0)) throw std::invalid_argument("~rate must be positive");

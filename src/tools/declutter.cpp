@@ -5,7 +5,7 @@
 //             --sampling-rounds 9 --out results/ldm_n9
 //   declutter --method baseline --scene packed --rounds 10 --seeds 2 --out results/baseline
 //
-// Options (each overrides config/declutter.yaml or --config FILE):
+// Options (each overrides config/tools/declutter.yaml or --config FILE):
 //   --method ldm|baseline   grasp source: the GraspLDM model or the geometric top-down baseline
 //   --label NAME            method name in the records (default: ldm, ldm_nN for N > 1, baseline)
 //   --model DIR             model directory (model.yaml + weights.pt), for --method ldm
@@ -32,17 +32,16 @@
 
 #include "graspldm_ros/core/cli_numbers.h"
 #include "graspldm_ros/eval/declutter_runner.h"
-#ifdef GRASPLDM_DECLUTTER_WITH_MODEL
+#include "graspldm_ros/core/package_paths.h"
 #include "graspldm_ros/model/grasp_ldm.h"
-#endif
 
 namespace eval = graspldm_ros::eval;
 namespace core = graspldm_ros::core;
 namespace cli = graspldm_ros::core::cli;
+namespace paths = graspldm_ros::paths;
 
 namespace {
 
-#ifdef GRASPLDM_DECLUTTER_WITH_MODEL
 namespace model = graspldm_ros::model;
 
 /// GraspLDM as a grasp source: N sampling rounds of K grasps on the target cluster, pooled,
@@ -74,7 +73,6 @@ class LdmSource : public eval::GraspSource {
   int rounds_;
   double threshold_;
 };
-#endif
 
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
@@ -111,13 +109,13 @@ int main(int argc, char** argv) {
     return args[++i];
   };
   try {
-    std::string config_path = std::string(GRASPLDM_PACKAGE_DIR) + "/config/declutter.yaml";
+    std::string config_path = paths::packagePath("config/tools/declutter.yaml");
     for (std::size_t i = 0; i < args.size(); ++i) {
       if (args[i] == "--config") config_path = cli::requireFile("--config", value(i));
     }
     // A missing file is an error (naming it), never the built-in defaults.
     eval::DeclutterConfig config = eval::DeclutterConfig::fromYaml(config_path);
-    if (config.urdf_dir.empty()) config.urdf_dir = std::string(GRASPLDM_PACKAGE_DIR) + "/urdf";
+    if (config.urdf_dir.empty()) config.urdf_dir = paths::packagePath("urdf");
     std::string method = "baseline", model_dir, label, sampler = "ddim";
     int sampling_rounds = 1, num_grasps = 100, steps = 10, threads = 1, perturbations = 0;
     double confidence = 0.0, temperature = 0.5;
@@ -185,7 +183,6 @@ int main(int argc, char** argv) {
       source = std::make_unique<eval::TopDownBaseline>(config.baseline);
       config.method = label.empty() ? "baseline" : label;
     } else if (method == "ldm") {
-#ifdef GRASPLDM_DECLUTTER_WITH_MODEL
       if (model_dir.empty()) return usage("--method ldm needs --model DIR");
       model::setNumThreads(threads);
       model::SampleOptions options;
@@ -205,10 +202,6 @@ int main(int argc, char** argv) {
       config.method = !label.empty()        ? label
                       : sampling_rounds > 1 ? "ldm_n" + std::to_string(sampling_rounds)
                                             : "ldm";
-#else
-      (void)threads, (void)gripper_given, (void)num_grasps, (void)steps, (void)confidence, (void)temperature, (void)use_critic;
-      return usage("this build has no GraspLDM model library (graspldm_model); use --method baseline");
-#endif
     } else {
       return usage(("unknown --method " + method).c_str());
     }

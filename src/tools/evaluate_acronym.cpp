@@ -38,6 +38,7 @@
 #include "graspldm_ros/core/mesh.h"
 #include "graspldm_ros/data/acronym_file.h"
 #include "graspldm_ros/evaluator/grasp_evaluator.h"
+#include "graspldm_ros/core/package_paths.h"
 #include "graspldm_ros/sim/collision_shapes.h"
 #include "graspldm_ros/sim/grasp_trial.h"
 
@@ -46,14 +47,9 @@ namespace {
 namespace gs = graspldm_ros;
 namespace cli = graspldm_ros::core::cli;
 
-#ifdef GRASPLDM_URDF_DIR
-constexpr const char* kDefaultUrdfDir = GRASPLDM_URDF_DIR;
-#else
-constexpr const char* kDefaultUrdfDir = "urdf";
-#endif
-
 struct Options {
-  std::string file, mesh_root, out, protocol, gripper = "panda", urdf_dir = kDefaultUrdfDir;
+  std::string file, mesh_root, out, protocol, gripper = "panda";
+  std::string urdf_dir;  // "" = the package's urdf/ (graspldm_ros/core/package_paths.h)
   std::string cache_dir, csv;
   int jobs = 1;
   long limit = -1, offset = 0;
@@ -153,6 +149,7 @@ int main(int argc, char** argv) {
         opt.limit < 0 ? n_all : std::min<std::size_t>(n_all, begin + static_cast<std::size_t>(opt.limit));
     const std::size_t n = end - begin;
 
+    if (opt.urdf_dir.empty()) opt.urdf_dir = gs::paths::packagePath("urdf");
     const gs::core::GripperModel gripper = gs::core::GripperModel::load(opt.gripper, opt.urdf_dir);
     gs::sim::TrialProtocol protocol = opt.protocol.empty()
                                           ? gs::sim::TrialProtocol::defaults()

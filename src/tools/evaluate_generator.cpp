@@ -14,22 +14,12 @@
 #include <string>
 
 #include "graspldm_ros/core/cli_numbers.h"
+#include "graspldm_ros/core/package_paths.h"
 #include "graspldm_ros/generator/evaluation_runner.h"
 
 namespace {
 
 namespace cli = graspldm_ros::core::cli;
-
-#ifdef GRASPLDM_URDF_DIR
-constexpr const char* kDefaultUrdfDir = GRASPLDM_URDF_DIR;
-#else
-constexpr const char* kDefaultUrdfDir = "urdf";
-#endif
-#ifdef GRASPLDM_DEFAULT_PROTOCOL
-constexpr const char* kDefaultProtocol = GRASPLDM_DEFAULT_PROTOCOL;
-#else
-constexpr const char* kDefaultProtocol = "";
-#endif
 
 int usage(const char* message) {
   if (message) std::cerr << "evaluate_generator: " << message << "\n";
@@ -48,8 +38,6 @@ int usage(const char* message) {
 
 int main(int argc, char** argv) {
   graspldm_ros::generator::EvaluationConfig config;
-  config.urdf_dir = kDefaultUrdfDir;
-  config.protocol = kDefaultProtocol;
   std::string sampler = "both";
   try {
     for (int i = 1; i < argc; ++i) {
@@ -101,6 +89,10 @@ int main(int argc, char** argv) {
   else return usage(("--sampler must be vae, ldm or both, not " + sampler).c_str());
 
   try {
+    // Unset ones come from the package's share directory (devel or install space).
+    namespace paths = graspldm_ros::paths;
+    if (config.urdf_dir.empty()) config.urdf_dir = paths::packagePath("urdf");
+    if (config.protocol.empty()) config.protocol = paths::packagePath("config/tools/trial_protocol.yaml");
     const auto metrics = graspldm_ros::generator::runGeneratorEvaluation(config);
     for (const auto& m : metrics) {
       std::cout << m.sampler << ": grasps=" << m.grasps << " objects=" << m.objects

@@ -11,10 +11,7 @@
 
 #include "data/dataset_generator.h"
 #include "graspldm_ros/core/cli_numbers.h"
-
-#ifndef GRASPLDM_PACKAGE_DIR
-#error "GRASPLDM_PACKAGE_DIR must be defined by the build"
-#endif
+#include "graspldm_ros/core/package_paths.h"
 
 namespace {
 
@@ -23,7 +20,7 @@ const char* kUsage =
     "                        [--no-stats]\n"
     "                        [--acronym FILE.h5 ... --mesh-root DIR [--max-grasps N]]\n"
     "                        [--package-dir DIR]\n"
-    "  --config       dataset config (config/dataset_panda.yaml, dataset_widowx.yaml, dataset_tiny.yaml)\n"
+    "  --config       dataset config (config/tools/dataset_panda.yaml, dataset_widowx.yaml, dataset_tiny.yaml)\n"
     "  --out          dataset folder: manifest.json, meshes/, grasps/, stats/\n"
     "  --jobs N       objects processed in parallel (default 1)\n"
     "  --limit N      only the first N objects of the library (a later run adds the rest)\n"
@@ -66,7 +63,7 @@ std::set<std::string> parseSplits(const std::string& value) {
 
 int main(int argc, char** argv) {
   using namespace graspldm_ros::data;
-  std::string config_path, out_dir, mesh_root, package_dir = GRASPLDM_PACKAGE_DIR;
+  std::string config_path, out_dir, mesh_root, package_dir;  // "" = the package's share dir
   std::vector<std::string> acronym_files;
   RunOptions options;
   int max_grasps = -1;
@@ -111,6 +108,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    if (package_dir.empty()) package_dir = graspldm_ros::paths::packageDir();
     DatasetGenerator generator(DatasetConfig::fromYamlFile(config_path, package_dir), out_dir,
                                package_dir);
     std::vector<ObjectJob> jobs =
