@@ -1,7 +1,7 @@
-# dataset targets (see CMakeLists.txt); tests inside if(CATKIN_ENABLE_TESTING).
+# dataset: the procedural object library, grasp dataset files, the antipodal sampler and the
+# per-object dataset pipeline (docs/dataset.md).
 
-# ---- object library: procedural watertight objects (issue 5 part 1) -------------------------
-# object_library.h: 13 seeded families, train/val/test split by name, `objects:` YAML section.
+# object library: 13 seeded families, train/val/test split by name, `objects:` YAML section.
 add_library(graspldm_object_library
   src/data/object_library.cpp
   src/data/object_library_geometry.cpp)
@@ -11,19 +11,6 @@ target_link_libraries(graspldm_object_library graspldm_core yaml-cpp Qhull::qhul
 add_executable(object_library_tool src/tools/object_library_tool.cpp)
 target_link_libraries(object_library_tool graspldm_object_library)
 
-install(TARGETS graspldm_object_library object_library_tool
-  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-
-if(CATKIN_ENABLE_TESTING)
-  catkin_add_gtest(test_object_library test/data/test_object_library.cpp)
-  target_link_libraries(test_object_library graspldm_object_library GTest::gtest_main)
-  target_compile_definitions(test_object_library PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
-endif()
-# ---- end object library --------------------------------------------------------------------
-
-# ---- grasp dataset: files, sampler, generator, generate_dataset (issue 5 parts 2–6) --------
 # dataset io: per-object grasp + view files and the manifest (grasp_dataset.h).
 add_library(graspldm_dataset_io src/data/grasp_dataset.cpp)
 target_link_libraries(graspldm_dataset_io graspldm_data ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
@@ -32,7 +19,8 @@ target_link_libraries(graspldm_dataset_io graspldm_data ${HDF5_CXX_LIBRARIES} ${
 add_library(graspldm_grasp_sampler src/data/grasp_sampler.cpp)
 target_link_libraries(graspldm_grasp_sampler graspldm_collision graspldm_quality graspldm_core)
 
-# dataset generator: per-object pipeline (sample → label → views → file), resume, stats.
+# dataset generator: per-object pipeline (sample → label → views → file), resume, stats. Its
+# header is internal (src/data/dataset_generator.h): the tool, the benchmark and tests use it.
 add_library(graspldm_dataset_generator
   src/data/dataset_generator.cpp
   src/data/dataset_generator_stats.cpp)
@@ -43,21 +31,22 @@ target_link_libraries(graspldm_dataset_generator graspldm_grasp_sampler graspldm
 
 # generate_dataset --config FILE --out DIR [--jobs N] [--limit N] [--acronym F --mesh-root D].
 add_executable(generate_dataset src/tools/generate_dataset.cpp)
-target_compile_definitions(generate_dataset PRIVATE GRASPLDM_PACKAGE_DIR="${GRASPLDM_REPO_DIR}")
-target_link_libraries(generate_dataset graspldm_dataset_generator)
+target_link_libraries(generate_dataset graspldm_dataset_generator graspldm_package_paths)
 
-# bench_dataset: objects/min and labelled grasps/s per stage, one core (printed table).
-add_executable(bench_dataset bench/bench_dataset.cpp)
-target_compile_definitions(bench_dataset PRIVATE GRASPLDM_PACKAGE_DIR="${GRASPLDM_REPO_DIR}")
-target_link_libraries(bench_dataset graspldm_dataset_generator)
+graspldm_install(graspldm_object_library object_library_tool graspldm_dataset_io
+  graspldm_grasp_sampler graspldm_dataset_generator generate_dataset)
 
-install(TARGETS graspldm_dataset_io graspldm_grasp_sampler graspldm_dataset_generator
-  generate_dataset
-  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+if(GRASPLDM_BUILD_BENCHMARKS)
+  # bench_dataset: objects/min and labelled grasps/s per stage, one core (printed table).
+  add_executable(bench_dataset bench/bench_dataset.cpp)
+  target_link_libraries(bench_dataset graspldm_dataset_generator graspldm_package_paths)
+endif()
 
 if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(test_object_library test/data/test_object_library.cpp)
+  target_link_libraries(test_object_library graspldm_object_library GTest::gtest_main)
+  target_compile_definitions(test_object_library PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+
   catkin_add_gtest(test_grasp_sampler test/data/test_grasp_sampler.cpp)
   target_link_libraries(test_grasp_sampler graspldm_grasp_sampler graspldm_data GTest::gtest_main)
   target_compile_definitions(test_grasp_sampler PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
@@ -74,4 +63,3 @@ if(CATKIN_ENABLE_TESTING)
     GRASPLDM_PACKAGE_DIR="${GRASPLDM_REPO_DIR}"
     GRASPLDM_GENERATE_DATASET="$<TARGET_FILE:generate_dataset>")
 endif()
-# ---- end grasp dataset ---------------------------------------------------------------------

@@ -1,18 +1,16 @@
-# pipeline targets (see CMakeLists.txt): the simulated pick pipeline's driver and its rostest.
-# Included last: it needs the generator's messages only, but the eval library from pick.cmake.
+# pipeline: the simulated pick pipeline's driver and its rostest.
 #
 # pick_executor_node   rounds of reset_scene → perception → generate_grasps → execute_grasp,
 #                      round-end rules and GSR / DR from graspldm_eval (launch/sim_pick.launch)
-
 add_executable(pick_executor_node src/nodes/pick_executor_node.cpp)
 add_dependencies(pick_executor_node ${PROJECT_NAME}_generate_messages_cpp)
 target_link_libraries(pick_executor_node graspldm_eval graspldm_screening graspldm_ros_conversions
-  ${catkin_LIBRARIES})
+  graspldm_package_paths ${catkin_LIBRARIES})
 
-install(TARGETS pick_executor_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+graspldm_install(pick_executor_node)
 
-if(CATKIN_ENABLE_TESTING AND TARGET generator_node)
-  # One short packed round through launch/sim_pick.launch; skips while models/panda is absent.
+if(CATKIN_ENABLE_TESTING)
+  # One short packed round through launch/sim_pick.launch with models/panda.
   add_rostest_gtest(test_sim_pick test/launch/sim_pick.test test/ros/test_sim_pick.cpp)
   add_dependencies(test_sim_pick ${PROJECT_NAME}_generate_messages_cpp pick_executor_node
     generator_node sim_world_node perception_node evaluator_node)

@@ -1,8 +1,4 @@
-# report targets (see CMakeLists.txt); tests inside if(CATKIN_ENABLE_TESTING).
-
 # report: PNG plots (OpenCV drawing + PNG codec), CSV logs, progress lines. ROS-free.
-# The main file finds OpenCV without imgcodecs; the PNG writer needs it.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(graspldm_report
   src/report/plot.cpp
   src/report/csv.cpp
@@ -13,10 +9,7 @@ target_link_libraries(graspldm_report opencv_core opencv_imgproc opencv_imgcodec
 add_executable(plot_csv src/tools/plot_csv.cpp)
 target_link_libraries(plot_csv graspldm_report)
 
-install(TARGETS graspldm_report plot_csv
-  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+graspldm_install(graspldm_report plot_csv)
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_report test/report/test_report.cpp)

@@ -1,0 +1,19 @@
+# The package as a whole: its share files (what nodes, tools and launch files find through
+# $(find graspldm_ros) or core/package_paths.h), the public headers, and the tests that check
+# what is shipped: every config with its parser, and a working install space.
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY launch config urdf DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+# The shipped models: what GraspLdm::load reads; the training logs and plots stay in the source.
+install(DIRECTORY models/panda models/widowx DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/models
+  PATTERN "plots" EXCLUDE
+  PATTERN "*.csv" EXCLUDE)
+# Tests' launch files run scripts/fuzz_services.py from the source tree; nothing installed runs
+# a script, so none is installed.
+
+if(CATKIN_ENABLE_TESTING)
+  # Every shipped config (config/, models/) loading with its parser.
+  catkin_add_gtest(test_shipped_configs test/config/test_shipped_configs.cpp)
+  target_link_libraries(test_shipped_configs graspldm_declutter graspldm_sim_physics
+    graspldm_model_training graspldm_dataset_generator graspldm_object_library GTest::gtest_main)
+  target_compile_definitions(test_shipped_configs PRIVATE GRASPLDM_REPO_DIR="${GRASPLDM_REPO_DIR}")
+endif()
