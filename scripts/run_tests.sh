@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds everything (scripts/build.sh), runs every gtest and rostest of the package and prints
-# the closing line "N passed, N failed[, N skipped]" counted from the JUnit files.
+# the closing line "N passed, N failed[, N skipped]" counted from the JUnit files; the install
+# space check (scripts/test_install.sh) is counted with them. CI=true builds with -Werror.
 set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 WS="${GRASPLDM_WS:-$REPO/build_ws}"
@@ -12,7 +13,10 @@ if [ -z "${GRASPLDM_BUILD_LOCK_HELD:-}" ] && command -v flock >/dev/null; then
   exec flock "$WS/.build.lock" bash "${BASH_SOURCE[0]}" "$@"
 fi
 
-bash "$REPO/scripts/build.sh"
+# CI (.ci/run sets CI=true) treats every compiler warning as an error.
+WERROR=OFF
+if [ "${CI:-}" = true ]; then WERROR=ON; fi
+bash "$REPO/scripts/build.sh" -DGRASPLDM_WARNINGS_AS_ERRORS="$WERROR"
 source "$REPO/scripts/env.sh"
 
 RESULTS="$WS/build/test_results"
@@ -20,4 +24,7 @@ rm -rf "$RESULTS"
 cd "$WS"
 # run_tests returns 0 even when tests fail; the JUnit files are the verdict.
 catkin_make run_tests -j"$JOBS" || echo "[test] catkin_make run_tests exited $?"
+# After the others: it reconfigures the build for its temporary install prefix.
+bash "$REPO/scripts/test_install.sh" --junit "$RESULTS/graspldm_ros/install_space.xml" ||
+  echo "[test] scripts/test_install.sh failed"
 /usr/bin/python3 "$REPO/scripts/junit_summary.py" "$RESULTS"
