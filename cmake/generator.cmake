@@ -38,7 +38,6 @@ if(GRASPLDM_BUILD_BENCHMARKS)
   # Service round trip against a running generator_node, and the in-process core call.
   add_executable(bench_generator_service bench/bench_generator_service.cpp)
   add_dependencies(bench_generator_service ${PROJECT_NAME}_generate_messages_cpp)
-  target_compile_definitions(bench_generator_service PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
   target_link_libraries(bench_generator_service graspldm_generator graspldm_ros_conversions
     graspldm_data graspldm_package_paths ${catkin_LIBRARIES})
 endif()
