@@ -1,5 +1,5 @@
 // bench_dataset: how fast the dataset pipeline runs on one core, stage by stage, on library
-// objects of a dataset config (default config/dataset_panda.yaml, the first object of each
+// objects of a dataset config (default config/tools/dataset_panda.yaml, the first object of each
 // family, up to --objects). Prints a table: per stage the time per object and the throughput,
 // the resulting objects/min and labelled grasps/s, and the time the whole config would take
 // (sampling and labelling scaled from --grasps to the config's grasps_per_object).
@@ -17,10 +17,7 @@
 
 #include "data/dataset_generator.h"
 #include "graspldm_ros/core/cli.h"
-
-#ifndef GRASPLDM_PACKAGE_DIR
-#error "GRASPLDM_PACKAGE_DIR must be defined by the build"
-#endif
+#include "graspldm_ros/core/package_paths.h"
 
 namespace {
 using Clock = std::chrono::steady_clock;
@@ -30,7 +27,9 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 int main(int argc, char** argv) {
   using namespace graspldm_ros;
   using namespace graspldm_ros::data;
-  std::string config_path = std::string(GRASPLDM_PACKAGE_DIR) + "/config/dataset_panda.yaml";
+  namespace paths = graspldm_ros::paths;
+  const std::string package_dir = paths::packageDir();
+  std::string config_path = package_dir + "/config/tools/dataset_panda.yaml";
   int num_objects = 13, grasps = 200;
   core::cli::Parser cli("bench_dataset",
                         "Objects/min and labelled grasps/s of each dataset stage on one core, one object "
@@ -39,7 +38,7 @@ int main(int argc, char** argv) {
   cli.add("--objects", num_objects, "objects timed (one per family)", 1);
   cli.add("--grasps", grasps, "candidates per object (the config's when 0)", 0);
   if (const auto exit = cli.parse(argc, argv)) return *exit;
-  DatasetConfig config = DatasetConfig::fromYamlFile(config_path, GRASPLDM_PACKAGE_DIR);
+  DatasetConfig config = DatasetConfig::fromYamlFile(config_path, package_dir);
   const int config_grasps = config.sampling.num_grasps;
   if (grasps > 0) config.sampling.num_grasps = grasps;
   // A fresh output folder, so no decomposition comes from an earlier run's cache.
@@ -48,7 +47,7 @@ int main(int argc, char** argv) {
     std::cerr << "bench_dataset: cannot create a temporary folder\n";
     return 1;
   }
-  DatasetGenerator generator(config, tmp, GRASPLDM_PACKAGE_DIR);
+  DatasetGenerator generator(config, tmp, package_dir);
 
   // One object per family, in library order, until num_objects.
   std::vector<ObjectJob> jobs;

@@ -9,7 +9,7 @@
 
 #include <torch/torch.h>
 
-#include "graspldm_ros/model/networks.h"
+#include "networks.h"
 
 namespace graspldm_ros::model::detail {
 

@@ -28,9 +28,9 @@
 //              ~results_file ("" = none: attempts.csv rows, as the benchmark writes them),
 //              ~shutdown_when_done (false), ~urdf_dir (the package's urdf/), ~camera_frame
 //              (camera_depth_optical_frame: the shadow's viewpoint, from tf), ~table_height (0),
-//              ~pre_grasp_distance (0.05), ~planner_config ("" = config/pick_planner.yaml) and
+//              ~pre_grasp_distance (0.05), ~planner_config ("" = config/tools/pick_planner.yaml) and
 //              every key of that file (~screen, ~shadow_depth, ~failed_grasp_radius, ...), which
-//              overrides the file. config/pick_executor.yaml documents each.
+//              overrides the file. config/nodes/pick_executor.yaml documents each.
 // Status lines (also ROS_INFO): "round R: <reset summary>", "round R: N objects placed, ...",
 //   "round R attempt A: success (object_3) | failure on cluster C, ...: <executor's reason>",
 //   "round R ended (<RoundEnd>): ...", and last the outcome line
@@ -48,7 +48,6 @@
 #include <string>
 #include <vector>
 
-#include <ros/package.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <std_msgs/String.h>
@@ -64,6 +63,7 @@
 #include "graspldm_ros/clutter/declutter_metrics.h"
 #include "graspldm_ros/clutter/pick_planner.h"
 #include "graspldm_ros/ros/cloud_conversions.h"
+#include "graspldm_ros/core/package_paths.h"
 #include "graspldm_ros/ros/node_params.h"
 #include "graspldm_ros/ros/grasp_msg_conversions.h"
 
@@ -93,7 +93,7 @@ class PickExecutorNode {
     reader.param("seed_grasps", seed_grasps_, 0);
     reader.param("settle_time", settle_time_, 0.5);
     reader.param("perception_timeout", perception_timeout_, 10.0);
-    // config/pick_executor.yaml sets 120 s (the model loads first); the same fallback here.
+    // config/nodes/pick_executor.yaml sets 120 s (the model loads first); the same fallback here.
     reader.param("service_timeout", service_timeout_, 120.0);
     reader.param<std::string>("results_file", results_file_, "");
     // The benchmark's attempts.csv columns; an existing file with other columns is an error.
@@ -103,11 +103,11 @@ class PickExecutorNode {
     reader.param("table_height", table_height_, 0.0);
     double pre_grasp_distance = 0.05;
     reader.param("pre_grasp_distance", pre_grasp_distance, pre_grasp_distance);
-    // The planner's keys and defaults are config/pick_planner.yaml's (the benchmark's too); a
-    // `~` parameter of the same name overrides the file.
-    const std::string package = ros::package::getPath("graspldm_ros");
+    // The planner's keys and defaults are config/tools/pick_planner.yaml's (the benchmark's too);
+    // a `~` parameter of the same name overrides the file.
+    const std::string package = graspldm_ros::paths::packageDir();
     std::string planner_config = reader.param<std::string>("planner_config", "");
-    if (planner_config.empty()) planner_config = package + "/config/pick_planner.yaml";
+    if (planner_config.empty()) planner_config = package + "/config/tools/pick_planner.yaml";
     cl::PickPlannerParams planner = cl::PickPlannerParams::fromYaml(planner_config);
     planner.forEachField([&](const char* key, auto& field) { reader.param(key, field, field); });
     const std::string urdf_dir = reader.param<std::string>("urdf_dir", package + "/urdf");

@@ -1,7 +1,7 @@
 // declutter: the clutter-removal benchmark (VGN / GIGA / IGD protocol, docs/pick_pipeline.md) run
 // in-process with clutter::DeclutterRunner: no ROS, deterministic, resumable; the LDM through
 // generator::GraspGenerator, the generation service's core (clutter/generator_source.h). `declutter --help`
-// lists the options; each overrides config/declutter.yaml (or --config FILE).
+// lists the options; each overrides config/tools/declutter.yaml (or --config FILE).
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
@@ -10,16 +10,16 @@
 #include <string>
 #include <vector>
 
-#include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/clutter/declutter_runner.h"
-#ifdef GRASPLDM_DECLUTTER_WITH_MODEL
 #include "graspldm_ros/clutter/generator_source.h"
+#include "graspldm_ros/core/cli.h"
+#include "graspldm_ros/core/package_paths.h"
 #include "graspldm_ros/model/grasp_ldm.h"
-#endif
 
 namespace clutter = graspldm_ros::clutter;
 namespace core = graspldm_ros::core;
 namespace cli = graspldm_ros::core::cli;
+namespace paths = graspldm_ros::paths;
 
 namespace {
 
@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
   try {
     // The config's values are the defaults of the options, so it is read first.
     std::string config_path = cli::Parser::peek(argc, argv, "--config")
-                                  .value_or(std::string(GRASPLDM_PACKAGE_DIR) + "/config/declutter.yaml");
+                                  .value_or(paths::packagePath("config/tools/declutter.yaml"));
     try {
       cli::requireFile("--config", config_path);
     } catch (const cli::BadValue& e) {
@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
     }
     // A missing file is an error (naming it), never the built-in defaults.
     clutter::DeclutterConfig config = clutter::DeclutterConfig::fromYaml(config_path);
-    if (config.urdf_dir.empty()) config.urdf_dir = std::string(GRASPLDM_PACKAGE_DIR) + "/urdf";
+    if (config.urdf_dir.empty()) config.urdf_dir = paths::packagePath("urdf");
     std::string method = "baseline", model_dir, label, sampler = "ddim";
     int sampling_rounds = 1, num_grasps = 100, steps = 10, threads = 1, perturbations = 0;
     double confidence = 0.0, temperature = 0.5;
@@ -116,7 +116,6 @@ int main(int argc, char** argv) {
       source = std::make_unique<clutter::TopDownBaseline>(config.baseline);
       config.method = label.empty() ? "baseline" : label;
     } else if (method == "ldm") {
-#ifdef GRASPLDM_DECLUTTER_WITH_MODEL
       if (model_dir.empty()) return cli.fail("--method ldm needs --model DIR");
       namespace model = graspldm_ros::model;
       namespace generator = graspldm_ros::generator;
@@ -143,10 +142,6 @@ int main(int argc, char** argv) {
       config.method = !label.empty()        ? label
                       : sampling_rounds > 1 ? "ldm_n" + std::to_string(sampling_rounds)
                                             : "ldm";
-#else
-      (void)threads, (void)gripper_given, (void)num_grasps, (void)steps, (void)confidence, (void)temperature, (void)use_critic;
-      return cli.fail("this build has no GraspLDM model library (graspldm_model); use --method baseline");
-#endif
     } else {
       return cli.fail("--method: expected ldm or baseline, got '" + method + "'");
     }

@@ -38,6 +38,7 @@
 #include "graspldm_ros/core/worker_pool.h"
 #include "graspldm_ros/data/acronym_file.h"
 #include "graspldm_ros/evaluator/grasp_evaluator.h"
+#include "graspldm_ros/core/package_paths.h"
 #include "graspldm_ros/report/progress.h"
 #include "graspldm_ros/sim/collision_shapes.h"
 #include "graspldm_ros/sim/grasp_trial.h"
@@ -47,14 +48,9 @@ namespace {
 namespace gs = graspldm_ros;
 namespace cli = graspldm_ros::core::cli;
 
-#ifdef GRASPLDM_URDF_DIR
-constexpr const char* kDefaultUrdfDir = GRASPLDM_URDF_DIR;
-#else
-constexpr const char* kDefaultUrdfDir = "urdf";
-#endif
-
 struct Options {
-  std::string file, mesh_root, out, protocol, gripper = "panda", urdf_dir = kDefaultUrdfDir;
+  std::string file, mesh_root, out, protocol, gripper = "panda";
+  std::string urdf_dir;  // "" = the package's urdf/ (graspldm_ros/core/package_paths.h)
   std::string cache_dir, csv;
   int jobs = 1;
   long limit = -1, offset = 0;
@@ -393,6 +389,7 @@ int main(int argc, char** argv) {
     const gs::data::AcronymGrasps grasps = gs::data::readAcronym(opt.file);
     const Range range = evaluatedRange(opt, grasps.size());
     const std::size_t n = range.size();
+    if (opt.urdf_dir.empty()) opt.urdf_dir = gs::paths::packagePath("urdf");
     const Setup setup = loadSetup(opt, grasps);
     std::cerr << "grasps " << range.begin << ".." << range.end << " of " << range.all << ", width "
               << setup.width << " m, " << opt.jobs << " job(s), protocol "

@@ -11,12 +11,9 @@
 
 #include "data/dataset_generator.h"
 #include "graspldm_ros/core/cli.h"
+#include "graspldm_ros/core/package_paths.h"
 
 namespace cli = graspldm_ros::core::cli;
-
-#ifndef GRASPLDM_PACKAGE_DIR
-#error "GRASPLDM_PACKAGE_DIR must be defined by the build"
-#endif
 
 namespace {
 
@@ -37,7 +34,7 @@ std::set<std::string> parseSplits(const std::string& value) {
 
 int main(int argc, char** argv) {
   using namespace graspldm_ros::data;
-  std::string config_path, out_dir, mesh_root, package_dir = GRASPLDM_PACKAGE_DIR;
+  std::string config_path, out_dir, mesh_root, package_dir;  // "" = the package's share dir
   std::vector<std::string> acronym_files;
   RunOptions options;
   int max_grasps = -1;
@@ -46,7 +43,7 @@ int main(int argc, char** argv) {
                   "Builds the grasp dataset of a config (objects, candidates, Bullet labels, partial views, "
                   "stats), resuming where an earlier run stopped.");
   cli.footer("Objects whose grasps/<name>.h5 already reads back are skipped (resume after a kill).");
-  cli.config(config_path, "dataset config (config/dataset_panda.yaml, dataset_widowx.yaml, dataset_tiny.yaml)")
+  cli.config(config_path, "dataset config (config/tools/dataset_panda.yaml, dataset_widowx.yaml, dataset_tiny.yaml)")
       .required();
   cli.out(out_dir, "dataset folder: manifest.json, meshes/, grasps/, stats/").required();
   cli.jobs(options.jobs, "objects processed in parallel");
@@ -63,6 +60,7 @@ int main(int argc, char** argv) {
   if (const auto exit = cli.parse(argc, argv)) return *exit;
   if (!acronym_files.empty() && mesh_root.empty()) return cli.fail("--acronym needs --mesh-root");
   try {
+    if (package_dir.empty()) package_dir = graspldm_ros::paths::packageDir();
     DatasetGenerator generator(DatasetConfig::fromYamlFile(config_path, package_dir), out_dir,
                                package_dir);
     std::vector<ObjectJob> jobs =

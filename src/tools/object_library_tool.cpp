@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   cli::Parser cli("object_library_tool",
                   "Writes the procedural objects of a config (its `objects:` section) as OBJ meshes into "
                   "--out, plus objects.csv with one row per object.");
-  cli.config(config_path, "config with an `objects:` section (e.g. config/dataset_tiny.yaml)").required();
+  cli.config(config_path, "config with an `objects:` section (e.g. config/tools/dataset_tiny.yaml)").required();
   cli.out(out_dir, "folder for <name>.obj and objects.csv").required();
   cli.add("--family", family, "keep only this family (all when empty)", "NAME");
   cli.add("--limit", limit, "keep the first N objects of each family (all when < 0)", -1L);

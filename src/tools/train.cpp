@@ -1,4 +1,4 @@
-// train --config config/train_panda.yaml --data DATASET_DIR --out MODEL_DIR [--resume]
+// train --config config/tools/train_panda.yaml --data DATASET_DIR --out MODEL_DIR [--resume]
 //       [--vae-steps N] [--ldm-steps N] [--jobs N]  (--help lists them)
 //
 // Two-stage GraspLDM training (VAE, then latent diffusion on the frozen VAE) on a dataset written
@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
                   "Two-stage GraspLDM training (VAE, then latent diffusion on the frozen VAE) on a dataset "
                   "written by generate_dataset; writes model.yaml, weights.pt, training.csv, validation.csv "
                   "and plots/ to --out.");
-  cli.config(config_path, "training config (config/train_panda.yaml, ...)").required();
+  cli.config(config_path, "training config (config/tools/train_panda.yaml, ...)").required();
   cli.add("--data", data_dir, "dataset folder written by generate_dataset", "DATASET_DIR").required();
   cli.out(out_dir, "model folder").valueName("MODEL_DIR").required();
   cli.resume(resume, "continue from MODEL_DIR/checkpoint/checkpoint.pt after a kill");

@@ -1,4 +1,4 @@
-// train_critic --config config/critic_panda.yaml --data DATASET_DIR --model MODEL_DIR [--resume]
+// train_critic --config config/tools/critic_panda.yaml --data DATASET_DIR --model MODEL_DIR [--resume]
 //              [--steps N] [--jobs N] [--generated GRASPS.csv ...] [--urdf-dir DIR]  (--help lists them)
 //
 // Trains the local grasp critic (graspldm_ros/model/grasp_critic.h) of an existing GraspLDM model
@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
   cli::Parser cli("train_critic",
                   "Trains the local grasp critic of an existing GraspLDM model folder on a dataset written "
                   "by generate_dataset; writes critic.yaml, critic.pt, the critic CSV logs and plots there.");
-  cli.config(config_path, "critic training config (config/critic_panda.yaml, ...)").required();
+  cli.config(config_path, "critic training config (config/tools/critic_panda.yaml, ...)").required();
   cli.add("--data", data_dir, "dataset folder written by generate_dataset", "DATASET_DIR").required();
   cli.add("--model", model_dir, "model folder the critic is added to", "MODEL_DIR").required();
   cli.resume(resume, "continue from MODEL_DIR/checkpoint/critic_checkpoint.pt after a kill");

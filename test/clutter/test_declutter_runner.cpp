@@ -147,7 +147,7 @@ TEST(DeclutterConfig, ReadsAndValidatesTheDepthFilterKeys) {
   }
   EXPECT_THROW(DeclutterConfig::fromYaml(dir.file("bad.yaml")), std::runtime_error);
   // The shipped benchmark config turns it on (urdf/ and config/ are siblings in the package).
-  const std::string shipped = std::string(GRASPLDM_URDF_DIR) + "/../config/declutter.yaml";
+  const std::string shipped = std::string(GRASPLDM_URDF_DIR) + "/../config/tools/declutter.yaml";
   const DeclutterConfig d = DeclutterConfig::fromYaml(shipped);
   EXPECT_EQ(d.depth_filter.median_kernel, 5);
   EXPECT_GT(d.depth_filter.jump_edge_threshold, 0.0f);
@@ -195,9 +195,9 @@ TEST(DeclutterConfig, ReadsAndValidatesThePlannerKeys) {
   rejects("planner_config: nope.yaml");
   // The shipped benchmark config names the shipped planner file: the same values the node loads.
   const DeclutterConfig d =
-      DeclutterConfig::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/declutter.yaml");
+      DeclutterConfig::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/tools/declutter.yaml");
   const PickPlannerParams shipped =
-      PickPlannerParams::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/pick_planner.yaml");
+      PickPlannerParams::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/tools/pick_planner.yaml");
   EXPECT_GT(d.collision_fill_holes_radius, 0);
   EXPECT_DOUBLE_EQ(d.planner.shadow_depth, shipped.shadow_depth);
   EXPECT_GT(d.planner.shadow_depth, 0.0);

@@ -61,7 +61,7 @@ TEST(GeneratorSource, SameSeedAndRequestGiveTheServicesGrasps) {
   const PickScene scene = observe();
   ASSERT_FALSE(scene.targets.empty());
 
-  // The service: generator_node's defaults (config/generator.yaml: 2 sampling rounds) and a
+  // The service: generator_node's defaults (config/nodes/generator.yaml: 2 sampling rounds) and a
   // request as pick_executor_node sends it (100 grasps, 1 round, steps and threshold default).
   generator::GenerationOptions node_defaults;
   node_defaults.sampling_rounds = 2;

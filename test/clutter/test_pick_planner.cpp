@@ -189,7 +189,7 @@ TEST(PickPlanner, UnscreenedTakesTheSourcesFirstGraspOfTheHighestTargetThatHasOn
 }
 
 TEST(PickPlannerParams, OneSchemaStrictAndTheShippedFileHoldsTheDefaults) {
-  const std::string file = std::string(GRASPLDM_URDF_DIR) + "/../config/pick_planner.yaml";
+  const std::string file = std::string(GRASPLDM_URDF_DIR) + "/../config/tools/pick_planner.yaml";
   const PickPlannerParams shipped = PickPlannerParams::fromYaml(file);
   const PickPlannerParams defaults;
   EXPECT_EQ(shipped.screen, defaults.screen);

@@ -11,7 +11,7 @@
 // targets. screen = false executes the source's first grasp on the first target that has one
 // (no screen, no memory).
 //
-// Parameters: PickPlannerParams, one YAML schema (config/pick_planner.yaml; declutter.yaml names
+// Parameters: PickPlannerParams, one YAML schema (config/tools/pick_planner.yaml; declutter.yaml names
 // it as planner_config, pick_executor_node loads it and lets `~` parameters of the same names
 // override). docs/pick_pipeline.md measures each step. ROS-free.
 #pragma once
@@ -38,7 +38,7 @@ class CsvWriter;
 
 namespace graspldm_ros::clutter {
 
-/// Every setting of the planner, with the shipped defaults (config/pick_planner.yaml repeats
+/// Every setting of the planner, with the shipped defaults (config/tools/pick_planner.yaml repeats
 /// them; a test checks that both agree).
 struct PickPlannerParams {
   bool screen = true;                     ///< false: the source's first grasp, unscreened

@@ -1,6 +1,6 @@
 # The pick planner (clutter::PickPlannerParams, include/graspldm_ros/clutter/pick_planner.h): target
 # order, screening of the proposed grasps and the round's failure memory. One schema and one set of
-# defaults for the declutter benchmark (config/declutter.yaml: planner_config) and
+# defaults for the declutter benchmark (config/tools/declutter.yaml: planner_config) and
 # pick_executor_node (~planner_config; a `~` parameter of the same name overrides a key). Every key
 # is optional; an unknown key or a bad value is an error. docs/pick_pipeline.md measures each step.
 screen: true                  # false: execute the source's first grasp on the first target that has one

@@ -2,10 +2,10 @@
 # this file, then sets gripper, rounds, scene_type, seed, num_objects, max_attempts and
 # shutdown_when_done from its args. Round-end rules as VGN / GIGA (docs/pick_pipeline.md).
 reset_scene: true             # reset the world's scene at the start of every round (seed + round)
-max_attempts: 0               # grasps per round at most; 0 = 3 x objects placed (as config/declutter.yaml)
+max_attempts: 0               # grasps per round at most; 0 = 3 x objects placed (as config/tools/declutter.yaml)
 max_consecutive_failures: 2   # VGN / GIGA: two failed grasps in a row end the round
 num_grasps: 100               # generator candidates per target object
-sampling_steps: 0             # DDIM steps; 0 = the generator's default (config/generator.yaml)
+sampling_steps: 0             # DDIM steps; 0 = the generator's default (config/nodes/generator.yaml)
 sampling_rounds: 1            # 9 = IGD's N = 9
 confidence_threshold: 0.0     # drop candidates below this confidence
 filter_collisions: true       # the generator drops grasps colliding with the scene cloud
@@ -15,7 +15,7 @@ perception_timeout: 10.0      # s waiting for such an image's objects
 service_timeout: 120.0        # s waiting for the services at start-up (the model loads first)
 results_file: ""              # CSV of every attempt, appended; "" = none
 # Target order, screening of the generator's grasps and failure memory: clutter::PickPlanner, the
-# planner the declutter benchmark runs, with its keys and defaults from config/pick_planner.yaml
+# planner the declutter benchmark runs, with its keys and defaults from config/tools/pick_planner.yaml
 # (planner_config: "" = that file). A key of that file set here or as a `~` parameter overrides
 # it (sim_pick.launch sets screen).
 planner_config: ""
