@@ -21,7 +21,9 @@
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -31,9 +33,10 @@ int main(int argc, char** argv) {
   const std::string package_dir = paths::packageDir();
   std::string config_path = package_dir + "/config/tools/dataset_panda.yaml";
   int num_objects = 13, grasps = 200;
-  core::cli::Parser cli("bench_dataset",
-                        "Objects/min and labelled grasps/s of each dataset stage on one core, one object "
-                        "per family (printed table).");
+  core::cli::Parser cli(
+      "bench_dataset",
+      "Objects/min and labelled grasps/s of each dataset stage on one core, one object "
+      "per family (printed table).");
   cli.config(config_path, "dataset config");
   cli.add("--objects", num_objects, "objects timed (one per family)", 1);
   cli.add("--grasps", grasps, "candidates per object (the config's when 0)", 0);
@@ -60,8 +63,8 @@ int main(int argc, char** argv) {
   std::printf("bench_dataset: %s, %d grasps/object, %d views/object, physics %s, 1 thread\n",
               config_path.c_str(), config.sampling.num_grasps, config.views.count,
               config.labelling.physics ? "on" : "off");
-  std::printf("%-18s %7s %9s %9s %9s %9s %9s %8s %8s\n", "object", "grasps", "build s",
-              "model s", "sample s", "label s", "views s", "trials", "success");
+  std::printf("%-18s %7s %9s %9s %9s %9s %9s %8s %8s\n", "object", "grasps", "build s", "model s",
+              "sample s", "label s", "views s", "trials", "success");
   double t_build = 0, t_mesh = 0, t_sample = 0, t_label = 0, t_views = 0;
   std::size_t total_grasps = 0, total_trials = 0, total_views = 0;
   for (const ObjectJob& job : jobs) {
@@ -83,14 +86,16 @@ int main(int argc, char** argv) {
       out.transforms.push_back(c.grasp.pose.matrix());
     }
     t = Clock::now();
-    const std::size_t trials = generator.label(evaluator, *model, g, config.labelling.with_table, out);
+    const std::size_t trials =
+        generator.label(evaluator, *model, g, config.labelling.with_table, out);
     const double dl = since(t);
     t = Clock::now();
     const auto views = generator.renderViews(mesh, subSeed(seed, 2));
     const double dv = since(t);
     const std::size_t successes = out.successes(kBulletGroup);
     std::printf("%-18s %7zu %9.3f %9.3f %9.3f %9.3f %9.3f %8zu %7.1f%%\n", job.name.c_str(),
-                g.size(), db, dm, ds, dl, dv, trials, g.empty() ? 0.0 : 100.0 * successes / g.size());
+                g.size(), db, dm, ds, dl, dv, trials,
+                g.empty() ? 0.0 : 100.0 * successes / g.size());
     t_build += db;
     t_mesh += dm;
     t_sample += ds;
@@ -115,10 +120,11 @@ int main(int argc, char** argv) {
   const std::size_t objects = generator.libraryJobs().size();
   const double scale = static_cast<double>(config_grasps) / config.sampling.num_grasps;
   const double per_object = (t_build + t_mesh + t_views) / n + (t_sample + t_label) / n * scale;
-  std::printf("whole config: %zu objects x %d grasps -> %.1f s/object, %.1f min on 1 core, "
-              "%.1f min with --jobs 2 on 2 free cores\n",
-              objects, config_grasps, per_object, objects * per_object / 60.0,
-              objects * per_object / 120.0);
+  std::printf(
+      "whole config: %zu objects x %d grasps -> %.1f s/object, %.1f min on 1 core, "
+      "%.1f min with --jobs 2 on 2 free cores\n",
+      objects, config_grasps, per_object, objects * per_object / 60.0,
+      objects * per_object / 120.0);
   std::error_code ec;
   std::filesystem::remove_all(tmp, ec);
   return 0;

@@ -30,12 +30,16 @@ const std::vector<gs::SceneMesh>& benchScene() {
   static const std::vector<gs::SceneMesh> scene = [] {
     namespace t = gs::testing;
     std::vector<gs::SceneMesh> s;
-    s.push_back(gs::makePlane(0));                                                        // table
-    s.push_back(t::sceneMesh(1, pose(0.08, 0.08, 0.04, 0.3), t::icosphere(0.04, 4)));     // 5120
-    s.push_back(t::sceneMesh(2, pose(0.20, 0.10, 0.03, 0.7), t::box({0.05, 0.03, 0.03}, 16)));  // 3072
-    s.push_back(t::sceneMesh(3, pose(0.12, 0.20, 0.06, 0.0), t::cylinder(0.03, 0.12, 48, 30)));  // 2976
-    s.push_back(t::sceneMesh(4, pose(0.23, 0.22, 0.025, 1.2, 1.5708), t::cylinder(0.025, 0.10, 64, 22)));  // 2944
-    s.push_back(t::sceneMesh(5, pose(0.05, 0.22, 0.02, -0.4), t::box({0.04, 0.04, 0.02}, 15)));  // 2700
+    s.push_back(gs::makePlane(0));                                                     // table
+    s.push_back(t::sceneMesh(1, pose(0.08, 0.08, 0.04, 0.3), t::icosphere(0.04, 4)));  // 5120
+    s.push_back(
+        t::sceneMesh(2, pose(0.20, 0.10, 0.03, 0.7), t::box({0.05, 0.03, 0.03}, 16)));  // 3072
+    s.push_back(
+        t::sceneMesh(3, pose(0.12, 0.20, 0.06, 0.0), t::cylinder(0.03, 0.12, 48, 30)));  // 2976
+    s.push_back(t::sceneMesh(4, pose(0.23, 0.22, 0.025, 1.2, 1.5708),
+                             t::cylinder(0.025, 0.10, 64, 22)));  // 2944
+    s.push_back(
+        t::sceneMesh(5, pose(0.05, 0.22, 0.02, -0.4), t::box({0.04, 0.04, 0.02}, 15)));  // 2700
     return s;
   }();
   return scene;
@@ -47,7 +51,8 @@ const Eigen::Isometry3d& benchCamera() {
 }
 
 void setFps(benchmark::State& state) {
-  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["fps"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 void BM_RenderDepth(benchmark::State& state) {

@@ -63,11 +63,12 @@ Timings run(const m::GraspLdm& model, const Eigen::Matrix3Xf& cloud, const m::Sa
 }
 
 void print(const std::string& name, const Timings& t) {
-  std::printf("%-14s total median %8.2f ms  p95 %8.2f ms | preprocess %.2f  encoder %.2f  "
-              "sampling %.2f  decoder %.2f  critic %.2f (medians, ms)\n",
-              name.c_str(), percentile(t.total, 0.5), percentile(t.total, 0.95),
-              percentile(t.pre, 0.5), percentile(t.enc, 0.5), percentile(t.sample, 0.5),
-              percentile(t.dec, 0.5), percentile(t.critic, 0.5));
+  std::printf(
+      "%-14s total median %8.2f ms  p95 %8.2f ms | preprocess %.2f  encoder %.2f  "
+      "sampling %.2f  decoder %.2f  critic %.2f (medians, ms)\n",
+      name.c_str(), percentile(t.total, 0.5), percentile(t.total, 0.95), percentile(t.pre, 0.5),
+      percentile(t.enc, 0.5), percentile(t.sample, 0.5), percentile(t.dec, 0.5),
+      percentile(t.critic, 0.5));
 }
 
 }  // namespace
@@ -75,9 +76,10 @@ void print(const std::string& name, const Timings& t) {
 int main(int argc, char** argv) {
   std::string model_dir;
   int repeats = 30, grasps = 100, steps = 10, ddpm_repeats = 3;
-  graspldm_ros::core::cli::Parser cli("bench_generation",
-                                      "Timings of GraspLdm::generate on one core (an untrained model when "
-                                      "no MODEL_DIR is given).");
+  graspldm_ros::core::cli::Parser cli(
+      "bench_generation",
+      "Timings of GraspLdm::generate on one core (an untrained model when "
+      "no MODEL_DIR is given).");
   cli.positional("MODEL_DIR", model_dir, "model directory (an untrained model when empty)");
   cli.add("--repeats", repeats, "timed DDIM/VAE calls", 1);
   cli.add("--grasps", grasps, "grasps per call", 1);
@@ -106,8 +108,8 @@ int main(int argc, char** argv) {
                 model_dir.empty() ? "random default architecture" : model_dir.c_str(),
                 info.description.c_str(), static_cast<long long>(info.num_parameters),
                 info.num_points, info.grasp_latent_dim, info.diffusion_steps);
-    std::printf("cloud: %ld points; %d grasps per call; 1 thread\n", static_cast<long>(cloud.cols()),
-                grasps);
+    std::printf("cloud: %ld points; %d grasps per call; 1 thread\n",
+                static_cast<long>(cloud.cols()), grasps);
     std::printf("load: %.1f ms\n", load_ms);
 
     m::SampleOptions o;

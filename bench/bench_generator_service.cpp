@@ -7,10 +7,11 @@
 //   # in-process, no ROS master:
 //   rosrun graspldm_ros bench_generator_service --in-process [--model DIR] [--jobs 1]
 //
-// Common options (--help lists them): --iterations 50, --warmup 3, --num-grasps 100, --steps 10, --rounds N (service:
-// default 0 = the node's ~sampling_rounds; in-process: default rows for 1 and 2), --filter (with
-// filter_collisions against the object's own cloud + table). The object is the visible surface of
-// a 6 × 4 × 10 cm box (≈ 1600 points, the size of a perception cluster). Prints median and p95.
+// Common options (--help lists them): --iterations 50, --warmup 3, --num-grasps 100, --steps 10,
+// --rounds N (service: default 0 = the node's ~sampling_rounds; in-process: default rows for 1 and
+// 2), --filter (with filter_collisions against the object's own cloud + table). The object is the
+// visible surface of a 6 × 4 × 10 cm box (≈ 1600 points, the size of a perception cluster). Prints
+// median and p95.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -60,7 +61,8 @@ int runService(const Options& o) {
   ros::NodeHandle nh;
   ros::ServiceClient client = nh.serviceClient<graspldm_ros::GenerateGrasps>(o.service, true);
   if (!client.waitForExistence(ros::Duration(30.0))) {
-    std::cerr << "no service " << o.service << " (start: roslaunch graspldm_ros generator.launch)\n";
+    std::cerr << "no service " << o.service
+              << " (start: roslaunch graspldm_ros generator.launch)\n";
     return 1;
   }
   graspldm_ros::GenerateGrasps srv;
@@ -86,11 +88,13 @@ int runService(const Options& o) {
     round_trip.push_back(ms);
     model_ms.push_back(1000.0 * srv.response.generation_time);
   }
-  std::printf("service %s, %d grasps, %d DDIM steps, sampling rounds %s, %zu-point cloud%s "
-              "(persistent connection)\n", o.service.c_str(), o.num_grasps, o.steps,
-              o.rounds > 0 ? std::to_string(o.rounds).c_str() : "(node default)",
-              static_cast<std::size_t>(srv.request.cloud.width) * srv.request.cloud.height,
-              o.filter ? ", filter_collisions" : "");
+  std::printf(
+      "service %s, %d grasps, %d DDIM steps, sampling rounds %s, %zu-point cloud%s "
+      "(persistent connection)\n",
+      o.service.c_str(), o.num_grasps, o.steps,
+      o.rounds > 0 ? std::to_string(o.rounds).c_str() : "(node default)",
+      static_cast<std::size_t>(srv.request.cloud.width) * srv.request.cloud.height,
+      o.filter ? ", filter_collisions" : "");
   print("round trip", round_trip);
   print("  of which in the model", model_ms);
   std::printf("target: median <= 60 ms on one core (node ~threads 1)\n");
@@ -105,7 +109,7 @@ int runInProcess(const Options& o) {
       graspldm_ros::model::GraspLdm::load(model_dir));
   const gen::GraspGenerator generator(
       model, graspldm_ros::core::GripperModel::load(model->info().gripper,
-                                                graspldm_ros::paths::packagePath("urdf")));
+                                                    graspldm_ros::paths::packagePath("urdf")));
   const Eigen::Matrix3Xf cloud = boxCloud();
   gen::GenerationOptions options;
   options.num_grasps = o.num_grasps;
@@ -113,11 +117,14 @@ int runInProcess(const Options& o) {
   options.filter_collisions = o.filter;
   options.obstacles.points = cloud;
   options.obstacles.table = Eigen::Vector4d(0, 0, 1, 0);
-  std::printf("in-process GraspGenerator::generate, model %s, %d thread(s), %d grasps, %d DDIM "
-              "steps, %ld-point cloud%s\n", model_dir.c_str(), o.threads, o.num_grasps, o.steps,
-              static_cast<long>(cloud.cols()), o.filter ? ", collision filter" : "");
+  std::printf(
+      "in-process GraspGenerator::generate, model %s, %d thread(s), %d grasps, %d DDIM "
+      "steps, %ld-point cloud%s\n",
+      model_dir.c_str(), o.threads, o.num_grasps, o.steps, static_cast<long>(cloud.cols()),
+      o.filter ? ", collision filter" : "");
   // Interleaved, so that both settings see the same machine load.
-  const std::vector<int> rounds = o.rounds > 0 ? std::vector<int>{o.rounds} : std::vector<int>{1, 2};
+  const std::vector<int> rounds =
+      o.rounds > 0 ? std::vector<int>{o.rounds} : std::vector<int>{1, 2};
   std::vector<std::vector<double>> total(rounds.size()), model_ms(rounds.size()),
       filter_ms(rounds.size());
   for (int i = 0; i < o.warmup + o.iterations; ++i) {
@@ -127,7 +134,8 @@ int runInProcess(const Options& o) {
       const auto start = std::chrono::steady_clock::now();
       const gen::GenerationOutput out = generator.generate(cloud, options);
       const double ms =
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+              .count();
       if (i < o.warmup) continue;
       total[r].push_back(ms);
       model_ms[r].push_back(out.model_ms);
@@ -149,10 +157,10 @@ int runInProcess(const Options& o) {
 
 int main(int argc, char** argv) {
   Options o;
-  graspldm_ros::core::cli::Parser cli(
-      "bench_generator_service",
-      "Round-trip time of generator_node's ~generate_grasps (100 grasps in <= 60 ms on one core), or the "
-      "same core call in-process; prints median and p95.");
+  graspldm_ros::core::cli::Parser cli("bench_generator_service",
+                                      "Round-trip time of generator_node's ~generate_grasps (100 "
+                                      "grasps in <= 60 ms on one core), or the "
+                                      "same core call in-process; prints median and p95.");
   cli.flag("--in-process", o.in_process, "time the core call in-process (no ROS master)");
   cli.flag("--filter", o.filter, "with filter_collisions against the object's own cloud + table");
   cli.add("--service", o.service, "service called", "NAME");
@@ -161,7 +169,8 @@ int main(int argc, char** argv) {
   cli.add("--warmup", o.warmup, "untimed calls first", 0);
   cli.add("--num-grasps", o.num_grasps, "grasps per call", 1);
   cli.add("--steps", o.steps, "denoising steps", 1);
-  cli.add("--rounds", o.rounds, "sampling rounds (service: 0 = the node's; in-process: 0 = rows for 1 and 2)", 0);
+  cli.add("--rounds", o.rounds,
+          "sampling rounds (service: 0 = the node's; in-process: 0 = rows for 1 and 2)", 0);
   cli.jobs(o.threads, "in-process: torch threads").alias("--threads");
   // ROS remappings (__name:=..., topic:=...) are ros::init's.
   std::vector<std::string> args;

@@ -27,11 +27,16 @@ using graspldm_ros::quality::test::TestMesh;
 
 TestMesh meshFor(int id) {
   switch (id) {
-    case 0: return test::makeBox(Eigen::Vector3d(0.02, 0.03, 0.04));  // 12 triangles
-    case 1: return test::makeIcosphere(4, 0.03);                       // 5120
-    case 2: return test::makeUvSphere(50, 100, 0.03);                  // 9800 (~10k)
-    case 3: return test::makeIcosphere(5, 0.03);                       // 20480
-    default: return test::makeUvSphere(112, 224, 0.03);                // 49728 (~50k)
+    case 0:
+      return test::makeBox(Eigen::Vector3d(0.02, 0.03, 0.04));  // 12 triangles
+    case 1:
+      return test::makeIcosphere(4, 0.03);  // 5120
+    case 2:
+      return test::makeUvSphere(50, 100, 0.03);  // 9800 (~10k)
+    case 3:
+      return test::makeIcosphere(5, 0.03);  // 20480
+    default:
+      return test::makeUvSphere(112, 224, 0.03);  // 49728 (~50k)
   }
 }
 
@@ -68,7 +73,8 @@ void BM_Contacts(benchmark::State& state) {
     benchmark::DoNotOptimize(c);
   }
   state.SetItemsProcessed(state.iterations());
-  state.counters["found_frac"] = static_cast<double>(found) / static_cast<double>(state.iterations());
+  state.counters["found_frac"] =
+      static_cast<double>(found) / static_cast<double>(state.iterations());
   setLabel(state, finder);
 }
 BENCHMARK(BM_Contacts)->DenseRange(0, 4);
@@ -109,7 +115,8 @@ void BM_GraspQuality(benchmark::State& state) {
     benchmark::DoNotOptimize(q);
   }
   state.SetItemsProcessed(state.iterations());
-  state.counters["fc_frac"] = static_cast<double>(closure) / static_cast<double>(state.iterations());
+  state.counters["fc_frac"] =
+      static_cast<double>(closure) / static_cast<double>(state.iterations());
   setLabel(state, finder);
 }
 BENCHMARK(BM_GraspQuality)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}});
@@ -143,7 +150,8 @@ void BM_WrenchHull(benchmark::State& state) {
   params.torsional_friction = 2.0 / 3.0 * 0.5 * 0.005;
   params.hull_method = methodFor(static_cast<int>(state.range(0)));
   for (auto _ : state) {
-    benchmark::DoNotOptimize(graspWrenchSpaceQuality(contacts, Eigen::Vector3d::Zero(), 0.05, params));
+    benchmark::DoNotOptimize(
+        graspWrenchSpaceQuality(contacts, Eigen::Vector3d::Zero(), 0.05, params));
   }
   state.SetItemsProcessed(state.iterations());
 }
@@ -204,8 +212,8 @@ void printSummary() {
       const GraspContacts c = finder.findContacts(g, 0.08);
       if (c.found()) sets.push_back(contactWrenches(wrenchContacts(c, g), com, rho, wp));
     }
-    const std::string name = std::to_string(finder.numTriangles()) + "-triangle " +
-                             (mesh_id == 0 ? "box" : "sphere");
+    const std::string name =
+        std::to_string(finder.numTriangles()) + "-triangle " + (mesh_id == 0 ? "box" : "sphere");
     if (!sets.empty()) {
       double rate[2];
       for (int m = 0; m < 2; ++m) {

@@ -195,12 +195,15 @@ int main(int argc, char** argv) {
   std::vector<char*> args{argv[0]};
   std::vector<std::string> own;
   for (int i = 1; i < argc; ++i) {
-    if (std::strncmp(argv[i], "--benchmark_", 12) == 0) args.push_back(argv[i]);
-    else own.emplace_back(argv[i]);
+    if (std::strncmp(argv[i], "--benchmark_", 12) == 0)
+      args.push_back(argv[i]);
+    else
+      own.emplace_back(argv[i]);
   }
-  graspldm_ros::core::cli::Parser cli("bench_grasp_trial",
-                                      "One Bullet grasp trial on the Mug (Google Benchmark), then a GraspEvaluator "
-                                      "batch with 1 and 2 threads.");
+  graspldm_ros::core::cli::Parser cli(
+      "bench_grasp_trial",
+      "One Bullet grasp trial on the Mug (Google Benchmark), then a GraspEvaluator "
+      "batch with 1 and 2 threads.");
   cli.footer("Google Benchmark's --benchmark_* flags are passed on (e.g. --benchmark_filter=Mug).");
   cli.flag("--no_batch", batch, "skip the batch table", false);
   cli.add("--batch_size", batch_size, "grasps of the batch table", 1);

@@ -23,11 +23,10 @@ namespace {
 using namespace graspldm_ros;
 
 struct Fixture {
-  Fixture()
-      : checker(core::GripperModel::load("panda", graspldm_ros::paths::packagePath("urdf"))) {
+  Fixture() : checker(core::GripperModel::load("panda", graspldm_ros::paths::packagePath("urdf"))) {
     const std::string root = std::string(GRASPLDM_SHARED_DIR) + "/data/acronym";
-    const data::AcronymGrasps file = data::readAcronym(
-        root + "/Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5");
+    const data::AcronymGrasps file =
+        data::readAcronym(root + "/Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5");
     mesh = core::Mesh::load(file.object.meshPath(root), file.object.scale);
     for (const auto& m : file.transforms) {
       core::Grasp g;

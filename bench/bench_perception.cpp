@@ -1,6 +1,6 @@
 // Per-stage timing of the perception core on ONE core (everything here is single-threaded; PCL's
-// RANSAC runs sequentially): a 640×480 frame of the GIGA side view (docs/simulation.md) with the table
-// and five objects, rendered once by the simulated camera, then
+// RANSAC runs sequentially): a 640×480 frame of the GIGA side view (docs/simulation.md) with the
+// table and five objects, rendered once by the simulated camera, then
 //   depth → cloud (camera frame), the same pass with the transform to world fused in,
 //   and segmentObjects' stages: crop, voxel grid, RANSAC table fit, table removal, clustering,
 //   object descriptors, total,
@@ -55,13 +55,15 @@ std::vector<gs::SceneMesh> benchScene() {
   s.push_back(t::sceneMesh(2, pose(0.20, 0.08, 0.03, 0.5), t::box({0.04, 0.025, 0.03}, 16)));
   s.push_back(t::sceneMesh(3, pose(0.15, 0.20, 0.05, 0.0), t::cylinder(0.03, 0.10, 48, 30)));
   s.push_back(t::sceneMesh(4, pose(0.245, 0.22, 0.02, -0.3), t::box({0.03, 0.03, 0.02}, 15)));
-  s.push_back(t::sceneMesh(5, pose(0.05, 0.225, 0.025, 0.2, 1.5707963), t::cylinder(0.025, 0.09, 64, 22)));
+  s.push_back(
+      t::sceneMesh(5, pose(0.05, 0.225, 0.025, 0.2, 1.5707963), t::cylinder(0.025, 0.09, 64, 22)));
   return s;
 }
 
 /// depth_image_proc's convertDepth loop, as simple as it is written there: per pixel, test the
 /// depth, then x = (u − cx)·d/fx, y = (v − cy)·d/fy (constant 1/f hoisted), into a PCL cloud.
-void plainBackProjection(const cv::Mat& depth, const gs::CameraIntrinsics& k, pcl::PointCloud<pcl::PointXYZ>& cloud) {
+void plainBackProjection(const cv::Mat& depth, const gs::CameraIntrinsics& k,
+                         pcl::PointCloud<pcl::PointXYZ>& cloud) {
   const float bad = std::numeric_limits<float>::quiet_NaN();
   const float cx = static_cast<float>(k.cx), cy = static_cast<float>(k.cy);
   const float inv_fx = 1.0f / static_cast<float>(k.fx), inv_fy = 1.0f / static_cast<float>(k.fy);
@@ -114,11 +116,13 @@ void row(const char* name, const Stats& s, const char* note = "") {
 
 int main(int argc, char** argv) {
   std::string frames_text = "200", noise_model = "none";
-  graspldm_ros::core::cli::Parser cli("bench_perception",
-                                      "Per-stage timing of the perception core on one core (640x480 GIGA side "
-                                      "view, five objects): median / min / p90 in ms.");
+  graspldm_ros::core::cli::Parser cli(
+      "bench_perception",
+      "Per-stage timing of the perception core on one core (640x480 GIGA side "
+      "view, five objects): median / min / p90 in ms.");
   cli.positional("FRAMES", frames_text, "frames timed (at least 5)");
-  cli.positional("NOISE", noise_model, "depth noise model of the frame (none dex lateral blur depth stereo)");
+  cli.positional("NOISE", noise_model,
+                 "depth noise model of the frame (none dex lateral blur depth stereo)");
   if (const auto exit = cli.parse(argc, argv)) return *exit;
   int frames = 0;
   try {
@@ -140,7 +144,8 @@ int main(int argc, char** argv) {
   for (int v = 0; v < depth.rows; ++v)
     for (int u = 0; u < depth.cols; ++u) {
       const float d = depth.at<float>(v, u);
-      depth_mm.at<std::uint16_t>(v, u) = std::isfinite(d) && d > 0 ? static_cast<std::uint16_t>(d * 1000.0f + 0.5f) : 0;
+      depth_mm.at<std::uint16_t>(v, u) =
+          std::isfinite(d) && d > 0 ? static_cast<std::uint16_t>(d * 1000.0f + 0.5f) : 0;
     }
 
   const gp::DepthToCloud converter(k);
@@ -151,12 +156,17 @@ int main(int argc, char** argv) {
   converter.convert(depth, cloud, &world_from_camera);
 
   const Stats eigen_cam = stats(timeIt(cloud_repeats, [&] { converter.convert(depth, points); }));
-  const Stats eigen_world = stats(timeIt(cloud_repeats, [&] { converter.convert(depth, points, &world_from_camera); }));
+  const Stats eigen_world =
+      stats(timeIt(cloud_repeats, [&] { converter.convert(depth, points, &world_from_camera); }));
   const Stats pcl_cam = stats(timeIt(cloud_repeats, [&] { converter.convert(depth, cloud); }));
-  const Stats pcl_world = stats(timeIt(cloud_repeats, [&] { converter.convert(depth, cloud, &world_from_camera); }));
-  const Stats mm_world = stats(timeIt(cloud_repeats, [&] { converter.convert(depth_mm, cloud, &world_from_camera); }));
-  pcl::PointCloud<pcl::PointXYZ> plain_cloud(static_cast<std::uint32_t>(k.width), static_cast<std::uint32_t>(k.height));
-  const Stats plain = stats(timeIt(cloud_repeats, [&] { plainBackProjection(depth, k, plain_cloud); }));
+  const Stats pcl_world =
+      stats(timeIt(cloud_repeats, [&] { converter.convert(depth, cloud, &world_from_camera); }));
+  const Stats mm_world =
+      stats(timeIt(cloud_repeats, [&] { converter.convert(depth_mm, cloud, &world_from_camera); }));
+  pcl::PointCloud<pcl::PointXYZ> plain_cloud(static_cast<std::uint32_t>(k.width),
+                                             static_cast<std::uint32_t>(k.height));
+  const Stats plain =
+      stats(timeIt(cloud_repeats, [&] { plainBackProjection(depth, k, plain_cloud); }));
 
   // Heap allocations inside convert() once the outputs are sized (every overload and encoding).
   const long allocations_before = graspldm_ros::testing::heapAllocations();
@@ -240,14 +250,19 @@ int main(int argc, char** argv) {
     filtered_valid = pipeline_filter.apply(depth, filtered);
     converter.convert(filtered, cloud, &world_from_camera);
     const gp::SegmentationResult r = gp::segmentObjects(cloud, params);
-    filtered_pipeline.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+    filtered_pipeline.push_back(
+        std::chrono::duration<double, std::milli>(Clock::now() - t).count());
     filtered_objects = r.objects.size();
   }
 
-  std::printf("perception, 640x480 GIGA side view, table + 5 objects, noise '%s', %d frames (%d for depth->cloud), one core\n",
-              noise_model.c_str(), frames, cloud_repeats);
-  std::printf("result: %zu objects; %zu points cropped -> %zu voxels (3 mm) -> %zu above the table%s%s\n", n_objects,
-              n_cropped, n_scene, n_above, message.empty() ? "" : "; message: ", message.c_str());
+  std::printf(
+      "perception, 640x480 GIGA side view, table + 5 objects, noise '%s', %d frames (%d for "
+      "depth->cloud), one core\n",
+      noise_model.c_str(), frames, cloud_repeats);
+  std::printf(
+      "result: %zu objects; %zu points cropped -> %zu voxels (3 mm) -> %zu above the table%s%s\n",
+      n_objects, n_cropped, n_scene, n_above,
+      message.empty() ? "" : "; message: ", message.c_str());
   std::printf("| %-46s | %8s | %8s | %8s |\n", "stage", "median", "min", "p90");
   std::printf("|%s|----------|----------|----------|\n", std::string(48, '-').c_str());
   row("plain loop (depth_image_proc style, PCL XYZ)", plain, "baseline");
@@ -273,11 +288,13 @@ int main(int argc, char** argv) {
   row("depth filter: jump-edge test r = 2", filter_jump2);
   row("depth filter: median 5 + jump r = 1", filter_declutter, "config/tools/declutter.yaml");
   row("pipeline total with that filter in front", stats(filtered_pipeline));
-  std::printf("DepthToCloud (camera frame, PCL) / plain loop: %.2f (median %.3f / %.3f ms); with the transform fused: %.2f\n",
-              pcl_cam.median / plain.median, pcl_cam.median, plain.median, pcl_world.median / plain.median);
+  std::printf(
+      "DepthToCloud (camera frame, PCL) / plain loop: %.2f (median %.3f / %.3f ms); with the "
+      "transform fused: %.2f\n",
+      pcl_cam.median / plain.median, pcl_cam.median, plain.median, pcl_world.median / plain.median);
   std::printf("with the declutter filter: %zu of %d pixels valid, %zu objects\n", filtered_valid,
               depth.rows * depth.cols, filtered_objects);
-  std::printf("heap allocations in DepthToCloud::convert: %ld in %d calls (%s)\n", allocations, 3 * kAllocationFrames,
-              allocations == 0 ? "none per frame" : "ALLOCATES PER FRAME");
+  std::printf("heap allocations in DepthToCloud::convert: %ld in %d calls (%s)\n", allocations,
+              3 * kAllocationFrames, allocations == 0 ? "none per frame" : "ALLOCATES PER FRAME");
   return allocations == 0 ? 0 : 1;
 }

@@ -28,7 +28,8 @@ double cpuSeconds() {
   for (int who : {RUSAGE_SELF, RUSAGE_CHILDREN}) {
     rusage u{};
     getrusage(who, &u);
-    total += u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+    total +=
+        u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
   }
   return total;
 }
@@ -69,8 +70,10 @@ int main(int argc, char** argv) {
   scatter.y_label = "predicted";
 
   const std::vector<std::string> columns = {"packed GSR", "packed DR", "pile GSR", "pile DR"};
-  const std::vector<std::vector<double>> means = {{91, 80, 85, 70}, {88, 77, 80, 66}, {70, 60, 65, 50}};
-  const std::vector<std::vector<double>> spread = {{1.2, 2.0, 1.5, 3.1}, {2.2, 1.0, 0.5, 2.1}, {3, 2, 1, 4}};
+  const std::vector<std::vector<double>> means = {
+      {91, 80, 85, 70}, {88, 77, 80, 66}, {70, 60, 65, 50}};
+  const std::vector<std::vector<double>> spread = {
+      {1.2, 2.0, 1.5, 3.1}, {2.2, 1.0, 0.5, 2.1}, {3, 2, 1, 4}};
   rp::PlotOptions bars;
   bars.title = "Clutter removal (GSR / DR, %)";
   bars.y_label = "%";
@@ -96,13 +99,22 @@ int main(int argc, char** argv) {
     std::function<void(const std::string&)> draw;
   };
   const std::vector<Case> cases = {
-      {"line: 1 x 2k steps, log, smooth", [&](const std::string& p) { rp::saveLinePlot(p, one, curve); }},
-      {"line: 3 x 20k steps, log, smooth", [&](const std::string& p) { rp::saveLinePlot(p, three, curve); }},
-      {"scatter: 5k points + diagonal", [&](const std::string& p) { rp::saveScatterPlot(p, {cloud}, scatter, true); }},
+      {"line: 1 x 2k steps, log, smooth",
+       [&](const std::string& p) { rp::saveLinePlot(p, one, curve); }},
+      {"line: 3 x 20k steps, log, smooth",
+       [&](const std::string& p) { rp::saveLinePlot(p, three, curve); }},
+      {"scatter: 5k points + diagonal",
+       [&](const std::string& p) { rp::saveScatterPlot(p, {cloud}, scatter, true); }},
       {"bars: 4 x 3 groups, error bars",
-       [&](const std::string& p) { rp::saveBarChart(p, columns, means, {"ldm (dex)", "ldm (none)", "gpd"}, bars, spread); }},
-      {"bars: 60 long labels", [&](const std::string& p) { rp::saveBarChart(p, objects, {accuracy}, {}, bars); }},
-      {"histogram: 2 x 20k values, 40 bins", [&](const std::string& p) { rp::saveHistogram(p, {a, b}, 40, hist); }},
+       [&](const std::string& p) {
+         rp::saveBarChart(p, columns, means, {"ldm (dex)", "ldm (none)", "gpd"}, bars, spread);
+       }},
+      {"bars: 60 long labels",
+       [&](const std::string& p) { rp::saveBarChart(p, objects, {accuracy}, {}, bars); }},
+      {"histogram: 2 x 20k values, 40 bins",
+       [&](const std::string& p) {
+         rp::saveHistogram(p, {a, b}, 40, hist);
+       }},
   };
 
   std::printf("%-38s %12s %12s\n", "plot", "wall ms", "cpu ms");
@@ -114,7 +126,8 @@ int main(int argc, char** argv) {
     for (int r = 0; r < runs; ++r) {
       const auto t0 = std::chrono::steady_clock::now();
       cases[c].draw(path);
-      wall.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      wall.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
     std::sort(wall.begin(), wall.end());
     std::printf("%-38s %12.1f %12.1f\n", cases[c].name.c_str(), wall[wall.size() / 2],

@@ -27,6 +27,8 @@ PACKAGES=(
   gnuplot-nox
   # command-line parsing of the tools (header-only)
   libcli11-dev
+  # the C++ layout check of the test run (scripts/check_format.sh)
+  clang-format
 )
 
 missing=()

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds everything (scripts/build.sh), runs every gtest and rostest of the package and prints
 # the closing line "N passed, N failed[, N skipped]" counted from the JUnit files; the install
-# space check (scripts/test_install.sh) is counted with them. CI=true builds with -Werror.
+# space check (scripts/test_install.sh) and the format check (scripts/check_format.sh) are
+# counted with them. CI=true builds with -Werror.
 set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 WS="${GRASPLDM_WS:-$REPO/build_ws}"
@@ -27,4 +28,7 @@ catkin_make run_tests -j"$JOBS" || echo "[test] catkin_make run_tests exited $?"
 # After the others: it reconfigures the build for its temporary install prefix.
 bash "$REPO/scripts/test_install.sh" --junit "$RESULTS/graspldm_ros/install_space.xml" ||
   echo "[test] scripts/test_install.sh failed"
+# Every tracked C++ file against .clang-format, counted as one test.
+GRASPLDM_FORMAT_JUNIT="$RESULTS/graspldm_ros/format.xml" bash "$REPO/scripts/check_format.sh" ||
+  echo "[test] scripts/check_format.sh failed"
 /usr/bin/python3 "$REPO/scripts/junit_summary.py" "$RESULTS"

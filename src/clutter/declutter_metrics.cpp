@@ -59,11 +59,13 @@ RoundEnd parseRoundEnd(const std::string& name) {
 // ---- keys and records ---------------------------------------------------------------------------
 
 bool RoundKey::operator<(const RoundKey& o) const {
-  return std::tie(method, scene, noise, seed, round) < std::tie(o.method, o.scene, o.noise, o.seed, o.round);
+  return std::tie(method, scene, noise, seed, round) <
+         std::tie(o.method, o.scene, o.noise, o.seed, o.round);
 }
 
 bool RoundKey::operator==(const RoundKey& o) const {
-  return std::tie(method, scene, noise, seed, round) == std::tie(o.method, o.scene, o.noise, o.seed, o.round);
+  return std::tie(method, scene, noise, seed, round) ==
+         std::tie(o.method, o.scene, o.noise, o.seed, o.round);
 }
 
 std::string RoundKey::str() const {
@@ -72,8 +74,8 @@ std::string RoundKey::str() const {
 }
 
 int RoundRecord::successes() const {
-  return static_cast<int>(
-      std::count_if(attempts.begin(), attempts.end(), [](const AttemptRecord& a) { return a.success; }));
+  return static_cast<int>(std::count_if(attempts.begin(), attempts.end(),
+                                        [](const AttemptRecord& a) { return a.success; }));
 }
 
 void RoundRules::validate() const {
@@ -206,7 +208,8 @@ std::string formatCell(double mean, double stddev, int seeds, double delta) {
   return cell;
 }
 
-ResultsTable makeResultsTable(const std::vector<ConfigMetrics>& metrics, const std::string& reference_noise) {
+ResultsTable makeResultsTable(const std::vector<ConfigMetrics>& metrics,
+                              const std::string& reference_noise) {
   ResultsTable table;
   table.reference_noise = reference_noise;
   const std::vector<std::string> scenes = {"packed", "pile"};
@@ -217,7 +220,8 @@ ResultsTable makeResultsTable(const std::vector<ConfigMetrics>& metrics, const s
   std::vector<std::string> methods;
   std::map<std::string, std::vector<std::string>> noises;
   for (const ConfigMetrics& c : metrics) {
-    if (std::find(methods.begin(), methods.end(), c.method) == methods.end()) methods.push_back(c.method);
+    if (std::find(methods.begin(), methods.end(), c.method) == methods.end())
+      methods.push_back(c.method);
     auto& list = noises[c.method];
     if (std::find(list.begin(), list.end(), c.noise) == list.end()) list.push_back(c.noise);
   }
@@ -242,14 +246,15 @@ ResultsTable makeResultsTable(const std::vector<ConfigMetrics>& metrics, const s
       row.label = method + " (" + noise + ")";
       for (const std::string& scene : scenes) {
         const ConfigMetrics* c = find(method, scene, noise);
-        const ConfigMetrics* ref = noise == reference_noise ? nullptr : find(method, scene, reference_noise);
+        const ConfigMetrics* ref =
+            noise == reference_noise ? nullptr : find(method, scene, reference_noise);
         for (int k = 0; k < 2; ++k) {
           const bool gsr = k == 0;
           row.mean.push_back(c ? (gsr ? c->gsr_mean : c->dr_mean) : nan);
           row.stddev.push_back(c ? (gsr ? c->gsr_std : c->dr_std) : nan);
           row.seeds.push_back(c ? static_cast<int>(c->seeds.size()) : 0);
-          row.delta.push_back(c && ref ? (gsr ? c->gsr_mean - ref->gsr_mean : c->dr_mean - ref->dr_mean)
-                                       : nan);
+          row.delta.push_back(
+              c && ref ? (gsr ? c->gsr_mean - ref->gsr_mean : c->dr_mean - ref->dr_mean) : nan);
         }
       }
       table.rows.push_back(std::move(row));

@@ -71,7 +71,8 @@ DeclutterResults::DeclutterResults(const std::string& dir, bool resume) : dir_(d
     std::vector<std::vector<std::string>> kept;
     if (fs::exists(attempts_path)) {
       const report::CsvTable at = report::readCsv(attempts_path);
-      if (at.header != kAttemptHeader) throw std::runtime_error(attempts_path + ": unexpected header");
+      if (at.header != kAttemptHeader)
+        throw std::runtime_error(attempts_path + ": unexpected header");
       for (const auto& row : at.rows) {
         auto it = index.find(keyOf(at, row));
         if (it == index.end()) continue;
@@ -119,17 +120,20 @@ void DeclutterResults::writeSummary(const std::string& reference_noise) const {
 
   std::ostringstream md;
   md << "# Clutter removal\n\n"
-     << "GSR = successful / executed grasps, DR = successful grasps / objects placed, in %, pooled over\n"
-     << "the rounds of a seed (VGN), mean ± sample std over seeds; in brackets the difference to the\n"
+     << "GSR = successful / executed grasps, DR = successful grasps / objects placed, in %, pooled "
+        "over\n"
+     << "the rounds of a seed (VGN), mean ± sample std over seeds; in brackets the difference to "
+        "the\n"
      << "same method with " << reference_noise << " noise.\n\n"
      << table.markdown() << "\n## Per seed\n\n"
      << "| method | scene | noise | seed | rounds | grasps | successes | objects | GSR | DR |\n"
      << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const ConfigMetrics& c : metrics) {
     for (const SeedMetrics& s : c.seeds) {
-      md << "| " << c.method << " | " << c.scene << " | " << c.noise << " | " << s.seed << " | " << s.rounds
-         << " | " << s.attempts << " | " << s.successes << " | " << s.objects_placed << " | "
-         << formatCell(s.gsr, 0, 1, std::nan("")) << " | " << formatCell(s.dr, 0, 1, std::nan("")) << " |\n";
+      md << "| " << c.method << " | " << c.scene << " | " << c.noise << " | " << s.seed << " | "
+         << s.rounds << " | " << s.attempts << " | " << s.successes << " | " << s.objects_placed
+         << " | " << formatCell(s.gsr, 0, 1, std::nan("")) << " | "
+         << formatCell(s.dr, 0, 1, std::nan("")) << " |\n";
     }
   }
   writeAtomically((fs::path(dir_) / "summary.md").string(), md.str());
@@ -158,8 +162,8 @@ void DeclutterResults::writeSummary(const std::string& reference_noise) const {
   options.y_label = "%";
   options.y_min = 0.0;
   options.y_max = 100.0;
-  report::saveBarChart((fs::path(dir_) / "results.png").string(), table.columns, groups, names, options,
-                       spread);
+  report::saveBarChart((fs::path(dir_) / "results.png").string(), table.columns, groups, names,
+                       options, spread);
 }
 
 }  // namespace graspldm_ros::clutter

@@ -84,7 +84,8 @@ std::vector<core::Grasp> TopDownBaseline::propose(const GraspQuery& query) {
   extent(major, lo1, hi1);
   const Eigen::Vector2d centre = mean + 0.5 * (lo0 + hi0) * minor + 0.5 * (lo1 + hi1) * major;
   const double top = pts.row(2).maxCoeff();
-  const double tcp_z = std::max(top - options_.grasp_depth, options_.table_height + options_.min_tcp_height);
+  const double tcp_z =
+      std::max(top - options_.grasp_depth, options_.table_height + options_.min_tcp_height);
   const core::GripperModel& g = query.gripper;
   // Closing axes turned away from the minor axis in steps, so that a neighbour on one side
   // still leaves a collision-free candidate; narrowest extent first.
@@ -140,7 +141,8 @@ void DeclutterConfig::validate() const {
   }
   planner.validate();
   screening().validate();
-  if (!(settle_timeout >= 0.0)) throw std::invalid_argument("declutter: settle_timeout must be >= 0");
+  if (!(settle_timeout >= 0.0))
+    throw std::invalid_argument("declutter: settle_timeout must be >= 0");
   pick.validate();
   segmentation.validate();
   depth_filter.validate();
@@ -210,7 +212,8 @@ DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
     try {
       c.planner = PickPlannerParams::fromYaml(relative(planner_config));
     } catch (const std::runtime_error& e) {
-      core::yaml::raise<std::runtime_error>(root.source(), core::yaml::lineOf(root.value("planner_config")),
+      core::yaml::raise<std::runtime_error>(root.source(),
+                                            core::yaml::lineOf(root.value("planner_config")),
                                             std::string("planner_config: ") + e.what());
     }
   }
@@ -220,7 +223,8 @@ DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
     try {
       c.pick = sim::PickExecutionParams::fromYaml(p);
     } catch (const sim::PickExecutionError& e) {
-      core::yaml::raise<std::runtime_error>(root.source(), core::yaml::lineOf(root.value("pick_config")),
+      core::yaml::raise<std::runtime_error>(root.source(),
+                                            core::yaml::lineOf(root.value("pick_config")),
                                             std::string("pick_config: ") + e.what());
     }
   }
@@ -241,15 +245,17 @@ DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
 
 // ---- runner -----------------------------------------------------------------------------------
 
-DeclutterRunner::DeclutterRunner(DeclutterConfig config, GraspSource& source, sim::SimWorldOptions world)
+DeclutterRunner::DeclutterRunner(DeclutterConfig config, GraspSource& source,
+                                 sim::SimWorldOptions world)
     : config_(std::move(config)),
       source_(source),
       gripper_(core::GripperModel::load(config_.gripper, config_.urdf_dir)) {
   config_.validate();
   world_ = std::make_unique<sim::SimWorld>(std::move(world));
   executor_ = std::make_unique<sim::PickSimulator>(gripper_, config_.pick);
-  planner_ = std::make_unique<PickPlanner>(gripper_, config_.planner, config_.pick.pre_grasp_distance,
-                                           config_.pick.open_fully, config_.pick.open_margin);
+  planner_ =
+      std::make_unique<PickPlanner>(gripper_, config_.planner, config_.pick.pre_grasp_distance,
+                                    config_.pick.open_fully, config_.pick.open_margin);
 }
 
 DeclutterRunner::~DeclutterRunner() = default;
@@ -265,7 +271,6 @@ void DeclutterRunner::settle() {
     if (!world_->workspace().contains(com)) world_->removeObject(p.name);
   }
 }
-
 
 RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::string& noise_name,
                                       std::uint32_t seed, int round) {
@@ -286,7 +291,8 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
   perception::DepthFilterParams fill_params = config_.depth_filter;
   fill_params.fill_holes_radius = config_.collision_fill_holes_radius;
   perception::DepthFilter collision_filter(fill_params);
-  const bool fill_for_collisions = config_.planner.screen && config_.collision_fill_holes_radius > 0;
+  const bool fill_for_collisions =
+      config_.planner.screen && config_.collision_fill_holes_radius > 0;
   // The camera centre for the depth-gain correction (segmentation.correct_depth_scale).
   perception::SegmentationParams seg_params = config_.segmentation;
   seg_params.setCameraOrigin(world_from_camera.translation());
@@ -319,7 +325,8 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
     PickScene scene;
     scene.table_height = world_->options().table_height;
     scene.camera = camera_position;
-    if (config_.planner.screen) scene.obstacles = perception::allObjectPoints(obstacles).cast<double>();
+    if (config_.planner.screen)
+      scene.obstacles = perception::allObjectPoints(obstacles).cast<double>();
     for (const perception::SegmentedObject& o : seg.objects) {
       PickTarget t;
       t.id = o.id;
@@ -375,7 +382,8 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
 
 std::vector<RoundRecord> DeclutterRunner::run(std::ostream* log) {
   std::unique_ptr<DeclutterResults> results;
-  if (!config_.out_dir.empty()) results = std::make_unique<DeclutterResults>(config_.out_dir, config_.resume);
+  if (!config_.out_dir.empty())
+    results = std::make_unique<DeclutterResults>(config_.out_dir, config_.resume);
   std::vector<RoundRecord> all;
   for (const std::string& scene : config_.scenes) {
     for (const std::string& noise : config_.noises) {
@@ -386,7 +394,8 @@ std::vector<RoundRecord> DeclutterRunner::run(std::ostream* log) {
           RoundRecord r = runRound(scene, noise, seed, round);
           if (log) {
             *log << key.str() << ": " << r.successes() << "/" << r.numAttempts() << " grasps, "
-                 << r.objects_placed << " objects, " << toString(r.end) << " (" << r.wall_time << " s)\n";
+                 << r.objects_placed << " objects, " << toString(r.end) << " (" << r.wall_time
+                 << " s)\n";
             log->flush();
           }
           if (results) {

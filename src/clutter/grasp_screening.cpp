@@ -15,19 +15,24 @@ void GraspScreeningParams::validate() const {
     if (!ok) throw std::invalid_argument(std::string("GraspScreeningParams: ") + what);
   };
   check(std::isfinite(point_radius) && point_radius > 0.0, "point_radius must be finite and > 0");
-  check(std::isfinite(pre_grasp_distance) && pre_grasp_distance >= 0.0, "pre_grasp_distance must be >= 0");
+  check(std::isfinite(pre_grasp_distance) && pre_grasp_distance >= 0.0,
+        "pre_grasp_distance must be >= 0");
   check(std::isfinite(open_margin) && open_margin >= 0.0, "open_margin must be >= 0");
   check(shadow_depth >= 0.0 && shadow_depth < 1.0, "shadow_depth must be in [0, 1) m");
   check(approach_push >= 0.0 && approach_push < 0.1, "approach_push must be in [0, 0.1) m");
-  check(std::isfinite(approach_push_step) && approach_push_step > 0.0, "approach_push_step must be > 0");
+  check(std::isfinite(approach_push_step) && approach_push_step > 0.0,
+        "approach_push_step must be > 0");
   check(min_pad_depth >= 0.0 && min_pad_depth < 0.1, "min_pad_depth must be in [0, 0.1) m");
-  check(failed_grasp_radius >= 0.0 && failed_grasp_radius < 1.0, "failed_grasp_radius must be in [0, 1) m");
-  check(failed_grasp_angle >= 0.0 && failed_grasp_angle <= M_PI, "failed_grasp_angle must be in [0, pi] rad");
-  check(failed_target_distance >= 0.0 && failed_target_distance < 1.0, "failed_target_distance must be in [0, 1) m");
+  check(failed_grasp_radius >= 0.0 && failed_grasp_radius < 1.0,
+        "failed_grasp_radius must be in [0, 1) m");
+  check(failed_grasp_angle >= 0.0 && failed_grasp_angle <= M_PI,
+        "failed_grasp_angle must be in [0, pi] rad");
+  check(failed_target_distance >= 0.0 && failed_target_distance < 1.0,
+        "failed_target_distance must be in [0, 1) m");
 }
 
-
-bool padsReachBelow(const core::GripperModel& gripper, const core::Grasp& grasp, double opening, double z) {
+bool padsReachBelow(const core::GripperModel& gripper, const core::Grasp& grasp, double opening,
+                    double z) {
   // Every collision box of both finger links (pad and finger body) must dip below z.
   const auto& pads = gripper.padLinks();
   int boxes = 0;
@@ -50,9 +55,11 @@ GraspScreen::GraspScreen(const core::GripperModel& gripper, const GraspScreening
 
 GraspScreen::~GraspScreen() = default;
 
-void GraspScreen::setScene(const Eigen::Matrix3Xd& obstacles, double table_height, const Eigen::Vector3d& camera) {
+void GraspScreen::setScene(const Eigen::Matrix3Xd& obstacles, double table_height,
+                           const Eigen::Vector3d& camera) {
   if (!std::isfinite(table_height) || !camera.allFinite()) {
-    throw std::invalid_argument("GraspScreen::setScene: table height and camera centre must be finite");
+    throw std::invalid_argument(
+        "GraspScreen::setScene: table height and camera centre must be finite");
   }
   scene_ = quality::CollisionScene();
   scene_.addTable(table_height);
@@ -65,7 +72,8 @@ void GraspScreen::setScene(const Eigen::Matrix3Xd& obstacles, double table_heigh
 }
 
 void GraspScreen::rememberFailure(const core::Grasp& grasp) {
-  if (!grasp.pose.matrix().allFinite()) throw std::invalid_argument("GraspScreen::rememberFailure: pose must be finite");
+  if (!grasp.pose.matrix().allFinite())
+    throw std::invalid_argument("GraspScreen::rememberFailure: pose must be finite");
   failures_.push_back(grasp);
 }
 
@@ -73,11 +81,14 @@ bool GraspScreen::nearFailure(const core::Grasp& grasp) const {
   if (params_.failed_grasp_radius <= 0.0) return false;
   const double min_cos = std::cos(params_.failed_grasp_angle);
   const double d = gripper_.tcpDepth();
-  const auto tcp_of = [d](const core::Grasp& g) -> Eigen::Vector3d { return g.pose * Eigen::Vector3d(0.0, 0.0, d); };
+  const auto tcp_of = [d](const core::Grasp& g) -> Eigen::Vector3d {
+    return g.pose * Eigen::Vector3d(0.0, 0.0, d);
+  };
   const Eigen::Vector3d tcp = tcp_of(grasp);
   const Eigen::Vector3d approach = grasp.pose.linear().col(2);
   for (const core::Grasp& f : failures_) {
-    if ((tcp_of(f) - tcp).norm() <= params_.failed_grasp_radius && f.pose.linear().col(2).dot(approach) >= min_cos) {
+    if ((tcp_of(f) - tcp).norm() <= params_.failed_grasp_radius &&
+        f.pose.linear().col(2).dot(approach) >= min_cos) {
       return true;
     }
   }
@@ -87,7 +98,8 @@ bool GraspScreen::nearFailure(const core::Grasp& grasp) const {
 bool GraspScreen::failedOn(const Eigen::Matrix3Xf& target) const {
   if (params_.failed_target_distance <= 0.0 || failures_.empty()) return false;
   const double d = gripper_.tcpDepth();
-  const float r2 = static_cast<float>(params_.failed_target_distance * params_.failed_target_distance);
+  const float r2 =
+      static_cast<float>(params_.failed_target_distance * params_.failed_target_distance);
   for (const core::Grasp& f : failures_) {
     const Eigen::Vector3f tcp = (f.pose * Eigen::Vector3d(0.0, 0.0, d)).cast<float>();
     for (Eigen::Index i = 0; i < target.cols(); ++i) {
@@ -106,16 +118,19 @@ std::vector<std::size_t> GraspScreen::retryOrder(
 }
 
 double GraspScreen::openingFor(const core::Grasp& grasp) const {
-  return params_.open_fully ? gripper_.maxOpening() : gripper_.clampOpening(grasp.width + params_.open_margin);
+  return params_.open_fully ? gripper_.maxOpening()
+                            : gripper_.clampOpening(grasp.width + params_.open_margin);
 }
 
-ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target,
-                                 bool strict, double stop_below) const {
+ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
+                                 const Eigen::Matrix3Xf& target, bool strict,
+                                 double stop_below) const {
   return first(grasps, target, strict ? ScreenPass::kStrict : ScreenPass::kRelaxed, stop_below);
 }
 
-ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target,
-                                 ScreenPass pass, double stop_below) const {
+ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
+                                 const Eigen::Matrix3Xf& target, ScreenPass pass,
+                                 double stop_below) const {
   ScreenedGrasp out;
   if (grasps.empty()) return out;
   const bool strict = pass != ScreenPass::kRelaxed;
@@ -138,7 +153,8 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps, const E
     if (std::isfinite(target(2, i))) top = std::max(top, static_cast<double>(target(2, i)));
   }
   const bool pad_test = strict && params_.min_pad_depth > 0.0 && std::isfinite(top);
-  const int pushes = static_cast<int>(std::floor(params_.approach_push / params_.approach_push_step + 1e-9));
+  const int pushes =
+      static_cast<int>(std::floor(params_.approach_push / params_.approach_push_step + 1e-9));
   quality::ApproachOptions ao;
   ao.distance = params_.pre_grasp_distance;
   ao.check.first_contact_only = true;
@@ -150,7 +166,8 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps, const E
     core::Grasp moved = g;
     bool free = false;
     for (int k = pushes; k >= 0 && !free; --k) {
-      moved.pose = Eigen::Translation3d(k * params_.approach_push_step * g.pose.linear().col(2)) * g.pose;
+      moved.pose =
+          Eigen::Translation3d(k * params_.approach_push_step * g.pose.linear().col(2)) * g.pose;
       free = checker_->checkApproach(moved, scene, w, ao).pathFree();
     }
     if (!free) continue;
@@ -165,10 +182,10 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps, const E
   return out;
 }
 
-ScreenedGrasp GraspScreen::select(std::size_t num_targets,
-                                  const std::function<std::vector<core::Grasp>(std::size_t)>& proposals,
-                                  const std::function<const Eigen::Matrix3Xf&(std::size_t)>& points,
-                                  bool best_over_targets) const {
+ScreenedGrasp GraspScreen::select(
+    std::size_t num_targets, const std::function<std::vector<core::Grasp>(std::size_t)>& proposals,
+    const std::function<const Eigen::Matrix3Xf&(std::size_t)>& points,
+    bool best_over_targets) const {
   std::vector<std::vector<core::Grasp>> cache(num_targets);
   std::vector<bool> asked(num_targets, false);
   last_calls_ = last_candidates_ = 0;

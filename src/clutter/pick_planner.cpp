@@ -47,8 +47,9 @@ PickPlannerParams PickPlannerParams::fromYamlNode(const YAML::Node& node, const 
 
 void PickPlannerParams::validate() const {
   if (target_selection != "height" && target_selection != "confidence") {
-    throw std::invalid_argument("pick planner: target_selection must be 'height' or 'confidence', got '" +
-                                target_selection + "'");
+    throw std::invalid_argument(
+        "pick planner: target_selection must be 'height' or 'confidence', got '" +
+        target_selection + "'");
   }
   if (!(failed_grasp_angle_deg >= 0.0 && failed_grasp_angle_deg <= 180.0)) {
     throw std::invalid_argument("pick planner: failed_grasp_angle_deg must be in [0, 180]");
@@ -106,11 +107,13 @@ void PickPlanner::recordOutcome(const core::Grasp& executed, bool success) {
 std::vector<std::size_t> PickPlanner::targetOrder(const PickScene& scene) const {
   std::vector<std::size_t> order(scene.targets.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return scene.targets[a].top > scene.targets[b].top; });
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return scene.targets[a].top > scene.targets[b].top;
+  });
   if (params_.screen && screen_->numFailures() > 0) {
     const std::vector<std::size_t> retry = screen_->retryOrder(
-        order.size(), [&](std::size_t t) -> const Eigen::Matrix3Xf& { return scene.targets[order[t]].points; });
+        order.size(),
+        [&](std::size_t t) -> const Eigen::Matrix3Xf& { return scene.targets[order[t]].points; });
     std::vector<std::size_t> reordered;
     for (std::size_t t : retry) reordered.push_back(order[t]);
     order.swap(reordered);
@@ -143,7 +146,8 @@ PlannedPick PickPlanner::plan(const PickScene& scene, GraspSource& source, std::
     out.proposal_calls = static_cast<int>(calls);
   } else {
     GraspScreen& screen = scene.camera ? *screen_ : *screen_no_camera_;
-    screen.setScene(scene.obstacles, scene.table_height, scene.camera.value_or(Eigen::Vector3d::Zero()));
+    screen.setScene(scene.obstacles, scene.table_height,
+                    scene.camera.value_or(Eigen::Vector3d::Zero()));
     const ScreenedGrasp s = screen.select(
         order.size(), propose,
         [&](std::size_t k) -> const Eigen::Matrix3Xf& { return scene.targets[order[k]].points; },
@@ -180,10 +184,21 @@ const std::vector<std::string>& attemptCsvHeader() {
 
 std::vector<std::string> attemptCsvRow(const RoundKey& k, const AttemptRecord& a) {
   const auto num = [](double v) { return report::formatNumber(v); };
-  return {k.method,          k.scene,        k.noise,         std::to_string(k.seed),
-          std::to_string(k.round), std::to_string(a.index), a.success ? "1" : "0", a.reason,
-          a.object_name,       a.target,       num(a.final_opening), num(a.confidence),
-          std::to_string(a.num_candidates), num(a.planning_ms), num(a.execution_s)};
+  return {k.method,
+          k.scene,
+          k.noise,
+          std::to_string(k.seed),
+          std::to_string(k.round),
+          std::to_string(a.index),
+          a.success ? "1" : "0",
+          a.reason,
+          a.object_name,
+          a.target,
+          num(a.final_opening),
+          num(a.confidence),
+          std::to_string(a.num_candidates),
+          num(a.planning_ms),
+          num(a.execution_s)};
 }
 
 AttemptCsv::AttemptCsv(const std::string& path, bool append)
@@ -191,6 +206,8 @@ AttemptCsv::AttemptCsv(const std::string& path, bool append)
 
 AttemptCsv::~AttemptCsv() = default;
 
-void AttemptCsv::write(const RoundKey& key, const AttemptRecord& attempt) { csv_->row(attemptCsvRow(key, attempt)); }
+void AttemptCsv::write(const RoundKey& key, const AttemptRecord& attempt) {
+  csv_->row(attemptCsvRow(key, attempt));
+}
 
 }  // namespace graspldm_ros::clutter

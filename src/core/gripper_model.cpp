@@ -32,7 +32,8 @@ std::string lower(std::string s) {
 }
 
 bool endsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 std::string fmt(double v) {
@@ -140,7 +141,8 @@ double CollisionBox::halfExtentAlong(const Eigen::Vector3d& dir) const {
 std::array<Eigen::Vector3d, 8> CollisionBox::corners() const {
   std::array<Eigen::Vector3d, 8> out;
   for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d local(((i & 1) ? 0.5 : -0.5) * size.x(), ((i & 2) ? 0.5 : -0.5) * size.y(),
+    const Eigen::Vector3d local(((i & 1) ? 0.5 : -0.5) * size.x(),
+                                ((i & 2) ? 0.5 : -0.5) * size.y(),
                                 ((i & 4) ? 0.5 : -0.5) * size.z());
     out[static_cast<size_t>(i)] = pose * local;
   }
@@ -234,11 +236,19 @@ GripperModel GripperModel::build(const std::string& xml, const std::string& sour
       rec.joint.name = j->name;
       rec.joint.origin = toIsometry(j->parent_to_joint_origin_transform);
       switch (j->type) {
-        case urdf::Joint::FIXED: rec.joint.type = JointRec::Type::kFixed; break;
-        case urdf::Joint::PRISMATIC: rec.joint.type = JointRec::Type::kPrismatic; break;
+        case urdf::Joint::FIXED:
+          rec.joint.type = JointRec::Type::kFixed;
+          break;
+        case urdf::Joint::PRISMATIC:
+          rec.joint.type = JointRec::Type::kPrismatic;
+          break;
         case urdf::Joint::REVOLUTE:
-        case urdf::Joint::CONTINUOUS: rec.joint.type = JointRec::Type::kRevolute; break;
-        default: rec.joint.type = JointRec::Type::kOther; break;
+        case urdf::Joint::CONTINUOUS:
+          rec.joint.type = JointRec::Type::kRevolute;
+          break;
+        default:
+          rec.joint.type = JointRec::Type::kOther;
+          break;
       }
       if (rec.joint.type == JointRec::Type::kPrismatic ||
           rec.joint.type == JointRec::Type::kRevolute) {
@@ -315,8 +325,9 @@ GripperModel GripperModel::build(const std::string& xml, const std::string& sour
     if (!mimic_of.count(j.name)) drivers.push_back(j.name);
   }
   if (prismatic.empty()) {
-    fail(robot + " has no prismatic joints: a parallel-jaw gripper model needs prismatic finger "
-                 "joints (one driving joint, the other finger mimicking it)");
+    fail(robot +
+         " has no prismatic joints: a parallel-jaw gripper model needs prismatic finger "
+         "joints (one driving joint, the other finger mimicking it)");
   }
   if (drivers.size() != 1) {
     fail(robot + " must have exactly one non-mimic (driving) prismatic finger joint, found " +
@@ -324,7 +335,8 @@ GripperModel GripperModel::build(const std::string& xml, const std::string& sour
   }
   const std::string driver = drivers.front();
   std::map<std::string, int> joint_link;  // joint name → index of its child link
-  for (size_t i = 1; i < m.links_.size(); ++i) joint_link[m.links_[i].joint.name] = static_cast<int>(i);
+  for (size_t i = 1; i < m.links_.size(); ++i)
+    joint_link[m.links_[i].joint.name] = static_cast<int>(i);
 
   // value(joint) = scale * q + offset
   std::map<std::string, std::pair<double, double>> relation;
@@ -352,7 +364,8 @@ GripperModel GripperModel::build(const std::string& xml, const std::string& sour
     if (m.links_[static_cast<size_t>(i)].joint.name != driver) finger_links.push_back(i);
   }
   for (int i : finger_links) {
-    const urdf::JointConstSharedPtr j = model->getJoint(m.links_[static_cast<size_t>(i)].joint.name);
+    const urdf::JointConstSharedPtr j =
+        model->getJoint(m.links_[static_cast<size_t>(i)].joint.name);
     FingerJoint f;
     f.name = j->name;
     f.child_link = j->child_link_name;
@@ -504,8 +517,8 @@ GripperModel GripperModel::build(const std::string& xml, const std::string& sour
   if (m.finger_joints_.size() != 2) {
     std::vector<std::string> names;
     for (const auto& f : m.finger_joints_) names.push_back(f.name);
-    fail(robot + " has " + std::to_string(m.finger_joints_.size()) +
-         " prismatic finger joints (" + joinNames(names) +
+    fail(robot + " has " + std::to_string(m.finger_joints_.size()) + " prismatic finger joints (" +
+         joinNames(names) +
          "); GripperModel supports exactly two fingers, one driving and one mimic joint");
   }
   const double q_mid = 0.5 * (m.q_min_ + m.q_max_);
@@ -543,8 +556,8 @@ GripperModel GripperModel::build(const std::string& xml, const std::string& sour
       fail(robot + ": finger joint '" + f.name + "' moves no collision geometry (link '" +
            f.child_link + "' and its fixed children): the finger pads cannot be found");
     }
-    const bool any_named =
-        std::any_of(candidates.begin(), candidates.end(), [](const Candidate& c) { return c.named; });
+    const bool any_named = std::any_of(candidates.begin(), candidates.end(),
+                                       [](const Candidate& c) { return c.named; });
     const Candidate* best = nullptr;
     for (const auto& c : candidates) {
       if (any_named && !c.named) continue;
@@ -555,9 +568,10 @@ GripperModel GripperModel::build(const std::string& xml, const std::string& sour
     pad_centre_x[fi] = best->centre;
   }
   if (pad_centre_x[0] * pad_centre_x[1] >= 0.0) {
-    fail(robot + ": the finger pads of '" + m.finger_joints_[0].name + "' and '" +
-         m.finger_joints_[1].name +
-         "' are not on opposite sides of the grasp frame's closing axis (x); check the grasp frame");
+    fail(
+        robot + ": the finger pads of '" + m.finger_joints_[0].name + "' and '" +
+        m.finger_joints_[1].name +
+        "' are not on opposite sides of the grasp frame's closing axis (x); check the grasp frame");
   }
   const size_t plus = pad_centre_x[0] > 0.0 ? 0 : 1;
   const size_t minus = 1 - plus;
@@ -659,7 +673,8 @@ Eigen::Isometry3d GripperModel::rootPose(int link, double q) const {
     Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
     if (j.type == JointRec::Type::kPrismatic || j.type == JointRec::Type::kRevolute) {
       const auto rel = joint_relation_.find(j.name);
-      const double v = rel == joint_relation_.end() ? 0.0 : rel->second.first * q + rel->second.second;
+      const double v =
+          rel == joint_relation_.end() ? 0.0 : rel->second.first * q + rel->second.second;
       if (j.type == JointRec::Type::kPrismatic) {
         motion.translation() = j.axis * v;
       } else {
@@ -699,7 +714,8 @@ CollisionBox GripperModel::boxFor(int link, const Shape& shape, double q) const 
 
 double GripperModel::padInnerFace(int side, double q) const {
   const int li = pad_link_index_[static_cast<size_t>(side)];
-  const Shape& s = links_[static_cast<size_t>(li)].shapes[static_cast<size_t>(pad_shape_index_[static_cast<size_t>(side)])];
+  const Shape& s = links_[static_cast<size_t>(li)]
+                       .shapes[static_cast<size_t>(pad_shape_index_[static_cast<size_t>(side)])];
   const CollisionBox b = boxFor(li, s, q);
   const double h = b.halfExtentAlong(Eigen::Vector3d::UnitX());
   return side == 0 ? b.pose.translation().x() - h : b.pose.translation().x() + h;
@@ -728,7 +744,8 @@ std::array<CollisionBox, 2> GripperModel::fingerPadBoxes(double opening) const {
   std::array<CollisionBox, 2> out;
   for (size_t side = 0; side < 2; ++side) {
     const int li = pad_link_index_[side];
-    out[side] = boxFor(li, links_[static_cast<size_t>(li)].shapes[static_cast<size_t>(pad_shape_index_[side])], q);
+    out[side] = boxFor(
+        li, links_[static_cast<size_t>(li)].shapes[static_cast<size_t>(pad_shape_index_[side])], q);
   }
   return out;
 }
@@ -753,13 +770,13 @@ std::string GripperModel::summary() const {
      << "  base link " << base_link_ << ", grasp frame " << grasp_frame_link_ << ", TCP "
      << tcp_link_ << " at " << fmt(tcpDepth()) << " m along the approach axis\n"
      << "  opening " << fmt(min_opening_) << " .. " << fmt(max_opening_) << " m (driving joint "
-     << drivingJoint().name << " " << fmt(q_min_) << " .. " << fmt(q_max_) << ", opening = "
-     << fmt(opening_slope_) << " q + " << fmt(opening_offset_) << ")\n";
+     << drivingJoint().name << " " << fmt(q_min_) << " .. " << fmt(q_max_)
+     << ", opening = " << fmt(opening_slope_) << " q + " << fmt(opening_offset_) << ")\n";
   for (const auto& f : finger_joints_) {
     os << "  finger joint " << f.name << " -> " << f.child_link << ": axis (" << fmt(f.axis.x())
        << ", " << fmt(f.axis.y()) << ", " << fmt(f.axis.z()) << ") in the grasp frame, limits "
-       << fmt(f.lower) << " .. " << fmt(f.upper) << " m, effort " << fmt(f.effort) << " N, velocity "
-       << fmt(f.velocity) << " m/s"
+       << fmt(f.lower) << " .. " << fmt(f.upper) << " m, effort " << fmt(f.effort)
+       << " N, velocity " << fmt(f.velocity) << " m/s"
        << (f.driving ? ", driving"
                      : ", mimics " + f.mimic_joint + " (" + fmt(f.multiplier) + " q + " +
                            fmt(f.offset) + ")")

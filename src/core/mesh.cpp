@@ -31,15 +31,16 @@ std::string plural(std::size_t n, const std::string& one, const std::string& man
 
 /// Walks the assimp node tree, appending every referenced mesh with its accumulated transform.
 void collect(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent,
-             std::vector<std::array<double, 3>>& positions, std::vector<std::array<int, 3>>& faces) {
+             std::vector<std::array<double, 3>>& positions,
+             std::vector<std::array<int, 3>>& faces) {
   const aiMatrix4x4 transform = parent * node.mTransformation;
   for (unsigned int m = 0; m < node.mNumMeshes; ++m) {
     const aiMesh& mesh = *scene.mMeshes[node.mMeshes[m]];
     const int offset = static_cast<int>(positions.size());
     for (unsigned int v = 0; v < mesh.mNumVertices; ++v) {
       const aiVector3D p = transform * mesh.mVertices[v];
-      positions.push_back({static_cast<double>(p.x), static_cast<double>(p.y),
-                           static_cast<double>(p.z)});
+      positions.push_back(
+          {static_cast<double>(p.x), static_cast<double>(p.y), static_cast<double>(p.z)});
     }
     for (unsigned int f = 0; f < mesh.mNumFaces; ++f) {
       const aiFace& face = mesh.mFaces[f];
@@ -56,9 +57,9 @@ void collect(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent
 
 /// Integrals over the solid enclosed by the mesh (signed by orientation), relative to `origin`.
 struct Moments {
-  double volume = 0.0;                                  // ∫ dV
-  Eigen::Vector3d first = Eigen::Vector3d::Zero();      // ∫ x dV
-  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();     // ∫ x xᵀ dV
+  double volume = 0.0;                               // ∫ dV
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();   // ∫ x dV
+  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();  // ∫ x xᵀ dV
 };
 
 /// Sums the exact integrals over the signed tetrahedra (origin, a, b, c). For a tetrahedron
@@ -76,8 +77,8 @@ Moments integrate(const Eigen::Matrix3Xd& vertices, const Eigen::Matrix3Xi& tria
     const Eigen::Vector3d s = a + b + c;
     m.volume += v;
     m.first += v / 4.0 * s;
-    m.second += v / 20.0 * (a * a.transpose() + b * b.transpose() + c * c.transpose() +
-                            s * s.transpose());
+    m.second +=
+        v / 20.0 * (a * a.transpose() + b * b.transpose() + c * c.transpose() + s * s.transpose());
   }
   return m;
 }
@@ -310,9 +311,8 @@ double Mesh::surfaceArea() const {
   double area = 0.0;
   for (Eigen::Index t = 0; t < triangles_.cols(); ++t) {
     const Eigen::Vector3d a = vertices_.col(triangles_(0, t));
-    area += 0.5 * (vertices_.col(triangles_(1, t)) - a)
-                      .cross(vertices_.col(triangles_(2, t)) - a)
-                      .norm();
+    area += 0.5 *
+            (vertices_.col(triangles_(1, t)) - a).cross(vertices_.col(triangles_(2, t)) - a).norm();
   }
   return area;
 }

@@ -119,7 +119,8 @@ Mesh makeIcosphere(double radius, int subdivisions) {
 
 Mesh makeUvSphere(double radius, int stacks, int slices) {
   requirePositive(radius, "sphere radius");
-  if (stacks < 2 || slices < 3) throw MeshError("mesh primitive: UV sphere needs stacks >= 2, slices >= 3");
+  if (stacks < 2 || slices < 3)
+    throw MeshError("mesh primitive: UV sphere needs stacks >= 2, slices >= 3");
   const int rings = stacks - 1;  // rings of vertices between the poles
   std::vector<Eigen::Vector3d> v = {{0, 0, radius}, {0, 0, -radius}};
   for (int r = 0; r < rings; ++r) {
@@ -148,7 +149,8 @@ Mesh makeUvSphere(double radius, int stacks, int slices) {
 Mesh makeCylinder(double radius, double height, int segments, int rings) {
   requirePositive(radius, "cylinder radius");
   requirePositive(height, "cylinder height");
-  if (segments < 3 || rings < 1) throw MeshError("mesh primitive: cylinder needs segments >= 3, rings >= 1");
+  if (segments < 3 || rings < 1)
+    throw MeshError("mesh primitive: cylinder needs segments >= 3, rings >= 1");
   std::vector<Eigen::Vector3d> v;
   Triangles t;
   for (int r = 0; r <= rings; ++r) {

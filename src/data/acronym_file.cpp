@@ -16,9 +16,9 @@
 namespace graspldm_ros::data {
 namespace {
 
-constexpr double kRotationTolerance = 1e-6;      // max |RᵀR − I| entry
-constexpr double kHomogeneousTolerance = 1e-9;   // last row vs (0 0 0 1)
-constexpr hsize_t kColumnChunk = 1000;            // chunk rows of the original files (h5py)
+constexpr double kRotationTolerance = 1e-6;     // max |RᵀR − I| entry
+constexpr double kHomogeneousTolerance = 1e-9;  // last row vs (0 0 0 1)
+constexpr hsize_t kColumnChunk = 1000;          // chunk rows of the original files (h5py)
 constexpr hsize_t kTransformChunk = 500;
 
 std::string shapeString(const std::vector<hsize_t>& dims) {
@@ -69,7 +69,8 @@ class Reader {
     const H5::DataSet ds = dataset(name);
     if (ds.getTypeClass() != H5T_FLOAT) fail("dataset '" + name + "' is not floating point");
     const std::vector<hsize_t> dims = hdf5::shapeOf(ds);
-    bool ok = dims.size() == expected.size() || (expected.empty() && dims == std::vector<hsize_t>{1});
+    bool ok =
+        dims.size() == expected.size() || (expected.empty() && dims == std::vector<hsize_t>{1});
     for (std::size_t i = 0; ok && i < expected.size(); ++i) {
       ok = expected[i] < 0 || dims[i] == static_cast<hsize_t>(expected[i]);
     }
@@ -78,7 +79,10 @@ class Reader {
       want << '(';
       for (std::size_t i = 0; i < expected.size(); ++i) {
         want << (i ? "," : "");
-        if (expected[i] < 0) want << 'N'; else want << expected[i];
+        if (expected[i] < 0)
+          want << 'N';
+        else
+          want << expected[i];
       }
       want << (expected.size() == 1 ? ",)" : ")");
       fail("dataset '" + name + "' has shape " + shapeString(dims) + ", expected " +
@@ -340,7 +344,8 @@ AcronymGrasps readAcronym(const std::string& path) {
       for (hsize_t i = 0; i < qualities.getNumObjs(); ++i) {
         const std::string group = qualities.getObjnameByIdx(i);
         const std::string prefix = "grasps/qualities/" + group;
-        if (qualities.childObjType(group) != H5O_TYPE_GROUP) in.fail("'" + prefix + "' is not a group");
+        if (qualities.childObjType(group) != H5O_TYPE_GROUP)
+          in.fail("'" + prefix + "' is not a group");
         const H5::Group columns = qualities.openGroup(group);
         QualityGroup& out = g.qualities[group];
         for (hsize_t j = 0; j < columns.getNumObjs(); ++j) {

@@ -109,7 +109,9 @@ DatasetConfig DatasetConfig::fromYamlFile(const std::string& path, const std::st
   DatasetConfig c;
   {
     std::ifstream in(path);
-    if (!in) throw DatasetError("dataset config " + path + ": cannot read the file (missing or unreadable)");
+    if (!in)
+      throw DatasetError("dataset config " + path +
+                         ": cannot read the file (missing or unreadable)");
     std::ostringstream text;
     text << in.rdbuf();
     c.yaml_text = text.str();
@@ -200,7 +202,8 @@ DatasetConfig DatasetConfig::fromYamlFile(const std::string& path, const std::st
   return c;
 }
 
-// ---- generator ------------------------------------------------------------------------------------
+// ---- generator
+// ------------------------------------------------------------------------------------
 
 Eigen::Isometry3d restingPose(const core::Mesh& mesh) {
   const Eigen::AlignedBox3d box = mesh.boundingBox();
@@ -313,7 +316,8 @@ std::size_t DatasetGenerator::label(evaluator::GraspEvaluator& evaluator,
   evaluator::EvaluationRequest request;
   request.with_table = with_table;
   request.run_physics = config_.labelling.physics;
-  const std::vector<evaluator::GraspEvaluation> results = evaluator.evaluate(model, grasps, request);
+  const std::vector<evaluator::GraspEvaluation> results =
+      evaluator.evaluate(model, grasps, request);
 
   const std::size_t n = grasps.size();
   QualityGroup& bullet = out.qualities[kBulletGroup];
@@ -393,10 +397,11 @@ std::vector<PartialView> DatasetGenerator::renderViews(const core::Mesh& mesh,
     PartialView view;
     Eigen::Isometry3d place = Eigen::Isometry3d::Identity();
     place.translation() = Eigen::Vector3d(rng.uniform(lo, hi), rng.uniform(lo, hi), 0.0);
-    place.linear() = Eigen::AngleAxisd(rng.uniform(0.0, 2.0 * kPi), Eigen::Vector3d::UnitZ())
-                         .toRotationMatrix();
+    place.linear() =
+        Eigen::AngleAxisd(rng.uniform(0.0, 2.0 * kPi), Eigen::Vector3d::UnitZ()).toRotationMatrix();
     view.world_from_object = place * rest;
-    const bool noisy = noise_model != sim::DepthNoiseModel::kNone && rng.uniform() < vc.noise_fraction;
+    const bool noisy =
+        noise_model != sim::DepthNoiseModel::kNone && rng.uniform() < vc.noise_fraction;
     const std::uint64_t noise_seed = rng.next();
     scene[1].world_from_mesh = view.world_from_object;
     const Eigen::Vector3d centre = place * box.center();
@@ -545,9 +550,9 @@ RunSummary DatasetGenerator::run(const std::vector<ObjectJob>& jobs, const RunOp
   std::ostream& log = options.log ? *options.log : std::cerr;
   const auto start = Clock::now();
   RunSummary summary;
-  const std::size_t n =
-      options.limit >= 0 ? std::min(jobs.size(), static_cast<std::size_t>(options.limit))
-                         : jobs.size();
+  const std::size_t n = options.limit >= 0
+                            ? std::min(jobs.size(), static_cast<std::size_t>(options.limit))
+                            : jobs.size();
   summary.objects = n;
 
   // Resuming under another config would mix two datasets: say so (the files are kept).

@@ -36,12 +36,12 @@ class DatasetError : public std::runtime_error {
 };
 
 struct ViewConfig {
-  int count = 8;                ///< views per object
-  double radius_min = 0.45;     ///< camera distance from the object's centre, m
+  int count = 8;             ///< views per object
+  double radius_min = 0.45;  ///< camera distance from the object's centre, m
   double radius_max = 0.75;
   double polar_min_deg = 25.0;  ///< from world +z (0 = straight down)
   double polar_max_deg = 70.0;
-  double workspace_size = 0.30; ///< the object is placed inside [0, s]² on the table (VGN / GIGA)
+  double workspace_size = 0.30;  ///< the object is placed inside [0, s]² on the table (VGN / GIGA)
   sim::CameraIntrinsics intrinsics;  ///< 640 × 480, f = 540 (docs/simulation.md)
   std::string noise_model = "dex";   ///< sim/depth_noise.h name; "none" = perfect depth
   double noise_fraction = 0.5;       ///< share of views that get the noise
@@ -57,9 +57,9 @@ struct ViewConfig {
 };
 
 struct LabellingConfig {
-  bool physics = true;          ///< run the Bullet trial (false: collision + analytic only)
-  std::string protocol_file;    ///< trial protocol YAML ("" = built-in defaults)
-  bool with_table = true;       ///< the table in FCL and Bullet (object in its resting pose)
+  bool physics = true;        ///< run the Bullet trial (false: collision + analytic only)
+  std::string protocol_file;  ///< trial protocol YAML ("" = built-in defaults)
+  bool with_table = true;     ///< the table in FCL and Bullet (object in its resting pose)
 };
 
 struct DatasetConfig {
@@ -69,7 +69,7 @@ struct DatasetConfig {
   SamplerConfig sampling;
   LabellingConfig labelling;
   ViewConfig views;
-  std::string yaml_text;          ///< the file, verbatim (goes into the manifest)
+  std::string yaml_text;  ///< the file, verbatim (goes into the manifest)
 
   /// Reads a dataset config (sections objects, gripper, sampling, labelling, views; see
   /// config/tools/dataset_panda.yaml). Relative paths (gripper URDF, protocol) are resolved against
@@ -85,7 +85,7 @@ struct StageTimes {
 /// What one object produced (or, when skipped, what its file holds).
 struct ObjectResult {
   ManifestEntry entry;
-  bool skipped = false;     ///< the file was already complete
+  bool skipped = false;  ///< the file was already complete
   std::size_t physics_trials = 0;
   SamplerStats sampler;
   StageTimes times;
@@ -102,8 +102,8 @@ struct ObjectJob {
 };
 
 struct RunOptions {
-  int jobs = 1;              ///< objects processed in parallel
-  int limit = -1;            ///< process at most the first N objects (< 0: all)
+  int jobs = 1;    ///< objects processed in parallel
+  int limit = -1;  ///< process at most the first N objects (< 0: all)
   bool write_stats = true;
   std::ostream* log = nullptr;  ///< progress and summary (nullptr: std::cerr)
 };

@@ -26,7 +26,8 @@ double meanFinite(const std::vector<double>& values) {
   return n ? sum / static_cast<double>(n) : std::numeric_limits<double>::quiet_NaN();
 }
 
-const std::vector<double>* columnOrNull(const AcronymGrasps& g, const char* group, const char* name) {
+const std::vector<double>* columnOrNull(const AcronymGrasps& g, const char* group,
+                                        const char* name) {
   return g.hasQuality(group, name) ? &g.quality(group, name).values : nullptr;
 }
 
@@ -86,13 +87,13 @@ void DatasetGenerator::writeStats() const {
     double points = 0.0;
     for (const PartialView& v : object.views) points += static_cast<double>(v.points.cols());
     const double success_rate = n ? static_cast<double>(successes) / static_cast<double>(n) : 0.0;
-    const double free_rate = n > collisions ? static_cast<double>(successes) /
-                                                  static_cast<double>(n - collisions)
-                                            : 0.0;
+    const double free_rate =
+        n > collisions ? static_cast<double>(successes) / static_cast<double>(n - collisions) : 0.0;
     objects_csv.row(std::vector<std::string>{
         e.name, e.family, e.split, std::to_string(n), std::to_string(successes),
         report::formatNumber(success_rate), std::to_string(collisions),
-        report::formatNumber(free_rate), report::formatNumber(rate(kAnalyticGroup, "force_closure")),
+        report::formatNumber(free_rate),
+        report::formatNumber(rate(kAnalyticGroup, "force_closure")),
         report::formatNumber(rate(kAnalyticGroup, "antipodal")),
         report::formatNumber(rate(kAnalyticGroup, "epsilon")),
         report::formatNumber(rate(kAnalyticGroup, "volume")),

@@ -81,7 +81,8 @@ std::vector<PartialView> readViews(const std::string& path) {
       throw fail(std::string("missing dataset 'views/") + name + "'");
     }
     H5::DataSet ds = group.openDataSet(name);
-    if (ds.getTypeClass() != type) throw fail(std::string("'views/") + name + "' has the wrong type");
+    if (ds.getTypeClass() != type)
+      throw fail(std::string("'views/") + name + "' has the wrong type");
     return ds;
   };
   const H5::DataSet offsets_ds = open("point_offsets", H5T_INTEGER);
@@ -95,8 +96,8 @@ std::vector<PartialView> readViews(const std::string& path) {
   for (const char* name : {"world_from_camera", "world_from_object"}) {
     const H5::DataSet ds = open(name, H5T_FLOAT);
     if (hdf5::shapeOf(ds) != std::vector<hsize_t>{k, 4, 4}) {
-      throw fail(std::string("'views/") + name + "' must have shape (K,4,4) with K = " +
-                 std::to_string(k));
+      throw fail(std::string("'views/") + name +
+                 "' must have shape (K,4,4) with K = " + std::to_string(k));
     }
     poses.emplace_back(16 * k);
     if (k > 0) ds.read(poses.back().data(), H5::PredType::NATIVE_DOUBLE);

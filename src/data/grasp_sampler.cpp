@@ -51,7 +51,8 @@ class Surface {
     const Eigen::Matrix3Xi& t = mesh_.triangles();
     const double r1 = std::sqrt(rng.uniform()), r2 = rng.uniform();
     *triangle = i;
-    return (1.0 - r1) * v.col(t(0, i)) + r1 * (1.0 - r2) * v.col(t(1, i)) + r1 * r2 * v.col(t(2, i));
+    return (1.0 - r1) * v.col(t(0, i)) + r1 * (1.0 - r2) * v.col(t(1, i)) +
+           r1 * r2 * v.col(t(2, i));
   }
 
   Eigen::Vector3d normal(Eigen::Index triangle) const { return normals_.col(triangle); }
@@ -123,9 +124,8 @@ namespace {
 class SamplingRun {
  public:
   SamplingRun(const core::Mesh& mesh, const quality::ContactFinder& finder,
-              const core::GripperModel& gripper,
-              const quality::GripperCollisionChecker& collision, const SamplerConfig& config,
-              std::uint64_t seed);
+              const core::GripperModel& gripper, const quality::GripperCollisionChecker& collision,
+              const SamplerConfig& config, std::uint64_t seed);
   std::vector<GraspCandidate> run(SamplerStats& stats);
 
  private:
@@ -206,7 +206,8 @@ std::vector<GraspCandidate> SamplingRun::run(SamplerStats& stats) {
   // against a table plane that rejects everything.
   std::size_t negative_attempts = 0;
   while (stats_.negatives < negative_target &&
-         negative_attempts < negative_target * static_cast<std::size_t>(config_.max_attempts_per_grasp)) {
+         negative_attempts <
+             negative_target * static_cast<std::size_t>(config_.max_attempts_per_grasp)) {
     ++negative_attempts;
     sampleNegative();
   }
@@ -323,8 +324,7 @@ SamplingRun::Cast SamplingRun::castFarSide(const Eigen::Vector3d& p, const Eigen
   for (int crossing = 0; crossing < kMaxCrossings; ++crossing) {
     double t = 0.0;
     int hit = -1;
-    if (travelled > max_width_ ||
-        !finder_.raycast(p + travelled * d, d, ray_length_, &t, &hit)) {
+    if (travelled > max_width_ || !finder_.raycast(p + travelled * d, d, ray_length_, &t, &hit)) {
       break;
     }
     travelled += t;
@@ -381,8 +381,8 @@ bool SamplingRun::refineClosing(const Eigen::Vector3d& p, const Eigen::Vector3d&
 /// wasting the surface sample). Base height = mid_z + (depth − tcp_depth)·z_z. False when no
 /// roll keeps the base above the table; `roll` keeps the uniform roll when every roll does.
 bool SamplingRun::rollAboveTable(const Eigen::Vector3d& p, const Eigen::Vector3d& q, double depth,
-                                 double roll_u, const Eigen::Vector3d& a,
-                                 const Eigen::Vector3d& b, double& roll) {
+                                 double roll_u, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                 double& roll) {
   const double mid_z = 0.5 * (p.z() + q.z());
   const double amplitude = std::hypot(a.z(), b.z());  // z_z = amplitude · cos(roll − phase)
   const double limit = mid_z / (tcp_depth_ - depth);  // z_z ≤ limit keeps the base above
@@ -398,7 +398,8 @@ bool SamplingRun::rollAboveTable(const Eigen::Vector3d& p, const Eigen::Vector3d
 
 std::vector<GraspCandidate> GraspSampler::sample(const core::Mesh& mesh,
                                                  const quality::ContactFinder& finder,
-                                                 std::uint64_t seed, SamplerStats* stats_out) const {
+                                                 std::uint64_t seed,
+                                                 SamplerStats* stats_out) const {
   SamplerStats stats;
   std::vector<GraspCandidate> out =
       SamplingRun(mesh, finder, gripper_, collision_, config_, seed).run(stats);

@@ -259,9 +259,8 @@ Params sampleMug(Rng& rng, const Limits& lim) {
   const double b = clampTo(height * rng.uniform(0.22, 0.33), b_min, b_max);
   const double offset = std::max(0.002, 0.08 * radius);
   const double reach_room = lim.cap - 2.0 * radius - offset - hn;
-  const double a = std::min(clampTo(rng.uniform(0.016, 0.026), std::sqrt(1.5 * hn * b),
-                                    b * b / (1.5 * hn)),
-                            reach_room);
+  const double a = std::min(
+      clampTo(rng.uniform(0.016, 0.026), std::sqrt(1.5 * hn * b), b * b / (1.5 * hn)), reach_room);
   return {{"radius", radius},
           {"height", height},
           {"wall", wall},
@@ -286,7 +285,7 @@ Mesh buildMug(const Params& p) {
   profile.push_back({R, chamfer});
   std::vector<double> zs;
   geometry::appendSteps(zs, chamfer, zb - hz, kStep);
-  const int first = static_cast<int>(profile.size());  // profile index of zs[0]
+  const int first = static_cast<int>(profile.size());              // profile index of zs[0]
   const int bottom_row = first + static_cast<int>(zs.size()) - 1;  // z = zb − hz
   zs.push_back(zb);
   geometry::appendSteps(zs, zb, zb + hz, kStep);
@@ -308,7 +307,8 @@ Mesh buildMug(const Params& p) {
   // Openings: profile spans row, row + 1 and columns −2 … 1 (θ from −2Δθ to 2Δθ) at each end.
   auto in_opening = [&](int i, int j) {
     const bool column = j >= n - 2 || j <= 1;
-    return column && ((i >= bottom_row && i <= bottom_row + 1) || (i >= top_row && i <= top_row + 1));
+    return column &&
+           ((i >= bottom_row && i <= bottom_row + 1) || (i >= top_row && i <= top_row + 1));
   };
   MeshBuilder builder;
   const auto rows = geometry::revolve(builder, profile, n, false, in_opening);
@@ -405,8 +405,8 @@ Params sampleBottle(Rng& rng, const Limits& lim) {
   const double w = sampleWidth(rng, lim, 0.03, 0.09);
   const double radius = 0.5 * w;
   const double height = clampTo(w * rng.uniform(2.2, 4.5), 0.08, lim.cap);
-  const double neck = clampTo(radius * rng.uniform(0.3, 0.5), std::min(0.008, 0.4 * radius),
-                              0.6 * radius);
+  const double neck =
+      clampTo(radius * rng.uniform(0.3, 0.5), std::min(0.008, 0.4 * radius), 0.6 * radius);
   return {{"radius", radius},
           {"height", height},
           {"neck_radius", neck},
@@ -521,7 +521,8 @@ Mesh buildConvexBlob(const Params& p) {
   Eigen::Isometry3d stretch = Eigen::Isometry3d::Identity();
   stretch.linear() = Vector3d(scale_xy, scale_xy, scale_z).asDiagonal();  // positive: keeps winding
   Mesh out = hull.transformed(stretch);
-  while (out.numTriangles() < static_cast<std::size_t>(kMinTriangles)) out = geometry::subdivide(out);
+  while (out.numTriangles() < static_cast<std::size_t>(kMinTriangles))
+    out = geometry::subdivide(out);
   return out;
 }
 
@@ -569,11 +570,12 @@ Params sampleTShape(Rng& rng, const Limits& lim) {
   const double depth = sampleWidth(rng, lim, 0.015, kProfileDepthMax);
   const double length = clampTo(rng.uniform(0.06, kProfileLengthMax), 1.3 * depth, lim.cap);
   const double bar = rng.uniform(kProfileThicknessMin, kProfileThicknessMax);
-  const double stem = std::min(rng.uniform(kProfileThicknessMin, kProfileThicknessMax), 0.5 * length);
+  const double stem =
+      std::min(rng.uniform(kProfileThicknessMin, kProfileThicknessMax), 0.5 * length);
   const double height = clampTo(rng.uniform(0.05, 0.15), bar + 0.02, lim.cap);
   // Stem off centre by up to 20 % of the room either side.
   const double x0 = 0.5 * (length - stem) * (1.0 + rng.uniform(-0.2, 0.2));
-  return {{"depth", depth},      {"length", length},     {"height", height},
+  return {{"depth", depth},       {"length", length},       {"height", height},
           {"bar_thickness", bar}, {"stem_thickness", stem}, {"stem_offset", x0}};
 }
 Mesh buildTShape(const Params& p) {
@@ -663,8 +665,7 @@ void validateConfig(const ObjectLibraryConfig& c, const std::string& where) {
   if (!finite(c.val_fraction) || c.val_fraction < 0.0 || c.val_fraction > 1.0) {
     configFail(where, "objects.val_fraction", "must be in [0, 1], got " + str(c.val_fraction));
   }
-  if (!finite(c.test_fraction) || c.test_fraction < 0.0 ||
-      c.val_fraction + c.test_fraction > 1.0) {
+  if (!finite(c.test_fraction) || c.test_fraction < 0.0 || c.val_fraction + c.test_fraction > 1.0) {
     configFail(where, "objects.test_fraction",
                "must be in [0, 1 − val_fraction], got " + str(c.test_fraction));
   }
@@ -690,7 +691,8 @@ std::uint64_t readCount(const YamlMap& map, const YAML::Node& node, const std::s
   std::uint64_t v = 0;
   map.convertValue(node, key, v);
   if (v > max) {
-    map.failNode(node, "'" + key + "' must be at most " + std::to_string(max) + ", got " + node.Scalar());
+    map.failNode(node,
+                 "'" + key + "' must be at most " + std::to_string(max) + ", got " + node.Scalar());
   }
   return v;
 }
@@ -714,7 +716,8 @@ ObjectLibraryConfig parseConfig(YamlMap root) {
   }
   // Counts per family: the family names are checked by validateConfig.
   if (const YAML::Node counts = objects.value("counts")) {
-    if (!counts.IsMap()) objects.fail("counts", "must be a map {family: count}, got " + core::yaml::describe(counts));
+    if (!counts.IsMap())
+      objects.fail("counts", "must be a map {family: count}, got " + core::yaml::describe(counts));
     for (const auto& item : counts) {
       const std::string family = item.first.as<std::string>();
       c.counts[family] = static_cast<int>(

@@ -71,8 +71,7 @@ void appendSteps(std::vector<double>& values, double a, double b, double max_ste
 
 void appendLine(Profile& profile, const Eigen::Vector2d& to, double max_step) {
   const Eigen::Vector2d from = profile.back();
-  const int n =
-      std::max(1, static_cast<int>(std::ceil((to - from).norm() / max_step - 1e-9)));
+  const int n = std::max(1, static_cast<int>(std::ceil((to - from).norm() / max_step - 1e-9)));
   for (int i = 1; i < n; ++i) profile.push_back(from + (to - from) * (static_cast<double>(i) / n));
   profile.push_back(to);
 }
@@ -138,7 +137,8 @@ void latLongSurface(MeshBuilder& builder, int rows, int columns,
   std::vector<std::vector<int>> ring(static_cast<std::size_t>(rows));
   ring.front().assign(static_cast<std::size_t>(columns), bottom);
   for (int i = 1; i + 1 < rows; ++i) {
-    for (int j = 0; j < columns; ++j) ring[static_cast<std::size_t>(i)].push_back(builder.addVertex(point(i, j)));
+    for (int j = 0; j < columns; ++j)
+      ring[static_cast<std::size_t>(i)].push_back(builder.addVertex(point(i, j)));
   }
   ring.back().assign(static_cast<std::size_t>(columns), builder.addVertex(point(rows - 1, 0)));
   for (int i = 0; i + 1 < rows; ++i) {
@@ -181,8 +181,10 @@ core::Mesh extrudeCells(const std::vector<double>& xs, const std::vector<double>
   };
   for (int i = 0; i < nx; ++i) {
     for (int j = 0; j < nz; ++j) {
-      const double x = 0.5 * (xs[static_cast<std::size_t>(i)] + xs[static_cast<std::size_t>(i + 1)]);
-      const double z = 0.5 * (zs[static_cast<std::size_t>(j)] + zs[static_cast<std::size_t>(j + 1)]);
+      const double x =
+          0.5 * (xs[static_cast<std::size_t>(i)] + xs[static_cast<std::size_t>(i + 1)]);
+      const double z =
+          0.5 * (zs[static_cast<std::size_t>(j)] + zs[static_cast<std::size_t>(j + 1)]);
       filled[static_cast<std::size_t>(i * nz + j)] = inside(x, z) ? 1 : 0;
     }
   }
@@ -196,8 +198,9 @@ core::Mesh extrudeCells(const std::vector<double>& xs, const std::vector<double>
     const auto key = std::make_tuple(i, k, j);
     const auto it = lattice.find(key);
     if (it != lattice.end()) return it->second;
-    const int v = builder.addVertex({xs[static_cast<std::size_t>(i)], ys[static_cast<std::size_t>(k)],
-                                     zs[static_cast<std::size_t>(j)]});
+    const int v =
+        builder.addVertex({xs[static_cast<std::size_t>(i)], ys[static_cast<std::size_t>(k)],
+                           zs[static_cast<std::size_t>(j)]});
     lattice.emplace(key, v);
     return v;
   };
@@ -207,8 +210,8 @@ core::Mesh extrudeCells(const std::vector<double>& xs, const std::vector<double>
       if (!cell(i, j)) continue;
       builder.addQuadFacing(at(i, 0, j), at(i + 1, 0, j), at(i + 1, 0, j + 1), at(i, 0, j + 1),
                             -Eigen::Vector3d::UnitY());
-      builder.addQuadFacing(at(i, ny, j), at(i + 1, ny, j), at(i + 1, ny, j + 1),
-                            at(i, ny, j + 1), Eigen::Vector3d::UnitY());
+      builder.addQuadFacing(at(i, ny, j), at(i + 1, ny, j), at(i + 1, ny, j + 1), at(i, ny, j + 1),
+                            Eigen::Vector3d::UnitY());
     }
   }
   // Side walls wherever a filled cell meets an empty one, as strips across the depth.

@@ -59,8 +59,9 @@ std::shared_ptr<const ObjectModel> GraspEvaluator::build(const std::string& key,
     for (const auto& hull : model->geometry->hulls) {
       shape_bytes += static_cast<std::size_t>(hull.size()) * sizeof(double);
     }
-    shape_bytes += static_cast<std::size_t>(model->geometry->mesh_vertices.size()) * sizeof(double) +
-                   static_cast<std::size_t>(model->geometry->mesh_triangles.size()) * sizeof(int);
+    shape_bytes +=
+        static_cast<std::size_t>(model->geometry->mesh_vertices.size()) * sizeof(double) +
+        static_cast<std::size_t>(model->geometry->mesh_triangles.size()) * sizeof(int);
   }
   model->bytes = mesh_bytes + model->contacts->bytes() + shape_bytes + 4096;
   model->mesh = std::move(mesh);

@@ -76,26 +76,31 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
 
   model::setNumThreads(config.model_threads);
   std::shared_ptr<const model::GraspLdm> ldm = model::GraspLdm::load(config.model_dir);
-  const std::string gripper_name = ldm->info().gripper.empty() ? manifest.gripper : ldm->info().gripper;
+  const std::string gripper_name =
+      ldm->info().gripper.empty() ? manifest.gripper : ldm->info().gripper;
   if (gripper_name != manifest.gripper) {
     throw std::runtime_error("model " + config.model_dir + " is for gripper '" + gripper_name +
-                             "' but dataset " + config.data_dir + " for '" + manifest.gripper + "'");
+                             "' but dataset " + config.data_dir + " for '" + manifest.gripper +
+                             "'");
   }
   const core::GripperModel gripper = core::GripperModel::load(gripper_name, config.urdf_dir);
   const GraspGenerator generator(ldm, gripper);
 
   evaluator::EvaluatorConfig eval_config;
-  if (!config.protocol.empty()) eval_config.protocol = sim::TrialProtocol::fromYaml(config.protocol);
+  if (!config.protocol.empty())
+    eval_config.protocol = sim::TrialProtocol::fromYaml(config.protocol);
   eval_config.threads = std::max(1, config.jobs);
   evaluator::GraspEvaluator evaluator(gripper, eval_config);
 
   // Views are counted from the files (the manifest's num_views may be capped by --views).
   std::vector<EvaluatedGrasp> records;
-  std::map<std::string, std::map<std::string, double>> coverage_by_sampler;  // sampler → object → share
+  std::map<std::string, std::map<std::string, double>>
+      coverage_by_sampler;  // sampler → object → share
   std::size_t total = 0;
   for (const auto& entry : objects) {
     const int available = entry.num_views;
-    total += static_cast<std::size_t>(config.views < 0 ? available : std::min(available, config.views));
+    total +=
+        static_cast<std::size_t>(config.views < 0 ? available : std::min(available, config.views));
   }
   report::ProgressBar progress("evaluate_generator", total * config.samplers.size(), "views");
 
@@ -103,7 +108,8 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
     const data::ManifestEntry& entry = objects[o];
     const data::DatasetObject object =
         data::readDatasetObject((fs::path(config.data_dir) / entry.grasp_file).string(), true);
-    const auto mesh = evaluator.loadObject((fs::path(config.data_dir) / entry.mesh_file).string(), 1.0);
+    const auto mesh =
+        evaluator.loadObject((fs::path(config.data_dir) / entry.mesh_file).string(), 1.0);
 
     // The dataset's successes (mesh frame): the reference set of the coverage metric.
     std::vector<Eigen::Isometry3d> reference;
@@ -183,8 +189,8 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
 
   std::vector<SamplerMetrics> metrics;
   for (const auto& sampler : config.samplers) {
-    metrics.push_back(computeMetrics(records, sampler, model::qualityNames(),
-                                     coverage_by_sampler[sampler]));
+    metrics.push_back(
+        computeMetrics(records, sampler, model::qualityNames(), coverage_by_sampler[sampler]));
   }
   std::vector<std::pair<std::string, std::string>> provenance{
       {"model", config.model_dir},
@@ -194,23 +200,26 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
       {"objects", std::to_string(objects.size())},
       {"views per object", std::to_string(config.views)},
       {"grasps per view", std::to_string(config.num_grasps)},
-      {"sampling rounds (best num_grasps of rounds x num_grasps kept)", std::to_string(config.sampling_rounds)},
+      {"sampling rounds (best num_grasps of rounds x num_grasps kept)",
+       std::to_string(config.sampling_rounds)},
       {"DDIM steps (ldm)", std::to_string(config.steps)},
       {"sampling temperature (ldm)", std::to_string(config.temperature)},
       {"confidence", config.use_critic ? "local critic where the model has one" : "VAE class head"},
       {"critic refinement steps", std::to_string(config.refine_steps)},
-      {"camera position for the critic", config.use_camera ? "given (used by critics with view features)" : "withheld"},
+      {"camera position for the critic",
+       config.use_camera ? "given (used by critics with view features)" : "withheld"},
       {"critic perturbations", std::to_string(config.critic_perturbation.count) + " (σ " +
                                    shortNumber(config.critic_perturbation.translation * 1000.0) +
                                    " mm, " + shortNumber(config.critic_perturbation.rotation_deg) +
                                    "°)"},
       {"scene collision filter",
-       config.filter_collisions ? "on (view cloud as " + shortNumber(config.point_radius * 1000.0) +
-                                      " mm balls + table)"
-                                : std::string("off")},
+       config.filter_collisions
+           ? "on (view cloud as " + shortNumber(config.point_radius * 1000.0) + " mm balls + table)"
+           : std::string("off")},
       {"seed", std::to_string(config.seed)},
       {"physics", config.run_physics ? "on" : "off (label = collision-free + force closure)"},
-      {"trial opening", config.open_fully ? "maximum (as labelled and executed)" : "predicted width"},
+      {"trial opening",
+       config.open_fully ? "maximum (as labelled and executed)" : "predicted width"},
       {"date", utcNow()}};
   writeReport(config.out_dir, records, metrics, model::qualityNames(), provenance);
   return metrics;

@@ -27,10 +27,14 @@ Confusion confusion(const std::vector<EvaluatedGrasp>& records, double threshold
   Confusion c;
   for (const auto& r : records) {
     const bool p = predicted(r, threshold), y = label(r);
-    if (p && y) ++c.tp;
-    else if (p) ++c.fp;
-    else if (y) ++c.fn;
-    else ++c.tn;
+    if (p && y)
+      ++c.tp;
+    else if (p)
+      ++c.fp;
+    else if (y)
+      ++c.fn;
+    else
+      ++c.tn;
   }
   return c;
 }

@@ -44,21 +44,32 @@ std::string fixed(double v, int digits = 3) {
 void writeCsvs(const fs::path& dir, const std::vector<EvaluatedGrasp>& records,
                const std::vector<SamplerMetrics>& metrics,
                const std::vector<std::string>& quality_names) {
-  std::vector<std::string> header{"sampler", "object", "view", "rank", "confidence", "valid",
-                                  "collision_free", "success", "width", "x", "y", "z",
-                                  "qx", "qy", "qz", "qw"};
+  std::vector<std::string> header{
+      "sampler", "object", "view", "rank", "confidence", "valid", "collision_free",
+      "success", "width",  "x",    "y",    "z",          "qx",    "qy",
+      "qz",      "qw"};
   for (const auto& q : quality_names) header.push_back("pred_" + q);
   for (const auto& q : quality_names) header.push_back("true_" + q);
   report::CsvWriter grasps((dir / "grasps.csv").string(), header);
   for (const auto& r : records) {
     const Eigen::Quaterniond q(r.grasp.pose.linear());
     const Eigen::Vector3d t = r.grasp.pose.translation();
-    std::vector<std::string> row{r.sampler, r.object, std::to_string(r.view), std::to_string(r.rank),
-                                 formatNumber(r.grasp.confidence), r.valid ? "1" : "0",
-                                 r.collision_free ? "1" : "0", r.success ? "1" : "0",
-                                 formatNumber(r.grasp.width), formatNumber(t.x()),
-                                 formatNumber(t.y()), formatNumber(t.z()), formatNumber(q.x()),
-                                 formatNumber(q.y()), formatNumber(q.z()), formatNumber(q.w())};
+    std::vector<std::string> row{r.sampler,
+                                 r.object,
+                                 std::to_string(r.view),
+                                 std::to_string(r.rank),
+                                 formatNumber(r.grasp.confidence),
+                                 r.valid ? "1" : "0",
+                                 r.collision_free ? "1" : "0",
+                                 r.success ? "1" : "0",
+                                 formatNumber(r.grasp.width),
+                                 formatNumber(t.x()),
+                                 formatNumber(t.y()),
+                                 formatNumber(t.z()),
+                                 formatNumber(q.x()),
+                                 formatNumber(q.y()),
+                                 formatNumber(q.z()),
+                                 formatNumber(q.w())};
     for (const auto& name : quality_names) {
       const auto it = r.grasp.qualities.find(name);
       row.push_back(formatNumber(it == r.grasp.qualities.end() ? NAN : it->second));
@@ -72,11 +83,12 @@ void writeCsvs(const fs::path& dir, const std::vector<EvaluatedGrasp>& records,
 
   report::CsvWriter per_object((dir / "per_object.csv").string(),
                                {"sampler", "object", "accuracy_at_0.5", "coverage"});
-  report::CsvWriter sweep((dir / "threshold_sweep.csv").string(),
-                          {"sampler", "threshold", "mean_accuracy", "accuracy", "precision", "recall"});
-  report::CsvWriter reliability((dir / "reliability.csv").string(),
-                                {"sampler", "lower", "upper", "count", "mean_confidence",
-                                 "success_rate"});
+  report::CsvWriter sweep(
+      (dir / "threshold_sweep.csv").string(),
+      {"sampler", "threshold", "mean_accuracy", "accuracy", "precision", "recall"});
+  report::CsvWriter reliability(
+      (dir / "reliability.csv").string(),
+      {"sampler", "lower", "upper", "count", "mean_confidence", "success_rate"});
   report::CsvWriter errors((dir / "quality_errors.csv").string(),
                            {"sampler", "quality", "count", "mae", "pearson"});
   for (const auto& m : metrics) {
@@ -95,8 +107,8 @@ void writeCsvs(const fs::path& dir, const std::vector<EvaluatedGrasp>& records,
                        formatNumber(b.success_rate)});
     }
     for (const auto& [name, e] : m.quality_errors) {
-      errors.row({m.sampler, name, std::to_string(e.count), formatNumber(e.mae),
-                  formatNumber(e.pearson)});
+      errors.row(
+          {m.sampler, name, std::to_string(e.count), formatNumber(e.mae), formatNumber(e.pearson)});
     }
   }
 }
@@ -122,7 +134,8 @@ void writePlots(const fs::path& dir, const std::vector<SamplerMetrics>& metrics)
   bars.y_label = "accuracy";
   bars.y_min = 0.0;
   bars.y_max = 1.0;
-  bars.width = std::max(900, 40 * static_cast<int>(labels.size()) * static_cast<int>(metrics.size()));
+  bars.width =
+      std::max(900, 40 * static_cast<int>(labels.size()) * static_cast<int>(metrics.size()));
   report::saveBarChart((dir / "per_object_accuracy.png").string(), labels, groups, names, bars);
 
   std::vector<report::Series> accuracy, precision, reliability;
@@ -175,20 +188,24 @@ nlohmann::ordered_json toJson(const SamplerMetrics& m) {
   j["accuracy_at_0.5"] = number(m.at_half.accuracy());
   j["precision_at_0.5"] = number(m.at_half.precision());
   j["recall_at_0.5"] = number(m.at_half.recall());
-  j["confusion_at_0.5"] = {{"tp", m.at_half.tp}, {"fp", m.at_half.fp}, {"tn", m.at_half.tn},
-                           {"fn", m.at_half.fn}};
+  j["confusion_at_0.5"] = {
+      {"tp", m.at_half.tp}, {"fp", m.at_half.fp}, {"tn", m.at_half.tn}, {"fn", m.at_half.fn}};
   j["mean_coverage"] = number(m.mean_coverage);
   j["ece"] = number(m.ece);
   nlohmann::ordered_json sweep = nlohmann::ordered_json::array();
   for (const auto& p : m.sweep) {
-    sweep.push_back({{"threshold", p.threshold}, {"mean_accuracy", number(p.mean_accuracy)},
-                     {"accuracy", number(p.accuracy)}, {"precision", number(p.precision)},
+    sweep.push_back({{"threshold", p.threshold},
+                     {"mean_accuracy", number(p.mean_accuracy)},
+                     {"accuracy", number(p.accuracy)},
+                     {"precision", number(p.precision)},
                      {"recall", number(p.recall)}});
   }
   j["threshold_sweep"] = sweep;
   nlohmann::ordered_json bins = nlohmann::ordered_json::array();
   for (const auto& b : m.reliability) {
-    bins.push_back({{"lower", b.lower}, {"upper", b.upper}, {"count", b.count},
+    bins.push_back({{"lower", b.lower},
+                    {"upper", b.upper},
+                    {"count", b.count},
                     {"mean_confidence", number(b.mean_confidence)},
                     {"success_rate", number(b.success_rate)}});
   }
@@ -264,7 +281,8 @@ std::string summaryMarkdown(const std::vector<SamplerMetrics>& metrics,
   s << "\n";
   for (std::size_t i = 0; !metrics.empty() && i < metrics.front().sweep.size(); ++i) {
     s << "| " << fixed(metrics.front().sweep[i].threshold, 1) << " |";
-    for (const auto& m : metrics) s << " " << pct(i < m.sweep.size() ? m.sweep[i].mean_accuracy : NAN) << " |";
+    for (const auto& m : metrics)
+      s << " " << pct(i < m.sweep.size() ? m.sweep[i].mean_accuracy : NAN) << " |";
     s << "\n";
   }
   s << "\nPlots: `per_object_accuracy.png`, `accuracy_vs_threshold.png`, `precision_recall.png`, "
@@ -291,7 +309,8 @@ void writeReport(const std::string& out_dir, const std::vector<EvaluatedGrasp>& 
   j["definitions"] = {
       {"label", "Bullet grasp trial, table included"},
       {"prediction", "confidence >= threshold"},
-      {"coverage", "share of dataset successes with a generated grasp within 2 cm (TCP) and 20 deg"},
+      {"coverage",
+       "share of dataset successes with a generated grasp within 2 cm (TCP) and 20 deg"},
       {"top_k", "successes among the k most confident grasps of each object view, pooled"}};
   nlohmann::ordered_json samplers;
   for (const auto& m : metrics) samplers[m.sampler] = toJson(m);

@@ -46,8 +46,7 @@ std::string cloudProblem(const Eigen::Matrix3Xf& finite_points, Eigen::Index giv
     return buffer;
   }
   if (n < std::max(min_points, 2)) {
-    std::snprintf(buffer, sizeof buffer,
-                  "cloud has %ld finite points, the model needs at least %d",
+    std::snprintf(buffer, sizeof buffer, "cloud has %ld finite points, the model needs at least %d",
                   static_cast<long>(n), std::max(min_points, 2));
     return buffer;
   }
@@ -118,7 +117,8 @@ Eigen::Isometry3d tablePoseFromPlane(const Eigen::Vector4d& plane) {
   const Eigen::Vector3d n = normal / norm;
   const double d = plane[3] / norm;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), n).toRotationMatrix();
+  pose.linear() =
+      Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), n).toRotationMatrix();
   pose.translation() = -d * n;
   return pose;
 }

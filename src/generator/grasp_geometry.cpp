@@ -32,10 +32,10 @@ std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> gripperOutline(
   const Eigen::Isometry3d& T = grasp.pose;
   auto p = [&](double x, double z) -> Eigen::Vector3d { return T * Eigen::Vector3d(x, 0.0, z); };
   return {
-      {p(0, dim.stem_start), p(0, dim.palm)},               // approach stem
-      {p(-half, dim.palm), p(half, dim.palm)},              // palm bar
-      {p(half, dim.palm), p(half, dim.fingertip)},          // +x finger
-      {p(-half, dim.palm), p(-half, dim.fingertip)},        // −x finger
+      {p(0, dim.stem_start), p(0, dim.palm)},         // approach stem
+      {p(-half, dim.palm), p(half, dim.palm)},        // palm bar
+      {p(half, dim.palm), p(half, dim.fingertip)},    // +x finger
+      {p(-half, dim.palm), p(-half, dim.fingertip)},  // −x finger
   };
 }
 
@@ -60,8 +60,8 @@ PlannerGrasp toPlannerGrasp(const core::Grasp& grasp, const core::GripperModel& 
   out.post_grasp_retreat_desired_distance = options.retreat_distance;
   out.post_grasp_retreat_min_distance = options.retreat_min_distance;
   out.pre_grasp_posture = gripper.jointPositions(gripper.maxOpening());
-  const double width = std::isfinite(grasp.width) ? gripper.clampOpening(grasp.width)
-                                                  : gripper.maxOpening();
+  const double width =
+      std::isfinite(grasp.width) ? gripper.clampOpening(grasp.width) : gripper.maxOpening();
   out.grasp_posture = gripper.jointPositions(width);
   out.max_contact_force = gripper.drivingJoint().effort;
   return out;

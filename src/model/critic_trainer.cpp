@@ -35,12 +35,14 @@ void CriticTrainConfig::validate() const {
   if (threads < 1) fail("threads must be ≥ 1");
   if (steps < 0 || batch < 2) fail("steps must be ≥ 0 and batch ≥ 2");
   if (!(success_fraction > 0 && success_fraction < 1)) fail("success_fraction must be in (0, 1)");
-  if (!(lr > 0) || !(lr_gamma > 0) || !(grad_clip > 0)) fail("lr, lr_gamma and grad_clip must be positive");
+  if (!(lr > 0) || !(lr_gamma > 0) || !(grad_clip > 0))
+    fail("lr, lr_gamma and grad_clip must be positive");
   if (log_every < 1 || checkpoint_every < 1 || validation_every < 1)
     fail("log_every, checkpoint_every and validation_every must be ≥ 1");
   if (val_views_per_object < 1 || val_grasps_per_view < 10)
     fail("val_views_per_object must be ≥ 1 and val_grasps_per_view ≥ 10");
-  if (!(generated_fraction >= 0 && generated_fraction < 1)) fail("generated_fraction must be in [0, 1)");
+  if (!(generated_fraction >= 0 && generated_fraction < 1))
+    fail("generated_fraction must be in [0, 1)");
   if (!(view_dropout >= 0 && view_dropout < 1)) fail("view_dropout must be in [0, 1)");
 }
 
@@ -83,8 +85,8 @@ struct CriticView {
   Eigen::Matrix3Xf points;  // finite points, world frame
   float min_z = 0.0f;
   Eigen::Isometry3d world_from_object;
-  Eigen::Vector3d camera;   // world frame
-  bool usable = false;      // enough points
+  Eigen::Vector3d camera;  // world frame
+  bool usable = false;     // enough points
 };
 
 /// A grasp to judge: gripper base pose in the world frame of `view`, and its physics label.
@@ -149,7 +151,8 @@ std::vector<CriticObject> prepare(const std::vector<TrainingObject>& objects, in
 
 /// Adds the rows of evaluate_generator grasps.csv files to the objects they name (views that
 /// exist and are usable, valid grasps only). Returns the rows added.
-std::size_t addGenerated(const std::vector<std::string>& files, std::vector<CriticObject>& objects) {
+std::size_t addGenerated(const std::vector<std::string>& files,
+                         std::vector<CriticObject>& objects) {
   std::map<std::string, CriticObject*> by_name;
   for (auto& o : objects) by_name[o.object->name] = &o;
   std::size_t added = 0;
@@ -169,7 +172,8 @@ std::size_t addGenerated(const std::vector<std::string>& files, std::vector<Crit
       const char* names[7] = {"x", "y", "z", "qx", "qy", "qz", "qw"};
       for (int k = 0; k < 7; ++k) c_pose[k] = t.column(names[k]);
     } catch (const std::exception& e) {
-      throw ModelError("generated grasps " + file + ": " + e.what() + " (expected evaluate_generator's grasps.csv)");
+      throw ModelError("generated grasps " + file + ": " + e.what() +
+                       " (expected evaluate_generator's grasps.csv)");
     }
     for (const auto& row : t.rows) {
       auto it = by_name.find(row[c_object]);
@@ -194,7 +198,8 @@ struct Batch {
   torch::Tensor label;  // [N]
 };
 
-Batch makeBatch(const std::vector<Sample>& samples, const CriticConfig& config, std::mt19937_64& rng) {
+Batch makeBatch(const std::vector<Sample>& samples, const CriticConfig& config,
+                std::mt19937_64& rng) {
   std::vector<const Eigen::Matrix3Xf*> clouds;
   std::vector<float> min_z, labels;
   std::vector<Eigen::Isometry3d> poses;
@@ -240,7 +245,8 @@ class BatchSampler {
         out.push_back(o.fromGenerated(pick(o.generated[label], rng), label));
       } else {
         const CriticObject& o = objects_[object(rng)];
-        out.push_back(o.labelled(pick(o.usable_views, rng), pick(label ? o.successes : o.failures, rng)));
+        out.push_back(
+            o.labelled(pick(o.usable_views, rng), pick(label ? o.successes : o.failures, rng)));
       }
       // Drawn only for critics that see the camera, so other runs keep their streams.
       if (c_.critic.view_features && c_.view_dropout > 0)
@@ -278,7 +284,8 @@ std::vector<std::vector<Sample>> generatedValidationSet(const std::vector<Critic
   for (const auto& o : objects) {
     std::map<int, std::vector<Sample>> per_view;
     for (int label = 0; label < 2; ++label)
-      for (const auto& g : o.generated[label]) per_view[g.view].push_back(o.fromGenerated(g, label));
+      for (const auto& g : o.generated[label])
+        per_view[g.view].push_back(o.fromGenerated(g, label));
     for (auto& [view, samples] : per_view)
       if (samples.size() >= 10) views.push_back(std::move(samples));
   }
@@ -339,8 +346,8 @@ std::string fmt(double v) {
 /// Besides weights and optimiser: everything else that decides the rest of a run (a resumed run
 /// is bit-identical to an uninterrupted one).
 struct RunState {
-  torch::Tensor rng;        ///< the batch and crop std::mt19937_64
-  torch::Tensor torch_rng;  ///< torch's default CPU generator
+  torch::Tensor rng;                 ///< the batch and crop std::mt19937_64
+  torch::Tensor torch_rng;           ///< torch's default CPU generator
   double loss_sum = 0, acc_sum = 0;  ///< the open log interval
   int interval = 0;
 };
@@ -428,7 +435,8 @@ void adoptModel(CriticTrainConfig& c, const ModelConfig& model) {
   c.critic.max_width = model.max_width;
   if (c.critic.collision_features) {
     try {
-      c.critic.gripper_boxes = criticGripperBoxes(core::GripperModel::load(model.gripper, c.urdf_dir));
+      c.critic.gripper_boxes =
+          criticGripperBoxes(core::GripperModel::load(model.gripper, c.urdf_dir));
     } catch (const core::GripperModelError& e) {
       throw ModelError("collision_features need the gripper's URDF (urdf_dir '" + c.urdf_dir +
                        "'): " + e.what());
@@ -480,8 +488,8 @@ void recordProvenance(CriticTrainConfig& c, const CriticTrainSummary& summary,
   c.critic.training["val_accuracy"] = fmt(summary.validation.accuracy);
   c.critic.training["val_top10"] = fmt(summary.validation.top10);
   if (gen_train > 0) {
-    c.critic.training["generated_grasps"] = std::to_string(gen_train) + " train, " +
-                                            std::to_string(gen_val) + " val";
+    c.critic.training["generated_grasps"] =
+        std::to_string(gen_train) + " train, " + std::to_string(gen_val) + " val";
     std::string files;
     for (const auto& f : c.generated) files += (files.empty() ? "" : ", ") + f;
     c.critic.training["generated_files"] = files;
@@ -542,13 +550,13 @@ CriticTrainSummary trainCritic(const CriticTrainConfig& config_in, const Trainin
     detail::truncateCsv(model_dir + "/critic_training.csv", start);
     detail::truncateCsv(model_dir + "/critic_validation.csv", start);
   }
-  report::CsvWriter csv(model_dir + "/critic_training.csv", {"step", "lr", "loss", "accuracy", "steps_per_s"},
-                        resume);
-  report::CsvWriter val_csv(model_dir + "/critic_validation.csv",
-                            {"step", "val_loss", "val_accuracy", "val_top10", "val_base_rate",
-                             "val_generated_loss", "val_generated_accuracy", "val_generated_top10",
-                             "val_generated_base_rate"},
-                            resume);
+  report::CsvWriter csv(model_dir + "/critic_training.csv",
+                        {"step", "lr", "loss", "accuracy", "steps_per_s"}, resume);
+  report::CsvWriter val_csv(
+      model_dir + "/critic_validation.csv",
+      {"step", "val_loss", "val_accuracy", "val_top10", "val_base_rate", "val_generated_loss",
+       "val_generated_accuracy", "val_generated_top10", "val_generated_base_rate"},
+      resume);
 
   CriticTrainSummary summary;
   summary.num_parameters = countParameters(*critic);
@@ -614,17 +622,20 @@ CriticTrainSummary trainCritic(const CriticTrainConfig& config_in, const Trainin
       saveCheckpoint(ckpt, critic, opt, done, rng, loss_sum, acc_sum, interval);
     if (stop && done < c.steps) {
       summary.stopped = true;
-      log << "[train_critic] stopped after " << ran << " steps (checkpoint at step " << done << ")\n";
+      log << "[train_critic] stopped after " << ran << " steps (checkpoint at step " << done
+          << ")\n";
       return summary;
     }
   }
   bar.finish();
   if (std::isnan(summary.validation.accuracy))
     summary.validation = validate(critic, val_views, val_generated, c.critic, c.seed + 99);
-  const double run_secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count();
+  const double run_secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count();
   summary.steps = c.steps;
   summary.steps_per_s = ran / std::max(1e-9, run_secs);
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
   recordProvenance(c, summary, data, gen_train, gen_val, ran, options);
   critic->eval();

@@ -27,7 +27,9 @@ void CriticConfig::validate(bool boxes_required) const {
   if (collision_features) {
     if (!(collision_margin >= 0)) fail("collision_margin must be ≥ 0");
     if (gripper_boxes.empty() && boxes_required)
-      fail("collision_features needs gripper_boxes (train_critic fills them from the gripper's URDF)");
+      fail(
+          "collision_features needs gripper_boxes (train_critic fills them from the gripper's "
+          "URDF)");
     for (const auto& b : gripper_boxes) {
       if (!b.centre.allFinite() || !b.rotation.coeffs().allFinite() || !(b.half.minCoeff() > 0) ||
           !b.half.allFinite() || std::abs(b.rotation.norm() - 1.0) > 1e-3)
@@ -66,7 +68,8 @@ std::array<Eigen::Vector3d, 4> criticHeightPoints(const CriticConfig& c) {
 
 int criticPointDims(const CriticConfig& c) { return c.view_features ? 6 : 3; }
 int criticFeatureCount(const CriticConfig& c) {
-  return kCriticFeatures + (c.view_features ? 3 : 0) + (c.collision_features ? kCriticCollisionFeatures : 0);
+  return kCriticFeatures + (c.view_features ? 3 : 0) +
+         (c.collision_features ? kCriticCollisionFeatures : 0);
 }
 
 namespace {
@@ -106,7 +109,7 @@ struct GripperBoxes {
 
 /// Accumulates the collision features over the points of one grasp.
 struct CollisionStats {
-  int hits[2] = {0, 0};                      ///< [0] fingers, [1] hand
+  int hits[2] = {0, 0};  ///< [0] fingers, [1] hand
   float clearance[2] = {GripperBoxes::kClearanceCap, GripperBoxes::kClearanceCap};
 
   void add(const GripperBoxes& boxes, const Eigen::Vector3f& p, float margin) {
@@ -180,7 +183,8 @@ int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isome
     Eigen::Vector3f view = Eigen::Vector3f::Zero();
     if (camera) {
       const Eigen::Vector3d to_camera = *camera - grasp * Eigen::Vector3d(0.0, 0.0, c.tcp_depth);
-      if (to_camera.norm() > 1e-6) view = (grasp.linear().transpose() * to_camera.normalized()).cast<float>();
+      if (to_camera.norm() > 1e-6)
+        view = (grasp.linear().transpose() * to_camera.normalized()).cast<float>();
     }
     for (int slot = 0; slot < k; ++slot)
       for (int d = 0; d < 3; ++d) points_out[dims * slot + 3 + d] = view[d];
@@ -230,7 +234,8 @@ void readCriticKeys(ConfigMap& node, CriticConfig& c) {
       box.read("rotation", rotation);
       box.read("half", half);
       if (centre.size() != 3 || rotation.size() != 4 || half.size() != 3)
-        box.failHere("'" + box.path("centre") + "', 'half': 3 numbers each, 'rotation': 4 (x y z w)");
+        box.failHere("'" + box.path("centre") +
+                     "', 'half': 3 numbers each, 'rotation': 4 (x y z w)");
       b.centre = Eigen::Vector3d(centre[0], centre[1], centre[2]);
       b.rotation = Eigen::Quaterniond(rotation[3], rotation[0], rotation[1], rotation[2]);
       b.half = Eigen::Vector3d(half[0], half[1], half[2]);
@@ -291,8 +296,8 @@ void writeCriticConfig(const std::string& path, const CriticConfig& c) {
       out << YAML::Key << "centre" << YAML::Value;
       detail::emitFlow(out, std::vector<double>{b.centre.x(), b.centre.y(), b.centre.z()});
       out << YAML::Key << "rotation" << YAML::Value;
-      detail::emitFlow(out, std::vector<double>{b.rotation.x(), b.rotation.y(), b.rotation.z(),
-                                                b.rotation.w()});
+      detail::emitFlow(
+          out, std::vector<double>{b.rotation.x(), b.rotation.y(), b.rotation.z(), b.rotation.w()});
       out << YAML::Key << "half" << YAML::Value;
       detail::emitFlow(out, std::vector<double>{b.half.x(), b.half.y(), b.half.z()});
       out << YAML::EndMap;

@@ -122,9 +122,12 @@ Sampler parseSampler(const std::string& name) {
 
 std::string toString(Sampler sampler) {
   switch (sampler) {
-    case Sampler::kDdim: return "ddim";
-    case Sampler::kDdpm: return "ddpm";
-    case Sampler::kVae: return "vae";
+    case Sampler::kDdim:
+      return "ddim";
+    case Sampler::kDdpm:
+      return "ddpm";
+    case Sampler::kVae:
+      return "vae";
   }
   return "?";
 }
@@ -306,9 +309,10 @@ GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
     poses.reserve(result.grasps.size());
     for (const auto& g : result.grasps) poses.push_back(g.pose);
     const CriticPerturbation& perturbation = options.critic_perturbation;
-    std::vector<double> p = options.refine_steps > 0
-                                ? refineGrasps(cloud, poses, options.refine_steps, options.seed, options.camera)
-                                : std::vector<double>{};
+    std::vector<double> p =
+        options.refine_steps > 0
+            ? refineGrasps(cloud, poses, options.refine_steps, options.seed, options.camera)
+            : std::vector<double>{};
     if (options.refine_steps == 0 || perturbation.count > 0)
       p = scoreGrasps(cloud, poses, options.seed, perturbation, options.camera);
     for (std::size_t i = 0; i < p.size(); ++i) {
@@ -323,11 +327,13 @@ GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
 namespace {
 
 /// The finite points of a cloud the critic can use (throws ModelError otherwise).
-Eigen::Matrix3Xf criticPoints(const GraspLdm::Impl& m, const Eigen::Matrix3Xf& cloud, float* min_z) {
+Eigen::Matrix3Xf criticPoints(const GraspLdm::Impl& m, const Eigen::Matrix3Xf& cloud,
+                              float* min_z) {
   if (!m.has_critic) throw ModelError("this model has no critic (critic.pt) to score grasps");
   Eigen::Matrix3Xf points = finitePoints(cloud, min_z);
   if (points.cols() < m.config.encoder.min_points) {
-    throw ModelError("cloud has " + std::to_string(points.cols()) + " finite points, the critic needs ≥ " +
+    throw ModelError("cloud has " + std::to_string(points.cols()) +
+                     " finite points, the critic needs ≥ " +
                      std::to_string(m.config.encoder.min_points));
   }
   return points;
@@ -385,7 +391,8 @@ std::vector<double> GraspLdm::scoreGrasps(const Eigen::Matrix3Xf& cloud,
     const std::vector<const Eigen::Matrix3Xf*> clouds(chunk.size(), &points);
     const std::vector<float> lowest(chunk.size(), min_z);
     const std::vector<const Eigen::Vector3d*> cameras(chunk.size(), camera ? &*camera : nullptr);
-    const CriticBatch batch = makeCriticBatch(clouds, lowest, chunk, m.critic_config, rng, false, cameras);
+    const CriticBatch batch =
+        makeCriticBatch(clouds, lowest, chunk, m.critic_config, rng, false, cameras);
     const auto prob = torch::sigmoid(m.critic->forward(batch.points, batch.features)).contiguous();
     const float* p = prob.data_ptr<float>();
     for (std::size_t j = begin; j < end; ++j) mean[j % n] += p[j - begin];
@@ -445,8 +452,8 @@ std::vector<double> GraspLdm::refineGrasps(const Eigen::Matrix3Xf& cloud,
         const float* a = pgp + (i * c.points + k) * dims;
         const Eigen::Vector3d grad_pg(a[0] / half.x(), a[1] / half.y(), a[2] / half.z());
         const Eigen::Vector3d pg = r.transpose() * (points.col(src).cast<double>() - t);
-        g_t -= r * grad_pg;           // p_g = Rᵀ (p − t − δt)
-        g_w += grad_pg.cross(pg);     // p_g = (I − [δω]×) Rᵀ (p − t)
+        g_t -= r * grad_pg;        // p_g = Rᵀ (p − t − δt)
+        g_w += grad_pg.cross(pg);  // p_g = (I − [δω]×) Rᵀ (p − t)
       }
       // The view direction's own gradient is left out: it turns with the gripper only, and the
       // steps are small enough that the points and heights dominate. So are the collision
@@ -463,12 +470,14 @@ std::vector<double> GraspLdm::refineGrasps(const Eigen::Matrix3Xf& cloud,
       logit[i] = pl[i];
     }
   };
-  auto step = [&](const Eigen::Isometry3d& pose, const Eigen::Matrix<double, 6, 1>& g, double scale) {
+  auto step = [&](const Eigen::Isometry3d& pose, const Eigen::Matrix<double, 6, 1>& g,
+                  double scale) {
     Eigen::Isometry3d out = pose;
     const Eigen::Vector3d g_t = g.head<3>(), g_w = g.tail<3>();
     if (g_t.norm() > 1e-12) out.translation() += scale * kMaxTranslation * g_t.normalized();
     if (g_w.norm() > 1e-12)
-      out.linear() = pose.linear() * Eigen::AngleAxisd(scale * kMaxRotation, g_w.normalized()).matrix();
+      out.linear() =
+          pose.linear() * Eigen::AngleAxisd(scale * kMaxRotation, g_w.normalized()).matrix();
     return out;
   };
 

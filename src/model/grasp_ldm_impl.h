@@ -26,7 +26,7 @@ struct GraspLdm::Impl {
 void saveCritic(const std::string& model_dir, GraspCritic& critic, const CriticConfig& config);
 
 /// Decoder output [1, n, ·] → grasps in the cloud's input frame (centre = PreparedCloud::centre).
-std::vector<core::Grasp> decodedToGrasps(const DecodedGrasps& decoded, const Eigen::Vector3d& centre,
-                                         const ModelConfig& config);
+std::vector<core::Grasp> decodedToGrasps(const DecodedGrasps& decoded,
+                                         const Eigen::Vector3d& centre, const ModelConfig& config);
 
 }  // namespace graspldm_ros::model

@@ -105,8 +105,8 @@ void readModelKeys(ConfigMap& node, ModelConfig& c) {
   if (const YAML::Node t = node.value("training")) {
     if (!t.IsMap()) node.fail("training", "must be a map, got " + core::yaml::describe(t));
     for (const auto& kv : t) {
-      c.training[kv.first.as<std::string>()] = kv.second.IsScalar() ? kv.second.as<std::string>()
-                                                                   : YAML::Dump(kv.second);
+      c.training[kv.first.as<std::string>()] =
+          kv.second.IsScalar() ? kv.second.as<std::string>() : YAML::Dump(kv.second);
     }
   }
 }

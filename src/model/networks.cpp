@@ -74,8 +74,7 @@ torch::Tensor FilmStackImpl::forward(torch::Tensor x, const torch::Tensor& film)
   return x;
 }
 
-CloudBatch makeCloudBatch(const std::vector<const PreparedCloud*>& clouds,
-                          const EncoderConfig& c) {
+CloudBatch makeCloudBatch(const std::vector<const PreparedCloud*>& clouds, const EncoderConfig& c) {
   const auto b = static_cast<std::int64_t>(clouds.size());
   CloudBatch batch;
   batch.points = torch::empty({b, c.num_points, 3});
@@ -115,7 +114,8 @@ torch::Tensor PointEncoderImpl::forward(const CloudBatch& batch) {
   // Level 1: kNN groups of the points around the first m1 (FPS) points.
   const auto offsets1 = torch::arange(b, torch::kLong).mul(n).view({b, 1, 1});
   const auto index1 = (batch.sa1_groups + offsets1).view({-1});
-  const auto grouped1 = batch.points.reshape({b * n, 3}).index_select(0, index1).view({b, m1, k1, 3});
+  const auto grouped1 =
+      batch.points.reshape({b * n, 3}).index_select(0, index1).view({b, m1, k1, 3});
   const auto centroids1 = batch.points.narrow(1, 0, m1).contiguous();
   const auto rel1 = (grouped1 - centroids1.unsqueeze(2)) * kLocalScale1;
   const auto f1 = torch::amax(sa1->forward(rel1), {2});  // [B, M1, C1]
@@ -177,8 +177,8 @@ DecodedGrasps GraspVaeImpl::decode(const torch::Tensor& z, const torch::Tensor& 
 
 torch::Tensor timeFeatures(const torch::Tensor& t, int features, int max_period) {
   const int half = features / 2;
-  const auto freqs =
-      torch::exp(torch::arange(half, torch::kFloat) * (-std::log(static_cast<double>(max_period)) / half));
+  const auto freqs = torch::exp(torch::arange(half, torch::kFloat) *
+                                (-std::log(static_cast<double>(max_period)) / half));
   const auto args = t.unsqueeze(-1) * freqs;
   return torch::cat({torch::sin(args), torch::cos(args)}, -1);
 }
@@ -232,8 +232,7 @@ DiffusionSchedule::DiffusionSchedule(const DiffusionConfig& c) : steps(c.steps) 
       const double v = std::cos((t / steps + s) / (1 + s) * M_PI / 2);
       return v * v;
     };
-    for (int i = 0; i < steps; ++i)
-      betas[i] = std::min(0.999, 1.0 - f(i + 1) / f(i));
+    for (int i = 0; i < steps; ++i) betas[i] = std::min(0.999, 1.0 - f(i + 1) / f(i));
   }
   double prod = 1.0;
   for (int i = 0; i < steps; ++i) {
@@ -269,9 +268,8 @@ torch::Tensor sampleLatents(Denoiser& denoiser, const DiffusionSchedule& schedul
   torch::Tensor x = torch::randn({1, n, latent}, generator, torch::kFloat);
   if (settings.temperature != 1.0) x = x * settings.temperature;
   const auto shape_hidden = denoiser->shapeHidden(shape).unsqueeze(1);  // once per object
-  const std::vector<int> ts =
-      settings.ddpm ? ddimTimesteps(schedule.steps, schedule.steps)
-                    : ddimTimesteps(schedule.steps, settings.steps);
+  const std::vector<int> ts = settings.ddpm ? ddimTimesteps(schedule.steps, schedule.steps)
+                                            : ddimTimesteps(schedule.steps, settings.steps);
   const auto& ac = schedule.alphas_cumprod;
   for (std::size_t i = 0; i < ts.size(); ++i) {
     const int t = ts[i];
@@ -325,8 +323,8 @@ torch::Tensor GraspCriticImpl::forward(const torch::Tensor& points, const torch:
 
 CriticBatch makeCriticBatch(const std::vector<const Eigen::Matrix3Xf*>& clouds,
                             const std::vector<float>& min_z,
-                            const std::vector<Eigen::Isometry3d>& grasps, const CriticConfig& config,
-                            std::mt19937_64& rng, bool with_sources,
+                            const std::vector<Eigen::Isometry3d>& grasps,
+                            const CriticConfig& config, std::mt19937_64& rng, bool with_sources,
                             const std::vector<const Eigen::Vector3d*>& cameras) {
   const auto n = static_cast<std::int64_t>(grasps.size());
   const int dims = criticPointDims(config), features = criticFeatureCount(config);

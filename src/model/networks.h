@@ -115,7 +115,8 @@ struct DenoiserImpl : torch::nn::Module {
   torch::Tensor predict(const torch::Tensor& x, const torch::Tensor& t, const torch::Tensor& shape);
   int time_features = 64;
   int max_period = 1000;
-  torch::nn::Linear in_proj{nullptr}, time1{nullptr}, time2{nullptr}, shape_proj{nullptr}, out{nullptr};
+  torch::nn::Linear in_proj{nullptr}, time1{nullptr}, time2{nullptr}, shape_proj{nullptr},
+      out{nullptr};
   FilmStack blocks{nullptr};
   torch::nn::LayerNorm out_norm{nullptr};
 };
@@ -141,10 +142,10 @@ struct GraspLdmNetImpl : torch::nn::Module {
 TORCH_MODULE(GraspLdmNet);
 
 struct SamplerSettings {
-  int steps = 10;        ///< DDIM steps (clamped to T)
-  double eta = 0.0;      ///< DDIM stochasticity: 0 deterministic, 1 = DDPM's posterior variance
-  bool ddpm = false;     ///< ancestral DDPM over all T steps (ignores steps / eta)
-  bool clip = true;      ///< clip the predicted clean latent to ±config.clip every step
+  int steps = 10;     ///< DDIM steps (clamped to T)
+  double eta = 0.0;   ///< DDIM stochasticity: 0 deterministic, 1 = DDPM's posterior variance
+  bool ddpm = false;  ///< ancestral DDPM over all T steps (ignores steps / eta)
+  bool clip = true;   ///< clip the predicted clean latent to ±config.clip every step
   /// Scale of the initial noise x_T ~ N(0, τ² I): τ < 1 trades diversity for samples nearer the
   /// modes of the learned grasp distribution (low-temperature sampling).
   double temperature = 1.0;
@@ -171,8 +172,8 @@ TORCH_MODULE(GraspCritic);
 /// (cropForCritic for each); `cameras` (empty, or one entry per item, nullptr = unknown) feeds
 /// the view features of a critic that has them.
 struct CriticBatch {
-  torch::Tensor points;    ///< [N, K, criticPointDims]
-  torch::Tensor features;  ///< [N, criticFeatureCount]
+  torch::Tensor points;      ///< [N, K, criticPointDims]
+  torch::Tensor features;    ///< [N, criticFeatureCount]
   std::vector<int> sources;  ///< N × K cloud columns behind the slots (with_sources only)
 };
 CriticBatch makeCriticBatch(const std::vector<const Eigen::Matrix3Xf*>& clouds,

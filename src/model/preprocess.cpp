@@ -67,8 +67,7 @@ PreparedCloud prepareCloud(const Eigen::Matrix3Xf& cloud, const ModelConfig& con
   out.finite_points = static_cast<int>(finite.size());
   if (out.finite_points < std::max(1, enc.min_points)) {
     throw ModelError("cloud has " + std::to_string(out.finite_points) +
-                     " finite points; the model needs at least " +
-                     std::to_string(enc.min_points));
+                     " finite points; the model needs at least " + std::to_string(enc.min_points));
   }
   Eigen::Matrix3Xf pts(3, finite.size());
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();

@@ -38,14 +38,16 @@ void TrainConfig::validate() const {
   if (!(success_fraction > 0 && success_fraction <= 1)) fail("success_fraction must be in (0, 1]");
   for (const StageConfig* s : {&vae, &ldm}) {
     if (s->steps < 0) fail("steps must be ≥ 0");
-    if (!(s->lr > 0) || !(s->lr_gamma > 0) || !(s->grad_clip > 0)) fail("lr, lr_gamma, grad_clip > 0");
+    if (!(s->lr > 0) || !(s->lr_gamma > 0) || !(s->grad_clip > 0))
+      fail("lr, lr_gamma, grad_clip > 0");
     if (!(s->ema >= 0 && s->ema < 1)) fail("ema must be in [0, 1)");
   }
   if (!(kl_start > 0) || !(kl_end >= 0)) fail("kl_start > 0 and kl_end ≥ 0");
   if (!(kl_anneal_fraction >= 0 && kl_anneal_fraction <= 1)) fail("kl_anneal_fraction in [0, 1]");
   if (classification_loss != "focal" && classification_loss != "bce")
     fail("classification_loss must be focal or bce");
-  if (!(focal_alpha > 0 && focal_alpha < 1) || focal_gamma < 0) fail("focal_alpha in (0,1), gamma ≥ 0");
+  if (!(focal_alpha > 0 && focal_alpha < 1) || focal_gamma < 0)
+    fail("focal_alpha in (0,1), gamma ≥ 0");
   if (log_every < 1 || checkpoint_every < 1 || validation_every < 0) fail("intervals must be ≥ 1");
   if (val_views_per_object < 1 || val_grasps_per_view < 1) fail("validation sizes must be ≥ 1");
 }
@@ -134,7 +136,8 @@ std::vector<PreparedObject> prepareObjects(const std::vector<TrainingObject>& ob
   for (const auto& o : objects) {
     PreparedObject p;
     p.object = &o;
-    for (std::size_t i = 0; i < o.grasps.size(); ++i) (o.success[i] ? p.successes : p.failures).push_back(static_cast<int>(i));
+    for (std::size_t i = 0; i < o.grasps.size(); ++i)
+      (o.success[i] ? p.successes : p.failures).push_back(static_cast<int>(i));
     for (const auto& v : o.views) {
       if (static_cast<int>(p.views.size()) >= max_views) break;
       try {
@@ -208,9 +211,10 @@ Batch makeBatch(const std::vector<Pick>& picks, const ModelConfig& config) {
       for (int q = 0; q < 5; ++q) {
         const float v = o.qualities[k][q];
         if (!std::isfinite(v)) continue;
-        pq[row * 5 + q] = qualityIsProbability(q)
-                              ? (v > 0.5f ? 1.0f : 0.0f)
-                              : static_cast<float>((v - config.quality_mean[q]) / config.quality_std[q]);
+        pq[row * 5 + q] =
+            qualityIsProbability(q)
+                ? (v > 0.5f ? 1.0f : 0.0f)
+                : static_cast<float>((v - config.quality_mean[q]) / config.quality_std[q]);
         pqm[row * 5 + q] = 1.0f;
       }
     }
@@ -250,7 +254,8 @@ class BatchSampler {
       auto draw = [&rng](const std::vector<int>& from) {
         return from[std::uniform_int_distribution<std::size_t>(0, from.size() - 1)(rng)];
       };
-      for (int k = 0; k < g; ++k) p.grasps.push_back(draw(k < num_success ? o.successes : o.failures));
+      for (int k = 0; k < g; ++k)
+        p.grasps.push_back(draw(k < num_success ? o.successes : o.failures));
       picks.push_back(std::move(p));
     }
     return picks;
@@ -292,7 +297,8 @@ torch::Tensor classificationLoss(const torch::Tensor& logit, const torch::Tensor
 }
 
 /// Per-grasp reconstruction error [B, G] (TCP + nearer rotation + width where known).
-torch::Tensor reconstructionError(const DecodedGrasps& d, const Batch& batch, const TrainConfig& c) {
+torch::Tensor reconstructionError(const DecodedGrasps& d, const Batch& batch,
+                                  const TrainConfig& c) {
   const int rd = c.model.rotation == "mrp" ? 3 : 6;
   const auto t_err = (d.translation - batch.grasp.narrow(-1, 0, 3)).pow(2).sum(-1);
   const auto r_err = torch::min((d.rotation - batch.grasp.narrow(-1, 3, rd)).pow(2).sum(-1),
@@ -325,8 +331,9 @@ VaeLosses vaeLosses(GraspLdmNet& net, const Batch& batch, const TrainConfig& c, 
   return l;
 }
 
-torch::Tensor denoisingLoss(GraspLdmNet& net, const Batch& batch, const torch::Tensor& alphas_cumprod,
-                            int steps, at::Generator* generator) {
+torch::Tensor denoisingLoss(GraspLdmNet& net, const Batch& batch,
+                            const torch::Tensor& alphas_cumprod, int steps,
+                            at::Generator* generator) {
   torch::Tensor shape, x0;
   {
     torch::NoGradGuard no_grad;  // stage-1 networks are frozen
@@ -351,10 +358,10 @@ torch::Tensor denoisingLoss(GraspLdmNet& net, const Batch& batch, const torch::T
 
 using detail::Accumulator;
 using detail::CheckpointState;
-using detail::RunState;
 using detail::loadCheckpoint;
 using detail::lossColumns;
 using detail::peekCheckpoint;
+using detail::RunState;
 using detail::saveCheckpoint;
 
 // ---- EMA, LR ---------------------------------------------------------------------------------
@@ -437,10 +444,12 @@ ValidationSet makeValidationSet(const std::vector<PreparedObject>& objects, cons
       p.view = static_cast<int>(view);
       p.angle = 0.0;
       const int g = c.val_grasps_per_view;
-      const int ns = o.failures.empty() ? g : std::clamp(static_cast<int>(std::lround(g * 0.5)), 1, g);
+      const int ns =
+          o.failures.empty() ? g : std::clamp(static_cast<int>(std::lround(g * 0.5)), 1, g);
       for (int k = 0; k < g; ++k) {
         const auto& from = k < ns ? o.successes : o.failures;
-        p.grasps.push_back(from[std::uniform_int_distribution<std::size_t>(0, from.size() - 1)(rng)]);
+        p.grasps.push_back(
+            from[std::uniform_int_distribution<std::size_t>(0, from.size() - 1)(rng)]);
       }
       current.push_back(std::move(p));
       if (static_cast<int>(current.size()) == c.objects_per_batch) {
@@ -539,7 +548,8 @@ void addGenerationCheck(GraspLdm::Impl& m, const std::vector<Pick>& picks,
     const Pick& p = picks[b];
     const TrainingObject& o = *p.object->object;
     const PreparedCloud& cloud = p.object->views[p.view];
-    const Eigen::Isometry3d frame = Eigen::Translation3d(-cloud.centre) * o.views[p.view].world_from_object;
+    const Eigen::Isometry3d frame =
+        Eigen::Translation3d(-cloud.centre) * o.views[p.view].world_from_object;
     std::vector<Eigen::Isometry3d> goods;
     for (int k : p.object->successes) goods.push_back(frame * o.grasps[k]);
     const auto view_shape = shape.narrow(0, static_cast<std::int64_t>(b), 1);
@@ -550,7 +560,8 @@ void addGenerationCheck(GraspLdm::Impl& m, const std::vector<Pick>& picks,
     const auto z_prior = torch::randn({1, 32, c.model.vae.latent}, gen, torch::kFloat);
     for (int source = 0; source < 2; ++source) {
       const auto z = source == 0 ? x * net->latent_std + net->latent_mean : z_prior;
-      const auto grasps = decodedToGrasps(net->vae->decode(z, view_shape), Eigen::Vector3d::Zero(), c.model);
+      const auto grasps =
+          decodedToGrasps(net->vae->decode(z, view_shape), Eigen::Vector3d::Zero(), c.model);
       for (const auto& g : grasps) {
         const bool ok = nearSuccess(g.pose, goods, c.model.tcp_depth);
         (source == 0 ? s.gen_ok : s.vae_ok) += ok ? 1 : 0;
@@ -566,8 +577,8 @@ ValidationMetrics validate(GraspLdm& model, const ValidationSet& set, const Trai
   GraspLdmNet& net = m.net;
   torch::NoGradGuard no_grad;
   ValidationSums sums;
-  const auto ac = torch::tensor(std::vector<float>(m.schedule.alphas_cumprod.begin(),
-                                                   m.schedule.alphas_cumprod.end()));
+  const auto ac = torch::tensor(
+      std::vector<float>(m.schedule.alphas_cumprod.begin(), m.schedule.alphas_cumprod.end()));
   // One generator for the denoising loss and the samples, seeded: validation never moves the
   // training's random streams and gives the same numbers for the same weights.
   at::Generator gen = at::detail::createCPUGenerator(c.seed + 999);
@@ -593,8 +604,15 @@ std::vector<std::string> trainingHeader() {
 }
 
 std::vector<std::string> validationHeader() {
-  return {"step", "stage", "val_accuracy", "val_reconstruction", "val_translation_mm",
-          "val_rotation_deg", "val_denoising", "val_generation_precision", "val_vae_precision"};
+  return {"step",
+          "stage",
+          "val_accuracy",
+          "val_reconstruction",
+          "val_translation_mm",
+          "val_rotation_deg",
+          "val_denoising",
+          "val_generation_precision",
+          "val_vae_precision"};
 }
 
 void computeQualityNormalisation(const std::vector<TrainingObject>& objects, ModelConfig& config) {
@@ -693,8 +711,7 @@ class TrainingRun {
                   torch::optim::Adam& opt, Ema& ema, std::mt19937_64& rng, int start_step);
   std::map<std::string, double> optimise(int stage, int step, const StageConfig& sc,
                                          const std::vector<torch::Tensor>& params,
-                                         torch::optim::Adam& opt, std::mt19937_64& rng,
-                                         double& kl);
+                                         torch::optim::Adam& opt, std::mt19937_64& rng, double& kl);
   void logRow(int global_step, int stage, double lr, double kl, double rate);
   void runValidation(int global_step, int stage, bool write_row = true);
   void saveModel();
@@ -754,8 +771,8 @@ TrainingRun::TrainingRun(const TrainConfig& config, const TrainingSet& data,
   findCheckpoint();
   openLogs();
   summary_.num_parameters = countParameters(*net_);
-  ac_tensor_ = torch::tensor(std::vector<float>(m().schedule.alphas_cumprod.begin(),
-                                                m().schedule.alphas_cumprod.end()));
+  ac_tensor_ = torch::tensor(
+      std::vector<float>(m().schedule.alphas_cumprod.begin(), m().schedule.alphas_cumprod.end()));
   sampler_ = std::make_unique<BatchSampler>(train_objects_, c_);
 }
 
@@ -775,7 +792,8 @@ void TrainingRun::createNetworks() {
 void TrainingRun::prepareData() {
   train_objects_ = prepareObjects(data_.train, c_.model, 1 << 30);
   val_objects_ = prepareObjects(data_.val, c_.model, c_.val_views_per_object);
-  if (train_objects_.empty()) throw ModelError("no usable training objects (views with enough points and successes)");
+  if (train_objects_.empty())
+    throw ModelError("no usable training objects (views with enough points and successes)");
   std::size_t train_views = 0;
   for (const auto& o : train_objects_) train_views += o.views.size();
   const int epoch_steps = std::max<int>(1, static_cast<int>(train_views / c_.objects_per_batch));
@@ -783,21 +801,23 @@ void TrainingRun::prepareData() {
   val_every_ = c_.validation_every > 0 ? c_.validation_every : std::max(epoch_steps, 100);
   val_set_ = makeValidationSet(val_objects_, c_);
   log_ << "[train] " << train_objects_.size() << " train objects (" << train_views << " views), "
-       << val_objects_.size() << " val objects; " << countParameters(*net_) << " parameters; epoch = "
-       << epoch_steps << " steps\n";
+       << val_objects_.size() << " val objects; " << countParameters(*net_)
+       << " parameters; epoch = " << epoch_steps << " steps\n";
 }
 
 /// Resume: which stage / step the checkpoint holds.
 void TrainingRun::findCheckpoint() {
   resume_ = options_.resume && fs::exists(ckpt_path_);
-  if (options_.resume && !resume_) log_ << "[train] --resume: no checkpoint in " << out_dir_ << ", starting fresh\n";
+  if (options_.resume && !resume_)
+    log_ << "[train] --resume: no checkpoint in " << out_dir_ << ", starting fresh\n";
   if (!resume_) return;
   try {
     state_ = peekCheckpoint(ckpt_path_);
   } catch (const std::exception& e) {
     throw ModelError(ckpt_path_ + ": corrupt checkpoint (" + firstLine(e) + ")");
   }
-  log_ << "[train] resuming from " << ckpt_path_ << " (stage " << state_.stage << ", step " << state_.step << ")\n";
+  log_ << "[train] resuming from " << ckpt_path_ << " (stage " << state_.stage << ", step "
+       << state_.step << ")\n";
 }
 
 /// training.csv and validation.csv; a resumed run drops the rows after its checkpoint.
@@ -808,7 +828,8 @@ void TrainingRun::openLogs() {
     detail::truncateCsv(out_dir_ + "/validation.csv", resume_global);
   }
   csv_ = std::make_unique<report::CsvWriter>(out_dir_ + "/training.csv", trainingHeader(), resume_);
-  val_csv_ = std::make_unique<report::CsvWriter>(out_dir_ + "/validation.csv", validationHeader(), resume_);
+  val_csv_ = std::make_unique<report::CsvWriter>(out_dir_ + "/validation.csv", validationHeader(),
+                                                 resume_);
 }
 
 TrainSummary TrainingRun::run() {
@@ -822,7 +843,8 @@ TrainSummary TrainingRun::run() {
   }
   summary_.vae_steps = c_.vae.steps;
   summary_.ldm_steps = c_.ldm.steps;
-  summary_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
+  summary_.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
   saveModel();
   if (options_.plots) writePlots(out_dir_, log_);
   return summary_;
@@ -834,8 +856,9 @@ bool TrainingRun::runStage(int stage) {
   const StageConfig& sc = stage == 1 ? c_.vae : c_.ldm;
   if (resume_ && state_.stage > stage) return true;  // stage 1 finished before the kill
   const bool restore = resume_ && state_.stage == stage;
-  const std::vector<std::string> prefixes =
-      stage == 1 ? std::vector<std::string>{"encoder.", "vae."} : std::vector<std::string>{"denoiser."};
+  const std::vector<std::string> prefixes = stage == 1
+                                                ? std::vector<std::string>{"encoder.", "vae."}
+                                                : std::vector<std::string>{"denoiser."};
   if (stage == 2 && !restore) standardiseLatents();
   const auto params = stageParameters(net_, stage);
   torch::optim::Adam opt(params, torch::optim::AdamOptions(sc.lr));
@@ -925,10 +948,12 @@ bool TrainingRun::trainSteps(int stage, const StageConfig& sc,
     const int global = offset + done;
     bar.add();
     if (done % c_.log_every == 0 || done == sc.steps) {
-      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - interval_start).count();
+      const double secs =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - interval_start).count();
       const double rate = acc_.count / std::max(1e-9, secs);
       interval_start = std::chrono::steady_clock::now();
-      bar.setSuffix((stage == 1 ? "loss " + fmt(acc_.mean("vae_total"), 3) : "loss " + fmt(acc_.mean("denoising"), 3)));
+      bar.setSuffix((stage == 1 ? "loss " + fmt(acc_.mean("vae_total"), 3)
+                                : "loss " + fmt(acc_.mean("denoising"), 3)));
       logRow(global, stage, lr, kl, rate);
     }
     if (done % val_every_ == 0 || done == sc.steps) {
@@ -936,7 +961,8 @@ bool TrainingRun::trainSteps(int stage, const StageConfig& sc,
       runValidation(global, stage);
     }
     ++steps_this_run_;
-    const bool stop = options_.stop_after_steps >= 0 && steps_this_run_ >= options_.stop_after_steps;
+    const bool stop =
+        options_.stop_after_steps >= 0 && steps_this_run_ >= options_.stop_after_steps;
     if (done % c_.checkpoint_every == 0 || done == sc.steps || stop) {
       saveCheckpoint(ckpt_path_, net_, m().net, opt, stage, done, rng, sampler_->order(), acc_);
     }
@@ -948,7 +974,8 @@ bool TrainingRun::trainSteps(int stage, const StageConfig& sc,
     }
   }
   bar.finish();
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - stage_start).count();
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - stage_start).count();
   const int ran = sc.steps - start_step;
   (stage == 1 ? summary_.vae_steps_per_s : summary_.ldm_steps_per_s) = ran / std::max(1e-9, secs);
   log_ << "[train] stage " << stage << ": " << ran << " steps in " << fmt(secs, 4) << " s ("
@@ -960,8 +987,8 @@ bool TrainingRun::trainSteps(int stage, const StageConfig& sc,
 /// of stage 1, NaN in stage 2).
 std::map<std::string, double> TrainingRun::optimise(int stage, int step, const StageConfig& sc,
                                                     const std::vector<torch::Tensor>& params,
-                                                    torch::optim::Adam& opt,
-                                                    std::mt19937_64& rng, double& kl) {
+                                                    torch::optim::Adam& opt, std::mt19937_64& rng,
+                                                    double& kl) {
   const Batch batch = makeBatch(sampler_->sample(rng, stage == 2), c_.model);
   std::map<std::string, double> values;
   torch::Tensor total;
@@ -1023,8 +1050,10 @@ void TrainingRun::saveModel() {
   m.config.training["vae_steps"] = std::to_string(c_.vae.steps);
   m.config.training["ldm_steps"] = std::to_string(c_.ldm.steps);
   // Speeds of the stages that ran in this process (a resumed run keeps what it can measure).
-  if (summary_.vae_steps_per_s > 0) m.config.training["vae_steps_per_s"] = fmt(summary_.vae_steps_per_s);
-  if (summary_.ldm_steps_per_s > 0) m.config.training["ldm_steps_per_s"] = fmt(summary_.ldm_steps_per_s);
+  if (summary_.vae_steps_per_s > 0)
+    m.config.training["vae_steps_per_s"] = fmt(summary_.vae_steps_per_s);
+  if (summary_.ldm_steps_per_s > 0)
+    m.config.training["ldm_steps_per_s"] = fmt(summary_.ldm_steps_per_s);
   m.config.training["threads"] = std::to_string(c_.threads);
   m.config.training["batch"] = std::to_string(c_.objects_per_batch) + " objects x " +
                                std::to_string(c_.grasps_per_object) + " grasps";

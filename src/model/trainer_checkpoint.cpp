@@ -12,8 +12,9 @@
 namespace graspldm_ros::model::detail {
 
 const std::vector<std::string>& lossColumns() {
-  static const std::vector<std::string> c{"classification", "reconstruction", "kld", "latent",
-                                          "quality", "denoising", "vae_total", "ldm_total"};
+  static const std::vector<std::string> c{"classification", "reconstruction", "kld",
+                                          "latent",         "quality",        "denoising",
+                                          "vae_total",      "ldm_total"};
   return c;
 }
 
@@ -65,7 +66,8 @@ CheckpointState peekCheckpoint(const std::string& path) {
   torch::Tensor stage, step;
   archive.read("stage", stage);
   archive.read("step", step);
-  return {static_cast<int>(stage.item<std::int64_t>()), static_cast<int>(step.item<std::int64_t>())};
+  return {static_cast<int>(stage.item<std::int64_t>()),
+          static_cast<int>(step.item<std::int64_t>())};
 }
 
 bool loadCheckpoint(const std::string& path, GraspLdmNet& net, GraspLdmNet& ema,

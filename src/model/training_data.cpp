@@ -88,8 +88,8 @@ TrainingSet loadTrainingSet(const std::string& dir, int* skipped) {
       t.grasps.push_back(pose);
       t.success.push_back((*label)[i] > 0.5 ? 1 : 0);
       t.width.push_back(at(width, i));
-      t.qualities.push_back({static_cast<float>(t.success.back()), at(eps, i), at(fc, i),
-                             at(vol, i), at(dist, i)});
+      t.qualities.push_back(
+          {static_cast<float>(t.success.back()), at(eps, i), at(fc, i), at(vol, i), at(dist, i)});
     }
     for (const auto& v : object.views) {
       if (v.points.cols() == 0) continue;
@@ -171,8 +171,8 @@ TrainingSet makeToyTrainingSet(int train_objects, int val_objects, int views_per
   const double finger_reach = 0.04;  // TCP at most this deep behind the first surface
   for (int o = 0; o < train_objects + val_objects; ++o) {
     Box box;
-    box.half = Eigen::Vector3d(0.012 + 0.02 * uni(rng), 0.02 + 0.035 * uni(rng),
-                               0.03 + 0.05 * uni(rng));
+    box.half =
+        Eigen::Vector3d(0.012 + 0.02 * uni(rng), 0.02 + 0.035 * uni(rng), 0.03 + 0.05 * uni(rng));
     TrainingObject t;
     t.name = "box_" + std::to_string(o);
     const Eigen::Vector3d centre(0, 0, box.half.z());
@@ -196,7 +196,8 @@ TrainingSet makeToyTrainingSet(int train_objects, int val_objects, int views_per
         // Most candidates near a reachable surface, as an antipodal sampler would propose.
         for (int k = 0; k < 3; ++k) tcp[k] = centre[k] + (2 * uni(rng) - 1) * (box.half[k] - 0.004);
         const double depth = 0.004 + (finger_reach - 0.002) * uni(rng);
-        tcp[approach_axis] = centre[approach_axis] - approach_sign * (box.half[approach_axis] - depth);
+        tcp[approach_axis] =
+            centre[approach_axis] - approach_sign * (box.half[approach_axis] - depth);
       }
       Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
       pose.linear() = r;
@@ -217,14 +218,15 @@ TrainingSet makeToyTrainingSet(int train_objects, int val_objects, int views_per
       const Eigen::Vector3d axis_dir = r.col(0);
       const double dist = (rel - rel.dot(axis_dir) * axis_dir).norm();
       const float eps = ok ? static_cast<float>(0.2 * (1 - std::min(1.0, offset))) : 0.0f;
-      t.qualities.push_back({ok ? 1.0f : 0.0f, eps, ok ? 1.0f : 0.0f, eps * eps,
-                             static_cast<float>(dist)});
+      t.qualities.push_back(
+          {ok ? 1.0f : 0.0f, eps, ok ? 1.0f : 0.0f, eps * eps, static_cast<float>(dist)});
     }
     for (int k = 0; k < views_per_object; ++k) {
       Eigen::Isometry3d w = Eigen::Isometry3d::Identity();
       w.linear() = Eigen::AngleAxisd(2 * M_PI * uni(rng), Eigen::Vector3d::UnitZ()).matrix();
       w.translation() = Eigen::Vector3d(0.2 * uni(rng) - 0.1, 0.2 * uni(rng) - 0.1, 0.0);
-      t.views.push_back({sampleBoxView(box, w, camera, 600 + static_cast<int>(400 * uni(rng)), rng), w, camera});
+      t.views.push_back(
+          {sampleBoxView(box, w, camera, 600 + static_cast<int>(400 * uni(rng)), rng), w, camera});
     }
     t.validate();
     (o < train_objects ? set.train : set.val).push_back(std::move(t));

@@ -115,9 +115,10 @@ class EvaluatorNode {
     if (config.threads < 1 || service_threads < 1 || max_grasps_ < 1 || !(max_mesh_mib > 0) ||
         !(cache_mib >= 0) || !(busy_timeout_ >= 0) || !(tf_timeout_ >= 0) ||
         !(config.density > 0) || !(config.friction > 0)) {
-      throw std::runtime_error("~threads, ~service_threads, ~max_grasps must be at least 1, "
-                               "~max_mesh_mib, ~density, ~friction positive, ~cache_mib, "
-                               "~busy_timeout, ~tf_timeout not negative");
+      throw std::runtime_error(
+          "~threads, ~service_threads, ~max_grasps must be at least 1, "
+          "~max_mesh_mib, ~density, ~friction positive, ~cache_mib, "
+          "~busy_timeout, ~tf_timeout not negative");
     }
     max_mesh_bytes_ = static_cast<std::uintmax_t>(max_mesh_mib * (1 << 20));
     config.cache_bytes = static_cast<std::size_t>(cache_mib * (1 << 20));
@@ -179,7 +180,8 @@ class EvaluatorNode {
       response.message = "evaluation failed: out of memory";
     } catch (const std::exception& e) {
       const std::string what = e.what();
-      response.message = "evaluation failed: " + what.substr(0, std::min<std::size_t>(what.find('\n'), 300));
+      response.message =
+          "evaluation failed: " + what.substr(0, std::min<std::size_t>(what.find('\n'), 300));
     }
     if (!response.success) response.results.clear();
     response.message = conv::replyText(response.message);
@@ -207,8 +209,8 @@ class EvaluatorNode {
     const std::string gripper = request.grasps.gripper.empty() ? "panda" : request.grasps.gripper;
     const auto found = evaluators_.find(gripper);
     if (found == evaluators_.end()) {
-      throw RequestError("unknown gripper '" + gripper.substr(0, 64) + "' (loaded: " +
-                         loadedNames() + ")");
+      throw RequestError("unknown gripper '" + gripper.substr(0, 64) +
+                         "' (loaded: " + loadedNames() + ")");
     }
     ge::GraspEvaluator& evaluator = *found->second;
     if (request.mesh_path.empty() && request.object_name.empty()) {
@@ -240,7 +242,8 @@ class EvaluatorNode {
     } else {
       if (request.object_name.size() > 256 ||
           request.object_name.find_first_not_of(
-              "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_") != std::string::npos) {
+              "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_") !=
+              std::string::npos) {
         throw RequestError("object_name must be a world object's frame name (letters, digits, _)");
       }
       const std::string param = sim_world_ns_ + "/object_meshes/" + request.object_name;
@@ -304,7 +307,8 @@ class EvaluatorNode {
     summary.precision(3);
     summary << results.size() << " grasps: " << successes << " succeeded, " << collisions
             << " collide, " << invalid << " invalid";
-    if (skipped > 0) summary << ", " << skipped << " not evaluated (~time_budget " << time_budget_ << " s)";
+    if (skipped > 0)
+      summary << ", " << skipped << " not evaluated (~time_budget " << time_budget_ << " s)";
     summary << " ("
             << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
             << " s)";

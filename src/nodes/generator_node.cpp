@@ -122,8 +122,9 @@ class GeneratorNode {
     if (threads < 1 || service_threads < 1 || max_points < 1 || !(cloud_limits_.max_range > 0) ||
         limits_.max_grasps < 1 || limits_.max_sampling_rounds < 1 ||
         limits_.max_sampling_steps < 1 || !(busy_timeout_ >= 0) || !(tf_timeout_ >= 0)) {
-      throw std::runtime_error("~threads, ~service_threads, ~max_* must be at least 1 and "
-                               "~max_point_range, ~busy_timeout, ~tf_timeout not negative");
+      throw std::runtime_error(
+          "~threads, ~service_threads, ~max_* must be at least 1 and "
+          "~max_point_range, ~busy_timeout, ~tf_timeout not negative");
     }
     cloud_limits_.max_points = static_cast<std::size_t>(max_points);
     gen::validateOptions(defaults_);  // a bad parameter fails at start-up, not per request
@@ -131,11 +132,12 @@ class GeneratorNode {
 
     gm::setNumThreads(threads);
     std::shared_ptr<const gm::GraspLdm> model = gm::GraspLdm::load(model_dir);
-    const std::string model_gripper = model->info().gripper.empty() ? "panda" : model->info().gripper;
+    const std::string model_gripper =
+        model->info().gripper.empty() ? "panda" : model->info().gripper;
     if (!gripper_set) gripper = model_gripper;
-    generator_ = std::make_unique<gen::GraspGenerator>(
-        model, gc::GripperModel::load(gripper, urdf_dir),
-        gc::GripperModel::load(model_gripper, urdf_dir));
+    generator_ =
+        std::make_unique<gen::GraspGenerator>(model, gc::GripperModel::load(gripper, urdf_dir),
+                                              gc::GripperModel::load(model_gripper, urdf_dir));
     outline_ = gen::outlineDimensions(generator_->gripper());
 
     objects_sub_ = nh.subscribe("perception_node/objects", 1, &GeneratorNode::onObjects, this);
@@ -155,10 +157,12 @@ class GeneratorNode {
     service_ = pnh.advertiseService(service_options);
     service_spinner_ = std::make_unique<ros::AsyncSpinner>(service_threads, &service_queue_);
     service_spinner_->start();
-    ROS_INFO("generator_node: model %s (%s, %lld parameters), grasps for %s, %d thread(s); "
-             "objects from %s", model_dir.c_str(), model_gripper.c_str(),
-             static_cast<long long>(model->info().num_parameters), gripper.c_str(), threads,
-             objects_sub_.getTopic().c_str());
+    ROS_INFO(
+        "generator_node: model %s (%s, %lld parameters), grasps for %s, %d thread(s); "
+        "objects from %s",
+        model_dir.c_str(), model_gripper.c_str(),
+        static_cast<long long>(model->info().num_parameters), gripper.c_str(), threads,
+        objects_sub_.getTopic().c_str());
   }
 
   ~GeneratorNode() {
@@ -198,16 +202,18 @@ class GeneratorNode {
   }
 
   /// The request's cloud, or the cloud of the requested detected object.
-  sensor_msgs::PointCloud2 requestCloud(const graspldm_ros::GenerateGrasps::Request& request,
-                                        const graspldm_ros::DetectedObjectsConstPtr& objects) const {
+  sensor_msgs::PointCloud2 requestCloud(
+      const graspldm_ros::GenerateGrasps::Request& request,
+      const graspldm_ros::DetectedObjectsConstPtr& objects) const {
     // 64 bits: width × height may wrap to 0 in 32 and hide a cloud behind object_id.
     if (static_cast<std::uint64_t>(request.cloud.width) * request.cloud.height > 0 ||
         !request.cloud.data.empty()) {
       return request.cloud;
     }
     if (request.object_id < 0) {
-      throw RequestError("the request has an empty cloud and no object_id: give a cloud or the id "
-                         "of a detected object");
+      throw RequestError(
+          "the request has an empty cloud and no object_id: give a cloud or the id "
+          "of a detected object");
     }
     if (!objects) {
       throw RequestError("the request has an empty cloud, and no DetectedObjects arrived yet on " +
@@ -276,8 +282,9 @@ class GeneratorNode {
     // told why instead of queueing behind a long request.
     std::unique_lock<std::timed_mutex> model_lock(model_mutex_, std::defer_lock);
     if (!model_lock.try_lock_for(std::chrono::duration<double>(busy_timeout_))) {
-      const double running = std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                                           running_since_.load()).count();
+      const double running =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - running_since_.load())
+              .count();
       char buffer[200];
       std::snprintf(buffer, sizeof buffer,
                     "busy: another request has been generating for %.1f s (each is limited to "
@@ -341,16 +348,19 @@ class GeneratorNode {
       for (gc::Grasp& g : grasps) g.pose = target_from_cloud * g.pose;
       // The transform is finite (tf checks it), but a reply must never carry a NaN.
       const std::size_t dropped = gen::dropNonFinite(grasps);
-      if (grasps.empty()) throw RequestError("no finite grasp left after the transform to '" + target + "'");
+      if (grasps.empty())
+        throw RequestError("no finite grasp left after the transform to '" + target + "'");
       std_msgs::Header header;
       header.frame_id = target;
       header.stamp = cloud.header.stamp.isZero() ? ros::Time::now() : cloud.header.stamp;
-      response.grasps = conv::toMsg(grasps, out.quality_names, generator_->gripper().name(), header);
+      response.grasps =
+          conv::toMsg(grasps, out.quality_names, generator_->gripper().name(), header);
       response.generation_time = static_cast<float>(out.model_ms / 1000.0);
-      response.message = out.summary() +
-                         (dropped > 0 ? "; " + std::to_string(dropped) + " non-finite after the transform dropped" : "") +
-                         (request.filter_collisions ? "; filtered against " + obstacle_note : "") +
-                         camera_note;
+      response.message =
+          out.summary() +
+          (dropped > 0 ? "; " + std::to_string(dropped) + " non-finite after the transform dropped"
+                       : "") +
+          (request.filter_collisions ? "; filtered against " + obstacle_note : "") + camera_note;
       response.success = true;
       grasps_pub_.publish(response.grasps);
       publishMarkers(grasps, header);
@@ -366,7 +376,8 @@ class GeneratorNode {
       // Library errors (torch's carry a stack trace with addresses) stay in the node's log;
       // the caller gets their first line.
       const std::string what = e.what();
-      response.message = "generation failed: " + what.substr(0, std::min<std::size_t>(what.find('\n'), 300));
+      response.message =
+          "generation failed: " + what.substr(0, std::min<std::size_t>(what.find('\n'), 300));
       ROS_ERROR("generator_node: generation failed: %s", what.c_str());
     }
     // Frame names and paths from the request may be echoed: the reply stays bounded.
@@ -399,8 +410,12 @@ class GeneratorNode {
       m.color.a = 1.0f;
       for (const auto& [a, b] : gen::gripperOutline(grasps[i], outline_)) {
         geometry_msgs::Point pa, pb;
-        pa.x = a.x(); pa.y = a.y(); pa.z = a.z();
-        pb.x = b.x(); pb.y = b.y(); pb.z = b.z();
+        pa.x = a.x();
+        pa.y = a.y();
+        pa.z = a.z();
+        pb.x = b.x();
+        pb.y = b.y();
+        pb.z = b.z();
         m.points.push_back(pa);
         m.points.push_back(pb);
       }
@@ -419,7 +434,8 @@ class GeneratorNode {
   ros::CallbackQueue service_queue_;
   std::unique_ptr<ros::AsyncSpinner> service_spinner_;
   std::timed_mutex model_mutex_;
-  std::atomic<std::chrono::steady_clock::time_point> running_since_{std::chrono::steady_clock::now()};
+  std::atomic<std::chrono::steady_clock::time_point> running_since_{
+      std::chrono::steady_clock::now()};
   std::mutex latest_mutex_;  ///< objects_ and scene_ (topic thread vs service threads)
   gen::OutlineDimensions outline_;
   double tf_timeout_ = 0.5, line_width_ = 0.002;

@@ -12,12 +12,13 @@
 //             before ~objects with the same stamp).
 // Parameters  ~target_frame (world), ~queue_size, ~tf_timeout, ~warn_period, and every field of
 //             perception::SegmentationParams under the same name (config/nodes/perception.yaml).
-//             ~median_kernel (0), ~median_min_noise (0), ~jump_edge_threshold (0), ~jump_edge_radius (1), ~fill_holes_radius (0), ~smooth_sigma (0):
-//             the depth pre-filter run before back-projection (perception/depth_filter.h; all off
-//             by default, so clean depth goes through unchanged).
-//             ~obstacle_fill_holes_radius (0 = no ~obstacle_cloud): r of that fill (1 .. 8).
-//             ~correct_depth_scale (false) undoes a depth gain from the table plane, with the
-//             camera origin from the image's tf (camera_x/y/z are not parameters).
+//             ~median_kernel (0), ~median_min_noise (0), ~jump_edge_threshold (0),
+//             ~jump_edge_radius (1), ~fill_holes_radius (0), ~smooth_sigma (0): the depth
+//             pre-filter run before back-projection (perception/depth_filter.h; all off by default,
+//             so clean depth goes through unchanged). ~obstacle_fill_holes_radius (0 = no
+//             ~obstacle_cloud): r of that fill (1 .. 8). ~correct_depth_scale (false) undoes a
+//             depth gain from the table plane, with the camera origin from the image's tf
+//             (camera_x/y/z are not parameters).
 //
 // Bad input never stops the node: an unsupported encoding, an image whose size differs from its
 // CameraInfo (or whose data is shorter than step × height), unusable intrinsics, a missing
@@ -80,8 +81,8 @@ gp::SegmentationParams loadParams(graspldm_ros::params::ParamReader& pnh) {
   get("cluster_tolerance", p.cluster_tolerance);
   pnh.param("min_cluster_size", p.min_cluster_size, p.min_cluster_size);
   pnh.param("max_cluster_size", p.max_cluster_size, p.max_cluster_size);
-  // Undo a depth gain (dex noise, docs/simulation.md) from the table plane; the camera origin is taken
-  // per frame from the tf looked up for the image.
+  // Undo a depth gain (dex noise, docs/simulation.md) from the table plane; the camera origin is
+  // taken per frame from the tf looked up for the image.
   pnh.param("correct_depth_scale", p.correct_depth_scale, p.correct_depth_scale);
   std::string order = "centroid";
   pnh.param<std::string>("object_order", order, order);
@@ -98,7 +99,8 @@ gp::SegmentationParams loadParams(graspldm_ros::params::ParamReader& pnh) {
   } else if (method == "kdtree") {
     p.cluster_search = gp::ClusterSearch::kKdTree;
   } else {
-    throw std::invalid_argument("~cluster_method must be 'grid', 'octree' or 'kdtree', got '" + method + "'");
+    throw std::invalid_argument("~cluster_method must be 'grid', 'octree' or 'kdtree', got '" +
+                                method + "'");
   }
   p.validate();
   return p;
@@ -142,7 +144,9 @@ class PerceptionNode {
  public:
   /// `reader` holds pnh's parameters; the caller rejects unknown ones after construction.
   PerceptionNode(ros::NodeHandle nh, ros::NodeHandle pnh, graspldm_ros::params::ParamReader& reader)
-      : it_(nh), tf_listener_(tf_buffer_), params_(loadParams(reader)),
+      : it_(nh),
+        tf_listener_(tf_buffer_),
+        params_(loadParams(reader)),
         filter_(loadFilterParams(reader)),
         obstacle_filter_(obstacleFilterParams(reader, filter_.params())) {
     reader.param<std::string>("target_frame", target_frame_, "world");
@@ -169,28 +173,34 @@ class PerceptionNode {
   }
 
  private:
-  using Policy = message_filters::sync_policies::ApproximateTime<sensor_msgs::Image,
-                                                                 sensor_msgs::CameraInfo>;
+  using Policy =
+      message_filters::sync_policies::ApproximateTime<sensor_msgs::Image, sensor_msgs::CameraInfo>;
   using Sync = message_filters::Synchronizer<Policy>;
 
-  void onDepth(const sensor_msgs::ImageConstPtr& image, const sensor_msgs::CameraInfoConstPtr& info) {
+  void onDepth(const sensor_msgs::ImageConstPtr& image,
+               const sensor_msgs::CameraInfoConstPtr& info) {
     namespace enc = sensor_msgs::image_encodings;
     const double period = warn_period_;
     if (image->encoding != enc::TYPE_32FC1 && image->encoding != enc::TYPE_16UC1) {
-      ROS_WARN_THROTTLE(period, "perception_node: dropped a depth image with encoding '%s' (need 32FC1 metres or "
-                        "16UC1 millimetres)", image->encoding.c_str());
+      ROS_WARN_THROTTLE(
+          period,
+          "perception_node: dropped a depth image with encoding '%s' (need 32FC1 metres or "
+          "16UC1 millimetres)",
+          image->encoding.c_str());
       return;
     }
     if (image->width != info->width || image->height != info->height) {
-      ROS_WARN_THROTTLE(period, "perception_node: dropped a depth image of %ux%u: its CameraInfo says %ux%u",
-                        image->width, image->height, info->width, info->height);
+      ROS_WARN_THROTTLE(
+          period, "perception_node: dropped a depth image of %ux%u: its CameraInfo says %ux%u",
+          image->width, image->height, info->width, info->height);
       return;
     }
     const std::size_t bytes_per_pixel = image->encoding == enc::TYPE_32FC1 ? 4 : 2;
     if (image->width == 0 || image->height == 0 || image->step < image->width * bytes_per_pixel ||
         image->data.size() < static_cast<std::size_t>(image->step) * image->height) {
-      ROS_WARN_THROTTLE(period, "perception_node: dropped a malformed %ux%u depth image (step %u, %zu bytes)",
-                        image->width, image->height, image->step, image->data.size());
+      ROS_WARN_THROTTLE(
+          period, "perception_node: dropped a malformed %ux%u depth image (step %u, %zu bytes)",
+          image->width, image->height, image->step, image->data.size());
       return;
     }
     gp::CameraIntrinsics intrinsics;
@@ -203,8 +213,10 @@ class PerceptionNode {
     try {
       if (!converter_ || converter_->intrinsics().width != intrinsics.width ||
           converter_->intrinsics().height != intrinsics.height ||
-          converter_->intrinsics().fx != intrinsics.fx || converter_->intrinsics().fy != intrinsics.fy ||
-          converter_->intrinsics().cx != intrinsics.cx || converter_->intrinsics().cy != intrinsics.cy) {
+          converter_->intrinsics().fx != intrinsics.fx ||
+          converter_->intrinsics().fy != intrinsics.fy ||
+          converter_->intrinsics().cx != intrinsics.cx ||
+          converter_->intrinsics().cy != intrinsics.cy) {
         converter_.reset();
         converter_ = std::make_unique<gp::DepthToCloud>(intrinsics);
       }
@@ -217,8 +229,9 @@ class PerceptionNode {
       tf = tf_buffer_.lookupTransform(target_frame_, image->header.frame_id, image->header.stamp,
                                       ros::Duration(tf_timeout_));
     } catch (const tf2::TransformException& e) {
-      ROS_WARN_THROTTLE(period, "perception_node: no transform %s <- '%s' at %.3f: %s", target_frame_.c_str(),
-                        image->header.frame_id.c_str(), image->header.stamp.toSec(), e.what());
+      ROS_WARN_THROTTLE(period, "perception_node: no transform %s <- '%s' at %.3f: %s",
+                        target_frame_.c_str(), image->header.frame_id.c_str(),
+                        image->header.stamp.toSec(), e.what());
       return;
     }
     try {
@@ -230,7 +243,8 @@ class PerceptionNode {
         input = &filtered_;
       }
       if (converter_->convert(*input, points_, &world_from_camera) == 0) {
-        ROS_WARN_THROTTLE(period, "perception_node: depth image at %.3f has no valid pixel (all NaN / 0)",
+        ROS_WARN_THROTTLE(period,
+                          "perception_node: depth image at %.3f has no valid pixel (all NaN / 0)",
                           image->header.stamp.toSec());
         return;
       }
@@ -245,13 +259,15 @@ class PerceptionNode {
   }
 
   /// ~obstacle_cloud: the objects of the hole-filled image, all in one cloud.
-  void publishObstacles(const cv::Mat& depth, const Eigen::Isometry3f& world_from_camera, const ros::Time& stamp) {
+  void publishObstacles(const cv::Mat& depth, const Eigen::Isometry3f& world_from_camera,
+                        const ros::Time& stamp) {
     obstacle_filter_.apply(depth, obstacle_depth_);
     converter_->convert(obstacle_depth_, obstacle_points_, &world_from_camera);
     std_msgs::Header header;
     header.stamp = stamp;
     header.frame_id = target_frame_;
-    obstacle_pub_.publish(conv::toPointCloud2(gp::allObjectPoints(gp::segmentObjects(obstacle_points_, params_)), header));
+    obstacle_pub_.publish(conv::toPointCloud2(
+        gp::allObjectPoints(gp::segmentObjects(obstacle_points_, params_)), header));
   }
 
   void publish(const gp::SegmentationResult& result, const ros::Time& stamp) {
@@ -316,7 +332,8 @@ class PerceptionNode {
   ros::Publisher scene_pub_, objects_pub_, markers_pub_, object_cloud_pub_, obstacle_pub_;
   gp::SegmentationParams params_;
   gp::DepthFilter filter_;
-  gp::DepthFilter obstacle_filter_;  // filter_'s stages + hole filling (~obstacle_fill_holes_radius)
+  gp::DepthFilter
+      obstacle_filter_;  // filter_'s stages + hole filling (~obstacle_fill_holes_radius)
   cv::Mat filtered_, obstacle_depth_;
   Eigen::Matrix3Xf obstacle_points_;
   std::string target_frame_;

@@ -20,17 +20,17 @@
 //               ~executed_grasp (visualization_msgs/MarkerArray, latched)
 // Parameters   ~gripper (panda), ~rounds (1), ~scene_type ("" = the world's), ~seed (-1 = the
 //              world's; round r uses seed + r), ~num_objects (0 = the world's), ~reset_scene
-//              (true), ~max_attempts (0 = 3 × objects placed, as the benchmark), ~max_consecutive_failures (2),
-//              ~num_grasps (100), ~sampling_steps (0 = generator default), ~sampling_rounds (1),
-//              ~confidence_threshold (0), ~filter_collisions (true), ~seed_grasps (0),
-//              ~settle_time (0.5 s after an action before a new image counts),
-//              ~perception_timeout (10 s), ~service_timeout (120 s),
-//              ~results_file ("" = none: attempts.csv rows, as the benchmark writes them),
-//              ~shutdown_when_done (false), ~urdf_dir (the package's urdf/), ~camera_frame
-//              (camera_depth_optical_frame: the shadow's viewpoint, from tf), ~table_height (0),
-//              ~pre_grasp_distance (0.05), ~planner_config ("" = config/tools/pick_planner.yaml) and
-//              every key of that file (~screen, ~shadow_depth, ~failed_grasp_radius, ...), which
-//              overrides the file. config/nodes/pick_executor.yaml documents each.
+//              (true), ~max_attempts (0 = 3 × objects placed, as the benchmark),
+//              ~max_consecutive_failures (2), ~num_grasps (100), ~sampling_steps (0 = generator
+//              default), ~sampling_rounds (1), ~confidence_threshold (0), ~filter_collisions
+//              (true), ~seed_grasps (0), ~settle_time (0.5 s after an action before a new image
+//              counts), ~perception_timeout (10 s), ~service_timeout (120 s), ~results_file ("" =
+//              none: attempts.csv rows, as the benchmark writes them), ~shutdown_when_done (false),
+//              ~urdf_dir (the package's urdf/), ~camera_frame (camera_depth_optical_frame: the
+//              shadow's viewpoint, from tf), ~table_height (0), ~pre_grasp_distance (0.05),
+//              ~planner_config ("" = config/tools/pick_planner.yaml) and every key of that file
+//              (~screen, ~shadow_depth, ~failed_grasp_radius, ...), which overrides the file.
+//              config/nodes/pick_executor.yaml documents each.
 // Status lines (also ROS_INFO): "round R: <reset summary>", "round R: N objects placed, ...",
 //   "round R attempt A: success (object_3) | failure on cluster C, ...: <executor's reason>",
 //   "round R ended (<RoundEnd>): ...", and last the outcome line
@@ -267,11 +267,12 @@ class PickExecutorNode {
       last_action_ = ros::Time::now();
       // Fixed layout: test_sim_pick reads "success (<object>)" back.
       char line[256];
-      std::snprintf(line, sizeof(line), " attempt %d: %s on %s, confidence %.2f, %d candidates, "
-                    "planned in %.0f ms: ", attempt.index,
+      std::snprintf(line, sizeof(line),
+                    " attempt %d: %s on %s, confidence %.2f, %d candidates, "
+                    "planned in %.0f ms: ",
+                    attempt.index,
                     attempt.success ? ("success (" + attempt.object_name + ")").c_str() : "failure",
-                    aimed.c_str(), attempt.confidence, attempt.num_candidates,
-                    attempt.planning_ms);
+                    aimed.c_str(), attempt.confidence, attempt.num_candidates, attempt.planning_ms);
       status(tag + line + attempt.reason);
       if (results_) results_->write(key(round), attempt);
       state.recordAttempt(attempt, reset_scene_ ? remaining : -1);
@@ -289,8 +290,8 @@ class PickExecutorNode {
 
   /// Generator call for one object: its grasps (target frame = the objects' frame), best first.
   std::vector<gc::Grasp> requestGrasps(const graspldm_ros::DetectedObjects& objects,
-                                       const graspldm_ros::DetectedObject& object, std::int64_t seed,
-                                       std::string& gripper) {
+                                       const graspldm_ros::DetectedObject& object,
+                                       std::int64_t seed, std::string& gripper) {
     graspldm_ros::GenerateGrasps generate;
     generate.request.cloud = object.cloud;
     generate.request.cloud.header = objects.header;
@@ -320,12 +321,14 @@ class PickExecutorNode {
   class ServiceSource : public cl::GraspSource {
    public:
     ServiceSource(PickExecutorNode& node, const graspldm_ros::DetectedObjects& objects,
-                  const std::vector<const graspldm_ros::DetectedObject*>& targets, std::string& gripper)
+                  const std::vector<const graspldm_ros::DetectedObject*>& targets,
+                  std::string& gripper)
         : node_(node), objects_(objects), targets_(targets), gripper_(gripper) {}
     std::string name() const override { return "generate_grasps"; }
     std::vector<gc::Grasp> propose(const cl::GraspQuery& q) override {
       const std::size_t t = static_cast<std::size_t>(&q.target - q.scene.targets.data());
-      return node_.requestGrasps(objects_, *targets_.at(t), static_cast<std::int64_t>(q.seed), gripper_);
+      return node_.requestGrasps(objects_, *targets_.at(t), static_cast<std::int64_t>(q.seed),
+                                 gripper_);
     }
 
    private:
@@ -372,8 +375,9 @@ class PickExecutorNode {
           objects.header.frame_id, camera_frame_, objects.header.stamp, ros::Duration(0.5));
       scene.camera = tf2::transformToEigen(t).translation();
     } catch (const tf2::TransformException& e) {
-      ROS_WARN_THROTTLE(10.0, "pick_executor: no camera pose (%s): grasps screened without the occlusion shadow",
-                        e.what());
+      ROS_WARN_THROTTLE(
+          10.0, "pick_executor: no camera pose (%s): grasps screened without the occlusion shadow",
+          e.what());
     }
     return scene;
   }
@@ -388,7 +392,8 @@ class PickExecutorNode {
     gripper = gripper_;
     ServiceSource source(*this, objects, targets, gripper);
     // Request seeds: ~seed_grasps, then +1 per generate_grasps call of the run.
-    const cl::PlannedPick pick = planner_->plan(scene, source, static_cast<std::uint64_t>(seed_grasps_ + next_grasp_seed_));
+    const cl::PlannedPick pick =
+        planner_->plan(scene, source, static_cast<std::uint64_t>(seed_grasps_ + next_grasp_seed_));
     next_grasp_seed_ += pick.proposal_calls;
     attempt.num_candidates = pick.candidates;
     if (!pick.found) return false;

@@ -20,7 +20,8 @@
 //             sphere viewpoint or eye + look_at, clip range), ~depth_noise + ~noise_seed,
 //             ~world_frame / ~table_frame / ~camera_frame, ~publish_mask, ~object_meshes,
 //             ~workspace/*; config/nodes/sim_world.yaml documents each with its default;
-//             ~pick_config (config/tools/pick_execution.yaml of the package), ~urdf_dir (its urdf/).
+//             ~pick_config (config/tools/pick_execution.yaml of the package), ~urdf_dir (its
+//             urdf/).
 // Also sets   ~objects (list of the object frame names now in the world) and
 //             ~object_meshes/<name> (an OBJ of that object in its frame, under ~mesh_dir,
 //             default $ROS_HOME/graspldm_sim_world) after every change.
@@ -94,7 +95,8 @@ double numberOf(XmlRpc::XmlRpcValue& v, const std::string& what) {
 std::vector<sim::ObjectSpec> loadObjectSet(graspldm_ros::params::ParamReader& params,
                                            double density, double friction) {
   XmlRpc::XmlRpcValue list;
-  if (!params.get("object_meshes", list)) return sim::makeObjectSet(sim::builtinPrimitives(), density, friction);
+  if (!params.get("object_meshes", list))
+    return sim::makeObjectSet(sim::builtinPrimitives(), density, friction);
   if (list.getType() != XmlRpc::XmlRpcValue::TypeArray) {
     throw std::invalid_argument("~object_meshes must be a list");
   }
@@ -104,7 +106,8 @@ std::vector<sim::ObjectSpec> loadObjectSet(graspldm_ros::params::ParamReader& pa
     const std::string where = "~object_meshes[" + std::to_string(i) + "]";
     XmlRpc::XmlRpcValue& item = list[i];
     if (item.getType() == XmlRpc::XmlRpcValue::TypeString) {
-      set.push_back(sim::ObjectSpec::fromFile(static_cast<std::string>(item), 1.0, "", density, friction));
+      set.push_back(
+          sim::ObjectSpec::fromFile(static_cast<std::string>(item), 1.0, "", density, friction));
       continue;
     }
     if (item.getType() != XmlRpc::XmlRpcValue::TypeStruct || !item.hasMember("path")) {
@@ -124,8 +127,10 @@ std::vector<sim::ObjectSpec> loadObjectSet(graspldm_ros::params::ParamReader& pa
     const std::string path = static_cast<std::string>(item["path"]);
     const double scale = item.hasMember("scale") ? numberOf(item["scale"], where + ".scale") : 1.0;
     const std::string type = item.hasMember("type") ? static_cast<std::string>(item["type"]) : "";
-    const double d = item.hasMember("density") ? numberOf(item["density"], where + ".density") : density;
-    const double f = item.hasMember("friction") ? numberOf(item["friction"], where + ".friction") : friction;
+    const double d =
+        item.hasMember("density") ? numberOf(item["density"], where + ".density") : density;
+    const double f =
+        item.hasMember("friction") ? numberOf(item["friction"], where + ".friction") : friction;
     set.push_back(sim::ObjectSpec::fromFile(path, scale, type, d, f));
   }
   return set;
@@ -133,8 +138,7 @@ std::vector<sim::ObjectSpec> loadObjectSet(graspldm_ros::params::ParamReader& pa
 
 class SimWorldNode {
  public:
-  SimWorldNode(ros::NodeHandle nh, ros::NodeHandle pnh)
-      : nh_(nh), pnh_(pnh), it_(nh) {
+  SimWorldNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), it_(nh) {
     graspldm_ros::params::ParamReader reader(pnh_);
     reader.param<std::string>("scene_type", scene_type_, "packed");
     reader.param("seed", seed_, 0);
@@ -158,7 +162,8 @@ class SimWorldNode {
     const std::string package = graspldm_ros::paths::packageDir();
     reader.param<std::string>("urdf_dir", urdf_dir_, package + "/urdf");
     std::string pick_config;
-    reader.param<std::string>("pick_config", pick_config, package + "/config/tools/pick_execution.yaml");
+    reader.param<std::string>("pick_config", pick_config,
+                              package + "/config/tools/pick_execution.yaml");
     // A missing config is an error, never a silent fall-back to built-in defaults.
     pick_params_ = sim::PickExecutionParams::fromYaml(pick_config);
     if (!(rate_ > 0.0)) throw std::invalid_argument("~rate must be positive");
@@ -197,7 +202,8 @@ class SimWorldNode {
     reader.param("camera/azimuth", view.azimuth, view.azimuth);
     view.centre = vectorParam(reader, "camera/target", view.centre);
     std::vector<double> unused;
-    const bool has_eye = reader.get("camera/eye", unused), has_look = reader.get("camera/look_at", unused);
+    const bool has_eye = reader.get("camera/eye", unused),
+               has_look = reader.get("camera/look_at", unused);
     if (has_eye || has_look) {
       camera_from_world_ = sim::lookAt(vectorParam(reader, "camera/eye", view.eye()),
                                        vectorParam(reader, "camera/look_at", view.centre));
@@ -211,9 +217,11 @@ class SimWorldNode {
       ROS_WARN("sim_world: ignoring unknown parameter %s/%s", reader.ns().c_str(), unknown.c_str());
     }
     world_ = std::make_unique<sim::SimWorld>(options);
-    noise_ = std::make_unique<sim::DepthNoise>(noise_model, static_cast<std::uint64_t>(noise_seed_));
+    noise_ =
+        std::make_unique<sim::DepthNoise>(noise_model, static_cast<std::uint64_t>(noise_seed_));
 
-    const sim::SceneReport report = world_->reset(scene_type_, static_cast<std::uint32_t>(seed_), num_objects_);
+    const sim::SceneReport report =
+        world_->reset(scene_type_, static_cast<std::uint32_t>(seed_), num_objects_);
     ROS_INFO_STREAM("sim_world: " << report.summary());
     logRemoved(report);
 
@@ -228,9 +236,9 @@ class SimWorldNode {
     sceneChanged();
     last_step_ = ros::WallTime::now();
     timer_ = nh_.createWallTimer(ros::WallDuration(1.0 / rate_), &SimWorldNode::onFrame, this);
-    ROS_INFO_STREAM("sim_world: publishing " << intrinsics_.width << "x" << intrinsics_.height
-                    << " depth at " << rate_ << " Hz (noise " << noise_model << "), physics at "
-                    << physics_rate_ << " Hz");
+    ROS_INFO_STREAM("sim_world: publishing "
+                    << intrinsics_.width << "x" << intrinsics_.height << " depth at " << rate_
+                    << " Hz (noise " << noise_model << "), physics at " << physics_rate_ << " Hz");
   }
 
  private:
@@ -250,7 +258,8 @@ class SimWorldNode {
     header.frame_id = camera_frame_;
     sensor_msgs::ImagePtr image =
         cv_bridge::CvImage(header, sensor_msgs::image_encodings::TYPE_32FC1, depth_).toImageMsg();
-    sensor_msgs::CameraInfoPtr info = boost::make_shared<sensor_msgs::CameraInfo>(cameraInfo(header));
+    sensor_msgs::CameraInfoPtr info =
+        boost::make_shared<sensor_msgs::CameraInfo>(cameraInfo(header));
     camera_pub_.publish(image, info);
     if (want_mask) {
       mask_pub_.publish(
@@ -275,10 +284,21 @@ class SimWorldNode {
     info.height = static_cast<std::uint32_t>(intrinsics_.height);
     info.distortion_model = "plumb_bob";
     info.D.assign(5, 0.0);
-    info.K = {intrinsics_.fx, 0.0, intrinsics_.cx, 0.0, intrinsics_.fy, intrinsics_.cy, 0.0, 0.0, 1.0};
+    info.K = {
+        intrinsics_.fx, 0.0, intrinsics_.cx, 0.0, intrinsics_.fy, intrinsics_.cy, 0.0, 0.0, 1.0};
     info.R = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};
-    info.P = {intrinsics_.fx, 0.0, intrinsics_.cx, 0.0, 0.0, intrinsics_.fy, intrinsics_.cy, 0.0,
-              0.0, 0.0, 1.0, 0.0};
+    info.P = {intrinsics_.fx,
+              0.0,
+              intrinsics_.cx,
+              0.0,
+              0.0,
+              intrinsics_.fy,
+              intrinsics_.cy,
+              0.0,
+              0.0,
+              0.0,
+              1.0,
+              0.0};
     return info;
   }
 
@@ -417,13 +437,15 @@ class SimWorldNode {
     return true;
   }
 
-  bool onRemove(graspldm_ros::RemoveObject::Request& req, graspldm_ros::RemoveObject::Response& res) {
+  bool onRemove(graspldm_ros::RemoveObject::Request& req,
+                graspldm_ros::RemoveObject::Response& res) {
     try {
       const std::string type = world_->object(req.name).type;
       world_->removeObject(req.name);
       res.success = true;
       std::ostringstream os;
-      os << "removed " << req.name << " (" << type << "); " << world_->numObjects() << " objects left";
+      os << "removed " << req.name << " (" << type << "); " << world_->numObjects()
+         << " objects left";
       res.message = os.str();
       ROS_INFO_STREAM("sim_world: " << res.message);
     } catch (const std::exception& e) {
@@ -446,17 +468,20 @@ class SimWorldNode {
         throw std::invalid_argument("unknown gripper '" + name + "' (panda, widowx)");
       }
       const auto model = graspldm_ros::core::GripperModel::load(name, urdf_dir_);
-      it = executors_.emplace(name, std::make_unique<sim::PickSimulator>(model, pick_params_)).first;
+      it =
+          executors_.emplace(name, std::make_unique<sim::PickSimulator>(model, pick_params_)).first;
     }
     return *it->second;
   }
 
-  bool onExecute(graspldm_ros::ExecuteGrasp::Request& req, graspldm_ros::ExecuteGrasp::Response& res) {
+  bool onExecute(graspldm_ros::ExecuteGrasp::Request& req,
+                 graspldm_ros::ExecuteGrasp::Response& res) {
     res.success = false;
     res.final_opening = 0.0f;
     const std::string& frame = req.grasp_pose.header.frame_id;
     if (!frame.empty() && frame != world_frame_) {
-      res.message = "execute_grasp: the pose must be in '" + world_frame_ + "', got '" + frame + "'";
+      res.message =
+          "execute_grasp: the pose must be in '" + world_frame_ + "', got '" + frame + "'";
       ROS_WARN_STREAM("sim_world: " << res.message);
       return true;
     }
@@ -477,8 +502,9 @@ class SimWorldNode {
     res.message = result.reason;
     res.object_name = result.object_name;
     res.final_opening = static_cast<float>(result.final_opening);
-    ROS_INFO_STREAM("sim_world: execute_grasp: " << result.reason << " (" << result.sim_time
-                    << " s simulated, " << result.wall_time << " s wall)"
+    ROS_INFO_STREAM("sim_world: execute_grasp: "
+                    << result.reason << " (" << result.sim_time << " s simulated, "
+                    << result.wall_time << " s wall)"
                     << (result.object_removed ? "; removed " + result.object_name : std::string()));
     if (result.object_removed) sceneChanged();
     return true;

@@ -21,8 +21,9 @@ using detail::typeName;
 
 void DepthFilterParams::validate() const {
   if (median_kernel != 0 && median_kernel != 1 && median_kernel != 3 && median_kernel != 5) {
-    throw std::invalid_argument("DepthFilterParams: median_kernel must be 0 or 1 (off), 3 or 5, got " +
-                                std::to_string(median_kernel));
+    throw std::invalid_argument(
+        "DepthFilterParams: median_kernel must be 0 or 1 (off), 3 or 5, got " +
+        std::to_string(median_kernel));
   }
   if (!std::isfinite(jump_edge_threshold)) {
     throw std::invalid_argument("DepthFilterParams: jump_edge_threshold is not finite");
@@ -68,8 +69,9 @@ std::size_t DepthFilter::apply(const cv::Mat& depth, cv::Mat& filtered) {
   const auto start = FilterClock::now();
   if (depth.empty()) throw std::invalid_argument("DepthFilter: empty depth image");
   if (depth.type() != CV_32FC1 && depth.type() != CV_16UC1) {
-    throw std::invalid_argument("DepthFilter: depth must be CV_32FC1 (metres) or CV_16UC1 (millimetres), got " +
-                                typeName(depth.type()));
+    throw std::invalid_argument(
+        "DepthFilter: depth must be CV_32FC1 (metres) or CV_16UC1 (millimetres), got " +
+        typeName(depth.type()));
   }
   if (!filtered.empty() && filtered.data == depth.data) {
     throw std::invalid_argument("DepthFilter: the output must not share the input's pixels");
@@ -81,7 +83,8 @@ std::size_t DepthFilter::apply(const cv::Mat& depth, cv::Mat& filtered) {
   if (params_.jump_edge_threshold > 0.0f) cutJumpEdges(filtered);
   if (params_.fill_holes_radius > 0) fillHoles(filtered);
   if (params_.smooth_sigma > 0.0f) smooth(filtered);
-  stats_.output_valid = valid - stats_.median_invalid - stats_.jump_edge_invalid + stats_.holes_filled;
+  stats_.output_valid =
+      valid - stats_.median_invalid - stats_.jump_edge_invalid + stats_.holes_filled;
   stats_.total_ms = msSince(start);
   return stats_.output_valid;
 }
@@ -134,8 +137,8 @@ void DepthFilter::medianStage(cv::Mat& filtered) {
     sigma = 1.4826 * static_cast<double>(*mid);
   }
   stats_.noise_estimate = sigma;
-  const bool apply_median = params_.median_min_noise <= 0.0f ||
-                            (sigma == sigma && sigma >= params_.median_min_noise);
+  const bool apply_median =
+      params_.median_min_noise <= 0.0f || (sigma == sigma && sigma >= params_.median_min_noise);
   stats_.median_applied = apply_median;
   std::size_t lost = 0;
   for (int v = 0; apply_median && v < rows; ++v) {
@@ -238,8 +241,8 @@ void DepthFilter::smooth(cv::Mat& filtered) {
     }
   }
   const int side = 2 * static_cast<int>(std::ceil(2.0f * params_.smooth_sigma)) + 1;
-  cv::GaussianBlur(low_, zero_filled_, cv::Size(side, side), params_.smooth_sigma, params_.smooth_sigma,
-                   cv::BORDER_CONSTANT);
+  cv::GaussianBlur(low_, zero_filled_, cv::Size(side, side), params_.smooth_sigma,
+                   params_.smooth_sigma, cv::BORDER_CONSTANT);
   cv::GaussianBlur(high_, median_, cv::Size(side, side), params_.smooth_sigma, params_.smooth_sigma,
                    cv::BORDER_CONSTANT);
   for (int v = 0; v < rows; ++v) {

@@ -35,7 +35,8 @@ std::size_t backProject(const cv::Mat& depth, const float* column_factor, const 
   for (int v = 0; v < height; ++v) {
     const T* row = depth.ptr<T>(v);
     const float rf = row_factor[v];
-    // Ray of pixel (u, v) in the target frame: R·(cf_u, rf_v, 1) = cf_u·R.col(0) + (rf_v·R.col(1) + R.col(2)).
+    // Ray of pixel (u, v) in the target frame: R·(cf_u, rf_v, 1) = cf_u·R.col(0) + (rf_v·R.col(1) +
+    // R.col(2)).
     const float bx = kTransform ? rf * r(0, 1) + r(0, 2) : 0.0f;
     const float by = kTransform ? rf * r(1, 1) + r(1, 2) : 0.0f;
     const float bz = kTransform ? rf * r(2, 1) + r(2, 2) : 0.0f;
@@ -70,9 +71,10 @@ std::size_t dispatchTransform(const cv::Mat& depth, const float* cf, const float
 }
 
 template <std::size_t kStride>
-std::size_t dispatch(const cv::Mat& depth, const float* cf, const float* rf, const Eigen::Isometry3f* transform,
-                     float* out) {
-  if (depth.type() == CV_32FC1) return dispatchTransform<float, kStride>(depth, cf, rf, transform, out);
+std::size_t dispatch(const cv::Mat& depth, const float* cf, const float* rf,
+                     const Eigen::Isometry3f* transform, float* out) {
+  if (depth.type() == CV_32FC1)
+    return dispatchTransform<float, kStride>(depth, cf, rf, transform, out);
   return dispatchTransform<std::uint16_t, kStride>(depth, cf, rf, transform, out);
 }
 
@@ -81,12 +83,12 @@ std::size_t dispatch(const cv::Mat& depth, const float* cf, const float* rf, con
 DepthToCloud::DepthToCloud(const CameraIntrinsics& intrinsics) : intrinsics_(intrinsics) {
   const auto& k = intrinsics;
   if (k.width <= 0 || k.height <= 0) {
-    throw std::invalid_argument("DepthToCloud: image size must be positive, got " + std::to_string(k.width) +
-                                " x " + std::to_string(k.height));
+    throw std::invalid_argument("DepthToCloud: image size must be positive, got " +
+                                std::to_string(k.width) + " x " + std::to_string(k.height));
   }
   if (!(std::isfinite(k.fx) && k.fx > 0.0) || !(std::isfinite(k.fy) && k.fy > 0.0)) {
-    throw std::invalid_argument("DepthToCloud: fx and fy must be finite and > 0, got fx = " + std::to_string(k.fx) +
-                                ", fy = " + std::to_string(k.fy));
+    throw std::invalid_argument("DepthToCloud: fx and fy must be finite and > 0, got fx = " +
+                                std::to_string(k.fx) + ", fy = " + std::to_string(k.fy));
   }
   if (!std::isfinite(k.cx) || !std::isfinite(k.cy)) {
     throw std::invalid_argument("DepthToCloud: cx and cy must be finite");
@@ -94,19 +96,23 @@ DepthToCloud::DepthToCloud(const CameraIntrinsics& intrinsics) : intrinsics_(int
   column_factor_.resize(static_cast<std::size_t>(k.width));
   row_factor_.resize(static_cast<std::size_t>(k.height));
   // Computed in double, rounded once: the float factor is the correctly rounded (u − cx)/fx.
-  for (int u = 0; u < k.width; ++u) column_factor_[static_cast<std::size_t>(u)] = static_cast<float>((u - k.cx) / k.fx);
-  for (int v = 0; v < k.height; ++v) row_factor_[static_cast<std::size_t>(v)] = static_cast<float>((v - k.cy) / k.fy);
+  for (int u = 0; u < k.width; ++u)
+    column_factor_[static_cast<std::size_t>(u)] = static_cast<float>((u - k.cx) / k.fx);
+  for (int v = 0; v < k.height; ++v)
+    row_factor_[static_cast<std::size_t>(v)] = static_cast<float>((v - k.cy) / k.fy);
 }
 
 void DepthToCloud::checkDepth(const cv::Mat& depth) const {
   if (depth.type() != CV_32FC1 && depth.type() != CV_16UC1) {
-    throw std::invalid_argument("DepthToCloud: depth must be CV_32FC1 (metres) or CV_16UC1 (millimetres), got " +
-                                typeName(depth.type()));
+    throw std::invalid_argument(
+        "DepthToCloud: depth must be CV_32FC1 (metres) or CV_16UC1 (millimetres), got " +
+        typeName(depth.type()));
   }
   if (depth.cols != intrinsics_.width || depth.rows != intrinsics_.height) {
-    throw std::invalid_argument("DepthToCloud: depth image is " + std::to_string(depth.cols) + " x " +
-                                std::to_string(depth.rows) + " but the camera is " + std::to_string(intrinsics_.width) +
-                                " x " + std::to_string(intrinsics_.height));
+    throw std::invalid_argument("DepthToCloud: depth image is " + std::to_string(depth.cols) +
+                                " x " + std::to_string(depth.rows) + " but the camera is " +
+                                std::to_string(intrinsics_.width) + " x " +
+                                std::to_string(intrinsics_.height));
   }
 }
 
@@ -118,7 +124,8 @@ std::size_t DepthToCloud::convert(const cv::Mat& depth, float* xyz, std::size_t 
   const float* rf = row_factor_.data();
   if (stride_floats == 3) return dispatch<3>(depth, cf, rf, target_from_camera, xyz);
   if (stride_floats == 4) return dispatch<4>(depth, cf, rf, target_from_camera, xyz);
-  throw std::invalid_argument("DepthToCloud: stride_floats must be 3 or 4, got " + std::to_string(stride_floats));
+  throw std::invalid_argument("DepthToCloud: stride_floats must be 3 or 4, got " +
+                              std::to_string(stride_floats));
 }
 
 std::size_t DepthToCloud::convert(const cv::Mat& depth, Eigen::Matrix3Xf& points,
@@ -132,23 +139,27 @@ std::size_t DepthToCloud::convert(const cv::Mat& depth, Eigen::Matrix3Xf& points
 std::size_t DepthToCloud::convert(const cv::Mat& depth, pcl::PointCloud<pcl::PointXYZ>& cloud,
                                   const Eigen::Isometry3f* target_from_camera) const {
   checkDepth(depth);
-  const std::size_t n = static_cast<std::size_t>(intrinsics_.width) * static_cast<std::size_t>(intrinsics_.height);
+  const std::size_t n =
+      static_cast<std::size_t>(intrinsics_.width) * static_cast<std::size_t>(intrinsics_.height);
   if (cloud.size() != n) cloud.resize(n);
   cloud.width = static_cast<std::uint32_t>(intrinsics_.width);
   cloud.height = static_cast<std::uint32_t>(intrinsics_.height);
-  static_assert(sizeof(pcl::PointXYZ) == 4 * sizeof(float), "pcl::PointXYZ is expected to be x, y, z, padding");
-  const std::size_t valid = convert(depth, reinterpret_cast<float*>(cloud.points.data()), 4, target_from_camera);
+  static_assert(sizeof(pcl::PointXYZ) == 4 * sizeof(float),
+                "pcl::PointXYZ is expected to be x, y, z, padding");
+  const std::size_t valid =
+      convert(depth, reinterpret_cast<float*>(cloud.points.data()), 4, target_from_camera);
   cloud.is_dense = (valid == n);
   return valid;
 }
 
-std::size_t depthToCloud(const cv::Mat& depth, const CameraIntrinsics& intrinsics, Eigen::Matrix3Xf& points,
-                         const Eigen::Isometry3f* target_from_camera) {
+std::size_t depthToCloud(const cv::Mat& depth, const CameraIntrinsics& intrinsics,
+                         Eigen::Matrix3Xf& points, const Eigen::Isometry3f* target_from_camera) {
   return DepthToCloud(intrinsics).convert(depth, points, target_from_camera);
 }
 
 std::size_t depthToCloud(const cv::Mat& depth, const CameraIntrinsics& intrinsics,
-                         pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Isometry3f* target_from_camera) {
+                         pcl::PointCloud<pcl::PointXYZ>& cloud,
+                         const Eigen::Isometry3f* target_from_camera) {
   return DepthToCloud(intrinsics).convert(depth, cloud, target_from_camera);
 }
 

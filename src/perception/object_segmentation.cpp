@@ -36,7 +36,9 @@ double msSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-bool finite(const pcl::PointXYZ& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
+bool finite(const pcl::PointXYZ& p) {
+  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+}
 
 void addMessage(std::string& message, const std::string& note) {
   if (!message.empty()) message += "; ";
@@ -50,12 +52,14 @@ std::string vec(const Eigen::Vector3f& v) {
 }
 
 void requireFinite(float value, const char* name) {
-  if (!std::isfinite(value)) throw std::invalid_argument(std::string("SegmentationParams: ") + name + " is not finite");
+  if (!std::isfinite(value))
+    throw std::invalid_argument(std::string("SegmentationParams: ") + name + " is not finite");
 }
 
 Eigen::Matrix3Xf toMatrix(const Cloud& cloud) {
   Eigen::Matrix3Xf m(3, static_cast<Eigen::Index>(cloud.size()));
-  for (std::size_t i = 0; i < cloud.size(); ++i) m.col(static_cast<Eigen::Index>(i)) = cloud[i].getVector3fMap();
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    m.col(static_cast<Eigen::Index>(i)) = cloud[i].getVector3fMap();
   return m;
 }
 
@@ -128,16 +132,30 @@ bool lessXY(const SegmentedObject& l, const SegmentedObject& r) {
 
 void SegmentationParams::validate() const {
   const std::pair<float, const char*> values[] = {
-      {crop_min_x, "crop_min_x"}, {crop_min_y, "crop_min_y"}, {crop_min_z, "crop_min_z"},
-      {crop_max_x, "crop_max_x"}, {crop_max_y, "crop_max_y"}, {crop_max_z, "crop_max_z"},
-      {voxel_leaf, "voxel_leaf"}, {table_distance_threshold, "table_distance_threshold"},
-      {table_normal_x, "table_normal_x"}, {table_normal_y, "table_normal_y"}, {table_normal_z, "table_normal_z"},
-      {table_angle_tolerance, "table_angle_tolerance"}, {table_height_tolerance, "table_height_tolerance"},
-      {table_band, "table_band"}, {table_height, "table_height"}, {cluster_tolerance, "cluster_tolerance"},
-      {max_depth_scale_error, "max_depth_scale_error"}, {camera_x, "camera_x"}, {camera_y, "camera_y"},
+      {crop_min_x, "crop_min_x"},
+      {crop_min_y, "crop_min_y"},
+      {crop_min_z, "crop_min_z"},
+      {crop_max_x, "crop_max_x"},
+      {crop_max_y, "crop_max_y"},
+      {crop_max_z, "crop_max_z"},
+      {voxel_leaf, "voxel_leaf"},
+      {table_distance_threshold, "table_distance_threshold"},
+      {table_normal_x, "table_normal_x"},
+      {table_normal_y, "table_normal_y"},
+      {table_normal_z, "table_normal_z"},
+      {table_angle_tolerance, "table_angle_tolerance"},
+      {table_height_tolerance, "table_height_tolerance"},
+      {table_band, "table_band"},
+      {table_height, "table_height"},
+      {cluster_tolerance, "cluster_tolerance"},
+      {max_depth_scale_error, "max_depth_scale_error"},
+      {camera_x, "camera_x"},
+      {camera_y, "camera_y"},
       {camera_z, "camera_z"}};
   for (const auto& [value, name] : values) requireFinite(value, name);
-  auto fail = [](const std::string& what) { throw std::invalid_argument("SegmentationParams: " + what); };
+  auto fail = [](const std::string& what) {
+    throw std::invalid_argument("SegmentationParams: " + what);
+  };
   if (crop_min_x > crop_max_x || crop_min_y > crop_max_y || crop_min_z > crop_max_z) {
     fail("crop box min " + vec(cropMin()) + " exceeds max " + vec(cropMax()));
   }
@@ -153,7 +171,8 @@ void SegmentationParams::validate() const {
   if (!(cluster_tolerance > 0.0f)) fail("cluster_tolerance must be > 0");
   if (min_cluster_size < 1) fail("min_cluster_size must be >= 1");
   if (max_cluster_size < min_cluster_size) fail("max_cluster_size must be >= min_cluster_size");
-  if (!(max_depth_scale_error > 0.0f && max_depth_scale_error < 1.0f)) fail("max_depth_scale_error must be in (0, 1)");
+  if (!(max_depth_scale_error > 0.0f && max_depth_scale_error < 1.0f))
+    fail("max_depth_scale_error must be in (0, 1)");
 }
 
 float TablePlane::heightAt(float x, float y) const {
@@ -161,8 +180,8 @@ float TablePlane::heightAt(float x, float y) const {
   return -(a * x + b * y + d) / c;
 }
 
-bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float tolerance, int min_size,
-                             int max_size, std::vector<std::vector<int>>& clusters) {
+bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float tolerance,
+                             int min_size, int max_size, std::vector<std::vector<int>>& clusters) {
   clusters.clear();
   const std::size_t n = cloud.size();
   if (n == 0) return true;
@@ -212,7 +231,8 @@ bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float 
   std::vector<int> parent(n);  // over positions in `sorted`
   for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<int>(i);
   auto join = [&](int a, int b_begin, int b_end) {
-    const float x = xs[static_cast<std::size_t>(a)], y = ys[static_cast<std::size_t>(a)], z = zs[static_cast<std::size_t>(a)];
+    const float x = xs[static_cast<std::size_t>(a)], y = ys[static_cast<std::size_t>(a)],
+                z = zs[static_cast<std::size_t>(a)];
     int root = findRoot(parent, a);
     for (int b = b_begin; b < b_end; ++b) {
       const auto j = static_cast<std::size_t>(b);
@@ -225,20 +245,24 @@ bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float 
     }
   };
   // The 13 neighbours "after" a cell in key order; each unordered pair of cells is visited once.
-  static const int kForward[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},   {1, 1, 0},  {-1, -1, 1},
-                                      {0, -1, 1}, {1, -1, 1}, {-1, 0, 1},  {0, 0, 1},  {1, 0, 1},
+  static const int kForward[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0}, {-1, -1, 1},
+                                      {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1}, {1, 0, 1},
                                       {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
   const Cell* cells_begin = cells.data();
   for (const Cell& cell : cells) {
     for (int a = cell.begin; a < cell.end; ++a) join(a, a + 1, cell.end);
-    const auto ix = static_cast<std::int64_t>(cell.key & kMask), iy = static_cast<std::int64_t>((cell.key >> kBits) & kMask),
+    const auto ix = static_cast<std::int64_t>(cell.key & kMask),
+               iy = static_cast<std::int64_t>((cell.key >> kBits) & kMask),
                iz = static_cast<std::int64_t>(cell.key >> (2 * kBits));
     // Neighbours lie after this cell in key order: search only there.
     const Cell* search_begin = &cell + 1;
     for (const auto& o : kForward) {
       const std::int64_t jx = ix + o[0], jy = iy + o[1], jz = iz + o[2];
-      if (jx < 0 || jy < 0 || jx > static_cast<std::int64_t>(kMask) || jy > static_cast<std::int64_t>(kMask)) continue;
-      const std::uint64_t key = static_cast<std::uint64_t>(jx) | (static_cast<std::uint64_t>(jy) << kBits) |
+      if (jx < 0 || jy < 0 || jx > static_cast<std::int64_t>(kMask) ||
+          jy > static_cast<std::int64_t>(kMask))
+        continue;
+      const std::uint64_t key = static_cast<std::uint64_t>(jx) |
+                                (static_cast<std::uint64_t>(jy) << kBits) |
                                 (static_cast<std::uint64_t>(jz) << (2 * kBits));
       const Cell* it = std::lower_bound(search_begin, cells_begin + cells.size(), key,
                                         [](const Cell& c, std::uint64_t k) { return c.key < k; });
@@ -250,9 +274,11 @@ bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float 
 
   // Components in order of their smallest original index, members in increasing index order.
   std::vector<int> position(n);
-  for (std::size_t s = 0; s < n; ++s) position[static_cast<std::size_t>(sorted[s].second)] = static_cast<int>(s);
+  for (std::size_t s = 0; s < n; ++s)
+    position[static_cast<std::size_t>(sorted[s].second)] = static_cast<int>(s);
   std::vector<int> size(n, 0);
-  for (std::size_t s = 0; s < n; ++s) ++size[static_cast<std::size_t>(findRoot(parent, static_cast<int>(s)))];
+  for (std::size_t s = 0; s < n; ++s)
+    ++size[static_cast<std::size_t>(findRoot(parent, static_cast<int>(s)))];
   std::vector<int> cluster_of_root(n, -1);
   for (std::size_t i = 0; i < n; ++i) {
     const auto root = static_cast<std::size_t>(findRoot(parent, position[i]));
@@ -292,12 +318,14 @@ SegmentationResult segmentObjects(const pcl::PointCloud<pcl::PointXYZ>& cloud_in
   const Eigen::Vector3d v = (target - c).cast<double>();
   const Eigen::Vector3d n = first.table.normal().cast<double>();
   const double nv = n.dot(v);
-  const double alpha = nv != 0.0 ? -(n.dot(c.cast<double>()) + static_cast<double>(first.table.d)) / nv
-                                  : std::numeric_limits<double>::quiet_NaN();
+  const double alpha = nv != 0.0
+                           ? -(n.dot(c.cast<double>()) + static_cast<double>(first.table.d)) / nv
+                           : std::numeric_limits<double>::quiet_NaN();
   if (!std::isfinite(alpha) || !(std::abs(alpha - 1.0) <= params.max_depth_scale_error)) {
     addMessage(first.message, "depth scale not corrected: estimated gain " + std::to_string(alpha) +
                                   " is implausible (|gain - 1| > max_depth_scale_error " +
-                                  std::to_string(params.max_depth_scale_error) + "; wrong camera origin?)");
+                                  std::to_string(params.max_depth_scale_error) +
+                                  "; wrong camera origin?)");
     return first;
   }
   Cloud rescaled;
@@ -307,7 +335,8 @@ SegmentationResult segmentObjects(const pcl::PointCloud<pcl::PointXYZ>& cloud_in
   for (const auto& p : cloud_in_world.points) {
     if (!finite(p)) continue;
     const Eigen::Vector3d q = cd + (p.getVector3fMap().cast<double>() - cd) * inv;
-    rescaled.push_back(pcl::PointXYZ(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())));
+    rescaled.push_back(pcl::PointXYZ(static_cast<float>(q.x()), static_cast<float>(q.y()),
+                                     static_cast<float>(q.z())));
   }
   rescaled.is_dense = true;
   SegmentationResult result = segmentOnce(rescaled, once);
@@ -348,14 +377,16 @@ Cloud::Ptr cropToWorkspace(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_world,
   result.cropped_points = cropped->size();
   result.timings.crop_ms = msSince(t);
   if (finite_count == 0) {
-    addMessage(result.message, "input cloud has no finite points (" + std::to_string(result.input_points) +
+    addMessage(result.message, "input cloud has no finite points (" +
+                                   std::to_string(result.input_points) +
                                    " points, all NaN/inf: no valid depth?)");
     return nullptr;
   }
   if (cropped->empty()) {
-    addMessage(result.message, "no points inside the workspace crop box " + vec(params.cropMin()) + " .. " +
-                                   vec(params.cropMax()) + " (" + std::to_string(finite_count) +
-                                   " finite points outside it: wrong camera -> world transform or crop box?)");
+    addMessage(result.message,
+               "no points inside the workspace crop box " + vec(params.cropMin()) + " .. " +
+                   vec(params.cropMax()) + " (" + std::to_string(finite_count) +
+                   " finite points outside it: wrong camera -> world transform or crop box?)");
     return nullptr;
   }
   return cropped;
@@ -371,11 +402,13 @@ Cloud::Ptr voxelGrid(const Cloud::Ptr& cropped, const SegmentationParams& params
     Eigen::Vector4f lo, hi;
     pcl::getMinMax3D(*cropped, lo, hi);
     const double inv = 1.0 / params.voxel_leaf;
-    const double voxels = (std::floor((hi[0] - lo[0]) * inv) + 1.0) * (std::floor((hi[1] - lo[1]) * inv) + 1.0) *
+    const double voxels = (std::floor((hi[0] - lo[0]) * inv) + 1.0) *
+                          (std::floor((hi[1] - lo[1]) * inv) + 1.0) *
                           (std::floor((hi[2] - lo[2]) * inv) + 1.0);
     if (voxels > static_cast<double>(std::numeric_limits<std::int32_t>::max())) {
-      addMessage(result.message, "voxel grid skipped: leaf " + std::to_string(params.voxel_leaf) +
-                                     " m is too small for the cropped extent (PCL's voxel index would overflow)");
+      addMessage(result.message,
+                 "voxel grid skipped: leaf " + std::to_string(params.voxel_leaf) +
+                     " m is too small for the cropped extent (PCL's voxel index would overflow)");
     } else {
       scene = std::make_shared<Cloud>();
       pcl::VoxelGrid<pcl::PointXYZ> grid;
@@ -425,14 +458,14 @@ std::string fitTablePlane(const Cloud::Ptr& scene, const SegmentationParams& par
   const float centre_y = 0.5f * (params.crop_min_y + params.crop_max_y);
   const float height = result.table.heightAt(centre_x, centre_y);
   if (static_cast<int>(inliers.indices.size()) < params.table_min_inliers) {
-    return "best plane has " + std::to_string(inliers.indices.size()) + " inliers < table_min_inliers " +
-           std::to_string(params.table_min_inliers);
+    return "best plane has " + std::to_string(inliers.indices.size()) +
+           " inliers < table_min_inliers " + std::to_string(params.table_min_inliers);
   }
   if (params.table_height_tolerance > 0.0f &&
       !(std::abs(height - params.table_height) <= params.table_height_tolerance)) {
-    return "best plane lies at z = " + std::to_string(height) + ", more than table_height_tolerance " +
-           std::to_string(params.table_height_tolerance) + " from table_height " +
-           std::to_string(params.table_height);
+    return "best plane lies at z = " + std::to_string(height) +
+           ", more than table_height_tolerance " + std::to_string(params.table_height_tolerance) +
+           " from table_height " + std::to_string(params.table_height);
   }
   result.table.found = true;
   return "";
@@ -444,7 +477,8 @@ void findTable(const Cloud::Ptr& scene, const SegmentationParams& params,
   const std::string table_problem = fitTablePlane(scene, params, result);
   result.timings.table_ms = msSince(t);
   if (!result.table.found) {
-    addMessage(result.message, "no table found (" + table_problem + "); clustering the points above z > " +
+    addMessage(result.message, "no table found (" + table_problem +
+                                   "); clustering the points above z > " +
                                    std::to_string(params.table_height + params.table_band) +
                                    " (table_height + table_band)");
   }
@@ -459,7 +493,8 @@ Cloud::Ptr removeTable(const Cloud::Ptr& scene, const SegmentationParams& params
   const float fallback_z = params.table_height + params.table_band;
   for (std::size_t i = 0; i < scene->size(); ++i) {
     const Eigen::Vector3f p = (*scene)[i].getVector3fMap();
-    const bool above = result.table.found ? result.table.signedDistance(p) >= params.table_band : p.z() > fallback_z;
+    const bool above = result.table.found ? result.table.signedDistance(p) >= params.table_band
+                                          : p.z() > fallback_z;
     if (above) keep->indices.push_back(static_cast<pcl::index_t>(i));
   }
   auto objects_cloud = std::make_shared<Cloud>();
@@ -484,9 +519,11 @@ std::vector<std::vector<int>> clusterObjects(const Cloud::Ptr& objects_cloud,
   std::vector<std::vector<int>> clusters;
   bool grid_done = false;
   if (!objects_cloud->empty() && params.cluster_search == ClusterSearch::kGrid) {
-    grid_done = euclideanClustersOnGrid(*objects_cloud, params.cluster_tolerance, params.min_cluster_size,
-                                        params.max_cluster_size, clusters);
-    if (!grid_done) addMessage(result.message, "cluster grid too large for the cloud's extent; used PCL's octree");
+    grid_done = euclideanClustersOnGrid(*objects_cloud, params.cluster_tolerance,
+                                        params.min_cluster_size, params.max_cluster_size, clusters);
+    if (!grid_done)
+      addMessage(result.message,
+                 "cluster grid too large for the cloud's extent; used PCL's octree");
   }
   if (!objects_cloud->empty() && !grid_done) {
     pcl::search::Search<pcl::PointXYZ>::Ptr tree;
@@ -522,23 +559,28 @@ void describeObjects(const std::vector<std::vector<int>>& clusters, const Cloud&
     const auto& indices = clusters[k];
     object.points.resize(3, static_cast<Eigen::Index>(indices.size()));
     for (std::size_t i = 0; i < indices.size(); ++i) {
-      object.points.col(static_cast<Eigen::Index>(i)) = objects_cloud[static_cast<std::size_t>(indices[i])].getVector3fMap();
+      object.points.col(static_cast<Eigen::Index>(i)) =
+          objects_cloud[static_cast<std::size_t>(indices[i])].getVector3fMap();
     }
     describe(object, params.compute_oriented_box);
   }
   if (params.order == ObjectOrder::kSize) {
-    std::stable_sort(result.objects.begin(), result.objects.end(), [](const SegmentedObject& l, const SegmentedObject& r) {
-      if (l.points.cols() != r.points.cols()) return l.points.cols() > r.points.cols();
-      return lessXY(l, r);
-    });
+    std::stable_sort(result.objects.begin(), result.objects.end(),
+                     [](const SegmentedObject& l, const SegmentedObject& r) {
+                       if (l.points.cols() != r.points.cols())
+                         return l.points.cols() > r.points.cols();
+                       return lessXY(l, r);
+                     });
   } else {
     std::stable_sort(result.objects.begin(), result.objects.end(), lessXY);
   }
-  for (std::size_t k = 0; k < result.objects.size(); ++k) result.objects[k].id = static_cast<int>(k);
+  for (std::size_t k = 0; k < result.objects.size(); ++k)
+    result.objects[k].id = static_cast<int>(k);
   if (result.objects.empty()) {
     addMessage(result.message, "no objects found: " + std::to_string(result.above_table_points) +
-                                   " points above the table, no cluster of " + std::to_string(params.min_cluster_size) +
-                                   " to " + std::to_string(params.max_cluster_size) + " points");
+                                   " points above the table, no cluster of " +
+                                   std::to_string(params.min_cluster_size) + " to " +
+                                   std::to_string(params.max_cluster_size) + " points");
   }
   result.scene = toMatrix(scene);
   result.timings.objects_ms = msSince(t);
@@ -581,7 +623,8 @@ SegmentationResult segmentOnce(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_wo
 }
 }  // namespace
 
-SegmentationResult segmentObjects(const Eigen::Matrix3Xf& points_in_world, const SegmentationParams& params) {
+SegmentationResult segmentObjects(const Eigen::Matrix3Xf& points_in_world,
+                                  const SegmentationParams& params) {
   const auto start = Clock::now();
   Cloud cloud;
   cloud.reserve(static_cast<std::size_t>(points_in_world.cols()));

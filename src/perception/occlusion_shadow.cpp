@@ -16,7 +16,8 @@ namespace {
 /// Integer voxel coordinates packed into one key (21 bits each, offset to stay positive).
 std::uint64_t voxelKey(const Eigen::Vector3d& p, double edge) {
   const auto c = [edge](double v) {
-    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / edge)) + (1 << 20)) & 0x1fffff;
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / edge)) + (1 << 20)) &
+           0x1fffff;
   };
   return (c(p.x()) << 42) | (c(p.y()) << 21) | c(p.z());
 }
@@ -26,7 +27,8 @@ std::uint64_t voxelKey(const Eigen::Vector3d& p, double edge) {
 void OcclusionShadowParams::validate() const {
   const auto positive = [](double v, const char* name) {
     if (!(std::isfinite(v) && v > 0.0)) {
-      throw std::invalid_argument(std::string("OcclusionShadowParams: ") + name + " must be finite and > 0");
+      throw std::invalid_argument(std::string("OcclusionShadowParams: ") + name +
+                                  " must be finite and > 0");
     }
   };
   positive(depth, "depth");
@@ -35,11 +37,13 @@ void OcclusionShadowParams::validate() const {
   if (!(std::isfinite(target_clearance) && target_clearance >= 0.0)) {
     throw std::invalid_argument("OcclusionShadowParams: target_clearance must be finite and >= 0");
   }
-  if (!std::isfinite(min_z)) throw std::invalid_argument("OcclusionShadowParams: min_z must be finite");
+  if (!std::isfinite(min_z))
+    throw std::invalid_argument("OcclusionShadowParams: min_z must be finite");
 }
 
 Eigen::Matrix3Xd occlusionShadow(const Eigen::Matrix3Xd& obstacles, const Eigen::Matrix3Xf& target,
-                                 const Eigen::Vector3d& camera, const OcclusionShadowParams& params) {
+                                 const Eigen::Vector3d& camera,
+                                 const OcclusionShadowParams& params) {
   params.validate();
   // The target's points on a grid of edge target_clearance: a point is the target's when a
   // target point lies within target_clearance, i.e. in its cell or one of the 26 around it.
@@ -55,7 +59,8 @@ Eigen::Matrix3Xd occlusionShadow(const Eigen::Matrix3Xd& obstacles, const Eigen:
   // Per target cell, its points (for the exact distance test).
   std::unordered_multimap<std::uint64_t, std::size_t> cell_points;
   cell_points.reserve(target_points.size());
-  for (std::size_t i = 0; i < target_points.size(); ++i) cell_points.emplace(voxelKey(target_points[i], edge), i);
+  for (std::size_t i = 0; i < target_points.size(); ++i)
+    cell_points.emplace(voxelKey(target_points[i], edge), i);
   const double clearance2 = params.target_clearance * params.target_clearance;
   const auto nearTarget = [&](const Eigen::Vector3d& p) {
     if (params.target_clearance <= 0.0 || target_points.empty()) return false;

@@ -14,7 +14,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::uint32_t kLeafSize = 4;  // triangles per leaf; SAH may stop earlier
 constexpr int kMaxDepth = 60;           // bounds the traversal stack below
 constexpr int kStackSize = kMaxDepth + 4;
-constexpr int kBins = 12;               // binned SAH
+constexpr int kBins = 12;  // binned SAH
 // Barycentric slack so that a ray through a shared edge or vertex is not lost between the
 // triangles that share it; the duplicate hits this creates are merged by the parity count.
 constexpr double kBaryEps = 1e-9;
@@ -36,8 +36,8 @@ void validateParams(const ContactParams& p) {
   if (!std::isfinite(p.tcp_depth)) throw QualityError("ContactParams: tcp_depth is not finite");
   if (!(p.pad_size_y >= 0.0) || !std::isfinite(p.pad_size_y) || !(p.pad_size_z >= 0.0) ||
       !std::isfinite(p.pad_size_z)) {
-    throw QualityError("ContactParams: pad size must be finite and >= 0 (got " +
-                       str(p.pad_size_y) + " x " + str(p.pad_size_z) + ")");
+    throw QualityError("ContactParams: pad size must be finite and >= 0 (got " + str(p.pad_size_y) +
+                       " x " + str(p.pad_size_z) + ")");
   }
   if (p.rays_y < 1 || p.rays_z < 1) {
     throw QualityError("ContactParams: need at least one ray per pad direction (got " +
@@ -75,12 +75,11 @@ struct ContactFinder::RayQuery {
   double t_front = 0.0;
   double t_max = 0.0;
   double best_t = kInf;
-  int best = -1;                        // position in tris_
+  int best = -1;                          // position in tris_
   std::vector<double>* behind = nullptr;  // crossings before t_front (null: not collected)
 };
 
-ContactFinder::ContactFinder(const Eigen::Matrix3Xd& vertices,
-                             const Eigen::Matrix3Xi& triangles) {
+ContactFinder::ContactFinder(const Eigen::Matrix3Xd& vertices, const Eigen::Matrix3Xi& triangles) {
   if (triangles.cols() == 0) throw QualityError("ContactFinder: mesh has no triangles");
   if (vertices.cols() == 0) throw QualityError("ContactFinder: mesh has no vertices");
   if (!vertices.allFinite()) throw QualityError("ContactFinder: mesh has a non-finite vertex");
@@ -431,10 +430,9 @@ GraspContacts ContactFinder::findContacts(const Eigen::Isometry3d& grasp_pose, d
   const Eigen::Vector3d x_axis = grasp_pose.linear().col(0);
   const int n_rays = params.rays_y * params.rays_z;
   // The grid contains the central ray when both counts are odd.
-  const int centre =
-      params.rays_y % 2 == 1 && params.rays_z % 2 == 1
-          ? (params.rays_y / 2) * params.rays_z + params.rays_z / 2
-          : -1;
+  const int centre = params.rays_y % 2 == 1 && params.rays_z % 2 == 1
+                         ? (params.rays_y / 2) * params.rays_z + params.rays_z / 2
+                         : -1;
   std::vector<PadRay> rays(static_cast<std::size_t>(n_rays));
   std::vector<Eigen::Vector3d> origins(static_cast<std::size_t>(n_rays));
   std::vector<double> behind;

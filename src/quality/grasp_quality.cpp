@@ -33,8 +33,8 @@ double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 
 void validateQualityParams(const QualityParams& p) {
   if (!(p.friction >= 0.0) || !std::isfinite(p.friction)) {
-    throw QualityError("QualityParams: friction must be finite and >= 0 (got " +
-                       str(p.friction) + ")");
+    throw QualityError("QualityParams: friction must be finite and >= 0 (got " + str(p.friction) +
+                       ")");
   }
   if (!(p.soft_contact_radius >= 0.0) || !std::isfinite(p.soft_contact_radius)) {
     throw QualityError("QualityParams: soft_contact_radius must be finite and >= 0 (got " +
@@ -58,7 +58,8 @@ WrenchSpaceParams wrenchParams(const QualityParams& p, double friction) {
 std::array<double, 2> antipodalAngles(const GraspContacts& contacts) {
   requireFound(contacts, "antipodalAngles");
   const Eigen::Vector3d u = graspAxis(contacts);
-  return {angleBetween(contacts.fingers[0].normal, u), angleBetween(contacts.fingers[1].normal, -u)};
+  return {angleBetween(contacts.fingers[0].normal, u),
+          angleBetween(contacts.fingers[1].normal, -u)};
 }
 
 bool isAntipodal(const GraspContacts& contacts, double friction) {
@@ -91,12 +92,12 @@ std::vector<WrenchContact> wrenchContacts(const GraspContacts& contacts,
   return out;
 }
 
-GraspQuality qualityFromContacts(const GraspContacts& contacts,
-                                 const Eigen::Isometry3d& grasp_pose,
+GraspQuality qualityFromContacts(const GraspContacts& contacts, const Eigen::Isometry3d& grasp_pose,
                                  const Eigen::Vector3d& center_of_mass, double torque_scale,
                                  const QualityParams& params) {
   validateQualityParams(params);
-  if (!grasp_pose.matrix().allFinite()) throw QualityError("grasp pose has a NaN or infinite entry");
+  if (!grasp_pose.matrix().allFinite())
+    throw QualityError("grasp pose has a NaN or infinite entry");
   if (!center_of_mass.allFinite()) throw QualityError("centre of mass is not finite");
   if (!(torque_scale > 0.0) || !std::isfinite(torque_scale)) {
     throw QualityError("torque scale rho must be finite and > 0 (got " + str(torque_scale) + ")");
@@ -124,10 +125,9 @@ GraspQuality qualityFromContacts(const GraspContacts& contacts,
   return q;
 }
 
-GraspQuality evaluateGraspQuality(const ContactFinder& finder,
-                                  const Eigen::Isometry3d& grasp_pose, double width,
-                                  const Eigen::Vector3d& center_of_mass, double torque_scale,
-                                  const QualityParams& params) {
+GraspQuality evaluateGraspQuality(const ContactFinder& finder, const Eigen::Isometry3d& grasp_pose,
+                                  double width, const Eigen::Vector3d& center_of_mass,
+                                  double torque_scale, const QualityParams& params) {
   validateQualityParams(params);
   const GraspContacts contacts = finder.findContacts(grasp_pose, width, params.contact);
   return qualityFromContacts(contacts, grasp_pose, center_of_mass, torque_scale, params);

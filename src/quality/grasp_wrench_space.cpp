@@ -85,14 +85,22 @@ void runQhull(double* points, int num_points, const char* command, FILE* err, Hu
 
 const char* qhullExitMeaning(int code) {
   switch (code) {
-    case qh_ERRinput: return "input inconsistency";
-    case qh_ERRsingular: return "singular input (the wrenches are flat)";
-    case qh_ERRprec: return "precision error";
-    case qh_ERRmem: return "out of memory";
-    case qh_ERRqhull: return "internal error";
-    case qh_ERRtopology: return "topology error";
-    case qh_ERRwide: return "wide facet error";
-    default: return "error";
+    case qh_ERRinput:
+      return "input inconsistency";
+    case qh_ERRsingular:
+      return "singular input (the wrenches are flat)";
+    case qh_ERRprec:
+      return "precision error";
+    case qh_ERRmem:
+      return "out of memory";
+    case qh_ERRqhull:
+      return "internal error";
+    case qh_ERRtopology:
+      return "topology error";
+    case qh_ERRwide:
+      return "wide facet error";
+    default:
+      return "error";
   }
 }
 

@@ -144,7 +144,7 @@ class SolidTest {
       const double w0 = edge(b, d, p), w1 = edge(d, a, p), w2 = edge(a, b, p);
       const bool any_pos = w0 > 0 || w1 > 0 || w2 > 0;
       const bool any_neg = w0 < 0 || w1 < 0 || w2 < 0;
-      if (any_pos && any_neg) continue;  // the ray misses this triangle
+      if (any_pos && any_neg) continue;                            // the ray misses this triangle
       if (w0 == 0 || w1 == 0 || w2 == 0) return windingInside(p);  // edge / vertex / edge-on
       const double x = (w0 * a.x() + w1 * b.x() + w2 * d.x()) / (w0 + w1 + w2);
       if (x == p.x()) return true;  // on the surface
@@ -209,8 +209,8 @@ class PointGrid {
     // Aim at about one cell per two points, cells no smaller than the ball diameter.
     const double target = std::max(1.0, points_.size() / 2.0);
     double cell = 2.0 * radius_;
-    const double volume = std::max(extent.x(), cell) * std::max(extent.y(), cell) *
-                          std::max(extent.z(), cell);
+    const double volume =
+        std::max(extent.x(), cell) * std::max(extent.y(), cell) * std::max(extent.z(), cell);
     cell = std::max(cell, std::cbrt(volume / target));
     auto count = [&](double c) {
       double n = 1;
@@ -219,7 +219,8 @@ class PointGrid {
     };
     while (count(cell) > 2.0 * target + 8) cell *= 1.25;
     cell_ = cell;
-    for (int i = 0; i < 3; ++i) dims_[static_cast<size_t>(i)] = static_cast<int>(std::floor(extent(i) / cell_)) + 1;
+    for (int i = 0; i < 3; ++i)
+      dims_[static_cast<size_t>(i)] = static_cast<int>(std::floor(extent(i) / cell_)) + 1;
     std::vector<int> cell_of(points_.size());
     start_.assign(static_cast<size_t>(dims_[0]) * dims_[1] * dims_[2] + 1, 0);
     for (size_t k = 0; k < points_.size(); ++k) {
@@ -255,7 +256,8 @@ class PointGrid {
       for (int iy = lo[1]; iy <= hi[1]; ++iy) {
         for (int iz = lo[2]; iz <= hi[2]; ++iz) {
           const int c = flat({ix, iy, iz});
-          for (int k = start_[static_cast<size_t>(c)]; k < start_[static_cast<size_t>(c) + 1]; ++k) {
+          for (int k = start_[static_cast<size_t>(c)]; k < start_[static_cast<size_t>(c) + 1];
+               ++k) {
             const Eigen::Vector3d& p = points_[static_cast<size_t>(order_[static_cast<size_t>(k)])];
             if (pointBoxSquaredDistance(rt * (p - box_pose.translation()), half) <= r2) return true;
           }
@@ -281,8 +283,8 @@ class PointGrid {
     std::array<int, 3> out{};
     for (int i = 0; i < 3; ++i) {
       const double f = std::floor((p(i) - box_.min()(i)) / cell_);
-      out[static_cast<size_t>(i)] =
-          static_cast<int>(std::clamp(f, 0.0, static_cast<double>(dims_[static_cast<size_t>(i)] - 1)));
+      out[static_cast<size_t>(i)] = static_cast<int>(
+          std::clamp(f, 0.0, static_cast<double>(dims_[static_cast<size_t>(i)] - 1)));
     }
     return out;
   }
@@ -311,10 +313,10 @@ struct CollisionScene::Object {
   std::shared_ptr<const fcl::CollisionGeometryd> geometry;
   std::shared_ptr<const SolidTest> solid;   ///< closed meshes
   std::shared_ptr<const PointGrid> points;  ///< kPoints clouds
-  Eigen::AlignedBox3d local_bounds;  ///< in the object frame; empty for the table
-  Eigen::AlignedBox3d world_bounds;  ///< in the scene frame; empty for the table
-  bool unbounded = false;            ///< table
-  bool has_geometry = true;          ///< false for a cloud without finite points
+  Eigen::AlignedBox3d local_bounds;         ///< in the object frame; empty for the table
+  Eigen::AlignedBox3d world_bounds;         ///< in the scene frame; empty for the table
+  bool unbounded = false;                   ///< table
+  bool has_geometry = true;                 ///< false for a cloud without finite points
   std::size_t size = 0;
   PointCloudMode cloud_mode = PointCloudMode::kAuto;
   double radius = 0.0;
@@ -581,7 +583,7 @@ struct GripperCollisionChecker::Geometry {
     std::string link, element, label;  ///< label: link name (for "object/link")
     Eigen::Isometry3d pose;            ///< in the grasp frame
     Eigen::Vector3d half;
-    std::shared_ptr<fcl::Boxd> box;    ///< fully initialised before sharing; read-only after
+    std::shared_ptr<fcl::Boxd> box;  ///< fully initialised before sharing; read-only after
   };
   double opening = 0.0;
   std::vector<Box> boxes;
@@ -673,8 +675,7 @@ double boxDistance(const Geometry::Box& b, const Eigen::Isometry3d& tf, const Ob
   switch (o.kind) {
     case CollisionScene::Kind::kTable: {
       const Eigen::Isometry3d local = o.inverse * tf;  // box in the table frame
-      const double lowest =
-          local.translation().z() - local.linear().row(2).cwiseAbs().dot(b.half);
+      const double lowest = local.translation().z() - local.linear().row(2).cwiseAbs().dot(b.half);
       return std::max(0.0, lowest);
     }
     case CollisionScene::Kind::kPointCloud:
@@ -702,9 +703,8 @@ void addContact(CollisionReport& report, const Object& o, const Geometry::Box& b
 }
 
 /// The check proper, for a validated pose.
-void checkPose(const Geometry& g, const Eigen::Isometry3d& grasp_pose,
-               const CollisionScene& scene, const CheckOptions& options,
-               CollisionReport& report) {
+void checkPose(const Geometry& g, const Eigen::Isometry3d& grasp_pose, const CollisionScene& scene,
+               const CheckOptions& options, CollisionReport& report) {
   const auto& objects = scene.objects();
   std::vector<Eigen::Isometry3d> box_tf(g.boxes.size());
   std::vector<Eigen::AlignedBox3d> box_bounds(g.boxes.size());
@@ -813,8 +813,7 @@ std::vector<CollisionReport> GripperCollisionChecker::checkBatch(
 }
 
 ApproachReport GripperCollisionChecker::checkApproach(const core::Grasp& grasp,
-                                                      const CollisionScene& scene,
-                                                      double opening,
+                                                      const CollisionScene& scene, double opening,
                                                       const ApproachOptions& options) const {
   ApproachReport out;
   try {

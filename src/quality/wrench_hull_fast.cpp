@@ -24,20 +24,20 @@ constexpr int kMaxPoints = 64;
 
 // Hot fields first: the visibility search reads n, off and nb of many facets.
 struct Facet {
-  double n[kDim];  // outward unit normal
-  double off;      // n·x = off on the plane; the origin's distance inside
-  double dist;     // distance of the current apex (valid when visit == iteration)
-  int nb[kDim];    // nb[k]: the facet across the ridge opposite v[k]
-  int visit;       // iteration stamp of the last distance evaluation
-  int visible;     // iteration stamp when found visible
+  double n[kDim];        // outward unit normal
+  double off;            // n·x = off on the plane; the origin's distance inside
+  double dist;           // distance of the current apex (valid when visit == iteration)
+  int nb[kDim];          // nb[k]: the facet across the ridge opposite v[k]
+  int visit;             // iteration stamp of the last distance evaluation
+  int visible;           // iteration stamp when found visible
   std::uint8_t v[kDim];  // vertices
   bool alive;
   std::uint64_t mask;
-  double area;     // 5-volume of the parallelotope on the facet's edges (5! × facet area)
-  double err;      // bound on the plane's error, in units of 2⁻⁵² × scale
-  double area_err; // bound on the area's relative error, in units of 2⁻⁵²
+  double area;      // 5-volume of the parallelotope on the facet's edges (5! × facet area)
+  double err;       // bound on the plane's error, in units of 2⁻⁵² × scale
+  double area_err;  // bound on the area's relative error, in units of 2⁻⁵²
   double far_dist;
-  int out_head;    // first outside point (-1: none)
+  int out_head;  // first outside point (-1: none)
   int far_point;
 };
 
@@ -52,7 +52,7 @@ struct HashSlot {
 // hot loops work on raw pointers into these (a std::vector's data pointer is reloaded after
 // every store through a double* or int*, which cost ~10 % of the instructions).
 struct Workspace {
-  std::vector<Facet> facets;  // by id; ids of retired facets are reused
+  std::vector<Facet> facets;                    // by id; ids of retired facets are reused
   std::vector<int> free_ids, visible, created;  // each sized like `facets`
   std::vector<unsigned> hidden_slots;           // sized like `facets`
   std::vector<int> pending;
@@ -167,7 +167,7 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
   const int np = static_cast<int>(wrenches.cols());
   if (np < kDim + 1 || np > kMaxPoints) return false;
   Workspace& ws = workspace();
-  double (*pts)[kDim] = ws.pts;
+  double(*pts)[kDim] = ws.pts;
   for (int i = 0; i < np; ++i)
     for (int c = 0; c < kDim; ++c) pts[i][c] = wrenches(c, i);
 
@@ -188,10 +188,13 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
     for (int i = 0; i < np; ++i) {
       double d = 0.0;
       for (int c = 0; c < kDim; ++c) d += (pts[i][c] - mean[c]) * (pts[i][c] - mean[c]);
-      if (d > best) { best = d; simplex[0] = i; }
+      if (d > best) {
+        best = d;
+        simplex[0] = i;
+      }
     }
   }
-  double basis[kDim][kDim];  // orthonormal directions of the span so far
+  double basis[kDim][kDim];      // orthonormal directions of the span so far
   double rmat[kDim][kDim] = {};  // upper triangular: D = Q R with D's columns a_k − a_0
   std::uint64_t used = 1ULL << simplex[0];
   for (int k = 0; k < kDim; ++k) {
@@ -294,7 +297,10 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
     for (int c = 0; c < num_cands; ++c) {
       const Facet& f = facets[cands[c]];
       const double d = dot6(f.n, pp) - f.off;
-      if (d > bd) { bd = d; bf = cands[c]; }
+      if (d > bd) {
+        bd = d;
+        bf = cands[c];
+      }
       if (d > 0.1 * scale) break;  // far enough outside: good for choosing apexes, and cheap
     }
     if (bd > clear_tol) {
@@ -302,7 +308,10 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
       ws.next_out[p] = f.out_head;
       if (f.out_head < 0) pending.push_back(bf);
       f.out_head = p;
-      if (bd > f.far_dist) { f.far_dist = bd; f.far_point = p; }
+      if (bd > f.far_dist) {
+        f.far_dist = bd;
+        f.far_point = p;
+      }
       return true;
     }
     if (bd > zero_tol) return false;
@@ -407,7 +416,10 @@ bool fastWrenchHull(const Matrix6Xd& wrenches, double scale, WrenchSpaceQuality*
         f.nb[k] = g;
         initFacet(f);
         for (int j = 0; j < kDim; ++j) {
-          if (fg.nb[j] == fid) { fg.nb[j] = id; break; }
+          if (fg.nb[j] == fid) {
+            fg.nb[j] = id;
+            break;
+          }
         }
         // The planes through the ridge R = old ∩ fg form a pencil; the one through the apex is
         // ℓ = d_old ℓ_g − d_g ℓ_old (outward, since d_old > 0 ≥ d_g). Its area follows from

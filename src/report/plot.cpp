@@ -84,7 +84,9 @@ std::string seriesName(const std::string& label, std::size_t i) {
 bool usable(double v, bool log) { return std::isfinite(v) && (!log || v > 0.0); }
 
 // Font size in points, so that small figures keep readable proportions.
-int fontSize(const PlotOptions& o) { return std::clamp(std::min(o.width, o.height * 3 / 2) / 85, 8, 12); }
+int fontSize(const PlotOptions& o) {
+  return std::clamp(std::min(o.width, o.height * 3 / 2) / 85, 8, 12);
+}
 
 void checkSize(const PlotOptions& o) {
   if (o.width < 160 || o.height < 120) {
@@ -110,12 +112,14 @@ class Script {
  public:
   explicit Script(const PlotOptions& o) : font_(fontSize(o)), log_y_(o.log_y) {
     checkSize(o);
-    text_ = "set terminal pngcairo size " + std::to_string(o.width) + "," + std::to_string(o.height) +
-            " noenhanced font 'DejaVu Sans," + std::to_string(font_) + "'\n"
+    text_ = "set terminal pngcairo size " + std::to_string(o.width) + "," +
+            std::to_string(o.height) + " noenhanced font 'DejaVu Sans," + std::to_string(font_) +
+            "'\n"
             "set encoding utf8\nset border 3 lc rgb '#404040'\n"
             "set grid back lt 1 lc rgb '#e4e4e4' lw 1\nset tics nomirror out\n"
             "set key outside right top vertical Left reverse noautotitle\nset samples 256\n";
-    if (!o.title.empty()) text_ += "set title " + quote(o.title) + " font '," + std::to_string(font_ + 2) + "'\n";
+    if (!o.title.empty())
+      text_ += "set title " + quote(o.title) + " font '," + std::to_string(font_ + 2) + "'\n";
     if (!o.x_label.empty()) text_ += "set xlabel " + quote(o.x_label) + "\n";
     if (!o.y_label.empty()) text_ += "set ylabel " + quote(o.y_label) + "\n";
     if (o.log_y) text_ += "set logscale y\n";
@@ -130,7 +134,8 @@ class Script {
     for (const auto* r : {x_, y_}) {
       const bool log = r == y_ && log_y_;
       if (r[0] && r[1] && usable(*r[0], log) && usable(*r[1], log) && !(*r[1] > *r[0])) {
-        throw std::invalid_argument("plot: empty fixed axis range [" + num(*r[0]) + ":" + num(*r[1]) + "]");
+        throw std::invalid_argument("plot: empty fixed axis range [" + num(*r[0]) + ":" +
+                                    num(*r[1]) + "]");
       }
     }
   }
@@ -155,7 +160,8 @@ class Script {
       if (!x[0]) x[0] = x[1] ? *x[1] - 1.0 : 0.0;
       if (!x[1]) x[1] = *x[0] + 1.0;
       const bool log = log_y_;
-      if (!y[0] || !usable(*y[0], log)) y[0] = y[1] && usable(*y[1], log) ? (log ? *y[1] / 10 : *y[1] - 1) : (log ? 1.0 : 0.0);
+      if (!y[0] || !usable(*y[0], log))
+        y[0] = y[1] && usable(*y[1], log) ? (log ? *y[1] / 10 : *y[1] - 1) : (log ? 1.0 : 0.0);
       if (!y[1] || !usable(*y[1], log)) y[1] = log ? *y[0] * 10 : *y[0] + 1.0;
     }
     text_ += "set xrange [" + end(x[0], false) + ":" + end(x[1], false) + "]\n";
@@ -187,13 +193,16 @@ void render(const std::string& path, const std::string& script_body) {
     throw std::runtime_error("cannot write plot '" + path + "': " + why);
   };
   std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (ext != ".png") throw std::runtime_error("cannot write plot '" + path + "': not a .png file name");
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  if (ext != ".png")
+    throw std::runtime_error("cannot write plot '" + path + "': not a .png file name");
   const fs::path file(path);
   if (file.has_parent_path()) {
     std::error_code ec;
     fs::create_directories(file.parent_path(), ec);
-    if (ec) throw std::runtime_error("cannot create folder for plot '" + path + "': " + ec.message());
+    if (ec)
+      throw std::runtime_error("cannot create folder for plot '" + path + "': " + ec.message());
   }
   const std::string script = "set output " + quote(path) + "\n" + script_body;
 
@@ -269,7 +278,8 @@ void render(const std::string& path, const std::string& script_body) {
   }
 
   // Its complaint is at the end, the context it echoes before it.
-  while (!messages.empty() && std::isspace(static_cast<unsigned char>(messages.back()))) messages.pop_back();
+  while (!messages.empty() && std::isspace(static_cast<unsigned char>(messages.back())))
+    messages.pop_back();
   if (messages.size() > 1500) messages = "..." + messages.substr(messages.size() - 1500);
   if (WIFSIGNALED(status)) fail("gnuplot was killed by signal " + std::to_string(WTERMSIG(status)));
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
@@ -388,7 +398,8 @@ void saveLinePlot(const std::string& png_path, const std::vector<Series>& series
     // their few points shows.
     const bool sparse = finite <= 40, smooth = options.smooth > 1 && !sparse;
     // Averaged in value space, so a log axis shows the mean loss, not the geometric mean.
-    const std::vector<double> averaged = smooth ? movingAverage(masked, options.smooth) : std::vector<double>{};
+    const std::vector<double> averaged =
+        smooth ? movingAverage(masked, options.smooth) : std::vector<double>{};
     std::size_t points = 0;
     const std::string block = rows(s.x, s.y, options.log_y, averaged, points, options.width);
     if (points == 0) {  // still in the legend
@@ -406,12 +417,16 @@ void saveLinePlot(const std::string& png_path, const std::vector<Series>& series
     // A point between two gaps draws no line: it gets a marker.
     std::vector<double> lone_x, lone_y;
     for (std::size_t k = 0; k < masked.size() && !sparse; ++k) {
-      const bool before = k > 0 && std::isfinite(masked[k - 1]), after = k + 1 < masked.size() && std::isfinite(masked[k + 1]);
-      if (std::isfinite(masked[k]) && !before && !after) lone_x.push_back(s.x[k]), lone_y.push_back(s.y[k]);
+      const bool before = k > 0 && std::isfinite(masked[k - 1]),
+                 after = k + 1 < masked.size() && std::isfinite(masked[k + 1]);
+      if (std::isfinite(masked[k]) && !before && !after)
+        lone_x.push_back(s.x[k]), lone_y.push_back(s.y[k]);
     }
     std::size_t lone = 0;
     const std::string lone_rows = rows(lone_x, lone_y, options.log_y, {}, lone);
-    if (lone) curves.push_back(script.data(lone_rows) + " using 1:2 with points pt 7 ps 0.8 lc " + colour(i) + " notitle");
+    if (lone)
+      curves.push_back(script.data(lone_rows) + " using 1:2 with points pt 7 ps 0.8 lc " +
+                       colour(i) + " notitle");
   }
   // All faint raw curves first, so no series' noise hides another's average.
   for (const auto& c : faint) script.plot(c);
@@ -451,7 +466,8 @@ void saveScatterPlot(const std::string& png_path, const std::vector<Series>& ser
   const std::string size = total > 5000 ? "0.3" : "0.6";
   for (std::size_t i = 0; i < series.size(); ++i) {
     const std::string title = " title " + quote(seriesName(series[i].label, i));
-    const std::string source = blocks[i].second ? script.data(blocks[i].first) + " using 1:2" : "NaN";
+    const std::string source =
+        blocks[i].second ? script.data(blocks[i].first) + " using 1:2" : "NaN";
     script.plot(source + " with points pt 7 ps " + size + " lc " + colour(i) + title);
   }
   render(png_path, script.finish(series.size() > 1));
@@ -470,7 +486,8 @@ void saveBarChart(const std::string& png_path, const std::vector<std::string>& l
     }
     if (!errors.empty() && (errors.size() != groups.size() || errors[g].size() != labels.size())) {
       throw std::invalid_argument("bar chart: error bars must have the shape of the groups (" +
-                                  std::to_string(groups.size()) + " x " + std::to_string(labels.size()) + ")");
+                                  std::to_string(groups.size()) + " x " +
+                                  std::to_string(labels.size()) + ")");
     }
   }
   if (!group_names.empty() && group_names.size() != groups.size()) {
@@ -524,7 +541,8 @@ void saveBarChart(const std::string& png_path, const std::vector<std::string>& l
   // Values over the bars while there are few enough to read and they fit the bar; error bars
   // would run through them.
   bool spread = false;
-  for (const auto& g : errors) spread = spread || std::any_of(g.begin(), g.end(), [](double e) { return std::isfinite(e); });
+  for (const auto& g : errors)
+    spread = spread || std::any_of(g.begin(), g.end(), [](double e) { return std::isfinite(e); });
   const bool values = !spread && n * G <= 24 && 4.5 * char_px * 0.9 <= bar * slot_px;
   std::vector<std::string> spreads, texts;
   for (std::size_t g = 0; g < G; ++g) {
@@ -553,8 +571,9 @@ void saveBarChart(const std::string& png_path, const std::vector<std::string>& l
     script.plot(name + " using 1:2 with boxes lc " + fill + title);
     // Drawn as capped vectors: gnuplot's yerrorbars leave a hole where the point would be.
     if (spread) {
-      spreads.push_back(name + " using 1:($2-$3):(0):(2*$3) with vectors heads size screen 0.008,90 "
-                               "lc rgb '#303030' lw 1.2 notitle");
+      spreads.push_back(name +
+                        " using 1:($2-$3):(0):(2*$3) with vectors heads size screen 0.008,90 "
+                        "lc rgb '#303030' lw 1.2 notitle");
     }
     if (values) {
       texts.push_back(name + " using 1:2:(sprintf('%.3g', $2)) with labels offset 0,0.7 font '," +
@@ -600,7 +619,8 @@ void saveHistogram(const std::string& png_path, const std::vector<Series>& serie
     std::vector<double> centres(counts.size());
     for (int b = 0; b < bins; ++b) centres[b] = lo + width * (b + 0.5);
     std::size_t points = 0;
-    const std::string block = rows(centres, counts, o.log_y, {}, points);  // empty bins skipped on log
+    const std::string block =
+        rows(centres, counts, o.log_y, {}, points);  // empty bins skipped on log
     const std::string title = " title " + quote(seriesName(series_values_in_y[s].label, s));
     // Overlaid distributions are see-through, so each stays visible behind the others.
     const std::string fill = single ? "fs solid 0.55 border lc " + colour(s)

@@ -158,8 +158,9 @@ std::string ProgressBar::lineLocked() const {
     const int filled = static_cast<int>(fraction * kBarWidth);
     text += " [" + std::string(filled, '#') + std::string(kBarWidth - filled, '.') + "]";
     const std::string total_text = std::to_string(total_);
-    std::snprintf(buffer, sizeof(buffer), "  %*zu/%s  %5.1f %%", static_cast<int>(total_text.size()),
-                  done_, total_text.c_str(), 100.0 * static_cast<double>(done_) / total_);
+    std::snprintf(buffer, sizeof(buffer), "  %*zu/%s  %5.1f %%",
+                  static_cast<int>(total_text.size()), done_, total_text.c_str(),
+                  100.0 * static_cast<double>(done_) / total_);
     text += buffer;
   } else {
     text += "  " + std::to_string(done_);  // unknown total: count only

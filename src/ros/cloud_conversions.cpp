@@ -38,14 +38,19 @@ constexpr bool kHostIsBigEndian = __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__;
 std::size_t datatypeSize(uint8_t datatype) {
   switch (datatype) {
     case sensor_msgs::PointField::INT8:
-    case sensor_msgs::PointField::UINT8: return 1;
+    case sensor_msgs::PointField::UINT8:
+      return 1;
     case sensor_msgs::PointField::INT16:
-    case sensor_msgs::PointField::UINT16: return 2;
+    case sensor_msgs::PointField::UINT16:
+      return 2;
     case sensor_msgs::PointField::INT32:
     case sensor_msgs::PointField::UINT32:
-    case sensor_msgs::PointField::FLOAT32: return 4;
-    case sensor_msgs::PointField::FLOAT64: return 8;
-    default: return 0;
+    case sensor_msgs::PointField::FLOAT32:
+      return 4;
+    case sensor_msgs::PointField::FLOAT64:
+      return 8;
+    default:
+      return 0;
   }
 }
 
@@ -89,8 +94,8 @@ std::string findField(const sensor_msgs::PointCloud2& cloud, const std::string& 
     }
     if (field.count < 1) return "field '" + name + "' has count 0";
     // 64-bit sums: offset and count are 32-bit and may be anything.
-    const std::uint64_t end = static_cast<std::uint64_t>(field.offset) +
-                              static_cast<std::uint64_t>(size) * field.count;
+    const std::uint64_t end =
+        static_cast<std::uint64_t>(field.offset) + static_cast<std::uint64_t>(size) * field.count;
     if (end > cloud.point_step) {
       return "field '" + name + "' (offset " + std::to_string(field.offset) + ", " +
              std::to_string(size * field.count) + " bytes) ends past point_step " +
@@ -120,13 +125,13 @@ std::string layoutProblem(const sensor_msgs::PointCloud2& cloud, const CloudLimi
   }
   const std::uint64_t row_bytes = static_cast<std::uint64_t>(cloud.width) * cloud.point_step;
   if (cloud.row_step < row_bytes) {
-    return "row_step " + std::to_string(cloud.row_step) + " is less than width x point_step = " +
-           std::to_string(row_bytes);
+    return "row_step " + std::to_string(cloud.row_step) +
+           " is less than width x point_step = " + std::to_string(row_bytes);
   }
   const std::uint64_t expected = static_cast<std::uint64_t>(cloud.row_step) * cloud.height;
   if (cloud.data.size() != expected) {
-    return "data has " + std::to_string(cloud.data.size()) + " bytes, row_step x height = " +
-           std::to_string(expected);
+    return "data has " + std::to_string(cloud.data.size()) +
+           " bytes, row_step x height = " + std::to_string(expected);
   }
   return {};
 }

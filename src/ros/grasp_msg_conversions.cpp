@@ -38,9 +38,8 @@ graspldm_ros::Grasp toMsg(const core::Grasp& grasp, const std::vector<std::strin
 
 core::Grasp fromMsg(const graspldm_ros::Grasp& msg, const std::vector<std::string>& quality_names) {
   if (msg.qualities.size() != quality_names.size() && !msg.qualities.empty()) {
-    throw core::GraspError("grasp has " + std::to_string(msg.qualities.size()) +
-                           " qualities but " + std::to_string(quality_names.size()) +
-                           " quality names");
+    throw core::GraspError("grasp has " + std::to_string(msg.qualities.size()) + " qualities but " +
+                           std::to_string(quality_names.size()) + " quality names");
   }
   core::Grasp grasp;
   grasp.pose = fromPoseMsg(msg.pose);

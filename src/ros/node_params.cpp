@@ -9,13 +9,20 @@ namespace {
 
 const char* typeName(const XmlRpc::XmlRpcValue& v) {
   switch (v.getType()) {
-    case XmlRpc::XmlRpcValue::TypeBoolean: return "a bool";
-    case XmlRpc::XmlRpcValue::TypeInt: return "an int";
-    case XmlRpc::XmlRpcValue::TypeDouble: return "a double";
-    case XmlRpc::XmlRpcValue::TypeString: return "a string";
-    case XmlRpc::XmlRpcValue::TypeArray: return "a list";
-    case XmlRpc::XmlRpcValue::TypeStruct: return "a map";
-    default: return "another type";
+    case XmlRpc::XmlRpcValue::TypeBoolean:
+      return "a bool";
+    case XmlRpc::XmlRpcValue::TypeInt:
+      return "an int";
+    case XmlRpc::XmlRpcValue::TypeDouble:
+      return "a double";
+    case XmlRpc::XmlRpcValue::TypeString:
+      return "a string";
+    case XmlRpc::XmlRpcValue::TypeArray:
+      return "a list";
+    case XmlRpc::XmlRpcValue::TypeStruct:
+      return "a map";
+    default:
+      return "another type";
   }
 }
 
@@ -72,7 +79,8 @@ void ParamReader::wrongType(const std::string& name, const char* expected,
 bool ParamReader::get(const std::string& name, bool& value) {
   const XmlRpc::XmlRpcValue* v = find(name);
   if (!v) return false;
-  if (v->getType() != XmlRpc::XmlRpcValue::TypeBoolean) wrongType(name, "a bool (true / false)", *v);
+  if (v->getType() != XmlRpc::XmlRpcValue::TypeBoolean)
+    wrongType(name, "a bool (true / false)", *v);
   value = static_cast<bool>(*const_cast<XmlRpc::XmlRpcValue*>(v));
   return true;
 }

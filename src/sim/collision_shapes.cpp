@@ -241,10 +241,14 @@ void writeCache(const std::string& path, Eigen::Index mesh_vertices,
 
 const char* methodName(CollisionShapeOptions::Method m) {
   switch (m) {
-    case CollisionShapeOptions::Method::kAuto: return "auto";
-    case CollisionShapeOptions::Method::kConvexHull: return "convex_hull";
-    case CollisionShapeOptions::Method::kHacd: return "hacd";
-    case CollisionShapeOptions::Method::kGImpact: return "gimpact";
+    case CollisionShapeOptions::Method::kAuto:
+      return "auto";
+    case CollisionShapeOptions::Method::kConvexHull:
+      return "convex_hull";
+    case CollisionShapeOptions::Method::kHacd:
+      return "hacd";
+    case CollisionShapeOptions::Method::kGImpact:
+      return "gimpact";
   }
   return "?";
 }
@@ -289,8 +293,8 @@ ObjectGeometry geometryWithoutPieces(const core::Mesh& mesh, const CollisionShap
   using M = CollisionShapeOptions::Method;
   M method = options.method;
   if (method == M::kAuto) {
-    method = (g.mesh_volume / g.hull_volume >= options.convex_volume_ratio) ? M::kConvexHull
-                                                                           : M::kHacd;
+    method =
+        (g.mesh_volume / g.hull_volume >= options.convex_volume_ratio) ? M::kConvexHull : M::kHacd;
   }
   g.method = methodName(method);
   return g;
@@ -313,13 +317,13 @@ std::map<std::string, std::shared_ptr<const ObjectGeometry>>& memoryCache() {
 struct HullFeatures {
   std::vector<btVector3> vertices;
   struct Face {
-    btVector3 normal;  ///< outward, unit
-    btScalar min, max; ///< extent of the hull along the normal
+    btVector3 normal;   ///< outward, unit
+    btScalar min, max;  ///< extent of the hull along the normal
   };
   std::vector<Face> faces;
   struct Edge {
-    int a, b;             ///< vertex indices
-    btVector3 n1, n2;     ///< outward normals of the two adjacent faces
+    int a, b;          ///< vertex indices
+    btVector3 n1, n2;  ///< outward normals of the two adjacent faces
   };
   std::vector<Edge> edges;
   btVector3 centre{0, 0, 0};  ///< of the bounding sphere
@@ -459,10 +463,12 @@ class BoxHullAlgorithm : public btActivatingCollisionAlgorithm {
     if (own_manifold_ && manifold_) m_dispatcher->releaseManifold(manifold_);
   }
 
-  void processCollision(const btCollisionObjectWrapper* body0, const btCollisionObjectWrapper* body1,
-                        const btDispatcherInfo&, btManifoldResult* result) override {
+  void processCollision(const btCollisionObjectWrapper* body0,
+                        const btCollisionObjectWrapper* body1, const btDispatcherInfo&,
+                        btManifoldResult* result) override {
     if (!manifold_) {
-      manifold_ = m_dispatcher->getNewManifold(body0->getCollisionObject(), body1->getCollisionObject());
+      manifold_ =
+          m_dispatcher->getNewManifold(body0->getCollisionObject(), body1->getCollisionObject());
       own_manifold_ = true;
     }
     result->setPersistentManifold(manifold_);
@@ -518,10 +524,12 @@ class BoxHullAlgorithm : public btActivatingCollisionAlgorithm {
       // Bullet's convention: the normal points from body 1 to body 0.
       const btVector3 box_to_hull = tb.getBasis() * axis;
       const btVector3 normal = box_first ? -box_to_hull : box_to_hull;
-      const btConvexPolyhedron* p0 = static_cast<const btPolyhedralConvexShape*>(
-                                         body0->getCollisionShape())->getConvexPolyhedron();
-      const btConvexPolyhedron* p1 = static_cast<const btPolyhedralConvexShape*>(
-                                         body1->getCollisionShape())->getConvexPolyhedron();
+      const btConvexPolyhedron* p0 =
+          static_cast<const btPolyhedralConvexShape*>(body0->getCollisionShape())
+              ->getConvexPolyhedron();
+      const btConvexPolyhedron* p1 =
+          static_cast<const btPolyhedralConvexShape*>(body1->getCollisionShape())
+              ->getConvexPolyhedron();
       thread_local btVertexArray verts1, verts2;
       verts1.resize(0);
       verts2.resize(0);
@@ -561,8 +569,10 @@ struct BoxHullCreateFunc : public btCollisionAlgorithmCreateFunc {
                                                  const btCollisionObjectWrapper* body0,
                                                  const btCollisionObjectWrapper* body1) override {
     const bool box_first = body0->getCollisionShape()->getShapeType() == BOX_SHAPE_PROXYTYPE;
-    const auto* box = static_cast<const btBoxShape*>((box_first ? body0 : body1)->getCollisionShape());
-    const auto* hull = static_cast<const btConvexHullShape*>((box_first ? body1 : body0)->getCollisionShape());
+    const auto* box =
+        static_cast<const btBoxShape*>((box_first ? body0 : body1)->getCollisionShape());
+    const auto* hull =
+        static_cast<const btConvexHullShape*>((box_first ? body1 : body0)->getCollisionShape());
     if (!hull->getUserPointer() || !hull->getConvexPolyhedron() || !box->getConvexPolyhedron()) {
       return fallback->CreateCollisionAlgorithm(ci, body0, body1);
     }
@@ -580,10 +590,10 @@ struct BoxHullCollision::Impl {
 BoxHullCollision::BoxHullCollision(btCollisionDispatcher& dispatcher,
                                    btCollisionConfiguration& configuration)
     : impl_(std::make_unique<Impl>()) {
-  impl_->box_hull.fallback =
-      configuration.getCollisionAlgorithmCreateFunc(BOX_SHAPE_PROXYTYPE, CONVEX_HULL_SHAPE_PROXYTYPE);
-  impl_->hull_box.fallback =
-      configuration.getCollisionAlgorithmCreateFunc(CONVEX_HULL_SHAPE_PROXYTYPE, BOX_SHAPE_PROXYTYPE);
+  impl_->box_hull.fallback = configuration.getCollisionAlgorithmCreateFunc(
+      BOX_SHAPE_PROXYTYPE, CONVEX_HULL_SHAPE_PROXYTYPE);
+  impl_->hull_box.fallback = configuration.getCollisionAlgorithmCreateFunc(
+      CONVEX_HULL_SHAPE_PROXYTYPE, BOX_SHAPE_PROXYTYPE);
   dispatcher.registerCollisionCreateFunc(BOX_SHAPE_PROXYTYPE, CONVEX_HULL_SHAPE_PROXYTYPE,
                                          &impl_->box_hull);
   dispatcher.registerCollisionCreateFunc(CONVEX_HULL_SHAPE_PROXYTYPE, BOX_SHAPE_PROXYTYPE,
@@ -604,7 +614,8 @@ std::string ObjectGeometry::describe() const {
     s << hulls.size() << (hulls.size() == 1 ? " hull" : " hulls");
   }
   s << ", mesh/hull volume " << (hull_volume > 0 ? mesh_volume / hull_volume : 0.0);
-  if (!hulls.empty() && mesh_volume > 0) s << ", pieces/mesh volume " << pieces_volume / mesh_volume;
+  if (!hulls.empty() && mesh_volume > 0)
+    s << ", pieces/mesh volume " << pieces_volume / mesh_volume;
   if (from_disk_cache) s << " (disk cache)";
   if (!note.empty()) s << "; " << note;
   return s.str();

@@ -41,7 +41,8 @@ std::string joinedNames() {
 }  // namespace
 
 const std::vector<std::string>& depthNoiseModelNames() {
-  static const std::vector<std::string> names = {"none", "dex", "lateral", "blur", "depth", "stereo"};
+  static const std::vector<std::string> names = {"none", "dex",   "lateral",
+                                                 "blur", "depth", "stereo"};
   return names;
 }
 
@@ -50,7 +51,8 @@ DepthNoiseModel parseDepthNoiseModel(const std::string& name) {
   for (std::size_t i = 0; i < names.size(); ++i) {
     if (names[i] == name) return static_cast<DepthNoiseModel>(i);
   }
-  throw std::invalid_argument("unknown depth noise model '" + name + "'; valid names: " + joinedNames());
+  throw std::invalid_argument("unknown depth noise model '" + name +
+                              "'; valid names: " + joinedNames());
 }
 
 std::string toString(DepthNoiseModel model) {
@@ -74,7 +76,8 @@ void DepthNoiseParams::validate() const {
     bad << "dex_gp_probability = " << dex_gp_probability << " must be in [0, 1]; ";
   }
   non_negative("dex_gp_sigma", dex_gp_sigma);
-  if (dex_gp_downsample < 1) bad << "dex_gp_downsample = " << dex_gp_downsample << " must be >= 1; ";
+  if (dex_gp_downsample < 1)
+    bad << "dex_gp_downsample = " << dex_gp_downsample << " must be >= 1; ";
   non_negative("lateral_sigma_px", lateral_sigma_px);
   if (blur_kernel < 1 || blur_kernel % 2 == 0) {
     bad << "blur_kernel = " << blur_kernel << " must be odd and >= 1; ";
@@ -115,19 +118,30 @@ cv::Mat DepthNoise::noisy(const cv::Mat& depth) {
 
 void DepthNoise::apply(cv::Mat& depth) {
   if (depth.empty() || depth.type() != CV_32FC1) {
-    throw std::invalid_argument("DepthNoise::apply: expected a non-empty CV_32FC1 depth image (metres), got " +
-                                (depth.empty() ? std::string("an empty image")
-                                               : "type " + cv::typeToString(depth.type())));
+    throw std::invalid_argument(
+        "DepthNoise::apply: expected a non-empty CV_32FC1 depth image (metres), got " +
+        (depth.empty() ? std::string("an empty image") : "type " + cv::typeToString(depth.type())));
   }
   if (model_ == DepthNoiseModel::kNone) return;
   markInvalid(depth);
   switch (model_) {
-    case DepthNoiseModel::kNone: break;
-    case DepthNoiseModel::kDex: applyDex(depth); break;
-    case DepthNoiseModel::kLateral: applyLateral(depth, params_.lateral_sigma_px); break;
-    case DepthNoiseModel::kBlur: applyBlur(depth); break;
-    case DepthNoiseModel::kDepth: applyDepth(depth); break;
-    case DepthNoiseModel::kStereo: applyStereo(depth); break;
+    case DepthNoiseModel::kNone:
+      break;
+    case DepthNoiseModel::kDex:
+      applyDex(depth);
+      break;
+    case DepthNoiseModel::kLateral:
+      applyLateral(depth, params_.lateral_sigma_px);
+      break;
+    case DepthNoiseModel::kBlur:
+      applyBlur(depth);
+      break;
+    case DepthNoiseModel::kDepth:
+      applyDepth(depth);
+      break;
+    case DepthNoiseModel::kStereo:
+      applyStereo(depth);
+      break;
   }
 }
 
@@ -161,7 +175,8 @@ double DepthNoise::sampleGamma(double shape, double scale) {
 }
 
 void DepthNoise::applyDex(cv::Mat& depth) {
-  const float alpha = static_cast<float>(sampleGamma(params_.dex_gamma_shape, params_.dex_gamma_scale));
+  const float alpha =
+      static_cast<float>(sampleGamma(params_.dex_gamma_shape, params_.dex_gamma_scale));
   const bool add_field = rng_.uniform(0.0, 1.0) < params_.dex_gp_probability;
   if (add_field) {
     const int grid_rows = std::max(1, depth.rows / params_.dex_gp_downsample);
@@ -227,9 +242,11 @@ void DepthNoise::applyLateral(cv::Mat& depth, double sigma_px) {
       const float ay = sy - static_cast<float>(y0);
       const std::size_t i00 = y0 * stride + x0, i01 = y0 * stride + x1;
       const std::size_t i10 = y1 * stride + x0, i11 = y1 * stride + x1;
-      const float w00 = (1 - ax) * (1 - ay), w01 = ax * (1 - ay), w10 = (1 - ax) * ay, w11 = ax * ay;
+      const float w00 = (1 - ax) * (1 - ay), w01 = ax * (1 - ay), w10 = (1 - ax) * ay,
+                  w11 = ax * ay;
       const float sum = w00 * value[i00] + w01 * value[i01] + w10 * value[i10] + w11 * value[i11];
-      const float weight = w00 * valid[i00] + w01 * valid[i01] + w10 * valid[i10] + w11 * valid[i11];
+      const float weight =
+          w00 * valid[i00] + w01 * valid[i01] + w10 * valid[i10] + w11 * valid[i11];
       // Invalid pixels stay invalid; a valid one jittered wholly into a hole has no measurement.
       out[x] = (centre_valid[x] > 0.0f && weight > 1e-6f) ? sum / weight : kNaN;
     }
@@ -311,8 +328,10 @@ void DepthNoise::applyStereo(cv::Mat& depth) {
     }
   }
   const cv::Size window(params_.stereo_window, params_.stereo_window);
-  cv::boxFilter(scratch_b_, scratch_b_, CV_32F, window, cv::Point(-1, -1), false, cv::BORDER_CONSTANT);
-  cv::boxFilter(scratch_c_, scratch_c_, CV_32F, window, cv::Point(-1, -1), false, cv::BORDER_CONSTANT);
+  cv::boxFilter(scratch_b_, scratch_b_, CV_32F, window, cv::Point(-1, -1), false,
+                cv::BORDER_CONSTANT);
+  cv::boxFilter(scratch_c_, scratch_c_, CV_32F, window, cv::Point(-1, -1), false,
+                cv::BORDER_CONSTANT);
 
   // Per-offset inlier tolerances: |d_j − mean| · w_j < inlier_distance, w_j = 1 / (1.44 r²).
   const int taps = params_.stereo_window * params_.stereo_window;
@@ -321,7 +340,8 @@ void DepthNoise::applyStereo(cv::Mat& depth) {
   for (int dy = -radius, i = 0; dy <= radius; ++dy) {
     for (int dx = -radius; dx <= radius; ++dx, ++i) {
       const double r2 = dx * dx + dy * dy;
-      tolerance[i] = static_cast<float>(params_.stereo_inlier_distance * (r2 == 0.0 ? 1.0 : 1.44 * r2));
+      tolerance[i] =
+          static_cast<float>(params_.stereo_inlier_distance * (r2 == 0.0 ? 1.0 : 1.44 * r2));
     }
   }
   const float needed = static_cast<float>(params_.stereo_min_inlier_fraction * taps);
@@ -351,7 +371,8 @@ void DepthNoise::applyStereo(cv::Mat& depth) {
         const __m128 one = _mm_set1_ps(1.0f);
         const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
         for (; x + 4 <= cols; x += 4) {
-          const __m128 diff = _mm_and_ps(_mm_sub_ps(_mm_loadu_ps(tap + x), _mm_loadu_ps(mean + x)), abs_mask);
+          const __m128 diff =
+              _mm_and_ps(_mm_sub_ps(_mm_loadu_ps(tap + x), _mm_loadu_ps(mean + x)), abs_mask);
           const __m128 inlier = _mm_cmplt_ps(diff, vtol);  // false for NaN
           _mm_storeu_ps(count + x, _mm_add_ps(_mm_loadu_ps(count + x), _mm_and_ps(inlier, one)));
         }

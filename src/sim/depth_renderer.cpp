@@ -20,7 +20,15 @@ constexpr std::int64_t kSubpixelScale = std::int64_t{1} << kSubpixelBits;
 // band in camera space (a GPU does the same); closer ones are simply bounded by the image.
 constexpr double kGuardBandPx = 8192.0;
 
-enum ClipPlane : int { kNear = 0, kLeft, kRight, kTop, kBottom, kNumClipPlanes, kFar = kNumClipPlanes };
+enum ClipPlane : int {
+  kNear = 0,
+  kLeft,
+  kRight,
+  kTop,
+  kBottom,
+  kNumClipPlanes,
+  kFar = kNumClipPlanes
+};
 constexpr unsigned kClipMask = (1u << kNumClipPlanes) - 1u;  // planes that triangles are clipped by
 // At most one new vertex per clip plane: 3 + 5 vertices.
 constexpr int kMaxPolygon = 3 + kNumClipPlanes;
@@ -63,7 +71,8 @@ std::string meshName(std::size_t index, std::int32_t id) {
 
 }  // namespace
 
-SceneMesh makePlane(std::int32_t id, const Eigen::Isometry3d& world_from_plane, double half_extent) {
+SceneMesh makePlane(std::int32_t id, const Eigen::Isometry3d& world_from_plane,
+                    double half_extent) {
   if (!(std::isfinite(half_extent) && half_extent > 0.0)) {
     throw std::invalid_argument("makePlane: half_extent must be a positive number, got " +
                                 std::to_string(half_extent));
@@ -314,10 +323,14 @@ void DepthRenderer::rasterise(ScreenVertex v0, ScreenVertex v1, ScreenVertex v2,
 
   const int cols = intrinsics_.width;
   const int rows = intrinsics_.height;
-  const std::int64_t min_x = std::max<std::int64_t>(ceilDiv(std::min({v0.x, v1.x, v2.x}), kSubpixelScale), 0);
-  const std::int64_t max_x = std::min<std::int64_t>(floorDiv(std::max({v0.x, v1.x, v2.x}), kSubpixelScale), cols - 1);
-  const std::int64_t min_y = std::max<std::int64_t>(ceilDiv(std::min({v0.y, v1.y, v2.y}), kSubpixelScale), 0);
-  const std::int64_t max_y = std::min<std::int64_t>(floorDiv(std::max({v0.y, v1.y, v2.y}), kSubpixelScale), rows - 1);
+  const std::int64_t min_x =
+      std::max<std::int64_t>(ceilDiv(std::min({v0.x, v1.x, v2.x}), kSubpixelScale), 0);
+  const std::int64_t max_x =
+      std::min<std::int64_t>(floorDiv(std::max({v0.x, v1.x, v2.x}), kSubpixelScale), cols - 1);
+  const std::int64_t min_y =
+      std::max<std::int64_t>(ceilDiv(std::min({v0.y, v1.y, v2.y}), kSubpixelScale), 0);
+  const std::int64_t max_y =
+      std::min<std::int64_t>(floorDiv(std::max({v0.y, v1.y, v2.y}), kSubpixelScale), rows - 1);
   if (min_x > max_x || min_y > max_y) return;
 
   // Edge i is opposite vertex i, so its (unbiased) value / area is vertex i's barycentric weight.
@@ -336,15 +349,16 @@ void DepthRenderer::rasterise(ScreenVertex v0, ScreenVertex v1, ScreenVertex v2,
 
   // 1/z is affine in screen space: w = (E0·w0 + E1·w1 + E2·w2) / area.
   const double inv_area = 1.0 / static_cast<double>(area);
-  const double w_dx = (double(step_x0) * v0.w + double(step_x1) * v1.w + double(step_x2) * v2.w) * inv_area;
+  const double w_dx =
+      (double(step_x0) * v0.w + double(step_x1) * v1.w + double(step_x2) * v2.w) * inv_area;
   const bool use_span = (max_x - min_x + 1) >= kSpanMinWidth;
 
-  for (std::int64_t y = min_y; y <= max_y;
-       ++y, row0 += step_y0, row1 += step_y1, row2 += step_y2) {
+  for (std::int64_t y = min_y; y <= max_y; ++y, row0 += step_y0, row1 += step_y1, row2 += step_y2) {
     const std::int64_t b0 = row0 + e0.bias;
     const std::int64_t b1 = row1 + e1.bias;
     const std::int64_t b2 = row2 + e2.bias;
-    const double w_row = (double(row0) * v0.w + double(row1) * v1.w + double(row2) * v2.w) * inv_area;
+    const double w_row =
+        (double(row0) * v0.w + double(row1) * v1.w + double(row2) * v2.w) * inv_area;
     float* wrow = wbuffer + y * cols;
     std::int32_t* mrow = kWriteMask ? mask + y * cols : nullptr;
 

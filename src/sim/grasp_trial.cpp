@@ -18,9 +18,7 @@
 namespace graspldm_ros::sim {
 namespace {
 
-double rotationAngle(const Eigen::Matrix3d& r) {
-  return Eigen::AngleAxisd(r).angle();
-}
+double rotationAngle(const Eigen::Matrix3d& r) { return Eigen::AngleAxisd(r).angle(); }
 
 // Collision groups.
 constexpr int kGroupObject = 1;
@@ -113,10 +111,14 @@ TrialProtocol parseProtocol(YamlMap root) {
     std::string method;
     shapes.read("method", method);
     using M = CollisionShapeOptions::Method;
-    if (method == "auto") p.shapes.method = M::kAuto;
-    else if (method == "convex_hull") p.shapes.method = M::kConvexHull;
-    else if (method == "hacd") p.shapes.method = M::kHacd;
-    else if (method == "gimpact") p.shapes.method = M::kGImpact;
+    if (method == "auto")
+      p.shapes.method = M::kAuto;
+    else if (method == "convex_hull")
+      p.shapes.method = M::kConvexHull;
+    else if (method == "hacd")
+      p.shapes.method = M::kHacd;
+    else if (method == "gimpact")
+      p.shapes.method = M::kGImpact;
     else if (!method.empty())
       shapes.fail("method", "must be auto, convex_hull, hacd or gimpact, got '" + method + "'");
     shapes.read("convex_volume_ratio", p.shapes.convex_volume_ratio);
@@ -138,18 +140,24 @@ TrialProtocol parseProtocol(YamlMap root) {
   {
     std::string joint;
     gripper.read("finger_joint", joint);
-    if (joint == "slider") p.finger_joint = TrialProtocol::FingerJointType::kSlider;
-    else if (joint == "6dof") p.finger_joint = TrialProtocol::FingerJointType::kSixDof;
-    else if (!joint.empty()) gripper.fail("finger_joint", "must be 'slider' or '6dof', got '" + joint + "'");
+    if (joint == "slider")
+      p.finger_joint = TrialProtocol::FingerJointType::kSlider;
+    else if (joint == "6dof")
+      p.finger_joint = TrialProtocol::FingerJointType::kSixDof;
+    else if (!joint.empty())
+      gripper.fail("finger_joint", "must be 'slider' or '6dof', got '" + joint + "'");
   }
   gripper.read("open_margin", p.open_margin);
 
   YamlMap success = root.sectionOr("success");
   std::string criterion;
   success.read("criterion", criterion);
-  if (criterion == "contact_both_pads") p.criterion = TrialProtocol::Criterion::kContactBothPads;
-  else if (criterion == "between_pads") p.criterion = TrialProtocol::Criterion::kBetweenPads;
-  else if (criterion == "either") p.criterion = TrialProtocol::Criterion::kEither;
+  if (criterion == "contact_both_pads")
+    p.criterion = TrialProtocol::Criterion::kContactBothPads;
+  else if (criterion == "between_pads")
+    p.criterion = TrialProtocol::Criterion::kBetweenPads;
+  else if (criterion == "either")
+    p.criterion = TrialProtocol::Criterion::kEither;
   else if (!criterion.empty())
     success.fail("criterion",
                  "must be contact_both_pads, between_pads or either, got '" + criterion + "'");
@@ -169,8 +177,10 @@ TrialProtocol parseProtocol(YamlMap root) {
       readVector(ph, "direction", phase.axis);
       std::string frame;
       ph.read("frame", frame);
-      if (frame == "world") phase.world_frame = true;
-      else if (!frame.empty() && frame != "gripper") ph.fail("frame", "must be 'gripper' or 'world', got '" + frame + "'");
+      if (frame == "world")
+        phase.world_frame = true;
+      else if (!frame.empty() && frame != "gripper")
+        ph.fail("frame", "must be 'gripper' or 'world', got '" + frame + "'");
       ph.read("amplitude", phase.amplitude);
       double deg = 0.0;
       if (ph.read("amplitude_deg", deg)) phase.amplitude = deg * M_PI / 180.0;
@@ -221,8 +231,8 @@ Eigen::Isometry3d shakeOffset(const TrialPhase& phase, double tau, double tcp_de
 class FingerCouplingConstraint : public btTypedConstraint {
  public:
   FingerCouplingConstraint(btRigidBody& finger0, btRigidBody& finger1, const btRigidBody& hand,
-                           const btVector3& ref0_in_hand, const btVector3& ref1_in_hand,
-                           int side0, int side1)
+                           const btVector3& ref0_in_hand, const btVector3& ref1_in_hand, int side0,
+                           int side1)
       : btTypedConstraint(D6_CONSTRAINT_TYPE, finger0, finger1),
         hand_(hand),
         ref0_(ref0_in_hand),
@@ -273,11 +283,16 @@ class FingerCouplingConstraint : public btTypedConstraint {
 
 std::string TrialPhase::typeName(Type type) {
   switch (type) {
-    case Type::kClose: return "close";
-    case Type::kHold: return "hold";
-    case Type::kShakeLinear: return "shake_linear";
-    case Type::kShakeAngular: return "shake_angular";
-    case Type::kTug: return "tug";
+    case Type::kClose:
+      return "close";
+    case Type::kHold:
+      return "hold";
+    case Type::kShakeLinear:
+      return "shake_linear";
+    case Type::kShakeAngular:
+      return "shake_angular";
+    case Type::kTug:
+      return "tug";
   }
   return "?";
 }
@@ -291,7 +306,8 @@ double TrialPhase::effectiveDuration() const {
 }
 
 TrialProtocol TrialProtocol::defaults() {
-  // Field defaults are the tuned values (config/tools/trial_protocol.yaml explains them); the script:
+  // Field defaults are the tuned values (config/tools/trial_protocol.yaml explains them); the
+  // script:
   TrialProtocol p;
   TrialPhase close;
   close.type = TrialPhase::Type::kClose;
@@ -352,8 +368,8 @@ void TrialProtocol::validate() const {
         ph.cycles < 0.0 || !std::isfinite(ph.acceleration) || !ph.axis.allFinite()) {
       throw TrialProtocolError("phase " + n + ": values must be finite and non-negative");
     }
-    const bool shake = ph.type == TrialPhase::Type::kShakeLinear ||
-                       ph.type == TrialPhase::Type::kShakeAngular;
+    const bool shake =
+        ph.type == TrialPhase::Type::kShakeLinear || ph.type == TrialPhase::Type::kShakeAngular;
     if ((shake || ph.type == TrialPhase::Type::kTug) && ph.axis.norm() < 1e-9) {
       throw TrialProtocolError("phase " + n + ": axis / direction is zero");
     }
@@ -377,15 +393,15 @@ struct GraspTrialRunner::Impl {
   btCompoundShape* hand_shape = nullptr;  ///< in the grasp frame
   struct Finger {
     std::string link;
-    int side = +1;  ///< +1: on the +x side (opens towards +x)
+    int side = +1;                     ///< +1: on the +x side (opens towards +x)
     btCompoundShape* shape = nullptr;  ///< in the body (principal) frame
     Eigen::Isometry3d body_in_link = Eigen::Isometry3d::Identity();
     double mass = 0.0;
     Eigen::Vector3d moments = Eigen::Vector3d::Zero();
     double force = 0.0;
-    core::CollisionBox pad;  ///< pad box in the finger link frame (pose), size
+    core::CollisionBox pad;           ///< pad box in the finger link frame (pose), size
     core::CollisionBox pad_in_grasp;  ///< the same in the grasp frame at the minimum opening
-    double thickness = 0.0;  ///< thinnest of its boxes along the closing axis, m
+    double thickness = 0.0;           ///< thinnest of its boxes along the closing axis, m
   };
   std::array<Finger, 2> fingers;
 
@@ -495,7 +511,8 @@ struct FingerJoint {
     if (slider) slider->setTargetLinMotorVelocity(static_cast<btScalar>(v));
     // btGeneric6DofSpring2Constraint's linear motor drives v_A - v_B (hand minus finger): the
     // finger's own velocity along the axis is minus the target.
-    else dof->setTargetVelocity(0, static_cast<btScalar>(-v));
+    else
+      dof->setTargetVelocity(0, static_cast<btScalar>(-v));
   }
 };
 
@@ -617,7 +634,7 @@ class GraspTrialRunner::Impl::Trial {
   const TrialProtocol& p_;
   const std::array<Finger, 2>& fingers_;
   TrialResult result_;
-  const double w0_;         ///< start opening
+  const double w0_;  ///< start opening
   const double tcp_depth_;
   const Eigen::Isometry3d hand0_;  ///< grasp frame in the world
 
@@ -636,7 +653,8 @@ class GraspTrialRunner::Impl::Trial {
   Eigen::Isometry3d rel_closed_ = Eigen::Isometry3d::Identity();
   bool gravity_on_ = false;
   Eigen::Isometry3d hand_base_ = Eigen::Isometry3d::Identity();  ///< at the current phase's start
-  Eigen::Isometry3d hand_previous_ = Eigen::Isometry3d::Identity();  ///< at the current step's start
+  Eigen::Isometry3d hand_previous_ =
+      Eigen::Isometry3d::Identity();  ///< at the current step's start
 };
 
 TrialResult GraspTrialRunner::Impl::run(const core::Grasp& grasp) const {
@@ -647,8 +665,7 @@ TrialResult GraspTrialRunner::Impl::run(const core::Grasp& grasp) const {
     result.failure_reason = "no object set";
     return result;
   }
-  const std::string problem =
-      core::graspProblem(grasp, gripper.minOpening(), gripper.maxOpening());
+  const std::string problem = core::graspProblem(grasp, gripper.minOpening(), gripper.maxOpening());
   if (!problem.empty()) {
     result.valid = false;
     result.failure_reason = "invalid grasp: " + problem;
@@ -678,7 +695,8 @@ GraspTrialRunner::Impl::Trial::Trial(const Impl& runner, const core::Grasp& gras
 }
 
 void GraspTrialRunner::Impl::Trial::configureSolver() {
-  if (r_.geometry->method == "gimpact") btGImpactCollisionAlgorithm::registerAlgorithm(&w_.dispatcher);
+  if (r_.geometry->method == "gimpact")
+    btGImpactCollisionAlgorithm::registerAlgorithm(&w_.dispatcher);
   if (p_.fast_box_hull) w_.box_hull = std::make_unique<BoxHullCollision>(w_.dispatcher, w_.config);
   btContactSolverInfo& info = w_.world.getSolverInfo();
   info.m_numIterations = p_.solver_iterations;
@@ -735,7 +753,8 @@ void GraspTrialRunner::Impl::Trial::addFingerJoint(std::size_t k, btRigidBody& b
   // Joint frames: x axis = the finger's opening direction (side * x of the grasp frame), at
   // the finger body's start position; joint position 0 = opening w0.
   Eigen::Isometry3d frame_in_hand = Eigen::Isometry3d::Identity();
-  if (f.side < 0) frame_in_hand.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  if (f.side < 0)
+    frame_in_hand.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   frame_in_hand.translation() = body_in_grasp.translation();
   const Eigen::Isometry3d frame_in_finger = body_in_grasp.inverse() * frame_in_hand;
   const btScalar lo = static_cast<btScalar>(0.5 * (r_.gripper.minOpening() - w0_));
@@ -776,16 +795,17 @@ void GraspTrialRunner::Impl::Trial::coupleFingers() {
     const Finger& f = fingers_[k];
     refs[k] = toBt((r_.gripper.linkPose(f.link, w0_) * f.body_in_link).translation());
   }
-  auto coupling = std::make_unique<FingerCouplingConstraint>(
-      *finger_bodies_[0], *finger_bodies_[1], *hand_, refs[0], refs[1], fingers_[0].side,
-      fingers_[1].side);
+  auto coupling = std::make_unique<FingerCouplingConstraint>(*finger_bodies_[0], *finger_bodies_[1],
+                                                             *hand_, refs[0], refs[1],
+                                                             fingers_[0].side, fingers_[1].side);
   w_.world.addConstraint(coupling.get(), true);
   w_.constraints.push_back(std::move(coupling));
 }
 
 void GraspTrialRunner::Impl::Trial::addTable() {
   const Eigen::Vector3d n = p_.table_normal.normalized();
-  w_.table_shape = std::make_unique<btStaticPlaneShape>(toBt(n), static_cast<btScalar>(p_.table_offset));
+  w_.table_shape =
+      std::make_unique<btStaticPlaneShape>(toBt(n), static_cast<btScalar>(p_.table_offset));
   btTransform id;
   id.setIdentity();
   table_ = w_.addBody(0.0, w_.table_shape.get(), id, btVector3(0, 0, 0), kGroupTable,
@@ -862,16 +882,18 @@ std::size_t GraspTrialRunner::Impl::Trial::freeClosingSteps(bool& closes_on_air)
   bool hit = false;
   for (double s = probe; !hit; s += probe) {
     const double at = std::min(s, max_travel);
-    if (fingersTouchAt(at, start, dir)) hit = true;
-    else free_until = at;
+    if (fingersTouchAt(at, start, dir))
+      hit = true;
+    else
+      free_until = at;
     if (at >= max_travel) break;
   }
   std::size_t skip = 0;
   if (!hit && max_travel / step_travel < static_cast<double>(phase_steps)) {
     closes_on_air = true;
   } else if (free_until > kFreeClosingGap) {
-    skip = std::min(phase_steps - 1, static_cast<std::size_t>(std::floor(
-                                         (free_until - kFreeClosingGap) / step_travel)));
+    skip = std::min(phase_steps - 1, static_cast<std::size_t>(
+                                         std::floor((free_until - kFreeClosingGap) / step_travel)));
   }
   for (std::size_t k = 0; k < 2; ++k) finger_bodies_[k]->setWorldTransform(start[k]);
   return skip;
@@ -1004,8 +1026,7 @@ bool GraspTrialRunner::Impl::Trial::outcomeDecided(bool closing_stage, int k) {
   }
   // Fingers closed on nothing, or the object far away: the outcome is decided.
   const Eigen::Vector3d rel = relativePose().translation();
-  return opening() < p_.min_final_opening ||
-         (rel - Eigen::Vector3d(0, 0, tcp_depth_)).norm() > 0.5;
+  return opening() < p_.min_final_opening || (rel - Eigen::Vector3d(0, 0, tcp_depth_)).norm() > 0.5;
 }
 
 /// End of the last close phase: where the fingers hold the object, then gravity (when it waits
@@ -1016,11 +1037,13 @@ void GraspTrialRunner::Impl::Trial::recordClosed() {
   result_.pad_contacts_closed = 0;
   for (int m = 0; m < w_.dispatcher.getNumManifolds(); ++m) {
     const btPersistentManifold* man = w_.dispatcher.getManifoldByIndexInternal(m);
-    const bool finger = man->getBody0() == finger_bodies_[0] || man->getBody0() == finger_bodies_[1] ||
-                        man->getBody1() == finger_bodies_[0] || man->getBody1() == finger_bodies_[1];
+    const bool finger =
+        man->getBody0() == finger_bodies_[0] || man->getBody0() == finger_bodies_[1] ||
+        man->getBody1() == finger_bodies_[0] || man->getBody1() == finger_bodies_[1];
     if (!finger) continue;
     for (int c = 0; c < man->getNumContacts(); ++c) {
-      if (man->getContactPoint(c).getDistance() < p_.contact_tolerance) ++result_.pad_contacts_closed;
+      if (man->getContactPoint(c).getDistance() < p_.contact_tolerance)
+        ++result_.pad_contacts_closed;
     }
   }
   if (!gravity_on_) {
@@ -1047,13 +1070,17 @@ void GraspTrialRunner::Impl::Trial::traceStep(const TrialPhase& ph) {
   trace << "t=" << result_.steps * p_.time_step << " " << TrialPhase::typeName(ph.type)
         << " obj=" << rel.translation().transpose()
         << " rot=" << rotationAngle(rel_start_.linear().transpose() * rel.linear())
-        << " open=" << opening() << " pads=" << manifoldContact(w_.dispatcher, object_, finger_bodies_[0], tol)
+        << " open=" << opening()
+        << " pads=" << manifoldContact(w_.dispatcher, object_, finger_bodies_[0], tol)
         << manifoldContact(w_.dispatcher, object_, finger_bodies_[1], tol)
         << " hand=" << manifoldContact(w_.dispatcher, object_, hand_, tol) << "\n";
   if (r_.trace_every != 1) return;
   const Eigen::Isometry3d hand_inv = fromBt(hand_->getWorldTransform()).inverse();
   auto name = [&](const btCollisionObject* o) {
-    return o == object_ ? "object" : o == hand_ ? "hand" : o == finger_bodies_[0] ? "finger0" : "finger1";
+    return o == object_             ? "object"
+           : o == hand_             ? "hand"
+           : o == finger_bodies_[0] ? "finger0"
+                                    : "finger1";
   };
   for (int m = 0; m < w_.dispatcher.getNumManifolds(); ++m) {
     const btPersistentManifold* man = w_.dispatcher.getManifoldByIndexInternal(m);
@@ -1079,25 +1106,33 @@ void GraspTrialRunner::Impl::Trial::label() {
     return;
   }
   result_.motion_closing_linear = (rel_closed_.translation() - rel_start_.translation()).norm();
-  result_.motion_closing_angular = rotationAngle(rel_start_.linear().transpose() * rel_closed_.linear());
+  result_.motion_closing_angular =
+      rotationAngle(rel_start_.linear().transpose() * rel_closed_.linear());
   result_.motion_shaking_linear = (rel_end.translation() - rel_closed_.translation()).norm();
-  result_.motion_shaking_angular = rotationAngle(rel_closed_.linear().transpose() * rel_end.linear());
+  result_.motion_shaking_angular =
+      rotationAngle(rel_closed_.linear().transpose() * rel_end.linear());
   result_.final_opening = opening();
   // Pad contact: the simulation's own contact manifolds from the last step (what the solver
   // used), or else a fresh contact query (which misses some compound-compound contacts).
   const double tol = p_.contact_tolerance;
   result_.contact_left = manifoldContact(w_.dispatcher, object_, finger_bodies_[0], tol) ||
-      minDistance(w_.world, object_, finger_bodies_[0], tol) < tol;
+                         minDistance(w_.world, object_, finger_bodies_[0], tol) < tol;
   result_.contact_right = manifoldContact(w_.dispatcher, object_, finger_bodies_[1], tol) ||
-      minDistance(w_.world, object_, finger_bodies_[1], tol) < tol;
+                          minDistance(w_.world, object_, finger_bodies_[1], tol) < tol;
   const bool between =
       p_.criterion != TrialProtocol::Criterion::kContactBothPads && objectBetweenPads();
   const bool touching = result_.contact_left && result_.contact_right;
   bool held = false;
   switch (p_.criterion) {
-    case TrialProtocol::Criterion::kContactBothPads: held = touching; break;
-    case TrialProtocol::Criterion::kBetweenPads: held = between; break;
-    case TrialProtocol::Criterion::kEither: held = touching || between; break;
+    case TrialProtocol::Criterion::kContactBothPads:
+      held = touching;
+      break;
+    case TrialProtocol::Criterion::kBetweenPads:
+      held = between;
+      break;
+    case TrialProtocol::Criterion::kEither:
+      held = touching || between;
+      break;
   }
   const bool open = result_.final_opening > p_.min_final_opening;
   result_.success = held && open && result_.failure_reason.empty();
@@ -1116,8 +1151,8 @@ void GraspTrialRunner::Impl::Trial::label() {
 /// inner face to the other.
 bool GraspTrialRunner::Impl::Trial::objectBetweenPads() {
   const Finger& f0 = fingers_[0];
-  const Eigen::Isometry3d pad0 = fromBt(finger_bodies_[0]->getWorldTransform()) *
-                                 f0.body_in_link.inverse() * f0.pad.pose;
+  const Eigen::Isometry3d pad0 =
+      fromBt(finger_bodies_[0]->getWorldTransform()) * f0.body_in_link.inverse() * f0.pad.pose;
   const Eigen::Isometry3d pad1 = fromBt(finger_bodies_[1]->getWorldTransform()) *
                                  fingers_[1].body_in_link.inverse() * fingers_[1].pad.pose;
   const double gap = std::max(result_.final_opening, 1e-4);

@@ -61,7 +61,8 @@ class FingerCoupling : public btTypedConstraint {
 
 std::unique_ptr<btRigidBody> makeBody(double mass, btCollisionShape* shape, const btTransform& pose,
                                       const btVector3& inertia, double friction) {
-  btRigidBody::btRigidBodyConstructionInfo info(static_cast<btScalar>(mass), nullptr, shape, inertia);
+  btRigidBody::btRigidBodyConstructionInfo info(static_cast<btScalar>(mass), nullptr, shape,
+                                                inertia);
   info.m_startWorldTransform = pose;
   info.m_friction = static_cast<btScalar>(friction);
   auto body = std::make_unique<btRigidBody>(info);
@@ -121,7 +122,8 @@ GripperShapes::GripperShapes(core::GripperModel gripper, const GripperBodyOption
     auto compound = std::make_unique<btCompoundShape>();
     f.shape = compound.get();
     for (const auto& b : boxes) {
-      if (b.link == f.link) f.shape->addChildShape(toBt(body_in_grasp.inverse() * b.pose), makeBox(b));
+      if (b.link == f.link)
+        f.shape->addChildShape(toBt(body_in_grasp.inverse() * b.pose), makeBox(b));
     }
     owned_.push_back(std::move(compound));
     f.force = gripper_.drivingJoint().effort;
@@ -163,7 +165,8 @@ GripperBodies::GripperBodies(btDiscreteDynamicsWorld& world, const GripperShapes
     const GripperShapes::Finger& f = shapes.fingers()[k];
     const Eigen::Isometry3d body_in_grasp = g.linkPose(f.link, opening0_) * f.body_in_link;
     refs[k] = toBt(body_in_grasp.translation());
-    bodies_[1 + k] = makeBody(f.mass, f.shape, toBt(grasp_pose * body_in_grasp), toBt(f.moments), mu);
+    bodies_[1 + k] =
+        makeBody(f.mass, f.shape, toBt(grasp_pose * body_in_grasp), toBt(f.moments), mu);
     btRigidBody* body = bodies_[1 + k].get();
     world_.addRigidBody(body, kGripperGroup, mask);
     // Joint frame: x along this finger's opening direction, at the body's start position;
@@ -175,8 +178,10 @@ GripperBodies::GripperBodies(btDiscreteDynamicsWorld& world, const GripperShapes
     const Eigen::Isometry3d frame_in_finger = body_in_grasp.inverse() * frame_in_hand;
     auto dof = std::make_unique<btGeneric6DofSpring2Constraint>(*hand, *body, toBt(frame_in_hand),
                                                                 toBt(frame_in_finger));
-    dof->setLinearLowerLimit(btVector3(static_cast<btScalar>(0.5 * (g.minOpening() - opening0_)), 0, 0));
-    dof->setLinearUpperLimit(btVector3(static_cast<btScalar>(0.5 * (g.maxOpening() - opening0_)), 0, 0));
+    dof->setLinearLowerLimit(
+        btVector3(static_cast<btScalar>(0.5 * (g.minOpening() - opening0_)), 0, 0));
+    dof->setLinearUpperLimit(
+        btVector3(static_cast<btScalar>(0.5 * (g.maxOpening() - opening0_)), 0, 0));
     dof->setAngularLowerLimit(btVector3(0, 0, 0));
     dof->setAngularUpperLimit(btVector3(0, 0, 0));
     dof->enableMotor(0, true);
@@ -187,15 +192,17 @@ GripperBodies::GripperBodies(btDiscreteDynamicsWorld& world, const GripperShapes
     constraints_.push_back(std::move(dof));
   }
   if (shapes.options().couple_fingers) {
-    auto coupling = std::make_unique<FingerCoupling>(*finger(0), *finger(1), *hand, refs[0], refs[1],
-                                                     shapes.fingers()[0].side, shapes.fingers()[1].side);
+    auto coupling =
+        std::make_unique<FingerCoupling>(*finger(0), *finger(1), *hand, refs[0], refs[1],
+                                         shapes.fingers()[0].side, shapes.fingers()[1].side);
     world_.addConstraint(coupling.get(), true);
     constraints_.push_back(std::move(coupling));
   }
 }
 
 GripperBodies::~GripperBodies() {
-  for (auto it = constraints_.rbegin(); it != constraints_.rend(); ++it) world_.removeConstraint(it->get());
+  for (auto it = constraints_.rbegin(); it != constraints_.rend(); ++it)
+    world_.removeConstraint(it->get());
   constraints_.clear();
   for (auto& b : bodies_) {
     if (b) world_.removeRigidBody(b.get());

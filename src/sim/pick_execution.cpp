@@ -111,7 +111,9 @@ struct ContactCollector : btCollisionWorld::ContactResultCallback {
 
 struct PairDistance : btCollisionWorld::ContactResultCallback {
   double min_distance = std::numeric_limits<double>::infinity();
-  explicit PairDistance(double threshold) { m_closestDistanceThreshold = static_cast<btScalar>(threshold); }
+  explicit PairDistance(double threshold) {
+    m_closestDistanceThreshold = static_cast<btScalar>(threshold);
+  }
   btScalar addSingleResult(btManifoldPoint& cp, const btCollisionObjectWrapper*, int, int,
                            const btCollisionObjectWrapper*, int, int) override {
     min_distance = std::min(min_distance, static_cast<double>(cp.getDistance()));
@@ -137,7 +139,9 @@ std::string firstContact(SimWorld& world, const GripperBodies& gripper, double d
     for (const auto& [object, d] : collector.distance) {
       if (!(d < distance)) continue;
       const int id = SimWorld::objectIdOf(object);
-      const int rank = object == world.tableBody() ? 0 : id > 0 ? id : std::numeric_limits<int>::max() - 1;
+      const int rank = object == world.tableBody() ? 0
+                       : id > 0                    ? id
+                                                   : std::numeric_limits<int>::max() - 1;
       if (rank < best_rank) {
         best_rank = rank;
         best = nameOf(world, object);
@@ -157,8 +161,8 @@ double pairDistance(SimWorld& world, btCollisionObject* a, btCollisionObject* b,
   btDispatcher* dispatcher = world.dynamicsWorld().getDispatcher();
   for (int m = 0; m < dispatcher->getNumManifolds(); ++m) {
     const btPersistentManifold* man = dispatcher->getManifoldByIndexInternal(m);
-    const bool pair =
-        (man->getBody0() == a && man->getBody1() == b) || (man->getBody0() == b && man->getBody1() == a);
+    const bool pair = (man->getBody0() == a && man->getBody1() == b) ||
+                      (man->getBody0() == b && man->getBody1() == a);
     if (!pair) continue;
     for (int c = 0; c < man->getNumContacts(); ++c) {
       d = std::min(d, static_cast<double>(man->getContactPoint(c).getDistance()));
@@ -179,7 +183,8 @@ bool finite(const GripperBodies& g) {
 struct SolverIterationsGuard {
   btContactSolverInfo& info;
   int saved;
-  SolverIterationsGuard(btContactSolverInfo& i, int iterations) : info(i), saved(i.m_numIterations) {
+  SolverIterationsGuard(btContactSolverInfo& i, int iterations)
+      : info(i), saved(i.m_numIterations) {
     if (iterations > 0) info.m_numIterations = iterations;
   }
   ~SolverIterationsGuard() { info.m_numIterations = saved; }
@@ -187,12 +192,14 @@ struct SolverIterationsGuard {
 
 void positive(double v, const char* what) {
   if (!(v > 0.0) || !std::isfinite(v)) {
-    throw PickExecutionError(std::string(what) + " must be positive and finite, got " + std::to_string(v));
+    throw PickExecutionError(std::string(what) + " must be positive and finite, got " +
+                             std::to_string(v));
   }
 }
 void nonNegative(double v, const char* what) {
   if (!(v >= 0.0) || !std::isfinite(v)) {
-    throw PickExecutionError(std::string(what) + " must be >= 0 and finite, got " + std::to_string(v));
+    throw PickExecutionError(std::string(what) + " must be >= 0 and finite, got " +
+                             std::to_string(v));
   }
 }
 
@@ -236,7 +243,8 @@ PickExecutionParams PickExecutionParams::fromYamlString(const std::string& yaml)
   return parse(YamlMap::loadString(yaml, kYamlPrefix));
 }
 
-PickExecutionParams PickExecutionParams::fromYamlNode(const YAML::Node& node, const std::string& file,
+PickExecutionParams PickExecutionParams::fromYamlNode(const YAML::Node& node,
+                                                      const std::string& file,
                                                       const std::string& path) {
   return parse(YamlMap(node, {kYamlPrefix, file}, path));
 }
@@ -289,7 +297,7 @@ double PickSimulator::successOpening() const {
 }
 
 PickResult PickSimulator::execute(SimWorld& world, const core::Grasp& grasp,
-                                 bool remove_grasped_object) const {
+                                  bool remove_grasped_object) const {
   const auto wall_start = std::chrono::steady_clock::now();
   // Everything with the gripper in the world happens inside this lambda: its GripperBodies leave
   // the world on every way out (returns and exceptions) before anything else is changed.
@@ -310,7 +318,8 @@ PickResult PickSimulator::execute(SimWorld& world, const core::Grasp& grasp,
     }
     Eigen::Isometry3d target = grasp.pose;
     target.linear() = Eigen::Quaterniond(grasp.pose.linear()).normalized().toRotationMatrix();
-    const double opening0 = p.open_fully ? g.maxOpening() : g.clampOpening(grasp.width + p.open_margin);
+    const double opening0 =
+        p.open_fully ? g.maxOpening() : g.clampOpening(grasp.width + p.open_margin);
     r.final_opening = opening0;
     const Eigen::Vector3d approach = target.linear().col(2);
     const Eigen::Isometry3d pre = Eigen::Translation3d(-p.pre_grasp_distance * approach) * target;
@@ -329,8 +338,9 @@ PickResult PickSimulator::execute(SimWorld& world, const core::Grasp& grasp,
     const std::string at_pre = firstContact(world, gripper, p.contact_distance);
     if (!at_pre.empty()) {
       r.contact_name = at_pre;
-      return finish(PickResult::Outcome::kCollisionAtPreGrasp,
-                    "collision at pre-grasp with " + std::string(at_pre == "table" ? "the " : "") + at_pre);
+      return finish(
+          PickResult::Outcome::kCollisionAtPreGrasp,
+          "collision at pre-grasp with " + std::string(at_pre == "table" ? "the " : "") + at_pre);
     }
 
     // 2. approach: uniform steps that land exactly on the grasp pose.
@@ -340,7 +350,8 @@ PickResult PickSimulator::execute(SimWorld& world, const core::Grasp& grasp,
             : 0;
     for (int k = 1; k <= approach_steps; ++k) {
       const double travelled = p.pre_grasp_distance * k / approach_steps;
-      gripper.moveHandTo(Eigen::Translation3d(-(p.pre_grasp_distance - travelled) * approach) * target);
+      gripper.moveHandTo(Eigen::Translation3d(-(p.pre_grasp_distance - travelled) * approach) *
+                         target);
       step();
       r.approach_time += dt;
       r.approach_distance = travelled;
@@ -348,8 +359,9 @@ PickResult PickSimulator::execute(SimWorld& world, const core::Grasp& grasp,
         const std::string hit = firstContact(world, gripper, p.contact_distance);
         if (!hit.empty()) {
           r.contact_name = hit;
-          return finish(PickResult::Outcome::kCollisionDuringApproach,
-                        "collision during approach with " + std::string(hit == "table" ? "the " : "") + hit);
+          return finish(
+              PickResult::Outcome::kCollisionDuringApproach,
+              "collision during approach with " + std::string(hit == "table" ? "the " : "") + hit);
         }
       }
     }
@@ -369,7 +381,8 @@ PickResult PickSimulator::execute(SimWorld& world, const core::Grasp& grasp,
         break;
       }
     }
-    if (!finite(gripper)) return finish(PickResult::Outcome::kDiverged, "simulation diverged while closing");
+    if (!finite(gripper))
+      return finish(PickResult::Outcome::kDiverged, "simulation diverged while closing");
 
     // 4. lift (the motors keep squeezing), then hold.
     Eigen::Vector3d lift_dir = Eigen::Vector3d::UnitZ();
@@ -381,15 +394,19 @@ PickResult PickSimulator::execute(SimWorld& world, const core::Grasp& grasp,
     }
     const Eigen::Isometry3d closed_pose = gripper.handPose();
     const int lift_steps =
-        p.lift_distance > 0.0 ? static_cast<int>(std::ceil(p.lift_distance / (p.lift_speed * dt) - 1e-9)) : 0;
+        p.lift_distance > 0.0
+            ? static_cast<int>(std::ceil(p.lift_distance / (p.lift_speed * dt) - 1e-9))
+            : 0;
     for (int k = 1; k <= lift_steps; ++k) {
-      gripper.moveHandTo(Eigen::Translation3d(p.lift_distance * k / lift_steps * lift_dir) * closed_pose);
+      gripper.moveHandTo(Eigen::Translation3d(p.lift_distance * k / lift_steps * lift_dir) *
+                         closed_pose);
       step();
       r.lift_time += dt;
     }
     const int hold_steps = static_cast<int>(std::lround(p.hold_duration / dt));
     for (int k = 0; k < hold_steps; ++k) step();
-    if (!finite(gripper)) return finish(PickResult::Outcome::kDiverged, "simulation diverged while lifting");
+    if (!finite(gripper))
+      return finish(PickResult::Outcome::kDiverged, "simulation diverged while lifting");
 
     // 5. what is between the fingers?
     r.final_opening = gripper.opening();
@@ -424,7 +441,8 @@ PickResult PickSimulator::execute(SimWorld& world, const core::Grasp& grasp,
     world.removeObject(result.object_name);
     result.object_removed = true;
   }
-  result.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  result.wall_time =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return result;
 }
 

@@ -20,7 +20,8 @@ std::string describe(const Eigen::Vector3d& v) {
 
 void CameraIntrinsics::validate() const {
   std::ostringstream problems;
-  if (width <= 0 || height <= 0) problems << " size " << width << "x" << height << " is not positive;";
+  if (width <= 0 || height <= 0)
+    problems << " size " << width << "x" << height << " is not positive;";
   if (!(std::isfinite(fx) && fx > 0.0)) problems << " fx = " << fx << " is not a positive number;";
   if (!(std::isfinite(fy) && fy > 0.0)) problems << " fy = " << fy << " is not a positive number;";
   if (!std::isfinite(cx)) problems << " cx = " << cx << " is not finite;";
@@ -89,8 +90,8 @@ Eigen::Vector3d SphereViewpoint::eye() const {
     throw std::invalid_argument(msg.str());
   }
   const double s = std::sin(polar);
-  return centre + radius * Eigen::Vector3d(s * std::cos(azimuth), s * std::sin(azimuth),
-                                           std::cos(polar));
+  return centre +
+         radius * Eigen::Vector3d(s * std::cos(azimuth), s * std::sin(azimuth), std::cos(polar));
 }
 
 Eigen::Isometry3d SphereViewpoint::cameraFromWorld() const {
@@ -111,7 +112,8 @@ Eigen::Isometry3d SphereViewpoint::cameraFromWorld() const {
   return world_from_camera.inverse();
 }
 
-SphereViewpoint SphereViewpoint::gigaSideView(const Eigen::Vector3d& workspace_origin, double size) {
+SphereViewpoint SphereViewpoint::gigaSideView(const Eigen::Vector3d& workspace_origin,
+                                              double size) {
   SphereViewpoint view;
   view.centre = workspace_origin + Eigen::Vector3d(size / 2.0, size / 2.0, size / 3.0);
   view.radius = 2.0 * size;

@@ -69,7 +69,12 @@ class Builder {
  public:
   Builder(SimWorld& world, const std::vector<ObjectSpec>& set, const SceneOptions& options,
           SceneReport& report, std::uint32_t seed)
-      : world_(world), set_(set), opt_(options), ws_(options.workspace), report_(report), rng_(seed) {
+      : world_(world),
+        set_(set),
+        opt_(options),
+        ws_(options.workspace),
+        report_(report),
+        rng_(seed) {
     coms_.reserve(set.size());
     for (const ObjectSpec& spec : set) coms_.push_back(meshCom(*spec.mesh));
   }
@@ -159,8 +164,8 @@ class Builder {
     pose.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     const Eigen::Vector3d com = pose.linear() * coms_[k];
     const double min_z = set_[k].mesh->vertices().row(2).minCoeff();
-    pose.translation() = Eigen::Vector3d(x - com.x(), y - com.y(),
-                                         ws_.origin.z() - min_z + opt_.packed_lift);
+    pose.translation() =
+        Eigen::Vector3d(x - com.x(), y - com.y(), ws_.origin.z() - min_z + opt_.packed_lift);
     return pose;
   }
 
@@ -261,8 +266,8 @@ const std::vector<PrimitiveObject>& builtinPrimitives() {
   return kSet;
 }
 
-std::vector<ObjectSpec> makeObjectSet(const std::vector<PrimitiveObject>& primitives, double density,
-                                      double friction) {
+std::vector<ObjectSpec> makeObjectSet(const std::vector<PrimitiveObject>& primitives,
+                                      double density, double friction) {
   std::vector<ObjectSpec> set;
   set.reserve(primitives.size());
   for (const PrimitiveObject& p : primitives) {
@@ -291,9 +296,7 @@ SceneType parseSceneType(const std::string& name) {
   throw std::invalid_argument("unknown scene type '" + name + "' (valid: single, packed, pile)");
 }
 
-std::string toString(SceneType type) {
-  return sceneTypeNames().at(static_cast<std::size_t>(type));
-}
+std::string toString(SceneType type) { return sceneTypeNames().at(static_cast<std::size_t>(type)); }
 
 bool Workspace::contains(const Eigen::Vector3d& p) const {
   // z: not above the cube, and not (numerically) through the table.
@@ -342,7 +345,8 @@ SceneReport buildScene(SimWorld& world, SceneType type, std::uint32_t seed, int 
   // Validate everything before touching the world.
   if (count < 1 || count > kMaxSceneObjects) {
     throw std::invalid_argument("scene object count must be in [1, " +
-                                std::to_string(kMaxSceneObjects) + "], got " + std::to_string(count));
+                                std::to_string(kMaxSceneObjects) + "], got " +
+                                std::to_string(count));
   }
   if (object_set.empty()) throw std::invalid_argument("buildScene: the object set is empty");
   for (const ObjectSpec& spec : object_set) {
@@ -352,10 +356,9 @@ SceneReport buildScene(SimWorld& world, SceneType type, std::uint32_t seed, int 
   }
   options.validate();
   if (std::abs(options.workspace.origin.z() - world.options().table_height) > 1e-9) {
-    throw std::invalid_argument("buildScene: the workspace origin (z = " +
-                                std::to_string(options.workspace.origin.z()) +
-                                ") must lie on the table (z = " +
-                                std::to_string(world.options().table_height) + ")");
+    throw std::invalid_argument(
+        "buildScene: the workspace origin (z = " + std::to_string(options.workspace.origin.z()) +
+        ") must lie on the table (z = " + std::to_string(world.options().table_height) + ")");
   }
   if (static_cast<int>(type) < 0 || static_cast<int>(type) > static_cast<int>(SceneType::kPile)) {
     throw std::invalid_argument("buildScene: unknown scene type");

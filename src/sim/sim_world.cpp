@@ -78,7 +78,8 @@ void SimWorldOptions::validate() const {
     }
     if (!(spec.density > 0.0) || !std::isfinite(spec.density)) {
       throw std::invalid_argument("SimWorldOptions: object '" + spec.type +
-                                  "' needs a positive density, got " + std::to_string(spec.density));
+                                  "' needs a positive density, got " +
+                                  std::to_string(spec.density));
     }
     if (!(spec.friction >= 0.0) || !std::isfinite(spec.friction)) {
       throw std::invalid_argument("SimWorldOptions: object '" + spec.type +
@@ -160,8 +161,8 @@ void SimWorld::createWorld() {
   world_->addRigidBody(table_body_.get());
 
   render_scene_.clear();
-  render_scene_.push_back(makePlane(
-      0, Eigen::Isometry3d(Eigen::Translation3d(0.0, 0.0, options_.table_height)), 10.0));
+  render_scene_.push_back(
+      makePlane(0, Eigen::Isometry3d(Eigen::Translation3d(0.0, 0.0, options_.table_height)), 10.0));
   next_id_ = 1;
   steps_ = 0;
   step_remainder_ = 0.0;
@@ -307,8 +308,8 @@ std::vector<ObjectPose> SimWorld::objectPoses() const {
   std::vector<ObjectPose> poses;
   poses.reserve(objects_.size());
   for (const auto& e : objects_) {
-    poses.push_back({e->info.id, e->info.name,
-                     fromBt(e->body->getWorldTransform()) * e->mesh_in_principal});
+    poses.push_back(
+        {e->info.id, e->info.name, fromBt(e->body->getWorldTransform()) * e->mesh_in_principal});
   }
   return poses;
 }
@@ -348,7 +349,8 @@ bool SimWorld::wouldTouchObjects(const ObjectSpec& spec, const Eigen::Isometry3d
 int SimWorld::addStaticBox(const Eigen::Vector3d& half_extents, const Eigen::Isometry3d& pose,
                            double friction) {
   if (!(half_extents.array() > 0.0).all() || !half_extents.allFinite() || !isFinite(pose)) {
-    throw std::invalid_argument("SimWorld::addStaticBox: half extents must be positive, pose finite");
+    throw std::invalid_argument(
+        "SimWorld::addStaticBox: half extents must be positive, pose finite");
   }
   auto box = std::make_unique<StaticBox>();
   box->shape = std::make_unique<btBoxShape>(toBt(half_extents));
@@ -407,12 +409,11 @@ bool SimWorld::atRest(double linear_velocity, double angular_velocity) const {
 
 void SimWorld::renderDepth(const Eigen::Isometry3d& camera_from_world,
                            const CameraIntrinsics& intrinsics, cv::Mat& depth, cv::Mat* mask) {
-  const bool same = renderer_ && renderer_->intrinsics().width == intrinsics.width &&
-                    renderer_->intrinsics().height == intrinsics.height &&
-                    renderer_->intrinsics().fx == intrinsics.fx &&
-                    renderer_->intrinsics().fy == intrinsics.fy &&
-                    renderer_->intrinsics().cx == intrinsics.cx &&
-                    renderer_->intrinsics().cy == intrinsics.cy;
+  const bool same =
+      renderer_ && renderer_->intrinsics().width == intrinsics.width &&
+      renderer_->intrinsics().height == intrinsics.height &&
+      renderer_->intrinsics().fx == intrinsics.fx && renderer_->intrinsics().fy == intrinsics.fy &&
+      renderer_->intrinsics().cx == intrinsics.cx && renderer_->intrinsics().cy == intrinsics.cy;
   if (!same) renderer_ = std::make_unique<DepthRenderer>(intrinsics, options_.render);
   // render_scene_[0] is the table; the rest follow objects_ in order.
   for (std::size_t i = 0; i < objects_.size(); ++i) {

@@ -1,7 +1,7 @@
 // declutter: the clutter-removal benchmark (VGN / GIGA / IGD protocol, docs/pick_pipeline.md) run
 // in-process with clutter::DeclutterRunner: no ROS, deterministic, resumable; the LDM through
-// generator::GraspGenerator, the generation service's core (clutter/generator_source.h). `declutter --help`
-// lists the options; each overrides config/tools/declutter.yaml (or --config FILE).
+// generator::GraspGenerator, the generation service's core (clutter/generator_source.h). `declutter
+// --help` lists the options; each overrides config/tools/declutter.yaml (or --config FILE).
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
@@ -43,10 +43,12 @@ int main(int argc, char** argv) {
   cli::Parser cli("declutter",
                   "The clutter-removal benchmark run in-process: rounds of packed or piled scenes "
                   "cleared by a grasp source; every option overrides the config file.");
-  cli.footer("examples:\n"
-             "  declutter --method baseline --scene packed --rounds 10 --seeds 2 --out results/baseline\n"
-             "  declutter --method ldm --model DIR --scene packed,pile --rounds 100 --seeds 5 --noise dex\n"
-             "            --sampling-rounds 9 --out results/ldm_n9");
+  cli.footer(
+      "examples:\n"
+      "  declutter --method baseline --scene packed --rounds 10 --seeds 2 --out results/baseline\n"
+      "  declutter --method ldm --model DIR --scene packed,pile --rounds 100 --seeds 5 --noise "
+      "dex\n"
+      "            --sampling-rounds 9 --out results/ldm_n9");
   try {
     // The config's values are the defaults of the options, so it is read first.
     std::string config_path = cli::Parser::peek(argc, argv, "--config")
@@ -68,43 +70,58 @@ int main(int argc, char** argv) {
       for (const auto& s : v) out += (out.empty() ? "" : ",") + s;
       return out;
     };
-    cli.config(config_path, "benchmark config (scenes, protocol, baseline); its values are the defaults below");
-    cli.add("--method", method, "grasp source: ldm (the GraspLDM model) or baseline (geometric top-down)",
+    cli.config(config_path,
+               "benchmark config (scenes, protocol, baseline); its values are the defaults below");
+    cli.add("--method", method,
+            "grasp source: ldm (the GraspLDM model) or baseline (geometric top-down)",
             "ldm|baseline");
-    cli.add("--label", label, "method name in the records (ldm, ldm_nN for N > 1, baseline when empty)", "NAME");
-    cli.add("--model", model_dir, "model directory (model.yaml + weights.pt), for --method ldm", "DIR");
-    cli.add("--scene", [&](const std::string& v) { config.scenes = split(v); },
-            "scene types, comma-separated: packed, pile", "LIST", join(config.scenes));
-    cli.add("--noise", [&](const std::string& v) { config.noises = split(v); },
-            "depth noise models, comma-separated: none dex lateral blur depth stereo", "LIST",
-            join(config.noises));
+    cli.add("--label", label,
+            "method name in the records (ldm, ldm_nN for N > 1, baseline when empty)", "NAME");
+    cli.add("--model", model_dir, "model directory (model.yaml + weights.pt), for --method ldm",
+            "DIR");
+    cli.add(
+        "--scene", [&](const std::string& v) { config.scenes = split(v); },
+        "scene types, comma-separated: packed, pile", "LIST", join(config.scenes));
+    cli.add(
+        "--noise", [&](const std::string& v) { config.noises = split(v); },
+        "depth noise models, comma-separated: none dex lateral blur depth stereo", "LIST",
+        join(config.noises));
     cli.add("--rounds", config.rounds, "rounds for each seed", 1);
-    cli.add("--seeds",
-            [&](const std::string& v) {
-              config.seeds.clear();
-              for (int s = 0, n = cli::parseInt("--seeds", v, 1); s < n; ++s)
-                config.seeds.push_back(static_cast<std::uint32_t>(s));
-            },
-            "run the seeds 0 .. S-1", "S", std::to_string(config.seeds.size()));
+    cli.add(
+        "--seeds",
+        [&](const std::string& v) {
+          config.seeds.clear();
+          for (int s = 0, n = cli::parseInt("--seeds", v, 1); s < n; ++s)
+            config.seeds.push_back(static_cast<std::uint32_t>(s));
+        },
+        "run the seeds 0 .. S-1", "S", std::to_string(config.seeds.size()));
     cli.add("--objects", config.num_objects, "objects per scene", 1);
     bool gripper_given = false;
-    cli.add("--gripper",
-            [&](const std::string& v) {
-              config.gripper = v;
-              gripper_given = true;
-            },
-            "panda | widowx (ldm: the model's gripper)", "NAME", config.gripper);
-    cli.add("--sampling-rounds", sampling_rounds, "ldm: N batches of --num-grasps per attempt, the best --num-grasps kept (as the service samples)", 1);
+    cli.add(
+        "--gripper",
+        [&](const std::string& v) {
+          config.gripper = v;
+          gripper_given = true;
+        },
+        "panda | widowx (ldm: the model's gripper)", "NAME", config.gripper);
+    cli.add("--sampling-rounds", sampling_rounds,
+            "ldm: N batches of --num-grasps per attempt, the best --num-grasps kept (as the "
+            "service samples)",
+            1);
     cli.add("--num-grasps", num_grasps, "ldm: grasps per sampling round", 1);
     cli.add("--steps", steps, "ldm: denoising steps", 1);
     cli.add("--sampler", sampler, "ldm: sampler", "ddim|ddpm|vae");
     cli.add("--confidence", confidence, "ldm: grasps below this confidence are dropped");
     cli.add("--temperature", temperature, "ldm: initial-noise scale of the sampler", 0.0);
-    cli.flag("--no-critic", use_critic, "ldm: rank by the VAE class head even when the model has a critic", false);
-    cli.add("--critic-perturbations", perturbations, "ldm: critic averaged over K copies moved about the TCP", 0);
+    cli.flag("--no-critic", use_critic,
+             "ldm: rank by the VAE class head even when the model has a critic", false);
+    cli.add("--critic-perturbations", perturbations,
+            "ldm: critic averaged over K copies moved about the TCP", 0);
     cli.jobs(threads, "torch threads (ldm)").alias("--threads");
-    cli.add("--target-selection", config.planner.target_selection, "which object is grasped next", "height|confidence");
-    cli.out(config.out_dir, "attempts.csv, rounds.csv, summary.md/.csv, results.png; resumes a run there");
+    cli.add("--target-selection", config.planner.target_selection, "which object is grasped next",
+            "height|confidence");
+    cli.out(config.out_dir,
+            "attempts.csv, rounds.csv, summary.md/.csv, results.png; resumes a run there");
     cli.resume(config.resume, "skip the rounds already recorded in --out (the default)");
     cli.flag("--no-resume", no_resume, "start the output folder afresh");
     if (const auto exit = cli.parse(argc, argv)) return *exit;

@@ -39,23 +39,33 @@ int main(int argc, char** argv) {
   RunOptions options;
   int max_grasps = -1;
   std::set<std::string> splits;
-  cli::Parser cli("generate_dataset",
-                  "Builds the grasp dataset of a config (objects, candidates, Bullet labels, partial views, "
-                  "stats), resuming where an earlier run stopped.");
-  cli.footer("Objects whose grasps/<name>.h5 already reads back are skipped (resume after a kill).");
-  cli.config(config_path, "dataset config (config/tools/dataset_panda.yaml, dataset_widowx.yaml, dataset_tiny.yaml)")
+  cli::Parser cli(
+      "generate_dataset",
+      "Builds the grasp dataset of a config (objects, candidates, Bullet labels, partial views, "
+      "stats), resuming where an earlier run stopped.");
+  cli.footer(
+      "Objects whose grasps/<name>.h5 already reads back are skipped (resume after a kill).");
+  cli.config(
+         config_path,
+         "dataset config (config/tools/dataset_panda.yaml, dataset_widowx.yaml, dataset_tiny.yaml)")
       .required();
   cli.out(out_dir, "dataset folder: manifest.json, meshes/, grasps/, stats/").required();
   cli.jobs(options.jobs, "objects processed in parallel");
-  cli.add("--limit", options.limit, "only the first N objects of the library (a later run adds the rest; all when < 0)");
-  cli.add("--split", [&](const std::string& v) { splits = parseSplits(v); },
-          "only the objects of these splits (train, val, test), e.g. test for an evaluation set in minutes",
-          "S,...", "all");
-  cli.add("--acronym", acronym_files, "re-label this ACRONYM file instead of the library (family 'acronym')",
-          "FILE.h5");
-  cli.add("--mesh-root", mesh_root, "mesh root of the ACRONYM files (object/file is relative to it)", "DIR");
-  cli.add("--max-grasps", max_grasps, "keep the first N grasps of each ACRONYM file (all when < 0)");
-  cli.add("--package-dir", package_dir, "package folder that relative paths of the config start from", "DIR");
+  cli.add("--limit", options.limit,
+          "only the first N objects of the library (a later run adds the rest; all when < 0)");
+  cli.add(
+      "--split", [&](const std::string& v) { splits = parseSplits(v); },
+      "only the objects of these splits (train, val, test), e.g. test for an evaluation set in "
+      "minutes",
+      "S,...", "all");
+  cli.add("--acronym", acronym_files,
+          "re-label this ACRONYM file instead of the library (family 'acronym')", "FILE.h5");
+  cli.add("--mesh-root", mesh_root,
+          "mesh root of the ACRONYM files (object/file is relative to it)", "DIR");
+  cli.add("--max-grasps", max_grasps,
+          "keep the first N grasps of each ACRONYM file (all when < 0)");
+  cli.add("--package-dir", package_dir,
+          "package folder that relative paths of the config start from", "DIR");
   cli.flag("--no-stats", options.write_stats, "skip stats/ at the end", false);
   if (const auto exit = cli.parse(argc, argv)) return *exit;
   if (!acronym_files.empty() && mesh_root.empty()) return cli.fail("--acronym needs --mesh-root");
@@ -63,9 +73,9 @@ int main(int argc, char** argv) {
     if (package_dir.empty()) package_dir = graspldm_ros::paths::packageDir();
     DatasetGenerator generator(DatasetConfig::fromYamlFile(config_path, package_dir), out_dir,
                                package_dir);
-    std::vector<ObjectJob> jobs =
-        acronym_files.empty() ? generator.libraryJobs()
-                              : generator.acronymJobs(acronym_files, mesh_root, max_grasps);
+    std::vector<ObjectJob> jobs = acronym_files.empty()
+                                      ? generator.libraryJobs()
+                                      : generator.acronymJobs(acronym_files, mesh_root, max_grasps);
     if (!splits.empty()) {
       std::vector<ObjectJob> kept;
       for (ObjectJob& job : jobs) {
@@ -74,9 +84,9 @@ int main(int argc, char** argv) {
       jobs = std::move(kept);
     }
     const RunSummary s = generator.run(jobs, options);
-    std::cerr << "[generate_dataset] " << s.objects << " objects: " << s.generated
-              << " generated, " << s.skipped << " already done, " << s.failed << " failed; "
-              << s.grasps << " grasps, " << s.successes << " successes ("
+    std::cerr << "[generate_dataset] " << s.objects << " objects: " << s.generated << " generated, "
+              << s.skipped << " already done, " << s.failed << " failed; " << s.grasps
+              << " grasps, " << s.successes << " successes ("
               << (s.grasps ? 100.0 * s.successes / s.grasps : 0.0) << " %) in " << s.seconds
               << " s -> " << out_dir << "\n";
     for (const std::string& e : s.errors) std::cerr << "  failed: " << e << "\n";

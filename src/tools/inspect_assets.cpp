@@ -54,11 +54,11 @@ std::string vec(const Eigen::VectorXd& v, int precision = 4) {
 }
 
 void printGripper(const gc::GripperModel& g) {
-  std::printf("  %-7s base %-13s opening %.3f-%.3f m  TCP %.4f m  mass %.3f kg  %zu links,"
-              " %zu collision boxes\n",
-              g.name().c_str(), g.baseLink().c_str(), g.minOpening(), g.maxOpening(),
-              g.tcpDepth(), g.totalMass(), g.linkNames().size(),
-              g.collisionBoxes(g.maxOpening()).size());
+  std::printf(
+      "  %-7s base %-13s opening %.3f-%.3f m  TCP %.4f m  mass %.3f kg  %zu links,"
+      " %zu collision boxes\n",
+      g.name().c_str(), g.baseLink().c_str(), g.minOpening(), g.maxOpening(), g.tcpDepth(),
+      g.totalMass(), g.linkNames().size(), g.collisionBoxes(g.maxOpening()).size());
   for (const auto& joint : g.fingerJoints()) {
     std::printf("          %-20s %.3f-%.3f m  effort %5.1f N  %s\n", joint.name.c_str(),
                 joint.lower, joint.upper, joint.effort,
@@ -70,14 +70,17 @@ void printGripper(const gc::GripperModel& g) {
 
 int main(int argc, char** argv) {
   Options options;
-  cli::Parser cli("inspect_assets",
-                  "Loads the gripper models and an ACRONYM grasp file through the core libraries and prints "
-                  "what they contain, checking the file's object properties against its mesh.");
+  cli::Parser cli(
+      "inspect_assets",
+      "Loads the gripper models and an ACRONYM grasp file through the core libraries and prints "
+      "what they contain, checking the file's object properties against its mesh.");
   cli.add("--urdf-dir", options.urdf_dir, "gripper URDF folder", "DIR").required();
   cli.add("--acronym", options.acronym, "ACRONYM grasp file", "FILE.h5").required();
-  cli.add("--mesh-root", options.mesh_root, "mesh root of the file (checks mass, volume, COM)", "DIR");
-  cli.add("--grippers", [&](const std::string& v) { options.grippers = splitComma(v); },
-          "grippers loaded, comma-separated", "LIST", "panda,widowx");
+  cli.add("--mesh-root", options.mesh_root, "mesh root of the file (checks mass, volume, COM)",
+          "DIR");
+  cli.add(
+      "--grippers", [&](const std::string& v) { options.grippers = splitComma(v); },
+      "grippers loaded, comma-separated", "LIST", "panda,widowx");
   if (const auto exit = cli.parse(argc, argv)) return *exit;
   try {
     std::printf("Grippers (URDF in %s)\n", options.urdf_dir.c_str());
@@ -137,7 +140,8 @@ int main(int argc, char** argv) {
         const gc::Vector6d t_mrp = gc::translationMrpFromPose(grasp.pose);
         std::printf("\nFirst successful grasp (#%zu) in the mesh frame\n", index);
         std::printf("  [t, MRP]   %s\n", vec(t_mrp).c_str());
-        std::printf("  6D         %s\n", vec(gc::rotation6dFromRotation(grasp.pose.linear())).c_str());
+        std::printf("  6D         %s\n",
+                    vec(gc::rotation6dFromRotation(grasp.pose.linear())).c_str());
         const gc::GripperModel* panda = nullptr;
         for (const auto& g : grippers) {
           if (g.name() == file.gripper_type) panda = &g;

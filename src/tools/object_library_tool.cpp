@@ -26,10 +26,12 @@ constexpr double kDensity = 150.0;  // kg/m³, ACRONYM's object density
 int main(int argc, char** argv) {
   std::string config_path, out_dir, family;
   long limit = -1;
-  cli::Parser cli("object_library_tool",
-                  "Writes the procedural objects of a config (its `objects:` section) as OBJ meshes into "
-                  "--out, plus objects.csv with one row per object.");
-  cli.config(config_path, "config with an `objects:` section (e.g. config/tools/dataset_tiny.yaml)").required();
+  cli::Parser cli(
+      "object_library_tool",
+      "Writes the procedural objects of a config (its `objects:` section) as OBJ meshes into "
+      "--out, plus objects.csv with one row per object.");
+  cli.config(config_path, "config with an `objects:` section (e.g. config/tools/dataset_tiny.yaml)")
+      .required();
   cli.out(out_dir, "folder for <name>.obj and objects.csv").required();
   cli.add("--family", family, "keep only this family (all when empty)", "NAME");
   cli.add("--limit", limit, "keep the first N objects of each family (all when < 0)", -1L);
@@ -58,9 +60,9 @@ int main(int argc, char** argv) {
       char row[512];
       std::snprintf(row, sizeof(row), "%s,%s,%llu,%s,%.9g,%.6g,%.6f,%.6f,%.6f,%.6f,%zu\n",
                     object.name.c_str(), object.family.c_str(),
-                    static_cast<unsigned long long>(object.seed), object.split.c_str(),
-                    mass.volume, mass.mass, size.x(), size.y(), size.z(),
-                    gd::graspableWidth(mesh), mesh.numTriangles());
+                    static_cast<unsigned long long>(object.seed), object.split.c_str(), mass.volume,
+                    mass.mass, size.x(), size.y(), size.z(), gd::graspableWidth(mesh),
+                    mesh.numTriangles());
       csv << row;
       ++written[object.family];
       ++per_split[object.split];
@@ -68,8 +70,8 @@ int main(int argc, char** argv) {
     long total = 0;
     for (const auto& [name, n] : written) total += n;
     std::cout << "wrote " << total << " objects to " << out_dir << " (train " << per_split["train"]
-              << ", val " << per_split["val"] << ", test " << per_split["test"] << "); "
-              << csv_path << "\n";
+              << ", val " << per_split["val"] << ", test " << per_split["test"] << "); " << csv_path
+              << "\n";
   } catch (const std::exception& e) {
     std::cerr << "object_library_tool: " << e.what() << "\n";
     return 1;

@@ -36,11 +36,14 @@ int main(int argc, char** argv) {
   std::string csv, x_column, out;
   std::vector<std::string> y_args;
   rp::PlotOptions options;
-  cli::Parser cli("plot_csv", "Plots columns of a CSV log (training losses, dataset statistics) as a PNG line plot.");
+  cli::Parser cli(
+      "plot_csv",
+      "Plots columns of a CSV log (training losses, dataset statistics) as a PNG line plot.");
   cli.add("--csv", csv, "CSV file with a header row", "FILE").required();
   cli.add("--x", x_column, "x column (the row number when empty)", "COLUMN");
   cli.add("--y", y_args,
-          "y columns, comma-separated; a value that is exactly a column name is taken whole", "COL1,COL2,...")
+          "y columns, comma-separated; a value that is exactly a column name is taken whole",
+          "COL1,COL2,...")
       .required();
   cli.out(out, "PNG file written").valueName("PNG").required();
   cli.add("--title", options.title, "plot title (the CSV file name when empty)", "T");

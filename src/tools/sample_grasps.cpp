@@ -24,9 +24,10 @@ int main(int argc, char** argv) {
   int view = 0, threads = 1;
   m::SampleOptions options;
   std::string sampler = "ddim";
-  cli::Parser cli("sample_grasps",
-                  "Runs GraspLdm::generate on one partial view of a dataset object and prints the grasps "
-                  "sorted by confidence (position, quaternion x y z w, width, confidence, qualities).");
+  cli::Parser cli(
+      "sample_grasps",
+      "Runs GraspLdm::generate on one partial view of a dataset object and prints the grasps "
+      "sorted by confidence (position, quaternion x y z w, width, confidence, qualities).");
   cli.add("--model", model_dir, "model directory (model.yaml + weights.pt)", "DIR").required();
   cli.add("--data", data_dir, "dataset folder written by generate_dataset", "DATASET").required();
   cli.add("--object", object, "object name in the dataset's manifest", "NAME").required();
@@ -43,12 +44,14 @@ int main(int argc, char** argv) {
     const auto manifest = d::DatasetManifest::read(data_dir);
     const auto it = std::find_if(manifest.objects.begin(), manifest.objects.end(),
                                  [&](const d::ManifestEntry& e) { return e.name == object; });
-    if (it == manifest.objects.end()) throw std::runtime_error("no object " + object + " in the manifest");
+    if (it == manifest.objects.end())
+      throw std::runtime_error("no object " + object + " in the manifest");
     const d::DatasetObject obj = d::readDatasetObject(data_dir + "/" + it->grasp_file, true);
     if (view < 0 || view >= static_cast<int>(obj.views.size()))
       throw std::runtime_error("object has " + std::to_string(obj.views.size()) + " views");
     const auto model = m::GraspLdm::load(model_dir);
-    options.camera = obj.views[view].world_from_camera.translation();  // for a critic with view features
+    options.camera =
+        obj.views[view].world_from_camera.translation();  // for a critic with view features
     m::GenerationResult r = model->generate(obj.views[view].points, options);
     std::sort(r.grasps.begin(), r.grasps.end(),
               [](const auto& a, const auto& b) { return a.confidence > b.confidence; });

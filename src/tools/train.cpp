@@ -15,9 +15,7 @@
 
 namespace cli = graspldm_ros::core::cli;
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 int main(int argc, char** argv) {
   namespace m = graspldm_ros::model;
@@ -26,12 +24,14 @@ int main(int argc, char** argv) {
   int vae_steps = -1, ldm_steps = -1, threads = -1;
   std::string command;
   for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
-  cli::Parser cli("train",
-                  "Two-stage GraspLDM training (VAE, then latent diffusion on the frozen VAE) on a dataset "
-                  "written by generate_dataset; writes model.yaml, weights.pt, training.csv, validation.csv "
-                  "and plots/ to --out.");
+  cli::Parser cli(
+      "train",
+      "Two-stage GraspLDM training (VAE, then latent diffusion on the frozen VAE) on a dataset "
+      "written by generate_dataset; writes model.yaml, weights.pt, training.csv, validation.csv "
+      "and plots/ to --out.");
   cli.config(config_path, "training config (config/tools/train_panda.yaml, ...)").required();
-  cli.add("--data", data_dir, "dataset folder written by generate_dataset", "DATASET_DIR").required();
+  cli.add("--data", data_dir, "dataset folder written by generate_dataset", "DATASET_DIR")
+      .required();
   cli.out(out_dir, "model folder").valueName("MODEL_DIR").required();
   cli.resume(resume, "continue from MODEL_DIR/checkpoint/checkpoint.pt after a kill");
   cli.add("--vae-steps", vae_steps, "VAE steps", 0).defaultText("from --config");
@@ -47,7 +47,8 @@ int main(int argc, char** argv) {
     int skipped = 0;
     const m::TrainingSet data = m::loadTrainingSet(data_dir, &skipped);
     std::cerr << "[train] dataset " << data_dir << ": " << data.train.size() << " train, "
-              << data.val.size() << " val objects (" << skipped << " skipped: no views or no success)\n";
+              << data.val.size() << " val objects (" << skipped
+              << " skipped: no views or no success)\n";
     m::TrainOptions options;
     options.resume = resume;
     options.command_line = command;
@@ -58,8 +59,8 @@ int main(int argc, char** argv) {
               << "validation: accuracy " << s.validation.accuracy << ", TCP error "
               << s.validation.translation_error_mm << " mm, rotation error "
               << s.validation.rotation_error_deg << " deg, denoising " << s.validation.denoising
-              << ", DDIM-10 precision " << s.validation.generation_precision
-              << " (VAE prior " << s.validation.vae_precision << ")\n"
+              << ", DDIM-10 precision " << s.validation.generation_precision << " (VAE prior "
+              << s.validation.vae_precision << ")\n"
               << "total " << s.seconds << " s\n";
   } catch (const std::exception& e) {
     std::cerr << "train: " << e.what() << "\n";

@@ -1,5 +1,7 @@
-// train_critic --config config/tools/critic_panda.yaml --data DATASET_DIR --model MODEL_DIR [--resume]
-//              [--steps N] [--jobs N] [--generated GRASPS.csv ...] [--urdf-dir DIR]  (--help lists them)
+// train_critic --config config/tools/critic_panda.yaml --data DATASET_DIR --model MODEL_DIR
+// [--resume]
+//              [--steps N] [--jobs N] [--generated GRASPS.csv ...] [--urdf-dir DIR]  (--help lists
+//              them)
 //
 // Trains the local grasp critic (graspldm_ros/model/grasp_critic.h) of an existing GraspLDM model
 // folder on a dataset written by generate_dataset and writes MODEL_DIR/{critic.yaml, critic.pt,
@@ -17,9 +19,7 @@
 
 namespace cli = graspldm_ros::core::cli;
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 int main(int argc, char** argv) {
   namespace m = graspldm_ros::model;
@@ -29,17 +29,21 @@ int main(int argc, char** argv) {
   std::string urdf_dir;
   std::vector<std::string> generated;
   for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
-  cli::Parser cli("train_critic",
-                  "Trains the local grasp critic of an existing GraspLDM model folder on a dataset written "
-                  "by generate_dataset; writes critic.yaml, critic.pt, the critic CSV logs and plots there.");
-  cli.config(config_path, "critic training config (config/tools/critic_panda.yaml, ...)").required();
-  cli.add("--data", data_dir, "dataset folder written by generate_dataset", "DATASET_DIR").required();
+  cli::Parser cli(
+      "train_critic",
+      "Trains the local grasp critic of an existing GraspLDM model folder on a dataset written "
+      "by generate_dataset; writes critic.yaml, critic.pt, the critic CSV logs and plots there.");
+  cli.config(config_path, "critic training config (config/tools/critic_panda.yaml, ...)")
+      .required();
+  cli.add("--data", data_dir, "dataset folder written by generate_dataset", "DATASET_DIR")
+      .required();
   cli.add("--model", model_dir, "model folder the critic is added to", "MODEL_DIR").required();
   cli.resume(resume, "continue from MODEL_DIR/checkpoint/critic_checkpoint.pt after a kill");
   cli.add("--steps", steps, "training steps", 0).defaultText("from --config");
   cli.jobs(threads, "torch threads").defaultText("from --config").alias("--threads");
   cli.add("--generated", generated,
-          "generated grasps re-labelled in physics (evaluate_generator's grasps.csv)", "GRASPS.csv");
+          "generated grasps re-labelled in physics (evaluate_generator's grasps.csv)",
+          "GRASPS.csv");
   cli.add("--urdf-dir", urdf_dir, "gripper URDF folder", "DIR").defaultText("from --config");
   if (const auto exit = cli.parse(argc, argv)) return *exit;
   try {

@@ -165,7 +165,8 @@ TEST(ResultsTable, IgdLayoutWithDropAgainstDex) {
   rounds.push_back(round(key("ldm", "pile", "dex", 0, 0), 5, {true, true, false, true}));
   rounds.push_back(round(key("baseline", "packed", "dex", 0, 0), 5, {true, false, false}));
   const ResultsTable t = makeResultsTable(computeMetrics(rounds));
-  ASSERT_EQ(t.columns, (std::vector<std::string>{"packed GSR", "packed DR", "pile GSR", "pile DR"}));
+  ASSERT_EQ(t.columns,
+            (std::vector<std::string>{"packed GSR", "packed DR", "pile GSR", "pile DR"}));
   ASSERT_EQ(t.rows.size(), 3u);
   // computeMetrics sorts configurations by method: baseline first.
   EXPECT_EQ(t.rows[0].label, "baseline (dex)");
@@ -179,10 +180,12 @@ TEST(ResultsTable, IgdLayoutWithDropAgainstDex) {
   EXPECT_EQ(t.rows[2].seeds[2], 0);
 
   const std::string md = t.markdown();
-  EXPECT_NE(md.find("| method (noise) | packed GSR | packed DR | pile GSR | pile DR |"), std::string::npos)
+  EXPECT_NE(md.find("| method (noise) | packed GSR | packed DR | pile GSR | pile DR |"),
+            std::string::npos)
       << md;
   EXPECT_NE(md.find("| ldm (dex) | 90.0 | 90.0 | 75.0 | 60.0 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| ldm (blur) | 80.0 (−10.0) | 80.0 (−10.0) | – | – |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| ldm (blur) | 80.0 (−10.0) | 80.0 (−10.0) | – | – |"), std::string::npos)
+      << md;
   EXPECT_NE(md.find("| baseline (dex) | 33.3 | 20.0 | – | – |"), std::string::npos) << md;
 
   const auto header = t.csvHeader();

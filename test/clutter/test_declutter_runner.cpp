@@ -159,7 +159,8 @@ TEST(DeclutterConfig, ReadsAndValidatesThePlannerKeys) {
     std::ofstream out(dir.file("screen.yaml"));
     out << "collision_fill_holes_radius: 3\nplanner:\n  shadow_depth: 0.05\n  approach_push: 0.02\n"
            "  approach_push_step: 0.004\n  min_pad_depth: 0.01\n  target_selection: confidence\n"
-           "  failed_grasp_radius: 0.03\n  failed_grasp_angle_deg: 45\n  failed_target_distance: 0.01\n"
+           "  failed_grasp_radius: 0.03\n  failed_grasp_angle_deg: 45\n  failed_target_distance: "
+           "0.01\n"
            "  pass_without_shadow: false\n";
   }
   const DeclutterConfig c = DeclutterConfig::fromYaml(dir.file("screen.yaml"));
@@ -196,8 +197,8 @@ TEST(DeclutterConfig, ReadsAndValidatesThePlannerKeys) {
   // The shipped benchmark config names the shipped planner file: the same values the node loads.
   const DeclutterConfig d =
       DeclutterConfig::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/tools/declutter.yaml");
-  const PickPlannerParams shipped =
-      PickPlannerParams::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/tools/pick_planner.yaml");
+  const PickPlannerParams shipped = PickPlannerParams::fromYaml(
+      std::string(GRASPLDM_URDF_DIR) + "/../config/tools/pick_planner.yaml");
   EXPECT_GT(d.collision_fill_holes_radius, 0);
   EXPECT_DOUBLE_EQ(d.planner.shadow_depth, shipped.shadow_depth);
   EXPECT_GT(d.planner.shadow_depth, 0.0);
@@ -222,8 +223,9 @@ std::string declutterError(const test_support::TempDir& dir, const std::string& 
 TEST(DeclutterConfig, RejectsUnknownKeysWrongTypesAndMissingFiles) {
   test_support::TempDir dir("declutter_strict");
   const std::string file = dir.file("c.yaml");
-  EXPECT_EQ(declutterError(dir, "rounds: 1\nnum_object: 5\n"),
-            "declutter config " + file + ":2: unknown key 'num_object' (did you mean 'num_objects'?)");
+  EXPECT_EQ(
+      declutterError(dir, "rounds: 1\nnum_object: 5\n"),
+      "declutter config " + file + ":2: unknown key 'num_object' (did you mean 'num_objects'?)");
   EXPECT_EQ(declutterError(dir, "rounds: 1\nrules:\n  max_attempt: 4\n"),
             "declutter config " + file +
                 ":3: unknown key 'rules.max_attempt' (did you mean 'max_attempts'?)");
@@ -236,12 +238,15 @@ TEST(DeclutterConfig, RejectsUnknownKeysWrongTypesAndMissingFiles) {
             "declutter config " + file + ":1: 'seeds[1]' must be a non-negative integer, got 'x'");
   EXPECT_EQ(declutterError(dir, "scenes: {packed: 1}\n"),
             "declutter config " + file + ":1: 'scenes' must be a string, got a map");
-  EXPECT_EQ(declutterError(dir, "planner:\n  screen: maybe\n"),
-            "pick planner config " + file + ":2: 'planner.screen' must be true or false, got 'maybe'");
+  EXPECT_EQ(
+      declutterError(dir, "planner:\n  screen: maybe\n"),
+      "pick planner config " + file + ":2: 'planner.screen' must be true or false, got 'maybe'");
   // The inline pick map: its own keys, named below `pick`.
-  EXPECT_EQ(declutterError(dir, "rounds: 1\npick:\n  motion: {lift_mode: vgn}\n  fingers: {opne_fully: true}\n"),
-            "pick execution parameters " + file +
-                ":4: unknown key 'pick.fingers.opne_fully' (did you mean 'open_fully'?)");
+  EXPECT_EQ(
+      declutterError(
+          dir, "rounds: 1\npick:\n  motion: {lift_mode: vgn}\n  fingers: {opne_fully: true}\n"),
+      "pick execution parameters " + file +
+          ":4: unknown key 'pick.fingers.opne_fully' (did you mean 'open_fully'?)");
   EXPECT_EQ(declutterError(dir, "rounds: 1\npick_config: nope.yaml\n"),
             "declutter config " + file + ":2: pick_config: pick execution parameters " +
                 dir.file("nope.yaml") + ": cannot read the file (missing or unreadable)");
@@ -279,7 +284,8 @@ TEST(DeclutterTool, BadNumbersAndMissingConfigsAreErrorsNamingOptionAndValue) {
   EXPECT_NE(out.find("--threads: must be at least 1, got '-3'"), std::string::npos) << out;
   std::tie(status, out) = runDeclutter("--config /nonexistent/declutter.yaml --rounds 1");
   EXPECT_NE(status, 0);
-  EXPECT_NE(out.find("--config: no such file '/nonexistent/declutter.yaml'"), std::string::npos) << out;
+  EXPECT_NE(out.find("--config: no such file '/nonexistent/declutter.yaml'"), std::string::npos)
+      << out;
 }
 #endif
 

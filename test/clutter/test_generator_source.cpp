@@ -53,7 +53,8 @@ bool sameGrasps(const std::vector<core::Grasp>& a, const std::vector<core::Grasp
 }
 
 TEST(GeneratorSource, SameSeedAndRequestGiveTheServicesGrasps) {
-  if (!std::filesystem::exists(kModelDir + "/model.yaml")) GTEST_SKIP() << "no model in " << kModelDir;
+  if (!std::filesystem::exists(kModelDir + "/model.yaml"))
+    GTEST_SKIP() << "no model in " << kModelDir;
   model::setNumThreads(1);
   std::shared_ptr<const model::GraspLdm> m = model::GraspLdm::load(kModelDir);
   auto gen = std::make_shared<const generator::GraspGenerator>(
@@ -83,14 +84,17 @@ TEST(GeneratorSource, SameSeedAndRequestGiveTheServicesGrasps) {
     generator::GenerationOptions request = service;
     request.seed = static_cast<std::int64_t>(seed);
     request.camera = scene.camera;  // the node looks the camera up in tf
-    const std::vector<core::Grasp> from_service = gen->generate(scene.targets.front().points, request).grasps;
+    const std::vector<core::Grasp> from_service =
+        gen->generate(scene.targets.front().points, request).grasps;
     ASSERT_FALSE(from_bench.empty());
     EXPECT_EQ(from_bench.size(), from_service.size());
     EXPECT_TRUE(sameGrasps(from_bench, from_service)) << "seed " << seed;
   }
   // Another seed samples other grasps (the comparison above can fail).
-  const std::vector<core::Grasp> a = source.propose(GraspQuery{scene.targets.front(), scene, gripper, 3});
-  const std::vector<core::Grasp> b = source.propose(GraspQuery{scene.targets.front(), scene, gripper, 4});
+  const std::vector<core::Grasp> a =
+      source.propose(GraspQuery{scene.targets.front(), scene, gripper, 3});
+  const std::vector<core::Grasp> b =
+      source.propose(GraspQuery{scene.targets.front(), scene, gripper, 4});
   EXPECT_FALSE(sameGrasps(a, b));
 }
 

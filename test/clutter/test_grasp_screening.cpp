@@ -55,8 +55,9 @@ const Eigen::Vector3d kCamera(0.1, -0.4, 0.5);
 
 TEST(GraspScreen, PushesAHighGraspDownAndThePadTestRejectsItWhenItStillRidesHigh) {
   const Eigen::Matrix3Xf target = puckTop();
-  const std::vector<core::Grasp> grasps = {topDown({0.1, 0.1, 0.045}, Eigen::Vector3d::UnitX(), 0.9),
-                                           topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitX(), 0.8)};
+  const std::vector<core::Grasp> grasps = {
+      topDown({0.1, 0.1, 0.045}, Eigen::Vector3d::UnitX(), 0.9),
+      topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitX(), 0.8)};
   GraspScreeningParams plain;
   GraspScreen screen(panda(), plain);
   screen.setScene(target.cast<double>(), 0.0, kCamera);
@@ -85,7 +86,11 @@ TEST(GraspScreen, PushesAHighGraspDownAndThePadTestRejectsItWhenItStillRidesHigh
   const std::vector<core::Grasp> high_only = {grasps[0]};
   int calls = 0;
   s = strict.select(
-      1, [&](std::size_t) { ++calls; return high_only; },
+      1,
+      [&](std::size_t) {
+        ++calls;
+        return high_only;
+      },
       [&](std::size_t) -> const Eigen::Matrix3Xf& { return target; }, false);
   ASSERT_TRUE(s.found);
   EXPECT_TRUE(s.relaxed);
@@ -98,7 +103,8 @@ TEST(GraspScreen, TheShadowOfANeighbourBlocksTheFingerBehindItUntilTheRelaxedPas
   Eigen::Matrix3Xd obstacles(3, target.cols() + wall().cols());
   obstacles << target.cast<double>(), wall();
   // Closing along y: the near finger comes down at y ≈ 0.04 .. 0.06, 1.3 cm behind the wall.
-  const std::vector<core::Grasp> grasps = {topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitY(), 0.8)};
+  const std::vector<core::Grasp> grasps = {
+      topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitY(), 0.8)};
   GraspScreeningParams p;
   GraspScreen visible_only(panda(), p);
   visible_only.setScene(obstacles, 0.0, kCamera);
@@ -119,16 +125,17 @@ TEST(GraspScreen, APassWithoutTheShadowKeepsThePadTestBeforeTheRelaxedOne) {
   obstacles << target.cast<double>(), wall();
   // Both close along y behind the wall's shadow; the first rides 2.5 cm high (pads above the
   // pad-test height even pushed 1 cm), the second is low enough.
-  const std::vector<core::Grasp> grasps = {topDown({0.1, 0.1, 0.045}, Eigen::Vector3d::UnitY(), 0.9),
-                                           topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitY(), 0.8)};
+  const std::vector<core::Grasp> grasps = {
+      topDown({0.1, 0.1, 0.045}, Eigen::Vector3d::UnitY(), 0.9),
+      topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitY(), 0.8)};
   GraspScreeningParams p;
   p.shadow_depth = 0.04;
   p.approach_push = 0.01;
   p.min_pad_depth = 0.008;
   const auto select = [&](const GraspScreen& screen) {
     return screen.select(
-        1, [&](std::size_t) { return grasps; }, [&](std::size_t) -> const Eigen::Matrix3Xf& { return target; },
-        false);
+        1, [&](std::size_t) { return grasps; },
+        [&](std::size_t) -> const Eigen::Matrix3Xf& { return target; }, false);
   };
   GraspScreen two_passes(panda(), p);
   two_passes.setScene(obstacles, 0.0, kCamera);
@@ -179,9 +186,10 @@ TEST(GraspScreen, SkipsGraspsNearOneThatFailedUntilTheFailuresAreCleared) {
   const Eigen::Matrix3Xf target = puckTop();
   // The best grasp, the same one 1 cm over and rolled 90° about the approach (still within the
   // memory), and one 3 cm away.
-  const std::vector<core::Grasp> grasps = {topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitX(), 0.9),
-                                           topDown({0.11, 0.1, 0.012}, Eigen::Vector3d::UnitY(), 0.85),
-                                           topDown({0.1, 0.07, 0.012}, Eigen::Vector3d::UnitX(), 0.8)};
+  const std::vector<core::Grasp> grasps = {
+      topDown({0.1, 0.1, 0.012}, Eigen::Vector3d::UnitX(), 0.9),
+      topDown({0.11, 0.1, 0.012}, Eigen::Vector3d::UnitY(), 0.85),
+      topDown({0.1, 0.07, 0.012}, Eigen::Vector3d::UnitX(), 0.8)};
   GraspScreeningParams p;
   p.failed_grasp_radius = 0.02;
   GraspScreen screen(panda(), p);
@@ -252,7 +260,8 @@ TEST(PadsReachBelow, RejectsAGraspThatIsHighOrRolledOverALowObject) {
     r.col(0) = Eigen::Vector3d::UnitX();
     r.col(1) = r.col(2).cross(r.col(0));
     g.pose.linear() = Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitY()) * r;
-    g.pose.translation() = Eigen::Vector3d(0.1, 0.1, tcp_z) - gripper.tcpDepth() * g.pose.linear().col(2);
+    g.pose.translation() =
+        Eigen::Vector3d(0.1, 0.1, tcp_z) - gripper.tcpDepth() * g.pose.linear().col(2);
     g.width = opening;
     return g;
   };
@@ -280,7 +289,8 @@ TEST(GraspScreen, RejectsBadParamsAndScenes) {
   p.failed_grasp_angle = 4.0;
   EXPECT_THROW(GraspScreen(panda(), p), std::invalid_argument);
   GraspScreen screen(panda(), GraspScreeningParams{});
-  EXPECT_THROW(screen.setScene(Eigen::Matrix3Xd(3, 0), std::nan(""), kCamera), std::invalid_argument);
+  EXPECT_THROW(screen.setScene(Eigen::Matrix3Xd(3, 0), std::nan(""), kCamera),
+               std::invalid_argument);
   EXPECT_FALSE(screen.first({}, puckTop(), true).found);
 }
 

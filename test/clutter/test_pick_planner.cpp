@@ -117,9 +117,10 @@ TEST(PickPlanner, AFailedGraspIsNotProposedAgainAndItsTargetIsTriedLast) {
   const PlannedPick retry = planner.plan(scene, source, 0);
   ASSERT_TRUE(retry.found);
   const PickPlannerParams& p = planner.params();
-  const bool near = (tcp(gripper, retry.grasp) - tcp(gripper, first.grasp)).norm() <= p.failed_grasp_radius &&
-                    retry.grasp.pose.linear().col(2).dot(first.grasp.pose.linear().col(2)) >=
-                        std::cos(p.failed_grasp_angle_deg * M_PI / 180.0);
+  const bool near =
+      (tcp(gripper, retry.grasp) - tcp(gripper, first.grasp)).norm() <= p.failed_grasp_radius &&
+      retry.grasp.pose.linear().col(2).dot(first.grasp.pose.linear().col(2)) >=
+          std::cos(p.failed_grasp_angle_deg * M_PI / 180.0);
   EXPECT_FALSE(near) << "the failed grasp came back";
   EXPECT_NE(retry.target, first.target);
 
@@ -215,9 +216,11 @@ TEST(PickPlannerParams, OneSchemaStrictAndTheShippedFileHoldsTheDefaults) {
     }
     return "(no error)";
   };
-  EXPECT_EQ(error("shadow_dept: 0.03\n"), "pick planner config " + dir.file("p.yaml") +
-                                             ":1: unknown key 'shadow_dept' (did you mean 'shadow_depth'?)");
-  EXPECT_NE(error("target_selection: nearest\n").find("target_selection must be 'height' or 'confidence'"),
+  EXPECT_EQ(error("shadow_dept: 0.03\n"),
+            "pick planner config " + dir.file("p.yaml") +
+                ":1: unknown key 'shadow_dept' (did you mean 'shadow_depth'?)");
+  EXPECT_NE(error("target_selection: nearest\n")
+                .find("target_selection must be 'height' or 'confidence'"),
             std::string::npos);
   EXPECT_EQ(error("approach_push: 0.02\n"), "(no error)");
 }

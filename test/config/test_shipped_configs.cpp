@@ -1,5 +1,5 @@
-// Every YAML config shipped in config/tools/ and every model.yaml / critic.yaml in models/ loads with
-// its own (strict) parser: a key a parser no longer knows, or a config without a parser, fails
+// Every YAML config shipped in config/tools/ and every model.yaml / critic.yaml in models/ loads
+// with its own (strict) parser: a key a parser no longer knows, or a config without a parser, fails
 // here rather than in a user's run.
 #include <gtest/gtest.h>
 
@@ -33,10 +33,12 @@ const std::string kRepo = GRASPLDM_REPO_DIR;
 /// parameters, checked by the nodes), "" when the name is not known here.
 std::function<void(const std::string&)> parserFor(const std::string& name) {
   const auto starts = [&](const char* prefix) { return name.rfind(prefix, 0) == 0; };
-  if (name == "trial_protocol.yaml") return [](const std::string& p) { gs::sim::TrialProtocol::fromYaml(p); };
+  if (name == "trial_protocol.yaml")
+    return [](const std::string& p) { gs::sim::TrialProtocol::fromYaml(p); };
   if (name == "pick_execution.yaml")
     return [](const std::string& p) { gs::sim::PickExecutionParams::fromYaml(p); };
-  if (name == "declutter.yaml") return [](const std::string& p) { gs::clutter::DeclutterConfig::fromYaml(p); };
+  if (name == "declutter.yaml")
+    return [](const std::string& p) { gs::clutter::DeclutterConfig::fromYaml(p); };
   if (name == "pick_planner.yaml")
     return [](const std::string& p) { gs::clutter::PickPlannerParams::fromYaml(p); };
   if (starts("train_")) return [](const std::string& p) { gs::model::readTrainConfig(p); };

@@ -107,8 +107,9 @@ TEST(StrictYaml, UnknownKeysNameFileKeyPathLineAndTheClosestKey) {
   // Nothing close: no suggestion.
   EXPECT_EQ(errorOfString("colour: red\n"), "test config (string):1: unknown key 'colour'");
   // With the section present, its keys are no longer top-level keys.
-  EXPECT_NE(errorOfString("world: {with_table: true}\ntime_step: 2\n").find("unknown key 'time_step'"),
-            std::string::npos);
+  EXPECT_NE(
+      errorOfString("world: {with_table: true}\ntime_step: 2\n").find("unknown key 'time_step'"),
+      std::string::npos);
   // Several: the first by line, the others listed.
   EXPECT_EQ(errorOfString("layers: {vae: {hiden: 1}}\nroundz: 1\n"),
             "test config (string):1: unknown key 'layers.vae.hiden' (did you mean 'hidden'?) "
@@ -134,17 +135,21 @@ TEST(StrictYaml, WrongTypesNameKeyAndLine) {
             "test config (string):1: 'name' must be a string, got a map");
   EXPECT_EQ(errorOfString("widths: [1, two]\n"),
             "test config (string):1: 'widths[1]' must be an integer, got 'two'");
-  EXPECT_EQ(errorOfString("widths: 3\n"), "test config (string):1: 'widths' must be a list, got '3'");
-  EXPECT_EQ(errorOfString("layers: 3\n"), "test config (string):1: 'layers' must be a map, got '3'");
+  EXPECT_EQ(errorOfString("widths: 3\n"),
+            "test config (string):1: 'widths' must be a list, got '3'");
+  EXPECT_EQ(errorOfString("layers: 3\n"),
+            "test config (string):1: 'layers' must be a map, got '3'");
   EXPECT_EQ(errorOfString("phases: {type: close}\n"),
             "test config (string):1: 'phases' must be a list, got a map");
   EXPECT_EQ(errorOfString("phases: [{name: x}]\n"),
             "test config (string):1: missing key 'phases[0].type'");
-  EXPECT_EQ(errorOfString("[1, 2]\n"), "test config (string):1: the top level must be a map, got a list");
+  EXPECT_EQ(errorOfString("[1, 2]\n"),
+            "test config (string):1: the top level must be a map, got a list");
   // Unsigned: no wrap-round of a negative value.
   std::uint32_t seed = 0;
-  EXPECT_NE(errorOf([&] { Map::loadString("seed: -1", "t").read("seed", seed); })
-                .find("'seed' must be a non-negative integer, got '-1'"),
+  EXPECT_NE(errorOf([&] {
+              Map::loadString("seed: -1", "t").read("seed", seed);
+            }).find("'seed' must be a non-negative integer, got '-1'"),
             std::string::npos);
 }
 
@@ -168,7 +173,7 @@ TEST(StrictYaml, ClosestKeyOnlySuggestsNearNames) {
   EXPECT_EQ(yaml::closestKey("encoder_block", known), "encoder_blocks");
   EXPECT_EQ(yaml::closestKey("decoder_blokcs", known), "decoder_blocks");
   EXPECT_EQ(yaml::closestKey("colour", known), "");
-  EXPECT_EQ(yaml::closestKey("x", {"y"}), "y");  // one edit is always near enough
+  EXPECT_EQ(yaml::closestKey("x", {"y"}), "y");            // one edit is always near enough
   EXPECT_EQ(yaml::closestKey("latnet", known), "latent");  // a swap counts once
   EXPECT_EQ(yaml::editDistance("kitten", "sitting"), 3u);
   EXPECT_EQ(yaml::editDistance("wrold", "world"), 1u);
@@ -196,12 +201,18 @@ TEST(CliNumbers, ParsesWholeValuesInRange) {
 }
 
 TEST(CliNumbers, BadValuesNameTheOptionAndTheValue) {
-  EXPECT_EQ(cliError([] { cli::parseInt("--rounds", "ten"); }), "--rounds: expected an integer, got 'ten'");
-  EXPECT_EQ(cliError([] { cli::parseInt("--rounds", "12x"); }), "--rounds: expected an integer, got '12x'");
-  EXPECT_EQ(cliError([] { cli::parseInt("--rounds", "1.5"); }), "--rounds: expected an integer, got '1.5'");
-  EXPECT_EQ(cliError([] { cli::parseInt("--rounds", ""); }), "--rounds: expected an integer, got ''");
-  EXPECT_EQ(cliError([] { cli::parseInt("--rounds", " 5"); }), "--rounds: expected an integer, got ' 5'");
-  EXPECT_EQ(cliError([] { cli::parseInt("--jobs", "-3", 1); }), "--jobs: must be at least 1, got '-3'");
+  EXPECT_EQ(cliError([] { cli::parseInt("--rounds", "ten"); }),
+            "--rounds: expected an integer, got 'ten'");
+  EXPECT_EQ(cliError([] { cli::parseInt("--rounds", "12x"); }),
+            "--rounds: expected an integer, got '12x'");
+  EXPECT_EQ(cliError([] { cli::parseInt("--rounds", "1.5"); }),
+            "--rounds: expected an integer, got '1.5'");
+  EXPECT_EQ(cliError([] { cli::parseInt("--rounds", ""); }),
+            "--rounds: expected an integer, got ''");
+  EXPECT_EQ(cliError([] { cli::parseInt("--rounds", " 5"); }),
+            "--rounds: expected an integer, got ' 5'");
+  EXPECT_EQ(cliError([] { cli::parseInt("--jobs", "-3", 1); }),
+            "--jobs: must be at least 1, got '-3'");
   EXPECT_EQ(cliError([] { cli::parseInt("--jobs", "3000000000"); }),
             "--jobs: must be at most 2147483647, got '3000000000'");
   EXPECT_EQ(cliError([] { cli::parseInteger("--limit", "99999999999999999999"); }),

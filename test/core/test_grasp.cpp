@@ -138,8 +138,8 @@ TEST(Grasp, TcpDepthMappingKeepsTheTcp) {
     panda.confidence = 0.7;
     panda.qualities["epsilon"] = 0.01;
     const gc::Grasp widowx = gc::mapGraspTcpDepth(panda, kPandaTcp, kWidowxTcp, 0.03, 0.074);
-    EXPECT_TRUE(gc::tcpPose(widowx.pose, kWidowxTcp).isApprox(gc::tcpPose(panda.pose, kPandaTcp),
-                                                              1e-12));
+    EXPECT_TRUE(
+        gc::tcpPose(widowx.pose, kWidowxTcp).isApprox(gc::tcpPose(panda.pose, kPandaTcp), 1e-12));
     EXPECT_TRUE(widowx.pose.linear().isApprox(panda.pose.linear()));
     // The base moves back along the approach axis by the difference of the depths.
     const Eigen::Vector3d shift = widowx.pose.translation() - panda.pose.translation();

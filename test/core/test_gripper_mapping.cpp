@@ -59,8 +59,8 @@ TEST_F(GripperMappingTest, PandaToWidowxKeepsTheTcpAndPads) {
         const double half = pad.halfExtentAlong(Eigen::Vector3d::UnitX());
         return (base * pad.pose.translation()).dot(x) + inward * half;
       };
-      EXPECT_NEAR(innerFace(panda_pads[side], grasp.pose), innerFace(widowx_pads[side], mapped.pose),
-                  1e-9);
+      EXPECT_NEAR(innerFace(panda_pads[side], grasp.pose),
+                  innerFace(widowx_pads[side], mapped.pose), 1e-9);
       EXPECT_NEAR(innerFace(panda_pads[side], grasp.pose) - grasp.pose.translation().dot(x),
                   -inward * grasp.width / 2, 1e-9);
     }

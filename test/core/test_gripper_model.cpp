@@ -79,30 +79,41 @@ struct TinyGripper {
                                    ? R"(<limit lower="0" upper="1" effort="10" velocity="0.1"/>)"
                                    : "");
     return R"(<?xml version="1.0"?>
-<robot name=")" + robot + R"(">
+<robot name=")" +
+           robot + R"(">
   <link name="palm">
     <collision><geometry><box size="0.02 0.1 0.02"/></geometry></collision>
     <inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial>
   </link>
   <link name="left">
-    <collision name="pad"><origin xyz="0 0.005 0.05"/><geometry>)" + pad_geometry + R"(</geometry></collision>
+    <collision name="pad"><origin xyz="0 0.005 0.05"/><geometry>)" +
+           pad_geometry + R"(</geometry></collision>
   </link>
   <link name="right">
-    <collision name="pad"><origin xyz="0 -0.005 0.05"/><geometry>)" + pad_geometry + R"(</geometry></collision>
+    <collision name="pad"><origin xyz="0 -0.005 0.05"/><geometry>)" +
+           pad_geometry + R"(</geometry></collision>
   </link>
-  <link name=")" + grasp_link + R"("/>
-  <link name=")" + tcp_link + R"("/>
-  <joint name="j_left" type=")" + finger_joint_type + R"(">
-    <parent link="palm"/><child link="left"/><axis xyz="0 1 0"/>)" + limit + R"(
+  <link name=")" +
+           grasp_link + R"("/>
+  <link name=")" +
+           tcp_link + R"("/>
+  <joint name="j_left" type=")" +
+           finger_joint_type + R"(">
+    <parent link="palm"/><child link="left"/><axis xyz="0 1 0"/>)" +
+           limit + R"(
   </joint>
-  <joint name="j_right" type=")" + finger_joint_type + R"(">
-    <parent link="palm"/><child link="right"/><axis xyz="0 -1 0"/>)" + limit + right_mimic + R"(
+  <joint name="j_right" type=")" +
+           finger_joint_type + R"(">
+    <parent link="palm"/><child link="right"/><axis xyz="0 -1 0"/>)" +
+           limit + right_mimic + R"(
   </joint>
   <joint name="j_grasp" type="fixed">
-    <parent link="palm"/><child link=")" + grasp_link + R"("/><origin rpy="0 0 1.5707963267948966"/>
+    <parent link="palm"/><child link=")" +
+           grasp_link + R"("/><origin rpy="0 0 1.5707963267948966"/>
   </joint>
   <joint name="j_tcp" type="fixed">
-    <parent link="palm"/><child link=")" + tcp_link + R"("/><origin xyz="0 0 0.05"/>
+    <parent link="palm"/><child link=")" +
+           tcp_link + R"("/><origin xyz="0 0 0.05"/>
   </joint>
 </robot>
 )";
@@ -125,7 +136,8 @@ Eigen::Matrix3d shapeInertia(const CollisionBox& b, double mass) {
 }
 
 double shapeVolume(const CollisionBox& b) {
-  if (b.shape == CollisionBox::Shape::kCylinder) return M_PI * 0.25 * b.size.x() * b.size.x() * b.size.z();
+  if (b.shape == CollisionBox::Shape::kCylinder)
+    return M_PI * 0.25 * b.size.x() * b.size.x() * b.size.z();
   return b.size.prod();
 }
 
@@ -152,12 +164,13 @@ TEST(GripperModel, LoadsBothGrippersByName) {
 
 TEST(GripperModel, LinkSetsMatchTheUrdfs) {
   const std::set<std::string> panda_links(panda().linkNames().begin(), panda().linkNames().end());
-  EXPECT_EQ(panda_links, (std::set<std::string>{"panda_hand", "panda_leftfinger", "panda_rightfinger",
-                                                "panda_hand_tcp", "panda_grasp_frame"}));
+  EXPECT_EQ(panda_links,
+            (std::set<std::string>{"panda_hand", "panda_leftfinger", "panda_rightfinger",
+                                   "panda_hand_tcp", "panda_grasp_frame"}));
   const std::set<std::string> wx_links(widowx().linkNames().begin(), widowx().linkNames().end());
-  EXPECT_EQ(wx_links, (std::set<std::string>{"gripper_link", "ee_arm_link", "fingers_link",
-                                             "ee_gripper_link", "left_finger_link",
-                                             "right_finger_link", "widowx_grasp_frame"}));
+  EXPECT_EQ(wx_links,
+            (std::set<std::string>{"gripper_link", "ee_arm_link", "fingers_link", "ee_gripper_link",
+                                   "left_finger_link", "right_finger_link", "widowx_grasp_frame"}));
   EXPECT_EQ(panda().linkNames().front(), "panda_hand");
   EXPECT_TRUE(panda().hasLink("panda_leftfinger"));
   EXPECT_FALSE(panda().hasLink("panda_link8"));
@@ -235,8 +248,10 @@ TEST(GripperModel, WidowxTravelAndOpening) {
 }
 
 TEST(GripperModel, FingerAxesAreAlongTheClosingAxis) {
-  EXPECT_TRUE(panda().fingerJoint("panda_finger_joint1").axis.isApprox(Eigen::Vector3d::UnitX(), 1e-12));
-  EXPECT_TRUE(panda().fingerJoint("panda_finger_joint2").axis.isApprox(-Eigen::Vector3d::UnitX(), 1e-12));
+  EXPECT_TRUE(
+      panda().fingerJoint("panda_finger_joint1").axis.isApprox(Eigen::Vector3d::UnitX(), 1e-12));
+  EXPECT_TRUE(
+      panda().fingerJoint("panda_finger_joint2").axis.isApprox(-Eigen::Vector3d::UnitX(), 1e-12));
   EXPECT_EQ(panda().fingerJoint("panda_finger_joint1").side, +1);
   EXPECT_EQ(panda().fingerJoint("panda_finger_joint2").side, -1);
   // WidowX: both joints have axis +y of fingers_link; the right one moves by -q.
@@ -273,7 +288,8 @@ TEST(GripperModel, PandaGraspFrameClosesAlongHandY) {
   expectVectorNear(g.linear().col(0), Eigen::Vector3d::UnitY(), 1e-12, "closing axis");
   expectVectorNear(g.linear().col(1), -Eigen::Vector3d::UnitX(), 1e-12);
   expectVectorNear(g.linear().col(2), Eigen::Vector3d::UnitZ(), 1e-12, "approach axis");
-  EXPECT_TRUE(panda().linkPose("panda_grasp_frame", 0.03).isApprox(Eigen::Isometry3d::Identity(), 1e-12));
+  EXPECT_TRUE(
+      panda().linkPose("panda_grasp_frame", 0.03).isApprox(Eigen::Isometry3d::Identity(), 1e-12));
 }
 
 TEST(GripperModel, WidowxGraspFrameRpyGivesColumnsEyEzEx) {
@@ -371,8 +387,10 @@ TEST(GripperModel, PandaCollisionBoxesHavePublishedDimensions) {
   const auto corners = boxes.front().corners();
   double zmax = -1.0;
   for (const auto& c : corners) zmax = std::max(zmax, c.z());
-  EXPECT_NEAR(zmax, boxes.front().pose.translation().z() +
-                        boxes.front().halfExtentAlong(Eigen::Vector3d::UnitZ()), 1e-12);
+  EXPECT_NEAR(zmax,
+              boxes.front().pose.translation().z() +
+                  boxes.front().halfExtentAlong(Eigen::Vector3d::UnitZ()),
+              1e-12);
 }
 
 TEST(GripperModel, WidowxCollisionBoxesInGraspFrame) {
@@ -380,13 +398,16 @@ TEST(GripperModel, WidowxCollisionBoxesInGraspFrame) {
   ASSERT_EQ(boxes.size(), 6u);  // servo, bar, body + pad per finger
   for (const auto& b : boxes) {
     // Everything lies in front of the base (approach +z) and within the fingertips.
-    EXPECT_GE(b.pose.translation().z() - b.halfExtentAlong(Eigen::Vector3d::UnitZ()), -1e-12) << b.link;
-    EXPECT_LE(b.pose.translation().z() + b.halfExtentAlong(Eigen::Vector3d::UnitZ()), 0.11) << b.link;
+    EXPECT_GE(b.pose.translation().z() - b.halfExtentAlong(Eigen::Vector3d::UnitZ()), -1e-12)
+        << b.link;
+    EXPECT_LE(b.pose.translation().z() + b.halfExtentAlong(Eigen::Vector3d::UnitZ()), 0.11)
+        << b.link;
   }
 }
 
 TEST(GripperModel, ContactGraspNetControlPointsLieOnThePandaFingers) {
-  // The Panda's control points (docs/simulation.md): (±0.05269, ∓0.00006, 0.07527) and (±0.05269, ∓0.00006, 0.10527), fully open.
+  // The Panda's control points (docs/simulation.md): (±0.05269, ∓0.00006, 0.07527) and (±0.05269,
+  // ∓0.00006, 0.10527), fully open.
   const auto boxes = panda().collisionBoxes(0.08);
   auto inside_some = [&](const Eigen::Vector3d& p, const std::string& link) {
     for (const auto& b : boxes) {
@@ -411,7 +432,8 @@ TEST(GripperModel, EveryLinkHasMassAndPositiveDefiniteInertia) {
       EXPECT_TRUE(in.present) << m->name() << " " << in.link;
       EXPECT_GT(in.mass, 0.0) << m->name() << " " << in.link;
       EXPECT_TRUE(in.inertia.isApprox(in.inertia.transpose())) << in.link;
-      const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(in.inertia).eigenvalues();
+      const Eigen::Vector3d ev =
+          Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(in.inertia).eigenvalues();
       EXPECT_GT(ev.minCoeff(), 0.0) << m->name() << " " << in.link;
       // Principal moments of a real body satisfy the triangle inequality.
       EXPECT_LE(ev(2), ev(0) + ev(1) + 1e-15) << m->name() << " " << in.link;
@@ -434,7 +456,9 @@ TEST(GripperModel, InertialsMatchTheCollisionShapesAtUniformDensity) {
       if (mine.empty()) {
         // Pure frame: nominal 1 g with the inertia of a 10 mm cube.
         EXPECT_NEAR(in.mass, 0.001, 1e-12) << in.link;
-        EXPECT_LT((in.inertia - Eigen::Matrix3d::Identity() * 0.001 * 2e-4 / 12).cwiseAbs().maxCoeff(), 1e-13)
+        EXPECT_LT(
+            (in.inertia - Eigen::Matrix3d::Identity() * 0.001 * 2e-4 / 12).cwiseAbs().maxCoeff(),
+            1e-13)
             << in.link;
         continue;
       }
@@ -443,7 +467,8 @@ TEST(GripperModel, InertialsMatchTheCollisionShapesAtUniformDensity) {
       double volume = 0.0;
       for (const auto& b : mine) volume += shapeVolume(b);
       Eigen::Vector3d com = Eigen::Vector3d::Zero();
-      for (const auto& b : mine) com += in.mass * shapeVolume(b) / volume * (link_inv * b.pose).translation();
+      for (const auto& b : mine)
+        com += in.mass * shapeVolume(b) / volume * (link_inv * b.pose).translation();
       com /= in.mass;
       Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
       for (const auto& b : mine) {
@@ -458,7 +483,9 @@ TEST(GripperModel, InertialsMatchTheCollisionShapesAtUniformDensity) {
       expectVectorNear(in.origin.translation(), com, 1e-6, m->name() + " " + in.link + " COM");
       const double scale = inertia.cwiseAbs().maxCoeff();
       EXPECT_LT((in.inertia - in_origin_axes).cwiseAbs().maxCoeff(), 1e-5 * scale)
-          << m->name() << " " << in.link << "\nURDF:\n" << in.inertia << "\nshapes:\n" << in_origin_axes;
+          << m->name() << " " << in.link << "\nURDF:\n"
+          << in.inertia << "\nshapes:\n"
+          << in_origin_axes;
     }
   }
 }
@@ -508,12 +535,14 @@ TEST(GripperModel, MissingFileGivesAClearMessage) {
 }
 
 TEST(GripperModel, BrokenXmlGivesAClearMessage) {
-  const std::string broken = "<?xml version=\"1.0\"?>\n<robot name=\"x\">\n  <link name=\"a\">\n</robot>\n";
+  const std::string broken =
+      "<?xml version=\"1.0\"?>\n<robot name=\"x\">\n  <link name=\"a\">\n</robot>\n";
   const std::string msg = errorOf([&] { GripperModel::fromUrdfString(broken); });
   EXPECT_TRUE(contains(msg, "invalid URDF")) << msg;
   const std::string empty = errorOf([] { GripperModel::fromUrdfString("  \n"); });
   EXPECT_TRUE(contains(empty, "empty URDF")) << empty;
-  const std::string not_urdf = errorOf([] { GripperModel::fromUrdfString("<html><body/></html>"); });
+  const std::string not_urdf =
+      errorOf([] { GripperModel::fromUrdfString("<html><body/></html>"); });
   EXPECT_TRUE(contains(not_urdf, "invalid URDF")) << not_urdf;
   // The file name appears when the broken XML comes from a file.
   const std::string path = ::testing::TempDir() + "/graspldm_broken.urdf";

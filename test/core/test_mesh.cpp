@@ -361,7 +361,9 @@ TEST(Mesh, SharedMugMatchesAcronymFile) {
       << "mesh " << mp.com.transpose() << " file " << object.com.transpose();
   const Eigen::Matrix3d expected = data::inertiaFromAcronym(object.inertia);
   EXPECT_LT((mp.inertia - expected).norm(), 1e-2 * expected.norm())
-      << "mesh\n" << mp.inertia << "\nfile (standard sign)\n" << expected;
+      << "mesh\n"
+      << mp.inertia << "\nfile (standard sign)\n"
+      << expected;
   // The raw stored tensor must NOT match when off-diagonals are significant: pins the convention.
   EXPECT_GT((mp.inertia - object.inertia).norm(), 2e-2 * expected.norm());
   for (int i = 0; i < 3; ++i) {

@@ -53,7 +53,8 @@ TEST(PackagePaths, OverrideThatIsNoDirectoryIsAnError) {
     paths::packageDir();
     FAIL() << "no error for a missing directory";
   } catch (const paths::PackagePathError& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent/graspldm_ros"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/graspldm_ros"), std::string::npos)
+        << e.what();
   }
 }
 

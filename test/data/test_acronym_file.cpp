@@ -117,7 +117,8 @@ TEST(Acronym, ReadsSharedExample) {
     EXPECT_FALSE(g.quality("flex", name).is_integer) << name;
     EXPECT_EQ(g.quality("flex", name).values.size(), 2000u) << name;
   }
-  // First transform (row-major in the file): row 0 = -0.2376301291 -0.4122818415 -0.8795200992 0.1094199755
+  // First transform (row-major in the file): row 0 = -0.2376301291 -0.4122818415 -0.8795200992
+  // 0.1094199755
   EXPECT_DOUBLE_EQ(g.transforms[0](0, 0), -0.2376301291);
   EXPECT_DOUBLE_EQ(g.transforms[0](0, 3), 0.1094199755);
   EXPECT_DOUBLE_EQ(g.transforms[0](1, 0), -0.41228184150000002);
@@ -185,12 +186,15 @@ TEST(Acronym, RoundTripIsLossless) {
     EXPECT_TRUE(sameBits(a, b)) << a << " vs " << b;
   }
   EXPECT_EQ(std::memcmp(copy.object.com.data(), original.object.com.data(), 3 * sizeof(double)), 0);
-  EXPECT_EQ(std::memcmp(copy.object.inertia.data(), original.object.inertia.data(),
-                        9 * sizeof(double)), 0);
+  EXPECT_EQ(
+      std::memcmp(copy.object.inertia.data(), original.object.inertia.data(), 9 * sizeof(double)),
+      0);
   ASSERT_EQ(copy.size(), n);
   for (std::size_t i = 0; i < n; ++i) {
-    ASSERT_EQ(std::memcmp(copy.transforms[i].data(), original.transforms[i].data(),
-                          16 * sizeof(double)), 0) << "transform " << i;
+    ASSERT_EQ(
+        std::memcmp(copy.transforms[i].data(), original.transforms[i].data(), 16 * sizeof(double)),
+        0)
+        << "transform " << i;
   }
   ASSERT_EQ(copy.qualities.size(), 3u);
   for (const auto& [group, columns] : original.qualities) {
@@ -221,8 +225,8 @@ TEST(Acronym, WrittenLayoutMatchesOriginal) {
     EXPECT_EQ(type.getCset(), H5T_CSET_UTF8) << name;
     EXPECT_EQ(ds.getSpace().getSimpleExtentType(), H5S_SCALAR) << name;
   }
-  for (const char* name : {"object/scale", "object/density", "object/friction", "object/mass",
-                           "object/volume"}) {
+  for (const char* name :
+       {"object/scale", "object/density", "object/friction", "object/mass", "object/volume"}) {
     const H5::DataSet ds = file.openDataSet(name);
     EXPECT_EQ(ds.getTypeClass(), H5T_FLOAT) << name;
     EXPECT_EQ(ds.getFloatType().getSize(), 8u) << name;

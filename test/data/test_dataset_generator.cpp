@@ -51,7 +51,8 @@ struct FileId {
 FileId fileId(const fs::path& path) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) return {};
-  return {st.st_ino, static_cast<std::int64_t>(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec};
+  return {st.st_ino,
+          static_cast<std::int64_t>(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec};
 }
 
 bool sameValue(double a, double b) { return (std::isnan(a) && std::isnan(b)) || a == b; }
@@ -107,7 +108,9 @@ TEST(DatasetConfig, TinyConfigParses) {
   for (const char* name : {"dataset_panda.yaml", "dataset_widowx.yaml", "dataset_panda_400.yaml",
                            "dataset_widowx_400.yaml"}) {
     DatasetConfig full;
-    EXPECT_NO_THROW(full = DatasetConfig::fromYamlFile(kPackage + "/config/tools/" + name, kPackage)) << name;
+    EXPECT_NO_THROW(full =
+                        DatasetConfig::fromYamlFile(kPackage + "/config/tools/" + name, kPackage))
+        << name;
     EXPECT_TRUE(full.views.correct_depth_scale) << name << ": views as the pick pipeline sees them";
   }
 }
@@ -138,19 +141,22 @@ TEST(DatasetConfig, UnknownKeyIsNamed) {
             "dataset config " + file +
                 ":4: unknown key 'sampling.negative_fractoin' (did you mean 'negative_fraction'?)");
   EXPECT_EQ(error("objects: {seed: 1}\nviews:\n  noise: {model: dex, fracton: 0.5}\n"),
-            "dataset config " + file + ":3: unknown key 'views.noise.fracton' (did you mean 'fraction'?)");
-  EXPECT_EQ(error("objects: {seed: 1}\nsampling:\n  grasps_per_object: many\n"),
-            "dataset config " + file + ":3: 'sampling.grasps_per_object' must be an integer, got 'many'");
-  EXPECT_EQ(error("objects: {seed: 1}\nlabelling: {physics: sometimes}\n"),
-            "dataset config " + file + ":2: 'labelling.physics' must be true or false, got 'sometimes'");
+            "dataset config " + file +
+                ":3: unknown key 'views.noise.fracton' (did you mean 'fraction'?)");
+  EXPECT_EQ(
+      error("objects: {seed: 1}\nsampling:\n  grasps_per_object: many\n"),
+      "dataset config " + file + ":3: 'sampling.grasps_per_object' must be an integer, got 'many'");
+  EXPECT_EQ(
+      error("objects: {seed: 1}\nlabelling: {physics: sometimes}\n"),
+      "dataset config " + file + ":2: 'labelling.physics' must be true or false, got 'sometimes'");
   EXPECT_EQ(error("objects: {seed: 1}\nviews: {radius: [0.5]}\n"),
             "dataset config " + file + ":2: 'views.radius' must be [min, max]");
   try {
     DatasetConfig::fromYamlFile(dir.file("missing.yaml"), kPackage);
     ADD_FAILURE() << "expected DatasetError";
   } catch (const DatasetError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "dataset config " + dir.file("missing.yaml") + ": cannot read the file (missing or unreadable)");
+    EXPECT_EQ(std::string(e.what()), "dataset config " + dir.file("missing.yaml") +
+                                         ": cannot read the file (missing or unreadable)");
   }
 }
 
@@ -193,7 +199,8 @@ TEST(DatasetGenerator, FirstObjectOfEveryFamilyFillsItsQuota) {
 TEST(DatasetGenerator, ResumeAfterLimitAndDamageEqualsAFreshParallelRun) {
   TempDir dir;
   const fs::path resumed = dir.path() / "resumed", fresh = dir.path() / "fresh";
-  ASSERT_EQ(runCli("--config " + kTiny + " --out " + resumed.string() + " --limit 2 --no-stats"), 0);
+  ASSERT_EQ(runCli("--config " + kTiny + " --out " + resumed.string() + " --limit 2 --no-stats"),
+            0);
   DatasetManifest partial = DatasetManifest::read(resumed.string());
   ASSERT_EQ(partial.objects.size(), 2u);
   std::map<std::string, FileId> first;
@@ -258,9 +265,9 @@ TEST(DatasetGenerator, SplitRunsOnlyTheirObjectsAndKeepTheOthersListed) {
   for (const char* s : {"train", "val", "test"}) {
     if (s != first_split) others += (others.empty() ? "" : ",") + std::string(s);
   }
-  ASSERT_EQ(runCli("--config " + kTiny + " --out " + out.string() + " --split " + others +
-                   " --no-stats"),
-            0);
+  ASSERT_EQ(
+      runCli("--config " + kTiny + " --out " + out.string() + " --split " + others + " --no-stats"),
+      0);
   EXPECT_EQ(DatasetManifest::read(out.string()).objects.size(), all.size());
   // A full run finds everything done and lists it in library order.
   ASSERT_EQ(runCli("--config " + kTiny + " --out " + out.string() + " --no-stats"), 0);
@@ -300,11 +307,12 @@ TEST(DatasetGenerator, FilesHoldLabelledGraspsAndViewsOfTheObject) {
   }
   EXPECT_EQ(static_cast<int>(successes), result.entry.num_successes);
   EXPECT_GT(successes, 0u);
-  for (const char* name : {"epsilon", "force_closure", "volume", "distance_to_center", "antipodal"}) {
+  for (const char* name :
+       {"epsilon", "force_closure", "volume", "distance_to_center", "antipodal"}) {
     EXPECT_TRUE(g.hasQuality(kAnalyticGroup, name)) << name;
   }
-  for (const char* name : {"object_motion_during_closing_linear", "object_motion_during_shaking_angular",
-                           "final_opening"}) {
+  for (const char* name : {"object_motion_during_closing_linear",
+                           "object_motion_during_shaking_angular", "final_opening"}) {
     EXPECT_TRUE(g.hasQuality(kBulletGroup, name)) << name;
   }
 
@@ -366,7 +374,7 @@ TEST(DatasetGenerator, DepthGainCorrectionPutsNoisyViewsBackOnTheObject) {
     worst_corrected = std::max(worst_corrected, corrected[k]);
     EXPECT_LT(corrected[k], raw[k] + 0.5);
   }
-  EXPECT_GT(worst_raw, 6.0);  // the gain shows (measured: 0.7–8.9 mm)
+  EXPECT_GT(worst_raw, 6.0);        // the gain shows (measured: 0.7–8.9 mm)
   EXPECT_LT(worst_corrected, 2.5);  // measured: 0.1 mm, 1.8 mm where the smooth noise is on
 }
 

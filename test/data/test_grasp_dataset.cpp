@@ -51,18 +51,22 @@ DatasetObject makeObject(int num_grasps, int num_views, unsigned seed) {
     for (int i = 0; i < num_grasps; ++i) c.values.push_back(integer ? (u(rng) < 0.4) : u(rng));
     return c;
   };
-  for (const char* name : {kObjectInGripper, "collision_free"}) g.qualities[kBulletGroup][name] = column(true);
-  for (const char* name : {"object_motion_during_closing_linear", "object_motion_during_closing_angular",
-                           "object_motion_during_shaking_linear", "object_motion_during_shaking_angular",
-                           "final_opening"}) {
+  for (const char* name : {kObjectInGripper, "collision_free"})
+    g.qualities[kBulletGroup][name] = column(true);
+  for (const char* name :
+       {"object_motion_during_closing_linear", "object_motion_during_closing_angular",
+        "object_motion_during_shaking_linear", "object_motion_during_shaking_angular",
+        "final_opening"}) {
     g.qualities[kBulletGroup][name] = column(false);
   }
-  for (const char* name : {"force_closure", "antipodal"}) g.qualities[kAnalyticGroup][name] = column(true);
+  for (const char* name : {"force_closure", "antipodal"})
+    g.qualities[kAnalyticGroup][name] = column(true);
   for (const char* name : {"epsilon", "volume", "distance_to_center", "contact_width"}) {
     g.qualities[kAnalyticGroup][name] = column(false);
   }
   if (num_grasps > 0) {
-    g.qualities[kAnalyticGroup]["contact_width"].values[0] = std::numeric_limits<double>::quiet_NaN();
+    g.qualities[kAnalyticGroup]["contact_width"].values[0] =
+        std::numeric_limits<double>::quiet_NaN();
   }
   for (int k = 0; k < num_views; ++k) {
     PartialView v;
@@ -262,7 +266,8 @@ TEST(GraspDataset, ManifestErrorsNameThePath) {
   } catch (const AcronymError& e) {
     EXPECT_NE(std::string(e.what()).find("manifest.json"), std::string::npos);
   }
-  std::ofstream(dir.file("manifest.json")) << "{\"gripper\": \"panda\", \"objects\": [{\"name\": 1}]}";
+  std::ofstream(dir.file("manifest.json"))
+      << "{\"gripper\": \"panda\", \"objects\": [{\"name\": 1}]}";
   EXPECT_THROW(DatasetManifest::read(dir.path().string()), AcronymError);
 }
 

@@ -15,9 +15,7 @@
 namespace graspldm_ros::data {
 namespace {
 
-core::GripperModel panda() {
-  return core::GripperModel::load("panda", GRASPLDM_URDF_DIR);
-}
+core::GripperModel panda() { return core::GripperModel::load("panda", GRASPLDM_URDF_DIR); }
 
 /// Resting pose: bottom of the bounding box at z = 0, centred in x and y.
 core::Mesh resting(const core::Mesh& mesh) {
@@ -113,7 +111,8 @@ TEST(GraspSampler, BoxCandidatesAreAntipodalAndCollisionFlagsAreRight) {
   EXPECT_EQ(n.negatives, 60);
   EXPECT_GT(n.free, 150);
   EXPECT_EQ(stats.antipodal, 240u);
-  EXPECT_EQ(stats.colliding_kept + stats.negatives_colliding, static_cast<std::size_t>(n.colliding));
+  EXPECT_EQ(stats.colliding_kept + stats.negatives_colliding,
+            static_cast<std::size_t>(n.colliding));
   EXPECT_LE(stats.colliding_kept, 72u);  // max_colliding_fraction 0.3 of 240
   // On a box every antipodal pair lies on two opposite faces (4 or 6 cm apart; the 10 cm
   // pair is wider than the Panda opens), so the widths are those up to the tilt's 1/cos.
@@ -182,8 +181,9 @@ TEST(GraspSampler, AcronymMugCandidatesAreAntipodal) {
   const auto candidates = sampler.sample(mug, 3, &s);
   ASSERT_EQ(candidates.size(), 150u)
       << "samples " << s.surface_samples << " no hit " << s.rejected_no_hit << " width "
-      << s.rejected_width << " thin " << s.rejected_thin << " friction " << s.rejected_friction << " colliding kept "
-      << s.colliding_kept << " dropped " << s.colliding_dropped << " antipodal " << s.antipodal;
+      << s.rejected_width << " thin " << s.rejected_thin << " friction " << s.rejected_friction
+      << " colliding kept " << s.colliding_kept << " dropped " << s.colliding_dropped
+      << " antipodal " << s.antipodal;
   const Checked n = checkCandidates(mug, candidates, sampler, false);
   EXPECT_EQ(n.antipodal, 120);
   EXPECT_GT(n.free, 60);

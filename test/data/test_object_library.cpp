@@ -55,7 +55,9 @@ int components(const gc::Mesh& mesh) {
   std::vector<int> parent(mesh.numVertices());
   std::iota(parent.begin(), parent.end(), 0);
   auto find = [&](int x) {
-    while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+    while (parent[static_cast<std::size_t>(x)] != x)
+      x = parent[static_cast<std::size_t>(x)] =
+          parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
     return x;
   };
   const auto& t = mesh.triangles();
@@ -104,9 +106,9 @@ void expectGoodObject(const gc::Mesh& mesh, const gd::ObjectLibraryConfig& confi
 }  // namespace
 
 TEST(ObjectLibrary, FamiliesAndNames) {
-  const std::vector<std::string> expected = {"box",  "cylinder", "sphere", "capsule", "cone",
-                                             "torus", "mug", "bowl", "bottle", "superquadric",
-                                             "convex_blob", "l_shape", "t_shape"};
+  const std::vector<std::string> expected = {
+      "box",  "cylinder", "sphere",       "capsule",     "cone",    "torus",  "mug",
+      "bowl", "bottle",   "superquadric", "convex_blob", "l_shape", "t_shape"};
   EXPECT_EQ(gd::objectFamilies(), expected);
   EXPECT_EQ(gd::objectName("mug", 17), "mug_00017");
   EXPECT_EQ(gd::objectName("box", 123456), "box_123456");
@@ -128,7 +130,7 @@ TEST(ObjectLibrary, EveryFamilyIsWatertightOutwardAndGraspable) {
   const std::vector<gd::ObjectLibraryConfig> configs = {
       gd::ObjectLibraryConfig::fromYamlFile(kConfigDir + "/objects_panda.yaml"),
       gd::ObjectLibraryConfig::fromYamlFile(kConfigDir + "/objects_widowx.yaml"),
-      limits(0.005, 0.03, 0.08),   // smallest gripper validate() accepts
+      limits(0.005, 0.03, 0.08),  // smallest gripper validate() accepts
       limits(0.05, 0.15, 0.30)};  // a wide one
   for (const auto& config : configs) {
     for (const auto& family : gd::objectFamilies()) {
@@ -136,8 +138,9 @@ TEST(ObjectLibrary, EveryFamilyIsWatertightOutwardAndGraspable) {
         const gd::ObjectDescriptor d = object(family, 1000 + seed);
         gc::Mesh mesh;
         ASSERT_NO_THROW(mesh = gd::buildObjectMesh(d, config)) << d.name;
-        expectGoodObject(mesh, config, d.name + " (" + config.gripper + ", max width " +
-                                           std::to_string(config.max_graspable_width) + ")");
+        expectGoodObject(mesh, config,
+                         d.name + " (" + config.gripper + ", max width " +
+                             std::to_string(config.max_graspable_width) + ")");
         if (HasFatalFailure()) return;
       }
     }
@@ -186,8 +189,8 @@ TEST(ObjectLibrary, PrimitivesMatchClosedFormMassProperties) {
       const auto d = object("torus", seed);
       const auto p = gd::objectParameters(d, config);
       const double big = p.at("major_radius"), r = p.at("minor_radius");
-      EXPECT_NEAR(gd::buildObjectMesh(d, config).volume() / (2.0 * M_PI * M_PI * big * r * r),
-                  1.0, 0.01);
+      EXPECT_NEAR(gd::buildObjectMesh(d, config).volume() / (2.0 * M_PI * M_PI * big * r * r), 1.0,
+                  0.01);
     }
     {
       const auto d = object("capsule", seed);
@@ -349,14 +352,16 @@ TEST(ObjectLibrary, ConfigErrorsNameTheKey) {
             "object library config (string):2: unknown key 'samplin' (did you mean 'sampling'?)");
   EXPECT_EQ(message("objects:\n  seed: 1\n  max_extent: wide\n"),
             "object library config (string):3: 'objects.max_extent' must be a number, got 'wide'");
-  EXPECT_EQ(message("objects: {counts: {box: lots}}\n"),
-            "object library config (string):1: 'objects.counts.box' must be a non-negative integer, "
-            "got 'lots'");
+  EXPECT_EQ(
+      message("objects: {counts: {box: lots}}\n"),
+      "object library config (string):1: 'objects.counts.box' must be a non-negative integer, "
+      "got 'lots'");
   try {
     gd::ObjectLibraryConfig::fromYamlFile("/nonexistent/objects.yaml");
   } catch (const gd::ObjectLibraryError& e) {
-    EXPECT_STREQ(e.what(), "object library config /nonexistent/objects.yaml: cannot read the file "
-                           "(missing or unreadable)");
+    EXPECT_STREQ(e.what(),
+                 "object library config /nonexistent/objects.yaml: cannot read the file "
+                 "(missing or unreadable)");
   }
   EXPECT_THROW(gd::buildObjectMesh(object("spoon", 1), gd::ObjectLibraryConfig()),
                gd::ObjectLibraryError);

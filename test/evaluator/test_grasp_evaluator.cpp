@@ -214,7 +214,8 @@ TEST_F(GraspEvaluatorTest, ObjectCacheStaysWithinItsBudget) {
   ge::EvaluatorConfig config;
   config.cache_bytes = 3 * one + one / 2;  // room for three boxes
   ge::GraspEvaluator evaluator(panda_, config);
-  const auto pinned = evaluator.addObject("world_box", gc::makeBox(Eigen::Vector3d(0.05, 0.05, 0.05)));
+  const auto pinned =
+      evaluator.addObject("world_box", gc::makeBox(Eigen::Vector3d(0.05, 0.05, 0.05)));
   for (int i = 0; i < 40; ++i) {
     const double scale = 1.0 + 0.01 * i;
     const auto object = evaluator.loadObject(box, scale);

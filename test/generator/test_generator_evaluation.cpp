@@ -25,8 +25,8 @@ EvaluatedGrasp record(const std::string& object, double confidence, bool success
 
 // Object a: 4 grasps, object b: 2 grasps.
 std::vector<EvaluatedGrasp> sample() {
-  return {record("a", 0.9, true, 0), record("a", 0.7, false, 1), record("a", 0.4, true, 2),
-          record("a", 0.1, false, 3), record("b", 0.8, true, 0), record("b", 0.6, true, 1)};
+  return {record("a", 0.9, true, 0),  record("a", 0.7, false, 1), record("a", 0.4, true, 2),
+          record("a", 0.1, false, 3), record("b", 0.8, true, 0),  record("b", 0.6, true, 1)};
 }
 
 TEST(Confusion, CountsAndRatesAtAThreshold) {
@@ -57,9 +57,9 @@ TEST(Confusion, InvalidGraspsAreFailuresAndNanConfidencePredictsFailure) {
 TEST(Rates, SuccessAndTopK) {
   const auto r = sample();
   EXPECT_DOUBLE_EQ(successRate(r), 4.0 / 6);
-  EXPECT_DOUBLE_EQ(topKSuccessRate(r, 1), 1.0);        // a#0 and b#0 succeed
-  EXPECT_DOUBLE_EQ(topKSuccessRate(r, 2), 3.0 / 4);    // a#1 fails
-  EXPECT_DOUBLE_EQ(topKSuccessRate(r, 10), 4.0 / 6);   // k beyond the set: all of them
+  EXPECT_DOUBLE_EQ(topKSuccessRate(r, 1), 1.0);       // a#0 and b#0 succeed
+  EXPECT_DOUBLE_EQ(topKSuccessRate(r, 2), 3.0 / 4);   // a#1 fails
+  EXPECT_DOUBLE_EQ(topKSuccessRate(r, 10), 4.0 / 6);  // k beyond the set: all of them
   EXPECT_TRUE(std::isnan(successRate({})));
 }
 
@@ -90,7 +90,7 @@ TEST(Accuracy, PerObjectMeanAndSweep) {
 
 TEST(Reliability, TenBinsWithEdgesAndEce) {
   std::vector<EvaluatedGrasp> r{record("a", 0.05, false), record("a", 0.95, true),
-                                record("a", 1.0, true),   record("a", 0.95, false),
+                                record("a", 1.0, true), record("a", 0.95, false),
                                 record("a", 0.1, true)};
   const auto bins = reliabilityBins(r, 10);
   ASSERT_EQ(bins.size(), 10u);
@@ -151,12 +151,12 @@ TEST(Coverage, AngleUsesTheJawSymmetry) {
 
 TEST(Coverage, ShareOfReferenceGraspsNearAGeneratedOne) {
   const double deg = M_PI / 180, tcp = 0.1;
-  const std::vector<Eigen::Isometry3d> reference{
-      pose({0, 0, 0}), pose({0.1, 0, 0}), pose({0.2, 0, 0}), pose({0.3, 0, 0})};
+  const std::vector<Eigen::Isometry3d> reference{pose({0, 0, 0}), pose({0.1, 0, 0}),
+                                                 pose({0.2, 0, 0}), pose({0.3, 0, 0})};
   const std::vector<Eigen::Isometry3d> generated{
-      pose({0.015, 0, 0}, 0, 0),              // covers #0 (1.5 cm)
-      pose({0.1, 0, 0}, 0, 25 * deg),         // near #1 but 25° off: no
-      pose({0.2, 0.0, 0}, M_PI),              // #2 by symmetry
+      pose({0.015, 0, 0}, 0, 0),       // covers #0 (1.5 cm)
+      pose({0.1, 0, 0}, 0, 25 * deg),  // near #1 but 25° off: no
+      pose({0.2, 0.0, 0}, M_PI),       // #2 by symmetry
   };
   EXPECT_DOUBLE_EQ(coverage(reference, generated, tcp), 0.5);
   // TCP distance, not base distance: a rotation about x at the base moves the TCP.

@@ -49,10 +49,10 @@ TEST(GeneratorReport, WritesTablesPlotsJsonAndSummary) {
   const std::string out = (dir.path() / "report").string();
   writeReport(out, r, metrics, names, {{"model", "models/panda"}, {"split", "test"}});
 
-  for (const char* f : {"grasps.csv", "per_object.csv", "threshold_sweep.csv", "reliability.csv",
-                        "quality_errors.csv", "per_object_accuracy.png",
-                        "accuracy_vs_threshold.png", "precision_recall.png", "reliability.png",
-                        "metrics.json", "summary.md"}) {
+  for (const char* f :
+       {"grasps.csv", "per_object.csv", "threshold_sweep.csv", "reliability.csv",
+        "quality_errors.csv", "per_object_accuracy.png", "accuracy_vs_threshold.png",
+        "precision_recall.png", "reliability.png", "metrics.json", "summary.md"}) {
     const auto path = std::filesystem::path(out) / f;
     ASSERT_TRUE(std::filesystem::exists(path)) << path;
     EXPECT_GT(std::filesystem::file_size(path), 0u) << path;

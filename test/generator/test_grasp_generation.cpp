@@ -46,7 +46,7 @@ core::Grasp withConfidence(double c, double tag = 0) {
 
 TEST(CloudChecks, FinitePointsDropsNanAndInf) {
   Eigen::Matrix3Xf cloud(3, 4);
-  cloud << 1, kNaN, 3, 4,  //
+  cloud << 1, kNaN, 3, 4,                               //
       1, 2, std::numeric_limits<float>::infinity(), 4,  //
       1, 2, 3, 4;
   const Eigen::Matrix3Xf finite = finitePoints(cloud);
@@ -98,7 +98,8 @@ TEST(Rounds, SeedsAreReproducibleAndDistinct) {
   std::set<std::uint64_t> seeds;
   for (int r = 0; r < 50; ++r) {
     EXPECT_EQ(roundSeed(42, r), roundSeed(42, r));
-    EXPECT_LE(roundSeed(42, r), static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()));
+    EXPECT_LE(roundSeed(42, r),
+              static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()));
     seeds.insert(roundSeed(42, r));
   }
   EXPECT_EQ(seeds.size(), 50u);
@@ -107,9 +108,8 @@ TEST(Rounds, SeedsAreReproducibleAndDistinct) {
 }
 
 TEST(Rounds, MergeKeepsRoundOrder) {
-  const auto merged = mergeRounds({{withConfidence(0.1, 1), withConfidence(0.2, 2)},
-                                   {},
-                                   {withConfidence(0.3, 3)}});
+  const auto merged =
+      mergeRounds({{withConfidence(0.1, 1), withConfidence(0.2, 2)}, {}, {withConfidence(0.3, 3)}});
   ASSERT_EQ(merged.size(), 3u);
   EXPECT_EQ(merged[0].width, 1);
   EXPECT_EQ(merged[1].width, 2);
@@ -194,11 +194,11 @@ class CollisionFilterTest : public ::testing::Test {
 TEST_F(CollisionFilterTest, StraddlingGraspIsFreeThroughTheBoxAndBelowTheTableCollide) {
   const CollisionFilter filter(gripper_, scene(true));
   const std::vector<core::Grasp> grasps{
-      topDown({0, 0, 0.02}),                       // fingers around the cube: free
-      topDown({0, 0, 0.045}, 0.5, 0.04),           // higher: still free
-      topDown({0.03, 0, 0.02}),                    // shifted 3 cm: a finger inside the cube
-      topDown({0.25, 0, 0.0}),                     // fingertips 9.5 mm below the table
-      topDown({0.25, 0, 0.02}),                    // same spot, 1 cm above: free
+      topDown({0, 0, 0.02}),              // fingers around the cube: free
+      topDown({0, 0, 0.045}, 0.5, 0.04),  // higher: still free
+      topDown({0.03, 0, 0.02}),           // shifted 3 cm: a finger inside the cube
+      topDown({0.25, 0, 0.0}),            // fingertips 9.5 mm below the table
+      topDown({0.25, 0, 0.02}),           // same spot, 1 cm above: free
   };
   const std::vector<bool> hit = filter.collides(grasps);
   EXPECT_EQ(hit, (std::vector<bool>{false, false, true, true, false}));
@@ -234,7 +234,8 @@ TEST_F(CollisionFilterTest, ApproachCheckCatchesAWallBehindTheGrasp) {
     for (float z = 0.0f; z <= 0.25f; z += 0.005f) pts.emplace_back(-0.13f, y, z);
   }
   wall.points.resize(3, static_cast<Eigen::Index>(pts.size()));
-  for (std::size_t i = 0; i < pts.size(); ++i) wall.points.col(static_cast<Eigen::Index>(i)) = pts[i];
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    wall.points.col(static_cast<Eigen::Index>(i)) = pts[i];
   core::Grasp side;
   side.pose.linear() << 0, 0, 1,  //
       1, 0, 0,                    //
@@ -257,8 +258,8 @@ TEST_F(CollisionFilterTest, TiltedTableFromPlaneCoefficients) {
   const Eigen::Vector3d normal(0, -std::sin(a), std::cos(a));
   auto along_normal = [&](double height) {
     core::Grasp g;
-    g.pose.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), -normal)
-                          .toRotationMatrix();
+    g.pose.linear() =
+        Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), -normal).toRotationMatrix();
     g.pose.translation() = normal * (height + kTcp);
     g.width = 0.04;
     return g;
@@ -307,9 +308,9 @@ TEST(Geometry, PlannerGraspCarriesMoveItFields) {
   // A width beyond the gripper is clamped for the posture.
   core::Grasp wide = g;
   wide.width = 0.2;
-  EXPECT_DOUBLE_EQ(toPlannerGrasp(wide, gripper, "w").grasp_posture.at("panda_finger_joint1"), 0.04);
+  EXPECT_DOUBLE_EQ(toPlannerGrasp(wide, gripper, "w").grasp_posture.at("panda_finger_joint1"),
+                   0.04);
 }
-
 
 // The request fields of ~generate_grasps: 0 keeps the node's default, negative, non-finite and
 // out-of-limit values are refused with the field and the limit named (they used to fall back

@@ -188,8 +188,9 @@ TEST_F(ToyModelTest, TimeBudgetEndsALongRequestBetweenRounds) {
     generator_->generate(boxCloud(), slow);
     FAIL() << "a request over its budget must fail";
   } catch (const GenerationError& e) {
-    EXPECT_NE(std::string(e.what()).find("time budget of 1e-09 s (~time_budget) ran out after 1 of 5"),
-              std::string::npos)
+    EXPECT_NE(
+        std::string(e.what()).find("time budget of 1e-09 s (~time_budget) ran out after 1 of 5"),
+        std::string::npos)
         << e.what();
   }
   slow.time_budget_s = 60.0;
@@ -232,14 +233,16 @@ TEST_F(ToyModelTest, RetargetsToAnotherGripper) {
     EXPECT_GE(w.grasps[i].width, 0.030 - 1e-9);
     EXPECT_LE(w.grasps[i].width, 0.074 + 1e-9);
     // Same TCP: the fingers close on the same points.
-    EXPECT_TRUE(core::tcpPose(p.grasps[i].pose, tcp_p).isApprox(core::tcpPose(w.grasps[i].pose, tcp_w), 1e-9));
+    EXPECT_TRUE(core::tcpPose(p.grasps[i].pose, tcp_p)
+                    .isApprox(core::tcpPose(w.grasps[i].pose, tcp_w), 1e-9));
   }
 }
 
 TEST_F(ToyModelTest, DegenerateCloudsFailWithAReason) {
   Eigen::Matrix3Xf nan(3, 300);
   nan.setConstant(std::numeric_limits<float>::quiet_NaN());
-  EXPECT_NE(error(nan, options()).find("no finite points"), std::string::npos) << error(nan, options());
+  EXPECT_NE(error(nan, options()).find("no finite points"), std::string::npos)
+      << error(nan, options());
   EXPECT_NE(error(Eigen::Matrix3Xf(3, 0), options()).find("empty"), std::string::npos);
   const Eigen::Matrix3Xf few = boxCloud().leftCols(model_->info().min_points - 1);
   EXPECT_NE(error(few, options()).find("at least"), std::string::npos) << error(few, options());
@@ -374,8 +377,8 @@ TEST_F(ShippedModelTest, TopGraspsDoNotHitTheBoxOrTheTable) {
   // clear of the box and the table than an untrained model of the same architecture (same
   // seeds). The shipped panda keeps ~42 of 100 on this box (docs/model.md: its placement is
   // the weak point), an untrained one almost none.
-  const auto untrained_model = std::shared_ptr<const model::GraspLdm>(
-      model::GraspLdm::createUntrained(model_->config(), 3));
+  const auto untrained_model =
+      std::shared_ptr<const model::GraspLdm>(model::GraspLdm::createUntrained(model_->config(), 3));
   GraspGenerator untrained(untrained_model,
                            core::GripperModel::load(model_->info().gripper, GRASPLDM_URDF_DIR));
   std::size_t trained_kept = 0, untrained_kept = 0;

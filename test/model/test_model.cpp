@@ -192,9 +192,12 @@ TEST_F(ModelTest, PreparedCloudIsCentredScaledAndGrouped) {
   const PreparedCloud p = prepareCloud(toyCloud(), c);
   EXPECT_EQ(p.points.cols(), c.encoder.num_points);
   EXPECT_LT(p.points.rowwise().mean().norm(), 1e-4);
-  EXPECT_EQ(p.sa1_groups.size(), static_cast<std::size_t>(c.encoder.sa1_centroids * c.encoder.sa1_neighbours));
-  EXPECT_EQ(p.sa2_groups.size(), static_cast<std::size_t>(c.encoder.sa2_centroids * c.encoder.sa2_neighbours));
-  for (int q = 0; q < c.encoder.sa1_centroids; ++q) EXPECT_EQ(p.sa1_groups[q * c.encoder.sa1_neighbours], q);
+  EXPECT_EQ(p.sa1_groups.size(),
+            static_cast<std::size_t>(c.encoder.sa1_centroids * c.encoder.sa1_neighbours));
+  EXPECT_EQ(p.sa2_groups.size(),
+            static_cast<std::size_t>(c.encoder.sa2_centroids * c.encoder.sa2_neighbours));
+  for (int q = 0; q < c.encoder.sa1_centroids; ++q)
+    EXPECT_EQ(p.sa1_groups[q * c.encoder.sa1_neighbours], q);
   for (auto i : p.sa2_groups) EXPECT_LT(i, c.encoder.sa1_centroids);
 }
 
@@ -280,7 +283,8 @@ TEST_F(ModelTest, AnyPointCountAboveTheMinimumWorks) {
     expectValidGrasps(r.grasps, model->config());
   }
   EXPECT_THROW(model->generate(toyCloud(600).leftCols(15), o), ModelError);
-  Eigen::Matrix3Xf all_nan = Eigen::Matrix3Xf::Constant(3, 100, std::numeric_limits<float>::quiet_NaN());
+  Eigen::Matrix3Xf all_nan =
+      Eigen::Matrix3Xf::Constant(3, 100, std::numeric_limits<float>::quiet_NaN());
   EXPECT_THROW(model->generate(all_nan, o), ModelError);
 }
 
@@ -376,7 +380,8 @@ TEST_F(ModelTest, GraspsFollowTheCloudFrame) {
   const auto a = model->generate(cloud, o).grasps;
   const auto b = model->generate(cloud.colwise() + shift, o).grasps;
   for (std::size_t i = 0; i < a.size(); ++i) {
-    EXPECT_LT((b[i].pose.translation() - a[i].pose.translation() - shift.cast<double>()).norm(), 1e-4);
+    EXPECT_LT((b[i].pose.translation() - a[i].pose.translation() - shift.cast<double>()).norm(),
+              1e-4);
     EXPECT_LT((b[i].pose.linear() - a[i].pose.linear()).cwiseAbs().maxCoeff(), 1e-4);
   }
 }
@@ -467,8 +472,8 @@ TEST_F(ModelTest, TinyTrainingRunLowersEveryLossAndWritesTheModelFolder) {
   options.log = &log;
   options.command_line = "unit test";
   const TrainSummary s = train(t, data, dir, options);
-  for (const char* name : {"classification", "reconstruction", "quality", "vae_total", "denoising",
-                           "ldm_total"}) {
+  for (const char* name :
+       {"classification", "reconstruction", "quality", "vae_total", "denoising", "ldm_total"}) {
     ASSERT_TRUE(s.first_loss.count(name)) << name;
     EXPECT_LT(s.last_loss.at(name), s.first_loss.at(name)) << name << "\n" << log.str();
   }
@@ -477,8 +482,9 @@ TEST_F(ModelTest, TinyTrainingRunLowersEveryLossAndWritesTheModelFolder) {
   EXPECT_TRUE(std::isfinite(s.last_loss.at("kld")));
   EXPECT_LT(s.last_loss.at("kld"), 1e3);
   EXPECT_GT(s.validation.accuracy, 0.5);
-  for (const char* f : {"model.yaml", "weights.pt", "training.csv", "validation.csv",
-                        "checkpoint/checkpoint.pt", "plots/reconstruction.png", "plots/denoising.png"}) {
+  for (const char* f :
+       {"model.yaml", "weights.pt", "training.csv", "validation.csv", "checkpoint/checkpoint.pt",
+        "plots/reconstruction.png", "plots/denoising.png"}) {
     EXPECT_TRUE(fs::exists(dir + "/" + f)) << f;
   }
   const auto csv = report::readCsv(dir + "/training.csv");
@@ -530,15 +536,15 @@ TEST_F(ModelTest, ResumeAfterAKillIsBitIdenticalToAnUninterruptedRun) {
   TrainConfig t = tinyTrainConfig();
   t.vae.steps = 30;
   t.ldm.steps = 30;
-  t.objects_per_batch = 3;  // 4 objects: the shuffled pass is half used at the kills
+  t.objects_per_batch = 3;    // 4 objects: the shuffled pass is half used at the kills
   t.checkpoint_every = 1000;  // checkpoints only at the kills and the stage ends
   t.validation_every = 25;
   // In stage 1 between log rows, at the stage boundary, in stage 2 between log rows, and twice.
-  expectResumeIsBitIdentical(
-      "resume_exact", {{23}, {30}, {47}, {13, 22}}, {"weights.pt"}, {"validation.csv"},
-      "training.csv", [&](const std::string& dir, const TrainOptions& o) {
-        return train(t, data, dir, o).stopped;
-      });
+  expectResumeIsBitIdentical("resume_exact", {{23}, {30}, {47}, {13, 22}}, {"weights.pt"},
+                             {"validation.csv"}, "training.csv",
+                             [&](const std::string& dir, const TrainOptions& o) {
+                               return train(t, data, dir, o).stopped;
+                             });
 }
 
 TEST_F(ModelTest, ResumeFromACheckpointWithoutRandomStateWarnsAndFinishes) {
@@ -639,8 +645,9 @@ TEST_F(ModelTest, ConfigsRejectUnknownKeysWrongTypesAndMissingFiles) {
   EXPECT_EQ(modelErrorOf([&] { readModelConfig(dir + "/none.yaml"); }),
             "model config " + dir + "/none.yaml: cannot read the file (missing or unreadable)");
   // Training config: the model section's keys are named below `model`.
-  EXPECT_EQ(modelErrorOf([] { trainConfigFromYamlString("seed: 1\nmodel:\n  vae:\n    hiden: 3\n"); }),
-            "train config (string):4: unknown key 'model.vae.hiden' (did you mean 'hidden'?)");
+  EXPECT_EQ(
+      modelErrorOf([] { trainConfigFromYamlString("seed: 1\nmodel:\n  vae:\n    hiden: 3\n"); }),
+      "train config (string):4: unknown key 'model.vae.hiden' (did you mean 'hidden'?)");
   EXPECT_EQ(modelErrorOf([] { trainConfigFromYamlString("loss:\n  kl_strat: 0.1\n"); }),
             "train config (string):2: unknown key 'loss.kl_strat' (did you mean 'kl_start'?)");
   EXPECT_EQ(modelErrorOf([] { trainConfigFromYamlString("vae: {steps: 1e3}\n"); }),
@@ -653,13 +660,15 @@ TEST_F(ModelTest, ConfigsRejectUnknownKeysWrongTypesAndMissingFiles) {
   f = write("critic.yaml", "points: 64\ntraining: {command: x}\nheight_scal: 1\n");
   EXPECT_EQ(modelErrorOf([&] { readCriticConfig(f); }),
             "critic config " + f + ":3: unknown key 'height_scal' (did you mean 'height_scale'?)");
-  f = write("critic.yaml", "points: 64\ngripper_boxes:\n  - {finger: true, centre: [0, 0, 0], "
-                           "rotation: [0, 0, 0, 1], half: [1, 1, 1], colour: red}\n");
+  f = write("critic.yaml",
+            "points: 64\ngripper_boxes:\n  - {finger: true, centre: [0, 0, 0], "
+            "rotation: [0, 0, 0, 1], half: [1, 1, 1], colour: red}\n");
   EXPECT_EQ(modelErrorOf([&] { readCriticConfig(f); }),
             "critic config " + f + ":3: unknown key 'gripper_boxes[0].colour'");
   f = write("critic_train.yaml", "steps: 10\ncritic:\n  pionts: 3\n");
-  EXPECT_EQ(modelErrorOf([&] { readCriticTrainConfig(f); }),
-            "critic train config " + f + ":3: unknown key 'critic.pionts' (did you mean 'points'?)");
+  EXPECT_EQ(
+      modelErrorOf([&] { readCriticTrainConfig(f); }),
+      "critic train config " + f + ":3: unknown key 'critic.pionts' (did you mean 'points'?)");
   f = write("critic_train.yaml", "steps: 10\nlogging: {log_every: often}\n");
   EXPECT_EQ(modelErrorOf([&] { readCriticTrainConfig(f); }),
             "critic train config " + f + ":2: 'logging.log_every' must be an integer, got 'often'");
@@ -716,12 +725,14 @@ TEST_F(ModelTest, CriticCropKeepsThePointsInTheGripperBox) {
   grasp.translation() = Eigen::Vector3d(0.3, 0.1, 0.2);
   const Eigen::Vector3d tcp = grasp * Eigen::Vector3d(0, 0, c.tcp_depth);
   Eigen::Matrix3Xf cloud(3, 6);
-  cloud.col(0) = tcp.cast<float>();                                          // between the pads
+  cloud.col(0) = tcp.cast<float>();  // between the pads
   cloud.col(1) = (grasp * Eigen::Vector3d(0.059, 0.0, c.tcp_depth)).cast<float>();  // by a finger
   cloud.col(2) = (grasp * Eigen::Vector3d(0.07, 0.0, c.tcp_depth)).cast<float>();   // beyond it
-  cloud.col(3) = (grasp * Eigen::Vector3d(0.0, 0.04, c.tcp_depth)).cast<float>();   // beside the pads
-  cloud.col(4) = (grasp * Eigen::Vector3d(0.0, 0.0, c.tcp_depth + 0.04)).cast<float>();  // past the tips
-  cloud.col(5) = (grasp * Eigen::Vector3d(0.0, 0.0, 0.02)).cast<float>();   // behind the palm
+  cloud.col(3) =
+      (grasp * Eigen::Vector3d(0.0, 0.04, c.tcp_depth)).cast<float>();  // beside the pads
+  cloud.col(4) =
+      (grasp * Eigen::Vector3d(0.0, 0.0, c.tcp_depth + 0.04)).cast<float>();  // past the tips
+  cloud.col(5) = (grasp * Eigen::Vector3d(0.0, 0.0, 0.02)).cast<float>();     // behind the palm
   std::vector<float> points(c.points * 3, -9.0f), features(kCriticFeatures, -9.0f);
   std::mt19937_64 rng(1);
   const float min_z = 0.0f;
@@ -753,7 +764,8 @@ TEST_F(ModelTest, CriticCropKeepsThePointsInTheGripperBox) {
   EXPECT_EQ(std::unique(xs.begin(), xs.end()), xs.end());
   // Nothing inside: zeros and a zero count.
   std::vector<float> none(c.points * 3, 1.0f);
-  EXPECT_EQ(cropForCritic(Eigen::Matrix3Xf::Zero(3, 10), min_z, grasp, c, rng, none.data(), f.data()), 0);
+  EXPECT_EQ(
+      cropForCritic(Eigen::Matrix3Xf::Zero(3, 10), min_z, grasp, c, rng, none.data(), f.data()), 0);
   for (float v : none) EXPECT_EQ(v, 0.0f);
   EXPECT_EQ(f[0], 0.0f);
 }
@@ -775,7 +787,9 @@ TEST_F(ModelTest, CriticViewFeaturesGiveTheCameraDirectionInTheGripperFrame) {
   std::vector<float> points(c.points * 6, -9.0f), features(criticFeatureCount(c), -9.0f);
   std::mt19937_64 rng(1);
   const Eigen::Vector3d above = tcp + Eigen::Vector3d(0, 0, 0.7);
-  EXPECT_EQ(cropForCritic(cloud, 0.0f, grasp, c, rng, points.data(), features.data(), nullptr, &above), 1);
+  EXPECT_EQ(
+      cropForCritic(cloud, 0.0f, grasp, c, rng, points.data(), features.data(), nullptr, &above),
+      1);
   for (int k = 0; k < c.points; ++k) {
     EXPECT_NEAR(points[6 * k + 2], 0.4f, 1e-5);  // coordinates as without view features
     EXPECT_NEAR(points[6 * k + 3], 0.0f, 1e-6);
@@ -814,7 +828,7 @@ TEST_F(ModelTest, CriticCollisionFeaturesSeeEveryPointTheOpenGripperWouldMeet) {
   ASSERT_EQ(criticFeatureCount(c), kCriticFeatures + kCriticCollisionFeatures);
   int fingers = 0;
   for (const auto& b : c.gripper_boxes) fingers += b.finger;
-  EXPECT_EQ(fingers, 4);  // body + pad of each finger
+  EXPECT_EQ(fingers, 4);                  // body + pad of each finger
   EXPECT_EQ(c.gripper_boxes.size(), 6u);  // + the hand's palm and mount
 
   Eigen::Isometry3d grasp = Eigen::Isometry3d::Identity();  // top-down, base 0.2 m up
@@ -840,7 +854,8 @@ TEST_F(ModelTest, CriticCollisionFeaturesSeeEveryPointTheOpenGripperWouldMeet) {
   Eigen::Matrix3Xf hit(3, 23);
   hit.leftCols(20) = between;
   for (int i = 0; i < 3; ++i)
-    hit.col(20 + i) = (grasp * (pads[0].pose * Eigen::Vector3d(0.0, 0.0, 0.002 * (i - 1)))).cast<float>();
+    hit.col(20 + i) =
+        (grasp * (pads[0].pose * Eigen::Vector3d(0.0, 0.0, 0.002 * (i - 1)))).cast<float>();
   run(hit);
   EXPECT_NEAR(col[0], std::log1p(3.0) / std::log1p(64.0), 1e-6);
   EXPECT_LT(col[1], -0.5f);  // ≥ 5 mm deep
@@ -916,7 +931,8 @@ TEST_F(ModelTest, CriticTrainsOnTheToySetAndGenerateUsesIt) {
   expectValidGrasps(with.grasps, model->config());
   EXPECT_GT(with.critic_ms, 0.0);
   EXPECT_EQ(without.critic_ms, 0.0);
-  EXPECT_LT(maxPoseDifference(with.grasps, without.grasps), 1e-9);  // same samples, other confidence
+  EXPECT_LT(maxPoseDifference(with.grasps, without.grasps),
+            1e-9);  // same samples, other confidence
   std::vector<Eigen::Isometry3d> poses;
   for (const auto& g : with.grasps) poses.push_back(g.pose);
   const std::vector<double> scores = model->scoreGrasps(cloud, poses, o.seed);
@@ -955,13 +971,15 @@ TEST_F(ModelTest, CriticTrainsOnTheToySetAndGenerateUsesIt) {
   o.use_critic = true;
   o.refine_steps = 4;
   const GenerationResult r = model->generate(cloud, o);
-  EXPECT_LT(maxPoseDifference(r.grasps, [&] {
-              std::vector<core::Grasp> g = with.grasps;
-              for (std::size_t i = 0; i < g.size(); ++i) g[i].pose = refined[i];
-              return g;
-            }()),
+  EXPECT_LT(maxPoseDifference(r.grasps,
+                              [&] {
+                                std::vector<core::Grasp> g = with.grasps;
+                                for (std::size_t i = 0; i < g.size(); ++i) g[i].pose = refined[i];
+                                return g;
+                              }()),
             1e-9);
-  for (std::size_t i = 0; i < after.size(); ++i) EXPECT_NEAR(r.grasps[i].confidence, after[i], 1e-9);
+  for (std::size_t i = 0; i < after.size(); ++i)
+    EXPECT_NEAR(r.grasps[i].confidence, after[i], 1e-9);
   o.refine_steps = -1;
   EXPECT_THROW(model->generate(cloud, o), ModelError);
   // Scoring under execution noise: no copies is the plain score; copies are seeded, stay
@@ -991,7 +1009,8 @@ TEST_F(ModelTest, CriticTrainsOnTheToySetAndGenerateUsesIt) {
   o.critic_perturbation.count = 8;
   const GenerationResult rg = model->generate(cloud, o);
   ASSERT_EQ(rg.grasps.size(), robust.size());
-  for (std::size_t i = 0; i < robust.size(); ++i) EXPECT_NEAR(rg.grasps[i].confidence, robust[i], 1e-9);
+  for (std::size_t i = 0; i < robust.size(); ++i)
+    EXPECT_NEAR(rg.grasps[i].confidence, robust[i], 1e-9);
   o.critic_perturbation.count = -1;
   EXPECT_THROW(model->generate(cloud, o), ModelError);
   o.critic_perturbation.count = 0;
@@ -1049,7 +1068,8 @@ TEST_F(ModelTest, CriticWithViewFeaturesTrainsAndScoresWithAndWithoutACamera) {
   for (std::size_t i = 0; i < poses.size(); ++i) EXPECT_DOUBLE_EQ(again[i], r.grasps[i].confidence);
   // Refinement runs on the wider inputs too.
   std::vector<Eigen::Isometry3d> refined = poses;
-  const std::vector<double> after = model->refineGrasps(view.points, refined, 2, o.seed, view.camera);
+  const std::vector<double> after =
+      model->refineGrasps(view.points, refined, 2, o.seed, view.camera);
   for (std::size_t i = 0; i < poses.size(); ++i) EXPECT_GE(after[i], again[i] - 1e-6);
   fs::remove_all(dir);
 }
@@ -1106,7 +1126,8 @@ TEST_F(ModelTest, CriticResumesAfterAKillAndBadCriticFilesThrow) {
   EXPECT_TRUE(trainCritic(c, data, dir, options).stopped);
   EXPECT_FALSE(fs::exists(dir + "/critic.pt"));
   EXPECT_FALSE(GraspLdm::load(dir)->info().has_critic);
-  EXPECT_THROW(GraspLdm::load(dir)->scoreGrasps(toyCloud(), {Eigen::Isometry3d::Identity()}), ModelError);
+  EXPECT_THROW(GraspLdm::load(dir)->scoreGrasps(toyCloud(), {Eigen::Isometry3d::Identity()}),
+               ModelError);
   options.stop_after_steps = -1;
   options.resume = true;
   EXPECT_FALSE(trainCritic(c, data, dir, options).stopped);
@@ -1147,12 +1168,12 @@ TEST_F(ModelTest, CriticResumeAfterAKillIsBitIdenticalToAnUninterruptedRun) {
   c.validation_every = 15;
   c.critic.view_features = true;  // also the view-dropout draws
   // Between log rows, and twice (the second resumed run is killed again).
-  expectResumeIsBitIdentical(
-      "critic_resume_exact", {{13}, {7, 20}}, {"critic.pt"}, {"critic_validation.csv"},
-      "critic_training.csv", [&](const std::string& dir, const TrainOptions& o) {
-        if (!o.resume) GraspLdm::createUntrained(tinyConfig(), 1)->save(dir);
-        return trainCritic(c, data, dir, o).stopped;
-      });
+  expectResumeIsBitIdentical("critic_resume_exact", {{13}, {7, 20}}, {"critic.pt"},
+                             {"critic_validation.csv"}, "critic_training.csv",
+                             [&](const std::string& dir, const TrainOptions& o) {
+                               if (!o.resume) GraspLdm::createUntrained(tinyConfig(), 1)->save(dir);
+                               return trainCritic(c, data, dir, o).stopped;
+                             });
 }
 
 #ifdef GRASPLDM_URDF_DIR

@@ -29,7 +29,9 @@ void* __libc_realloc(void* p, std::size_t size);
 void* __libc_memalign(std::size_t alignment, std::size_t size);
 void __libc_free(void* p);
 
-inline void countAllocation() noexcept { graspldm_ros::testing::g_heap_allocations.fetch_add(1, std::memory_order_relaxed); }
+inline void countAllocation() noexcept {
+  graspldm_ros::testing::g_heap_allocations.fetch_add(1, std::memory_order_relaxed);
+}
 
 void* malloc(std::size_t size) noexcept {
   countAllocation();

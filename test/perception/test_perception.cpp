@@ -50,11 +50,14 @@ std::vector<gs::SceneMesh> tableScene(bool with_table = true) {
   namespace t = gs::testing;
   std::vector<gs::SceneMesh> s;
   if (with_table) s.push_back(gs::makePlane(0));
-  s.push_back(t::sceneMesh(1, pose(0.07, 0.09, 0.035, 0.0), t::icosphere(0.035, 3)));                  // sphere
-  s.push_back(t::sceneMesh(2, pose(0.20, 0.08, 0.03, 0.5), t::box({0.04, 0.025, 0.03}, 8)));           // box
-  s.push_back(t::sceneMesh(3, pose(0.15, 0.20, 0.05, 0.0), t::cylinder(0.03, 0.10, 48, 10)));          // upright can
-  s.push_back(t::sceneMesh(4, pose(0.245, 0.22, 0.02, -0.3), t::box({0.03, 0.03, 0.02}, 8)));          // flat box
-  s.push_back(t::sceneMesh(5, pose(0.05, 0.225, 0.025, 0.2, M_PI / 2), t::cylinder(0.025, 0.09, 48, 10)));  // lying can
+  s.push_back(t::sceneMesh(1, pose(0.07, 0.09, 0.035, 0.0), t::icosphere(0.035, 3)));  // sphere
+  s.push_back(t::sceneMesh(2, pose(0.20, 0.08, 0.03, 0.5), t::box({0.04, 0.025, 0.03}, 8)));  // box
+  s.push_back(t::sceneMesh(3, pose(0.15, 0.20, 0.05, 0.0),
+                           t::cylinder(0.03, 0.10, 48, 10)));  // upright can
+  s.push_back(
+      t::sceneMesh(4, pose(0.245, 0.22, 0.02, -0.3), t::box({0.03, 0.03, 0.02}, 8)));  // flat box
+  s.push_back(t::sceneMesh(5, pose(0.05, 0.225, 0.025, 0.2, M_PI / 2),
+                           t::cylinder(0.025, 0.09, 48, 10)));  // lying can
   return s;
 }
 
@@ -118,7 +121,8 @@ Eigen::Vector3f mean(const std::vector<Eigen::Vector3f>& points) {
 Eigen::Vector3f voxelMean(const std::vector<Eigen::Vector3f>& points, float leaf) {
   std::map<std::array<long, 3>, std::pair<Eigen::Vector3d, int>> voxels;
   for (const auto& p : points) {
-    const std::array<long, 3> key = {static_cast<long>(std::floor(p.x() / leaf)), static_cast<long>(std::floor(p.y() / leaf)),
+    const std::array<long, 3> key = {static_cast<long>(std::floor(p.x() / leaf)),
+                                     static_cast<long>(std::floor(p.y() / leaf)),
                                      static_cast<long>(std::floor(p.z() / leaf))};
     auto& [sum, count] = voxels.try_emplace(key, Eigen::Vector3d::Zero(), 0).first->second;
     sum += p.cast<double>();
@@ -130,9 +134,11 @@ Eigen::Vector3f voxelMean(const std::vector<Eigen::Vector3f>& points, float leaf
 }
 
 /// Every column of m lies in [lo, hi] (per coordinate).
-bool columnsWithin(const Eigen::Matrix3Xf& m, const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
+bool columnsWithin(const Eigen::Matrix3Xf& m, const Eigen::Vector3f& lo,
+                   const Eigen::Vector3f& hi) {
   for (Eigen::Index i = 0; i < m.cols(); ++i) {
-    if (!((m.col(i).array() >= lo.array()).all() && (m.col(i).array() <= hi.array()).all())) return false;
+    if (!((m.col(i).array() >= lo.array()).all() && (m.col(i).array() <= hi.array()).all()))
+      return false;
   }
   return true;
 }
@@ -142,7 +148,8 @@ bool overlaps(const Eigen::Vector3f& lo1, const Eigen::Vector3f& hi1, const Eige
   return (lo1.array() <= hi2.array()).all() && (lo2.array() <= hi1.array()).all();
 }
 
-gp::SegmentationResult segmentFrame(const Frame& f, const cv::Mat& depth, const gp::SegmentationParams& params = {}) {
+gp::SegmentationResult segmentFrame(const Frame& f, const cv::Mat& depth,
+                                    const gp::SegmentationParams& params = {}) {
   pcl::PointCloud<pcl::PointXYZ> cloud;
   gp::DepthToCloud(f.intrinsics).convert(depth, cloud, &f.world_from_camera);
   return gp::segmentObjects(cloud, params);
@@ -174,7 +181,8 @@ TEST(DepthToCloud, FrontoParallelPlaneBackProjectsExactly) {
 
   // The same plane rendered by the simulated camera (camera frame = world): the cloud agrees
   // with sim::backProject of the rendered depth and lies on z = 0.8 to float rounding.
-  std::vector<gs::SceneMesh> plane = {gs::makePlane(0, Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.8)), 5.0)};
+  std::vector<gs::SceneMesh> plane = {
+      gs::makePlane(0, Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.8)), 5.0)};
   gs::DepthRenderer renderer(k);
   cv::Mat rendered;
   renderer.render(plane, Eigen::Isometry3d::Identity(), rendered);
@@ -201,13 +209,15 @@ TEST(DepthToCloud, NonSquarePixelsAndOffCentrePrincipalPoint) {
   k.cy = 25.1;
   cv::Mat depth(k.height, k.width, CV_32FC1);
   for (int v = 0; v < k.height; ++v)
-    for (int u = 0; u < k.width; ++u) depth.at<float>(v, u) = 0.3f + 0.01f * static_cast<float>(u + v);
+    for (int u = 0; u < k.width; ++u)
+      depth.at<float>(v, u) = 0.3f + 0.01f * static_cast<float>(u + v);
   Eigen::Matrix3Xf points;
   gp::DepthToCloud(k).convert(depth, points);
   for (int v = 0; v < k.height; ++v) {
     for (int u = 0; u < k.width; ++u) {
       const Eigen::Vector3d expected = gs::backProject(k, u, v, depth.at<float>(v, u));
-      EXPECT_LT((points.col(v * k.width + u).cast<double>() - expected).norm(), 1e-6) << u << ", " << v;
+      EXPECT_LT((points.col(v * k.width + u).cast<double>() - expected).norm(), 1e-6)
+          << u << ", " << v;
     }
   }
 }
@@ -219,8 +229,10 @@ TEST(DepthToCloud, InvalidPixelsBecomeNaNAndTheCloudStaysOrganised) {
   k.cx = 4;
   k.cy = 2;
   cv::Mat depth(k.height, k.width, CV_32FC1, cv::Scalar(1.0f));
-  const std::vector<std::pair<int, float>> invalid = {{1, kNaN}, {5, 0.0f}, {9, -0.5f}, {17, kInf}, {30, -kInf}};
-  for (const auto& [index, value] : invalid) depth.at<float>(index / k.width, index % k.width) = value;
+  const std::vector<std::pair<int, float>> invalid = {
+      {1, kNaN}, {5, 0.0f}, {9, -0.5f}, {17, kInf}, {30, -kInf}};
+  for (const auto& [index, value] : invalid)
+    depth.at<float>(index / k.width, index % k.width) = value;
 
   pcl::PointCloud<pcl::PointXYZ> cloud;
   const std::size_t valid = gp::DepthToCloud(k).convert(depth, cloud);
@@ -263,14 +275,17 @@ TEST(DepthToCloud, Millimetre16UC1MatchesMetres32FC1) {
   cv::Mat metres(k.height, k.width, CV_32FC1);
   for (int v = 0; v < k.height; ++v) {
     for (int u = 0; u < k.width; ++u) {
-      const std::uint16_t raw = ((u * 7 + v * 3) % 50 == 0) ? 0 : static_cast<std::uint16_t>(300 + (u * 13 + v) % 1700);
+      const std::uint16_t raw =
+          ((u * 7 + v * 3) % 50 == 0) ? 0 : static_cast<std::uint16_t>(300 + (u * 13 + v) % 1700);
       mm.at<std::uint16_t>(v, u) = raw;
       metres.at<float>(v, u) = raw == 0 ? kNaN : 0.001f * raw;
     }
   }
   const gp::DepthToCloud converter(k);
-  const Eigen::Isometry3f world_from_camera = gs::SphereViewpoint::gigaSideView().cameraFromWorld().inverse().cast<float>();
-  for (const Eigen::Isometry3f* t : {static_cast<const Eigen::Isometry3f*>(nullptr), &world_from_camera}) {
+  const Eigen::Isometry3f world_from_camera =
+      gs::SphereViewpoint::gigaSideView().cameraFromWorld().inverse().cast<float>();
+  for (const Eigen::Isometry3f* t :
+       {static_cast<const Eigen::Isometry3f*>(nullptr), &world_from_camera}) {
     Eigen::Matrix3Xf a, b;
     const std::size_t valid_a = converter.convert(mm, a, t);
     const std::size_t valid_b = converter.convert(metres, b, t);
@@ -323,7 +338,9 @@ TEST(DepthToCloud, TransformInTheSamePassEqualsTransformAfterwards) {
       } else {
         Eigen::Vector3f lo, hi;
         meshBounds(f.scene[static_cast<std::size_t>(id)], lo, hi);
-        EXPECT_TRUE(((world.col(i).array() >= lo.array() - 1e-4f) && (world.col(i).array() <= hi.array() + 1e-4f)).all());
+        EXPECT_TRUE(((world.col(i).array() >= lo.array() - 1e-4f) &&
+                     (world.col(i).array() <= hi.array() + 1e-4f))
+                        .all());
       }
     }
   }
@@ -412,7 +429,8 @@ TEST(ObjectSegmentation, FindsEveryObjectOnTheTableFromTheSideView) {
   EXPECT_TRUE(columnsWithin(r.scene, params.cropMin(), params.cropMax()));
 
   // Objects: as many as placed; each matched to one ground-truth object by its visible surface.
-  const auto visible = visiblePoints(f, params.table_band);  // the band above the table is removed by design
+  const auto visible =
+      visiblePoints(f, params.table_band);  // the band above the table is removed by design
   ASSERT_EQ(visible.size(), 5u);
   ASSERT_EQ(r.objects.size(), visible.size());
   std::set<int> matched;
@@ -435,7 +453,8 @@ TEST(ObjectSegmentation, FindsEveryObjectOnTheTableFromTheSideView) {
     EXPECT_TRUE(matched.insert(best).second) << "two clusters matched object " << best;
     // The pixel mean above weights surfaces by projected area, the cluster's voxels by true area;
     // against the ground truth voxelised the same way the centroid is much tighter.
-    const float voxel_distance = (voxelMean(visible.at(best), params.voxel_leaf) - o.centroid).norm();
+    const float voxel_distance =
+        (voxelMean(visible.at(best), params.voxel_leaf) - o.centroid).norm();
     EXPECT_LT(voxel_distance, 0.003f) << "object " << k;
     Eigen::Vector3f lo, hi;
     meshBounds(f.scene[static_cast<std::size_t>(best)], lo, hi);
@@ -443,12 +462,16 @@ TEST(ObjectSegmentation, FindsEveryObjectOnTheTableFromTheSideView) {
     // No table or neighbour points: the cluster lies inside the true box (voxel centroids and
     // float rounding allow a little slack).
     const float slack = 0.002f;
-    EXPECT_TRUE((o.bbox_min.array() >= lo.array() - slack).all()) << o.bbox_min.transpose() << " vs " << lo.transpose();
-    EXPECT_TRUE((o.bbox_max.array() <= hi.array() + slack).all()) << o.bbox_max.transpose() << " vs " << hi.transpose();
+    EXPECT_TRUE((o.bbox_min.array() >= lo.array() - slack).all())
+        << o.bbox_min.transpose() << " vs " << lo.transpose();
+    EXPECT_TRUE((o.bbox_max.array() <= hi.array() + slack).all())
+        << o.bbox_max.transpose() << " vs " << hi.transpose();
     EXPECT_GE(o.bbox_min.z(), params.table_band - 1e-4f);
     // Consistency of the descriptors.
     EXPECT_GE(o.points.cols(), params.min_cluster_size);
-    EXPECT_TRUE(((o.centroid.array() >= o.bbox_min.array()) && (o.centroid.array() <= o.bbox_max.array())).all());
+    EXPECT_TRUE(
+        ((o.centroid.array() >= o.bbox_min.array()) && (o.centroid.array() <= o.bbox_max.array()))
+            .all());
     EXPECT_NEAR(o.obb_rotation.determinant(), 1.0f, 1e-4f);
     EXPECT_TRUE((o.obb_rotation.transpose() * o.obb_rotation).isIdentity(1e-4f));
     EXPECT_GE(o.obb_half_extents.x(), o.obb_half_extents.y());
@@ -456,12 +479,17 @@ TEST(ObjectSegmentation, FindsEveryObjectOnTheTableFromTheSideView) {
     const Eigen::Matrix3Xf local = o.obb_rotation.transpose() * (o.points.colwise() - o.obb_center);
     const Eigen::Vector3f margin = Eigen::Vector3f::Constant(1e-4f);
     EXPECT_TRUE(columnsWithin(local, -o.obb_half_extents - margin, o.obb_half_extents + margin));
-    std::printf("  object %zu: %ld voxels, centroid error %.2f mm (pixel mean), %.2f mm (voxel mean), ground truth id %d\n",
-                k, static_cast<long>(o.points.cols()), best_distance * 1000.0f, voxel_distance * 1000.0f, best);
+    std::printf(
+        "  object %zu: %ld voxels, centroid error %.2f mm (pixel mean), %.2f mm (voxel mean), "
+        "ground truth id %d\n",
+        k, static_cast<long>(o.points.cols()), best_distance * 1000.0f, voxel_distance * 1000.0f,
+        best);
   }
-  std::printf("  stages (ms): crop %.2f voxel %.2f ransac %.2f removal %.2f cluster %.2f objects %.2f total %.2f\n",
-              r.timings.crop_ms, r.timings.voxel_ms, r.timings.table_ms, r.timings.table_removal_ms,
-              r.timings.cluster_ms, r.timings.objects_ms, r.timings.total_ms);
+  std::printf(
+      "  stages (ms): crop %.2f voxel %.2f ransac %.2f removal %.2f cluster %.2f objects %.2f "
+      "total %.2f\n",
+      r.timings.crop_ms, r.timings.voxel_ms, r.timings.table_ms, r.timings.table_removal_ms,
+      r.timings.cluster_ms, r.timings.objects_ms, r.timings.total_ms);
   EXPECT_GT(r.timings.total_ms, 0.0);
 }
 
@@ -528,7 +556,8 @@ TEST(ObjectSegmentation, OctreeAndKdTreeSearchGiveTheSameClusters) {
 
 /// Same objects, point for point (the PCL clusters list indices in increasing order too, and
 /// objects are sorted by centroid afterwards).
-void expectSameObjects(const gp::SegmentationResult& a, const gp::SegmentationResult& b, const std::string& what) {
+void expectSameObjects(const gp::SegmentationResult& a, const gp::SegmentationResult& b,
+                       const std::string& what) {
   ASSERT_EQ(a.objects.size(), b.objects.size()) << what;
   for (std::size_t k = 0; k < a.objects.size(); ++k) {
     EXPECT_EQ(a.objects[k].points, b.objects[k].points) << what << ", object " << k;
@@ -593,8 +622,8 @@ TEST(ObjectSegmentation, GridClusteringEqualsPclEuclideanClustering) {
       EXPECT_LT(octree.objects.size(), 5u);
     }
     expectSameObjects(grid, octree, c.name);
-    std::printf("  %-40s %zu objects, cluster ms: grid %.3f, PCL octree %.3f\n", c.name.c_str(), grid.objects.size(),
-                grid.timings.cluster_ms, octree.timings.cluster_ms);
+    std::printf("  %-40s %zu objects, cluster ms: grid %.3f, PCL octree %.3f\n", c.name.c_str(),
+                grid.objects.size(), grid.timings.cluster_ms, octree.timings.cluster_ms);
   }
 }
 
@@ -677,7 +706,8 @@ TEST(ObjectSegmentation, Millimetre16UC1DepthGivesTheSameObjects) {
   for (int v = 0; v < f.depth.rows; ++v) {
     for (int u = 0; u < f.depth.cols; ++u) {
       const float d = f.depth.at<float>(v, u);
-      mm.at<std::uint16_t>(v, u) = std::isfinite(d) ? static_cast<std::uint16_t>(std::lround(d * 1000.0f)) : 0;
+      mm.at<std::uint16_t>(v, u) =
+          std::isfinite(d) ? static_cast<std::uint16_t>(std::lround(d * 1000.0f)) : 0;
     }
   }
   const gp::SegmentationResult metres = segmentFrame(f, f.depth);
@@ -798,7 +828,9 @@ TEST(ObjectSegmentation, RejectsInvalidParams) {
   expectThrow([](gp::SegmentationParams& p) { p.voxel_leaf = 1e-5f; });
   expectThrow([](gp::SegmentationParams& p) { p.table_distance_threshold = 0.0f; });
   expectThrow([](gp::SegmentationParams& p) { p.table_max_iterations = 0; });
-  expectThrow([](gp::SegmentationParams& p) { p.table_normal_x = p.table_normal_y = p.table_normal_z = 0.0f; });
+  expectThrow([](gp::SegmentationParams& p) {
+    p.table_normal_x = p.table_normal_y = p.table_normal_z = 0.0f;
+  });
   expectThrow([](gp::SegmentationParams& p) { p.table_angle_tolerance = 0.0f; });
   expectThrow([](gp::SegmentationParams& p) { p.table_band = 0.001f; });
   expectThrow([](gp::SegmentationParams& p) { p.cluster_tolerance = -1.0f; });
@@ -906,7 +938,8 @@ double farFraction(const Frame& f, const gp::SegmentationResult& r) {
   std::size_t n = 0, far = 0;
   for (const auto& o : r.objects)
     for (Eigen::Index i = 0; i < o.points.cols(); ++i) {
-      tree.nearestKSearch(pcl::PointXYZ(o.points(0, i), o.points(1, i), o.points(2, i)), 1, index, d2);
+      tree.nearestKSearch(pcl::PointXYZ(o.points(0, i), o.points(1, i), o.points(2, i)), 1, index,
+                          d2);
       far += d2[0] > 25e-6f ? 1 : 0;
       ++n;
     }
@@ -987,9 +1020,11 @@ TEST(DepthFilter, CleanDepthIsUnchangedWithinTolerance) {
     ASSERT_GT(object_pixels, 10000u);
     const double keep_min = params.jump_edge_radius == 1 ? 0.85 : 0.55;
     for (const auto& [id, counts] : per_object) {
-      EXPECT_GT(static_cast<double>(counts.second), keep_min * static_cast<double>(counts.first)) << "object " << id;
+      EXPECT_GT(static_cast<double>(counts.second), keep_min * static_cast<double>(counts.first))
+          << "object " << id;
     }
-    EXPECT_GT(static_cast<double>(kept), (params.jump_edge_radius == 1 ? 0.9 : 0.75) * static_cast<double>(object_pixels));
+    EXPECT_GT(static_cast<double>(kept),
+              (params.jump_edge_radius == 1 ? 0.9 : 0.75) * static_cast<double>(object_pixels));
     EXPECT_LT(static_cast<double>(off_by_1mm), 0.03 * static_cast<double>(kept));
     EXPECT_LT(max_error, 0.01);  // never a step's worth
     EXPECT_NEAR(sphereSurfaceRms(f, out), sphereSurfaceRms(f, f.depth), 2e-4);
@@ -1002,7 +1037,8 @@ TEST(DepthFilter, CleanDepthIsUnchangedWithinTolerance) {
     ASSERT_EQ(filtered.objects.size(), 5u) << filtered.message;
     const float shift_max = params.jump_edge_radius == 1 ? 0.004f : 0.015f;
     for (std::size_t k = 0; k < 5; ++k) {
-      EXPECT_LT((filtered.objects[k].centroid - plain.objects[k].centroid).norm(), shift_max) << "object " << k;
+      EXPECT_LT((filtered.objects[k].centroid - plain.objects[k].centroid).norm(), shift_max)
+          << "object " << k;
     }
   }
 }
@@ -1085,22 +1121,24 @@ TEST(DepthFilter, RemovesFlyingPixelsOfASyntheticStep) {
   for (int v = 21; v < 39; ++v) {
     EXPECT_TRUE(std::isnan(out.at<float>(v, 29))) << "flying pixel kept at row " << v;
     EXPECT_TRUE(std::isnan(out.at<float>(v, 30))) << "rim pixel kept at row " << v;  // r = 1 rim
-    EXPECT_FLOAT_EQ(out.at<float>(v, 35), 0.4f);   // inside the square
-    EXPECT_FLOAT_EQ(out.at<float>(v, 10), 0.5f);   // background
-    EXPECT_FLOAT_EQ(out.at<float>(v, 27), 0.5f);   // two pixels from the step
+    EXPECT_FLOAT_EQ(out.at<float>(v, 35), 0.4f);  // inside the square
+    EXPECT_FLOAT_EQ(out.at<float>(v, 10), 0.5f);  // background
+    EXPECT_FLOAT_EQ(out.at<float>(v, 27), 0.5f);  // two pixels from the step
   }
   EXPECT_GT(filter.stats().jump_edge_invalid, 18u * 3u);
   EXPECT_LT(filter.stats().jump_edge_invalid, 200u);
   // A tilted plane (1 mm per pixel at 0.5 m, i.e. seen at ≈ 45°) is a surface, not an edge.
   cv::Mat ramp(60, 80, CV_32FC1);
   for (int v = 0; v < ramp.rows; ++v)
-    for (int u = 0; u < ramp.cols; ++u) ramp.at<float>(v, u) = 0.45f + 0.001f * static_cast<float>(u);
+    for (int u = 0; u < ramp.cols; ++u)
+      ramp.at<float>(v, u) = 0.45f + 0.001f * static_cast<float>(u);
   EXPECT_EQ(filter.apply(ramp, out), 60u * 80u);
 }
 
 TEST(DepthFilter, RemovesTheMixedEdgeDepthsOfBlur) {
   // "blur" (5 × 5 Gaussian, σ 1.5 px) mixes object and background depths along every silhouette:
-  // pixels whose depth is far from both. Count the valid pixels more than 5 mm from the clean depth.
+  // pixels whose depth is far from both. Count the valid pixels more than 5 mm from the clean
+  // depth.
   const Frame& f = tableFrame();
   gs::DepthNoise blur("blur", 1);
   const cv::Mat noisy = blur.noisy(f.depth);
@@ -1117,14 +1155,18 @@ TEST(DepthFilter, RemovesTheMixedEdgeDepthsOfBlur) {
     for (int v = 0; v < d.rows; ++v)
       for (int u = 0; u < d.cols; ++u) {
         const float x = d.at<float>(v, u), c = f.depth.at<float>(v, u);
-        if (near_objects.at<std::uint8_t>(v, u) && std::isfinite(x) && std::isfinite(c) && std::abs(x - c) > 0.005f) ++n;
+        if (near_objects.at<std::uint8_t>(v, u) && std::isfinite(x) && std::isfinite(c) &&
+            std::abs(x - c) > 0.005f)
+          ++n;
       }
     return n;
   };
   const std::size_t before = mixed(noisy), after = mixed(out), after_wide = mixed(out_wide);
   EXPECT_GT(before, 2000u);
-  EXPECT_LT(static_cast<double>(after), 0.1 * static_cast<double>(before)) << before << " -> " << after;
-  EXPECT_LT(static_cast<double>(after_wide), 0.05 * static_cast<double>(before)) << before << " -> " << after_wide;
+  EXPECT_LT(static_cast<double>(after), 0.1 * static_cast<double>(before))
+      << before << " -> " << after;
+  EXPECT_LT(static_cast<double>(after_wide), 0.05 * static_cast<double>(before))
+      << before << " -> " << after_wide;
 
   // In the cloud: object clusters no longer carry points in free space behind their edges.
   const gp::SegmentationResult plain = segmentFrame(f, noisy);
@@ -1192,10 +1234,11 @@ TEST(DepthFilter, FillsRimHolesFromTheNearerSurfaceOnly) {
       EXPECT_FLOAT_EQ(out.at<float>(v, u), 0.4f) << v << ", " << u;  // never the background's 0.5
     }
   }
-  EXPECT_FLOAT_EQ(out.at<float>(40, 10), 0.5f);   // untouched background
-  EXPECT_FLOAT_EQ(out.at<float>(40, 35), 0.4f);   // untouched square
-  EXPECT_FLOAT_EQ(out.at<float>(40, 72), 0.5f);   // the wide hole's rim: filled from the left ...
-  EXPECT_TRUE(std::isnan(out.at<float>(40, 80)));  // ... its middle, 6 px from every valid pixel, not
+  EXPECT_FLOAT_EQ(out.at<float>(40, 10), 0.5f);  // untouched background
+  EXPECT_FLOAT_EQ(out.at<float>(40, 35), 0.4f);  // untouched square
+  EXPECT_FLOAT_EQ(out.at<float>(40, 72), 0.5f);  // the wide hole's rim: filled from the left ...
+  EXPECT_TRUE(
+      std::isnan(out.at<float>(40, 80)));  // ... its middle, 6 px from every valid pixel, not
   const std::size_t band = 26u * 26u - 20u * 20u;
   EXPECT_EQ(filter.stats().holes_filled, band + 2u * 4u * 60u + 2u * 4u * (20u - 8u));
   EXPECT_EQ(filter.stats().output_valid, filter.stats().input_valid + filter.stats().holes_filled);
@@ -1225,7 +1268,7 @@ TEST(OcclusionShadow, ExtrudesAlongTheRayAwayFromTheCameraAndSparesTheTarget) {
     const Eigen::Vector3d origin = obstacles.col(i < 6 ? 0 : 1);
     const Eigen::Vector3d ray = (origin - camera).normalized();
     EXPECT_NEAR(((q - origin) - (q - origin).dot(ray) * ray).norm(), 0.0, 1e-12);  // on the ray
-    EXPECT_GT((q - origin).dot(ray), 0.0);                                          // behind the point
+    EXPECT_GT((q - origin).dot(ray), 0.0);  // behind the point
     EXPECT_LE((q - origin).norm(), p.depth + 1e-12);
     EXPECT_LT(q.z(), origin.z());  // the camera looks down
   }

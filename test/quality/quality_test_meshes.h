@@ -32,7 +32,8 @@ inline TestMesh makeUvSphere(int stacks, int slices, double radius) {
 
 /// Reverses the winding of every other triangle: a mesh whose orientation cannot be trusted.
 inline TestMesh scrambleOrientation(TestMesh m) {
-  for (Eigen::Index j = 0; j < m.triangles.cols(); j += 2) std::swap(m.triangles(1, j), m.triangles(2, j));
+  for (Eigen::Index j = 0; j < m.triangles.cols(); j += 2)
+    std::swap(m.triangles(1, j), m.triangles(2, j));
   return m;
 }
 

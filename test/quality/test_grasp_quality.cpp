@@ -20,10 +20,10 @@
 // The Mug example path; without the build's definition, shared/ beside the repository this
 // file really lives in (the workspace links to it).
 #ifndef GRASPLDM_SHARED_DIR
-#define GRASPLDM_SHARED_DIR                                                                   \
-  (std::filesystem::weakly_canonical(__FILE__).parent_path().parent_path().parent_path() /  \
-   ".." / "shared")                                                                           \
-      .lexically_normal()                                                                     \
+#define GRASPLDM_SHARED_DIR                                                                       \
+  (std::filesystem::weakly_canonical(__FILE__).parent_path().parent_path().parent_path() / ".." / \
+   "shared")                                                                                      \
+      .lexically_normal()                                                                         \
       .string()
 #endif
 #include "../support/acronym_example.h"
@@ -76,7 +76,7 @@ TEST_F(BoxGrasp, CentredGraspFindsBothFacesAndIsInForceClosure) {
   EXPECT_NEAR(f1.position.x(), -0.02, 1e-12);
   EXPECT_NEAR(f0.position.y(), 0.0, 1e-12);  // patch centroid, not a corner ray
   EXPECT_NEAR(f0.position.z(), 0.0, 1e-12);
-  EXPECT_EQ(f0.patch_rays, 25);              // the whole pad touches the flat face
+  EXPECT_EQ(f0.patch_rays, 25);  // the whole pad touches the flat face
   EXPECT_TRUE(f0.normal.isApprox(Eigen::Vector3d(-1, 0, 0), 1e-12));  // inward
   EXPECT_TRUE(f1.normal.isApprox(Eigen::Vector3d(1, 0, 0), 1e-12));
   EXPECT_NEAR(f0.travel, 0.02, 1e-12);
@@ -107,8 +107,8 @@ TEST_F(BoxGrasp, InconsistentWindingGivesTheSameContacts) {
 
 TEST_F(BoxGrasp, OffCentreGraspHasThatDistanceAndSmallerEpsilon) {
   const GraspQuality centred = evaluateGraspQuality(finder, graspAt(com), 0.08, com, rho);
-  for (const Eigen::Vector3d& offset :
-       {Eigen::Vector3d(0, 0.012, 0), Eigen::Vector3d(0, 0, 0.015), Eigen::Vector3d(0, 0.01, -0.01)}) {
+  for (const Eigen::Vector3d& offset : {Eigen::Vector3d(0, 0.012, 0), Eigen::Vector3d(0, 0, 0.015),
+                                        Eigen::Vector3d(0, 0.01, -0.01)}) {
     SCOPED_TRACE("offset " + std::to_string(offset.y()) + ", " + std::to_string(offset.z()));
     const GraspQuality q = evaluateGraspQuality(finder, graspAt(offset), 0.08, com, rho);
     ASSERT_TRUE(q.contacts_found);
@@ -181,7 +181,8 @@ TEST_F(BoxGrasp, MissingTheObjectFindsNoContacts) {
   EXPECT_TRUE(std::isnan(q.distance_to_center));
   EXPECT_EQ(q.contacts.closed_width, 0.0);
   // Just past the edge of the pad: the pad (±8.75 mm) misses the face (|y| ≤ 30 mm).
-  EXPECT_FALSE(evaluateGraspQuality(finder, graspAt({0, 0.0388, 0}), 0.08, com, rho).contacts_found);
+  EXPECT_FALSE(
+      evaluateGraspQuality(finder, graspAt({0, 0.0388, 0}), 0.08, com, rho).contacts_found);
   EXPECT_TRUE(evaluateGraspQuality(finder, graspAt({0, 0.0386, 0}), 0.08, com, rho).contacts_found);
 }
 
@@ -257,8 +258,10 @@ TEST_F(BoxGrasp, GraspAxisModelTakesTheCentralRay) {
   const GraspQuality q = evaluateGraspQuality(finder, graspAt(com, rot), 0.08, com, rho, params);
   ASSERT_TRUE(q.contacts_found);
   EXPECT_TRUE(q.contacts.fingers[0].on_axis);
-  EXPECT_TRUE(q.contacts.fingers[0].position.isApprox(Eigen::Vector3d(0.02, 0.02 * std::tan(yaw), 0), 1e-12));
-  EXPECT_TRUE(q.contacts.fingers[1].position.isApprox(Eigen::Vector3d(-0.02, -0.02 * std::tan(yaw), 0), 1e-12));
+  EXPECT_TRUE(q.contacts.fingers[0].position.isApprox(
+      Eigen::Vector3d(0.02, 0.02 * std::tan(yaw), 0), 1e-12));
+  EXPECT_TRUE(q.contacts.fingers[1].position.isApprox(
+      Eigen::Vector3d(-0.02, -0.02 * std::tan(yaw), 0), 1e-12));
   EXPECT_NEAR(q.antipodal_angles[0], yaw, 1e-12);
   EXPECT_NEAR(q.antipodal_angles[1], yaw, 1e-12);
   EXPECT_TRUE(q.antipodal);  // atan 0.5 = 26.6°
@@ -276,7 +279,8 @@ TEST_F(BoxGrasp, GraspAxisModelTakesTheCentralRay) {
 
   // Central ray off the box (pad centre 5 mm beyond the y face, the pad edge still on it):
   // falls back to the first-touch patch.
-  const GraspQuality edge = evaluateGraspQuality(finder, graspAt({0, 0.035, 0}), 0.08, com, rho, params);
+  const GraspQuality edge =
+      evaluateGraspQuality(finder, graspAt({0, 0.035, 0}), 0.08, com, rho, params);
   ASSERT_TRUE(edge.contacts_found);
   EXPECT_FALSE(edge.contacts.fingers[0].on_axis);
 }
@@ -319,9 +323,11 @@ TEST_F(SphereGrasp, ContactsAtTheRadiusWithRadialNormals) {
   }
   // The BVH and a brute-force test agree on a plain ray.
   double t = 0.0;
-  ASSERT_TRUE(finder.raycast(Eigen::Vector3d(0.1, 0.001, 0.002), Eigen::Vector3d(-1, 0, 0), 1.0, &t));
+  ASSERT_TRUE(
+      finder.raycast(Eigen::Vector3d(0.1, 0.001, 0.002), Eigen::Vector3d(-1, 0, 0), 1.0, &t));
   EXPECT_NEAR(0.1 - t, std::sqrt(kRadius * kRadius - 0.001 * 0.001 - 0.002 * 0.002), 5e-5);
-  EXPECT_FALSE(finder.raycast(Eigen::Vector3d(0.1, 0.001, 0.002), Eigen::Vector3d(1, 0, 0), 1.0, &t));
+  EXPECT_FALSE(
+      finder.raycast(Eigen::Vector3d(0.1, 0.001, 0.002), Eigen::Vector3d(1, 0, 0), 1.0, &t));
 }
 
 TEST_F(SphereGrasp, OpeningSmallerThanTheSphereStartsInside) {
@@ -375,9 +381,11 @@ TEST(Threads, OneFinderServesSeveralThreads) {
   const double rho = torqueScale(sphere.vertices, com);
   std::mt19937 rng(5);
   std::vector<Eigen::Isometry3d> poses;
-  for (int i = 0; i < 64; ++i) poses.push_back(graspAt(Eigen::Vector3d::Zero(), randomRotation(rng)));
+  for (int i = 0; i < 64; ++i)
+    poses.push_back(graspAt(Eigen::Vector3d::Zero(), randomRotation(rng)));
   std::vector<double> serial, parallel(poses.size());
-  for (const auto& p : poses) serial.push_back(evaluateGraspQuality(finder, p, 0.08, com, rho).epsilon);
+  for (const auto& p : poses)
+    serial.push_back(evaluateGraspQuality(finder, p, 0.08, com, rho).epsilon);
   std::vector<std::thread> threads;
   for (int t = 0; t < 4; ++t) {
     threads.emplace_back([&, t] {
@@ -518,13 +526,15 @@ TEST(WrenchHull, ConeEdgesFollowTheConvention) {
   EXPECT_TRUE(w.col(0).head<3>().isApprox(s * Eigen::Vector3d(-1, 0, 0.5), 1e-12));
   EXPECT_NEAR(w.col(0).head<3>().norm(), 1.0, 1e-12);
   // torque (p − c) × f / ρ = (0.1, 0, 0) × f / 0.1
-  EXPECT_TRUE(w.col(0).tail<3>().isApprox(Eigen::Vector3d(1, 0, 0).cross(w.col(0).head<3>()), 1e-12));
+  EXPECT_TRUE(
+      w.col(0).tail<3>().isApprox(Eigen::Vector3d(1, 0, 0).cross(w.col(0).head<3>()), 1e-12));
   params.normalization = ForceNormalization::kUnitNormalForce;
   params.torsional_friction = 0.01;
   w = contactWrenches(contacts, Eigen::Vector3d::Zero(), 0.1, params);
   ASSERT_EQ(w.cols(), 6);
   EXPECT_NEAR(w.col(1).head<3>().dot(Eigen::Vector3d(-1, 0, 0)), 1.0, 1e-12);
-  EXPECT_TRUE(w.col(4).isApprox((Eigen::Matrix<double, 6, 1>() << -1, 0, 0, -0.1, 0, 0).finished(), 1e-12));
+  EXPECT_TRUE(
+      w.col(4).isApprox((Eigen::Matrix<double, 6, 1>() << -1, 0, 0, -0.1, 0, 0).finished(), 1e-12));
 }
 
 TEST(Antipodal, AnglesAndGraspNetScoreOfATiltedContact) {
@@ -592,8 +602,9 @@ TEST(Errors, InvalidInputThrowsQualityError) {
   params.friction = 0.5;
   params.num_cone_edges = 2;
   EXPECT_THROW(evaluateGraspQuality(finder, ok, 0.08, com, 0.05, params), QualityError);
-  EXPECT_THROW(evaluateGraspQuality(finder, ok, 0.08, Eigen::Vector3d::Constant(std::nan("")), 0.05),
-               QualityError);
+  EXPECT_THROW(
+      evaluateGraspQuality(finder, ok, 0.08, Eigen::Vector3d::Constant(std::nan("")), 0.05),
+      QualityError);
   EXPECT_THROW(torqueScale(Eigen::Matrix3Xd(3, 0), com), QualityError);
   EXPECT_THROW(antipodalAngles(GraspContacts()), QualityError);
   try {
@@ -603,7 +614,6 @@ TEST(Errors, InvalidInputThrowsQualityError) {
     EXPECT_NE(std::string(e.what()).find("width"), std::string::npos) << e.what();
   }
 }
-
 
 // ---- BVH ray casts vs testing every triangle ---------------------------------------------
 
@@ -644,8 +654,7 @@ TEST(Bvh, RaycastMatchesTestingEveryTriangle) {
       // From outside towards a point near the object (hits and misses), or from inside.
       const double spread = trial % 4 == 0 ? 0.01 : 0.1;
       const Eigen::Vector3d o = spread * Eigen::Vector3d(n(rng), n(rng), n(rng));
-      const Eigen::Vector3d dir =
-          (0.03 * Eigen::Vector3d(n(rng), n(rng), n(rng)) - o).normalized();
+      const Eigen::Vector3d dir = (0.03 * Eigen::Vector3d(n(rng), n(rng), n(rng)) - o).normalized();
       const double max_t = trial % 3 == 0 ? 0.05 : 1.0;
       double t = 0.0;
       const bool hit = finder.raycast(o, dir, max_t, &t);
@@ -688,8 +697,7 @@ void expectSameHull(const Matrix6Xd& w, HullAgreement* stats, const std::string&
 
 // Random grasps through (near) `com` until `count` have both contacts; μ from 0.1 to 1.2.
 HullAgreement compareOnMesh(const Eigen::Matrix3Xd& vertices, const Eigen::Matrix3Xi& triangles,
-                            const Eigen::Vector3d& com, double jitter, int count,
-                            unsigned seed) {
+                            const Eigen::Vector3d& com, double jitter, int count, unsigned seed) {
   const ContactFinder finder(vertices, triangles);
   const double rho = torqueScale(vertices, com);
   std::mt19937 rng(seed);
@@ -720,8 +728,8 @@ TEST(FastHull, AgreesWithQhullOnRandomBoxGrasps) {
   const HullAgreement s =
       compareOnMesh(box.vertices, box.triangles, Eigen::Vector3d::Zero(), 0.01, 2500, 11);
   EXPECT_EQ(s.compared, 2500);
-  EXPECT_GT(s.closure, 50);               // both verdicts are exercised
-  EXPECT_GT(s.fast, 0.9 * s.compared);    // and the fast path rarely needs qhull
+  EXPECT_GT(s.closure, 50);             // both verdicts are exercised
+  EXPECT_GT(s.fast, 0.9 * s.compared);  // and the fast path rarely needs qhull
 }
 
 TEST(FastHull, AgreesWithQhullOnRandomSphereGrasps) {
@@ -780,8 +788,8 @@ TEST(FastHull, AgreesWithQhullOnRandomContactSets) {
     wp.friction = mu(rng);
     wp.num_cone_edges = 4 + trial % 9;
     wp.torsional_friction = trial % 5 == 0 ? 0.0 : 2.0 / 3.0 * wp.friction * 0.005;
-    wp.normalization = trial % 4 == 0 ? ForceNormalization::kUnitNormalForce
-                                      : ForceNormalization::kUnitForce;
+    wp.normalization =
+        trial % 4 == 0 ? ForceNormalization::kUnitNormalForce : ForceNormalization::kUnitForce;
     expectSameHull(contactWrenches(contacts, Eigen::Vector3d::Zero(), 0.05, wp), &s,
                    "contact set " + std::to_string(trial));
     if (::testing::Test::HasFatalFailure()) break;

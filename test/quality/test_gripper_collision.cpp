@@ -63,7 +63,8 @@ Eigen::Matrix3Xd boxSurfacePoints(const Eigen::Vector3d& h, double spacing) {
   std::vector<Eigen::Vector3d> pts;
   for (int axis = 0; axis < 3; ++axis) {
     const int u = (axis + 1) % 3, w = (axis + 2) % 3;
-    const int nu = static_cast<int>(std::ceil(2 * h(u) / spacing)), nw = static_cast<int>(std::ceil(2 * h(w) / spacing));
+    const int nu = static_cast<int>(std::ceil(2 * h(u) / spacing)),
+              nw = static_cast<int>(std::ceil(2 * h(w) / spacing));
     for (int side = -1; side <= 1; side += 2) {
       for (int i = 0; i <= nu; ++i) {
         for (int j = 0; j <= nw; ++j) {
@@ -81,7 +82,8 @@ Eigen::Matrix3Xd boxSurfacePoints(const Eigen::Vector3d& h, double spacing) {
   return out;
 }
 
-core::Grasp graspAt(const Eigen::Vector3d& t, const Eigen::Matrix3d& r = Eigen::Matrix3d::Identity()) {
+core::Grasp graspAt(const Eigen::Vector3d& t,
+                    const Eigen::Matrix3d& r = Eigen::Matrix3d::Identity()) {
   core::Grasp g;
   g.pose.linear() = r;
   g.pose.translation() = t;
@@ -90,7 +92,9 @@ core::Grasp graspAt(const Eigen::Vector3d& t, const Eigen::Matrix3d& r = Eigen::
 }
 
 /// Top-down: approach −z of the world, closing along world x.
-Eigen::Matrix3d topDown() { return Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix(); }
+Eigen::Matrix3d topDown() {
+  return Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+}
 
 bool has(const std::vector<std::string>& v, const std::string& s) {
   return std::find(v.begin(), v.end(), s) != v.end();
@@ -99,8 +103,7 @@ bool has(const std::vector<std::string>& v, const std::string& s) {
 class GripperCollisionTest : public ::testing::Test {
  protected:
   GripperCollisionTest()
-      : checker_(core::GripperModel::load("panda", GRASPLDM_URDF_DIR)),
-        half_(0.02, 0.02, 0.02) {
+      : checker_(core::GripperModel::load("panda", GRASPLDM_URDF_DIR)), half_(0.02, 0.02, 0.02) {
     scene_.addMesh("box", boxMesh(half_));
   }
 
@@ -156,7 +159,8 @@ TEST_F(GripperCollisionTest, FingersInsideTheBoxCollideAndAreNamed) {
   EXPECT_DOUBLE_EQ(r.min_distance, 0.0);
   // Pads and finger bodies both cross the box's faces at x = ±0.02.
   bool pad = false;
-  for (const auto& c : r.contacts) pad = pad || (c.link == "panda_leftfinger" && c.element == "pad");
+  for (const auto& c : r.contacts)
+    pad = pad || (c.link == "panda_leftfinger" && c.element == "pad");
   EXPECT_TRUE(pad);
   // first_contact_only stops at one pair.
   opts.first_contact_only = true;
@@ -284,9 +288,9 @@ TEST_F(GripperCollisionTest, PointCloudOnTheBoxSurfaceGivesTheMeshVerdicts) {
   // A few more: sideways and tilted grasps near the box.
   for (int k = 0; k < 24; ++k) {
     const double a = 2 * M_PI * k / 24.0;
-    const Eigen::Matrix3d r =
-        (Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.3 * (k % 3), Eigen::Vector3d::UnitY()))
-            .toRotationMatrix();
+    const Eigen::Matrix3d r = (Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(0.3 * (k % 3), Eigen::Vector3d::UnitY()))
+                                  .toRotationMatrix();
     core::Grasp g;
     g.pose.linear() = r;
     g.pose.translation() = -r.col(2) * (kTcp + 0.01 * (k % 4 - 1));  // TCP near the centre
@@ -308,8 +312,7 @@ TEST_F(GripperCollisionTest, PointCloudOnTheBoxSurfaceGivesTheMeshVerdicts) {
     EXPECT_EQ(info.size, static_cast<std::size_t>(pts.cols()));
     // The cloud stands for the surface inflated by the radius (octree: plus √3 voxels), so a
     // grasp closer to the box than that may collide with the cloud only.
-    const double band =
-        mode == PointCloudMode::kPoints ? radius : radius + std::sqrt(3.0) * radius;
+    const double band = mode == PointCloudMode::kPoints ? radius : radius + std::sqrt(3.0) * radius;
     int compared = 0, colliding = 0, in_band = 0;
     for (double opening : openings) {
       for (size_t i = 0; i < grasps.size(); ++i) {
@@ -319,14 +322,14 @@ TEST_F(GripperCollisionTest, PointCloudOnTheBoxSurfaceGivesTheMeshVerdicts) {
         ++compared;
         if (m.in_collision) {
           ++colliding;
-          EXPECT_TRUE(c.in_collision) << "mode " << static_cast<int>(mode) << " grasp " << i
-                                      << " opening " << opening;
+          EXPECT_TRUE(c.in_collision)
+              << "mode " << static_cast<int>(mode) << " grasp " << i << " opening " << opening;
           // Same links.
           for (const auto& ct : m.contacts) EXPECT_TRUE(c.linkInCollision(ct.link)) << ct.link;
         } else if (m.min_distance > band + 1e-9) {
-          EXPECT_FALSE(c.in_collision) << "mode " << static_cast<int>(mode) << " grasp " << i
-                                       << " opening " << opening << " mesh distance "
-                                       << m.min_distance;
+          EXPECT_FALSE(c.in_collision)
+              << "mode " << static_cast<int>(mode) << " grasp " << i << " opening " << opening
+              << " mesh distance " << m.min_distance;
         } else {
           ++in_band;
         }
@@ -395,7 +398,8 @@ TEST_F(GripperCollisionTest, ApproachPath) {
   EXPECT_FALSE(r.pathFree());
   EXPECT_NEAR(r.first_contact_offset, 0.05, 1e-15);
   EXPECT_TRUE(r.sample_in_collision[0]);
-  for (size_t k = 1; k < r.sample_in_collision.size(); ++k) EXPECT_FALSE(r.sample_in_collision[k]) << k;
+  for (size_t k = 1; k < r.sample_in_collision.size(); ++k)
+    EXPECT_FALSE(r.sample_in_collision[k]) << k;
   ASSERT_EQ(r.colliding.size(), 1u);
   EXPECT_EQ(r.colliding[0], "obstacle/panda_hand");
 
@@ -418,7 +422,8 @@ TEST_F(GripperCollisionTest, ApproachPath) {
   bad.step = 0.0;
   EXPECT_FALSE(checker_.checkApproach(centred(), scene_, 0.08, bad).valid);
   // Batch agrees with single calls.
-  const auto batch = checker_.checkApproachBatch({centred(), palmIn()}, scene, 0.08, ApproachOptions(), 2);
+  const auto batch =
+      checker_.checkApproachBatch({centred(), palmIn()}, scene, 0.08, ApproachOptions(), 2);
   ASSERT_EQ(batch.size(), 2u);
   EXPECT_EQ(batch[0].sample_in_collision, r.sample_in_collision);
   EXPECT_TRUE(batch[1].grasp_in_collision);
@@ -498,7 +503,8 @@ TEST(CollisionSceneTest, BadMeshesThrowClearly) {
   EXPECT_THROW(scene.addMesh("", boxMesh(Eigen::Vector3d(0.01, 0.01, 0.01))), CollisionError);
   Eigen::Isometry3d bad = Eigen::Isometry3d::Identity();
   bad.linear() *= 2.0;
-  EXPECT_THROW(scene.addMesh("scaled", boxMesh(Eigen::Vector3d(0.01, 0.01, 0.01)), bad), CollisionError);
+  EXPECT_THROW(scene.addMesh("scaled", boxMesh(Eigen::Vector3d(0.01, 0.01, 0.01)), bad),
+               CollisionError);
   EXPECT_THROW(scene.addTable(std::numeric_limits<double>::infinity()), CollisionError);
   EXPECT_THROW(scene.info("nope"), CollisionError);
   scene.addTable();
@@ -517,8 +523,9 @@ class MugTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     file_ = new data::AcronymGrasps(data::readAcronym(kMugFile));
-    mesh_ = new core::Mesh(core::Mesh::load(
-        file_->object.meshPath(std::string(GRASPLDM_SHARED_DIR) + "/data/acronym"), file_->object.scale));
+    mesh_ = new core::Mesh(
+        core::Mesh::load(file_->object.meshPath(std::string(GRASPLDM_SHARED_DIR) + "/data/acronym"),
+                         file_->object.scale));
   }
   static void TearDownTestSuite() {
     delete file_;
@@ -637,8 +644,12 @@ TEST_F(MugTest, SurfaceCloudCollidesWhereTheHandIsWithinTheRadius) {
   for (int i = 0; i < pts.cols(); ++i) {
     const int j = pick(rng);
     double a = u(rng), b = u(rng);
-    if (a + b > 1) { a = 1 - a; b = 1 - b; }
-    pts.col(i) = v.col(t(0, j)) + a * (v.col(t(1, j)) - v.col(t(0, j))) + b * (v.col(t(2, j)) - v.col(t(0, j)));
+    if (a + b > 1) {
+      a = 1 - a;
+      b = 1 - b;
+    }
+    pts.col(i) = v.col(t(0, j)) + a * (v.col(t(1, j)) - v.col(t(0, j))) +
+                 b * (v.col(t(2, j)) - v.col(t(0, j)));
   }
   const GripperCollisionChecker checker(core::GripperModel::load("panda", GRASPLDM_URDF_DIR));
   CollisionScene mesh_scene;
@@ -669,8 +680,8 @@ TEST_F(MugTest, SurfaceCloudCollidesWhereTheHandIsWithinTheRadius) {
       }
     }
     std::cout << "[ Mug cloud " << (mode == PointCloudMode::kPoints ? "points" : "octree")
-              << " ] 3000 points, r = 2 mm: agree " << agree << " / " << g.size()
-              << "; cloud only " << cloud_only << " (mesh-free grasps within " << band * 1000
+              << " ] 3000 points, r = 2 mm: agree " << agree << " / " << g.size() << "; cloud only "
+              << cloud_only << " (mesh-free grasps within " << band * 1000
               << " mm of the mug: " << within << "), mesh only " << mesh_only << "\n";
     EXPECT_EQ(cloud_only_far, 0);  // a cloud collision always means the hand is that close
     EXPECT_LE(mesh_only, static_cast<int>(g.size() / 100));

@@ -28,9 +28,8 @@ class TempDir {
  public:
   TempDir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("graspldm_report_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
-             std::to_string(::getpid()));
+    path_ = fs::temp_directory_path() / ("graspldm_report_" + std::string(info->test_suite_name()) +
+                                         "_" + info->name() + "_" + std::to_string(::getpid()));
     fs::remove_all(path_);
     fs::create_directories(path_);
   }
@@ -232,7 +231,7 @@ TEST(Plot, MovingAverageSkipsNaN) {
   const std::vector<double> v = {1, 2, 3, NAN, 5, 6};
   const auto m = rp::movingAverage(v, 3);
   ASSERT_EQ(m.size(), v.size());
-  EXPECT_DOUBLE_EQ(m[0], 1.5);              // clamped at the start
+  EXPECT_DOUBLE_EQ(m[0], 1.5);  // clamped at the start
   EXPECT_DOUBLE_EQ(m[1], 2.0);
   EXPECT_DOUBLE_EQ(m[2], (2 + 3 + 5) / 3.0);  // the NaN is jumped over
   EXPECT_TRUE(std::isnan(m[3]));
@@ -347,7 +346,8 @@ TEST(Plot, SparseCurveShowsASinglePoint) {
   rp::saveLinePlot(dir.file("with_lone.png"), {run}, fixed);
   run.y[99] = NAN;
   rp::saveLinePlot(dir.file("without.png"), {run}, fixed);
-  const cv::Mat with_lone = cv::imread(dir.file("with_lone.png")), without = cv::imread(dir.file("without.png"));
+  const cv::Mat with_lone = cv::imread(dir.file("with_lone.png")),
+                without = cv::imread(dir.file("without.png"));
   ASSERT_FALSE(with_lone.empty());
   ASSERT_FALSE(without.empty());
   const cv::Rect all(0, 0, with_lone.cols, with_lone.rows);
@@ -361,14 +361,16 @@ TEST(Plot, TitlesAndLabelsAreQuotedForGnuplot) {
   o.title = "it's a \"test\"; plot sin(x) \\n $d0 @ a_b^c {x}";
   o.x_label = "step'\nnext";
   o.y_label = "loss [`date`]";
-  rp::Series s{"o'clock \\ series", {0, 1, 2}, {1, 2, 3}}, t{"second; set output '/tmp/x.png'", {0, 1, 2}, {3, 2, 1}};
+  rp::Series s{"o'clock \\ series", {0, 1, 2}, {1, 2, 3}},
+      t{"second; set output '/tmp/x.png'", {0, 1, 2}, {3, 2, 1}};
   const std::string path = dir.file("it's here/quoted.png");
   rp::saveLinePlot(path, {s, t}, o);
   const cv::Mat img = cv::imread(path);
   ASSERT_FALSE(img.empty());
   EXPECT_GT(pixelsOf(img, kBlue), 50);
   EXPECT_GT(pixelsOf(img, kOrange), 50);
-  EXPECT_FALSE(fs::exists("/tmp/x.png") && fs::last_write_time("/tmp/x.png") > fs::last_write_time(path));
+  EXPECT_FALSE(fs::exists("/tmp/x.png") &&
+               fs::last_write_time("/tmp/x.png") > fs::last_write_time(path));
 }
 
 TEST(Plot, InvalidInputsThrow) {
@@ -447,8 +449,8 @@ TEST(Plot, GroupedBarChartAndManyLongLabels) {
   rp::PlotOptions o;
   o.title = "per-object success";
   o.y_label = "success rate";
-  rp::saveBarChart(dir.file("bars.png"), {"mug", "bowl", "box"},
-                   {{0.9, 0.5, 0.7}, {0.8, NAN, 0.6}}, {"panda", "widowx"}, o);
+  rp::saveBarChart(dir.file("bars.png"), {"mug", "bowl", "box"}, {{0.9, 0.5, 0.7}, {0.8, NAN, 0.6}},
+                   {"panda", "widowx"}, o);
   const cv::Mat bars = cv::imread(dir.file("bars.png"));
   ASSERT_FALSE(bars.empty());
   EXPECT_EQ(bars.size(), cv::Size(900, 560));
@@ -493,7 +495,8 @@ TEST(Plot, BarChartErrorBars) {
   }
   rp::saveBarChart(dir.file("plain.png"), columns, means, {"a", "b"}, o);
   rp::saveBarChart(dir.file("spread.png"), columns, means, {"a", "b"}, o, spread);
-  const cv::Mat plain = cv::imread(dir.file("plain.png")), with = cv::imread(dir.file("spread.png"));
+  const cv::Mat plain = cv::imread(dir.file("plain.png")),
+                with = cv::imread(dir.file("spread.png"));
   ASSERT_FALSE(plain.empty());
   ASSERT_FALSE(with.empty());
   EXPECT_EQ(with.size(), cv::Size(600, 400));
@@ -531,7 +534,7 @@ TEST(Plot, HistogramSingleAndOverlaid) {
   rp::saveHistogram(dir.file("h2.png"), {a, b}, 20, o);
   const cv::Mat h2 = cv::imread(dir.file("h2.png"));
   ASSERT_FALSE(h2.empty());
-  EXPECT_GT(pixelsOf(h2, kBlue), 100);    // outlines
+  EXPECT_GT(pixelsOf(h2, kBlue), 100);  // outlines
   EXPECT_GT(pixelsOf(h2, kOrange), 100);
   o.log_y = true;
   rp::saveHistogram(dir.file("h3.png"), {a, b}, 50, o);
@@ -568,7 +571,8 @@ TEST(Progress, LineShowsCountsRateAndEta) {
   EXPECT_NE(line.find("912/2000"), std::string::npos) << line;
   EXPECT_NE(line.find("45.6 %"), std::string::npos) << line;
   EXPECT_TRUE(std::regex_search(line, std::regex(R"([0-9.]+ obj/s)"))) << line;
-  EXPECT_TRUE(std::regex_search(line, std::regex(R"(ETA ([0-9]+h[0-9]{2}m|[0-9]+m[0-9]{2}s|[0-9]+s))")))
+  EXPECT_TRUE(
+      std::regex_search(line, std::regex(R"(ETA ([0-9]+h[0-9]{2}m|[0-9]+m[0-9]{2}s|[0-9]+s))")))
       << line;
   EXPECT_NE(line.find("loss 0.123"), std::string::npos) << line;
   EXPECT_EQ(line.find('\r'), std::string::npos);

@@ -34,10 +34,9 @@ TEST(CloudConversions, RoundTripDropsNaNs) {
 TEST(CloudConversions, ReadsOrganisedFloat64CloudsWithExtraFields) {
   sensor_msgs::PointCloud2 cloud;
   sensor_msgs::PointCloud2Modifier modifier(cloud);
-  modifier.setPointCloud2Fields(4, "x", 1, sensor_msgs::PointField::FLOAT64, "y", 1,
-                                sensor_msgs::PointField::FLOAT64, "z", 1,
-                                sensor_msgs::PointField::FLOAT64, "intensity", 1,
-                                sensor_msgs::PointField::FLOAT32);
+  modifier.setPointCloud2Fields(
+      4, "x", 1, sensor_msgs::PointField::FLOAT64, "y", 1, sensor_msgs::PointField::FLOAT64, "z", 1,
+      sensor_msgs::PointField::FLOAT64, "intensity", 1, sensor_msgs::PointField::FLOAT32);
   cloud.height = 2;
   cloud.width = 3;
   cloud.row_step = cloud.width * cloud.point_step;
@@ -120,8 +119,9 @@ TEST(CloudReader, LayoutsThatDoNotMatchTheDataAreRefusedBeforeAnyRead) {
 
   sensor_msgs::PointCloud2 huge_offset = xyzCloud(10);
   huge_offset.fields[0].offset = 0x7FFFFFF0u;
-  EXPECT_NE(readError(huge_offset).find("field 'x' (offset 2147483632, 4 bytes) ends past point_step 16"),
-            std::string::npos);
+  EXPECT_NE(
+      readError(huge_offset).find("field 'x' (offset 2147483632, 4 bytes) ends past point_step 16"),
+      std::string::npos);
 
   sensor_msgs::PointCloud2 past_step = xyzCloud(10);
   past_step.fields[2] = field("z", 4096, sensor_msgs::PointField::FLOAT64);
@@ -168,7 +168,8 @@ TEST(CloudReader, FieldsMustBeThereOnceAsFloats) {
 
   sensor_msgs::PointCloud2 bogus = xyzCloud(4);
   bogus.fields[0].datatype = 42;
-  EXPECT_EQ(readError(bogus), "field 'x' has datatype 42, which is not a sensor_msgs/PointField type");
+  EXPECT_EQ(readError(bogus),
+            "field 'x' has datatype 42, which is not a sensor_msgs/PointField type");
 
   sensor_msgs::PointCloud2 integer = xyzCloud(4);
   integer.fields[1].datatype = sensor_msgs::PointField::INT32;
@@ -182,7 +183,8 @@ TEST(CloudReader, BigEndianDataIsConverted) {
       0.5f, 7.0f;
   sensor_msgs::PointCloud2 cloud = conv::toPointCloud2(points, {});
   for (std::size_t i = 0; i + 4 <= cloud.data.size(); i += 4) {
-    std::reverse(cloud.data.begin() + static_cast<long>(i), cloud.data.begin() + static_cast<long>(i) + 4);
+    std::reverse(cloud.data.begin() + static_cast<long>(i),
+                 cloud.data.begin() + static_cast<long>(i) + 4);
   }
   cloud.is_bigendian = true;
   const Eigen::Matrix3Xf back = conv::fromPointCloud2(cloud);
@@ -195,9 +197,10 @@ TEST(CloudReader, BigEndianDataIsConverted) {
 TEST(CloudReader, PointsBeyondTheRangeAndCloudsBeyondTheSizeAreRefused) {
   Eigen::Matrix3Xf points = Eigen::Matrix3Xf::Constant(3, 5, 0.1f);
   points(1, 3) = 1e20f;  // finite, but no sensor sees it
-  EXPECT_NE(readError(conv::toPointCloud2(points, {})).find(
-                "point 3 (row 0, column 3) at (0.1, 1e+20, 0.1) lies beyond the limit of 100 m"),
-            std::string::npos);
+  EXPECT_NE(
+      readError(conv::toPointCloud2(points, {}))
+          .find("point 3 (row 0, column 3) at (0.1, 1e+20, 0.1) lies beyond the limit of 100 m"),
+      std::string::npos);
 
   // float64 beyond float's range would become inf and silently vanish: refused as well.
   sensor_msgs::PointCloud2 wide;
@@ -225,7 +228,8 @@ TEST(CloudReader, PointsBeyondTheRangeAndCloudsBeyondTheSizeAreRefused) {
 TEST(CloudReader, RandomLayoutsNeverReadOutOfBounds) {
   std::mt19937 rng(7);
   auto pick = [&](std::initializer_list<uint32_t> values) {
-    return *(values.begin() + std::uniform_int_distribution<std::size_t>(0, values.size() - 1)(rng));
+    return *(values.begin() +
+             std::uniform_int_distribution<std::size_t>(0, values.size() - 1)(rng));
   };
   int read = 0, refused = 0;
   for (int i = 0; i < 10000; ++i) {
@@ -236,15 +240,33 @@ TEST(CloudReader, RandomLayoutsNeverReadOutOfBounds) {
     const int mutations = static_cast<int>(rng() % 4);
     for (int m = 0; m < mutations; ++m) {
       switch (rng() % 9) {
-        case 0: cloud.width = pick({0, 65536, 0xFFFFFFFFu}); break;
-        case 1: cloud.height = pick({0, 65536, 0xFFFFFFFFu}); break;
-        case 2: cloud.point_step = pick({0, 1, 4, 8, 0xFFFFFFFFu}); break;
-        case 3: cloud.row_step = pick({0, 1, 15, 0xFFFFFFFFu}); break;
-        case 4: cloud.fields[rng() % 3].offset = pick({1, 9, 13, 4096, 0x7FFFFFF0u, 0xFFFFFFFFu}); break;
-        case 5: cloud.fields[rng() % 3].datatype = static_cast<uint8_t>(pick({0, 1, 5, 8, 9, 200})); break;
-        case 6: cloud.fields[rng() % 3].count = pick({0, 2, 0x40000000u, 0xFFFFFFFFu}); break;
-        case 7: cloud.fields[rng() % 3].name = pick({0, 1}) ? "x" : "w"; break;
-        default: cloud.data.resize(pick({0, 1, 15, 16, 4096})); break;
+        case 0:
+          cloud.width = pick({0, 65536, 0xFFFFFFFFu});
+          break;
+        case 1:
+          cloud.height = pick({0, 65536, 0xFFFFFFFFu});
+          break;
+        case 2:
+          cloud.point_step = pick({0, 1, 4, 8, 0xFFFFFFFFu});
+          break;
+        case 3:
+          cloud.row_step = pick({0, 1, 15, 0xFFFFFFFFu});
+          break;
+        case 4:
+          cloud.fields[rng() % 3].offset = pick({1, 9, 13, 4096, 0x7FFFFFF0u, 0xFFFFFFFFu});
+          break;
+        case 5:
+          cloud.fields[rng() % 3].datatype = static_cast<uint8_t>(pick({0, 1, 5, 8, 9, 200}));
+          break;
+        case 6:
+          cloud.fields[rng() % 3].count = pick({0, 2, 0x40000000u, 0xFFFFFFFFu});
+          break;
+        case 7:
+          cloud.fields[rng() % 3].name = pick({0, 1}) ? "x" : "w";
+          break;
+        default:
+          cloud.data.resize(pick({0, 1, 15, 16, 4096}));
+          break;
       }
     }
     if (cloud.data.size() == static_cast<std::size_t>(cloud.row_step) * cloud.height ||

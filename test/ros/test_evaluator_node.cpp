@@ -115,9 +115,10 @@ TEST_F(EvaluatorNodeTest, PathsAreConfinedAndNothingOfAFileComesBack) {
     return srv.response.message;
   };
   const std::string outside = "mesh_path is not under any configured mesh root (~mesh_roots)";
-  for (const std::string& path : std::vector<std::string>{
-           "/etc/shadow", "/etc/no_such_file", "/nonexistent/mug.obj", kAcronymDir + "/../../DESIGN.md",
-           kAcronymDir + "/../no_such.obj", "/proc/self/environ"}) {
+  for (const std::string& path :
+       std::vector<std::string>{"/etc/shadow", "/etc/no_such_file", "/nonexistent/mug.obj",
+                                kAcronymDir + "/../../DESIGN.md", kAcronymDir + "/../no_such.obj",
+                                "/proc/self/environ"}) {
     graspldm_ros::EvaluateGrasps srv = mugRequest(1);
     srv.request.mesh_path = path;
     EXPECT_EQ(message(srv), outside) << path;
@@ -132,8 +133,11 @@ TEST_F(EvaluatorNodeTest, PathsAreConfinedAndNothingOfAFileComesBack) {
   const std::string marker = "TOPSECRET_5f3a9c";
   for (const std::string name : {"secret.off", "secret.ply", "secret.stl", "secret"}) {
     const std::string path = (dir.path() / name).string();
-    std::ofstream(path) << (name == "secret.stl" ? "solid " : name == "secret.ply" ? "ply\n" : "OFF\n")
-                        << marker << " 1 0\n" << marker << "\n";
+    std::ofstream(path) << (name == "secret.stl"   ? "solid "
+                            : name == "secret.ply" ? "ply\n"
+                                                   : "OFF\n")
+                        << marker << " 1 0\n"
+                        << marker << "\n";
     graspldm_ros::EvaluateGrasps srv = mugRequest(1);
     srv.request.mesh_path = path;
     const std::string reply = message(srv);
@@ -148,7 +152,8 @@ TEST_F(EvaluatorNodeTest, PathsAreConfinedAndNothingOfAFileComesBack) {
   }
   graspldm_ros::EvaluateGrasps too_many = mugRequest(1);
   too_many.request.grasps.grasps.resize(10001, too_many.request.grasps.grasps[0]);
-  EXPECT_EQ(message(too_many), "10001 grasps is above the limit of 10000 per request (~max_grasps)");
+  EXPECT_EQ(message(too_many),
+            "10001 grasps is above the limit of 10000 per request (~max_grasps)");
 
   graspldm_ros::EvaluateGrasps good = mugRequest(2);
   ASSERT_TRUE(client_.call(good));

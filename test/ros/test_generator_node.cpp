@@ -40,7 +40,8 @@ class GeneratorNodeTest : public ::testing::Test {
     if (!missing.empty()) GTEST_SKIP() << missing;
     client_ = nh_.serviceClient<graspldm_ros::GenerateGrasps>("/generator/generate_grasps");
     ASSERT_TRUE(client_.waitForExistence(ros::Duration(60.0))) << "service did not come up";
-    markers_sub_ = nh_.subscribe("/generator/grasp_markers", 1, &GeneratorNodeTest::onMarkers, this);
+    markers_sub_ =
+        nh_.subscribe("/generator/grasp_markers", 1, &GeneratorNodeTest::onMarkers, this);
     grasps_sub_ = nh_.subscribe("/generator/grasps", 1, &GeneratorNodeTest::onGrasps, this);
   }
 
@@ -115,7 +116,8 @@ TEST_F(GeneratorNodeTest, TargetFrameTransformsTheSameGrasps) {
   // camera = world shifted 1 m along x and turned 90° about z (generator_node.test).
   Eigen::Isometry3d world_from_camera = Eigen::Isometry3d::Identity();
   world_from_camera.translation() = Eigen::Vector3d(1, 0, 0);
-  world_from_camera.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  world_from_camera.linear() =
+      Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   for (std::size_t i = 0; i < world.response.grasps.grasps.size(); ++i) {
     const Eigen::Isometry3d in_world = conv::fromPoseMsg(world.response.grasps.grasps[i].pose);
     const Eigen::Isometry3d in_camera = conv::fromPoseMsg(camera.response.grasps.grasps[i].pose);
@@ -130,7 +132,8 @@ TEST_F(GeneratorNodeTest, TargetFrameTransformsTheSameGrasps) {
 }
 
 TEST_F(GeneratorNodeTest, ObjectIdUsesTheLatestDetectedObjects) {
-  ros::Publisher pub = nh_.advertise<graspldm_ros::DetectedObjects>("/perception_node/objects", 1, true);
+  ros::Publisher pub =
+      nh_.advertise<graspldm_ros::DetectedObjects>("/perception_node/objects", 1, true);
   graspldm_ros::DetectedObjects objects;
   objects.header.frame_id = "world";
   objects.table_found = true;
@@ -172,7 +175,8 @@ TEST_F(GeneratorNodeTest, BadRequestsAreAnsweredWithAReason) {
   empty.request.object_id = -1;
   ASSERT_TRUE(client_.call(empty));
   EXPECT_FALSE(empty.response.success);
-  EXPECT_NE(empty.response.message.find("empty cloud"), std::string::npos) << empty.response.message;
+  EXPECT_NE(empty.response.message.find("empty cloud"), std::string::npos)
+      << empty.response.message;
 
   Eigen::Matrix3Xf nan(3, 200);
   nan.setConstant(std::numeric_limits<float>::quiet_NaN());
@@ -205,7 +209,8 @@ TEST_F(GeneratorNodeTest, HostileRequestsAreRefusedAndTheNodeKeepsServing) {
     return f;
   };
   auto refused = [&](graspldm_ros::GenerateGrasps srv, const std::string& expected) {
-    ASSERT_TRUE(client_.call(srv)) << "no answer: the node died on a request expecting " << expected;
+    ASSERT_TRUE(client_.call(srv))
+        << "no answer: the node died on a request expecting " << expected;
     EXPECT_FALSE(srv.response.success) << srv.response.message;
     EXPECT_NE(srv.response.message.find(expected), std::string::npos) << srv.response.message;
     EXPECT_TRUE(srv.response.grasps.grasps.empty());
@@ -269,7 +274,8 @@ TEST_F(GeneratorNodeTest, HostileRequestsAreRefusedAndTheNodeKeepsServing) {
   ASSERT_TRUE(client_.call(good));
   ASSERT_TRUE(good.response.success) << good.response.message;
   for (const auto& g : good.response.grasps.grasps) {
-    EXPECT_TRUE(std::isfinite(g.pose.position.x) && std::isfinite(g.width) && std::isfinite(g.confidence));
+    EXPECT_TRUE(std::isfinite(g.pose.position.x) && std::isfinite(g.width) &&
+                std::isfinite(g.confidence));
   }
 }
 
@@ -283,7 +289,8 @@ TEST_F(GeneratorNodeTest, ALongRequestDoesNotHoldOthersUpBeyondTheBusyTimeout) {
   std::thread worker([&] { long_ok = client_.call(long_request); });
   ros::WallDuration(0.5).sleep();  // the long one holds the model now
   graspldm_ros::GenerateGrasps quick = request(boxCloud(), 5);
-  ros::ServiceClient second = nh_.serviceClient<graspldm_ros::GenerateGrasps>("/generator/generate_grasps");
+  ros::ServiceClient second =
+      nh_.serviceClient<graspldm_ros::GenerateGrasps>("/generator/generate_grasps");
   const ros::WallTime start = ros::WallTime::now();
   ASSERT_TRUE(second.call(quick));
   const double waited = (ros::WallTime::now() - start).toSec();

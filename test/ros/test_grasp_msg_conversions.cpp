@@ -13,9 +13,9 @@ namespace {
 gc::Grasp randomGrasp(std::mt19937& rng) {
   std::normal_distribution<double> normal(0.0, 1.0);
   gc::Grasp g;
-  g.pose.linear() =
-      Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized()
-          .toRotationMatrix();
+  g.pose.linear() = Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng))
+                        .normalized()
+                        .toRotationMatrix();
   g.pose.translation() = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
   g.width = 0.04;
   g.confidence = 0.25;

@@ -15,7 +15,8 @@
 //                                              publish_rate Hz (default 20), freshly stamped.
 //                                              The .test files use this, so the test needs no
 //                                              Python message packages (rostopic pub, which
-//                                              view_gripper.launch uses, needs python3-sensor-msgs).
+//                                              view_gripper.launch uses, needs
+//                                              python3-sensor-msgs).
 #include <cmath>
 #include <string>
 #include <utility>
@@ -60,22 +61,26 @@ tf2::Vector3 vectorParam(const std::string& name) {
 }
 
 /// Waits until `target` ← `source` can be looked up (latest data), up to the deadline.
-bool waitForTransform(const std::string& target, const std::string& source, const ros::WallTime& deadline,
-                      std::string* error) {
+bool waitForTransform(const std::string& target, const std::string& source,
+                      const ros::WallTime& deadline, std::string* error) {
   while (ros::ok()) {
-    if (g_buffer->canTransform(target, source, ros::Time(0), ros::Duration(0.1), error)) return true;
+    if (g_buffer->canTransform(target, source, ros::Time(0), ros::Duration(0.1), error))
+      return true;
     if (ros::WallTime::now() > deadline) return false;
   }
   return false;
 }
 
 /// Looks up `source` in `target` (waiting up to the test's timeout); fails the test if absent.
-bool lookup(const std::string& target, const std::string& source, geometry_msgs::TransformStamped* out) {
-  static const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(doubleParam("timeout", 10.0));
+bool lookup(const std::string& target, const std::string& source,
+            geometry_msgs::TransformStamped* out) {
+  static const ros::WallTime deadline =
+      ros::WallTime::now() + ros::WallDuration(doubleParam("timeout", 10.0));
   std::string error;
   if (!waitForTransform(target, source, deadline, &error)) {
     ADD_FAILURE() << "no transform " << target << " <- " << source << " in tf: " << error
-                  << "\nframes known:\n" << g_buffer->allFramesAsString();
+                  << "\nframes known:\n"
+                  << g_buffer->allFramesAsString();
     return false;
   }
   *out = g_buffer->lookupTransform(target, source, ros::Time(0));
@@ -83,7 +88,8 @@ bool lookup(const std::string& target, const std::string& source, geometry_msgs:
 }
 
 tf2::Vector3 translation(const geometry_msgs::TransformStamped& t) {
-  return tf2::Vector3(t.transform.translation.x, t.transform.translation.y, t.transform.translation.z);
+  return tf2::Vector3(t.transform.translation.x, t.transform.translation.y,
+                      t.transform.translation.z);
 }
 
 tf2::Matrix3x3 rotation(const geometry_msgs::TransformStamped& t) {
@@ -91,7 +97,8 @@ tf2::Matrix3x3 rotation(const geometry_msgs::TransformStamped& t) {
   return tf2::Matrix3x3(tf2::Quaternion(q.x, q.y, q.z, q.w));
 }
 
-void expectNear(const tf2::Vector3& actual, const tf2::Vector3& expected, double tol, const std::string& what) {
+void expectNear(const tf2::Vector3& actual, const tf2::Vector3& expected, double tol,
+                const std::string& what) {
   EXPECT_NEAR(actual.x(), expected.x(), tol) << what;
   EXPECT_NEAR(actual.y(), expected.y(), tol) << what;
   EXPECT_NEAR(actual.z(), expected.z(), tol) << what;
@@ -102,8 +109,8 @@ void expectNear(const tf2::Vector3& actual, const tf2::Vector3& expected, double
 TEST(GripperTf, FingerFramesAtTheUrdfPositions) {
   const std::string base = stringParam("base_frame");
   const double tol = doubleParam("tolerance", 1e-6);
-  const std::vector<std::pair<std::string, std::string>> fingers{{"left_finger_frame", "expected_left_xyz"},
-                                                                 {"right_finger_frame", "expected_right_xyz"}};
+  const std::vector<std::pair<std::string, std::string>> fingers{
+      {"left_finger_frame", "expected_left_xyz"}, {"right_finger_frame", "expected_right_xyz"}};
   for (const auto& f : fingers) {
     const std::string frame = stringParam(f.first);
     const tf2::Vector3 expected = vectorParam(f.second);
@@ -143,8 +150,10 @@ TEST(GripperTf, TcpAtTheApproachDepth) {
   const double depth = doubleParam("tcp_depth", -1.0);
   ASSERT_GT(depth, 0.0) << "private parameter ~tcp_depth is not set";
   geometry_msgs::TransformStamped t;
-  if (lookup(base, tcp, &t)) expectNear(translation(t), vectorParam("expected_tcp_xyz"), tol, tcp + " in " + base);
-  if (lookup(grasp, tcp, &t)) expectNear(translation(t), tf2::Vector3(0, 0, depth), tol, tcp + " in " + grasp);
+  if (lookup(base, tcp, &t))
+    expectNear(translation(t), vectorParam("expected_tcp_xyz"), tol, tcp + " in " + base);
+  if (lookup(grasp, tcp, &t))
+    expectNear(translation(t), tf2::Vector3(0, 0, depth), tol, tcp + " in " + grasp);
 }
 
 TEST(GripperTf, GraspFrameFollowsTheProjectConvention) {
@@ -155,8 +164,10 @@ TEST(GripperTf, GraspFrameFollowsTheProjectConvention) {
   expectNear(translation(t), tf2::Vector3(0, 0, 0), 1e-9, grasp + " origin in " + base);
   const tf2::Matrix3x3 r = rotation(t);
   // Columns of R = the grasp frame's axes in the base frame.
-  expectNear(r.getColumn(0), vectorParam("expected_closing_axis"), 1e-6, "closing axis (x of " + grasp + ")");
-  expectNear(r.getColumn(2), vectorParam("expected_approach_axis"), 1e-6, "approach axis (z of " + grasp + ")");
+  expectNear(r.getColumn(0), vectorParam("expected_closing_axis"), 1e-6,
+             "closing axis (x of " + grasp + ")");
+  expectNear(r.getColumn(2), vectorParam("expected_approach_axis"), 1e-6,
+             "approach axis (z of " + grasp + ")");
 }
 
 int main(int argc, char** argv) {
@@ -180,13 +191,14 @@ int main(int argc, char** argv) {
   if (!joint_names.empty()) {
     joint_pub = nh.advertise<sensor_msgs::JointState>("joint_states", 10);
     const double rate = pnh.param("publish_rate", 20.0);
-    joint_timer = nh.createWallTimer(ros::WallDuration(1.0 / rate), [&](const ros::WallTimerEvent&) {
-      sensor_msgs::JointState msg;
-      msg.header.stamp = ros::Time::now();
-      msg.name = joint_names;
-      msg.position = joint_positions;
-      joint_pub.publish(msg);
-    });
+    joint_timer =
+        nh.createWallTimer(ros::WallDuration(1.0 / rate), [&](const ros::WallTimerEvent&) {
+          sensor_msgs::JointState msg;
+          msg.header.stamp = ros::Time::now();
+          msg.name = joint_names;
+          msg.position = joint_positions;
+          joint_pub.publish(msg);
+        });
   }
   ros::AsyncSpinner spinner(1);  // runs the joint state timer
   spinner.start();

@@ -95,7 +95,8 @@ TEST(NodeParams, UnknownNamesAreReportedWithTheKnownOnes) {
 TEST(ReplyText, BoundedValidUtf8) {
   namespace conv = graspldm_ros::conversions;
   EXPECT_EQ(conv::replyText("plain reply"), "plain reply");
-  EXPECT_EQ(conv::replyText(std::string(5000, 'f'), 100), std::string(100, 'f') + " [4900 bytes cut]");
+  EXPECT_EQ(conv::replyText(std::string(5000, 'f'), 100),
+            std::string(100, 'f') + " [4900 bytes cut]");
   // A multi-byte character is never cut in half; invalid bytes and controls become '?'.
   EXPECT_EQ(conv::replyText("ab\xc3\xbc", 3), "ab [2 bytes cut]");
   EXPECT_EQ(conv::replyText("a\xc3\xbc"), "a\xc3\xbc");

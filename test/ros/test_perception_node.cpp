@@ -1,5 +1,6 @@
-// rostest: perception_node seen from outside, on the simulated world (test/launch/perception_node.test)
-// or on a recorded bag (test/launch/bag_regression.test), plus its answers to bad input.
+// rostest: perception_node seen from outside, on the simulated world
+// (test/launch/perception_node.test) or on a recorded bag (test/launch/bag_regression.test), plus
+// its answers to bad input.
 //
 // Ground truth, per frame: the instance mask published (or recorded) with the depth image gives
 // each object's visible pixels; back-projected with the CameraInfo and the camera's tf, kept above
@@ -18,9 +19,9 @@
 //   frame_tolerance_xy   m, detected centroid vs object frame origin in x, y (0.03)
 //   table_band, voxel_leaf, min_cluster_size   the node's values (0.01, 0.003, 50)
 //   expected_objects     if >= 0, the number of objects the scene must show
-//   crafted_node         name of a second perception_node fed by this test ("" skips the bad-input test)
-//   crafted_prefix       its input namespace (/crafted): <prefix>/depth/image_raw, <prefix>/depth/camera_info
-//   timeout              s to wait for data (60)
+//   crafted_node         name of a second perception_node fed by this test ("" skips the bad-input
+//   test) crafted_prefix       its input namespace (/crafted): <prefix>/depth/image_raw,
+//   <prefix>/depth/camera_info timeout              s to wait for data (60)
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -99,7 +100,8 @@ struct Recorder {
     std::lock_guard<std::mutex> lock(mutex);
     std::vector<ros::Time> out;
     for (const auto& entry : objects) {
-      if (depth.count(entry.first) && mask.count(entry.first) && info.count(entry.first)) out.push_back(entry.first);
+      if (depth.count(entry.first) && mask.count(entry.first) && info.count(entry.first))
+        out.push_back(entry.first);
     }
     return out;
   }
@@ -112,8 +114,10 @@ struct VisibleObject {
 };
 
 /// Visible-surface centroids of the mask's objects in the world frame (see the file comment).
-std::vector<VisibleObject> visibleObjects(const sensor_msgs::Image& depth, const sensor_msgs::Image& mask,
-                                          const sensor_msgs::CameraInfo& info, const Eigen::Isometry3d& world_from_camera,
+std::vector<VisibleObject> visibleObjects(const sensor_msgs::Image& depth,
+                                          const sensor_msgs::Image& mask,
+                                          const sensor_msgs::CameraInfo& info,
+                                          const Eigen::Isometry3d& world_from_camera,
                                           double table_band, double leaf) {
   EXPECT_EQ(depth.encoding, sensor_msgs::image_encodings::TYPE_32FC1);
   EXPECT_EQ(mask.encoding, sensor_msgs::image_encodings::TYPE_32SC1);
@@ -126,9 +130,11 @@ std::vector<VisibleObject> visibleObjects(const sensor_msgs::Image& depth, const
       std::memcpy(&id, &mask.data[v * mask.step + 4 * u], 4);
       std::memcpy(&d, &depth.data[v * depth.step + 4 * u], 4);
       if (id <= 0 || !std::isfinite(d) || d <= 0.0f) continue;
-      const Eigen::Vector3d p = world_from_camera * Eigen::Vector3d((u - cx) * d / fx, (v - cy) * d / fy, d);
+      const Eigen::Vector3d p =
+          world_from_camera * Eigen::Vector3d((u - cx) * d / fx, (v - cy) * d / fy, d);
       if (p.z() < table_band) continue;
-      const std::array<long, 3> key = {static_cast<long>(std::floor(p.x() / leaf)), static_cast<long>(std::floor(p.y() / leaf)),
+      const std::array<long, 3> key = {static_cast<long>(std::floor(p.x() / leaf)),
+                                       static_cast<long>(std::floor(p.y() / leaf)),
                                        static_cast<long>(std::floor(p.z() / leaf))};
       auto& [sum, count] = voxels[id].try_emplace(key, Eigen::Vector3d::Zero(), 0).first->second;
       sum += p;
@@ -153,8 +159,10 @@ Eigen::Vector3d toEigen(const geometry_msgs::Point& p) { return {p.x, p.y, p.z};
 /// bag ends, so tf's own timeout could wait forever); the latest transform if that stamp never
 /// comes (the objects are at rest, so their latest pose is their pose then).
 Eigen::Isometry3d lookup(const std::string& frame, const ros::Time& stamp) {
-  const bool at_stamp = waitFor([&] { return g_buffer->canTransform(worldFrame(), frame, stamp); }, 2.0);
-  return tf2::transformToEigen(g_buffer->lookupTransform(worldFrame(), frame, at_stamp ? stamp : ros::Time(0)));
+  const bool at_stamp =
+      waitFor([&] { return g_buffer->canTransform(worldFrame(), frame, stamp); }, 2.0);
+  return tf2::transformToEigen(
+      g_buffer->lookupTransform(worldFrame(), frame, at_stamp ? stamp : ros::Time(0)));
 }
 
 TEST(PerceptionNode, DetectsTheVisibleObjectsAtTheirGroundTruthCentroids) {
@@ -168,8 +176,8 @@ TEST(PerceptionNode, DetectsTheVisibleObjectsAtTheirGroundTruthCentroids) {
   const int frames = param("frames", 3);
   const double timeout = param("timeout", 60.0);
   ASSERT_TRUE(waitFor([&] { return static_cast<int>(rec.complete().size()) >= frames; }, timeout))
-      << "fewer than " << frames << " frames with depth, mask, camera_info and " << objects_topic << " (got "
-      << rec.complete().size() << ", " << rec.objects.size() << " outputs)";
+      << "fewer than " << frames << " frames with depth, mask, camera_info and " << objects_topic
+      << " (got " << rec.complete().size() << ", " << rec.objects.size() << " outputs)";
 
   const double tolerance = param("centroid_tolerance", 0.01);
   const double frame_tolerance = param("frame_tolerance_xy", 0.03);
@@ -191,9 +199,12 @@ TEST(PerceptionNode, DetectsTheVisibleObjectsAtTheirGroundTruthCentroids) {
     }
     SCOPED_TRACE("frame at " + std::to_string(stamp.toSec()));
     const Eigen::Isometry3d world_from_camera = lookup(depth->header.frame_id, stamp);
-    std::vector<VisibleObject> truth = visibleObjects(*depth, *mask, *info, world_from_camera, band, leaf);
+    std::vector<VisibleObject> truth =
+        visibleObjects(*depth, *mask, *info, world_from_camera, band, leaf);
     truth.erase(std::remove_if(truth.begin(), truth.end(),
-                               [&](const VisibleObject& o) { return static_cast<int>(o.voxels) < min_voxels; }),
+                               [&](const VisibleObject& o) {
+                                 return static_cast<int>(o.voxels) < min_voxels;
+                               }),
                 truth.end());
     EXPECT_EQ(detected->header.frame_id, worldFrame());
     EXPECT_TRUE(detected->table_found) << detected->message;
@@ -206,19 +217,23 @@ TEST(PerceptionNode, DetectsTheVisibleObjectsAtTheirGroundTruthCentroids) {
     std::set<int> matched;
     for (const auto& object : detected->objects) {
       const Eigen::Vector3d c = toEigen(object.centroid);
-      const auto best = std::min_element(truth.begin(), truth.end(), [&](const VisibleObject& a, const VisibleObject& b) {
-        return (a.centroid - c).norm() < (b.centroid - c).norm();
-      });
+      const auto best = std::min_element(truth.begin(), truth.end(),
+                                         [&](const VisibleObject& a, const VisibleObject& b) {
+                                           return (a.centroid - c).norm() < (b.centroid - c).norm();
+                                         });
       const double error = (best->centroid - c).norm();
-      EXPECT_LT(error, tolerance) << "object " << object.id << " vs ground-truth object_" << best->id;
+      EXPECT_LT(error, tolerance) << "object " << object.id << " vs ground-truth object_"
+                                  << best->id;
       EXPECT_TRUE(matched.insert(best->id).second) << "two detections matched object_" << best->id;
       const std::string frame = "object_" + std::to_string(best->id);
       const Eigen::Vector3d origin = lookup(frame, stamp).translation();
       const double xy = (origin - c).head<2>().norm();
       EXPECT_LT(xy, frame_tolerance) << "object " << object.id << " vs tf frame " << frame;
       EXPECT_GT(object.cloud.width * object.cloud.height, 0u);
-      std::printf("  %s: %zu voxels, centroid error %.2f mm (visible surface), %.1f mm from the frame origin in x,y\n",
-                  frame.c_str(), best->voxels, 1000 * error, 1000 * xy);
+      std::printf(
+          "  %s: %zu voxels, centroid error %.2f mm (visible surface), %.1f mm from the frame "
+          "origin in x,y\n",
+          frame.c_str(), best->voxels, 1000 * error, 1000 * xy);
     }
     ++checked;
   }
@@ -249,7 +264,8 @@ struct CraftedCamera {
   static constexpr std::uint32_t kWidth = 160, kHeight = 120;
   static constexpr double kF = 135.0;
 
-  static sensor_msgs::CameraInfo info(const ros::Time& stamp, std::uint32_t w = kWidth, std::uint32_t h = kHeight) {
+  static sensor_msgs::CameraInfo info(const ros::Time& stamp, std::uint32_t w = kWidth,
+                                      std::uint32_t h = kHeight) {
     sensor_msgs::CameraInfo i;
     i.header.stamp = stamp;
     i.header.frame_id = "crafted_camera";
@@ -261,8 +277,8 @@ struct CraftedCamera {
     return i;
   }
 
-  static sensor_msgs::Image depth(const ros::Time& stamp, std::uint32_t w = kWidth, std::uint32_t h = kHeight,
-                                  bool all_invalid = false) {
+  static sensor_msgs::Image depth(const ros::Time& stamp, std::uint32_t w = kWidth,
+                                  std::uint32_t h = kHeight, bool all_invalid = false) {
     sensor_msgs::Image m;
     m.header.stamp = stamp;
     m.header.frame_id = "crafted_camera";
@@ -275,7 +291,8 @@ struct CraftedCamera {
     for (std::uint32_t v = 0; v < h; ++v) {
       for (std::uint32_t u = 0; u < w; ++u) {
         const bool box = std::abs(u - w / 2.0) < half && std::abs(v - h / 2.0) < half;
-        const float d = all_invalid ? std::numeric_limits<float>::quiet_NaN() : (box ? 0.45f : 0.5f);
+        const float d =
+            all_invalid ? std::numeric_limits<float>::quiet_NaN() : (box ? 0.45f : 0.5f);
         std::memcpy(&m.data[v * m.step + 4 * u], &d, 4);
       }
     }
@@ -285,7 +302,8 @@ struct CraftedCamera {
 
 TEST(PerceptionNode, BadInputGivesAWarningAndNoOutputNeverACrash) {
   const std::string node = param<std::string>("crafted_node", "");
-  if (node.empty()) GTEST_SKIP() << "no crafted_node: the bad-input test runs in perception_node.test";
+  if (node.empty())
+    GTEST_SKIP() << "no crafted_node: the bad-input test runs in perception_node.test";
   const std::string prefix = param<std::string>("crafted_prefix", "/crafted");
   ros::NodeHandle nh;
   RosoutWatcher watcher;
@@ -294,7 +312,8 @@ TEST(PerceptionNode, BadInputGivesAWarningAndNoOutputNeverACrash) {
   Recorder rec;
   ros::Subscriber out_sub = nh.subscribe(node + "/objects", 20, &Recorder::onObjects, &rec);
   ros::Publisher image_pub = nh.advertise<sensor_msgs::Image>(prefix + "/depth/image_raw", 10);
-  ros::Publisher info_pub = nh.advertise<sensor_msgs::CameraInfo>(prefix + "/depth/camera_info", 10);
+  ros::Publisher info_pub =
+      nh.advertise<sensor_msgs::CameraInfo>(prefix + "/depth/camera_info", 10);
 
   // world <- crafted_camera: optical z pointing down, 0.5 m above the workspace centre.
   tf2_ros::StaticTransformBroadcaster static_tf;
@@ -307,9 +326,12 @@ TEST(PerceptionNode, BadInputGivesAWarningAndNoOutputNeverACrash) {
   t.child_frame_id = "crafted_camera";
   static_tf.sendTransform(t);
 
-  ASSERT_TRUE(waitFor([&] { return image_pub.getNumSubscribers() > 0 && info_pub.getNumSubscribers() > 0 &&
-                                   out_sub.getNumPublishers() > 0 && log_sub.getNumPublishers() > 0; },
-                      param("timeout", 60.0)))
+  ASSERT_TRUE(waitFor(
+      [&] {
+        return image_pub.getNumSubscribers() > 0 && info_pub.getNumSubscribers() > 0 &&
+               out_sub.getNumPublishers() > 0 && log_sub.getNumPublishers() > 0;
+      },
+      param("timeout", 60.0)))
       << node << " does not subscribe to " << prefix << "/depth/*";
   ros::WallDuration(0.5).sleep();  // let the node's tf listener see the static transform
 
@@ -345,7 +367,8 @@ TEST(PerceptionNode, BadInputGivesAWarningAndNoOutputNeverACrash) {
   unknown_info.header.frame_id = "no_such_frame";
   send(unknown_frame, unknown_info, false);
   // Every pixel invalid.
-  send(CraftedCamera::depth(stamp, CraftedCamera::kWidth, CraftedCamera::kHeight, true), info, false);
+  send(CraftedCamera::depth(stamp, CraftedCamera::kWidth, CraftedCamera::kHeight, true), info,
+       false);
   // Unusable intrinsics (fx = 0).
   sensor_msgs::CameraInfo zero_f = info;
   zero_f.K[0] = 0.0;
@@ -353,14 +376,24 @@ TEST(PerceptionNode, BadInputGivesAWarningAndNoOutputNeverACrash) {
   // Good frames again (the synchroniser may hold the last pair until a newer one arrives).
   for (int i = 0; i < 4; ++i) send(CraftedCamera::depth(stamp), info, true);
 
-  const std::vector<std::string> expected_warnings = {"encoding 'rgb8'", "its CameraInfo says 160x120", "malformed",
-                                                      "no transform", "no valid pixel", "unusable CameraInfo"};
-  waitFor([&] {
-    return std::all_of(expected_warnings.begin(), expected_warnings.end(), [&](const std::string& w) { return watcher.has(w); });
-  }, 10.0);
-  for (const std::string& w : expected_warnings) EXPECT_TRUE(watcher.has(w)) << "no WARN from " << node << " containing '" << w << "'";
+  const std::vector<std::string> expected_warnings = {
+      "encoding 'rgb8'", "its CameraInfo says 160x120", "malformed", "no transform",
+      "no valid pixel",  "unusable CameraInfo"};
+  waitFor(
+      [&] {
+        return std::all_of(expected_warnings.begin(), expected_warnings.end(),
+                           [&](const std::string& w) { return watcher.has(w); });
+      },
+      10.0);
+  for (const std::string& w : expected_warnings)
+    EXPECT_TRUE(watcher.has(w)) << "no WARN from " << node << " containing '" << w << "'";
 
-  ASSERT_TRUE(waitFor([&] { std::lock_guard<std::mutex> lock(rec.mutex); return rec.objects.size() >= 2; }, 10.0))
+  ASSERT_TRUE(waitFor(
+      [&] {
+        std::lock_guard<std::mutex> lock(rec.mutex);
+        return rec.objects.size() >= 2;
+      },
+      10.0))
       << "no output for the good frames";
   std::lock_guard<std::mutex> lock(rec.mutex);
   for (const auto& [out_stamp, msg] : rec.objects) {
@@ -382,14 +415,16 @@ TEST(PerceptionNode, PublishesTheHoleFilledObstacleCloudBeforeTheObjectsOfTheSam
   // with the stamp of the DetectedObjects of that image.
   ros::NodeHandle nh, pnh("~");
   const std::string topic = pnh.param<std::string>("obstacle_topic", "");
-  if (topic.empty()) GTEST_SKIP() << "~obstacle_topic not set (this launch file runs no obstacle cloud)";
+  if (topic.empty())
+    GTEST_SKIP() << "~obstacle_topic not set (this launch file runs no obstacle cloud)";
   std::mutex mutex;
   std::map<ros::Time, sensor_msgs::PointCloud2::ConstPtr> clouds;
   std::map<ros::Time, graspldm_ros::DetectedObjects::ConstPtr> objects;
-  ros::Subscriber a = nh.subscribe<sensor_msgs::PointCloud2>(topic, 10, [&](const sensor_msgs::PointCloud2::ConstPtr& m) {
-    std::lock_guard<std::mutex> lock(mutex);
-    clouds[m->header.stamp] = m;
-  });
+  ros::Subscriber a = nh.subscribe<sensor_msgs::PointCloud2>(
+      topic, 10, [&](const sensor_msgs::PointCloud2::ConstPtr& m) {
+        std::lock_guard<std::mutex> lock(mutex);
+        clouds[m->header.stamp] = m;
+      });
   ros::Subscriber b = nh.subscribe<graspldm_ros::DetectedObjects>(
       pnh.param<std::string>("objects_topic", "/perception_node/objects"), 10,
       [&](const graspldm_ros::DetectedObjects::ConstPtr& m) {
@@ -397,16 +432,19 @@ TEST(PerceptionNode, PublishesTheHoleFilledObstacleCloudBeforeTheObjectsOfTheSam
         objects[m->header.stamp] = m;
       });
   ros::Time matched;
-  ASSERT_TRUE(waitFor([&] {
-    std::lock_guard<std::mutex> lock(mutex);
-    for (const auto& [stamp, msg] : objects) {
-      if (clouds.count(stamp)) {
-        matched = stamp;
-        return true;
-      }
-    }
-    return false;
-  }, 30.0)) << "no " << topic << " with the stamp of an objects message";
+  ASSERT_TRUE(waitFor(
+      [&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        for (const auto& [stamp, msg] : objects) {
+          if (clouds.count(stamp)) {
+            matched = stamp;
+            return true;
+          }
+        }
+        return false;
+      },
+      30.0))
+      << "no " << topic << " with the stamp of an objects message";
   std::lock_guard<std::mutex> lock(mutex);
   const sensor_msgs::PointCloud2& cloud = *clouds[matched];
   const graspldm_ros::DetectedObjects& det = *objects[matched];

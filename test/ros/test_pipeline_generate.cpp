@@ -65,7 +65,9 @@ TEST_F(PipelineTest, TopGraspsOfADetectedObjectSucceed) {
   const ros::WallTime seen_deadline = ros::WallTime::now() + ros::WallDuration(10.0);
   do {
     ASSERT_TRUE(generate_.call(srv));
-    if (srv.response.success || srv.response.message.find("no DetectedObjects arrived yet") == std::string::npos) break;
+    if (srv.response.success ||
+        srv.response.message.find("no DetectedObjects arrived yet") == std::string::npos)
+      break;
     ros::WallDuration(0.25).sleep();
   } while (ros::WallTime::now() < seen_deadline);
   ASSERT_TRUE(srv.response.success) << srv.response.message;
@@ -89,8 +91,8 @@ TEST_F(PipelineTest, TopGraspsOfADetectedObjectSucceed) {
   double best = std::numeric_limits<double>::infinity();
   const Eigen::Vector3d centroid(target->centroid.x, target->centroid.y, target->centroid.z);
   for (const auto& n : names) {
-    const Eigen::Isometry3d pose = tf2::transformToEigen(
-        buffer.lookupTransform("world", n, ros::Time(0), ros::Duration(5.0)));
+    const Eigen::Isometry3d pose =
+        tf2::transformToEigen(buffer.lookupTransform("world", n, ros::Time(0), ros::Duration(5.0)));
     const double d = (pose.translation() - centroid).head<2>().norm();
     if (d < best) {
       best = d;

@@ -75,8 +75,8 @@ std::string joined(const std::vector<std::string>& lines) {
 TEST_F(SimPickTest, OneRoundPicksAndRemovesObjects) {
   std::string done;
   const std::vector<std::string> lines = waitForDone(done);
-  ASSERT_FALSE(done.empty()) << "no outcome line within " << timeout_ << " s; status:"
-                             << joined(lines);
+  ASSERT_FALSE(done.empty()) << "no outcome line within " << timeout_
+                             << " s; status:" << joined(lines);
 
   // "pick pipeline done: 1 round(s), K/M objects picked in A attempt(s): GSR x %, DR y %"
   const std::regex done_re(

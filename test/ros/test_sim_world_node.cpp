@@ -92,7 +92,8 @@ std::vector<std::string> objectsParam() {
 
 ros::Time latestStamp(const std::string& frame) {
   try {
-    return g_buffer->lookupTransform(param("world_frame", std::string("world")), frame, ros::Time(0))
+    return g_buffer
+        ->lookupTransform(param("world_frame", std::string("world")), frame, ros::Time(0))
         .header.stamp;
   } catch (const tf2::TransformException&) {
     return ros::Time(0);
@@ -138,7 +139,8 @@ TEST(SimWorldNode, PublishesDepthAndCameraInfoWithEqualStampsAtTheRate) {
   EXPECT_EQ(image.width, 640u);
   EXPECT_EQ(image.height, 480u);
   EXPECT_EQ(image.step, 640u * 4u);
-  EXPECT_EQ(image.header.frame_id, param("camera_frame", std::string("camera_depth_optical_frame")));
+  EXPECT_EQ(image.header.frame_id,
+            param("camera_frame", std::string("camera_depth_optical_frame")));
   // The centre pixel sees the table or an object 0.4–0.9 m away.
   float centre = 0;
   std::memcpy(&centre, &image.data[(240 * 640 + 320) * 4], sizeof(float));
@@ -179,7 +181,8 @@ TEST(SimWorldNode, PublishesDepthAndCameraInfoWithEqualStampsAtTheRate) {
 TEST(SimWorldNode, TfHasTheCameraAndTheObjects) {
   const std::string world = param("world_frame", std::string("world"));
   const std::string camera = param("camera_frame", std::string("camera_depth_optical_frame"));
-  ASSERT_TRUE(g_buffer->canTransform(world, camera, ros::Time(0), ros::Duration(param("timeout", 30.0))));
+  ASSERT_TRUE(
+      g_buffer->canTransform(world, camera, ros::Time(0), ros::Duration(param("timeout", 30.0))));
   const geometry_msgs::TransformStamped t = g_buffer->lookupTransform(world, camera, ros::Time(0));
   std::vector<double> xyz;
   ASSERT_TRUE(ros::param::get("~expected_camera_xyz", xyz) && xyz.size() == 3);
@@ -207,7 +210,8 @@ TEST(SimWorldNode, TfHasTheCameraAndTheObjects) {
 TEST(SimWorldNode, ResetAndRemoveServices) {
   ros::NodeHandle nh;
   ros::ServiceClient reset = nh.serviceClient<graspldm_ros::ResetScene>(node() + "/reset_scene");
-  ros::ServiceClient remove = nh.serviceClient<graspldm_ros::RemoveObject>(node() + "/remove_object");
+  ros::ServiceClient remove =
+      nh.serviceClient<graspldm_ros::RemoveObject>(node() + "/remove_object");
   ASSERT_TRUE(reset.waitForExistence(ros::Duration(param("timeout", 30.0))));
   ASSERT_TRUE(remove.waitForExistence(ros::Duration(5.0)));
 
@@ -223,7 +227,8 @@ TEST(SimWorldNode, ResetAndRemoveServices) {
   bad_count.request.num_objects = 21;
   ASSERT_TRUE(reset.call(bad_count));
   EXPECT_FALSE(bad_count.response.success);
-  EXPECT_NE(bad_count.response.message.find("[1, 20]"), std::string::npos) << bad_count.response.message;
+  EXPECT_NE(bad_count.response.message.find("[1, 20]"), std::string::npos)
+      << bad_count.response.message;
   EXPECT_EQ(objectsParam(), before);
 
   // Seed 3, default type (packed) and count (5).
@@ -237,7 +242,8 @@ TEST(SimWorldNode, ResetAndRemoveServices) {
   EXPECT_EQ(objectsParam(), srv.response.object_names);
   const std::vector<std::string> names = srv.response.object_names;
   for (const std::string& name : names) {
-    EXPECT_TRUE(g_buffer->canTransform("world", name, ros::Time::now(), ros::Duration(5.0))) << name;
+    EXPECT_TRUE(g_buffer->canTransform("world", name, ros::Time::now(), ros::Duration(5.0)))
+        << name;
   }
 
   // Remove one: success, ~objects shrinks, its tf stops while another keeps updating.
@@ -270,7 +276,8 @@ TEST(SimWorldNode, ResetAndRemoveServices) {
 TEST(SimWorldNode, ExecuteGraspPicksASingleObjectAtItsTfPose) {
   ros::NodeHandle nh;
   ros::ServiceClient reset = nh.serviceClient<graspldm_ros::ResetScene>(node() + "/reset_scene");
-  ros::ServiceClient execute = nh.serviceClient<graspldm_ros::ExecuteGrasp>(node() + "/execute_grasp");
+  ros::ServiceClient execute =
+      nh.serviceClient<graspldm_ros::ExecuteGrasp>(node() + "/execute_grasp");
   ASSERT_TRUE(reset.waitForExistence(ros::Duration(param("timeout", 30.0))));
   ASSERT_TRUE(execute.waitForExistence(ros::Duration(5.0)));
   // A single object low enough for a grasp at its centroid (the palm clears a top less than
@@ -288,7 +295,8 @@ TEST(SimWorldNode, ExecuteGraspPicksASingleObjectAtItsTfPose) {
     ASSERT_EQ(srv.response.object_names.size(), 1u);
     const std::string candidate = srv.response.object_names[0];
     const ros::Time after_reset = ros::Time::now();
-    ASSERT_TRUE(g_buffer->canTransform(world, candidate, after_reset, ros::Duration(5.0))) << candidate;
+    ASSERT_TRUE(g_buffer->canTransform(world, candidate, after_reset, ros::Duration(5.0)))
+        << candidate;
     // The latest pose (a lookup at after_reset could interpolate with the previous scene's frame).
     object = tf2::transformToEigen(g_buffer->lookupTransform(world, candidate, ros::Time(0)));
     if (object.translation().z() < 0.035) name = candidate;

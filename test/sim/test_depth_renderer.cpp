@@ -36,7 +36,8 @@ Eigen::Isometry3d translation(double x, double y, double z) {
 SceneMesh planeThrough(std::int32_t id, const Eigen::Vector3d& point, const Eigen::Vector3d& normal,
                        double half_extent = 5.0) {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), normal).toRotationMatrix();
+  pose.linear() =
+      Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), normal).toRotationMatrix();
   pose.translation() = point;
   return gs::makePlane(id, pose, half_extent);
 }
@@ -118,11 +119,14 @@ TEST(PinholeCamera, LookAtBuildsOpticalFrame) {
   // Target straight ahead on the optical axis.
   EXPECT_TRUE((camera_from_world * target).isApprox(Eigen::Vector3d(0, 0, 1), 1e-12));
   // World up appears as −y (image up); looking along −x, right = forward × up = −x × z = +y.
-  EXPECT_TRUE((camera_from_world.linear() * Eigen::Vector3d::UnitZ()).isApprox(-Eigen::Vector3d::UnitY(), 1e-12));
-  EXPECT_TRUE((camera_from_world.linear() * Eigen::Vector3d::UnitY()).isApprox(Eigen::Vector3d::UnitX(), 1e-12));
+  EXPECT_TRUE((camera_from_world.linear() * Eigen::Vector3d::UnitZ())
+                  .isApprox(-Eigen::Vector3d::UnitY(), 1e-12));
+  EXPECT_TRUE((camera_from_world.linear() * Eigen::Vector3d::UnitY())
+                  .isApprox(Eigen::Vector3d::UnitX(), 1e-12));
   EXPECT_NEAR(camera_from_world.linear().determinant(), 1.0, 1e-12);
   EXPECT_THROW(gs::lookAt(eye, eye), std::invalid_argument);
-  EXPECT_THROW(gs::lookAt(Eigen::Vector3d(0, 0, 1), Eigen::Vector3d::Zero()), std::invalid_argument);
+  EXPECT_THROW(gs::lookAt(Eigen::Vector3d(0, 0, 1), Eigen::Vector3d::Zero()),
+               std::invalid_argument);
 }
 
 TEST(PinholeCamera, GigaSideViewMatchesReference) {
@@ -152,7 +156,8 @@ TEST(PinholeCamera, SphereViewpointStraightDownIsDefined) {
   view.azimuth = 0.3;
   const Eigen::Isometry3d camera_from_world = view.cameraFromWorld();
   EXPECT_TRUE(camera_from_world.linear().isUnitary(1e-12));
-  EXPECT_TRUE((camera_from_world.linear() * -Eigen::Vector3d::UnitZ()).isApprox(Eigen::Vector3d::UnitZ(), 1e-12));
+  EXPECT_TRUE((camera_from_world.linear() * -Eigen::Vector3d::UnitZ())
+                  .isApprox(Eigen::Vector3d::UnitZ(), 1e-12));
   // Continuous with a slightly tilted view.
   gs::SphereViewpoint tilted = view;
   tilted.polar = 1e-6;
@@ -192,9 +197,11 @@ TEST(DepthRenderer, TiltedPlaneMatchesRayIntersection) {
   DepthRenderer renderer(k);
   const Eigen::Vector3d point(0.03, -0.02, 0.6);
   const Eigen::Vector3d normal =
-      (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(-0.35, Eigen::Vector3d::UnitY()) *
-       -Eigen::Vector3d::UnitZ()).normalized();
-  const cv::Mat depth = renderer.renderDepth({planeThrough(1, point, normal)}, Eigen::Isometry3d::Identity());
+      (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitX()) *
+       Eigen::AngleAxisd(-0.35, Eigen::Vector3d::UnitY()) * -Eigen::Vector3d::UnitZ())
+          .normalized();
+  const cv::Mat depth =
+      renderer.renderDepth({planeThrough(1, point, normal)}, Eigen::Isometry3d::Identity());
   double max_error = 0;
   for (int v = 0; v < depth.rows; ++v) {
     for (int u = 0; u < depth.cols; ++u) {
@@ -245,8 +252,8 @@ TEST(DepthRenderer, SphereMatchesRaySphereDepth) {
   DepthRenderer renderer(k);
   const Eigen::Vector3d centre(0.02, -0.01, 0.5);
   const double radius = 0.1;
-  const std::vector<SceneMesh> scene = {
-      gs::testing::sceneMesh(9, Eigen::Isometry3d(Eigen::Translation3d(centre)), gs::testing::icosphere(radius, 5))};
+  const std::vector<SceneMesh> scene = {gs::testing::sceneMesh(
+      9, Eigen::Isometry3d(Eigen::Translation3d(centre)), gs::testing::icosphere(radius, 5))};
   cv::Mat depth, mask;
   renderer.render(scene, Eigen::Isometry3d::Identity(), depth, &mask);
   int interior = 0, exterior = 0;
@@ -324,7 +331,8 @@ TEST(DepthRenderer, MaskIdsAndOcclusion) {
 
 TEST(DepthRenderer, TriangleCrossingNearPlaneIsClipped) {
   // One big triangle in the plane z = 0.15 + 1.5·x, one vertex far behind the camera.
-  // Depth along image column u: z(u) = 0.15 / (1 − 1.5·(u − cx)/fx), below z_near = 0.1 for u < 140.
+  // Depth along image column u: z(u) = 0.15 / (1 − 1.5·(u − cx)/fx), below z_near = 0.1 for u <
+  // 140.
   const CameraIntrinsics k;
   DepthRenderer renderer(k);
   SceneMesh tri;
@@ -355,7 +363,8 @@ TEST(DepthRenderer, TriangleCrossingNearPlaneIsClipped) {
         const double expected = 0.15 / (1.0 - 1.5 * (u - k.cx) / k.fx);
         const float d = depth.at<float>(v, u);
         if (expected < 0.1 - 1e-4) {
-          ASSERT_TRUE(std::isnan(d)) << "mesh " << mesh.id << ": drew clipped pixel " << u << "," << v;
+          ASSERT_TRUE(std::isnan(d))
+              << "mesh " << mesh.id << ": drew clipped pixel " << u << "," << v;
           ASSERT_EQ(mask.at<std::int32_t>(v, u), 0);
           ++clipped;
         } else if (expected > 0.1 + 1e-4) {
@@ -376,7 +385,8 @@ TEST(DepthRenderer, ObjectBehindCameraIsNotDrawn) {
   DepthRenderer renderer(k);
   const std::vector<SceneMesh> scene = {
       gs::testing::sceneMesh(2, translation(0, 0, -0.5), gs::testing::icosphere(0.2, 3)),
-      gs::testing::sceneMesh(3, translation(0.1, 0.05, -0.05), gs::testing::box({0.04, 0.04, 0.04}, 2))};
+      gs::testing::sceneMesh(3, translation(0.1, 0.05, -0.05),
+                             gs::testing::box({0.04, 0.04, 0.04}, 2))};
   cv::Mat depth, mask;
   renderer.render(scene, Eigen::Isometry3d::Identity(), depth, &mask);
   EXPECT_EQ(countNaN(depth), 640 * 480);
@@ -389,15 +399,19 @@ TEST(DepthRenderer, NothingBeyondFarPlaneOrBeforeNearPlane) {
   options.z_near = 0.2;
   options.z_far = 1.0;
   DepthRenderer renderer(k, options);
-  EXPECT_EQ(countNaN(renderer.renderDepth({gs::makePlane(1, translation(0, 0, 1.01))}, Eigen::Isometry3d::Identity())),
+  EXPECT_EQ(countNaN(renderer.renderDepth({gs::makePlane(1, translation(0, 0, 1.01))},
+                                          Eigen::Isometry3d::Identity())),
             640 * 480);
-  EXPECT_EQ(countNaN(renderer.renderDepth({gs::makePlane(1, translation(0, 0, 0.19))}, Eigen::Isometry3d::Identity())),
+  EXPECT_EQ(countNaN(renderer.renderDepth({gs::makePlane(1, translation(0, 0, 0.19))},
+                                          Eigen::Isometry3d::Identity())),
             640 * 480);
-  EXPECT_EQ(countNaN(renderer.renderDepth({gs::makePlane(1, translation(0, 0, 0.99))}, Eigen::Isometry3d::Identity())),
+  EXPECT_EQ(countNaN(renderer.renderDepth({gs::makePlane(1, translation(0, 0, 0.99))},
+                                          Eigen::Isometry3d::Identity())),
             0);
   options.z_far = std::numeric_limits<double>::infinity();
   DepthRenderer unlimited(k, options);
-  EXPECT_EQ(countNaN(unlimited.renderDepth({gs::makePlane(1, translation(0, 0, 50.0), 100.0)}, Eigen::Isometry3d::Identity())),
+  EXPECT_EQ(countNaN(unlimited.renderDepth({gs::makePlane(1, translation(0, 0, 50.0), 100.0)},
+                                           Eigen::Isometry3d::Identity())),
             0);
 }
 
@@ -460,12 +474,14 @@ TEST(DepthRenderer, SharedEdgesHaveNoCracksAndNoOverlap) {
         for (int i = 0; i < 4 && inside; ++i) {
           const Eigen::Vector2d& s = screen[i];
           const Eigen::Vector2d& e = screen[(i + 1) % 4];
-          const double signed_distance = cross(s, e, p) / (e - s).norm() * (orientation > 0 ? 1 : -1);
+          const double signed_distance =
+              cross(s, e, p) / (e - s).norm() * (orientation > 0 ? 1 : -1);
           inside = signed_distance > 0.01;
         }
         const bool in_a = mask_a.at<std::int32_t>(v, u) != 0;
         const bool in_b = mask_b.at<std::int32_t>(v, u) != 0;
-        ASSERT_FALSE(in_a && in_b) << "trial " << trial << ": pixel " << u << "," << v << " drawn twice";
+        ASSERT_FALSE(in_a && in_b)
+            << "trial " << trial << ": pixel " << u << "," << v << " drawn twice";
         if (inside) {
           ++total_inside;
           ASSERT_TRUE(in_a || in_b) << "trial " << trial << ": crack at " << u << "," << v;
@@ -543,7 +559,8 @@ TEST(DepthRenderer, CameraInsideClosedRoomSeesEveryPixel) {
                         .toRotationMatrix();
     room.translation() = Eigen::Vector3d(0.1 * trial, -0.2, 0.15);
     cv::Mat depth;
-    renderer.render({gs::testing::sceneMesh(1, room, gs::testing::box(half, 3))}, Eigen::Isometry3d::Identity(), depth);
+    renderer.render({gs::testing::sceneMesh(1, room, gs::testing::box(half, 3))},
+                    Eigen::Isometry3d::Identity(), depth);
     const Eigen::Isometry3d camera_in_room = room.inverse();
     double max_error = 0;
     for (int v = 0; v < k.height; ++v) {
@@ -571,7 +588,8 @@ TEST(DepthRenderer, ClosedMeshHasNoHolesAnywhere) {
   const CameraIntrinsics k;
   DepthRenderer renderer(k);
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.linear() = (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(0.8, Eigen::Vector3d::UnitY()))
+  pose.linear() = (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX()) *
+                   Eigen::AngleAxisd(0.8, Eigen::Vector3d::UnitY()))
                       .toRotationMatrix();
   pose.translation() = Eigen::Vector3d(0.01, 0.02, 0.45);
   cv::Mat depth, mask;
@@ -665,7 +683,8 @@ cv::Mat constantImage(float value, int rows = 480, int cols = 640) {
 TEST(DepthNoise, NamesRoundTripAndUnknownNameThrows) {
   const auto& names = gs::depthNoiseModelNames();
   ASSERT_EQ(names.size(), 6u);
-  for (const std::string& name : names) EXPECT_EQ(gs::toString(gs::parseDepthNoiseModel(name)), name);
+  for (const std::string& name : names)
+    EXPECT_EQ(gs::toString(gs::parseDepthNoiseModel(name)), name);
   try {
     gs::parseDepthNoiseModel("gaussian");
     FAIL() << "no exception";
@@ -801,13 +820,16 @@ TEST(DepthNoise, BlurKeepsPlanes) {
   const cv::Mat flat = DepthNoise("blur", 0).noisy(constantImage(0.5f));
   double flat_error = 0;
   for (int v = 0; v < flat.rows; ++v)
-    for (int u = 0; u < flat.cols; ++u) flat_error = std::max(flat_error, std::abs(flat.at<float>(v, u) - 0.5));
+    for (int u = 0; u < flat.cols; ++u)
+      flat_error = std::max(flat_error, std::abs(flat.at<float>(v, u) - 0.5));
   EXPECT_LT(flat_error, 1e-6);
 
   const CameraIntrinsics k;
   DepthRenderer renderer(k);
-  const Eigen::Vector3d normal = (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()) * -Eigen::Vector3d::UnitZ());
-  cv::Mat clean = renderer.renderDepth({planeThrough(1, Eigen::Vector3d(0, 0, 0.5), normal)}, Eigen::Isometry3d::Identity());
+  const Eigen::Vector3d normal =
+      (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()) * -Eigen::Vector3d::UnitZ());
+  cv::Mat clean = renderer.renderDepth({planeThrough(1, Eigen::Vector3d(0, 0, 0.5), normal)},
+                                       Eigen::Isometry3d::Identity());
   clean(cv::Rect(300, 200, 40, 40)).setTo(cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
   const cv::Mat blurred = DepthNoise("blur", 0).noisy(clean);
   double max_error = 0;
@@ -826,7 +848,8 @@ TEST(DepthNoise, BlurKeepsPlanes) {
   double far_error = 0;
   for (int v = 2; v < 150; ++v)
     for (int u = 2; u < clean.cols - 2; ++u)
-      far_error = std::max(far_error, double(std::abs(blurred.at<float>(v, u) - clean.at<float>(v, u))));
+      far_error =
+          std::max(far_error, double(std::abs(blurred.at<float>(v, u) - clean.at<float>(v, u))));
   EXPECT_LT(far_error, 1e-4);
 }
 
@@ -834,14 +857,17 @@ TEST(DepthNoise, LateralShiftsAlongTheSurface) {
   const cv::Mat flat = DepthNoise("lateral", 1).noisy(constantImage(0.5f));
   double flat_error = 0;
   for (int v = 0; v < flat.rows; ++v)
-    for (int u = 0; u < flat.cols; ++u) flat_error = std::max(flat_error, std::abs(flat.at<float>(v, u) - 0.5));
+    for (int u = 0; u < flat.cols; ++u)
+      flat_error = std::max(flat_error, std::abs(flat.at<float>(v, u) - 0.5));
   EXPECT_LT(flat_error, 1e-6);
 
   // On a tilted plane the error is about σ · |∇z|; z changes by ~dz_du per pixel along u.
   const CameraIntrinsics k;
   DepthRenderer renderer(k);
-  const Eigen::Vector3d normal = (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()) * -Eigen::Vector3d::UnitZ());
-  const cv::Mat clean = renderer.renderDepth({planeThrough(1, Eigen::Vector3d(0, 0, 0.5), normal)}, Eigen::Isometry3d::Identity());
+  const Eigen::Vector3d normal =
+      (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()) * -Eigen::Vector3d::UnitZ());
+  const cv::Mat clean = renderer.renderDepth({planeThrough(1, Eigen::Vector3d(0, 0, 0.5), normal)},
+                                             Eigen::Isometry3d::Identity());
   const cv::Mat noisy = DepthNoise("lateral", 1).noisy(clean);
   double sum = 0, sum2 = 0;
   int n = 0;
@@ -882,11 +908,14 @@ TEST(DepthNoise, StereoQuantisesDisparity) {
   EXPECT_EQ(valid, (640 - 8) * (480 - 8));
   EXPECT_GT(std::abs(quantised - 0.51), 3e-4);  // the step is visible
 
-  // Tilted plane around 0.5 m: every depth is f·b over a multiple of 1/8 px, and close to the truth.
+  // Tilted plane around 0.5 m: every depth is f·b over a multiple of 1/8 px, and close to the
+  // truth.
   const CameraIntrinsics k;
   DepthRenderer renderer(k);
-  const Eigen::Vector3d normal = (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX()) * -Eigen::Vector3d::UnitZ());
-  const cv::Mat clean = renderer.renderDepth({planeThrough(1, Eigen::Vector3d(0, 0, 0.5), normal)}, Eigen::Isometry3d::Identity());
+  const Eigen::Vector3d normal =
+      (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX()) * -Eigen::Vector3d::UnitZ());
+  const cv::Mat clean = renderer.renderDepth({planeThrough(1, Eigen::Vector3d(0, 0, 0.5), normal)},
+                                             Eigen::Isometry3d::Identity());
   const cv::Mat noisy = DepthNoise("stereo", 2).noisy(clean);
   std::vector<double> errors;
   std::set<float> levels;
@@ -916,7 +945,8 @@ TEST(DepthNoise, StereoDropsDepthDiscontinuities) {
   cv::Mat mask;
   cv::Mat clean;
   renderer.render({gs::makePlane(1, translation(0, 0, 0.7)),
-                   gs::testing::sceneMesh(2, Eigen::Isometry3d(Eigen::Translation3d(centre)), gs::testing::icosphere(0.08, 4))},
+                   gs::testing::sceneMesh(2, Eigen::Isometry3d(Eigen::Translation3d(centre)),
+                                          gs::testing::icosphere(0.08, 4))},
                   Eigen::Isometry3d::Identity(), clean, &mask);
   const cv::Mat noisy = DepthNoise("stereo", 9).noisy(clean);
   int edge = 0, edge_dropped = 0, smooth = 0, smooth_dropped = 0;

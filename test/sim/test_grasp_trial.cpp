@@ -86,7 +86,8 @@ gs::core::Mesh icosphere(double radius, int subdivisions) {
     t = std::move(next);
   }
   Eigen::Matrix3Xd vertices(3, static_cast<Eigen::Index>(v.size()));
-  for (std::size_t i = 0; i < v.size(); ++i) vertices.col(static_cast<Eigen::Index>(i)) = radius * v[i];
+  for (std::size_t i = 0; i < v.size(); ++i)
+    vertices.col(static_cast<Eigen::Index>(i)) = radius * v[i];
   Eigen::Matrix3Xi triangles(3, static_cast<Eigen::Index>(t.size()));
   for (std::size_t i = 0; i < t.size(); ++i) triangles.col(static_cast<Eigen::Index>(i)) = t[i];
   return gs::core::Mesh::fromArrays(vertices, triangles);
@@ -96,13 +97,15 @@ gs::core::Mesh icosphere(double radius, int subdivisions) {
 /// not be closed, so it is an extruded L polygon).
 gs::core::Mesh lShape() {
   // L polygon in x-y (counter-clockwise), extruded 4 cm along z.
-  const std::vector<Eigen::Vector2d> poly = {{0, 0}, {0.10, 0}, {0.10, 0.03}, {0.03, 0.03},
-                                             {0.03, 0.10}, {0, 0.10}};
+  const std::vector<Eigen::Vector2d> poly = {{0, 0},       {0.10, 0},    {0.10, 0.03},
+                                             {0.03, 0.03}, {0.03, 0.10}, {0, 0.10}};
   const int n = static_cast<int>(poly.size());
   Eigen::Matrix3Xd v(3, 2 * n);
   for (int i = 0; i < n; ++i) {
-    v.col(i) = Eigen::Vector3d(poly[static_cast<std::size_t>(i)].x(), poly[static_cast<std::size_t>(i)].y(), 0);
-    v.col(n + i) = Eigen::Vector3d(poly[static_cast<std::size_t>(i)].x(), poly[static_cast<std::size_t>(i)].y(), 0.04);
+    v.col(i) = Eigen::Vector3d(poly[static_cast<std::size_t>(i)].x(),
+                               poly[static_cast<std::size_t>(i)].y(), 0);
+    v.col(n + i) = Eigen::Vector3d(poly[static_cast<std::size_t>(i)].x(),
+                                   poly[static_cast<std::size_t>(i)].y(), 0.04);
   }
   std::vector<Eigen::Vector3i> t;
   for (int i = 0; i < n; ++i) {  // sides
@@ -124,8 +127,7 @@ gs::core::Mesh lShape() {
 
 /// Grasp whose TCP sits at `tcp` (object frame), approach +z, closing +x, rotated by `rot`.
 gs::core::Grasp graspAt(const gs::core::GripperModel& gripper, const Eigen::Vector3d& tcp,
-                        double width,
-                        const Eigen::Matrix3d& rot = Eigen::Matrix3d::Identity()) {
+                        double width, const Eigen::Matrix3d& rot = Eigen::Matrix3d::Identity()) {
   gs::core::Grasp g;
   g.pose.linear() = rot;
   g.pose.translation() = tcp - rot * Eigen::Vector3d(0, 0, gripper.tcpDepth());
@@ -164,7 +166,8 @@ TEST(CollisionShapes, BoxIsOneHullWithExactMassProperties) {
   std::vector<double> expected = {m / 12 * (0.04 * 0.04 + 0.06 * 0.06),
                                   m / 12 * (0.04 * 0.04 + 0.08 * 0.08),
                                   m / 12 * (0.06 * 0.06 + 0.08 * 0.08)};
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(shape->principal_moments[i], expected[static_cast<std::size_t>(i)], 1e-12);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NEAR(shape->principal_moments[i], expected[static_cast<std::size_t>(i)], 1e-12);
   EXPECT_NEAR(shape->principal_in_mesh.linear().determinant(), 1.0, 1e-9);
 }
 
@@ -281,8 +284,10 @@ TEST(TrialProtocolTest, PartialYamlKeepsDefaultsAndBadYamlThrows) {
   EXPECT_NEAR(p.phases[1].acceleration, 9.81, 1e-12);
   EXPECT_THROW(TrialProtocol::fromYamlString("phases: [{type: wiggle, duration: 1}]"),
                gs::sim::TrialProtocolError);
-  EXPECT_THROW(TrialProtocol::fromYamlString("world: {time_step: -1}"), gs::sim::TrialProtocolError);
-  EXPECT_THROW(TrialProtocol::fromYamlString("world: {gravity: [0, 1]}"), gs::sim::TrialProtocolError);
+  EXPECT_THROW(TrialProtocol::fromYamlString("world: {time_step: -1}"),
+               gs::sim::TrialProtocolError);
+  EXPECT_THROW(TrialProtocol::fromYamlString("world: {gravity: [0, 1]}"),
+               gs::sim::TrialProtocolError);
   EXPECT_THROW(TrialProtocol::fromYamlString("phases: [{type: shake_linear, amplitude: 0.01}]"),
                gs::sim::TrialProtocolError);  // no frequency
   EXPECT_THROW(TrialProtocol::fromYamlString("[unclosed"), gs::sim::TrialProtocolError);
@@ -304,8 +309,9 @@ TEST(TrialProtocolTest, UnknownKeysWrongTypesAndMissingFilesAreErrors) {
             "trial protocol (string):2: unknown key 'wrold' (did you mean 'world'?)");
   EXPECT_EQ(protocolError("world:\n  time_step: 0.002\n  time_stpe: 0.001\n"),
             "trial protocol (string):3: unknown key 'world.time_stpe' (did you mean 'time_step'?)");
-  EXPECT_EQ(protocolError("phases:\n  - {type: close, duration: 0.4, duraton: 1}\n"),
-            "trial protocol (string):2: unknown key 'phases[0].duraton' (did you mean 'duration'?)");
+  EXPECT_EQ(
+      protocolError("phases:\n  - {type: close, duration: 0.4, duraton: 1}\n"),
+      "trial protocol (string):2: unknown key 'phases[0].duraton' (did you mean 'duration'?)");
   // Flat keys (no section) are still accepted, typos among them are not.
   EXPECT_EQ(protocolError("finger_force: 12\n"), "(no error)");
   EXPECT_EQ(protocolError("finger_forse: 12\n"),
@@ -316,19 +322,22 @@ TEST(TrialProtocolTest, UnknownKeysWrongTypesAndMissingFilesAreErrors) {
             "trial protocol (string):1: 'contact.sat_convex' must be true or false, got '1'");
   EXPECT_EQ(protocolError("gripper: {finger_force: {newton: 3}}\n"),
             "trial protocol (string):1: 'gripper.finger_force' must be a number, got a map");
-  EXPECT_EQ(protocolError("phases: [{type: close, duration: 0.4}]\nshapes: {method: voxels}\n"),
-            "trial protocol (string):2: 'shapes.method' must be auto, convex_hull, hacd or gimpact, "
-            "got 'voxels'");
+  EXPECT_EQ(
+      protocolError("phases: [{type: close, duration: 0.4}]\nshapes: {method: voxels}\n"),
+      "trial protocol (string):2: 'shapes.method' must be auto, convex_hull, hacd or gimpact, "
+      "got 'voxels'");
   try {
     TrialProtocol::fromYaml("/nonexistent/protocol.yaml");
     ADD_FAILURE() << "no error for a missing file";
   } catch (const gs::sim::TrialProtocolError& e) {
-    EXPECT_STREQ(e.what(), "trial protocol /nonexistent/protocol.yaml: cannot read the file "
-                           "(missing or unreadable)");
+    EXPECT_STREQ(e.what(),
+                 "trial protocol /nonexistent/protocol.yaml: cannot read the file "
+                 "(missing or unreadable)");
   }
 }
 
-// ---- trials ---------------------------------------------------------------------------------------
+// ---- trials
+// ---------------------------------------------------------------------------------------
 
 TEST_F(GraspTrialTest, BoxGraspedThroughItsCentreSucceeds) {
   GraspTrialRunner runner(gripper(), TrialProtocol::defaults());
@@ -420,7 +429,8 @@ TEST_F(GraspTrialTest, HeavyObjectFailsTheShakeLightOneSucceeds) {
   // A 4 x 16 x 6 cm box grasped from above across its 4 cm side: 58 g at ACRONYM's
   // 150 kg/m³, 5.8 kg at 100x. The shake's peak load (gravity + 2.2 g up/down) on the heavy box
   // exceeds what two 35 N pads with friction 1 hold; the light box does not notice.
-  const Eigen::Matrix3d from_above = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d from_above =
+      Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
   const auto grasp = graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08, from_above);
   GraspTrialRunner light(gripper(), TrialProtocol::defaults());
   light.setObject(box(0.04, 0.16, 0.06), 150.0, 1.0);
@@ -491,7 +501,8 @@ TEST_F(GraspTrialTest, TableBlocksAGraspThroughIt) {
   EXPECT_TRUE(r.initial_contact);
   EXPECT_FALSE(r.success);
   // From above it is fine.
-  const Eigen::Matrix3d from_above = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d from_above =
+      Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
   const TrialResult ok = runner.run(graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08, from_above));
   EXPECT_FALSE(ok.initial_contact);
   EXPECT_TRUE(ok.success) << ok.failure_reason;

@@ -30,7 +30,8 @@ std::unique_ptr<SimWorld> cubeWorld(double edge) {
   auto world = std::make_unique<SimWorld>();
   ObjectSpec spec;
   spec.type = "cube";
-  spec.mesh = std::make_shared<const core::Mesh>(core::makeBox(Eigen::Vector3d::Constant(0.5 * edge)));
+  spec.mesh =
+      std::make_shared<const core::Mesh>(core::makeBox(Eigen::Vector3d::Constant(0.5 * edge)));
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   pose.translation() = kCubeCentreXY + Eigen::Vector3d(0, 0, 0.5 * edge);
   world->addObject(spec, pose);
@@ -62,7 +63,8 @@ TEST(PickExecution, PandaTopDownGraspLiftsTheCube) {
   const double z0 = world->objectPose("object_1").translation().z();
   const double t0 = world->simTime();
 
-  const PickResult r = executor.execute(*world, topDown(panda, kCubeCentreXY + Eigen::Vector3d(0, 0, 0.025)));
+  const PickResult r =
+      executor.execute(*world, topDown(panda, kCubeCentreXY + Eigen::Vector3d(0, 0, 0.025)));
   EXPECT_TRUE(r.success) << r.reason;
   EXPECT_EQ(r.outcome, PickResult::Outcome::kSuccess);
   EXPECT_EQ(r.object_name, "object_1");
@@ -131,8 +133,8 @@ TEST(PickExecution, PreGraspInsideTheCubeIsACollision) {
 TEST(PickExecution, FingerHittingTheCubeStopsTheApproach) {
   auto world = cubeWorld(0.05);
   const core::GripperModel panda = gripper("panda");
-  const PickResult r =
-      PickSimulator(panda).execute(*world, topDown(panda, kCubeCentreXY + Eigen::Vector3d(0.03, 0, 0.025)));
+  const PickResult r = PickSimulator(panda).execute(
+      *world, topDown(panda, kCubeCentreXY + Eigen::Vector3d(0.03, 0, 0.025)));
   EXPECT_EQ(r.outcome, PickResult::Outcome::kCollisionDuringApproach) << r.reason;
   EXPECT_EQ(r.reason, "collision during approach with object_1");
   EXPECT_GT(r.approach_distance, 0.0);
@@ -153,8 +155,8 @@ TEST(PickExecution, FingerHittingTheCubeStopsTheApproach) {
 TEST(PickExecution, TableUnderTheFingertipsIsACollision) {
   auto world = cubeWorld(0.05);
   const core::GripperModel panda = gripper("panda");
-  const PickResult r =
-      PickSimulator(panda).execute(*world, topDown(panda, kCubeCentreXY + Eigen::Vector3d(0, 0.12, 0.002)));
+  const PickResult r = PickSimulator(panda).execute(
+      *world, topDown(panda, kCubeCentreXY + Eigen::Vector3d(0, 0.12, 0.002)));
   EXPECT_EQ(r.outcome, PickResult::Outcome::kCollisionDuringApproach) << r.reason;
   EXPECT_EQ(r.contact_name, "table");
   EXPECT_EQ(r.reason, "collision during approach with the table");
@@ -167,8 +169,8 @@ TEST(PickExecution, WidowXLiftsASmallCube) {
   auto world = cubeWorld(edge);
   const core::GripperModel widowx = gripper("widowx");
   const double z0 = world->objectPose("object_1").translation().z();
-  const PickResult r =
-      PickSimulator(widowx).execute(*world, topDown(widowx, kCubeCentreXY + Eigen::Vector3d(0, 0, 0.02)));
+  const PickResult r = PickSimulator(widowx).execute(
+      *world, topDown(widowx, kCubeCentreXY + Eigen::Vector3d(0, 0, 0.02)));
   EXPECT_TRUE(r.success) << r.reason;
   EXPECT_EQ(r.object_name, "object_1");
   EXPECT_NEAR(r.grasped_pose.translation().z() - z0, 0.10, 0.01);
@@ -226,8 +228,8 @@ TEST(PickExecution, InvalidGraspIsReportedNotThrown) {
 }
 
 TEST(PickExecutionParams, YamlFileHasTheDefaults) {
-  const PickExecutionParams file =
-      PickExecutionParams::fromYaml(std::string(GRASPLDM_URDF_DIR) + "/../config/tools/pick_execution.yaml");
+  const PickExecutionParams file = PickExecutionParams::fromYaml(
+      std::string(GRASPLDM_URDF_DIR) + "/../config/tools/pick_execution.yaml");
   const PickExecutionParams d;
   EXPECT_EQ(file.pre_grasp_distance, d.pre_grasp_distance);
   EXPECT_EQ(file.approach_speed, d.approach_speed);
@@ -247,8 +249,10 @@ TEST(PickExecutionParams, YamlFileHasTheDefaults) {
   EXPECT_EQ(p.lift_mode, PickExecutionParams::LiftMode::kRetreat);
   EXPECT_EQ(p.approach_contact, PickExecutionParams::ApproachContact::kIgnore);
   EXPECT_EQ(p.close_duration, 0.8);
-  EXPECT_THROW(PickExecutionParams::fromYamlString("motion: {lift_mode: sideways}"), PickExecutionError);
-  EXPECT_THROW(PickExecutionParams::fromYamlString("fingers: {close_duration: -1}"), PickExecutionError);
+  EXPECT_THROW(PickExecutionParams::fromYamlString("motion: {lift_mode: sideways}"),
+               PickExecutionError);
+  EXPECT_THROW(PickExecutionParams::fromYamlString("fingers: {close_duration: -1}"),
+               PickExecutionError);
   try {
     PickExecutionParams::fromYamlString("motion: {approach_speed: fast}");
     FAIL();
@@ -276,11 +280,13 @@ TEST(PickExecution, YamlRejectsUnknownKeysAndWrongTypes) {
   EXPECT_EQ(pickError("fingers:\n  open_fully: no\n  close_duration: half\n"),
             "pick execution parameters (string):3: 'fingers.close_duration' must be a number, got "
             "'half'");
-  EXPECT_EQ(pickError("world: {solver_iterations: 1.5}\n"),
-            "pick execution parameters (string):1: 'world.solver_iterations' must be an integer, got "
-            "'1.5'");
-  EXPECT_EQ(pickError("fingers: {open_fully: 1}\n"),
-            "pick execution parameters (string):1: 'fingers.open_fully' must be true or false, got '1'");
+  EXPECT_EQ(
+      pickError("world: {solver_iterations: 1.5}\n"),
+      "pick execution parameters (string):1: 'world.solver_iterations' must be an integer, got "
+      "'1.5'");
+  EXPECT_EQ(
+      pickError("fingers: {open_fully: 1}\n"),
+      "pick execution parameters (string):1: 'fingers.open_fully' must be true or false, got '1'");
   EXPECT_EQ(pickError("hold_duration: 0.2\n"), "(no error)");  // flat keys: no sections
   // A map inside another config: the key path starts at the map's key.
   const YAML::Node inline_map = YAML::Load("pick:\n  motion: {lift_mode: vgn, speed: 1}\n")["pick"];
@@ -288,14 +294,16 @@ TEST(PickExecution, YamlRejectsUnknownKeysAndWrongTypes) {
     PickExecutionParams::fromYamlNode(inline_map, "declutter.yaml", "pick");
     ADD_FAILURE() << "no error for pick.motion.speed";
   } catch (const PickExecutionError& e) {
-    EXPECT_STREQ(e.what(), "pick execution parameters declutter.yaml:2: unknown key 'pick.motion.speed'");
+    EXPECT_STREQ(e.what(),
+                 "pick execution parameters declutter.yaml:2: unknown key 'pick.motion.speed'");
   }
   try {
     PickExecutionParams::fromYaml("/nonexistent/pick.yaml");
     ADD_FAILURE() << "no error for a missing file";
   } catch (const PickExecutionError& e) {
-    EXPECT_STREQ(e.what(), "pick execution parameters /nonexistent/pick.yaml: cannot read the file "
-                           "(missing or unreadable)");
+    EXPECT_STREQ(e.what(),
+                 "pick execution parameters /nonexistent/pick.yaml: cannot read the file "
+                 "(missing or unreadable)");
   }
 }
 

@@ -175,7 +175,8 @@ TEST(SceneTypes, NamesRoundTripAndUnknownNamesListTheValidOnes) {
     parseSceneType("heap");
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("unknown scene type 'heap'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("unknown scene type 'heap'"), std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("single, packed, pile"), std::string::npos) << e.what();
   }
 }
@@ -189,8 +190,9 @@ TEST(SceneBuilder, BadInputThrowsClearlyAndLeavesTheWorldAlone) {
       world.reset(SceneType::kPacked, 0, count);
       FAIL() << "count " << count << " accepted";
     } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find("count must be in [1, 20], got " + std::to_string(count)),
-                std::string::npos)
+      EXPECT_NE(
+          std::string(e.what()).find("count must be in [1, 20], got " + std::to_string(count)),
+          std::string::npos)
           << e.what();
     }
   }
@@ -369,9 +371,8 @@ TEST(SimWorld, StepCarriesTheRemainderAndHooksSeeTheBodies) {
 
   // An object dropped from 5 cm lands on the table; the hooks map its body back to it.
   const std::uint64_t generation = world.generation();
-  const std::string name =
-      world.addObject(world.objectSet().front(),
-                      Eigen::Isometry3d(Eigen::Translation3d(0.15, 0.15, 0.1)));
+  const std::string name = world.addObject(
+      world.objectSet().front(), Eigen::Isometry3d(Eigen::Translation3d(0.15, 0.15, 0.1)));
   EXPECT_EQ(name, "object_1");
   btRigidBody* body = world.body(name);
   ASSERT_NE(body, nullptr);
@@ -452,7 +453,8 @@ TEST(SimWorld, InstanceMaskShowsEveryVisibleObject) {
   for (const ObjectPose& p : world.objectPoses()) {
     SCOPED_TRACE(p.name);
     const SimObject& info = world.object(p.name);
-    const std::vector<SceneMesh> alone = {table, {p.id, p.pose, info.mesh->vertices(), info.mesh->triangles()}};
+    const std::vector<SceneMesh> alone = {
+        table, {p.id, p.pose, info.mesh->vertices(), info.mesh->triangles()}};
     cv::Mat depth_alone, mask_alone;
     renderer.render(alone, camera_from_world, depth_alone, &mask_alone);
     int unoccluded = 0, mismatched = 0;
@@ -461,7 +463,8 @@ TEST(SimWorld, InstanceMaskShowsEveryVisibleObject) {
         const bool mine = mask_alone.at<std::int32_t>(r, c) == p.id;
         if (mask.at<std::int32_t>(r, c) == p.id) {
           // Where the full mask says "this object", the depth is this object's surface.
-          if (!mine || std::abs(depth.at<float>(r, c) - depth_alone.at<float>(r, c)) > 1e-6f) ++mismatched;
+          if (!mine || std::abs(depth.at<float>(r, c) - depth_alone.at<float>(r, c)) > 1e-6f)
+            ++mismatched;
           ++unoccluded;
         } else if (mine && depth.at<float>(r, c) > depth_alone.at<float>(r, c) + 1e-6f) {
           ++mismatched;  // nothing nearer there, yet the mask does not show it

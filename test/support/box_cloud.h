@@ -17,7 +17,8 @@ inline Eigen::Matrix3Xf boxSurface(const Eigen::Vector3f& c, const Eigen::Vector
   std::vector<Eigen::Vector3f> pts;
   for (int axis = 0; axis < 3; ++axis) {
     const int u = (axis + 1) % 3, w = (axis + 2) % 3;
-    const int nu = static_cast<int>(std::ceil(2 * h(u) / s)), nw = static_cast<int>(std::ceil(2 * h(w) / s));
+    const int nu = static_cast<int>(std::ceil(2 * h(u) / s)),
+              nw = static_cast<int>(std::ceil(2 * h(w) / s));
     for (int side = -1; side <= 1; side += 2) {
       if (skip_bottom && axis == 2 && side < 0) continue;
       for (int i = 0; i <= nu; ++i) {

@@ -14,8 +14,7 @@ namespace graspldm_ros::test_support {
 class TempDir {
  public:
   explicit TempDir(const std::string& prefix = "graspldm_test") {
-    std::string pattern =
-        (std::filesystem::temp_directory_path() / (prefix + "_XXXXXX")).string();
+    std::string pattern = (std::filesystem::temp_directory_path() / (prefix + "_XXXXXX")).string();
     if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
     path_ = pattern;
   }

@@ -1,6 +1,6 @@
-// Clutter-removal ("declutter") benchmark bookkeeping, ROS-free (docs/pick_pipeline.md): the records of
-// rounds and attempts, the round-end rules as a small state machine (shared by the in-process
-// declutter runner and the ROS pick executor node), and the metrics and results table.
+// Clutter-removal ("declutter") benchmark bookkeeping, ROS-free (docs/pick_pipeline.md): the
+// records of rounds and attempts, the round-end rules as a small state machine (shared by the
+// in-process declutter runner and the ROS pick executor node), and the metrics and results table.
 //
 // Metrics as VGN's clutter_removal.py computes them: per seed, over all rounds of that seed,
 //   GSR = successful grasps / executed grasps,    DR = successful grasps / objects placed,
@@ -38,9 +38,9 @@ RoundEnd parseRoundEnd(const std::string& name);
 struct AttemptRecord {
   int index = 0;  ///< 0, 1, ... within the round
   bool success = false;
-  std::string reason;          ///< the executor's reason ("grasped object_3", "fingers closed on air")
-  std::string object_name;     ///< the grasped object ("" on failure)
-  std::string target;          ///< what was aimed at (e.g. the perception cluster's id)
+  std::string reason;       ///< the executor's reason ("grasped object_3", "fingers closed on air")
+  std::string object_name;  ///< the grasped object ("" on failure)
+  std::string target;       ///< what was aimed at (e.g. the perception cluster's id)
   double final_opening = 0.0;  ///< m
   double confidence = 0.0;     ///< of the executed grasp, as the source ranked it
   int num_candidates = 0;      ///< grasps the source proposed

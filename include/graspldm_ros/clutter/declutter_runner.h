@@ -78,8 +78,8 @@ struct DeclutterConfig {
   std::string gripper = "panda";
   std::string urdf_dir;  ///< where GripperModel::load finds the URDFs
   sim::PickExecutionParams pick;
-  /// segmentation.correct_depth_scale (YAML key correct_depth_scale; config/tools/declutter.yaml turns it
-  /// on) undoes a depth gain from the table plane; the camera origin is set per round.
+  /// segmentation.correct_depth_scale (YAML key correct_depth_scale; config/tools/declutter.yaml
+  /// turns it on) undoes a depth gain from the table plane; the camera origin is set per round.
   perception::SegmentationParams segmentation;
   /// Depth-image pre-filter before back-projection (YAML keys median_kernel, jump_edge_threshold,
   /// jump_edge_radius, as perception_node's parameters; perception/depth_filter.h). Off by
@@ -87,7 +87,7 @@ struct DeclutterConfig {
   perception::DepthFilterParams depth_filter;
   sim::CameraIntrinsics camera;  ///< VGN: 640 × 480, f = 540
   RoundRules rules;
-  TopDownBaselineOptions baseline;        ///< used when the source is the baseline
+  TopDownBaselineOptions baseline;  ///< used when the source is the baseline
   /// Target order, grasp screen and failure memory, as pick_executor_node plans them (YAML:
   /// `planner_config: FILE` relative to this file, or an inline `planner:` map).
   PickPlannerParams planner;
@@ -98,9 +98,9 @@ struct DeclutterConfig {
   /// clusters of the unfilled image (filling closes narrow gaps and joins neighbours). 0 = the
   /// generator's clusters.
   int collision_fill_holes_radius = 0;
-  double settle_timeout = 2.0;            ///< s simulated after each attempt
-  std::string out_dir;                    ///< "" = no files
-  bool resume = true;                     ///< skip rounds already in out_dir
+  double settle_timeout = 2.0;  ///< s simulated after each attempt
+  std::string out_dir;          ///< "" = no files
+  bool resume = true;           ///< skip rounds already in out_dir
 
   /// Reads config/tools/declutter.yaml-style YAML (any subset of its keys) over the defaults;
   /// the pick protocol and the planner may be inline (`pick:` / `planner:` maps) or files
@@ -120,7 +120,8 @@ class DeclutterRunner {
   ~DeclutterRunner();
 
   /// One round from scratch (does not read or write files).
-  RoundRecord runRound(const std::string& scene, const std::string& noise, std::uint32_t seed, int round);
+  RoundRecord runRound(const std::string& scene, const std::string& noise, std::uint32_t seed,
+                       int round);
 
   /// Every (scene, noise, seed, round) of the config in that order; with an out_dir writes
   /// attempts.csv / rounds.csv after each round and summary.md / summary.csv / results.png

@@ -23,7 +23,8 @@ class GeneratorSource : public GraspSource {
  public:
   /// `options`: every generation setting but the seed, the camera and the obstacles, which come
   /// from each query. Throws std::invalid_argument for a null generator.
-  GeneratorSource(std::shared_ptr<const generator::GraspGenerator> generator, generator::GenerationOptions options);
+  GeneratorSource(std::shared_ptr<const generator::GraspGenerator> generator,
+                  generator::GenerationOptions options);
   std::string name() const override { return "ldm"; }
   /// The generator's grasps, best first; throws generator::GenerationError for a cloud the
   /// model cannot use (the planner counts that as no grasp).

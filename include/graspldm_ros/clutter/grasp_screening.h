@@ -72,7 +72,8 @@ struct GraspScreeningParams {
 /// True when the lowest point of every collision box of both finger links (pad and finger body)
 /// lies at world z <= `z`, for `grasp` (world frame) with the fingers at `opening`. For a
 /// top-down grasp the whole pad is then below z; for a side grasp the lower part of the finger.
-bool padsReachBelow(const core::GripperModel& gripper, const core::Grasp& grasp, double opening, double z);
+bool padsReachBelow(const core::GripperModel& gripper, const core::Grasp& grasp, double opening,
+                    double z);
 
 /// Which checks a pass runs: strict = all; without shadow = all but the occlusion shadow;
 /// relaxed = the approach path (and push) only.
@@ -84,7 +85,7 @@ struct ScreenedGrasp {
   std::size_t target = 0;  ///< index into the targets given to select()
   std::size_t index = 0;   ///< index into that target's proposals
   core::Grasp grasp;
-  bool relaxed = false;    ///< found by the relaxed pass
+  bool relaxed = false;  ///< found by the relaxed pass
   ScreenPass pass = ScreenPass::kStrict;
 };
 
@@ -96,7 +97,8 @@ class GraspScreen {
 
   /// The scene, world frame (z up): observed obstacle points (every object, NaN skipped), the
   /// table height and the camera centre (for the shadow).
-  void setScene(const Eigen::Matrix3Xd& obstacles, double table_height, const Eigen::Vector3d& camera);
+  void setScene(const Eigen::Matrix3Xd& obstacles, double table_height,
+                const Eigen::Vector3d& camera);
 
   /// A grasp (world frame, as executed) that failed: similar ones are skipped until
   /// clearFailures() (both passes; a new scene or round clears it).
@@ -110,15 +112,16 @@ class GraspScreen {
   /// targets last (a retry on another object succeeds more often than on the same one).
   bool failedOn(const Eigen::Matrix3Xf& target) const;
   /// Stable order of targets 0 .. n − 1 with those failedOn() last.
-  std::vector<std::size_t> retryOrder(std::size_t n, const std::function<const Eigen::Matrix3Xf&(std::size_t)>& points) const;
+  std::vector<std::size_t> retryOrder(
+      std::size_t n, const std::function<const Eigen::Matrix3Xf&(std::size_t)>& points) const;
 
   /// The first grasp of `grasps` (best first) that passes, for the target cluster `target`
   /// (world frame, its top = the highest point); `strict` selects the pass. `stop_below`: grasps
   /// with confidence <= it are not tried (for picking the best over several targets).
-  ScreenedGrasp first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target, bool strict,
-                      double stop_below = -1.0) const;
-  ScreenedGrasp first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target, ScreenPass pass,
-                      double stop_below = -1.0) const;
+  ScreenedGrasp first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target,
+                      bool strict, double stop_below = -1.0) const;
+  ScreenedGrasp first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target,
+                      ScreenPass pass, double stop_below = -1.0) const;
 
   /// Strict pass over targets 0 .. num_targets − 1, then (if nothing passed and the strict pass
   /// checks more) the relaxed one. proposals(t) returns target t's grasps, best first (called at

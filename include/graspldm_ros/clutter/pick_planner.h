@@ -11,8 +11,8 @@
 // targets. screen = false executes the source's first grasp on the first target that has one
 // (no screen, no memory).
 //
-// Parameters: PickPlannerParams, one YAML schema (config/tools/pick_planner.yaml; declutter.yaml names
-// it as planner_config, pick_executor_node loads it and lets `~` parameters of the same names
+// Parameters: PickPlannerParams, one YAML schema (config/tools/pick_planner.yaml; declutter.yaml
+// names it as planner_config, pick_executor_node loads it and lets `~` parameters of the same names
 // override). docs/pick_pipeline.md measures each step. ROS-free.
 #pragma once
 
@@ -41,17 +41,17 @@ namespace graspldm_ros::clutter {
 /// Every setting of the planner, with the shipped defaults (config/tools/pick_planner.yaml repeats
 /// them; a test checks that both agree).
 struct PickPlannerParams {
-  bool screen = true;                     ///< false: the source's first grasp, unscreened
+  bool screen = true;                       ///< false: the source's first grasp, unscreened
   std::string target_selection = "height";  ///< "height" | "confidence"
-  double collision_point_radius = 0.002;  ///< m, each obstacle point is a ball of this radius
-  double shadow_depth = 0.04;             ///< m behind each visible neighbour point; 0 = off
-  double approach_push = 0.01;            ///< m; 0 = the grasp as proposed
-  double approach_push_step = 0.005;      ///< m
-  double min_pad_depth = 0.008;           ///< m below the target's top; 0 = off
-  double failed_grasp_radius = 0.02;      ///< m between TCPs; 0 = no grasp memory
-  double failed_grasp_angle_deg = 30.0;   ///< deg between approach axes
-  double failed_target_distance = 0.02;   ///< m; 0 = failed targets keep their place
-  bool pass_without_shadow = true;        ///< a pass with the pad test, without the shadow
+  double collision_point_radius = 0.002;    ///< m, each obstacle point is a ball of this radius
+  double shadow_depth = 0.04;               ///< m behind each visible neighbour point; 0 = off
+  double approach_push = 0.01;              ///< m; 0 = the grasp as proposed
+  double approach_push_step = 0.005;        ///< m
+  double min_pad_depth = 0.008;             ///< m below the target's top; 0 = off
+  double failed_grasp_radius = 0.02;        ///< m between TCPs; 0 = no grasp memory
+  double failed_grasp_angle_deg = 30.0;     ///< deg between approach axes
+  double failed_target_distance = 0.02;     ///< m; 0 = failed targets keep their place
+  bool pass_without_shadow = true;          ///< a pass with the pad test, without the shadow
 
   /// Calls f(key, field) for every field, in the YAML file's order: the YAML reader and the
   /// node's `~` parameters use the same names.
@@ -75,12 +75,14 @@ struct PickPlannerParams {
   /// an unknown key or a bad value throws std::runtime_error naming the file, key and line.
   static PickPlannerParams fromYaml(const std::string& path);
   /// A map inside another file (`planner:` in declutter.yaml); `path` is its key path there.
-  static PickPlannerParams fromYamlNode(const YAML::Node& node, const std::string& file, const std::string& path);
+  static PickPlannerParams fromYamlNode(const YAML::Node& node, const std::string& file,
+                                        const std::string& path);
   void validate() const;  ///< throws std::invalid_argument naming the field
 
   /// The screen's parameters; the approach geometry comes from the pick protocol that executes
   /// the grasps (pre-grasp distance, fingers fully open or width + margin).
-  GraspScreeningParams screening(double pre_grasp_distance, bool open_fully, double open_margin) const;
+  GraspScreeningParams screening(double pre_grasp_distance, bool open_fully,
+                                 double open_margin) const;
 };
 
 /// One object the planner may aim at, world frame (z up).
@@ -94,7 +96,8 @@ struct PickTarget {
 /// What the planner sees of one observation.
 struct PickScene {
   std::vector<PickTarget> targets;
-  Eigen::Matrix3Xd obstacles = Eigen::Matrix3Xd(3, 0);  ///< every observed object point (the screen's)
+  Eigen::Matrix3Xd obstacles =
+      Eigen::Matrix3Xd(3, 0);  ///< every observed object point (the screen's)
   double table_height = 0.0;
   std::optional<Eigen::Vector3d> camera;  ///< the depth camera's centre; unset: no shadow
 };
@@ -132,8 +135,8 @@ struct PlannedPick {
 class PickPlanner {
  public:
   /// Throws std::invalid_argument for bad parameters.
-  PickPlanner(const core::GripperModel& gripper, const PickPlannerParams& params, double pre_grasp_distance = 0.05,
-              bool open_fully = true, double open_margin = 0.01);
+  PickPlanner(const core::GripperModel& gripper, const PickPlannerParams& params,
+              double pre_grasp_distance = 0.05, bool open_fully = true, double open_margin = 0.01);
   ~PickPlanner();
 
   /// A new round: forgets the failures.

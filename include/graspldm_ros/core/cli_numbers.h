@@ -38,8 +38,10 @@ inline std::string number(double v) {
 
 template <typename T>
 void checkRange(const std::string& option, const std::string& value, T v, T min, T max) {
-  if (v < min) throw BadValue(option + ": must be at least " + number(min) + ", got '" + value + "'");
-  if (v > max) throw BadValue(option + ": must be at most " + number(max) + ", got '" + value + "'");
+  if (v < min)
+    throw BadValue(option + ": must be at least " + number(min) + ", got '" + value + "'");
+  if (v > max)
+    throw BadValue(option + ": must be at most " + number(max) + ", got '" + value + "'");
 }
 
 }  // namespace detail
@@ -91,7 +93,8 @@ inline double parseDouble(const std::string& option, const std::string& value,
       !std::isfinite(v)) {
     throw BadValue(option + ": expected a number, got '" + value + "'");
   }
-  if (errno == ERANGE && std::abs(v) > 1.0) throw BadValue(option + ": out of range, got '" + value + "'");
+  if (errno == ERANGE && std::abs(v) > 1.0)
+    throw BadValue(option + ": out of range, got '" + value + "'");
   detail::checkRange(option, value, v, min, max);
   return v;
 }

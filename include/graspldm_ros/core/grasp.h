@@ -25,8 +25,8 @@ using Vector6d = Eigen::Matrix<double, 6, 1>;
 /// One parallel-jaw grasp.
 struct Grasp {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< gripper base frame, see above
-  double width = 0.0;       ///< finger opening, m
-  double confidence = 0.0;  ///< sigmoid of the classifier logit, [0, 1]
+  double width = 0.0;                                      ///< finger opening, m
+  double confidence = 0.0;                  ///< sigmoid of the classifier logit, [0, 1]
   std::map<std::string, double> qualities;  ///< named qualities (object_in_gripper, epsilon, ...)
 };
 

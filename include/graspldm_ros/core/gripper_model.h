@@ -1,8 +1,8 @@
 // Parallel-jaw gripper model read from a plain URDF (urdfdom), ROS-free.
 //
 // Every pose and axis this class returns is expressed in the project's grasp convention frame
-// (docs/conventions.md): origin at the gripper base, +z the approach direction, +x the finger closing
-// axis. The URDFs keep their upstream frames (panda_hand closes along y; the WidowX
+// (docs/conventions.md): origin at the gripper base, +z the approach direction, +x the finger
+// closing axis. The URDFs keep their upstream frames (panda_hand closes along y; the WidowX
 // gripper_link approaches along x) and carry a fixed `<name>_grasp_frame` link in the project
 // convention; graspFrameInBase() is the one transform between the two.
 //
@@ -58,11 +58,11 @@ struct FingerJoint {
   /// (evaluated at the minimum opening). Panda: joint1 +x, joint2 −x; WidowX: both +x (the right
   /// finger's value is −q through its multiplier −1).
   Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
-  double lower = 0.0;     ///< URDF limit, m
-  double upper = 0.0;     ///< URDF limit, m
-  double effort = 0.0;    ///< URDF limit, N
-  double velocity = 0.0;  ///< URDF limit, m/s
-  bool driving = false;   ///< the one non-mimic finger joint
+  double lower = 0.0;       ///< URDF limit, m
+  double upper = 0.0;       ///< URDF limit, m
+  double effort = 0.0;      ///< URDF limit, N
+  double velocity = 0.0;    ///< URDF limit, m/s
+  bool driving = false;     ///< the one non-mimic finger joint
   std::string mimic_joint;  ///< as written in the URDF ("" for the driving joint)
   /// Resolved against the driving joint: value = multiplier * q_driving + offset
   /// (1 and 0 for the driving joint itself).
@@ -159,7 +159,7 @@ class GripperModel {
   const std::vector<FingerJoint>& fingerJoints() const { return finger_joints_; }
   const FingerJoint& drivingJoint() const { return finger_joints_.front(); }
   const FingerJoint& fingerJoint(const std::string& joint_name) const;  ///< throws if unknown
-  double minOpening() const { return min_opening_; }  ///< Panda 0, WidowX 0.030 m
+  double minOpening() const { return min_opening_; }                    ///< Panda 0, WidowX 0.030 m
   double maxOpening() const { return max_opening_; }  ///< Panda 0.08, WidowX 0.074 m
   /// Range of the driving joint allowed by every finger joint's limits.
   double minDrivingPosition() const { return q_min_; }
@@ -193,7 +193,7 @@ class GripperModel {
 
   // ---- mass properties ------------------------------------------------------------------------
   const std::vector<LinkInertial>& inertials() const { return inertials_; }  ///< tree order
-  const LinkInertial& inertial(const std::string& link) const;  ///< throws if unknown
+  const LinkInertial& inertial(const std::string& link) const;               ///< throws if unknown
   double totalMass() const;
 
   /// Multi-line human-readable summary (name, links, opening range, TCP depth, joints, mass).

@@ -52,8 +52,8 @@ struct MeshCheck {
 
 /// Mass properties of a closed mesh treated as a solid of uniform density.
 struct MassProperties {
-  double volume = 0.0;  ///< always positive (see `flipped`)
-  double mass = 0.0;    ///< density * volume
+  double volume = 0.0;                            ///< always positive (see `flipped`)
+  double mass = 0.0;                              ///< density * volume
   Eigen::Vector3d com = Eigen::Vector3d::Zero();  ///< volumetric centroid
   /// Standard inertia tensor about the COM: diagonal ∫(y²+z²)dm ..., off-diagonals −∫xy dm ...
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
@@ -97,8 +97,8 @@ class Mesh {
   /// Throws MeshError (saying what is wrong) unless check().closed; flips an inward-oriented
   /// mesh silently and reports it in MassProperties::flipped / note.
   MassProperties massProperties(double density) const;
-  double volume() const;                        ///< massProperties(1).volume
-  Eigen::Vector3d centerOfMass() const;         ///< massProperties(1).com
+  double volume() const;                          ///< massProperties(1).volume
+  Eigen::Vector3d centerOfMass() const;           ///< massProperties(1).com
   Eigen::Matrix3d inertia(double density) const;  ///< massProperties(density).inertia
 
   /// Sum of the triangle areas.

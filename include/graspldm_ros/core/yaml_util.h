@@ -76,8 +76,8 @@ inline std::size_t editDistance(const std::string& a, const std::string& b) {
   for (std::size_t j = 0; j <= m; ++j) d[0][j] = j;
   for (std::size_t i = 1; i <= n; ++i) {
     for (std::size_t j = 1; j <= m; ++j) {
-      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1,
-                          d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      d[i][j] = std::min(
+          {d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
       if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
         d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
     }
@@ -92,7 +92,8 @@ inline std::string closestKey(const std::string& key, const std::set<std::string
   std::size_t best_distance = std::numeric_limits<std::size_t>::max();
   for (const std::string& candidate : known) {
     const std::size_t d = editDistance(key, candidate);
-    const std::size_t allowed = std::max<std::size_t>(1, std::max(key.size(), candidate.size()) / 3);
+    const std::size_t allowed =
+        std::max<std::size_t>(1, std::max(key.size(), candidate.size()) / 3);
     if (d <= allowed && d < best_distance) {
       best = candidate;
       best_distance = d;
@@ -151,8 +152,9 @@ std::string convert(const YAML::Node& node, T& out) {
                std::to_string(std::numeric_limits<T>::max()) + "), got '" + text + "'";
       }
     }
-    return std::string("must be ") + (std::is_signed_v<T> ? "an integer" : "a non-negative integer") +
-           ", got " + describe(node);
+    return std::string("must be ") +
+           (std::is_signed_v<T> ? "an integer" : "a non-negative integer") + ", got " +
+           describe(node);
   } else if constexpr (std::is_floating_point_v<T>) {
     if (node.IsScalar()) {
       try {
@@ -169,8 +171,9 @@ std::string convert(const YAML::Node& node, T& out) {
     }
     return "must be a string, got " + describe(node);
   } else {
-    static_assert(std::is_same_v<T, void>, "core::yaml::Map reads bool, integers, numbers, strings "
-                                           "and std::vector of them");
+    static_assert(std::is_same_v<T, void>,
+                  "core::yaml::Map reads bool, integers, numbers, strings "
+                  "and std::vector of them");
   }
 }
 
@@ -185,13 +188,13 @@ class Map {
   /// `node` must be a map, or absent / null (an empty map). `path` is its key path in the
   /// document ("" at the top level, "layers.vae" below).
   Map(const YAML::Node& node, Source source, std::string path = "")
-      : state_(std::make_shared<State>(State{node.IsDefined() ? node : YAML::Node(),
-                                             std::move(source), std::move(path), {}, {}})) {
+      : state_(std::make_shared<State>(State{
+            node.IsDefined() ? node : YAML::Node(), std::move(source), std::move(path), {}, {}})) {
     if (!state_->node.IsNull() && !state_->node.IsMap()) {
-      raise<Error>(state_->source, lineOf(node),
-                  (state_->path.empty() ? std::string("the top level")
-                                        : "'" + state_->path + "'") +
-                      " must be a map, got " + describe(node));
+      raise<Error>(
+          state_->source, lineOf(node),
+          (state_->path.empty() ? std::string("the top level") : "'" + state_->path + "'") +
+              " must be a map, got " + describe(node));
     }
   }
 
@@ -300,7 +303,8 @@ class Map {
   template <typename T>
   void convertValue(const YAML::Node& node, const std::string& key_path, T& out) const {
     if constexpr (detail::IsVector<T>::value) {
-      if (!node.IsSequence()) failNode(node, "'" + key_path + "' must be a list, got " + describe(node));
+      if (!node.IsSequence())
+        failNode(node, "'" + key_path + "' must be a list, got " + describe(node));
       T values;
       for (std::size_t i = 0; i < node.size(); ++i) {
         typename T::value_type item{};
@@ -358,7 +362,8 @@ class Map {
 
   YAML::Node lookup(const std::string& key) {
     state_->known.insert(key);
-    if (!state_->node.IsDefined() || !state_->node.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+    if (!state_->node.IsDefined() || !state_->node.IsMap())
+      return YAML::Node(YAML::NodeType::Undefined);
     // A const lookup: operator[] on a non-const node would add the key.
     const YAML::Node& node = state_->node;
     const YAML::Node v = node[key];
@@ -370,7 +375,8 @@ class Map {
   static void collectUnknown(const State& s, std::vector<std::pair<int, std::string>>& out) {
     if (s.node.IsDefined() && s.node.IsMap()) {
       for (const auto& entry : s.node) {
-        const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : describe(entry.first);
+        const std::string key =
+            entry.first.IsScalar() ? entry.first.Scalar() : describe(entry.first);
         if (s.known.count(key)) continue;
         const std::string full = s.path.empty() ? key : s.path + "." + key;
         std::string what = "unknown key '" + full + "'";

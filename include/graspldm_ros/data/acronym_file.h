@@ -38,12 +38,12 @@ Eigen::Matrix3d inertiaFromAcronym(const Eigen::Matrix3d& acronym);
 
 /// The `object/*` group: which mesh, how it was scaled and its physical properties.
 struct AcronymObject {
-  std::string file;       ///< mesh path relative to the mesh root, e.g. "meshes/Mug/<id>.obj"
-  double scale = 1.0;     ///< mesh units → metres
-  double density = 150.0; ///< kg/m³ (ACRONYM uses 150)
+  std::string file;        ///< mesh path relative to the mesh root, e.g. "meshes/Mug/<id>.obj"
+  double scale = 1.0;      ///< mesh units → metres
+  double density = 150.0;  ///< kg/m³ (ACRONYM uses 150)
   double friction = 1.0;
-  double mass = 0.0;      ///< kg, density * volume
-  double volume = 0.0;    ///< m³, of the scaled mesh
+  double mass = 0.0;                                  ///< kg, density * volume
+  double volume = 0.0;                                ///< m³, of the scaled mesh
   Eigen::Vector3d com = Eigen::Vector3d::Zero();      ///< in the scaled mesh frame
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  ///< as stored (see inertiaFromAcronym)
 

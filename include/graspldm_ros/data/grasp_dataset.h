@@ -67,11 +67,11 @@ DatasetObject readDatasetObject(const std::string& path, bool read_views = true)
 
 struct ManifestEntry {
   std::string name;
-  std::string family;       ///< "acronym" for re-labelled ACRONYM files
+  std::string family;  ///< "acronym" for re-labelled ACRONYM files
   std::uint64_t seed = 0;
-  std::string split;        ///< "train" | "val" | "test"
-  std::string grasp_file;   ///< relative to the dataset root, e.g. "grasps/mug_00017.h5"
-  std::string mesh_file;    ///< relative to the dataset root
+  std::string split;       ///< "train" | "val" | "test"
+  std::string grasp_file;  ///< relative to the dataset root, e.g. "grasps/mug_00017.h5"
+  std::string mesh_file;   ///< relative to the dataset root
   int num_grasps = 0;
   int num_successes = 0;
   int num_views = 0;

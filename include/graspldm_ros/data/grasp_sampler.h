@@ -54,15 +54,15 @@ struct SamplerConfig {
   double friction = 0.5;           ///< μ of the antipodal test at sampling time (cone atan μ)
   /// Max tilt of the closing direction away from the inward normal, rad (≤ atan μ).
   double sample_cone_angle = 0.25;
-  double width_margin = 0.005;     ///< far-side width ≤ max opening − margin, ≥ min + margin
-  double min_width = 0.0005;       ///< thinner hits (edges, corners) are skipped, m
-  double max_depth_offset = 0.008; ///< TCP offset along the approach, uniform in ±this, m
+  double width_margin = 0.005;      ///< far-side width ≤ max opening − margin, ≥ min + margin
+  double min_width = 0.0005;        ///< thinner hits (edges, corners) are skipped, m
+  double max_depth_offset = 0.008;  ///< TCP offset along the approach, uniform in ±this, m
   /// Of the antipodal quota, at most this share may collide at the pre-grasp opening (they are
   /// kept as failures); more colliding candidates are dropped and only counted.
   double max_colliding_fraction = 0.3;
   double negative_offset_sigma = 0.02;  ///< TCP of a negative: surface point + N(0, σ²) per axis
-  bool resting_on_table = true;    ///< table z ≤ 0 of the mesh frame (see the file comment)
-  int max_attempts_per_grasp = 60; ///< gives up after num_grasps × this surface samples
+  bool resting_on_table = true;         ///< table z ≤ 0 of the mesh frame (see the file comment)
+  int max_attempts_per_grasp = 60;      ///< gives up after num_grasps × this surface samples
   /// When the first ray's pair fails the friction test, cast once more along the bisector of
   /// the two inward normals (see the file comment); false: reject at once.
   bool refine_closing = true;
@@ -130,11 +130,11 @@ std::uint64_t subSeed(std::uint64_t seed, std::uint64_t index);
 class Random {
  public:
   explicit Random(std::uint64_t seed);
-  double uniform();                       ///< [0, 1)
-  double uniform(double lo, double hi);   ///< [lo, hi)
-  double normal();                        ///< N(0, 1), Box–Muller
+  double uniform();                      ///< [0, 1)
+  double uniform(double lo, double hi);  ///< [lo, hi)
+  double normal();                       ///< N(0, 1), Box–Muller
   std::uint64_t next() { return engine_(); }
-  Eigen::Quaterniond rotation();          ///< uniform on SO(3)
+  Eigen::Quaterniond rotation();  ///< uniform on SO(3)
 
  private:
   std::mt19937_64 engine_;  // the standard fixes its output sequence, unlike distributions'

@@ -34,8 +34,8 @@ struct ObjectLibraryConfig {
   /// close) in [min_graspable_width, max_graspable_width]: Panda 0.08 m opening → ≤ 0.07.
   double min_graspable_width = 0.015;
   double max_graspable_width = 0.07;
-  double max_extent = 0.20;       ///< largest dimension of any object, m
-  std::uint64_t seed = 0;         ///< base seed; object k of a family gets seed + k
+  double max_extent = 0.20;           ///< largest dimension of any object, m
+  std::uint64_t seed = 0;             ///< base seed; object k of a family gets seed + k
   std::map<std::string, int> counts;  ///< objects per family (families not listed: 0)
   double val_fraction = 0.1;
   double test_fraction = 0.1;
@@ -54,10 +54,10 @@ struct ObjectLibraryConfig {
 };
 
 struct ObjectDescriptor {
-  std::string name;    ///< "<family>_<5-digit seed>"
+  std::string name;  ///< "<family>_<5-digit seed>"
   std::string family;
   std::uint64_t seed = 0;
-  std::string split;   ///< "train" | "val" | "test"
+  std::string split;  ///< "train" | "val" | "test"
 };
 
 /// All objects of a config, family by family in objectFamilies() order (cheap: no meshes).

@@ -56,7 +56,7 @@ struct ObjectModel {
   std::string key;
   core::Mesh mesh;
   core::MassProperties mass_properties;  ///< at density 1 (volume, COM)
-  double torque_scale = 0.0;              ///< ρ = max vertex distance from the COM
+  double torque_scale = 0.0;             ///< ρ = max vertex distance from the COM
   std::shared_ptr<const quality::ContactFinder> contacts;
   std::shared_ptr<const sim::ObjectGeometry> geometry;
   /// Estimated memory: mesh, contact BVH and collision shapes (for the cache's budget).
@@ -76,8 +76,8 @@ struct EvaluationRequest {
 };
 
 struct GraspEvaluation {
-  bool valid = true;     ///< false: the grasp was rejected before any check (see message)
-  std::string message;   ///< why it was rejected or failed; empty for a success
+  bool valid = true;    ///< false: the grasp was rejected before any check (see message)
+  std::string message;  ///< why it was rejected or failed; empty for a success
   bool collision_free = false;
   bool physics_run = false;
   bool success = false;  ///< physics success (false when colliding or not run)
@@ -106,9 +106,9 @@ class GraspEvaluator {
 
   /// Evaluates grasps given in the request's frame. Never throws for a bad grasp: it is
   /// reported in its GraspEvaluation. Results are in input order and independent of threads.
-  std::vector<GraspEvaluation> evaluate(const ObjectModel& object,
-                                        const std::vector<core::Grasp>& grasps,
-                                        const EvaluationRequest& request = EvaluationRequest()) const;
+  std::vector<GraspEvaluation> evaluate(
+      const ObjectModel& object, const std::vector<core::Grasp>& grasps,
+      const EvaluationRequest& request = EvaluationRequest()) const;
 
   const core::GripperModel& gripper() const { return gripper_; }
   const EvaluatorConfig& config() const { return config_; }

@@ -23,12 +23,13 @@ struct EvaluationConfig {
   /// Rounds of num_grasps samples pooled before ranking; the num_grasps most confident are
   /// evaluated (GenerationOptions::sampling_rounds; 1 = every sample as drawn).
   int sampling_rounds = 1;
-  int steps = 10;            ///< DDIM steps of the "ldm" sampler
-  double temperature = GenerationOptions{}.temperature;  ///< initial-noise scale of the "ldm" sampler
-  bool use_critic = true;    ///< confidence from the model's critic when it has one
+  int steps = 10;  ///< DDIM steps of the "ldm" sampler
+  double temperature =
+      GenerationOptions{}.temperature;  ///< initial-noise scale of the "ldm" sampler
+  bool use_critic = true;               ///< confidence from the model's critic when it has one
   /// Give the critic each view's camera position (a critic with view features uses it).
   bool use_camera = true;
-  int refine_steps = 0;      ///< critic-gradient pose refinement steps (0 = off)
+  int refine_steps = 0;  ///< critic-gradient pose refinement steps (0 = off)
   /// Confidence averaged over moved copies of each grasp (count 0 = off).
   model::CriticPerturbation critic_perturbation;
   /// The generator's scene collision filter (GenerationOptions::filter_collisions) against the
@@ -36,14 +37,14 @@ struct EvaluationConfig {
   bool filter_collisions = false;
   double point_radius = CollisionFilterOptions{}.point_radius;  ///< m, per view point (filter)
   std::string split = "test";
-  int max_objects = -1;      ///< < 0: all
-  int views = 2;             ///< first views per object; < 0: all
-  std::uint64_t seed = 0;    ///< object o, view v, sampler s use seed + 1000 o + 10 v + s
-  int jobs = 1;              ///< evaluator threads (results do not depend on it)
+  int max_objects = -1;    ///< < 0: all
+  int views = 2;           ///< first views per object; < 0: all
+  std::uint64_t seed = 0;  ///< object o, view v, sampler s use seed + 1000 o + 10 v + s
+  int jobs = 1;            ///< evaluator threads (results do not depend on it)
   int model_threads = 1;
-  std::string urdf_dir;      ///< the package's urdf/
-  std::string protocol;      ///< trial protocol YAML ("" = built-in defaults)
-  bool run_physics = true;   ///< false (quick look): label = collision-free and force closure
+  std::string urdf_dir;     ///< the package's urdf/
+  std::string protocol;     ///< trial protocol YAML ("" = built-in defaults)
+  bool run_physics = true;  ///< false (quick look): label = collision-free and force closure
   /// true: every grasp is tried from the gripper's maximum opening, as the dataset was labelled
   /// (ACRONYM) and as the pick pipeline executes (VGN), and where the evaluator checks the
   /// pre-grasp collision. false: the trial starts at the predicted width, which is the contact

@@ -40,11 +40,11 @@ struct EvaluatedGrasp {
   std::string sampler;  ///< "ldm" | "vae"
   std::string object;
   int view = 0;
-  int rank = 0;         ///< 0 = most confident of its (sampler, object, view)
-  core::Grasp grasp;    ///< mesh frame; model confidence and predicted qualities
-  bool valid = true;    ///< false: the evaluator rejected the grasp (NaN pose, width)
+  int rank = 0;       ///< 0 = most confident of its (sampler, object, view)
+  core::Grasp grasp;  ///< mesh frame; model confidence and predicted qualities
+  bool valid = true;  ///< false: the evaluator rejected the grasp (NaN pose, width)
   bool collision_free = false;
-  bool success = false; ///< the label
+  bool success = false;  ///< the label
   /// Ground-truth counterparts of the predicted qualities, keyed like grasp.qualities
   /// (object_in_gripper = the label as 0/1; NaN where undefined, e.g. no contacts).
   std::map<std::string, double> truth;
@@ -117,8 +117,8 @@ struct SamplerMetrics {
   int grasps = 0;
   int objects = 0;
   double success_rate = 0.0;
-  std::map<int, double> top_k;  ///< k = 1, 5, 10
-  Confusion at_half;            ///< threshold 0.5
+  std::map<int, double> top_k;                    ///< k = 1, 5, 10
+  Confusion at_half;                              ///< threshold 0.5
   std::map<std::string, double> object_accuracy;  ///< at 0.5
   std::vector<ThresholdPoint> sweep;
   std::vector<ReliabilityBin> reliability;
@@ -129,7 +129,8 @@ struct SamplerMetrics {
 };
 
 /// Metrics of the records of one sampler (records of other samplers are ignored).
-SamplerMetrics computeMetrics(const std::vector<EvaluatedGrasp>& records, const std::string& sampler,
+SamplerMetrics computeMetrics(const std::vector<EvaluatedGrasp>& records,
+                              const std::string& sampler,
                               const std::vector<std::string>& quality_names,
                               const std::map<std::string, double>& object_coverage);
 

@@ -75,8 +75,8 @@ std::size_t applyThreshold(std::vector<core::Grasp>& grasps, double threshold);
 
 /// What a grasp must not touch, in the frame of the grasps.
 struct SceneObstacles {
-  Eigen::Matrix3Xf points;                 ///< observed scene (NaN allowed); may be empty
-  std::optional<Eigen::Vector4d> table;    ///< a x + b y + c z + d = 0, normal pointing up
+  Eigen::Matrix3Xf points;               ///< observed scene (NaN allowed); may be empty
+  std::optional<Eigen::Vector4d> table;  ///< a x + b y + c z + d = 0, normal pointing up
 };
 
 struct CollisionFilterOptions {
@@ -119,7 +119,7 @@ Eigen::Isometry3d tablePoseFromPlane(const Eigen::Vector4d& plane);
 /// the limit named, so no request can hold the model (or memory) for long. The defaults keep the
 /// longest allowed request to a few seconds on one core; a node exposes each as a parameter.
 struct RequestLimits {
-  int max_grasps = 1000;          ///< num_grasps (also the samples per round)
+  int max_grasps = 1000;  ///< num_grasps (also the samples per round)
   int max_sampling_rounds = 16;
   /// DDIM steps; the default sampler takes 10. Full DDPM (the model's 1000 steps) needs this
   /// raised on purpose: it costs about 1.2 s per round of 100 grasps.
@@ -153,9 +153,9 @@ bool isFiniteGrasp(const core::Grasp& grasp);
 std::size_t dropNonFinite(std::vector<core::Grasp>& grasps);
 
 struct GenerationOptions {
-  int num_grasps = 100;       ///< returned at most; also the samples per round
-  int sampling_steps = 10;    ///< DDIM steps (≥ the model's diffusion steps: full DDPM)
-  int sampling_rounds = 1;    ///< rounds of num_grasps samples merged before ranking
+  int num_grasps = 100;     ///< returned at most; also the samples per round
+  int sampling_steps = 10;  ///< DDIM steps (≥ the model's diffusion steps: full DDPM)
+  int sampling_rounds = 1;  ///< rounds of num_grasps samples merged before ranking
   /// Initial-noise scale of the diffusion sampler (model::SampleOptions::temperature). 0.5 by
   /// default: on the panda test split it raised the share of successful grasps from 46 % (1.0)
   /// to 56 % for 5 points less coverage (docs/model.md).
@@ -171,10 +171,10 @@ struct GenerationOptions {
   /// (model::SampleOptions::camera); unset = unknown.
   std::optional<Eigen::Vector3d> camera;
   double confidence_threshold = 0.0;
-  std::int64_t seed = -1;     ///< < 0: random
+  std::int64_t seed = -1;                          ///< < 0: random
   model::Sampler sampler = model::Sampler::kDdim;  ///< kVae for the VAE-only baseline
   bool filter_collisions = false;
-  SceneObstacles obstacles;   ///< used when filter_collisions; empty points → table only
+  SceneObstacles obstacles;  ///< used when filter_collisions; empty points → table only
   CollisionFilterOptions collision;
   double min_extent = kMinCloudExtent;
   /// Wall-clock budget (s), checked before each sampling round; ≤ 0 = none. A call over budget
@@ -185,16 +185,16 @@ struct GenerationOptions {
 struct GenerationOutput {
   std::vector<core::Grasp> grasps;  ///< ranked, best first, qualities keyed by qualityNames
   std::vector<std::string> quality_names;
-  std::uint64_t seed = 0;           ///< the seed of round 0 (the random one when seed < 0)
+  std::uint64_t seed = 0;  ///< the seed of round 0 (the random one when seed < 0)
   int finite_points = 0;
-  int sampled = 0;                  ///< grasps drawn over all rounds
+  int sampled = 0;  ///< grasps drawn over all rounds
   int below_threshold = 0;
   int in_collision = 0;
-  int non_finite = 0;               ///< samples dropped for a NaN / inf pose, width or score
-  double model_ms = 0.0;            ///< wall time inside the model
-  double filter_ms = 0.0;           ///< collision filtering
-  /// "100 grasps (200 sampled, 2 non-finite dropped, 37 below threshold, 63 in collision), best 0.93, seed 7,
-  /// 41.2 ms model + 3.1 ms collision filter"
+  int non_finite = 0;      ///< samples dropped for a NaN / inf pose, width or score
+  double model_ms = 0.0;   ///< wall time inside the model
+  double filter_ms = 0.0;  ///< collision filtering
+  /// "100 grasps (200 sampled, 2 non-finite dropped, 37 below threshold, 63 in collision), best
+  /// 0.93, seed 7, 41.2 ms model + 3.1 ms collision filter"
   std::string summary() const;
 };
 

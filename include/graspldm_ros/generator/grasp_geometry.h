@@ -48,7 +48,7 @@ struct PlannerGrasp {
   /// tcp_pose when the end-effector link of the MoveIt group is the TCP).
   Eigen::Isometry3d grasp_pose = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d tcp_pose = Eigen::Isometry3d::Identity();  ///< not in moveit_msgs; handy
-  double grasp_quality = 0.0;  ///< the confidence
+  double grasp_quality = 0.0;                                  ///< the confidence
 
   /// pre_grasp_approach: move along +z of the grasp frame by desired_distance (≥ min_distance).
   Eigen::Vector3d pre_grasp_approach_direction = Eigen::Vector3d::UnitZ();

@@ -31,7 +31,7 @@ struct CriticTrainConfig {
   int threads = 1;
   std::uint64_t seed = 1;
   int steps = 6000;
-  int batch = 128;                 ///< grasps per step (each with its own object and view)
+  int batch = 128;  ///< grasps per step (each with its own object and view)
   double success_fraction = 0.5;
   double lr = 1e-3;
   std::vector<double> lr_milestones{0.6, 0.85};  ///< fractions of the steps
@@ -47,7 +47,7 @@ struct CriticTrainConfig {
   int checkpoint_every = 250;
   int validation_every = 500;
   int val_views_per_object = 2;
-  int val_grasps_per_view = 100;   ///< half successes, half failures where both exist
+  int val_grasps_per_view = 100;  ///< half successes, half failures where both exist
   /// evaluate_generator grasps.csv files (object, view, pose in the mesh frame, success): rows of
   /// train objects are trained on, rows of val objects validated on; others are ignored.
   std::vector<std::string> generated;

@@ -44,13 +44,13 @@ struct CriticGripperBox {
 std::vector<CriticGripperBox> criticGripperBoxes(const core::GripperModel& gripper);
 
 struct CriticConfig {
-  int points = 64;            ///< points per grasp after cropping (random subset / repeated)
+  int points = 64;  ///< points per grasp after cropping (random subset / repeated)
   // The crop box in the gripper base frame (x closing, z approach, TCP at tcp_depth):
-  double margin_x = 0.02;     ///< beyond each fully open finger, m
-  double half_y = 0.03;       ///< across the pads, m
-  double behind_tcp = 0.07;   ///< towards the palm, m (covers the palm of both grippers)
-  double beyond_tcp = 0.03;   ///< past the fingertips, m
-  double height_scale = 0.05; ///< m: heights above the lowest point are divided by this
+  double margin_x = 0.02;      ///< beyond each fully open finger, m
+  double half_y = 0.03;        ///< across the pads, m
+  double behind_tcp = 0.07;    ///< towards the palm, m (covers the palm of both grippers)
+  double beyond_tcp = 0.03;    ///< past the fingertips, m
+  double height_scale = 0.05;  ///< m: heights above the lowest point are divided by this
   std::vector<int> point_mlp{64, 128, 256};
   std::vector<int> head_mlp{256, 128};
   // Gripper geometry, copied from the model's config by train_critic.
@@ -109,7 +109,8 @@ int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isome
 /// The gripper points whose heights are features 1–4 (fingertips, TCP, palm), gripper frame.
 std::array<Eigen::Vector3d, 4> criticHeightPoints(const CriticConfig& config);
 
-/// Per-axis half extents and centre of the crop box (gripper frame): normalised = (p − centre) / half.
+/// Per-axis half extents and centre of the crop box (gripper frame): normalised = (p − centre) /
+/// half.
 void criticBox(const CriticConfig& config, Eigen::Vector3f* half, Eigen::Vector3f* centre);
 
 /// critic.yaml: throws ModelError naming the file, key and line for a missing file, an unknown

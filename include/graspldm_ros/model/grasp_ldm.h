@@ -34,7 +34,8 @@ class ModelError : public std::runtime_error {
 
 /// Names of the predicted qualities, in the order of core::Grasp::qualities' keys and of
 /// GraspArray.quality_names.
-const std::vector<std::string>& qualityNames();  // object_in_gripper, epsilon, force_closure, volume, distance_to_center
+const std::vector<std::string>&
+qualityNames();  // object_in_gripper, epsilon, force_closure, volume, distance_to_center
 
 enum class Sampler {
   kDdim,  ///< deterministic DDIM with `steps` steps (default 10)
@@ -59,8 +60,8 @@ std::string criticPerturbationProblem(const CriticPerturbation& p);
 struct SampleOptions {
   int num_grasps = 100;
   Sampler sampler = Sampler::kDdim;
-  int steps = 10;           ///< DDIM steps; ≥ the model's diffusion steps means full DDPM
-  std::uint64_t seed = 0;   ///< same seed + same cloud → identical grasps
+  int steps = 10;          ///< DDIM steps; ≥ the model's diffusion steps means full DDPM
+  std::uint64_t seed = 0;  ///< same seed + same cloud → identical grasps
   /// Initial-noise scale of the diffusion samplers (1 = the trained distribution; < 1 sharper,
   /// less diverse). Ignored by kVae.
   double temperature = 1.0;
@@ -81,30 +82,30 @@ struct SampleOptions {
 };
 
 struct ModelInfo {
-  std::string gripper;            ///< "panda" | "widowx"
-  int num_points = 0;             ///< points the encoder sees after FPS
-  int min_points = 0;             ///< fewer finite points → ModelError
+  std::string gripper;  ///< "panda" | "widowx"
+  int num_points = 0;   ///< points the encoder sees after FPS
+  int min_points = 0;   ///< fewer finite points → ModelError
   int grasp_latent_dim = 0;
   int shape_latent_dim = 0;
   int diffusion_steps = 0;
-  std::string rotation;           ///< "mrp" | "6d"
+  std::string rotation;  ///< "mrp" | "6d"
   std::int64_t num_parameters = 0;
-  std::string description;        ///< dataset, seed and command that trained it (from model.yaml)
-  bool has_critic = false;        ///< critic.yaml + critic.pt were loaded
+  std::string description;          ///< dataset, seed and command that trained it (from model.yaml)
+  bool has_critic = false;          ///< critic.yaml + critic.pt were loaded
   bool critic_uses_camera = false;  ///< the critic has view features (SampleOptions::camera)
-  std::string critic_description; ///< its dataset, steps and validation metrics
+  std::string critic_description;   ///< its dataset, steps and validation metrics
 };
 
 struct GenerationResult {
   /// In the frame of the input cloud, in sampling order (not sorted). confidence = sigmoid of
   /// the classifier logit; qualities keyed by qualityNames().
   std::vector<core::Grasp> grasps;
-  int finite_points = 0;      ///< finite points of the input
-  double preprocess_ms = 0.0; ///< NaN removal, FPS, normalisation
-  double encode_ms = 0.0;     ///< point encoder
-  double sample_ms = 0.0;     ///< diffusion sampling of the grasp latents
-  double decode_ms = 0.0;     ///< VAE decoder and heads
-  double critic_ms = 0.0;     ///< cropping + critic, refinement included (0 without one)
+  int finite_points = 0;       ///< finite points of the input
+  double preprocess_ms = 0.0;  ///< NaN removal, FPS, normalisation
+  double encode_ms = 0.0;      ///< point encoder
+  double sample_ms = 0.0;      ///< diffusion sampling of the grasp latents
+  double decode_ms = 0.0;      ///< VAE decoder and heads
+  double critic_ms = 0.0;      ///< cropping + critic, refinement included (0 without one)
 };
 
 class GraspLdm {
@@ -123,17 +124,15 @@ class GraspLdm {
   /// with fewer than info().min_points finite points.
   /// With `perturbation.count` > 0 each probability is the mean over the grasp and its
   /// perturbed copies (seeded by `seed` as well).
-  std::vector<double> scoreGrasps(const Eigen::Matrix3Xf& cloud,
-                                  const std::vector<Eigen::Isometry3d>& grasps,
-                                  std::uint64_t seed = 0,
-                                  const CriticPerturbation& perturbation = {},
-                                  const std::optional<Eigen::Vector3d>& camera = std::nullopt) const;
+  std::vector<double> scoreGrasps(
+      const Eigen::Matrix3Xf& cloud, const std::vector<Eigen::Isometry3d>& grasps,
+      std::uint64_t seed = 0, const CriticPerturbation& perturbation = {},
+      const std::optional<Eigen::Vector3d>& camera = std::nullopt) const;
   /// Moves `grasps` up the critic's success logit (SampleOptions::refine_steps) and returns their
   /// final success probabilities. Same errors as scoreGrasps.
-  std::vector<double> refineGrasps(const Eigen::Matrix3Xf& cloud,
-                                   std::vector<Eigen::Isometry3d>& grasps, int steps,
-                                   std::uint64_t seed = 0,
-                                   const std::optional<Eigen::Vector3d>& camera = std::nullopt) const;
+  std::vector<double> refineGrasps(
+      const Eigen::Matrix3Xf& cloud, std::vector<Eigen::Isometry3d>& grasps, int steps,
+      std::uint64_t seed = 0, const std::optional<Eigen::Vector3d>& camera = std::nullopt) const;
 
   const ModelInfo& info() const;
   /// The full model.yaml content (architecture, normalisation, provenance).

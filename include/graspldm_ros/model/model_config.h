@@ -19,10 +19,10 @@ namespace graspldm_ros::model {
 
 /// PointNet++-style set abstraction encoder (two SA levels + global MLP, max pooling).
 struct EncoderConfig {
-  int num_points = 512;        ///< points kept by farthest-point sampling
-  int min_points = 32;         ///< fewer finite input points → ModelError
-  int sa1_centroids = 128;     ///< level-1 centroids (FPS over the kept points)
-  int sa1_neighbours = 16;     ///< kNN group size at level 1
+  int num_points = 512;     ///< points kept by farthest-point sampling
+  int min_points = 32;      ///< fewer finite input points → ModelError
+  int sa1_centroids = 128;  ///< level-1 centroids (FPS over the kept points)
+  int sa1_neighbours = 16;  ///< kNN group size at level 1
   std::vector<int> sa1_mlp{64, 64, 128};
   int sa2_centroids = 32;
   int sa2_neighbours = 16;
@@ -47,7 +47,7 @@ struct DiffusionConfig {
   double beta_end = 1e-3;
   int hidden = 256;
   int blocks = 3;
-  int time_features = 64;           ///< sinusoidal features of t
+  int time_features = 64;  ///< sinusoidal features of t
   /// Diffusion runs on standardised latents ((μ − mean) / std over the training set); the
   /// predicted clean latent is clipped to ±clip in that space.
   double clip = 3.0;
@@ -55,12 +55,12 @@ struct DiffusionConfig {
 
 struct ModelConfig {
   std::string gripper = "panda";
-  double tcp_depth = 0.1034;   ///< grasps are learned at the TCP (pad centre), see docs/model.md
+  double tcp_depth = 0.1034;  ///< grasps are learned at the TCP (pad centre), see docs/model.md
   double min_width = 0.0;
   double max_width = 0.08;
-  double position_scale = 0.1; ///< m: cloud and TCP positions are divided by this
-  std::string rotation = "6d"; ///< "6d" | "mrp"
-  double mrp_scale = 0.5;      ///< MRP divided by this (as in the reference)
+  double position_scale = 0.1;  ///< m: cloud and TCP positions are divided by this
+  std::string rotation = "6d";  ///< "6d" | "mrp"
+  double mrp_scale = 0.5;       ///< MRP divided by this (as in the reference)
   EncoderConfig encoder;
   VaeConfig vae;
   DiffusionConfig diffusion;

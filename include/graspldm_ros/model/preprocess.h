@@ -21,7 +21,7 @@
 namespace graspldm_ros::model {
 
 struct PreparedCloud {
-  Eigen::Matrix3Xf points;             ///< num_points, centred and scaled, FPS order
+  Eigen::Matrix3Xf points;                           ///< num_points, centred and scaled, FPS order
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< mean of the kept points, input frame (m)
   std::vector<std::int64_t> sa1_groups;  ///< sa1_centroids × sa1_neighbours indices into points
   std::vector<std::int64_t> sa2_groups;  ///< sa2_centroids × sa2_neighbours indices into centroids

@@ -30,9 +30,9 @@ struct StageConfig {
   int steps = 1000;
   double lr = 1e-3;
   std::vector<double> lr_milestones{0.6, 0.85};  ///< fractions of the stage's steps
-  double lr_gamma = 0.1;                          ///< LR factor at each milestone
-  double grad_clip = 0.5;                         ///< max global gradient norm
-  double ema = 0.995;                             ///< EMA decay of the weights
+  double lr_gamma = 0.1;                         ///< LR factor at each milestone
+  double grad_clip = 0.5;                        ///< max global gradient norm
+  double ema = 0.995;                            ///< EMA decay of the weights
 };
 
 struct TrainConfig {
@@ -48,12 +48,12 @@ struct TrainConfig {
   double translation_weight = 1.0;
   double rotation_weight = 1.0;
   double width_weight = 1.0;
-  double kl_start = 1e-7;            ///< KL weight at step 0 …
-  double kl_end = 1e-2;              ///< … rising log-linearly to this …
-  double kl_anneal_fraction = 0.5;   ///< … over this share of the VAE steps
+  double kl_start = 1e-7;              ///< KL weight at step 0 …
+  double kl_end = 1e-2;                ///< … rising log-linearly to this …
+  double kl_anneal_fraction = 0.5;     ///< … over this share of the VAE steps
   double classification_weight = 1.0;  // 0.1 in the reference; 1.0 ranks far better (docs/model.md)
   std::string classification_loss = "focal";  ///< "focal" | "bce"
-  double focal_alpha = 0.5;          ///< weight of the positive class (0.5 = balanced)
+  double focal_alpha = 0.5;                   ///< weight of the positive class (0.5 = balanced)
   double focal_gamma = 2.0;
   double quality_weight = 0.1;
   // Bookkeeping.
@@ -74,7 +74,7 @@ TrainConfig trainConfigFromYamlString(const std::string& yaml);
 
 struct TrainOptions {
   bool resume = false;
-  std::string command_line;  ///< recorded in model.yaml
+  std::string command_line;     ///< recorded in model.yaml
   std::ostream* log = nullptr;  ///< progress and messages (std::cerr when null)
   bool progress = true;
   bool plots = true;
@@ -90,8 +90,9 @@ struct ValidationMetrics {
   double translation_error_mm = kNoValue;  ///< TCP error of reconstructed successful grasps
   double rotation_error_deg = kNoValue;    ///< angle error (finger swap taken into account)
   double denoising = kNoValue;             ///< stage 2 only (NaN before)
-  double generation_precision = kNoValue;  ///< stage 2: share of DDIM-10 samples within 2 cm / 30° of a success
-  double vae_precision = kNoValue;         ///< the same for latents from the VAE prior N(0, I)
+  double generation_precision =
+      kNoValue;  ///< stage 2: share of DDIM-10 samples within 2 cm / 30° of a success
+  double vae_precision = kNoValue;  ///< the same for latents from the VAE prior N(0, I)
 };
 
 struct TrainSummary {

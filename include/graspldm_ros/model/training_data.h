@@ -52,7 +52,7 @@ TrainingSet loadTrainingSet(const std::string& dataset_dir, int* skipped = nullp
 /// (the fingers close across a box dimension narrower than the gripper, inside the box and from
 /// a non-table side) and visible-surface clouds from a fixed camera. Deterministic in `seed`.
 TrainingSet makeToyTrainingSet(int train_objects, int val_objects, int views_per_object,
-                               int grasps_per_object, std::uint64_t seed,
-                               double max_width = 0.08, double tcp_depth = 0.1034);
+                               int grasps_per_object, std::uint64_t seed, double max_width = 0.08,
+                               double tcp_depth = 0.1034);
 
 }  // namespace graspldm_ros::model

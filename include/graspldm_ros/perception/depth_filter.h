@@ -87,7 +87,8 @@ struct DepthFilterParams {
   float smooth_sigma = 0.0f;
 
   bool enabled() const {
-    return median_kernel > 1 || jump_edge_threshold > 0.0f || fill_holes_radius > 0 || smooth_sigma > 0.0f;
+    return median_kernel > 1 || jump_edge_threshold > 0.0f || fill_holes_radius > 0 ||
+           smooth_sigma > 0.0f;
   }
   /// Throws std::invalid_argument naming the parameter: median_kernel not in {0, 1, 3, 5},
   /// jump_edge_threshold or median_min_noise not finite, jump_edge_radius not in [1, 3],
@@ -97,19 +98,19 @@ struct DepthFilterParams {
 
 /// What the last apply() did.
 struct DepthFilterStats {
-  std::size_t input_valid = 0;       ///< valid pixels in the input
-  std::size_t median_invalid = 0;    ///< valid pixels the median stage made invalid
+  std::size_t input_valid = 0;     ///< valid pixels in the input
+  std::size_t median_invalid = 0;  ///< valid pixels the median stage made invalid
   /// σ̂ of the median stage (metres; NaN when the median is off or no pixel is valid).
   double noise_estimate = 0.0;
-  bool median_applied = false;       ///< false when off or when σ̂ < median_min_noise
-  std::size_t jump_edge_invalid = 0; ///< valid pixels the flying-pixel test made invalid
-  std::size_t holes_filled = 0;      ///< invalid pixels the hole-filling stage gave a depth
-  std::size_t output_valid = 0;      ///< valid pixels in the output
+  bool median_applied = false;        ///< false when off or when σ̂ < median_min_noise
+  std::size_t jump_edge_invalid = 0;  ///< valid pixels the flying-pixel test made invalid
+  std::size_t holes_filled = 0;       ///< invalid pixels the hole-filling stage gave a depth
+  std::size_t output_valid = 0;       ///< valid pixels in the output
   double median_ms = 0.0;
   double jump_edge_ms = 0.0;
   double fill_holes_ms = 0.0;
   double smooth_ms = 0.0;
-  double total_ms = 0.0;             ///< including the conversion to metres
+  double total_ms = 0.0;  ///< including the conversion to metres
 };
 
 class DepthFilter {

@@ -8,8 +8,8 @@
 //   * CV_32FC1 ("32FC1"): metres; NaN, ±inf, 0 and negative values are invalid;
 //   * CV_16UC1 ("16UC1"): millimetres; 0 is invalid (d = 0.001·raw, as depth_image_proc).
 // (depth_image_proc itself only rejects non-finite floats; 0 and negative float depths are treated
-//  as invalid here because docs/conventions.md says so and because a point at the camera centre is never
-//  a measurement.) Invalid pixels become NaN points; the cloud stays organised: point index
+//  as invalid here because docs/conventions.md says so and because a point at the camera centre is
+//  never a measurement.) Invalid pixels become NaN points; the cloud stays organised: point index
 // v·width + u, width × height points, in row-major order like sensor_msgs/PointCloud2.
 //
 // Optionally the same pass applies a rigid transform (e.g. world_from_camera from tf), so the
@@ -87,10 +87,12 @@ class DepthToCloud {
 };
 
 /// One-shot convenience (builds the factor tables each call, ~2 µs for 640 × 480).
-std::size_t depthToCloud(const cv::Mat& depth, const CameraIntrinsics& intrinsics, Eigen::Matrix3Xf& points,
+std::size_t depthToCloud(const cv::Mat& depth, const CameraIntrinsics& intrinsics,
+                         Eigen::Matrix3Xf& points,
                          const Eigen::Isometry3f* target_from_camera = nullptr);
 std::size_t depthToCloud(const cv::Mat& depth, const CameraIntrinsics& intrinsics,
-                         pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Isometry3f* target_from_camera = nullptr);
+                         pcl::PointCloud<pcl::PointXYZ>& cloud,
+                         const Eigen::Isometry3f* target_from_camera = nullptr);
 
 }  // namespace graspldm_ros::perception
 

@@ -15,9 +15,9 @@
 // fresh SACSegmentation, so no generator state carries over between calls, and RANSAC is run
 // single-threaded. VoxelGrid and the clustering are deterministic algorithms.
 //
-// Object ids: objects are sorted by centroid x, then y (world frame), and numbered 0, 1, ... in that
-// order (or by size, largest first, with ObjectOrder::kSize). For a static scene the x order is
-// stable from frame to frame unless two objects' centroids lie within the noise in x; ids are
+// Object ids: objects are sorted by centroid x, then y (world frame), and numbered 0, 1, ... in
+// that order (or by size, largest first, with ObjectOrder::kSize). For a static scene the x order
+// is stable from frame to frame unless two objects' centroids lie within the noise in x; ids are
 // not tracked across frames.
 //
 // ROS-free on purpose (unit-tested without a master).
@@ -52,8 +52,8 @@ enum class ClusterSearch {
 };
 
 /// Parameters of segmentObjects(), flat (one scalar per ROS parameter). Lengths in metres, angles
-/// in radians. Defaults fit the VGN / GIGA workspace (docs/simulation.md): a 0.30 m cube whose lower
-/// corner (at table level, z = 0) is the world origin, seen from ~0.6 m.
+/// in radians. Defaults fit the VGN / GIGA workspace (docs/simulation.md): a 0.30 m cube whose
+/// lower corner (at table level, z = 0) is the world origin, seen from ~0.6 m.
 struct SegmentationParams {
   // --- workspace crop box (world frame, inclusive). The box must contain part of the table for
   // the plane fit; z_min is 5 cm below the table so a table shifted by depth noise (dex noise's
@@ -71,7 +71,7 @@ struct SegmentationParams {
   // --- table plane: RANSAC over the cropped, downsampled cloud for a plane whose normal lies
   // within table_angle_tolerance of (table_normal_x, y, z) (need not be unit length).
   float table_distance_threshold = 0.005f;  ///< RANSAC inlier distance
-  int table_max_iterations = 1000;          ///< upper bound; RANSAC stops earlier at 99 % confidence
+  int table_max_iterations = 1000;  ///< upper bound; RANSAC stops earlier at 99 % confidence
   float table_normal_x = 0.0f;
   float table_normal_y = 0.0f;
   float table_normal_z = 1.0f;
@@ -138,18 +138,21 @@ struct SegmentationParams {
 struct TablePlane {
   bool found = false;
   float a = 0.0f, b = 0.0f, c = 1.0f, d = 0.0f;
-  std::size_t inlier_count = 0;  ///< RANSAC inliers (voxels) of the accepted — or best rejected — plane
+  std::size_t inlier_count =
+      0;  ///< RANSAC inliers (voxels) of the accepted — or best rejected — plane
 
   Eigen::Vector3f normal() const { return {a, b, c}; }
-  float signedDistance(const Eigen::Vector3f& p) const { return a * p.x() + b * p.y() + c * p.z() + d; }
+  float signedDistance(const Eigen::Vector3f& p) const {
+    return a * p.x() + b * p.y() + c * p.z() + d;
+  }
   /// z of the plane above (x, y); NaN if the plane is vertical.
   float heightAt(float x, float y) const;
 };
 
 /// One object cluster.
 struct SegmentedObject {
-  int id = 0;                  ///< index in SegmentationResult::objects (see ObjectOrder)
-  Eigen::Matrix3Xf points;     ///< world frame, after cropping and voxel downsampling
+  int id = 0;               ///< index in SegmentationResult::objects (see ObjectOrder)
+  Eigen::Matrix3Xf points;  ///< world frame, after cropping and voxel downsampling
   Eigen::Vector3f centroid = Eigen::Vector3f::Zero();  ///< mean of `points`
   Eigen::Vector3f bbox_min = Eigen::Vector3f::Zero();  ///< axis-aligned bounds of `points`
   Eigen::Vector3f bbox_max = Eigen::Vector3f::Zero();
@@ -162,24 +165,24 @@ struct SegmentedObject {
 
 /// Wall-clock milliseconds per stage (steady_clock).
 struct SegmentationTimings {
-  double crop_ms = 0.0;         ///< finite check + crop box
-  double voxel_ms = 0.0;        ///< VoxelGrid
-  double table_ms = 0.0;        ///< RANSAC plane fit (SACSegmentation)
+  double crop_ms = 0.0;           ///< finite check + crop box
+  double voxel_ms = 0.0;          ///< VoxelGrid
+  double table_ms = 0.0;          ///< RANSAC plane fit (SACSegmentation)
   double table_removal_ms = 0.0;  ///< band test + ExtractIndices
-  double cluster_ms = 0.0;      ///< Euclidean clustering (grid, or search tree build + PCL)
-  double objects_ms = 0.0;      ///< per-object points, centroid, boxes, sorting
-  double total_ms = 0.0;        ///< the whole call, including copying the scene cloud out
+  double cluster_ms = 0.0;        ///< Euclidean clustering (grid, or search tree build + PCL)
+  double objects_ms = 0.0;        ///< per-object points, centroid, boxes, sorting
+  double total_ms = 0.0;          ///< the whole call, including copying the scene cloud out
 };
 
 struct SegmentationResult {
-  Eigen::Matrix3Xf scene;          ///< cloud after crop + voxel grid (world frame)
+  Eigen::Matrix3Xf scene;  ///< cloud after crop + voxel grid (world frame)
   TablePlane table;
   std::vector<SegmentedObject> objects;
   SegmentationTimings timings;
   // Point counts along the pipeline.
-  std::size_t input_points = 0;    ///< as given (organised clouds: width·height)
-  std::size_t finite_points = 0;   ///< of which finite
-  std::size_t cropped_points = 0;  ///< inside the crop box
+  std::size_t input_points = 0;        ///< as given (organised clouds: width·height)
+  std::size_t finite_points = 0;       ///< of which finite
+  std::size_t cropped_points = 0;      ///< inside the crop box
   std::size_t above_table_points = 0;  ///< left for clustering
   /// Depth gain α estimated and undone (correct_depth_scale); 1 when not applied.
   float depth_scale = 1.0f;
@@ -199,8 +202,8 @@ struct SegmentationResult {
 /// Each cluster lists point indices in increasing order; clusters are ordered by their first
 /// index. Returns false (and no clusters) if the cloud's extent exceeds 2^21 cells on an axis;
 /// non-finite points must not be passed.
-bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float tolerance, int min_size,
-                             int max_size, std::vector<std::vector<int>>& clusters);
+bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float tolerance,
+                             int min_size, int max_size, std::vector<std::vector<int>>& clusters);
 
 /// Runs the pipeline on a cloud in the world frame (organised or not; NaN points are skipped).
 /// Never throws for bad data (empty / all-NaN clouds give an empty result and a message); throws
@@ -210,7 +213,8 @@ SegmentationResult segmentObjects(const pcl::PointCloud<pcl::PointXYZ>& cloud_in
 
 /// Same for a 3 × N matrix (e.g. from DepthToCloud::convert; NaN columns are skipped). Copies
 /// the finite points into a PCL cloud first (~0.3 ms for 640 × 480, counted in crop_ms).
-SegmentationResult segmentObjects(const Eigen::Matrix3Xf& points_in_world, const SegmentationParams& params = {});
+SegmentationResult segmentObjects(const Eigen::Matrix3Xf& points_in_world,
+                                  const SegmentationParams& params = {});
 
 /// Every object's points in one 3 × N matrix (world frame), objects in their order.
 Eigen::Matrix3Xf allObjectPoints(const SegmentationResult& result);

@@ -17,11 +17,12 @@
 namespace graspldm_ros::perception {
 
 struct OcclusionShadowParams {
-  double depth = 0.03;           ///< m behind each visible point (a neighbour's hidden thickness)
-  double step = 0.004;           ///< m between extruded points (≈ 2 × the collision ball radius)
-  double target_clearance = 0.006;  ///< m: obstacle points this close to the target are not extruded
-  double min_z = 0.0;            ///< world z: extruded points below it (under the table) are dropped
-  double voxel = 0.004;          ///< m: one extruded point per voxel of this edge
+  double depth = 0.03;  ///< m behind each visible point (a neighbour's hidden thickness)
+  double step = 0.004;  ///< m between extruded points (≈ 2 × the collision ball radius)
+  double target_clearance =
+      0.006;             ///< m: obstacle points this close to the target are not extruded
+  double min_z = 0.0;    ///< world z: extruded points below it (under the table) are dropped
+  double voxel = 0.004;  ///< m: one extruded point per voxel of this edge
 
   /// Throws std::invalid_argument naming the field: depth, step, voxel must be finite and > 0,
   /// target_clearance finite and >= 0, min_z finite.
@@ -32,7 +33,8 @@ struct OcclusionShadowParams {
 /// `obstacles` as seen from `camera` (world frame), skipping those within target_clearance of a
 /// point of `target` (may be empty: everything is extruded). Non-finite points are ignored.
 Eigen::Matrix3Xd occlusionShadow(const Eigen::Matrix3Xd& obstacles, const Eigen::Matrix3Xf& target,
-                                 const Eigen::Vector3d& camera, const OcclusionShadowParams& params);
+                                 const Eigen::Vector3d& camera,
+                                 const OcclusionShadowParams& params);
 
 }  // namespace graspldm_ros::perception
 

@@ -58,11 +58,11 @@ enum class ContactPointModel : std::uint8_t {
 /// thick along the closing axis, which does not matter here because the inner face is what
 /// touches).
 struct ContactParams {
-  double tcp_depth = 0.1034;    ///< pad centre along +z of the grasp frame, m (Panda TCP)
-  double pad_size_y = 0.0175;   ///< pad extent across the closing plane, m (≥ 0)
-  double pad_size_z = 0.0185;   ///< pad extent along the approach axis, m (≥ 0)
-  int rays_y = 5;               ///< rays across the pad (≥ 1; 1 = a single central ray)
-  int rays_z = 5;               ///< rays along the approach (≥ 1)
+  double tcp_depth = 0.1034;   ///< pad centre along +z of the grasp frame, m (Panda TCP)
+  double pad_size_y = 0.0175;  ///< pad extent across the closing plane, m (≥ 0)
+  double pad_size_z = 0.0185;  ///< pad extent along the approach axis, m (≥ 0)
+  int rays_y = 5;              ///< rays across the pad (≥ 1; 1 = a single central ray)
+  int rays_z = 5;              ///< rays along the approach (≥ 1)
   /// Hits within this extra travel of the first hit belong to the contact patch, m (≥ 0).
   /// Models the compliance of the rubber pad. With 0.5 mm a flat face fills the whole patch
   /// and a 3 cm sphere's patch is the central ray and its four neighbours.
@@ -95,8 +95,8 @@ struct FingerContact {
   Eigen::Vector3d closing_direction = Eigen::Vector3d::Zero();
   /// Distance the pad moved from its open position to the contact, m (valid for kContact).
   double travel = 0.0;
-  int patch_rays = 0;  ///< rays in the contact patch (≥ 1 for kContact)
-  int triangle = -1;   ///< index (into the input triangles) of the triangle at `position`'s ray
+  int patch_rays = 0;    ///< rays in the contact patch (≥ 1 for kContact)
+  int triangle = -1;     ///< index (into the input triangles) of the triangle at `position`'s ray
   bool on_axis = false;  ///< position/normal come from the central ray (kGraspAxis)
 };
 
@@ -141,8 +141,8 @@ class ContactFinder {
   /// First hit of the segment origin + t·direction, t ∈ [0, max_distance] (direction need not
   /// be unit; t is in units of |direction|). Returns false if nothing is hit. Exposed for
   /// tests and for callers that need plain ray casts (e.g. visibility).
-  bool raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
-               double max_distance, double* t_hit, int* triangle = nullptr) const;
+  bool raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double max_distance,
+               double* t_hit, int* triangle = nullptr) const;
 
   std::size_t numTriangles() const { return tris_.size(); }  ///< non-degenerate ones
   const Eigen::AlignedBox3d& bounds() const { return bounds_; }

@@ -28,7 +28,7 @@ struct QualityParams {
   double soft_contact_radius = 0.005;
   ForceNormalization normalization = ForceNormalization::kUnitForce;
   HullMethod hull_method = HullMethod::kFast;  ///< see grasp_wrench_space.h
-  ContactParams contact;  ///< pad geometry and ray grid (Panda by default)
+  ContactParams contact;                       ///< pad geometry and ray grid (Panda by default)
   /// Skip the wrench hull (most of the time per grasp) when the antipodal test fails.
   /// force_closure = false and epsilon = 0 are then still exact: two soft-finger contacts are
   /// in force closure only if the grasp axis lies inside both friction cones (Nguyen 1988),
@@ -50,7 +50,7 @@ struct GraspQuality {
   /// angle(n₁, u) and angle(n₂, −u), rad; NaN without contacts (see antipodalAngles()).
   std::array<double, 2> antipodal_angles{std::numeric_limits<double>::quiet_NaN(),
                                          std::numeric_limits<double>::quiet_NaN()};
-  GraspContacts contacts;       ///< the two finger contacts (and the closed width)
+  GraspContacts contacts;           ///< the two finger contacts (and the closed width)
   WrenchSpaceQuality wrench_space;  ///< details: rank, facets, why degenerate
 };
 
@@ -76,8 +76,7 @@ std::vector<WrenchContact> wrenchContacts(const GraspContacts& contacts,
                                           const Eigen::Isometry3d& grasp_pose);
 
 /// All qualities for contacts already found (e.g. to try several μ without re-casting).
-GraspQuality qualityFromContacts(const GraspContacts& contacts,
-                                 const Eigen::Isometry3d& grasp_pose,
+GraspQuality qualityFromContacts(const GraspContacts& contacts, const Eigen::Isometry3d& grasp_pose,
                                  const Eigen::Vector3d& center_of_mass, double torque_scale,
                                  const QualityParams& params = QualityParams());
 
@@ -85,9 +84,9 @@ GraspQuality qualityFromContacts(const GraspContacts& contacts,
 /// computes every quality. `center_of_mass` and `torque_scale` (ρ, see torqueScale()) are
 /// the object's, in the mesh frame. Throws QualityError for invalid input (non-finite or
 /// non-rigid pose, width ≤ 0, μ < 0, m < 3, ρ ≤ 0, ...); a grasp that misses is not an error.
-GraspQuality evaluateGraspQuality(const ContactFinder& finder,
-                                  const Eigen::Isometry3d& grasp_pose, double width,
-                                  const Eigen::Vector3d& center_of_mass, double torque_scale,
+GraspQuality evaluateGraspQuality(const ContactFinder& finder, const Eigen::Isometry3d& grasp_pose,
+                                  double width, const Eigen::Vector3d& center_of_mass,
+                                  double torque_scale,
                                   const QualityParams& params = QualityParams());
 
 /// How graspNetScore() decides "in force closure" at a given μ.

@@ -65,8 +65,8 @@ enum class HullMethod {
 };
 
 struct WrenchSpaceParams {
-  double friction = 0.5;   ///< μ ≥ 0
-  int num_cone_edges = 8;  ///< m ≥ 3
+  double friction = 0.5;            ///< μ ≥ 0
+  int num_cone_edges = 8;           ///< m ≥ 3
   double torsional_friction = 0.0;  ///< γ ≥ 0, m; 0 = hard point contacts
   ForceNormalization normalization = ForceNormalization::kUnitForce;
   HullMethod hull_method = HullMethod::kFast;
@@ -82,9 +82,9 @@ struct WrenchSpaceQuality {
   double volume = 0.0;
   /// The wrenches do not span 6-D (e.g. μ = 0 and no torsion), or qhull failed: no hull.
   bool degenerate = false;
-  int rank = 0;        ///< numerical rank of the wrench set (6 unless degenerate)
-  int num_facets = 0;  ///< hull facets (0 when degenerate)
-  std::string note;    ///< why degenerate, e.g. "wrenches span only 5 of 6 dimensions"
+  int rank = 0;            ///< numerical rank of the wrench set (6 unless degenerate)
+  int num_facets = 0;      ///< hull facets (0 when degenerate)
+  std::string note;        ///< why degenerate, e.g. "wrenches span only 5 of 6 dimensions"
   bool fast_path = false;  ///< the fast hull answered (false: qhull did, or no hull)
 };
 

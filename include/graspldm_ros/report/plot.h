@@ -26,9 +26,9 @@ struct PlotOptions {
   std::string title;
   std::string x_label;
   std::string y_label;
-  int width = 900;   ///< px
-  int height = 560;  ///< px
-  bool log_y = false;             ///< log10 y axis (non-positive values skipped)
+  int width = 900;                                   ///< px
+  int height = 560;                                  ///< px
+  bool log_y = false;                                ///< log10 y axis (non-positive values skipped)
   std::optional<double> x_min, x_max, y_min, y_max;  ///< fixed ranges; unset = from the data
   /// Line plots: moving-average window in samples drawn over the raw curve (the raw curve is
   /// drawn faint); 1 = off. Useful for noisy per-step training losses.
@@ -46,8 +46,8 @@ void saveScatterPlot(const std::string& png_path, const std::vector<Series>& ser
 /// Bar chart with one bar per label (e.g. per-object accuracy). With several groups, bars of
 /// the same label are drawn side by side, one colour per group (legend from group_names).
 /// `errors`, when given, has the shape of `groups`: each bar gets an error bar of ± that value
-/// (e.g. the standard deviation over seeds); NaN draws none. Without (finite) error bars, a chart of
-/// at most 24 bars has each value written over its bar.
+/// (e.g. the standard deviation over seeds); NaN draws none. Without (finite) error bars, a chart
+/// of at most 24 bars has each value written over its bar.
 void saveBarChart(const std::string& png_path, const std::vector<std::string>& labels,
                   const std::vector<std::vector<double>>& groups,
                   const std::vector<std::string>& group_names, const PlotOptions& options = {},

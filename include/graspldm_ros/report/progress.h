@@ -20,9 +20,9 @@ class ProgressBar {
  public:
   /// `unit` is printed after the rate ("obj", "grasps", "steps"); `per_minute` prints the rate
   /// per minute instead of per second (for slow items such as objects).
-  ProgressBar(std::string label, std::size_t total, std::string unit = "it", bool per_minute = false,
-              std::ostream* out = nullptr /* std::cerr */, double log_interval = 10.0,
-              std::size_t initial = 0);
+  ProgressBar(std::string label, std::size_t total, std::string unit = "it",
+              bool per_minute = false, std::ostream* out = nullptr /* std::cerr */,
+              double log_interval = 10.0, std::size_t initial = 0);
   ~ProgressBar();  ///< calls finish() if not yet finished
 
   void add(std::size_t n = 1);

@@ -2,8 +2,8 @@
 //
 // Why: grasp networks trained and evaluated on perfect rendered depth overrate themselves; VGN,
 // GIGA and IGD report their clutter-removal numbers with "dex" noise, and the other models let
-// the evaluation sweep sensor imperfections (docs/simulation.md). Everything here is deterministic for
-// a given seed, on every platform (cv::RNG, not the implementation-defined std distributions).
+// the evaluation sweep sensor imperfections (docs/simulation.md). Everything here is deterministic
+// for a given seed, on every platform (cv::RNG, not the implementation-defined std distributions).
 //
 // Conventions shared by all models:
 //  * input and output are CV_32FC1 depth in metres (docs/conventions.md);
@@ -26,8 +26,8 @@ namespace graspldm_ros::sim {
 
 /// The noise models (names in parentheses, as accepted by parseDepthNoiseModel()).
 enum class DepthNoiseModel {
-  kNone,     ///< ("none") identity: the image is returned unchanged, invalid markers included
-  kDex,      ///< ("dex") Dex-Net / VGN: global Gamma gain and, half of the time, smooth additive noise
+  kNone,  ///< ("none") identity: the image is returned unchanged, invalid markers included
+  kDex,   ///< ("dex") Dex-Net / VGN: global Gamma gain and, half of the time, smooth additive noise
   kLateral,  ///< ("lateral") every pixel resampled at a Gaussian-jittered position (bilinear)
   kBlur,     ///< ("blur") Gaussian smoothing, 5×5, σ = 1.5 px (no randomness)
   kDepth,    ///< ("depth") independent Gaussian noise per pixel along the optical axis
@@ -43,7 +43,8 @@ DepthNoiseModel parseDepthNoiseModel(const std::string& name);
 /// The name of a model, e.g. "dex".
 std::string toString(DepthNoiseModel model);
 
-/// Parameters of all models; the defaults are the published values (VGN / GIGA / IGD; docs/simulation.md).
+/// Parameters of all models; the defaults are the published values (VGN / GIGA / IGD;
+/// docs/simulation.md).
 struct DepthNoiseParams {
   // dex: depth ← α · depth, α ~ Gamma(shape, scale) once per image (mean shape·scale = 1,
   // std sqrt(shape)·scale ≈ 0.032); then with probability gp_probability add N(0, gp_sigma²)
@@ -56,8 +57,8 @@ struct DepthNoiseParams {
   int dex_gp_downsample = 4;
 
   // lateral: each pixel takes the bilinearly interpolated value at (u + δu, v + δv),
-  // δu, δv ~ N(0, lateral_sigma_px²) independent per pixel. The published range is 0.5–1 px; 0.75 px is
-  // the middle of that range (and 0.5 px is what "stereo" uses for the same step).
+  // δu, δv ~ N(0, lateral_sigma_px²) independent per pixel. The published range is 0.5–1 px; 0.75
+  // px is the middle of that range (and 0.5 px is what "stereo" uses for the same step).
   double lateral_sigma_px = 0.75;
 
   // blur: Gaussian kernel of blur_kernel × blur_kernel pixels (odd), standard deviation blur_sigma.
@@ -84,7 +85,7 @@ struct DepthNoiseParams {
   double stereo_lateral_sigma_px = 0.5;
   int stereo_subpixel = 8;
   int stereo_window = 9;
-  double stereo_inlier_distance = 0.1;          ///< px, after the 1 / (1.44 r²) weighting
+  double stereo_inlier_distance = 0.1;            ///< px, after the 1 / (1.44 r²) weighting
   double stereo_min_inlier_fraction = 1.0 / 1.2;  ///< of stereo_window² pixels
 
   /// Throws std::invalid_argument naming the first parameter that is out of range.

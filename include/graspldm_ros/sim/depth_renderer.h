@@ -49,10 +49,11 @@ struct SceneMesh {
 };
 
 /// A square of side 2·half_extent in the xy plane of `world_from_plane` (normal = its +z), as two
-/// triangles: the table is makePlane(0, Identity) (z = 0, the world convention of docs/conventions.md).
-/// Make it larger than the far plane reaches so that it looks infinite.
+/// triangles: the table is makePlane(0, Identity) (z = 0, the world convention of
+/// docs/conventions.md). Make it larger than the far plane reaches so that it looks infinite.
 /// Throws std::invalid_argument unless half_extent > 0 and id >= 0.
-SceneMesh makePlane(std::int32_t id, const Eigen::Isometry3d& world_from_plane = Eigen::Isometry3d::Identity(),
+SceneMesh makePlane(std::int32_t id,
+                    const Eigen::Isometry3d& world_from_plane = Eigen::Isometry3d::Identity(),
                     double half_extent = 10.0);
 
 /// Clip distances and the depth value written where nothing is hit.
@@ -95,7 +96,8 @@ class DepthRenderer {
               cv::Mat& depth, cv::Mat* mask = nullptr);
 
   /// Convenience: render() into a new depth image.
-  cv::Mat renderDepth(const std::vector<SceneMesh>& scene, const Eigen::Isometry3d& camera_from_world);
+  cv::Mat renderDepth(const std::vector<SceneMesh>& scene,
+                      const Eigen::Isometry3d& camera_from_world);
 
  private:
   /// A vertex transformed into the camera frame, with its clip outcode and, when it lies inside
@@ -121,8 +123,8 @@ class DepthRenderer {
   void clipAndRasterise(const CameraVertex& a, const CameraVertex& b, const CameraVertex& c,
                         std::int32_t id, float* wbuffer, std::int32_t* mask);
   template <bool kWriteMask>
-  void rasterise(ScreenVertex v0, ScreenVertex v1, ScreenVertex v2, std::int32_t id,
-                 float* wbuffer, std::int32_t* mask) const;
+  void rasterise(ScreenVertex v0, ScreenVertex v1, ScreenVertex v2, std::int32_t id, float* wbuffer,
+                 std::int32_t* mask) const;
   ScreenVertex projectClipped(const Eigen::Vector3d& p) const;
   unsigned outcode(const Eigen::Vector3d& p) const;
   double planeDistance(int plane, const Eigen::Vector3d& p) const;

@@ -76,11 +76,11 @@ struct TrialPhase {
   /// `axis` is in the world frame (e.g. up/down whatever the grasp) instead of the grasp frame
   /// (fixed at the start of the phase). Angular shakes always turn about the TCP.
   bool world_frame = false;
-  double amplitude = 0.0;  ///< m (linear) or rad (angular; YAML may give amplitude_deg)
-  double frequency = 0.0;  ///< Hz
-  double cycles = 0.0;     ///< shake periods (duration = cycles / frequency)
+  double amplitude = 0.0;     ///< m (linear) or rad (angular; YAML may give amplitude_deg)
+  double frequency = 0.0;     ///< Hz
+  double cycles = 0.0;        ///< shake periods (duration = cycles / frequency)
   double acceleration = 0.0;  ///< tug: m/s² (YAML may give acceleration_g)
-  std::string name;        ///< for logs ("" → the type's name)
+  std::string name;           ///< for logs ("" → the type's name)
 
   static std::string typeName(Type type);
   double effectiveDuration() const;
@@ -95,8 +95,8 @@ struct TrialProtocol {
   /// Stop iterating early when the sum of squared impulse changes of one iteration falls below
   /// this (N² s²); 0 = always run solver_iterations. 1e-4: ~12 % less work per trial.
   double solver_residual = 1e-4;
-  double erp = 0.2;              ///< Baumgarte factor for joints
-  double contact_erp = 0.2;      ///< for contacts
+  double erp = 0.2;          ///< Baumgarte factor for joints
+  double contact_erp = 0.2;  ///< for contacts
   bool split_impulse = true;
   /// Penetrations deeper than this (m) are resolved by split impulse (position only, no added
   /// velocity); shallower ones by Baumgarte velocity bias. Bullet's default is 0.04.
@@ -109,13 +109,13 @@ struct TrialProtocol {
   bool gravity_after_closing = true;
   bool with_table = false;
   Eigen::Vector3d table_normal = Eigen::Vector3d::UnitZ();  ///< world frame
-  double table_offset = 0.0;                                 ///< plane n·x = offset
+  double table_offset = 0.0;                                ///< plane n·x = offset
   /// Skip the steps in which the fingers close through free space (nothing else moves then):
   /// they start 2 mm short of the first contact found by a GJK sweep, and a hand whose fingers
   /// meet nothing fails at once. Only when closing comes first, gravity is off while closing,
   /// there is no table and nothing touches at the start; same labels, fewer steps.
   bool skip_free_closing = true;
-  double linear_damping = 0.0;   ///< object body damping (Bullet fraction per second)
+  double linear_damping = 0.0;  ///< object body damping (Bullet fraction per second)
   double angular_damping = 0.0;
 
   // ---- contact ----
@@ -132,7 +132,7 @@ struct TrialProtocol {
   bool two_friction_directions_after_closing = true;
   /// Keep each contact point's friction directions from its first step (Bullet option).
   bool friction_direction_caching = false;
-  double margin = 0.0005;         ///< collision margin of the object's shapes, m
+  double margin = 0.0005;  ///< collision margin of the object's shapes, m
   /// Collision margin of the gripper's boxes, m (< 0: `margin`). A box keeps its size (Bullet
   /// puts a box's margin inside it); the polyhedral contact path ignores margins for the contact
   /// points, but GJK finds the contact normal on the boxes shrunk by it, so a larger margin keeps
@@ -143,14 +143,14 @@ struct TrialProtocol {
   bool sat_convex = true;
   /// Box–hull pairs use sim::BoxHullCollision (same separating-axis result, much faster).
   bool fast_box_hull = true;
-  CollisionShapeOptions shapes;   ///< how the object mesh becomes Bullet shapes
+  CollisionShapeOptions shapes;  ///< how the object mesh becomes Bullet shapes
 
   // ---- gripper ----
   /// N per finger; ≤ 0 → the URDF effort of the finger joint (Panda 100 N). Default 35 N: the
   /// Franka Hand's 70 N continuous grasp force, shared by two fingers.
   double finger_force = 35.0;
-  double finger_speed = 0.1;      ///< m/s per finger while closing
-  double finger_mass = -1.0;      ///< kg per finger; ≤ 0 → the URDF inertial
+  double finger_speed = 0.1;  ///< m/s per finger while closing
+  double finger_mass = -1.0;  ///< kg per finger; ≤ 0 → the URDF inertial
   /// kg m², each principal moment of a finger; ≤ 0 → the URDF inertial. A large value stands
   /// for the finger's rail: it keeps contact impulses from tilting the finger.
   double finger_inertia = 0.1;
@@ -172,8 +172,8 @@ struct TrialProtocol {
   // ---- labels ----
   enum class Criterion { kContactBothPads, kBetweenPads, kEither };
   Criterion criterion = Criterion::kContactBothPads;
-  double contact_tolerance = 0.002;   ///< m: a pad "touches" within this distance
-  double min_final_opening = 0.001;   ///< m: a smaller opening means closed on air
+  double contact_tolerance = 0.002;      ///< m: a pad "touches" within this distance
+  double min_final_opening = 0.001;      ///< m: a smaller opening means closed on air
   double initial_contact_depth = 0.001;  ///< m of penetration that counts as initial contact
   bool fail_on_initial_contact = true;
 
@@ -193,23 +193,23 @@ struct TrialProtocol {
 
 /// Outcome of one trial. Never thrown: problems are in failure_reason.
 struct TrialResult {
-  bool valid = true;            ///< false: the grasp was rejected before simulating
+  bool valid = true;  ///< false: the grasp was rejected before simulating
   bool success = false;
   bool initial_contact = false;
-  double initial_penetration = 0.0;  ///< m, deepest gripper/object overlap at t = 0
+  double initial_penetration = 0.0;     ///< m, deepest gripper/object overlap at t = 0
   double motion_closing_linear = 0.0;   ///< m, object COM displacement relative to the hand
   double motion_closing_angular = 0.0;  ///< rad
   double motion_shaking_linear = 0.0;
   double motion_shaking_angular = 0.0;
-  double final_opening = 0.0;           ///< m, between the pads at the end
+  double final_opening = 0.0;                        ///< m, between the pads at the end
   bool contact_left = false, contact_right = false;  ///< pads touching at the end
   /// Object COM relative to the TCP, grasp frame, at the end of closing (m): how far off the
   /// grasp axis (y, z) and off-centre (x) the fingers hold it.
   Eigen::Vector3d com_in_tcp_closed = Eigen::Vector3d::Zero();
   int pad_contacts_closed = 0;  ///< contact points object–fingers at the end of closing
   int steps = 0;
-  int skipped_steps = 0;  ///< free-closing steps not simulated (skip_free_closing)
-  std::string failure_reason;           ///< "" on success
+  int skipped_steps = 0;       ///< free-closing steps not simulated (skip_free_closing)
+  std::string failure_reason;  ///< "" on success
 };
 
 class GraspTrialRunner {

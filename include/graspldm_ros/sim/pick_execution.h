@@ -45,7 +45,8 @@ class PickExecutionError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Every parameter of the protocol; defaults = config/tools/pick_execution.yaml (which explains them).
+/// Every parameter of the protocol; defaults = config/tools/pick_execution.yaml (which explains
+/// them).
 struct PickExecutionParams {
   // ---- motion ----
   double pre_grasp_distance = 0.05;  ///< m back along the approach (VGN 5 cm)
@@ -89,8 +90,8 @@ struct PickExecutionParams {
 
   /// Throws PickExecutionError naming the first bad value.
   void validate() const;
-  /// Any subset of the keys of config/tools/pick_execution.yaml; throws PickExecutionError naming the
-  /// file, key and line for a missing or malformed file, an unknown key or a value of the wrong
+  /// Any subset of the keys of config/tools/pick_execution.yaml; throws PickExecutionError naming
+  /// the file, key and line for a missing or malformed file, an unknown key or a value of the wrong
   /// type (core/yaml_util.h).
   static PickExecutionParams fromYaml(const std::string& path);
   static PickExecutionParams fromYamlString(const std::string& yaml);
@@ -114,8 +115,8 @@ struct PickResult {
   };
   Outcome outcome = Outcome::kInvalidGrasp;
   bool success = false;
-  std::string reason;        ///< e.g. "grasped object_3", "collision during approach with the table"
-  std::string object_name;   ///< the grasped object ("" when none)
+  std::string reason;       ///< e.g. "grasped object_3", "collision during approach with the table"
+  std::string object_name;  ///< the grasped object ("" when none)
   std::string contact_name;  ///< collisions: "table", "object_<id>" (or "static" for walls)
   bool object_removed = false;
   /// The grasped object's pose (mesh frame in the world) at the success check, i.e. while
@@ -141,7 +142,8 @@ class PickSimulator {
   /// Executes `grasp` (pose = gripper base frame in the world, project convention; width is
   /// used only with open_fully = false). Never throws for a bad grasp (outcome kInvalidGrasp);
   /// the gripper leaves the world even if Bullet or the world throws.
-  PickResult execute(SimWorld& world, const core::Grasp& grasp, bool remove_grasped_object = false) const;
+  PickResult execute(SimWorld& world, const core::Grasp& grasp,
+                     bool remove_grasped_object = false) const;
 
   const PickExecutionParams& params() const { return params_; }
   const core::GripperModel& gripper() const { return shapes_->gripper(); }

@@ -16,9 +16,10 @@ namespace graspldm_ros::sim {
 
 /// Intrinsics of an ideal (distortion-free) pinhole camera, in pixels.
 /// Defaults are VGN's simulated camera (vgn/simulation.py: CameraIntrinsic(640, 480, 540, 540,
-/// 320, 240)), the benchmark's camera (docs/simulation.md). cx = width/2, cy = height/2 as in VGN; under the
-/// pixel-centre convention above the exact middle of the image is ((w−1)/2, (h−1)/2), but the
-/// half-pixel difference is harmless because rendering and back-projection use the same numbers.
+/// 320, 240)), the benchmark's camera (docs/simulation.md). cx = width/2, cy = height/2 as in VGN;
+/// under the pixel-centre convention above the exact middle of the image is ((w−1)/2, (h−1)/2), but
+/// the half-pixel difference is harmless because rendering and back-projection use the same
+/// numbers.
 struct CameraIntrinsics {
   int width = 640;
   int height = 480;
@@ -83,8 +84,8 @@ struct SphereViewpoint {
 
   /// GIGA / IGD single side view (the default above) for a workspace cube of side `size` whose
   /// lower corner (table level) is `workspace_origin`.
-  static SphereViewpoint gigaSideView(const Eigen::Vector3d& workspace_origin = Eigen::Vector3d::Zero(),
-                                      double size = 0.30);
+  static SphereViewpoint gigaSideView(
+      const Eigen::Vector3d& workspace_origin = Eigen::Vector3d::Zero(), double size = 0.30);
 
   /// One view of VGN's multi-view circle: target (s/2, s/2, 0) (centre of the cube's bottom face,
   /// on the table), r = 2s, θ = π/6, φ = `azimuth` (VGN uses φ = 2πk/N for view k of N).

@@ -1,6 +1,6 @@
 // Clutter scenes for the simulated world: the objects that can appear, the scene types of the
-// VGN / GIGA clutter-removal benchmark (docs/simulation.md), and the seeded procedure that places and
-// settles them in a SimWorld.
+// VGN / GIGA clutter-removal benchmark (docs/simulation.md), and the seeded procedure that places
+// and settles them in a SimWorld.
 //
 // Why a separate piece: the scene procedure is what makes results comparable with the published
 // numbers (workspace, object count, drop height, rejection rule), so it is written once, seeded,
@@ -49,10 +49,10 @@ class SimWorld;
 
 /// One kind of object that a scene may contain. The mesh is shared (scenes place many copies).
 struct ObjectSpec {
-  std::string type;                          ///< e.g. "box_cube" or a mesh file's stem
-  std::shared_ptr<const core::Mesh> mesh;    ///< metres, its own frame (z up = "upright")
-  double density = 150.0;                    ///< kg/m³ (ACRONYM's value)
-  double friction = 0.75;                    ///< Coulomb coefficient (Bullet multiplies pairs)
+  std::string type;                        ///< e.g. "box_cube" or a mesh file's stem
+  std::shared_ptr<const core::Mesh> mesh;  ///< metres, its own frame (z up = "upright")
+  double density = 150.0;                  ///< kg/m³ (ACRONYM's value)
+  double friction = 0.75;                  ///< Coulomb coefficient (Bullet multiplies pairs)
 
   /// An object from a mesh file (OBJ / STL / PLY, anything core::Mesh::load reads) with
   /// `scale` mesh units → metres. `type` defaults to the file's stem.
@@ -80,8 +80,9 @@ struct PrimitiveObject {
 const std::vector<PrimitiveObject>& builtinPrimitives();
 
 /// ObjectSpecs for a primitive list (builtinPrimitives() by default).
-std::vector<ObjectSpec> makeObjectSet(const std::vector<PrimitiveObject>& primitives = builtinPrimitives(),
-                                      double density = 150.0, double friction = 0.75);
+std::vector<ObjectSpec> makeObjectSet(
+    const std::vector<PrimitiveObject>& primitives = builtinPrimitives(), double density = 150.0,
+    double friction = 0.75);
 
 // ---- scene types and options ------------------------------------------------------------------
 
@@ -130,8 +131,8 @@ struct SceneOptions {
   /// Everything counts as at rest when every object's speed is below these (VGN: 0.01 m/s on
   /// the linear velocity only; the angular limit also catches a rolling sphere or a rocking
   /// cylinder).
-  double rest_linear_velocity = 0.01;   ///< m/s
-  double rest_angular_velocity = 0.2;   ///< rad/s
+  double rest_linear_velocity = 0.01;  ///< m/s
+  double rest_angular_velocity = 0.2;  ///< rad/s
   /// The rest test runs every `rest_check_interval` of simulated time (VGN: 60 steps = 0.25 s).
   double rest_check_interval = 0.25;
 
@@ -141,24 +142,25 @@ struct SceneOptions {
 
 /// An object that left the workspace while the scene was built.
 struct RemovedObject {
-  std::string name;            ///< "object_<id>"
-  std::string type;            ///< ObjectSpec::type
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< mesh frame in the world, when removed
-  std::string reason;          ///< e.g. "centre of mass (0.31, 0.12, 0.02) outside the workspace"
+  std::string name;  ///< "object_<id>"
+  std::string type;  ///< ObjectSpec::type
+  Eigen::Isometry3d pose =
+      Eigen::Isometry3d::Identity();  ///< mesh frame in the world, when removed
+  std::string reason;  ///< e.g. "centre of mass (0.31, 0.12, 0.02) outside the workspace"
 };
 
 /// What buildScene() did.
 struct SceneReport {
   SceneType type = SceneType::kPacked;
   std::uint32_t seed = 0;
-  int requested = 0;                    ///< objects asked for (1 for single)
+  int requested = 0;                      ///< objects asked for (1 for single)
   std::vector<std::string> object_names;  ///< objects in the world at the end, in placement order
-  std::vector<RemovedObject> removed;   ///< fell out of the workspace
-  int placement_failures = 0;           ///< packed: objects with no free spot in max_placement_tries
-  int candidates_rejected = 0;          ///< packed: candidates that touched a placed object
-  bool settled = true;                  ///< false when a settle hit its time limit while moving
-  double sim_time = 0.0;                ///< simulated seconds spent settling
-  double wall_time = 0.0;               ///< seconds the whole build took
+  std::vector<RemovedObject> removed;     ///< fell out of the workspace
+  int placement_failures = 0;   ///< packed: objects with no free spot in max_placement_tries
+  int candidates_rejected = 0;  ///< packed: candidates that touched a placed object
+  bool settled = true;          ///< false when a settle hit its time limit while moving
+  double sim_time = 0.0;        ///< simulated seconds spent settling
+  double wall_time = 0.0;       ///< seconds the whole build took
 
   /// One line, e.g. "packed seed 3: 5 objects (0 removed, 2 candidates rejected), settled in
   /// 3.25 s simulated / 0.21 s wall".

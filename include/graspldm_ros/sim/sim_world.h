@@ -56,24 +56,24 @@ struct SimWorldOptions {
   double time_step = 1.0 / 240.0;  ///< s, one Bullet step (step() subdivides into these)
   int solver_iterations = 50;      ///< sequential-impulse iterations per step (stacking needs > 10)
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};
-  double table_height = 0.0;       ///< z of the table plane
-  double table_friction = 1.0;     ///< Bullet multiplies it with the object's friction
+  double table_height = 0.0;    ///< z of the table plane
+  double table_friction = 1.0;  ///< Bullet multiplies it with the object's friction
   /// Rolling / spinning friction of objects (Bullet's torque-like coefficients, m). Without
   /// them a sphere on a flat table never stops rolling and a pile never comes to rest.
   double rolling_friction = 0.001;
   double spinning_friction = 0.002;
   double restitution = 0.0;
-  double linear_damping = 0.05;    ///< Bullet fraction per second; air-drag stand-in
+  double linear_damping = 0.05;  ///< Bullet fraction per second; air-drag stand-in
   double angular_damping = 0.1;
   /// Bullet puts a body to sleep (velocity zeroed, no integration) after it has been slower
   /// than these for 2 s; contact with a moving body or removeObject() wakes it again.
   /// Bullet's defaults (0.8 m/s, 1 rad/s) would freeze sliding objects in mid-motion.
-  double sleep_linear_velocity = 0.005;   ///< m/s
-  double sleep_angular_velocity = 0.05;   ///< rad/s
-  CollisionShapeOptions collision;  ///< mesh → convex pieces (sim/collision_shapes.h)
-  BulletShapeOptions bullet_shape;  ///< margin, polyhedral contact features
-  RenderOptions render;             ///< z_near / z_far of the depth camera
-  SceneOptions scene;               ///< workspace and scene procedure (sim/scene_builder.h)
+  double sleep_linear_velocity = 0.005;  ///< m/s
+  double sleep_angular_velocity = 0.05;  ///< rad/s
+  CollisionShapeOptions collision;       ///< mesh → convex pieces (sim/collision_shapes.h)
+  BulletShapeOptions bullet_shape;       ///< margin, polyhedral contact features
+  RenderOptions render;                  ///< z_near / z_far of the depth camera
+  SceneOptions scene;                    ///< workspace and scene procedure (sim/scene_builder.h)
   /// Objects reset() draws from; empty = makeObjectSet() (the built-in primitives).
   std::vector<ObjectSpec> object_set;
 
@@ -84,18 +84,18 @@ struct SimWorldOptions {
 /// A pose of one object, as reported to ROS (tf) and the renderer.
 struct ObjectPose {
   int id = 0;
-  std::string name;  ///< "object_<id>"
+  std::string name;                                        ///< "object_<id>"
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< mesh frame in the world
 };
 
 /// Read-only facts about an object in the world.
 struct SimObject {
-  int id = 0;                 ///< ≥ 1; also its instance-mask value
-  std::string name;           ///< "object_<id>"
-  std::string type;           ///< ObjectSpec::type
+  int id = 0;        ///< ≥ 1; also its instance-mask value
+  std::string name;  ///< "object_<id>"
+  std::string type;  ///< ObjectSpec::type
   std::shared_ptr<const core::Mesh> mesh;
   std::shared_ptr<const ObjectGeometry> geometry;
-  double mass = 0.0;          ///< kg
+  double mass = 0.0;  ///< kg
   double friction = 0.0;
   btRigidBody* body = nullptr;  ///< owned by the world; see the hooks above
 };
