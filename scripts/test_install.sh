@@ -124,10 +124,11 @@ installed_tools() {
                 perception_node sim_world_node evaluator_node pick_executor_node; do
       test -x "$bin/$tool" || { echo "missing $bin/$tool"; exit 1; }
     done
-    # declutter reads its default config (config/tools/declutter.yaml) before it parses --help.
-    out="$("$bin/declutter" --help 2>&1)" || true
+    # declutter reads its default config before it parses --help: the default it prints must be
+    # the file in the installed share directory.
+    out="$("$bin/declutter" --help 2>&1)"
     echo "$out"
-    grep -q "usage: declutter" <<<"$out"
+    grep -qF "(default: $share/config/tools/declutter.yaml)" <<<"$out"
     # The gripper URDF and trial protocol named in the config resolve against the installed
     # share directory, found through rospack.
     "$bin/generate_dataset" --config "$share/config/tools/dataset_tiny.yaml" --out "$WORK/dataset" \

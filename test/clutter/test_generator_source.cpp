@@ -9,39 +9,16 @@
 #include <memory>
 #include <string>
 
+#include "../support/observed_pick_scene.h"
 #include "graspldm_ros/clutter/generator_source.h"
 #include "graspldm_ros/model/grasp_ldm.h"
-#include "graspldm_ros/perception/depth_to_cloud.h"
-#include "graspldm_ros/perception/object_segmentation.h"
-#include "graspldm_ros/sim/pinhole_camera.h"
-#include "graspldm_ros/sim/sim_world.h"
 
 namespace graspldm_ros::clutter {
 namespace {
 
 const std::string kModelDir = GRASPLDM_MODEL_DIR;
 
-PickScene observe() {
-  sim::SimWorld world;
-  world.reset("packed", 7, 5);
-  const sim::Workspace& ws = world.workspace();
-  const Eigen::Isometry3d camera_from_world =
-      sim::SphereViewpoint::gigaSideView(ws.origin, ws.size).cameraFromWorld();
-  const Eigen::Isometry3f world_from_camera = camera_from_world.inverse().cast<float>();
-  const sim::CameraIntrinsics intrinsics;
-  cv::Mat depth;
-  world.renderDepth(camera_from_world, intrinsics, depth);
-  Eigen::Matrix3Xf cloud;
-  perception::DepthToCloud(intrinsics).convert(depth, cloud, &world_from_camera);
-  perception::SegmentationParams sp;
-  sp.setCameraOrigin(world_from_camera.translation());
-  const perception::SegmentationResult seg = perception::segmentObjects(cloud, sp);
-  PickScene scene;
-  scene.camera = world_from_camera.translation().cast<double>();
-  scene.obstacles = perception::allObjectPoints(seg).cast<double>();
-  for (const auto& o : seg.objects) scene.targets.push_back({o.id, o.points, o.bbox_max.z(), ""});
-  return scene;
-}
+PickScene observe() { return test_support::observePickScene("packed", 7, 5); }
 
 bool sameGrasps(const std::vector<core::Grasp>& a, const std::vector<core::Grasp>& b) {
   if (a.size() != b.size()) return false;

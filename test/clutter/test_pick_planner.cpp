@@ -10,41 +10,19 @@
 #include <string>
 #include <vector>
 
+#include "../support/observed_pick_scene.h"
 #include "../support/temp_dir.h"
 #include "graspldm_ros/clutter/declutter_results.h"
 #include "graspldm_ros/clutter/declutter_runner.h"
 #include "graspldm_ros/clutter/pick_planner.h"
-#include "graspldm_ros/perception/depth_to_cloud.h"
-#include "graspldm_ros/perception/object_segmentation.h"
 #include "graspldm_ros/report/csv.h"
-#include "graspldm_ros/sim/pinhole_camera.h"
-#include "graspldm_ros/sim/sim_world.h"
 
 namespace graspldm_ros::clutter {
 namespace {
 
 /// A scene as the benchmark sees it: rendered, back-projected, segmented (no noise).
 PickScene observe(const std::string& type, std::uint32_t seed, int objects) {
-  sim::SimWorld world;
-  world.reset(type, seed, objects);
-  const sim::Workspace& ws = world.workspace();
-  const Eigen::Isometry3d camera_from_world =
-      sim::SphereViewpoint::gigaSideView(ws.origin, ws.size).cameraFromWorld();
-  const Eigen::Isometry3f world_from_camera = camera_from_world.inverse().cast<float>();
-  const sim::CameraIntrinsics intrinsics;
-  cv::Mat depth;
-  world.renderDepth(camera_from_world, intrinsics, depth);
-  Eigen::Matrix3Xf cloud;
-  perception::DepthToCloud(intrinsics).convert(depth, cloud, &world_from_camera);
-  perception::SegmentationParams sp;
-  sp.setCameraOrigin(world_from_camera.translation());
-  const perception::SegmentationResult seg = perception::segmentObjects(cloud, sp);
-  PickScene scene;
-  scene.table_height = world.options().table_height;
-  scene.camera = world_from_camera.translation().cast<double>();
-  scene.obstacles = perception::allObjectPoints(seg).cast<double>();
-  for (const auto& o : seg.objects) scene.targets.push_back({o.id, o.points, o.bbox_max.z(), ""});
-  return scene;
+  return test_support::observePickScene(type, seed, objects);
 }
 
 /// The baseline, recording what it was asked.
