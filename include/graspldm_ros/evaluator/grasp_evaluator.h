@@ -6,7 +6,7 @@
 //   1. validity (finite, rigid pose; width inside the gripper's range) → else valid = false;
 //   2. collision of the gripper at the pre-grasp opening with the object (and the table) →
 //      a colliding grasp is a failure without a trial, as in ACRONYM;
-//   3. analytic metrics from the two finger-pad contacts (DESIGN.md §6);
+//   3. analytic metrics from the two finger-pad contacts (docs/evaluation.md);
 //   4. the physics trial (optional: run_physics = false gives the fast checks only).
 // ROS-free. Objects are loaded once (mesh, BVH for contacts, Bullet decomposition) and shared.
 #pragma once
