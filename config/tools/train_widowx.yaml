@@ -1,6 +1,6 @@
 # GraspLDM training for the Interbotix WidowX gripper:
 #   train --config config/tools/train_widowx.yaml --data DATASET_DIR --out MODEL_DIR [--resume]
-#         [--vae-steps N] [--ldm-steps N] [--threads N]
+#         [--vae-steps N] [--ldm-steps N] [--jobs N]
 # Two stages (trainer.h): the point encoder + grasp VAE, then the latent denoiser on the frozen
 # (EMA) VAE. Sized for the 2-core CPU machine: ≈ 2.3 VAE steps/s and ≈ 12 LDM steps/s on one
 # loaded core (docs/model.md), so the defaults below take ≈ 37 min; the step counts are the
