@@ -15,7 +15,8 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_shipped_configs test/config/test_shipped_configs.cpp)
   target_link_libraries(test_shipped_configs graspldm_declutter graspldm_sim_physics
     graspldm_model_training graspldm_dataset_generator graspldm_object_library GTest::gtest_main)
-  target_compile_definitions(test_shipped_configs PRIVATE GRASPLDM_REPO_DIR="${GRASPLDM_REPO_DIR}")
+  target_compile_definitions(test_shipped_configs PRIVATE GRASPLDM_REPO_DIR="${GRASPLDM_REPO_DIR}"
+    ${GRASPLDM_TEST_DEFINITIONS})
 
   # Every tool's --help and bad options, and the docs' ```bash quick-check blocks, run as a user
   # would. Benchmarks are among the tools when GRASPLDM_BUILD_BENCHMARKS is on.

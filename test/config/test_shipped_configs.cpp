@@ -20,6 +20,7 @@
 #include "graspldm_ros/model/model_config.h"
 #include "graspldm_ros/model/trainer.h"
 #include "graspldm_ros/sim/grasp_trial.h"
+#include "graspldm_ros/sim/object_set.h"
 #include "graspldm_ros/sim/pick_execution.h"
 
 namespace {
@@ -96,6 +97,15 @@ TEST(ShippedConfigs, EveryConfigAndModelFileLoadsWithItsParser) {
     }
     ++loaded[name.substr(0, name.find_first_of("_."))];
   }
+  // Object sets name shared meshes relative to the data root (declutter --object-root).
+  for (const fs::path& file : yamlFiles(kRepo + "/config/tools/object_sets", false)) {
+    try {
+      gs::sim::loadObjectSetFile(file.string(), std::string(GRASPLDM_SHARED_DIR) + "/data");
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << file << " does not load: " << e.what();
+    }
+    ++loaded["object_sets"];
+  }
   for (const fs::path& file : yamlFiles(kRepo + "/models", true)) {
     const std::string name = file.filename().string();
     const auto parse = parserFor(name);
@@ -118,6 +128,7 @@ TEST(ShippedConfigs, EveryConfigAndModelFileLoadsWithItsParser) {
   EXPECT_EQ(loaded["train"], 2);
   EXPECT_EQ(loaded["critic"], 2);
   EXPECT_EQ(loaded["objects"], 2);
+  EXPECT_EQ(loaded["object_sets"], 1);
   EXPECT_GE(loaded["dataset"], 5);
   EXPECT_EQ(loaded["model.yaml"], 2);
   EXPECT_EQ(loaded["critic.yaml"], 2);
