@@ -7,6 +7,8 @@ noises: [dex]               # none dex lateral blur depth stereo; table rows per
 seeds: 5                    # seeds 0..4 (or a list); round r of seed s uses scene seed s*100000+r
 rounds: 100                 # per seed
 num_objects: 5
+object_set: ""               # object set YAML relative to this file (docs/simulation.md); "" = built-in primitives
+object_root: ""              # folder the set's relative paths resolve against; "" = the set file's folder
 gripper: panda              # panda | widowx
 urdf_dir: ""                # "" = the package's urdf/
 rules:

@@ -15,6 +15,7 @@
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/quality/gripper_collision.h"
 #include "graspldm_ros/sim/depth_noise.h"
+#include "graspldm_ros/sim/object_set.h"
 
 namespace graspldm_ros::clutter {
 namespace {
@@ -170,6 +171,8 @@ DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
   }
   root.read("rounds", c.rounds);
   root.read("num_objects", c.num_objects);
+  root.read("object_set", c.object_set);
+  root.read("object_root", c.object_root);
   root.read("gripper", c.gripper);
   root.read("urdf_dir", c.urdf_dir);
   root.read("collision_fill_holes_radius", c.collision_fill_holes_radius);
@@ -208,6 +211,8 @@ DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
     const auto slash = path.find_last_of('/');
     return slash == std::string::npos ? name : path.substr(0, slash + 1) + name;
   };
+  if (!c.object_set.empty()) c.object_set = relative(c.object_set);
+  if (!c.object_root.empty()) c.object_root = relative(c.object_root);
   if (!planner_config.empty()) {
     try {
       c.planner = PickPlannerParams::fromYaml(relative(planner_config));
@@ -251,6 +256,8 @@ DeclutterRunner::DeclutterRunner(DeclutterConfig config, GraspSource& source,
       source_(source),
       gripper_(core::GripperModel::load(config_.gripper, config_.urdf_dir)) {
   config_.validate();
+  if (world.object_set.empty() && !config_.object_set.empty())
+    world.object_set = sim::loadObjectSetFile(config_.object_set, config_.object_root);
   world_ = std::make_unique<sim::SimWorld>(std::move(world));
   executor_ = std::make_unique<sim::PickSimulator>(gripper_, config_.pick);
   planner_ =

@@ -96,6 +96,11 @@ int main(int argc, char** argv) {
         },
         "run the seeds 0 .. S-1", "S", std::to_string(config.seeds.size()));
     cli.add("--objects", config.num_objects, "objects per scene", 1);
+    cli.add("--object-set", config.object_set,
+            "object set YAML (docs/simulation.md); empty = the built-in primitives", "FILE");
+    cli.add("--object-root", config.object_root,
+            "folder the object set's relative paths resolve against (default: the set's folder)",
+            "DIR");
     bool gripper_given = false;
     cli.add(
         "--gripper",

@@ -309,5 +309,39 @@ TEST(DeclutterRunner, FilteredRoundUnderPerPixelNoiseRuns) {
   EXPECT_GE(r.successes(), 1) << toString(r.end);
 }
 
+TEST(DeclutterRunner, YcbDevObjectSetRoundsComplete) {
+  // The shipped YCB dev set (real scanned meshes from the shared data) through the config keys:
+  // object_set relative to the config's folder, object_root for the set's own paths.
+  test_support::TempDir dir("declutter_ycb");
+  const std::string repo = std::string(GRASPLDM_URDF_DIR) + "/..";
+  {
+    std::ofstream yaml(dir.file("declutter.yaml"));
+    yaml << "object_set: " << repo << "/config/tools/object_sets/ycb_dev.yaml\n"
+         << "object_root: " << GRASPLDM_SHARED_DIR << "/data\n"
+         << "scenes: [packed]\nnoises: [dex]\nseeds: 1\nrounds: 2\nnum_objects: 4\n"
+         << "urdf_dir: " << GRASPLDM_URDF_DIR << "\n";
+  }
+  DeclutterConfig c = DeclutterConfig::fromYaml(dir.file("declutter.yaml"));
+  EXPECT_EQ(c.object_root, std::string(GRASPLDM_SHARED_DIR) + "/data");
+  c.out_dir = dir.file("out");
+  TopDownBaseline baseline;
+  DeclutterRunner runner(c, baseline);
+  const std::vector<RoundRecord> records = runner.run();
+  ASSERT_EQ(records.size(), 2u);
+  for (const RoundRecord& r : records) {
+    EXPECT_GE(r.objects_placed, 2);
+    EXPECT_NE(r.end, RoundEnd::kRunning);
+    EXPECT_GE(r.numAttempts(), 1);
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir.file("out/attempts.csv")));
+  // A relative object_set is read next to the config.
+  {
+    std::ofstream yaml(dir.file("relative.yaml"));
+    yaml << "object_set: sets/mine.yaml\n";
+  }
+  EXPECT_EQ(DeclutterConfig::fromYaml(dir.file("relative.yaml")).object_set,
+            dir.file("sets/mine.yaml"));
+}
+
 }  // namespace
 }  // namespace graspldm_ros::clutter

@@ -75,6 +75,11 @@ struct DeclutterConfig {
   std::vector<std::uint32_t> seeds = {0};
   int rounds = 1;  ///< per seed
   int num_objects = 5;
+  /// Object set file (sim/object_set.h; YAML key object_set, relative to the config's folder);
+  /// "" = the built-in primitives. Its relative paths resolve against object_root when that is
+  /// set (declutter --object-root), else against the set file's folder.
+  std::string object_set;
+  std::string object_root;
   std::string gripper = "panda";
   std::string urdf_dir;  ///< where GripperModel::load finds the URDFs
   sim::PickExecutionParams pick;
