@@ -23,6 +23,8 @@
   <arg name="scene_type" default="packed" doc="packed | pile | single"/>
   <arg name="seed" default="0" doc="scene seed of round 0; round r uses seed + r"/>
   <arg name="num_objects" default="5" doc="objects per scene"/>
+  <arg name="object_set" default="" doc="object set file (docs/simulation.md); '' = built-in primitives"/>
+  <arg name="object_root" default="" doc="the set's relative paths resolve against this; '' = its folder"/>
   <arg name="rounds" default="1"/>
   <arg name="max_attempts" default="0" doc="grasps per round at most; 0 = 3 x objects placed"/>
   <arg name="depth_noise" default="none" doc="none | dex | lateral | blur | depth | stereo"/>
@@ -41,6 +43,8 @@
     <param name="scene_type" value="$(arg scene_type)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="num_objects" value="$(arg num_objects)"/>
+    <param name="object_set" value="$(arg object_set)"/>
+    <param name="object_root" value="$(arg object_root)"/>
     <param name="depth_noise" value="$(arg depth_noise)"/>
     <param name="rate" value="$(arg rate)"/>
   </node>

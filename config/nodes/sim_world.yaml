@@ -7,11 +7,15 @@ seed: 0                   # scene seed (std::mt19937): same seed -> identical sc
 num_objects: 5            # 1 .. 20 (single always places one)
 density: 150.0            # kg/m^3 of the built-in objects (ACRONYM's value)
 friction: 0.75            # Coulomb coefficient of the objects (the table has 1.0)
-# Objects from mesh files instead of the built-in primitives (boxes, cylinders, a sphere):
-# a list of paths or of {path, scale (mesh units -> m), type, density, friction}.
+# Objects from mesh files instead of the built-in primitives (boxes, cylinders, a sphere), in the
+# object-set schema (docs/simulation.md): a set file, or the same list inline, not both. Entries:
+# a path, {path, scale (mesh units -> m), name, density, friction}, {folder, scale, ...} or
+# {primitives: builtin}.
 # object_meshes:
-#   - {path: /data/meshes/mug.obj, scale: 0.001, type: mug}
-object_meshes: []
+#   - {path: /data/meshes/mug.obj, scale: 0.001, name: mug}
+object_set: ""            # set file; "" = none
+object_meshes: []         # inline list; [] = none (neither: the built-in primitives)
+object_root: ""           # relative paths resolve against this; "" = the set file's folder (cwd inline)
 # The workspace cube (its lower corner lies on the table, so origin z = table height).
 workspace:
   origin: [0.0, 0.0, 0.0]

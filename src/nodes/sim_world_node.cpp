@@ -18,7 +18,8 @@
 // Parameters  ~scene_type (packed | pile | single), ~seed, ~num_objects, ~rate (camera Hz),
 //             ~physics_rate (Bullet steps per simulated second), ~camera/* (intrinsics, pose as a
 //             sphere viewpoint or eye + look_at, clip range), ~depth_noise + ~noise_seed,
-//             ~world_frame / ~table_frame / ~camera_frame, ~publish_mask, ~object_meshes,
+//             ~world_frame / ~table_frame / ~camera_frame, ~publish_mask, ~object_set /
+//             ~object_meshes / ~object_root (docs/simulation.md, object sets),
 //             ~workspace/*; config/nodes/sim_world.yaml documents each with its default;
 //             ~pick_config (config/tools/pick_execution.yaml of the package), ~urdf_dir (its
 //             urdf/).
@@ -65,6 +66,7 @@
 #include "graspldm_ros/sim/depth_noise.h"
 #include "graspldm_ros/sim/pick_execution.h"
 #include "graspldm_ros/sim/pinhole_camera.h"
+#include "graspldm_ros/sim/object_set.h"
 #include "graspldm_ros/sim/scene_builder.h"
 #include "graspldm_ros/sim/sim_world.h"
 
@@ -84,56 +86,56 @@ Eigen::Vector3d vectorParam(graspldm_ros::params::ParamReader& params, const std
   return Eigen::Vector3d(v[0], v[1], v[2]);
 }
 
-double numberOf(XmlRpc::XmlRpcValue& v, const std::string& what) {
-  if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) return static_cast<double>(v);
-  if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) return static_cast<int>(v);
-  throw std::invalid_argument(what + " must be a number");
+/// A ROS parameter as the plain YAML tree the object-set loader reads.
+YAML::Node toYaml(XmlRpc::XmlRpcValue& v) {
+  switch (v.getType()) {
+    case XmlRpc::XmlRpcValue::TypeBoolean:
+      return YAML::Node(static_cast<bool>(v) ? "true" : "false");
+    case XmlRpc::XmlRpcValue::TypeInt:
+      return YAML::Node(std::to_string(static_cast<int>(v)));
+    case XmlRpc::XmlRpcValue::TypeDouble: {
+      std::ostringstream out;
+      out.precision(17);
+      out << static_cast<double>(v);
+      return YAML::Node(out.str());
+    }
+    case XmlRpc::XmlRpcValue::TypeString:
+      return YAML::Node(static_cast<std::string>(v));
+    case XmlRpc::XmlRpcValue::TypeArray: {
+      YAML::Node list(YAML::NodeType::Sequence);
+      for (int i = 0; i < v.size(); ++i) list.push_back(toYaml(v[i]));
+      return list;
+    }
+    case XmlRpc::XmlRpcValue::TypeStruct: {
+      YAML::Node map(YAML::NodeType::Map);
+      for (auto& entry : v) map[entry.first] = toYaml(entry.second);
+      return map;
+    }
+    default:
+      return YAML::Node();
+  }
 }
 
-/// ~object_meshes: a list of {path, scale (1), type (file stem), density (150), friction (0.75)}
-/// or of plain path strings. Empty / unset = the built-in primitives.
+/// ~object_set (a set file) or ~object_meshes (the same list inline), both in the schema of
+/// sim/object_set.h; neither (or an empty ~object_meshes) = the built-in primitives. Relative
+/// paths resolve against ~object_root when set, else the set file's folder (or the working
+/// directory for ~object_meshes).
 std::vector<sim::ObjectSpec> loadObjectSet(graspldm_ros::params::ParamReader& params,
                                            double density, double friction) {
+  const sim::ObjectSetDefaults defaults{density, friction};
+  std::string file, root;
+  params.param<std::string>("object_set", file, "");
+  params.param<std::string>("object_root", root, "");
   XmlRpc::XmlRpcValue list;
-  if (!params.get("object_meshes", list))
-    return sim::makeObjectSet(sim::builtinPrimitives(), density, friction);
-  if (list.getType() != XmlRpc::XmlRpcValue::TypeArray) {
-    throw std::invalid_argument("~object_meshes must be a list");
+  // An empty list (config/nodes/sim_world.yaml's default) counts as unset.
+  const bool inline_list = params.get("object_meshes", list) &&
+                           !(list.getType() == XmlRpc::XmlRpcValue::TypeArray && list.size() == 0);
+  if (!file.empty()) {
+    if (inline_list) throw std::invalid_argument("set ~object_set or ~object_meshes, not both");
+    return sim::loadObjectSetFile(file, root, defaults);
   }
-  if (list.size() == 0) return sim::makeObjectSet(sim::builtinPrimitives(), density, friction);
-  std::vector<sim::ObjectSpec> set;
-  for (int i = 0; i < list.size(); ++i) {
-    const std::string where = "~object_meshes[" + std::to_string(i) + "]";
-    XmlRpc::XmlRpcValue& item = list[i];
-    if (item.getType() == XmlRpc::XmlRpcValue::TypeString) {
-      set.push_back(
-          sim::ObjectSpec::fromFile(static_cast<std::string>(item), 1.0, "", density, friction));
-      continue;
-    }
-    if (item.getType() != XmlRpc::XmlRpcValue::TypeStruct || !item.hasMember("path")) {
-      throw std::invalid_argument(where + " must be a path or a {path, scale, ...} map");
-    }
-    for (auto key = item.begin(); key != item.end(); ++key) {
-      const std::string& k = key->first;
-      if (k != "path" && k != "scale" && k != "type" && k != "density" && k != "friction") {
-        throw std::invalid_argument(where + ": unknown key '" + k +
-                                    "' (known: path, scale, type, density, friction)");
-      }
-    }
-    if (item["path"].getType() != XmlRpc::XmlRpcValue::TypeString ||
-        (item.hasMember("type") && item["type"].getType() != XmlRpc::XmlRpcValue::TypeString)) {
-      throw std::invalid_argument(where + ": path and type must be strings");
-    }
-    const std::string path = static_cast<std::string>(item["path"]);
-    const double scale = item.hasMember("scale") ? numberOf(item["scale"], where + ".scale") : 1.0;
-    const std::string type = item.hasMember("type") ? static_cast<std::string>(item["type"]) : "";
-    const double d =
-        item.hasMember("density") ? numberOf(item["density"], where + ".density") : density;
-    const double f =
-        item.hasMember("friction") ? numberOf(item["friction"], where + ".friction") : friction;
-    set.push_back(sim::ObjectSpec::fromFile(path, scale, type, d, f));
-  }
-  return set;
+  if (!inline_list) return sim::makeObjectSet(sim::builtinPrimitives(), density, friction);
+  return sim::loadObjectSetList(toYaml(list), "sim_world_node", "~object_meshes", root, defaults);
 }
 
 class SimWorldNode {
