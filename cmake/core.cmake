@@ -1,14 +1,16 @@
-# core: grasp representations, gripper models from URDF, triangle meshes; the header-only strict
-# config reader, the command-line parser (CLI11) and number helpers, a worker pool. ROS-free.
+# core: grasp representations, gripper models from URDF, triangle meshes and their diagnosis
+# (qhull for the hull volume); the header-only strict config reader, the command-line parser
+# (CLI11) and number helpers, a worker pool. ROS-free.
 add_library(graspldm_core
   src/core/grasp.cpp
   src/core/gripper_model.cpp
   src/core/gripper_mapping.cpp
   src/core/mesh.cpp
+  src/core/mesh_diagnosis.cpp
   src/core/mesh_primitives.cpp
   src/core/mesh_roots.cpp
   src/core/cli.cpp)
-target_link_libraries(graspldm_core ${urdfdom_LIBRARIES} assimp::assimp CLI11::CLI11)
+target_link_libraries(graspldm_core ${urdfdom_LIBRARIES} assimp::assimp CLI11::CLI11 Qhull::qhull_r)
 
 # package paths: the share directory at run time ($GRASPLDM_PACKAGE_DIR or rospack), for every
 # node and tool; its own library so that graspldm_core does not link roslib.
@@ -24,6 +26,7 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_gripper_model.cpp
     test/core/test_gripper_mapping.cpp
     test/core/test_mesh.cpp
+    test/core/test_mesh_diagnosis.cpp
     test/core/test_mesh_primitives.cpp
     test/core/test_mesh_roots.cpp
     test/core/test_cli.cpp
