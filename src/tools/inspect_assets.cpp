@@ -1,7 +1,9 @@
 // inspect_assets: loads the gripper models and an ACRONYM grasp file through the core libraries
-// and prints what they contain, checking the file's object properties against its mesh.
+// and prints what they contain, checking the file's object properties against its mesh; or
+// diagnoses one mesh file (core::diagnose: holes, pieces, flipped faces, units).
 //
 //   inspect_assets --urdf-dir DIR --acronym FILE.h5 [--mesh-root DIR] [--grippers panda,widowx]
+//   inspect_assets --mesh FILE [--scale S]
 //   (`inspect_assets --help` describes the options)
 #include <cmath>
 #include <cstdio>
@@ -15,6 +17,7 @@
 #include "graspldm_ros/core/gripper_mapping.h"
 #include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/core/mesh.h"
+#include "graspldm_ros/core/mesh_diagnosis.h"
 #include "graspldm_ros/data/acronym_file.h"
 
 namespace cli = graspldm_ros::core::cli;
@@ -29,6 +32,8 @@ struct Options {
   std::string acronym;
   std::string mesh_root;
   std::vector<std::string> grippers{"panda", "widowx"};
+  std::string mesh;
+  double scale = 1.0;
 };
 
 std::vector<std::string> splitComma(const std::string& text) {
@@ -73,16 +78,30 @@ int main(int argc, char** argv) {
   cli::Parser cli(
       "inspect_assets",
       "Loads the gripper models and an ACRONYM grasp file through the core libraries and prints "
-      "what they contain, checking the file's object properties against its mesh.");
-  cli.add("--urdf-dir", options.urdf_dir, "gripper URDF folder", "DIR").required();
-  cli.add("--acronym", options.acronym, "ACRONYM grasp file", "FILE.h5").required();
+      "what they contain, checking the file's object properties against its mesh; with --mesh, "
+      "diagnoses one mesh file instead (one line per finding and a verdict).");
+  cli.add("--urdf-dir", options.urdf_dir, "gripper URDF folder (required without --mesh)", "DIR");
+  cli.add("--acronym", options.acronym, "ACRONYM grasp file (required without --mesh)", "FILE.h5");
   cli.add("--mesh-root", options.mesh_root, "mesh root of the file (checks mass, volume, COM)",
           "DIR");
   cli.add(
       "--grippers", [&](const std::string& v) { options.grippers = splitComma(v); },
       "grippers loaded, comma-separated", "LIST", "panda,widowx");
+  cli.add("--mesh", options.mesh, "mesh file to diagnose (OBJ, STL, PLY, ...)", "FILE");
+  cli.add("--scale", options.scale, "mesh units to metres for --mesh (0.001: millimetres)", 1e-9,
+          1e9)
+      .valueName("S");
   if (const auto exit = cli.parse(argc, argv)) return *exit;
+  if (options.mesh.empty() && (options.urdf_dir.empty() || options.acronym.empty())) {
+    return cli.fail("--urdf-dir and --acronym are required unless --mesh is given");
+  }
   try {
+    if (!options.mesh.empty()) {
+      const gc::Mesh mesh = gc::Mesh::load(options.mesh, options.scale);
+      std::printf("Mesh %s (scale %g)\n", options.mesh.c_str(), options.scale);
+      for (const auto& line : gc::diagnose(mesh).findings()) std::printf("  %s\n", line.c_str());
+      return 0;
+    }
     std::printf("Grippers (URDF in %s)\n", options.urdf_dir.c_str());
     std::vector<gc::GripperModel> grippers;
     for (const auto& name : options.grippers) {

@@ -6,6 +6,8 @@
 //   block opened with ```bash quick-check) runs with bash from the repository root after
 //   scripts/env.sh, and must exit 0; a failure names the block's file:line. Every tool has its
 //   --help among them.
+// - InspectAssetsMesh: `inspect_assets --mesh` exits 0 with the diagnosis of a broken mesh and
+//   1 with the importer's reason for a file it cannot read.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -17,6 +19,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "../support/temp_dir.h"
 
 #ifndef GRASPLDM_REPO_DIR
 #error "GRASPLDM_REPO_DIR must be defined by the build"
@@ -203,6 +207,32 @@ TEST(QuickChecks, EveryToolsHelpIsAQuickCheck) {
     EXPECT_TRUE(std::regex_search(all, std::regex("(^|[\\s/])" + tool.name + " --help")))
         << "no quick-check block runs `" << tool.name << " --help`";
   }
+}
+
+TEST(InspectAssetsMesh, DiagnosesAnOpenMeshAndRejectsGarbage) {
+  const fs::path binary = fs::path(GRASPLDM_TOOL_DIR) / "inspect_assets";
+  if (!fs::exists(binary)) GTEST_SKIP() << binary << " is not part of this build";
+  graspldm_ros::test_support::TempDir dir;
+  {
+    // A tetrahedron in millimetres without its base: open, and 50 m wide in metres.
+    std::ofstream obj(dir.file("open.obj"));
+    obj << "v 0 0 0\nv 50 0 0\nv 0 50 0\nv 0 0 50\nf 1 3 4\nf 1 4 2\nf 2 4 3\n";
+  }
+  const auto [status, out] = run(quote(binary.string()) + " --mesh " + quote(dir.file("open.obj")));
+  EXPECT_EQ(status, 0) << out;
+  EXPECT_NE(out.find("open edges: 3 boundary, 0 non-manifold"), std::string::npos) << out;
+  EXPECT_NE(out.find("scale 0.001?"), std::string::npos) << out;
+  EXPECT_NE(out.find("verdict: physics-only: not watertight"), std::string::npos) << out;
+  const auto [scaled_status, scaled] =
+      run(quote(binary.string()) + " --mesh " + quote(dir.file("open.obj")) + " --scale 0.001");
+  EXPECT_EQ(scaled_status, 0) << scaled;
+  EXPECT_EQ(scaled.find("scale 0.001?"), std::string::npos) << scaled;
+
+  std::ofstream(dir.file("garbage.ply")) << "not a mesh\n";
+  const auto [bad_status, bad] =
+      run(quote(binary.string()) + " --mesh " + quote(dir.file("garbage.ply")));
+  EXPECT_EQ(bad_status, 1) << bad;
+  EXPECT_NE(bad.find("importer: "), std::string::npos) << bad;  // MeshError::detail()
 }
 
 }  // namespace
