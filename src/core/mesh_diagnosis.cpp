@@ -311,13 +311,16 @@ MeshDiagnosis diagnose(const Mesh& mesh) {
     return d;
   }
   if (d.duplicate_vertices) {
-    d.repairs.push_back("merge " + count(d.duplicate_vertices, "duplicate vertex", "duplicate vertices"));
+    d.repairs.push_back("merge " +
+                        count(d.duplicate_vertices, "duplicate vertex", "duplicate vertices"));
   }
   if (d.degenerate_triangles) {
-    d.repairs.push_back("drop " + count(d.degenerate_triangles, "degenerate triangle", "degenerate triangles"));
+    d.repairs.push_back(
+        "drop " + count(d.degenerate_triangles, "degenerate triangle", "degenerate triangles"));
   }
   if (d.flipped_triangles) {
-    d.repairs.push_back("reorient " + count(d.flipped_triangles, "flipped triangle", "flipped triangles"));
+    d.repairs.push_back("reorient " +
+                        count(d.flipped_triangles, "flipped triangle", "flipped triangles"));
   }
   if (d.inverted) d.repairs.push_back("flip the inverted mesh");
   if (d.repairs.empty()) {

@@ -94,8 +94,8 @@ TEST(MeshDiagnosis, OpenBoxIsPhysicsOnly) {
   TempDir dir;
   const Mesh closed = box(0.1, 0.2, 0.3);
   // Triangles 0 and 1 are the z = 0 side: a box without its bottom.
-  const MeshDiagnosis d = diagnose(roundTrip(
-      dir, "open.obj", withTriangles(closed, closed.triangles().rightCols(10).eval())));
+  const MeshDiagnosis d = diagnose(
+      roundTrip(dir, "open.obj", withTriangles(closed, closed.triangles().rightCols(10).eval())));
   EXPECT_EQ(d.verdict, MeshVerdict::kPhysicsOnly) << lines(d);
   EXPECT_FALSE(d.watertight);
   EXPECT_EQ(d.boundary_edges, 4u);
@@ -155,8 +155,7 @@ TEST(MeshDiagnosis, OneFlippedFaceIsRepairable) {
 
 TEST(MeshDiagnosis, InvertedBoxIsRepairable) {
   TempDir dir;
-  const MeshDiagnosis d =
-      diagnose(roundTrip(dir, "inverted.obj", box(0.1, 0.2, 0.3).flipped()));
+  const MeshDiagnosis d = diagnose(roundTrip(dir, "inverted.obj", box(0.1, 0.2, 0.3).flipped()));
   EXPECT_TRUE(d.watertight);
   EXPECT_EQ(d.flipped_triangles, 0u);  // consistent, just inwards
   EXPECT_TRUE(d.inverted);
