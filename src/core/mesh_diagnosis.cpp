@@ -1,5 +1,7 @@
 #include "graspldm_ros/core/mesh_diagnosis.h"
 
+#include "graspldm_ros/core/quiet_stream.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -45,15 +47,7 @@ std::string number(double value) {
   return s.str();
 }
 
-FILE* quietStream() {
-  // qhull must not print from a library; shared, write-only, never read back.
-  static FILE* const stream = [] {
-    FILE* f = std::fopen("/dev/null", "w");
-    if (!f) f = std::tmpfile();
-    return f;
-  }();
-  return stream;
-}
+using graspldm_ros::core::quietStream;
 
 // C-style: qhull reports errors by longjmp, which must not cross C++ objects with destructors.
 // Volume of the convex hull of `num_points` xyz points, 0 when qhull fails (flat, too few).

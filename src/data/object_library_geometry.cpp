@@ -1,5 +1,7 @@
 #include "object_library_geometry.h"
 
+#include "graspldm_ros/core/quiet_stream.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -242,15 +244,7 @@ core::Mesh extrudeCells(const std::vector<double>& xs, const std::vector<double>
 
 namespace {
 
-FILE* quietStream() {
-  // qhull must not print from a library; shared, write-only, never read back.
-  static FILE* const stream = [] {
-    FILE* f = std::fopen("/dev/null", "w");
-    if (!f) f = std::tmpfile();
-    return f;
-  }();
-  return stream;
-}
+using graspldm_ros::core::quietStream;
 
 // C-style: qhull reports errors by longjmp, which must not cross C++ objects with destructors.
 // Writes up to max_triangles facets (3 point ids each, outward) and returns their count, or -1.

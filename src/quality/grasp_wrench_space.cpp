@@ -1,5 +1,7 @@
 #include "graspldm_ros/quality/grasp_wrench_space.h"
 
+#include "graspldm_ros/core/quiet_stream.h"
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -26,17 +28,7 @@ std::string str(double v) {
   return os.str();
 }
 
-// qhull writes diagnostics (QH6154 "initial simplex is flat" and friends, plus help text) to its
-// error stream; a library must not, so everything goes to /dev/null. Opened once and shared:
-// stdio streams lock internally, and nothing is ever read back.
-FILE* quietStream() {
-  static FILE* const stream = [] {
-    FILE* f = std::fopen("/dev/null", "w");
-    if (!f) f = std::tmpfile();
-    return f;
-  }();
-  return stream;
-}
+using graspldm_ros::core::quietStream;
 
 // Result of one qhull run, plain data so that nothing with a destructor lives across setjmp.
 struct HullRun {
