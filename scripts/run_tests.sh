@@ -20,6 +20,12 @@ if [ "${CI:-}" = true ]; then WERROR=ON; fi
 bash "$REPO/scripts/build.sh" -DGRASPLDM_WARNINGS_AS_ERRORS="$WERROR"
 source "$REPO/scripts/env.sh"
 
+# Caches that outlive a run (convex decompositions) go to a folder of this run, not to ~/.cache.
+if [ -z "${GRASPLDM_CACHE_DIR:-}" ]; then
+  GRASPLDM_CACHE_DIR="$WS/test_cache"
+  rm -rf "$GRASPLDM_CACHE_DIR"
+  export GRASPLDM_CACHE_DIR
+fi
 RESULTS="$WS/build/test_results"
 rm -rf "$RESULTS"
 cd "$WS"

@@ -44,4 +44,5 @@ baseline:                   # the geometric top-down baseline (clutter::TopDownB
   num_angles: 12            # closing axes tried, 15 deg apart from the minor axis (narrowest first)
 pick_config: pick_execution.yaml   # relative to this file; or an inline `pick:` map
 out_dir: ""                 # "" = no files (the CLI's --out)
+shape_cache_dir: auto       # convex decompositions kept on disk: auto = ~/.cache/graspldm_ros/shapes ($GRASPLDM_CACHE_DIR); none = off
 resume: true

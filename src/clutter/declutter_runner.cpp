@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "graspldm_ros/clutter/declutter_results.h"
+#include "graspldm_ros/core/user_cache.h"
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/quality/gripper_collision.h"
 #include "graspldm_ros/sim/depth_noise.h"
@@ -178,6 +179,7 @@ DeclutterConfig DeclutterConfig::fromYaml(const std::string& path) {
   root.read("collision_fill_holes_radius", c.collision_fill_holes_radius);
   root.read("settle_timeout", c.settle_timeout);
   root.read("out_dir", c.out_dir);
+  root.read("shape_cache_dir", c.shape_cache_dir);
   root.read("resume", c.resume);
   root.read("correct_depth_scale", c.segmentation.correct_depth_scale);
   root.read("median_kernel", c.depth_filter.median_kernel);
@@ -256,6 +258,8 @@ DeclutterRunner::DeclutterRunner(DeclutterConfig config, GraspSource& source,
       source_(source),
       gripper_(core::GripperModel::load(config_.gripper, config_.urdf_dir)) {
   config_.validate();
+  if (world.collision.cache_dir.empty())
+    world.collision.cache_dir = core::resolveCacheDir(config_.shape_cache_dir, "shapes");
   if (world.object_set.empty() && !config_.object_set.empty())
     world.object_set = sim::loadObjectSetFile(config_.object_set, config_.object_root);
   world_ = std::make_unique<sim::SimWorld>(std::move(world));

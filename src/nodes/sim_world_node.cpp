@@ -57,6 +57,7 @@
 #include <visualization_msgs/MarkerArray.h>
 #include <xmlrpcpp/XmlRpcValue.h>
 
+#include "graspldm_ros/core/user_cache.h"
 #include "graspldm_ros/ExecuteGrasp.h"
 #include "graspldm_ros/RemoveObject.h"
 #include "graspldm_ros/ResetScene.h"
@@ -196,6 +197,10 @@ class SimWorldNode {
     reader.param("density", density, density);
     reader.param("friction", friction, friction);
     options.object_set = loadObjectSet(reader, density, friction);
+    // Scanned meshes take tens of seconds of HACD each: keep their decompositions on disk.
+    std::string shape_cache = "auto";
+    reader.param("shape_cache_dir", shape_cache, shape_cache);
+    options.collision.cache_dir = graspldm_ros::core::resolveCacheDir(shape_cache, "shapes");
 
     const sim::Workspace& ws = options.scene.workspace;
     sim::SphereViewpoint view = sim::SphereViewpoint::gigaSideView(ws.origin, ws.size);

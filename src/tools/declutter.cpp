@@ -125,6 +125,10 @@ int main(int argc, char** argv) {
     cli.jobs(threads, "torch threads (ldm)").alias("--threads");
     cli.add("--target-selection", config.planner.target_selection, "which object is grasped next",
             "height|confidence");
+    cli.add("--shape-cache", config.shape_cache_dir,
+            "disk cache of the objects' convex decompositions: auto (~/.cache/graspldm_ros/shapes "
+            "or $GRASPLDM_CACHE_DIR/shapes), none, or a folder",
+            "DIR");
     cli.out(config.out_dir,
             "attempts.csv, rounds.csv, summary.md/.csv, results.png; resumes a run there");
     cli.resume(config.resume, "skip the rounds already recorded in --out (the default)");

@@ -104,8 +104,12 @@ struct DeclutterConfig {
   /// generator's clusters.
   int collision_fill_holes_radius = 0;
   double settle_timeout = 2.0;  ///< s simulated after each attempt
-  std::string out_dir;          ///< "" = no files
-  bool resume = true;           ///< skip rounds already in out_dir
+  /// Disk cache of the objects' convex decompositions (sim::CollisionShapeOptions::cache_dir):
+  /// "auto" = core::userCacheDir("shapes"), "" or "none" = recompute them for every run (a
+  /// scanned mesh takes tens of seconds of HACD).
+  std::string shape_cache_dir = "auto";
+  std::string out_dir;  ///< "" = no files
+  bool resume = true;   ///< skip rounds already in out_dir
 
   /// Reads config/tools/declutter.yaml-style YAML (any subset of its keys) over the defaults;
   /// the pick protocol and the planner may be inline (`pick:` / `planner:` maps) or files
