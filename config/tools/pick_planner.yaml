@@ -20,3 +20,7 @@ failed_grasp_radius: 0.02     # m between TCPs (and within failed_grasp_angle_de
 failed_grasp_angle_deg: 30    # deg between approach axes
 failed_target_distance: 0.02  # m: objects this close to a failed grasp's TCP are tried after the others; 0 = off
 pass_without_shadow: true     # a pass with the pad test but without the shadow between the strict and the relaxed one
+# Approach direction: grasps within this angle of straight down are tried first, in every pass
+# (one side view sees what a top-down approach moves through). 0 = off.
+top_down_first_deg: 0
+top_down_first_scope: scene  # scene = over all targets first; target = within each target, the targets keep their order

@@ -87,6 +87,9 @@ DeclutterResults::DeclutterResults(const std::string& dir, bool resume) : dir_(d
         a.num_candidates = std::stoi(row[at.column("num_candidates")]);
         a.planning_ms = std::stod(row[at.column("planning_ms")]);
         a.execution_s = std::stod(row[at.column("execution_s")]);
+        a.approach_z = std::stod(row[at.column("approach_z")]);
+        a.width = std::stod(row[at.column("width")]);
+        a.approach_travel = std::stod(row[at.column("approach_travel")]);
         rounds_[it->second].attempts.push_back(a);
         kept.push_back(row);
       }

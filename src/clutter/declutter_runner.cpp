@@ -381,6 +381,9 @@ RoundRecord DeclutterRunner::runRound(const std::string& scene, const std::strin
     a.num_candidates = candidates;
     a.planning_ms = planning_ms;
     a.execution_s = result.sim_time;
+    a.approach_z = chosen.pose.linear()(2, 2);  // z of the approach axis (+z of the grasp frame)
+    a.width = chosen.width;
+    a.approach_travel = result.approach_distance;
     state.recordAttempt(a, static_cast<int>(world_->numObjects()));
   }
   RoundRecord record = state.record();

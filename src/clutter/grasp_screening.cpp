@@ -1,6 +1,7 @@
 #include "graspldm_ros/clutter/grasp_screening.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -29,6 +30,8 @@ void GraspScreeningParams::validate() const {
         "failed_grasp_angle must be in [0, pi] rad");
   check(failed_target_distance >= 0.0 && failed_target_distance < 1.0,
         "failed_target_distance must be in [0, 1) m");
+  check(min_points_between_pads >= 0, "min_points_between_pads must be >= 0");
+  check(top_down_first >= 0.0 && top_down_first <= M_PI, "top_down_first must be in [0, pi] rad");
 }
 
 bool padsReachBelow(const core::GripperModel& gripper, const core::Grasp& grasp, double opening,
@@ -44,6 +47,33 @@ bool padsReachBelow(const core::GripperModel& gripper, const core::Grasp& grasp,
     ++boxes;
   }
   return boxes > 0;
+}
+
+int pointsBetweenPads(const core::GripperModel& gripper, const core::Grasp& grasp, double opening,
+                      const Eigen::Matrix3Xf& points) {
+  // The region in the grasp frame: x between the inner faces (opening / 2 either side of the
+  // TCP's axis), y and z where both pads overlap.
+  const std::array<core::CollisionBox, 2> pads = gripper.fingerPadBoxes(opening);
+  Eigen::Vector3d lo(-0.5 * opening, -std::numeric_limits<double>::infinity(),
+                     -std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi(0.5 * opening, std::numeric_limits<double>::infinity(),
+                     std::numeric_limits<double>::infinity());
+  for (const core::CollisionBox& pad : pads) {
+    for (int axis = 1; axis < 3; ++axis) {
+      const double h = pad.halfExtentAlong(Eigen::Vector3d::Unit(axis));
+      lo[axis] = std::max(lo[axis], pad.pose.translation()[axis] - h);
+      hi[axis] = std::min(hi[axis], pad.pose.translation()[axis] + h);
+    }
+  }
+  const Eigen::Isometry3d grasp_from_world = grasp.pose.inverse();
+  int inside = 0;
+  for (Eigen::Index i = 0; i < points.cols(); ++i) {
+    const Eigen::Vector3d p = points.col(i).cast<double>();
+    if (!p.allFinite()) continue;
+    const Eigen::Vector3d q = grasp_from_world * p;
+    if ((q.array() >= lo.array()).all() && (q.array() <= hi.array()).all()) ++inside;
+  }
+  return inside;
 }
 
 GraspScreen::GraspScreen(const core::GripperModel& gripper, const GraspScreeningParams& params)
@@ -129,8 +159,8 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
 }
 
 ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
-                                 const Eigen::Matrix3Xf& target, ScreenPass pass,
-                                 double stop_below) const {
+                                 const Eigen::Matrix3Xf& target, ScreenPass pass, double stop_below,
+                                 double max_tilt) const {
   ScreenedGrasp out;
   if (grasps.empty()) return out;
   const bool strict = pass != ScreenPass::kRelaxed;
@@ -147,7 +177,17 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
     po.mode = quality::PointCloudMode::kPoints;
     if (hidden.cols() > 0) shadowed.addPointCloud("hidden", hidden, params_.point_radius, po);
   }
-  const quality::CollisionScene& scene = use_shadow ? shadowed : scene_;
+  const bool use_columns = pass == ScreenPass::kStrict && params_.fill_below_target;
+  if (use_columns) {
+    if (!use_shadow) shadowed = scene_;
+    const double step = 2.0 * params_.point_radius;
+    const Eigen::Matrix3Xd below =
+        perception::columnsBelow(target, table_height_ + params_.point_radius, step, step);
+    quality::PointCloudOptions po;
+    po.mode = quality::PointCloudMode::kPoints;
+    if (below.cols() > 0) shadowed.addPointCloud("below_target", below, params_.point_radius, po);
+  }
+  const quality::CollisionScene& scene = use_shadow || use_columns ? shadowed : scene_;
   double top = -std::numeric_limits<double>::infinity();
   for (Eigen::Index i = 0; i < target.cols(); ++i) {
     if (std::isfinite(target(2, i))) top = std::max(top, static_cast<double>(target(2, i)));
@@ -161,6 +201,7 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
   for (std::size_t i = 0; i < grasps.size(); ++i) {
     const core::Grasp& g = grasps[i];
     if (!(g.confidence > stop_below)) break;  // best first: nothing better follows
+    if (max_tilt >= 0.0 && -g.pose.linear()(2, 2) < std::cos(max_tilt)) continue;
     if (nearFailure(g)) continue;
     const double w = openingFor(g);
     core::Grasp moved = g;
@@ -172,11 +213,15 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
     }
     if (!free) continue;
     if (pad_test && !padsReachBelow(gripper_, moved, w, top - params_.min_pad_depth)) continue;
+    if (params_.min_points_between_pads > 0 &&
+        pointsBetweenPads(gripper_, moved, w, target) < params_.min_points_between_pads)
+      continue;
     out.found = true;
     out.index = i;
     out.grasp = moved;
     out.relaxed = !strict;
     out.pass = pass;
+    out.top_down = max_tilt >= 0.0;
     return out;
   }
   return out;
@@ -195,8 +240,16 @@ ScreenedGrasp GraspScreen::select(
     passes.push_back(ScreenPass::kWithoutShadow);
   }
   if (params_.hasStrictChecks()) passes.push_back(ScreenPass::kRelaxed);
-  for (std::size_t p = 0; p < passes.size() && !best.found; ++p) {
-    const ScreenPass strict = passes[p];
+  // Each pass once with the top-down grasps only (when asked for), then with all of them; per
+  // target, both happen in first() below.
+  const bool per_target = params_.top_down_first > 0.0 && params_.top_down_first_per_target;
+  std::vector<std::pair<ScreenPass, double>> steps;
+  for (ScreenPass p : passes) {
+    if (params_.top_down_first > 0.0 && !per_target) steps.emplace_back(p, params_.top_down_first);
+    steps.emplace_back(p, -1.0);
+  }
+  for (std::size_t p = 0; p < steps.size() && !best.found; ++p) {
+    const auto [strict, max_tilt] = steps[p];
     for (std::size_t t = 0; t < num_targets; ++t) {
       if (!asked[t]) {
         asked[t] = true;
@@ -205,7 +258,9 @@ ScreenedGrasp GraspScreen::select(
         last_candidates_ += cache[t].size();
       }
       const double stop = best_over_targets && best.found ? best.grasp.confidence : -1.0;
-      ScreenedGrasp s = first(cache[t], points(t), strict, stop);
+      ScreenedGrasp s;
+      if (per_target) s = first(cache[t], points(t), strict, stop, params_.top_down_first);
+      if (!s.found) s = first(cache[t], points(t), strict, stop, max_tilt);
       if (!s.found) continue;
       s.target = t;
       best = s;

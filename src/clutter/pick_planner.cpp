@@ -51,6 +51,14 @@ void PickPlannerParams::validate() const {
         "pick planner: target_selection must be 'height' or 'confidence', got '" +
         target_selection + "'");
   }
+  if (top_down_first_scope != "scene" && top_down_first_scope != "target") {
+    throw std::invalid_argument(
+        "pick planner: top_down_first_scope must be 'scene' or 'target', got '" +
+        top_down_first_scope + "'");
+  }
+  if (!(top_down_first_deg >= 0.0 && top_down_first_deg <= 180.0)) {
+    throw std::invalid_argument("pick planner: top_down_first_deg must be in [0, 180]");
+  }
   if (!(failed_grasp_angle_deg >= 0.0 && failed_grasp_angle_deg <= 180.0)) {
     throw std::invalid_argument("pick planner: failed_grasp_angle_deg must be in [0, 180]");
   }
@@ -72,6 +80,10 @@ GraspScreeningParams PickPlannerParams::screening(double pre_grasp_distance, boo
   sp.failed_grasp_angle = failed_grasp_angle_deg * M_PI / 180.0;
   sp.failed_target_distance = failed_target_distance;
   sp.pass_without_shadow = pass_without_shadow;
+  sp.top_down_first = top_down_first_deg * M_PI / 180.0;
+  sp.top_down_first_per_target = top_down_first_scope == "target";
+  sp.fill_below_target = fill_below_target;
+  sp.min_points_between_pads = min_points_between_pads;
   return sp;
 }
 
@@ -178,7 +190,8 @@ const std::vector<std::string>& attemptCsvHeader() {
   static const std::vector<std::string> header = {
       "method",        "scene",      "noise",          "seed",        "round",
       "attempt",       "success",    "reason",         "object_name", "target",
-      "final_opening", "confidence", "num_candidates", "planning_ms", "execution_s"};
+      "final_opening", "confidence", "num_candidates", "planning_ms", "execution_s",
+      "approach_z",    "width",      "approach_travel"};
   return header;
 }
 
@@ -198,7 +211,10 @@ std::vector<std::string> attemptCsvRow(const RoundKey& k, const AttemptRecord& a
           num(a.confidence),
           std::to_string(a.num_candidates),
           num(a.planning_ms),
-          num(a.execution_s)};
+          num(a.execution_s),
+          num(a.approach_z),
+          num(a.width),
+          num(a.approach_travel)};
 }
 
 AttemptCsv::AttemptCsv(const std::string& path, bool append)

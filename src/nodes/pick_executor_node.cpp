@@ -261,6 +261,8 @@ class PickExecutorNode {
       attempt.reason = execute.response.message;
       attempt.object_name = execute.response.object_name;
       attempt.final_opening = execute.response.final_opening;
+      attempt.approach_z = best.pose.linear()(2, 2);
+      attempt.width = best.width;
       if (attempt.success) --remaining;
       // The same grasp on an object that did not move fails the same way: not again this round.
       planner_->recordOutcome(best, attempt.success);

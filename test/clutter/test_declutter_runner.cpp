@@ -140,7 +140,8 @@ TEST(DeclutterConfig, ReadsAndValidatesTheDepthFilterKeys) {
   EXPECT_EQ(c.depth_filter.jump_edge_radius, 2);
   EXPECT_FLOAT_EQ(c.depth_filter.smooth_sigma, 0.5f);
   EXPECT_TRUE(c.depth_filter.enabled());
-  EXPECT_FALSE(DeclutterConfig{}.depth_filter.enabled());  // off unless configured
+  const DeclutterConfig defaults;
+  EXPECT_FALSE(defaults.depth_filter.enabled());  // off unless configured
   {
     std::ofstream out(dir.file("bad.yaml"));
     out << "median_kernel: 4\n";
@@ -175,7 +176,8 @@ TEST(DeclutterConfig, ReadsAndValidatesThePlannerKeys) {
   EXPECT_NEAR(c.screening().failed_grasp_angle, M_PI / 4.0, 1e-12);
   EXPECT_DOUBLE_EQ(c.screening().failed_target_distance, 0.01);
   EXPECT_FALSE(c.screening().pass_without_shadow);
-  EXPECT_TRUE(DeclutterConfig{}.screening().pass_without_shadow);  // the planner's defaults
+  const DeclutterConfig defaults;
+  EXPECT_TRUE(defaults.screening().pass_without_shadow);  // the planner's defaults
   // The pick protocol's approach geometry is the screen's.
   EXPECT_DOUBLE_EQ(c.screening().pre_grasp_distance, c.pick.pre_grasp_distance);
   const auto rejects = [&](const std::string& yaml) {

@@ -46,6 +46,12 @@ struct AttemptRecord {
   int num_candidates = 0;      ///< grasps the source proposed
   double planning_ms = 0.0;    ///< perception + grasp generation, wall
   double execution_s = 0.0;    ///< simulated seconds of the pick
+  /// The executed grasp: z of its approach axis (−1 = straight down, 0 = horizontal) and its
+  /// planned opening, m; the hand's travel from the pre-grasp pose before it stopped (the full
+  /// pre-grasp distance unless it touched something on the way; 0 when unknown).
+  double approach_z = 0.0;
+  double width = 0.0;
+  double approach_travel = 0.0;
 };
 
 /// Identity of a round in a benchmark.

@@ -62,11 +62,27 @@ struct GraspScreeningParams {
   /// true: when no target passes the strict pass, a pass with the pad test but without the
   /// shadow runs before the relaxed one (noisy images: neighbours' stray points cast shadows).
   bool pass_without_shadow = false;
+  /// > 0 (rad): in every pass, grasps whose approach lies within this angle of straight down are
+  /// tried first, over all targets, before the others. From one side view a top-down approach
+  /// moves through space the camera saw; a side approach sends the far finger through the
+  /// target's hidden back (on the YCB set: 93 % of top-down but 47 % of side grasps held).
+  double top_down_first = 0.0;
+  /// true: the top-down grasps first within each target (the targets keep their order); false:
+  /// over all targets before any other grasp.
+  bool top_down_first_per_target = false;
+  /// Strict pass: the target's hidden part below its visible points (perception::columnsBelow)
+  /// counts as occupied, so that a finger is not sent through it.
+  bool fill_below_target = false;
+  /// Every pass: at least this many target points must lie between the open pads of the
+  /// executed pose (pointsBetweenPads), or the fingers would close on air; 0 = off.
+  int min_points_between_pads = 0;
 
   /// Throws std::invalid_argument naming the field.
   void validate() const;
   /// True when the strict pass checks more than the relaxed one (shadow or pad test on).
-  bool hasStrictChecks() const { return shadow_depth > 0.0 || min_pad_depth > 0.0; }
+  bool hasStrictChecks() const {
+    return shadow_depth > 0.0 || min_pad_depth > 0.0 || fill_below_target;
+  }
 };
 
 /// True when the lowest point of every collision box of both finger links (pad and finger body)
@@ -74,6 +90,12 @@ struct GraspScreeningParams {
 /// top-down grasp the whole pad is then below z; for a side grasp the lower part of the finger.
 bool padsReachBelow(const core::GripperModel& gripper, const core::Grasp& grasp, double opening,
                     double z);
+
+/// Points of `points` (world frame) inside the region the pads sweep when they close from
+/// `opening`: between their inner faces along the closing axis, within both pads' extent along
+/// the other two axes of the grasp frame. Non-finite points are skipped.
+int pointsBetweenPads(const core::GripperModel& gripper, const core::Grasp& grasp, double opening,
+                      const Eigen::Matrix3Xf& points);
 
 /// Which checks a pass runs: strict = all; without shadow = all but the occlusion shadow;
 /// relaxed = the approach path (and push) only.
@@ -87,6 +109,7 @@ struct ScreenedGrasp {
   core::Grasp grasp;
   bool relaxed = false;  ///< found by the relaxed pass
   ScreenPass pass = ScreenPass::kStrict;
+  bool top_down = false;  ///< found among the top-down grasps tried first (top_down_first)
 };
 
 class GraspScreen {
@@ -120,8 +143,9 @@ class GraspScreen {
   /// with confidence <= it are not tried (for picking the best over several targets).
   ScreenedGrasp first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target,
                       bool strict, double stop_below = -1.0) const;
+  /// max_tilt ≥ 0 (rad): only grasps whose approach is within it of straight down (world −z).
   ScreenedGrasp first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target,
-                      ScreenPass pass, double stop_below = -1.0) const;
+                      ScreenPass pass, double stop_below = -1.0, double max_tilt = -1.0) const;
 
   /// Strict pass over targets 0 .. num_targets − 1, then (if nothing passed and the strict pass
   /// checks more) the relaxed one. proposals(t) returns target t's grasps, best first (called at

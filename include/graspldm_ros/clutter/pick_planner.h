@@ -52,6 +52,10 @@ struct PickPlannerParams {
   double failed_grasp_angle_deg = 30.0;     ///< deg between approach axes
   double failed_target_distance = 0.02;     ///< m; 0 = failed targets keep their place
   bool pass_without_shadow = true;          ///< a pass with the pad test, without the shadow
+  double top_down_first_deg = 0.0;  ///< deg: approaches this close to vertical first; 0 = off
+  std::string top_down_first_scope = "scene";  ///< "scene" | "target" (GraspScreeningParams)
+  bool fill_below_target = false;   ///< strict pass: the column under the target is occupied
+  int min_points_between_pads = 0;  ///< target points the open pads must enclose; 0 = off
 
   /// Calls f(key, field) for every field, in the YAML file's order: the YAML reader and the
   /// node's `~` parameters use the same names.
@@ -68,6 +72,10 @@ struct PickPlannerParams {
     f("failed_grasp_angle_deg", failed_grasp_angle_deg);
     f("failed_target_distance", failed_target_distance);
     f("pass_without_shadow", pass_without_shadow);
+    f("top_down_first_deg", top_down_first_deg);
+    f("top_down_first_scope", top_down_first_scope);
+    f("fill_below_target", fill_below_target);
+    f("min_points_between_pads", min_points_between_pads);
   }
   static std::vector<std::string> keys();
 
