@@ -1,4 +1,4 @@
-# core: grasp representations, gripper models from URDF, triangle meshes and their diagnosis
+# core: grasp representations, gripper models from URDF, triangle meshes, their diagnosis and repair
 # (qhull for the hull volume); the header-only strict config reader, the command-line parser
 # (CLI11) and number helpers, a worker pool. ROS-free.
 add_library(graspldm_core
@@ -7,6 +7,7 @@ add_library(graspldm_core
   src/core/gripper_mapping.cpp
   src/core/mesh.cpp
   src/core/mesh_diagnosis.cpp
+  src/core/mesh_repair.cpp
   src/core/mesh_primitives.cpp
   src/core/mesh_roots.cpp
   src/core/cli.cpp)
@@ -27,6 +28,7 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_gripper_mapping.cpp
     test/core/test_mesh.cpp
     test/core/test_mesh_diagnosis.cpp
+    test/core/test_mesh_repair.cpp
     test/core/test_mesh_primitives.cpp
     test/core/test_mesh_roots.cpp
     test/core/test_cli.cpp

@@ -18,9 +18,6 @@
 namespace graspldm_ros::core {
 namespace {
 
-/// Vertices closer than this fraction of the bounding-box diagonal count as one: exports in
-/// single precision and scanners leave copies a rounding error apart, far below any real feature.
-constexpr double kWeldRelativeTolerance = 1e-5;
 /// Same bound as Mesh::check(): twice the area below this fraction of the longest edge squared.
 constexpr double kDegenerateRelativeArea = 1e-10;
 /// A table-top object larger than this is most likely in millimetres.
@@ -68,10 +65,12 @@ double hullVolume(double* points, int num_points) {
   return volume;
 }
 
-/// Merges vertices within `tolerance` (the first one of a cluster stays): a hash grid with
-/// cells of that size, searching the 27 cells around each vertex. Returns the new index of
-/// every vertex and sets `merged` to the number of vertices that joined an earlier one.
-std::vector<int> weld(const Eigen::Matrix3Xd& v, double tolerance, std::size_t& merged) {
+}  // namespace
+
+// kWeldRelativeTolerance: exports in single precision and scanners leave copies a rounding error
+// apart, far below any real feature. A hash grid with cells of the tolerance's size, searching the
+// 27 cells around each vertex.
+std::vector<int> weldVertices(const Eigen::Matrix3Xd& v, double tolerance, std::size_t& merged) {
   struct CellHash {
     std::size_t operator()(const std::array<std::int64_t, 3>& c) const {
       return static_cast<std::size_t>(c[0] * 73856093 ^ c[1] * 19349663 ^ c[2] * 83492791);
@@ -115,6 +114,8 @@ std::vector<int> weld(const Eigen::Matrix3Xd& v, double tolerance, std::size_t& 
   return remap;
 }
 
+namespace {
+
 int findRoot(std::vector<int>& parent, int i) {
   while (parent[static_cast<std::size_t>(i)] != i) {
     parent[static_cast<std::size_t>(i)] =
@@ -150,7 +151,7 @@ MeshDiagnosis diagnose(const Mesh& mesh) {
 
   // Duplicated vertices split the surface along seams: each copy makes a boundary edge.
   d.weld_tolerance = kWeldRelativeTolerance * d.extent.norm();
-  const std::vector<int> remap = weld(vertices, d.weld_tolerance, d.duplicate_vertices);
+  const std::vector<int> remap = weldVertices(vertices, d.weld_tolerance, d.duplicate_vertices);
 
   // Degenerate triangles carry no area and no normal; they break the edge pairing.
   std::vector<std::array<int, 3>> faces;

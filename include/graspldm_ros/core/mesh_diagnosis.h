@@ -1,8 +1,8 @@
 // Diagnosis of a mesh someone brings in (a scan, a CAD export): what is wrong with it, whether
 // that can be repaired, and what the pipeline can still do with it. Scanned meshes are often
 // open, split into several pieces, partly or wholly inside out, or in millimetres; this says
-// which, in numbers and in one verdict. It only reports: nothing here changes the mesh that
-// simulation or grasp quality use. ROS-free.
+// which, in numbers and in one verdict. It only reports; core::repairMesh (mesh_repair.h) makes
+// the repairs. ROS-free.
 #ifndef GRASPLDM_ROS_CORE_MESH_DIAGNOSIS_H
 #define GRASPLDM_ROS_CORE_MESH_DIAGNOSIS_H
 
@@ -65,6 +65,15 @@ struct MeshDiagnosis {
 
 /// Runs every check on `mesh` (its units taken as metres for the scale warning).
 MeshDiagnosis diagnose(const Mesh& mesh);
+
+/// The weld tolerance diagnose() uses: this fraction of the bounding-box diagonal.
+constexpr double kWeldRelativeTolerance = 1e-5;
+
+/// Merges vertices closer than `tolerance` (the first vertex of a cluster represents it; a hash
+/// grid, so near-linear time). Returns the new index of every vertex (0 .. clusters − 1, in order
+/// of the representatives) and sets `merged` to the number of vertices that joined an earlier one.
+std::vector<int> weldVertices(const Eigen::Matrix3Xd& vertices, double tolerance,
+                              std::size_t& merged);
 
 }  // namespace graspldm_ros::core
 
