@@ -15,13 +15,15 @@ add_library(graspldm_sim_physics
 target_link_libraries(graspldm_sim_physics graspldm_core ${BULLET_HACD_LIBRARY} ${BULLET_LIBRARIES}
   yaml-cpp)
 
-# Table + objects in Bullet, VGN/GIGA scenes, object sets (YAML), depth rendering.
+# Table + objects in Bullet, VGN/GIGA scenes, object sets (YAML), resting poses on the table
+# (qhull), depth rendering.
 add_library(graspldm_sim_world
   src/sim/object_set.cpp
+  src/sim/resting_poses.cpp
   src/sim/scene_builder.cpp
   src/sim/sim_world.cpp)
 target_link_libraries(graspldm_sim_world graspldm_sim_physics graspldm_sim_camera graspldm_core
-  ${BULLET_LIBRARIES} yaml-cpp)
+  ${BULLET_LIBRARIES} yaml-cpp Qhull::qhull_r)
 
 # The VGN/GIGA pick protocol with the free-floating gripper in a SimWorld.
 add_library(graspldm_pick src/sim/pick_execution.cpp)
@@ -42,6 +44,10 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_sim_physics graspldm_sim_world graspldm_sim_physics graspldm_data
     GTest::gtest_main)
   target_compile_definitions(test_sim_physics PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+
+  catkin_add_gtest(test_resting_poses test/sim/test_resting_poses.cpp)
+  target_link_libraries(test_resting_poses graspldm_sim_world GTest::gtest_main)
+  target_compile_definitions(test_resting_poses PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 
   catkin_add_gtest(test_object_set test/sim/test_object_set.cpp)
   target_link_libraries(test_object_set graspldm_sim_world GTest::gtest_main)
