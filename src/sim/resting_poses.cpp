@@ -245,52 +245,29 @@ RestingAnalysis restingPoses(const core::Mesh& mesh, const Eigen::Vector3d& com,
     face.tip_angle = std::atan2(nearest, face.com_height);
   }
 
-  // Where each face ends: itself when stable, else follow the tipping until a stable face or a
-  // cycle (a rolling side: its least unstable face takes it).
-  const auto stable = [&](std::size_t id) { return faces[id].tip_angle >= options.min_tip_angle; };
+  // Where each face ends. Tipping over an edge lowers the COM (it turns about the edge, already
+  // past it), so a face passes its share to a lower neighbour, and every chain ends. A face
+  // rests when it is stable with the margin, or when no neighbour is lower (a round side whose
+  // strips all hold the COM just inside: it lies there, rolling aside).
+  const double lower_by = 1e-9 * (v.rowwise().maxCoeff() - v.rowwise().minCoeff()).norm();
+  std::vector<int> next(faces.size(), -1);
+  for (std::size_t id = 0; id < faces.size(); ++id) {
+    if (faces[id].tip_angle >= options.min_tip_angle) continue;
+    double best_dot = -std::numeric_limits<double>::infinity();
+    for (const int n : faces[id].neighbours) {
+      const Face& other = faces[static_cast<std::size_t>(n)];
+      if (!(other.com_height < faces[id].com_height - lower_by)) continue;
+      const double d = other.normal.dot(faces[id].tip_direction);
+      if (d > best_dot) best_dot = d, next[id] = n;
+    }
+  }
   std::vector<int> end(faces.size(), -1);
   std::vector<bool> rests(faces.size(), false);
   for (std::size_t id = 0; id < faces.size(); ++id) {
-    if (stable(id)) end[id] = static_cast<int>(id), rests[id] = true;
-  }
-  const auto tipsOnto = [&](std::size_t id) {
-    int best = -1;
-    double best_dot = -std::numeric_limits<double>::infinity();
-    for (const int n : faces[id].neighbours) {
-      const double d = faces[static_cast<std::size_t>(n)].normal.dot(faces[id].tip_direction);
-      if (d > best_dot) best_dot = d, best = n;
-    }
-    return best;
-  };
-  for (std::size_t start = 0; start < faces.size(); ++start) {
-    if (end[start] >= 0) continue;
-    std::vector<int> path;
-    std::vector<int> on_path(faces.size(), -1);
-    int at = static_cast<int>(start);
-    while (end[static_cast<std::size_t>(at)] < 0 && on_path[static_cast<std::size_t>(at)] < 0) {
-      on_path[static_cast<std::size_t>(at)] = static_cast<int>(path.size());
-      path.push_back(at);
-      const int next = tipsOnto(static_cast<std::size_t>(at));
-      if (next < 0) break;  // cannot happen on a closed hull; treat as a cycle of one
-      at = next;
-    }
-    int target = end[static_cast<std::size_t>(at)];
-    if (target < 0) {
-      // A cycle from `at` (or a dead end): its least unstable face rests.
-      const int from = on_path[static_cast<std::size_t>(at)] >= 0
-                           ? on_path[static_cast<std::size_t>(at)]
-                           : static_cast<int>(path.size()) - 1;
-      target = path[static_cast<std::size_t>(from)];
-      for (std::size_t i = static_cast<std::size_t>(from); i < path.size(); ++i) {
-        if (faces[static_cast<std::size_t>(path[i])].tip_angle >
-            faces[static_cast<std::size_t>(target)].tip_angle) {
-          target = path[i];
-        }
-      }
-      rests[static_cast<std::size_t>(target)] = true;
-      end[static_cast<std::size_t>(target)] = target;
-    }
-    for (const int p : path) end[static_cast<std::size_t>(p)] = target;
+    int at = static_cast<int>(id);
+    while (next[static_cast<std::size_t>(at)] >= 0) at = next[static_cast<std::size_t>(at)];
+    end[id] = at;
+    rests[static_cast<std::size_t>(at)] = true;
   }
 
   std::vector<double> probability(faces.size(), 0.0);

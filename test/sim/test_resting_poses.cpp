@@ -124,17 +124,20 @@ TEST(RestingPoses, CylinderCapsAndSides) {
   ASSERT_GE(a.upright, 0);
   EXPECT_NEAR(a.poses[static_cast<std::size_t>(a.upright)].normal.z(), -1.0, 1e-12);
 
-  // 256 segments: a strip tips at 0.7 degrees, below the margin, so the side rolls; the
-  // rolling ends on a side face all the same (a can lies on its side).
+  // 256 segments: strips 1.4 degrees apart, so up to three merge into one face (the 2 degree
+  // coplanar angle; such a face tips at 2.1 degrees, a lone strip at 0.7, below the margin), and
+  // no face is lower than its neighbours by more than rounding: the can lies on its side.
   const core::Mesh round = core::makeCylinder(0.03, 0.09, 256);
   const RestingAnalysis r = restingPoses(round);
-  double side = 0.0;
   std::size_t sides = 0;
+  double side = 0.0;
   for (const RestingPose& p : r.poses) {
-    if (std::abs(p.normal.z()) < 1e-9) side += p.probability, ++sides;
+    if (std::abs(p.normal.z()) < 1e-9) {
+      side += p.probability, ++sides;
+    }
   }
-  EXPECT_GE(sides, 1u) << lines(r);
-  EXPECT_LT(sides, 256u) << lines(r);
+  EXPECT_EQ(sides + 2, r.poses.size()) << lines(r);
+  EXPECT_GE(sides, 64u) << lines(r);  // 82: most faces merge three strips
   EXPECT_NEAR(side, 1.0 - 2.0 * discShare(0.03, 0.045), 0.01) << lines(r);
   EXPECT_NEAR(totalProbability(r), 1.0, 1e-9);
 }

@@ -9,11 +9,12 @@
 // that would topple it, atan(distance of the projection to the nearest edge / height of the
 // COM), is at least `min_tip_angle`. Every face gets the share of directions it covers seen
 // from the COM (its solid angle / 4π): an object dropped without spin first lands on the face
-// below its COM. An unstable face passes its share on to the neighbouring face it tips onto
-// (the neighbour whose normal leans most towards the nearest edge's side), and on until a
-// stable face takes it; a cycle of faces that each tip onto the next (a round side rolling)
-// ends on its least unstable face, which then counts as a resting pose. So every direction
-// ends on a resting pose and the probabilities add up to 1.
+// below its COM. An unstable face passes its share on to the neighbouring face it tips onto:
+// tipping over an edge lowers the COM, so that is a neighbour with a lower COM (of those, the one
+// whose normal leans most towards the nearest edge's side), and on until a face that rests: one
+// stable with the margin, or one with no lower neighbour (the strips of a finely divided round
+// side, which hold the COM just inside: the object lies on that side). So every direction ends
+// on a resting pose and the probabilities add up to 1.
 // Deterministic: no random numbers; qhull's output for the same points is the same.
 // ROS-free.
 #pragma once
