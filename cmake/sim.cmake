@@ -45,9 +45,9 @@ if(CATKIN_ENABLE_TESTING)
     GTest::gtest_main)
   target_compile_definitions(test_sim_physics PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 
-  catkin_add_gtest(test_resting_poses test/sim/test_resting_poses.cpp)
-  target_link_libraries(test_resting_poses graspldm_sim_world GTest::gtest_main)
-  target_compile_definitions(test_resting_poses PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+  catkin_add_gtest(test_mesh_import test/sim/test_resting_poses.cpp test/sim/test_mesh_import.cpp)
+  target_link_libraries(test_mesh_import graspldm_sim_world GTest::gtest_main)
+  target_compile_definitions(test_mesh_import PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 
   catkin_add_gtest(test_object_set test/sim/test_object_set.cpp)
   target_link_libraries(test_object_set graspldm_sim_world GTest::gtest_main)

@@ -25,6 +25,16 @@ std::string resolve(const std::string& base_dir, const std::string& p) {
   return (fs::path(base_dir) / p).lexically_normal().string();
 }
 
+/// Sets `mode` on the objects added to `set` after `first`, whichever branch returns.
+struct RestingScope {
+  std::vector<ObjectSpec>& set;
+  std::size_t first;
+  RestingMode mode;
+  ~RestingScope() {
+    for (std::size_t i = first; i < set.size(); ++i) set[i].resting = mode;
+  }
+};
+
 class Reader {
  public:
   Reader(core::yaml::Source source, std::string base_dir, ObjectSetDefaults defaults)
@@ -58,7 +68,7 @@ class Reader {
                                          "{folder: ...} or {primitives: builtin}), got " +
                                          core::yaml::describe(item));
     YamlMap m(item, source_, where);
-    std::string path, folder, primitives, name;
+    std::string path, folder, primitives, name, resting_name = "auto";
     double scale = 1.0, density = defaults_.density, friction = defaults_.friction;
     const bool has_path = m.read("path", path);
     const bool has_folder = m.read("folder", folder);
@@ -67,12 +77,21 @@ class Reader {
     const bool has_name = m.read("name", name);
     m.read("density", density);
     m.read("friction", friction);
+    m.read("resting", resting_name);
     m.finish();
     if (int(has_path) + int(has_folder) + int(has_primitives) != 1)
       m.failHere("'" + where + "' needs exactly one of 'path', 'folder' and 'primitives'");
     if (!(std::isfinite(scale) && scale > 0.0)) m.fail("scale", "must be positive");
     if (!(std::isfinite(density) && density > 0.0)) m.fail("density", "must be positive");
     if (!(std::isfinite(friction) && friction >= 0.0)) m.fail("friction", "must be >= 0");
+    RestingMode resting = RestingMode::kAuto;
+    try {
+      resting = parseRestingMode(resting_name);
+    } catch (const std::invalid_argument&) {
+      m.fail("resting", "must be auto, upright or any, got '" + resting_name + "'");
+    }
+    // Every object this entry adds (one file, a folder, the primitives) gets its mode.
+    const RestingScope scope{set, set.size(), resting};
     if (has_primitives) {
       if (primitives != "builtin")
         m.fail("primitives", "must be 'builtin', got '" + primitives + "'");

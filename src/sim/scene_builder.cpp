@@ -5,11 +5,14 @@
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
+#include <iostream>
 #include <random>
 #include <sstream>
 #include <stdexcept>
 
 #include "graspldm_ros/core/mesh_primitives.h"
+#include "graspldm_ros/core/mesh_repair.h"
+#include "graspldm_ros/sim/resting_poses.h"
 #include "graspldm_ros/sim/sim_world.h"
 
 namespace graspldm_ros::sim {
@@ -64,6 +67,36 @@ Eigen::Vector3d meshCom(const core::Mesh& mesh) {
   return mesh.vertices().rowwise().mean();
 }
 
+/// How one kind of object is set down: upright, or one of its resting poses (mesh → world
+/// rotations) drawn by the cumulative probabilities.
+struct Placement {
+  bool upright = true;
+  std::vector<Eigen::Matrix3d> rotations;
+  std::vector<double> cumulative;
+};
+
+Placement placementFor(const ObjectSpec& spec) {
+  Placement placement;
+  if (spec.resting == RestingMode::kUpright) return placement;
+  RestingAnalysis analysis;
+  try {
+    analysis = restingPoses(*spec.mesh);
+  } catch (const std::exception&) {
+    return placement;  // flat or degenerate hull: no resting poses to choose from
+  }
+  if (analysis.poses.empty() || (spec.resting == RestingMode::kAuto && analysis.upright >= 0)) {
+    return placement;
+  }
+  placement.upright = false;
+  double total = 0.0;
+  for (const RestingPose& pose : analysis.poses) {
+    placement.rotations.push_back(pose.pose.linear());
+    total += pose.probability;
+    placement.cumulative.push_back(total);
+  }
+  return placement;
+}
+
 /// The scene procedure, one object set and one world.
 class Builder {
  public:
@@ -76,7 +109,10 @@ class Builder {
         report_(report),
         rng_(seed) {
     coms_.reserve(set.size());
-    for (const ObjectSpec& spec : set) coms_.push_back(meshCom(*spec.mesh));
+    for (const ObjectSpec& spec : set) {
+      coms_.push_back(meshCom(*spec.mesh));
+      placements_.push_back(placementFor(spec));
+    }
   }
 
   void single() {
@@ -85,7 +121,7 @@ class Builder {
     const double x = rng_.uniform(c.x() - opt_.single_offset, c.x() + opt_.single_offset);
     const double y = rng_.uniform(c.y() - opt_.single_offset, c.y() + opt_.single_offset);
     const double yaw = rng_.uniform(0.0, 2.0 * kPi);
-    world_.addObject(set_[k], upright(k, x, y, yaw));
+    world_.addObject(set_[k], setDown(k, x, y, yaw));
     report_.settled = removeAndWait();
   }
 
@@ -102,7 +138,7 @@ class Builder {
         const double x = rng_.uniform(lo_x, hi_x);
         const double y = rng_.uniform(lo_y, hi_y);
         const double yaw = rng_.uniform(0.0, 2.0 * kPi);
-        const Eigen::Isometry3d pose = upright(k, x, y, yaw);
+        const Eigen::Isometry3d pose = setDown(k, x, y, yaw);
         if (world_.wouldTouchObjects(set_[k], pose, opt_.packed_clearance)) {
           ++report_.candidates_rejected;
           continue;
@@ -157,13 +193,24 @@ class Builder {
   }
 
  private:
-  /// Upright (mesh z up) with yaw about z, centre of mass above (x, y), lowest vertex
-  /// packed_lift above the table.
-  Eigen::Isometry3d upright(std::size_t k, double x, double y, double yaw) const {
+  /// Upright (mesh z up) or in a resting pose drawn now, with yaw about z, centre of mass above
+  /// (x, y), lowest vertex packed_lift above the table. Upright draws nothing more, so sets
+  /// whose objects all stand upright draw the numbers they always drew.
+  Eigen::Isometry3d setDown(std::size_t k, double x, double y, double yaw) {
+    const Placement& placement = placements_[k];
+    Eigen::Matrix3d rest = Eigen::Matrix3d::Identity();
+    if (!placement.upright) {
+      const double u = rng_.uniform01() * placement.cumulative.back();
+      std::size_t i = 0;
+      while (i + 1 < placement.cumulative.size() && placement.cumulative[i] <= u) ++i;
+      rest = placement.rotations[i];
+    }
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-    pose.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    pose.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * rest;
     const Eigen::Vector3d com = pose.linear() * coms_[k];
-    const double min_z = set_[k].mesh->vertices().row(2).minCoeff();
+    const double min_z = placement.upright
+                             ? set_[k].mesh->vertices().row(2).minCoeff()
+                             : (pose.linear() * set_[k].mesh->vertices()).row(2).minCoeff();
     pose.translation() =
         Eigen::Vector3d(x - com.x(), y - com.y(), ws_.origin.z() - min_z + opt_.packed_lift);
     return pose;
@@ -218,16 +265,47 @@ class Builder {
   SceneReport& report_;
   SceneRng rng_;
   std::vector<Eigen::Vector3d> coms_;  ///< per object kind, mesh frame
+  std::vector<Placement> placements_;  ///< per object kind
 };
 
 }  // namespace
 
 // ---- objects ----------------------------------------------------------------------------------
 
+const std::vector<std::string>& restingModeNames() {
+  static const std::vector<std::string> kNames = {"auto", "upright", "any"};
+  return kNames;
+}
+
+RestingMode parseRestingMode(const std::string& name) {
+  const auto& names = restingModeNames();
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (names[i] == name) return static_cast<RestingMode>(i);
+  }
+  throw std::invalid_argument("unknown resting mode '" + name + "' (valid: auto, upright, any)");
+}
+
 ObjectSpec ObjectSpec::fromFile(const std::string& path, double scale, std::string type,
                                 double density, double friction) {
   ObjectSpec spec;
-  spec.mesh = std::make_shared<const core::Mesh>(core::Mesh::load(path, scale));
+  core::MeshRepairOptions repair;
+  // A scale the caller gave is meant; only the default 1 may be a millimetre file.
+  repair.unit_policy = scale == 1.0 ? core::UnitPolicy::kAuto : core::UnitPolicy::kKeep;
+  core::MeshRepairResult repaired;
+  try {
+    repaired = core::repairMesh(core::Mesh::load(path, scale), repair);
+  } catch (const core::MeshError& e) {
+    const std::string what = e.what();
+    if (what.rfind("unusable mesh", 0) != 0) throw;
+    throw core::MeshError("mesh file '" + path +
+                          "' is unusable: " + what.substr(std::string("unusable mesh: ").size()));
+  }
+  const std::string summary = repaired.summary();
+  if (!summary.empty()) {
+    spec.note = std::filesystem::path(path).filename().string() + ": " + summary;
+    std::cerr << "warning: " << spec.note << "\n";
+  }
+  spec.mesh = std::make_shared<const core::Mesh>(std::move(repaired.mesh));
   spec.type = type.empty() ? std::filesystem::path(path).stem().string() : std::move(type);
   spec.density = density;
   spec.friction = friction;

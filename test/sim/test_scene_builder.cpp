@@ -320,6 +320,96 @@ TEST(SceneBuilder, ObjectsFromMeshFiles) {
   expectPlausibleScene(world, report, 0.0);
 }
 
+TEST(SceneBuilder, BuiltinSetStandsUprightAsBefore) {
+  // Every built-in primitive is stable upright, so resting-pose placement (auto) must give the
+  // scenes of always-upright placement bit for bit: the same draws, the same poses.
+  std::vector<ObjectSpec> always_upright = makeObjectSet();
+  for (ObjectSpec& spec : always_upright) spec.resting = RestingMode::kUpright;
+  SimWorldOptions options;
+  options.object_set = always_upright;
+  SimWorld reference(options);
+  SimWorld world;
+  for (const SceneType type : {SceneType::kSingle, SceneType::kPacked}) {
+    for (const std::uint32_t seed : {0u, 3u}) {
+      SCOPED_TRACE(toString(type) + " " + std::to_string(seed));
+      world.reset(type, seed, 5);
+      reference.reset(type, seed, 5);
+      EXPECT_TRUE(bitwiseEqual(poseMatrices(world), poseMatrices(reference)));
+    }
+  }
+}
+
+/// True when one of the mesh-frame directions `normals` points down (within `degrees`) in `pose`.
+bool liesOnOneOf(const Eigen::Isometry3d& pose, const std::vector<Eigen::Vector3d>& normals,
+                 double degrees) {
+  for (const Eigen::Vector3d& n : normals) {
+    if ((pose.linear() * n).dot(-Eigen::Vector3d::UnitZ()) > std::cos(degrees * kPi / 180.0)) {
+      return true;
+    }
+  }
+  return false;
+}
+
+TEST(SceneBuilder, MeshThatCannotStandUprightIsSetDownOnAFace) {
+  // A box stored tilted by 40 degrees: upright it would topple, so packed scenes put it down on
+  // one of its faces (drawn by probability), where it stays.
+  const Eigen::Isometry3d tilt(Eigen::AngleAxisd(40.0 * kPi / 180.0, Eigen::Vector3d::UnitX()));
+  test_support::TempDir dir;
+  core::makeBox(Eigen::Vector3d(0.02, 0.025, 0.035)).transformed(tilt).save(dir.file("tilted.obj"));
+  std::vector<Eigen::Vector3d> normals;
+  for (int axis = 0; axis < 3; ++axis) {
+    normals.push_back(tilt.linear().col(axis));
+    normals.push_back(-tilt.linear().col(axis));
+  }
+  SimWorldOptions options;
+  options.object_set = {ObjectSpec::fromFile(dir.file("tilted.obj"))};
+  SimWorld world(options);
+  std::set<int> faces_down;
+  for (const std::uint32_t seed : {1u, 2u, 3u}) {
+    const SceneReport report = world.reset(SceneType::kPacked, seed, 3);
+    expectPlausibleScene(world, report, 0.0);
+    for (const ObjectPose& p : world.objectPoses()) {
+      EXPECT_TRUE(liesOnOneOf(p.pose, normals, 1.0)) << p.name;
+      for (std::size_t i = 0; i < normals.size(); ++i) {
+        if (liesOnOneOf(p.pose, {normals[i]}, 1.0)) faces_down.insert(static_cast<int>(i));
+      }
+    }
+  }
+  EXPECT_GE(faces_down.size(), 2u) << "nine placements, always the same face";
+
+  // Where they were put down, before settling (one step): on a face already, whereas the
+  // mesh's own upright stands 40 degrees off any face.
+  SceneOptions one_step;
+  one_step.settle_timeout = world.options().time_step;
+  for (const RestingMode mode : {RestingMode::kAuto, RestingMode::kUpright}) {
+    std::vector<ObjectSpec> set = options.object_set;
+    set[0].resting = mode;
+    buildScene(world, SceneType::kPacked, 4, 3, set, one_step);
+    for (const ObjectPose& p : world.objectPoses()) {
+      EXPECT_EQ(liesOnOneOf(p.pose, normals, 1.0), mode == RestingMode::kAuto) << p.name;
+    }
+  }
+}
+
+TEST(SceneBuilder, RestingAnyDrawsOtherFacesThanUpright) {
+  std::vector<ObjectSpec> set =
+      makeObjectSet({{"box_tall", PrimitiveObject::Shape::kBox, {0.04, 0.06, 0.10}}});
+  set[0].resting = RestingMode::kAny;
+  SimWorldOptions options;
+  options.object_set = set;
+  SimWorld world(options);
+  int lying = 0, total = 0;
+  for (const std::uint32_t seed : {1u, 2u, 3u}) {
+    const SceneReport report = world.reset(SceneType::kPacked, seed, 3);
+    expectPlausibleScene(world, report, 0.0);
+    for (const ObjectPose& p : world.objectPoses()) {
+      ++total;
+      lying += std::abs(p.pose.linear()(2, 2)) < 0.5;  // its long axis is not vertical
+    }
+  }
+  EXPECT_GT(lying, 0) << total << " placements";
+}
+
 // ---- SimWorld -------------------------------------------------------------------------------
 
 TEST(SimWorld, RemoveObjectAndUnknownNames) {

@@ -7,7 +7,9 @@
 //                                                             sorted by file name, named by stem
 //   {primitives: builtin, density: 150, friction: 0.75}      the built-in primitives
 //                                                             (sim::builtinPrimitives())
-// or a plain string, short for {path: STRING}. Mixed sets are allowed. A file holds the list
+// or a plain string, short for {path: STRING}. Every map entry may also say `resting: auto`
+// (default), `upright` or `any` (sim::RestingMode: how scenes set its objects down).
+// Mixed sets are allowed. A file holds the list
 // under `objects:`. Relative paths resolve against a base folder: the set file's folder, or the
 // root the caller names (declutter --object-root), so a set shipped in the repository can name
 // meshes that live elsewhere. Reading is strict (core/yaml_util.h): unknown keys, bad types, a

@@ -9,9 +9,10 @@
 // Conventions (VGN / GIGA): the world frame is z up with the table surface at z = 0; the
 // workspace is a cube of side `size` (0.30 m) standing on the table with its lower corner at
 // `origin` (default the world origin), so it spans x, y ∈ [0, 0.3] and z ∈ [0, 0.3].
-//   single  one object, upright with random yaw, near the workspace centre (our addition: VGN has
-//           no single-object scene; it is the simplest case for perception and grasp tests);
-//   packed  objects upright with random yaw at random xy in the inner workspace
+//   single  one object, set down (below) with random yaw, near the workspace centre (our
+//           addition: VGN has no single-object scene; it is the simplest case for perception and
+//           grasp tests);
+//   packed  objects set down with random yaw at random xy in the inner workspace
 //           [margin, size − margin]² (VGN: 0.08 … 0.22 m), 2 mm above the table; a candidate that
 //           touches an already placed object is rejected; up to `max_placement_tries` candidates
 //           per object (VGN stops after 12 candidates in total; per object is what the project
@@ -20,6 +21,10 @@
 //   pile    a box of four walls around the workspace; each object dropped with uniformly random
 //           orientation from 0.2 m (its centre of mass) at xy ∈ [size/3, 2·size/3]², settling
 //           for up to 1 s before the next; then the walls are removed and everything settles.
+// "Set down" (single, packed): upright (the mesh's z up, as VGN) when that is one of the object's
+// resting poses (sim/resting_poses.h), otherwise in a resting pose drawn by its probability with
+// one more number from the scene's generator (ObjectSpec::resting overrides). Every built-in
+// primitive is stable upright, so their scenes draw exactly what they drew before.
 // After every settle, objects whose centre of mass left the workspace (x or y outside
 // [0, size], or higher than size) are removed and reported, and the rest settle again (VGN's
 // remove_and_wait).
@@ -47,16 +52,37 @@ class SimWorld;
 
 // ---- objects ----------------------------------------------------------------------------------
 
+/// How a packed or single scene sets an object down (its resting pose, sim/resting_poses.h).
+enum class RestingMode {
+  kAuto,     ///< the mesh's own upright when that is a resting pose, else one drawn by probability
+  kUpright,  ///< always the mesh's own upright (z up), stable or not
+  kAny,      ///< always a resting pose drawn by probability (seeded)
+};
+
+/// "auto", "upright", "any" (in enum order).
+const std::vector<std::string>& restingModeNames();
+/// Exact name → mode; throws std::invalid_argument naming the valid names.
+RestingMode parseRestingMode(const std::string& name);
+
 /// One kind of object that a scene may contain. The mesh is shared (scenes place many copies).
 struct ObjectSpec {
   std::string type;                        ///< e.g. "box_cube" or a mesh file's stem
   std::shared_ptr<const core::Mesh> mesh;  ///< metres, its own frame (z up = "upright")
   double density = 150.0;                  ///< kg/m³ (ACRONYM's value)
   double friction = 0.75;                  ///< Coulomb coefficient (Bullet multiplies pairs)
+  RestingMode resting = RestingMode::kAuto;
+  /// What loading did to the file's mesh and what remains, one line naming the file, e.g.
+  /// "YcbX.obj: filled 1 hole (12 edges): closed now"; empty when the mesh needed nothing.
+  std::string note;
 
   /// An object from a mesh file (OBJ / STL / PLY, anything core::Mesh::load reads) with
-  /// `scale` mesh units → metres. `type` defaults to the file's stem.
-  /// Throws core::MeshError for a missing or unreadable file.
+  /// `scale` mesh units → metres, repaired by core::repairMesh (welds, degenerate faces,
+  /// debris, orientation, small holes; with `scale` 1 a mesh larger than 2 m is taken as
+  /// millimetres). When anything was repaired or remains wrong, `note` says so and the same
+  /// line goes to std::cerr ("warning: <note>"), once per load: the loaders are called by
+  /// tools and nodes whose users own the file. `type` defaults to the file's stem.
+  /// Throws core::MeshError for a missing or unreadable file, or one with no usable triangle
+  /// (the message names the file).
   static ObjectSpec fromFile(const std::string& path, double scale = 1.0, std::string type = "",
                              double density = 150.0, double friction = 0.75);
 };
