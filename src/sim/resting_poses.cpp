@@ -282,8 +282,13 @@ RestingAnalysis restingPoses(const core::Mesh& mesh, const Eigen::Vector3d& com,
   result.faces = faces.size();
   std::vector<int> ids;
   for (std::size_t id = 0; id < faces.size(); ++id) {
-    if (rests[id]) ids.push_back(static_cast<int>(id));
+    // A merged face can end a chain without holding the COM (its neighbours are no lower, yet
+    // the COM's foot lies outside it): no pose; its share is spread by the normalisation.
+    if (rests[id] && faces[id].tip_angle >= 0.0) ids.push_back(static_cast<int>(id));
   }
+  double kept = 0.0;
+  for (const int id : ids) kept += probability[static_cast<std::size_t>(id)];
+  if (kept > 0.0) total = kept;
   std::stable_sort(ids.begin(), ids.end(), [&](int a, int b) {
     return probability[static_cast<std::size_t>(a)] > probability[static_cast<std::size_t>(b)];
   });
@@ -318,8 +323,9 @@ RestingAnalysis restingPoses(const core::Mesh& mesh, const Eigen::Vector3d& com,
     const int settles = end[static_cast<std::size_t>(face_of[static_cast<std::size_t>(below)])];
     const Eigen::Vector3d& n = faces[static_cast<std::size_t>(settles)].normal;
     const double tilt = std::acos(std::clamp(-n.z(), -1.0, 1.0));
-    if (tilt <= options.max_upright_tilt) {
-      result.upright = static_cast<int>(std::find(ids.begin(), ids.end(), settles) - ids.begin());
+    const auto found = std::find(ids.begin(), ids.end(), settles);
+    if (tilt <= options.max_upright_tilt && found != ids.end()) {
+      result.upright = static_cast<int>(found - ids.begin());
       result.upright_tilt = tilt;
     }
   }

@@ -13,8 +13,9 @@
 // tipping over an edge lowers the COM, so that is a neighbour with a lower COM (of those, the one
 // whose normal leans most towards the nearest edge's side), and on until a face that rests: one
 // stable with the margin, or one with no lower neighbour (the strips of a finely divided round
-// side, which hold the COM just inside: the object lies on that side). So every direction ends
-// on a resting pose and the probabilities add up to 1.
+// side, which hold the COM just inside: the object lies on that side). A chain that ends on a
+// merged face that does not hold the COM (merging is approximate) gives no pose; the
+// probabilities of the poses are normalised to add up to 1.
 // Deterministic: no random numbers; qhull's output for the same points is the same.
 // ROS-free.
 #pragma once
