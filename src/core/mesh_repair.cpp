@@ -267,7 +267,7 @@ MeshRepairResult repairMesh(const Mesh& mesh, const MeshRepairOptions& options) 
     result.unit_scale = 0.001;
     vertices *= result.unit_scale;
     result.applied.push_back("rescaled by 0.001 (largest extent " + number(largest) +
-                             ": millimetres)");
+                             ", taken as millimetres)");
   }
 
   // 2. Weld near-duplicates; the first vertex of a cluster keeps its position.

@@ -168,7 +168,7 @@ TEST(MeshRepair, MillimetresAreRescaledUnlessKept) {
   const Mesh mm = cylinder().scaled(1000.0);
   const MeshRepairResult r = repairMesh(mm);
   EXPECT_DOUBLE_EQ(r.unit_scale, 0.001);
-  EXPECT_TRUE(mentions(r, "rescaled by 0.001 (largest extent 90: millimetres)"))
+  EXPECT_TRUE(mentions(r, "rescaled by 0.001 (largest extent 90, taken as millimetres)"))
       << joined(r.applied);
   expectClosedWithVolume(r, cylinder().volume());
   EXPECT_TRUE(r.after.scale_warning.empty()) << r.after.scale_warning;
