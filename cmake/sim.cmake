@@ -15,21 +15,24 @@ add_library(graspldm_sim_physics
 target_link_libraries(graspldm_sim_physics graspldm_core ${BULLET_HACD_LIBRARY} ${BULLET_LIBRARIES}
   yaml-cpp)
 
-# Table + objects in Bullet, VGN/GIGA scenes, object sets (YAML), resting poses on the table
-# (qhull), depth rendering.
+# Resting poses on the table from the convex hull (qhull); no Bullet, so inspect_assets links it.
+add_library(graspldm_sim_resting src/sim/resting_poses.cpp)
+target_link_libraries(graspldm_sim_resting graspldm_core Qhull::qhull_r)
+
+# Table + objects in Bullet, VGN/GIGA scenes, object sets (YAML), depth rendering.
 add_library(graspldm_sim_world
   src/sim/object_set.cpp
-  src/sim/resting_poses.cpp
   src/sim/scene_builder.cpp
   src/sim/sim_world.cpp)
-target_link_libraries(graspldm_sim_world graspldm_sim_physics graspldm_sim_camera graspldm_core
-  ${BULLET_LIBRARIES} yaml-cpp Qhull::qhull_r)
+target_link_libraries(graspldm_sim_world graspldm_sim_physics graspldm_sim_camera
+  graspldm_sim_resting graspldm_core ${BULLET_LIBRARIES} yaml-cpp)
 
 # The VGN/GIGA pick protocol with the free-floating gripper in a SimWorld.
 add_library(graspldm_pick src/sim/pick_execution.cpp)
 target_link_libraries(graspldm_pick graspldm_sim_world graspldm_core ${BULLET_LIBRARIES} yaml-cpp)
 
-graspldm_install(graspldm_sim_camera graspldm_sim_physics graspldm_sim_world graspldm_pick)
+graspldm_install(graspldm_sim_camera graspldm_sim_physics graspldm_sim_resting graspldm_sim_world
+  graspldm_pick)
 
 if(GRASPLDM_BUILD_BENCHMARKS)
   add_executable(bench_depth_renderer bench/bench_depth_renderer.cpp)

@@ -1,6 +1,8 @@
 // inspect_assets: loads the gripper models and an ACRONYM grasp file through the core libraries
 // and prints what they contain, checking the file's object properties against its mesh; or
-// diagnoses one mesh file (core::diagnose: holes, pieces, flipped faces, units).
+// diagnoses one mesh file (core::diagnose: holes, pieces, flipped faces, units), says what the
+// repair on load (core::repairMesh, as object sets load meshes) does to it, and lists the
+// repaired mesh's resting poses on a table (sim::restingPoses).
 //
 //   inspect_assets --urdf-dir DIR --acronym FILE.h5 [--mesh-root DIR] [--grippers panda,widowx]
 //   inspect_assets --mesh FILE [--scale S]
@@ -18,12 +20,15 @@
 #include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/core/mesh.h"
 #include "graspldm_ros/core/mesh_diagnosis.h"
+#include "graspldm_ros/core/mesh_repair.h"
 #include "graspldm_ros/data/acronym_file.h"
+#include "graspldm_ros/sim/resting_poses.h"
 
 namespace cli = graspldm_ros::core::cli;
 
 namespace gc = graspldm_ros::core;
 namespace gd = graspldm_ros::data;
+namespace gs = graspldm_ros::sim;
 
 namespace {
 
@@ -71,6 +76,48 @@ void printGripper(const gc::GripperModel& g) {
   }
 }
 
+/// Resting poses printed, the likeliest first; the rest summed up in one line.
+constexpr std::size_t kRestingPosesShown = 12;
+
+void printMesh(const std::string& path, double scale) {
+  const gc::Mesh mesh = gc::Mesh::load(path, scale);
+  std::printf("Mesh %s (scale %g)\n", path.c_str(), scale);
+  for (const auto& line : gc::diagnose(mesh).findings()) std::printf("  %s\n", line.c_str());
+
+  // The same repair as loading the file into an object set (ObjectSpec::fromFile).
+  gc::MeshRepairOptions options;
+  options.unit_policy = scale == 1.0 ? gc::UnitPolicy::kAuto : gc::UnitPolicy::kKeep;
+  const gc::MeshRepairResult repaired = gc::repairMesh(mesh, options);
+  std::printf("Repair on load\n");
+  if (repaired.applied.empty()) std::printf("  nothing to repair\n");
+  for (const auto& step : repaired.applied) std::printf("  %s\n", step.c_str());
+  if (!repaired.applied.empty()) {
+    std::printf("  after the repair:\n");
+    for (const auto& line : repaired.after.findings()) std::printf("    %s\n", line.c_str());
+  }
+
+  const gs::RestingAnalysis resting = gs::restingPoses(repaired.mesh);
+  char upright[64] = "is not one (it would topple or lean more than 10 deg)";
+  if (resting.upright >= 0) {
+    std::snprintf(upright, sizeof(upright), "settles %.1f deg off (pose %d)",
+                  resting.upright_tilt * 180.0 / 3.14159265358979323846, resting.upright + 1);
+  }
+  std::printf("Resting poses: %zu of %zu hull faces, COM %s m; upright %s\n", resting.poses.size(),
+              resting.faces, vec(resting.com).c_str(), upright);
+  const std::vector<std::string> lines = resting.describe();
+  double rest = 0.0;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    if (i < kRestingPosesShown) {
+      std::printf("  %s\n", lines[i].c_str());
+    } else {
+      rest += resting.poses[i].probability;
+    }
+  }
+  if (lines.size() > kRestingPosesShown) {
+    std::printf("  ... %zu more, p %.3f together\n", lines.size() - kRestingPosesShown, rest);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -79,7 +126,8 @@ int main(int argc, char** argv) {
       "inspect_assets",
       "Loads the gripper models and an ACRONYM grasp file through the core libraries and prints "
       "what they contain, checking the file's object properties against its mesh; with --mesh, "
-      "diagnoses one mesh file instead (one line per finding and a verdict).");
+      "diagnoses one mesh file instead (one line per finding and a verdict), then prints what "
+      "the repair on load does to it and the repaired mesh's resting poses on a table.");
   cli.add("--urdf-dir", options.urdf_dir, "gripper URDF folder (required without --mesh)", "DIR");
   cli.add("--acronym", options.acronym, "ACRONYM grasp file (required without --mesh)", "FILE.h5");
   cli.add("--mesh-root", options.mesh_root, "mesh root of the file (checks mass, volume, COM)",
@@ -97,9 +145,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (!options.mesh.empty()) {
-      const gc::Mesh mesh = gc::Mesh::load(options.mesh, options.scale);
-      std::printf("Mesh %s (scale %g)\n", options.mesh.c_str(), options.scale);
-      for (const auto& line : gc::diagnose(mesh).findings()) std::printf("  %s\n", line.c_str());
+      printMesh(options.mesh, options.scale);
       return 0;
     }
     std::printf("Grippers (URDF in %s)\n", options.urdf_dir.c_str());

@@ -6,8 +6,8 @@
 //   block opened with ```bash quick-check) runs with bash from the repository root after
 //   scripts/env.sh, and must exit 0; a failure names the block's file:line. Every tool has its
 //   --help among them.
-// - InspectAssetsMesh: `inspect_assets --mesh` exits 0 with the diagnosis of a broken mesh and
-//   1 with the importer's reason for a file it cannot read.
+// - InspectAssetsMesh: `inspect_assets --mesh` exits 0 with the diagnosis, repair and resting
+//   poses of a broken mesh and 1 with the importer's reason for a file it cannot read.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -223,10 +223,21 @@ TEST(InspectAssetsMesh, DiagnosesAnOpenMeshAndRejectsGarbage) {
   EXPECT_NE(out.find("open edges: 3 boundary, 0 non-manifold"), std::string::npos) << out;
   EXPECT_NE(out.find("scale 0.001?"), std::string::npos) << out;
   EXPECT_NE(out.find("verdict: physics-only: not watertight"), std::string::npos) << out;
+  // The repair on load closes it (one triangle) and takes it as millimetres; upright, the
+  // tetrahedron stands on its base.
+  EXPECT_NE(out.find("Repair on load\n  rescaled by 0.001"), std::string::npos) << out;
+  EXPECT_NE(out.find("  filled 1 hole (3 edges)\n"), std::string::npos) << out;
+  EXPECT_NE(out.find("    verdict: ok: closed"), std::string::npos) << out;
+  EXPECT_NE(out.find("Resting poses: 4 of 4 hull faces"), std::string::npos) << out;
+  EXPECT_NE(out.find("face-down normal (0.000, 0.000, -1.000)  COM height 0.0125 m  tips at "
+                     "45.0 deg  (upright)"),
+            std::string::npos)
+      << out;
   const auto [scaled_status, scaled] =
       run(quote(binary.string()) + " --mesh " + quote(dir.file("open.obj")) + " --scale 0.001");
   EXPECT_EQ(scaled_status, 0) << scaled;
   EXPECT_EQ(scaled.find("scale 0.001?"), std::string::npos) << scaled;
+  EXPECT_EQ(scaled.find("rescaled"), std::string::npos) << scaled;
 
   std::ofstream(dir.file("garbage.ply")) << "not a mesh\n";
   const auto [bad_status, bad] =
