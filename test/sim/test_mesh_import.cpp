@@ -166,5 +166,46 @@ TEST(MeshImport, YcbDevMeshes) {
   }
 }
 
+/// A real scan broken the ways exports break it: in millimetres, every triangle with its own
+/// vertices (copies a rounding error apart), every third triangle flipped, a speck of debris.
+/// Loading gives the scan back, up to where the weld put each vertex (its first copy).
+TEST(MeshImport, BrokenYcbCanIsRepairedToTheOriginal) {
+  const std::string file = std::string(GRASPLDM_SHARED_DIR) + "/data/ycb_dev/YcbTomatoSoupCan.obj";
+  if (!std::filesystem::exists(file)) GTEST_SKIP() << "shared data not found: " << file;
+  const core::Mesh can = core::Mesh::load(file);
+  const Eigen::Index n = can.triangles().cols();
+  Eigen::Matrix3Xd v(3, 3 * n + 8);
+  Eigen::Matrix3Xi t(3, n + 12);
+  for (Eigen::Index f = 0; f < n; ++f) {
+    for (int k = 0; k < 3; ++k) {
+      // Copies up to 0.1 um apart (single-precision noise of an export), within the weld.
+      v.col(3 * f + k) = 1000.0 * can.vertices().col(can.triangles()(k, f));
+      v(0, 3 * f + k) += 5e-5 * static_cast<double>(f % 3);
+      t(k, f) = static_cast<int>(3 * f + k);
+    }
+    if (f % 3 == 0) std::swap(t(1, f), t(2, f));
+  }
+  const core::Mesh speck = core::makeBox(Eigen::Vector3d::Constant(0.5));  // 1 mm, in mm
+  v.rightCols(8) = speck.vertices().colwise() + Eigen::Vector3d(200.0, 0.0, 0.0);
+  t.rightCols(12) = speck.triangles().array() + static_cast<int>(3 * n);
+  test_support::TempDir dir;
+  core::Mesh::fromArrays(v, t).save(dir.file("can.obj"));
+
+  const ObjectSpec spec = ObjectSpec::fromFile(dir.file("can.obj"));
+  EXPECT_EQ(spec.note.rfind("can.obj: rescaled by 0.001", 0), 0u) << spec.note;
+  EXPECT_NE(spec.note.find("merged"), std::string::npos) << spec.note;
+  EXPECT_NE(spec.note.find("dropped 1 small component"), std::string::npos) << spec.note;
+  EXPECT_NE(spec.note.find("reoriented"), std::string::npos) << spec.note;
+  EXPECT_NE(spec.note.find(": closed now"), std::string::npos) << spec.note;
+  ASSERT_TRUE(spec.mesh->check().closed);
+  EXPECT_EQ(spec.mesh->numVertices(), can.numVertices());
+  EXPECT_EQ(spec.mesh->numTriangles(), can.numTriangles());
+  const core::MassProperties repaired = spec.mesh->massProperties(1.0);
+  const core::MassProperties original = can.massProperties(1.0);
+  EXPECT_FALSE(repaired.flipped);
+  EXPECT_NEAR(repaired.volume, original.volume, 1e-6 * original.volume);  // 2.9e-8
+  EXPECT_LT((repaired.com - original.com).norm(), 1e-6);
+}
+
 }  // namespace
 }  // namespace graspldm_ros::sim
