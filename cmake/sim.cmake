@@ -12,8 +12,8 @@ add_library(graspldm_sim_physics
   src/sim/collision_shapes.cpp
   src/sim/gripper_bodies.cpp
   src/sim/grasp_trial.cpp)
-target_link_libraries(graspldm_sim_physics graspldm_core ${BULLET_HACD_LIBRARY} ${BULLET_LIBRARIES}
-  yaml-cpp)
+target_link_libraries(graspldm_sim_physics graspldm_core graspldm_collision ${BULLET_HACD_LIBRARY}
+  ${BULLET_LIBRARIES} yaml-cpp)
 
 # Table + objects in Bullet, VGN/GIGA scenes, object sets (YAML), depth rendering.
 add_library(graspldm_sim_world

@@ -122,3 +122,10 @@ success:
   # A start overlapping the object by more than 1 mm counts as a colliding start (failure).
   initial_contact_depth: 0.001
   fail_on_initial_contact: true
+  # A success is checked against the real triangle mesh (FCL, the gripper's boxes at the end of
+  # the trial): the convex pieces only stand in for it. A finger more than real_mesh_penetration
+  # inside the mesh (a piece smaller than the surface there) or a pad more than real_mesh_gap off
+  # it (a piece bridging a concavity: a scanned mesh's handle hole, a U's gap) fails the trial.
+  # 0 turns a check off. See docs/evaluation.md, "Real (scanned) meshes".
+  real_mesh_penetration: 0.0015
+  real_mesh_gap: 0.002

@@ -49,6 +49,9 @@ std::shared_ptr<const ObjectModel> GraspEvaluator::build(const std::string& key,
   model->torque_scale = quality::torqueScale(mesh.vertices(), model->mass_properties.com);
   model->contacts = std::make_shared<quality::ContactFinder>(mesh.vertices(), mesh.triangles());
   model->geometry = sim::objectGeometry(mesh, config_.protocol.shapes);
+  // The FCL scene of the mesh alone: the pre-grasp check copies it (cheap, shared BVH) and the
+  // trial checks its successes against it.
+  model->scene = sim::realMeshScene(mesh);
   // What the model holds on the heap: the mesh arrays, the contact finder's triangles and BVH,
   // the vertices of the collision shapes. Against glibc's heap growth per object on the ACRONYM
   // Mug (2.3k triangles, 39 convex pieces): 0.582 MB measured, this sum 0.579 MB.
@@ -63,7 +66,9 @@ std::shared_ptr<const ObjectModel> GraspEvaluator::build(const std::string& key,
         static_cast<std::size_t>(model->geometry->mesh_vertices.size()) * sizeof(double) +
         static_cast<std::size_t>(model->geometry->mesh_triangles.size()) * sizeof(int);
   }
-  model->bytes = mesh_bytes + model->contacts->bytes() + shape_bytes + 4096;
+  // FCL's copy of the mesh and its OBBRSS tree (2n - 1 nodes of ~250 bytes for n triangles).
+  const std::size_t fcl_bytes = mesh_bytes + static_cast<std::size_t>(mesh.numTriangles()) * 500;
+  model->bytes = mesh_bytes + model->contacts->bytes() + shape_bytes + fcl_bytes + 4096;
   model->mesh = std::move(mesh);
   return model;
 }
@@ -134,8 +139,7 @@ std::vector<GraspEvaluation> GraspEvaluator::evaluate(const ObjectModel& object,
   const Eigen::Isometry3d to_object = request.object_pose.inverse();
   // Collision scene: the mesh frame, or with a table the request frame (the table is z ≤ 0 of
   // the scene frame) with the object posed in it.
-  quality::CollisionScene scene;
-  scene.addMesh("object", object.mesh);
+  quality::CollisionScene scene = *object.scene;
   if (request.with_table) {
     scene.setPose("object", request.object_pose);
     scene.addTable(0.0);
@@ -154,7 +158,7 @@ std::vector<GraspEvaluation> GraspEvaluator::evaluate(const ObjectModel& object,
   if (request.run_physics) {
     for (auto& runner : runners) {
       runner = std::make_unique<sim::GraspTrialRunner>(gripper_, protocol);
-      runner->setObject(object.geometry, density, friction, request.object_pose);
+      runner->setObject(object.geometry, density, friction, request.object_pose, object.scene);
     }
   }
 

@@ -165,6 +165,8 @@ TrialProtocol parseProtocol(YamlMap root) {
   success.read("min_final_opening", p.min_final_opening);
   success.read("initial_contact_depth", p.initial_contact_depth);
   success.read("fail_on_initial_contact", p.fail_on_initial_contact);
+  success.read("real_mesh_penetration", p.real_mesh_penetration);
+  success.read("real_mesh_gap", p.real_mesh_gap);
 
   if (root.has("phases")) {
     p.phases.clear();
@@ -358,6 +360,9 @@ void TrialProtocol::validate() const {
     }
   }
   if (!positive(finger_speed)) throw TrialProtocolError("finger_speed must be > 0");
+  if (!std::isfinite(real_mesh_penetration) || !std::isfinite(real_mesh_gap)) {
+    throw TrialProtocolError("real_mesh_penetration / real_mesh_gap must be finite");
+  }
   if (!std::isfinite(finger_force) || !std::isfinite(finger_mass)) {
     throw TrialProtocolError("finger_force / finger_mass must be finite");
   }
@@ -408,12 +413,14 @@ struct GraspTrialRunner::Impl {
   // Object.
   std::shared_ptr<const ObjectGeometry> geometry;
   std::unique_ptr<BulletObjectShape> object_shape;
+  std::shared_ptr<const quality::CollisionScene> real_mesh;  ///< nullptr: no real-mesh checks
+  quality::GripperCollisionChecker checker;                  ///< the gripper's FCL boxes
   double density = 150.0, friction = 1.0;
   Eigen::Isometry3d object_pose = Eigen::Isometry3d::Identity();
   std::ostream* trace = nullptr;
   int trace_every = 1;
 
-  Impl(const core::GripperModel& g, const TrialProtocol& p) : gripper(g), protocol(p) {
+  Impl(const core::GripperModel& g, const TrialProtocol& p) : gripper(g), protocol(p), checker(g) {
     protocol.validate();
     buildGripper();
   }
@@ -453,7 +460,8 @@ struct GraspTrialRunner::Impl {
   }
 
   void setObject(std::shared_ptr<const ObjectGeometry> g, double d, double mu,
-                 const Eigen::Isometry3d& pose) {
+                 const Eigen::Isometry3d& pose,
+                 std::shared_ptr<const quality::CollisionScene> mesh_scene) {
     if (!g) throw CollisionShapeError("setObject: no geometry");
     if (!(d > 0.0) || !std::isfinite(d)) throw CollisionShapeError("setObject: bad density");
     if (!(mu >= 0.0) || !std::isfinite(mu)) throw CollisionShapeError("setObject: bad friction");
@@ -465,6 +473,10 @@ struct GraspTrialRunner::Impl {
     density = d;
     friction = mu;
     object_pose = pose;
+    real_mesh = std::move(mesh_scene);
+  }
+  bool checksRealMesh() const {
+    return real_mesh && (protocol.real_mesh_penetration > 0.0 || protocol.real_mesh_gap > 0.0);
   }
 
   TrialResult run(const core::Grasp& grasp) const;
@@ -617,6 +629,7 @@ class GraspTrialRunner::Impl::Trial {
   void traceStep(const TrialPhase& ph);
 
   void label();
+  void checkRealMesh();
   bool objectBetweenPads();
 
   /// Object pose in the hand frame.
@@ -829,6 +842,7 @@ TrialResult GraspTrialRunner::Impl::Trial::run() {
   if (skip_steps_ > 0) skipFreeClosing();
   runScript();
   label();
+  checkRealMesh();
   return result_;
 }
 
@@ -1112,6 +1126,7 @@ void GraspTrialRunner::Impl::Trial::label() {
   result_.motion_shaking_angular =
       rotationAngle(rel_closed_.linear().transpose() * rel_end.linear());
   result_.final_opening = opening();
+  result_.object_in_grasp_final = rel_end * r_.object_shape->principal_in_mesh.inverse();
   // Pad contact: the simulation's own contact manifolds from the last step (what the solver
   // used), or else a fresh contact query (which misses some compound-compound contacts).
   const double tol = p_.contact_tolerance;
@@ -1147,6 +1162,47 @@ void GraspTrialRunner::Impl::Trial::label() {
   }
 }
 
+/// A success the pieces hold is checked against the real mesh: two FCL queries, the fingers
+/// backed off by real_mesh_penetration each (still inside: the pieces let them sink into the
+/// object) and pushed in by real_mesh_gap (a pad still free: it rests on a piece that bridges a
+/// concavity, e.g. a hull across a handle's hole).
+void GraspTrialRunner::Impl::Trial::checkRealMesh() {
+  if (!result_.success || !r_.checksRealMesh()) return;
+  const Eigen::Isometry3d grasp_in_mesh = result_.object_in_grasp_final.inverse();
+  const auto& links = r_.gripper.padLinks();
+  auto collides = [&](double opening) {
+    // Quantised: the checker caches its boxes per opening.
+    const double o = r_.gripper.clampOpening(std::round(opening / 2e-5) * 2e-5);
+    core::Grasp g;
+    g.pose = grasp_in_mesh;
+    g.width = o;
+    const quality::CollisionReport rep = r_.checker.check(g, *r_.real_mesh, o);
+    return std::array<bool, 2>{rep.linkInCollision(links[0]), rep.linkInCollision(links[1])};
+  };
+  const double w = result_.final_opening;
+  std::ostringstream why;
+  why.precision(2);
+  why << std::fixed;
+  if (p_.real_mesh_penetration > 0.0) {
+    const auto in = collides(w + 2.0 * p_.real_mesh_penetration);
+    if (in[0] || in[1]) {
+      why << "real mesh: a finger is more than " << 1000.0 * p_.real_mesh_penetration
+          << " mm inside the object";
+    }
+  }
+  if (why.tellp() == 0 && p_.real_mesh_gap > 0.0) {
+    const auto touch = collides(std::max(w - 2.0 * p_.real_mesh_gap, r_.gripper.minOpening()));
+    if (!touch[0] || !touch[1]) {
+      why << "real mesh: a pad is more than " << 1000.0 * p_.real_mesh_gap
+          << " mm off the surface (the convex pieces fill a gap there)";
+    }
+  }
+  if (why.tellp() == 0) return;
+  result_.success = false;
+  result_.rejected_by_real_mesh = true;
+  result_.failure_reason = why.str();
+}
+
 /// True when the object overlaps the volume between the pads: the pad cross-section, from one
 /// inner face to the other.
 bool GraspTrialRunner::Impl::Trial::objectBetweenPads() {
@@ -1176,12 +1232,16 @@ GraspTrialRunner::~GraspTrialRunner() = default;
 
 void GraspTrialRunner::setObject(const core::Mesh& mesh, double density, double friction,
                                  const Eigen::Isometry3d& pose) {
-  impl_->setObject(sim::objectGeometry(mesh, impl_->protocol.shapes), density, friction, pose);
+  const bool checks =
+      impl_->protocol.real_mesh_penetration > 0.0 || impl_->protocol.real_mesh_gap > 0.0;
+  impl_->setObject(sim::objectGeometry(mesh, impl_->protocol.shapes), density, friction, pose,
+                   checks ? realMeshScene(mesh) : nullptr);
 }
 
 void GraspTrialRunner::setObject(std::shared_ptr<const ObjectGeometry> geometry, double density,
-                                 double friction, const Eigen::Isometry3d& pose) {
-  impl_->setObject(std::move(geometry), density, friction, pose);
+                                 double friction, const Eigen::Isometry3d& pose,
+                                 std::shared_ptr<const quality::CollisionScene> real_mesh) {
+  impl_->setObject(std::move(geometry), density, friction, pose, std::move(real_mesh));
 }
 
 bool GraspTrialRunner::hasObject() const { return static_cast<bool>(impl_->object_shape); }
@@ -1208,5 +1268,54 @@ double GraspTrialRunner::objectMass() const {
   return impl_->object_shape ? impl_->object_shape->mass : 0.0;
 }
 const ObjectGeometry* GraspTrialRunner::objectGeometry() const { return impl_->geometry.get(); }
+
+std::shared_ptr<const quality::CollisionScene> realMeshScene(const core::Mesh& mesh) {
+  auto scene = std::make_shared<quality::CollisionScene>();
+  try {
+    scene->addMesh("object", mesh);
+  } catch (const quality::CollisionError& e) {
+    throw CollisionShapeError(std::string("real mesh: ") + e.what());
+  }
+  return scene;
+}
+
+RealMeshClearance realMeshClearance(const quality::GripperCollisionChecker& checker,
+                                    const quality::CollisionScene& mesh_scene,
+                                    const Eigen::Isometry3d& grasp_in_mesh, double opening,
+                                    double range) {
+  const core::GripperModel& gripper = checker.model();
+  const auto& links = gripper.padLinks();
+  auto collides = [&](double delta, std::size_t k) {
+    const double o = gripper.clampOpening(std::round((opening + 2.0 * delta) / 2e-5) * 2e-5);
+    core::Grasp g;
+    g.pose = grasp_in_mesh;
+    g.width = o;
+    return checker.check(g, mesh_scene, o).linkInCollision(links[k]);
+  };
+  RealMeshClearance c;
+  for (std::size_t k = 0; k < 2; ++k) {
+    // The finger collides for delta below its depth and is free above it.
+    double lo = 0.0, hi = 0.0;
+    if (collides(0.0, k)) {
+      hi = range;
+      if (collides(hi, k)) {
+        c.depth[k] = range;
+        continue;
+      }
+    } else {
+      lo = -range;
+      if (!collides(lo, k)) {
+        c.depth[k] = -range;
+        continue;
+      }
+    }
+    while (hi - lo > 5e-5) {
+      const double mid = 0.5 * (lo + hi);
+      (collides(mid, k) ? lo : hi) = mid;
+    }
+    c.depth[k] = 0.5 * (lo + hi);
+  }
+  return c;
+}
 
 }  // namespace graspldm_ros::sim

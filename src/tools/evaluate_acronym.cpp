@@ -140,6 +140,7 @@ struct Setup {
   std::string mesh_path;
   gs::core::Mesh mesh;
   std::shared_ptr<const gs::sim::ObjectGeometry> geometry;
+  std::shared_ptr<const gs::quality::CollisionScene> real_mesh;  ///< the trial's real-mesh checks
   double width = 0.0;  ///< the file's opening, clamped to the gripper
 };
 
@@ -150,9 +151,15 @@ Setup loadSetup(const Options& opt, const gs::data::AcronymGrasps& grasps) {
                                         : gs::sim::TrialProtocol::fromYaml(opt.protocol);
   if (!opt.cache_dir.empty()) protocol.shapes.cache_dir = opt.cache_dir;
   const std::string mesh_path = grasps.object.meshPath(opt.mesh_root);
-  Setup s{gs::core::GripperModel::load(opt.gripper, opt.urdf_dir), protocol, mesh_path,
-          gs::core::Mesh::load(mesh_path, grasps.object.scale),    nullptr,  0.0};
+  Setup s{gs::core::GripperModel::load(opt.gripper, opt.urdf_dir),
+          protocol,
+          mesh_path,
+          gs::core::Mesh::load(mesh_path, grasps.object.scale),
+          nullptr,
+          nullptr,
+          0.0};
   s.geometry = gs::sim::objectGeometry(s.mesh, s.protocol.shapes);
+  s.real_mesh = gs::sim::realMeshScene(s.mesh);
   const double t_geometry =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
   // ACRONYM grasps are executed from the fully open configuration stored in the file.
@@ -182,7 +189,8 @@ std::vector<gs::sim::TrialResult> runTrials(const Options& opt,
     if (!runner) {
       try {
         runner = std::make_unique<gs::sim::GraspTrialRunner>(setup.gripper, setup.protocol);
-        runner->setObject(setup.geometry, grasps.object.density, grasps.object.friction);
+        runner->setObject(setup.geometry, grasps.object.density, grasps.object.friction,
+                          Eigen::Isometry3d::Identity(), setup.real_mesh);
       } catch (const std::exception& e) {
         throw std::runtime_error(std::string("trial runner: ") + e.what());
       }
@@ -205,7 +213,7 @@ std::vector<gs::sim::TrialResult> runTrials(const Options& opt,
 /// grasps/qualities/bullet of the evaluated grasps.
 struct BulletLabels {
   gs::data::QualityGroup group;
-  std::size_t successes = 0, invalid = 0, initial_contacts = 0;
+  std::size_t successes = 0, invalid = 0, initial_contacts = 0, rejected_by_real_mesh = 0;
 };
 
 BulletLabels bulletLabels(const std::vector<gs::sim::TrialResult>& results) {
@@ -225,6 +233,7 @@ BulletLabels bulletLabels(const std::vector<gs::sim::TrialResult>& results) {
     labels.successes += r.success ? 1 : 0;
     labels.invalid += r.valid ? 0 : 1;
     labels.initial_contacts += r.initial_contact ? 1 : 0;
+    labels.rejected_by_real_mesh += r.rejected_by_real_mesh ? 1 : 0;
   }
   return labels;
 }
@@ -366,6 +375,7 @@ std::filesystem::path writeMetrics(const Options& opt, const Setup& setup, const
      << "  \"offset\": " << range.begin << ",\n"
      << "  \"bullet_successes\": " << labels.successes << ",\n"
      << "  \"initial_contacts\": " << labels.initial_contacts << ",\n"
+     << "  \"rejected_by_real_mesh\": " << labels.rejected_by_real_mesh << ",\n"
      << "  \"invalid\": " << labels.invalid << ",\n"
      << "  \"has_flex\": " << (c.have_flex ? "true" : "false") << ",\n"
      << "  \"confusion\": {\"tp\": " << c.tp << ", \"fp\": " << c.fp << ", \"fn\": " << c.fn
@@ -407,8 +417,9 @@ int main(int argc, char** argv) {
 
     const BulletLabels labels = bulletLabels(results);
     std::cout << "bullet successes: " << labels.successes << " / " << n << " ("
-              << labels.initial_contacts << " with initial contact, " << labels.invalid
-              << " invalid)\n";
+              << labels.initial_contacts << " with initial contact, "
+              << labels.rejected_by_real_mesh << " held by the convex pieces only, "
+              << labels.invalid << " invalid)\n";
     const Confusion confusion = compareWithFlex(grasps, range, results);
     printComparison(confusion, n);
 

@@ -125,6 +125,36 @@ gs::core::Mesh lShape() {
   return gs::core::Mesh::fromArrays(v, triangles);
 }
 
+/// A closed "U": the polygon below (x-y, a 2 cm slot from y = 2 to 6 cm, open at the top)
+/// extruded 3 cm along z. Its convex hull fills the slot.
+gs::core::Mesh uShape() {
+  const std::vector<Eigen::Vector2d> poly = {{0, 0},       {0.06, 0},    {0.06, 0.06}, {0.04, 0.06},
+                                             {0.04, 0.02}, {0.02, 0.02}, {0.02, 0.06}, {0, 0.06}};
+  const int n = static_cast<int>(poly.size());
+  Eigen::Matrix3Xd v(3, 2 * n);
+  for (int i = 0; i < n; ++i) {
+    const auto& q = poly[static_cast<std::size_t>(i)];
+    v.col(i) = Eigen::Vector3d(q.x(), q.y(), 0);
+    v.col(n + i) = Eigen::Vector3d(q.x(), q.y(), 0.03);
+  }
+  std::vector<Eigen::Vector3i> t;
+  for (int i = 0; i < n; ++i) {  // sides
+    const int j = (i + 1) % n;
+    t.push_back({i, j, n + j});
+    t.push_back({i, n + j, n + i});
+  }
+  // caps: the U split into three convex quads (base, left arm, right arm)
+  for (const auto& q : std::vector<std::array<int, 4>>{{0, 1, 4, 5}, {1, 2, 3, 4}, {0, 5, 6, 7}}) {
+    t.push_back({q[0], q[2], q[1]});  // bottom (z = 0), facing -z
+    t.push_back({q[0], q[3], q[2]});
+    t.push_back({n + q[0], n + q[1], n + q[2]});  // top, facing +z
+    t.push_back({n + q[0], n + q[2], n + q[3]});
+  }
+  Eigen::Matrix3Xi triangles(3, static_cast<Eigen::Index>(t.size()));
+  for (std::size_t i = 0; i < t.size(); ++i) triangles.col(static_cast<Eigen::Index>(i)) = t[i];
+  return gs::core::Mesh::fromArrays(v, triangles);
+}
+
 /// Grasp whose TCP sits at `tcp` (object frame), approach +z, closing +x, rotated by `rot`.
 gs::core::Grasp graspAt(const gs::core::GripperModel& gripper, const Eigen::Vector3d& tcp,
                         double width, const Eigen::Matrix3d& rot = Eigen::Matrix3d::Identity()) {
@@ -259,6 +289,8 @@ TEST(TrialProtocolTest, ConfigFileEqualsBuiltInDefaults) {
   EXPECT_EQ(file.margin, def.margin);
   EXPECT_EQ(file.shapes.hacd_concavity, def.shapes.hacd_concavity);
   EXPECT_EQ(file.shapes.max_hull_vertices, def.shapes.max_hull_vertices);
+  EXPECT_EQ(file.real_mesh_penetration, def.real_mesh_penetration);
+  EXPECT_EQ(file.real_mesh_gap, def.real_mesh_gap);
   ASSERT_EQ(file.phases.size(), def.phases.size());
   for (std::size_t i = 0; i < def.phases.size(); ++i) {
     EXPECT_EQ(file.phases[i].type, def.phases[i].type);
@@ -519,6 +551,107 @@ TEST_F(GraspTrialTest, WidowXGripperWorks) {
   EXPECT_TRUE(r.valid) << r.failure_reason;
   EXPECT_TRUE(r.success) << r.failure_reason;
   EXPECT_NEAR(r.final_opening, 0.045, 0.003);
+}
+
+// ---- the real mesh behind the convex pieces ---------------------------------------------------
+
+/// Closing along z across the U at height y (pads 17.5 mm wide along x: in the slot, they fit
+/// in its 2 cm), coming down from +y (through the slot's open end) or up from -y.
+gs::core::Grasp acrossTheU(const gs::core::GripperModel& gripper, double y, bool from_top) {
+  Eigen::Matrix3d rot;
+  rot.col(0) = Eigen::Vector3d::UnitZ();                      // closing
+  rot.col(2) = Eigen::Vector3d(0, from_top ? -1.0 : 1.0, 0);  // approach
+  rot.col(1) = rot.col(2).cross(rot.col(0));
+  return graspAt(gripper, Eigen::Vector3d(0.03, y, 0.015), 0.08, rot);
+}
+
+TEST_F(GraspTrialTest, GraspAcrossAGapTheHullFillsFails) {
+  const gs::core::Mesh u = uShape();
+  ASSERT_TRUE(u.check().closed);
+  TrialProtocol pieces_only = TrialProtocol::defaults();
+  pieces_only.shapes.method = gs::sim::CollisionShapeOptions::Method::kConvexHull;
+  pieces_only.real_mesh_penetration = pieces_only.real_mesh_gap = 0.0;
+  TrialProtocol checked = TrialProtocol::defaults();
+  checked.shapes.method = gs::sim::CollisionShapeOptions::Method::kConvexHull;
+
+  // The hull alone holds a grasp across the empty slot: the fingers clamp 3 cm of nothing.
+  GraspTrialRunner hull(gripper(), pieces_only);
+  hull.setObject(u);
+  const TrialResult filled = hull.run(acrossTheU(gripper(), 0.045, true));
+  ASSERT_TRUE(filled.success) << filled.failure_reason;
+  EXPECT_NEAR(filled.final_opening, 0.03, 0.002);
+  EXPECT_FALSE(filled.rejected_by_real_mesh);
+  const gs::quality::GripperCollisionChecker checker(gripper());
+  const auto scene = gs::sim::realMeshScene(u);
+  const auto clearance = gs::sim::realMeshClearance(
+      checker, *scene, filled.object_in_grasp_final.inverse(), filled.final_opening);
+  EXPECT_GT(clearance.gap(), 0.003);  // the pads face the empty slot
+
+  // Checked against the real mesh it fails; across the U's solid base it still succeeds.
+  GraspTrialRunner runner(gripper(), checked);
+  runner.setObject(u);
+  const TrialResult across = runner.run(acrossTheU(gripper(), 0.045, true));
+  EXPECT_FALSE(across.success);
+  EXPECT_TRUE(across.rejected_by_real_mesh);
+  EXPECT_NE(across.failure_reason.find("off the surface"), std::string::npos)
+      << across.failure_reason;
+  const TrialResult base = runner.run(acrossTheU(gripper(), 0.01, false));
+  EXPECT_TRUE(base.success) << base.failure_reason;
+  EXPECT_FALSE(base.rejected_by_real_mesh);
+}
+
+TEST_F(GraspTrialTest, FingersSunkIntoTheRealMeshFail) {
+  // A coarse hull of a 2 cm sphere (12 of its vertices) lies up to ~4 mm inside the sphere; a
+  // grasp closing across one of its faces ends with the fingers inside the real surface.
+  const gs::core::Mesh sphere = icosphere(0.02, 3);
+  TrialProtocol coarse = TrialProtocol::defaults();
+  coarse.shapes.method = gs::sim::CollisionShapeOptions::Method::kConvexHull;
+  coarse.shapes.max_hull_vertices = 12;
+  TrialProtocol pieces_only = coarse;
+  pieces_only.real_mesh_penetration = pieces_only.real_mesh_gap = 0.0;
+  const Eigen::Matrix3d tilted = (Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitZ()) *
+                                  Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitY()))
+                                     .toRotationMatrix();
+  const gs::core::Grasp g = graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08, tilted);
+
+  GraspTrialRunner hull(gripper(), pieces_only);
+  hull.setObject(sphere);
+  const TrialResult held = hull.run(g);
+  ASSERT_TRUE(held.success) << held.failure_reason;
+  const gs::quality::GripperCollisionChecker checker(gripper());
+  const auto clearance =
+      gs::sim::realMeshClearance(checker, *gs::sim::realMeshScene(sphere),
+                                 held.object_in_grasp_final.inverse(), held.final_opening);
+  EXPECT_GT(clearance.penetration(), coarse.real_mesh_penetration) << held.final_opening;
+
+  GraspTrialRunner runner(gripper(), coarse);
+  runner.setObject(sphere);
+  const TrialResult r = runner.run(g);
+  EXPECT_FALSE(r.success);
+  EXPECT_TRUE(r.rejected_by_real_mesh);
+  EXPECT_NE(r.failure_reason.find("inside the object"), std::string::npos) << r.failure_reason;
+
+  // The default hull (64 vertices) follows the sphere closely enough: held and kept.
+  GraspTrialRunner fine(gripper(), TrialProtocol::defaults());
+  fine.setObject(sphere);
+  const TrialResult ok = fine.run(g);
+  EXPECT_TRUE(ok.success) << ok.failure_reason;
+}
+
+TEST_F(GraspTrialTest, RealMeshClearanceMeasuresGapAndDepth) {
+  // A 4 cm box held by fingers 3.6 cm apart: 2 mm inside on each side; 4.6 cm: 3 mm off.
+  const gs::core::Mesh b = box(0.04, 0.04, 0.04);
+  const gs::quality::GripperCollisionChecker checker(gripper());
+  const auto scene = gs::sim::realMeshScene(b);
+  const Eigen::Isometry3d pose = graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08).pose;
+  const auto inside = gs::sim::realMeshClearance(checker, *scene, pose, 0.036);
+  EXPECT_NEAR(inside.depth[0], 0.002, 2e-4);
+  EXPECT_NEAR(inside.depth[1], 0.002, 2e-4);
+  EXPECT_NEAR(inside.penetration(), 0.002, 2e-4);
+  EXPECT_EQ(inside.gap(), 0.0);
+  const auto off = gs::sim::realMeshClearance(checker, *scene, pose, 0.046);
+  EXPECT_NEAR(off.gap(), 0.003, 2e-4);
+  EXPECT_EQ(off.penetration(), 0.0);
 }
 
 // ---- the shared ACRONYM Mug ---------------------------------------------------------------------

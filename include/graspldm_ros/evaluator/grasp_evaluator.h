@@ -59,6 +59,9 @@ struct ObjectModel {
   double torque_scale = 0.0;             ///< ρ = max vertex distance from the COM
   std::shared_ptr<const quality::ContactFinder> contacts;
   std::shared_ptr<const sim::ObjectGeometry> geometry;
+  /// The mesh alone as an FCL scene ("object", mesh frame): pre-grasp collision and the trial's
+  /// real-mesh checks (sim::realMeshScene).
+  std::shared_ptr<const quality::CollisionScene> scene;
   /// Estimated memory: mesh, contact BVH and collision shapes (for the cache's budget).
   std::size_t bytes = 0;
 };

@@ -41,6 +41,8 @@
 // `frame: world`.
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <iosfwd>
 #include <memory>
 #include <string>
@@ -52,6 +54,7 @@
 #include "graspldm_ros/core/grasp.h"
 #include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/core/mesh.h"
+#include "graspldm_ros/quality/gripper_collision.h"
 #include "graspldm_ros/sim/collision_shapes.h"
 
 namespace graspldm_ros::sim {
@@ -176,6 +179,13 @@ struct TrialProtocol {
   double min_final_opening = 0.001;      ///< m: a smaller opening means closed on air
   double initial_contact_depth = 0.001;  ///< m of penetration that counts as initial contact
   bool fail_on_initial_contact = true;
+  /// Checks of a success against the real triangle mesh (FCL, the gripper's boxes at the end of
+  /// the trial), since the convex pieces only stand in for it: a finger deeper than
+  /// real_mesh_penetration inside the mesh (a piece smaller than the surface), or a pad farther
+  /// than real_mesh_gap from it (a piece filled a concavity: the pads hold a hull, not the
+  /// object), fails the trial. ≤ 0 turns a check off; both need the mesh (setObject).
+  double real_mesh_penetration = 0.0015;
+  double real_mesh_gap = 0.002;
 
   /// The default protocol (same as config/tools/trial_protocol.yaml).
   static TrialProtocol defaults();
@@ -207,6 +217,11 @@ struct TrialResult {
   /// grasp axis (y, z) and off-centre (x) the fingers hold it.
   Eigen::Vector3d com_in_tcp_closed = Eigen::Vector3d::Zero();
   int pad_contacts_closed = 0;  ///< contact points object–fingers at the end of closing
+  /// The object's mesh frame in the grasp frame at the end of the trial (identity when the
+  /// trial stopped before simulating), with final_opening the state the label is judged on.
+  Eigen::Isometry3d object_in_grasp_final = Eigen::Isometry3d::Identity();
+  /// Held by the convex pieces but failed by a real-mesh check (failure_reason "real mesh: …").
+  bool rejected_by_real_mesh = false;
   int steps = 0;
   int skipped_steps = 0;       ///< free-closing steps not simulated (skip_free_closing)
   std::string failure_reason;  ///< "" on success
@@ -222,13 +237,17 @@ class GraspTrialRunner {
 
   /// The object for the following trials: mesh in its own frame (metres), density kg/m³,
   /// friction coefficient, and its pose in the world. Uses the geometry cache
-  /// (objectGeometry()) with protocol.shapes. Throws CollisionShapeError for a bad mesh.
+  /// (objectGeometry()) with protocol.shapes; builds the real-mesh scene when the protocol's
+  /// real-mesh checks are on. Throws CollisionShapeError for a bad mesh.
   void setObject(const core::Mesh& mesh, double density = 150.0, double friction = 1.0,
                  const Eigen::Isometry3d& pose = Eigen::Isometry3d::Identity());
   /// Same from already computed geometry (shared between runners in several threads).
+  /// `real_mesh`: the object's triangle mesh in its own frame (realMeshScene()), shared too;
+  /// nullptr skips the real-mesh checks.
   void setObject(std::shared_ptr<const ObjectGeometry> geometry, double density = 150.0,
                  double friction = 1.0,
-                 const Eigen::Isometry3d& pose = Eigen::Isometry3d::Identity());
+                 const Eigen::Isometry3d& pose = Eigen::Isometry3d::Identity(),
+                 std::shared_ptr<const quality::CollisionScene> real_mesh = nullptr);
   bool hasObject() const;
 
   /// One trial for a grasp whose pose is in the object frame. Rebuilds the Bullet world, so
@@ -252,5 +271,25 @@ class GraspTrialRunner {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The FCL scene the real-mesh checks use: `mesh` alone, in its own frame, named "object".
+std::shared_ptr<const quality::CollisionScene> realMeshScene(const core::Mesh& mesh);
+
+/// Where the closed fingers are relative to the real mesh.
+struct RealMeshClearance {
+  /// Per finger (GripperModel::padLinks() order), how far it can move outwards along the
+  /// closing axis before it leaves the mesh (> 0: inside by that much), or, negative, how far
+  /// inwards before it touches (−gap). Clamped to ±`range`; found by bisection to ~0.05 mm.
+  std::array<double, 2> depth = {0.0, 0.0};
+  double penetration() const { return std::max({0.0, depth[0], depth[1]}); }
+  double gap() const { return std::max({0.0, -depth[0], -depth[1]}); }
+};
+
+/// The gripper at `grasp_in_mesh` with the fingers `opening` apart against `mesh_scene`
+/// (realMeshScene()); `checker` must be built from the same gripper. Never throws.
+RealMeshClearance realMeshClearance(const quality::GripperCollisionChecker& checker,
+                                    const quality::CollisionScene& mesh_scene,
+                                    const Eigen::Isometry3d& grasp_in_mesh, double opening,
+                                    double range = 0.01);
 
 }  // namespace graspldm_ros::sim
