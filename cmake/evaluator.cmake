@@ -8,7 +8,12 @@ add_executable(evaluate_acronym src/tools/evaluate_acronym.cpp)
 target_link_libraries(evaluate_acronym graspldm_evaluator graspldm_data graspldm_report
   graspldm_package_paths Threads::Threads)
 
-graspldm_install(graspldm_evaluator evaluate_acronym)
+# Label repeatability, thin parts and real-mesh fidelity of the trial on meshes without labels.
+add_executable(evaluate_trials src/tools/evaluate_trials.cpp)
+target_link_libraries(evaluate_trials graspldm_evaluator graspldm_grasp_sampler graspldm_report
+  graspldm_package_paths Threads::Threads)
+
+graspldm_install(graspldm_evaluator evaluate_acronym evaluate_trials)
 
 if(GRASPLDM_BUILD_BENCHMARKS)
   add_executable(bench_grasp_trial bench/bench_grasp_trial.cpp)
