@@ -612,6 +612,7 @@ class GraspTrialRunner::Impl::Trial {
   void addFingerJoint(std::size_t k, btRigidBody& body, const Eigen::Isometry3d& body_in_grasp);
   void coupleFingers();
   void addTable();
+  void seatOnTable();
 
   bool failsOnInitialContact();
   std::size_t freeClosingSteps(bool& closes_on_air);
@@ -704,7 +705,10 @@ GraspTrialRunner::Impl::Trial::Trial(const Impl& runner, const core::Grasp& gras
   if (p_.couple_fingers) coupleFingers();
   w_.bodies[2]->setIgnoreCollisionCheck(w_.bodies[3].get(), true);
   w_.bodies[3]->setIgnoreCollisionCheck(w_.bodies[2].get(), true);
-  if (p_.with_table) addTable();
+  if (p_.with_table) {
+    addTable();
+    seatOnTable();
+  }
 }
 
 void GraspTrialRunner::Impl::Trial::configureSolver() {
@@ -824,6 +828,21 @@ void GraspTrialRunner::Impl::Trial::addTable() {
   table_ = w_.addBody(0.0, w_.table_shape.get(), id, btVector3(0, 0, 0), kGroupTable,
                       kGroupObject | kGroupHand | kGroupFinger);
   table_->setFriction(static_cast<btScalar>(p_.gripper_friction));
+}
+
+/// An object placed with its lowest point on the table overlaps it by up to the collision margin
+/// (its pieces' rounded surface lies that much outside their vertices); the contact then pushes
+/// it away at centimetres per second before the fingers arrive (a YCB mustard bottle drifted
+/// 5 mm and turned 2.5 degrees before the pads touched). The object starts lifted out of the
+/// overlap instead, at rest on the table.
+void GraspTrialRunner::Impl::Trial::seatOnTable() {
+  const double depth = -minDistance(w_.world, object_, table_, 0.0);
+  if (!(depth > 0.0) || !std::isfinite(depth)) return;
+  btTransform t = object_->getWorldTransform();
+  t.setOrigin(t.getOrigin() + toBt(Eigen::Vector3d(p_.table_normal.normalized() * (depth + 1e-5))));
+  object_->setWorldTransform(t);
+  object_->setInterpolationWorldTransform(t);
+  w_.world.updateSingleAabb(object_);
 }
 
 // ---- the trial --------------------------------------------------------------------------------

@@ -540,6 +540,24 @@ TEST_F(GraspTrialTest, TableBlocksAGraspThroughIt) {
   EXPECT_TRUE(ok.success) << ok.failure_reason;
 }
 
+TEST_F(GraspTrialTest, ObjectRestingOnTheTableStaysPutUntilTheFingersArrive) {
+  // A 4 cm cube on the table, held from above across its centre: the closing must not find it
+  // pushed away by the table (its piece overlaps the plane by the collision margin when placed
+  // by its vertices).
+  TrialProtocol on_table = TrialProtocol::defaults();
+  on_table.with_table = true;
+  on_table.table_offset = -0.02;
+  GraspTrialRunner runner(gripper(), on_table);
+  runner.setObject(box(0.04, 0.04, 0.04));
+  const Eigen::Matrix3d from_above =
+      Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const TrialResult r = runner.run(graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08, from_above));
+  EXPECT_FALSE(r.initial_contact);
+  EXPECT_TRUE(r.success) << r.failure_reason;
+  EXPECT_LT(r.motion_closing_linear, 5e-4);
+  EXPECT_LT(r.motion_closing_angular, 0.01);
+}
+
 TEST_F(GraspTrialTest, WidowXGripperWorks) {
   const auto widowx = gs::core::GripperModel::load("widowx", GRASPLDM_URDF_DIR);
   TrialProtocol protocol = TrialProtocol::defaults();
@@ -607,6 +625,7 @@ TEST_F(GraspTrialTest, FingersSunkIntoTheRealMeshFail) {
   TrialProtocol coarse = TrialProtocol::defaults();
   coarse.shapes.method = gs::sim::CollisionShapeOptions::Method::kConvexHull;
   coarse.shapes.max_hull_vertices = 12;
+  coarse.real_mesh_penetration = 0.0015;  // off by default (see trial_protocol.yaml)
   TrialProtocol pieces_only = coarse;
   pieces_only.real_mesh_penetration = pieces_only.real_mesh_gap = 0.0;
   const Eigen::Matrix3d tilted = (Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitZ()) *
@@ -632,7 +651,9 @@ TEST_F(GraspTrialTest, FingersSunkIntoTheRealMeshFail) {
   EXPECT_NE(r.failure_reason.find("inside the object"), std::string::npos) << r.failure_reason;
 
   // The default hull (64 vertices) follows the sphere closely enough: held and kept.
-  GraspTrialRunner fine(gripper(), TrialProtocol::defaults());
+  TrialProtocol fine_hull = TrialProtocol::defaults();
+  fine_hull.real_mesh_penetration = coarse.real_mesh_penetration;
+  GraspTrialRunner fine(gripper(), fine_hull);
   fine.setObject(sphere);
   const TrialResult ok = fine.run(g);
   EXPECT_TRUE(ok.success) << ok.failure_reason;
