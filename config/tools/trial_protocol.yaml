@@ -123,9 +123,13 @@ success:
   initial_contact_depth: 0.001
   fail_on_initial_contact: true
   # A success is checked against the real triangle mesh (FCL, the gripper's boxes at the end of
-  # the trial): the convex pieces only stand in for it. A finger more than real_mesh_penetration
-  # inside the mesh (a piece smaller than the surface there) or a pad more than real_mesh_gap off
-  # it (a piece bridging a concavity: a scanned mesh's handle hole, a U's gap) fails the trial.
-  # 0 turns a check off. See docs/evaluation.md, "Real (scanned) meshes".
-  real_mesh_penetration: 0.0015
+  # the trial): the convex pieces only stand in for it. A pad more than real_mesh_gap off it (a
+  # piece bridging a concavity: a handle's hole, a U's gap; the pads hold a hull, not the object)
+  # fails the trial; so does a finger more than real_mesh_penetration inside it, but that check is
+  # off (0): on the Mug 1.5 mm rejected 19 successes, 17 of them FleX successes (agreement 0.904
+  # -> 0.8965; fingers sunk into a thin rim's pieces), and on the YCB meshes the sunk fingers
+  # (pads wedged into the seam of two pieces) come and go with the table pose, so rejecting them
+  # made the labels less repeatable (80.2 -> 74.7 %). See docs/evaluation.md, "Real (scanned)
+  # meshes"; evaluate_trials reports both.
+  real_mesh_penetration: 0.0
   real_mesh_gap: 0.002

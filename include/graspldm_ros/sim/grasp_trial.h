@@ -184,7 +184,7 @@ struct TrialProtocol {
   /// real_mesh_penetration inside the mesh (a piece smaller than the surface), or a pad farther
   /// than real_mesh_gap from it (a piece filled a concavity: the pads hold a hull, not the
   /// object), fails the trial. ≤ 0 turns a check off; both need the mesh (setObject).
-  double real_mesh_penetration = 0.0015;
+  double real_mesh_penetration = 0.0;  ///< off: see config/tools/trial_protocol.yaml
   double real_mesh_gap = 0.002;
 
   /// The default protocol (same as config/tools/trial_protocol.yaml).
