@@ -6,6 +6,7 @@
 // (items/s = trials per second on this core). BM_MugTrialBulletSat: the same with Bullet's own
 // polyhedral SAT instead of sim::BoxHullCollision, to show what the custom contact algorithm
 // buys. BM_MugTrialNoResidual: BM_MugTrial with solver_residual = 0 (the old protocol).
+// BM_MugTrialNoRealMeshCheck: BM_MugTrial without checking successes against the real mesh.
 // BM_BoxTrial: a 4 cm cube held through its centre. BM_MugGeometry: the one-off HACD
 // decomposition of the Mug (what the geometry cache saves).
 #include <benchmark/benchmark.h>
@@ -95,6 +96,13 @@ void runMug(benchmark::State& state, const gs::sim::TrialProtocol& protocol) {
 
 void BM_MugTrial(benchmark::State& state) { runMug(state, gs::sim::TrialProtocol::defaults()); }
 BENCHMARK(BM_MugTrial)->Unit(benchmark::kMillisecond)->MinTime(5.0);
+
+void BM_MugTrialNoRealMeshCheck(benchmark::State& state) {
+  gs::sim::TrialProtocol p = gs::sim::TrialProtocol::defaults();
+  p.real_mesh_penetration = p.real_mesh_gap = 0.0;
+  runMug(state, p);
+}
+BENCHMARK(BM_MugTrialNoRealMeshCheck)->Unit(benchmark::kMillisecond)->MinTime(5.0);
 
 void BM_MugTrialBulletSat(benchmark::State& state) {
   gs::sim::TrialProtocol p = gs::sim::TrialProtocol::defaults();

@@ -54,9 +54,9 @@ namespace cli = graspldm_ros::core::cli;
 struct Options {
   std::vector<std::string> meshes;
   std::string protocol, cache_dir, csv, summary, gripper = "panda", urdf_dir;
-  int grasps = 60, poses = 3, jobs = 1;
+  int grasps = 60, poses = 3, jobs = 1, trace_grasp = -1, trace_pose = 0;
   std::uint64_t seed = 1;
-  double thin = 0.01;
+  double thin = 0.01, lift = 0.0;
   bool no_real_mesh_check = false, no_table = false, quiet = false;
 };
 
@@ -72,6 +72,7 @@ std::optional<int> parseArgs(int argc, char** argv, Options& o) {
           "YAML");
   cli.add("--cache-dir", o.cache_dir, "cache of convex decompositions (the protocol's when empty)",
           "DIR");
+  cli.add("--lift", o.lift, "the object's lowest point this far above the table (m)", 0.0, 0.1);
   cli.add("--thin", o.thin, "closing regions thinner than this are 'thin' (m)", 0.0, 1.0);
   cli.flag("--no-real-mesh-check", o.no_real_mesh_check,
            "switch the protocol's real-mesh checks off (labels by the convex pieces alone)");
@@ -83,6 +84,10 @@ std::optional<int> parseArgs(int argc, char** argv, Options& o) {
   cli.add("--gripper", o.gripper, "gripper model", "NAME");
   cli.add("--urdf-dir", o.urdf_dir, "gripper URDF folder", "DIR");
   cli.flag("--quiet", o.quiet, "no progress line");
+  cli.add("--trace-grasp", o.trace_grasp,
+          "print the step-by-step trace (contacts in the hand frame) of this grasp of each mesh",
+          -1, 100000);
+  cli.add("--trace-pose", o.trace_pose, "the table pose of the traced trial", 0, 15);
   const auto exit = cli.parse(argc, argv);
   if (!exit && o.meshes.empty()) {
     std::cerr << "evaluate_trials: give at least one --mesh\n";
@@ -110,6 +115,11 @@ Eigen::Isometry3d tablePose(int k) {
   return t;
 }
 
+Eigen::Isometry3d lifted(Eigen::Isometry3d pose, double lift) {
+  pose.translation().z() += lift;
+  return pose;
+}
+
 /// The mesh moved up or down so that its lowest vertex is at z = 0.
 gs::core::Mesh restingOnTable(const gs::core::Mesh& mesh) {
   Eigen::Matrix3Xd v = mesh.vertices();
@@ -128,6 +138,8 @@ struct Row {
   std::string name;
   std::size_t grasps = 0, trials = 0, successes = 0, repeatable = 0;
   std::size_t thin = 0, thin_trials = 0, thin_successes = 0, thin_repeatable = 0;
+  // The same by the convex pieces alone (before the real-mesh checks).
+  std::size_t repeatable_pieces = 0, thin_repeatable_pieces = 0, thin_held = 0;
   std::size_t held = 0, penetrating = 0, off_surface = 0, rejected = 0;
   double pieces_volume_ratio = 0.0;
   std::size_t hulls = 0;
@@ -137,6 +149,8 @@ struct Row {
     grasps += o.grasps, trials += o.trials, successes += o.successes, repeatable += o.repeatable;
     thin += o.thin, thin_trials += o.thin_trials, thin_successes += o.thin_successes;
     thin_repeatable += o.thin_repeatable;
+    repeatable_pieces += o.repeatable_pieces, thin_repeatable_pieces += o.thin_repeatable_pieces;
+    thin_held += o.thin_held;
     held += o.held, penetrating += o.penetrating, off_surface += o.off_surface;
     rejected += o.rejected, wall += o.wall;
   }
@@ -193,7 +207,8 @@ Row evaluateMesh(const Options& opt, const std::string& path, const gs::core::Gr
     auto& runner = runners[worker][k];
     if (!runner) {
       runner = std::make_unique<gs::sim::GraspTrialRunner>(gripper, protocol);
-      runner->setObject(geometry, 150.0, 1.0, tablePose(static_cast<int>(k)), real_mesh);
+      runner->setObject(geometry, 150.0, 1.0, lifted(tablePose(static_cast<int>(k)), opt.lift),
+                        real_mesh);
     }
     Trial& t = trials[index];
     t.result = runner->run(candidates[i].grasp);
@@ -207,6 +222,13 @@ Row evaluateMesh(const Options& opt, const std::string& path, const gs::core::Gr
     bar.add();
   });
   bar.finish();
+  if (opt.trace_grasp >= 0 && static_cast<std::size_t>(opt.trace_grasp) < n) {
+    gs::sim::GraspTrialRunner traced(gripper, protocol);
+    traced.setObject(geometry, 150.0, 1.0, lifted(tablePose(opt.trace_pose), opt.lift), real_mesh);
+    traced.setTrace(&std::cout, 1);
+    const auto r = traced.run(candidates[static_cast<std::size_t>(opt.trace_grasp)].grasp);
+    std::cout << "traced: success " << r.success << " " << r.failure_reason << "\n";
+  }
   row.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_trials).count();
   row.ms_per_trial = 1000.0 * row.wall * opt.jobs / std::max<std::size_t>(trials.size(), 1);
 
@@ -214,10 +236,11 @@ Row evaluateMesh(const Options& opt, const std::string& path, const gs::core::Gr
   const double gap = protocol.real_mesh_gap > 0 ? protocol.real_mesh_gap : 0.002;
   for (std::size_t i = 0; i < n; ++i) {
     const bool thin = candidates[i].width < opt.thin;
-    std::size_t s = 0;
+    std::size_t s = 0, h = 0;
     for (std::size_t k = 0; k < k_poses; ++k) {
       const Trial& t = trials[i * k_poses + k];
       s += t.result.success ? 1 : 0;
+      h += t.held_by_pieces ? 1 : 0;
       row.held += t.held_by_pieces ? 1 : 0;
       row.penetrating += (t.held_by_pieces && t.penetration > pen) ? 1 : 0;
       row.off_surface += (t.held_by_pieces && t.gap > gap) ? 1 : 0;
@@ -230,27 +253,35 @@ Row evaluateMesh(const Options& opt, const std::string& path, const gs::core::Gr
       }
     }
     const bool same = s == 0 || s == k_poses;
+    const bool same_pieces = h == 0 || h == k_poses;
     row.trials += k_poses, row.successes += s, row.repeatable += same ? 1 : 0;
+    row.repeatable_pieces += same_pieces ? 1 : 0;
     if (thin) {
       row.thin += 1, row.thin_trials += k_poses, row.thin_successes += s;
       row.thin_repeatable += same ? 1 : 0;
+      row.thin_repeatable_pieces += same_pieces ? 1 : 0;
+      row.thin_held += h;
     }
   }
   return row;
 }
 
+/// "a → b": by the convex pieces alone → with the real-mesh checks.
 void printTable(const std::vector<Row>& rows, const Row& all) {
   std::cout << "| mesh | grasps | success % | repeatable % | thin grasps | thin success % | "
                "thin repeatable % | held by pieces | finger inside mesh | pad off surface | "
-               "rejected | pieces / mesh volume | hulls | ms / trial |\n"
-               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+               "pieces / mesh volume | hulls | ms / trial |\n"
+               "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   auto line = [](const Row& r, bool total) {
-    std::cout << "| " << r.name << " | " << r.grasps << " | " << pct(r.successes, r.trials) << " | "
+    const std::string to = " → ";
+    std::cout << "| " << r.name << " | " << r.grasps << " | " << pct(r.held, r.trials) << to
+              << pct(r.successes, r.trials) << " | " << pct(r.repeatable_pieces, r.grasps) << to
               << pct(r.repeatable, r.grasps) << " | " << r.thin << " | "
-              << pct(r.thin_successes, r.thin_trials) << " | " << pct(r.thin_repeatable, r.thin)
-              << " | " << r.held << " | " << r.penetrating << " | " << r.off_surface << " | "
-              << r.rejected << " | " << (total ? "-" : fmt(r.pieces_volume_ratio, 3)) << " | "
-              << (total ? "-" : std::to_string(r.hulls)) << " | " << fmt(r.ms_per_trial, 1)
+              << pct(r.thin_held, r.thin_trials) << to << pct(r.thin_successes, r.thin_trials)
+              << " | " << pct(r.thin_repeatable_pieces, r.thin) << to
+              << pct(r.thin_repeatable, r.thin) << " | " << r.held << " | " << r.penetrating
+              << " | " << r.off_surface << " | " << (total ? "-" : fmt(r.pieces_volume_ratio, 3))
+              << " | " << (total ? "-" : std::to_string(r.hulls)) << " | " << fmt(r.ms_per_trial, 1)
               << " |\n";
   };
   for (const auto& r : rows) line(r, false);
@@ -260,12 +291,14 @@ void printTable(const std::vector<Row>& rows, const Row& all) {
 void writeSummary(const std::string& path, const std::vector<Row>& rows, const Row& all) {
   std::ofstream out(path);
   out << "mesh,grasps,trials,successes,repeatable,thin,thin_trials,thin_successes,"
-         "thin_repeatable,held_by_pieces,finger_inside_mesh,pad_off_surface,rejected,"
+         "thin_repeatable,held_by_pieces,repeatable_pieces,thin_held_by_pieces,"
+         "thin_repeatable_pieces,finger_inside_mesh,pad_off_surface,rejected,"
          "pieces_volume_ratio,hulls,ms_per_trial\n";
   auto line = [&](const Row& r) {
     out << r.name << ',' << r.grasps << ',' << r.trials << ',' << r.successes << ',' << r.repeatable
         << ',' << r.thin << ',' << r.thin_trials << ',' << r.thin_successes << ','
-        << r.thin_repeatable << ',' << r.held << ',' << r.penetrating << ',' << r.off_surface << ','
+        << r.thin_repeatable << ',' << r.held << ',' << r.repeatable_pieces << ',' << r.thin_held
+        << ',' << r.thin_repeatable_pieces << ',' << r.penetrating << ',' << r.off_surface << ','
         << r.rejected << ',' << r.pieces_volume_ratio << ',' << r.hulls << ',' << r.ms_per_trial
         << '\n';
   };
@@ -307,6 +340,7 @@ int main(int argc, char** argv) {
     all.ms_per_trial = 1000.0 * all.wall * opt.jobs / std::max<std::size_t>(all.trials, 1);
     printTable(rows, all);
     std::cout << "repeatable=" << fmt(share(all.repeatable, all.grasps), 4)
+              << " repeatable_pieces=" << fmt(share(all.repeatable_pieces, all.grasps), 4)
               << " thin_repeatable=" << fmt(share(all.thin_repeatable, all.thin), 4)
               << " success=" << fmt(share(all.successes, all.trials), 4)
               << " inside=" << all.penetrating << " off_surface=" << all.off_surface
