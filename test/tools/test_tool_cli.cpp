@@ -43,6 +43,7 @@ const std::vector<Tool>& tools() {
   static const std::vector<Tool> all = {
       {"declutter", "src/tools/declutter.cpp"},
       {"evaluate_acronym", "src/tools/evaluate_acronym.cpp"},
+      {"evaluate_trials", "src/tools/evaluate_trials.cpp"},
       {"evaluate_generator", "src/tools/evaluate_generator.cpp"},
       {"generate_dataset", "src/tools/generate_dataset.cpp"},
       {"inspect_assets", "src/tools/inspect_assets.cpp"},
