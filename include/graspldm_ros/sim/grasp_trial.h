@@ -4,7 +4,8 @@
 // The scene (rebuilt for every trial, so a trial depends on nothing but its inputs):
 //   - the object, a dynamic rigid body from sim::collision_shapes (convex hull or HACD pieces),
 //     at `object_pose` in the world frame, density and friction from setObject();
-//   - optionally a static table plane;
+//   - optionally a static table plane (an object overlapping it, e.g. by its collision margin
+//     when placed by its vertices, is lifted out of the overlap first, so it starts at rest);
 //   - the gripper, free-floating: the hand (every collision box of the GripperModel except the
 //     two fingers' links) is a kinematic body that follows the grasp pose and the protocol's
 //     motion exactly (infinitely strong, like VGN's constraint-held hand without its lag; its
@@ -28,7 +29,9 @@
 // the displacement of the object's centre of mass (m) and its rotation angle (rad) between the
 // start and the end of the closing phases, and between the end of closing and the end of the
 // trial. A trial whose outcome is decided early (fingers closed on air, object 0.5 m away)
-// stops there, and its shaking motion is measured up to that point.
+// stops there, and its shaking motion is measured up to that point. A success is then checked
+// against the real triangle mesh when the runner has it (real_mesh_gap, real_mesh_penetration):
+// the convex pieces only stand in for the mesh (docs/evaluation.md, "Real (scanned) meshes").
 //
 // A gripper that already overlaps the object at the start (penetration deeper than
 // initial_contact_depth, tested with btCollisionWorld::contactPairTest before any step) sets
