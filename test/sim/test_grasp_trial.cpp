@@ -701,4 +701,43 @@ TEST_F(GraspTrialTest, AcronymMugAgreesWithFlexOnAFewGrasps) {
   EXPECT_GE(static_cast<double>(agree) / n, 0.75) << agree << " / " << n;
 }
 
+// ---- the shared YCB meshes (scanned) ------------------------------------------------------------
+
+TEST_F(GraspTrialTest, YcbSoupCanOnTheTableIsHeldAlikeAtEveryTablePose) {
+  const std::string path = std::string(GRASPLDM_SHARED_DIR) + "/data/ycb_dev/YcbTomatoSoupCan.obj";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data not found: " << path;
+  const gs::core::Mesh scanned = gs::core::Mesh::load(path);
+  Eigen::Matrix3Xd v = scanned.vertices();
+  v.row(2).array() -= v.row(2).minCoeff();  // standing on the table z = 0
+  const gs::core::Mesh can = gs::core::Mesh::fromArrays(v, scanned.triangles());
+  const Eigen::Vector3d lo = v.rowwise().minCoeff(), hi = v.rowwise().maxCoeff();
+  TrialProtocol on_table = TrialProtocol::defaults();
+  on_table.with_table = true;
+  // One hull (the can is nearly convex; HACD would take ~25 s here).
+  on_table.shapes.method = gs::sim::CollisionShapeOptions::Method::kConvexHull;
+  // From the side, across the can's axis at half its height.
+  Eigen::Matrix3d side;
+  side.col(0) = Eigen::Vector3d::UnitX();  // closing
+  side.col(2) = Eigen::Vector3d::UnitY();  // approach
+  side.col(1) = side.col(2).cross(side.col(0));
+  const Eigen::Vector3d tcp(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), 0.5 * hi.z());
+  const gs::core::Grasp g = graspAt(gripper(), tcp, 0.08, side);
+  // Turned and moved on the table, the same grasp gives the same label and the same hold (the
+  // physics is the same up to rounding): the can is centred between the pads alike.
+  std::vector<TrialResult> results;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Isometry3d pose(Eigen::Translation3d(0.05 * k, -0.03 * k, 0.0) *
+                                 Eigen::AngleAxisd(2.4 * k, Eigen::Vector3d::UnitZ()));
+    GraspTrialRunner runner(gripper(), on_table);
+    runner.setObject(can, 150.0, 1.0, pose);
+    results.push_back(runner.run(g));
+    const TrialResult& r = results.back();
+    EXPECT_FALSE(r.initial_contact) << k;
+    EXPECT_TRUE(r.success) << k << ": " << r.failure_reason;
+    EXPECT_NEAR(r.final_opening, hi.x() - lo.x(), 0.003) << k;
+    EXPECT_NEAR(r.final_opening, results.front().final_opening, 5e-4) << k;
+    EXPECT_NEAR(r.motion_closing_linear, results.front().motion_closing_linear, 1e-3) << k;
+  }
+}
+
 }  // namespace
