@@ -12,8 +12,8 @@ add_library(graspldm_sim_physics
   src/sim/collision_shapes.cpp
   src/sim/gripper_bodies.cpp
   src/sim/grasp_trial.cpp)
-target_link_libraries(graspldm_sim_physics graspldm_core ${BULLET_HACD_LIBRARY} ${BULLET_LIBRARIES}
-  yaml-cpp)
+target_link_libraries(graspldm_sim_physics graspldm_core graspldm_collision ${BULLET_HACD_LIBRARY}
+  ${BULLET_LIBRARIES} yaml-cpp)
 
 # Resting poses on the table from the convex hull (qhull); no Bullet, so inspect_assets links it.
 add_library(graspldm_sim_resting src/sim/resting_poses.cpp)
