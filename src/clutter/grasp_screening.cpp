@@ -30,7 +30,6 @@ void GraspScreeningParams::validate() const {
         "failed_grasp_angle must be in [0, pi] rad");
   check(failed_target_distance >= 0.0 && failed_target_distance < 1.0,
         "failed_target_distance must be in [0, 1) m");
-  check(min_points_between_pads >= 0, "min_points_between_pads must be >= 0");
   check(top_down_first >= 0.0 && top_down_first <= M_PI, "top_down_first must be in [0, pi] rad");
 }
 
@@ -47,33 +46,6 @@ bool padsReachBelow(const core::GripperModel& gripper, const core::Grasp& grasp,
     ++boxes;
   }
   return boxes > 0;
-}
-
-int pointsBetweenPads(const core::GripperModel& gripper, const core::Grasp& grasp, double opening,
-                      const Eigen::Matrix3Xf& points) {
-  // The region in the grasp frame: x between the inner faces (opening / 2 either side of the
-  // TCP's axis), y and z where both pads overlap.
-  const std::array<core::CollisionBox, 2> pads = gripper.fingerPadBoxes(opening);
-  Eigen::Vector3d lo(-0.5 * opening, -std::numeric_limits<double>::infinity(),
-                     -std::numeric_limits<double>::infinity());
-  Eigen::Vector3d hi(0.5 * opening, std::numeric_limits<double>::infinity(),
-                     std::numeric_limits<double>::infinity());
-  for (const core::CollisionBox& pad : pads) {
-    for (int axis = 1; axis < 3; ++axis) {
-      const double h = pad.halfExtentAlong(Eigen::Vector3d::Unit(axis));
-      lo[axis] = std::max(lo[axis], pad.pose.translation()[axis] - h);
-      hi[axis] = std::min(hi[axis], pad.pose.translation()[axis] + h);
-    }
-  }
-  const Eigen::Isometry3d grasp_from_world = grasp.pose.inverse();
-  int inside = 0;
-  for (Eigen::Index i = 0; i < points.cols(); ++i) {
-    const Eigen::Vector3d p = points.col(i).cast<double>();
-    if (!p.allFinite()) continue;
-    const Eigen::Vector3d q = grasp_from_world * p;
-    if ((q.array() >= lo.array()).all() && (q.array() <= hi.array()).all()) ++inside;
-  }
-  return inside;
 }
 
 GraspScreen::GraspScreen(const core::GripperModel& gripper, const GraspScreeningParams& params)
@@ -177,17 +149,7 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
     po.mode = quality::PointCloudMode::kPoints;
     if (hidden.cols() > 0) shadowed.addPointCloud("hidden", hidden, params_.point_radius, po);
   }
-  const bool use_columns = pass == ScreenPass::kStrict && params_.fill_below_target;
-  if (use_columns) {
-    if (!use_shadow) shadowed = scene_;
-    const double step = 2.0 * params_.point_radius;
-    const Eigen::Matrix3Xd below =
-        perception::columnsBelow(target, table_height_ + params_.point_radius, step, step);
-    quality::PointCloudOptions po;
-    po.mode = quality::PointCloudMode::kPoints;
-    if (below.cols() > 0) shadowed.addPointCloud("below_target", below, params_.point_radius, po);
-  }
-  const quality::CollisionScene& scene = use_shadow || use_columns ? shadowed : scene_;
+  const quality::CollisionScene& scene = use_shadow ? shadowed : scene_;
   double top = -std::numeric_limits<double>::infinity();
   for (Eigen::Index i = 0; i < target.cols(); ++i) {
     if (std::isfinite(target(2, i))) top = std::max(top, static_cast<double>(target(2, i)));
@@ -213,9 +175,6 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
     }
     if (!free) continue;
     if (pad_test && !padsReachBelow(gripper_, moved, w, top - params_.min_pad_depth)) continue;
-    if (params_.min_points_between_pads > 0 &&
-        pointsBetweenPads(gripper_, moved, w, target) < params_.min_points_between_pads)
-      continue;
     out.found = true;
     out.index = i;
     out.grasp = moved;

@@ -343,62 +343,30 @@ TEST(GraspScreen, TopDownGraspsFirstWinsOverAMoreConfidentSideGrasp) {
   EXPECT_FALSE(s.top_down);
 }
 
-TEST(GraspScreen, FillingBelowTheTargetStopsFingersSentThroughItsHiddenBody) {
-  // Only the top of a tall box is seen: 5 cm square at z = 0.07. A side grasp 3 cm below that
-  // top, 3 cm open, would slide its fingers into the box's unseen body.
-  std::vector<Eigen::Vector3f> top;
-  for (float x = 0.075f; x <= 0.125f; x += 0.0025f)
-    for (float y = 0.075f; y <= 0.125f; y += 0.0025f) top.emplace_back(x, y, 0.07f);
-  Eigen::Matrix3Xf target(3, static_cast<Eigen::Index>(top.size()));
-  for (std::size_t i = 0; i < top.size(); ++i) target.col(static_cast<Eigen::Index>(i)) = top[i];
-  const std::vector<core::Grasp> grasps = {fromFront({0.1, 0.09, 0.04}, 0.02, 0.8)};
-  GraspScreeningParams p;
-  p.open_fully = false;
-  p.open_margin = 0.01;
-  GraspScreen visible_only(panda(), p);
-  visible_only.setScene(target.cast<double>(), 0.0, kCamera);
-  EXPECT_TRUE(visible_only.first(grasps, target, true).found);
-  p.fill_below_target = true;
-  EXPECT_TRUE(p.hasStrictChecks());
-  GraspScreen filled(panda(), p);
-  filled.setScene(target.cast<double>(), 0.0, kCamera);
-  EXPECT_FALSE(filled.first(grasps, target, true).found);
-  EXPECT_TRUE(filled.first(grasps, target, false).found);  // the relaxed pass does not fill
-  // A top-down grasp across the whole box does not enter the column.
-  const std::vector<core::Grasp> across = {
-      topDown({0.1, 0.1, 0.055}, Eigen::Vector3d::UnitX(), 0.8)};
-  p.open_fully = true;
-  GraspScreen open(panda(), p);
-  open.setScene(target.cast<double>(), 0.0, kCamera);
-  EXPECT_TRUE(open.first(across, target, true).found);
-}
-
-TEST(GraspScreen, PointsBetweenThePadsTellAGraspOnTheObjectFromOneBesideIt) {
+TEST(GraspScreen, TopDownFirstPerTargetKeepsTheTargetOrder) {
+  // Target 0 (first in order) has only a side grasp, target 1 a top-down one.
   const Eigen::Matrix3Xf target = puckTop();
-  const core::Grasp on = topDown({0.1, 0.1, 0.03}, Eigen::Vector3d::UnitX(), 0.8);
-  const int inside = pointsBetweenPads(panda(), on, 0.08, target);
-  EXPECT_GT(inside, 50);
-  EXPECT_LE(inside, target.cols());
-  // 6 cm to the side: the pads enclose nothing; 5 cm higher: neither.
-  EXPECT_EQ(pointsBetweenPads(panda(), topDown({0.16, 0.1, 0.03}, Eigen::Vector3d::UnitY(), 0.8),
-                              0.08, target),
-            0);
-  EXPECT_EQ(pointsBetweenPads(panda(), topDown({0.1, 0.1, 0.08}, Eigen::Vector3d::UnitX(), 0.8),
-                              0.08, target),
-            0);
-  // A narrower opening encloses fewer of them.
-  EXPECT_LT(pointsBetweenPads(panda(), on, 0.02, target), inside);
-  GraspScreeningParams p;
-  p.min_points_between_pads = 20;
-  GraspScreen screen(panda(), p);
-  screen.setScene(target.cast<double>(), -1.0, kCamera);
-  const std::vector<core::Grasp> grasps = {
-      topDown({0.16, 0.1, 0.03}, Eigen::Vector3d::UnitY(), 0.9), on};
-  const ScreenedGrasp s = screen.first(grasps, target, false);
+  const std::vector<std::vector<core::Grasp>> proposals = {
+      {fromFront({0.1, 0.1, 0.03}, 0.05, 0.9)},
+      {topDown({0.1, 0.1, 0.03}, Eigen::Vector3d::UnitX(), 0.6)}};
+  const auto pick = [&](bool per_target) {
+    GraspScreeningParams p;
+    p.top_down_first = 45.0 * M_PI / 180.0;
+    p.top_down_first_per_target = per_target;
+    GraspScreen screen(panda(), p);
+    screen.setScene(Eigen::Matrix3Xd(3, 0), -1.0, kCamera);
+    return screen.select(
+        2, [&](std::size_t t) { return proposals[t]; },
+        [&](std::size_t) -> const Eigen::Matrix3Xf& { return target; }, false);
+  };
+  ScreenedGrasp s = pick(false);
   ASSERT_TRUE(s.found);
-  EXPECT_EQ(s.index, 1u);  // the relaxed pass checks it too
-  p.min_points_between_pads = -1;
-  EXPECT_THROW(GraspScreen(panda(), p), std::invalid_argument);
+  EXPECT_EQ(s.target, 1u);  // over the scene: any top-down grasp before a side one
+  EXPECT_TRUE(s.top_down);
+  s = pick(true);
+  ASSERT_TRUE(s.found);
+  EXPECT_EQ(s.target, 0u);  // per target: the first target's side grasp, its best
+  EXPECT_FALSE(s.top_down);
 }
 
 }  // namespace

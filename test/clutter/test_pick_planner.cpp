@@ -182,7 +182,9 @@ TEST(PickPlannerParams, OneSchemaStrictAndTheShippedFileHoldsTheDefaults) {
   EXPECT_DOUBLE_EQ(shipped.failed_grasp_angle_deg, defaults.failed_grasp_angle_deg);
   EXPECT_DOUBLE_EQ(shipped.failed_target_distance, defaults.failed_target_distance);
   EXPECT_EQ(shipped.pass_without_shadow, defaults.pass_without_shadow);
-  EXPECT_EQ(PickPlannerParams::keys().size(), 11u);
+  EXPECT_DOUBLE_EQ(shipped.top_down_first_deg, defaults.top_down_first_deg);
+  EXPECT_EQ(shipped.top_down_first_scope, defaults.top_down_first_scope);
+  EXPECT_EQ(PickPlannerParams::keys().size(), 13u);
 
   test_support::TempDir dir("pick_planner_yaml");
   const auto error = [&](const std::string& yaml) -> std::string {
@@ -200,6 +202,11 @@ TEST(PickPlannerParams, OneSchemaStrictAndTheShippedFileHoldsTheDefaults) {
   EXPECT_NE(error("target_selection: nearest\n")
                 .find("target_selection must be 'height' or 'confidence'"),
             std::string::npos);
+  EXPECT_NE(error("top_down_first_scope: everywhere\n")
+                .find("top_down_first_scope must be 'scene' or 'target'"),
+            std::string::npos);
+  EXPECT_NE(error("top_down_first_deg: 200\n").find("top_down_first_deg must be in [0, 180]"),
+            std::string::npos);
   EXPECT_EQ(error("approach_push: 0.02\n"), "(no error)");
 }
 
@@ -213,6 +220,9 @@ TEST(AttemptCsv, TheBenchmarkAndTheNodeWriteTheSameRows) {
   a.target = "cluster_1 relaxed";
   a.confidence = 0.5;
   a.num_candidates = 12;
+  a.approach_z = -0.5;
+  a.width = 0.04;
+  a.approach_travel = 0.03;
   const RoundKey key{"ldm", "packed", "world", 4, 1};
   {
     AttemptCsv csv(dir.file("node.csv"), true);
@@ -241,6 +251,13 @@ TEST(AttemptCsv, TheBenchmarkAndTheNodeWriteTheSameRows) {
   EXPECT_EQ(b.header, attemptCsvHeader());
   ASSERT_EQ(b.rows.size(), 1u);
   EXPECT_EQ(b.rows[0], t.rows[0]);
+  EXPECT_EQ(b.rows[0][b.column("approach_z")], "-0.5");
+  // Resuming reads the round back, the new columns included.
+  DeclutterResults resumed(dir.file("bench"), true);
+  ASSERT_EQ(resumed.rounds().size(), 1u);
+  ASSERT_EQ(resumed.rounds()[0].attempts.size(), 1u);
+  EXPECT_DOUBLE_EQ(resumed.rounds()[0].attempts[0].width, 0.04);
+  EXPECT_DOUBLE_EQ(resumed.rounds()[0].attempts[0].approach_travel, 0.03);
 }
 
 }  // namespace

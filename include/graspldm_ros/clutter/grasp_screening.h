@@ -70,19 +70,11 @@ struct GraspScreeningParams {
   /// true: the top-down grasps first within each target (the targets keep their order); false:
   /// over all targets before any other grasp.
   bool top_down_first_per_target = false;
-  /// Strict pass: the target's hidden part below its visible points (perception::columnsBelow)
-  /// counts as occupied, so that a finger is not sent through it.
-  bool fill_below_target = false;
-  /// Every pass: at least this many target points must lie between the open pads of the
-  /// executed pose (pointsBetweenPads), or the fingers would close on air; 0 = off.
-  int min_points_between_pads = 0;
 
   /// Throws std::invalid_argument naming the field.
   void validate() const;
   /// True when the strict pass checks more than the relaxed one (shadow or pad test on).
-  bool hasStrictChecks() const {
-    return shadow_depth > 0.0 || min_pad_depth > 0.0 || fill_below_target;
-  }
+  bool hasStrictChecks() const { return shadow_depth > 0.0 || min_pad_depth > 0.0; }
 };
 
 /// True when the lowest point of every collision box of both finger links (pad and finger body)
@@ -90,12 +82,6 @@ struct GraspScreeningParams {
 /// top-down grasp the whole pad is then below z; for a side grasp the lower part of the finger.
 bool padsReachBelow(const core::GripperModel& gripper, const core::Grasp& grasp, double opening,
                     double z);
-
-/// Points of `points` (world frame) inside the region the pads sweep when they close from
-/// `opening`: between their inner faces along the closing axis, within both pads' extent along
-/// the other two axes of the grasp frame. Non-finite points are skipped.
-int pointsBetweenPads(const core::GripperModel& gripper, const core::Grasp& grasp, double opening,
-                      const Eigen::Matrix3Xf& points);
 
 /// Which checks a pass runs: strict = all; without shadow = all but the occlusion shadow;
 /// relaxed = the approach path (and push) only.

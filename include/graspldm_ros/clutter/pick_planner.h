@@ -54,8 +54,6 @@ struct PickPlannerParams {
   bool pass_without_shadow = true;          ///< a pass with the pad test, without the shadow
   double top_down_first_deg = 0.0;  ///< deg: approaches this close to vertical first; 0 = off
   std::string top_down_first_scope = "scene";  ///< "scene" | "target" (GraspScreeningParams)
-  bool fill_below_target = false;   ///< strict pass: the column under the target is occupied
-  int min_points_between_pads = 0;  ///< target points the open pads must enclose; 0 = off
 
   /// Calls f(key, field) for every field, in the YAML file's order: the YAML reader and the
   /// node's `~` parameters use the same names.
@@ -74,8 +72,6 @@ struct PickPlannerParams {
     f("pass_without_shadow", pass_without_shadow);
     f("top_down_first_deg", top_down_first_deg);
     f("top_down_first_scope", top_down_first_scope);
-    f("fill_below_target", fill_below_target);
-    f("min_points_between_pads", min_points_between_pads);
   }
   static std::vector<std::string> keys();
 
