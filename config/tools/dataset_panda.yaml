@@ -9,7 +9,7 @@ objects:
   seed: 0
   val_fraction: 0.1         # split by a hash of the name
   test_fraction: 0.1
-  counts:                   # 260 objects → ≈ 208 train, 26 val, 26 test
+  counts:                   # 364 objects: 260 primitives + 104 household-like
     box: 25
     cylinder: 24
     sphere: 13
@@ -24,6 +24,13 @@ objects:
     convex_blob: 26
     l_shape: 14
     t_shape: 15
+    curved_tube: 16          # household-like families (object_library.h): banana, fruit
+    flat_plate: 16           # knives, spatulas, scissors, lids (wider than the opening), tags
+    handled: 16              # hammers, saucepans, drills: one surface, handle stitched in
+    large_box: 12            # two sides wider than the opening; 40 % with none inside it
+    wide_can: 12             # 1.25-1.75 openings across: held by the rim wall or not at all
+    flat_bottle: 16          # mustard / detergent: rounded-rectangle body, neck, cap
+    bumpy_blob: 16           # non-convex fruit and potatoes
 # Name (panda, widowx) or {urdf: path relative to the package}.
 gripper: panda
 sampling:

@@ -9,7 +9,7 @@ objects:
   seed: 50000
   val_fraction: 0.1
   test_fraction: 0.1
-  counts:                      # 130 objects
+  counts:                      # 182 objects: 130 primitives, 52 household-like
     box: 13
     cylinder: 13
     sphere: 7
@@ -23,6 +23,13 @@ objects:
     convex_blob: 13
     l_shape: 6
     t_shape: 7
+    curved_tube: 8           # household-like families (object_library.h)
+    flat_plate: 8
+    handled: 8
+    large_box: 6
+    wide_can: 6
+    flat_bottle: 8
+    bumpy_blob: 8
 # Name (panda, widowx) or {urdf: path relative to the package}.
 gripper: widowx
 sampling:

@@ -18,7 +18,7 @@ objects:
   seed: 0                   # object k of a family gets seed + k, named <family>_<seed %05d>
   val_fraction: 0.1         # split by a hash of the name: adding objects never moves one
   test_fraction: 0.1
-  counts:                   # 240 objects
+  counts:                   # 344 objects: 240 primitives, 104 household-like
     box: 24
     cylinder: 24
     sphere: 12
@@ -32,3 +32,10 @@ objects:
     convex_blob: 24
     l_shape: 12
     t_shape: 12
+    curved_tube: 16          # household-like families (object_library.h): banana, fruit
+    flat_plate: 16           # knives, spatulas, scissors, lids (wider than the opening), tags
+    handled: 16              # hammers, saucepans, drills: one surface, handle stitched in
+    large_box: 12            # two sides wider than the opening; 40 % with none inside it
+    wide_can: 12             # 1.25-1.75 openings across: held by the rim wall or not at all
+    flat_bottle: 16          # mustard / detergent: rounded-rectangle body, neck, cap
+    bumpy_blob: 16           # non-convex fruit and potatoes

@@ -16,7 +16,7 @@ objects:
   seed: 50000               # distinct names from the Panda library
   val_fraction: 0.1
   test_fraction: 0.1
-  counts:                   # 120 objects
+  counts:                   # 172 objects: 120 primitives, 52 household-like
     box: 12
     cylinder: 12
     sphere: 6
@@ -30,3 +30,10 @@ objects:
     convex_blob: 12
     l_shape: 6
     t_shape: 6
+    curved_tube: 8           # household-like families (object_library.h)
+    flat_plate: 8
+    handled: 8
+    large_box: 6
+    wide_can: 6
+    flat_bottle: 8
+    bumpy_blob: 8

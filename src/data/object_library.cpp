@@ -593,10 +593,549 @@ Mesh buildTShape(const Params& p) {
       xs, zs, [&](double x, double z) { return z < tb || (x > x0 && x < x0 + ts); }, depth, ny);
 }
 
+// ---- household-like families --------------------------------------------------------------------
+// Shapes the primitives above miss and scanned household objects have (YCB: banana, mustard
+// bottle, scissors, soup can, hammer, drill): bent, flat, handled, too big for the opening,
+// squeezed bottles and bumpy fruit. Sizes are the real objects' where the config allows them,
+// scaled down as a whole where max_extent does not. Some are deliberately wider than the
+// opening in every direction but one, or all: large_box, wide_can, lids among the plates, pans
+// and hammers (held by the handle only); the model has to learn where nothing holds.
+
+/// Uniform scale that brings a realistic size down to what the config allows (never up).
+double fitScale(double size, const Limits& lim) { return std::min(1.0, lim.cap * 0.97 / size); }
+
+// Banana, cucumber, bent pipe: a round tube swept along a circular arc lying on the table,
+// thickest in the middle and closing at both ends, optionally with five shallow ridges (a
+// banana's cross-section). The hull's narrowest width is at most the arc's sagitta plus the
+// thickness, kept inside the opening by flattening the bend.
+Params sampleCurvedTube(Rng& rng, const Limits& lim) {
+  const double d = sampleWidth(rng, lim, 0.025, 0.045);
+  const double length = std::min(std::max(rng.uniform(0.10, 0.20), 3.0 * d), 0.97 * lim.cap);
+  double bend = rng.uniform(0.4, 1.4);
+  const double ridges = rng.chance(0.5) ? rng.uniform(0.03, 0.08) : 0.0;
+  const double ridge = clampTo(ridges, 0.0, 0.95 * lim.max_width / d - 1.0);
+  auto sagitta = [&](double t) { return length / t * (1.0 - std::cos(0.5 * t)); };
+  while (bend > 0.02 && sagitta(bend) + d * (1.0 + ridge) > 0.97 * lim.max_width) bend *= 0.9;
+  return {{"thickness", d},
+          {"length", length},
+          {"bend", bend},
+          {"ridge", ridge},
+          {"taper", rng.uniform(0.3, 0.55)}};
+}
+Mesh buildCurvedTube(const Params& p) {
+  const double length = p.at("length"), theta = p.at("bend"), r = 0.5 * p.at("thickness");
+  const double ridge = p.at("ridge"), taper = p.at("taper");
+  const double rho = length / theta;
+  constexpr int kRings = 28, kColumns = 24;
+  // Rings crowd towards the ends, where the radius changes fastest.
+  auto at = [&](int i) { return 0.5 * (1.0 - std::cos(kPi * i / (kRings + 1))); };
+  auto centre = [&](double u) {
+    const double phi = theta * (u - 0.5);
+    return Vector3d(rho * std::sin(phi), -rho * std::cos(phi), 0.0);
+  };
+  MeshBuilder builder;
+  geometry::ringStack(builder, kRings, kColumns, centre(0.0), centre(1.0), [&](int i, int j) {
+    const double u = at(i + 1), phi = theta * (u - 0.5);
+    // (n, b, t) right-handed with t along the arc: columns run counter-clockwise about t.
+    const Vector3d n(-std::sin(phi), std::cos(phi), 0.0), b = Vector3d::UnitZ();
+    const Vector2d c = unitCircle(j, kColumns);
+    const double ridged = 1.0 + ridge * 0.5 * (1.0 + unitCircle(5 * j, kColumns).x());
+    const double radius = r * std::pow(4.0 * u * (1.0 - u), taper) * ridged;
+    return Vector3d(centre(u) + radius * (c.x() * n + c.y() * b));
+  });
+  return builder.build();
+}
+
+// Flat things lying on the table, 5-20 mm thick: knives and spatulas (handle + blade), scissors
+// (two rings and a blade: two holes), lids (a disc with a tab, wider than the opening) and
+// openers or tags (a rounded plate with one or two holes). The outline is a union of discs,
+// capsules and rounded rectangles less round holes, traced by marching squares and extruded.
+struct PlateShape {
+  struct Round {
+    double x, y, r;
+  };
+  struct Capsule {
+    double ax, ay, bx, by, r;
+  };
+  struct RoundBox {
+    double x, y, hx, hy, r;
+  };
+  std::vector<Round> discs, holes;
+  std::vector<Capsule> capsules;
+  std::vector<RoundBox> boxes;
+  double feature = 1.0;  ///< thinnest part (wall round a hole, blade, handle), m
+
+  double operator()(double x, double y) const {
+    double f = 1e9;
+    for (const Round& c : discs) f = std::min(f, std::hypot(x - c.x, y - c.y) - c.r);
+    for (const Capsule& c : capsules) {
+      const Vector2d a(c.ax, c.ay), ab = Vector2d(c.bx, c.by) - a, q = Vector2d(x, y) - a;
+      const double t = clampTo(q.dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+      f = std::min(f, (q - t * ab).norm() - c.r);
+    }
+    for (const RoundBox& b : boxes) {
+      const double qx = std::abs(x - b.x) - (b.hx - b.r), qy = std::abs(y - b.y) - (b.hy - b.r);
+      f = std::min(f, std::hypot(std::max(qx, 0.0), std::max(qy, 0.0)) +
+                          std::min(std::max(qx, qy), 0.0) - b.r);
+    }
+    for (const Round& h : holes) f = std::max(f, h.r - std::hypot(x - h.x, y - h.y));
+    return f;
+  }
+  /// Points on every solid's outline: their hull is the plate's (holes do not change it).
+  std::vector<Vector3d> outlinePoints() const {
+    std::vector<Vector3d> out;
+    auto circle = [&](double x, double y, double r) {
+      for (int k = 0; k < 64; ++k) {
+        const Vector2d u = unitCircle(k, 64);
+        out.emplace_back(x + r * u.x(), y + r * u.y(), 0.0);
+      }
+    };
+    for (const Round& c : discs) circle(c.x, c.y, c.r);
+    for (const Capsule& c : capsules) {
+      circle(c.ax, c.ay, c.r);
+      circle(c.bx, c.by, c.r);
+    }
+    for (const RoundBox& b : boxes) {
+      for (int sx = -1; sx <= 1; sx += 2) {
+        for (int sy = -1; sy <= 1; sy += 2)
+          circle(b.x + sx * (b.hx - b.r), b.y + sy * (b.hy - b.r), b.r);
+      }
+    }
+    return out;
+  }
+};
+
+PlateShape plateShape(const Params& p) {
+  const int kind = static_cast<int>(p.at("kind"));
+  const double s = p.at("scale");
+  PlateShape shape;
+  if (kind == 0) {  // knife / spatula
+    const double hl = p.at("handle_length"), hw = p.at("handle_width");
+    const double bl = p.at("blade_length"), bw = p.at("blade_width");
+    shape.capsules.push_back({0.0, 0.0, s * hl, 0.0, 0.5 * s * hw});
+    shape.boxes.push_back({s * (hl + 0.5 * bl), 0.0, 0.5 * s * bl, 0.5 * s * bw,
+                           p.at("corner") * 0.5 * s * std::min(bl, bw)});
+    shape.feature = s * std::min(hw, bw);
+  } else if (kind == 1) {  // scissors
+    const double ro = p.at("ring_radius"), ri = p.at("hole_radius");
+    const double bl = p.at("blade_length"), bw = p.at("blade_width");
+    for (int side = -1; side <= 1; side += 2) {
+      shape.discs.push_back({0.0, side * 0.95 * s * ro, s * ro});
+      shape.holes.push_back({0.0, side * 0.95 * s * ro, s * ri});
+    }
+    shape.discs.push_back({s * 1.2 * ro, 0.0, 0.7 * s * bw});  // the pivot
+    shape.capsules.push_back({s * 0.6 * ro, 0.0, s * (1.2 * ro + bl), 0.0, 0.5 * s * bw});
+    shape.feature = s * std::min(ro - ri, bw);
+  } else if (kind == 2) {  // lid with a tab
+    const double rl = p.at("lid_radius"), tl = p.at("tab_length"), tw = p.at("tab_width");
+    shape.discs.push_back({0.0, 0.0, s * rl});
+    shape.capsules.push_back({0.0, 0.0, s * (rl + tl), 0.0, 0.5 * s * tw});
+    shape.feature = s * tw;
+  } else {  // opener / tag: rounded plate, holes along its axis near one end
+    const double l = p.at("plate_length"), w = p.at("plate_width"), rh = p.at("hole_radius");
+    shape.boxes.push_back({0.0, 0.0, 0.5 * s * l, 0.5 * s * w, p.at("corner") * 0.5 * s * w});
+    const int holes = static_cast<int>(p.at("holes"));
+    for (int k = 0; k < holes; ++k)
+      shape.holes.push_back({s * (0.5 * l - 0.5 * w - 2.6 * rh * k), 0.0, s * rh});
+    shape.feature = s * std::min(0.5 * w - rh, 0.6 * rh);
+  }
+  return shape;
+}
+
+Params samplePlate(Rng& rng, const Limits& lim) {
+  const int kind = static_cast<int>(std::floor(rng.uniform(0.0, 4.0)));
+  Params p{{"kind", kind}, {"thickness", rng.uniform(0.005, 0.02)}, {"scale", 1.0}};
+  if (kind == 0) {
+    const bool spatula = rng.chance(0.5);
+    p["handle_length"] = rng.uniform(0.08, 0.11);
+    p["handle_width"] = rng.uniform(0.015, 0.025);
+    p["blade_length"] = spatula ? rng.uniform(0.05, 0.08) : rng.uniform(0.07, 0.10);
+    p["blade_width"] = spatula ? rng.uniform(0.045, 0.075) : rng.uniform(0.015, 0.03);
+    p["corner"] = rng.uniform(0.2, 0.9);
+    p["holes"] = 0;
+  } else if (kind == 1) {
+    p["ring_radius"] = rng.uniform(0.013, 0.018);
+    p["hole_radius"] = p["ring_radius"] * rng.uniform(0.5, 0.62);
+    p["blade_length"] = rng.uniform(0.06, 0.10);
+    p["blade_width"] = rng.uniform(0.012, 0.02);
+    p["holes"] = 2;
+  } else if (kind == 2) {
+    // Wider than the opening: held, if at all, across its thickness at the rim.
+    p["lid_radius"] = 0.5 * rng.uniform(1.2, 1.7) * lim.max_width;
+    p["tab_length"] = rng.uniform(0.01, 0.02);
+    p["tab_width"] = rng.uniform(0.012, 0.02);
+    p["holes"] = 0;
+  } else {
+    p["plate_length"] = rng.uniform(0.08, 0.14);
+    p["plate_width"] = rng.uniform(0.03, 0.06);
+    p["hole_radius"] = p["plate_width"] * rng.uniform(0.12, 0.22);
+    p["corner"] = rng.uniform(0.3, 1.0);
+    p["holes"] = rng.chance(0.5) ? 2 : 1;
+  }
+  p["thickness"] = std::min(p["thickness"], 0.25 * lim.cap);
+  // Scale: into the opening where the kind is meant to fit (all but lids), then into max_extent.
+  const PlateShape shape = plateShape(p);
+  const std::vector<Vector3d> outline = shape.outlinePoints();
+  Eigen::Matrix3Xd points(3, static_cast<Eigen::Index>(outline.size()));
+  for (std::size_t k = 0; k < outline.size(); ++k)
+    points.col(static_cast<Eigen::Index>(k)) = outline[k];
+  const double width = geometry::minHorizontalWidth(points);
+  const Eigen::Vector3d size = points.rowwise().maxCoeff() - points.rowwise().minCoeff();
+  double s = 1.0;
+  if (kind != 2 && width > 0.98 * lim.max_width) s = 0.98 * lim.max_width / width;
+  if (kind != 2 && width < 1.05 * lim.min_width) s = 1.05 * lim.min_width / width;
+  p["scale"] = std::min(s, 0.97 * lim.cap / size.maxCoeff());
+  return p;
+}
+Mesh buildPlate(const Params& p) {
+  const PlateShape shape = plateShape(p);
+  const std::vector<Vector3d> outline = shape.outlinePoints();
+  Eigen::AlignedBox3d box;
+  for (const Vector3d& v : outline) box.extend(v);
+  // Cells: about 700 over the bounding box (the triangle budget), at least 2.2 across the
+  // thinnest part (so walls round holes and blades stay one connected piece).
+  const Vector3d size = box.sizes();
+  double cell = std::min(std::sqrt(size.x() * size.y() / 700.0), shape.feature / 2.2);
+  for (int attempt = 0;; ++attempt) {
+    const double m = 2.0 * cell;
+    Mesh mesh =
+        geometry::extrudeRegion(shape, box.min().x() - m, box.min().y() - m, box.max().x() + m,
+                                box.max().y() + m, cell, p.at("thickness"));
+    if (mesh.numTriangles() <= static_cast<std::size_t>(kMaxTriangles) || attempt == 4) return mesh;
+    cell *= 1.2;
+  }
+}
+
+// Handled objects, each one closed surface: a body of revolution with a tube stitched into an
+// opening left in its side (the mug's construction with one end), so the union is exact with
+// no overlapping parts. Hammer and mallet (head + handle, lying, tilted onto the handle's end),
+// saucepan or cup with a side handle (wider than the opening: held by the handle or the rim),
+// drill or glue gun (barrel + grip standing on a foot).
+struct HandlePlan {
+  Profile profile;
+  int opening_row = 0;  ///< first profile row of the opening
+};
+constexpr int kHandleRows = 6, kHandleSegments = 32;
+
+// Profile rows kHandleRows + 1 evenly over z in [zc − hv, zc + hv] at radius r.
+void appendOpening(HandlePlan& plan, double r, double zc, double hv) {
+  geometry::appendLine(plan.profile, {r, zc - hv}, kStep);
+  plan.opening_row = static_cast<int>(plan.profile.size()) - 1;
+  for (int k = 1; k <= kHandleRows; ++k)
+    plan.profile.push_back({r, zc - hv + 2.0 * hv * k / kHandleRows});
+}
+
+/// Columns of the opening (even) and the tube radius it can take on a body of radius R.
+std::pair<int, double> handleOpening(double R, double r) {
+  const double half_angle = std::asin(std::min(0.95, 1.12 * r / R));
+  const int cols = 2 * static_cast<int>(clampTo(
+                           std::round(half_angle / (2.0 * kPi / kHandleSegments)), 1.0, 6.0));
+  return {cols, std::min(r, 0.88 * R * std::sin(cols * kPi / kHandleSegments))};
+}
+
+Params sampleHandled(Rng& rng, const Limits& lim) {
+  const int kind = static_cast<int>(std::floor(rng.uniform(0.0, 3.0)));
+  Params p{{"kind", kind}};
+  double s = 1.0;
+  if (kind == 0) {  // hammer
+    p["body_radius"] = rng.uniform(0.012, 0.018);
+    p["body_length"] = rng.uniform(0.08, 0.12);
+    p["handle_radius"] = std::min(rng.uniform(0.009, 0.013), 0.8 * p["body_radius"]);
+    p["handle_length"] = rng.uniform(0.13, 0.18);
+    p["handle_taper"] = rng.uniform(0.85, 1.0);
+    s = fitScale(std::max(p["handle_length"] + 2.0 * p["body_radius"] + 0.003, p["body_length"]),
+                 lim);
+  } else if (kind == 1) {  // saucepan / cup with a side handle
+    p["body_radius"] = 0.5 * rng.uniform(1.0, 1.5) * lim.max_width;
+    p["handle_radius"] = rng.uniform(0.007, 0.011);
+    p["handle_length"] = rng.uniform(0.07, 0.11);
+    const double hv = 1.12 * p["handle_radius"];
+    p["body_height"] =
+        std::max(2.0 * p["body_radius"] * rng.uniform(0.5, 0.9), (2.0 * hv + 0.014) / 0.85);
+    p["wall"] = rng.uniform(0.003, 0.004);
+    p["handle_taper"] = rng.uniform(0.8, 1.0);
+    s = fitScale(std::max(2.0 * p["body_radius"] + p["handle_length"] + 0.003, p["body_height"]),
+                 lim);
+  } else {  // drill
+    p["body_radius"] = rng.uniform(0.02, 0.028);
+    p["body_length"] = rng.uniform(0.12, 0.18);
+    p["handle_radius"] = std::min(rng.uniform(0.014, 0.018), 0.8 * p["body_radius"]);
+    p["handle_length"] = rng.uniform(0.08, 0.12);
+    p["grip_position"] = rng.uniform(0.35, 0.45);
+    p["foot_radius"] = rng.uniform(0.025, 0.035);
+    s = fitScale(std::max(p["body_length"], 2.0 * p["body_radius"] + p["handle_length"] + 0.003),
+                 lim);
+  }
+  for (auto& [key, value] : p) {
+    if (key != "kind" && key != "handle_taper" && key != "grip_position") value *= s;
+  }
+  return p;
+}
+
+Mesh buildHandled(const Params& p) {
+  const int kind = static_cast<int>(p.at("kind"));
+  const double R = p.at("body_radius"), L = p.at("handle_length");
+  const auto [cols, r] = handleOpening(R, p.at("handle_radius"));
+  const double hv = 1.12 * r, c = 0.15 * std::min(R, 0.02);
+  HandlePlan plan;
+  plan.profile = {{0.0, 0.0}};
+  if (kind == 0) {
+    const double h = p.at("body_length");
+    geometry::appendLine(plan.profile, {R - c, 0.0}, kStep);
+    plan.profile.push_back({R, c});
+    appendOpening(plan, R, 0.5 * h, hv);
+    geometry::appendLine(plan.profile, {R, h - c}, kStep);
+    plan.profile.push_back({R - c, h});
+    geometry::appendLine(plan.profile, {0.0, h}, kStep);
+  } else if (kind == 1) {
+    const double h = p.at("body_height"), t = p.at("wall");
+    geometry::appendLine(plan.profile, {R - c, 0.0}, kStep);
+    plan.profile.push_back({R, c});
+    appendOpening(plan, R, h - hv - std::max(0.006, 0.15 * h), hv);
+    geometry::appendLine(plan.profile, {R, h}, kStep);
+    plan.profile.push_back({R - t, h});
+    geometry::appendLine(plan.profile, {R - t, t}, kStep);
+    geometry::appendLine(plan.profile, {0.0, t}, kStep);
+  } else {
+    const double h = p.at("body_length"), nose = 0.25 * h;
+    geometry::appendLine(plan.profile, {R - c, 0.0}, kStep);
+    plan.profile.push_back({R, c});
+    appendOpening(plan, R, p.at("grip_position") * h, hv);
+    geometry::appendLine(plan.profile, {R, h - nose}, kStep);
+    for (int k = 1; k <= 6; ++k) {  // tapering to the chuck
+      const double u = k / 6.0;
+      plan.profile.push_back(
+          {R * (1.0 - 0.55 * (1.0 - std::cos(0.5 * kPi * u))), h - nose * (1.0 - u)});
+    }
+    geometry::appendLine(plan.profile, {0.0, h}, kStep);
+  }
+  // The opening faces +y (column kHandleSegments / 4 sits at a quarter turn).
+  const int j0 = kHandleSegments / 4 - cols / 2, j1 = j0 + cols, i0 = plan.opening_row;
+  const double zc = plan.profile[static_cast<std::size_t>(i0)].y() + hv;
+  MeshBuilder builder;
+  const auto grid = geometry::revolve(
+      builder, plan.profile, kHandleSegments, false,
+      [&](int i, int j) { return i >= i0 && i < i0 + kHandleRows && j >= j0 && j < j1; });
+  std::vector<geometry::TubeRing> rings;
+  const double start = R + 0.003;
+  Vector3d end;
+  if (kind == 2) {  // straight grip flaring into a flat foot
+    const double foot = p.at("foot_radius"), flare = std::min(0.025, 0.3 * L);
+    const int n = std::max(1, static_cast<int>(std::ceil((L - flare) / kStep)));
+    for (int k = 0; k <= n; ++k) rings.push_back({{0.0, start + (L - flare) * k / n, zc}, r});
+    for (int k = 1; k <= 3; ++k) {
+      const double u = k / 3.0;
+      rings.push_back(
+          {{0.0, start + L - flare * (1.0 - u), zc}, r + (foot - r) * std::sin(0.5 * kPi * u)});
+    }
+    end = rings.back().centre;
+  } else {  // tapering handle with a rounded end
+    const double r_end = r * p.at("handle_taper"), straight = L - r_end;
+    const int n = std::max(1, static_cast<int>(std::ceil(straight / kStep)));
+    for (int k = 0; k <= n; ++k) {
+      const double u = static_cast<double>(k) / n;
+      rings.push_back({{0.0, start + straight * u, zc}, r + (r_end - r) * u});
+    }
+    for (int k = 1; k <= 3; ++k) {
+      const double b = 0.5 * kPi * k / 4.0;
+      rings.push_back({{0.0, start + straight + r_end * std::sin(b), zc}, r_end * std::cos(b)});
+    }
+    end = Vector3d(0.0, start + L, zc);
+  }
+  geometry::stitchTube(builder, geometry::gridOpening(grid, i0, i0 + kHandleRows, j0, j1),
+                       Vector3d::UnitX(), Vector3d::UnitZ(), rings, end);
+  Mesh mesh = builder.build();
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  if (kind == 0) {
+    // Head along y, handle along x, lying; then turned about the head's axis until the
+    // handle's end touches the table too (it rests on both, as a real hammer does).
+    pose.linear() << 0, 1, 0, 0, 0, 1, 1, 0, 0;
+    const double reach = start + L, r_end = r * p.at("handle_taper");
+    const double tilt =
+        std::asin(std::min(1.0, R / std::hypot(reach, r_end))) - std::atan2(r_end, reach);
+    Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
+    turn.linear() = Eigen::AngleAxisd(tilt, Vector3d::UnitY()).toRotationMatrix();
+    Eigen::Isometry3d centre = Eigen::Isometry3d::Identity();
+    centre.translation() = Vector3d(0.0, 0.0, -zc);  // head axis through the origin
+    pose = turn * pose * centre;
+  } else if (kind == 2) {
+    pose.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;  // barrel along x, grip down onto its foot
+  }
+  return mesh.transformed(pose);
+}
+
+// Boxes bigger than the opening in two dimensions (cereal, tea, shoe and tissue boxes), upright
+// or lying flat: a third can still be taken across their one small side (upright: from above;
+// lying: only from the side, just above the table), the others not at all.
+Params sampleLargeBox(Rng& rng, const Limits& lim) {
+  const double m = lim.max_width;
+  const bool graspable = rng.chance(0.6);
+  const double d = graspable ? sampleWidth(rng, lim, 0.03, 0.07)
+                             : std::min(m * rng.uniform(1.15, 1.6), 0.6 * lim.cap);
+  const double w = std::min(std::max(d, m * 1.25) * rng.uniform(1.0, 1.8), lim.cap);
+  const double h = rng.uniform(std::min(w, lim.cap), lim.cap);
+  const bool lying = rng.chance(0.4);
+  return {{"size_x", lying ? w : d},
+          {"size_y", lying ? h : w},
+          {"size_z", lying ? d : h},
+          {"lying", lying ? 1.0 : 0.0},
+          {"graspable", graspable ? 1.0 : 0.0}};
+}
+Mesh buildLargeBox(const Params& p) {
+  const Vector3d size(p.at("size_x"), p.at("size_y"), p.at("size_z"));
+  const int n = static_cast<int>(clampTo(std::ceil(size.maxCoeff() / 0.025), 5, 8));
+  return core::makeBox(0.5 * size, n);
+}
+
+// Cans, tins, pots and buckets wider than the opening (9-12 cm across for the Panda): closed
+// ones with the lid's raised rim, open ones with a 2-4 mm wall, held only across that wall.
+Params sampleWideCan(Rng& rng, const Limits& lim) {
+  const double w = std::min(rng.uniform(1.25, 1.75) * lim.max_width, 0.95 * lim.cap);
+  const bool open = rng.chance(0.35);
+  return {{"radius", 0.5 * w},
+          {"height", clampTo(w * rng.uniform(0.35, 1.3), 0.03, lim.cap)},
+          {"open", open ? 1.0 : 0.0},
+          {"wall", rng.uniform(0.002, 0.004)},
+          {"rim_width", rng.uniform(0.002, 0.003)},
+          {"rim_depth", rng.uniform(0.002, 0.004)}};
+}
+Mesh buildWideCan(const Params& p) {
+  const double R = p.at("radius"), H = p.at("height"), c = 0.003;
+  // Coarser than kStep on big ones: at most ~7 rows per wall keeps them under 4000 triangles.
+  const double step = std::max(kStep, std::max(R, H) / 7.0);
+  Profile profile{{0.0, 0.0}};
+  geometry::appendLine(profile, {R - c, 0.0}, step);
+  profile.push_back({R, c});
+  geometry::appendLine(profile, {R, H}, step);
+  if (p.at("open") > 0.5) {
+    const double t = p.at("wall");
+    profile.push_back({R - t, H});
+    geometry::appendLine(profile, {R - t, t}, step);
+    geometry::appendLine(profile, {0.0, t}, step);
+  } else {
+    const double rw = p.at("rim_width"), rd = p.at("rim_depth");
+    profile.push_back({R - rw, H});
+    profile.push_back({R - rw, H - rd});
+    geometry::appendLine(profile, {0.0, H - rd}, step);
+  }
+  MeshBuilder builder;
+  geometry::revolve(builder, profile, 64, false);
+  return builder.build();
+}
+
+// Squeeze bottles (mustard, ketchup, detergent, shampoo): a rounded-rectangle body, narrow
+// across y (the graspable width) and 1.3-2.1 times as long across x, maybe waisted, a shoulder
+// blending it into a round neck, and a screw cap or a nozzle.
+Params sampleFlatBottle(Rng& rng, const Limits& lim) {
+  const double b = 0.5 * sampleWidth(rng, lim, 0.04, 0.07);
+  const double height = clampTo(2.0 * b * rng.uniform(2.2, 3.8), 0.06, lim.cap);
+  const double neck = b * rng.uniform(0.25, 0.4);
+  return {{"half_width", b},
+          {"half_length", std::min(b * rng.uniform(1.3, 2.1), 0.48 * lim.cap)},
+          {"squareness", rng.uniform(2.5, 5.0)},
+          {"waist", rng.chance(0.5) ? rng.uniform(0.02, 0.06) : 0.0},
+          {"height", height},
+          {"shoulder_height", height * rng.uniform(0.12, 0.2)},
+          {"neck_radius", neck},
+          {"neck_height", height * rng.uniform(0.04, 0.07)},
+          {"cap_radius", std::min(neck + rng.uniform(0.001, 0.004), 0.8 * b)},
+          {"cap_height", height * rng.uniform(0.06, 0.1)},
+          {"nozzle", rng.chance(0.5) ? 1.0 : 0.0}};
+}
+Mesh buildFlatBottle(const Params& p) {
+  const double b = p.at("half_width"), a = p.at("half_length"), n = p.at("squareness");
+  const double H = p.at("height"), hs = p.at("shoulder_height"), hn = p.at("neck_height");
+  const double rn = p.at("neck_radius"), rc = p.at("cap_radius"), hc = p.at("cap_height");
+  const double waist = p.at("waist"), chamfer = std::min(0.003, 0.1 * b);
+  const double body = H - hc - hn - hs;
+  struct Row {
+    double z, a, b, n;
+  };
+  std::vector<Row> rows{{0.0, a - chamfer, b - chamfer, n}, {chamfer, a, b, n}};
+  const int body_rows = std::max(2, static_cast<int>(std::ceil((body - chamfer) / kStep)));
+  for (int k = 1; k <= body_rows; ++k) {
+    const double u = static_cast<double>(k) / body_rows;
+    const double squeeze = 1.0 - waist * std::sin(kPi * u);
+    rows.push_back({chamfer + (body - chamfer) * u, a * squeeze, b * squeeze, n});
+  }
+  for (int k = 1; k <= 8; ++k) {
+    const double u = 0.5 * (1.0 - std::cos(kPi * k / 8.0));
+    rows.push_back({body + hs * k / 8.0, a + (rn - a) * u, b + (rn - b) * u, n + (2.0 - n) * u});
+  }
+  rows.push_back({H - hc, rn, rn, 2.0});
+  rows.push_back({H - hc, rc, rc, 2.0});
+  const bool nozzle = p.at("nozzle") > 0.5;
+  for (int k = 1; k <= 3; ++k) {
+    const double u = k / 3.0;
+    const double r = nozzle && u > 0.34 ? rc * (1.0 - 0.55 * (u - 0.34) / 0.66) : rc;
+    rows.push_back({H - hc + hc * u, r, r, 2.0});
+  }
+  constexpr int kColumns = 40;
+  MeshBuilder builder;
+  geometry::ringStack(builder, static_cast<int>(rows.size()), kColumns, Vector3d::Zero(),
+                      Vector3d(0.0, 0.0, H), [&](int i, int j) {
+                        const Row& row = rows[static_cast<std::size_t>(i)];
+                        const Vector2d u = unitCircle(j, kColumns);
+                        return Vector3d(row.a * signedPow(u.x(), 2.0 / row.n),
+                                        row.b * signedPow(u.y(), 2.0 / row.n), row.z);
+                      });
+  return builder.build();
+}
+
+// Fruit, potatoes, stones: a sphere whose radius varies by 5-30 % with a few low-frequency
+// waves over the direction (non-convex bumps and dents, still star-shaped about its centre, so
+// one closed surface), stretched to an ellipsoid and to the drawn width and height.
+Params sampleBumpyBlob(Rng& rng, const Limits& lim) {
+  const double w = sampleWidth(rng, lim, 0.035, 0.075);
+  return {{"width", w},
+          {"elongation", std::min(rng.uniform(1.0, 1.5), 0.6 * lim.cap / w)},
+          {"height", clampTo(w * rng.uniform(0.6, 1.1), 0.03, lim.cap)},
+          {"bumpiness", rng.uniform(0.05, 0.3)},
+          {"shape_seed", static_cast<double>(rng.bits53())}};
+}
+Mesh buildBumpyBlob(const Params& p) {
+  Rng rng(static_cast<std::uint64_t>(p.at("shape_seed")));
+  struct Wave {
+    Vector3d dir;
+    double frequency, phase, amplitude;
+  };
+  std::vector<Wave> waves(5);
+  double total = 0.0;
+  for (Wave& w : waves) {
+    const double z = rng.uniform(-1.0, 1.0), phi = rng.uniform(0.0, 2.0 * kPi);
+    const double s = std::sqrt(1.0 - z * z);
+    w = {Vector3d(s * std::cos(phi), s * std::sin(phi), z), rng.uniform(1.5, 3.0),
+         rng.uniform(0.0, 2.0 * kPi), rng.uniform(0.2, 1.0)};
+    total += w.amplitude;
+  }
+  const double bump = p.at("bumpiness") / total, elong = p.at("elongation");
+  constexpr int kRows = 25, kColumns = 40;  // odd rows: exact poles and an equator row
+  MeshBuilder builder;
+  geometry::latLongSurface(builder, kRows, kColumns, [&](int i, int j) {
+    const Vector2d eta = unitCircle(i - (kRows - 1) / 2, 4 * (kRows - 1) / 2);
+    const Vector2d omega = unitCircle(j, kColumns);
+    const Vector3d d(eta.x() * omega.x(), eta.x() * omega.y(), eta.y());
+    double r = 1.0;
+    for (const Wave& w : waves)
+      r += bump * w.amplitude * std::sin(w.frequency * w.dir.dot(d) + w.phase);
+    return Vector3d(r * d.x(), r * elong * d.y(), r * d.z());
+  });
+  const Mesh unit = builder.build();
+  const double scale_xy = p.at("width") / geometry::minHorizontalWidth(unit.vertices());
+  const Eigen::AlignedBox3d box = unit.boundingBox();
+  const double scale_z = p.at("height") / (box.max().z() - box.min().z());
+  Eigen::Isometry3d stretch = Eigen::Isometry3d::Identity();
+  stretch.linear() = Vector3d(scale_xy, scale_xy, scale_z).asDiagonal();
+  return unit.transformed(stretch);
+}
+
 struct Family {
   const char* name;
   Params (*sample)(Rng&, const Limits&);
   Mesh (*build)(const Params&);
+  /// The hull's narrowest width may exceed max_graspable_width (up to max_extent): objects held
+  /// only by a part (a handle, a rim, an edge) or not at all.
+  bool may_exceed_opening = false;
 };
 
 const std::vector<Family>& familyTable() {
@@ -614,6 +1153,13 @@ const std::vector<Family>& familyTable() {
       {"convex_blob", sampleConvexBlob, buildConvexBlob},
       {"l_shape", sampleLShape, buildLShape},
       {"t_shape", sampleTShape, buildTShape},
+      {"curved_tube", sampleCurvedTube, buildCurvedTube},
+      {"flat_plate", samplePlate, buildPlate, true},
+      {"handled", sampleHandled, buildHandled, true},
+      {"large_box", sampleLargeBox, buildLargeBox, true},
+      {"wide_can", sampleWideCan, buildWideCan, true},
+      {"flat_bottle", sampleFlatBottle, buildFlatBottle},
+      {"bumpy_blob", sampleBumpyBlob, buildBumpyBlob},
   };
   return table;
 }
@@ -729,7 +1275,8 @@ ObjectLibraryConfig parseConfig(YamlMap root) {
   return c;
 }
 
-void verifyMesh(const Mesh& mesh, const ObjectDescriptor& object, const ObjectLibraryConfig& c) {
+void verifyMesh(const Mesh& mesh, const ObjectDescriptor& object, const ObjectLibraryConfig& c,
+                bool may_exceed_opening) {
   auto fail = [&](const std::string& what) {
     throw ObjectLibraryError("object library: " + object.name + " fails its own check: " + what);
   };
@@ -741,7 +1288,8 @@ void verifyMesh(const Mesh& mesh, const ObjectDescriptor& object, const ObjectLi
   const Vector3d size = mesh.boundingBox().sizes();
   if (size.maxCoeff() > c.max_extent) fail("extent " + str(size.maxCoeff()) + " m");
   const double w = graspableWidth(mesh);
-  if (w < c.min_graspable_width || w > c.max_graspable_width) {
+  if (may_exceed_opening ? w > c.max_extent
+                         : (w < c.min_graspable_width || w > c.max_graspable_width)) {
     fail("graspable width " + str(w) + " m");
   }
 }
@@ -756,6 +1304,8 @@ const std::vector<std::string>& objectFamilies() {
   }();
   return names;
 }
+
+bool familyFitsOpening(const std::string& family) { return !familyOf(family).may_exceed_opening; }
 
 ObjectLibraryConfig ObjectLibraryConfig::fromYamlFile(const std::string& path) {
   return parseConfig(YamlMap::loadFile(path, "object library config"));
@@ -809,7 +1359,7 @@ std::map<std::string, double> objectParameters(const ObjectDescriptor& object,
 core::Mesh buildObjectMesh(const ObjectDescriptor& object, const ObjectLibraryConfig& config) {
   const Family& family = familyOf(object.family);
   const Mesh mesh = geometry::placeOnTable(family.build(objectParameters(object, config)));
-  verifyMesh(mesh, object, config);
+  verifyMesh(mesh, object, config, family.may_exceed_opening);
   return mesh;
 }
 

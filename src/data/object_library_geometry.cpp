@@ -39,6 +39,16 @@ void MeshBuilder::addQuadFacing(int a, int b, int c, int d, const Eigen::Vector3
   }
 }
 
+bool MeshBuilder::hasDirectedEdge(int a, int b) const {
+  for (const auto& t : triangles_) {
+    for (int k = 0; k < 3; ++k) {
+      if (t[static_cast<std::size_t>(k)] == a && t[static_cast<std::size_t>((k + 1) % 3)] == b)
+        return true;
+    }
+  }
+  return false;
+}
+
 core::Mesh MeshBuilder::build() const {
   // Renumber in order of first use so unused vertices vanish and the order is deterministic.
   std::vector<int> remap(vertices_.size(), -1);
@@ -383,6 +393,158 @@ double minHorizontalWidth(const Eigen::Matrix3Xd& vertices) {
     best = std::min(best, hi - lo);
   }
   return best;
+}
+
+void stitchTube(MeshBuilder& builder, std::vector<int> loop, const Eigen::Vector3d& u,
+                const Eigen::Vector3d& v, const std::vector<TubeRing>& rings,
+                const Eigen::Vector3d& end) {
+  if (loop.size() < 3) throw std::logic_error("stitchTube: an opening needs 3 vertices");
+  // connectRings runs the first ring's quads along loop[k] → loop[k + 1]; the surface round
+  // the opening must run the other way.
+  if (builder.hasDirectedEdge(loop[0], loop[1])) std::reverse(loop.begin(), loop.end());
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (int i : loop) centroid += builder.vertex(i);
+  centroid /= static_cast<double>(loop.size());
+  double hu = 0.0, hv = 0.0;
+  for (int i : loop) {
+    hu = std::max(hu, std::abs((builder.vertex(i) - centroid).dot(u)));
+    hv = std::max(hv, std::abs((builder.vertex(i) - centroid).dot(v)));
+  }
+  std::vector<Eigen::Vector2d> dirs;
+  for (int i : loop) {
+    const Eigen::Vector3d d = builder.vertex(i) - centroid;
+    const double a = std::atan2(d.dot(v) / hv, d.dot(u) / hu);
+    dirs.emplace_back(std::cos(a), std::sin(a));
+  }
+  std::vector<std::vector<int>> all{loop};
+  for (const TubeRing& ring : rings) {
+    std::vector<int> next;
+    for (const Eigen::Vector2d& d : dirs) {
+      next.push_back(builder.addVertex(ring.centre + ring.radius * (d.x() * u + d.y() * v)));
+    }
+    all.push_back(next);
+  }
+  connectRings(builder, all);
+  const int tip = builder.addVertex(end);
+  const auto& last = all.back();
+  for (std::size_t k = 0; k < last.size(); ++k) {
+    builder.addTriangle(last[k], last[(k + 1) % last.size()], tip);
+  }
+}
+
+std::vector<int> gridOpening(const std::vector<std::vector<int>>& grid, int i0, int i1, int j0,
+                             int j1) {
+  const int n = static_cast<int>(grid.front().size());
+  auto at = [&](int i, int j) {
+    return grid[static_cast<std::size_t>(i)][static_cast<std::size_t>(((j % n) + n) % n)];
+  };
+  std::vector<int> loop;
+  for (int j = j0; j < j1; ++j) loop.push_back(at(i0, j));
+  for (int i = i0; i < i1; ++i) loop.push_back(at(i, j1));
+  for (int j = j1; j > j0; --j) loop.push_back(at(i1, j));
+  for (int i = i1; i > i0; --i) loop.push_back(at(i, j0));
+  return loop;
+}
+
+core::Mesh extrudeRegion(const std::function<double(double, double)>& f, double x0, double y0,
+                         double x1, double y1, double cell, double thickness) {
+  const int nx = std::max(2, static_cast<int>(std::ceil((x1 - x0) / cell - 1e-9)));
+  const int ny = std::max(2, static_cast<int>(std::ceil((y1 - y0) / cell - 1e-9)));
+  const double hx = (x1 - x0) / nx, hy = (y1 - y0) / ny;
+  auto px = [&](int i) { return x0 + hx * i; };
+  auto py = [&](int j) { return y0 + hy * j; };
+  std::vector<double> value(static_cast<std::size_t>((nx + 1) * (ny + 1)));
+  auto F = [&](int i, int j) -> double& {
+    return value[static_cast<std::size_t>(i * (ny + 1) + j)];
+  };
+  for (int i = 0; i <= nx; ++i) {
+    for (int j = 0; j <= ny; ++j) {
+      F(i, j) = f(px(i), py(j));
+      if ((i == 0 || j == 0 || i == nx || j == ny) && F(i, j) < 0.0) {
+        throw std::logic_error("extrudeRegion: the region reaches the box's border");
+      }
+    }
+  }
+  MeshBuilder builder;
+  // Top and bottom vertex of each inside corner and each sign-changing edge, made once.
+  std::map<std::tuple<int, int, int>, std::pair<int, int>> made;
+  auto pair = [&](const Eigen::Vector2d& p) {
+    return std::make_pair(builder.addVertex({p.x(), p.y(), thickness}),
+                          builder.addVertex({p.x(), p.y(), 0.0}));
+  };
+  auto corner = [&](int i, int j) {
+    const auto key = std::make_tuple(0, i, j);
+    auto it = made.find(key);
+    if (it == made.end()) it = made.emplace(key, pair({px(i), py(j)})).first;
+    return it->second;
+  };
+  // Edge from (i, j) to (i + di, j + dj); kept 2 % away from either end so that no two
+  // vertices coincide when f vanishes at a corner.
+  auto crossing = [&](int i, int j, int di, int dj) {
+    const auto key = std::make_tuple(di ? 1 : 2, i, j);
+    auto it = made.find(key);
+    if (it == made.end()) {
+      const double fa = F(i, j), fb = F(i + di, j + dj);
+      const double t = std::clamp(fa / (fa - fb), 0.02, 0.98);
+      it = made.emplace(key, pair({px(i) + t * hx * di, py(j) + t * hy * dj})).first;
+    }
+    return it->second;
+  };
+  struct Item {
+    std::pair<int, int> v;
+    bool edge;
+  };
+  auto emit = [&](const std::vector<Item>& poly) {
+    for (std::size_t k = 1; k + 1 < poly.size(); ++k) {
+      builder.addTriangle(poly[0].v.first, poly[k].v.first, poly[k + 1].v.first);
+      builder.addTriangle(poly[0].v.second, poly[k + 1].v.second, poly[k].v.second);
+    }
+    for (std::size_t k = 0; k < poly.size(); ++k) {
+      const Item& a = poly[k];
+      const Item& b = poly[(k + 1) % poly.size()];
+      if (a.edge && b.edge) builder.addQuad(a.v.second, b.v.second, b.v.first, a.v.first);
+    }
+  };
+  for (int i = 0; i < nx; ++i) {
+    for (int j = 0; j < ny; ++j) {
+      // Corners and edges counter-clockwise from (i, j).
+      const int ci[4] = {i, i + 1, i + 1, i}, cj[4] = {j, j, j + 1, j + 1};
+      bool in[4];
+      for (int k = 0; k < 4; ++k) in[k] = F(ci[k], cj[k]) < 0.0;
+      std::vector<Item> walk;
+      for (int k = 0; k < 4; ++k) {
+        const int k1 = (k + 1) % 4;
+        if (in[k]) walk.push_back({corner(ci[k], cj[k]), false});
+        if (in[k] != in[k1]) {
+          // Each edge keyed from its lower-left end.
+          const int ai = std::min(ci[k], ci[k1]), aj = std::min(cj[k], cj[k1]);
+          walk.push_back(
+              {crossing(ai, aj, ci[k] != ci[k1] ? 1 : 0, cj[k] != cj[k1] ? 1 : 0), true});
+        }
+      }
+      if (walk.empty()) continue;
+      const bool saddle = in[0] == in[2] && in[1] == in[3] && in[0] != in[1];
+      if (saddle && !(f(px(i) + 0.5 * hx, py(j) + 0.5 * hy) < 0.0)) {
+        // Two separate corners: a triangle each (the walk is edge, corner, edge round each).
+        const std::size_t n = walk.size();
+        for (std::size_t k = 0; k < n; ++k) {
+          if (!walk[k].edge) emit({walk[(k + n - 1) % n], walk[k], walk[(k + 1) % n]});
+        }
+      } else {
+        emit(walk);
+      }
+    }
+  }
+  return builder.build();
+}
+
+void ringStack(MeshBuilder& builder, int rows, int columns, const Eigen::Vector3d& bottom,
+               const Eigen::Vector3d& top, const std::function<Eigen::Vector3d(int, int)>& ring) {
+  latLongSurface(builder, rows + 2, columns, [&](int i, int j) -> Eigen::Vector3d {
+    if (i == 0) return bottom;
+    if (i == rows + 1) return top;
+    return ring(i - 1, j);
+  });
 }
 
 core::Mesh placeOnTable(const core::Mesh& mesh) {

@@ -28,6 +28,8 @@ class MeshBuilder {
   /// Same quad, wound so that its normal points along `outward` (for lattice faces, where the
   /// outside is known but the corner order is awkward to reason about).
   void addQuadFacing(int a, int b, int c, int d, const Eigen::Vector3d& outward);
+  /// Whether some triangle already runs along a → b (in that direction).
+  bool hasDirectedEdge(int a, int b) const;
   core::Mesh build() const;
 
  private:
@@ -69,6 +71,42 @@ void connectRings(MeshBuilder& builder, const std::vector<std::vector<int>>& rin
 core::Mesh extrudeCells(const std::vector<double>& xs, const std::vector<double>& zs,
                         const std::function<bool(double, double)>& inside, double depth,
                         int y_segments);
+
+/// One cross-section of a tube: a circle of `radius` about `centre`, in the plane spanned by
+/// the u and v given to stitchTube.
+struct TubeRing {
+  Eigen::Vector3d centre;
+  double radius;
+};
+
+/// A tube grown out of an opening left in a surface under construction: `loop` is the opening's
+/// boundary (vertex indices, in order round it; either direction), the rings follow it outwards,
+/// each with as many vertices as the loop (vertex k at the angle loop vertex k has about the
+/// loop's centroid in the (u, v) plane, measured in units of the loop's half extents), and a fan
+/// to `end` closes it (flat when `end` is the last ring's centre, rounded when it lies beyond).
+/// The loop runs against the triangles already round it, so the result stays consistently
+/// oriented; it only stays free of self-intersections when the rings stay outside the surface.
+void stitchTube(MeshBuilder& builder, std::vector<int> loop, const Eigen::Vector3d& u,
+                const Eigen::Vector3d& v, const std::vector<TubeRing>& rings,
+                const Eigen::Vector3d& end);
+
+/// Boundary of the block of revolve() quads rows [i0, i1) × columns [j0, j1) left out by its
+/// skip: the vertex indices of `grid` round it, in order.
+std::vector<int> gridOpening(const std::vector<std::vector<int>>& grid, int i0, int i1, int j0,
+                             int j1);
+
+/// Plate: the region f(x, y) < 0 inside `box`, traced by marching squares on cells of size
+/// `cell` (vertices on the cell edges where f changes sign, linearly placed; saddles resolved
+/// by f at the cell centre) and extruded over z in [0, thickness]. Closed and outward by
+/// construction, holes included; f must be positive on the box's border.
+core::Mesh extrudeRegion(const std::function<double(double, double)>& f, double x0, double y0,
+                         double x1, double y1, double cell, double thickness);
+
+/// Closed surface through stacked rings: ring(i, j) for rows i = 0 … rows−1 (bottom to top)
+/// and columns j counter-clockwise about z, between a bottom pole and a top pole. Each ring
+/// must be star-shaped about the z axis and the rows must not go down.
+void ringStack(MeshBuilder& builder, int rows, int columns, const Eigen::Vector3d& bottom,
+               const Eigen::Vector3d& top, const std::function<Eigen::Vector3d(int, int)>& ring);
 
 /// Splits [a, b] into equal steps no longer than max_step and appends the points after a.
 void appendSteps(std::vector<double>& values, double a, double b, double max_step);

@@ -160,10 +160,12 @@ TEST(DatasetConfig, UnknownKeyIsNamed) {
   }
 }
 
-// Every family gives its full quota of candidates, 90 % antipodal of which at most a
-// fifth collide, well inside the attempt budget (no physics: sampling only, ~2 s). Before the
-// sampler's bisector re-cast and the reshaped families, the first cone gave 56 of 200 (all
-// colliding), the first torus 60 and the first capsule 110.
+// Every family that fits the opening gives its full quota of candidates, 90 % antipodal of
+// which at most a fifth collide, well inside the attempt budget (no physics: sampling only,
+// ~2 s). Before the sampler's bisector re-cast and the reshaped families, the first cone gave
+// 56 of 200 (all colliding), the first torus 60 and the first capsule 110. The families made
+// too big for it (familyFitsOpening false) may come up short, but within the budget: the first
+// large box has no antipodal pair at all, the first plate (a lid) 127 of 180.
 TEST(DatasetGenerator, FirstObjectOfEveryFamilyFillsItsQuota) {
   TempDir dir;
   DatasetConfig config =
@@ -180,6 +182,11 @@ TEST(DatasetGenerator, FirstObjectOfEveryFamilyFillsItsQuota) {
     SamplerStats stats;
     const auto candidates =
         generator.sample(mesh, finder, subSeed(seedFromName(job.name, config.seed), 1), &stats);
+    if (!familyFitsOpening(job.family)) {
+      EXPECT_LE(candidates.size(), 200u) << job.name;
+      EXPECT_LE(stats.surface_samples, 200 * config.sampling.max_attempts_per_grasp) << job.name;
+      continue;
+    }
     EXPECT_EQ(candidates.size(), 200u) << job.name;
     EXPECT_EQ(stats.antipodal, 180u) << job.name;
     EXPECT_EQ(stats.negatives, 20u) << job.name;

@@ -11,6 +11,7 @@
 #include <set>
 #include <string>
 
+#include "graspldm_ros/core/mesh_diagnosis.h"
 #include "graspldm_ros/core/mesh_primitives.h"
 #include "graspldm_ros/data/object_library.h"
 
@@ -72,7 +73,7 @@ int components(const gc::Mesh& mesh) {
 
 // Checks everything buildObjectMesh promises, measured here rather than trusted.
 void expectGoodObject(const gc::Mesh& mesh, const gd::ObjectLibraryConfig& config,
-                      const std::string& name) {
+                      const std::string& name, int holes = 0) {
   SCOPED_TRACE(name);
   const gc::MeshCheck check = mesh.check();
   ASSERT_TRUE(check.closed) << check.describe();
@@ -83,11 +84,21 @@ void expectGoodObject(const gc::Mesh& mesh, const gd::ObjectLibraryConfig& confi
   EXPECT_GE(mesh.numTriangles(), 200u);
   EXPECT_LE(mesh.numTriangles(), 4000u);
   EXPECT_EQ(components(mesh), 1);
-  // Topology: genus 1 for the ring and the mug (handle stitched in), a sphere otherwise.
+  // The diagnosis a user's mesh gets agrees: one watertight, outward piece.
+  const gc::MeshDiagnosis diagnosis = gc::diagnose(mesh);
+  EXPECT_EQ(diagnosis.verdict, gc::MeshVerdict::kOk) << diagnosis.reason;
+  EXPECT_TRUE(diagnosis.watertight);
+  EXPECT_EQ(diagnosis.components, 1u);
+  EXPECT_EQ(diagnosis.flipped_triangles, 0u);
+  EXPECT_EQ(diagnosis.duplicate_vertices, 0u);
+  // Topology: genus 1 for the ring and the mug (handle stitched in), one per hole in a plate,
+  // a sphere otherwise (a single stitched tube, as on the handled family's, adds no genus).
   const long euler = static_cast<long>(check.num_vertices) - static_cast<long>(check.num_edges) +
                      static_cast<long>(check.num_triangles);
-  const std::string family = name.substr(0, name.rfind('_'));
-  EXPECT_EQ(euler, family == "torus" || family == "mug" ? 0 : 2);
+  const std::string object_name = name.substr(0, name.find(' '));
+  const std::string family = object_name.substr(0, object_name.rfind('_'));
+  const bool ring = family == "torus" || family == "mug";
+  EXPECT_EQ(euler, ring ? 0 : 2 - 2 * holes);
   // Frame: resting on z = 0, bounding box centred on the z axis.
   const Eigen::AlignedBox3d box = mesh.boundingBox();
   EXPECT_NEAR(box.min().z(), 0.0, 1e-12);
@@ -99,16 +110,22 @@ void expectGoodObject(const gc::Mesh& mesh, const gd::ObjectLibraryConfig& confi
   const double sampled = sampledMinWidth(mesh);
   EXPECT_LE(width, sampled + 1e-12);
   EXPECT_LE(sampled, width * (1.0 + 1e-3));
-  EXPECT_GE(width, config.min_graspable_width);
-  EXPECT_LE(width, config.max_graspable_width);
+  if (gd::familyFitsOpening(family)) {
+    EXPECT_GE(width, config.min_graspable_width);
+    EXPECT_LE(width, config.max_graspable_width);
+  } else {
+    EXPECT_LE(width, config.max_extent);
+  }
 }
 
 }  // namespace
 
 TEST(ObjectLibrary, FamiliesAndNames) {
   const std::vector<std::string> expected = {
-      "box",  "cylinder", "sphere",       "capsule",     "cone",    "torus",  "mug",
-      "bowl", "bottle",   "superquadric", "convex_blob", "l_shape", "t_shape"};
+      "box",         "cylinder",  "sphere",   "capsule",     "cone",
+      "torus",       "mug",       "bowl",     "bottle",      "superquadric",
+      "convex_blob", "l_shape",   "t_shape",  "curved_tube", "flat_plate",
+      "handled",     "large_box", "wide_can", "flat_bottle", "bumpy_blob"};
   EXPECT_EQ(gd::objectFamilies(), expected);
   EXPECT_EQ(gd::objectName("mug", 17), "mug_00017");
   EXPECT_EQ(gd::objectName("box", 123456), "box_123456");
@@ -125,7 +142,7 @@ TEST(ObjectLibrary, GraspableWidthIsTheNarrowestHorizontalWidth) {
   EXPECT_NEAR(gd::graspableWidth(cyl), 0.06 * std::cos(M_PI / 48.0), 1e-12);
 }
 
-// The heart of it: 13 families × 40 seeds × four grippers' limits.
+// The heart of it: every family × 40 seeds × four grippers' limits.
 TEST(ObjectLibrary, EveryFamilyIsWatertightOutwardAndGraspable) {
   const std::vector<gd::ObjectLibraryConfig> configs = {
       gd::ObjectLibraryConfig::fromYamlFile(kConfigDir + "/objects_panda.yaml"),
@@ -138,9 +155,12 @@ TEST(ObjectLibrary, EveryFamilyIsWatertightOutwardAndGraspable) {
         const gd::ObjectDescriptor d = object(family, 1000 + seed);
         gc::Mesh mesh;
         ASSERT_NO_THROW(mesh = gd::buildObjectMesh(d, config)) << d.name;
+        const auto params = gd::objectParameters(d, config);
+        const auto holes = params.find("holes");
         expectGoodObject(mesh, config,
                          d.name + " (" + config.gripper + ", max width " +
-                             std::to_string(config.max_graspable_width) + ")");
+                             std::to_string(config.max_graspable_width) + ")",
+                         holes == params.end() ? 0 : static_cast<int>(holes->second));
         if (HasFatalFailure()) return;
       }
     }
@@ -303,10 +323,10 @@ TEST(ObjectLibrary, ReferenceConfigsLoad) {
   EXPECT_EQ(panda.gripper, "panda");
   EXPECT_DOUBLE_EQ(panda.max_graspable_width, 0.07);
   EXPECT_EQ(panda.counts.size(), gd::objectFamilies().size());  // every family present
-  EXPECT_EQ(gd::listObjects(panda).size(), 240u);
+  EXPECT_EQ(gd::listObjects(panda).size(), 344u);
   const auto widowx = gd::ObjectLibraryConfig::fromYamlFile(kConfigDir + "/objects_widowx.yaml");
   EXPECT_EQ(widowx.gripper, "widowx");
-  EXPECT_EQ(gd::listObjects(widowx).size(), 120u);
+  EXPECT_EQ(gd::listObjects(widowx).size(), 172u);
   // Partial sections keep the defaults; the other sections of a dataset config are left to it.
   const auto partial = gd::ObjectLibraryConfig::fromYamlString(
       "sampling: {grasps: 100}\nobjects:\n  seed: 9\n  counts: {mug: 2}\n");

@@ -25,13 +25,23 @@ class ObjectLibraryError : public std::runtime_error {
 };
 
 /// Families: box, cylinder, sphere, capsule, cone, torus, mug, bowl, bottle, superquadric,
-/// convex_blob, l_shape, t_shape.
+/// convex_blob, l_shape, t_shape, then the household-like ones: curved_tube (banana), flat_plate
+/// (knife, spatula, scissors, lid, opener), handled (hammer, saucepan, drill), large_box,
+/// wide_can, flat_bottle (mustard, detergent), bumpy_blob (fruit, potato). New families go at
+/// the end: listObjects keeps this order, so older objects keep their place in a dataset.
 const std::vector<std::string>& objectFamilies();
+
+/// False for the families made to be wider than the opening in every direction but a part or
+/// all (flat_plate's lids, handled, large_box, wide_can): their graspableWidth() is bounded by
+/// max_extent only. True for the others, whose graspableWidth() is always in
+/// [min_graspable_width, max_graspable_width]. Throws ObjectLibraryError for an unknown family.
+bool familyFitsOpening(const std::string& family);
 
 struct ObjectLibraryConfig {
   std::string gripper = "panda";
-  /// Every object has at least one graspable dimension (a width across which the gripper can
-  /// close) in [min_graspable_width, max_graspable_width]: Panda 0.08 m opening → ≤ 0.07.
+  /// Objects of the families that fit the opening have at least one graspable dimension (a
+  /// width across which the gripper can close) in [min_graspable_width, max_graspable_width]:
+  /// Panda 0.08 m opening → ≤ 0.07; the others are sized from it (familyFitsOpening).
   double min_graspable_width = 0.015;
   double max_graspable_width = 0.07;
   double max_extent = 0.20;           ///< largest dimension of any object, m
@@ -77,8 +87,9 @@ std::map<std::string, double> objectParameters(const ObjectDescriptor& object,
 
 /// Builds the watertight mesh of one object: Mesh::check().closed, outward (positive signed
 /// volume), 200–4000 triangles, every extent ≤ max_extent, graspableWidth() within
-/// [min_graspable_width, max_graspable_width]; each mesh is checked against these before it is
-/// returned. Throws ObjectLibraryError for an unknown family or a config that fails validate().
+/// [min_graspable_width, max_graspable_width] (≤ max_extent where !familyFitsOpening); each
+/// mesh is checked against these before it is returned. Throws ObjectLibraryError for an unknown
+/// family or a config that fails validate().
 core::Mesh buildObjectMesh(const ObjectDescriptor& object, const ObjectLibraryConfig& config);
 
 /// The width a top-down parallel-jaw grasp must span: the minimum over horizontal directions d
