@@ -27,7 +27,7 @@ objects:
     curved_tube: 16          # household-like families (object_library.h): banana, fruit
     flat_plate: 16           # knives, spatulas, scissors, lids (wider than the opening), tags
     handled: 16              # hammers, saucepans, drills: one surface, handle stitched in
-    large_box: 12            # two sides wider than the opening; 40 % with none inside it
+    large_box: 12            # two sides wider than the opening; 30 % with none inside it
     wide_can: 12             # 1.25-1.75 openings across: held by the rim wall or not at all
     flat_bottle: 16          # mustard / detergent: rounded-rectangle body, neck, cap
     bumpy_blob: 16           # non-convex fruit and potatoes

@@ -964,17 +964,19 @@ Mesh buildHandled(const Params& p) {
   return mesh.transformed(pose);
 }
 
-// Boxes bigger than the opening in two dimensions (cereal, tea, shoe and tissue boxes), upright
-// or lying flat: a third can still be taken across their one small side (upright: from above;
-// lying: only from the side, just above the table), the others not at all.
+// Boxes bigger than the opening in two dimensions: 70 % have their third side inside it
+// (cereal and tea boxes: upright they are taken across it from above, lying flat only from the
+// side just above the table), the rest none (shoe and tissue boxes). 70 % stand upright: in a
+// first draw with 40 % lying and 60 % with a small side, 1 box in 10 stood upright on one, and
+// only that kind held at all in the trial (300 grasps on 4 others: 0 successes).
 Params sampleLargeBox(Rng& rng, const Limits& lim) {
   const double m = lim.max_width;
-  const bool graspable = rng.chance(0.6);
+  const bool graspable = rng.chance(0.7);
   const double d = graspable ? sampleWidth(rng, lim, 0.03, 0.07)
                              : std::min(m * rng.uniform(1.15, 1.6), 0.6 * lim.cap);
   const double w = std::min(std::max(d, m * 1.25) * rng.uniform(1.0, 1.8), lim.cap);
   const double h = rng.uniform(std::min(w, lim.cap), lim.cap);
-  const bool lying = rng.chance(0.4);
+  const bool lying = rng.chance(0.3);
   return {{"size_x", lying ? w : d},
           {"size_y", lying ? h : w},
           {"size_z", lying ? d : h},
