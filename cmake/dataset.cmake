@@ -1,7 +1,7 @@
 # dataset: the procedural object library, grasp dataset files, the antipodal sampler and the
 # per-object dataset pipeline (docs/dataset.md).
 
-# object library: 13 seeded families, train/val/test split by name, `objects:` YAML section.
+# object library: 20 seeded families, train/val/test split by name, `objects:` YAML section.
 add_library(graspldm_object_library
   src/data/object_library.cpp
   src/data/object_library_geometry.cpp)
@@ -27,9 +27,10 @@ add_library(graspldm_dataset_generator
 target_include_directories(graspldm_dataset_generator PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(graspldm_dataset_generator graspldm_grasp_sampler graspldm_dataset_io
   graspldm_object_library graspldm_evaluator graspldm_perception graspldm_sim_camera
-  graspldm_report yaml-cpp Threads::Threads)
+  graspldm_sim_world graspldm_report yaml-cpp Threads::Threads)
 
-# generate_dataset --config FILE --out DIR [--jobs N] [--limit N] [--acronym F --mesh-root D].
+# generate_dataset --config FILE --out DIR [--jobs N] [--limit N] [--object-root D]
+#   [--acronym F --mesh-root D].
 add_executable(generate_dataset src/tools/generate_dataset.cpp)
 target_link_libraries(generate_dataset graspldm_dataset_generator graspldm_package_paths)
 
@@ -56,9 +57,13 @@ if(CATKIN_ENABLE_TESTING)
     ${HDF5_LIBRARIES} GTest::gtest_main)
   target_compile_definitions(test_grasp_dataset PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 
-  catkin_add_gtest(test_dataset_generator test/data/test_dataset_generator.cpp)
+  catkin_add_gtest(test_dataset_generator test/data/test_dataset_generator.cpp
+    test/data/test_dataset_meshes.cpp)
   add_dependencies(test_dataset_generator generate_dataset)
-  target_link_libraries(test_dataset_generator graspldm_dataset_generator GTest::gtest_main)
+  # The meshes source's dataset is read back by the trainer's loader (model io; its quality
+  # names live in graspldm_model).
+  target_link_libraries(test_dataset_generator graspldm_dataset_generator graspldm_model
+    GTest::gtest_main)
   target_compile_definitions(test_dataset_generator PRIVATE ${GRASPLDM_TEST_DEFINITIONS}
     GRASPLDM_PACKAGE_DIR="${GRASPLDM_REPO_DIR}"
     GRASPLDM_GENERATE_DATASET="$<TARGET_FILE:generate_dataset>")

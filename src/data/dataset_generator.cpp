@@ -20,6 +20,7 @@
 #include "graspldm_ros/report/progress.h"
 #include "graspldm_ros/sim/depth_noise.h"
 #include "graspldm_ros/sim/depth_renderer.h"
+#include "graspldm_ros/sim/object_set.h"
 
 namespace graspldm_ros::data {
 namespace {
@@ -54,6 +55,74 @@ std::string resolve(const std::string& path, const std::string& base) {
   if (path.empty() || fs::path(path).is_absolute()) return path;
   const fs::path candidate = fs::path(base) / path;
   return fs::exists(candidate) ? candidate.lexically_normal().string() : path;
+}
+
+/// `path` against the first of `bases` where it exists; as given when none has it.
+std::string resolveIn(const std::string& path, const std::vector<std::string>& bases) {
+  if (path.empty() || fs::path(path).is_absolute()) return path;
+  for (const std::string& base : bases) {
+    const fs::path candidate = fs::path(base) / path;
+    std::error_code ec;
+    if (fs::exists(candidate, ec)) return candidate.lexically_normal().string();
+  }
+  return path;
+}
+
+/// objects.meshes of the config `path`: the set or list loaded, names checked against each
+/// other and the library's.
+MeshSourceConfig readMeshSource(YamlMap& root, const std::string& path,
+                                const std::string& package_dir, const std::string& object_root,
+                                const ObjectLibraryConfig& library) {
+  MeshSourceConfig out;
+  const YAML::Node& top = root.node();
+  if (!top.IsMap() || !top["objects"].IsDefined() || !top["objects"].IsMap()) return out;
+  const YAML::Node& objects = top["objects"];
+  const YAML::Node node = objects["meshes"];
+  if (!node.IsDefined()) return out;
+  YamlMap m(node, root.source(), "objects.meshes");
+  if (!node.IsMap()) {
+    m.failHere("'objects.meshes' must be a map {set: FILE} or {list: [...]}, with root: DIR");
+  }
+  const std::string config_dir = fs::path(path).parent_path().string();
+  std::string set;
+  const bool has_set = m.read("set", set);
+  const YAML::Node list = m.value("list");
+  m.read("root", out.root);
+  m.finish();
+  if (has_set == list.IsDefined())
+    m.failHere("'objects.meshes' needs exactly one of 'set' (a file) and 'list' (entries)");
+  if (!object_root.empty()) out.root = object_root;
+  out.root = resolveIn(out.root, {package_dir, config_dir});
+  // Entries without a density or friction are labelled as the library's objects are.
+  const evaluator::EvaluatorConfig labels;
+  const sim::ObjectSetDefaults defaults{labels.density, labels.friction};
+  try {
+    if (has_set) {
+      if (set.empty()) m.fail("set", "must not be empty");
+      out.set_file = resolveIn(set, {package_dir, config_dir});
+      out.objects = sim::loadObjectSetFile(out.set_file, out.root, defaults);
+    } else {
+      out.objects = sim::loadObjectSetList(list, "dataset config " + path, "objects.meshes.list",
+                                           out.root.empty() ? config_dir : out.root, defaults);
+    }
+  } catch (const sim::ObjectSetError& e) {
+    throw DatasetError(e.what());
+  }
+  // Names become file names (meshes/<name>.obj, grasps/<name>.h5) and the split's hash key.
+  std::set<std::string> names;
+  for (const ObjectDescriptor& d : listObjects(library)) names.insert(d.name);
+  for (const sim::ObjectSpec& spec : out.objects) {
+    const std::string& name = spec.type;
+    if (name.empty() || name == "." || name == ".." ||
+        name.find_first_of("/\\") != std::string::npos) {
+      m.failHere("'objects.meshes': '" + name + "' is not a plain file name (set 'name:')");
+    }
+    if (!names.insert(name).second) {
+      m.failHere("'objects.meshes': the name '" + name +
+                 "' is used twice (library objects included); give one a 'name:'");
+    }
+  }
+  return out;
 }
 
 // ---- files ------------------------------------------------------------------------------------
@@ -105,7 +174,8 @@ void ViewConfig::validate() const {
   if (min_points < 0) bad("min_points must be >= 0");
 }
 
-DatasetConfig DatasetConfig::fromYamlFile(const std::string& path, const std::string& package_dir) {
+DatasetConfig DatasetConfig::fromYamlFile(const std::string& path, const std::string& package_dir,
+                                          const std::string& object_root) {
   DatasetConfig c;
   {
     std::ifstream in(path);
@@ -122,7 +192,8 @@ DatasetConfig DatasetConfig::fromYamlFile(const std::string& path, const std::st
   } catch (const ObjectLibraryError& e) {
     throw DatasetError(e.what());
   }
-  root.value("objects");  // read above
+  root.value("objects");  // read above, but for its meshes
+  c.meshes = readMeshSource(root, path, package_dir, object_root, c.objects);
 
   // gripper: a name / URDF path, or {name:, urdf:}.
   c.gripper = c.objects.gripper;
@@ -270,6 +341,28 @@ std::vector<ObjectJob> DatasetGenerator::libraryJobs(int limit) const {
   return jobs;
 }
 
+std::vector<ObjectJob> DatasetGenerator::meshJobs() const {
+  std::vector<ObjectJob> jobs;
+  for (const sim::ObjectSpec& spec : config_.meshes.objects) {
+    ObjectJob job;
+    job.name = spec.type;
+    job.family = "mesh";
+    job.split = splitOf(job.name, config_.objects.val_fraction, config_.objects.test_fraction);
+    const std::shared_ptr<const core::Mesh> mesh = spec.mesh;
+    job.build_mesh = [mesh] { return *mesh; };
+    job.density = spec.density;
+    job.friction = spec.friction;
+    jobs.push_back(std::move(job));
+  }
+  return jobs;
+}
+
+std::vector<ObjectJob> DatasetGenerator::datasetJobs() const {
+  std::vector<ObjectJob> jobs = libraryJobs();
+  for (ObjectJob& job : meshJobs()) jobs.push_back(std::move(job));
+  return jobs;
+}
+
 std::vector<ObjectJob> DatasetGenerator::acronymJobs(const std::vector<std::string>& files,
                                                      const std::string& mesh_root,
                                                      int max_grasps) const {
@@ -294,8 +387,11 @@ std::vector<ObjectJob> DatasetGenerator::acronymJobs(const std::vector<std::stri
   return jobs;
 }
 
-evaluator::GraspEvaluator DatasetGenerator::makeEvaluator() const {
+evaluator::GraspEvaluator DatasetGenerator::makeEvaluator(std::optional<double> density,
+                                                          std::optional<double> friction) const {
   evaluator::EvaluatorConfig config;
+  if (density) config.density = *density;
+  if (friction) config.friction = *friction;
   config.protocol = protocol_;
   config.quality.friction = config_.sampling.friction;
   config.threads = 1;  // objects run in parallel instead
@@ -464,7 +560,7 @@ ObjectResult DatasetGenerator::processObject(const ObjectJob& job) const {
     if (rest.translation().norm() > 1e-9) mesh = mesh.transformed(rest);
   }
   saveMeshAtomically(mesh, meshFile(job.name));
-  evaluator::GraspEvaluator evaluator = makeEvaluator();
+  evaluator::GraspEvaluator evaluator = makeEvaluator(job.density, job.friction);
   const auto model = evaluator.addObject(job.name, mesh);
   result.times.mesh = secondsSince(t);
 

@@ -26,6 +26,7 @@
 #include "graspldm_ros/data/object_library.h"
 #include "graspldm_ros/evaluator/grasp_evaluator.h"
 #include "graspldm_ros/sim/pinhole_camera.h"
+#include "graspldm_ros/sim/scene_builder.h"
 
 namespace graspldm_ros::data {
 
@@ -62,8 +63,22 @@ struct LabellingConfig {
   bool with_table = true;     ///< the table in FCL and Bullet (object in its resting pose)
 };
 
+/// `objects.meshes`: mesh files labelled beside the procedural library, listed in the object-set
+/// schema of sim/object_set.h ({path, scale, name, density, friction} or {folder, ...}), either
+/// `{set: FILE}` (an object-set file) or `{list: [...]}` (the entries inline), with an optional
+/// `root:` for their relative paths. Their family is "mesh"; their split is splitOf(name) with
+/// the library's fractions, so a user's meshes split the same way on every run.
+struct MeshSourceConfig {
+  std::string set_file;  ///< the object-set file, resolved ("" for an inline list)
+  std::string root;      ///< base of relative mesh paths ("" = the set file's / config's folder)
+  /// Loaded at config time (a bad entry or an unreadable mesh fails early): names, meshes in
+  /// metres, density and friction (entries without them get the evaluator's, as the library).
+  std::vector<sim::ObjectSpec> objects;
+};
+
 struct DatasetConfig {
   ObjectLibraryConfig objects;
+  MeshSourceConfig meshes;        ///< objects.meshes (empty: the procedural library only)
   std::string gripper = "panda";  ///< name (panda, widowx) or URDF path
   std::uint64_t seed = 0;         ///< base of every per-object seed
   SamplerConfig sampling;
@@ -72,9 +87,13 @@ struct DatasetConfig {
   std::string yaml_text;  ///< the file, verbatim (goes into the manifest)
 
   /// Reads a dataset config (sections objects, gripper, sampling, labelling, views; see
-  /// config/tools/dataset_panda.yaml). Relative paths (gripper URDF, protocol) are resolved against
-  /// `package_dir`. Throws DatasetError naming the file and the offending key.
-  static DatasetConfig fromYamlFile(const std::string& path, const std::string& package_dir);
+  /// config/tools/dataset_panda.yaml). Relative paths (gripper URDF, protocol, the meshes' set
+  /// file and root) are resolved against `package_dir`, then the config's folder. A non-empty
+  /// `object_root` replaces objects.meshes.root (generate_dataset --object-root). Throws
+  /// DatasetError naming the file and the offending key, a mesh that does not load, or a mesh
+  /// name that is not a plain file name or is used twice (library objects included).
+  static DatasetConfig fromYamlFile(const std::string& path, const std::string& package_dir,
+                                    const std::string& object_root = "");
 };
 
 /// Wall time per stage of one object, s.
@@ -99,6 +118,9 @@ struct ObjectJob {
   /// ACRONYM mode: the grasps to re-label (kept with their flex qualities), in the mesh frame;
   /// the table is left out of the labels (ACRONYM's grasps are free-floating) but not the views.
   std::optional<AcronymGrasps> given;
+  /// A mesh-source object's own density (kg/m³) and friction for the labels; unset: the
+  /// evaluator's defaults, as for library objects.
+  std::optional<double> density, friction;
 };
 
 struct RunOptions {
@@ -122,6 +144,10 @@ class DatasetGenerator {
 
   /// The library's objects, in order (first `limit` if ≥ 0).
   std::vector<ObjectJob> libraryJobs(int limit = -1) const;
+  /// The objects of objects.meshes, in their set's order (family "mesh").
+  std::vector<ObjectJob> meshJobs() const;
+  /// What generate_dataset labels from a config: the library's objects, then the meshes.
+  std::vector<ObjectJob> datasetJobs() const;
   /// ACRONYM files to re-label (family "acronym"; split from the name and the config's
   /// fractions). max_grasps ≥ 0 keeps only the first N grasps of each file.
   std::vector<ObjectJob> acronymJobs(const std::vector<std::string>& files,
@@ -144,8 +170,10 @@ class DatasetGenerator {
                     const std::vector<core::Grasp>& grasps, bool with_table,
                     AcronymGrasps& out) const;
   std::vector<PartialView> renderViews(const core::Mesh& mesh, std::uint64_t seed) const;
-  /// A fresh single-threaded evaluator with this config's gripper and protocol.
-  evaluator::GraspEvaluator makeEvaluator() const;
+  /// A fresh single-threaded evaluator with this config's gripper and protocol (and the
+  /// object's density and friction when given).
+  evaluator::GraspEvaluator makeEvaluator(std::optional<double> density = std::nullopt,
+                                          std::optional<double> friction = std::nullopt) const;
 
   /// Writes stats/objects.csv, stats/families.csv and stats/*.png from the finished files of
   /// the manifest.

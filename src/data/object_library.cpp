@@ -1252,6 +1252,7 @@ ObjectLibraryConfig parseConfig(YamlMap root) {
   // reads and checks them).
   for (const char* section : {"gripper", "sampling", "labelling", "views"}) root.value(section);
   YamlMap objects = root.section("objects");
+  objects.value("meshes");  // mesh files beside the library: DatasetConfig reads them
   ObjectLibraryConfig c;
   objects.read("gripper", c.gripper);
   objects.read("min_graspable_width", c.min_graspable_width);

@@ -35,6 +35,7 @@ std::set<std::string> parseSplits(const std::string& value) {
 int main(int argc, char** argv) {
   using namespace graspldm_ros::data;
   std::string config_path, out_dir, mesh_root, package_dir;  // "" = the package's share dir
+  std::string object_root;
   std::vector<std::string> acronym_files;
   RunOptions options;
   int max_grasps = -1;
@@ -52,7 +53,8 @@ int main(int argc, char** argv) {
   cli.out(out_dir, "dataset folder: manifest.json, meshes/, grasps/, stats/").required();
   cli.jobs(options.jobs, "objects processed in parallel");
   cli.add("--limit", options.limit,
-          "only the first N objects of the library (a later run adds the rest; all when < 0)");
+          "only the first N objects (library, then objects.meshes; a later run adds the rest; all "
+          "when < 0)");
   cli.add(
       "--split", [&](const std::string& v) { splits = parseSplits(v); },
       "only the objects of these splits (train, val, test), e.g. test for an evaluation set in "
@@ -64,6 +66,8 @@ int main(int argc, char** argv) {
           "mesh root of the ACRONYM files (object/file is relative to it)", "DIR");
   cli.add("--max-grasps", max_grasps,
           "keep the first N grasps of each ACRONYM file (all when < 0)");
+  cli.add("--object-root", object_root,
+          "root of the relative mesh paths of objects.meshes (replaces its root:)", "DIR");
   cli.add("--package-dir", package_dir,
           "package folder that relative paths of the config start from", "DIR");
   cli.flag("--no-stats", options.write_stats, "skip stats/ at the end", false);
@@ -71,10 +75,10 @@ int main(int argc, char** argv) {
   if (!acronym_files.empty() && mesh_root.empty()) return cli.fail("--acronym needs --mesh-root");
   try {
     if (package_dir.empty()) package_dir = graspldm_ros::paths::packageDir();
-    DatasetGenerator generator(DatasetConfig::fromYamlFile(config_path, package_dir), out_dir,
-                               package_dir);
+    DatasetGenerator generator(DatasetConfig::fromYamlFile(config_path, package_dir, object_root),
+                               out_dir, package_dir);
     std::vector<ObjectJob> jobs = acronym_files.empty()
-                                      ? generator.libraryJobs()
+                                      ? generator.datasetJobs()
                                       : generator.acronymJobs(acronym_files, mesh_root, max_grasps);
     if (!splits.empty()) {
       std::vector<ObjectJob> kept;

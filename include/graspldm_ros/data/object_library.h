@@ -53,7 +53,8 @@ struct ObjectLibraryConfig {
   /// fractions); throws ObjectLibraryError naming the file, the key that is wrong (unknown key
   /// or family, value of the wrong type, ...) and its line, or the missing file. Keys left out
   /// keep the defaults above; the other sections of a dataset config (gripper, sampling,
-  /// labelling, views) are left to DatasetConfig, any other top-level key is an error.
+  /// labelling, views) and `objects.meshes` (mesh files labelled beside the library) are left
+  /// to DatasetConfig, any other top-level key is an error.
   static ObjectLibraryConfig fromYamlFile(const std::string& path);
   /// Same, from YAML text (tests, embedded configs).
   static ObjectLibraryConfig fromYamlString(const std::string& yaml);
