@@ -1084,15 +1084,16 @@ Mesh buildFlatBottle(const Params& p) {
   return builder.build();
 }
 
-// Fruit, potatoes, stones: a sphere whose radius varies by 5-30 % with a few low-frequency
-// waves over the direction (non-convex bumps and dents, still star-shaped about its centre, so
-// one closed surface), stretched to an ellipsoid and to the drawn width and height.
+// Fruit, potatoes, stones: a sphere whose radius varies by up to 12-30 % with five waves over
+// the direction, 0.8-1.6 periods across (non-convex bumps and dents, still star-shaped about its
+// centre, so one closed surface), stretched to an ellipsoid and to the drawn width and height.
+// Waves of 0.5-1 period (a first draw) and 5 % left most of them looking like smooth eggs.
 Params sampleBumpyBlob(Rng& rng, const Limits& lim) {
   const double w = sampleWidth(rng, lim, 0.035, 0.075);
   return {{"width", w},
           {"elongation", std::min(rng.uniform(1.0, 1.5), 0.6 * lim.cap / w)},
           {"height", clampTo(w * rng.uniform(0.6, 1.1), 0.03, lim.cap)},
-          {"bumpiness", rng.uniform(0.05, 0.3)},
+          {"bumpiness", rng.uniform(0.12, 0.3)},
           {"shape_seed", static_cast<double>(rng.bits53())}};
 }
 Mesh buildBumpyBlob(const Params& p) {
@@ -1106,7 +1107,7 @@ Mesh buildBumpyBlob(const Params& p) {
   for (Wave& w : waves) {
     const double z = rng.uniform(-1.0, 1.0), phi = rng.uniform(0.0, 2.0 * kPi);
     const double s = std::sqrt(1.0 - z * z);
-    w = {Vector3d(s * std::cos(phi), s * std::sin(phi), z), rng.uniform(1.5, 3.0),
+    w = {Vector3d(s * std::cos(phi), s * std::sin(phi), z), rng.uniform(2.5, 5.0),
          rng.uniform(0.0, 2.0 * kPi), rng.uniform(0.2, 1.0)};
     total += w.amplitude;
   }

@@ -1,5 +1,6 @@
-// Procedural object library: seeded families of realistic, graspable shapes as
-// watertight meshes, with a fixed train / val / test split by object name.
+// Procedural object library: seeded families of realistic shapes as watertight meshes (primitive
+// ones sized to be graspable, household-like ones sized as the real objects, some of which the
+// gripper cannot span), with a fixed train / val / test split by object name.
 //
 // Every object is a pure function of (family, seed, gripper limits): the same inputs give the
 // same mesh bit for bit. Names carry family and seed ("mug_00017"), and the split is a hash of
