@@ -21,6 +21,10 @@ failed_grasp_angle_deg: 30    # deg between approach axes
 failed_target_distance: 0.02  # m: objects this close to a failed grasp's TCP are tried after the others; 0 = off
 pass_without_shadow: true     # a pass with the pad test but without the shadow between the strict and the relaxed one
 # Approach direction: grasps within this angle of straight down are tried first, in every pass
-# (one side view sees what a top-down approach moves through). 0 = off.
-top_down_first_deg: 0
+# (one side view sees what a top-down approach moves through). 0 = off. Same runs, off -> 45:
+#   YCB dev set (1 seed x 20 rounds packed, 3 x 20 pile)  packed 75.0 / 83.6 -> 92.1 / 95.1, pile 50.0 / 37.7 -> 52.1 / 39.1
+#   primitives (2 seeds x 50 rounds)                      packed 94.4 / 98.0 -> 95.0 / 99.3, pile 85.0 / 84.1 -> 87.7 / 88.8
+#   30 deg gave pile 55.1 / 39.2 (1 x 20, as 45's 55.6 / 36.1); scope target: packed 88.9 / 91.8;
+#   only top-down grasps of confidence >= 0.5 first: YCB packed 72.5 / 77.7 (3 x 20; 45 deg: 84.9 / 87.6).
+top_down_first_deg: 45
 top_down_first_scope: scene  # scene = over all targets first; target = within each target, the targets keep their order

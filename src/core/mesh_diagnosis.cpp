@@ -189,7 +189,7 @@ MeshDiagnosis diagnose(const Mesh& mesh) {
   }
   std::vector<int> parent(faces.size());
   std::iota(parent.begin(), parent.end(), 0);
-  std::vector<std::vector<std::pair<int, bool>>> neighbours(faces.size());  // (triangle, same dir)
+  TriangleNeighbours neighbours(faces.size());  // (triangle, same dir)
   for (const auto& [key, uses] : edges) {
     if (uses.size() == 1) ++d.boundary_edges;
     if (uses.size() > 2) ++d.non_manifold_edges;
@@ -231,37 +231,9 @@ MeshDiagnosis diagnose(const Mesh& mesh) {
     }
   }
 
-  // Orientation: walk each patch over its manifold edges, giving every triangle the
-  // orientation that agrees with the triangle it was reached from; the minority of each patch
-  // counts as flipped (a scanner or exporter that lost the winding of some faces).
-  std::vector<int> side(faces.size(), -1);  // 0/1 relative to the patch's first triangle
-  std::vector<bool> flip(faces.size(), false);
-  for (std::size_t start = 0; start < faces.size(); ++start) {
-    if (side[start] >= 0) continue;
-    std::vector<std::size_t> patch{start};
-    std::deque<std::size_t> queue{start};
-    side[start] = 0;
-    while (!queue.empty()) {
-      const std::size_t t = queue.front();
-      queue.pop_front();
-      for (const auto& [other, same] : neighbours[t]) {
-        const auto o = static_cast<std::size_t>(other);
-        if (side[o] >= 0) continue;  // a conflict here means a non-orientable patch
-        side[o] = same ? 1 - side[t] : side[t];
-        patch.push_back(o);
-        queue.push_back(o);
-      }
-    }
-    const auto ones = static_cast<std::size_t>(
-        std::count_if(patch.begin(), patch.end(), [&](std::size_t t) { return side[t] == 1; }));
-    const int minority = 2 * ones > patch.size() ? 0 : 1;
-    for (const std::size_t t : patch) {
-      if (side[t] == minority) {
-        flip[t] = true;
-        ++d.flipped_triangles;
-      }
-    }
-  }
+  // Orientation: the minority of each patch counts as flipped.
+  const std::vector<bool> flip = minorityOrientation(neighbours);
+  d.flipped_triangles = static_cast<std::size_t>(std::count(flip.begin(), flip.end(), true));
   if (!faces.empty()) {
     d.flipped_share = static_cast<double>(d.flipped_triangles) / static_cast<double>(faces.size());
   }
@@ -352,6 +324,33 @@ std::vector<std::string> MeshDiagnosis::findings() const {
                   number(extent.z()) + " m" + (scale_warning.empty() ? "" : ": " + scale_warning));
   lines.push_back(std::string("verdict: ") + verdictName(verdict) + ": " + reason);
   return lines;
+}
+
+std::vector<bool> minorityOrientation(const TriangleNeighbours& neighbours) {
+  std::vector<int> side(neighbours.size(), -1);  // 0/1 relative to the patch's first triangle
+  std::vector<bool> flip(neighbours.size(), false);
+  for (std::size_t start = 0; start < neighbours.size(); ++start) {
+    if (side[start] >= 0) continue;
+    std::vector<std::size_t> patch{start};
+    std::deque<std::size_t> queue{start};
+    side[start] = 0;
+    while (!queue.empty()) {
+      const std::size_t t = queue.front();
+      queue.pop_front();
+      for (const auto& [other, same] : neighbours[t]) {
+        const auto o = static_cast<std::size_t>(other);
+        if (side[o] >= 0) continue;  // a conflict here means a non-orientable patch
+        side[o] = same ? 1 - side[t] : side[t];
+        patch.push_back(o);
+        queue.push_back(o);
+      }
+    }
+    const auto ones = static_cast<std::size_t>(
+        std::count_if(patch.begin(), patch.end(), [&](std::size_t t) { return side[t] == 1; }));
+    const int minority = 2 * ones > patch.size() ? 0 : 1;
+    for (const std::size_t t : patch) flip[t] = side[t] == minority;
+  }
+  return flip;
 }
 
 }  // namespace graspldm_ros::core

@@ -4,7 +4,6 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <deque>
 #include <map>
 #include <numeric>
 #include <set>
@@ -49,7 +48,7 @@ struct Topology {
   };
   std::vector<Use> uses;
   /// (neighbour, same direction) over edges with exactly two uses.
-  std::vector<std::vector<std::pair<int, bool>>> neighbours;
+  TriangleNeighbours neighbours;
   std::vector<int> component;  ///< per face, numbered in order of the first face
   int num_components = 0;
   std::vector<bool> component_closed;  ///< no boundary or non-manifold edge in it
@@ -365,33 +364,12 @@ MeshRepairResult repairMesh(const Mesh& mesh, const MeshRepairOptions& options) 
   // 5. Consistent orientation per patch: the minority of each patch turns to agree.
   {
     const Topology topo(faces);
-    std::vector<int> side(faces.size(), -1);
+    const std::vector<bool> flip = minorityOrientation(topo.neighbours);
     std::size_t flipped = 0;
-    for (std::size_t start = 0; start < faces.size(); ++start) {
-      if (side[start] >= 0) continue;
-      std::vector<std::size_t> patch{start};
-      std::deque<std::size_t> queue{start};
-      side[start] = 0;
-      while (!queue.empty()) {
-        const std::size_t t = queue.front();
-        queue.pop_front();
-        for (const auto& [other, same] : topo.neighbours[t]) {
-          const auto o = static_cast<std::size_t>(other);
-          if (side[o] >= 0) continue;
-          side[o] = same ? 1 - side[t] : side[t];
-          patch.push_back(o);
-          queue.push_back(o);
-        }
-      }
-      const auto ones = static_cast<std::size_t>(
-          std::count_if(patch.begin(), patch.end(), [&](std::size_t t) { return side[t] == 1; }));
-      const int minority = 2 * ones > patch.size() ? 0 : 1;
-      for (const std::size_t t : patch) {
-        if (side[t] == minority) {
-          std::swap(faces[t][1], faces[t][2]);
-          ++flipped;
-        }
-      }
+    for (std::size_t t = 0; t < faces.size(); ++t) {
+      if (!flip[t]) continue;
+      std::swap(faces[t][1], faces[t][2]);
+      ++flipped;
     }
     if (flipped) {
       result.applied.push_back("reoriented " +

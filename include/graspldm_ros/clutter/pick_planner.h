@@ -52,7 +52,7 @@ struct PickPlannerParams {
   double failed_grasp_angle_deg = 30.0;     ///< deg between approach axes
   double failed_target_distance = 0.02;     ///< m; 0 = failed targets keep their place
   bool pass_without_shadow = true;          ///< a pass with the pad test, without the shadow
-  double top_down_first_deg = 0.0;  ///< deg: approaches this close to vertical first; 0 = off
+  double top_down_first_deg = 45.0;  ///< deg: approaches this close to vertical first; 0 = off
   std::string top_down_first_scope = "scene";  ///< "scene" | "target" (GraspScreeningParams)
 
   /// Calls f(key, field) for every field, in the YAML file's order: the YAML reader and the

@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -65,6 +66,16 @@ struct MeshDiagnosis {
 
 /// Runs every check on `mesh` (its units taken as metres for the scale warning).
 MeshDiagnosis diagnose(const Mesh& mesh);
+
+/// Triangle adjacency over manifold edges: for each triangle, (neighbour, true when both run
+/// the shared edge in the same direction, i.e. their windings disagree).
+using TriangleNeighbours = std::vector<std::vector<std::pair<int, bool>>>;
+
+/// Walks each patch of `neighbours`, giving every triangle the orientation that agrees with the
+/// one it was reached from, and returns true for the minority of each patch: the triangles to
+/// flip so that every patch is consistently wound (a scanner or exporter that lost the winding
+/// of some faces). Shared by diagnose() and repairMesh().
+std::vector<bool> minorityOrientation(const TriangleNeighbours& neighbours);
 
 /// The weld tolerance diagnose() uses: this fraction of the bounding-box diagonal.
 constexpr double kWeldRelativeTolerance = 1e-5;
