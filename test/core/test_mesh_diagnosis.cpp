@@ -10,6 +10,7 @@
 
 #include "../support/acronym_example.h"
 #include "../support/temp_dir.h"
+#include "../support/mesh_edits.h"
 
 #include "graspldm_ros/data/acronym_file.h"
 
@@ -32,29 +33,9 @@ Mesh box(double sx, double sy, double sz, const Eigen::Vector3d& at = Eigen::Vec
   return Mesh::fromArrays(v, t);
 }
 
-/// Every triangle with its own three vertex copies, each copy moved by `offset` per copy along
-/// x (0: exact duplicates), as exporters that split vertices per face leave them.
-Mesh unshared(const Mesh& mesh, double offset) {
-  const Eigen::Index n = mesh.triangles().cols();
-  Eigen::Matrix3Xd v(3, 3 * n);
-  Eigen::Matrix3Xi t(3, n);
-  for (Eigen::Index f = 0; f < n; ++f) {
-    for (int k = 0; k < 3; ++k) {
-      v.col(3 * f + k) = mesh.vertices().col(mesh.triangles()(k, f));
-      v(0, 3 * f + k) += offset * static_cast<double>(f % 3);
-      t(k, f) = static_cast<int>(3 * f + k);
-    }
-  }
-  return Mesh::fromArrays(v, t);
-}
+using test_support::unshared;
 
-Mesh concatenate(const Mesh& a, const Mesh& b) {
-  Eigen::Matrix3Xd v(3, a.vertices().cols() + b.vertices().cols());
-  v << a.vertices(), b.vertices();
-  Eigen::Matrix3Xi t(3, a.triangles().cols() + b.triangles().cols());
-  t << a.triangles(), (b.triangles().array() + static_cast<int>(a.vertices().cols())).matrix();
-  return Mesh::fromArrays(v, t);
-}
+using test_support::concatenate;
 
 Mesh withTriangles(const Mesh& mesh, const Eigen::Matrix3Xi& triangles) {
   return Mesh::fromArrays(mesh.vertices(), triangles);

@@ -10,6 +10,8 @@
 
 #include "graspldm_ros/core/mesh_primitives.h"
 
+#include "../support/mesh_edits.h"
+
 namespace graspldm_ros::core {
 namespace {
 
@@ -35,19 +37,7 @@ Mesh keepTriangles(const Mesh& mesh, const std::vector<bool>& keep) {
   return Mesh::fromArrays(mesh.vertices(), triangles);
 }
 
-/// Every triangle with its own three vertex copies (an exporter that splits per face).
-Mesh unshared(const Mesh& mesh) {
-  const Eigen::Index n = mesh.triangles().cols();
-  Eigen::Matrix3Xd v(3, 3 * n);
-  Eigen::Matrix3Xi t(3, n);
-  for (Eigen::Index f = 0; f < n; ++f) {
-    for (int k = 0; k < 3; ++k) {
-      v.col(3 * f + k) = mesh.vertices().col(mesh.triangles()(k, f));
-      t(k, f) = static_cast<int>(3 * f + k);
-    }
-  }
-  return Mesh::fromArrays(v, t);
-}
+using test_support::unshared;
 
 Mesh flipSome(const Mesh& mesh, int every) {
   Eigen::Matrix3Xi t = mesh.triangles();
@@ -55,13 +45,7 @@ Mesh flipSome(const Mesh& mesh, int every) {
   return Mesh::fromArrays(mesh.vertices(), t);
 }
 
-Mesh concatenate(const Mesh& a, const Mesh& b) {
-  Eigen::Matrix3Xd v(3, a.vertices().cols() + b.vertices().cols());
-  v << a.vertices(), b.vertices();
-  Eigen::Matrix3Xi t(3, a.triangles().cols() + b.triangles().cols());
-  t << a.triangles(), (b.triangles().array() + static_cast<int>(a.vertices().cols())).matrix();
-  return Mesh::fromArrays(v, t);
-}
+using test_support::concatenate;
 
 void expectClosedWithVolume(const MeshRepairResult& r, double volume) {
   EXPECT_EQ(r.after.verdict, MeshVerdict::kOk) << r.summary() << "\n" << joined(r.after.findings());

@@ -93,19 +93,16 @@ gs::core::Mesh icosphere(double radius, int subdivisions) {
   return gs::core::Mesh::fromArrays(vertices, triangles);
 }
 
-/// A concave "L" made of two boxes sharing a face, as one closed mesh (12 + 12 triangles would
-/// not be closed, so it is an extruded L polygon).
-gs::core::Mesh lShape() {
-  // L polygon in x-y (counter-clockwise), extruded 4 cm along z.
-  const std::vector<Eigen::Vector2d> poly = {{0, 0},       {0.10, 0},    {0.10, 0.03},
-                                             {0.03, 0.03}, {0.03, 0.10}, {0, 0.10}};
+/// A closed prism: the counter-clockwise polygon `poly` (x-y) extruded `height` along z, its caps
+/// split into the convex quads `quads` (indices into poly).
+gs::core::Mesh extrudedPolygon(const std::vector<Eigen::Vector2d>& poly, double height,
+                               const std::vector<std::array<int, 4>>& quads) {
   const int n = static_cast<int>(poly.size());
   Eigen::Matrix3Xd v(3, 2 * n);
   for (int i = 0; i < n; ++i) {
-    v.col(i) = Eigen::Vector3d(poly[static_cast<std::size_t>(i)].x(),
-                               poly[static_cast<std::size_t>(i)].y(), 0);
-    v.col(n + i) = Eigen::Vector3d(poly[static_cast<std::size_t>(i)].x(),
-                                   poly[static_cast<std::size_t>(i)].y(), 0.04);
+    const auto& q = poly[static_cast<std::size_t>(i)];
+    v.col(i) = Eigen::Vector3d(q.x(), q.y(), 0);
+    v.col(n + i) = Eigen::Vector3d(q.x(), q.y(), height);
   }
   std::vector<Eigen::Vector3i> t;
   for (int i = 0; i < n; ++i) {  // sides
@@ -113,8 +110,7 @@ gs::core::Mesh lShape() {
     t.push_back({i, j, n + j});
     t.push_back({i, n + j, n + i});
   }
-  // caps: the L split into two convex quads (0,1,2,3) and (0,3,4,5)
-  for (const auto& q : std::vector<std::array<int, 4>>{{0, 1, 2, 3}, {0, 3, 4, 5}}) {
+  for (const auto& q : quads) {
     t.push_back({q[0], q[2], q[1]});  // bottom (z = 0), facing -z
     t.push_back({q[0], q[3], q[2]});
     t.push_back({n + q[0], n + q[1], n + q[2]});  // top, facing +z
@@ -125,34 +121,25 @@ gs::core::Mesh lShape() {
   return gs::core::Mesh::fromArrays(v, triangles);
 }
 
+/// A concave "L" made of two boxes sharing a face, as one closed mesh (12 + 12 triangles would
+/// not be closed, so it is an extruded L polygon): 4 cm high, the L split into two quads.
+gs::core::Mesh lShape() {
+  return extrudedPolygon({{0, 0}, {0.10, 0}, {0.10, 0.03}, {0.03, 0.03}, {0.03, 0.10}, {0, 0.10}},
+                         0.04, {{0, 1, 2, 3}, {0, 3, 4, 5}});
+}
+
 /// A closed "U": the polygon below (x-y, a 2 cm slot from y = 2 to 6 cm, open at the top)
-/// extruded 3 cm along z. Its convex hull fills the slot.
+/// extruded 3 cm along z, split into base, left arm and right arm. Its convex hull fills the slot.
 gs::core::Mesh uShape() {
-  const std::vector<Eigen::Vector2d> poly = {{0, 0},       {0.06, 0},    {0.06, 0.06}, {0.04, 0.06},
-                                             {0.04, 0.02}, {0.02, 0.02}, {0.02, 0.06}, {0, 0.06}};
-  const int n = static_cast<int>(poly.size());
-  Eigen::Matrix3Xd v(3, 2 * n);
-  for (int i = 0; i < n; ++i) {
-    const auto& q = poly[static_cast<std::size_t>(i)];
-    v.col(i) = Eigen::Vector3d(q.x(), q.y(), 0);
-    v.col(n + i) = Eigen::Vector3d(q.x(), q.y(), 0.03);
-  }
-  std::vector<Eigen::Vector3i> t;
-  for (int i = 0; i < n; ++i) {  // sides
-    const int j = (i + 1) % n;
-    t.push_back({i, j, n + j});
-    t.push_back({i, n + j, n + i});
-  }
-  // caps: the U split into three convex quads (base, left arm, right arm)
-  for (const auto& q : std::vector<std::array<int, 4>>{{0, 1, 4, 5}, {1, 2, 3, 4}, {0, 5, 6, 7}}) {
-    t.push_back({q[0], q[2], q[1]});  // bottom (z = 0), facing -z
-    t.push_back({q[0], q[3], q[2]});
-    t.push_back({n + q[0], n + q[1], n + q[2]});  // top, facing +z
-    t.push_back({n + q[0], n + q[2], n + q[3]});
-  }
-  Eigen::Matrix3Xi triangles(3, static_cast<Eigen::Index>(t.size()));
-  for (std::size_t i = 0; i < t.size(); ++i) triangles.col(static_cast<Eigen::Index>(i)) = t[i];
-  return gs::core::Mesh::fromArrays(v, triangles);
+  return extrudedPolygon({{0, 0},
+                          {0.06, 0},
+                          {0.06, 0.06},
+                          {0.04, 0.06},
+                          {0.04, 0.02},
+                          {0.02, 0.02},
+                          {0.02, 0.06},
+                          {0, 0.06}},
+                         0.03, {{0, 1, 4, 5}, {1, 2, 3, 4}, {0, 5, 6, 7}});
 }
 
 /// Grasp whose TCP sits at `tcp` (object frame), approach +z, closing +x, rotated by `rot`.
