@@ -28,3 +28,8 @@ pass_without_shadow: true     # a pass with the pad test but without the shadow 
 #   only top-down grasps of confidence >= 0.5 first: YCB packed 72.5 / 77.7 (3 x 20; 45 deg: 84.9 / 87.6).
 top_down_first_deg: 45
 top_down_first_scope: scene  # scene = over all targets first; target = within each target, the targets keep their order
+# The space below the target's visible points counts as occupied in every pass (its hidden body):
+# a can wider than the opening gets "no grasp found" instead of failing twice. YCB dev + two
+# closed 10-12 cm cans, packed, 1 x 10 rounds: GSR 51.6 -> 66.7 (the 116 mm can: 9 failed
+# attempts -> none); YCB packed (1 x 20) unchanged; primitives (2 x 50) packed 95.0 / 99.3 -> 95.2 / 98.5.
+fill_below_target: true

@@ -149,7 +149,18 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
     po.mode = quality::PointCloudMode::kPoints;
     if (hidden.cols() > 0) shadowed.addPointCloud("hidden", hidden, params_.point_radius, po);
   }
-  const quality::CollisionScene& scene = use_shadow ? shadowed : scene_;
+  // The target's own hidden body is no neighbour's shadow: every pass keeps it out.
+  const bool use_columns = params_.fill_below_target;
+  if (use_columns) {
+    if (!use_shadow) shadowed = scene_;
+    const double step = 2.0 * params_.point_radius;
+    const Eigen::Matrix3Xd below =
+        perception::columnsBelow(target, table_height_ + params_.point_radius, step, step);
+    quality::PointCloudOptions po;
+    po.mode = quality::PointCloudMode::kPoints;
+    if (below.cols() > 0) shadowed.addPointCloud("below_target", below, params_.point_radius, po);
+  }
+  const quality::CollisionScene& scene = use_shadow || use_columns ? shadowed : scene_;
   double top = -std::numeric_limits<double>::infinity();
   for (Eigen::Index i = 0; i < target.cols(); ++i) {
     if (std::isfinite(target(2, i))) top = std::max(top, static_cast<double>(target(2, i)));

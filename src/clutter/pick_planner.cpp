@@ -82,6 +82,7 @@ GraspScreeningParams PickPlannerParams::screening(double pre_grasp_distance, boo
   sp.pass_without_shadow = pass_without_shadow;
   sp.top_down_first = top_down_first_deg * M_PI / 180.0;
   sp.top_down_first_per_target = top_down_first_scope == "target";
+  sp.fill_below_target = fill_below_target;
   return sp;
 }
 

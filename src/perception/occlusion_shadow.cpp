@@ -100,4 +100,27 @@ Eigen::Matrix3Xd occlusionShadow(const Eigen::Matrix3Xd& obstacles, const Eigen:
   return result;
 }
 
+Eigen::Matrix3Xd columnsBelow(const Eigen::Matrix3Xf& points, double min_z, double step,
+                              double voxel) {
+  if (!(std::isfinite(step) && step > 0.0 && std::isfinite(voxel) && voxel > 0.0 &&
+        std::isfinite(min_z))) {
+    throw std::invalid_argument(
+        "columnsBelow: step and voxel must be finite and > 0, min_z finite");
+  }
+  // One column per voxel of the visible points: neighbouring points would repeat it.
+  std::unordered_set<std::uint64_t> tops, seen;
+  std::vector<Eigen::Vector3d> out;
+  for (Eigen::Index i = 0; i < points.cols(); ++i) {
+    const Eigen::Vector3d p = points.col(i).cast<double>();
+    if (!p.allFinite() || !tops.insert(voxelKey(p, voxel)).second) continue;
+    for (double z = p.z() - step; z >= min_z; z -= step) {
+      const Eigen::Vector3d q(p.x(), p.y(), z);
+      if (seen.insert(voxelKey(q, voxel)).second) out.push_back(q);
+    }
+  }
+  Eigen::Matrix3Xd result(3, static_cast<Eigen::Index>(out.size()));
+  for (std::size_t i = 0; i < out.size(); ++i) result.col(static_cast<Eigen::Index>(i)) = out[i];
+  return result;
+}
+
 }  // namespace graspldm_ros::perception

@@ -369,5 +369,34 @@ TEST(GraspScreen, TopDownFirstPerTargetKeepsTheTargetOrder) {
   EXPECT_FALSE(s.top_down);
 }
 
+TEST(GraspScreen, FillingBelowTheTargetStopsFingersSentThroughItsHiddenBody) {
+  // Only the top of a tall box is seen: 5 cm square at z = 0.07. A side grasp 3 cm below that
+  // top, 3 cm open, would slide its fingers into the box's unseen body.
+  std::vector<Eigen::Vector3f> top;
+  for (float x = 0.075f; x <= 0.125f; x += 0.0025f)
+    for (float y = 0.075f; y <= 0.125f; y += 0.0025f) top.emplace_back(x, y, 0.07f);
+  Eigen::Matrix3Xf target(3, static_cast<Eigen::Index>(top.size()));
+  for (std::size_t i = 0; i < top.size(); ++i) target.col(static_cast<Eigen::Index>(i)) = top[i];
+  const std::vector<core::Grasp> grasps = {fromFront({0.1, 0.09, 0.04}, 0.02, 0.8)};
+  GraspScreeningParams p;
+  p.open_fully = false;
+  p.open_margin = 0.01;
+  GraspScreen visible_only(panda(), p);
+  visible_only.setScene(target.cast<double>(), 0.0, kCamera);
+  EXPECT_TRUE(visible_only.first(grasps, target, true).found);
+  p.fill_below_target = true;
+  GraspScreen filled(panda(), p);
+  filled.setScene(target.cast<double>(), 0.0, kCamera);
+  EXPECT_FALSE(filled.first(grasps, target, true).found);
+  EXPECT_FALSE(filled.first(grasps, target, false).found);  // the relaxed pass fills too
+  // A top-down grasp across the whole box does not enter the column.
+  const std::vector<core::Grasp> across = {
+      topDown({0.1, 0.1, 0.055}, Eigen::Vector3d::UnitX(), 0.8)};
+  p.open_fully = true;
+  GraspScreen open(panda(), p);
+  open.setScene(target.cast<double>(), 0.0, kCamera);
+  EXPECT_TRUE(open.first(across, target, true).found);
+}
+
 }  // namespace
 }  // namespace graspldm_ros::clutter

@@ -184,7 +184,8 @@ TEST(PickPlannerParams, OneSchemaStrictAndTheShippedFileHoldsTheDefaults) {
   EXPECT_EQ(shipped.pass_without_shadow, defaults.pass_without_shadow);
   EXPECT_DOUBLE_EQ(shipped.top_down_first_deg, defaults.top_down_first_deg);
   EXPECT_EQ(shipped.top_down_first_scope, defaults.top_down_first_scope);
-  EXPECT_EQ(PickPlannerParams::keys().size(), 13u);
+  EXPECT_EQ(shipped.fill_below_target, defaults.fill_below_target);
+  EXPECT_EQ(PickPlannerParams::keys().size(), 14u);
 
   test_support::TempDir dir("pick_planner_yaml");
   const auto error = [&](const std::string& yaml) -> std::string {

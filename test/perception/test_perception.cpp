@@ -1248,6 +1248,32 @@ TEST(DepthFilter, FillsRimHolesFromTheNearerSurfaceOnly) {
   EXPECT_TRUE(std::isnan(out.at<float>(18, 28)));
 }
 
+TEST(OcclusionShadow, ColumnsBelowFillTheSpaceUnderTheVisiblePointsDownToTheTable) {
+  Eigen::Matrix3Xf points(3, 3);
+  points.col(0) << 0.1f, 0.1f, 0.05f;
+  points.col(1) << 0.1001f, 0.1f, 0.0501f;  // same voxel: one column
+  points.col(2) << 0.2f, 0.1f, 0.02f;
+  const double step = 0.004;
+  const Eigen::Matrix3Xd below = gp::columnsBelow(points, 0.001, step, step);
+  int under_first = 0, under_last = 0;
+  for (Eigen::Index i = 0; i < below.cols(); ++i) {
+    const Eigen::Vector3d q = below.col(i);
+    EXPECT_GE(q.z(), 0.001);
+    if (std::abs(q.x() - 0.1) < 1e-6) {
+      EXPECT_LT(q.z(), 0.05);
+      ++under_first;
+    } else {
+      EXPECT_NEAR(q.x(), 0.2, 1e-6);
+      EXPECT_LT(q.z(), 0.02);
+      ++under_last;
+    }
+  }
+  EXPECT_EQ(under_first, 12);  // 0.046 .. 0.002
+  EXPECT_EQ(under_last, 4);    // 0.016 .. 0.004
+  EXPECT_THROW(gp::columnsBelow(points, 0.0, 0.0, step), std::invalid_argument);
+  EXPECT_EQ(gp::columnsBelow(Eigen::Matrix3Xf(3, 0), 0.0, step, step).cols(), 0);
+}
+
 TEST(OcclusionShadow, ExtrudesAlongTheRayAwayFromTheCameraAndSparesTheTarget) {
   // Camera 0.5 m above and 0.5 m in front of a point at 5 cm height: the shadow runs along the
   // ray (down and away), in step spacing, up to `depth`, and stops at min_z.

@@ -70,6 +70,11 @@ struct GraspScreeningParams {
   /// true: the top-down grasps first within each target (the targets keep their order); false:
   /// over all targets before any other grasp.
   bool top_down_first_per_target = false;
+  /// Every pass: the target's hidden part below its visible points (perception::columnsBelow)
+  /// counts as occupied, so that no finger is sent through it (a can wider than the opening:
+  /// its top is seen, the far finger of a side grasp would go through the body below it; with
+  /// this the answer for such an object is "no grasp found").
+  bool fill_below_target = false;
 
   /// Throws std::invalid_argument naming the field.
   void validate() const;

@@ -54,6 +54,7 @@ struct PickPlannerParams {
   bool pass_without_shadow = true;          ///< a pass with the pad test, without the shadow
   double top_down_first_deg = 45.0;  ///< deg: approaches this close to vertical first; 0 = off
   std::string top_down_first_scope = "scene";  ///< "scene" | "target" (GraspScreeningParams)
+  bool fill_below_target = true;  ///< every pass: the column under the target is occupied
 
   /// Calls f(key, field) for every field, in the YAML file's order: the YAML reader and the
   /// node's `~` parameters use the same names.
@@ -72,6 +73,7 @@ struct PickPlannerParams {
     f("pass_without_shadow", pass_without_shadow);
     f("top_down_first_deg", top_down_first_deg);
     f("top_down_first_scope", top_down_first_scope);
+    f("fill_below_target", fill_below_target);
   }
   static std::vector<std::string> keys();
 

@@ -36,6 +36,16 @@ Eigen::Matrix3Xd occlusionShadow(const Eigen::Matrix3Xd& obstacles, const Eigen:
                                  const Eigen::Vector3d& camera,
                                  const OcclusionShadowParams& params);
 
+/// The space below what the camera sees of one object, as points: from each point of `points`
+/// straight down in steps of `step` to `min_z` (the table), one point per voxel of edge `voxel`,
+/// the visible points themselves excluded. An object resting on a table fills the column under
+/// its visible top for most shapes (cans, boxes, bottles, fruit, tools lying down); a finger
+/// sent through that column would pass through the object's hidden part. Overhangs (a bowl's
+/// rim, a mug's handle) are filled too: the price of a check that needs no model of the shape.
+/// Throws std::invalid_argument for step or voxel not finite and > 0, or min_z not finite.
+Eigen::Matrix3Xd columnsBelow(const Eigen::Matrix3Xf& points, double min_z, double step,
+                              double voxel);
+
 }  // namespace graspldm_ros::perception
 
 #endif  // GRASPLDM_ROS_PERCEPTION_OCCLUSION_SHADOW_H
