@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -130,37 +131,49 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
   return first(grasps, target, strict ? ScreenPass::kStrict : ScreenPass::kRelaxed, stop_below);
 }
 
-ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
-                                 const Eigen::Matrix3Xf& target, ScreenPass pass, double stop_below,
-                                 double max_tilt) const {
-  ScreenedGrasp out;
-  if (grasps.empty()) return out;
-  const bool strict = pass != ScreenPass::kRelaxed;
-  quality::CollisionScene shadowed;
+const quality::CollisionScene& GraspScreen::sceneFor(const Eigen::Matrix3Xf& target,
+                                                     ScreenPass pass, TargetScenes& cache) const {
+  // The target's own hidden body is no neighbour's shadow: every pass keeps it out; the shadow
+  // of the neighbours only the strict one.
   const bool use_shadow = pass == ScreenPass::kStrict && params_.shadow_depth > 0.0;
+  const bool use_columns = params_.fill_below_target;
+  if (!use_shadow && !use_columns) return scene_;
+  std::optional<quality::CollisionScene>& scene = cache.scenes[use_shadow ? 0 : 1];
+  if (scene) return *scene;
+  scene = scene_;
+  quality::PointCloudOptions po;
+  po.mode = quality::PointCloudMode::kPoints;
   if (use_shadow) {
-    shadowed = scene_;
     perception::OcclusionShadowParams sp;
     sp.depth = params_.shadow_depth;
     sp.step = sp.voxel = 2.0 * params_.point_radius;
     sp.min_z = table_height_ + params_.point_radius;
     const Eigen::Matrix3Xd hidden = perception::occlusionShadow(obstacles_, target, camera_, sp);
-    quality::PointCloudOptions po;
-    po.mode = quality::PointCloudMode::kPoints;
-    if (hidden.cols() > 0) shadowed.addPointCloud("hidden", hidden, params_.point_radius, po);
+    if (hidden.cols() > 0) scene->addPointCloud("hidden", hidden, params_.point_radius, po);
   }
-  // The target's own hidden body is no neighbour's shadow: every pass keeps it out.
-  const bool use_columns = params_.fill_below_target;
   if (use_columns) {
-    if (!use_shadow) shadowed = scene_;
     const double step = 2.0 * params_.point_radius;
     const Eigen::Matrix3Xd below =
         perception::columnsBelow(target, table_height_ + params_.point_radius, step, step);
-    quality::PointCloudOptions po;
-    po.mode = quality::PointCloudMode::kPoints;
-    if (below.cols() > 0) shadowed.addPointCloud("below_target", below, params_.point_radius, po);
+    if (below.cols() > 0) scene->addPointCloud("below_target", below, params_.point_radius, po);
   }
-  const quality::CollisionScene& scene = use_shadow || use_columns ? shadowed : scene_;
+  return *scene;
+}
+
+ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
+                                 const Eigen::Matrix3Xf& target, ScreenPass pass, double stop_below,
+                                 double max_tilt) const {
+  TargetScenes scenes;
+  return first(grasps, target, pass, stop_below, max_tilt, scenes);
+}
+
+ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
+                                 const Eigen::Matrix3Xf& target, ScreenPass pass, double stop_below,
+                                 double max_tilt, TargetScenes& scenes) const {
+  ScreenedGrasp out;
+  if (grasps.empty()) return out;
+  const bool strict = pass != ScreenPass::kRelaxed;
+  const quality::CollisionScene& scene = sceneFor(target, pass, scenes);
   double top = -std::numeric_limits<double>::infinity();
   for (Eigen::Index i = 0; i < target.cols(); ++i) {
     if (std::isfinite(target(2, i))) top = std::max(top, static_cast<double>(target(2, i)));
@@ -203,6 +216,8 @@ ScreenedGrasp GraspScreen::select(
     bool best_over_targets) const {
   std::vector<std::vector<core::Grasp>> cache(num_targets);
   std::vector<bool> asked(num_targets, false);
+  // Each target's collision scenes are built once, for all the steps below.
+  std::vector<TargetScenes> scenes(num_targets);
   last_calls_ = last_candidates_ = 0;
   ScreenedGrasp best;
   std::vector<ScreenPass> passes = {ScreenPass::kStrict};
@@ -229,8 +244,9 @@ ScreenedGrasp GraspScreen::select(
       }
       const double stop = best_over_targets && best.found ? best.grasp.confidence : -1.0;
       ScreenedGrasp s;
-      if (per_target) s = first(cache[t], points(t), strict, stop, params_.top_down_first);
-      if (!s.found) s = first(cache[t], points(t), strict, stop, max_tilt);
+      if (per_target)
+        s = first(cache[t], points(t), strict, stop, params_.top_down_first, scenes[t]);
+      if (!s.found) s = first(cache[t], points(t), strict, stop, max_tilt, scenes[t]);
       if (!s.found) continue;
       s.target = t;
       best = s;

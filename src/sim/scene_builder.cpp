@@ -268,6 +268,19 @@ class Builder {
   std::vector<Placement> placements_;  ///< per object kind
 };
 
+/// The enum value whose name (in `names`, in the enum's order) is `name`; otherwise an error
+/// listing the valid names.
+template <typename Enum>
+Enum parseNamed(const std::vector<std::string>& names, const std::string& name, const char* what) {
+  std::string valid;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (names[i] == name) return static_cast<Enum>(i);
+    valid += (i ? ", " : "") + names[i];
+  }
+  throw std::invalid_argument("unknown " + std::string(what) + " '" + name + "' (valid: " + valid +
+                              ")");
+}
+
 }  // namespace
 
 // ---- objects ----------------------------------------------------------------------------------
@@ -278,11 +291,7 @@ const std::vector<std::string>& restingModeNames() {
 }
 
 RestingMode parseRestingMode(const std::string& name) {
-  const auto& names = restingModeNames();
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    if (names[i] == name) return static_cast<RestingMode>(i);
-  }
-  throw std::invalid_argument("unknown resting mode '" + name + "' (valid: auto, upright, any)");
+  return parseNamed<RestingMode>(restingModeNames(), name, "resting mode");
 }
 
 ObjectSpec ObjectSpec::fromFile(const std::string& path, double scale, std::string type,
@@ -367,11 +376,7 @@ const std::vector<std::string>& sceneTypeNames() {
 }
 
 SceneType parseSceneType(const std::string& name) {
-  const auto& names = sceneTypeNames();
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    if (names[i] == name) return static_cast<SceneType>(i);
-  }
-  throw std::invalid_argument("unknown scene type '" + name + "' (valid: single, packed, pile)");
+  return parseNamed<SceneType>(sceneTypeNames(), name, "scene type");
 }
 
 std::string toString(SceneType type) { return sceneTypeNames().at(static_cast<std::size_t>(type)); }

@@ -31,6 +31,7 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -155,6 +156,16 @@ class GraspScreen {
   const GraspScreeningParams& params() const { return params_; }
 
  private:
+  /// The scene a pass checks one target against: [0] with the neighbours' shadow, [1] without;
+  /// built on first use (the shadow and the column below the target cost more than a check).
+  struct TargetScenes {
+    std::optional<quality::CollisionScene> scenes[2];
+  };
+  const quality::CollisionScene& sceneFor(const Eigen::Matrix3Xf& target, ScreenPass pass,
+                                          TargetScenes& cache) const;
+  ScreenedGrasp first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target,
+                      ScreenPass pass, double stop_below, double max_tilt,
+                      TargetScenes& scenes) const;
   double openingFor(const core::Grasp& grasp) const;
 
   core::GripperModel gripper_;
