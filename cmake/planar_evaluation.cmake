@@ -1,0 +1,1 @@
+# planar evaluation: predictors (oracle, geometric), the evaluate_planar report (IoU, SGT).
