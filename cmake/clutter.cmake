@@ -27,13 +27,17 @@ add_executable(declutter src/tools/declutter.cpp)
 target_link_libraries(declutter graspldm_declutter graspldm_clutter_ldm graspldm_model
   graspldm_package_paths)
 
+# merge_declutter --out DIR SHARD...: the shard folders of declutter --shard K/N as one run.
+add_executable(merge_declutter src/tools/merge_declutter.cpp)
+target_link_libraries(merge_declutter graspldm_declutter)
+
 graspldm_install(graspldm_clutter graspldm_screening graspldm_declutter graspldm_clutter_ldm
-  declutter)
+  declutter merge_declutter)
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_declutter test/clutter/test_declutter_metrics.cpp
     test/clutter/test_declutter_runner.cpp test/clutter/test_grasp_screening.cpp
-    test/clutter/test_pick_planner.cpp)
+    test/clutter/test_pick_planner.cpp test/clutter/test_declutter_shards.cpp)
   target_link_libraries(test_declutter graspldm_declutter graspldm_clutter graspldm_report
     GTest::gtest_main)
   add_dependencies(test_declutter declutter)

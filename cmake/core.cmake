@@ -11,7 +11,8 @@ add_library(graspldm_core
   src/core/mesh_primitives.cpp
   src/core/mesh_roots.cpp
   src/core/cli.cpp
-  src/core/user_cache.cpp)
+  src/core/user_cache.cpp
+  src/core/shard.cpp)
 target_link_libraries(graspldm_core ${urdfdom_LIBRARIES} assimp::assimp CLI11::CLI11 Qhull::qhull_r)
 
 # package paths: the share directory at run time ($GRASPLDM_PACKAGE_DIR or rospack), for every
@@ -34,7 +35,8 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_mesh_roots.cpp
     test/core/test_cli.cpp
     test/core/test_worker_pool.cpp
-    test/core/test_user_cache.cpp)
+    test/core/test_user_cache.cpp
+    test/core/test_shard.cpp)
   target_link_libraries(test_core graspldm_core graspldm_data GTest::gtest_main)
   target_compile_definitions(test_core PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
 

@@ -29,6 +29,8 @@ PACKAGES=(
   libcli11-dev
   # the C++ layout check of the test run (scripts/check_format.sh)
   clang-format
+  # the cluster scripts' test: a single-node Slurm on this machine (scripts/slurm/)
+  slurm-wlm munge
 )
 
 missing=()

@@ -7,7 +7,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "graspldm_ros/clutter/declutter_runner.h"
 #include "graspldm_ros/clutter/pick_planner.h"
+#include "graspldm_ros/core/shard.h"
 #include "graspldm_ros/report/csv.h"
 #include "graspldm_ros/report/plot.h"
 
@@ -167,6 +169,39 @@ void DeclutterResults::writeSummary(const std::string& reference_noise) const {
   options.y_max = 100.0;
   report::saveBarChart((fs::path(dir_) / "results.png").string(), table.columns, groups, names,
                        options, spread);
+}
+
+std::size_t mergeDeclutterShards(const std::vector<std::string>& shard_dirs,
+                                 const std::string& out_dir) {
+  std::vector<core::ShardRecord> records;
+  for (const std::string& dir : shard_dirs) records.push_back(core::readShardRecord(dir));
+  core::checkShardSet(records, shard_dirs);
+  std::map<std::string, RoundRecord> rounds;  // shard key → its record
+  for (const std::string& dir : shard_dirs) {
+    const DeclutterResults shard(dir, /*resume=*/true);
+    for (const RoundRecord& r : shard.rounds()) {
+      rounds.emplace(DeclutterRunner::shardKey(r.key), r);
+    }
+  }
+  std::map<std::size_t, std::vector<std::string>> missing;  // shard → its unfinished rounds
+  for (const std::string& item : records.front().items) {
+    if (rounds.count(item)) continue;
+    for (std::size_t s = 0; s < records.size(); ++s) {
+      if (records[s].shard.owns(item)) missing[s].push_back(item);
+    }
+  }
+  if (!missing.empty()) {
+    std::string message = "not every round is finished:";
+    for (const auto& [s, items] : missing) {
+      message += " shard " + records[s].shard.str() + " (" + shard_dirs[s] +
+                 "): " + std::to_string(items.size()) + " rounds, first " + items.front() + ";";
+    }
+    throw std::runtime_error(message + " run those shards again: they resume");
+  }
+  DeclutterResults merged(out_dir, /*resume=*/false);
+  for (const std::string& item : records.front().items) merged.append(rounds.at(item));
+  merged.writeSummary();
+  return records.front().items.size();
 }
 
 }  // namespace graspldm_ros::clutter

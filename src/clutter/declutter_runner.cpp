@@ -399,33 +399,45 @@ std::vector<RoundRecord> DeclutterRunner::run(std::ostream* log) {
   if (!config_.out_dir.empty())
     results = std::make_unique<DeclutterResults>(config_.out_dir, config_.resume);
   std::vector<RoundRecord> all;
-  for (const std::string& scene : config_.scenes) {
-    for (const std::string& noise : config_.noises) {
-      for (std::uint32_t seed : config_.seeds) {
-        for (int round = 0; round < config_.rounds; ++round) {
-          const RoundKey key{config_.method, scene, noise, seed, round};
-          if (results && results->finished(key)) continue;
-          RoundRecord r = runRound(scene, noise, seed, round);
-          if (log) {
-            *log << key.str() << ": " << r.successes() << "/" << r.numAttempts() << " grasps, "
-                 << r.objects_placed << " objects, " << toString(r.end) << " (" << r.wall_time
-                 << " s)\n";
-            log->flush();
-          }
-          if (results) {
-            results->append(r);
-            results->writeSummary();
-          }
-          all.push_back(std::move(r));
-        }
-      }
+  for (const RoundKey& key : roundKeys()) {
+    if (!config_.shard.owns(shardKey(key))) continue;
+    if (results && results->finished(key)) continue;
+    RoundRecord r = runRound(key.scene, key.noise, key.seed, key.round);
+    if (log) {
+      *log << key.str() << ": " << r.successes() << "/" << r.numAttempts() << " grasps, "
+           << r.objects_placed << " objects, " << toString(r.end) << " (" << r.wall_time << " s)\n";
+      log->flush();
     }
+    if (results) {
+      results->append(r);
+      results->writeSummary();
+    }
+    all.push_back(std::move(r));
   }
   if (results) {
     results->writeSummary();
     return results->rounds();
   }
   return all;
+}
+
+std::vector<RoundKey> DeclutterRunner::roundKeys() const {
+  std::vector<RoundKey> keys;
+  for (const std::string& scene : config_.scenes) {
+    for (const std::string& noise : config_.noises) {
+      for (std::uint32_t seed : config_.seeds) {
+        for (int round = 0; round < config_.rounds; ++round) {
+          keys.push_back(RoundKey{config_.method, scene, noise, seed, round});
+        }
+      }
+    }
+  }
+  return keys;
+}
+
+std::string DeclutterRunner::shardKey(const RoundKey& key) {
+  return key.scene + "/" + key.noise + "/" + std::to_string(key.seed) + "/" +
+         std::to_string(key.round);
 }
 
 }  // namespace graspldm_ros::clutter

@@ -182,6 +182,21 @@ Option& Parser::positional(const std::string& name, std::string& target, const s
       option, name, [&target](const std::string&, const std::string& v) { target = v; }, name);
 }
 
+Option& Parser::positionals(const std::string& name, std::vector<std::string>& target,
+                            const std::string& help) {
+  CLI::Option* option = app_->add_option(
+      name,
+      [&target](const CLI::results_t& values) {
+        target.assign(values.begin(), values.end());
+        return true;
+      },
+      help);
+  option->type_size(1)->expected(-1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  return remember(
+      option, name, [&target](const std::string&, const std::string& v) { target.push_back(v); },
+      name + "...");
+}
+
 Option& Parser::jobs(int& target, const std::string& help) {
   return add("--jobs", target, help, 1);
 }
@@ -198,6 +213,19 @@ Option& Parser::config(std::string& target, const std::string& help) {
 
 Option& Parser::resume(bool& target, const std::string& help) {
   return flag("--resume", target, help);
+}
+
+Option& Parser::shard(Shard& target, const std::string& help) {
+  return add(
+      "--shard",
+      [&target](const std::string& v) {
+        try {
+          target = Shard::parse(v);
+        } catch (const std::invalid_argument& e) {
+          throw BadValue(std::string("--shard: ") + e.what());
+        }
+      },
+      help, "K/N", "all");
 }
 
 Option& Parser::seed(std::uint64_t& target, const std::string& help) {

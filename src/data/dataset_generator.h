@@ -137,6 +137,10 @@ struct RunSummary {
   std::vector<std::string> errors;  ///< "name: message" of failed objects
 };
 
+/// Writes <dataset_dir>/stats/objects.csv, families.csv and *.png from the finished files its
+/// manifest lists (a single run's folder or merged shards).
+void writeDatasetStats(const std::string& dataset_dir);
+
 class DatasetGenerator {
  public:
   /// Loads the gripper and the trial protocol; creates out_dir. Throws DatasetError.

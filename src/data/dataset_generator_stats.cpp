@@ -38,9 +38,11 @@ struct FamilyTotals {
 
 }  // namespace
 
-void DatasetGenerator::writeStats() const {
-  const DatasetManifest manifest = DatasetManifest::read(out_dir_);
-  const fs::path dir = fs::path(out_dir_) / "stats";
+void DatasetGenerator::writeStats() const { writeDatasetStats(out_dir_); }
+
+void writeDatasetStats(const std::string& dataset_dir) {
+  const DatasetManifest manifest = DatasetManifest::read(dataset_dir);
+  const fs::path dir = fs::path(dataset_dir) / "stats";
   report::CsvWriter objects_csv(
       (dir / "objects.csv").string(),
       {"name", "family", "split", "grasps", "successes", "success_rate", "collisions",
@@ -52,7 +54,7 @@ void DatasetGenerator::writeStats() const {
   std::vector<std::string> names;
 
   for (const ManifestEntry& e : manifest.objects) {
-    const DatasetObject object = readDatasetObject((fs::path(out_dir_) / e.grasp_file).string());
+    const DatasetObject object = readDatasetObject((fs::path(dataset_dir) / e.grasp_file).string());
     const AcronymGrasps& g = object.grasps;
     const std::size_t n = g.size();
     const std::size_t successes = g.successes(kBulletGroup);

@@ -126,7 +126,10 @@ std::vector<PartialView> readViews(const std::string& path) {
   return views;
 }
 
-void writeTextAtomically(const fs::path& path, const std::string& text) {
+}  // namespace
+
+void writeTextAtomically(const std::string& path_text, const std::string& text) {
+  const fs::path path(path_text);
   const fs::path tmp = path.string() + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
@@ -142,8 +145,6 @@ void writeTextAtomically(const fs::path& path, const std::string& text) {
     throw AcronymError("cannot rename '" + tmp.string() + "' to '" + path.string() + "'");
   }
 }
-
-}  // namespace
 
 std::mutex& hdf5Mutex() {
   static std::mutex mutex;
@@ -251,7 +252,7 @@ void DatasetManifest::write(const std::string& dataset_dir) const {
   j["config_yaml"] = config_yaml;
   std::error_code ec;
   fs::create_directories(dataset_dir, ec);
-  writeTextAtomically(fs::path(dataset_dir) / "manifest.json", j.dump(2) + "\n");
+  writeTextAtomically((fs::path(dataset_dir) / "manifest.json").string(), j.dump(2) + "\n");
 }
 
 }  // namespace graspldm_ros::data

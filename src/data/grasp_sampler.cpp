@@ -1,4 +1,5 @@
 #include "graspldm_ros/data/grasp_sampler.h"
+#include "graspldm_ros/core/hashing.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,12 +12,7 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kInsideStart = 1e-5;  // each ray segment starts this far past the last hit
 constexpr int kMaxCrossings = 16;      // surfaces followed along one ray
 
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
+using core::splitmix64;
 
 /// Area-weighted triangle picking and outward normals of one mesh.
 class Surface {
@@ -408,12 +404,7 @@ std::vector<GraspCandidate> GraspSampler::sample(const core::Mesh& mesh,
 }
 
 std::uint64_t seedFromName(const std::string& name, std::uint64_t base) {
-  std::uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a 64
-  for (const unsigned char c : name) {
-    h ^= c;
-    h *= 0x100000001b3ull;
-  }
-  return splitmix64(h ^ splitmix64(base));
+  return splitmix64(core::fnv1a64(name) ^ splitmix64(base));
 }
 
 std::uint64_t subSeed(std::uint64_t seed, std::uint64_t index) {

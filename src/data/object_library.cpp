@@ -11,6 +11,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "graspldm_ros/core/hashing.h"
 #include "graspldm_ros/core/mesh_primitives.h"
 #include "object_library_geometry.h"
 
@@ -32,22 +33,8 @@ constexpr double kStep = 0.015;
 
 // ---- hashing and random numbers ---------------------------------------------------------------
 
-std::uint64_t fnv1a(const std::string& text) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 0x100000001b3ULL;
-  }
-  return h;
-}
-
-// splitmix64's finaliser: FNV-1a alone leaves the high bits of similar names correlated.
-std::uint64_t mix64(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
+using core::fnv1a64;
+using core::splitmix64;
 
 /// std::mt19937_64's output sequence is fixed by the standard; the distributions are not, so
 /// uniforms are made here from the top 53 bits.
@@ -64,7 +51,7 @@ class Rng {
 };
 
 Rng rngFor(const ObjectDescriptor& object) {
-  return Rng(mix64(object.seed) ^ fnv1a(object.family));
+  return Rng(splitmix64(object.seed) ^ fnv1a64(object.family));
 }
 
 /// What the config allows, with a little room so that polygon approximations of round shapes
@@ -1328,7 +1315,7 @@ std::string objectName(const std::string& family, std::uint64_t seed) {
 }
 
 std::string splitOf(const std::string& name, double val_fraction, double test_fraction) {
-  const double u = static_cast<double>(mix64(fnv1a(name)) >> 11) * 0x1.0p-53;
+  const double u = static_cast<double>(splitmix64(fnv1a64(name)) >> 11) * 0x1.0p-53;
   if (u < test_fraction) return "test";
   if (u < test_fraction + val_fraction) return "val";
   return "train";

@@ -11,6 +11,8 @@
 #include <sstream>
 #include <system_error>
 
+#include "graspldm_ros/core/hashing.h"
+
 #include <Eigen/Eigenvalues>
 
 #include <BulletCollision/CollisionDispatch/btActivatingCollisionAlgorithm.h>
@@ -164,20 +166,7 @@ std::vector<Eigen::Matrix3Xd> hacdDecomposition(const core::Mesh& mesh,
 
 // ---- hashing and the disk cache ---------------------------------------------------------------
 
-struct Fnv1a {
-  std::uint64_t h = 1469598103934665603ull;
-  void add(const void* data, std::size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) {
-      h ^= p[i];
-      h *= 1099511628211ull;
-    }
-  }
-  template <typename T>
-  void add(const T& value) {
-    add(&value, sizeof(T));
-  }
-};
+using Fnv1a = core::Fnv1a64;
 
 bool readCache(const std::string& path, Eigen::Index mesh_vertices,
                std::vector<Eigen::Matrix3Xd>& hulls) {
@@ -654,7 +643,7 @@ std::string geometryCacheKey(const core::Mesh& mesh, const CollisionShapeOptions
   h.add(static_cast<std::uint64_t>(options.max_hull_vertices));
   h.add(kCacheVersion);
   char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h.h));
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h.value));
   return buf;
 }
 

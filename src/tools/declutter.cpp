@@ -133,6 +133,9 @@ int main(int argc, char** argv) {
             "attempts.csv, rounds.csv, summary.md/.csv, results.png; resumes a run there");
     cli.resume(config.resume, "skip the rounds already recorded in --out (the default)");
     cli.flag("--no-resume", no_resume, "start the output folder afresh");
+    cli.shard(config.shard,
+              "only this shard of the rounds (K/N, or slurm: from the array task); join the "
+              "shard folders with merge_declutter (docs/cluster.md)");
     if (const auto exit = cli.parse(argc, argv)) return *exit;
     if (no_resume) config.resume = false;
 
@@ -171,7 +174,17 @@ int main(int argc, char** argv) {
     } else {
       return cli.fail("--method: expected ldm or baseline, got '" + method + "'");
     }
+    if (!config.shard.isWhole() && config.out_dir.empty()) {
+      return cli.fail("--shard needs --out (the shard's folder)");
+    }
     clutter::DeclutterRunner runner(config, *source);
+    if (!config.shard.isWhole()) {
+      core::ShardRecord record{config.shard, {}};
+      for (const clutter::RoundKey& key : runner.roundKeys()) {
+        record.items.push_back(clutter::DeclutterRunner::shardKey(key));
+      }
+      core::writeShardRecord(config.out_dir, record);
+    }
     const std::vector<clutter::RoundRecord> records = runner.run(&std::cout);
     const auto table = clutter::makeResultsTable(clutter::computeMetrics(records));
     std::cout << "\n" << table.markdown();

@@ -12,6 +12,8 @@
 #include "data/dataset_generator.h"
 #include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/core/package_paths.h"
+#include "graspldm_ros/core/shard.h"
+#include "graspldm_ros/data/dataset_shards.h"
 
 namespace cli = graspldm_ros::core::cli;
 
@@ -40,6 +42,7 @@ int main(int argc, char** argv) {
   RunOptions options;
   int max_grasps = -1;
   std::set<std::string> splits;
+  graspldm_ros::core::Shard shard;
   cli::Parser cli(
       "generate_dataset",
       "Builds the grasp dataset of a config (objects, candidates, Bullet labels, partial views, "
@@ -71,6 +74,10 @@ int main(int argc, char** argv) {
   cli.add("--package-dir", package_dir,
           "package folder that relative paths of the config start from", "DIR");
   cli.flag("--no-stats", options.write_stats, "skip stats/ at the end", false);
+  cli.shard(shard,
+            "only this shard of the objects (by name; K/N with 0 <= K < N, or slurm: from the "
+            "array task's SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT); merge the shard folders "
+            "with merge_dataset (docs/cluster.md)");
   if (const auto exit = cli.parse(argc, argv)) return *exit;
   if (!acronym_files.empty() && mesh_root.empty()) return cli.fail("--acronym needs --mesh-root");
   try {
@@ -85,6 +92,23 @@ int main(int argc, char** argv) {
       for (ObjectJob& job : jobs) {
         if (splits.count(job.split)) kept.push_back(std::move(job));
       }
+      jobs = std::move(kept);
+    }
+    if (!shard.isWhole()) {
+      // --limit and --split choose the run's objects; the shard takes its share of them.
+      if (options.limit >= 0 && jobs.size() > static_cast<std::size_t>(options.limit)) {
+        jobs.resize(static_cast<std::size_t>(options.limit));
+      }
+      options.limit = -1;
+      graspldm_ros::core::ShardRecord record{shard, {}};
+      std::vector<ObjectJob> kept;
+      for (ObjectJob& job : jobs) {
+        record.items.push_back(job.name);
+        if (shard.owns(job.name)) kept.push_back(std::move(job));
+      }
+      graspldm_ros::core::writeShardRecord(out_dir, record);
+      std::cerr << "[generate_dataset] shard " << shard.str() << ": " << kept.size() << " of "
+                << record.items.size() << " objects\n";
       jobs = std::move(kept);
     }
     const RunSummary s = generator.run(jobs, options);

@@ -253,3 +253,19 @@ TEST(CliParser, PeekFindsAValueBeforeParsing) {
   EXPECT_EQ(cli::Parser::peek(3, argv, "--config"), std::nullopt);
   EXPECT_EQ(cli::Parser::peek(5, argv, "--config"), std::optional<std::string>("a.yaml"));
 }
+
+TEST(CliParser, PositionalListTakesEveryTrailingArgument) {
+  cli::Parser p("merge", "");
+  std::string out;
+  std::vector<std::string> folders;
+  p.out(out, "merged folder");
+  p.positionals("FOLDER", folders, "inputs");
+  ASSERT_FALSE(p.parse({"--out", "m", "a", "b", "c"}).has_value());
+  EXPECT_EQ(out, "m");
+  EXPECT_EQ(folders, (std::vector<std::string>{"a", "b", "c"}));
+  cli::Parser q("merge", "");
+  std::vector<std::string> only;
+  q.positionals("FOLDER", only, "inputs");
+  ASSERT_FALSE(q.parse({"x"}).has_value());
+  EXPECT_EQ(only, (std::vector<std::string>{"x"}));
+}

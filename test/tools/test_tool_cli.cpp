@@ -47,6 +47,8 @@ const std::vector<Tool>& tools() {
       {"evaluate_generator", "src/tools/evaluate_generator.cpp"},
       {"generate_dataset", "src/tools/generate_dataset.cpp"},
       {"inspect_assets", "src/tools/inspect_assets.cpp"},
+      {"merge_dataset", "src/tools/merge_dataset.cpp"},
+      {"merge_declutter", "src/tools/merge_declutter.cpp"},
       {"object_library_tool", "src/tools/object_library_tool.cpp"},
       {"plot_csv", "src/tools/plot_csv.cpp"},
       {"sample_grasps", "src/tools/sample_grasps.cpp"},

@@ -48,4 +48,12 @@ class DeclutterResults {
   std::unique_ptr<report::CsvWriter> attempts_, rounds_csv_;
 };
 
+/// Joins the folders of `declutter --shard K/N` runs (each with its shard.json, core::ShardRecord
+/// of the run's round keys) into `out_dir`, started afresh: every round in the order one run
+/// records them, then the summary. Throws std::runtime_error naming the shards and rounds that
+/// are missing (a shard still running or killed: run it again, it resumes) or a set of folders
+/// that is not the N shards of one run. Returns the number of rounds.
+std::size_t mergeDeclutterShards(const std::vector<std::string>& shard_dirs,
+                                 const std::string& out_dir);
+
 }  // namespace graspldm_ros::clutter

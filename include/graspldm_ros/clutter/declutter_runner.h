@@ -28,6 +28,7 @@
 
 #include "graspldm_ros/core/grasp.h"
 #include "graspldm_ros/core/gripper_model.h"
+#include "graspldm_ros/core/shard.h"
 #include "graspldm_ros/clutter/declutter_metrics.h"
 #include "graspldm_ros/clutter/grasp_screening.h"
 #include "graspldm_ros/clutter/pick_planner.h"
@@ -108,6 +109,10 @@ struct DeclutterConfig {
   /// "auto" = core::userCacheDir("shapes"), "" or "none" = recompute them for every run (a
   /// scanned mesh takes tens of seconds of HACD).
   std::string shape_cache_dir = "auto";
+  /// Only the rounds of this shard (core::Shard on "scene/noise/seed/round"; declutter --shard):
+  /// N processes with shards 0..N−1 of one config run every round once, and merge_declutter
+  /// joins their folders into the one-run folder (docs/cluster.md). Not a YAML key.
+  core::Shard shard;
   std::string out_dir;  ///< "" = no files
   bool resume = true;   ///< skip rounds already in out_dir
 
@@ -137,6 +142,12 @@ class DeclutterRunner {
   /// after each, skipping rounds already recorded there (resume). Returns all records of the
   /// out_dir (or of this run without one). `log` (optional) gets one line per round.
   std::vector<RoundRecord> run(std::ostream* log = nullptr);
+
+  /// Every round of the config in run order, whatever the shard.
+  std::vector<RoundKey> roundKeys() const;
+  /// The key core::Shard assigns a round by: "scene/noise/seed/round" (not the method, so that
+  /// every method of a comparison splits the same way).
+  static std::string shardKey(const RoundKey& key);
 
   const DeclutterConfig& config() const { return config_; }
   sim::SimWorld& world() { return *world_; }

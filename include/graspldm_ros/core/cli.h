@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "graspldm_ros/core/cli_numbers.h"
+#include "graspldm_ros/core/shard.h"
 
 namespace CLI {
 class App;
@@ -102,6 +103,9 @@ class Parser {
   Option& flag(const std::string& name, bool& target, const std::string& help, bool value = true);
   /// A positional argument (in the order added).
   Option& positional(const std::string& name, std::string& target, const std::string& help);
+  /// One or more positional arguments, the last ones of the command line (e.g. input folders).
+  Option& positionals(const std::string& name, std::vector<std::string>& target,
+                      const std::string& help);
 
   // ---- the common flags ----
   /// --jobs N: worker threads, at least 1.
@@ -112,6 +116,8 @@ class Parser {
   Option& config(std::string& target, const std::string& help);
   /// --resume: continue in an existing output folder.
   Option& resume(bool& target, const std::string& help);
+  /// --shard K/N (or slurm): this process's share of the work (core/shard.h).
+  Option& shard(Shard& target, const std::string& help);
   /// --seed S: a non-negative integer.
   Option& seed(std::uint64_t& target, const std::string& help = "random seed");
 

@@ -65,6 +65,9 @@ void writeDatasetObject(const std::string& path, const DatasetObject& object);
 /// Throws AcronymError naming the file and dataset on any problem.
 DatasetObject readDatasetObject(const std::string& path, bool read_views = true);
 
+/// Writes a text file atomically (`path`.tmp, then rename). Throws AcronymError on failure.
+void writeTextAtomically(const std::string& path, const std::string& text);
+
 struct ManifestEntry {
   std::string name;
   std::string family;  ///< "acronym" for re-labelled ACRONYM files
