@@ -1,12 +1,15 @@
 # planar: top-down grasp rectangles, ground-truth grasp maps (binary / soft / strong Gaussian),
 # the rectangle-IoU metric and the Jacquard file layout. ROS-free (docs/planar.md).
 add_library(graspldm_planar
-  src/planar/rectangle_metric.cpp)
-target_link_libraries(graspldm_planar ${OpenCV_LIBRARIES})
+  src/planar/rectangle_metric.cpp
+  src/planar/grasp_maps.cpp)
+target_link_libraries(graspldm_planar ${OpenCV_LIBRARIES} yaml-cpp)
 
 graspldm_install(graspldm_planar)
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_rectangle_metric test/planar/test_rectangle_metric.cpp)
   target_link_libraries(test_rectangle_metric graspldm_planar GTest::gtest_main)
+  catkin_add_gtest(test_grasp_maps test/planar/test_grasp_maps.cpp)
+  target_link_libraries(test_grasp_maps graspldm_planar GTest::gtest_main)
 endif()
