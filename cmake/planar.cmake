@@ -2,7 +2,8 @@
 # the rectangle-IoU metric and the Jacquard file layout. ROS-free (docs/planar.md).
 add_library(graspldm_planar
   src/planar/rectangle_metric.cpp
-  src/planar/grasp_maps.cpp)
+  src/planar/grasp_maps.cpp
+  src/planar/jacquard_io.cpp)
 target_link_libraries(graspldm_planar ${OpenCV_LIBRARIES} yaml-cpp)
 
 graspldm_install(graspldm_planar)
@@ -12,4 +13,7 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_rectangle_metric graspldm_planar GTest::gtest_main)
   catkin_add_gtest(test_grasp_maps test/planar/test_grasp_maps.cpp)
   target_link_libraries(test_grasp_maps graspldm_planar GTest::gtest_main)
+  # The round trip writes and reads TIFF / PNG files with OpenCV.
+  catkin_add_gtest(test_jacquard_io test/planar/test_jacquard_io.cpp)
+  target_link_libraries(test_jacquard_io graspldm_planar GTest::gtest_main)
 endif()
