@@ -49,6 +49,7 @@ const std::vector<Tool>& tools() {
       {"inspect_assets", "src/tools/inspect_assets.cpp"},
       {"object_library_tool", "src/tools/object_library_tool.cpp"},
       {"plot_csv", "src/tools/plot_csv.cpp"},
+      {"plot_grasp_maps", "src/tools/plot_grasp_maps.cpp"},
       {"sample_grasps", "src/tools/sample_grasps.cpp"},
       {"train", "src/tools/train.cpp"},
       {"train_critic", "src/tools/train_critic.cpp"},
