@@ -27,7 +27,7 @@ if(CATKIN_ENABLE_TESTING)
   foreach(tool declutter evaluate_acronym evaluate_generator generate_dataset inspect_assets
       object_library_tool plot_csv sample_grasps train train_critic bench_dataset bench_generation
       bench_generator_service bench_grasp_trial bench_perception
-      merge_dataset merge_declutter)
+      merge_dataset merge_declutter plot_grasp_maps)
     if(TARGET ${tool})
       add_dependencies(test_tool_cli ${tool})
     endif()
