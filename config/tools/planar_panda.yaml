@@ -1,0 +1,66 @@
+# The default planar (top-down) Panda dataset:
+#   generate_planar_dataset --config config/tools/planar_panda.yaml --out DIR --jobs 2
+# 344 library objects (the counts of objects_panda.yaml; ~275 train) x 6 scenes = 2064 labelled
+# 320 x 320 depth images. Layout and keys: docs/planar.md, "Dataset";
+# include/graspldm_ros/planar/planar_dataset.h (files), planar_dataset_generator.h (pipeline).
+objects:
+  gripper: panda
+  # Opening 0–0.08 m: 1 cm of room left at the top so the fingers clear the object on approach;
+  # below 1.5 cm the pads (17.5 mm wide) barely overlap the object.
+  min_graspable_width: 0.015
+  max_graspable_width: 0.07
+  max_extent: 0.20          # m, largest dimension (ACRONYM objects are mostly 5–20 cm)
+  seed: 0                   # object k of a family gets seed + k, named <family>_<seed %05d>
+  val_fraction: 0.1         # split by a hash of the name: adding objects never moves one
+  test_fraction: 0.1
+  counts:                   # 344 objects: 240 primitives, 104 household-like
+    box: 24
+    cylinder: 24
+    sphere: 12
+    capsule: 16
+    cone: 16
+    torus: 12
+    mug: 24
+    bowl: 16
+    bottle: 24
+    superquadric: 24
+    convex_blob: 24
+    l_shape: 12
+    t_shape: 12
+    curved_tube: 16          # household-like families (object_library.h): banana, fruit
+    flat_plate: 16           # knives, spatulas, scissors, lids (wider than the opening), tags
+    handled: 16              # hammers, saucepans, drills: one surface, handle stitched in
+    large_box: 12            # two sides wider than the opening; 30 % with none inside it
+    wide_can: 12             # 1.25-1.75 openings across: held by the rim wall or not at all
+    flat_bottle: 16          # mustard / detergent: rounded-rectangle body, neck, cap
+    bumpy_blob: 16           # non-convex fruit and potatoes
+  # Mesh files beside the library (the object-set schema of sim/object_set.h), e.g.
+  #   meshes: {set: config/tools/object_sets/ycb_dev.yaml, root: /work/shared/data}
+gripper: panda
+seed: 1                     # per-object seeds come from this and the object's name
+scenes:
+  per_object: 6             # images per object: a resting pose drawn by its probability,
+                            # a random place and yaw in the workspace
+  workspace_size: 0.30      # m, the object lies inside [0, s]^2 on the table
+  camera_height: 0.50       # m, straight above the workspace centre, looking down
+  camera_width: 640         # the full camera (VGN's intrinsics)
+  camera_height_px: 480
+  focal: 540
+  crop: 384                 # px of the camera image around the object's centre (0.36 m)...
+  image_size: 320           # ...resized to the stored image (1.1 mm per px on the table)
+  noise:
+    model: dex              # sim/depth_noise.h; none for perfect depth
+    fraction: 0.5           # share of images with noise
+labels:
+  protocol: config/tools/planar_trial_protocol.yaml
+  stride: 6                 # px between candidate centres on the object's mask
+  angles: 12                # over 180 deg (15 deg apart)
+  clearance: 0.01           # m of opening beyond the object's chord, per side
+  min_opening: 0.01         # m
+  extra_openings: 0         # wider openings per candidate, up to the gripper's maximum
+  max_trials: 100           # trials per image, best-ranked candidates spread over the object
+  grasp_depth: 0.02         # TCP this far below the surface seen at the centre...
+  min_tcp_height: 0.012     # ...but at least this high above the table (fingertips clear it)
+  depth_window: 5           # px, median window of the surface depth at the centre
+  approach_distance: 0.10   # FCL check of the approach from 10 cm above the grasp
+  approach_step: 0.01
