@@ -36,3 +36,10 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_planar_dataset PRIVATE ${GRASPLDM_TEST_DEFINITIONS}
     GRASPLDM_PACKAGE_DIR="${GRASPLDM_REPO_DIR}")
 endif()
+
+if(GRASPLDM_BUILD_BENCHMARKS)
+  # bench_planar_dataset: CPU s per image per stage, one object per family (printed table).
+  add_executable(bench_planar_dataset bench/bench_planar_dataset.cpp)
+  target_link_libraries(bench_planar_dataset graspldm_planar_dataset_generator
+    graspldm_package_paths)
+endif()

@@ -58,9 +58,16 @@ labels:
   clearance: 0.01           # m of opening beyond the object's chord, per side
   min_opening: 0.01         # m
   extra_openings: 0         # wider openings per candidate, up to the gripper's maximum
-  max_trials: 100           # trials per image, best-ranked candidates spread over the object
-  grasp_depth: 0.02         # TCP this far below the surface seen at the centre...
+  max_trials: 100           # Bullet trials per image, best-ranked candidates spread over the
+                            # object (FCL-rejected ones do not count)
+  max_collision_labels: 30  # FCL approach collisions stored per image as failures
+  max_candidates_factor: 5  # candidates examined per image: at most this x max_trials
+  min_centres: 30           # a smaller mask gets a finer grid (down to 2 px)
+  max_normal_angle_deg: 25  # silhouette normals at the chord ends vs the closing axis
+  grasp_depth: 0.03         # TCP this far below the surface seen at the centre (at most half
+                            # its height above the table)...
   min_tcp_height: 0.012     # ...but at least this high above the table (fingertips clear it)
   depth_window: 5           # px, median window of the surface depth at the centre
+  correct_depth_scale: true # divide depth by its gain seen on the table at the image border
   approach_distance: 0.10   # FCL check of the approach from 10 cm above the grasp
   approach_step: 0.01

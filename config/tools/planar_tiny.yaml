@@ -1,5 +1,6 @@
-# Tiny planar dataset for tests: 2 objects x 2 scenes, few trials. Same sections as
-# planar_panda.yaml (see there for what each key means).
+# Tiny planar dataset for tests: 2 objects x 2 scenes, a dozen trials each. Same sections as
+# planar_panda.yaml (see there for what each key means); the image pre-filter is loosened so
+# that failures are labelled too.
 objects:
   gripper: panda
   seed: 0
@@ -7,7 +8,7 @@ objects:
   test_fraction: 0.0
   counts:
     box: 1
-    cylinder: 1
+    sphere: 1               # small and round: some grasps squeeze it out
 gripper: panda
 seed: 1
 scenes:
@@ -16,6 +17,7 @@ scenes:
   image_size: 320
   noise: {model: dex, fraction: 0.5}
 labels:
-  stride: 12
-  angles: 6
-  max_trials: 12
+  stride: 8
+  angles: 12
+  max_trials: 40
+  max_normal_angle_deg: 80

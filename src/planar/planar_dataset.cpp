@@ -71,7 +71,8 @@ void writeTextAtomically(const fs::path& path, const std::string& text) {
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
-  if (ec) throw PlanarDatasetError("cannot rename '" + tmp.string() + "' to '" + path.string() + "'");
+  if (ec)
+    throw PlanarDatasetError("cannot rename '" + tmp.string() + "' to '" + path.string() + "'");
 }
 
 }  // namespace
@@ -108,7 +109,8 @@ void writePlanarObject(const std::string& path, const PlanarObjectData& d) {
     appendPose(s.world_from_object, objects);
     noisy.push_back(s.noisy ? 1 : 0);
     for (const PlanarLabel& l : s.labels) {
-      grasps.insert(grasps.end(), {l.grasp.x, l.grasp.y, l.grasp.angle, l.grasp.width, l.grasp.jaw});
+      grasps.insert(grasps.end(),
+                    {l.grasp.x, l.grasp.y, l.grasp.angle, l.grasp.width, l.grasp.jaw});
       outcome.push_back(outcomeCode(l.outcome));
       tcp_z.push_back(l.tcp_z);
       opening.push_back(l.opening);
@@ -193,8 +195,8 @@ PlanarObjectData readPlanarObject(const std::string& path) {
     const std::vector<hsize_t> ds = hdf5::shapeOf(depth_ds);
     if (ds.size() != 3) throw fail("'depth' must have shape (K,H,W)");
     const hsize_t k = ds[0], h = ds[1], w = ds[2];
-    const std::vector<hsize_t> shape_khw{k, h, w}, shape_k4{k, 4}, shape_k44{k, 4, 4},
-        shape_k{k}, shape_k1{k + 1};
+    const std::vector<hsize_t> shape_khw{k, h, w}, shape_k4{k, 4}, shape_k44{k, 4, 4}, shape_k{k},
+        shape_k1{k + 1};
     std::vector<float> depth(k * h * w);
     std::vector<std::uint8_t> mask(k * h * w);
     std::vector<double> intrinsics(4 * k), cameras(16 * k), objects(16 * k);
@@ -237,9 +239,9 @@ PlanarObjectData readPlanarObject(const std::string& path) {
     const std::size_t plane = h * w;
     for (std::size_t i = 0; i < k; ++i) {
       PlanarObjectData::Scene s;
-      s.depth = cv::Mat(static_cast<int>(h), static_cast<int>(w), CV_32FC1,
-                        depth.data() + i * plane)
-                    .clone();
+      s.depth =
+          cv::Mat(static_cast<int>(h), static_cast<int>(w), CV_32FC1, depth.data() + i * plane)
+              .clone();
       s.mask = cv::Mat(static_cast<int>(h), static_cast<int>(w), CV_8UC1, mask.data() + i * plane)
                    .clone();
       s.view.intrinsics.width = static_cast<int>(w);
@@ -281,7 +283,8 @@ PlanarObjectData readPlanarObject(const std::string& path) {
 PlanarManifest PlanarManifest::read(const std::string& dir) {
   const fs::path path = fs::path(dir) / "manifest.json";
   std::ifstream in(path);
-  if (!in) throw PlanarDatasetError("planar dataset manifest '" + path.string() + "' does not exist");
+  if (!in)
+    throw PlanarDatasetError("planar dataset manifest '" + path.string() + "' does not exist");
   PlanarManifest m;
   try {
     const nlohmann::json j = nlohmann::json::parse(in);

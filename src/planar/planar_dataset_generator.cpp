@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -37,6 +38,14 @@ constexpr std::uint64_t kSceneStream = 1;
 
 double secondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+/// CPU time of the calling thread, s: the stage times count one core's work, not the wall
+/// time that other processes on a shared machine stretch.
+double threadSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 std::string resolveIn(const std::string& path, const std::vector<std::string>& bases) {
@@ -93,9 +102,9 @@ std::string PlanarRunSummary::describe() const {
       << times.render << ", candidates " << times.candidates << ", pre-filter (FCL) "
       << times.prefilter << ", trials (Bullet) " << times.trials << ", writing " << times.writing
       << "; total " << t << " = " << t / gen_images << " s per image\n";
-  out << "images " << images << ", successes " << successes << " ("
-      << successes / gen_images << " per image), labels " << labels << " ("
-      << labels / gen_images << " per image), Bullet trials " << simulated << " ("
+  out << "images " << images << ", successes " << successes << " (" << successes / gen_images
+      << " per image), labels " << labels << " (" << labels / gen_images
+      << " per image), Bullet trials " << simulated << " ("
       << (simulated ? 1000.0 * times.trials / simulated : 0.0) << " ms each), trial success "
       << (labels ? 100.0 * successes / labels : 0.0) << " %, candidates " << candidates << "\n";
   out << "labels by outcome:";
@@ -114,7 +123,8 @@ PlanarDatasetConfig PlanarDatasetConfig::fromYamlFile(const std::string& path,
   PlanarDatasetConfig c;
   {
     std::ifstream in(path);
-    if (!in) throw PlanarGenerationError("planar dataset config " + path + ": cannot read the file");
+    if (!in)
+      throw PlanarGenerationError("planar dataset config " + path + ": cannot read the file");
     std::ostringstream text;
     text << in.rdbuf();
     c.yaml_text = text.str();
@@ -152,9 +162,9 @@ PlanarDatasetConfig PlanarDatasetConfig::fromYamlFile(const std::string& path,
           c.meshes.objects =
               sim::loadObjectSetFile(resolveIn(set, {package_dir, config_dir}), c.meshes.root);
         } else {
-          c.meshes.objects = sim::loadObjectSetList(
-              list, "planar dataset config " + path, "objects.meshes.list",
-              c.meshes.root.empty() ? config_dir : c.meshes.root);
+          c.meshes.objects =
+              sim::loadObjectSetList(list, "planar dataset config " + path, "objects.meshes.list",
+                                     c.meshes.root.empty() ? config_dir : c.meshes.root);
         }
       } catch (const sim::ObjectSetError& e) {
         throw PlanarGenerationError(e.what());
@@ -206,16 +216,23 @@ PlanarDatasetConfig PlanarDatasetConfig::fromYamlFile(const std::string& path,
     l.read("clearance", lc.clearance);
     l.read("min_opening", lc.min_opening);
     l.read("max_trials", lc.max_trials);
+    l.read("max_collision_labels", lc.max_collision_labels);
+    l.read("max_candidates_factor", lc.max_candidates_factor);
+    l.read("min_centres", lc.min_centres);
+    l.read("max_normal_angle_deg", lc.max_normal_angle_deg);
     l.read("extra_openings", lc.extra_openings);
     l.read("grasp_depth", lc.trial.height.grasp_depth);
     l.read("min_tcp_height", lc.trial.height.min_tcp_height);
     l.read("depth_window", lc.trial.height.window);
+    l.read("correct_depth_scale", lc.trial.height.correct_depth_scale);
     l.read("approach_distance", lc.trial.approach_distance);
     l.read("approach_step", lc.trial.approach_step);
     l.read("physics", lc.trial.physics);
     if (lc.stride < 1) l.fail("stride", "must be >= 1");
     if (lc.angles < 1) l.fail("angles", "must be >= 1");
     if (lc.max_trials < 0) l.fail("max_trials", "must be >= 0");
+    if (lc.max_collision_labels < 0) l.fail("max_collision_labels", "must be >= 0");
+    if (lc.max_candidates_factor < 1) l.fail("max_candidates_factor", "must be >= 1");
     if (lc.extra_openings < 0) l.fail("extra_openings", "must be >= 0");
     if (!(lc.clearance >= 0.0)) l.fail("clearance", "must be >= 0");
     if (lc.trial.height.window < 1) l.fail("depth_window", "must be >= 1");
@@ -318,22 +335,46 @@ std::vector<PlanarGrasp> PlanarDatasetGenerator::candidates(const cv::Mat& depth
   const auto pads = gripper_.fingerPadBoxes(gripper_.maxOpening());
   double tip_below_tcp = 0.0, pad_thickness = 0.0, pad_size = 0.0;
   for (const auto& pad : pads) {
-    const double bottom = pad.pose.translation().z() + pad.halfExtentAlong(Eigen::Vector3d::UnitZ());
+    const double bottom =
+        pad.pose.translation().z() + pad.halfExtentAlong(Eigen::Vector3d::UnitZ());
     tip_below_tcp = std::max(tip_below_tcp, bottom - gripper_.tcpDepth());
     pad_thickness = std::max(pad_thickness, 2.0 * pad.halfExtentAlong(Eigen::Vector3d::UnitX()));
     pad_size = std::max(pad_size, 2.0 * pad.halfExtentAlong(Eigen::Vector3d::UnitY()));
   }
+  const double scale = rule.correct_depth_scale ? depthScale(depth, view) : 1.0;
   const auto surfaceZ = [&](int c, int r) {
     const float d = depth.at<float>(r, c);
     if (!std::isfinite(d) || d <= 0.0f) return -1e9;  // no depth: treat as free
-    return view.pixelToWorld(c, r, d).z();
+    return view.pixelToWorld(c, r, d / scale).z();
   };
 
+  // A small object gets a finer grid, so that it has enough centres.
+  const double area = cv::countNonZero(mask);
+  const int stride =
+      std::clamp(static_cast<int>(std::floor(std::sqrt(area / std::max(1, lc.min_centres)))), 2,
+                 std::max(2, lc.stride));
+  // The silhouette's outward normals (the smoothed mask's downhill gradient): the chord's ends
+  // must meet the outline nearly square to the closing axis (antipodal in the image), or the
+  // fingers squeeze the object out sideways (a sphere grasped off its middle).
+  cv::Mat soft, gx, gy;
+  mask.convertTo(soft, CV_32F);
+  cv::GaussianBlur(soft, soft, cv::Size(7, 7), 2.0);
+  cv::Sobel(soft, gx, CV_32F, 1, 0, 3);
+  cv::Sobel(soft, gy, CV_32F, 0, 1, 3);
+  const double min_cos = std::cos(lc.max_normal_angle_deg * kPi / 180.0);
+  // cos of the angle between the outward normal at (u, v) and (dx, dy); -1 where flat.
+  const auto normalCos = [&](double u, double v, double dx, double dy) {
+    const int c = std::clamp(static_cast<int>(std::lround(u)), 0, w - 1);
+    const int r = std::clamp(static_cast<int>(std::lround(v)), 0, h - 1);
+    const double nx = -gx.at<float>(r, c), ny = -gy.at<float>(r, c);
+    const double n = std::hypot(nx, ny);
+    return n > 1e-6 ? (nx * dx + ny * dy) / n : -1.0;
+  };
   std::vector<Candidate> all;
   std::size_t count = 0;
-  const int first = lc.stride / 2;
-  for (int r = first; r < h; r += lc.stride) {
-    for (int c = first; c < w; c += lc.stride) {
+  const int first = stride / 2;
+  for (int r = first; r < h; r += stride) {
+    for (int c = first; c < w; c += stride) {
       if (mask.at<std::uint8_t>(r, c) == 0) continue;
       for (int k = 0; k < lc.angles; ++k) {
         ++count;
@@ -341,16 +382,18 @@ std::vector<PlanarGrasp> PlanarDatasetGenerator::candidates(const cv::Mat& depth
         const double dx = std::cos(angle), dy = std::sin(angle);
         const double tp = reach(c, r, dx, dy), tm = reach(c, r, -dx, -dy);
         const double chord = tp + tm;
+        const double cos_p = normalCos(c + tp * dx, r + tp * dy, dx, dy);
+        const double cos_m = normalCos(c - tm * dx, r - tm * dy, -dx, -dy);
+        if (cos_p < min_cos || cos_m < min_cos) continue;
         // The rectangle sits centred on the chord through the centre.
         const double u = c + 0.5 * (tp - tm) * dx, v = r + 0.5 * (tp - tm) * dy;
-        const double tcp_z = graspTcpHeight(depth, u, v, view, rule);
+        const double tcp_z = graspTcpHeight(depth, u, v, view, rule, scale);
         if (!std::isfinite(tcp_z)) continue;
         const auto tcp = view.pixelOnPlane(u, v, tcp_z);
         if (!tcp) continue;
         const double dist = view.depthOf(*tcp);
         const double chord_m = pixelsToMetres(view, chord, dist);
-        const double opening =
-            std::max(lc.min_opening, chord_m + 2.0 * lc.clearance);
+        const double opening = std::max(lc.min_opening, chord_m + 2.0 * lc.clearance);
         if (opening > gripper_.maxOpening()) continue;
         const double width_px = metresToPixels(view, opening, dist);
         const double jaw_px = metresToPixels(view, pad_size, dist);
@@ -363,7 +406,8 @@ std::vector<PlanarGrasp> PlanarDatasetGenerator::candidates(const cv::Mat& depth
           for (double a = 0.5 * width_px; a <= 0.5 * width_px + thick_px && free; a += 1.0) {
             for (double b = -0.5 * jaw_px; b <= 0.5 * jaw_px && free; b += 1.0) {
               const double pu = u + side * a * dx - b * dy, pv = v + side * a * dy + b * dx;
-              const int pc = static_cast<int>(std::lround(pu)), pr = static_cast<int>(std::lround(pv));
+              const int pc = static_cast<int>(std::lround(pu)),
+                        pr = static_cast<int>(std::lround(pv));
               if (pc < 0 || pr < 0 || pc >= w || pr >= h) continue;
               if (surfaceZ(pc, pr) > tip_z + 0.002) free = false;
             }
@@ -382,13 +426,13 @@ std::vector<PlanarGrasp> PlanarDatasetGenerator::candidates(const cv::Mat& depth
         cand.grasp.jaw = jaw_px;
         cand.grasp.score = 1.0;
         const double off_centre = std::abs(qp - qm) / std::max(1.0, across);
-        cand.score = chord / std::max(1.0, across) + 0.5 * off_centre;
+        cand.score = chord / std::max(1.0, across) + 0.5 * off_centre + (2.0 - cos_p - cos_m);
         cand.cell = static_cast<long long>(r) * w + c;
         all.push_back(cand);
         for (int e = 1; e <= lc.extra_openings; ++e) {
           Candidate wide = cand;
-          const double o =
-              opening + (gripper_.maxOpening() - opening) * e / static_cast<double>(lc.extra_openings);
+          const double o = opening + (gripper_.maxOpening() - opening) * e /
+                                         static_cast<double>(lc.extra_openings);
           wide.grasp.width = metresToPixels(view, o, dist);
           wide.score += 0.25 * e;
           all.push_back(wide);
@@ -433,9 +477,11 @@ PlanarObjectResult PlanarDatasetGenerator::processObject(const PlanarObjectJob& 
   const std::uint64_t seed = data::seedFromName(job.name, config_.seed);
   data::Random rng(data::subSeed(seed, kSceneStream));
 
-  auto t = Clock::now();
-  const core::Mesh mesh = job.build_mesh();
-  saveMeshAtomically(mesh, meshFile(job.name));
+  double t = threadSeconds();
+  // Labelled with the mesh as stored (OBJ text rounds the vertices), so that a trial rebuilt
+  // from the dataset (SGT, evaluate_planar) reproduces the labels exactly.
+  saveMeshAtomically(job.build_mesh(), meshFile(job.name));
+  const core::Mesh mesh = core::Mesh::load(meshFile(job.name));
   std::vector<sim::RestingPose> poses;
   int upright = -1;
   try {
@@ -446,7 +492,7 @@ PlanarObjectResult PlanarDatasetGenerator::processObject(const PlanarObjectJob& 
     // A flat or degenerate hull: the bottom-centre frame stands in for a resting pose.
   }
   PlanarTrialRunner runner(gripper_, protocol_, config_.labels.trial);
-  result.times.mesh = secondsSince(t);
+  result.times.mesh = threadSeconds() - t;
 
   PlanarObjectData out;
   out.object = job.name;
@@ -459,14 +505,13 @@ PlanarObjectResult PlanarDatasetGenerator::processObject(const PlanarObjectJob& 
   out.gripper = gripper_.name();
   const sim::DepthNoiseModel noise_model = sim::parseDepthNoiseModel(sc.noise_model);
   const double s = sc.workspace_size;
-  const PlanarView camera_view{sc.camera,
-                               topDownCameraFromWorld(Eigen::Vector3d(0.5 * s, 0.5 * s, 0.0),
-                                                      sc.camera_height),
-                               0.0};
+  const PlanarView camera_view{
+      sc.camera, topDownCameraFromWorld(Eigen::Vector3d(0.5 * s, 0.5 * s, 0.0), sc.camera_height),
+      0.0};
   const sim::SceneMesh table = sim::makePlane(0);
 
   for (int k = 0; k < sc.per_object; ++k) {
-    t = Clock::now();
+    t = threadSeconds();
     // Resting pose by its probability (or upright where the job says so), place and yaw.
     Eigen::Isometry3d rest = uprightPose(mesh);
     const double pick = rng.uniform();
@@ -511,8 +556,8 @@ PlanarObjectResult PlanarDatasetGenerator::processObject(const PlanarObjectJob& 
     const int y0 = static_cast<int>(std::lround(centre.y() - 0.5 * sc.crop));
     PlanarView crop_view = camera_view.cropped(x0, y0, sc.crop, sc.crop, sc.crop, sc.crop);
     sim::DepthRenderer renderer(crop_view.intrinsics);
-    std::vector<sim::SceneMesh> meshes{table, sim::SceneMesh{1, scene.world_from_object,
-                                                             mesh.vertices(), mesh.triangles()}};
+    std::vector<sim::SceneMesh> meshes{
+        table, sim::SceneMesh{1, scene.world_from_object, mesh.vertices(), mesh.triangles()}};
     cv::Mat depth, ids;
     renderer.render(meshes, crop_view.camera_from_world, depth, &ids);
     const cv::Mat object_pixels = (ids == 1) / 255;  // CV_8U, 0 / 1
@@ -529,20 +574,30 @@ PlanarObjectResult PlanarDatasetGenerator::processObject(const PlanarObjectJob& 
       noise.apply(depth);
     }
     scene.depth = depth;
-    result.times.render += secondsSince(t);
+    result.times.render += threadSeconds() - t;
 
-    t = Clock::now();
+    t = threadSeconds();
     std::size_t generated = 0;
-    const std::vector<PlanarGrasp> tried =
-        candidates(scene.depth, scene.mask, scene.view, config_.labels.max_trials, &generated);
+    const PlanarLabelConfig& lc = config_.labels;
+    const std::vector<PlanarGrasp> ranked = candidates(
+        scene.depth, scene.mask, scene.view, lc.max_trials * lc.max_candidates_factor, &generated);
     result.candidates += generated;
+    result.times.candidates += threadSeconds() - t;
+    t = threadSeconds();
     runner.setScene(mesh, scene.world_from_object, job.density, job.friction, out.table_z);
-    result.times.candidates += secondsSince(t);
+    result.times.mesh += threadSeconds() - t;
 
-    for (const PlanarGrasp& g : tried) {
-      t = Clock::now();
+    int simulated = 0, collisions = 0;
+    for (const PlanarGrasp& g : ranked) {
+      if (simulated >= lc.max_trials) break;
+      t = threadSeconds();
       const PlanarTrialResult r = runner.run(g, scene.depth, scene.view);
-      (r.simulated ? result.times.trials : result.times.prefilter) += secondsSince(t);
+      (r.simulated ? result.times.trials : result.times.prefilter) += threadSeconds() - t;
+      simulated += r.simulated ? 1 : 0;
+      if (!r.simulated && r.outcome == PlanarOutcome::kCollision &&
+          ++collisions > lc.max_collision_labels) {
+        continue;  // enough approach collisions stored for this image
+      }
       PlanarLabel label;
       label.grasp = g;
       label.grasp.score = r.success() ? 1.0 : 0.0;
@@ -560,9 +615,9 @@ PlanarObjectResult PlanarDatasetGenerator::processObject(const PlanarObjectJob& 
   }
   entry.num_scenes = static_cast<int>(out.scenes.size());
 
-  t = Clock::now();
+  t = threadSeconds();
   writePlanarObject(sceneFile(job.name), out);
-  result.times.writing = secondsSince(t);
+  result.times.writing = threadSeconds() - t;
   return result;
 }
 

@@ -26,9 +26,9 @@ std::string toString(PlanarOutcome outcome) {
 }
 
 PlanarOutcome parsePlanarOutcome(const std::string& name) {
-  for (PlanarOutcome o : {PlanarOutcome::kSuccess, PlanarOutcome::kCollision,
-                          PlanarOutcome::kClosedOnAir, PlanarOutcome::kSlipped,
-                          PlanarOutcome::kInvalid}) {
+  for (PlanarOutcome o :
+       {PlanarOutcome::kSuccess, PlanarOutcome::kCollision, PlanarOutcome::kClosedOnAir,
+        PlanarOutcome::kSlipped, PlanarOutcome::kInvalid}) {
     if (toString(o) == name) return o;
   }
   throw std::invalid_argument("unknown planar outcome '" + name +
@@ -98,7 +98,8 @@ std::string PlanarTrialRunner::precheck(const core::Grasp& world_grasp) const {
     if (r.in_collision) return "grasp pose in collision (" + r.colliding.front() + ")";
     return "";
   }
-  const quality::ApproachReport r = m.checker.checkApproach(world_grasp, m.scene, opening, approach);
+  const quality::ApproachReport r =
+      m.checker.checkApproach(world_grasp, m.scene, opening, approach);
   if (!r.valid) return "invalid: " + r.message;
   if (r.path_in_collision) {
     std::ostringstream why;
@@ -138,8 +139,8 @@ PlanarTrialResult PlanarTrialRunner::run(const TopDownGrasp& grasp) const {
   }
   const std::string blocked = precheck(grasp.grasp);
   if (!blocked.empty()) {
-    out.outcome = blocked.rfind("invalid", 0) == 0 ? PlanarOutcome::kInvalid
-                                                   : PlanarOutcome::kCollision;
+    out.outcome =
+        blocked.rfind("invalid", 0) == 0 ? PlanarOutcome::kInvalid : PlanarOutcome::kCollision;
     out.reason = blocked;
     return out;
   }

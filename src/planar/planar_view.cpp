@@ -39,8 +39,7 @@ std::optional<Eigen::Vector3d> PlanarView::pixelOnPlane(double u, double v, doub
   return origin + t * ray;
 }
 
-PlanarView PlanarView::cropped(int x0, int y0, int crop_w, int crop_h, int out_w,
-                               int out_h) const {
+PlanarView PlanarView::cropped(int x0, int y0, int crop_w, int crop_h, int out_w, int out_h) const {
   if (crop_w <= 0 || crop_h <= 0 || out_w <= 0 || out_h <= 0) {
     throw std::invalid_argument("PlanarView::cropped: sizes must be > 0");
   }
@@ -93,33 +92,67 @@ double medianDepth(const cv::Mat& depth, double u, double v, int window) {
   std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid), values.end());
   double m = values[mid];
   if (values.size() % 2 == 0) {
-    const float lower = *std::max_element(values.begin(),
-                                          values.begin() + static_cast<std::ptrdiff_t>(mid));
+    const float lower =
+        *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid));
     m = 0.5 * (m + lower);
   }
   return m;
 }
 
-namespace {
+double depthScale(const cv::Mat& depth, const PlanarView& view) {
+  if (depth.empty() || depth.type() != CV_32FC1) return 1.0;
+  std::vector<double> ratios;
+  const auto add = [&](int c, int r) {
+    const float d = depth.at<float>(r, c);
+    if (!std::isfinite(d) || d <= 0.0f) return;
+    const auto table = view.pixelOnPlane(c, r, view.table_z);
+    if (!table) return;
+    const double expected = view.depthOf(*table);
+    if (expected > 0.0) ratios.push_back(d / expected);
+  };
+  const int w = depth.cols, h = depth.rows;
+  for (int k = 0; k < 2 && k < h && k < w; ++k) {
+    for (int c = 0; c < w; c += 2) {
+      add(c, k);
+      add(c, h - 1 - k);
+    }
+    for (int r = 0; r < h; r += 2) {
+      add(k, r);
+      add(w - 1 - k, r);
+    }
+  }
+  if (ratios.empty()) return 1.0;
+  const auto mid = ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2);
+  std::nth_element(ratios.begin(), mid, ratios.end());
+  return *mid;
+}
 
-/// World z of the surface seen at (u, v): the median depth back-projected (NaN when none).
-double surfaceZ(const cv::Mat& depth, double u, double v, const PlanarView& view, int window) {
-  const double d = medianDepth(depth, u, v, window);
+double surfaceHeight(const cv::Mat& depth, double u, double v, const PlanarView& view,
+                     const GraspHeightRule& rule, double scale) {
+  double d = medianDepth(depth, u, v, rule.window);
   if (!std::isfinite(d)) return kNaN;
+  if (rule.correct_depth_scale && scale > 0.0) d /= scale;
   return view.pixelToWorld(u, v, d).z();
 }
 
-}  // namespace
-
 double graspTcpHeight(const cv::Mat& depth, double u, double v, const PlanarView& view,
                       const GraspHeightRule& rule) {
+  return graspTcpHeight(depth, u, v, view, rule,
+                        rule.correct_depth_scale ? depthScale(depth, view) : 1.0);
+}
+
+double graspTcpHeight(const cv::Mat& depth, double u, double v, const PlanarView& view,
+                      const GraspHeightRule& rule, double scale) {
   const double floor_z = view.table_z + rule.min_tcp_height;
-  const double s = surfaceZ(depth, u, v, view, rule.window);
+  const double s = surfaceHeight(depth, u, v, view, rule, scale);
   if (!std::isfinite(s)) {
     // No depth at all: only the table can be assumed (the centre's ray must reach it).
     return view.pixelOnPlane(u, v, view.table_z) ? floor_z : kNaN;
   }
-  return std::max(s - rule.grasp_depth, floor_z);
+  // Never deeper than half the height seen: the fingers close at the middle of a low object
+  // (a sphere at its equator) and grasp_depth below the top of a tall one.
+  const double depth_below = std::min(rule.grasp_depth, 0.5 * std::max(0.0, s - view.table_z));
+  return std::max(s - depth_below, floor_z);
 }
 
 double metresToPixels(const PlanarView& view, double metres, double distance) {
@@ -151,8 +184,9 @@ TopDownGrasp toTopDown(const PlanarGrasp& grasp, const cv::Mat& depth, const Pla
     out.problem = "rectangle has NaN or a negative width";
     return out;
   }
-  out.surface_z = surfaceZ(depth, grasp.x, grasp.y, view, rule.window);
-  const double tcp_z = graspTcpHeight(depth, grasp.x, grasp.y, view, rule);
+  const double scale = rule.correct_depth_scale ? depthScale(depth, view) : 1.0;
+  out.surface_z = surfaceHeight(depth, grasp.x, grasp.y, view, rule, scale);
+  const double tcp_z = graspTcpHeight(depth, grasp.x, grasp.y, view, rule, scale);
   if (!std::isfinite(tcp_z)) {
     out.problem = "no depth at the centre and its ray misses the table";
     return out;
@@ -185,8 +219,7 @@ TopDownGrasp toTopDown(const PlanarGrasp& grasp, const cv::Mat& depth, const Pla
 
 PlanarGrasp fromTopDown(const core::Grasp& grasp, const PlanarView& view, double tcp_depth,
                         double jaw_metres) {
-  const Eigen::Vector3d tcp =
-      grasp.pose.translation() + tcp_depth * grasp.pose.linear().col(2);
+  const Eigen::Vector3d tcp = grasp.pose.translation() + tcp_depth * grasp.pose.linear().col(2);
   const Eigen::Vector3d x = grasp.pose.linear().col(0);
   const Eigen::Vector2d c = view.worldToPixel(tcp);
   const Eigen::Vector2d e = view.worldToPixel(tcp + 0.01 * x);

@@ -18,8 +18,10 @@ int main(int argc, char** argv) {
   cli::Parser cli("generate_planar_dataset",
                   "Builds the planar grasp dataset of a config: top-down depth images of one "
                   "object on the table, labelled by Bullet grasp trials (docs/planar.md).");
-  cli.footer("Objects whose scenes/<name>.h5 already reads back are skipped (resume after a kill).");
-  cli.config(config_path, "planar dataset config (config/tools/planar_panda.yaml, planar_tiny.yaml)")
+  cli.footer(
+      "Objects whose scenes/<name>.h5 already reads back are skipped (resume after a kill).");
+  cli.config(config_path,
+             "planar dataset config (config/tools/planar_panda.yaml, planar_tiny.yaml)")
       .required();
   cli.out(out_dir, "dataset folder: manifest.json, meshes/, scenes/").required();
   cli.jobs(options.jobs, "objects processed in parallel");

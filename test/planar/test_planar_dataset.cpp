@@ -20,8 +20,8 @@ namespace {
 const std::string kPackage = GRASPLDM_PACKAGE_DIR;
 
 std::string freshDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("graspldm_planar_" + name + "_" +
-                                                    std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("graspldm_planar_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   return dir.string();
 }
@@ -206,17 +206,19 @@ TEST_F(TinyDataset, StoredLabelsAreReproducedByTheTrial) {
                                    config.labels.trial);
   int checked = 0;
   for (const auto& o : reader.objects()) {
-    const planar::PlanarScene s = reader.loadScene(o.name, 1);
-    runner.setScene(graspldm_ros::core::Mesh::load(s.mesh_path), s.world_from_object, s.density,
-                    s.friction, s.view.table_z);
-    for (std::size_t i = 0; i < std::min<std::size_t>(2, s.successes.size()); ++i, ++checked) {
-      EXPECT_EQ(runner.run(s.successes[i], s.depth, s.view).outcome,
-                planar::PlanarOutcome::kSuccess);
-    }
-    for (std::size_t i = 0; i < std::min<std::size_t>(2, s.failures.size()); ++i, ++checked) {
-      const planar::PlanarTrialResult r = runner.run(s.failures[i].grasp, s.depth, s.view);
-      EXPECT_EQ(r.outcome, s.failures[i].outcome) << r.reason;
+    for (int k = 0; k < o.num_scenes; ++k) {
+      const planar::PlanarScene s = reader.loadScene(o.name, k);
+      runner.setScene(graspldm_ros::core::Mesh::load(s.mesh_path), s.world_from_object, s.density,
+                      s.friction, s.view.table_z);
+      for (std::size_t i = 0; i < std::min<std::size_t>(2, s.successes.size()); ++i, ++checked) {
+        EXPECT_EQ(runner.run(s.successes[i], s.depth, s.view).outcome,
+                  planar::PlanarOutcome::kSuccess);
+      }
+      for (std::size_t i = 0; i < std::min<std::size_t>(2, s.failures.size()); ++i, ++checked) {
+        const planar::PlanarTrialResult r = runner.run(s.failures[i].grasp, s.depth, s.view);
+        EXPECT_EQ(r.outcome, s.failures[i].outcome) << r.reason;
+      }
     }
   }
-  EXPECT_GT(checked, 2);
+  EXPECT_GE(checked, 6);
 }

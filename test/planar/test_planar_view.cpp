@@ -15,8 +15,7 @@ constexpr double kPi = 3.14159265358979323846;
 /// A 320 x 320 view straight above (0.15, 0.15), 0.5 m up, after a crop and a resize.
 planar::PlanarView storedView() {
   planar::PlanarView camera;
-  camera.camera_from_world =
-      planar::topDownCameraFromWorld(Eigen::Vector3d(0.15, 0.15, 0.0), 0.5);
+  camera.camera_from_world = planar::topDownCameraFromWorld(Eigen::Vector3d(0.15, 0.15, 0.0), 0.5);
   return camera.cropped(100, 50, 384, 384, 320, 320);
 }
 
@@ -53,8 +52,7 @@ TEST(PlanarView, PixelWorldRoundTripAtTheTable) {
 
 TEST(PlanarView, CropAndResizeMovePixelCentres) {
   planar::PlanarView camera;
-  camera.camera_from_world =
-      planar::topDownCameraFromWorld(Eigen::Vector3d(0.15, 0.15, 0.0), 0.5);
+  camera.camera_from_world = planar::topDownCameraFromWorld(Eigen::Vector3d(0.15, 0.15, 0.0), 0.5);
   const planar::PlanarView stored = camera.cropped(100, 50, 384, 384, 320, 320);
   EXPECT_EQ(stored.intrinsics.width, 320);
   EXPECT_NEAR(stored.intrinsics.fx, 540.0 * 320.0 / 384.0, 1e-9);

@@ -6,8 +6,11 @@
 //   and resized to image_size² (+ dex noise on a fraction) and the object's mask → candidate
 //   rectangles over the mask (centres on a grid, angles over 180°, the opening from the
 //   object's chord through the centre plus a clearance), pre-filtered on the image (the chord
-//   fits the opening, both jaws land beside the object) and ranked → up to max_trials tried by
-//   PlanarTrialRunner (FCL approach check, then Bullet) → scenes/<name>.h5, written atomically.
+//   fits the opening, its ends meet the silhouette square to the closing axis, both jaws land
+//   beside the object) and ranked → tried in rank order by
+//   PlanarTrialRunner (FCL approach check, then Bullet) until max_trials Bullet trials (FCL
+//   rejections are kept as "collision" labels, up to max_collision_labels) →
+//   scenes/<name>.h5, written atomically.
 //
 // Every stored label comes from a trial. Objects are independent and seeded from their name, so
 // results depend neither on the order nor on the number of workers; a finished object (its .h5
@@ -43,7 +46,7 @@ struct PlanarSceneConfig {
   int per_object = 6;            ///< scenes (images) per object
   double workspace_size = 0.30;  ///< the object is placed in [0, s]² on the table
   /// Camera straight above the workspace centre, looking down; image x along world +x.
-  double camera_height = 0.50;  ///< m above the table
+  double camera_height = 0.50;   ///< m above the table
   sim::CameraIntrinsics camera;  ///< the full camera (640 × 480, f = 540)
   int crop = 384;                ///< px of the camera image around the object's centre
   int image_size = 320;          ///< stored image side, px (the crop is resized to it)
@@ -57,7 +60,18 @@ struct PlanarLabelConfig {
   int angles = 12;            ///< angles over 180°
   double clearance = 0.01;    ///< m of opening beyond the chord, per side
   double min_opening = 0.01;  ///< m; smaller chords are opened to this
-  int max_trials = 100;       ///< trials per image (the best-ranked candidates)
+  /// Bullet trials per image: the best-ranked candidates whose approach is free (FCL).
+  int max_trials = 100;
+  /// Candidates rejected by the FCL approach check are stored too, as "collision" failures,
+  /// up to this many per image (they cost no Bullet trial).
+  int max_collision_labels = 30;
+  /// Candidates examined per image at most, as a multiple of max_trials.
+  int max_candidates_factor = 5;
+  /// Fewer centres than this on the mask at `stride`: a finer grid (down to 2 px).
+  int min_centres = 30;
+  /// The silhouette's outward normal at each end of the chord within this angle (deg) of the
+  /// closing axis (an antipodal pair in the image).
+  double max_normal_angle_deg = 25.0;
   /// Extra openings per centre: the chord's opening plus this many wider ones up to the
   /// gripper's maximum (0: one opening per candidate).
   int extra_openings = 0;
@@ -96,9 +110,9 @@ struct PlanarObjectJob {
   sim::RestingMode resting = sim::RestingMode::kAny;
 };
 
-/// Seconds of one core per stage, summed over objects.
+/// CPU seconds (of the worker thread) per stage, summed over objects.
 struct PlanarStageTimes {
-  double mesh = 0.0;        ///< build, save, collision shapes, resting poses
+  double mesh = 0.0;        ///< build, save, resting poses, the trial's scene (Bullet shapes, FCL)
   double render = 0.0;      ///< depth + mask, crop, resize, noise
   double candidates = 0.0;  ///< rectangles on the mask, image pre-filter, ranking
   double prefilter = 0.0;   ///< FCL approach checks of the tried candidates
@@ -111,16 +125,16 @@ struct PlanarStageTimes {
 struct PlanarObjectResult {
   PlanarManifestEntry entry;
   bool skipped = false;
-  std::size_t candidates = 0;  ///< rectangles generated before the image pre-filter
-  std::size_t tried = 0;       ///< labels (FCL rejections included)
-  std::size_t simulated = 0;   ///< Bullet trials
+  std::size_t candidates = 0;             ///< rectangles generated before the image pre-filter
+  std::size_t tried = 0;                  ///< labels (FCL rejections included)
+  std::size_t simulated = 0;              ///< Bullet trials
   std::array<std::size_t, 5> outcomes{};  ///< labels per PlanarOutcome code
   PlanarStageTimes times;
 };
 
 struct PlanarRunOptions {
   int jobs = 1;
-  int limit = -1;  ///< first N objects only (< 0: all)
+  int limit = -1;               ///< first N objects only (< 0: all)
   std::ostream* log = nullptr;  ///< nullptr: std::cerr
 };
 
@@ -128,7 +142,7 @@ struct PlanarRunSummary {
   std::size_t objects = 0, generated = 0, skipped = 0, failed = 0;
   std::size_t images = 0, successes = 0, labels = 0, simulated = 0, candidates = 0;
   std::array<std::size_t, 5> outcomes{};  ///< labels per PlanarOutcome code
-  PlanarStageTimes times;  ///< generated objects only
+  PlanarStageTimes times;                 ///< generated objects only
   double seconds = 0.0;
   std::vector<std::string> errors;
   /// Per-stage times and totals, a few lines.

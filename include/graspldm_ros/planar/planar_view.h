@@ -12,11 +12,13 @@
 // the image, mapped through the camera into the world's horizontal plane at the TCP; θ and θ + π
 // give the same grasp. The grasp height follows one rule, graspTcpHeight(), used both for the
 // dataset's labels and for the simulated trials of predictions, so the two agree:
-//   TCP z = max(surface z at the centre − grasp_depth, table z + min_tcp_height),
-// the surface z being the median of the valid depth in a small window around the centre,
-// back-projected. Opening and jaw size convert between metres and pixels at the TCP's distance
-// from the camera (z_tcp in the optical frame): px = m · fx / z_tcp.
-// ROS-free.
+//   TCP z = max(s − min(grasp_depth, (s − table z) / 2), table z + min_tcp_height),
+// s = the surface z at the centre: the median of the valid depth in a small window around the
+// centre, divided by the image's depth scale (depthScale(): the table at the image border
+// fixes it), back-projected. (Half the height: a low object is grasped at its middle, a sphere at
+// its equator; a tall one grasp_depth below its top, so the palm stays above it.) Opening and jaw
+// size convert between metres and pixels at the TCP's distance from the camera (z_tcp in the
+// optical frame): px = m · fx / z_tcp. ROS-free.
 #pragma once
 
 #include <optional>
@@ -60,10 +62,19 @@ Eigen::Isometry3d topDownCameraFromWorld(const Eigen::Vector3d& target, double h
                                          const Eigen::Vector3d& x_axis = Eigen::Vector3d::UnitX());
 
 /// The grasp height rule (see the top of the file).
+/// The depth scale of an image: the median, over its border (2 frame rows / columns every
+/// other pixel, where only the table is seen around a centred object), of measured depth over the
+/// table's depth there. 1 for perfect depth; a global gain (dex noise's, ~3 %: 1.5 cm at 0.5 m)
+/// shows as its value. 1 when the border has no valid depth.
+double depthScale(const cv::Mat& depth, const PlanarView& view);
+
 struct GraspHeightRule {
-  double grasp_depth = 0.02;     ///< m, TCP below the surface seen at the centre
-  double min_tcp_height = 0.01;  ///< m, lowest TCP above the table
-  int window = 5;                ///< px, side of the median window (odd)
+  double grasp_depth = 0.03;      ///< m, TCP below the surface seen at the centre (at most)
+  double min_tcp_height = 0.012;  ///< m, lowest TCP above the table (Panda tips: 9 mm below)
+  int window = 5;                 ///< px, side of the median window (odd)
+  /// Divide the image's depth by depthScale() first (as perception does with the table plane),
+  /// so a global depth gain does not move every grasp by centimetres.
+  bool correct_depth_scale = true;
 };
 
 /// Median of the valid (finite, > 0) depth in the window × window square around (u, v) (the
@@ -74,6 +85,13 @@ double medianDepth(const cv::Mat& depth, double u, double v, int window);
 /// the rule above. NaN when the window has no valid depth and the centre's ray misses the table.
 double graspTcpHeight(const cv::Mat& depth, double u, double v, const PlanarView& view,
                       const GraspHeightRule& rule = {});
+/// Same with the image's depthScale() already known (`scale`; ignored unless
+/// rule.correct_depth_scale): for many grasps of one image.
+double graspTcpHeight(const cv::Mat& depth, double u, double v, const PlanarView& view,
+                      const GraspHeightRule& rule, double scale);
+/// World z of the surface seen at (u, v) by the rule's window and scale (NaN: no valid depth).
+double surfaceHeight(const cv::Mat& depth, double u, double v, const PlanarView& view,
+                     const GraspHeightRule& rule, double scale);
 
 /// Pixels spanned by `metres` at optical depth `distance` (fx), and back.
 double metresToPixels(const PlanarView& view, double metres, double distance);
