@@ -46,6 +46,7 @@ const std::vector<Tool>& tools() {
       {"evaluate_trials", "src/tools/evaluate_trials.cpp"},
       {"evaluate_generator", "src/tools/evaluate_generator.cpp"},
       {"generate_dataset", "src/tools/generate_dataset.cpp"},
+      {"generate_planar_dataset", "src/tools/generate_planar_dataset.cpp"},
       {"inspect_assets", "src/tools/inspect_assets.cpp"},
       {"object_library_tool", "src/tools/object_library_tool.cpp"},
       {"plot_csv", "src/tools/plot_csv.cpp"},
@@ -57,6 +58,7 @@ const std::vector<Tool>& tools() {
       {"bench_generator_service", "bench/bench_generator_service.cpp"},
       {"bench_grasp_trial", "bench/bench_grasp_trial.cpp"},
       {"bench_perception", "bench/bench_perception.cpp"},
+      {"bench_planar_dataset", "bench/bench_planar_dataset.cpp"},
   };
   return all;
 }
