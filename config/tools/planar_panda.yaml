@@ -1,6 +1,6 @@
 # The default planar (top-down) Panda dataset:
 #   generate_planar_dataset --config config/tools/planar_panda.yaml --out DIR --jobs 2
-# 344 library objects (the counts of objects_panda.yaml; ~275 train) x 6 scenes = 2064 labelled
+# 344 library objects (the counts of objects_panda.yaml; ~275 train) x 7 scenes = 2408 labelled
 # 320 x 320 depth images. Layout and keys: docs/planar.md, "Dataset";
 # include/graspldm_ros/planar/planar_dataset.h (files), planar_dataset_generator.h (pipeline).
 objects:
@@ -39,7 +39,7 @@ objects:
 gripper: panda
 seed: 1                     # per-object seeds come from this and the object's name
 scenes:
-  per_object: 6             # images per object: a resting pose drawn by its probability,
+  per_object: 7             # images per object: a resting pose drawn by its probability,
                             # a random place and yaw in the workspace
   workspace_size: 0.30      # m, the object lies inside [0, s]^2 on the table
   camera_height: 0.50       # m, straight above the workspace centre, looking down
@@ -54,15 +54,16 @@ scenes:
 labels:
   protocol: config/tools/planar_trial_protocol.yaml
   stride: 6                 # px between candidate centres on the object's mask
-  angles: 12                # over 180 deg (15 deg apart)
-  clearance: 0.01           # m of opening beyond the object's chord, per side
+  angles: 16                # over 180 deg (11.25 deg apart)
+  clearance: 0.01           # m of opening beyond the object's chord, per side (a quarter
+                            # of it next to the maximum opening)
   min_opening: 0.01         # m
   extra_openings: 0         # wider openings per candidate, up to the gripper's maximum
   max_trials: 100           # Bullet trials per image, best-ranked candidates spread over the
                             # object (FCL-rejected ones do not count)
   max_collision_labels: 30  # FCL approach collisions stored per image as failures
   max_candidates_factor: 5  # candidates examined per image: at most this x max_trials
-  min_centres: 30           # a smaller mask gets a finer grid (down to 2 px)
+  min_centres: 40           # a smaller mask gets a finer grid (down to 2 px)
   max_normal_angle_deg: 25  # silhouette normals at the chord ends vs the closing axis
   grasp_depth: 0.03         # TCP this far below the surface seen at the centre (at most half
                             # its height above the table)...

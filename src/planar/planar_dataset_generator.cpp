@@ -393,8 +393,10 @@ std::vector<PlanarGrasp> PlanarDatasetGenerator::candidates(const cv::Mat& depth
         if (!tcp) continue;
         const double dist = view.depthOf(*tcp);
         const double chord_m = pixelsToMetres(view, chord, dist);
-        const double opening = std::max(lc.min_opening, chord_m + 2.0 * lc.clearance);
-        if (opening > gripper_.maxOpening()) continue;
+        // A chord close to the maximum opening keeps a quarter of the clearance.
+        if (chord_m + 0.5 * lc.clearance > gripper_.maxOpening()) continue;
+        const double opening =
+            std::clamp(chord_m + 2.0 * lc.clearance, lc.min_opening, gripper_.maxOpening());
         const double width_px = metresToPixels(view, opening, dist);
         const double jaw_px = metresToPixels(view, pad_size, dist);
         const double thick_px = std::max(1.0, metresToPixels(view, pad_thickness, dist));

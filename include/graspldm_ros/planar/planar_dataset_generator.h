@@ -43,7 +43,7 @@ class PlanarGenerationError : public std::runtime_error {
 };
 
 struct PlanarSceneConfig {
-  int per_object = 6;            ///< scenes (images) per object
+  int per_object = 7;            ///< scenes (images) per object
   double workspace_size = 0.30;  ///< the object is placed in [0, s]² on the table
   /// Camera straight above the workspace centre, looking down; image x along world +x.
   double camera_height = 0.50;   ///< m above the table
@@ -58,7 +58,7 @@ struct PlanarLabelConfig {
   std::string protocol_file;  ///< trial protocol ("" = config/tools/planar_trial_protocol.yaml)
   int stride = 6;             ///< px between candidate centres on the mask (stored image)
   int angles = 12;            ///< angles over 180°
-  double clearance = 0.01;    ///< m of opening beyond the chord, per side
+  double clearance = 0.01;    ///< m of opening beyond the chord, per side (≥ a quarter of it)
   double min_opening = 0.01;  ///< m; smaller chords are opened to this
   /// Bullet trials per image: the best-ranked candidates whose approach is free (FCL).
   int max_trials = 100;
