@@ -19,6 +19,7 @@
 #include "graspldm_ros/model/grasp_critic.h"
 #include "graspldm_ros/model/model_config.h"
 #include "graspldm_ros/model/trainer.h"
+#include "graspldm_ros/planar/planar_dataset_generator.h"
 #include "graspldm_ros/sim/grasp_trial.h"
 #include "graspldm_ros/sim/object_set.h"
 #include "graspldm_ros/sim/pick_execution.h"
@@ -34,8 +35,10 @@ const std::string kRepo = GRASPLDM_REPO_DIR;
 /// parameters, checked by the nodes), "" when the name is not known here.
 std::function<void(const std::string&)> parserFor(const std::string& name) {
   const auto starts = [&](const char* prefix) { return name.rfind(prefix, 0) == 0; };
-  if (name == "trial_protocol.yaml")
+  if (name == "trial_protocol.yaml" || name == "planar_trial_protocol.yaml")
     return [](const std::string& p) { gs::sim::TrialProtocol::fromYaml(p); };
+  if (name == "planar_panda.yaml" || name == "planar_tiny.yaml")
+    return [](const std::string& p) { gs::planar::PlanarDatasetConfig::fromYamlFile(p, kRepo); };
   if (name == "pick_execution.yaml")
     return [](const std::string& p) { gs::sim::PickExecutionParams::fromYaml(p); };
   if (name == "declutter.yaml")
