@@ -46,6 +46,7 @@ const std::vector<Tool>& tools() {
       {"evaluate_trials", "src/tools/evaluate_trials.cpp"},
       {"evaluate_generator", "src/tools/evaluate_generator.cpp"},
       {"generate_dataset", "src/tools/generate_dataset.cpp"},
+      {"generate_planar_dataset", "src/tools/generate_planar_dataset.cpp"},
       {"inspect_assets", "src/tools/inspect_assets.cpp"},
       {"merge_dataset", "src/tools/merge_dataset.cpp"},
       {"merge_declutter", "src/tools/merge_declutter.cpp"},
@@ -60,6 +61,7 @@ const std::vector<Tool>& tools() {
       {"bench_generator_service", "bench/bench_generator_service.cpp"},
       {"bench_grasp_trial", "bench/bench_grasp_trial.cpp"},
       {"bench_perception", "bench/bench_perception.cpp"},
+      {"bench_planar_dataset", "bench/bench_planar_dataset.cpp"},
   };
   return all;
 }
