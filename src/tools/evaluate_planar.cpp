@@ -1,0 +1,69 @@
+// evaluate_planar: runs a planar predictor over the scenes of a planar dataset and writes the
+// rectangle-metric and simulated-grasp-trial report (planar/planar_evaluation.h has the
+// definitions, docs/planar.md "Evaluation" the outputs). `evaluate_planar --help` lists the
+// options.
+#include <cstdlib>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "graspldm_ros/core/cli.h"
+#include "graspldm_ros/core/package_paths.h"
+#include "graspldm_ros/planar/planar_evaluation.h"
+#include "graspldm_ros/planar/planar_predictor.h"
+
+namespace {
+
+namespace cli = graspldm_ros::core::cli;
+namespace planar = graspldm_ros::planar;
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  planar::PlanarEvaluationConfig config;
+  std::string predictor_name = "oracle";
+  bool no_trials = false;
+  double jaw_fraction = config.metric.jaw_fraction;
+  cli::Parser cli("evaluate_planar",
+                  "Runs a planar grasp predictor over the scenes of a planar dataset: rectangle "
+                  "accuracy at IoU 25/30/50/75 % and IoU-Avg of the top-1 prediction, and its "
+                  "simulated grasp trial (SGT); the report (summary.md, summary.csv, images.csv, "
+                  "per_object.csv, predictions/*.png) goes to --out.");
+  cli.add("--data", config.data_dir, "dataset folder written by generate_planar_dataset", "DIR")
+      .required();
+  cli.add("--predictor", predictor_name, "which predictor is evaluated", "oracle|geometric");
+  cli.add("--split", config.split, "dataset split evaluated", "NAME");
+  cli.add("--scene", config.scenes, "evaluate this scene instead of the split (repeatable)",
+          "OBJECT[:K]");
+  cli.add("--limit", config.limit, "at most N scenes (all when < 0)");
+  cli.jobs(config.jobs, "worker threads (one simulator each)");
+  cli.out(config.out_dir, "report folder").required();
+  cli.add("--jaw-fraction", jaw_fraction,
+          "jaw size of the prediction at test time, as a fraction of its opening (0: as predicted)",
+          0.0, 1.0);
+  cli.flag("--no-trials", no_trials, "skip the simulated grasp trials (rectangle metric only)");
+  cli.add("--png", config.png_images, "prediction drawings of the first N scenes", 0);
+  cli.add("--urdf-dir", config.urdf_dir, "gripper URDF folder", "DIR");
+  if (const auto exit = cli.parse(argc, argv)) return *exit;
+  config.metric.jaw_fraction = jaw_fraction;
+  if (no_trials) config.run_trials = false;
+
+  std::unique_ptr<planar::PlanarPredictor> predictor;
+  try {
+    predictor = planar::makePlanarPredictor(predictor_name);
+  } catch (const std::invalid_argument& e) {
+    return cli.fail(std::string("--predictor: ") + e.what());
+  }
+  try {
+    // Unset ones come from the package's share directory (devel or install space).
+    namespace paths = graspldm_ros::paths;
+    if (config.urdf_dir.empty()) config.urdf_dir = paths::packagePath("urdf");
+    config.package_dir = paths::packageDir();
+    const auto summary = planar::evaluatePlanar(*predictor, config);
+    std::cout << planar::summaryTable(summary) << "report: " << config.out_dir << "/summary.md\n";
+  } catch (const std::exception& e) {
+    std::cerr << "evaluate_planar: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
