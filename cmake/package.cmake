@@ -26,7 +26,7 @@ if(CATKIN_ENABLE_TESTING)
     GRASPLDM_TOOL_DIR="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}")
   foreach(tool declutter evaluate_acronym evaluate_generator generate_dataset inspect_assets
       object_library_tool plot_csv sample_grasps train train_critic bench_dataset bench_generation
-      bench_generator_service bench_grasp_trial bench_perception)
+      bench_generator_service bench_grasp_trial bench_perception evaluate_planar)
     if(TARGET ${tool})
       add_dependencies(test_tool_cli ${tool})
     endif()

@@ -86,7 +86,9 @@ std::vector<std::pair<std::string, int>> selectScenes(const PlanarDatasetReader&
     for (int k = 0; k < entry.num_scenes; ++k) out.emplace_back(entry.name, k);
   };
   if (config.scenes.empty()) {
-    for (const auto& entry : reader.split(config.split)) addObject(entry);
+    // "all": a predictor that learns nothing may be scored on every object.
+    for (const auto& entry : config.split == "all" ? reader.objects() : reader.split(config.split))
+      addObject(entry);
   } else {
     for (const std::string& item : config.scenes) {
       const auto colon = item.rfind(':');

@@ -21,7 +21,7 @@ namespace planar = graspldm_ros::planar;
 
 int main(int argc, char** argv) {
   planar::PlanarEvaluationConfig config;
-  std::string predictor_name = "oracle";
+  std::string predictor_name;
   bool no_trials = false;
   double jaw_fraction = config.metric.jaw_fraction;
   cli::Parser cli("evaluate_planar",
@@ -31,10 +31,11 @@ int main(int argc, char** argv) {
                   "per_object.csv, predictions/*.png) goes to --out.");
   cli.add("--data", config.data_dir, "dataset folder written by generate_planar_dataset", "DIR")
       .required();
-  cli.add("--predictor", predictor_name, "which predictor is evaluated", "oracle|geometric");
-  cli.add("--split", config.split, "dataset split evaluated", "NAME");
-  cli.add("--scene", config.scenes, "evaluate this scene instead of the split (repeatable)",
-          "OBJECT[:K]");
+  cli.add("--predictor", predictor_name, "which predictor is evaluated", "oracle|geometric")
+      .required();
+  cli.add("--split", config.split, "dataset split evaluated (all: every object)",
+          "train|val|test|all");
+  cli.add("--scene", config.scenes, "evaluate this scene instead of the split", "OBJECT[:K]");
   cli.add("--limit", config.limit, "at most N scenes (all when < 0)");
   cli.jobs(config.jobs, "worker threads (one simulator each)");
   cli.out(config.out_dir, "report folder").required();

@@ -45,6 +45,7 @@ const std::vector<Tool>& tools() {
       {"evaluate_acronym", "src/tools/evaluate_acronym.cpp"},
       {"evaluate_trials", "src/tools/evaluate_trials.cpp"},
       {"evaluate_generator", "src/tools/evaluate_generator.cpp"},
+      {"evaluate_planar", "src/tools/evaluate_planar.cpp"},
       {"generate_dataset", "src/tools/generate_dataset.cpp"},
       {"inspect_assets", "src/tools/inspect_assets.cpp"},
       {"object_library_tool", "src/tools/object_library_tool.cpp"},

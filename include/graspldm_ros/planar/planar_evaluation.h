@@ -30,8 +30,8 @@ class PlanarPredictor;
 class PlanarDatasetReader;
 
 struct PlanarEvaluationConfig {
-  std::string data_dir;  ///< written by generate_planar_dataset
-  std::string split = "test";
+  std::string data_dir;        ///< written by generate_planar_dataset
+  std::string split = "test";  ///< "train" | "val" | "test" | "all"
   /// Scenes to evaluate instead of the split (when not empty): "OBJECT" (all its scenes) or
   /// "OBJECT:K" (its scene K).
   std::vector<std::string> scenes;
