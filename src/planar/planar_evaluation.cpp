@@ -268,14 +268,14 @@ std::vector<std::string> metricHeader(const RectangleMetricConfig& metric) {
 void writeReport(const PlanarEvaluationConfig& config, const PlanarEvaluationSummary& summary,
                  const std::vector<PlanarImageResult>& results) {
   const fs::path out(config.out_dir);
-  std::vector<std::string> header = {"object", "scene", "successes", "predicted", "x",       "y",
-                                     "angle",  "width", "jaw",       "score",     "best_iou"};
+  std::vector<std::string> header = {"object", "scene", "noisy", "successes", "predicted", "x", "y",
+                                     "angle",  "width", "jaw",   "score",     "best_iou"};
   for (double t : config.metric.thresholds) header.push_back("correct_" + thresholdName(t));
   header.insert(header.end(), {"sgt_outcome", "sgt_reason"});
   report::CsvWriter images((out / "images.csv").string(), header);
   for (const auto& r : results) {
-    std::vector<std::string> row = {r.object, r.scene, std::to_string(r.successes),
-                                    r.predicted ? "1" : "0"};
+    std::vector<std::string> row = {r.object, r.scene, r.noisy ? "1" : "0",
+                                    std::to_string(r.successes), r.predicted ? "1" : "0"};
     for (double v : {r.top.x, r.top.y, r.top.angle, r.top.width, r.top.jaw, r.top.score})
       row.push_back(r.predicted ? report::formatNumber(v) : "nan");
     row.push_back(report::formatNumber(r.best_iou));
@@ -368,6 +368,7 @@ PlanarEvaluationSummary evaluatePlanar(const PlanarPredictor& predictor,
     PlanarImageResult& r = results[i];
     r.object = scene.object;
     r.scene = scene.object + ":" + std::to_string(scene.index);
+    r.noisy = scene.noisy;
     r.successes = static_cast<int>(scene.successes.size());
     const std::vector<PlanarGrasp> predictions = predictor.predict(scene);
     r.predicted = !predictions.empty();

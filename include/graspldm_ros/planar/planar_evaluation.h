@@ -59,7 +59,8 @@ struct PlanarEvaluationConfig {
 struct PlanarImageResult {
   std::string scene;
   std::string object;
-  int successes = 0;  ///< annotated successes of the scene
+  bool noisy = false;  ///< the image has depth noise
+  int successes = 0;   ///< annotated successes of the scene
   bool predicted = false;
   PlanarGrasp top;            ///< top-1 prediction (as predicted, before the test-time jaw)
   double best_iou = 0.0;      ///< bestIou() of `top`
