@@ -1,6 +1,7 @@
 #include "graspldm_ros/planar/planar_evaluation.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -55,9 +56,10 @@ std::pair<sim::TrialProtocol, PlanarTrialOptions> datasetTrialSetup(
   if (node.IsMap()) node.remove("objects");
   YAML::Emitter text;
   text << node;
-  const fs::path file = fs::temp_directory_path() /
-                        ("evaluate_planar_" + std::to_string(::getpid()) + "_" +
-                         std::to_string(std::hash<std::string>()(reader.root())) + ".yaml");
+  static std::atomic<int> counter{0};  // one file per call, also from several threads
+  const fs::path file =
+      fs::temp_directory_path() / ("evaluate_planar_" + std::to_string(::getpid()) + "_" +
+                                   std::to_string(counter.fetch_add(1)) + ".yaml");
   {
     std::ofstream out(file);
     out << (node.IsMap() ? text.c_str() : "{}") << "\n";
