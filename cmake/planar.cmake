@@ -9,7 +9,8 @@ target_link_libraries(graspldm_planar ${OpenCV_LIBRARIES} yaml-cpp)
 
 # plot_grasp_maps: one scene's binary / soft / strong maps per bin as a PNG figure.
 add_executable(plot_grasp_maps src/tools/plot_grasp_maps.cpp)
-target_link_libraries(plot_grasp_maps graspldm_planar graspldm_core)
+# (graspldm_planar_dataset: the dataset reader, cmake/planar_dataset.cmake)
+target_link_libraries(plot_grasp_maps graspldm_planar graspldm_planar_dataset graspldm_core)
 
 graspldm_install(graspldm_planar plot_grasp_maps)
 

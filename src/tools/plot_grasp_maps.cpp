@@ -1,6 +1,7 @@
-// plot_grasp_maps: the ground-truth grasp maps of one Jacquard-layout scene as a PNG figure
-// (docs/planar.md "Ground-truth maps"): the depth with its rectangles, then the binary, soft and
-// strong quality maps per angle bin.
+// plot_grasp_maps: the ground-truth grasp maps of one scene of a planar dataset or of the
+// Jacquard layout as a PNG figure (docs/planar.md "Ground-truth maps"): the depth with its
+// rectangles, then the binary, soft and strong quality maps per angle bin.
+//   plot_grasp_maps --dataset DIR --scene OBJECT:K --bins 3 --out maps.png
 //   plot_grasp_maps --depth X_perfect_depth.tiff --grasps X_grasps.txt --out maps.png
 //   plot_grasp_maps --jacquard-root DIR --scene K --bins 3 --out maps.png
 #include <exception>
@@ -13,28 +14,34 @@
 #include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/planar/grasp_map_figure.h"
 #include "graspldm_ros/planar/jacquard_io.h"
+#include "graspldm_ros/planar/planar_dataset.h"
 
 namespace cli = graspldm_ros::core::cli;
 namespace planar = graspldm_ros::planar;
 namespace fs = std::filesystem;
 
 int main(int argc, char** argv) {
-  std::string depth_path, grasps_path, root, scene_arg, out, resampling = "area";
+  std::string depth_path, grasps_path, root, dataset, scene_arg, out, resampling = "area";
   int size = 320;
   planar::GraspMapFigureOptions options;
   cli::Parser cli("plot_grasp_maps",
                   "Draws the ground-truth grasp maps (binary, soft and strong Gaussian quality, "
-                  "per angle bin) of one Jacquard-layout scene as a PNG figure.");
+                  "per angle bin) of one scene of a planar dataset or of the Jacquard layout as a "
+                  "PNG figure.");
   cli.footer(
       "examples:\n"
+      "  plot_grasp_maps --dataset planar_data --scene box_00003:2 --bins 3 --out maps.png\n"
       "  plot_grasp_maps --depth 0_x_perfect_depth.tiff --grasps 0_x_grasps.txt --out maps.png\n"
       "  plot_grasp_maps --jacquard-root Jacquard_Dataset_0 --scene 3 --bins 3 --out maps.png");
   cli.add("--depth", depth_path, "depth image, 32-bit float TIFF (with --grasps)", "FILE");
   cli.add("--grasps", grasps_path, "grasps file, lines x;y;theta;w;h (with --depth)", "FILE");
+  cli.add("--dataset", dataset,
+          "a planar dataset folder (generate_planar_dataset; with --scene OBJECT[:K])", "DIR");
   cli.add("--jacquard-root", root, "a Jacquard-layout folder, searched recursively (with --scene)",
           "DIR");
   cli.add("--scene", scene_arg,
-          "scene of --jacquard-root: its index in the sorted scan, or its prefix (k_objectid)",
+          "scene of --dataset: OBJECT[:K] (K = 0 when left out); of --jacquard-root: its index "
+          "in the sorted scan, or its prefix (k_objectid)",
           "K");
   cli.add("--bins", options.bins, "angle bins N (rows of the figure)", 1, 180);
   cli.add("--sigma-soft", options.sigma_soft, "sigma of the soft map", 1e-6);
@@ -48,9 +55,12 @@ int main(int argc, char** argv) {
   if (const auto exit = cli.parse(argc, argv)) return *exit;
 
   const bool by_files = !depth_path.empty() || !grasps_path.empty();
-  const bool by_root = !root.empty() || !scene_arg.empty();
-  if (by_files == by_root)
-    return cli.fail("give either --depth and --grasps, or --jacquard-root and --scene");
+  const bool by_dataset = !dataset.empty();
+  const bool by_root = !root.empty() || (!scene_arg.empty() && !by_dataset);
+  if (int(by_files) + int(by_root) + int(by_dataset) != 1)
+    return cli.fail(
+        "give one of --dataset and --scene, --depth and --grasps, or --jacquard-root and --scene");
+  if (by_dataset && scene_arg.empty()) return cli.fail("--dataset needs --scene OBJECT[:K]");
   if (by_files && (depth_path.empty() || grasps_path.empty()))
     return cli.fail("--depth and --grasps go together");
   if (by_root && (root.empty() || scene_arg.empty()))
@@ -61,7 +71,23 @@ int main(int argc, char** argv) {
   try {
     planar::JacquardSample sample;
     std::string name;
-    if (by_files) {
+    if (by_dataset) {
+      const planar::PlanarDatasetReader reader(dataset);
+      const auto colon = scene_arg.rfind(':');
+      const std::string object = scene_arg.substr(0, colon);
+      int k = 0;
+      if (colon != std::string::npos) {
+        const std::string index = scene_arg.substr(colon + 1);
+        if (index.empty() || index.find_first_not_of("0123456789") != std::string::npos ||
+            index.size() > 6)
+          return cli.fail("--scene " + scene_arg + ": expected OBJECT or OBJECT:K");
+        k = std::stoi(index);
+      }
+      const planar::PlanarScene scene = reader.loadScene(object, k);
+      sample.depth = scene.depth;
+      sample.grasps = scene.successes;
+      name = object + ":" + std::to_string(k);
+    } else if (by_files) {
       sample.depth = planar::readJacquardDepth(depth_path);
       sample.grasps = planar::readJacquardGrasps(grasps_path);
       name = fs::path(depth_path).filename().string();
