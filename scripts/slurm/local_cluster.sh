@@ -30,12 +30,11 @@ stop() {
     SLURM_CONF="$dir/slurm.conf" scontrol shutdown >/dev/null 2>&1 || true
   fi
   for pidfile in "$dir/slurmd.pid" "$dir/slurmctld.pid" "$dir/munge/munged.pid"; do
-    if [ -f "$pidfile" ]; then
-      pid=$(cat "$pidfile")
-      for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; kill "$pid" 2>/dev/null || true; sleep 0.1; done
-      kill -9 "$pid" 2>/dev/null || true
-      rm -f "$pidfile"
-    fi
+    # The daemon may remove its pid file while shutting down: a missing file is not an error.
+    pid=$(cat "$pidfile" 2>/dev/null) || continue
+    for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; kill "$pid" 2>/dev/null || true; sleep 0.1; done
+    kill -9 "$pid" 2>/dev/null || true
+    rm -f "$pidfile"
   done
 }
 

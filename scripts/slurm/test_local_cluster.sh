@@ -10,7 +10,7 @@ work=${1:-$(mktemp -d /tmp/graspldm_slurm_XXXXXX)}
 mkdir -p "$work"
 work=$(cd "$work" && pwd)
 cluster="$work/cluster"
-trap '"$repo/scripts/slurm/local_cluster.sh" stop "$cluster"' EXIT
+trap '"$repo/scripts/slurm/local_cluster.sh" stop "$cluster" || true' EXIT
 eval "$("$repo/scripts/slurm/local_cluster.sh" start "$cluster")"
 # shellcheck disable=SC1091
 source "$repo/scripts/env.sh"
