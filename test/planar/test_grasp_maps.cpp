@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "graspldm_ros/planar/grasp_maps.h"
+#include "../support/planar_rect.h"
 
 namespace planar = graspldm_ros::planar;
 using planar::GraspMaps;
@@ -16,15 +17,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-PlanarGrasp rect(double x, double y, double angle, double width, double jaw) {
-  PlanarGrasp g;
-  g.x = x;
-  g.y = y;
-  g.angle = angle;
-  g.width = width;
-  g.jaw = jaw;
-  return g;
-}
+using graspldm_ros::test_support::rect;
 
 planar::GraspMapConfig config(QualityMap map, int bins = 1) {
   planar::GraspMapConfig c;

@@ -6,21 +6,14 @@
 #include <opencv2/imgproc.hpp>
 
 #include "graspldm_ros/planar/grasp_map_figure.h"
+#include "../support/planar_rect.h"
 
 namespace planar = graspldm_ros::planar;
 using planar::PlanarGrasp;
 
 namespace {
 
-PlanarGrasp rect(double x, double y, double angle, double width, double jaw) {
-  PlanarGrasp g;
-  g.x = x;
-  g.y = y;
-  g.angle = angle;
-  g.width = width;
-  g.jaw = jaw;
-  return g;
-}
+using graspldm_ros::test_support::rect;
 
 cv::Vec3b viridis(int value) {
   cv::Mat v(1, 1, CV_8UC1, cv::Scalar(value)), c;

@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "graspldm_ros/planar/jacquard_io.h"
+#include "../support/planar_rect.h"
 
 namespace fs = std::filesystem;
 namespace planar = graspldm_ros::planar;
@@ -38,15 +39,7 @@ class TempDir {
   fs::path path_;
 };
 
-PlanarGrasp rect(double x, double y, double angle, double width, double jaw) {
-  PlanarGrasp g;
-  g.x = x;
-  g.y = y;
-  g.angle = angle;
-  g.width = width;
-  g.jaw = jaw;
-  return g;
-}
+using graspldm_ros::test_support::rect;
 
 planar::JacquardSample sample(int size, int seed) {
   planar::JacquardSample s;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "graspldm_ros/planar/rectangle_metric.h"
+#include "../support/planar_rect.h"
 
 namespace planar = graspldm_ros::planar;
 using planar::PlanarGrasp;
@@ -15,15 +16,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 double deg(double d) { return d * kPi / 180.0; }
 
-PlanarGrasp rect(double x, double y, double angle, double width, double jaw) {
-  PlanarGrasp g;
-  g.x = x;
-  g.y = y;
-  g.angle = angle;
-  g.width = width;
-  g.jaw = jaw;
-  return g;
-}
+using graspldm_ros::test_support::rect;
 
 // The metric as a plain IoU: the annotation's own jaw kept.
 planar::RectangleMetricConfig keepJaw() {
