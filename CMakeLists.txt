@@ -44,7 +44,8 @@ find_package(PCL REQUIRED COMPONENTS common filters segmentation search kdtree o
 
 add_message_files(FILES Grasp.msg GraspArray.msg GraspEvaluation.msg DetectedObject.msg
   DetectedObjects.msg)
-add_service_files(FILES GenerateGrasps.srv EvaluateGrasps.srv ResetScene.srv RemoveObject.srv ExecuteGrasp.srv)
+add_service_files(FILES GenerateGrasps.srv EvaluateGrasps.srv ResetScene.srv RemoveObject.srv ExecuteGrasp.srv
+  DetectPlanarGrasps.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs)
 
 # Every library with public headers (include/graspldm_ros/); DEPENDS: what those headers include
@@ -107,6 +108,7 @@ include(cmake/clutter.cmake)
 include(cmake/planar.cmake)
 include(cmake/planar_dataset.cmake)
 include(cmake/planar_evaluation.cmake)
+include(cmake/planar_node.cmake)
 include(cmake/pipeline.cmake)
 # The package as a whole: share files, the shipped-config check, the install-space test.
 include(cmake/package.cmake)
