@@ -25,8 +25,8 @@ target_link_libraries(graspldm_generator_eval graspldm_generator graspldm_genera
 
 add_executable(generator_node src/nodes/generator_node.cpp)
 add_dependencies(generator_node ${PROJECT_NAME}_generate_messages_cpp)
-target_link_libraries(generator_node graspldm_generator graspldm_ros_conversions
-  graspldm_package_paths ${catkin_LIBRARIES})
+target_link_libraries(generator_node graspldm_generator graspldm_ros_markers
+  graspldm_ros_conversions graspldm_package_paths ${catkin_LIBRARIES})
 
 add_executable(evaluate_generator src/tools/evaluate_generator.cpp)
 target_link_libraries(evaluate_generator graspldm_generator_eval graspldm_package_paths)

@@ -54,6 +54,7 @@
 #include "graspldm_ros/model/grasp_ldm.h"
 #include "graspldm_ros/ros/cloud_conversions.h"
 #include "graspldm_ros/core/package_paths.h"
+#include "graspldm_ros/ros/grasp_markers.h"
 #include "graspldm_ros/ros/grasp_msg_conversions.h"
 #include "graspldm_ros/ros/node_params.h"
 #include "graspldm_ros/ros/reply_text.h"
@@ -389,39 +390,7 @@ class GeneratorNode {
   }
 
   void publishMarkers(const std::vector<gc::Grasp>& grasps, const std_msgs::Header& header) {
-    visualization_msgs::MarkerArray markers;
-    visualization_msgs::Marker clear;
-    clear.header = header;
-    clear.action = visualization_msgs::Marker::DELETEALL;
-    markers.markers.push_back(clear);
-    for (std::size_t i = 0; i < grasps.size(); ++i) {
-      visualization_msgs::Marker m;
-      m.header = header;
-      m.ns = "grasps";
-      m.id = static_cast<int>(i);
-      m.type = visualization_msgs::Marker::LINE_LIST;
-      m.action = visualization_msgs::Marker::ADD;
-      m.pose.orientation.w = 1.0;
-      m.scale.x = line_width_;
-      const Eigen::Vector3f c = gen::confidenceColour(grasps[i].confidence);
-      m.color.r = c.x();
-      m.color.g = c.y();
-      m.color.b = c.z();
-      m.color.a = 1.0f;
-      for (const auto& [a, b] : gen::gripperOutline(grasps[i], outline_)) {
-        geometry_msgs::Point pa, pb;
-        pa.x = a.x();
-        pa.y = a.y();
-        pa.z = a.z();
-        pb.x = b.x();
-        pb.y = b.y();
-        pb.z = b.z();
-        m.points.push_back(pa);
-        m.points.push_back(pb);
-      }
-      markers.markers.push_back(m);
-    }
-    markers_pub_.publish(markers);
+    markers_pub_.publish(conv::graspMarkers(grasps, outline_, header, line_width_));
   }
 
   tf2_ros::Buffer tf_buffer_;
