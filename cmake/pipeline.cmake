@@ -19,5 +19,5 @@ if(CATKIN_ENABLE_TESTING)
 
   # docs/interfaces.md against every node's accepted ~ parameters (both directions).
   add_rostest(test/launch/interfaces_doc.test DEPENDENCIES perception_node sim_world_node
-    evaluator_node generator_node pick_executor_node)
+    evaluator_node generator_node pick_executor_node planar_grasp_node)
 endif()

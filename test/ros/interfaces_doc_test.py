@@ -15,7 +15,7 @@ import rostest
 
 PKG = 'graspldm_ros'
 NODES = ['perception_node', 'sim_world_node', 'evaluator_node', 'generator_node',
-         'pick_executor_node']
+         'pick_executor_node', 'planar_grasp_node']
 PROBE = 'zz_unknown_probe'
 
 
