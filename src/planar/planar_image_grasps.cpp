@@ -81,29 +81,41 @@ double cameraTiltDeg(const Eigen::Isometry3d& target_from_camera) {
 }
 
 cv::Mat resizeValidDepth(const cv::Mat& depth, int size) {
-  cv::Mat valid(depth.size(), CV_32FC1), values(depth.size(), CV_32FC1);
-  for (int r = 0; r < depth.rows; ++r) {
+  const cv::Size out(size, size);
+  bool all_valid = true;
+  for (int r = 0; r < depth.rows && all_valid; ++r) {
     const float* in = depth.ptr<float>(r);
-    float* v = valid.ptr<float>(r);
-    float* d = values.ptr<float>(r);
     for (int c = 0; c < depth.cols; ++c) {
-      const bool ok = validDepth(in[c]);
-      v[c] = ok ? 1.0f : 0.0f;
-      d[c] = ok ? in[c] : 0.0f;
+      if (!validDepth(in[c])) {
+        all_valid = false;
+        break;
+      }
     }
   }
-  cv::Mat weight, sum;
-  const cv::Size out(size, size);
-  cv::resize(valid, weight, out, 0, 0, cv::INTER_AREA);
-  cv::resize(values, sum, out, 0, 0, cv::INTER_AREA);
-  cv::Mat result(out, CV_32FC1);
+  cv::Mat result;
+  if (all_valid) {  // the common case of a simulated or hole-free image: the plain area resize
+    cv::resize(depth, result, out, 0, 0, cv::INTER_AREA);
+    return result;
+  }
+  // (depth · valid, valid) in one two-channel image, one resize, then the weighted mean.
+  cv::Mat pair(depth.size(), CV_32FC2);
+  for (int r = 0; r < depth.rows; ++r) {
+    const float* in = depth.ptr<float>(r);
+    cv::Vec2f* p = pair.ptr<cv::Vec2f>(r);
+    for (int c = 0; c < depth.cols; ++c) {
+      const bool ok = validDepth(in[c]);
+      p[c] = cv::Vec2f(ok ? in[c] : 0.0f, ok ? 1.0f : 0.0f);
+    }
+  }
+  cv::Mat resized;
+  cv::resize(pair, resized, out, 0, 0, cv::INTER_AREA);
+  result.create(out, CV_32FC1);
   for (int r = 0; r < size; ++r) {
-    const float* w = weight.ptr<float>(r);
-    const float* s = sum.ptr<float>(r);
+    const cv::Vec2f* p = resized.ptr<cv::Vec2f>(r);
     float* o = result.ptr<float>(r);
     for (int c = 0; c < size; ++c) {
       // 1e-6: a weight that is rounding noise of an all-invalid area is no reading.
-      o[c] = w[c] > 1e-6f ? s[c] / w[c] : std::numeric_limits<float>::quiet_NaN();
+      o[c] = p[c][1] > 1e-6f ? p[c][0] / p[c][1] : std::numeric_limits<float>::quiet_NaN();
     }
   }
   return result;
