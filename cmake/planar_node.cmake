@@ -27,3 +27,10 @@ if(CATKIN_ENABLE_TESTING)
     planar_grasp_node sim_world_node)
   target_link_libraries(test_planar_grasp_node graspldm_ros_conversions ${catkin_LIBRARIES})
 endif()
+
+if(GRASPLDM_BUILD_BENCHMARKS)
+  # bench_planar_image_grasps: the core of one ~detect_grasps request per stage (printed table).
+  add_executable(bench_planar_image_grasps bench/bench_planar_image_grasps.cpp)
+  target_link_libraries(bench_planar_image_grasps graspldm_planar_image_grasps
+    graspldm_sim_camera graspldm_core)
+endif()

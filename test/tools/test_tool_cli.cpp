@@ -63,6 +63,7 @@ const std::vector<Tool>& tools() {
       {"bench_grasp_trial", "bench/bench_grasp_trial.cpp"},
       {"bench_perception", "bench/bench_perception.cpp"},
       {"bench_planar_dataset", "bench/bench_planar_dataset.cpp"},
+      {"bench_planar_image_grasps", "bench/bench_planar_image_grasps.cpp"},
   };
   return all;
 }
