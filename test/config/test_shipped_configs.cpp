@@ -58,7 +58,8 @@ std::function<void(const std::string&)> parserFor(const std::string& name) {
 
 /// ROS parameter files of the nodes in config/nodes/ (rosparam, not these parsers).
 const std::set<std::string> kNodeParameterFiles = {"generator.yaml", "perception.yaml",
-                                                   "pick_executor.yaml", "sim_world.yaml"};
+                                                   "pick_executor.yaml", "sim_world.yaml",
+                                                   "planar_grasp_node.yaml"};
 
 std::vector<fs::path> yamlFiles(const fs::path& dir, bool recursive) {
   std::vector<fs::path> out;
@@ -124,7 +125,7 @@ TEST(ShippedConfigs, EveryConfigAndModelFileLoadsWithItsParser) {
     ++loaded[name];
   }
   // What is shipped today; fewer means the listing above found less than it should.
-  EXPECT_EQ(loaded["nodes"], 4);
+  EXPECT_EQ(loaded["nodes"], 5);
   EXPECT_EQ(loaded["trial"], 1);
   EXPECT_EQ(loaded["pick"], 2);  // pick_execution.yaml, pick_planner.yaml
   EXPECT_EQ(loaded["declutter"], 1);
