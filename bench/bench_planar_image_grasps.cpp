@@ -90,8 +90,7 @@ int main(int argc, char** argv) {
 
   const planar::CameraImage image = frame();
   const planar::ImageGraspDetector detector(planar::makeImagePredictor("geometric"),
-                                            planar::GripperRange{},
-                                            planar::ImageGraspOptions{});
+                                            planar::GripperRange{}, planar::ImageGraspOptions{});
   const planar::ImageGraspResult result = detector.detect(image);
   const cv::Mat crop = image.depth(
       cv::Rect(result.window.x0, result.window.y0, result.window.size, result.window.size));
@@ -101,8 +100,8 @@ int main(int argc, char** argv) {
   const std::vector<planar::PlanarGrasp> ranked = detector.predictor().predict(scene);
 
   cv::Mat out;
-  const Stats area = time([&] { cv::resize(crop, out, cv::Size(320, 320), 0, 0, cv::INTER_AREA); },
-                          repeats);
+  const Stats area =
+      time([&] { cv::resize(crop, out, cv::Size(320, 320), 0, 0, cv::INTER_AREA); }, repeats);
   const Stats valid = time([&] { out = planar::resizeValidDepth(crop, 320); }, repeats);
   // A real camera's holes: every 50th pixel without a reading (the weighted path).
   cv::Mat holes = crop.clone();

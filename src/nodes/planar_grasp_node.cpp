@@ -113,8 +113,8 @@ class PlanarGraspNode {
       options.window.centre_u = centre[0];
       options.window.centre_v = centre[1];
     }
-    if (max_grasps_ < 1 || options.max_grasps > max_grasps_ || max_pixels < 64 ||
-        queue_size < 1 || !(tf_timeout_ >= 0.0) || !(line_width_ > 0.0))
+    if (max_grasps_ < 1 || options.max_grasps > max_grasps_ || max_pixels < 64 || queue_size < 1 ||
+        !(tf_timeout_ >= 0.0) || !(line_width_ > 0.0))
       throw std::invalid_argument(
           "~max_grasps must be >= 1 and >= ~num_grasps, ~max_image_pixels >= 64, ~queue_size "
           ">= 1, ~tf_timeout >= 0 and ~marker_line_width > 0");
@@ -177,10 +177,9 @@ class PlanarGraspNode {
     const std::uint64_t pixel = image.encoding == enc::TYPE_32FC1 ? 4 : 2;
     if (image.step < image.width * pixel ||
         image.data.size() < static_cast<std::uint64_t>(image.step) * image.height)
-      throw RequestError("the depth image's data is malformed (step " +
-                         std::to_string(image.step) + ", " + std::to_string(image.data.size()) +
-                         " bytes for " + std::to_string(image.width) + "x" +
-                         std::to_string(image.height) + ")");
+      throw RequestError("the depth image's data is malformed (step " + std::to_string(image.step) +
+                         ", " + std::to_string(image.data.size()) + " bytes for " +
+                         std::to_string(image.width) + "x" + std::to_string(image.height) + ")");
     cv_bridge::CvImagePtr copy;
     try {
       copy = cv_bridge::toCvCopy(image);  // also swaps big-endian data

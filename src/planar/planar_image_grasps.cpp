@@ -124,8 +124,8 @@ cv::Mat resizeValidDepth(const cv::Mat& depth, int size) {
 cv::Mat renderQuality(int rows, int cols, const std::vector<PlanarGrasp>& rectangles) {
   cv::Mat q(rows, cols, CV_32FC1, cv::Scalar(0.0f));
   for (const PlanarGrasp& g : rectangles) {
-    if (!std::isfinite(g.x) || !std::isfinite(g.y) || !std::isfinite(g.angle) ||
-        !(g.width > 0.0) || !(g.jaw > 0.0) || !std::isfinite(g.score))
+    if (!std::isfinite(g.x) || !std::isfinite(g.y) || !std::isfinite(g.angle) || !(g.width > 0.0) ||
+        !(g.jaw > 0.0) || !std::isfinite(g.score))
       continue;
     const float score = static_cast<float>(std::clamp(g.score, 0.0, 1.0));
     const double ca = std::cos(g.angle), sa = std::sin(g.angle);
@@ -182,8 +182,9 @@ ImageGraspResult ImageGraspDetector::detect(const CameraImage& image,
                                             const ImageGraspOptions& options) const {
   options.validate();
   if (image.depth.empty() || image.depth.type() != CV_32FC1)
-    throw ImageGraspError("the depth image must be CV_32FC1 metres (got an empty image or "
-                          "another type)");
+    throw ImageGraspError(
+        "the depth image must be CV_32FC1 metres (got an empty image or "
+        "another type)");
   const sim::CameraIntrinsics& k = image.intrinsics;
   try {
     k.validate();
@@ -201,10 +202,10 @@ ImageGraspResult ImageGraspDetector::detect(const CameraImage& image,
   ImageGraspResult result;
   result.tilt_deg = cameraTiltDeg(image.target_from_camera);
   if (!(result.tilt_deg <= options.max_tilt_deg))
-    throw ImageGraspError(format(
-        "the camera is tilted %.1f deg from looking straight down the target frame's -z "
-        "(limit %.1f deg): the planar predictors need a top-down view",
-        result.tilt_deg, options.max_tilt_deg));
+    throw ImageGraspError(
+        format("the camera is tilted %.1f deg from looking straight down the target frame's -z "
+               "(limit %.1f deg): the planar predictors need a top-down view",
+               result.tilt_deg, options.max_tilt_deg));
 
   result.window = placeWindow(options.window, k.width, k.height);
   const WindowPlacement& w = result.window;

@@ -187,8 +187,8 @@ TEST(PlanarImageGrasps, BadImagesAreRefusedWithAMessage) {
     }
   };
   planar::CameraImage nan = good;
-  nan.depth = cv::Mat(good.depth.size(), CV_32FC1,
-                      cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  nan.depth =
+      cv::Mat(good.depth.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
   expectError(nan, "have a depth");
   planar::CameraImage mostly_zero = good;
   mostly_zero.depth = good.depth.clone();
@@ -304,12 +304,13 @@ TEST(PlanarImageGrasps, ValidDepthResizeKeepsHolesLocal) {
   depth(cv::Rect(32, 32, 8, 8)).setTo(0.0f);
   const cv::Mat out = planar::resizeValidDepth(depth, 16);  // 4 x 4 blocks
   EXPECT_FLOAT_EQ(out.at<float>(2, 2), 0.5f);               // the NaN pixel's block: no spread
-  EXPECT_TRUE(std::isnan(out.at<float>(8, 8)));              // a block with no reading
+  EXPECT_TRUE(std::isnan(out.at<float>(8, 8)));             // a block with no reading
   EXPECT_FLOAT_EQ(out.at<float>(0, 0), 0.5f);
   // A hole-free image: exactly OpenCV's INTER_AREA.
   cv::Mat ramp(96, 96, CV_32FC1);
   for (int r = 0; r < 96; ++r)
-    for (int c = 0; c < 96; ++c) ramp.at<float>(r, c) = 0.4f + 0.001f * static_cast<float>(r + 2 * c);
+    for (int c = 0; c < 96; ++c)
+      ramp.at<float>(r, c) = 0.4f + 0.001f * static_cast<float>(r + 2 * c);
   cv::Mat area;
   cv::resize(ramp, area, cv::Size(40, 40), 0, 0, cv::INTER_AREA);
   EXPECT_LT(cv::norm(planar::resizeValidDepth(ramp, 40), area, cv::NORM_INF), 1e-5);

@@ -1,4 +1,5 @@
-// rostest: planar_grasp_node on sim_world_node's top-down camera (test/launch/planar_grasp_node.test).
+// rostest: planar_grasp_node on sim_world_node's top-down camera
+// (test/launch/planar_grasp_node.test).
 //
 // Ground truth from the world's own outputs: the instance mask published with each depth image
 // (object id per pixel) and the camera's tf. A grasp is on an object when its TCP, projected into
@@ -177,15 +178,15 @@ class PlanarGraspNodeTest : public testing::Test {
     recorder_ = std::make_unique<Recorder>(nh_);
     ASSERT_TRUE(waitFor([&] { return recorder_->frame(frame_); }, timeout()))
         << "no depth image + mask + camera info from sim_world_node";
-    ASSERT_TRUE(ros::service::waitForService(node_ + "/detect_grasps",
-                                             ros::Duration(timeout())));
+    ASSERT_TRUE(ros::service::waitForService(node_ + "/detect_grasps", ros::Duration(timeout())));
     client_ = nh_.serviceClient<graspldm_ros::DetectPlanarGrasps>(node_ + "/detect_grasps");
     camera_ = camera(frame_);
     // The node serves as soon as it starts; its first image pair arrives a moment later.
     ASSERT_TRUE(waitFor(
         [&] {
           graspldm_ros::DetectPlanarGrasps srv;
-          return client_.call(srv) && srv.response.message.find("received yet") == std::string::npos;
+          return client_.call(srv) &&
+                 srv.response.message.find("received yet") == std::string::npos;
         },
         timeout()))
         << "the node never received an image pair";
@@ -220,8 +221,7 @@ class PlanarGraspNodeTest : public testing::Test {
         EXPECT_EQ(seen, id) << "TCP at pixel (" << u << ", " << v << ")";
       }
       const double s = camera_.surfaceZ(*frame_.depth, u, v);
-      EXPECT_NEAR(tcp.z(), std::max(s - std::min(0.03, s / 2.0), 0.012), 0.002)
-          << "surface " << s;
+      EXPECT_NEAR(tcp.z(), std::max(s - std::min(0.03, s / 2.0), 0.012), 0.002) << "surface " << s;
       EXPECT_GT(g.width, 0.0f);
       EXPECT_LE(g.width, 0.08f + 1e-6f);
       EXPECT_GE(g.confidence, 0.0f);
@@ -344,8 +344,8 @@ TEST_F(PlanarGraspNodeTest, BadRequestsAreRefusedAndTheNodeKeepsServing) {
   tilted.header.stamp = ros::Time::now();
   tilted.child_frame_id = "tilted_camera";
   broadcaster.sendTransform(tilted);
-  ASSERT_TRUE(waitFor([&] { return g_buffer->canTransform("world", "tilted_camera", ros::Time(0)); },
-                      10.0));
+  ASSERT_TRUE(waitFor(
+      [&] { return g_buffer->canTransform("world", "tilted_camera", ros::Time(0)); }, 10.0));
   auto tilt = withImage();
   tilt.depth.header.frame_id = "tilted_camera";
   tilt.depth.header.stamp = ros::Time(0);

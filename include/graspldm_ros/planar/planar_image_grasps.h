@@ -109,9 +109,9 @@ struct ImageGrasp {
   core::Grasp grasp;      ///< target frame, base pose; width = opening after the clamp
   PlanarGrasp rectangle;  ///< as predicted, in the input window's pixels
   Eigen::Vector3d tcp = Eigen::Vector3d::Zero();  ///< target frame
-  double surface_z = 0.0;           ///< target z of the surface seen at the centre (NaN: none)
-  double predicted_opening = 0.0;   ///< m, before the clamp
-  bool clamped = false;             ///< the opening was moved into the gripper's range
+  double surface_z = 0.0;          ///< target z of the surface seen at the centre (NaN: none)
+  double predicted_opening = 0.0;  ///< m, before the clamp
+  bool clamped = false;            ///< the opening was moved into the gripper's range
 };
 
 struct ImageGraspResult {
