@@ -445,8 +445,9 @@ btScalar boxHullSat(const btVector3& h, const HullFeatures& hull, const btMatrix
 class BoxHullAlgorithm : public btActivatingCollisionAlgorithm {
  public:
   BoxHullAlgorithm(const btCollisionAlgorithmConstructionInfo& ci,
-                   const btCollisionObjectWrapper* body0, const btCollisionObjectWrapper* body1)
-      : btActivatingCollisionAlgorithm(ci, body0, body1) {}
+                   const btCollisionObjectWrapper* body0, const btCollisionObjectWrapper* body1,
+                   bool coherent)
+      : btActivatingCollisionAlgorithm(ci, body0, body1), coherent_(coherent) {}
 
   ~BoxHullAlgorithm() override {
     if (own_manifold_ && manifold_) m_dispatcher->releaseManifold(manifold_);
@@ -483,12 +484,23 @@ class BoxHullAlgorithm : public btActivatingCollisionAlgorithm {
                  btFabs(c.z()) > h.z() + reach;
     btScalar sep = BT_LARGE_FLOAT;
     btVector3 axis(0, 0, 1);
+    // Temporal coherence: a gap measured at a reference pose shrinks by at most how far a hull
+    // vertex has moved since (centre shift + rotation change times the radius; the Frobenius
+    // norm bounds the rotation's). When it is still wider than the threshold, the tests below
+    // would find the pair apart too: same result without touching the vertices.
+    if (!apart && coherent_ && have_gap_) {
+      btScalar turn2 = 0;
+      for (int r = 0; r < 3; ++r) turn2 += (R[r] - ref_basis_[r]).length2();
+      const btScalar moved = (c - ref_centre_).length() + btSqrt(turn2) * features->radius;
+      apart = ref_gap_ - moved > threshold + kGapRounding;
+    }
     if (!apart) {
       // Scratch buffers per thread (each thread runs its own worlds): keeps the algorithm object
       // small enough for the dispatcher's pool.
       thread_local std::vector<btVector3> work;
       work.resize(features->vertices.size());
       for (std::size_t i = 0; i < work.size(); ++i) work[i] = rel * features->vertices[i];
+      btScalar gap = -BT_LARGE_FLOAT;
       // The last separating axis usually still separates.
       if (have_axis_) {
         btScalar lo = BT_LARGE_FLOAT, hi = -BT_LARGE_FLOAT;
@@ -499,14 +511,22 @@ class BoxHullAlgorithm : public btActivatingCollisionAlgorithm {
         }
         const btScalar ext = h.x() * btFabs(last_axis_.x()) + h.y() * btFabs(last_axis_.y()) +
                              h.z() * btFabs(last_axis_.z());
-        apart = std::max(lo - ext, -ext - hi) > threshold;
+        gap = std::max(lo - ext, -ext - hi);
+        apart = gap > threshold;
       }
       if (!apart) {
         sep = boxHullSat(h, *features, R, t, work, &axis);
         if (sep > threshold) {
           last_axis_ = axis;
           have_axis_ = true;
+          gap = sep;
         }
+      }
+      have_gap_ = gap > threshold;
+      if (have_gap_) {
+        ref_gap_ = gap;
+        ref_centre_ = c;
+        ref_basis_ = R;
       }
     }
     if (!apart && sep <= threshold) {
@@ -539,10 +559,18 @@ class BoxHullAlgorithm : public btActivatingCollisionAlgorithm {
   }
 
  private:
+  /// Float rounding allowance of the coherence test (m): positions of ~0.1 m in single precision.
+  static constexpr btScalar kGapRounding = btScalar(1e-6);
+
   btPersistentManifold* manifold_ = nullptr;
   bool own_manifold_ = false;
-  btVector3 last_axis_{0, 0, 1};  ///< last separating axis, box frame
   bool have_axis_ = false;
+  bool coherent_ = true;          ///< use the temporal-coherence test
+  bool have_gap_ = false;         ///< ref_* hold a separating gap
+  btScalar ref_gap_ = 0;          ///< gap along last_axis_ at the reference pose
+  btVector3 last_axis_{0, 0, 1};  ///< last separating axis, box frame
+  btVector3 ref_centre_{0, 0, 0};  ///< hull centre in the box frame at the reference pose
+  btMatrix3x3 ref_basis_;          ///< hull rotation in the box frame at the reference pose
 };
 
 // The dispatcher's pool hands out elements sized for Bullet's largest built-in algorithms
@@ -554,6 +582,7 @@ static_assert(sizeof(BoxHullAlgorithm) <= sizeof(btConvexConvexAlgorithm),
 /// polyhedron; the configuration's default algorithm otherwise.
 struct BoxHullCreateFunc : public btCollisionAlgorithmCreateFunc {
   btCollisionAlgorithmCreateFunc* fallback = nullptr;
+  bool coherent = true;
   btCollisionAlgorithm* CreateCollisionAlgorithm(btCollisionAlgorithmConstructionInfo& ci,
                                                  const btCollisionObjectWrapper* body0,
                                                  const btCollisionObjectWrapper* body1) override {
@@ -566,7 +595,7 @@ struct BoxHullCreateFunc : public btCollisionAlgorithmCreateFunc {
       return fallback->CreateCollisionAlgorithm(ci, body0, body1);
     }
     void* mem = ci.m_dispatcher1->allocateCollisionAlgorithm(sizeof(BoxHullAlgorithm));
-    return new (mem) BoxHullAlgorithm(ci, body0, body1);
+    return new (mem) BoxHullAlgorithm(ci, body0, body1, coherent);
   }
 };
 
@@ -577,8 +606,9 @@ struct BoxHullCollision::Impl {
 };
 
 BoxHullCollision::BoxHullCollision(btCollisionDispatcher& dispatcher,
-                                   btCollisionConfiguration& configuration)
+                                   btCollisionConfiguration& configuration, bool coherent)
     : impl_(std::make_unique<Impl>()) {
+  impl_->box_hull.coherent = impl_->hull_box.coherent = coherent;
   impl_->box_hull.fallback = configuration.getCollisionAlgorithmCreateFunc(
       BOX_SHAPE_PROXYTYPE, CONVEX_HULL_SHAPE_PROXYTYPE);
   impl_->hull_box.fallback = configuration.getCollisionAlgorithmCreateFunc(

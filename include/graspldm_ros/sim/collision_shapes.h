@@ -182,7 +182,10 @@ std::unique_ptr<BulletObjectShape> buildBulletShape(const ObjectGeometry& geomet
 /// The returned object must outlive the dispatcher's use (keep it beside the world).
 class BoxHullCollision {
  public:
-  BoxHullCollision(btCollisionDispatcher& dispatcher, btCollisionConfiguration& configuration);
+  /// `coherent`: a pair found apart is not re-tested while its gap, less how far the hull has
+  /// moved relative to the box since, still exceeds the threshold (same result, less work).
+  BoxHullCollision(btCollisionDispatcher& dispatcher, btCollisionConfiguration& configuration,
+                   bool coherent = true);
   ~BoxHullCollision();
   BoxHullCollision(const BoxHullCollision&) = delete;
   BoxHullCollision& operator=(const BoxHullCollision&) = delete;
