@@ -1,6 +1,13 @@
 # Simulated grasp trial of a planar (top-down) grasp, for the planar dataset's labels and the
 # SGT of predictions (planar/planar_trial.h, docs/planar.md "Dataset"). Keys not given keep the
 # values of config/tools/trial_protocol.yaml (the 6-DoF labels' protocol, which explains them).
+# The planar labels keep version 1: fingers stalled on an object resting on the table could
+# still be moving it, so closing is not cut short (the other early exits of version 2 need a
+# free-floating object or change no label).
+version: 1
+early_exit:
+  settle_opening: 0.0
+
 world:
   # The object rests on the table from the start: gravity is on while the fingers close, as on
   # a real table-top pick (the 6-DoF protocol closes in free space, like ACRONYM).

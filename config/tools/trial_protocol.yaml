@@ -6,6 +6,29 @@
 # Units: SI. Frames: "world" = the object's mesh frame (ACRONYM meshes are upright, z up);
 # "gripper" = the grasp frame (+z approach, +x closing).
 
+# Label version, recorded in datasets (manifest.json trial_protocol_version): 2 since the early
+# exits below; config/tools/trial_protocol_v1.yaml is the protocol before them.
+version: 2
+
+# Stop simulating what can no longer change the label. Full Mug (2000 grasps) against version 1:
+# see docs/evaluation.md, "Trial speed" (agreement, label flips, trials per second).
+early_exit:
+  # Free closing (world.skip_free_closing) is skipped also when the gripper only touches the
+  # object at the start: a contact without overlap pushes nothing while nothing moves.
+  skip_free_closing_touching: true
+  # A closing phase ends once the fingers have stalled on the object: for settle_steps steps
+  # (0.1 s) both pads touched it, the opening stayed within 0.1 mm and its centre of mass moved
+  # less than 0.5 mm. Squeezed longer, it only jitters in place. 24 steps / 0.2 mm / 1 mm cut
+  # more steps (-11 %) but flipped 66 labels (agreement 0.897): objects creeping out of wedge
+  # contacts were cut off while still held.
+  settle_steps: 48
+  settle_opening: 1.0e-4
+  settle_motion: 5.0e-4
+  # While closing without gravity, fingers that can no longer reach the object (its pieces'
+  # bounding spheres, flying on, stay clear of the fingers' remaining sweep and of the hand)
+  # have closed on air: the trial stops there.
+  predict_closed_on_air: true
+
 world:
   # 480 Hz: at 240 Hz the pads push through thin walls (a mug's 3 mm rim) when squeezing a 13 g
   # object with 35 N (full Mug, old script: 0.823 instead of 0.8945); 1 kHz gained nothing.
@@ -54,6 +77,10 @@ contact:
   polyhedral_features: true   # full 4-point contact manifolds from face clipping
   sat_convex: true            # exact separating axes (GJK normals slide pads through walls)
   fast_box_hull: true         # sim::BoxHullCollision: same contacts, ~3x faster trial
+  box_hull_coherence: true    # a box-hull pair found apart is not re-tested while it stays apart
+  # A gripper body provably 5 mm clear of the object (bounding spheres of the pieces) skips its
+  # collision pair: no contact points either way (the same 2000 Mug labels).
+  skip_distant_pairs: true
   # Friction model. While closing: Bullet's default single friction direction (friction opposes
   # the current slip only). This is what reproduces FleX: with the full two-direction pyramid
   # almost every grasp that closes survives everything (agreement 67 %, precision 0.65), because

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <ostream>
 #include <sstream>
@@ -19,6 +20,8 @@ namespace graspldm_ros::sim {
 namespace {
 
 double rotationAngle(const Eigen::Matrix3d& r) { return Eigen::AngleAxisd(r).angle(); }
+
+Eigen::Vector3d toEigen(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
 
 // Collision groups.
 constexpr int kGroupObject = 1;
@@ -92,6 +95,14 @@ TrialProtocol parseProtocol(YamlMap root) {
   world.read("linear_damping", p.linear_damping);
   world.read("angular_damping", p.angular_damping);
 
+  root.read("version", p.version);
+  YamlMap early = root.sectionOr("early_exit");
+  early.read("skip_free_closing_touching", p.skip_free_closing_touching);
+  early.read("settle_opening", p.settle_opening);
+  early.read("settle_motion", p.settle_motion);
+  early.read("settle_steps", p.settle_steps);
+  early.read("predict_closed_on_air", p.predict_closed_on_air);
+
   YamlMap contact = root.sectionOr("contact");
   contact.read("gripper_friction", p.gripper_friction);
   contact.read("spinning_friction", p.spinning_friction);
@@ -105,6 +116,8 @@ TrialProtocol parseProtocol(YamlMap root) {
   contact.read("polyhedral_features", p.polyhedral_features);
   contact.read("sat_convex", p.sat_convex);
   contact.read("fast_box_hull", p.fast_box_hull);
+  contact.read("skip_distant_pairs", p.skip_distant_pairs);
+  contact.read("box_hull_coherence", p.box_hull_coherence);
 
   if (root.has("shapes")) {
     YamlMap shapes = root.section("shapes");
@@ -360,6 +373,12 @@ void TrialProtocol::validate() const {
     }
   }
   if (!positive(finger_speed)) throw TrialProtocolError("finger_speed must be > 0");
+  if (version < 1 || version > 2) throw TrialProtocolError("version must be 1 or 2");
+  if (!std::isfinite(settle_opening) || settle_opening < 0.0 || !std::isfinite(settle_motion) ||
+      settle_motion < 0.0 || settle_steps < 1 || settle_steps > 100000) {
+    throw TrialProtocolError(
+        "settle_opening / settle_motion must be finite and >= 0, settle_steps in [1, 100000]");
+  }
   if (!std::isfinite(real_mesh_penetration) || !std::isfinite(real_mesh_gap)) {
     throw TrialProtocolError("real_mesh_penetration / real_mesh_gap must be finite");
   }
@@ -409,6 +428,10 @@ struct GraspTrialRunner::Impl {
     double thickness = 0.0;           ///< thinnest of its boxes along the closing axis, m
   };
   std::array<Finger, 2> fingers;
+  /// Child boxes' AABBs (margins included) of the hand and of each finger, each in its body's
+  /// frame: what skip_distant_pairs keeps the object's pieces clear of.
+  using Aabb = std::pair<Eigen::Vector3d, Eigen::Vector3d>;
+  std::array<std::vector<Aabb>, 3> body_boxes;
 
   // Object.
   std::shared_ptr<const ObjectGeometry> geometry;
@@ -417,6 +440,17 @@ struct GraspTrialRunner::Impl {
   quality::GripperCollisionChecker checker;                  ///< the gripper's FCL boxes
   double density = 150.0, friction = 1.0;
   Eigen::Isometry3d object_pose = Eigen::Isometry3d::Identity();
+  /// Each collision piece in the object's body (principal) frame, bounding sphere and (hulls)
+  /// vertices, for predict_closed_on_air and skip_distant_pairs; empty when the shape has no
+  /// convex pieces (GImpact).
+  struct Piece {
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    double radius = 0.0;
+    Eigen::Matrix3Xd vertices;  ///< a hull's vertices (body frame), for tighter bounds
+    double margin = 0.0;        ///< the hull's collision margin around them
+  };
+  std::vector<Piece> pieces;
+  double object_radius = 0.0;  ///< from the centre of mass, over every piece
   std::ostream* trace = nullptr;
   int trace_every = 1;
 
@@ -434,6 +468,7 @@ struct GraspTrialRunner::Impl {
     o.polyhedral_features = protocol.polyhedral_features;
     shapes = std::make_unique<GripperShapes>(gripper, o);
     hand_shape = shapes->handShape();
+    body_boxes[0] = childAabbs(*hand_shape);
 
     const double w = gripper.minOpening();
     const auto boxes = gripper.collisionBoxes(w);
@@ -454,6 +489,7 @@ struct GraspTrialRunner::Impl {
         f.thickness = f.thickness > 0.0 ? std::min(f.thickness, t) : t;
       }
       f.pad = pads[k];
+      body_boxes[1 + k] = childAabbs(*f.shape);
       f.pad_in_grasp = f.pad;
       f.pad.pose = gripper.linkPose(f.link, w).inverse() * f.pad.pose;  // pad in the link frame
     }
@@ -469,11 +505,62 @@ struct GraspTrialRunner::Impl {
     opts.margin = protocol.margin;
     opts.polyhedral_features = protocol.polyhedral_features;
     object_shape = buildBulletShape(*g, d, opts);
+    pieces.clear();
+    object_radius = 0.0;
+    const btCollisionShape* shape = object_shape->shape;
+    auto addPiece = [&](const btCollisionShape& child, const btTransform& child_in_body) {
+      btVector3 c;
+      btScalar radius = 0;
+      child.getBoundingSphere(c, radius);  // encloses the child's AABB, margin included
+      Piece piece;
+      piece.centre = toEigen(child_in_body * c);
+      piece.radius = radius;
+      if (child.getShapeType() == CONVEX_HULL_SHAPE_PROXYTYPE) {
+        const auto& hull = static_cast<const btConvexHullShape&>(child);
+        piece.vertices.resize(3, hull.getNumPoints());
+        for (int v = 0; v < hull.getNumPoints(); ++v) {
+          piece.vertices.col(v) =
+              toEigen(child_in_body * (hull.getUnscaledPoints()[v] * hull.getLocalScaling()));
+        }
+        piece.margin = hull.getMargin();
+        if (piece.vertices.cols() > 0) {  // a tighter sphere: about the vertices' box centre
+          const Eigen::Vector3d mid =
+              0.5 * (piece.vertices.rowwise().minCoeff() + piece.vertices.rowwise().maxCoeff());
+          piece.centre = mid;
+          piece.radius = (piece.vertices.colwise() - mid).colwise().norm().maxCoeff() + piece.margin;
+        }
+      }
+      object_radius = std::max(object_radius, piece.centre.norm() + piece.radius);
+      pieces.push_back(piece);
+    };
+    if (shape->getShapeType() == COMPOUND_SHAPE_PROXYTYPE) {
+      const auto* compound = static_cast<const btCompoundShape*>(shape);
+      for (int i = 0; i < compound->getNumChildShapes(); ++i) {
+        addPiece(*compound->getChildShape(i), compound->getChildTransform(i));
+      }
+    } else if (shape->isConvex()) {
+      addPiece(*shape, btTransform::getIdentity());
+    } else {
+      btVector3 c;
+      btScalar radius = 0;
+      shape->getBoundingSphere(c, radius);
+      object_radius = toEigen(c).norm() + radius;
+    }
     geometry = std::move(g);
     density = d;
     friction = mu;
     object_pose = pose;
     real_mesh = std::move(mesh_scene);
+  }
+  static std::vector<Aabb> childAabbs(const btCompoundShape& shape) {
+    std::vector<Aabb> boxes;
+    for (int i = 0; i < shape.getNumChildShapes(); ++i) {
+      btVector3 lo, hi;
+      shape.getChildShape(i)->getAabb(shape.getChildTransform(i), lo, hi);
+      boxes.emplace_back(Eigen::Vector3d(lo.x(), lo.y(), lo.z()),
+                         Eigen::Vector3d(hi.x(), hi.y(), hi.z()));
+    }
+    return boxes;
   }
   bool checksRealMesh() const {
     return real_mesh && (protocol.real_mesh_penetration > 0.0 || protocol.real_mesh_gap > 0.0);
@@ -539,9 +626,30 @@ btDefaultCollisionConstructionInfo smallPools() {
   return info;
 }
 
+/// The gripper bodies whose collision pair with the object is skipped in the coming step.
+class SkippingDispatcher : public btCollisionDispatcher {
+ public:
+  using btCollisionDispatcher::btCollisionDispatcher;
+  const btCollisionObject* object = nullptr;
+  std::array<const btCollisionObject*, 3> bodies{};
+  std::array<bool, 3> skip{};
+};
+
+void skippingNearCallback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher,
+                          const btDispatcherInfo& info) {
+  const auto& d = static_cast<const SkippingDispatcher&>(dispatcher);
+  const auto* a = static_cast<const btCollisionObject*>(pair.m_pProxy0->m_clientObject);
+  const auto* b = static_cast<const btCollisionObject*>(pair.m_pProxy1->m_clientObject);
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (d.skip[k] && ((a == d.object && b == d.bodies[k]) || (b == d.object && a == d.bodies[k])))
+      return;
+  }
+  btCollisionDispatcher::defaultNearCallback(pair, dispatcher, info);
+}
+
 struct World {
   btDefaultCollisionConfiguration config{smallPools()};
-  btCollisionDispatcher dispatcher{&config};
+  SkippingDispatcher dispatcher{&config};
   btDbvtBroadphase broadphase;
   btSequentialImpulseConstraintSolver solver;
   btDiscreteDynamicsWorld world{&dispatcher, &broadphase, &solver, &config};
@@ -625,6 +733,9 @@ class GraspTrialRunner::Impl::Trial {
   void step(const TrialPhase& ph, int k, double duration, const Eigen::Vector3d& tug_dir);
   void setHandVelocity(const Eigen::Isometry3d& hand_pose);
   bool outcomeDecided(bool closing_stage, int k);
+  bool settled();
+  void updatePairSkips();
+  bool fingersCannotReachObject();
   void recordClosed();
   void setGravity(const Eigen::Isometry3d& hand_pose);
   void traceStep(const TrialPhase& ph);
@@ -666,6 +777,15 @@ class GraspTrialRunner::Impl::Trial {
   Eigen::Isometry3d rel_start_ = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d rel_closed_ = Eigen::Isometry3d::Identity();
   bool gravity_on_ = false;
+  /// Opening and object position (hand frame) of the last steps with both pads touching.
+  std::deque<std::pair<double, Eigen::Vector3d>> settle_window_;
+  int closing_steps_left_ = 0;   ///< steps of the closing stage still to run
+  bool closed_on_air_ = false;   ///< predicted by fingersCannotReachObject
+  /// skip_distant_pairs per gripper body (hand, finger 0, finger 1): the object's pose in the
+  /// body's frame when its clearance was measured, and that clearance (m; <= 0: none).
+  std::array<Eigen::Isometry3d, 3> skip_ref_{};
+  std::array<double, 3> skip_clearance_{};
+  std::array<int, 3> skip_retry_{};  ///< steps before the clearance is measured again
   Eigen::Isometry3d hand_base_ = Eigen::Isometry3d::Identity();  ///< at the current phase's start
   Eigen::Isometry3d hand_previous_ =
       Eigen::Isometry3d::Identity();  ///< at the current step's start
@@ -714,7 +834,11 @@ GraspTrialRunner::Impl::Trial::Trial(const Impl& runner, const core::Grasp& gras
 void GraspTrialRunner::Impl::Trial::configureSolver() {
   if (r_.geometry->method == "gimpact")
     btGImpactCollisionAlgorithm::registerAlgorithm(&w_.dispatcher);
-  if (p_.fast_box_hull) w_.box_hull = std::make_unique<BoxHullCollision>(w_.dispatcher, w_.config);
+  if (p_.fast_box_hull) {
+    w_.box_hull =
+        std::make_unique<BoxHullCollision>(w_.dispatcher, w_.config, p_.box_hull_coherence);
+  }
+  if (p_.skip_distant_pairs) w_.dispatcher.setNearCallback(&skippingNearCallback);
   btContactSolverInfo& info = w_.world.getSolverInfo();
   info.m_numIterations = p_.solver_iterations;
   info.m_leastSquaresResidualThreshold = static_cast<btScalar>(p_.solver_residual);
@@ -892,7 +1016,8 @@ bool GraspTrialRunner::Impl::Trial::failsOnInitialContact() {
 /// number of steps to skip; leaves the fingers where they were.
 std::size_t GraspTrialRunner::Impl::Trial::freeClosingSteps(bool& closes_on_air) {
   closes_on_air = false;
-  const bool quiet_start = !std::isfinite(deepest_);
+  const bool quiet_start =
+      !std::isfinite(deepest_) || (p_.skip_free_closing_touching && deepest_ >= 0.0);
   if (!(p_.skip_free_closing && quiet_start && !p_.phases.empty() &&
         p_.phases.front().type == TrialPhase::Type::kClose && !p_.with_table &&
         (p_.gravity_after_closing || p_.gravity.norm() == 0.0))) {
@@ -979,6 +1104,13 @@ void GraspTrialRunner::Impl::Trial::runScript() {
   }
   hand_base_ = hand0_;
   hand_previous_ = hand0_;
+  closing_steps_left_ = 0;
+  for (std::size_t i = 0; i < p_.phases.size() && last_close_ != p_.phases.size(); ++i) {
+    if (i > last_close_) break;
+    closing_steps_left_ += std::max(
+        1, static_cast<int>(std::lround(p_.phases[i].effectiveDuration() / p_.time_step)));
+  }
+  closing_steps_left_ -= static_cast<int>(skip_steps_);
   for (std::size_t i = 0; i < p_.phases.size(); ++i) {
     if (!runPhase(i)) break;
   }
@@ -997,9 +1129,17 @@ bool GraspTrialRunner::Impl::Trial::runPhase(std::size_t i) {
   if (i == 0) steps -= static_cast<int>(skip_steps_);
   const Eigen::Vector3d tug_dir = ph.axis.normalized();
   bool decided = false;
+  // Fingers stalled on the object end a closing phase (the hand is still while closing).
+  const bool may_settle = p_.settle_opening > 0.0 && ph.type == TrialPhase::Type::kClose;
+  settle_window_.clear();
   for (int k = 1; k <= steps && !decided; ++k) {
     step(ph, k, duration, tug_dir);
+    if (closing_stage) --closing_steps_left_;
     decided = outcomeDecided(closing_stage, k);
+    if (!decided && may_settle && settled()) {
+      if (closing_stage) closing_steps_left_ -= steps - k;
+      break;
+    }
   }
   if (ph.type == TrialPhase::Type::kShakeLinear || ph.type == TrialPhase::Type::kShakeAngular) {
     hand_base_ = hand_base_ * shakeOffset(ph, duration, tcp_depth_);
@@ -1027,6 +1167,7 @@ void GraspTrialRunner::Impl::Trial::step(const TrialPhase& ph, int k, double dur
     object_->applyCentralForce(toBt(
         Eigen::Vector3d(hand_pose.linear() * (r_.object_shape->mass * ph.acceleration * tug_dir))));
   }
+  if (p_.skip_distant_pairs) updatePairSkips();
   w_.world.stepSimulation(static_cast<btScalar>(p_.time_step), 0,
                           static_cast<btScalar>(p_.time_step));
   hand_->setWorldTransform(toBt(hand_pose));
@@ -1050,7 +1191,10 @@ void GraspTrialRunner::Impl::Trial::setHandVelocity(const Eigen::Isometry3d& han
 bool GraspTrialRunner::Impl::Trial::outcomeDecided(bool closing_stage, int k) {
   if (k % 8 != 0) return false;
   if (closing_stage) {
-    return opening() < p_.min_final_opening;  // closed on air: nothing can open the fingers again
+    // Closed on air: nothing can open the fingers again.
+    if (opening() < p_.min_final_opening) return true;
+    closed_on_air_ = p_.predict_closed_on_air && fingersCannotReachObject();
+    return closed_on_air_;
   }
   const btVector3& o = object_->getWorldTransform().getOrigin();
   if (!std::isfinite(o.x()) || !std::isfinite(o.y()) || !std::isfinite(o.z())) {
@@ -1060,6 +1204,188 @@ bool GraspTrialRunner::Impl::Trial::outcomeDecided(bool closing_stage, int k) {
   // Fingers closed on nothing, or the object far away: the outcome is decided.
   const Eigen::Vector3d rel = relativePose().translation();
   return opening() < p_.min_final_opening || (rel - Eigen::Vector3d(0, 0, tcp_depth_)).norm() > 0.5;
+}
+
+/// True once the fingers have stalled on the object for settle_steps steps (see
+/// TrialProtocol::settle_opening). Called after every step of a closing phase.
+bool GraspTrialRunner::Impl::Trial::settled() {
+  const double tol = p_.contact_tolerance;
+  const bool both = manifoldContact(w_.dispatcher, object_, finger_bodies_[0], tol) &&
+                    manifoldContact(w_.dispatcher, object_, finger_bodies_[1], tol);
+  if (!both) {
+    settle_window_.clear();
+    return false;
+  }
+  const Eigen::Vector3d com = relativePose().translation();
+  settle_window_.push_back({opening(), com});
+  const auto n = static_cast<std::size_t>(p_.settle_steps);
+  if (settle_window_.size() > n + 1) settle_window_.pop_front();
+  if (settle_window_.size() <= n) return false;
+  double lo = settle_window_.front().first, hi = lo;
+  for (const auto& [o, c] : settle_window_) {
+    lo = std::min(lo, o);
+    hi = std::max(hi, o);
+  }
+  return hi - lo < p_.settle_opening &&
+         (com - settle_window_.front().second).norm() < p_.settle_motion;
+}
+
+/// Before a step: which gripper bodies are provably apart from the object (skip_distant_pairs).
+/// The clearance between the object's pieces' bounding spheres and a body's boxes is measured
+/// in the body's frame and then only decreased by how far the object has moved relative to the
+/// body (translation plus turning at its bounding radius), until it falls below the safety
+/// distance (more than any contact-breaking threshold). A pair with contact points is never
+/// skipped, so a skipped pair would have had none.
+void GraspTrialRunner::Impl::Trial::updatePairSkips() {
+  constexpr double kSafety = 0.005;
+  SkippingDispatcher& d = w_.dispatcher;
+  d.object = object_;
+  const std::array<btRigidBody*, 3> bodies{hand_, finger_bodies_[0], finger_bodies_[1]};
+  const Eigen::Isometry3d object_pose = fromBt(object_->getWorldTransform());
+  for (std::size_t k = 0; k < 3; ++k) {
+    d.bodies[k] = bodies[k];
+    const Eigen::Isometry3d in_body = fromBt(bodies[k]->getWorldTransform()).inverse() * object_pose;
+    if (skip_clearance_[k] > kSafety) {
+      const double moved =
+          (in_body.translation() - skip_ref_[k].translation()).norm() +
+          rotationAngle(skip_ref_[k].linear().transpose() * in_body.linear()) * r_.object_radius;
+      if (skip_clearance_[k] - moved > kSafety) {
+        d.skip[k] = true;
+        continue;
+      }
+    }
+    d.skip[k] = false;
+    skip_clearance_[k] = 0.0;
+    if (skip_retry_[k] > 0) {  // measured too close recently: not worth measuring every step
+      --skip_retry_[k];
+      continue;
+    }
+    if (r_.pieces.empty() || manifoldContact(w_.dispatcher, object_, bodies[k], 1.0)) continue;
+    // Per piece and box: the sphere's distance, or where that is small, the gap between the
+    // box and the box of the piece's vertices along the body's axes (a separating direction
+    // bounds the distance from below).
+    double clearance = std::numeric_limits<double>::infinity();
+    for (const Piece& piece : r_.pieces) {
+      const Eigen::Vector3d q = in_body * piece.centre;
+      Eigen::Vector3d vlo, vhi;
+      bool have_box = false;
+      for (const auto& [lo, hi] : r_.body_boxes[k]) {
+        double bound = (lo - q).cwiseMax(q - hi).cwiseMax(0.0).norm() - piece.radius;
+        if (bound < 4.0 * kSafety && piece.vertices.cols() > 0) {
+          if (!have_box) {
+            const Eigen::Matrix3Xd v = (in_body.linear() * piece.vertices).colwise() +
+                                       in_body.translation();
+            vlo = v.rowwise().minCoeff().array() - piece.margin;
+            vhi = v.rowwise().maxCoeff().array() + piece.margin;
+            have_box = true;
+          }
+          bound = std::max(bound, (lo - vhi).cwiseMax(vlo - hi).maxCoeff());
+        }
+        clearance = std::min(clearance, bound);
+      }
+      if (clearance <= kSafety) break;
+    }
+    if (clearance <= kSafety) {
+      skip_retry_[k] = 8;
+      continue;
+    }
+    skip_clearance_[k] = clearance;
+    skip_ref_[k] = in_body;
+    d.skip[k] = true;
+  }
+}
+
+/// While closing with gravity off, the object moves on a straight line (no force acts on it
+/// unless it touches the gripper) and the fingers close at their motor speed. True when, until
+/// the fingers have closed, no piece of the object can come within a safety distance of the
+/// fingers' remaining sweep or of the hand: every piece's bounding sphere, moved along the
+/// object's current velocity and grown by what its turning can add, stays clear of those boxes
+/// (hand frame). Conservative: false whenever in doubt.
+bool GraspTrialRunner::Impl::Trial::fingersCannotReachObject() {
+  if (gravity_on_ || table_ || r_.pieces.empty()) return false;
+  const double closing = p_.finger_speed;
+  const Eigen::Isometry3d hand = fromBt(hand_->getWorldTransform());
+  const Eigen::Vector3d x = hand.linear().col(0);
+  // The fingers must be closing freely at the motor speed (not held back by the object).
+  for (std::size_t k = 0; k < 2; ++k) {
+    const double v = -fingers_[k].side * x.dot(toEigen(finger_bodies_[k]->getLinearVelocity()));
+    if (v < 0.95 * closing) return false;
+  }
+  // Time until the opening is below min_final_opening (+ 4 steps). What of it falls after the
+  // closing stage (gravity on, the next phase moves the hand) may only be a hold or a linear
+  // shake; the object's fall and the hand's offset in that tail add to the clearance.
+  const double horizon =
+      (opening() - p_.min_final_opening) / (2.0 * closing) + 4.0 * p_.time_step;
+  const double tail = horizon - closing_steps_left_ * p_.time_step;
+  double tail_offset = 0.0;
+  if (tail > 0.0) {
+    if (last_close_ + 1 >= p_.phases.size()) return false;
+    const TrialPhase& next = p_.phases[last_close_ + 1];
+    if (!(next.type == TrialPhase::Type::kHold || next.type == TrialPhase::Type::kShakeLinear) ||
+        tail > next.effectiveDuration()) {
+      return false;
+    }
+    double hand_offset = 0.0;
+    for (double t = 0.0; t <= tail + p_.time_step; t += p_.time_step) {
+      hand_offset = std::max(
+          hand_offset, shakeOffset(next, std::min(t, next.effectiveDuration()), tcp_depth_)
+                           .translation()
+                           .norm());
+    }
+    tail_offset = hand_offset + 0.5 * p_.gravity.norm() * tail * tail;
+  }
+
+  // Boxes (hand frame) the object must stay clear of: each finger from now to fully closed,
+  // each of the hand's boxes.
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> zones;
+  const btTransform hand_inv = hand_->getWorldTransform().inverse();
+  auto addAabb = [&](const btCollisionShape& shape, const btTransform& in_hand) {
+    btVector3 lo, hi;
+    shape.getAabb(in_hand, lo, hi);
+    zones.emplace_back(toEigen(lo), toEigen(hi));
+  };
+  const double travel = 0.5 * (opening() - r_.gripper.minOpening());
+  for (std::size_t k = 0; k < 2; ++k) {
+    const btTransform now = hand_inv * finger_bodies_[k]->getWorldTransform();
+    btTransform closed = now;
+    closed.getOrigin() += btVector3(static_cast<btScalar>(-fingers_[k].side * travel), 0, 0);
+    btVector3 lo0, hi0, lo1, hi1;
+    fingers_[k].shape->getAabb(now, lo0, hi0);
+    fingers_[k].shape->getAabb(closed, lo1, hi1);
+    lo0.setMin(lo1);
+    hi0.setMax(hi1);
+    zones.emplace_back(toEigen(lo0), toEigen(hi0));
+  }
+  const btCompoundShape* hand_shape = r_.hand_shape;
+  for (int i = 0; i < hand_shape->getNumChildShapes(); ++i) {
+    addAabb(*hand_shape->getChildShape(i), hand_shape->getChildTransform(i));
+  }
+
+  const Eigen::Isometry3d body = hand.inverse() * fromBt(object_->getWorldTransform());
+  const Eigen::Vector3d v = hand.linear().transpose() * toEigen(object_->getLinearVelocity());
+  const double w = object_->getAngularVelocity().length();
+  const Eigen::Vector3d path = v * horizon;
+  const double safety = p_.contact_tolerance + 2.0 * p_.margin;
+  // Distance from a segment to a box, sampled; the distance is 1-Lipschitz along the segment,
+  // so the true minimum is at most half a sample spacing below the smallest sample.
+  const int samples = std::clamp(static_cast<int>(std::ceil(path.norm() / 1e-3)), 1, 64);
+  const double slack = 0.5 * path.norm() / samples;
+  for (const Piece& piece : r_.pieces) {
+    const Eigen::Vector3d start = body * piece.centre;
+    // Turning moves the centre by at most w * t * |c|, doubled for the change of the free
+    // body's angular velocity (gyroscopic terms), at most the sphere's diameter of positions.
+    const double arm = piece.centre.norm();
+    const double turn = std::min(2.0 * arm, 2.0 * w * horizon * arm);
+    const double clear = piece.radius + turn + safety + slack + tail_offset;
+    for (const auto& [lo, hi] : zones) {
+      for (int j = 0; j <= samples; ++j) {
+        const Eigen::Vector3d q = start + path * (static_cast<double>(j) / samples);
+        const Eigen::Vector3d d = (lo - q).cwiseMax(q - hi).cwiseMax(0.0);
+        if (d.norm() <= clear) return false;
+      }
+    }
+  }
+  return true;
 }
 
 /// End of the last close phase: where the fingers hold the object, then gravity (when it waits
@@ -1144,8 +1470,13 @@ void GraspTrialRunner::Impl::Trial::label() {
   result_.motion_shaking_linear = (rel_end.translation() - rel_closed_.translation()).norm();
   result_.motion_shaking_angular =
       rotationAngle(rel_closed_.linear().transpose() * rel_end.linear());
-  result_.final_opening = opening();
+  result_.final_opening = closed_on_air_ ? r_.gripper.minOpening() : opening();
   result_.object_in_grasp_final = rel_end * r_.object_shape->principal_in_mesh.inverse();
+  if (closed_on_air_) {
+    result_.success = false;
+    result_.failure_reason = "fingers closed on air";
+    return;
+  }
   // Pad contact: the simulation's own contact manifolds from the last step (what the solver
   // used), or else a fresh contact query (which misses some compound-compound contacts).
   const double tol = p_.contact_tolerance;

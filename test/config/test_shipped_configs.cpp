@@ -35,7 +35,8 @@ const std::string kRepo = GRASPLDM_REPO_DIR;
 /// parameters, checked by the nodes), "" when the name is not known here.
 std::function<void(const std::string&)> parserFor(const std::string& name) {
   const auto starts = [&](const char* prefix) { return name.rfind(prefix, 0) == 0; };
-  if (name == "trial_protocol.yaml" || name == "planar_trial_protocol.yaml")
+  if (name == "trial_protocol.yaml" || name == "trial_protocol_v1.yaml" ||
+      name == "planar_trial_protocol.yaml")
     return [](const std::string& p) { gs::sim::TrialProtocol::fromYaml(p); };
   if (name == "planar_panda.yaml" || name == "planar_tiny.yaml")
     return [](const std::string& p) { gs::planar::PlanarDatasetConfig::fromYamlFile(p, kRepo); };

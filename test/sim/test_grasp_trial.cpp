@@ -278,6 +278,14 @@ TEST(TrialProtocolTest, ConfigFileEqualsBuiltInDefaults) {
   EXPECT_EQ(file.shapes.max_hull_vertices, def.shapes.max_hull_vertices);
   EXPECT_EQ(file.real_mesh_penetration, def.real_mesh_penetration);
   EXPECT_EQ(file.real_mesh_gap, def.real_mesh_gap);
+  EXPECT_EQ(file.version, def.version);
+  EXPECT_EQ(file.skip_free_closing_touching, def.skip_free_closing_touching);
+  EXPECT_EQ(file.settle_opening, def.settle_opening);
+  EXPECT_EQ(file.settle_motion, def.settle_motion);
+  EXPECT_EQ(file.settle_steps, def.settle_steps);
+  EXPECT_EQ(file.predict_closed_on_air, def.predict_closed_on_air);
+  EXPECT_EQ(file.skip_distant_pairs, def.skip_distant_pairs);
+  EXPECT_EQ(file.box_hull_coherence, def.box_hull_coherence);
   ASSERT_EQ(file.phases.size(), def.phases.size());
   for (std::size_t i = 0; i < def.phases.size(); ++i) {
     EXPECT_EQ(file.phases[i].type, def.phases[i].type);
@@ -288,6 +296,27 @@ TEST(TrialProtocolTest, ConfigFileEqualsBuiltInDefaults) {
     EXPECT_EQ(file.phases[i].effectiveDuration(), def.phases[i].effectiveDuration());
   }
   EXPECT_EQ(file.duration(), def.duration());
+}
+
+TEST(TrialProtocolTest, VersionOneFileSwitchesTheEarlyExitsOff) {
+  const TrialProtocol v1 = TrialProtocol::fromYaml(std::string(GRASPLDM_URDF_DIR) +
+                                                   "/../config/tools/trial_protocol_v1.yaml");
+  const TrialProtocol def = TrialProtocol::defaults();
+  EXPECT_EQ(def.version, 2);
+  EXPECT_EQ(v1.version, 1);
+  EXPECT_FALSE(v1.skip_free_closing_touching);
+  EXPECT_EQ(v1.settle_opening, 0.0);
+  EXPECT_FALSE(v1.predict_closed_on_air);
+  EXPECT_FALSE(v1.skip_distant_pairs);
+  EXPECT_FALSE(v1.box_hull_coherence);
+  // Everything else is the default protocol.
+  EXPECT_EQ(v1.time_step, def.time_step);
+  EXPECT_EQ(v1.solver_residual, def.solver_residual);
+  EXPECT_EQ(v1.finger_force, def.finger_force);
+  EXPECT_EQ(v1.duration(), def.duration());
+  EXPECT_THROW(TrialProtocol::fromYamlString("version: 3\n"), gs::sim::TrialProtocolError);
+  EXPECT_THROW(TrialProtocol::fromYamlString("early_exit: {settle_steps: 0}\n"),
+               gs::sim::TrialProtocolError);
 }
 
 TEST(TrialProtocolTest, PartialYamlKeepsDefaultsAndBadYamlThrows) {
@@ -373,6 +402,25 @@ TEST_F(GraspTrialTest, BoxGraspedThroughItsCentreSucceeds) {
   EXPECT_LT(r.motion_shaking_linear, 0.005);
   EXPECT_LT(r.motion_shaking_angular, 0.1);
   EXPECT_GT(r.steps, 0);
+}
+
+TEST_F(GraspTrialTest, FingersStalledOnTheObjectEndTheClosingEarly) {
+  // A 4 cm cube, fingers from 2 mm short of it (free closing skipped): they stall on it within a
+  // few steps, and the closing ends 0.1 s later instead of running its whole 0.4 s.
+  TrialProtocol v1 = TrialProtocol::defaults();
+  v1.settle_opening = 0.0;
+  GraspTrialRunner full(gripper(), v1);
+  GraspTrialRunner early(gripper(), TrialProtocol::defaults());
+  full.setObject(box(0.04, 0.04, 0.04));
+  early.setObject(box(0.04, 0.04, 0.04));
+  const auto grasp = graspAt(gripper(), Eigen::Vector3d::Zero(), 0.08);
+  const TrialResult a = full.run(grasp);
+  const TrialResult b = early.run(grasp);
+  ASSERT_TRUE(a.success) << a.failure_reason;
+  EXPECT_TRUE(b.success) << b.failure_reason;
+  EXPECT_LT(b.steps, a.steps - 30);  // 225 -> 179 steps
+  EXPECT_NEAR(b.final_opening, a.final_opening, 5e-4);
+  EXPECT_NEAR(b.motion_closing_linear, a.motion_closing_linear, 1e-3);
 }
 
 TEST_F(GraspTrialTest, GraspPastTheEdgeClosesOnAir) {
@@ -686,6 +734,49 @@ TEST_F(GraspTrialTest, AcronymMugAgreesWithFlexOnAFewGrasps) {
     agree += (r.success == (flex[i] == 1.0)) ? 1 : 0;
   }
   EXPECT_GE(static_cast<double>(agree) / n, 0.75) << agree << " / " << n;
+}
+
+TEST_F(GraspTrialTest, SkippingDistantPairsKeepsThePhysics) {
+  // A skipped pair has no contact points either way; only the order in which Bullet makes the
+  // contact manifolds changes, i.e. rounding. A clean grasp keeps its result to the rounding.
+  TrialProtocol plain = TrialProtocol::defaults();
+  plain.skip_distant_pairs = false;
+  plain.box_hull_coherence = false;
+  GraspTrialRunner with(gripper(), TrialProtocol::defaults());
+  GraspTrialRunner without(gripper(), plain);
+  with.setObject(box(0.04, 0.05, 0.04));
+  without.setObject(box(0.04, 0.05, 0.04));
+  const Eigen::Matrix3d rot =
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 1.0, 0.4).normalized()).toRotationMatrix();
+  const auto grasp = graspAt(gripper(), Eigen::Vector3d(0.004, -0.006, 0.003), 0.08, rot);
+  const TrialResult a = with.run(grasp);
+  const TrialResult b = without.run(grasp);
+  ASSERT_TRUE(b.success) << b.failure_reason;
+  EXPECT_TRUE(a.success) << a.failure_reason;
+  EXPECT_NEAR(a.final_opening, b.final_opening, 2e-4);
+  EXPECT_NEAR(a.motion_closing_linear, b.motion_closing_linear, 1e-3);
+  EXPECT_NEAR(a.motion_shaking_linear, b.motion_shaking_linear, 1e-3);
+
+  // On the Mug, rounding flips a few marginal labels either way (91 of 2000, 45 towards FleX):
+  // every 40th grasp may differ in a handful, not more.
+  const std::string root = std::string(GRASPLDM_SHARED_DIR) + "/data/acronym";
+  const std::string file = root + "/" + kMugFile;
+  if (!std::filesystem::exists(file)) GTEST_SKIP() << "shared data not found: " << file;
+  const auto grasps = gs::data::readAcronym(file);
+  const auto mesh = gs::core::Mesh::load(grasps.object.meshPath(root), grasps.object.scale);
+  with.setObject(mesh, grasps.object.density, grasps.object.friction);
+  without.setObject(mesh, grasps.object.density, grasps.object.friction);
+  int differ = 0, successes = 0, n = 0;
+  for (std::size_t i = 0; i < grasps.size(); i += 40, ++n) {
+    gs::core::Grasp g;
+    g.pose = gs::core::isometryFromMatrix(grasps.transforms[i]);
+    g.width = 2.0 * grasps.gripper_configuration.front();
+    const bool sa = with.run(g).success;
+    differ += sa != without.run(g).success ? 1 : 0;
+    successes += sa ? 1 : 0;
+  }
+  EXPECT_LE(differ, 5) << differ << " of " << n << " labels differ";
+  EXPECT_GT(successes, 15);  // the comparison covers held grasps, not only misses
 }
 
 // ---- the shared YCB meshes (scanned) ------------------------------------------------------------

@@ -28,8 +28,10 @@
 // relative to the hand, as ACRONYM's object_motion_during_{closing,shaking}_{linear,angular}:
 // the displacement of the object's centre of mass (m) and its rotation angle (rad) between the
 // start and the end of the closing phases, and between the end of closing and the end of the
-// trial. A trial whose outcome is decided early (fingers closed on air, object 0.5 m away)
-// stops there, and its shaking motion is measured up to that point. A success is then checked
+// trial. A trial whose outcome is decided early (fingers closed on air, object 0.5 m away, and
+// since protocol version 2 fingers that can no longer reach the object) stops there, and its
+// shaking motion is measured up to that point; version 2 also ends a closing phase once the
+// fingers have stalled on the object (TrialProtocol's early-exit fields). A success is then checked
 // against the real triangle mesh when the runner has it (real_mesh_gap, real_mesh_penetration):
 // the convex pieces only stand in for the mesh (docs/evaluation.md, "Real (scanned) meshes").
 //
@@ -124,6 +126,26 @@ struct TrialProtocol {
   double linear_damping = 0.0;  ///< object body damping (Bullet fraction per second)
   double angular_damping = 0.0;
 
+  // ---- early exits: stop simulating what can no longer change (version 2) ----
+  /// Label version: 2 with the early exits below (the defaults), 1 for the protocol before them
+  /// (config/tools/trial_protocol_v1.yaml). Datasets record it (data::DatasetManifest).
+  int version = 2;
+  /// skip_free_closing also when the gripper only touches the object at the start (no overlap:
+  /// a touching, non-penetrating contact pushes nothing while nothing moves).
+  bool skip_free_closing_touching = true;
+  /// A closing phase ends early once the fingers have stalled on the object: over the last
+  /// settle_steps steps both pads touched it, the opening stayed within settle_opening (m) and
+  /// the object's centre of mass moved less than settle_motion (m) relative to the hand.
+  /// Squeezed further, it only jitters in place (one friction direction). 0 = off.
+  double settle_opening = 1e-4;
+  double settle_motion = 5e-4;
+  int settle_steps = 48;
+  /// While closing with gravity off: fingers that can no longer reach the object (its pieces'
+  /// bounding spheres, moving on their current straight line, stay clear of the fingers'
+  /// remaining sweep and of the hand until the fingers have closed) have closed on air; the
+  /// trial stops there.
+  bool predict_closed_on_air = true;
+
   // ---- contact ----
   double gripper_friction = 1.0;  ///< Bullet multiplies it by the object's friction
   /// Object's torsional / rolling friction coefficients (Bullet combines them with the other
@@ -149,6 +171,12 @@ struct TrialProtocol {
   bool sat_convex = true;
   /// Box–hull pairs use sim::BoxHullCollision (same separating-axis result, much faster).
   bool fast_box_hull = true;
+  /// BoxHullCollision's temporal-coherence test for pairs already found apart (same contacts).
+  bool box_hull_coherence = true;
+  /// A gripper body and the object that are provably apart (the object's pieces' bounding
+  /// spheres clear of the body's boxes by 5 mm, less what they moved since) skip their
+  /// collision pair for that step: no contact points either way, same physics up to rounding.
+  bool skip_distant_pairs = true;
   CollisionShapeOptions shapes;  ///< how the object mesh becomes Bullet shapes
 
   // ---- gripper ----
