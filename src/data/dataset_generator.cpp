@@ -657,9 +657,11 @@ RunSummary DatasetGenerator::run(const std::vector<ObjectJob>& jobs, const RunOp
   if (fs::exists(fs::path(out_dir_) / "manifest.json")) {
     try {
       const DatasetManifest earlier = DatasetManifest::read(out_dir_);
-      if (earlier.config_yaml != config_.yaml_text) {
-        log << "[generate_dataset] warning: " << out_dir_ << " was generated with another config;"
-            << " finished objects are kept as they are (use a new --out to regenerate)\n";
+      if (earlier.config_yaml != config_.yaml_text ||
+          earlier.trial_protocol_version != protocol_.version) {
+        log << "[generate_dataset] warning: " << out_dir_ << " was generated with another config"
+            << " or trial protocol version; finished objects are kept as they are (use a new"
+            << " --out to regenerate)\n";
       }
       std::set<std::string> covered;
       for (std::size_t i = 0; i < n; ++i) covered.insert(jobs[i].name);
@@ -688,6 +690,7 @@ RunSummary DatasetGenerator::run(const std::vector<ObjectJob>& jobs, const RunOp
   DatasetManifest manifest;
   manifest.gripper = gripper_.name();
   manifest.config_yaml = config_.yaml_text;
+  manifest.trial_protocol_version = protocol_.version;
   std::mutex mutex;  // entries, summary, manifest file
   const auto writeManifest = [&] {
     manifest.objects = earlier_entries;

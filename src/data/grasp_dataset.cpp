@@ -210,6 +210,7 @@ DatasetManifest DatasetManifest::read(const std::string& dataset_dir) {
     const nlohmann::json j = nlohmann::json::parse(in);
     m.gripper = j.at("gripper").get<std::string>();
     m.config_yaml = j.value("config_yaml", std::string());
+    m.trial_protocol_version = j.value("trial_protocol_version", 1);
     for (const nlohmann::json& o : j.at("objects")) {
       ManifestEntry e;
       e.name = o.at("name").get<std::string>();
@@ -250,6 +251,7 @@ void DatasetManifest::write(const std::string& dataset_dir) const {
   }
   j["objects"] = std::move(list);
   j["config_yaml"] = config_yaml;
+  j["trial_protocol_version"] = trial_protocol_version;
   std::error_code ec;
   fs::create_directories(dataset_dir, ec);
   writeTextAtomically((fs::path(dataset_dir) / "manifest.json").string(), j.dump(2) + "\n");

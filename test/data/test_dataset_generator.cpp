@@ -63,6 +63,7 @@ void expectSameDataset(const fs::path& a, const fs::path& b) {
   const DatasetManifest mb = DatasetManifest::read(b.string());
   ASSERT_EQ(ma.objects.size(), mb.objects.size());
   EXPECT_EQ(ma.config_yaml, mb.config_yaml);
+  EXPECT_EQ(ma.trial_protocol_version, mb.trial_protocol_version);
   for (std::size_t i = 0; i < ma.objects.size(); ++i) {
     const ManifestEntry& ea = ma.objects[i];
     const ManifestEntry& eb = mb.objects[i];
@@ -210,6 +211,7 @@ TEST(DatasetGenerator, ResumeAfterLimitAndDamageEqualsAFreshParallelRun) {
             0);
   DatasetManifest partial = DatasetManifest::read(resumed.string());
   ASSERT_EQ(partial.objects.size(), 2u);
+  EXPECT_EQ(partial.trial_protocol_version, 2);  // the labels' protocol (trial_protocol.yaml)
   std::map<std::string, FileId> first;
   for (const auto& e : partial.objects) first[e.name] = fileId(resumed / e.grasp_file);
 

@@ -221,6 +221,7 @@ TEST(GraspDataset, ManifestRoundTrip) {
   DatasetManifest m;
   m.gripper = "widowx";
   m.config_yaml = "objects:\n  seed: 3\n# \"quoted\" text\n";
+  m.trial_protocol_version = 2;
   for (int i = 0; i < 5; ++i) {
     ManifestEntry e;
     e.name = "mug_0000" + std::to_string(i);
@@ -239,6 +240,7 @@ TEST(GraspDataset, ManifestRoundTrip) {
   const DatasetManifest r = DatasetManifest::read(dir.path().string());
   EXPECT_EQ(r.gripper, m.gripper);
   EXPECT_EQ(r.config_yaml, m.config_yaml);
+  EXPECT_EQ(r.trial_protocol_version, 2);
   ASSERT_EQ(r.objects.size(), m.objects.size());
   for (std::size_t i = 0; i < r.objects.size(); ++i) {
     const ManifestEntry& a = m.objects[i];

@@ -83,6 +83,8 @@ struct ManifestEntry {
 struct DatasetManifest {
   std::string gripper = "panda";
   std::string config_yaml;  ///< the generation config, verbatim
+  /// sim::TrialProtocol::version of the labels (1 when a manifest predates the field).
+  int trial_protocol_version = 1;
   std::vector<ManifestEntry> objects;
 
   std::vector<ManifestEntry> split(const std::string& name) const;
