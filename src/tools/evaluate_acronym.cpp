@@ -53,7 +53,8 @@ struct Options {
   std::string urdf_dir;  // "" = the package's urdf/ (graspldm_ros/core/package_paths.h)
   std::string cache_dir, csv;
   int jobs = 1;
-  long limit = -1, offset = 0;
+  long limit = -1, offset = 0, trace_grasp = -1;
+  int trace_every = 8;
   bool quiet = false;
 };
 
@@ -81,6 +82,10 @@ std::optional<int> parseArgs(int argc, char** argv, Options& o) {
           "DIR");
   cli.add("--csv", o.csv, "per-grasp results as CSV", "PER_GRASP.csv");
   cli.flag("--quiet", o.quiet, "no progress line");
+  cli.add("--trace-grasp", o.trace_grasp,
+          "print the trace of this grasp's trial (object, opening, pad contacts) and stop");
+  cli.add("--trace-every", o.trace_every, "steps between two trace lines (1: also every contact)",
+          1);
   return cli.parse(argc, argv);
 }
 
@@ -294,7 +299,7 @@ void writeCsv(const std::string& path, const gs::data::AcronymGrasps& grasps, co
   std::ofstream csv(path);
   csv << "index,flex,bullet,valid,initial_contact,initial_penetration,final_opening,"
          "contact_left,contact_right,closing_linear,closing_angular,shaking_linear,"
-         "shaking_angular,steps,com_x,com_y,com_z,contacts,reason\n";
+         "shaking_angular,steps,skipped_steps,com_x,com_y,com_z,contacts,reason\n";
   const auto* flex = grasps.hasQuality("flex", gs::data::kObjectInGripper)
                          ? &grasps.quality("flex", gs::data::kObjectInGripper).values
                          : nullptr;
@@ -306,6 +311,7 @@ void writeCsv(const std::string& path, const gs::data::AcronymGrasps& grasps, co
         << r.final_opening << ',' << r.contact_left << ',' << r.contact_right << ','
         << r.motion_closing_linear << ',' << r.motion_closing_angular << ','
         << r.motion_shaking_linear << ',' << r.motion_shaking_angular << ',' << r.steps << ','
+        << r.skipped_steps << ','
         << r.com_in_tcp_closed.x() << ',' << r.com_in_tcp_closed.y() << ','
         << r.com_in_tcp_closed.z() << ',' << r.pad_contacts_closed << ",\"" << r.failure_reason
         << "\"\n";
@@ -406,6 +412,24 @@ int main(int argc, char** argv) {
               << (opt.protocol.empty() ? "(built-in defaults)" : opt.protocol) << " ("
               << setup.protocol.duration() << " s simulated per trial)\n";
 
+    if (opt.trace_grasp >= 0) {
+      if (static_cast<std::size_t>(opt.trace_grasp) >= range.all) {
+        throw std::runtime_error("--trace-grasp: the file has " + std::to_string(range.all) +
+                                 " grasps");
+      }
+      gs::sim::GraspTrialRunner traced(setup.gripper, setup.protocol);
+      traced.setObject(setup.geometry, grasps.object.density, grasps.object.friction,
+                       Eigen::Isometry3d::Identity(), setup.real_mesh);
+      traced.setTrace(&std::cout, opt.trace_every);
+      gs::core::Grasp g;
+      g.pose = gs::core::isometryFromMatrix(grasps.transforms[opt.trace_grasp]);
+      g.width = setup.width;
+      const auto r = traced.run(g);
+      std::cout << "traced grasp " << opt.trace_grasp << ": success " << r.success << ", "
+                << r.steps << " steps (" << r.skipped_steps << " skipped) "
+                << r.failure_reason << "\n";
+      return 0;
+    }
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<gs::sim::TrialResult> results = runTrials(opt, grasps, range, setup);
     const double wall =
