@@ -1,7 +1,10 @@
 // Grasp-trial throughput on one core (Google Benchmark).
 //
-//   bench_grasp_trial [--benchmark_filter=Mug] [--no_batch] [--batch_size=400]
+//   bench_grasp_trial [--benchmark_filter=Mug] [--no_batch] [--batch_size=400] [--compare=2000]
 //
+// BM_MugTrialV1: the protocol before the early exits (config/tools/trial_protocol_v1.yaml); the
+// table after the benchmarks runs both on the same grasps, alternating, and prints the ratio,
+// the FleX agreement of each and the labels that differ.
 // BM_MugTrial: the default protocol on the shared ACRONYM Mug's grasps, cycling through them
 // (items/s = trials per second on this core). BM_MugTrialBulletSat: the same with Bullet's own
 // polyhedral SAT instead of sim::BoxHullCollision, to show what the custom contact algorithm
@@ -14,6 +17,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -97,6 +101,15 @@ void runMug(benchmark::State& state, const gs::sim::TrialProtocol& protocol) {
 void BM_MugTrial(benchmark::State& state) { runMug(state, gs::sim::TrialProtocol::defaults()); }
 BENCHMARK(BM_MugTrial)->Unit(benchmark::kMillisecond)->MinTime(5.0);
 
+/// The protocol before the early exits (version 1, config/tools/trial_protocol_v1.yaml).
+gs::sim::TrialProtocol protocolV1() {
+  return gs::sim::TrialProtocol::fromYaml(graspldm_ros::paths::packagePath("config") +
+                                          "/tools/trial_protocol_v1.yaml");
+}
+
+void BM_MugTrialV1(benchmark::State& state) { runMug(state, protocolV1()); }
+BENCHMARK(BM_MugTrialV1)->Unit(benchmark::kMillisecond)->MinTime(5.0);
+
 void BM_MugTrialNoRealMeshCheck(benchmark::State& state) {
   gs::sim::TrialProtocol p = gs::sim::TrialProtocol::defaults();
   p.real_mesh_penetration = p.real_mesh_gap = 0.0;
@@ -151,6 +164,80 @@ void BM_MugGeometry(benchmark::State& state) {
 }
 BENCHMARK(BM_MugGeometry)->Unit(benchmark::kMillisecond)->Iterations(2);
 
+double threadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+/// Version 1 against the default protocol on the first `count` Mug grasps, in alternating blocks
+/// of 100 (so both see the same machine load): CPU time per trial, the ratio, FleX agreement and
+/// the labels that differ between the two.
+void protocolTable(std::size_t count) {
+  const MugData& d = mug();
+  if (!d.ok) {
+    std::printf("protocols: shared Mug data not found\n");
+    return;
+  }
+  count = std::min(count, d.grasps.size());
+  const gs::sim::TrialProtocol protocols[2] = {protocolV1(), gs::sim::TrialProtocol::defaults()};
+  std::vector<std::unique_ptr<gs::sim::GraspTrialRunner>> runners;
+  for (const auto& p : protocols) {
+    runners.push_back(std::make_unique<gs::sim::GraspTrialRunner>(panda(), p));
+    runners.back()->setObject(d.mesh, d.grasps.object.density, d.grasps.object.friction);
+  }
+  const auto& flex = d.grasps.quality("flex", gs::data::kObjectInGripper).values;
+  std::vector<int> labels[2];
+  double cpu[2] = {0.0, 0.0};
+  long steps[2] = {0, 0};
+  std::vector<double> block_ratios;
+  constexpr std::size_t kBlock = 100;
+  for (std::size_t begin = 0, b = 0; begin < count; begin += kBlock, ++b) {
+    const std::size_t end = std::min(count, begin + kBlock);
+    double block[2] = {0.0, 0.0};
+    for (int pass = 0; pass < 2; ++pass) {
+      const int v = static_cast<int>((b + static_cast<std::size_t>(pass)) % 2);  // alternate
+      const double t0 = threadCpuSeconds();
+      for (std::size_t i = begin; i < end; ++i) {
+        gs::core::Grasp g;
+        g.pose = gs::core::isometryFromMatrix(d.grasps.transforms[i]);
+        g.width = 2.0 * d.grasps.gripper_configuration.front();
+        const auto r = runners[static_cast<std::size_t>(v)]->run(g);
+        labels[v].push_back(r.success ? 1 : 0);
+        steps[v] += r.steps;
+      }
+      block[v] = threadCpuSeconds() - t0;
+      cpu[v] += block[v];
+    }
+    block_ratios.push_back(block[0] / std::max(block[1], 1e-9));
+  }
+  // Labels were pushed block by block in grasp order for each version.
+  long flips = 0, agree[2] = {0, 0};
+  for (std::size_t i = 0; i < count; ++i) {
+    flips += labels[0][i] != labels[1][i] ? 1 : 0;
+    for (int v = 0; v < 2; ++v) agree[v] += (labels[v][i] == 1) == (flex[i] == 1.0) ? 1 : 0;
+  }
+  std::sort(block_ratios.begin(), block_ratios.end());
+  const double n = static_cast<double>(count);
+  std::printf("\nTrial protocols, Mug grasps 0..%zu, one thread (CPU time, alternating blocks of "
+              "%zu):\n", count - 1, kBlock);
+  const char* names[2] = {"version 1 (trial_protocol_v1.yaml)", "version 2 (default)        "};
+  for (int v = 0; v < 2; ++v) {
+    std::printf("  %s %7.1f trials/s  %6.2f ms/trial  %6.1f steps/trial  agreement %.4f\n",
+                names[v], n / cpu[v], 1000.0 * cpu[v] / n, static_cast<double>(steps[v]) / n,
+                static_cast<double>(agree[v]) / n);
+  }
+  std::printf("  speed-up version 2 / 1: %.2fx (median of %zu blocks %.2fx); label flips %ld of "
+              "%zu\n",
+              cpu[0] / cpu[1], block_ratios.size(), block_ratios[block_ratios.size() / 2], flips,
+              count);
+  double load[3] = {0.0, 0.0, 0.0};
+  if (getloadavg(load, 3) == 3) {
+    std::printf("  load average at the end: %.2f %.2f %.2f (%u cores)\n", load[0], load[1],
+                load[2], std::thread::hardware_concurrency());
+  }
+}
+
 /// The same batch of Mug grasps through GraspEvaluator with 1 and with 2 threads.
 void batchTable(std::size_t count) {
   const MugData& d = mug();
@@ -198,7 +285,7 @@ void batchTable(std::size_t count) {
 
 int main(int argc, char** argv) {
   bool batch = true;
-  int batch_size = 400;
+  int batch_size = 400, compare = 2000;
   // --benchmark_* go to Google Benchmark, the rest to this tool's parser.
   std::vector<char*> args{argv[0]};
   std::vector<std::string> own;
@@ -215,12 +302,15 @@ int main(int argc, char** argv) {
   cli.footer("Google Benchmark's --benchmark_* flags are passed on (e.g. --benchmark_filter=Mug).");
   cli.flag("--no_batch", batch, "skip the batch table", false);
   cli.add("--batch_size", batch_size, "grasps of the batch table", 1);
+  cli.add("--compare", compare,
+          "Mug grasps of the version 1 / default protocol table (0: no table)", 0);
   if (const auto exit = cli.parse(own)) return *exit;
   int n = static_cast<int>(args.size());
   benchmark::Initialize(&n, args.data());
   if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 1;
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
+  if (compare > 0) protocolTable(static_cast<std::size_t>(compare));
   if (batch) batchTable(static_cast<std::size_t>(batch_size));
   return 0;
 }
