@@ -78,8 +78,10 @@ contact:
   sat_convex: true            # exact separating axes (GJK normals slide pads through walls)
   fast_box_hull: true         # sim::BoxHullCollision: same contacts, ~3x faster trial
   box_hull_coherence: true    # a box-hull pair found apart is not re-tested while it stays apart
-  # A gripper body provably 5 mm clear of the object (bounding spheres of the pieces) skips its
-  # collision pair: no contact points either way (the same 2000 Mug labels).
+  # A gripper body provably 5 mm clear of the object (the pieces' bounding spheres and vertex
+  # boxes) skips its collision pair: no contact points either way, but Bullet then makes the
+  # contact manifolds in another order, so marginal labels flip by rounding (Mug: 91 of 2000,
+  # 45 of them towards FleX; agreement 0.9035 -> 0.9040).
   skip_distant_pairs: true
   # Friction model. While closing: Bullet's default single friction direction (friction opposes
   # the current slip only). This is what reproduces FleX: with the full two-direction pyramid
