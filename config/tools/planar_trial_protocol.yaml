@@ -2,11 +2,14 @@
 # SGT of predictions (planar/planar_trial.h, docs/planar.md "Dataset"). Keys not given keep the
 # values of config/tools/trial_protocol.yaml (the 6-DoF labels' protocol, which explains them).
 # The planar labels keep version 1: fingers stalled on an object resting on the table could
-# still be moving it, so closing is not cut short (the other early exits of version 2 need a
-# free-floating object or change no label).
+# still be moving it, so closing is not cut short, and distant pairs are not skipped (that
+# reorders Bullet's contacts, and rounding flips marginal labels). The other early exits of
+# version 2 need a free-floating object.
 version: 1
 early_exit:
   settle_opening: 0.0
+contact:
+  skip_distant_pairs: false
 
 world:
   # The object rests on the table from the start: gravity is on while the fingers close, as on
