@@ -65,9 +65,10 @@ MergeSummary mergeDatasetShards(const std::vector<std::string>& shard_dirs,
   for (const std::string& dir : shard_dirs) {
     manifests.push_back(DatasetManifest::read(dir));
     if (manifests.back().config_yaml != manifests.front().config_yaml ||
-        manifests.back().gripper != manifests.front().gripper) {
+        manifests.back().gripper != manifests.front().gripper ||
+        manifests.back().trial_protocol_version != manifests.front().trial_protocol_version) {
       throw AcronymError("merge: " + dir + " and " + shard_dirs.front() +
-                         " come from different runs (config or gripper differ)");
+                         " come from different runs (config, gripper or trial protocol differ)");
     }
   }
 
@@ -98,6 +99,7 @@ MergeSummary mergeDatasetShards(const std::vector<std::string>& shard_dirs,
   DatasetManifest merged;
   merged.gripper = manifests.front().gripper;
   merged.config_yaml = manifests.front().config_yaml;
+  merged.trial_protocol_version = manifests.front().trial_protocol_version;
   std::error_code ec;
   fs::remove(fs::path(out_dir) / "manifest.json", ec);
   for (const std::string& name : records.front().items) {
