@@ -107,6 +107,7 @@ include(cmake/clutter.cmake)
 include(cmake/planar.cmake)
 include(cmake/planar_dataset.cmake)
 include(cmake/planar_evaluation.cmake)
+include(cmake/planar_network.cmake)
 include(cmake/pipeline.cmake)
 # The package as a whole: share files, the shipped-config check, the install-space test.
 include(cmake/package.cmake)

@@ -1,0 +1,22 @@
+# planar networks: GG-CNN2, GR-ConvNet and a UNet mapping a depth image to Q, cos 2θ, sin 2θ and W
+# per angle bin (libtorch), and the predictor that reads a model folder (docs/planar.md
+# "Networks", "Prediction"). Torch stays in src/planar/.
+
+# The networks, their config and NetworkPredictor (makePlanarPredictor loads model folders).
+add_library(graspldm_planar_network src/planar/planar_network.cpp)
+target_include_directories(graspldm_planar_network SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_link_libraries(graspldm_planar_network PUBLIC graspldm_planar yaml-cpp opencv_imgproc
+  opencv_core PRIVATE ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
+target_link_libraries(graspldm_planar_predictor graspldm_planar_network)
+
+graspldm_install(graspldm_planar_network)
+
+if(CATKIN_ENABLE_TESTING)
+  # Parameter counts from the layer lists, output shapes, post-processing, config round trip.
+  catkin_add_gtest(test_planar_network test/planar/test_planar_network.cpp)
+  target_include_directories(test_planar_network PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_include_directories(test_planar_network SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+  target_link_libraries(test_planar_network graspldm_planar_network ${TORCH_LIBRARIES}
+    GTest::gtest_main)
+  target_compile_definitions(test_planar_network PRIVATE GRASPLDM_PACKAGE_DIR="${GRASPLDM_REPO_DIR}")
+endif()

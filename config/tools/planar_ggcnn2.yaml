@@ -1,0 +1,32 @@
+# GG-CNN2 for train_planar (docs/planar.md "Networks", "Training"). Every key is optional; the
+# values here are the defaults of this network unless said otherwise.
+network:
+  architecture: ggcnn2    # ggcnn2 | grconvnet | unet
+  bins: 3                 # N angle bins: 4N output channels (Q, cos 2θ, sin 2θ, W per bin)
+  input_size: 160         # side the network sees: the 320² depth and its labels are resized
+                          # to it (0 = the stored size); 160 makes a CPU epoch 4x cheaper
+  width: 16               # filters 16, 16, 32, 16 (66.8 k parameters with 3 bins)
+maps:                     # ground truth, planar/grasp_maps.h
+  map: binary             # binary | soft | strong
+  # sigma: 0.5            # soft / strong Gaussian (default 2 soft, 0.5 strong)
+  max_width_px: 150       # opening (stored-image px) that maps to W = 1
+training:
+  # loss: mse             # mse | smooth_l1; default: mse (GG-CNN2, UNet), smooth_l1 (GR-ConvNet)
+  positional_loss: true   # cos, sin and W terms weighted per pixel by the true Q
+  epochs: 50
+  batch_size: 8
+  lr: 0.001               # Adam
+  images_per_epoch: 0     # a random subset of the train images per epoch (0 = all)
+  val_images: 0           # first N validation images (0 = all)
+  val_split: val
+  patience: 8             # early stop after this many epochs without a better val IoU-Avg
+  max_minutes: 0          # stop after the epoch that passes this wall time (0 = none)
+  threads: 1              # torch threads
+  seed: 1
+  augment: true           # random flips and quarter turns of image and labels
+prediction:               # post-processing (NetworkPredictor)
+  smooth_sigma: 2.0       # Gaussian σ on each bin's Q (network px) before the peaks; 0 = none
+  num_grasps: 5           # peaks returned, best first
+  min_distance_px: 8      # peaks at least this far apart (network px)
+  # min_quality: 0.1      # peaks with a Q at or below this are dropped (default: none)
+  jaw_fraction: 0.5       # predicted jaw = half the opening (the metric's test-time rule)
