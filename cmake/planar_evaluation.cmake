@@ -13,7 +13,8 @@ target_link_libraries(graspldm_planar_evaluation graspldm_planar_predictor grasp
 
 # evaluate_planar --data DIR --predictor oracle|geometric --out DIR.
 add_executable(evaluate_planar src/tools/evaluate_planar.cpp)
-target_link_libraries(evaluate_planar graspldm_planar_evaluation graspldm_package_paths)
+target_link_libraries(evaluate_planar graspldm_planar_evaluation graspldm_package_paths
+  opencv_imgcodecs)
 
 graspldm_install(graspldm_planar_predictor graspldm_planar_evaluation evaluate_planar)
 

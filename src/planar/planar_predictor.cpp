@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "graspldm_ros/planar/planar_dataset.h"
+#include "graspldm_ros/planar/planar_network.h"
 
 namespace graspldm_ros::planar {
 
@@ -187,7 +188,10 @@ std::vector<PlanarGrasp> GeometricPredictor::predict(const PlanarScene& scene) c
 std::unique_ptr<PlanarPredictor> makePlanarPredictor(const std::string& name) {
   if (name == "oracle") return std::make_unique<OraclePredictor>();
   if (name == "geometric") return std::make_unique<GeometricPredictor>();
-  throw std::invalid_argument("unknown planar predictor '" + name + "' (known: oracle, geometric)");
+  if (isPlanarModelDir(name)) return NetworkPredictor::load(name);
+  throw std::invalid_argument("unknown planar predictor '" + name +
+                              "' (known: oracle, geometric, or a model folder written by "
+                              "train_planar: config.yaml + weights.pt)");
 }
 
 }  // namespace graspldm_ros::planar

@@ -89,8 +89,9 @@ class GeometricPredictor : public PlanarPredictor {
   GeometricOptions options_;
 };
 
-/// "oracle" or "geometric" with default options; throws std::invalid_argument naming the
-/// known predictors for any other name.
+/// "oracle" or "geometric" with default options, or a model folder written by train_planar
+/// (planar/planar_network.h: NetworkPredictor::load, one thread); throws std::invalid_argument
+/// naming the known predictors for any other name (PlanarNetworkError for a damaged folder).
 std::unique_ptr<PlanarPredictor> makePlanarPredictor(const std::string& name);
 
 }  // namespace graspldm_ros::planar
