@@ -1,6 +1,6 @@
 # planar networks: GG-CNN2, GR-ConvNet and a UNet mapping a depth image to Q, cos 2θ, sin 2θ and W
-# per angle bin (libtorch), and the predictor that reads a model folder (docs/planar.md
-# "Networks", "Prediction"). Torch stays in src/planar/.
+# per angle bin (libtorch), their training (train_planar) and the predictor that reads a model
+# folder (docs/planar.md "Networks", "Training", "Prediction"). Torch stays in src/planar/.
 
 # The networks, their config and NetworkPredictor (makePlanarPredictor loads model folders).
 add_library(graspldm_planar_network src/planar/planar_network.cpp)
@@ -9,7 +9,17 @@ target_link_libraries(graspldm_planar_network PUBLIC graspldm_planar yaml-cpp op
   opencv_core PRIVATE ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
 target_link_libraries(graspldm_planar_predictor graspldm_planar_network)
 
-graspldm_install(graspldm_planar_network)
+# Training on a planar dataset: ground-truth maps, losses, validation IoU, checkpoints, CSV, plots.
+add_library(graspldm_planar_training src/planar/planar_training.cpp)
+target_include_directories(graspldm_planar_training SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_link_libraries(graspldm_planar_training PUBLIC graspldm_planar_network
+  graspldm_planar_dataset graspldm_report PRIVATE ${TORCH_LIBRARIES})
+
+# train_planar --config FILE --data DIR --out DIR [--resume].
+add_executable(train_planar src/tools/train_planar.cpp)
+target_link_libraries(train_planar graspldm_planar_training graspldm_core)
+
+graspldm_install(graspldm_planar_network graspldm_planar_training train_planar)
 
 if(CATKIN_ENABLE_TESTING)
   # Parameter counts from the layer lists, output shapes, post-processing, config round trip.
@@ -19,4 +29,13 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_planar_network graspldm_planar_network ${TORCH_LIBRARIES}
     GTest::gtest_main)
   target_compile_definitions(test_planar_network PRIVATE GRASPLDM_PACKAGE_DIR="${GRASPLDM_REPO_DIR}")
+
+  # Training on the tiny planar dataset: the loss falls, an interrupted run resumes exactly,
+  # the model folder loads through makePlanarPredictor.
+  catkin_add_gtest(test_planar_network_training test/planar/test_planar_network_training.cpp
+    TIMEOUT 300)
+  target_link_libraries(test_planar_network_training graspldm_planar_training
+    graspldm_planar_predictor graspldm_planar_dataset_generator GTest::gtest_main)
+  target_compile_definitions(test_planar_network_training PRIVATE ${GRASPLDM_TEST_DEFINITIONS}
+    GRASPLDM_PACKAGE_DIR="${GRASPLDM_REPO_DIR}")
 endif()
