@@ -29,7 +29,7 @@ if(CATKIN_ENABLE_TESTING)
       object_library_tool plot_csv sample_grasps train train_critic bench_dataset bench_generation
       bench_generator_service bench_grasp_trial bench_perception
       merge_dataset merge_declutter plot_grasp_maps generate_planar_dataset bench_planar_dataset
-      evaluate_planar)
+      evaluate_planar train_planar bench_planar)
     if(TARGET ${tool})
       add_dependencies(test_tool_cli ${tool})
     endif()

@@ -21,6 +21,13 @@ target_link_libraries(train_planar graspldm_planar_training graspldm_core)
 
 graspldm_install(graspldm_planar_network graspldm_planar_training train_planar)
 
+if(GRASPLDM_BUILD_BENCHMARKS)
+  # bench_planar: one 320² depth image → grasps per network, one thread, median / p95 (table).
+  add_executable(bench_planar bench/bench_planar.cpp)
+  target_link_libraries(bench_planar graspldm_planar_predictor graspldm_planar_dataset
+    graspldm_package_paths graspldm_core)
+endif()
+
 if(CATKIN_ENABLE_TESTING)
   # Parameter counts from the layer lists, output shapes, post-processing, config round trip.
   catkin_add_gtest(test_planar_network test/planar/test_planar_network.cpp)

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -41,11 +42,15 @@ std::vector<Sample> loadSplit(const PlanarDatasetReader& reader, const std::stri
                               const PlanarNetworkConfig& net, int limit) {
   std::vector<Sample> out;
   for (const auto& entry : reader.split(split)) {
-    for (int k = 0; k < entry.num_scenes; ++k) {
+    // The whole object file once (loadScene would read it again for each of its scenes).
+    const PlanarObjectData object = readPlanarObject((fs::path(reader.root()) / entry.file).string());
+    for (const auto& scene : object.scenes) {
       if (limit > 0 && static_cast<int>(out.size()) >= limit) return out;
-      PlanarScene scene = reader.loadScene(entry.name, k);
+      std::vector<PlanarGrasp> successes;
+      for (const PlanarLabel& l : scene.labels)
+        if (l.outcome == PlanarOutcome::kSuccess) successes.push_back(l.grasp);
       // As in the rectangle datasets, only images with an annotated success.
-      if (scene.successes.empty()) continue;
+      if (successes.empty()) continue;
       if (scene.depth.rows != scene.depth.cols && net.input_size == 0)
         throw PlanarNetworkError("planar training: non-square images need network.input_size");
       Sample s;
@@ -53,8 +58,8 @@ std::vector<Sample> loadSplit(const PlanarDatasetReader& reader, const std::stri
       s.input = normaliseDepth(scene.depth, side);
       s.rows = scene.depth.rows;
       s.cols = scene.depth.cols;
-      s.labels = scene.successes;
-      s.grasps = scaleGrasps(scene.successes, double(side) / s.cols, double(side) / s.rows);
+      s.labels = successes;
+      s.grasps = scaleGrasps(successes, double(side) / s.cols, double(side) / s.rows);
       out.push_back(std::move(s));
     }
   }
@@ -375,6 +380,7 @@ PlanarTrainSummary trainPlanar(const PlanarModelConfig& config, const std::strin
   for (int epoch = counters.epoch + 1; epoch <= tc.epochs && counters.bad_epochs < tc.patience;
        ++epoch) {
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t cpu0 = std::clock();  // the process's CPU time: the machine is shared
     // Order and augmentation from (seed, epoch) only: a resumed run repeats them exactly.
     std::mt19937_64 rng(tc.seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(epoch));
     std::vector<int> order(train.size());
@@ -468,7 +474,8 @@ PlanarTrainSummary trainPlanar(const PlanarModelConfig& config, const std::strin
         << std::setprecision(1) << 100.0 * rec.val.accuracy[0] << " %, IoU-Avg "
         << 100.0 * rec.val.mean_iou << " %" << (rec.best ? " (best)" : "") << "  "
         << std::setprecision(3) << rec.train_s_per_image << " s/img, " << std::setprecision(1)
-        << rec.seconds << " s" << std::defaultfloat << "\n";
+        << rec.seconds << " s (CPU " << static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC
+        << " s)" << std::defaultfloat << "\n";
 
     if (counters.bad_epochs >= tc.patience) {
       summary.stop_reason = "early stop";

@@ -57,12 +57,14 @@ const std::vector<Tool>& tools() {
       {"sample_grasps", "src/tools/sample_grasps.cpp"},
       {"train", "src/tools/train.cpp"},
       {"train_critic", "src/tools/train_critic.cpp"},
+      {"train_planar", "src/tools/train_planar.cpp"},
       {"bench_dataset", "bench/bench_dataset.cpp"},
       {"bench_generation", "bench/bench_generation.cpp"},
       {"bench_generator_service", "bench/bench_generator_service.cpp"},
       {"bench_grasp_trial", "bench/bench_grasp_trial.cpp"},
       {"bench_perception", "bench/bench_perception.cpp"},
       {"bench_planar_dataset", "bench/bench_planar_dataset.cpp"},
+      {"bench_planar", "bench/bench_planar.cpp"},
   };
   return all;
 }
