@@ -614,8 +614,11 @@ std::vector<PlanarGrasp> mapsToGrasps(const GraspMaps& maps, double max_width_px
     int r, c;
   };
   std::vector<Peak> peaks;
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) {
+  // No peak within d of the border, as the reference code's peak_local_max excludes them:
+  // padding makes the border's values artefacts (an untrained or young network peaks there).
+  const int border = std::min(d, (std::min(rows, cols) - 1) / 2);
+  for (int r = border; r < rows - border; ++r)
+    for (int c = border; c < cols - border; ++c) {
       const float q = best.at<float>(r, c);
       if (q >= dilated.at<float>(r, c) && std::isfinite(q) &&
           (!config.min_quality || q > *config.min_quality))

@@ -130,6 +130,7 @@ TEST(PlanarNetwork, PeaksAreRankedAndKeptApart) {
   q.at<float>(10, 10) = 0.5f;
   q.at<float>(10, 12) = 0.4f;  // within min_distance of the first: not a peak
   q.at<float>(30, 25) = 0.9f;
+  q.at<float>(38, 2) = 2.0f;  // within min_distance of the border: not a peak
   maps.channel(GraspMaps::kWidth, 0).setTo(0.2f);
   PlanarPostprocessConfig pc;
   pc.smooth_sigma = 0.0;

@@ -61,7 +61,7 @@ struct PlanarPostprocessConfig {
   /// taken, as the reference code does for GG-CNN-style outputs; 0 = none.
   double smooth_sigma = 2.0;
   int num_grasps = 5;            ///< peaks returned, best first
-  double min_distance_px = 8.0;  ///< peaks at least this far apart (input px)
+  double min_distance_px = 8.0;  ///< peaks this far apart and from the border (input px)
   /// Peaks with a Q at or below this are dropped; unset: none (an untrained network's Q may be
   /// negative everywhere and still has a best pixel).
   std::optional<double> min_quality;
@@ -129,7 +129,9 @@ std::vector<PlanarGrasp> scaleGrasps(const std::vector<PlanarGrasp>& grasps, dou
 
 /// The peaks of one image's maps (at the network's resolution) as rectangles in that image's
 /// pixels, best first: per pixel the bin of the highest Q, local maxima at least
-/// min_distance_px apart, angle 0.5 atan2(sin, cos), opening W · max_width_px.
+/// min_distance_px apart and at least that far from the border (padding makes the border's
+/// values artefacts; the reference code's peak finder excludes it too), angle
+/// 0.5 atan2(sin, cos), opening W · max_width_px.
 std::vector<PlanarGrasp> mapsToGrasps(const GraspMaps& maps, double max_width_px,
                                       const PlanarPostprocessConfig& config);
 
