@@ -15,7 +15,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_shipped_configs test/config/test_shipped_configs.cpp)
   target_link_libraries(test_shipped_configs graspldm_declutter graspldm_sim_physics
     graspldm_model_training graspldm_dataset_generator graspldm_object_library
-    graspldm_planar_dataset_generator GTest::gtest_main)
+    graspldm_planar_dataset_generator graspldm_planar_network GTest::gtest_main)
   target_compile_definitions(test_shipped_configs PRIVATE GRASPLDM_REPO_DIR="${GRASPLDM_REPO_DIR}"
     ${GRASPLDM_TEST_DEFINITIONS})
 

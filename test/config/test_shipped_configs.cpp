@@ -20,6 +20,7 @@
 #include "graspldm_ros/model/model_config.h"
 #include "graspldm_ros/model/trainer.h"
 #include "graspldm_ros/planar/planar_dataset_generator.h"
+#include "graspldm_ros/planar/planar_network.h"
 #include "graspldm_ros/sim/grasp_trial.h"
 #include "graspldm_ros/sim/object_set.h"
 #include "graspldm_ros/sim/pick_execution.h"
@@ -39,6 +40,8 @@ std::function<void(const std::string&)> parserFor(const std::string& name) {
     return [](const std::string& p) { gs::sim::TrialProtocol::fromYaml(p); };
   if (name == "planar_panda.yaml" || name == "planar_tiny.yaml")
     return [](const std::string& p) { gs::planar::PlanarDatasetConfig::fromYamlFile(p, kRepo); };
+  if (name == "planar_ggcnn2.yaml" || name == "planar_grconvnet.yaml" || name == "planar_unet.yaml")
+    return [](const std::string& p) { gs::planar::PlanarModelConfig::fromYaml(p); };
   if (name == "pick_execution.yaml")
     return [](const std::string& p) { gs::sim::PickExecutionParams::fromYaml(p); };
   if (name == "declutter.yaml")
@@ -135,6 +138,7 @@ TEST(ShippedConfigs, EveryConfigAndModelFileLoadsWithItsParser) {
   EXPECT_GE(loaded["dataset"], 5);
   EXPECT_EQ(loaded["model.yaml"], 2);
   EXPECT_EQ(loaded["critic.yaml"], 2);
+  EXPECT_EQ(loaded["planar"], 6);  // 2 datasets, the trial protocol, 3 networks
 }
 
 }  // namespace
