@@ -13,11 +13,11 @@ maps:                     # ground truth, planar/grasp_maps.h
 training:
   # loss: mse             # mse | smooth_l1; default: mse (GG-CNN2, UNet), smooth_l1 (GR-ConvNet)
   positional_loss: true   # cos, sin and W terms weighted per pixel by the true Q
-  epochs: 50
+  epochs: 60
   batch_size: 8
-  lr: 0.001               # Adam
-  images_per_epoch: 0     # a random subset of the train images per epoch (0 = all)
-  val_images: 0           # first N validation images (0 = all)
+  lr: 0.002               # Adam (the published 0.001 learns too slowly for a CPU budget)
+  images_per_epoch: 200   # a random subset of the train images per epoch (0 = all)
+  val_images: 80          # first N validation images (0 = all)
   val_split: val
   patience: 8             # early stop after this many epochs without a better val IoU-Avg
   max_minutes: 0          # stop after the epoch that passes this wall time (0 = none)
