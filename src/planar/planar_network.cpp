@@ -27,8 +27,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 // MAC counting: forwardMacs() runs a forward pass with this set; each convolution adds its
 // multiply-accumulates (weights × output pixels, or × input pixels for a transposed one).
 thread_local std::int64_t* g_macs = nullptr;
