@@ -24,7 +24,9 @@
 namespace graspldm_ros::planar {
 
 struct PlanarTrainOptions {
-  bool resume = false;      ///< continue from out_dir/checkpoint (an error when there is none)
+  /// Continue after out_dir/checkpoint's epoch; without a checkpoint (killed before the
+  /// first epoch ended) the run starts from epoch 1.
+  bool resume = false;
   std::ostream* log = nullptr;  ///< progress and messages (std::cerr when null)
   bool progress = true;
   bool plots = true;
