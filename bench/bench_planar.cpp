@@ -48,7 +48,8 @@ Stats time(int repeats, F&& f) {
   for (int i = 0; i < repeats; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
     f();
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   }
   std::sort(ms.begin(), ms.end());
   Stats s;
@@ -71,14 +72,18 @@ int main(int argc, char** argv) {
   std::vector<std::string> models;
   std::string data_dir, scene_name;
   int repeats = 20, size = 320;
-  cli::Parser cli("bench_planar",
-                  "Latency of the planar networks on one depth image, one thread: forward pass "
-                  "and whole prediction (median, p95), parameters and MACs, next to the geometric "
-                  "predictor. Untrained weights of config/tools/planar_{ggcnn2,grconvnet,unet}.yaml "
-                  "at their input_size and at full size unless --model is given.");
-  cli.add("--model", models, "model folders written by train_planar (replaces the defaults)", "DIR");
-  cli.add("--data", data_dir, "take the image from this planar dataset (default: a synthetic one)", "DIR");
-  cli.add("--scene", scene_name, "the dataset's scene OBJECT[:K] (default: the first)", "OBJECT[:K]");
+  cli::Parser cli(
+      "bench_planar",
+      "Latency of the planar networks on one depth image, one thread: forward pass "
+      "and whole prediction (median, p95), parameters and MACs, next to the geometric "
+      "predictor. Untrained weights of config/tools/planar_{ggcnn2,grconvnet,unet}.yaml "
+      "at their input_size and at full size unless --model is given.");
+  cli.add("--model", models, "model folders written by train_planar (replaces the defaults)",
+          "DIR");
+  cli.add("--data", data_dir, "take the image from this planar dataset (default: a synthetic one)",
+          "DIR");
+  cli.add("--scene", scene_name, "the dataset's scene OBJECT[:K] (default: the first)",
+          "OBJECT[:K]");
   cli.add("--repeats", repeats, "timed repetitions per row", 3);
   cli.add("--size", size, "side of the synthetic image", 32);
   if (const auto exit = cli.parse(argc, argv)) return *exit;
@@ -107,8 +112,9 @@ int main(int argc, char** argv) {
         for (int side : {c.network.input_size, 0}) {
           planar::PlanarModelConfig ci = c;
           ci.network.input_size = side;
-          rows.push_back({net + " @" + std::to_string(side > 0 ? side : depth.cols) + " (untrained)",
-                          std::make_unique<planar::NetworkPredictor>(ci, 1, 1)});
+          rows.push_back(
+              {net + " @" + std::to_string(side > 0 ? side : depth.cols) + " (untrained)",
+               std::make_unique<planar::NetworkPredictor>(ci, 1, 1)});
         }
       }
     } else {
@@ -153,8 +159,8 @@ int main(int argc, char** argv) {
     scene.depth = depth;
     planar::GeometricPredictor geometric;
     const Stats g = time(repeats, [&] { geometric.predict(scene); });
-    std::cout << "| geometric (baseline) | - | " << depth.cols << " | - | - | - | " << std::setprecision(1)
-              << g.median_ms << " / " << g.p95_ms << " | - |\n";
+    std::cout << "| geometric (baseline) | - | " << depth.cols << " | - | - | - | "
+              << std::setprecision(1) << g.median_ms << " / " << g.p95_ms << " | - |\n";
     std::cout << "\nload average at the end " << loadAverage() << "\n";
   } catch (const std::exception& e) {
     std::cerr << "bench_planar: " << e.what() << "\n";

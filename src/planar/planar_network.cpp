@@ -45,8 +45,11 @@ torch::Tensor tconv(torch::nn::ConvTranspose2d& m, const torch::Tensor& x) {
 
 torch::nn::Conv2dOptions convOptions(int in, int out, int k, int stride = 1, int pad = 0,
                                      int dilation = 1, bool bias = true) {
-  return torch::nn::Conv2dOptions(in, out, k).stride(stride).padding(pad).dilation(dilation).bias(
-      bias);
+  return torch::nn::Conv2dOptions(in, out, k)
+      .stride(stride)
+      .padding(pad)
+      .dilation(dilation)
+      .bias(bias);
 }
 
 torch::Tensor upsample(const torch::Tensor& x, const std::vector<std::int64_t>& size) {
@@ -119,21 +122,22 @@ struct GrConvNet : detail::PlanarNet {
     c3 = register_module("c3", torch::nn::Conv2d(convOptions(2 * c, 4 * c, 4, 2, 1)));
     n3 = register_module("n3", torch::nn::BatchNorm2d(4 * c));
     for (int i = 0; i < 5; ++i)
-      blocks.push_back(register_module("res" + std::to_string(i),
-                                       std::make_shared<ResidualBlock>(4 * c)));
-    t4 = register_module("t4", torch::nn::ConvTranspose2d(torch::nn::ConvTranspose2dOptions(
-                                                              4 * c, 2 * c, 4)
-                                                              .stride(2)
-                                                              .padding(1)
-                                                              .output_padding(1)));
+      blocks.push_back(
+          register_module("res" + std::to_string(i), std::make_shared<ResidualBlock>(4 * c)));
+    t4 = register_module(
+        "t4", torch::nn::ConvTranspose2d(torch::nn::ConvTranspose2dOptions(4 * c, 2 * c, 4)
+                                             .stride(2)
+                                             .padding(1)
+                                             .output_padding(1)));
     n4 = register_module("n4", torch::nn::BatchNorm2d(2 * c));
     t5 = register_module(
-        "t5", torch::nn::ConvTranspose2d(
-                  torch::nn::ConvTranspose2dOptions(2 * c, c, 4).stride(2).padding(2).output_padding(
-                      1)));
+        "t5",
+        torch::nn::ConvTranspose2d(
+            torch::nn::ConvTranspose2dOptions(2 * c, c, 4).stride(2).padding(2).output_padding(1)));
     n5 = register_module("n5", torch::nn::BatchNorm2d(c));
-    t6 = register_module("t6", torch::nn::ConvTranspose2d(
-                                   torch::nn::ConvTranspose2dOptions(c, c, 9).stride(1).padding(4)));
+    t6 =
+        register_module("t6", torch::nn::ConvTranspose2d(
+                                  torch::nn::ConvTranspose2dOptions(c, c, 9).stride(1).padding(4)));
     head = register_module("head", torch::nn::Conv2d(convOptions(c, 4 * bins, 2)));
   }
   torch::Tensor forward(const torch::Tensor& input) override {
@@ -172,15 +176,15 @@ struct Unet : detail::PlanarNet {
   Unet(int w, int levels, int bins) {
     int in = 1;
     for (int l = 0; l <= levels; ++l) {
-      down.push_back(register_module("down" + std::to_string(l),
-                                     std::make_shared<DoubleConv>(in, w << l)));
+      down.push_back(
+          register_module("down" + std::to_string(l), std::make_shared<DoubleConv>(in, w << l)));
       in = w << l;
     }
     for (int l = levels - 1; l >= 0; --l) {
       ups.push_back(register_module(
           "upconv" + std::to_string(l),
-          torch::nn::ConvTranspose2d(torch::nn::ConvTranspose2dOptions(w << (l + 1), w << l, 2)
-                                         .stride(2))));
+          torch::nn::ConvTranspose2d(
+              torch::nn::ConvTranspose2dOptions(w << (l + 1), w << l, 2).stride(2))));
       up.push_back(register_module("up" + std::to_string(l),
                                    std::make_shared<DoubleConv>(w << (l + 1), w << l)));
     }
@@ -317,14 +321,15 @@ int PlanarNetworkConfig::effectiveWidth() const {
 void PlanarNetworkConfig::validate() const {
   auto bad = [](const std::string& what) { throw PlanarNetworkError("planar network: " + what); };
   if (bins < 1 || bins > 180) bad("network.bins must be in [1, 180], got " + std::to_string(bins));
-  if (width < 0 || width > 1024) bad("network.width must be in [0, 1024], got " + std::to_string(width));
+  if (width < 0 || width > 1024)
+    bad("network.width must be in [0, 1024], got " + std::to_string(width));
   if (unet_levels < 1 || unet_levels > 6)
     bad("network.unet_levels must be in [1, 6], got " + std::to_string(unet_levels));
   if (input_size < 0) bad("network.input_size must be >= 0, got " + std::to_string(input_size));
   const int m = sideMultiple(*this);
   if (input_size > 0 && (input_size % m != 0 || input_size < 2 * m))
-    bad("network.input_size must be a multiple of " + std::to_string(m) + " and >= " +
-        std::to_string(2 * m) + " for " + architectureName(architecture) + ", got " +
+    bad("network.input_size must be a multiple of " + std::to_string(m) +
+        " and >= " + std::to_string(2 * m) + " for " + architectureName(architecture) + ", got " +
         std::to_string(input_size));
 }
 
@@ -335,7 +340,8 @@ void PlanarPostprocessConfig::validate() const {
   if (num_grasps < 1) bad("prediction.num_grasps must be >= 1");
   if (!(min_distance_px >= 0.0)) bad("prediction.min_distance_px must be >= 0");
   if (min_quality && !std::isfinite(*min_quality)) bad("prediction.min_quality must be finite");
-  if (!(jaw_fraction > 0.0 && jaw_fraction <= 1.0)) bad("prediction.jaw_fraction must be in (0, 1]");
+  if (!(jaw_fraction > 0.0 && jaw_fraction <= 1.0))
+    bad("prediction.jaw_fraction must be in (0, 1]");
 }
 
 std::string PlanarTrainingConfig::effectiveLoss(PlanarArchitecture a) const {
@@ -361,7 +367,8 @@ void PlanarTrainingConfig::validate() const {
 
 void PlanarModelConfig::validate() const {
   network.validate();
-  if (maps.bins != network.bins) throw PlanarNetworkError("planar network: maps.bins must equal network.bins");
+  if (maps.bins != network.bins)
+    throw PlanarNetworkError("planar network: maps.bins must equal network.bins");
   maps.validate();
   training.validate();
   prediction.validate();
@@ -575,8 +582,7 @@ cv::Mat normaliseDepth(const cv::Mat& depth, int side) {
   return d;
 }
 
-std::vector<PlanarGrasp> scaleGrasps(const std::vector<PlanarGrasp>& grasps, double sx,
-                                     double sy) {
+std::vector<PlanarGrasp> scaleGrasps(const std::vector<PlanarGrasp>& grasps, double sx, double sy) {
   std::vector<PlanarGrasp> out = grasps;
   const double s = 0.5 * (sx + sy);
   for (auto& g : out) {
@@ -606,7 +612,8 @@ std::vector<PlanarGrasp> mapsToGrasps(const GraspMaps& maps, double max_width_px
   // Local maxima: a pixel equal to the maximum of its (2d + 1)² neighbourhood.
   const int d = std::max(1, static_cast<int>(std::lround(config.min_distance_px)));
   cv::Mat dilated;
-  cv::dilate(best, dilated, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * d + 1, 2 * d + 1)));
+  cv::dilate(best, dilated,
+             cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * d + 1, 2 * d + 1)));
   struct Peak {
     float q;
     int r, c;
@@ -622,7 +629,8 @@ std::vector<PlanarGrasp> mapsToGrasps(const GraspMaps& maps, double max_width_px
           (!config.min_quality || q > *config.min_quality))
         peaks.push_back({q, r, c});
     }
-  std::stable_sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) { return a.q > b.q; });
+  std::stable_sort(peaks.begin(), peaks.end(),
+                   [](const Peak& a, const Peak& b) { return a.q > b.q; });
   std::vector<PlanarGrasp> grasps;
   const double min_d2 = config.min_distance_px * config.min_distance_px;
   for (const Peak& p : peaks) {
@@ -639,7 +647,8 @@ std::vector<PlanarGrasp> mapsToGrasps(const GraspMaps& maps, double max_width_px
     g.y = p.r;
     g.angle = canonicalAngle(0.5 * std::atan2(maps.at(GraspMaps::kSin, b, p.r, p.c),
                                               maps.at(GraspMaps::kCos, b, p.r, p.c)));
-    const double w = std::clamp(static_cast<double>(maps.at(GraspMaps::kWidth, b, p.r, p.c)), 0.0, 1.0);
+    const double w =
+        std::clamp(static_cast<double>(maps.at(GraspMaps::kWidth, b, p.r, p.c)), 0.0, 1.0);
     g.width = std::max(1.0, w * max_width_px);
     g.jaw = config.jaw_fraction * g.width;
     g.score = p.q;
@@ -655,7 +664,9 @@ struct NetworkPredictor::Impl {
 };
 
 NetworkPredictor::NetworkPredictor(const PlanarModelConfig& config, std::unique_ptr<Impl> impl)
-    : config_(config), name_(architectureName(config.network.architecture)), impl_(std::move(impl)) {}
+    : config_(config),
+      name_(architectureName(config.network.architecture)),
+      impl_(std::move(impl)) {}
 
 NetworkPredictor::NetworkPredictor(const PlanarModelConfig& config, std::uint64_t seed, int threads)
     : config_(config), name_(architectureName(config.network.architecture)) {
@@ -678,7 +689,8 @@ bool isPlanarModelDir(const std::string& path) {
 std::unique_ptr<NetworkPredictor> NetworkPredictor::load(const std::string& dir, int threads) {
   if (!isPlanarModelDir(dir))
     throw PlanarNetworkError("not a planar model folder (config.yaml + weights.pt): " + dir);
-  const PlanarModelConfig config = PlanarModelConfig::fromYaml((fs::path(dir) / "config.yaml").string());
+  const PlanarModelConfig config =
+      PlanarModelConfig::fromYaml((fs::path(dir) / "config.yaml").string());
   detail::applyThreads(threads);
   auto impl = std::make_unique<Impl>();
   impl->net = detail::buildNetwork(config.network);
@@ -691,13 +703,16 @@ std::unique_ptr<NetworkPredictor> NetworkPredictor::load(const std::string& dir,
   return p;
 }
 
-std::vector<PlanarGrasp> NetworkPredictor::predictDepth(const cv::Mat& depth, GraspMaps* maps) const {
+std::vector<PlanarGrasp> NetworkPredictor::predictDepth(const cv::Mat& depth,
+                                                        GraspMaps* maps) const {
   const int side = networkInputSize(config_.network, depth.cols);
   const int m = sideMultiple(config_.network);
   if (config_.network.input_size == 0 && (depth.cols != depth.rows || side % m != 0))
     throw PlanarNetworkError("planar network: a " + std::to_string(depth.cols) + " x " +
-                             std::to_string(depth.rows) + " image needs network.input_size (a "
-                             "square side, multiple of " + std::to_string(m) + ")");
+                             std::to_string(depth.rows) +
+                             " image needs network.input_size (a "
+                             "square side, multiple of " +
+                             std::to_string(m) + ")");
   const cv::Mat input = normaliseDepth(depth, side);
   torch::NoGradGuard no_grad;
   const torch::Tensor out = impl_->net->forward(detail::inputTensor(input).unsqueeze(0))[0];
@@ -747,7 +762,8 @@ cv::Mat predictionMapsFigure(const cv::Mat& depth, const GraspMaps& maps,
     cv::minMaxLoc(d, &lo, &hi, nullptr, nullptr, valid);
     cv::Mat u8;
     d.setTo(hi, ~valid);
-    d.convertTo(u8, CV_8U, hi > lo ? -255.0 / (hi - lo) : 0.0, hi > lo ? 255.0 * hi / (hi - lo) : 0.0);
+    d.convertTo(u8, CV_8U, hi > lo ? -255.0 / (hi - lo) : 0.0,
+                hi > lo ? 255.0 * hi / (hi - lo) : 0.0);
     cv::Mat bgr, big;
     cv::cvtColor(u8, bgr, cv::COLOR_GRAY2BGR);
     cv::resize(bgr, big, size, 0, 0, cv::INTER_NEAREST);

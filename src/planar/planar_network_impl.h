@@ -32,8 +32,9 @@ GraspMaps tensorToMaps(const torch::Tensor& output, int bins);
 
 /// Post-processes one output ([4N, S, S]) into grasps in the pixels of a rows × cols image; Q
 /// smoothed in place in `maps` when given (at the network's resolution).
-std::vector<PlanarGrasp> outputToGrasps(const torch::Tensor& output, const PlanarModelConfig& config,
-                                        int rows, int cols, GraspMaps* maps = nullptr);
+std::vector<PlanarGrasp> outputToGrasps(const torch::Tensor& output,
+                                        const PlanarModelConfig& config, int rows, int cols,
+                                        GraspMaps* maps = nullptr);
 
 /// [1, S, S] input tensor of an image (normaliseDepth), contiguous copy.
 torch::Tensor inputTensor(const cv::Mat& normalised);

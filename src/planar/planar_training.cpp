@@ -32,10 +32,10 @@ constexpr double kPi = 3.14159265358979323846;
 
 /// One training or validation image, at the network's resolution.
 struct Sample {
-  cv::Mat input;                     ///< side × side normalised depth
-  std::vector<PlanarGrasp> grasps;   ///< successes in the network's pixels
-  std::vector<PlanarGrasp> labels;   ///< successes in the stored image's pixels (metric)
-  int rows = 0, cols = 0;            ///< stored image size
+  cv::Mat input;                    ///< side × side normalised depth
+  std::vector<PlanarGrasp> grasps;  ///< successes in the network's pixels
+  std::vector<PlanarGrasp> labels;  ///< successes in the stored image's pixels (metric)
+  int rows = 0, cols = 0;           ///< stored image size
 };
 
 std::vector<Sample> loadSplit(const PlanarDatasetReader& reader, const std::string& split,
@@ -43,7 +43,8 @@ std::vector<Sample> loadSplit(const PlanarDatasetReader& reader, const std::stri
   std::vector<Sample> out;
   for (const auto& entry : reader.split(split)) {
     // The whole object file once (loadScene would read it again for each of its scenes).
-    const PlanarObjectData object = readPlanarObject((fs::path(reader.root()) / entry.file).string());
+    const PlanarObjectData object =
+        readPlanarObject((fs::path(reader.root()) / entry.file).string());
     for (const auto& scene : object.scenes) {
       if (limit > 0 && static_cast<int>(out.size()) >= limit) return out;
       std::vector<PlanarGrasp> successes;
@@ -142,9 +143,9 @@ Losses computeLoss(const torch::Tensor& pred, const torch::Tensor& target, int b
 
 const std::vector<std::string>& csvColumns() {
   static const std::vector<std::string> c = {
-      "epoch", "images", "seconds", "train_s_per_image", "loss", "loss_q", "loss_cos",
-      "loss_sin", "loss_w", "val_loss", "val_iou25", "val_iou30", "val_iou50", "val_iou75",
-      "val_iou_avg", "val_images", "best"};
+      "epoch",     "images",    "seconds",     "train_s_per_image", "loss",      "loss_q",
+      "loss_cos",  "loss_sin",  "loss_w",      "val_loss",          "val_iou25", "val_iou30",
+      "val_iou50", "val_iou75", "val_iou_avg", "val_images",        "best"};
   return c;
 }
 
@@ -153,7 +154,8 @@ std::string csvRow(const PlanarEpochRecord& r) {
   s << std::setprecision(9) << r.epoch << ',' << r.images << ',' << r.seconds << ','
     << r.train_s_per_image << ',' << r.loss << ',' << r.loss_q << ',' << r.loss_cos << ','
     << r.loss_sin << ',' << r.loss_w << ',' << r.val_loss;
-  for (std::size_t i = 0; i < 4; ++i) s << ',' << (i < r.val.accuracy.size() ? r.val.accuracy[i] : 0.0);
+  for (std::size_t i = 0; i < 4; ++i)
+    s << ',' << (i < r.val.accuracy.size() ? r.val.accuracy[i] : 0.0);
   s << ',' << r.val.mean_iou << ',' << r.val.images << ',' << (r.best ? 1 : 0);
   return s.str();
 }
@@ -204,7 +206,8 @@ void writeCsv(const std::string& path, const std::vector<PlanarEpochRecord>& row
     for (const auto& r : rows) out << csvRow(r) << '\n';
     if (!out) throw PlanarNetworkError("cannot write " + path);
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw PlanarNetworkError("cannot rename to " + path);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    throw PlanarNetworkError("cannot rename to " + path);
 }
 
 void writePlots(const std::string& dir, const std::vector<PlanarEpochRecord>& rows) {
@@ -267,10 +270,12 @@ void saveCheckpoint(const std::string& path, detail::PlanarNet& net, torch::opti
   } catch (const c10::Error& e) {
     throw PlanarNetworkError("cannot write " + path + ": " + e.what_without_backtrace());
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw PlanarNetworkError("cannot rename to " + path);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    throw PlanarNetworkError("cannot rename to " + path);
 }
 
-RunCounters loadCheckpoint(const std::string& path, detail::PlanarNet& net, torch::optim::Adam& opt) {
+RunCounters loadCheckpoint(const std::string& path, detail::PlanarNet& net,
+                           torch::optim::Adam& opt) {
   RunCounters c;
   try {
     torch::serialize::InputArchive root, n, o;
@@ -325,7 +330,8 @@ PlanarTrainSummary trainPlanar(const PlanarModelConfig& config, const std::strin
     const PlanarModelConfig stored = PlanarModelConfig::fromYaml(config_file);
     if (identity(stored) != identity(config))
       throw PlanarNetworkError("planar training: the config differs from the one of the run in " +
-                               out_dir + " (only epochs, patience, max_minutes and prediction may change)");
+                               out_dir +
+                               " (only epochs, patience, max_minutes and prediction may change)");
   }
   fs::create_directories(out / "checkpoint");
   {
@@ -338,8 +344,10 @@ PlanarTrainSummary trainPlanar(const PlanarModelConfig& config, const std::strin
   const auto t_load = std::chrono::steady_clock::now();
   const std::vector<Sample> train = loadSplit(reader, "train", config.network, 0);
   const std::vector<Sample> val = loadSplit(reader, tc.val_split, config.network, tc.val_images);
-  if (train.empty()) throw PlanarNetworkError("planar training: no training image with a success in " + data_dir);
-  if (val.empty()) throw PlanarNetworkError("planar training: no validation image (split '" + tc.val_split + "')");
+  if (train.empty())
+    throw PlanarNetworkError("planar training: no training image with a success in " + data_dir);
+  if (val.empty())
+    throw PlanarNetworkError("planar training: no validation image (split '" + tc.val_split + "')");
   const double load_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
 
@@ -403,7 +411,8 @@ PlanarTrainSummary trainPlanar(const PlanarModelConfig& config, const std::strin
                                  order.begin() + std::min(order.size(), start + tc.batch_size));
       Batch batch = makeBatch(train, idx, config.maps, tc.augment, &rng);
       opt.zero_grad();
-      const Losses l = computeLoss(net->forward(batch.input), batch.target, bins, mse, tc.positional_loss);
+      const Losses l =
+          computeLoss(net->forward(batch.input), batch.target, bins, mse, tc.positional_loss);
       l.total.backward();
       opt.step();
       const double n = static_cast<double>(idx.size());
@@ -420,7 +429,8 @@ PlanarTrainSummary trainPlanar(const PlanarModelConfig& config, const std::strin
       }
     }
     if (bar) bar->finish();
-    const double train_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double train_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double n = static_cast<double>(order.size());
     rec.loss = sums[0] / n, rec.loss_q = sums[1] / n, rec.loss_cos = sums[2] / n;
     rec.loss_sin = sums[3] / n, rec.loss_w = sums[4] / n;
@@ -438,8 +448,9 @@ PlanarTrainSummary trainPlanar(const PlanarModelConfig& config, const std::strin
           idx.push_back(static_cast<int>(i));
         Batch batch = makeBatch(val, idx, config.maps, false, nullptr);
         const torch::Tensor pred = net->forward(batch.input);
-        val_loss += computeLoss(pred, batch.target, bins, mse, tc.positional_loss).total.item<double>() *
-                    idx.size();
+        val_loss +=
+            computeLoss(pred, batch.target, bins, mse, tc.positional_loss).total.item<double>() *
+            idx.size();
         for (std::size_t i = 0; i < idx.size(); ++i) {
           const Sample& s = val[idx[i]];
           const auto grasps = detail::outputToGrasps(pred[i], config, s.rows, s.cols);
@@ -485,7 +496,8 @@ PlanarTrainSummary trainPlanar(const PlanarModelConfig& config, const std::strin
       summary.stop_reason = "time budget";
       break;
     }
-    if (options.stop_after_epochs >= 0 && run_epochs >= options.stop_after_epochs && epoch < tc.epochs) {
+    if (options.stop_after_epochs >= 0 && run_epochs >= options.stop_after_epochs &&
+        epoch < tc.epochs) {
       summary.stopped = true;
       summary.stop_reason = "interrupted";
       break;
@@ -499,7 +511,8 @@ PlanarTrainSummary trainPlanar(const PlanarModelConfig& config, const std::strin
         << " epochs, " << report::formatDuration(counters.seconds) << "; best val IoU-Avg "
         << std::fixed << std::setprecision(1) << 100.0 * summary.best_iou_avg << " % at epoch "
         << summary.best_epoch << std::defaultfloat << "; model: " << out_dir << " ("
-        << report::formatDuration(std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count())
+        << report::formatDuration(
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count())
         << " this run)\n";
   return summary;
 }

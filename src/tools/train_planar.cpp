@@ -18,13 +18,16 @@ int main(int argc, char** argv) {
   bool resume = false;
   int epochs = 0, threads = 0, images_per_epoch = -1;
   double sigma = 0.0, max_minutes = -1.0;
-  cli::Parser cli("train_planar",
-                  "Trains a planar grasp-map network on a planar dataset (generate_planar_dataset): "
-                  "Q, cos 2θ, sin 2θ and W maps per angle bin from the depth image, validation "
-                  "IoU of the top-1 grasp per epoch with early stopping; writes config.yaml, "
-                  "weights.pt, training.csv, plots/ and checkpoint/ into --out.");
-  cli.config(config_path, "network config (config/tools/planar_ggcnn2.yaml, planar_grconvnet.yaml, "
-                          "planar_unet.yaml)").required();
+  cli::Parser cli(
+      "train_planar",
+      "Trains a planar grasp-map network on a planar dataset (generate_planar_dataset): "
+      "Q, cos 2θ, sin 2θ and W maps per angle bin from the depth image, validation "
+      "IoU of the top-1 grasp per epoch with early stopping; writes config.yaml, "
+      "weights.pt, training.csv, plots/ and checkpoint/ into --out.");
+  cli.config(config_path,
+             "network config (config/tools/planar_ggcnn2.yaml, planar_grconvnet.yaml, "
+             "planar_unet.yaml)")
+      .required();
   cli.add("--data", data_dir, "planar dataset folder", "DIR").required();
   cli.out(out_dir, "model folder").required();
   cli.resume(resume, "continue from DIR/checkpoint/checkpoint.pt after a kill");
@@ -61,10 +64,9 @@ int main(int argc, char** argv) {
     options.resume = resume;
     options.command_line = command;
     const auto s = planar::trainPlanar(config, data_dir, out_dir, options);
-    std::cout << "model: " << out_dir << " (" << s.parameters << " parameters), "
-              << s.epochs.size() << " epochs (" << s.stop_reason << "), best val IoU-Avg "
-              << 100.0 * s.best_iou_avg << " % at epoch " << s.best_epoch << ", " << s.seconds
-              << " s\n";
+    std::cout << "model: " << out_dir << " (" << s.parameters << " parameters), " << s.epochs.size()
+              << " epochs (" << s.stop_reason << "), best val IoU-Avg " << 100.0 * s.best_iou_avg
+              << " % at epoch " << s.best_epoch << ", " << s.seconds << " s\n";
   } catch (const std::exception& e) {
     std::cerr << "train_planar: " << e.what() << "\n";
     return 1;

@@ -21,7 +21,9 @@ constexpr double kPi = 3.14159265358979323846;
 std::int64_t conv(std::int64_t in, std::int64_t out, std::int64_t k, bool bias = true) {
   return in * out * k * k + (bias ? out : 0);
 }
-std::int64_t tconv(std::int64_t in, std::int64_t out, std::int64_t k) { return in * out * k * k + out; }
+std::int64_t tconv(std::int64_t in, std::int64_t out, std::int64_t k) {
+  return in * out * k * k + out;
+}
 std::int64_t bn(std::int64_t c) { return 2 * c; }  // weight and bias (running stats are buffers)
 
 std::int64_t ggcnn2Params(int w, int bins) {
@@ -74,7 +76,8 @@ TEST(PlanarNetwork, ParameterCountsMatchTheLayerLists) {
 
 TEST(PlanarNetwork, OutputsFourMapsPerBinAtTheInputSize) {
   torch::manual_seed(0);
-  for (auto a : {PlanarArchitecture::kGgcnn2, PlanarArchitecture::kGrConvNet, PlanarArchitecture::kUnet}) {
+  for (auto a :
+       {PlanarArchitecture::kGgcnn2, PlanarArchitecture::kGrConvNet, PlanarArchitecture::kUnet}) {
     for (int bins : {1, 3}) {
       for (int side : {64, 96}) {
         auto network = graspldm_ros::planar::detail::buildNetwork(net(a, bins, 8));

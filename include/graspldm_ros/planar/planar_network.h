@@ -65,13 +65,13 @@ struct PlanarPostprocessConfig {
   /// Peaks with a Q at or below this are dropped; unset: none (an untrained network's Q may be
   /// negative everywhere and still has a best pixel).
   std::optional<double> min_quality;
-  double jaw_fraction = 0.5;     ///< predicted jaw = fraction × opening (the metric's rule)
+  double jaw_fraction = 0.5;  ///< predicted jaw = fraction × opening (the metric's rule)
   void validate() const;
 };
 
 struct PlanarTrainingConfig {
-  std::string loss;              ///< "mse" | "smooth_l1"; "" = the architecture's (see below)
-  bool positional_loss = true;   ///< weight the cos, sin and W terms per pixel by the true Q
+  std::string loss;             ///< "mse" | "smooth_l1"; "" = the architecture's (see below)
+  bool positional_loss = true;  ///< weight the cos, sin and W terms per pixel by the true Q
   int epochs = 30;
   int batch_size = 8;
   double lr = 1e-3;               ///< Adam

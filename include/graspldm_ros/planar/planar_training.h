@@ -38,12 +38,12 @@ struct PlanarTrainOptions {
 /// One row of training.csv.
 struct PlanarEpochRecord {
   int epoch = 0;
-  int images = 0;          ///< training images this epoch
-  double seconds = 0.0;    ///< wall time of the epoch (training + validation)
+  int images = 0;        ///< training images this epoch
+  double seconds = 0.0;  ///< wall time of the epoch (training + validation)
   double train_s_per_image = 0.0;
   double loss = 0.0, loss_q = 0.0, loss_cos = 0.0, loss_sin = 0.0, loss_w = 0.0;
   double val_loss = 0.0;
-  RectangleAccuracy val;   ///< top-1 accuracy at 25/30/50/75 % and IoU-Avg
+  RectangleAccuracy val;  ///< top-1 accuracy at 25/30/50/75 % and IoU-Avg
   bool best = false;
 };
 
@@ -53,8 +53,8 @@ struct PlanarTrainSummary {
   double best_iou_avg = 0.0;
   int train_images = 0, val_images = 0;
   std::int64_t parameters = 0;
-  double seconds = 0.0;  ///< wall time of all epochs, over resumes
-  bool stopped = false;  ///< ended by stop_after_epochs (the run is not finished)
+  double seconds = 0.0;     ///< wall time of all epochs, over resumes
+  bool stopped = false;     ///< ended by stop_after_epochs (the run is not finished)
   std::string stop_reason;  ///< "epochs", "early stop", "time budget", "interrupted"
 };
 
