@@ -6,11 +6,13 @@
 #include <cstddef>
 #include <cstdint>
 #include <stdexcept>
+#include <cstring>
 #include <string>
 
 #include <opencv2/imgproc.hpp>
 
 #include "depth_pixels.h"
+#include "window_median.h"
 
 namespace graspldm_ros::perception {
 
@@ -58,6 +60,60 @@ using FilterClock = std::chrono::steady_clock;
 
 double msSince(FilterClock::time_point t) {
   return std::chrono::duration<double, std::milli>(FilterClock::now() - t).count();
+}
+
+using Floats8 = float __attribute__((vector_size(32)));
+using Ints8 = int __attribute__((vector_size(32)));
+using Floats4 = float __attribute__((vector_size(16)));
+using Ints4 = int __attribute__((vector_size(16)));
+
+/// Medians of the k × k windows at the pixels (v, u) with v and u even, eight such pixels per
+/// step: `padded` is the zero-filled image with r = k / 2 replicated rows and columns on each
+/// side (cv::medianBlur's BORDER_REPLICATE) and readable up to column 16·ceil(cols / 16) + 2r + 16;
+/// `out` gets (rows + 1) / 2 rows of (cols + 1) / 2 medians.
+template <int kK>
+__attribute__((always_inline)) inline void sampledMediansImpl(const float* padded,
+                                                              std::size_t stride, int rows,
+                                                              int cols, float* out) {
+  constexpr int kN = kK * kK;
+  const int out_cols = (cols + 1) / 2;
+  const Ints8 even = {0, 2, 4, 6, 8, 10, 12, 14};
+  for (int v = 0; v < rows; v += 2) {
+    // Image row v − r + dy is padded row v + dy, image column u − r + dx padded column u + dx.
+    const float* base = padded + static_cast<std::size_t>(v) * stride;
+    float* out_row = out + static_cast<std::size_t>(v / 2) * static_cast<std::size_t>(out_cols);
+    for (int u = 0; u < cols; u += 16) {
+      Floats8 w[kN];
+      for (int dy = 0; dy < kK; ++dy) {
+        const float* p = base + static_cast<std::size_t>(dy) * stride + u;
+        for (int dx = 0; dx < kK; ++dx) {
+          Floats8 a, b;
+          std::memcpy(&a, p + dx, sizeof a);
+          std::memcpy(&b, p + dx + 8, sizeof b);
+          w[dy * kK + dx] = __builtin_shuffle(a, b, even);
+        }
+      }
+      detail::MedianOf<kN>::median(w);
+      float m[8];
+      std::memcpy(m, &w[kN / 2], sizeof m);
+      const int n = std::min(8, out_cols - u / 2);
+      std::memcpy(out_row + u / 2, m, static_cast<std::size_t>(n) * sizeof(float));
+    }
+  }
+}
+
+// One clone per instruction set: AVX2 does a step in one instruction per comparator half.
+__attribute__((target_clones("avx2", "default"))) void sampledMedians3(const float* padded,
+                                                                       std::size_t stride,
+                                                                       int rows, int cols,
+                                                                       float* out) {
+  sampledMediansImpl<3>(padded, stride, rows, cols, out);
+}
+__attribute__((target_clones("avx2", "default"))) void sampledMedians5(const float* padded,
+                                                                       std::size_t stride,
+                                                                       int rows, int cols,
+                                                                       float* out) {
+  sampledMediansImpl<5>(padded, stride, rows, cols, out);
 }
 
 }  // namespace
@@ -109,90 +165,207 @@ std::size_t DepthFilter::toMetres(const cv::Mat& depth, cv::Mat& filtered) {
 }
 
 /// Median of the valid neighbourhood, applied when median_min_noise is 0 or the estimated noise
-/// (MAD of the residual to the median) reaches it.
+/// (MAD of the residual to the median) reaches it. The estimate needs the median at every 2nd row
+/// and column only: those come from the selection network above, and the full cv::medianBlur
+/// runs only when the median is applied (per-pixel noise; the gate keeps clean, dex and blurred
+/// depth unfiltered).
 void DepthFilter::medianStage(cv::Mat& filtered) {
   const auto t = FilterClock::now();
   const int rows = filtered.rows, cols = filtered.cols;
-  zero_filled_.create(rows, cols, CV_32FC1);
-  for (int v = 0; v < rows; ++v) {
-    const float* in = filtered.ptr<float>(v);
-    float* z = zero_filled_.ptr<float>(v);
-    for (int u = 0; u < cols; ++u) z[u] = in[u] == in[u] ? in[u] : 0.0f;
-  }
-  cv::medianBlur(zero_filled_, median_, params_.median_kernel);
-  // Robust per-pixel noise: MAD of the residual to the median, on every 2nd row and column
-  // (a quarter of the pixels is plenty and keeps the nth_element cheap).
-  residuals_.clear();
-  for (int v = 0; v < rows; v += 2) {
-    const float* in = filtered.ptr<float>(v);
-    const float* m = median_.ptr<float>(v);
-    for (int u = 0; u < cols; u += 2) {
-      if (in[u] == in[u] && m[u] > 0.0f) residuals_.push_back(std::abs(in[u] - m[u]));
+  const int k = params_.median_kernel, r = k / 2;
+  const bool always = params_.median_min_noise <= 0.0f;
+  double sigma = kNaN;
+  if (!always) {
+    // Zero-filled copy with r replicated rows / columns around it (and slack on the right for
+    // the last eight-pixel step).
+    const int padded_cols = (cols + 15) / 16 * 16 + 2 * r + 16;
+    padded_.create(rows + 2 * r, padded_cols, CV_32FC1);
+    for (int pv = 0; pv < rows + 2 * r; ++pv) {
+      const float* in = filtered.ptr<float>(std::clamp(pv - r, 0, rows - 1));
+      float* z = padded_.ptr<float>(pv);
+      for (int u = 0; u < cols; ++u) z[u + r] = in[u] == in[u] ? in[u] : 0.0f;
+      for (int u = 0; u < r; ++u) z[u] = z[r];
+      for (int u = cols + r; u < padded_cols; ++u) z[u] = z[cols + r - 1];
+    }
+    const int sample_cols = (cols + 1) / 2;
+    samples_.create((rows + 1) / 2, sample_cols, CV_32FC1);
+    const std::size_t stride = padded_.step1();
+    if (k == 5) {
+      sampledMedians5(padded_.ptr<float>(0), stride, rows, cols, samples_.ptr<float>(0));
+    } else {
+      sampledMedians3(padded_.ptr<float>(0), stride, rows, cols, samples_.ptr<float>(0));
+    }
+    // Robust per-pixel noise: MAD of the residual to the median, on every 2nd row and column
+    // (a quarter of the pixels is plenty and keeps the nth_element cheap).
+    residuals_.clear();
+    for (int v = 0; v < rows; v += 2) {
+      const float* in = filtered.ptr<float>(v);
+      const float* m = samples_.ptr<float>(v / 2);
+      for (int u = 0; u < cols; u += 2) {
+        if (in[u] == in[u] && m[u / 2] > 0.0f) residuals_.push_back(std::abs(in[u] - m[u / 2]));
+      }
+    }
+    if (!residuals_.empty()) {
+      const auto mid = residuals_.begin() + static_cast<std::ptrdiff_t>(residuals_.size() / 2);
+      std::nth_element(residuals_.begin(), mid, residuals_.end());
+      sigma = 1.4826 * static_cast<double>(*mid);
     }
   }
-  double sigma = kNaN;
-  if (!residuals_.empty()) {
-    const auto mid = residuals_.begin() + static_cast<std::ptrdiff_t>(residuals_.size() / 2);
-    std::nth_element(residuals_.begin(), mid, residuals_.end());
-    sigma = 1.4826 * static_cast<double>(*mid);
-  }
-  stats_.noise_estimate = sigma;
   const bool apply_median =
-      params_.median_min_noise <= 0.0f || (sigma == sigma && sigma >= params_.median_min_noise);
-  stats_.median_applied = apply_median;
+      always || (sigma == sigma && sigma >= params_.median_min_noise);
   std::size_t lost = 0;
-  for (int v = 0; apply_median && v < rows; ++v) {
-    float* out = filtered.ptr<float>(v);
-    const float* m = median_.ptr<float>(v);
-    for (int u = 0; u < cols; ++u) {
-      if (out[u] != out[u]) continue;  // invalid stays invalid
-      if (m[u] > 0.0f) {
-        out[u] = m[u];
-      } else {
-        out[u] = kNaN;  // mostly invalid neighbourhood
-        ++lost;
+  if (apply_median) {
+    zero_filled_.create(rows, cols, CV_32FC1);
+    for (int v = 0; v < rows; ++v) {
+      const float* in = filtered.ptr<float>(v);
+      float* z = zero_filled_.ptr<float>(v);
+      for (int u = 0; u < cols; ++u) z[u] = in[u] == in[u] ? in[u] : 0.0f;
+    }
+    cv::medianBlur(zero_filled_, median_, k);
+    if (always) sigma = noiseFromFullMedian(filtered);
+    for (int v = 0; v < rows; ++v) {
+      float* out = filtered.ptr<float>(v);
+      const float* m = median_.ptr<float>(v);
+      for (int u = 0; u < cols; ++u) {
+        if (out[u] != out[u]) continue;  // invalid stays invalid
+        if (m[u] > 0.0f) {
+          out[u] = m[u];
+        } else {
+          out[u] = kNaN;  // mostly invalid neighbourhood
+          ++lost;
+        }
       }
     }
   }
+  stats_.noise_estimate = sigma;
+  stats_.median_applied = apply_median;
   stats_.median_invalid = lost;
   stats_.median_ms = msSince(t);
 }
 
-/// Invalidates pixels on depth discontinuities (window max − min above threshold × depth).
-void DepthFilter::cutJumpEdges(cv::Mat& filtered) {
-  const auto t = FilterClock::now();
-  const int rows = filtered.rows, cols = filtered.cols;
-  // Window min over valid depths (invalid → +inf) and max (invalid → 0).
-  low_.create(rows, cols, CV_32FC1);
-  high_.create(rows, cols, CV_32FC1);
-  for (int v = 0; v < rows; ++v) {
+/// σ̂ from the full median image (median_ holds cv::medianBlur of the unfiltered depth), for
+/// the stats when the median runs unconditionally.
+double DepthFilter::noiseFromFullMedian(const cv::Mat& filtered) {
+  residuals_.clear();
+  for (int v = 0; v < filtered.rows; v += 2) {
     const float* in = filtered.ptr<float>(v);
-    float* lo = low_.ptr<float>(v);
-    float* hi = high_.ptr<float>(v);
-    for (int u = 0; u < cols; ++u) {
-      const bool ok = in[u] == in[u];
-      lo[u] = ok ? in[u] : kInf;
-      hi[u] = ok ? in[u] : 0.0f;
+    const float* m = median_.ptr<float>(v);
+    for (int u = 0; u < filtered.cols; u += 2) {
+      if (in[u] == in[u] && m[u] > 0.0f) residuals_.push_back(std::abs(in[u] - m[u]));
     }
   }
-  cv::erode(low_, zero_filled_, kernel_);
-  cv::dilate(high_, median_, kernel_);
-  const float threshold = params_.jump_edge_threshold;
+  if (residuals_.empty()) return kNaN;
+  const auto mid = residuals_.begin() + static_cast<std::ptrdiff_t>(residuals_.size() / 2);
+  std::nth_element(residuals_.begin(), mid, residuals_.end());
+  return 1.4826 * static_cast<double>(*mid);
+}
+
+/// The flying-pixel test of cutJumpEdges for a radius known at compile time (so that the window
+/// loops unroll and the row loops vectorise).
+// Four pixels at a time in GCC vector types (SSE2 width, the baseline): the compiler does not if-convert the scalar
+// compare-and-select loops (float compares may trap), a vector select it emits as is.
+inline Floats4 load4(const float* p) {
+  Floats4 x;
+  std::memcpy(&x, p, sizeof x);
+  return x;
+}
+inline void store4(float* p, Floats4 x) { std::memcpy(p, &x, sizeof x); }
+inline float minOf(float a, float b) { return b < a ? b : a; }
+inline float maxOf(float a, float b) { return a < b ? b : a; }
+
+/// The flying-pixel test of cutJumpEdges for a radius known at compile time.
+template <int kR>
+std::size_t jumpEdgePass(cv::Mat& filtered, cv::Mat& low, cv::Mat& high, float threshold) {
+  const int rows = filtered.rows, cols = filtered.cols;
+  const Floats4 inf4 = {kInf, kInf, kInf, kInf};
+  const Floats4 zero4 = {};
+  const Floats4 nan4 = {kNaN, kNaN, kNaN, kNaN};
+  const Floats4 threshold4 = {threshold, threshold, threshold, threshold};
+  const int blocks = cols / 4 * 4;
   std::size_t cut = 0;
   for (int v = 0; v < rows; ++v) {
-    float* out = filtered.ptr<float>(v);
-    const float* lo = zero_filled_.ptr<float>(v);
-    const float* hi = median_.ptr<float>(v);
-    for (int u = 0; u < cols; ++u) {
-      const float d = out[u];
-      if (d != d) continue;
-      if (hi[u] - lo[u] > threshold * d) {
-        out[u] = kNaN;
-        ++cut;
+    float* lo = low.ptr<float>(v);
+    float* hi = high.ptr<float>(v);
+    const int first = std::max(0, v - kR), last = std::min(rows - 1, v + kR);
+    for (int w = first; w <= last; ++w) {
+      const float* in = filtered.ptr<float>(w);
+      int u = 0;
+      for (; u < blocks; u += 4) {
+        const Floats4 x = load4(in + u);
+        const Floats4 x_lo = x == x ? x : inf4, x_hi = x == x ? x : zero4;
+        if (w == first) {
+          store4(lo + u, x_lo);
+          store4(hi + u, x_hi);
+        } else {
+          const Floats4 a = load4(lo + u), b = load4(hi + u);
+          store4(lo + u, x_lo < a ? x_lo : a);
+          store4(hi + u, b < x_hi ? x_hi : b);
+        }
+      }
+      for (; u < cols; ++u) {
+        const float x = in[u];
+        lo[u] = w == first ? (x == x ? x : kInf) : minOf(lo[u], x == x ? x : kInf);
+        hi[u] = w == first ? (x == x ? x : 0.0f) : maxOf(hi[u], x == x ? x : 0.0f);
       }
     }
   }
-  stats_.jump_edge_invalid = cut;
+  for (int v = 0; v < rows; ++v) {
+    float* out = filtered.ptr<float>(v);
+    const float* lo = low.ptr<float>(v);
+    const float* hi = high.ptr<float>(v);
+    auto one = [&](int u) {
+      float window_lo = kInf, window_hi = 0.0f;
+      for (int x = std::max(0, u - kR); x <= std::min(cols - 1, u + kR); ++x) {
+        window_lo = minOf(window_lo, lo[x]);
+        window_hi = maxOf(window_hi, hi[x]);
+      }
+      const float d = out[u];
+      if (d == d && window_hi - window_lo > threshold * d) {
+        out[u] = kNaN;
+        ++cut;
+      }
+    };
+    int u = 0;
+    for (; u < std::min(kR, cols); ++u) one(u);
+    Ints4 dropped = {};
+    for (; u + 4 + kR <= cols; u += 4) {
+      Floats4 window_lo = load4(lo + u - kR), window_hi = load4(hi + u - kR);
+      for (int x = 1; x <= 2 * kR; ++x) {
+        const Floats4 a = load4(lo + u - kR + x), b = load4(hi + u - kR + x);
+        window_lo = a < window_lo ? a : window_lo;
+        window_hi = window_hi < b ? b : window_hi;
+      }
+      const Floats4 d = load4(out + u);
+      const Ints4 drop = (d == d) & (window_hi - window_lo > threshold4 * d);
+      store4(out + u, drop ? nan4 : d);
+      dropped -= drop;  // true lanes are −1
+    }
+    for (int lane = 0; lane < 4; ++lane) cut += static_cast<std::size_t>(dropped[lane]);
+    for (; u < cols; ++u) one(u);
+  }
+  return cut;
+}
+
+/// Invalidates pixels on depth discontinuities (window max − min above threshold × depth). Two
+/// passes, no copy: the column min / max of the valid depths over rows v − r .. v + r (invalid →
+/// +inf / 0, rows outside the image left out, as cv::erode / cv::dilate's default border), then
+/// per row the min / max of 2r + 1 of those and the test, in place.
+void DepthFilter::cutJumpEdges(cv::Mat& filtered) {
+  const auto t = FilterClock::now();
+  low_.create(filtered.rows, filtered.cols, CV_32FC1);
+  high_.create(filtered.rows, filtered.cols, CV_32FC1);
+  const float threshold = params_.jump_edge_threshold;
+  switch (params_.jump_edge_radius) {
+    case 1:
+      stats_.jump_edge_invalid = jumpEdgePass<1>(filtered, low_, high_, threshold);
+      break;
+    case 2:
+      stats_.jump_edge_invalid = jumpEdgePass<2>(filtered, low_, high_, threshold);
+      break;
+    default:
+      stats_.jump_edge_invalid = jumpEdgePass<3>(filtered, low_, high_, threshold);
+      break;
+  }
   stats_.jump_edge_ms = msSince(t);
 }
 

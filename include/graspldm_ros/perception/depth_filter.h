@@ -24,8 +24,8 @@
 //     to the ray changes depth by ≈ d / (f tan θ) per pixel; with f = 540 px, t = 0.02 and r = 1
 //     keep surfaces steeper than θ ≈ 10° (the table seen from 30° elevation spans 0.6 % of d over
 //     3 pixels) and cut every step of more than ≈ 2 % of d (1.2 cm at 0.6 m). The window min
-//     and max are cv::erode / cv::dilate (invalid pixels never take part), so the cost is two
-//     separable morphology passes and a compare.
+//     and max are taken over the valid pixels inside the image (cv::erode / cv::dilate's
+//     semantics), as a column pass and a row pass with the compare.
 //  3. hole filling (fill_holes_radius = r > 0): an invalid pixel with a valid pixel within r
 //     (Chebyshev) takes the smallest valid depth of its (2r + 1)² window, i.e. the nearest
 //     surface around it (RealSense's "nearest from around", one cv::erode). Active stereo loses a
@@ -50,10 +50,15 @@
 // DepthToCloud::convert. With both stages off the output equals the input (converted to metres,
 // invalid → NaN) exactly.
 //
-// Cost on 640 × 480, one core (bench/bench_perception.cpp prints it; minimum over frames on the
-// shared 2-core development machine): median 5 × 5 ≈ 1.7 ms, jump-edge test ≈ 0.5 ms (r = 1 or
-// 2), both ≈ 2.1 ms. Scratch images are kept between calls: apply() allocates nothing
-// once they have the image's size, and a DepthFilter must not be shared between threads.
+// Cost on 640 × 480, one core (bench/bench_perception.cpp prints it next to the previous
+// whole-image implementation, which test/perception/reference_perception.h keeps; the outputs
+// are bit-identical, test_perception_reference): the noise gate computes the median only at the
+// quarter of the pixels it samples (a selection network, eight pixels per AVX2 step) and runs
+// the full cv::medianBlur only when it applies it; the jump-edge test is a column and a row
+// min / max pass in place instead of copies + cv::erode / cv::dilate. Median 5 gated + r = 1 on
+// clean depth ≈ 1.0 ms (previously 2.0). Scratch images are kept between calls: apply()
+// allocates nothing once they have the image's size, and a DepthFilter must not be shared
+// between threads.
 //
 // ROS-free on purpose (unit-tested without a master).
 #ifndef GRASPLDM_ROS_PERCEPTION_DEPTH_FILTER_H
@@ -131,13 +136,14 @@ class DepthFilter {
   // The stages of apply(), in order (depth_filter.cpp).
   std::size_t toMetres(const cv::Mat& depth, cv::Mat& filtered);
   void medianStage(cv::Mat& filtered);
+  double noiseFromFullMedian(const cv::Mat& filtered);
   void cutJumpEdges(cv::Mat& filtered);
   void fillHoles(cv::Mat& filtered);
   void smooth(cv::Mat& filtered);
 
   DepthFilterParams params_;
   DepthFilterStats stats_;
-  cv::Mat metres_, zero_filled_, median_, low_, high_;
+  cv::Mat metres_, zero_filled_, median_, low_, high_, padded_, samples_;
   cv::Mat kernel_, fill_kernel_;
   std::vector<float> residuals_;
 };
