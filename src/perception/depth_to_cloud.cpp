@@ -63,6 +63,50 @@ std::size_t backProject(const cv::Mat& depth, const float* column_factor, const 
   return valid;
 }
 
+/// backProject<T, true, 4> keeping only the finite points inside the box (same arithmetic).
+template <typename T>
+std::size_t backProjectInBox(const cv::Mat& depth, const float* column_factor,
+                             const float* row_factor, const Eigen::Isometry3f& transform,
+                             const Eigen::Vector3f& box_min, const Eigen::Vector3f& box_max,
+                             float* out, std::size_t& inside) {
+  const int width = depth.cols;
+  const int height = depth.rows;
+  const Eigen::Matrix3f r = transform.linear();
+  const Eigen::Vector3f t = transform.translation();
+  const float r00 = r(0, 0), r10 = r(1, 0), r20 = r(2, 0);
+  const float tx = t.x(), ty = t.y(), tz = t.z();
+  const float lx = box_min.x(), ly = box_min.y(), lz = box_min.z();
+  const float hx = box_max.x(), hy = box_max.y(), hz = box_max.z();
+  std::size_t valid = 0, kept = 0;
+  for (int v = 0; v < height; ++v) {
+    const T* row = depth.ptr<T>(v);
+    const float rf = row_factor[v];
+    const float bx = rf * r(0, 1) + r(0, 2);
+    const float by = rf * r(1, 1) + r(1, 2);
+    const float bz = rf * r(2, 1) + r(2, 2);
+    for (int u = 0; u < width; ++u) {
+      const float d = metres(row[u]);
+      if (d != d) continue;
+      ++valid;
+      const float cf = column_factor[u];
+      const float x = d * (cf * r00 + bx) + tx;
+      const float y = d * (cf * r10 + by) + ty;
+      const float z = d * (cf * r20 + bz) + tz;
+      // Written unconditionally, kept by advancing: no branch on the box test.
+      float* p = out + 4 * kept;
+      p[0] = x;
+      p[1] = y;
+      p[2] = z;
+      p[3] = 1.0f;
+      const bool in_box = std::isfinite(x) && std::isfinite(y) && std::isfinite(z) && x >= lx &&
+                          y >= ly && z >= lz && x <= hx && y <= hy && z <= hz;
+      kept += in_box ? 1u : 0u;
+    }
+  }
+  inside = kept;
+  return valid;
+}
+
 template <typename T, std::size_t kStride>
 std::size_t dispatchTransform(const cv::Mat& depth, const float* cf, const float* rf,
                               const Eigen::Isometry3f* transform, float* out) {
@@ -126,6 +170,23 @@ std::size_t DepthToCloud::convert(const cv::Mat& depth, float* xyz, std::size_t 
   if (stride_floats == 4) return dispatch<4>(depth, cf, rf, target_from_camera, xyz);
   throw std::invalid_argument("DepthToCloud: stride_floats must be 3 or 4, got " +
                               std::to_string(stride_floats));
+}
+
+std::size_t DepthToCloud::convertInBox(const cv::Mat& depth,
+                                       const Eigen::Isometry3f& target_from_camera,
+                                       const Eigen::Vector3f& box_min,
+                                       const Eigen::Vector3f& box_max, float* xyz1,
+                                       std::size_t& inside) const {
+  checkDepth(depth);
+  if (xyz1 == nullptr) throw std::invalid_argument("DepthToCloud: output buffer is null");
+  const float* cf = column_factor_.data();
+  const float* rf = row_factor_.data();
+  if (depth.type() == CV_32FC1) {
+    return backProjectInBox<float>(depth, cf, rf, target_from_camera, box_min, box_max, xyz1,
+                                   inside);
+  }
+  return backProjectInBox<std::uint16_t>(depth, cf, rf, target_from_camera, box_min, box_max,
+                                         xyz1, inside);
 }
 
 std::size_t DepthToCloud::convert(const cv::Mat& depth, Eigen::Matrix3Xf& points,

@@ -1,4 +1,5 @@
 #include "graspldm_ros/perception/object_segmentation.h"
+#include "graspldm_ros/perception/depth_segmenter.h"
 
 #include <algorithm>
 #include <chrono>
@@ -196,15 +197,46 @@ bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float 
   const float inv = 1.0f / (tolerance * 1.0001f);
   if (((hi - lo) * inv >= static_cast<float>(kMask)).any()) return false;
 
-  // Points sorted by cell key (x in the low bits, z in the high bits).
-  std::vector<std::pair<std::uint64_t, int>> sorted(n);
+  // Cell coordinates packed with just the bits the extent needs (x lowest, z highest), so that
+  // key order is (z, y, x) order and a stable radix sort of the points by key takes two or three
+  // passes; ties keep the point order.
+  const Eigen::Array3f extent = (hi - lo) * inv;
+  auto bitsFor = [](float cells) {
+    int bits = 1;
+    while (bits < static_cast<int>(kBits) && static_cast<float>(std::uint64_t{1} << bits) <= cells)
+      ++bits;
+    return bits;
+  };
+  const int bx = bitsFor(extent.x()), by = bitsFor(extent.y()), bz = bitsFor(extent.z());
+  const std::uint64_t max_x = (std::uint64_t{1} << bx) - 1, max_y = (std::uint64_t{1} << by) - 1,
+                      max_z = (std::uint64_t{1} << bz) - 1;
+  auto keyOf = [&](std::uint64_t ix, std::uint64_t iy, std::uint64_t iz) {
+    return ix | (iy << bx) | (iz << (bx + by));
+  };
+  std::vector<std::pair<std::uint64_t, int>> sorted(n), scratch(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Array3f c = (cloud[i].getArray3fMap() - lo) * inv;
-    const auto ix = static_cast<std::uint64_t>(c.x()), iy = static_cast<std::uint64_t>(c.y()),
-               iz = static_cast<std::uint64_t>(c.z());
-    sorted[i] = {ix | (iy << kBits) | (iz << (2 * kBits)), static_cast<int>(i)};
+    sorted[i] = {keyOf(static_cast<std::uint64_t>(c.x()), static_cast<std::uint64_t>(c.y()),
+                       static_cast<std::uint64_t>(c.z())),
+                 static_cast<int>(i)};
   }
-  std::sort(sorted.begin(), sorted.end());
+  {
+    constexpr int kDigit = 11;
+    constexpr std::size_t kBuckets = std::size_t{1} << kDigit;
+    std::vector<std::uint32_t> count(kBuckets);
+    for (int shift = 0; shift < bx + by + bz; shift += kDigit) {
+      std::fill(count.begin(), count.end(), 0u);
+      for (const auto& s : sorted) ++count[(s.first >> shift) & (kBuckets - 1)];
+      std::uint32_t sum = 0;
+      for (auto& c : count) {
+        const std::uint32_t here = c;
+        c = sum;
+        sum += here;
+      }
+      for (const auto& s : sorted) scratch[count[(s.first >> shift) & (kBuckets - 1)]++] = s;
+      sorted.swap(scratch);
+    }
+  }
   struct Cell {
     std::uint64_t key;
     int begin, end;  // range in `sorted`
@@ -244,31 +276,32 @@ bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float 
       root = std::min(root, other);
     }
   };
-  // The 13 neighbours "after" a cell in key order; each unordered pair of cells is visited once.
-  static const int kForward[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0}, {-1, -1, 1},
-                                      {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1}, {1, 0, 1},
-                                      {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
-  const Cell* cells_begin = cells.data();
-  for (const Cell& cell : cells) {
+  // The 13 neighbours "after" a cell in key order, as five rows of cells (dy, dz) with
+  // dx = −1 .. 1 (only dx = 1 in the cell's own row); each unordered pair of cells is visited
+  // once. Over the cells in key order each row's first candidate key only grows, so one cursor
+  // per row walks the cell list once instead of a binary search per neighbour.
+  static const int kRows[5][2] = {{0, 0}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+  std::size_t cursor[5] = {0, 0, 0, 0, 0};
+  const std::size_t cell_count = cells.size();
+  for (std::size_t c = 0; c < cell_count; ++c) {
+    const Cell& cell = cells[c];
     for (int a = cell.begin; a < cell.end; ++a) join(a, a + 1, cell.end);
-    const auto ix = static_cast<std::int64_t>(cell.key & kMask),
-               iy = static_cast<std::int64_t>((cell.key >> kBits) & kMask),
-               iz = static_cast<std::int64_t>(cell.key >> (2 * kBits));
-    // Neighbours lie after this cell in key order: search only there.
-    const Cell* search_begin = &cell + 1;
-    for (const auto& o : kForward) {
-      const std::int64_t jx = ix + o[0], jy = iy + o[1], jz = iz + o[2];
-      if (jx < 0 || jy < 0 || jx > static_cast<std::int64_t>(kMask) ||
-          jy > static_cast<std::int64_t>(kMask))
-        continue;
-      const std::uint64_t key = static_cast<std::uint64_t>(jx) |
-                                (static_cast<std::uint64_t>(jy) << kBits) |
-                                (static_cast<std::uint64_t>(jz) << (2 * kBits));
-      const Cell* it = std::lower_bound(search_begin, cells_begin + cells.size(), key,
-                                        [](const Cell& c, std::uint64_t k) { return c.key < k; });
-      if (it == cells_begin + cells.size() || it->key != key) continue;
-      search_begin = it;  // the offsets are in increasing key order
-      for (int a = cell.begin; a < cell.end; ++a) join(a, it->begin, it->end);
+    const std::uint64_t ix = cell.key & max_x, iy = (cell.key >> bx) & max_y,
+                        iz = cell.key >> (bx + by);
+    for (int r = 0; r < 5; ++r) {
+      const std::int64_t jy = static_cast<std::int64_t>(iy) + kRows[r][0];
+      const std::uint64_t jz = iz + static_cast<std::uint64_t>(kRows[r][1]);
+      if (jy < 0 || static_cast<std::uint64_t>(jy) > max_y || jz > max_z) continue;
+      const std::uint64_t x_lo = r == 0 ? ix + 1 : (ix > 0 ? ix - 1 : 0);
+      const std::uint64_t x_hi = std::min(ix + 1, max_x);
+      if (x_lo > x_hi) continue;
+      const std::uint64_t key_lo = keyOf(x_lo, static_cast<std::uint64_t>(jy), jz);
+      const std::uint64_t key_hi = keyOf(x_hi, static_cast<std::uint64_t>(jy), jz);
+      std::size_t& q = cursor[r];
+      while (q < cell_count && cells[q].key < key_lo) ++q;
+      for (std::size_t o = q; o < cell_count && cells[o].key <= key_hi; ++o) {
+        for (int a = cell.begin; a < cell.end; ++a) join(a, cells[o].begin, cells[o].end);
+      }
     }
   }
 
@@ -351,6 +384,8 @@ namespace {
 
 // The stages of segmentOnce, in order; each records its points, timing and problems in `result`.
 
+bool cropProblems(const SegmentationParams& params, SegmentationResult& result);
+
 /// Crop: one pass, finite test + inclusive axis-aligned box test, the semantics of pcl::CropBox
 /// (no rotation / translation) on an organised or unorganised cloud. pcl::CropBox itself is not
 /// used because it allocates and fills three index arrays of the full input size per call
@@ -376,20 +411,90 @@ Cloud::Ptr cropToWorkspace(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_world,
   result.finite_points = finite_count;
   result.cropped_points = cropped->size();
   result.timings.crop_ms = msSince(t);
+  return cropProblems(params, result) ? nullptr : cropped;
+}
+
+/// Adds the message for a crop that left nothing; true if so.
+bool cropProblems(const SegmentationParams& params, SegmentationResult& result) {
+  const std::size_t finite_count = result.finite_points;
   if (finite_count == 0) {
     addMessage(result.message, "input cloud has no finite points (" +
                                    std::to_string(result.input_points) +
                                    " points, all NaN/inf: no valid depth?)");
-    return nullptr;
+    return true;
   }
-  if (cropped->empty()) {
+  if (result.cropped_points == 0) {
     addMessage(result.message,
                "no points inside the workspace crop box " + vec(params.cropMin()) + " .. " +
                    vec(params.cropMax()) + " (" + std::to_string(finite_count) +
                    " finite points outside it: wrong camera -> world transform or crop box?)");
-    return nullptr;
+    return true;
   }
-  return cropped;
+  return false;
+}
+
+/// pcl::VoxelGrid<PointXYZ>'s output without its sort: the same voxels (PCL's float index
+/// arithmetic), in the same order (by PCL's voxel index, i.e. by z, y, x cell), each the centroid
+/// of its points; the points of a voxel are summed in input order (a stable radix sort), where
+/// PCL sums them in the order its unstable sort leaves them, so a centroid of three or more
+/// points may differ from PCL's in the last bits (test_perception bounds it).
+void voxelCentroids(const Cloud& in, float leaf, const Eigen::Vector4f& min_p,
+                    const Eigen::Vector4f& max_p, Cloud& out) {
+  const float inv = 1.0f / leaf;
+  const int min_b0 = static_cast<int>(std::floor(min_p[0] * inv));
+  const int min_b1 = static_cast<int>(std::floor(min_p[1] * inv));
+  const int min_b2 = static_cast<int>(std::floor(min_p[2] * inv));
+  const int div0 = static_cast<int>(std::floor(max_p[0] * inv)) - min_b0 + 1;
+  const int div1 = static_cast<int>(std::floor(max_p[1] * inv)) - min_b1 + 1;
+  const std::size_t n = in.size();
+  // Keys: voxel index in the high 32 bits, point index in the low ones.
+  std::vector<std::uint64_t> keys(n), scratch(n);
+  std::uint32_t max_idx = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const pcl::PointXYZ& p = in[i];
+    const int i0 = static_cast<int>(std::floor(p.x * inv) - static_cast<float>(min_b0));
+    const int i1 = static_cast<int>(std::floor(p.y * inv) - static_cast<float>(min_b1));
+    const int i2 = static_cast<int>(std::floor(p.z * inv) - static_cast<float>(min_b2));
+    const auto idx = static_cast<std::uint32_t>(i0 + i1 * div0 + i2 * div0 * div1);
+    max_idx = std::max(max_idx, idx);
+    keys[i] = (static_cast<std::uint64_t>(idx) << 32) | static_cast<std::uint64_t>(i);
+  }
+  // LSD radix sort on the voxel index, 11 bits per pass, as many passes as its bits need.
+  constexpr int kDigit = 11;
+  constexpr std::size_t kBuckets = std::size_t{1} << kDigit;
+  std::vector<std::uint32_t> count(kBuckets);
+  for (int shift = 32; shift < 64 && (static_cast<std::uint64_t>(max_idx) << 32 >> shift) != 0;
+       shift += kDigit) {
+    std::fill(count.begin(), count.end(), 0u);
+    for (const std::uint64_t k : keys) ++count[(k >> shift) & (kBuckets - 1)];
+    std::uint32_t sum = 0;
+    for (auto& c : count) {
+      const std::uint32_t here = c;
+      c = sum;
+      sum += here;
+    }
+    for (const std::uint64_t k : keys) scratch[count[(k >> shift) & (kBuckets - 1)]++] = k;
+    keys.swap(scratch);
+  }
+  out.clear();
+  out.reserve(n);
+  for (std::size_t i = 0; i < n;) {
+    const std::uint64_t voxel = keys[i] >> 32;
+    float x = 0.0f, y = 0.0f, z = 0.0f;
+    std::size_t j = i;
+    for (; j < n && (keys[j] >> 32) == voxel; ++j) {
+      const pcl::PointXYZ& p = in[static_cast<std::size_t>(keys[j] & 0xffffffffu)];
+      x += p.x;
+      y += p.y;
+      z += p.z;
+    }
+    const auto count_in_voxel = static_cast<float>(j - i);
+    out.push_back(pcl::PointXYZ(x / count_in_voxel, y / count_in_voxel, z / count_in_voxel));
+    i = j;
+  }
+  out.width = static_cast<std::uint32_t>(out.size());
+  out.height = 1;
+  out.is_dense = true;
 }
 
 /// Voxel grid of the cropped points (the cropped cloud itself when voxel_leaf is 0 or the grid
@@ -411,10 +516,7 @@ Cloud::Ptr voxelGrid(const Cloud::Ptr& cropped, const SegmentationParams& params
                      " m is too small for the cropped extent (PCL's voxel index would overflow)");
     } else {
       scene = std::make_shared<Cloud>();
-      pcl::VoxelGrid<pcl::PointXYZ> grid;
-      grid.setInputCloud(cropped);
-      grid.setLeafSize(params.voxel_leaf, params.voxel_leaf, params.voxel_leaf);
-      grid.filter(*scene);
+      voxelCentroids(*cropped, params.voxel_leaf, lo, hi, *scene);
     }
   }
   result.timings.voxel_ms = msSince(t);
@@ -586,6 +688,9 @@ void describeObjects(const std::vector<std::vector<int>>& clusters, const Cloud&
   result.timings.objects_ms = msSince(t);
 }
 
+void segmentCropped(const Cloud::Ptr& cropped, const SegmentationParams& params,
+                    SegmentationResult& result);
+
 SegmentationResult segmentOnce(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_world,
                                const SegmentationParams& params) {
   const auto start = Clock::now();
@@ -600,10 +705,16 @@ SegmentationResult segmentOnce(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_wo
     return finish();
   }
 
-  const char* stage = "crop";
+  const Cloud::Ptr cropped = cropToWorkspace(cloud_in_world, params, result);
+  if (cropped) segmentCropped(cropped, params, result);
+  return finish();
+}
+
+/// The stages after the crop.
+void segmentCropped(const Cloud::Ptr& cropped, const SegmentationParams& params,
+                    SegmentationResult& result) {
+  const char* stage = "voxel grid";
   try {
-    const Cloud::Ptr cropped = cropToWorkspace(cloud_in_world, params, result);
-    if (!cropped) return finish();
     stage = "voxel grid";
     const Cloud::Ptr scene = voxelGrid(cropped, params, result);
     stage = "table plane fit";
@@ -619,7 +730,6 @@ SegmentationResult segmentOnce(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_wo
     result.objects.clear();
     addMessage(result.message, std::string("PCL failed in the ") + stage + " stage: " + e.what());
   }
-  return finish();
 }
 }  // namespace
 
@@ -643,6 +753,45 @@ SegmentationResult segmentObjects(const Eigen::Matrix3Xf& points_in_world,
     result.message = "input cloud has no finite points (" + std::to_string(points_in_world.cols()) +
                      " points, all NaN/inf: no valid depth?)";
   }
+  return result;
+}
+
+struct DepthSegmenter::Buffers {
+  Cloud organised;  ///< only for correct_depth_scale
+};
+
+DepthSegmenter::DepthSegmenter(const CameraIntrinsics& intrinsics)
+    : converter_(intrinsics), buffers_(std::make_unique<Buffers>()) {}
+
+DepthSegmenter::~DepthSegmenter() = default;
+
+SegmentationResult DepthSegmenter::segment(const cv::Mat& depth,
+                                           const Eigen::Isometry3f& world_from_camera,
+                                           const SegmentationParams& params) {
+  params.validate();
+  if (params.correct_depth_scale) {
+    converter_.convert(depth, buffers_->organised, &world_from_camera);
+    return segmentObjects(buffers_->organised, params);
+  }
+  const auto start = Clock::now();
+  const std::size_t pixels = static_cast<std::size_t>(converter_.intrinsics().width) *
+                             static_cast<std::size_t>(converter_.intrinsics().height);
+  if (inside_.size() != 4 * pixels) inside_.resize(4 * pixels);
+  std::size_t inside = 0;
+  SegmentationResult result;
+  result.input_points = pixels;
+  result.finite_points = converter_.convertInBox(depth, world_from_camera, params.cropMin(),
+                                                 params.cropMax(), inside_.data(), inside);
+  auto cropped = std::make_shared<Cloud>();
+  cropped->resize(inside);
+  static_assert(sizeof(pcl::PointXYZ) == 4 * sizeof(float), "PointXYZ is x, y, z, padding");
+  std::copy(inside_.begin(), inside_.begin() + static_cast<std::ptrdiff_t>(4 * inside),
+            reinterpret_cast<float*>(cropped->points.data()));
+  cropped->is_dense = true;
+  result.cropped_points = inside;
+  result.timings.crop_ms = msSince(start);
+  if (!cropProblems(params, result)) segmentCropped(cropped, params, result);
+  result.timings.total_ms = msSince(start);
   return result;
 }
 

@@ -78,6 +78,14 @@ class DepthToCloud {
   std::size_t convert(const cv::Mat& depth, float* xyz, std::size_t stride_floats,
                       const Eigen::Isometry3f* target_from_camera = nullptr) const;
 
+  /// The same pass fused with a crop: only the finite points inside the inclusive box
+  /// [box_min, box_max] (target frame) are written, in pixel order, to `xyz1` (x, y, z, 1 per
+  /// point; room for width·height points), their number to `inside`. The points are bit-identical
+  /// to convert()'s; the organised cloud is never written. Returns the number of valid pixels.
+  std::size_t convertInBox(const cv::Mat& depth, const Eigen::Isometry3f& target_from_camera,
+                           const Eigen::Vector3f& box_min, const Eigen::Vector3f& box_max,
+                           float* xyz1, std::size_t& inside) const;
+
  private:
   void checkDepth(const cv::Mat& depth) const;
 

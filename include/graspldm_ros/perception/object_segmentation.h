@@ -2,9 +2,11 @@
 //   crop to the workspace box → voxel grid → table plane by RANSAC (normal ≈ expected axis) →
 //   drop the table and a thin band above it → Euclidean clusters → one SegmentedObject per cluster.
 //
-// Built on PCL (VoxelGrid, SACSegmentation with SACMODEL_PERPENDICULAR_PLANE, ExtractIndices);
-// the crop is a single loop with pcl::CropBox's semantics (CropBox's per-call index arrays cost
-// 10× more than the loop). Euclidean clustering defaults to a grid of cells of the cluster
+// Built on PCL (SACSegmentation with SACMODEL_PERPENDICULAR_PLANE); the crop is a single loop
+// with pcl::CropBox's semantics (CropBox's per-call index arrays cost 10× more than the loop),
+// the voxel grid pcl::VoxelGrid's voxels and order from a stable radix sort instead of its sort
+// (centroids summed in input order, so within float rounding of PCL's), ExtractIndices for the
+// table removal. DepthSegmenter (depth_segmenter.h) fuses the crop into the back-projection. Euclidean clustering defaults to a grid of cells of the cluster
 // tolerance (euclideanClustersOnGrid below: the same clusters as pcl::EuclideanClusterExtraction,
 // ≈ 5× faster here); PCL's octree or kd-tree versions stay selectable. PCL is only
 // forward-declared here, and results are plain Eigen types.
@@ -166,7 +168,7 @@ struct SegmentedObject {
 /// Wall-clock milliseconds per stage (steady_clock).
 struct SegmentationTimings {
   double crop_ms = 0.0;           ///< finite check + crop box
-  double voxel_ms = 0.0;          ///< VoxelGrid
+  double voxel_ms = 0.0;          ///< voxel grid
   double table_ms = 0.0;          ///< RANSAC plane fit (SACSegmentation)
   double table_removal_ms = 0.0;  ///< band test + ExtractIndices
   double cluster_ms = 0.0;        ///< Euclidean clustering (grid, or search tree build + PCL)
@@ -197,7 +199,7 @@ struct SegmentationResult {
 /// neighbours with squared distance <= tolerance², computed in float the same way). Two such
 /// points lie in the same or in adjacent cells of a grid of side `tolerance`, so after sorting
 /// the points by cell each occupied cell is compared with itself and its 13 forward neighbours
-/// (found by binary search among the occupied cells), and joined pairs are merged in a
+/// (one cursor per neighbouring row of cells walks the sorted cells), and joined pairs are merged in a
 /// union-find. Clusters with fewer than `min_size` or more than `max_size` points are dropped.
 /// Each cluster lists point indices in increasing order; clusters are ordered by their first
 /// index. Returns false (and no clusters) if the cloud's extent exceeds 2^21 cells on an axis;
