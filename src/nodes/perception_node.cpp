@@ -44,6 +44,7 @@
 
 #include "graspldm_ros/DetectedObjects.h"
 #include "graspldm_ros/perception/depth_filter.h"
+#include "graspldm_ros/perception/depth_segmenter.h"
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/perception/object_segmentation.h"
 #include "graspldm_ros/ros/cloud_conversions.h"
@@ -211,14 +212,14 @@ class PerceptionNode {
     intrinsics.cx = info->K[2];
     intrinsics.cy = info->K[5];
     try {
-      if (!converter_ || converter_->intrinsics().width != intrinsics.width ||
-          converter_->intrinsics().height != intrinsics.height ||
-          converter_->intrinsics().fx != intrinsics.fx ||
-          converter_->intrinsics().fy != intrinsics.fy ||
-          converter_->intrinsics().cx != intrinsics.cx ||
-          converter_->intrinsics().cy != intrinsics.cy) {
-        converter_.reset();
-        converter_ = std::make_unique<gp::DepthToCloud>(intrinsics);
+      const gp::CameraIntrinsics* current =
+          segmenter_ ? &segmenter_->converter().intrinsics() : nullptr;
+      if (!current || current->width != intrinsics.width ||
+          current->height != intrinsics.height || current->fx != intrinsics.fx ||
+          current->fy != intrinsics.fy || current->cx != intrinsics.cx ||
+          current->cy != intrinsics.cy) {
+        segmenter_.reset();
+        segmenter_ = std::make_unique<gp::DepthSegmenter>(intrinsics);
       }
     } catch (const std::exception& e) {
       ROS_WARN_THROTTLE(period, "perception_node: unusable CameraInfo: %s", e.what());
@@ -242,14 +243,16 @@ class PerceptionNode {
         filter_.apply(depth->image, filtered_);
         input = &filtered_;
       }
-      if (converter_->convert(*input, points_, &world_from_camera) == 0) {
+      params_.setCameraOrigin(world_from_camera.translation());
+      // Back-projection fused with the crop, buffers kept between frames (depth_segmenter.h).
+      const gp::SegmentationResult result =
+          segmenter_->segment(*input, world_from_camera, params_);
+      if (result.finite_points == 0) {
         ROS_WARN_THROTTLE(period,
                           "perception_node: depth image at %.3f has no valid pixel (all NaN / 0)",
                           image->header.stamp.toSec());
         return;
       }
-      params_.setCameraOrigin(world_from_camera.translation());
-      const gp::SegmentationResult result = gp::segmentObjects(points_, params_);
       if (obstacle_pub_) publishObstacles(depth->image, world_from_camera, image->header.stamp);
       publish(result, image->header.stamp);
     } catch (const std::exception& e) {
@@ -262,12 +265,12 @@ class PerceptionNode {
   void publishObstacles(const cv::Mat& depth, const Eigen::Isometry3f& world_from_camera,
                         const ros::Time& stamp) {
     obstacle_filter_.apply(depth, obstacle_depth_);
-    converter_->convert(obstacle_depth_, obstacle_points_, &world_from_camera);
     std_msgs::Header header;
     header.stamp = stamp;
     header.frame_id = target_frame_;
     obstacle_pub_.publish(conv::toPointCloud2(
-        gp::allObjectPoints(gp::segmentObjects(obstacle_points_, params_)), header));
+        gp::allObjectPoints(segmenter_->segment(obstacle_depth_, world_from_camera, params_)),
+        header));
   }
 
   void publish(const gp::SegmentationResult& result, const ros::Time& stamp) {
@@ -335,12 +338,10 @@ class PerceptionNode {
   gp::DepthFilter
       obstacle_filter_;  // filter_'s stages + hole filling (~obstacle_fill_holes_radius)
   cv::Mat filtered_, obstacle_depth_;
-  Eigen::Matrix3Xf obstacle_points_;
   std::string target_frame_;
   double tf_timeout_ = 0.2;
   double warn_period_ = 5.0;
-  std::unique_ptr<gp::DepthToCloud> converter_;
-  Eigen::Matrix3Xf points_;
+  std::unique_ptr<gp::DepthSegmenter> segmenter_;
 };
 
 }  // namespace
