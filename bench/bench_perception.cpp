@@ -28,9 +28,11 @@
 #include <pcl/point_types.h>
 
 #include "../test/perception/allocation_counter.h"
+#include "../test/perception/reference_perception.h"
 #include "../test/sim/test_meshes.h"
 #include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/perception/depth_filter.h"
+#include "graspldm_ros/perception/depth_segmenter.h"
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/perception/object_segmentation.h"
 #include "graspldm_ros/sim/depth_noise.h"
@@ -84,7 +86,7 @@ void plainBackProjection(const cv::Mat& depth, const gs::CameraIntrinsics& k,
 }
 
 struct Stats {
-  double median = 0, min = 0, p90 = 0;
+  double median = 0, min = 0, p90 = 0, p95 = 0;
 };
 
 Stats stats(std::vector<double> v) {
@@ -93,7 +95,13 @@ Stats stats(std::vector<double> v) {
   s.min = v.front();
   s.median = v[v.size() / 2];
   s.p90 = v[std::min(v.size() - 1, v.size() * 9 / 10)];
+  s.p95 = v[std::min(v.size() - 1, v.size() * 95 / 100)];
   return s;
+}
+
+double loadAverage() {
+  double load[1] = {0.0};
+  return getloadavg(load, 1) == 1 ? load[0] : -1.0;
 }
 
 template <typename F>
@@ -232,7 +240,9 @@ int main(int argc, char** argv) {
   jump_r1.jump_edge_threshold = 0.02f;
   jump_r2.jump_edge_threshold = 0.02f;
   jump_r2.jump_edge_radius = 2;
+  // config/tools/declutter.yaml's filter: median 5 gated at 2 mm of estimated noise, r = 1.
   declutter_filter.median_kernel = 5;
+  declutter_filter.median_min_noise = 0.002f;
   declutter_filter.jump_edge_threshold = 0.02f;
   declutter_filter.jump_edge_radius = 1;
   gp::DepthFilterParams off_filter;
@@ -241,19 +251,52 @@ int main(int argc, char** argv) {
   const Stats filter_jump1 = filterStats(jump_r1);
   const Stats filter_jump2 = filterStats(jump_r2);
   const Stats filter_declutter = filterStats(declutter_filter);
-  gp::DepthFilter pipeline_filter(declutter_filter);
-  cv::Mat filtered;
-  std::vector<double> filtered_pipeline;
-  std::size_t filtered_objects = 0, filtered_valid = 0;
+  // The whole frame, previous implementation (reference_perception.h: whole-image filter passes,
+  // organised cloud, crop loop, pcl::VoxelGrid, binary-search clustering) against the current
+  // one (DepthFilter + DepthSegmenter), alternating frame by frame so both see the same load.
+  gp::reference::DepthFilter reference_filter(declutter_filter);
+  gp::DepthFilter current_filter(declutter_filter);
+  gp::DepthSegmenter segmenter(k);
+  cv::Mat filtered, reference_filtered;
+  std::vector<double> previous_ms, current_ms, previous_nofilter_ms, current_nofilter_ms;
+  std::vector<double> c_filter, c_crop, c_voxel, c_ransac, c_removal, c_cluster, c_objects;
+  std::size_t filtered_objects = 0, filtered_valid = 0, reference_objects = 0;
+  const double load_before = loadAverage();
   for (int i = 0; i < frames; ++i) {
-    const auto t = Clock::now();
-    filtered_valid = pipeline_filter.apply(depth, filtered);
-    converter.convert(filtered, cloud, &world_from_camera);
-    const gp::SegmentationResult r = gp::segmentObjects(cloud, params);
-    filtered_pipeline.push_back(
-        std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+    auto t = Clock::now();
+    reference_filter.apply(depth, reference_filtered);
+    converter.convert(reference_filtered, cloud, &world_from_camera);
+    reference_objects = gp::reference::segmentObjects(cloud, params).objects.size();
+    previous_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+    t = Clock::now();
+    filtered_valid = current_filter.apply(depth, filtered);
+    const gp::SegmentationResult r = segmenter.segment(filtered, world_from_camera, params);
+    current_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
     filtered_objects = r.objects.size();
+    c_filter.push_back(current_filter.stats().total_ms);
+    c_crop.push_back(r.timings.crop_ms);
+    c_voxel.push_back(r.timings.voxel_ms);
+    c_ransac.push_back(r.timings.table_ms);
+    c_removal.push_back(r.timings.table_removal_ms);
+    c_cluster.push_back(r.timings.cluster_ms);
+    c_objects.push_back(r.timings.objects_ms);
+    t = Clock::now();
+    converter.convert(depth, cloud, &world_from_camera);
+    gp::reference::segmentObjects(cloud, params);
+    previous_nofilter_ms.push_back(
+        std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+    t = Clock::now();
+    segmenter.segment(depth, world_from_camera, params);
+    current_nofilter_ms.push_back(
+        std::chrono::duration<double, std::milli>(Clock::now() - t).count());
   }
+  const double load_after = loadAverage();
+  gp::reference::DepthFilter reference_only(declutter_filter);
+  const Stats reference_filter_stats = [&] {
+    cv::Mat out;
+    reference_only.apply(depth, out);
+    return stats(timeIt(std::max(frames, 50), [&] { reference_only.apply(depth, out); }));
+  }();
 
   std::printf(
       "perception, 640x480 GIGA side view, table + 5 objects, noise '%s', %d frames (%d for "
@@ -286,10 +329,38 @@ int main(int argc, char** argv) {
   row("depth filter: median 5x5", filter_median);
   row("depth filter: jump-edge test r = 1", filter_jump1);
   row("depth filter: jump-edge test r = 2", filter_jump2);
-  row("depth filter: median 5 + jump r = 1", filter_declutter, "config/tools/declutter.yaml");
-  row("pipeline total with that filter in front", stats(filtered_pipeline));
+  row("depth filter: median 5 (gated) + jump r = 1", filter_declutter, "config/tools/declutter.yaml");
+  row("previous filter: median 5 (gated) + jump r = 1", reference_filter_stats, "baseline");
+  std::printf("\nwhole frame, config/tools/declutter.yaml's filter + depth -> objects "
+              "(load average %.2f before, %.2f after):\n",
+              load_before, load_after);
+  std::printf("| %-46s | %8s | %8s | %8s | %8s |\n", "frame", "median", "min", "p90", "p95");
+  std::printf("|%s|----------|----------|----------|----------|\n", std::string(48, '-').c_str());
+  auto frameRow = [](const char* name, const Stats& s) {
+    std::printf("| %-46s | %8.3f | %8.3f | %8.3f | %8.3f |\n", name, s.median, s.min, s.p90,
+                s.p95);
+  };
+  const Stats previous = stats(previous_ms), current = stats(current_ms);
+  const Stats previous_nofilter = stats(previous_nofilter_ms),
+              current_nofilter = stats(current_nofilter_ms);
+  frameRow("previous: filter + cloud + segmentObjects", previous);
+  frameRow("current: filter + DepthSegmenter", current);
+  frameRow("  current: depth filter", stats(c_filter));
+  frameRow("  current: back-projection fused with the crop", stats(c_crop));
+  frameRow("  current: voxel grid (radix sort)", stats(c_voxel));
+  frameRow("  current: RANSAC table plane (PCL)", stats(c_ransac));
+  frameRow("  current: table band removal", stats(c_removal));
+  frameRow("  current: clustering (grid, cursors)", stats(c_cluster));
+  frameRow("  current: object descriptors", stats(c_objects));
+  frameRow("previous, no filter: cloud + segmentObjects", previous_nofilter);
+  frameRow("current, no filter: DepthSegmenter", current_nofilter);
   std::printf(
-      "DepthToCloud (camera frame, PCL) / plain loop: %.2f (median %.3f / %.3f ms); with the "
+      "current / previous, median: %.2f with the filter (%.3f / %.3f ms), %.2f without (%.3f / "
+      "%.3f ms); objects %zu / %zu\n",
+      current.median / previous.median, current.median, previous.median,
+      current_nofilter.median / previous_nofilter.median, current_nofilter.median,
+      previous_nofilter.median, filtered_objects, reference_objects);
+  std::printf("DepthToCloud (camera frame, PCL) / plain loop: %.2f (median %.3f / %.3f ms); with the "
       "transform fused: %.2f\n",
       pcl_cam.median / plain.median, pcl_cam.median, plain.median, pcl_world.median / plain.median);
   std::printf("with the declutter filter: %zu of %d pixels valid, %zu objects\n", filtered_valid,

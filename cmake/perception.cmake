@@ -29,3 +29,10 @@ if(CATKIN_ENABLE_TESTING)
     graspldm_sim_camera graspldm_core
     GTest::gtest_main)
 endif()
+
+if(CATKIN_ENABLE_TESTING)
+  # The current perception core against the previous one (test/perception/reference_perception.h).
+  catkin_add_gtest(test_perception_reference test/perception/test_perception_reference.cpp)
+  target_link_libraries(test_perception_reference graspldm_perception
+    graspldm_perception_reference graspldm_sim_camera graspldm_core GTest::gtest_main)
+endif()
