@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <sstream>
@@ -21,10 +22,11 @@
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
+#include <pcl/sample_consensus/ransac.h>
+#include <pcl/sample_consensus/sac_model_perpendicular_plane.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/search/octree.h>
 #include <pcl/segmentation/extract_clusters.h>
-#include <pcl/segmentation/sac_segmentation.h>
 
 namespace graspldm_ros::perception {
 
@@ -213,7 +215,9 @@ bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float 
   auto keyOf = [&](std::uint64_t ix, std::uint64_t iy, std::uint64_t iz) {
     return ix | (iy << bx) | (iz << (bx + by));
   };
-  std::vector<std::pair<std::uint64_t, int>> sorted(n), scratch(n);
+  thread_local std::vector<std::pair<std::uint64_t, int>> sorted, scratch;
+  sorted.resize(n);
+  scratch.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Array3f c = (cloud[i].getArray3fMap() - lo) * inv;
     sorted[i] = {keyOf(static_cast<std::uint64_t>(c.x()), static_cast<std::uint64_t>(c.y()),
@@ -447,8 +451,14 @@ void voxelCentroids(const Cloud& in, float leaf, const Eigen::Vector4f& min_p,
   const int div0 = static_cast<int>(std::floor(max_p[0] * inv)) - min_b0 + 1;
   const int div1 = static_cast<int>(std::floor(max_p[1] * inv)) - min_b1 + 1;
   const std::size_t n = in.size();
-  // Keys: voxel index in the high 32 bits, point index in the low ones.
-  std::vector<std::uint64_t> keys(n), scratch(n);
+  // Keys: voxel index in the high 32 bits, point index in the low ones. The buffers stay with
+  // the thread between calls (a frame's worth; fresh ones cost more in page faults and zeroing
+  // than the sort itself).
+  thread_local std::vector<std::uint64_t> keys, scratch;
+  if (keys.size() < n) {
+    keys.resize(n);
+    scratch.resize(n);
+  }
   std::uint32_t max_idx = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const pcl::PointXYZ& p = in[i];
@@ -462,18 +472,18 @@ void voxelCentroids(const Cloud& in, float leaf, const Eigen::Vector4f& min_p,
   // LSD radix sort on the voxel index, 11 bits per pass, as many passes as its bits need.
   constexpr int kDigit = 11;
   constexpr std::size_t kBuckets = std::size_t{1} << kDigit;
-  std::vector<std::uint32_t> count(kBuckets);
+  thread_local std::vector<std::uint32_t> count(kBuckets);
   for (int shift = 32; shift < 64 && (static_cast<std::uint64_t>(max_idx) << 32 >> shift) != 0;
        shift += kDigit) {
     std::fill(count.begin(), count.end(), 0u);
-    for (const std::uint64_t k : keys) ++count[(k >> shift) & (kBuckets - 1)];
+    for (std::size_t i = 0; i < n; ++i) ++count[(keys[i] >> shift) & (kBuckets - 1)];
     std::uint32_t sum = 0;
     for (auto& c : count) {
       const std::uint32_t here = c;
       c = sum;
       sum += here;
     }
-    for (const std::uint64_t k : keys) scratch[count[(k >> shift) & (kBuckets - 1)]++] = k;
+    for (std::size_t i = 0; i < n; ++i) scratch[count[(keys[i] >> shift) & (kBuckets - 1)]++] = keys[i];
     keys.swap(scratch);
   }
   out.clear();
@@ -515,7 +525,10 @@ Cloud::Ptr voxelGrid(const Cloud::Ptr& cropped, const SegmentationParams& params
                  "voxel grid skipped: leaf " + std::to_string(params.voxel_leaf) +
                      " m is too small for the cropped extent (PCL's voxel index would overflow)");
     } else {
-      scene = std::make_shared<Cloud>();
+      // Reused per thread: only this call holds it (RANSAC's reference ends with the call).
+      thread_local Cloud::Ptr voxels = std::make_shared<Cloud>();
+      if (voxels.use_count() > 1) voxels = std::make_shared<Cloud>();
+      scene = voxels;
       voxelCentroids(*cropped, params.voxel_leaf, lo, hi, *scene);
     }
   }
@@ -523,25 +536,128 @@ Cloud::Ptr voxelGrid(const Cloud::Ptr& cropped, const SegmentationParams& params
   return scene;
 }
 
+/// PCL's perpendicular-plane model with its two per-iteration loops (count and select the
+/// points within the threshold) over a structure-of-arrays copy of the cloud, four points per
+/// step, instead of one Eigen::Vector4f per point through the index list. The distance is the
+/// same float arithmetic as Eigen's VectorXf · Vector4f in SampleConsensusModelPlane (products,
+/// then (p0 + p2) + (p1 + p3)) and the same comparison with the double threshold, so counts,
+/// inliers and everything RANSAC derives from them are PCL's (test_perception_reference checks
+/// points placed on the threshold, and whole frames against SACSegmentation).
+class PlaneModel : public pcl::SampleConsensusModelPerpendicularPlane<pcl::PointXYZ> {
+ public:
+  using Base = pcl::SampleConsensusModelPerpendicularPlane<pcl::PointXYZ>;
+
+  PlaneModel(const Cloud::ConstPtr& cloud, const pcl::Indices& indices)
+      : Base(cloud, indices, /*random=*/false) {
+    const std::size_t n = indices.size();
+    const std::size_t padded = (n + 3) / 4 * 4;
+    xs_.assign(padded, 0.0f);
+    ys_.assign(padded, 0.0f);
+    zs_.assign(padded, 0.0f);
+    for (std::size_t i = 0; i < n; ++i) {
+      const pcl::PointXYZ& p = (*cloud)[static_cast<std::size_t>(indices[i])];
+      xs_[i] = p.x;
+      ys_[i] = p.y;
+      zs_[i] = p.z;
+    }
+  }
+
+  std::size_t countWithinDistance(const Eigen::VectorXf& model_coefficients,
+                                  const double threshold) const override {
+    if (!isModelValid(model_coefficients)) return 0;
+    std::size_t count = 0;
+    scan(model_coefficients, threshold, [&](std::size_t, float) { ++count; });
+    return count;
+  }
+
+  void selectWithinDistance(const Eigen::VectorXf& model_coefficients, const double threshold,
+                            pcl::Indices& inliers) override {
+    inliers.clear();
+    error_sqr_dists_.clear();
+    if (!isModelValid(model_coefficients)) return;
+    inliers.reserve(indices_->size());
+    error_sqr_dists_.reserve(indices_->size());
+    scan(model_coefficients, threshold, [&](std::size_t i, float distance) {
+      inliers.push_back((*indices_)[i]);
+      error_sqr_dists_.push_back(static_cast<double>(distance));
+    });
+  }
+
+ private:
+  using Floats4 = float __attribute__((vector_size(16)));
+  using Ints4 = int __attribute__((vector_size(16)));
+
+  /// Calls hit(i, distance) for every point i (in index order) with distance < threshold.
+  template <typename Hit>
+  void scan(const Eigen::VectorXf& c, double threshold, Hit&& hit) const {
+    // float d < double t  <=>  d < t_f when t_f = t exactly, else d <= t_f (t_f: the largest
+    // float not above t).
+    float bound = static_cast<float>(threshold);
+    if (static_cast<double>(bound) > threshold) bound = std::nextafter(bound, 0.0f);
+    const bool strict = static_cast<double>(bound) == threshold;
+    const float c0 = c[0], c1 = c[1], c2 = c[2], c3 = c[3];
+    const Floats4 a = {c0, c0, c0, c0}, b = {c1, c1, c1, c1}, g = {c2, c2, c2, c2},
+                  h = {c3, c3, c3, c3}, t = {bound, bound, bound, bound};
+    const Floats4 sign = {-0.0f, -0.0f, -0.0f, -0.0f};
+    const std::size_t n = indices_->size();
+    for (std::size_t i = 0; i < n; i += 4) {
+      Floats4 x, y, z;
+      std::memcpy(&x, &xs_[i], sizeof x);
+      std::memcpy(&y, &ys_[i], sizeof y);
+      std::memcpy(&z, &zs_[i], sizeof z);
+      const Floats4 d = (a * x + g * z) + (b * y + h);
+      Ints4 bits;
+      std::memcpy(&bits, &d, sizeof bits);
+      Ints4 sign_bits;
+      std::memcpy(&sign_bits, &sign, sizeof sign_bits);
+      bits &= ~sign_bits;
+      Floats4 distance;
+      std::memcpy(&distance, &bits, sizeof distance);
+      const Ints4 in = strict ? (distance < t) : (distance <= t);
+      if ((in[0] | in[1] | in[2] | in[3]) == 0) continue;
+      for (std::size_t k = 0; k < 4 && i + k < n; ++k) {
+        if (in[k]) hit(i + k, distance[k]);
+      }
+    }
+  }
+
+  std::vector<float> xs_, ys_, zs_;
+};
+
 /// RANSAC plane with a normal near the expected one, checked against the inlier count and the
 /// expected height. Returns "" when the table is found, else why not.
 std::string fitTablePlane(const Cloud::Ptr& scene, const SegmentationParams& params,
                           SegmentationResult& result) {
   const Eigen::Vector3f expected = params.tableNormal().normalized();
   if (scene->size() < 3) return "only " + std::to_string(scene->size()) + " points to fit";
-  pcl::SACSegmentation<pcl::PointXYZ> sac(/*random=*/false);  // fixed seed 12345, see header
-  sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
-  sac.setMethodType(pcl::SAC_RANSAC);
-  sac.setAxis(expected);
-  sac.setEpsAngle(params.table_angle_tolerance);
-  sac.setDistanceThreshold(params.table_distance_threshold);
-  sac.setMaxIterations(params.table_max_iterations);
-  sac.setOptimizeCoefficients(true);
-  sac.setNumberOfThreads(-1);  // sequential: the parallel loop's result depends on scheduling
-  sac.setInputCloud(scene);
+  // pcl::SACSegmentation::segment's steps for SACMODEL_PERPENDICULAR_PLANE + SAC_RANSAC with
+  // optimised coefficients, on PlaneModel: the model seeded with the fixed 12345 (random =
+  // false, see header), RANSAC sequential (the parallel loop's result depends on scheduling).
   pcl::PointIndices inliers;
   pcl::ModelCoefficients coefficients;
-  sac.segment(inliers, coefficients);
+  {
+    const double threshold = params.table_distance_threshold;
+    pcl::Indices all(scene->size());
+    for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<pcl::index_t>(i);
+    const auto model = std::make_shared<PlaneModel>(scene, all);
+    if (expected != Eigen::Vector3f::Zero() && model->getAxis() != expected) model->setAxis(expected);
+    const double eps = params.table_angle_tolerance;
+    if (eps != 0.0 && model->getEpsAngle() != eps) model->setEpsAngle(eps);
+    pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, threshold);
+    if (ransac.getProbability() != 0.99) ransac.setProbability(0.99);
+    if (ransac.getMaxIterations() != params.table_max_iterations)
+      ransac.setMaxIterations(params.table_max_iterations);
+    if (ransac.getNumberOfThreads() != -1) ransac.setNumberOfThreads(-1);
+    if (ransac.computeModel(0)) {
+      ransac.getInliers(inliers.indices);
+      Eigen::VectorXf coeff(model->getModelSize());
+      ransac.getModelCoefficients(coeff);
+      Eigen::VectorXf refined(model->getModelSize());
+      model->optimizeModelCoefficients(inliers.indices, coeff, refined);
+      coefficients.values.assign(refined.data(), refined.data() + refined.size());
+      model->selectWithinDistance(refined, threshold, inliers.indices);
+    }
+  }
   if (coefficients.values.size() != 4 || inliers.indices.empty()) {
     return "RANSAC found no plane with a normal within " +
            std::to_string(params.table_angle_tolerance * 57.29578f) + " deg of " + vec(expected);
@@ -758,6 +874,7 @@ SegmentationResult segmentObjects(const Eigen::Matrix3Xf& points_in_world,
 
 struct DepthSegmenter::Buffers {
   Cloud organised;  ///< only for correct_depth_scale
+  Cloud::Ptr cropped = std::make_shared<Cloud>();
 };
 
 DepthSegmenter::DepthSegmenter(const CameraIntrinsics& intrinsics)
@@ -782,7 +899,10 @@ SegmentationResult DepthSegmenter::segment(const cv::Mat& depth,
   result.input_points = pixels;
   result.finite_points = converter_.convertInBox(depth, world_from_camera, params.cropMin(),
                                                  params.cropMax(), inside_.data(), inside);
-  auto cropped = std::make_shared<Cloud>();
+  // Kept between frames (its size changes little from frame to frame); a new one if a caller
+  // still holds the last frame's.
+  if (buffers_->cropped.use_count() > 1) buffers_->cropped = std::make_shared<Cloud>();
+  const Cloud::Ptr& cropped = buffers_->cropped;
   cropped->resize(inside);
   static_assert(sizeof(pcl::PointXYZ) == 4 * sizeof(float), "PointXYZ is x, y, z, padding");
   std::copy(inside_.begin(), inside_.begin() + static_cast<std::ptrdiff_t>(4 * inside),

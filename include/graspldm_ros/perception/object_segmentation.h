@@ -2,19 +2,22 @@
 //   crop to the workspace box → voxel grid → table plane by RANSAC (normal ≈ expected axis) →
 //   drop the table and a thin band above it → Euclidean clusters → one SegmentedObject per cluster.
 //
-// Built on PCL (SACSegmentation with SACMODEL_PERPENDICULAR_PLANE); the crop is a single loop
-// with pcl::CropBox's semantics (CropBox's per-call index arrays cost 10× more than the loop),
-// the voxel grid pcl::VoxelGrid's voxels and order from a stable radix sort instead of its sort
-// (centroids summed in input order, so within float rounding of PCL's), ExtractIndices for the
-// table removal. DepthSegmenter (depth_segmenter.h) fuses the crop into the back-projection. Euclidean clustering defaults to a grid of cells of the cluster
-// tolerance (euclideanClustersOnGrid below: the same clusters as pcl::EuclideanClusterExtraction,
-// ≈ 5× faster here); PCL's octree or kd-tree versions stay selectable. PCL is only
-// forward-declared here, and results are plain Eigen types.
+// Built on PCL: RandomSampleConsensus with a SampleConsensusModelPerpendicularPlane whose
+// distance loops run over a structure-of-arrays copy (pcl::SACSegmentation's steps and results,
+// ≈ 10× faster than it) and ExtractIndices for the table removal. The crop is a single loop with
+// pcl::CropBox's semantics (CropBox's per-call index arrays cost 10× more than the loop); the
+// voxel grid gives pcl::VoxelGrid's voxels in its order from a stable radix sort instead of its
+// sort (centroids summed in input order, so within float rounding of PCL's). DepthSegmenter
+// (depth_segmenter.h) fuses the crop into the back-projection. Euclidean clustering defaults to
+// a grid of cells of the cluster tolerance (euclideanClustersOnGrid below: the same clusters as
+// pcl::EuclideanClusterExtraction, ≈ 5× faster here); PCL's octree or kd-tree versions stay
+// selectable. PCL is only forward-declared here, and results are plain Eigen types. Scratch
+// buffers of the voxel grid and the clustering stay with the calling thread between calls.
 //
 // Determinism: the same input and parameters give bit-identical results on every call. PCL's
-// RANSAC draws samples from boost::mt19937 generators that SACSegmentation seeds with a fixed
+// RANSAC draws samples from boost::mt19937 generators that the model seeds with a fixed
 // 12345 (its `random` flag, which would seed from the clock, is never set); every call builds a
-// fresh SACSegmentation, so no generator state carries over between calls, and RANSAC is run
+// fresh model, so no generator state carries over between calls, and RANSAC is run
 // single-threaded. VoxelGrid and the clustering are deterministic algorithms.
 //
 // Object ids: objects are sorted by centroid x, then y (world frame), and numbered 0, 1, ... in
@@ -169,7 +172,7 @@ struct SegmentedObject {
 struct SegmentationTimings {
   double crop_ms = 0.0;           ///< finite check + crop box
   double voxel_ms = 0.0;          ///< voxel grid
-  double table_ms = 0.0;          ///< RANSAC plane fit (SACSegmentation)
+  double table_ms = 0.0;          ///< RANSAC plane fit
   double table_removal_ms = 0.0;  ///< band test + ExtractIndices
   double cluster_ms = 0.0;        ///< Euclidean clustering (grid, or search tree build + PCL)
   double objects_ms = 0.0;        ///< per-object points, centroid, boxes, sorting
