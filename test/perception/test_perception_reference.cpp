@@ -7,6 +7,8 @@
 //     (pcl::VoxelGrid) up to the voxel centroids' summation order: the same voxels in the same
 //     order, centroids within 1e-6 m (float sums of a few points in another order differ in the
 //     last bits), the same table, objects and point counts;
+//   * the table RANSAC (PCL's RandomSampleConsensus on a model with vectorised distance loops)
+//     equals pcl::SACSegmentation's exactly, also for points on the inlier threshold;
 //   * euclideanClustersOnGrid equals the previous grid clustering exactly.
 #include <gtest/gtest.h>
 
@@ -239,7 +241,9 @@ TEST(PerceptionReference, CurrentPipelineMatchesThePreviousOneOnEveryNoiseModel)
         const gp::SegmentationResult current =
             segmenter.segment(filtered, f.world_from_camera, params);
         EXPECT_GE(current.objects.size(), 4u) << what;
-        expectSameSegmentation(current, gp::reference::segmentObjects(cloud, params), 1e-6f,
+        // Without the voxel grid the scene is the cropped cloud itself: everything exact.
+        expectSameSegmentation(current, gp::reference::segmentObjects(cloud, params),
+                               leaf > 0.0f ? 1e-6f : 0.0f,
                                what + " leaf " + std::to_string(leaf));
       }
     }
@@ -266,5 +270,41 @@ TEST(PerceptionReference, GridClusteringEqualsThePreviousGridClustering) {
       ASSERT_TRUE(gp::reference::euclideanClustersOnGrid(cloud, tolerance, 3, 1000, previous));
       EXPECT_EQ(current, previous) << "trial " << trial << " tolerance " << tolerance;
     }
+  }
+}
+
+TEST(PerceptionReference, TableRansacEqualsSacSegmentationOnTheThreshold) {
+  // A table at z = 0 with points at every height around ± the inlier threshold (the float
+  // 0.005f, compared as a double), a tilted ramp and some clutter above it.
+  const float threshold = 0.005f;
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> xy(0.0f, 0.3f), height(0.02f, 0.1f);
+  for (int trial = 0; trial < 6; ++trial) {
+    pcl::PointCloud<pcl::PointXYZ> cloud;
+    for (int i = 0; i < 3000; ++i) cloud.push_back(pcl::PointXYZ(xy(rng), xy(rng), 0.0f));
+    for (int i = 0; i < 400; ++i) {
+      float z = threshold;
+      for (int step = 0; step < i % 5; ++step) z = std::nextafter(z, 0.0f);
+      for (int step = 0; step < (i / 5) % 3; ++step) z = std::nextafter(z, 1.0f);
+      cloud.push_back(pcl::PointXYZ(xy(rng), xy(rng), (i % 2 == 0) ? z : -z));
+    }
+    for (int i = 0; i < 800; ++i) {
+      const float x = xy(rng);
+      cloud.push_back(pcl::PointXYZ(x, xy(rng), 0.004f + 0.01f * x * static_cast<float>(trial)));
+    }
+    for (int i = 0; i < 600; ++i) cloud.push_back(pcl::PointXYZ(xy(rng), xy(rng), height(rng)));
+    gp::SegmentationParams params;
+    params.voxel_leaf = 0.0f;
+    params.table_distance_threshold = threshold;
+    params.table_max_iterations = 200 + 100 * trial;
+    params.min_cluster_size = 5;
+    const gp::SegmentationResult current = gp::segmentObjects(cloud, params);
+    const gp::SegmentationResult previous = gp::reference::segmentObjects(cloud, params);
+    ASSERT_TRUE(previous.table.found) << previous.message;
+    expectSameSegmentation(current, previous, 0.0f, "trial " + std::to_string(trial));
+    EXPECT_EQ(current.table.a, previous.table.a);
+    EXPECT_EQ(current.table.b, previous.table.b);
+    EXPECT_EQ(current.table.c, previous.table.c);
+    EXPECT_EQ(current.table.d, previous.table.d);
   }
 }
