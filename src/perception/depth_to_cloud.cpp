@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -63,7 +64,31 @@ std::size_t backProject(const cv::Mat& depth, const float* column_factor, const 
   return valid;
 }
 
-/// backProject<T, true, 4> keeping only the finite points inside the box (same arithmetic).
+using Floats4 = float __attribute__((vector_size(16)));
+using Ints4 = int __attribute__((vector_size(16)));
+
+/// Four depths in metres (metres() of each, NaN if invalid).
+inline Floats4 metres4(const float* raw) {
+  Floats4 d;
+  std::memcpy(&d, raw, sizeof d);
+  const Floats4 inf = {detail::kInf, detail::kInf, detail::kInf, detail::kInf};
+  const Floats4 nan = {detail::kNaN, detail::kNaN, detail::kNaN, detail::kNaN};
+  const Floats4 zero = {};
+  return (d > zero) & (d < inf) ? d : nan;
+}
+inline Floats4 metres4(const std::uint16_t* raw) {
+  using Shorts4 = std::uint16_t __attribute__((vector_size(8)));
+  Shorts4 s;
+  std::memcpy(&s, raw, sizeof s);
+  const Ints4 wide = __builtin_convertvector(s, Ints4);
+  const Floats4 d = 0.001f * __builtin_convertvector(wide, Floats4);
+  const Floats4 nan = {detail::kNaN, detail::kNaN, detail::kNaN, detail::kNaN};
+  return wide != 0 ? d : nan;
+}
+
+/// backProject<T, true, 4> keeping only the finite points inside the box: the same arithmetic,
+/// four pixels per step; most pixels of a table-top view fall outside the box, and a step whose
+/// four do is skipped after one test.
 template <typename T>
 std::size_t backProjectInBox(const cv::Mat& depth, const float* column_factor,
                              const float* row_factor, const Eigen::Isometry3f& transform,
@@ -73,37 +98,69 @@ std::size_t backProjectInBox(const cv::Mat& depth, const float* column_factor,
   const int height = depth.rows;
   const Eigen::Matrix3f r = transform.linear();
   const Eigen::Vector3f t = transform.translation();
-  const float r00 = r(0, 0), r10 = r(1, 0), r20 = r(2, 0);
-  const float tx = t.x(), ty = t.y(), tz = t.z();
-  const float lx = box_min.x(), ly = box_min.y(), lz = box_min.z();
-  const float hx = box_max.x(), hy = box_max.y(), hz = box_max.z();
-  std::size_t valid = 0, kept = 0;
+  auto splat = [](float x) { return Floats4{x, x, x, x}; };
+  const Floats4 r00 = splat(r(0, 0)), r10 = splat(r(1, 0)), r20 = splat(r(2, 0));
+  const Floats4 tx = splat(t.x()), ty = splat(t.y()), tz = splat(t.z());
+  const Floats4 lx = splat(box_min.x()), ly = splat(box_min.y()), lz = splat(box_min.z());
+  const Floats4 hx = splat(box_max.x()), hy = splat(box_max.y()), hz = splat(box_max.z());
+  const Floats4 zero = {};
+  std::size_t kept = 0;
+  Ints4 valid4 = {};
+  float x[4], y[4], z[4];
+  auto keep = [&](float px, float py, float pz) {
+    float* p = out + 4 * kept;
+    p[0] = px;
+    p[1] = py;
+    p[2] = pz;
+    p[3] = 1.0f;
+    ++kept;
+  };
+  std::size_t tail_valid = 0;
   for (int v = 0; v < height; ++v) {
     const T* row = depth.ptr<T>(v);
     const float rf = row_factor[v];
-    const float bx = rf * r(0, 1) + r(0, 2);
-    const float by = rf * r(1, 1) + r(1, 2);
-    const float bz = rf * r(2, 1) + r(2, 2);
-    for (int u = 0; u < width; ++u) {
+    const float bx_s = rf * r(0, 1) + r(0, 2);
+    const float by_s = rf * r(1, 1) + r(1, 2);
+    const float bz_s = rf * r(2, 1) + r(2, 2);
+    const Floats4 bx = splat(bx_s), by = splat(by_s), bz = splat(bz_s);
+    int u = 0;
+    for (; u + 4 <= width; u += 4) {
+      const Floats4 d = metres4(row + u);
+      Floats4 cf;
+      std::memcpy(&cf, column_factor + u, sizeof cf);
+      const Floats4 px = d * (cf * r00 + bx) + tx;
+      const Floats4 py = d * (cf * r10 + by) + ty;
+      const Floats4 pz = d * (cf * r20 + bz) + tz;
+      valid4 -= d == d;  // true lanes are −1
+      // Finite: p − p is 0 (NaN for NaN and ±inf).
+      const Ints4 in = ((px - px) == zero) & ((py - py) == zero) & ((pz - pz) == zero) &
+                       (px >= lx) & (py >= ly) & (pz >= lz) & (px <= hx) & (py <= hy) &
+                       (pz <= hz);
+      if ((in[0] | in[1] | in[2] | in[3]) == 0) continue;
+      std::memcpy(x, &px, sizeof x);
+      std::memcpy(y, &py, sizeof y);
+      std::memcpy(z, &pz, sizeof z);
+      for (int k = 0; k < 4; ++k) {
+        if (in[k]) keep(x[k], y[k], z[k]);
+      }
+    }
+    for (; u < width; ++u) {
       const float d = metres(row[u]);
       if (d != d) continue;
-      ++valid;
+      ++tail_valid;
       const float cf = column_factor[u];
-      const float x = d * (cf * r00 + bx) + tx;
-      const float y = d * (cf * r10 + by) + ty;
-      const float z = d * (cf * r20 + bz) + tz;
-      // Written unconditionally, kept by advancing: no branch on the box test.
-      float* p = out + 4 * kept;
-      p[0] = x;
-      p[1] = y;
-      p[2] = z;
-      p[3] = 1.0f;
-      const bool in_box = std::isfinite(x) && std::isfinite(y) && std::isfinite(z) && x >= lx &&
-                          y >= ly && z >= lz && x <= hx && y <= hy && z <= hz;
-      kept += in_box ? 1u : 0u;
+      const float px = d * (cf * r(0, 0) + bx_s) + t.x();
+      const float py = d * (cf * r(1, 0) + by_s) + t.y();
+      const float pz = d * (cf * r(2, 0) + bz_s) + t.z();
+      if (std::isfinite(px) && std::isfinite(py) && std::isfinite(pz) && px >= box_min.x() &&
+          py >= box_min.y() && pz >= box_min.z() && px <= box_max.x() && py <= box_max.y() &&
+          pz <= box_max.z())
+        keep(px, py, pz);
     }
   }
   inside = kept;
+  std::size_t valid = tail_valid;
+  for (int k = 0; k < 4; ++k) valid += static_cast<std::size_t>(valid4[k]);
   return valid;
 }
 

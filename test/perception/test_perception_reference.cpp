@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <string>
 #include <vector>
@@ -218,6 +219,34 @@ TEST(PerceptionReference, DepthSegmenterEqualsSegmentObjectsExactly) {
     scaled.setCameraOrigin(f.world_from_camera.translation());
     expectSameSegmentation(segmenter.segment(filtered, f.world_from_camera, scaled),
                            gp::segmentObjects(cloud, scaled), 0.0f, noise + ", depth scale");
+  }
+}
+
+TEST(PerceptionReference, DepthSegmenterEqualsSegmentObjectsOn16UC1AndOddWidths) {
+  const Frame f = render("dex", 4);
+  cv::Mat millimetres(f.depth.size(), CV_16UC1);
+  for (int v = 0; v < f.depth.rows; ++v) {
+    for (int u = 0; u < f.depth.cols; ++u) {
+      const float d = f.depth.at<float>(v, u);
+      millimetres.at<std::uint16_t>(v, u) =
+          std::isfinite(d) && d > 0.0f ? static_cast<std::uint16_t>(d * 1000.0f + 0.5f) : 0;
+    }
+  }
+  for (const int width : {640, 637, 630}) {
+    gs::CameraIntrinsics k = f.intrinsics;
+    k.width = width;  // the left `width` columns (a non-continuous ROI), same principal point
+    const cv::Mat* images[] = {&f.depth, &millimetres};
+    for (const cv::Mat* image : images) {
+      const cv::Mat roi = (*image)(cv::Rect(0, 0, width, image->rows));
+      pcl::PointCloud<pcl::PointXYZ> cloud;
+      gp::DepthToCloud(k).convert(roi, cloud, &f.world_from_camera);
+      gp::DepthSegmenter segmenter(k);
+      const std::string what = std::to_string(width) + (image == &f.depth ? " 32FC1" : " 16UC1");
+      const gp::SegmentationParams params;
+      const gp::SegmentationResult current = segmenter.segment(roi, f.world_from_camera, params);
+      EXPECT_GE(current.objects.size(), 4u) << what;
+      expectSameSegmentation(current, gp::segmentObjects(cloud, params), 0.0f, what);
+    }
   }
 }
 
