@@ -273,10 +273,19 @@ inline void store4(float* p, Floats4 x) { std::memcpy(p, &x, sizeof x); }
 inline float minOf(float a, float b) { return b < a ? b : a; }
 inline float maxOf(float a, float b) { return a < b ? b : a; }
 
-/// The flying-pixel test of cutJumpEdges for a radius known at compile time.
+/// The flying-pixel test of cutJumpEdges for a radius known at compile time, one row at a time:
+/// the column min / max of rows v − r .. v + r into two row buffers (cache-resident), then the
+/// row min / max and the test, in place. Rows above v are read from copies made before they were
+/// changed (`saved`: 2r + 1 rows, a ring), so every window sees the unfiltered depths.
 template <int kR>
-std::size_t jumpEdgePass(cv::Mat& filtered, cv::Mat& low, cv::Mat& high, float threshold) {
+std::size_t jumpEdgePass(cv::Mat& filtered, std::vector<float>& scratch, float threshold) {
   const int rows = filtered.rows, cols = filtered.cols;
+  const auto width = static_cast<std::size_t>(cols);
+  constexpr int kRing = 2 * kR + 1;
+  scratch.resize(width * (kRing + 2));
+  float* lo = scratch.data();
+  float* hi = lo + width;
+  auto saved = [&](int w) { return hi + width + width * static_cast<std::size_t>(w % kRing); };
   const Floats4 inf4 = {kInf, kInf, kInf, kInf};
   const Floats4 zero4 = {};
   const Floats4 nan4 = {kNaN, kNaN, kNaN, kNaN};
@@ -284,11 +293,11 @@ std::size_t jumpEdgePass(cv::Mat& filtered, cv::Mat& low, cv::Mat& high, float t
   const int blocks = cols / 4 * 4;
   std::size_t cut = 0;
   for (int v = 0; v < rows; ++v) {
-    float* lo = low.ptr<float>(v);
-    float* hi = high.ptr<float>(v);
     const int first = std::max(0, v - kR), last = std::min(rows - 1, v + kR);
+    // Rows >= v are still unchanged; rows < v come from their saved copies.
+    std::memcpy(saved(v), filtered.ptr<float>(v), width * sizeof(float));
     for (int w = first; w <= last; ++w) {
-      const float* in = filtered.ptr<float>(w);
+      const float* in = w <= v ? saved(w) : filtered.ptr<float>(w);
       int u = 0;
       for (; u < blocks; u += 4) {
         const Floats4 x = load4(in + u);
@@ -308,11 +317,7 @@ std::size_t jumpEdgePass(cv::Mat& filtered, cv::Mat& low, cv::Mat& high, float t
         hi[u] = w == first ? (x == x ? x : 0.0f) : maxOf(hi[u], x == x ? x : 0.0f);
       }
     }
-  }
-  for (int v = 0; v < rows; ++v) {
     float* out = filtered.ptr<float>(v);
-    const float* lo = low.ptr<float>(v);
-    const float* hi = high.ptr<float>(v);
     auto one = [&](int u) {
       float window_lo = kInf, window_hi = 0.0f;
       for (int x = std::max(0, u - kR); x <= std::min(cols - 1, u + kR); ++x) {
@@ -346,24 +351,21 @@ std::size_t jumpEdgePass(cv::Mat& filtered, cv::Mat& low, cv::Mat& high, float t
   return cut;
 }
 
-/// Invalidates pixels on depth discontinuities (window max − min above threshold × depth). Two
-/// passes, no copy: the column min / max of the valid depths over rows v − r .. v + r (invalid →
-/// +inf / 0, rows outside the image left out, as cv::erode / cv::dilate's default border), then
-/// per row the min / max of 2r + 1 of those and the test, in place.
+/// Invalidates pixels on depth discontinuities (window max − min above threshold × depth): the
+/// min / max of the valid depths in the window (invalid → +inf / 0, pixels outside the image
+/// left out, as cv::erode / cv::dilate's default border), row by row in place (jumpEdgePass).
 void DepthFilter::cutJumpEdges(cv::Mat& filtered) {
   const auto t = FilterClock::now();
-  low_.create(filtered.rows, filtered.cols, CV_32FC1);
-  high_.create(filtered.rows, filtered.cols, CV_32FC1);
   const float threshold = params_.jump_edge_threshold;
   switch (params_.jump_edge_radius) {
     case 1:
-      stats_.jump_edge_invalid = jumpEdgePass<1>(filtered, low_, high_, threshold);
+      stats_.jump_edge_invalid = jumpEdgePass<1>(filtered, rows_, threshold);
       break;
     case 2:
-      stats_.jump_edge_invalid = jumpEdgePass<2>(filtered, low_, high_, threshold);
+      stats_.jump_edge_invalid = jumpEdgePass<2>(filtered, rows_, threshold);
       break;
     default:
-      stats_.jump_edge_invalid = jumpEdgePass<3>(filtered, low_, high_, threshold);
+      stats_.jump_edge_invalid = jumpEdgePass<3>(filtered, rows_, threshold);
       break;
   }
   stats_.jump_edge_ms = msSince(t);

@@ -146,6 +146,7 @@ class DepthFilter {
   cv::Mat metres_, zero_filled_, median_, low_, high_, padded_, samples_;
   cv::Mat kernel_, fill_kernel_;
   std::vector<float> residuals_;
+  std::vector<float> rows_;  ///< row buffers of the jump-edge test
 };
 
 }  // namespace graspldm_ros::perception
