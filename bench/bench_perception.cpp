@@ -329,16 +329,17 @@ int main(int argc, char** argv) {
   row("depth filter: median 5x5", filter_median);
   row("depth filter: jump-edge test r = 1", filter_jump1);
   row("depth filter: jump-edge test r = 2", filter_jump2);
-  row("depth filter: median 5 (gated) + jump r = 1", filter_declutter, "config/tools/declutter.yaml");
+  row("depth filter: median 5 (gated) + jump r = 1", filter_declutter,
+      "config/tools/declutter.yaml");
   row("previous filter: median 5 (gated) + jump r = 1", reference_filter_stats, "baseline");
-  std::printf("\nwhole frame, config/tools/declutter.yaml's filter + depth -> objects "
-              "(load average %.2f before, %.2f after):\n",
-              load_before, load_after);
+  std::printf(
+      "\nwhole frame, config/tools/declutter.yaml's filter + depth -> objects "
+      "(load average %.2f before, %.2f after):\n",
+      load_before, load_after);
   std::printf("| %-46s | %8s | %8s | %8s | %8s |\n", "frame", "median", "min", "p90", "p95");
   std::printf("|%s|----------|----------|----------|----------|\n", std::string(48, '-').c_str());
   auto frameRow = [](const char* name, const Stats& s) {
-    std::printf("| %-46s | %8.3f | %8.3f | %8.3f | %8.3f |\n", name, s.median, s.min, s.p90,
-                s.p95);
+    std::printf("| %-46s | %8.3f | %8.3f | %8.3f | %8.3f |\n", name, s.median, s.min, s.p90, s.p95);
   };
   const Stats previous = stats(previous_ms), current = stats(current_ms);
   const Stats previous_nofilter = stats(previous_nofilter_ms),
@@ -360,7 +361,8 @@ int main(int argc, char** argv) {
       current.median / previous.median, current.median, previous.median,
       current_nofilter.median / previous_nofilter.median, current_nofilter.median,
       previous_nofilter.median, filtered_objects, reference_objects);
-  std::printf("DepthToCloud (camera frame, PCL) / plain loop: %.2f (median %.3f / %.3f ms); with the "
+  std::printf(
+      "DepthToCloud (camera frame, PCL) / plain loop: %.2f (median %.3f / %.3f ms); with the "
       "transform fused: %.2f\n",
       pcl_cam.median / plain.median, pcl_cam.median, plain.median, pcl_world.median / plain.median);
   std::printf("with the declutter filter: %zu of %d pixels valid, %zu objects\n", filtered_valid,

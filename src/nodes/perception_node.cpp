@@ -214,10 +214,9 @@ class PerceptionNode {
     try {
       const gp::CameraIntrinsics* current =
           segmenter_ ? &segmenter_->converter().intrinsics() : nullptr;
-      if (!current || current->width != intrinsics.width ||
-          current->height != intrinsics.height || current->fx != intrinsics.fx ||
-          current->fy != intrinsics.fy || current->cx != intrinsics.cx ||
-          current->cy != intrinsics.cy) {
+      if (!current || current->width != intrinsics.width || current->height != intrinsics.height ||
+          current->fx != intrinsics.fx || current->fy != intrinsics.fy ||
+          current->cx != intrinsics.cx || current->cy != intrinsics.cy) {
         segmenter_.reset();
         segmenter_ = std::make_unique<gp::DepthSegmenter>(intrinsics);
       }
@@ -245,8 +244,7 @@ class PerceptionNode {
       }
       params_.setCameraOrigin(world_from_camera.translation());
       // Back-projection fused with the crop, buffers kept between frames (depth_segmenter.h).
-      const gp::SegmentationResult result =
-          segmenter_->segment(*input, world_from_camera, params_);
+      const gp::SegmentationResult result = segmenter_->segment(*input, world_from_camera, params_);
       if (result.finite_points == 0) {
         ROS_WARN_THROTTLE(period,
                           "perception_node: depth image at %.3f has no valid pixel (all NaN / 0)",

@@ -104,15 +104,13 @@ __attribute__((always_inline)) inline void sampledMediansImpl(const float* padde
 
 // One clone per instruction set: AVX2 does a step in one instruction per comparator half.
 __attribute__((target_clones("avx2", "default"))) void sampledMedians3(const float* padded,
-                                                                       std::size_t stride,
-                                                                       int rows, int cols,
-                                                                       float* out) {
+                                                                       std::size_t stride, int rows,
+                                                                       int cols, float* out) {
   sampledMediansImpl<3>(padded, stride, rows, cols, out);
 }
 __attribute__((target_clones("avx2", "default"))) void sampledMedians5(const float* padded,
-                                                                       std::size_t stride,
-                                                                       int rows, int cols,
-                                                                       float* out) {
+                                                                       std::size_t stride, int rows,
+                                                                       int cols, float* out) {
   sampledMediansImpl<5>(padded, stride, rows, cols, out);
 }
 
@@ -211,8 +209,7 @@ void DepthFilter::medianStage(cv::Mat& filtered) {
       sigma = 1.4826 * static_cast<double>(*mid);
     }
   }
-  const bool apply_median =
-      always || (sigma == sigma && sigma >= params_.median_min_noise);
+  const bool apply_median = always || (sigma == sigma && sigma >= params_.median_min_noise);
   std::size_t lost = 0;
   if (apply_median) {
     zero_filled_.create(rows, cols, CV_32FC1);
@@ -262,8 +259,9 @@ double DepthFilter::noiseFromFullMedian(const cv::Mat& filtered) {
 
 /// The flying-pixel test of cutJumpEdges for a radius known at compile time (so that the window
 /// loops unroll and the row loops vectorise).
-// Four pixels at a time in GCC vector types (SSE2 width, the baseline): the compiler does not if-convert the scalar
-// compare-and-select loops (float compares may trap), a vector select it emits as is.
+// Four pixels at a time in GCC vector types (SSE2 width, the baseline): the compiler does not
+// if-convert the scalar compare-and-select loops (float compares may trap), a vector select it
+// emits as is.
 inline Floats4 load4(const float* p) {
   Floats4 x;
   std::memcpy(&x, p, sizeof x);

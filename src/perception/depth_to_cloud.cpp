@@ -134,8 +134,7 @@ std::size_t backProjectInBox(const cv::Mat& depth, const float* column_factor,
       valid4 -= d == d;  // true lanes are −1
       // Finite: p − p is 0 (NaN for NaN and ±inf).
       const Ints4 in = ((px - px) == zero) & ((py - py) == zero) & ((pz - pz) == zero) &
-                       (px >= lx) & (py >= ly) & (pz >= lz) & (px <= hx) & (py <= hy) &
-                       (pz <= hz);
+                       (px >= lx) & (py >= ly) & (pz >= lz) & (px <= hx) & (py <= hy) & (pz <= hz);
       if ((in[0] | in[1] | in[2] | in[3]) == 0) continue;
       std::memcpy(x, &px, sizeof x);
       std::memcpy(y, &py, sizeof y);
@@ -242,8 +241,8 @@ std::size_t DepthToCloud::convertInBox(const cv::Mat& depth,
     return backProjectInBox<float>(depth, cf, rf, target_from_camera, box_min, box_max, xyz1,
                                    inside);
   }
-  return backProjectInBox<std::uint16_t>(depth, cf, rf, target_from_camera, box_min, box_max,
-                                         xyz1, inside);
+  return backProjectInBox<std::uint16_t>(depth, cf, rf, target_from_camera, box_min, box_max, xyz1,
+                                         inside);
 }
 
 std::size_t DepthToCloud::convert(const cv::Mat& depth, Eigen::Matrix3Xf& points,

@@ -483,7 +483,8 @@ void voxelCentroids(const Cloud& in, float leaf, const Eigen::Vector4f& min_p,
       c = sum;
       sum += here;
     }
-    for (std::size_t i = 0; i < n; ++i) scratch[count[(keys[i] >> shift) & (kBuckets - 1)]++] = keys[i];
+    for (std::size_t i = 0; i < n; ++i)
+      scratch[count[(keys[i] >> shift) & (kBuckets - 1)]++] = keys[i];
     keys.swap(scratch);
   }
   out.clear();
@@ -640,7 +641,8 @@ std::string fitTablePlane(const Cloud::Ptr& scene, const SegmentationParams& par
     pcl::Indices all(scene->size());
     for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<pcl::index_t>(i);
     const auto model = std::make_shared<PlaneModel>(scene, all);
-    if (expected != Eigen::Vector3f::Zero() && model->getAxis() != expected) model->setAxis(expected);
+    if (expected != Eigen::Vector3f::Zero() && model->getAxis() != expected)
+      model->setAxis(expected);
     const double eps = params.table_angle_tolerance;
     if (eps != 0.0 && model->getEpsAngle() != eps) model->setEpsAngle(eps);
     pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, threshold);

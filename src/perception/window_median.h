@@ -18,8 +18,8 @@ namespace graspldm_ros::perception::detail {
 struct MedianNetwork {
   static constexpr int kMaxOps = 256;
   int count = 0;
-  int lo[kMaxOps] = {};  ///< receives min(lo, hi) ...
-  int hi[kMaxOps] = {};  ///< ... and max(lo, hi)
+  int lo[kMaxOps] = {};    ///< receives min(lo, hi) ...
+  int hi[kMaxOps] = {};    ///< ... and max(lo, hi)
   int kind[kMaxOps] = {};  ///< 0: both outputs needed, 1: only the min, 2: only the max
 };
 

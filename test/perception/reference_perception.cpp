@@ -34,7 +34,6 @@ namespace graspldm_ros::perception::reference {
 
 // ---- depth filter
 
-
 using ::graspldm_ros::perception::detail::kInf;
 using ::graspldm_ros::perception::detail::kNaN;
 using ::graspldm_ros::perception::detail::metres;
@@ -252,9 +251,7 @@ void DepthFilter::smooth(cv::Mat& filtered) {
   stats_.smooth_ms = filterMsSince(t);
 }
 
-
 // ---- segmentation
-
 
 namespace {
 
@@ -820,6 +817,5 @@ SegmentationResult segmentObjects(const Eigen::Matrix3Xf& points_in_world,
   }
   return result;
 }
-
 
 }  // namespace graspldm_ros::perception::reference

@@ -61,8 +61,7 @@ struct Frame {
 
 Frame render(const std::string& noise, unsigned seed) {
   Frame f;
-  const Eigen::Isometry3d camera_from_world =
-      gs::SphereViewpoint::gigaSideView().cameraFromWorld();
+  const Eigen::Isometry3d camera_from_world = gs::SphereViewpoint::gigaSideView().cameraFromWorld();
   f.world_from_camera = camera_from_world.inverse().cast<float>();
   gs::DepthRenderer renderer(f.intrinsics);
   renderer.render(scene(), camera_from_world, f.depth);
@@ -177,8 +176,8 @@ TEST(PerceptionReference, DepthFilterIsBitIdenticalOnOddSizesAndRandomDepth) {
   // steps everywhere: every border and tail path of the sampled median and the jump-edge test.
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> depth(0.3f, 0.9f), chance(0.0f, 1.0f);
-  for (const cv::Size size : {cv::Size(37, 23), cv::Size(640, 480), cv::Size(5, 9),
-                              cv::Size(1, 1), cv::Size(18, 2)}) {
+  for (const cv::Size size :
+       {cv::Size(37, 23), cv::Size(640, 480), cv::Size(5, 9), cv::Size(1, 1), cv::Size(18, 2)}) {
     cv::Mat image(size, CV_32FC1);
     for (int v = 0; v < size.height; ++v)
       for (int u = 0; u < size.width; ++u)
@@ -272,8 +271,7 @@ TEST(PerceptionReference, CurrentPipelineMatchesThePreviousOneOnEveryNoiseModel)
         EXPECT_GE(current.objects.size(), 4u) << what;
         // Without the voxel grid the scene is the cropped cloud itself: everything exact.
         expectSameSegmentation(current, gp::reference::segmentObjects(cloud, params),
-                               leaf > 0.0f ? 1e-6f : 0.0f,
-                               what + " leaf " + std::to_string(leaf));
+                               leaf > 0.0f ? 1e-6f : 0.0f, what + " leaf " + std::to_string(leaf));
       }
     }
   }
@@ -289,8 +287,8 @@ TEST(PerceptionReference, GridClusteringEqualsThePreviousGridClustering) {
     for (int clump = 0; clump < 12; ++clump) {
       const float cx = centre(rng), cy = centre(rng), cz = centre(rng), s = spread(rng);
       for (int i = 0; i < 150; ++i) {
-        cloud.push_back(pcl::PointXYZ(cx + s * offset(rng), cy + s * offset(rng),
-                                      cz + s * offset(rng)));
+        cloud.push_back(
+            pcl::PointXYZ(cx + s * offset(rng), cy + s * offset(rng), cz + s * offset(rng)));
       }
     }
     for (const float tolerance : {0.002f, 0.005f, 0.02f}) {

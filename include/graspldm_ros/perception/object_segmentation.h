@@ -202,8 +202,8 @@ struct SegmentationResult {
 /// neighbours with squared distance <= tolerance², computed in float the same way). Two such
 /// points lie in the same or in adjacent cells of a grid of side `tolerance`, so after sorting
 /// the points by cell each occupied cell is compared with itself and its 13 forward neighbours
-/// (one cursor per neighbouring row of cells walks the sorted cells), and joined pairs are merged in a
-/// union-find. Clusters with fewer than `min_size` or more than `max_size` points are dropped.
+/// (one cursor per neighbouring row of cells walks the sorted cells), and joined pairs are merged
+/// in a union-find. Clusters with fewer than `min_size` or more than `max_size` points are dropped.
 /// Each cluster lists point indices in increasing order; clusters are ordered by their first
 /// index. Returns false (and no clusters) if the cloud's extent exceeds 2^21 cells on an axis;
 /// non-finite points must not be passed.
