@@ -10,8 +10,11 @@
 // prints DepthToCloud's ratio to it, counts heap allocations per DepthToCloud::convert
 // (allocation_counter.h interposes malloc & co.: expected 0), and times the Euclidean
 // clustering of the same frame both ways (grid vs PCL octree), and the depth pre-filter
-// (perception/depth_filter.h): median 5 × 5, the flying-pixel test (r = 1, 2), median 5 + r = 1
-// as config/tools/declutter.yaml runs them, and the whole pipeline with that filter in front.
+// (perception/depth_filter.h): median 5 × 5, the flying-pixel test (r = 1, 2), median 5 (gated
+// at 2 mm) + r = 1 as config/tools/declutter.yaml runs them. Last, the whole frame with that
+// filter in front, DepthFilter + DepthSegmenter against the previous implementation
+// (test/perception/reference_perception.h) alternating frame by frame, with and without the
+// filter: median / min / p90 / p95, the ratio of the medians and the load average.
 //
 //   ./bench_perception [frames=200] [noise=none|dex|...]
 #include <algorithm>
