@@ -1,9 +1,11 @@
 #include "graspldm_ros/perception/object_segmentation.h"
+#include "graspldm_ros/perception/depth_segmenter.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <sstream>
@@ -20,10 +22,11 @@
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
+#include <pcl/sample_consensus/ransac.h>
+#include <pcl/sample_consensus/sac_model_perpendicular_plane.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/search/octree.h>
 #include <pcl/segmentation/extract_clusters.h>
-#include <pcl/segmentation/sac_segmentation.h>
 
 namespace graspldm_ros::perception {
 
@@ -196,15 +199,48 @@ bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float 
   const float inv = 1.0f / (tolerance * 1.0001f);
   if (((hi - lo) * inv >= static_cast<float>(kMask)).any()) return false;
 
-  // Points sorted by cell key (x in the low bits, z in the high bits).
-  std::vector<std::pair<std::uint64_t, int>> sorted(n);
+  // Cell coordinates packed with just the bits the extent needs (x lowest, z highest), so that
+  // key order is (z, y, x) order and a stable radix sort of the points by key takes two or three
+  // passes; ties keep the point order.
+  const Eigen::Array3f extent = (hi - lo) * inv;
+  auto bitsFor = [](float cells) {
+    int bits = 1;
+    while (bits < static_cast<int>(kBits) && static_cast<float>(std::uint64_t{1} << bits) <= cells)
+      ++bits;
+    return bits;
+  };
+  const int bx = bitsFor(extent.x()), by = bitsFor(extent.y()), bz = bitsFor(extent.z());
+  const std::uint64_t max_x = (std::uint64_t{1} << bx) - 1, max_y = (std::uint64_t{1} << by) - 1,
+                      max_z = (std::uint64_t{1} << bz) - 1;
+  auto keyOf = [&](std::uint64_t ix, std::uint64_t iy, std::uint64_t iz) {
+    return ix | (iy << bx) | (iz << (bx + by));
+  };
+  thread_local std::vector<std::pair<std::uint64_t, int>> sorted, scratch;
+  sorted.resize(n);
+  scratch.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Array3f c = (cloud[i].getArray3fMap() - lo) * inv;
-    const auto ix = static_cast<std::uint64_t>(c.x()), iy = static_cast<std::uint64_t>(c.y()),
-               iz = static_cast<std::uint64_t>(c.z());
-    sorted[i] = {ix | (iy << kBits) | (iz << (2 * kBits)), static_cast<int>(i)};
+    sorted[i] = {keyOf(static_cast<std::uint64_t>(c.x()), static_cast<std::uint64_t>(c.y()),
+                       static_cast<std::uint64_t>(c.z())),
+                 static_cast<int>(i)};
   }
-  std::sort(sorted.begin(), sorted.end());
+  {
+    constexpr int kDigit = 11;
+    constexpr std::size_t kBuckets = std::size_t{1} << kDigit;
+    std::vector<std::uint32_t> count(kBuckets);
+    for (int shift = 0; shift < bx + by + bz; shift += kDigit) {
+      std::fill(count.begin(), count.end(), 0u);
+      for (const auto& s : sorted) ++count[(s.first >> shift) & (kBuckets - 1)];
+      std::uint32_t sum = 0;
+      for (auto& c : count) {
+        const std::uint32_t here = c;
+        c = sum;
+        sum += here;
+      }
+      for (const auto& s : sorted) scratch[count[(s.first >> shift) & (kBuckets - 1)]++] = s;
+      sorted.swap(scratch);
+    }
+  }
   struct Cell {
     std::uint64_t key;
     int begin, end;  // range in `sorted`
@@ -244,31 +280,32 @@ bool euclideanClustersOnGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float 
       root = std::min(root, other);
     }
   };
-  // The 13 neighbours "after" a cell in key order; each unordered pair of cells is visited once.
-  static const int kForward[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0}, {-1, -1, 1},
-                                      {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1}, {1, 0, 1},
-                                      {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
-  const Cell* cells_begin = cells.data();
-  for (const Cell& cell : cells) {
+  // The 13 neighbours "after" a cell in key order, as five rows of cells (dy, dz) with
+  // dx = −1 .. 1 (only dx = 1 in the cell's own row); each unordered pair of cells is visited
+  // once. Over the cells in key order each row's first candidate key only grows, so one cursor
+  // per row walks the cell list once instead of a binary search per neighbour.
+  static const int kRows[5][2] = {{0, 0}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+  std::size_t cursor[5] = {0, 0, 0, 0, 0};
+  const std::size_t cell_count = cells.size();
+  for (std::size_t c = 0; c < cell_count; ++c) {
+    const Cell& cell = cells[c];
     for (int a = cell.begin; a < cell.end; ++a) join(a, a + 1, cell.end);
-    const auto ix = static_cast<std::int64_t>(cell.key & kMask),
-               iy = static_cast<std::int64_t>((cell.key >> kBits) & kMask),
-               iz = static_cast<std::int64_t>(cell.key >> (2 * kBits));
-    // Neighbours lie after this cell in key order: search only there.
-    const Cell* search_begin = &cell + 1;
-    for (const auto& o : kForward) {
-      const std::int64_t jx = ix + o[0], jy = iy + o[1], jz = iz + o[2];
-      if (jx < 0 || jy < 0 || jx > static_cast<std::int64_t>(kMask) ||
-          jy > static_cast<std::int64_t>(kMask))
-        continue;
-      const std::uint64_t key = static_cast<std::uint64_t>(jx) |
-                                (static_cast<std::uint64_t>(jy) << kBits) |
-                                (static_cast<std::uint64_t>(jz) << (2 * kBits));
-      const Cell* it = std::lower_bound(search_begin, cells_begin + cells.size(), key,
-                                        [](const Cell& c, std::uint64_t k) { return c.key < k; });
-      if (it == cells_begin + cells.size() || it->key != key) continue;
-      search_begin = it;  // the offsets are in increasing key order
-      for (int a = cell.begin; a < cell.end; ++a) join(a, it->begin, it->end);
+    const std::uint64_t ix = cell.key & max_x, iy = (cell.key >> bx) & max_y,
+                        iz = cell.key >> (bx + by);
+    for (int r = 0; r < 5; ++r) {
+      const std::int64_t jy = static_cast<std::int64_t>(iy) + kRows[r][0];
+      const std::uint64_t jz = iz + static_cast<std::uint64_t>(kRows[r][1]);
+      if (jy < 0 || static_cast<std::uint64_t>(jy) > max_y || jz > max_z) continue;
+      const std::uint64_t x_lo = r == 0 ? ix + 1 : (ix > 0 ? ix - 1 : 0);
+      const std::uint64_t x_hi = std::min(ix + 1, max_x);
+      if (x_lo > x_hi) continue;
+      const std::uint64_t key_lo = keyOf(x_lo, static_cast<std::uint64_t>(jy), jz);
+      const std::uint64_t key_hi = keyOf(x_hi, static_cast<std::uint64_t>(jy), jz);
+      std::size_t& q = cursor[r];
+      while (q < cell_count && cells[q].key < key_lo) ++q;
+      for (std::size_t o = q; o < cell_count && cells[o].key <= key_hi; ++o) {
+        for (int a = cell.begin; a < cell.end; ++a) join(a, cells[o].begin, cells[o].end);
+      }
     }
   }
 
@@ -351,6 +388,8 @@ namespace {
 
 // The stages of segmentOnce, in order; each records its points, timing and problems in `result`.
 
+bool cropProblems(const SegmentationParams& params, SegmentationResult& result);
+
 /// Crop: one pass, finite test + inclusive axis-aligned box test, the semantics of pcl::CropBox
 /// (no rotation / translation) on an organised or unorganised cloud. pcl::CropBox itself is not
 /// used because it allocates and fills three index arrays of the full input size per call
@@ -376,20 +415,97 @@ Cloud::Ptr cropToWorkspace(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_world,
   result.finite_points = finite_count;
   result.cropped_points = cropped->size();
   result.timings.crop_ms = msSince(t);
+  return cropProblems(params, result) ? nullptr : cropped;
+}
+
+/// Adds the message for a crop that left nothing; true if so.
+bool cropProblems(const SegmentationParams& params, SegmentationResult& result) {
+  const std::size_t finite_count = result.finite_points;
   if (finite_count == 0) {
     addMessage(result.message, "input cloud has no finite points (" +
                                    std::to_string(result.input_points) +
                                    " points, all NaN/inf: no valid depth?)");
-    return nullptr;
+    return true;
   }
-  if (cropped->empty()) {
+  if (result.cropped_points == 0) {
     addMessage(result.message,
                "no points inside the workspace crop box " + vec(params.cropMin()) + " .. " +
                    vec(params.cropMax()) + " (" + std::to_string(finite_count) +
                    " finite points outside it: wrong camera -> world transform or crop box?)");
-    return nullptr;
+    return true;
   }
-  return cropped;
+  return false;
+}
+
+/// pcl::VoxelGrid<PointXYZ>'s output without its sort: the same voxels (PCL's float index
+/// arithmetic), in the same order (by PCL's voxel index, i.e. by z, y, x cell), each the centroid
+/// of its points; the points of a voxel are summed in input order (a stable radix sort), where
+/// PCL sums them in the order its unstable sort leaves them, so a centroid of three or more
+/// points may differ from PCL's in the last bits (test_perception bounds it).
+void voxelCentroids(const Cloud& in, float leaf, const Eigen::Vector4f& min_p,
+                    const Eigen::Vector4f& max_p, Cloud& out) {
+  const float inv = 1.0f / leaf;
+  const int min_b0 = static_cast<int>(std::floor(min_p[0] * inv));
+  const int min_b1 = static_cast<int>(std::floor(min_p[1] * inv));
+  const int min_b2 = static_cast<int>(std::floor(min_p[2] * inv));
+  const int div0 = static_cast<int>(std::floor(max_p[0] * inv)) - min_b0 + 1;
+  const int div1 = static_cast<int>(std::floor(max_p[1] * inv)) - min_b1 + 1;
+  const std::size_t n = in.size();
+  // Keys: voxel index in the high 32 bits, point index in the low ones. The buffers stay with
+  // the thread between calls (a frame's worth; fresh ones cost more in page faults and zeroing
+  // than the sort itself).
+  thread_local std::vector<std::uint64_t> keys, scratch;
+  if (keys.size() < n) {
+    keys.resize(n);
+    scratch.resize(n);
+  }
+  std::uint32_t max_idx = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const pcl::PointXYZ& p = in[i];
+    const int i0 = static_cast<int>(std::floor(p.x * inv) - static_cast<float>(min_b0));
+    const int i1 = static_cast<int>(std::floor(p.y * inv) - static_cast<float>(min_b1));
+    const int i2 = static_cast<int>(std::floor(p.z * inv) - static_cast<float>(min_b2));
+    const auto idx = static_cast<std::uint32_t>(i0 + i1 * div0 + i2 * div0 * div1);
+    max_idx = std::max(max_idx, idx);
+    keys[i] = (static_cast<std::uint64_t>(idx) << 32) | static_cast<std::uint64_t>(i);
+  }
+  // LSD radix sort on the voxel index, 11 bits per pass, as many passes as its bits need.
+  constexpr int kDigit = 11;
+  constexpr std::size_t kBuckets = std::size_t{1} << kDigit;
+  thread_local std::vector<std::uint32_t> count(kBuckets);
+  for (int shift = 32; shift < 64 && (static_cast<std::uint64_t>(max_idx) << 32 >> shift) != 0;
+       shift += kDigit) {
+    std::fill(count.begin(), count.end(), 0u);
+    for (std::size_t i = 0; i < n; ++i) ++count[(keys[i] >> shift) & (kBuckets - 1)];
+    std::uint32_t sum = 0;
+    for (auto& c : count) {
+      const std::uint32_t here = c;
+      c = sum;
+      sum += here;
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      scratch[count[(keys[i] >> shift) & (kBuckets - 1)]++] = keys[i];
+    keys.swap(scratch);
+  }
+  out.clear();
+  out.reserve(n);
+  for (std::size_t i = 0; i < n;) {
+    const std::uint64_t voxel = keys[i] >> 32;
+    float x = 0.0f, y = 0.0f, z = 0.0f;
+    std::size_t j = i;
+    for (; j < n && (keys[j] >> 32) == voxel; ++j) {
+      const pcl::PointXYZ& p = in[static_cast<std::size_t>(keys[j] & 0xffffffffu)];
+      x += p.x;
+      y += p.y;
+      z += p.z;
+    }
+    const auto count_in_voxel = static_cast<float>(j - i);
+    out.push_back(pcl::PointXYZ(x / count_in_voxel, y / count_in_voxel, z / count_in_voxel));
+    i = j;
+  }
+  out.width = static_cast<std::uint32_t>(out.size());
+  out.height = 1;
+  out.is_dense = true;
 }
 
 /// Voxel grid of the cropped points (the cropped cloud itself when voxel_leaf is 0 or the grid
@@ -410,16 +526,104 @@ Cloud::Ptr voxelGrid(const Cloud::Ptr& cropped, const SegmentationParams& params
                  "voxel grid skipped: leaf " + std::to_string(params.voxel_leaf) +
                      " m is too small for the cropped extent (PCL's voxel index would overflow)");
     } else {
-      scene = std::make_shared<Cloud>();
-      pcl::VoxelGrid<pcl::PointXYZ> grid;
-      grid.setInputCloud(cropped);
-      grid.setLeafSize(params.voxel_leaf, params.voxel_leaf, params.voxel_leaf);
-      grid.filter(*scene);
+      // Reused per thread: only this call holds it (RANSAC's reference ends with the call).
+      thread_local Cloud::Ptr voxels = std::make_shared<Cloud>();
+      if (voxels.use_count() > 1) voxels = std::make_shared<Cloud>();
+      scene = voxels;
+      voxelCentroids(*cropped, params.voxel_leaf, lo, hi, *scene);
     }
   }
   result.timings.voxel_ms = msSince(t);
   return scene;
 }
+
+/// PCL's perpendicular-plane model with its two per-iteration loops (count and select the
+/// points within the threshold) over a structure-of-arrays copy of the cloud, four points per
+/// step, instead of one Eigen::Vector4f per point through the index list. The distance is the
+/// same float arithmetic as Eigen's VectorXf · Vector4f in SampleConsensusModelPlane (products,
+/// then (p0 + p2) + (p1 + p3)) and the same comparison with the double threshold, so counts,
+/// inliers and everything RANSAC derives from them are PCL's (test_perception_reference checks
+/// points placed on the threshold, and whole frames against SACSegmentation).
+class PlaneModel : public pcl::SampleConsensusModelPerpendicularPlane<pcl::PointXYZ> {
+ public:
+  using Base = pcl::SampleConsensusModelPerpendicularPlane<pcl::PointXYZ>;
+
+  PlaneModel(const Cloud::ConstPtr& cloud, const pcl::Indices& indices)
+      : Base(cloud, indices, /*random=*/false) {
+    const std::size_t n = indices.size();
+    const std::size_t padded = (n + 3) / 4 * 4;
+    xs_.assign(padded, 0.0f);
+    ys_.assign(padded, 0.0f);
+    zs_.assign(padded, 0.0f);
+    for (std::size_t i = 0; i < n; ++i) {
+      const pcl::PointXYZ& p = (*cloud)[static_cast<std::size_t>(indices[i])];
+      xs_[i] = p.x;
+      ys_[i] = p.y;
+      zs_[i] = p.z;
+    }
+  }
+
+  std::size_t countWithinDistance(const Eigen::VectorXf& model_coefficients,
+                                  const double threshold) const override {
+    if (!isModelValid(model_coefficients)) return 0;
+    std::size_t count = 0;
+    scan(model_coefficients, threshold, [&](std::size_t, float) { ++count; });
+    return count;
+  }
+
+  void selectWithinDistance(const Eigen::VectorXf& model_coefficients, const double threshold,
+                            pcl::Indices& inliers) override {
+    inliers.clear();
+    error_sqr_dists_.clear();
+    if (!isModelValid(model_coefficients)) return;
+    inliers.reserve(indices_->size());
+    error_sqr_dists_.reserve(indices_->size());
+    scan(model_coefficients, threshold, [&](std::size_t i, float distance) {
+      inliers.push_back((*indices_)[i]);
+      error_sqr_dists_.push_back(static_cast<double>(distance));
+    });
+  }
+
+ private:
+  using Floats4 = float __attribute__((vector_size(16)));
+  using Ints4 = int __attribute__((vector_size(16)));
+
+  /// Calls hit(i, distance) for every point i (in index order) with distance < threshold.
+  template <typename Hit>
+  void scan(const Eigen::VectorXf& c, double threshold, Hit&& hit) const {
+    // float d < double t  <=>  d < t_f when t_f = t exactly, else d <= t_f (t_f: the largest
+    // float not above t).
+    float bound = static_cast<float>(threshold);
+    if (static_cast<double>(bound) > threshold) bound = std::nextafter(bound, 0.0f);
+    const bool strict = static_cast<double>(bound) == threshold;
+    const float c0 = c[0], c1 = c[1], c2 = c[2], c3 = c[3];
+    const Floats4 a = {c0, c0, c0, c0}, b = {c1, c1, c1, c1}, g = {c2, c2, c2, c2},
+                  h = {c3, c3, c3, c3}, t = {bound, bound, bound, bound};
+    const Floats4 sign = {-0.0f, -0.0f, -0.0f, -0.0f};
+    const std::size_t n = indices_->size();
+    for (std::size_t i = 0; i < n; i += 4) {
+      Floats4 x, y, z;
+      std::memcpy(&x, &xs_[i], sizeof x);
+      std::memcpy(&y, &ys_[i], sizeof y);
+      std::memcpy(&z, &zs_[i], sizeof z);
+      const Floats4 d = (a * x + g * z) + (b * y + h);
+      Ints4 bits;
+      std::memcpy(&bits, &d, sizeof bits);
+      Ints4 sign_bits;
+      std::memcpy(&sign_bits, &sign, sizeof sign_bits);
+      bits &= ~sign_bits;
+      Floats4 distance;
+      std::memcpy(&distance, &bits, sizeof distance);
+      const Ints4 in = strict ? (distance < t) : (distance <= t);
+      if ((in[0] | in[1] | in[2] | in[3]) == 0) continue;
+      for (std::size_t k = 0; k < 4 && i + k < n; ++k) {
+        if (in[k]) hit(i + k, distance[k]);
+      }
+    }
+  }
+
+  std::vector<float> xs_, ys_, zs_;
+};
 
 /// RANSAC plane with a normal near the expected one, checked against the inlier count and the
 /// expected height. Returns "" when the table is found, else why not.
@@ -427,19 +631,35 @@ std::string fitTablePlane(const Cloud::Ptr& scene, const SegmentationParams& par
                           SegmentationResult& result) {
   const Eigen::Vector3f expected = params.tableNormal().normalized();
   if (scene->size() < 3) return "only " + std::to_string(scene->size()) + " points to fit";
-  pcl::SACSegmentation<pcl::PointXYZ> sac(/*random=*/false);  // fixed seed 12345, see header
-  sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
-  sac.setMethodType(pcl::SAC_RANSAC);
-  sac.setAxis(expected);
-  sac.setEpsAngle(params.table_angle_tolerance);
-  sac.setDistanceThreshold(params.table_distance_threshold);
-  sac.setMaxIterations(params.table_max_iterations);
-  sac.setOptimizeCoefficients(true);
-  sac.setNumberOfThreads(-1);  // sequential: the parallel loop's result depends on scheduling
-  sac.setInputCloud(scene);
+  // pcl::SACSegmentation::segment's steps for SACMODEL_PERPENDICULAR_PLANE + SAC_RANSAC with
+  // optimised coefficients, on PlaneModel: the model seeded with the fixed 12345 (random =
+  // false, see header), RANSAC sequential (the parallel loop's result depends on scheduling).
   pcl::PointIndices inliers;
   pcl::ModelCoefficients coefficients;
-  sac.segment(inliers, coefficients);
+  {
+    const double threshold = params.table_distance_threshold;
+    pcl::Indices all(scene->size());
+    for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<pcl::index_t>(i);
+    const auto model = std::make_shared<PlaneModel>(scene, all);
+    if (expected != Eigen::Vector3f::Zero() && model->getAxis() != expected)
+      model->setAxis(expected);
+    const double eps = params.table_angle_tolerance;
+    if (eps != 0.0 && model->getEpsAngle() != eps) model->setEpsAngle(eps);
+    pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, threshold);
+    if (ransac.getProbability() != 0.99) ransac.setProbability(0.99);
+    if (ransac.getMaxIterations() != params.table_max_iterations)
+      ransac.setMaxIterations(params.table_max_iterations);
+    if (ransac.getNumberOfThreads() != -1) ransac.setNumberOfThreads(-1);
+    if (ransac.computeModel(0)) {
+      ransac.getInliers(inliers.indices);
+      Eigen::VectorXf coeff(model->getModelSize());
+      ransac.getModelCoefficients(coeff);
+      Eigen::VectorXf refined(model->getModelSize());
+      model->optimizeModelCoefficients(inliers.indices, coeff, refined);
+      coefficients.values.assign(refined.data(), refined.data() + refined.size());
+      model->selectWithinDistance(refined, threshold, inliers.indices);
+    }
+  }
   if (coefficients.values.size() != 4 || inliers.indices.empty()) {
     return "RANSAC found no plane with a normal within " +
            std::to_string(params.table_angle_tolerance * 57.29578f) + " deg of " + vec(expected);
@@ -586,6 +806,9 @@ void describeObjects(const std::vector<std::vector<int>>& clusters, const Cloud&
   result.timings.objects_ms = msSince(t);
 }
 
+void segmentCropped(const Cloud::Ptr& cropped, const SegmentationParams& params,
+                    SegmentationResult& result);
+
 SegmentationResult segmentOnce(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_world,
                                const SegmentationParams& params) {
   const auto start = Clock::now();
@@ -600,10 +823,16 @@ SegmentationResult segmentOnce(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_wo
     return finish();
   }
 
-  const char* stage = "crop";
+  const Cloud::Ptr cropped = cropToWorkspace(cloud_in_world, params, result);
+  if (cropped) segmentCropped(cropped, params, result);
+  return finish();
+}
+
+/// The stages after the crop.
+void segmentCropped(const Cloud::Ptr& cropped, const SegmentationParams& params,
+                    SegmentationResult& result) {
+  const char* stage = "voxel grid";
   try {
-    const Cloud::Ptr cropped = cropToWorkspace(cloud_in_world, params, result);
-    if (!cropped) return finish();
     stage = "voxel grid";
     const Cloud::Ptr scene = voxelGrid(cropped, params, result);
     stage = "table plane fit";
@@ -619,7 +848,6 @@ SegmentationResult segmentOnce(const pcl::PointCloud<pcl::PointXYZ>& cloud_in_wo
     result.objects.clear();
     addMessage(result.message, std::string("PCL failed in the ") + stage + " stage: " + e.what());
   }
-  return finish();
 }
 }  // namespace
 
@@ -643,6 +871,49 @@ SegmentationResult segmentObjects(const Eigen::Matrix3Xf& points_in_world,
     result.message = "input cloud has no finite points (" + std::to_string(points_in_world.cols()) +
                      " points, all NaN/inf: no valid depth?)";
   }
+  return result;
+}
+
+struct DepthSegmenter::Buffers {
+  Cloud organised;  ///< only for correct_depth_scale
+  Cloud::Ptr cropped = std::make_shared<Cloud>();
+};
+
+DepthSegmenter::DepthSegmenter(const CameraIntrinsics& intrinsics)
+    : converter_(intrinsics), buffers_(std::make_unique<Buffers>()) {}
+
+DepthSegmenter::~DepthSegmenter() = default;
+
+SegmentationResult DepthSegmenter::segment(const cv::Mat& depth,
+                                           const Eigen::Isometry3f& world_from_camera,
+                                           const SegmentationParams& params) {
+  params.validate();
+  if (params.correct_depth_scale) {
+    converter_.convert(depth, buffers_->organised, &world_from_camera);
+    return segmentObjects(buffers_->organised, params);
+  }
+  const auto start = Clock::now();
+  const std::size_t pixels = static_cast<std::size_t>(converter_.intrinsics().width) *
+                             static_cast<std::size_t>(converter_.intrinsics().height);
+  if (inside_.size() != 4 * pixels) inside_.resize(4 * pixels);
+  std::size_t inside = 0;
+  SegmentationResult result;
+  result.input_points = pixels;
+  result.finite_points = converter_.convertInBox(depth, world_from_camera, params.cropMin(),
+                                                 params.cropMax(), inside_.data(), inside);
+  // Kept between frames (its size changes little from frame to frame); a new one if a caller
+  // still holds the last frame's.
+  if (buffers_->cropped.use_count() > 1) buffers_->cropped = std::make_shared<Cloud>();
+  const Cloud::Ptr& cropped = buffers_->cropped;
+  cropped->resize(inside);
+  static_assert(sizeof(pcl::PointXYZ) == 4 * sizeof(float), "PointXYZ is x, y, z, padding");
+  std::copy(inside_.begin(), inside_.begin() + static_cast<std::ptrdiff_t>(4 * inside),
+            reinterpret_cast<float*>(cropped->points.data()));
+  cropped->is_dense = true;
+  result.cropped_points = inside;
+  result.timings.crop_ms = msSince(start);
+  if (!cropProblems(params, result)) segmentCropped(cropped, params, result);
+  result.timings.total_ms = msSince(start);
   return result;
 }
 
