@@ -10,6 +10,7 @@ target_link_libraries(graspldm_sim_camera ${OpenCV_LIBRARIES})
 # its shapes with it too) and the grasp trial.
 add_library(graspldm_sim_physics
   src/sim/collision_shapes.cpp
+  src/sim/shape_cache.cpp
   src/sim/gripper_bodies.cpp
   src/sim/grasp_trial.cpp)
 target_link_libraries(graspldm_sim_physics graspldm_core graspldm_collision ${BULLET_HACD_LIBRARY}
@@ -47,6 +48,9 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_sim_physics graspldm_sim_world graspldm_sim_physics graspldm_data
     GTest::gtest_main)
   target_compile_definitions(test_sim_physics PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+
+  catkin_add_gtest(test_shape_cache test/sim/test_shape_cache.cpp)
+  target_link_libraries(test_shape_cache graspldm_sim_physics GTest::gtest_main)
 
   catkin_add_gtest(test_mesh_import test/sim/test_resting_poses.cpp test/sim/test_mesh_import.cpp)
   target_link_libraries(test_mesh_import graspldm_sim_world GTest::gtest_main)

@@ -77,7 +77,7 @@ shapes:
   hacd_add_faces_points: true
   hacd_add_extra_dist_points: true
   max_hull_vertices: 64         # 32: 0.8775 instead of 0.9055 on the Mug (thin walls thin out)
-  cache_dir: ""                 # "" = in memory only; evaluate_acronym --cache-dir sets one
+  cache_dir: auto               # decompositions on disk: auto = the shared cache (~/.cache/graspldm_ros/shapes, $GRASPLDM_CACHE_DIR/shapes); none = in memory only; or a folder
 
 gripper:
   # Finger force per finger. The URDF says 100 N (current franka_description; 20 N in older

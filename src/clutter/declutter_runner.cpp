@@ -12,7 +12,6 @@
 #include <stdexcept>
 
 #include "graspldm_ros/clutter/declutter_results.h"
-#include "graspldm_ros/core/user_cache.h"
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/quality/gripper_collision.h"
 #include "graspldm_ros/sim/depth_noise.h"
@@ -258,8 +257,8 @@ DeclutterRunner::DeclutterRunner(DeclutterConfig config, GraspSource& source,
       source_(source),
       gripper_(core::GripperModel::load(config_.gripper, config_.urdf_dir)) {
   config_.validate();
-  if (world.collision.cache_dir.empty())
-    world.collision.cache_dir = core::resolveCacheDir(config_.shape_cache_dir, "shapes");
+  // The config's choice unless the caller's world options name another cache.
+  if (world.collision.cache_dir == "auto") world.collision.cache_dir = config_.shape_cache_dir;
   if (world.object_set.empty() && !config_.object_set.empty())
     world.object_set = sim::loadObjectSetFile(config_.object_set, config_.object_root);
   world_ = std::make_unique<sim::SimWorld>(std::move(world));

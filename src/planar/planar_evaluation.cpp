@@ -348,10 +348,10 @@ PlanarEvaluationSummary evaluatePlanar(const PlanarPredictor& predictor,
     gripper = core::GripperModel::load(reader.manifest().gripper, config.urdf_dir);
     std::tie(protocol, trial_options) = datasetTrialSetup(reader, config.package_dir);
     if (config.trial) trial_options = *config.trial;
-    // The dataset's collision-shape cache (the same meshes) when it has one.
+    // The dataset's own copy of the decompositions its labels were made with, when it has one.
     const fs::path cache = fs::path(reader.root()) / "cache" / "shapes";
-    if (protocol.shapes.cache_dir.empty() && fs::is_directory(cache))
-      protocol.shapes.cache_dir = cache.string();
+    if (protocol.shapes.dataset_cache_dir.empty() && fs::is_directory(cache))
+      protocol.shapes.dataset_cache_dir = cache.string();
   }
   if (!config.out_dir.empty()) fs::create_directories(fs::path(config.out_dir) / "predictions");
 

@@ -3,15 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <map>
+#include <future>
 #include <mutex>
 #include <sstream>
-#include <system_error>
 
 #include "graspldm_ros/core/hashing.h"
+#include "graspldm_ros/sim/shape_cache.h"
 
 #include <Eigen/Eigenvalues>
 
@@ -35,8 +33,8 @@
 namespace graspldm_ros::sim {
 namespace {
 
-constexpr char kCacheMagic[8] = {'G', 'L', 'D', 'M', 'H', 'U', 'L', 'L'};
-constexpr std::uint32_t kCacheVersion = 1;
+// Part of every key: version 2 is the shared cache's entry format (sim/shape_cache.h).
+constexpr std::uint32_t kCacheVersion = 2;
 /// HACD normalises the mesh so that its bounding-box diagonal is 2 * scale factor; the
 /// concavity threshold is in those units.
 constexpr double kHacdScale = 1000.0;
@@ -164,69 +162,9 @@ std::vector<Eigen::Matrix3Xd> hacdDecomposition(const core::Mesh& mesh,
   return hulls;
 }
 
-// ---- hashing and the disk cache ---------------------------------------------------------------
+// ---- hashing and the in-memory cache (the disk cache: shape_cache.cpp) ------------------------
 
 using Fnv1a = core::Fnv1a64;
-
-bool readCache(const std::string& path, Eigen::Index mesh_vertices,
-               std::vector<Eigen::Matrix3Xd>& hulls) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  char magic[8];
-  std::uint32_t version = 0;
-  std::uint64_t nverts = 0, nhulls = 0;
-  in.read(magic, 8);
-  in.read(reinterpret_cast<char*>(&version), sizeof version);
-  in.read(reinterpret_cast<char*>(&nverts), sizeof nverts);
-  in.read(reinterpret_cast<char*>(&nhulls), sizeof nhulls);
-  if (!in || std::memcmp(magic, kCacheMagic, 8) != 0 || version != kCacheVersion ||
-      nverts != static_cast<std::uint64_t>(mesh_vertices) || nhulls == 0 || nhulls > 100000) {
-    return false;
-  }
-  std::vector<Eigen::Matrix3Xd> out;
-  for (std::uint64_t k = 0; k < nhulls; ++k) {
-    std::uint64_t n = 0;
-    in.read(reinterpret_cast<char*>(&n), sizeof n);
-    if (!in || n < 4 || n > 1000000) return false;
-    Eigen::Matrix3Xd hull(3, static_cast<Eigen::Index>(n));
-    in.read(reinterpret_cast<char*>(hull.data()),
-            static_cast<std::streamsize>(3 * n * sizeof(double)));
-    if (!in || !hull.allFinite()) return false;
-    out.push_back(std::move(hull));
-  }
-  hulls = std::move(out);
-  return true;
-}
-
-void writeCache(const std::string& path, Eigen::Index mesh_vertices,
-                const std::vector<Eigen::Matrix3Xd>& hulls) {
-  std::error_code ec;
-  std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return;  // a cache that cannot be written is not an error
-    const std::uint64_t nverts = static_cast<std::uint64_t>(mesh_vertices);
-    const std::uint64_t nhulls = hulls.size();
-    out.write(kCacheMagic, 8);
-    out.write(reinterpret_cast<const char*>(&kCacheVersion), sizeof kCacheVersion);
-    out.write(reinterpret_cast<const char*>(&nverts), sizeof nverts);
-    out.write(reinterpret_cast<const char*>(&nhulls), sizeof nhulls);
-    for (const auto& hull : hulls) {
-      const std::uint64_t n = static_cast<std::uint64_t>(hull.cols());
-      out.write(reinterpret_cast<const char*>(&n), sizeof n);
-      out.write(reinterpret_cast<const char*>(hull.data()),
-                static_cast<std::streamsize>(3 * n * sizeof(double)));
-    }
-    if (!out) {
-      out.close();
-      std::filesystem::remove(tmp, ec);
-      return;
-    }
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) std::filesystem::remove(tmp, ec);
-}
 
 const char* methodName(CollisionShapeOptions::Method m) {
   switch (m) {
@@ -294,9 +232,10 @@ void finishPieces(ObjectGeometry& g) {
   for (const auto& h : g.hulls) g.pieces_volume += convexHullVolume(h);
 }
 
+using GeometryFuture = std::shared_future<std::shared_ptr<const ObjectGeometry>>;
 std::mutex g_cache_mutex;
-std::map<std::string, std::shared_ptr<const ObjectGeometry>>& memoryCache() {
-  static std::map<std::string, std::shared_ptr<const ObjectGeometry>> cache;
+std::map<std::string, GeometryFuture>& memoryCache() {
+  static std::map<std::string, GeometryFuture> cache;
   return cache;
 }
 
@@ -647,36 +586,95 @@ std::string geometryCacheKey(const core::Mesh& mesh, const CollisionShapeOptions
   return buf;
 }
 
-std::shared_ptr<const ObjectGeometry> objectGeometry(const core::Mesh& mesh,
-                                                     const CollisionShapeOptions& options) {
-  const std::string key = geometryCacheKey(mesh, options);
-  // One lock over lookup and computation: HACD runs once per key even when several threads ask
-  // at the same time (they would otherwise all compute it).
-  std::lock_guard<std::mutex> lock(g_cache_mutex);
-  auto& cache = memoryCache();
-  auto it = cache.find(key);
-  if (it != cache.end()) return it->second;
+namespace {
 
+/// The HACD pieces from the dataset's copy, the shared cache or HACD, in that order; what was
+/// not in the dataset's copy is written there, what HACD made goes to both.
+std::vector<Eigen::Matrix3Xd> cachedPieces(const core::Mesh& mesh,
+                                           const CollisionShapeOptions& options,
+                                           const std::string& key, bool* from_disk) {
+  const std::string shared = resolveShapeCacheDir(options.cache_dir);
+  const std::string& local = options.dataset_cache_dir;
+  std::vector<Eigen::Matrix3Xd> hulls;
+  *from_disk = true;
+  if (!local.empty() && readShapeCacheEntry(shapeCacheFile(local, key), key, hulls)) return hulls;
+  const auto keep = [&](bool in_shared) {
+    if (!local.empty()) writeShapeCacheEntry(shapeCacheFile(local, key), key, hulls);
+    if (!in_shared && !shared.empty())
+      writeShapeCacheEntry(shapeCacheFile(shared, key), key, hulls);
+    return hulls;
+  };
+  const std::string lock_dir = shared.empty() ? local : shared;
+  if (lock_dir.empty()) {
+    *from_disk = false;
+    return hacdDecomposition(mesh, options);
+  }
+  if (!shared.empty() && readShapeCacheEntry(shapeCacheFile(shared, key), key, hulls))
+    return keep(true);
+  // Another process may be decomposing this mesh right now: wait for its entry.
+  const ShapeCacheLock lock(lock_dir, key);
+  if (lock.held() && !shared.empty() &&
+      readShapeCacheEntry(shapeCacheFile(shared, key), key, hulls)) {
+    return keep(true);
+  }
+  if (lock.held() && shared.empty() &&
+      readShapeCacheEntry(shapeCacheFile(local, key), key, hulls)) {
+    return hulls;
+  }
+  *from_disk = false;
+  hulls = hacdDecomposition(mesh, options);
+  return keep(false);
+}
+
+std::shared_ptr<const ObjectGeometry> loadOrCompute(const core::Mesh& mesh,
+                                                    const CollisionShapeOptions& options,
+                                                    const std::string& key) {
   Hull whole;
   auto g = std::make_shared<ObjectGeometry>(geometryWithoutPieces(mesh, options, &whole));
   if (g->method == "convex_hull") {
     g->hulls.push_back(simplifyHull(whole.vertices, options.max_hull_vertices));
   } else if (g->method == "hacd") {
-    const std::string path =
-        options.cache_dir.empty() ? "" : options.cache_dir + "/" + key + ".hulls";
-    if (!path.empty() && readCache(path, mesh.vertices().cols(), g->hulls)) {
-      g->from_disk_cache = true;
-    } else {
-      g->hulls = hacdDecomposition(mesh, options);
-      if (!path.empty()) writeCache(path, mesh.vertices().cols(), g->hulls);
-    }
+    g->hulls = cachedPieces(mesh, options, key, &g->from_disk_cache);
   } else {
     g->mesh_vertices = mesh.vertices();
     g->mesh_triangles = mesh.triangles();
   }
   finishPieces(*g);
-  cache.emplace(key, g);
   return g;
+}
+
+}  // namespace
+
+std::shared_ptr<const ObjectGeometry> objectGeometry(const core::Mesh& mesh,
+                                                     const CollisionShapeOptions& options) {
+  const std::string key = geometryCacheKey(mesh, options);
+  // Each key is computed once: the first thread to ask computes it outside the lock, the
+  // others wait for its result (HACD takes seconds to minutes; other keys go on meanwhile).
+  std::promise<std::shared_ptr<const ObjectGeometry>> promise;
+  GeometryFuture pending;
+  {
+    std::lock_guard<std::mutex> lock(g_cache_mutex);
+    auto& cache = memoryCache();
+    auto it = cache.find(key);
+    if (it != cache.end()) {
+      pending = it->second;
+    } else {
+      cache.emplace(key, promise.get_future().share());
+    }
+  }
+  if (pending.valid()) return pending.get();  // rethrows the computing thread's error
+  try {
+    auto g = loadOrCompute(mesh, options, key);
+    promise.set_value(g);
+    return g;
+  } catch (...) {
+    {
+      std::lock_guard<std::mutex> lock(g_cache_mutex);
+      memoryCache().erase(key);  // the next call tries again
+    }
+    promise.set_exception(std::current_exception());
+    throw;
+  }
 }
 
 void clearGeometryCache() {

@@ -6,10 +6,10 @@
 //     that stand in for the mesh, plus its mass properties per unit density. A (nearly) convex
 //     mesh — mesh volume / convex-hull volume ≥ convex_volume_ratio — is one convex hull; any
 //     other mesh is split by HACD (libbullet-extras-dev) into convex hulls. Computing this is
-//     what costs (HACD takes ~0.1–1 s for a few thousand triangles), so objectGeometry() caches
-//     it in memory, keyed by a hash of the mesh's contents and the options, and optionally on
-//     disk (one small binary file of hull vertices per key in Options::cache_dir), so repeated
-//     runs over the same dataset do not redo HACD.
+//     what costs (HACD takes ~0.1–1 s for a few thousand triangles, minutes for a scanned
+//     mesh), so objectGeometry() caches it in memory, keyed by a hash of the mesh's contents and
+//     the options, and on disk in the one cache every tool and node shares (sim/shape_cache.h;
+//     Options::cache_dir), so no run redoes a decomposition another one already made.
 //  2. BulletObjectShape: a btCompoundShape of btConvexHullShape children (or a btGImpactMeshShape
 //     when asked for), expressed in the body's principal frame (origin at the mesh's centre of
 //     mass, axes along the principal axes of inertia), with the mass and principal moments for a
@@ -74,9 +74,14 @@ struct CollisionShapeOptions {
   /// Piece hulls with more vertices are reduced to this many (a subset of their vertices
   /// chosen by support directions); 0 keeps every hull vertex.
   std::size_t max_hull_vertices = 64;
-  /// Directory for the on-disk cache of decompositions ("" = in memory only). Created when
-  /// missing. Files are "<key>.hulls", a small binary format (see collision_shapes.cpp).
-  std::string cache_dir;
+  /// The on-disk cache of decompositions (sim/shape_cache.h): "auto" = the shared one,
+  /// sim::defaultShapeCacheDir(); "" or "none" = in memory only; or a folder (created when
+  /// missing). Not part of the key.
+  std::string cache_dir = "auto";
+  /// A dataset's own copy ("" = none): read before cache_dir, and every entry this process
+  /// decomposes or reads is written there too, so the dataset keeps the exact pieces its labels
+  /// were made with whatever happens to the shared cache. Not part of the key.
+  std::string dataset_cache_dir;
 };
 
 /// What the simulator needs to know about an object's geometry, in the mesh frame.
@@ -110,8 +115,10 @@ struct ObjectGeometry {
 ObjectGeometry computeObjectGeometry(const core::Mesh& mesh,
                                      const CollisionShapeOptions& options = {});
 
-/// Same, cached: in memory (process-wide, thread-safe) by geometryCacheKey(), and on disk when
-/// options.cache_dir is set. A corrupt or unreadable disk entry is recomputed and rewritten.
+/// Same, cached: in memory (process-wide, thread-safe; each key is computed once, other threads
+/// asking for it wait, different keys run in parallel) by geometryCacheKey(), and on disk in
+/// options.dataset_cache_dir, then options.cache_dir (sim/shape_cache.h). A corrupt or
+/// unreadable disk entry is recomputed and rewritten.
 std::shared_ptr<const ObjectGeometry> objectGeometry(const core::Mesh& mesh,
                                                      const CollisionShapeOptions& options = {});
 
