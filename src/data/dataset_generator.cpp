@@ -306,10 +306,11 @@ DatasetGenerator::DatasetGenerator(DatasetConfig config, std::string out_dir,
       }()),
       sampler_(gripper_, config_.sampling) {
   config_.views.validate();
-  // Decompositions (HACD takes seconds for a mug or a bottle) survive a kill: a resumed run
-  // picks them up for the object it was labelling.
-  if (protocol_.shapes.cache_dir.empty()) {
-    protocol_.shapes.cache_dir = (fs::path(out_dir_) / "cache" / "shapes").string();
+  // The dataset keeps its own copy of the decompositions its labels were made with (beside the
+  // shared cache, which saves the work): a resumed run and later re-labelling find the very same
+  // pieces even after the shared cache is cleared or filled by another HACD build.
+  if (protocol_.shapes.dataset_cache_dir.empty()) {
+    protocol_.shapes.dataset_cache_dir = (fs::path(out_dir_) / "cache" / "shapes").string();
   }
   std::error_code ec;
   fs::create_directories(fs::path(out_dir_) / "meshes", ec);

@@ -265,8 +265,10 @@ PlanarDatasetGenerator::PlanarDatasetGenerator(PlanarDatasetConfig config, std::
           throw PlanarGenerationError(std::string("labels.protocol: ") + e.what());
         }
       }()) {
-  if (protocol_.shapes.cache_dir.empty()) {
-    protocol_.shapes.cache_dir = (fs::path(out_dir_) / "cache" / "shapes").string();
+  // The dataset's own copy of its decompositions, as generate_dataset's (docs/simulation.md):
+  // evaluate_planar's trials use the very pieces the labels were made with.
+  if (protocol_.shapes.dataset_cache_dir.empty()) {
+    protocol_.shapes.dataset_cache_dir = (fs::path(out_dir_) / "cache" / "shapes").string();
   }
   std::error_code ec;
   fs::create_directories(fs::path(out_dir_) / "meshes", ec);
