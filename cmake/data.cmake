@@ -3,7 +3,8 @@ add_library(graspldm_data src/data/acronym_file.cpp src/data/hdf5_util.cpp)
 target_link_libraries(graspldm_data graspldm_core ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
 
 add_executable(inspect_assets src/tools/inspect_assets.cpp)
-target_link_libraries(inspect_assets graspldm_core graspldm_data graspldm_sim_resting)
+target_link_libraries(inspect_assets graspldm_core graspldm_data graspldm_sim_resting
+  graspldm_sim_physics)
 
 graspldm_install(graspldm_data inspect_assets)
 

@@ -1,11 +1,14 @@
 // inspect_assets: loads the gripper models and an ACRONYM grasp file through the core libraries
 // and prints what they contain, checking the file's object properties against its mesh; or
 // diagnoses one mesh file (core::diagnose: holes, pieces, flipped faces, units), says what the
-// repair on load (core::repairMesh, as object sets load meshes) does to it, and lists the
-// repaired mesh's resting poses on a table (sim::restingPoses).
+// repair on load (core::repairMesh, as object sets load meshes) does to it, lists the
+// repaired mesh's resting poses on a table (sim::restingPoses) and its collision geometry (from
+// the shared shape cache, sim/shape_cache.h, or computed into it); or reports on / clears that
+// cache.
 //
 //   inspect_assets --urdf-dir DIR --acronym FILE.h5 [--mesh-root DIR] [--grippers panda,widowx]
-//   inspect_assets --mesh FILE [--scale S]
+//   inspect_assets --mesh FILE [--scale S] [--shape-cache-dir DIR]
+//   inspect_assets --shape-cache [--clear] [--shape-cache-dir DIR]
 //   (`inspect_assets --help` describes the options)
 #include <cmath>
 #include <cstdio>
@@ -22,7 +25,10 @@
 #include "graspldm_ros/core/mesh_diagnosis.h"
 #include "graspldm_ros/core/mesh_repair.h"
 #include "graspldm_ros/data/acronym_file.h"
+#include "graspldm_ros/sim/collision_shapes.h"
+#include "graspldm_ros/sim/grasp_trial.h"
 #include "graspldm_ros/sim/resting_poses.h"
+#include "graspldm_ros/sim/shape_cache.h"
 
 namespace cli = graspldm_ros::core::cli;
 
@@ -39,6 +45,8 @@ struct Options {
   std::vector<std::string> grippers{"panda", "widowx"};
   std::string mesh;
   double scale = 1.0;
+  bool shape_cache = false, clear = false;
+  std::string shape_cache_dir = "auto";
 };
 
 std::vector<std::string> splitComma(const std::string& text) {
@@ -79,7 +87,7 @@ void printGripper(const gc::GripperModel& g) {
 /// Resting poses printed, the likeliest first; the rest summed up in one line.
 constexpr std::size_t kRestingPosesShown = 12;
 
-void printMesh(const std::string& path, double scale) {
+void printMesh(const std::string& path, double scale, const std::string& shape_cache_dir) {
   const gc::Mesh mesh = gc::Mesh::load(path, scale);
   std::printf("Mesh %s (scale %g)\n", path.c_str(), scale);
   for (const auto& line : gc::diagnose(mesh).findings()) std::printf("  %s\n", line.c_str());
@@ -116,6 +124,13 @@ void printMesh(const std::string& path, double scale) {
   if (lines.size() > kRestingPosesShown) {
     std::printf("  ... %zu more, p %.3f together\n", lines.size() - kRestingPosesShown, rest);
   }
+
+  // With the shipped trial protocol's shape options: the pieces the trials and scenes use.
+  gs::CollisionShapeOptions shapes = gs::TrialProtocol::defaults().shapes;
+  shapes.cache_dir = shape_cache_dir;
+  const std::string key = gs::geometryCacheKey(repaired.mesh, shapes);
+  std::printf("Collision geometry (key %s)\n  %s\n", key.c_str(),
+              gs::objectGeometry(repaired.mesh, shapes)->describe().c_str());
 }
 
 }  // namespace
@@ -127,7 +142,9 @@ int main(int argc, char** argv) {
       "Loads the gripper models and an ACRONYM grasp file through the core libraries and prints "
       "what they contain, checking the file's object properties against its mesh; with --mesh, "
       "diagnoses one mesh file instead (one line per finding and a verdict), then prints what "
-      "the repair on load does to it and the repaired mesh's resting poses on a table.");
+      "the repair on load does to it, the repaired mesh's resting poses on a table and its "
+      "collision geometry; with --shape-cache, reports on (or --clear: empties) the convex "
+      "decompositions every tool and node shares.");
   cli.add("--urdf-dir", options.urdf_dir, "gripper URDF folder (required without --mesh)", "DIR");
   cli.add("--acronym", options.acronym, "ACRONYM grasp file (required without --mesh)", "FILE.h5");
   cli.add("--mesh-root", options.mesh_root, "mesh root of the file (checks mass, volume, COM)",
@@ -139,13 +156,29 @@ int main(int argc, char** argv) {
   cli.add("--scale", options.scale, "mesh units to metres for --mesh (0.001: millimetres)", 1e-9,
           1e9)
       .valueName("S");
+  cli.flag("--shape-cache", options.shape_cache,
+           "report on the shape cache: entries, hulls, invalid and other files, size");
+  cli.flag("--clear", options.clear, "with --shape-cache: remove its files first");
+  cli.add("--shape-cache-dir", options.shape_cache_dir,
+          "the shape cache: auto (~/.cache/graspldm_ros/shapes or $GRASPLDM_CACHE_DIR/shapes), "
+          "none, or a folder",
+          "DIR");
   if (const auto exit = cli.parse(argc, argv)) return *exit;
-  if (options.mesh.empty() && (options.urdf_dir.empty() || options.acronym.empty())) {
-    return cli.fail("--urdf-dir and --acronym are required unless --mesh is given");
+  if (options.clear && !options.shape_cache) return cli.fail("--clear goes with --shape-cache");
+  if (!options.shape_cache && options.mesh.empty() &&
+      (options.urdf_dir.empty() || options.acronym.empty())) {
+    return cli.fail(
+        "--urdf-dir and --acronym are required unless --mesh or --shape-cache is given");
   }
   try {
+    if (options.shape_cache) {
+      const std::string dir = gs::resolveShapeCacheDir(options.shape_cache_dir);
+      if (options.clear) std::printf("removed %zu files\n", gs::clearShapeCache(dir));
+      std::printf("%s\n", gs::shapeCacheReport(dir).describe().c_str());
+      return 0;
+    }
     if (!options.mesh.empty()) {
-      printMesh(options.mesh, options.scale);
+      printMesh(options.mesh, options.scale, options.shape_cache_dir);
       return 0;
     }
     std::printf("Grippers (URDF in %s)\n", options.urdf_dir.c_str());
