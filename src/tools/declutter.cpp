@@ -3,6 +3,7 @@
 // generator::GraspGenerator, the generation service's core (clutter/generator_source.h). `declutter
 // --help` lists the options; each overrides config/tools/declutter.yaml (or --config FILE).
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -15,6 +16,7 @@
 #include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/core/package_paths.h"
 #include "graspldm_ros/model/grasp_ldm.h"
+#include "graspldm_ros/sim/collision_shapes.h"
 
 namespace clutter = graspldm_ros::clutter;
 namespace core = graspldm_ros::core;
@@ -40,6 +42,7 @@ std::vector<std::string> split(const std::string& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const auto start = std::chrono::steady_clock::now();
   cli::Parser cli("declutter",
                   "The clutter-removal benchmark run in-process: rounds of packed or piled scenes "
                   "cleared by a grasp source; every option overrides the config file.");
@@ -178,6 +181,21 @@ int main(int argc, char** argv) {
       return cli.fail("--shard needs --out (the shard's folder)");
     }
     clutter::DeclutterRunner runner(config, *source);
+    {
+      // What the start cost: the first start of a new object set decomposes its meshes (HACD,
+      // minutes for scanned ones); later starts read them from the shape cache.
+      const graspldm_ros::sim::SimWorld& world = runner.world();
+      std::size_t cached = 0, decomposed = 0;
+      for (const auto& spec : world.objectSet()) {
+        const auto g = graspldm_ros::sim::objectGeometry(*spec.mesh, world.options().collision);
+        if (g->method != "hacd") continue;
+        ++(g->from_disk_cache ? cached : decomposed);
+      }
+      std::cout << "declutter: " << world.objectSet().size() << " object kinds ready after "
+                << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
+                << " s (HACD: " << cached << " from the shape cache, " << decomposed
+                << " decomposed)" << std::endl;
+    }
     if (!config.shard.isWhole()) {
       core::ShardRecord record{config.shard, {}};
       for (const clutter::RoundKey& key : runner.roundKeys()) {
