@@ -14,7 +14,7 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "graspldm_ros/core/worker_pool.h"
+#include "graspldm_ros/data/resumable_runner.h"
 #include "graspldm_ros/perception/depth_to_cloud.h"
 #include "graspldm_ros/perception/object_segmentation.h"
 #include "graspldm_ros/report/progress.h"
@@ -644,96 +644,63 @@ std::optional<ObjectResult> DatasetGenerator::finishedObject(const ObjectJob& jo
 }
 
 RunSummary DatasetGenerator::run(const std::vector<ObjectJob>& jobs, const RunOptions& options) {
-  std::ostream& log = options.log ? *options.log : std::cerr;
   const auto start = Clock::now();
   RunSummary summary;
   const std::size_t n = options.limit >= 0
                             ? std::min(jobs.size(), static_cast<std::size_t>(options.limit))
                             : jobs.size();
   summary.objects = n;
+  ResumableRunOptions run;
+  run.tool = "generate_dataset";
+  run.progress_label = "dataset";
+  run.out_dir = out_dir_;
+  run.config_yaml = config_.yaml_text;
+  for (std::size_t i = 0; i < n; ++i) run.names.push_back(jobs[i].name);
+  run.jobs = options.jobs;
+  run.log = options.log ? options.log : &std::cerr;
 
-  // Resuming under another config would mix two datasets: say so (the files are kept).
-  // Objects of an earlier run that this one does not cover (--split, --limit) stay listed.
-  std::vector<ManifestEntry> earlier_entries;
-  if (fs::exists(fs::path(out_dir_) / "manifest.json")) {
+  std::size_t generated_grasps = 0;
+  ResumableSteps<ManifestEntry, ObjectResult> steps;
+  steps.earlier_manifest =
+      [&]() -> std::optional<std::pair<std::string, std::vector<ManifestEntry>>> {
     try {
-      const DatasetManifest earlier = DatasetManifest::read(out_dir_);
-      if (earlier.config_yaml != config_.yaml_text) {
-        log << "[generate_dataset] warning: " << out_dir_ << " was generated with another config;"
-            << " finished objects are kept as they are (use a new --out to regenerate)\n";
-      }
-      std::set<std::string> covered;
-      for (std::size_t i = 0; i < n; ++i) covered.insert(jobs[i].name);
-      for (const ManifestEntry& e : earlier.objects) {
-        if (!covered.count(e.name) && fs::exists(fs::path(out_dir_) / e.grasp_file)) {
-          earlier_entries.push_back(e);
-        }
-      }
+      DatasetManifest earlier = DatasetManifest::read(out_dir_);
+      return std::make_pair(std::move(earlier.config_yaml), std::move(earlier.objects));
     } catch (const AcronymError&) {
-      // an unreadable manifest is simply rewritten
+      return std::nullopt;
     }
-  }
-
-  // Finished objects first (cheap reads), so the progress bar's rate counts real work only.
-  std::vector<std::optional<ManifestEntry>> entries(n);
-  std::vector<std::size_t> todo;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (auto done = finishedObject(jobs[i])) {
-      entries[i] = done->entry;
-      ++summary.skipped;
-    } else {
-      todo.push_back(i);
-    }
-  }
-
+  };
+  steps.has_file = [&](const ManifestEntry& e) {
+    return fs::exists(fs::path(out_dir_) / e.grasp_file);
+  };
+  steps.finished = [&](std::size_t i) -> std::optional<ManifestEntry> {
+    if (auto done = finishedObject(jobs[i])) return done->entry;
+    return std::nullopt;
+  };
+  steps.process = [&](std::size_t i) { return processObject(jobs[i]); };
+  steps.entry = [](const ObjectResult& r) { return r.entry; };
+  steps.record = [&](const ObjectResult& r) {
+    generated_grasps += static_cast<std::size_t>(r.entry.num_grasps);
+  };
+  steps.progress_suffix = [&](double seconds) {
+    std::ostringstream suffix;
+    suffix.precision(3);
+    suffix << generated_grasps / std::max(1e-9, seconds) << " grasps/s";
+    return suffix.str();
+  };
   DatasetManifest manifest;
   manifest.gripper = gripper_.name();
   manifest.config_yaml = config_.yaml_text;
-  std::mutex mutex;  // entries, summary, manifest file
-  const auto writeManifest = [&] {
-    manifest.objects = earlier_entries;
-    for (const auto& e : entries) {
-      if (e) manifest.objects.push_back(*e);
-    }
+  steps.write_manifest = [&](const std::vector<ManifestEntry>& rows) {
+    manifest.objects = rows;
     manifest.write(out_dir_);
   };
-  writeManifest();
-
-  report::ProgressBar bar("dataset", n, "obj", /*per_minute=*/true, &log, 10.0, summary.skipped);
-  std::size_t generated_grasps = 0;
-  core::parallelFor(todo.size(), options.jobs, [&](std::size_t k, std::size_t /*worker*/) {
-    const ObjectJob& job = jobs[todo[k]];
-    std::optional<ObjectResult> result;
-    std::string error;
-    try {
-      result = processObject(job);
-    } catch (const std::exception& e) {
-      error = e.what();
-    }
-    std::lock_guard<std::mutex> lock(mutex);
-    if (result) {
-      entries[todo[k]] = result->entry;
-      ++summary.generated;
-      generated_grasps += static_cast<std::size_t>(result->entry.num_grasps);
-      try {
-        writeManifest();
-      } catch (const std::exception& e) {
-        summary.errors.push_back(std::string("manifest: ") + e.what());
-      }
-    } else {
-      ++summary.failed;
-      summary.errors.push_back(job.name + ": " + error);
-      log << "\n[generate_dataset] " << job.name << " failed: " << error << std::endl;
-    }
-    std::ostringstream suffix;
-    suffix.precision(3);
-    suffix << generated_grasps / std::max(1e-9, secondsSince(start)) << " grasps/s";
-    bar.setSuffix(suffix.str());
-    bar.add();
-  });
-  bar.finish();
-  writeManifest();
-  for (const auto& e : entries) {
+  ResumableRunResult<ManifestEntry> done = runResumable(run, steps);
+  summary.generated = done.generated;
+  summary.skipped = done.skipped;
+  summary.failed = done.failed;
+  summary.errors = std::move(done.errors);
+  for (const auto& e : done.entries) {
     if (!e) continue;
     summary.grasps += static_cast<std::size_t>(e->num_grasps);
     summary.successes += static_cast<std::size_t>(e->num_successes);

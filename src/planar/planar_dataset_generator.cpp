@@ -16,7 +16,7 @@
 #include <opencv2/imgproc.hpp>
 #include <yaml-cpp/yaml.h>
 
-#include "graspldm_ros/core/worker_pool.h"
+#include "graspldm_ros/data/resumable_runner.h"
 #include "graspldm_ros/core/yaml_util.h"
 #include "graspldm_ros/data/grasp_sampler.h"
 #include "graspldm_ros/report/progress.h"
@@ -654,102 +654,70 @@ std::optional<PlanarObjectResult> PlanarDatasetGenerator::finishedObject(
 
 PlanarRunSummary PlanarDatasetGenerator::run(const std::vector<PlanarObjectJob>& jobs,
                                              const PlanarRunOptions& options) {
-  std::ostream& log = options.log ? *options.log : std::cerr;
-  const auto start = Clock::now();
   PlanarRunSummary summary;
+  const auto start = Clock::now();
   const std::size_t n = options.limit >= 0
                             ? std::min(jobs.size(), static_cast<std::size_t>(options.limit))
                             : jobs.size();
   summary.objects = n;
+  data::ResumableRunOptions run;
+  run.tool = "generate_planar_dataset";
+  run.progress_label = "planar dataset";
+  run.out_dir = out_dir_;
+  run.config_yaml = config_.yaml_text;
+  for (std::size_t i = 0; i < n; ++i) run.names.push_back(jobs[i].name);
+  run.jobs = options.jobs;
+  run.log = options.log ? options.log : &std::cerr;
 
-  std::vector<PlanarManifestEntry> earlier_entries;
-  if (fs::exists(fs::path(out_dir_) / "manifest.json")) {
+  data::ResumableSteps<PlanarManifestEntry, PlanarObjectResult> steps;
+  steps.earlier_manifest =
+      [&]() -> std::optional<std::pair<std::string, std::vector<PlanarManifestEntry>>> {
     try {
-      const PlanarManifest earlier = PlanarManifest::read(out_dir_);
-      if (earlier.config_yaml != config_.yaml_text) {
-        log << "[generate_planar_dataset] warning: " << out_dir_
-            << " was generated with another config; finished objects are kept as they are\n";
-      }
-      std::set<std::string> covered;
-      for (std::size_t i = 0; i < n; ++i) covered.insert(jobs[i].name);
-      for (const PlanarManifestEntry& e : earlier.objects) {
-        if (!covered.count(e.name) && fs::exists(fs::path(out_dir_) / e.file)) {
-          earlier_entries.push_back(e);
-        }
-      }
+      PlanarManifest earlier = PlanarManifest::read(out_dir_);
+      return std::make_pair(std::move(earlier.config_yaml), std::move(earlier.objects));
     } catch (const PlanarDatasetError&) {
-      // an unreadable manifest is simply rewritten
+      return std::nullopt;
     }
-  }
-
-  std::vector<std::optional<PlanarManifestEntry>> entries(n);
-  std::vector<std::size_t> todo;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (auto done = finishedObject(jobs[i])) {
-      entries[i] = done->entry;
-      ++summary.skipped;
-    } else {
-      todo.push_back(i);
-    }
-  }
-
+  };
+  steps.has_file = [&](const PlanarManifestEntry& e) {
+    return fs::exists(fs::path(out_dir_) / e.file);
+  };
+  steps.finished = [&](std::size_t i) -> std::optional<PlanarManifestEntry> {
+    if (auto done = finishedObject(jobs[i])) return done->entry;
+    return std::nullopt;
+  };
+  steps.process = [&](std::size_t i) { return processObject(jobs[i]); };
+  steps.entry = [](const PlanarObjectResult& r) { return r.entry; };
+  steps.record = [&](const PlanarObjectResult& r) {
+    summary.images += static_cast<std::size_t>(r.entry.num_scenes);
+    summary.successes += static_cast<std::size_t>(r.entry.num_successes);
+    summary.labels += static_cast<std::size_t>(r.entry.num_trials);
+    summary.simulated += r.simulated;
+    summary.candidates += r.candidates;
+    summary.times += r.times;
+    for (std::size_t o = 0; o < summary.outcomes.size(); ++o) summary.outcomes[o] += r.outcomes[o];
+  };
+  steps.progress_suffix = [&](double seconds) {
+    std::ostringstream suffix;
+    suffix << std::fixed << std::setprecision(1) << summary.images / std::max(1e-9, seconds / 60.0)
+           << " img/min, "
+           << (summary.images ? static_cast<double>(summary.successes) / summary.images : 0.0)
+           << " succ/img";
+    return suffix.str();
+  };
   PlanarManifest manifest;
   manifest.gripper = gripper_.name();
   manifest.image_width = manifest.image_height = config_.scenes.image_size;
   manifest.config_yaml = config_.yaml_text;
-  std::mutex mutex;
-  const auto writeManifest = [&] {
-    manifest.objects = earlier_entries;
-    for (const auto& e : entries) {
-      if (e) manifest.objects.push_back(*e);
-    }
+  steps.write_manifest = [&](const std::vector<PlanarManifestEntry>& rows) {
+    manifest.objects = rows;
     manifest.write(out_dir_);
   };
-  writeManifest();
-
-  report::ProgressBar bar("planar dataset", n, "obj", /*per_minute=*/true, &log, 10.0,
-                          summary.skipped);
-  core::parallelFor(todo.size(), options.jobs, [&](std::size_t k, std::size_t /*worker*/) {
-    const PlanarObjectJob& job = jobs[todo[k]];
-    std::optional<PlanarObjectResult> result;
-    std::string error;
-    try {
-      result = processObject(job);
-    } catch (const std::exception& e) {
-      error = e.what();
-    }
-    std::lock_guard<std::mutex> lock(mutex);
-    if (result) {
-      entries[todo[k]] = result->entry;
-      ++summary.generated;
-      summary.images += static_cast<std::size_t>(result->entry.num_scenes);
-      summary.successes += static_cast<std::size_t>(result->entry.num_successes);
-      summary.labels += static_cast<std::size_t>(result->entry.num_trials);
-      summary.simulated += result->simulated;
-      summary.candidates += result->candidates;
-      summary.times += result->times;
-      for (std::size_t o = 0; o < summary.outcomes.size(); ++o)
-        summary.outcomes[o] += result->outcomes[o];
-      try {
-        writeManifest();
-      } catch (const std::exception& e) {
-        summary.errors.push_back(std::string("manifest: ") + e.what());
-      }
-    } else {
-      ++summary.failed;
-      summary.errors.push_back(job.name + ": " + error);
-      log << "\n[generate_planar_dataset] " << job.name << " failed: " << error << std::endl;
-    }
-    std::ostringstream suffix;
-    suffix << std::fixed << std::setprecision(1)
-           << summary.images / std::max(1e-9, secondsSince(start) / 60.0) << " img/min, "
-           << (summary.images ? static_cast<double>(summary.successes) / summary.images : 0.0)
-           << " succ/img";
-    bar.setSuffix(suffix.str());
-    bar.add();
-  });
-  bar.finish();
-  writeManifest();
+  data::ResumableRunResult<PlanarManifestEntry> done = data::runResumable(run, steps);
+  summary.generated = done.generated;
+  summary.skipped = done.skipped;
+  summary.failed = done.failed;
+  summary.errors = std::move(done.errors);
   summary.seconds = secondsSince(start);
   return summary;
 }

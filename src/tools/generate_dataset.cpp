@@ -14,6 +14,7 @@
 #include "graspldm_ros/core/package_paths.h"
 #include "graspldm_ros/core/shard.h"
 #include "graspldm_ros/data/dataset_shards.h"
+#include "graspldm_ros/data/resumable_runner.h"
 
 namespace cli = graspldm_ros::core::cli;
 
@@ -94,23 +95,7 @@ int main(int argc, char** argv) {
       }
       jobs = std::move(kept);
     }
-    if (!shard.isWhole()) {
-      // --limit and --split choose the run's objects; the shard takes its share of them.
-      if (options.limit >= 0 && jobs.size() > static_cast<std::size_t>(options.limit)) {
-        jobs.resize(static_cast<std::size_t>(options.limit));
-      }
-      options.limit = -1;
-      graspldm_ros::core::ShardRecord record{shard, {}};
-      std::vector<ObjectJob> kept;
-      for (ObjectJob& job : jobs) {
-        record.items.push_back(job.name);
-        if (shard.owns(job.name)) kept.push_back(std::move(job));
-      }
-      graspldm_ros::core::writeShardRecord(out_dir, record);
-      std::cerr << "[generate_dataset] shard " << shard.str() << ": " << kept.size() << " of "
-                << record.items.size() << " objects\n";
-      jobs = std::move(kept);
-    }
+    jobs = takeShard(std::move(jobs), options.limit, shard, out_dir, "generate_dataset", std::cerr);
     const RunSummary s = generator.run(jobs, options);
     std::cerr << "[generate_dataset] " << s.objects << " objects: " << s.generated << " generated, "
               << s.skipped << " already done, " << s.failed << " failed; " << s.grasps
