@@ -1,7 +1,8 @@
 // The planar dataset: file round trip, determinism, resume, and labels that a re-run trial
-// reproduces (config/tools/planar_tiny.yaml: 2 objects x 2 scenes).
+// reproduces, shards (config/tools/planar_tiny.yaml: 2 objects x 2 scenes).
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <unistd.h>
 
 #include <opencv2/imgproc.hpp>
@@ -9,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "graspldm_ros/core/shard.h"
+#include "graspldm_ros/data/resumable_runner.h"
 #include "graspldm_ros/planar/planar_dataset.h"
 #include "graspldm_ros/planar/planar_dataset_generator.h"
 
@@ -221,4 +224,44 @@ TEST_F(TinyDataset, StoredLabelsAreReproducedByTheTrial) {
     }
   }
   EXPECT_GE(checked, 6);
+}
+
+TEST_F(TinyDataset, ShardsTogetherHoldTheOneRunsObjects) {
+  // generate_planar_dataset --shard K/N: each object in exactly one shard (by name), with the
+  // labels one run gives it, and shard.json listing the run's objects in order.
+  planar::PlanarDatasetGenerator whole(tinyConfig(), freshDir("unused"), kPackage);
+  std::vector<std::string> names;
+  for (const auto& job : whole.jobs()) names.push_back(job.name);
+  ASSERT_EQ(names.size(), 2u);
+  std::map<std::string, int> owner;
+  const int count = 3;
+  for (int k = 0; k < count; ++k) {
+    const std::string dir = freshDir("shard" + std::to_string(k));
+    planar::PlanarDatasetGenerator generator(tinyConfig(), dir, kPackage);
+    planar::PlanarRunOptions options;
+    std::ostringstream log;
+    options.log = &log;
+    const graspldm_ros::core::Shard shard =
+        graspldm_ros::core::Shard::parse(std::to_string(k) + "/" + std::to_string(count));
+    const auto jobs =
+        graspldm_ros::data::takeShard(generator.jobs(), options.limit, shard, dir, "test", log);
+    const planar::PlanarRunSummary s = generator.run(jobs, options);
+    EXPECT_EQ(s.failed, 0u);
+    EXPECT_EQ(s.generated, jobs.size());
+    const graspldm_ros::core::ShardRecord record = graspldm_ros::core::readShardRecord(dir);
+    EXPECT_EQ(record.items, names);
+    EXPECT_EQ(record.shard.index, k);
+    const planar::PlanarDatasetReader reader(dir);
+    ASSERT_EQ(reader.objects().size(), jobs.size());
+    for (const auto& o : reader.objects()) {
+      EXPECT_TRUE(shard.owns(o.name));
+      EXPECT_EQ(owner.count(o.name), 0u) << o.name << " in two shards";
+      owner[o.name] = k;
+      expectSameLabels(planar::readPlanarObject(dir_ + "/" + o.file),
+                       planar::readPlanarObject(dir + "/" + o.file));
+    }
+    fs::remove_all(dir);
+  }
+  EXPECT_EQ(owner.size(), names.size());
+  fs::remove_all(freshDir("unused"));
 }
