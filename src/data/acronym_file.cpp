@@ -137,20 +137,6 @@ class Reader {
   H5::H5File& file_;
 };
 
-void writeScalar(H5::H5File& file, const std::string& name, double value) {
-  H5::DataSet ds = file.createDataSet(name, H5::PredType::IEEE_F64LE, H5::DataSpace(H5S_SCALAR));
-  ds.write(&value, H5::PredType::NATIVE_DOUBLE);
-}
-
-/// Variable-length, NUL-terminated UTF-8 scalar string: what h5py writes for a Python str.
-void writeString(H5::H5File& file, const std::string& name, const std::string& value) {
-  H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
-  type.setCset(H5T_CSET_UTF8);
-  type.setStrpad(H5T_STR_NULLTERM);
-  H5::DataSet ds = file.createDataSet(name, type, H5::DataSpace(H5S_SCALAR));
-  ds.write(value, type);
-}
-
 /// Row-major copy of a fixed-size Eigen matrix (Eigen is column-major, HDF5 row-major).
 template <typename Matrix>
 void appendRowMajor(const Matrix& m, std::vector<double>& out) {
@@ -164,18 +150,18 @@ void writeFile(const std::string& path, const AcronymGrasps& g) {
   for (const char* group : {"gripper", "object", "grasps", "grasps/qualities"}) {
     file.createGroup(group);
   }
-  writeString(file, "gripper/type", g.gripper_type);
+  hdf5::writeString(file, "gripper/type", g.gripper_type);
   hdf5::writeArray(file, "gripper/configuration", {g.gripper_configuration.size()}, {kColumnChunk},
                    H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE,
                    g.gripper_configuration.data(), /*track_times=*/true);
 
   const AcronymObject& o = g.object;
-  writeString(file, "object/file", o.file);
-  writeScalar(file, "object/scale", o.scale);
-  writeScalar(file, "object/density", o.density);
-  writeScalar(file, "object/friction", o.friction);
-  writeScalar(file, "object/mass", o.mass);
-  writeScalar(file, "object/volume", o.volume);
+  hdf5::writeString(file, "object/file", o.file);
+  hdf5::writeScalar(file, "object/scale", o.scale);
+  hdf5::writeScalar(file, "object/density", o.density);
+  hdf5::writeScalar(file, "object/friction", o.friction);
+  hdf5::writeScalar(file, "object/mass", o.mass);
+  hdf5::writeScalar(file, "object/volume", o.volume);
   hdf5::writeArray(file, "object/com", {3}, {3}, H5::PredType::IEEE_F64LE,
                    H5::PredType::NATIVE_DOUBLE, o.com.data(), /*track_times=*/true);
   std::vector<double> inertia;

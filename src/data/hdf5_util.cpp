@@ -31,4 +31,46 @@ void writeArray(H5::Group& group, const std::string& name, const std::vector<hsi
   if (!empty) ds.write(data, memory_type);
 }
 
+void writeScalar(H5::Group& group, const std::string& name, double value) {
+  H5::DataSet ds = group.createDataSet(name, H5::PredType::IEEE_F64LE, H5::DataSpace(H5S_SCALAR));
+  ds.write(&value, H5::PredType::NATIVE_DOUBLE);
+}
+
+void writeString(H5::Group& group, const std::string& name, const std::string& value) {
+  H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+  type.setCset(H5T_CSET_UTF8);
+  type.setStrpad(H5T_STR_NULLTERM);
+  H5::DataSet ds = group.createDataSet(name, type, H5::DataSpace(H5S_SCALAR));
+  ds.write(value, type);
+}
+
+void writeStringAttribute(H5::H5Object& object, const std::string& name, const std::string& value) {
+  const H5::StrType type(H5::PredType::C_S1, std::max<std::size_t>(1, value.size()));
+  H5::Attribute a = object.createAttribute(name, type, H5::DataSpace(H5S_SCALAR));
+  a.write(type, value.empty() ? std::string(" ") : value);
+}
+
+void writeDoubleAttribute(H5::H5Object& object, const std::string& name, double value) {
+  H5::Attribute a =
+      object.createAttribute(name, H5::PredType::IEEE_F64LE, H5::DataSpace(H5S_SCALAR));
+  a.write(H5::PredType::NATIVE_DOUBLE, &value);
+}
+
+std::string readStringAttribute(const H5::H5Object& object, const std::string& name) {
+  if (!object.attrExists(name)) return "";
+  const H5::Attribute a = object.openAttribute(name);
+  std::string value;
+  a.read(a.getStrType(), value);
+  if (value == " ") value.clear();
+  return value;
+}
+
+double readDoubleAttribute(const H5::H5Object& object, const std::string& name, double fallback) {
+  if (!object.attrExists(name)) return fallback;
+  const H5::Attribute a = object.openAttribute(name);
+  double value = fallback;
+  a.read(H5::PredType::NATIVE_DOUBLE, &value);
+  return value;
+}
+
 }  // namespace graspldm_ros::data::hdf5

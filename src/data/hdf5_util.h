@@ -1,5 +1,5 @@
-// HDF5 helpers shared by the ACRONYM reader/writer and the dataset files (internal to
-// graspldm_data; not installed).
+// HDF5 helpers shared by the ACRONYM reader/writer, the dataset files and the planar dataset's
+// files (internal to graspldm_data and the planar dataset; not installed).
 #pragma once
 
 #include <string>
@@ -35,5 +35,25 @@ std::vector<hsize_t> shapeOf(const H5::DataSet& ds);
 void writeArray(H5::Group& group, const std::string& name, const std::vector<hsize_t>& dims,
                 std::vector<hsize_t> chunk, const H5::PredType& file_type,
                 const H5::PredType& memory_type, const void* data, bool track_times);
+
+/// Scalar float64 dataset `name`.
+void writeScalar(H5::Group& group, const std::string& name, double value);
+
+/// Variable-length, NUL-terminated UTF-8 scalar string dataset: what h5py writes for a Python
+/// str.
+void writeString(H5::Group& group, const std::string& name, const std::string& value);
+
+/// Fixed-length string attribute (an empty string is stored as " ": HDF5 has no empty
+/// fixed-length strings; readStringAttribute gives "" back).
+void writeStringAttribute(H5::H5Object& object, const std::string& name, const std::string& value);
+
+/// Scalar float64 attribute.
+void writeDoubleAttribute(H5::H5Object& object, const std::string& name, double value);
+
+/// The attribute written by writeStringAttribute; "" when there is none.
+std::string readStringAttribute(const H5::H5Object& object, const std::string& name);
+
+/// The attribute written by writeDoubleAttribute; `fallback` when there is none.
+double readDoubleAttribute(const H5::H5Object& object, const std::string& name, double fallback);
 
 }  // namespace graspldm_ros::data::hdf5

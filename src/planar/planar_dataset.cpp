@@ -32,49 +32,6 @@ Eigen::Isometry3d poseAt(const std::vector<double>& v, std::size_t k) {
   return pose;
 }
 
-void writeStringAttribute(H5::H5Object& object, const std::string& name, const std::string& value) {
-  const H5::StrType type(H5::PredType::C_S1, std::max<std::size_t>(1, value.size()));
-  H5::Attribute a = object.createAttribute(name, type, H5::DataSpace(H5S_SCALAR));
-  a.write(type, value.empty() ? std::string(" ") : value);
-}
-
-void writeDoubleAttribute(H5::H5Object& object, const std::string& name, double value) {
-  H5::Attribute a =
-      object.createAttribute(name, H5::PredType::IEEE_F64LE, H5::DataSpace(H5S_SCALAR));
-  a.write(H5::PredType::NATIVE_DOUBLE, &value);
-}
-
-std::string readStringAttribute(const H5::H5Object& object, const std::string& name) {
-  if (!object.attrExists(name)) return "";
-  const H5::Attribute a = object.openAttribute(name);
-  std::string value;
-  a.read(a.getStrType(), value);
-  if (value == " ") value.clear();
-  return value;
-}
-
-double readDoubleAttribute(const H5::H5Object& object, const std::string& name, double fallback) {
-  if (!object.attrExists(name)) return fallback;
-  const H5::Attribute a = object.openAttribute(name);
-  double value = fallback;
-  a.read(H5::PredType::NATIVE_DOUBLE, &value);
-  return value;
-}
-
-void writeTextAtomically(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) throw PlanarDatasetError("cannot write '" + tmp.string() + "'");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec)
-    throw PlanarDatasetError("cannot rename '" + tmp.string() + "' to '" + path.string() + "'");
-}
-
 }  // namespace
 
 void writePlanarObject(const std::string& path, const PlanarObjectData& d) {
@@ -149,14 +106,14 @@ void writePlanarObject(const std::string& path, const PlanarObjectData& d) {
     i64("grasp_outcome", n, outcome);
     f64("grasp_tcp_z", {n}, {1024}, tcp_z);
     f64("grasp_opening", {n}, {1024}, opening);
-    writeStringAttribute(root, "object", d.object);
-    writeStringAttribute(root, "family", d.family);
-    writeStringAttribute(root, "split", d.split);
-    writeStringAttribute(root, "mesh_file", d.mesh_file);
-    writeStringAttribute(root, "gripper", d.gripper);
-    writeDoubleAttribute(root, "density", d.density);
-    writeDoubleAttribute(root, "friction", d.friction);
-    writeDoubleAttribute(root, "table_z", d.table_z);
+    hdf5::writeStringAttribute(root, "object", d.object);
+    hdf5::writeStringAttribute(root, "family", d.family);
+    hdf5::writeStringAttribute(root, "split", d.split);
+    hdf5::writeStringAttribute(root, "mesh_file", d.mesh_file);
+    hdf5::writeStringAttribute(root, "gripper", d.gripper);
+    hdf5::writeDoubleAttribute(root, "density", d.density);
+    hdf5::writeDoubleAttribute(root, "friction", d.friction);
+    hdf5::writeDoubleAttribute(root, "table_z", d.table_z);
     root.close();
     file.close();
   } catch (const H5::Exception& e) {
@@ -228,14 +185,14 @@ PlanarObjectData readPlanarObject(const std::string& path) {
     if (offsets.front() != 0 || offsets.back() != static_cast<std::int64_t>(n)) {
       throw fail("'grasp_offsets' must run from 0 to the number of grasps");
     }
-    d.object = readStringAttribute(root, "object");
-    d.family = readStringAttribute(root, "family");
-    d.split = readStringAttribute(root, "split");
-    d.mesh_file = readStringAttribute(root, "mesh_file");
-    d.gripper = readStringAttribute(root, "gripper");
-    d.density = readDoubleAttribute(root, "density", d.density);
-    d.friction = readDoubleAttribute(root, "friction", d.friction);
-    d.table_z = readDoubleAttribute(root, "table_z", d.table_z);
+    d.object = hdf5::readStringAttribute(root, "object");
+    d.family = hdf5::readStringAttribute(root, "family");
+    d.split = hdf5::readStringAttribute(root, "split");
+    d.mesh_file = hdf5::readStringAttribute(root, "mesh_file");
+    d.gripper = hdf5::readStringAttribute(root, "gripper");
+    d.density = hdf5::readDoubleAttribute(root, "density", d.density);
+    d.friction = hdf5::readDoubleAttribute(root, "friction", d.friction);
+    d.table_z = hdf5::readDoubleAttribute(root, "table_z", d.table_z);
     const std::size_t plane = h * w;
     for (std::size_t i = 0; i < k; ++i) {
       PlanarObjectData::Scene s;
@@ -337,7 +294,11 @@ void PlanarManifest::write(const std::string& dir) const {
   j["config_yaml"] = config_yaml;
   std::error_code ec;
   fs::create_directories(dir, ec);
-  writeTextAtomically(fs::path(dir) / "manifest.json", j.dump(2) + "\n");
+  try {
+    data::writeTextAtomically((fs::path(dir) / "manifest.json").string(), j.dump(2) + "\n");
+  } catch (const data::AcronymError& e) {
+    throw PlanarDatasetError(e.what());
+  }
 }
 
 PlanarDatasetReader::PlanarDatasetReader(const std::string& dir)
