@@ -646,39 +646,22 @@ std::optional<ObjectResult> DatasetGenerator::finishedObject(const ObjectJob& jo
 RunSummary DatasetGenerator::run(const std::vector<ObjectJob>& jobs, const RunOptions& options) {
   const auto start = Clock::now();
   RunSummary summary;
-  const std::size_t n = options.limit >= 0
-                            ? std::min(jobs.size(), static_cast<std::size_t>(options.limit))
-                            : jobs.size();
-  summary.objects = n;
-  ResumableRunOptions run;
-  run.tool = "generate_dataset";
-  run.progress_label = "dataset";
-  run.out_dir = out_dir_;
-  run.config_yaml = config_.yaml_text;
-  for (std::size_t i = 0; i < n; ++i) run.names.push_back(jobs[i].name);
-  run.jobs = options.jobs;
-  run.log = options.log ? options.log : &std::cerr;
-
-  std::size_t generated_grasps = 0;
-  ResumableSteps<ManifestEntry, ObjectResult> steps;
-  steps.earlier_manifest =
-      [&]() -> std::optional<std::pair<std::string, std::vector<ManifestEntry>>> {
-    try {
-      DatasetManifest earlier = DatasetManifest::read(out_dir_);
-      return std::make_pair(std::move(earlier.config_yaml), std::move(earlier.objects));
-    } catch (const AcronymError&) {
-      return std::nullopt;
-    }
-  };
+  ResumableRunOptions run{"generate_dataset",
+                          "dataset",
+                          out_dir_,
+                          config_.yaml_text,
+                          jobNames(jobs, options.limit),
+                          options.jobs,
+                          options.log ? options.log : &std::cerr};
+  summary.objects = run.names.size();
+  DatasetManifest manifest;
+  manifest.gripper = gripper_.name();
+  manifest.config_yaml = config_.yaml_text;
+  auto steps = generatorSteps<AcronymError>(*this, jobs, manifest, out_dir_);
   steps.has_file = [&](const ManifestEntry& e) {
     return fs::exists(fs::path(out_dir_) / e.grasp_file);
   };
-  steps.finished = [&](std::size_t i) -> std::optional<ManifestEntry> {
-    if (auto done = finishedObject(jobs[i])) return done->entry;
-    return std::nullopt;
-  };
-  steps.process = [&](std::size_t i) { return processObject(jobs[i]); };
-  steps.entry = [](const ObjectResult& r) { return r.entry; };
+  std::size_t generated_grasps = 0;
   steps.record = [&](const ObjectResult& r) {
     generated_grasps += static_cast<std::size_t>(r.entry.num_grasps);
   };
@@ -687,13 +670,6 @@ RunSummary DatasetGenerator::run(const std::vector<ObjectJob>& jobs, const RunOp
     suffix.precision(3);
     suffix << generated_grasps / std::max(1e-9, seconds) << " grasps/s";
     return suffix.str();
-  };
-  DatasetManifest manifest;
-  manifest.gripper = gripper_.name();
-  manifest.config_yaml = config_.yaml_text;
-  steps.write_manifest = [&](const std::vector<ManifestEntry>& rows) {
-    manifest.objects = rows;
-    manifest.write(out_dir_);
   };
   ResumableRunResult<ManifestEntry> done = runResumable(run, steps);
   summary.generated = done.generated;

@@ -656,38 +656,22 @@ PlanarRunSummary PlanarDatasetGenerator::run(const std::vector<PlanarObjectJob>&
                                              const PlanarRunOptions& options) {
   PlanarRunSummary summary;
   const auto start = Clock::now();
-  const std::size_t n = options.limit >= 0
-                            ? std::min(jobs.size(), static_cast<std::size_t>(options.limit))
-                            : jobs.size();
-  summary.objects = n;
-  data::ResumableRunOptions run;
-  run.tool = "generate_planar_dataset";
-  run.progress_label = "planar dataset";
-  run.out_dir = out_dir_;
-  run.config_yaml = config_.yaml_text;
-  for (std::size_t i = 0; i < n; ++i) run.names.push_back(jobs[i].name);
-  run.jobs = options.jobs;
-  run.log = options.log ? options.log : &std::cerr;
-
-  data::ResumableSteps<PlanarManifestEntry, PlanarObjectResult> steps;
-  steps.earlier_manifest =
-      [&]() -> std::optional<std::pair<std::string, std::vector<PlanarManifestEntry>>> {
-    try {
-      PlanarManifest earlier = PlanarManifest::read(out_dir_);
-      return std::make_pair(std::move(earlier.config_yaml), std::move(earlier.objects));
-    } catch (const PlanarDatasetError&) {
-      return std::nullopt;
-    }
-  };
+  data::ResumableRunOptions run{"generate_planar_dataset",
+                                "planar dataset",
+                                out_dir_,
+                                config_.yaml_text,
+                                data::jobNames(jobs, options.limit),
+                                options.jobs,
+                                options.log ? options.log : &std::cerr};
+  summary.objects = run.names.size();
+  PlanarManifest manifest;
+  manifest.gripper = gripper_.name();
+  manifest.image_width = manifest.image_height = config_.scenes.image_size;
+  manifest.config_yaml = config_.yaml_text;
+  auto steps = data::generatorSteps<PlanarDatasetError>(*this, jobs, manifest, out_dir_);
   steps.has_file = [&](const PlanarManifestEntry& e) {
     return fs::exists(fs::path(out_dir_) / e.file);
   };
-  steps.finished = [&](std::size_t i) -> std::optional<PlanarManifestEntry> {
-    if (auto done = finishedObject(jobs[i])) return done->entry;
-    return std::nullopt;
-  };
-  steps.process = [&](std::size_t i) { return processObject(jobs[i]); };
-  steps.entry = [](const PlanarObjectResult& r) { return r.entry; };
   steps.record = [&](const PlanarObjectResult& r) {
     summary.images += static_cast<std::size_t>(r.entry.num_scenes);
     summary.successes += static_cast<std::size_t>(r.entry.num_successes);
@@ -704,14 +688,6 @@ PlanarRunSummary PlanarDatasetGenerator::run(const std::vector<PlanarObjectJob>&
            << (summary.images ? static_cast<double>(summary.successes) / summary.images : 0.0)
            << " succ/img";
     return suffix.str();
-  };
-  PlanarManifest manifest;
-  manifest.gripper = gripper_.name();
-  manifest.image_width = manifest.image_height = config_.scenes.image_size;
-  manifest.config_yaml = config_.yaml_text;
-  steps.write_manifest = [&](const std::vector<PlanarManifestEntry>& rows) {
-    manifest.objects = rows;
-    manifest.write(out_dir_);
   };
   data::ResumableRunResult<PlanarManifestEntry> done = data::runResumable(run, steps);
   summary.generated = done.generated;

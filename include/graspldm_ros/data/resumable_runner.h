@@ -24,6 +24,7 @@
 #include <optional>
 #include <ostream>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -74,6 +75,48 @@ struct ResumableRunResult {
   std::vector<std::string> errors;  ///< "name: message" of failed objects, then manifest errors
   std::vector<std::optional<Entry>> entries;
 };
+
+/// The names of the first `limit` jobs (all when limit < 0): ResumableRunOptions::names.
+template <typename Job>
+std::vector<std::string> jobNames(const std::vector<Job>& jobs, int limit) {
+  const std::size_t n =
+      limit >= 0 ? std::min(jobs.size(), static_cast<std::size_t>(limit)) : jobs.size();
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < n; ++i) names.push_back(jobs[i].name);
+  return names;
+}
+
+/// The steps both generators share: `Manifest::read(dir)` (throwing `Error` when it does not
+/// read) with `objects` and `config_yaml`, `manifest.write(dir)`, and the generator's
+/// `finishedObject(job)` / `processObject(job)` giving results with an `entry`. The caller adds
+/// has_file, record and progress_suffix. `generator`, `jobs` and `manifest` must outlive the run.
+template <typename Error, typename Manifest, typename Generator, typename Job>
+auto generatorSteps(const Generator& generator, const std::vector<Job>& jobs, Manifest& manifest,
+                    const std::string& out_dir) {
+  using Entry = typename decltype(std::declval<Manifest>().objects)::value_type;
+  using Result = decltype(generator.processObject(jobs.front()));
+  ResumableSteps<Entry, Result> steps;
+  steps.earlier_manifest =
+      [out_dir]() -> std::optional<std::pair<std::string, std::vector<Entry>>> {
+    try {
+      Manifest earlier = Manifest::read(out_dir);
+      return std::make_pair(std::move(earlier.config_yaml), std::move(earlier.objects));
+    } catch (const Error&) {
+      return std::nullopt;
+    }
+  };
+  steps.finished = [&generator, &jobs](std::size_t i) -> std::optional<Entry> {
+    if (auto done = generator.finishedObject(jobs[i])) return done->entry;
+    return std::nullopt;
+  };
+  steps.process = [&generator, &jobs](std::size_t i) { return generator.processObject(jobs[i]); };
+  steps.entry = [](const Result& r) { return r.entry; };
+  steps.write_manifest = [&manifest, out_dir](const std::vector<Entry>& rows) {
+    manifest.objects = rows;
+    manifest.write(out_dir);
+  };
+  return steps;
+}
 
 template <typename Entry, typename Result>
 ResumableRunResult<Entry> runResumable(const ResumableRunOptions& options,
