@@ -2,12 +2,12 @@
 // and prints what they contain, checking the file's object properties against its mesh; or
 // diagnoses one mesh file (core::diagnose: holes, pieces, flipped faces, units), says what the
 // repair on load (core::repairMesh, as object sets load meshes) does to it, lists the
-// repaired mesh's resting poses on a table (sim::restingPoses) and its collision geometry (from
-// the shared shape cache, sim/shape_cache.h, or computed into it); or reports on / clears that
-// cache.
+// repaired mesh's resting poses on a table (sim::restingPoses) and, with --collision, its
+// collision geometry (from the shared shape cache, sim/shape_cache.h, or computed into it); or
+// reports on / clears that cache.
 //
 //   inspect_assets --urdf-dir DIR --acronym FILE.h5 [--mesh-root DIR] [--grippers panda,widowx]
-//   inspect_assets --mesh FILE [--scale S] [--shape-cache-dir DIR]
+//   inspect_assets --mesh FILE [--scale S] [--collision [--shape-cache-dir DIR]]
 //   inspect_assets --shape-cache [--clear] [--shape-cache-dir DIR]
 //   (`inspect_assets --help` describes the options)
 #include <cmath>
@@ -45,7 +45,7 @@ struct Options {
   std::vector<std::string> grippers{"panda", "widowx"};
   std::string mesh;
   double scale = 1.0;
-  bool shape_cache = false, clear = false;
+  bool shape_cache = false, clear = false, collision = false;
   std::string shape_cache_dir = "auto";
 };
 
@@ -87,7 +87,8 @@ void printGripper(const gc::GripperModel& g) {
 /// Resting poses printed, the likeliest first; the rest summed up in one line.
 constexpr std::size_t kRestingPosesShown = 12;
 
-void printMesh(const std::string& path, double scale, const std::string& shape_cache_dir) {
+void printMesh(const std::string& path, double scale, bool collision,
+               const std::string& shape_cache_dir) {
   const gc::Mesh mesh = gc::Mesh::load(path, scale);
   std::printf("Mesh %s (scale %g)\n", path.c_str(), scale);
   for (const auto& line : gc::diagnose(mesh).findings()) std::printf("  %s\n", line.c_str());
@@ -125,6 +126,7 @@ void printMesh(const std::string& path, double scale, const std::string& shape_c
     std::printf("  ... %zu more, p %.3f together\n", lines.size() - kRestingPosesShown, rest);
   }
 
+  if (!collision) return;
   // With the shipped trial protocol's shape options: the pieces the trials and scenes use.
   gs::CollisionShapeOptions shapes = gs::TrialProtocol::defaults().shapes;
   shapes.cache_dir = shape_cache_dir;
@@ -142,9 +144,9 @@ int main(int argc, char** argv) {
       "Loads the gripper models and an ACRONYM grasp file through the core libraries and prints "
       "what they contain, checking the file's object properties against its mesh; with --mesh, "
       "diagnoses one mesh file instead (one line per finding and a verdict), then prints what "
-      "the repair on load does to it, the repaired mesh's resting poses on a table and its "
-      "collision geometry; with --shape-cache, reports on (or --clear: empties) the convex "
-      "decompositions every tool and node shares.");
+      "the repair on load does to it, the repaired mesh's resting poses on a table and (with "
+      "--collision) its collision geometry; with --shape-cache, reports on (or --clear: empties) "
+      "the convex decompositions every tool and node shares.");
   cli.add("--urdf-dir", options.urdf_dir, "gripper URDF folder (required without --mesh)", "DIR");
   cli.add("--acronym", options.acronym, "ACRONYM grasp file (required without --mesh)", "FILE.h5");
   cli.add("--mesh-root", options.mesh_root, "mesh root of the file (checks mass, volume, COM)",
@@ -156,6 +158,9 @@ int main(int argc, char** argv) {
   cli.add("--scale", options.scale, "mesh units to metres for --mesh (0.001: millimetres)", 1e-9,
           1e9)
       .valueName("S");
+  cli.flag("--collision", options.collision,
+           "with --mesh: its collision geometry too (HACD through the shape cache: minutes for a "
+           "scanned mesh the first time)");
   cli.flag("--shape-cache", options.shape_cache,
            "report on the shape cache: entries, hulls, invalid and other files, size");
   cli.flag("--clear", options.clear, "with --shape-cache: remove its files first");
@@ -178,7 +183,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (!options.mesh.empty()) {
-      printMesh(options.mesh, options.scale, options.shape_cache_dir);
+      printMesh(options.mesh, options.scale, options.collision, options.shape_cache_dir);
       return 0;
     }
     std::printf("Grippers (URDF in %s)\n", options.urdf_dir.c_str());
