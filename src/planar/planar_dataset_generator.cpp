@@ -16,7 +16,7 @@
 #include <opencv2/imgproc.hpp>
 #include <yaml-cpp/yaml.h>
 
-#include "graspldm_ros/core/worker_pool.h"
+#include "graspldm_ros/data/resumable_runner.h"
 #include "graspldm_ros/core/yaml_util.h"
 #include "graspldm_ros/data/grasp_sampler.h"
 #include "graspldm_ros/report/progress.h"
@@ -265,8 +265,10 @@ PlanarDatasetGenerator::PlanarDatasetGenerator(PlanarDatasetConfig config, std::
           throw PlanarGenerationError(std::string("labels.protocol: ") + e.what());
         }
       }()) {
-  if (protocol_.shapes.cache_dir.empty()) {
-    protocol_.shapes.cache_dir = (fs::path(out_dir_) / "cache" / "shapes").string();
+  // The dataset's own copy of its decompositions, as generate_dataset's (docs/simulation.md):
+  // evaluate_planar's trials use the very pieces the labels were made with.
+  if (protocol_.shapes.dataset_cache_dir.empty()) {
+    protocol_.shapes.dataset_cache_dir = (fs::path(out_dir_) / "cache" / "shapes").string();
   }
   std::error_code ec;
   fs::create_directories(fs::path(out_dir_) / "meshes", ec);
@@ -652,102 +654,46 @@ std::optional<PlanarObjectResult> PlanarDatasetGenerator::finishedObject(
 
 PlanarRunSummary PlanarDatasetGenerator::run(const std::vector<PlanarObjectJob>& jobs,
                                              const PlanarRunOptions& options) {
-  std::ostream& log = options.log ? *options.log : std::cerr;
-  const auto start = Clock::now();
   PlanarRunSummary summary;
-  const std::size_t n = options.limit >= 0
-                            ? std::min(jobs.size(), static_cast<std::size_t>(options.limit))
-                            : jobs.size();
-  summary.objects = n;
-
-  std::vector<PlanarManifestEntry> earlier_entries;
-  if (fs::exists(fs::path(out_dir_) / "manifest.json")) {
-    try {
-      const PlanarManifest earlier = PlanarManifest::read(out_dir_);
-      if (earlier.config_yaml != config_.yaml_text) {
-        log << "[generate_planar_dataset] warning: " << out_dir_
-            << " was generated with another config; finished objects are kept as they are\n";
-      }
-      std::set<std::string> covered;
-      for (std::size_t i = 0; i < n; ++i) covered.insert(jobs[i].name);
-      for (const PlanarManifestEntry& e : earlier.objects) {
-        if (!covered.count(e.name) && fs::exists(fs::path(out_dir_) / e.file)) {
-          earlier_entries.push_back(e);
-        }
-      }
-    } catch (const PlanarDatasetError&) {
-      // an unreadable manifest is simply rewritten
-    }
-  }
-
-  std::vector<std::optional<PlanarManifestEntry>> entries(n);
-  std::vector<std::size_t> todo;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (auto done = finishedObject(jobs[i])) {
-      entries[i] = done->entry;
-      ++summary.skipped;
-    } else {
-      todo.push_back(i);
-    }
-  }
-
+  const auto start = Clock::now();
+  data::ResumableRunOptions run{"generate_planar_dataset",
+                                "planar dataset",
+                                out_dir_,
+                                config_.yaml_text,
+                                data::jobNames(jobs, options.limit),
+                                options.jobs,
+                                options.log ? options.log : &std::cerr};
+  summary.objects = run.names.size();
   PlanarManifest manifest;
   manifest.gripper = gripper_.name();
   manifest.image_width = manifest.image_height = config_.scenes.image_size;
   manifest.config_yaml = config_.yaml_text;
-  std::mutex mutex;
-  const auto writeManifest = [&] {
-    manifest.objects = earlier_entries;
-    for (const auto& e : entries) {
-      if (e) manifest.objects.push_back(*e);
-    }
-    manifest.write(out_dir_);
+  auto steps = data::generatorSteps<PlanarDatasetError>(*this, jobs, manifest, out_dir_);
+  steps.has_file = [&](const PlanarManifestEntry& e) {
+    return fs::exists(fs::path(out_dir_) / e.file);
   };
-  writeManifest();
-
-  report::ProgressBar bar("planar dataset", n, "obj", /*per_minute=*/true, &log, 10.0,
-                          summary.skipped);
-  core::parallelFor(todo.size(), options.jobs, [&](std::size_t k, std::size_t /*worker*/) {
-    const PlanarObjectJob& job = jobs[todo[k]];
-    std::optional<PlanarObjectResult> result;
-    std::string error;
-    try {
-      result = processObject(job);
-    } catch (const std::exception& e) {
-      error = e.what();
-    }
-    std::lock_guard<std::mutex> lock(mutex);
-    if (result) {
-      entries[todo[k]] = result->entry;
-      ++summary.generated;
-      summary.images += static_cast<std::size_t>(result->entry.num_scenes);
-      summary.successes += static_cast<std::size_t>(result->entry.num_successes);
-      summary.labels += static_cast<std::size_t>(result->entry.num_trials);
-      summary.simulated += result->simulated;
-      summary.candidates += result->candidates;
-      summary.times += result->times;
-      for (std::size_t o = 0; o < summary.outcomes.size(); ++o)
-        summary.outcomes[o] += result->outcomes[o];
-      try {
-        writeManifest();
-      } catch (const std::exception& e) {
-        summary.errors.push_back(std::string("manifest: ") + e.what());
-      }
-    } else {
-      ++summary.failed;
-      summary.errors.push_back(job.name + ": " + error);
-      log << "\n[generate_planar_dataset] " << job.name << " failed: " << error << std::endl;
-    }
+  steps.record = [&](const PlanarObjectResult& r) {
+    summary.images += static_cast<std::size_t>(r.entry.num_scenes);
+    summary.successes += static_cast<std::size_t>(r.entry.num_successes);
+    summary.labels += static_cast<std::size_t>(r.entry.num_trials);
+    summary.simulated += r.simulated;
+    summary.candidates += r.candidates;
+    summary.times += r.times;
+    for (std::size_t o = 0; o < summary.outcomes.size(); ++o) summary.outcomes[o] += r.outcomes[o];
+  };
+  steps.progress_suffix = [&](double seconds) {
     std::ostringstream suffix;
-    suffix << std::fixed << std::setprecision(1)
-           << summary.images / std::max(1e-9, secondsSince(start) / 60.0) << " img/min, "
+    suffix << std::fixed << std::setprecision(1) << summary.images / std::max(1e-9, seconds / 60.0)
+           << " img/min, "
            << (summary.images ? static_cast<double>(summary.successes) / summary.images : 0.0)
            << " succ/img";
-    bar.setSuffix(suffix.str());
-    bar.add();
-  });
-  bar.finish();
-  writeManifest();
+    return suffix.str();
+  };
+  data::ResumableRunResult<PlanarManifestEntry> done = data::runResumable(run, steps);
+  summary.generated = done.generated;
+  summary.skipped = done.skipped;
+  summary.failed = done.failed;
+  summary.errors = std::move(done.errors);
   summary.seconds = secondsSince(start);
   return summary;
 }
