@@ -78,8 +78,11 @@ namespace {
 /// a point can neither touch a box nor change a clamped clearance.
 struct GripperBoxes {
   static constexpr float kClearanceCap = 0.02f;  ///< m: clearances are clamped to [−1, 2] cm
+  /// m: distanceBound's float rounding differs from signedDistance's by far less than this.
+  static constexpr float kBoundSlack = 1e-5f;
   std::vector<Eigen::Matrix3f> r_t;
   std::vector<Eigen::Vector3f> centre, half;
+  std::vector<Eigen::Vector3f> extent;  ///< half extents of each box's axis-aligned bounds
   std::vector<bool> finger;
   Eigen::Vector3f lo, hi;
 
@@ -92,9 +95,9 @@ struct GripperBoxes {
       centre.push_back(b.centre.cast<float>());
       half.push_back(b.half.cast<float>());
       finger.push_back(b.finger);
-      const Eigen::Vector3f extent = r.cwiseAbs() * b.half.cast<float>();
-      lo = lo.cwiseMin(centre.back() - extent);
-      hi = hi.cwiseMax(centre.back() + extent);
+      extent.push_back(r.cwiseAbs() * b.half.cast<float>());
+      lo = lo.cwiseMin(centre.back() - extent.back());
+      hi = hi.cwiseMax(centre.back() + extent.back());
     }
     lo.array() -= kClearanceCap;
     hi.array() += kClearanceCap;
@@ -105,18 +108,30 @@ struct GripperBoxes {
     const Eigen::Vector3f d = (r_t[i] * (p - centre[i])).cwiseAbs() - half[i];
     return d.cwiseMax(0.0f).norm() + std::min(d.maxCoeff(), 0.0f);
   }
+  /// A lower bound of signedDistance(i, p) outside the box's axis-aligned bounds (the largest
+  /// gap along an axis); negative inside them.
+  float distanceBound(std::size_t i, const Eigen::Vector3f& p) const {
+    return ((p - centre[i]).cwiseAbs() - extent[i]).maxCoeff();
+  }
 };
 
 /// Accumulates the collision features over the points of one grasp.
 struct CollisionStats {
   int hits[2] = {0, 0};  ///< [0] fingers, [1] hand
   float clearance[2] = {GripperBoxes::kClearanceCap, GripperBoxes::kClearanceCap};
+  /// Skip the exact distance of a box that cannot change a feature (same features either way).
+  bool prune = true;
 
   void add(const GripperBoxes& boxes, const Eigen::Vector3f& p, float margin) {
     if ((p.array() < boxes.lo.array()).any() || (p.array() > boxes.hi.array()).any()) return;
     float nearest[2] = {GripperBoxes::kClearanceCap, GripperBoxes::kClearanceCap};
+    // A box no nearer than both the margin and the group's clearance so far changes neither
+    // the hit count nor the clearance: the exact distance (a rotation and a square root) is
+    // needed only below that, and the axis-aligned bound rules most boxes out.
+    const float needed[2] = {std::max(margin, clearance[0]), std::max(margin, clearance[1])};
     for (std::size_t i = 0; i < boxes.centre.size(); ++i) {
       const int g = boxes.finger[i] ? 0 : 1;
+      if (prune && boxes.distanceBound(i, p) >= needed[g] + GripperBoxes::kBoundSlack) continue;
       nearest[g] = std::min(nearest[g], boxes.signedDistance(i, p));
     }
     for (int g = 0; g < 2; ++g) {
@@ -130,7 +145,8 @@ struct CollisionStats {
 
 int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isometry3d& grasp,
                   const CriticConfig& c, std::mt19937_64& rng, float* points_out,
-                  float* features_out, int* index_out, const Eigen::Vector3d* camera) {
+                  float* features_out, int* index_out, const Eigen::Vector3d* camera,
+                  bool prune_boxes) {
   Eigen::Vector3f half, centre;
   criticBox(c, &half, &centre);
   const float hx = half.x(), hy = half.y(), hz = half.z(), zc = centre.z();
@@ -141,6 +157,7 @@ int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isome
   std::optional<GripperBoxes> boxes;
   if (c.collision_features) boxes.emplace(c);
   CollisionStats collision;
+  collision.prune = prune_boxes;
   const float margin = static_cast<float>(c.collision_margin);
 
   // Reservoir sampling keeps a uniform subset of the inside points in one pass.

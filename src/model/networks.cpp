@@ -325,7 +325,8 @@ CriticBatch makeCriticBatch(const std::vector<const Eigen::Matrix3Xf*>& clouds,
                             const std::vector<float>& min_z,
                             const std::vector<Eigen::Isometry3d>& grasps,
                             const CriticConfig& config, std::mt19937_64& rng, bool with_sources,
-                            const std::vector<const Eigen::Vector3d*>& cameras) {
+                            const std::vector<const Eigen::Vector3d*>& cameras,
+                            bool prune_boxes) {
   const auto n = static_cast<std::int64_t>(grasps.size());
   const int dims = criticPointDims(config), features = criticFeatureCount(config);
   CriticBatch b;
@@ -337,7 +338,7 @@ CriticBatch makeCriticBatch(const std::vector<const Eigen::Matrix3Xf*>& clouds,
   for (std::int64_t i = 0; i < n; ++i) {
     cropForCritic(*clouds[i], min_z[i], grasps[i], config, rng, p + i * config.points * dims,
                   f + i * features, with_sources ? b.sources.data() + i * config.points : nullptr,
-                  cameras.empty() ? nullptr : cameras[i]);
+                  cameras.empty() ? nullptr : cameras[i], prune_boxes);
   }
   return b;
 }

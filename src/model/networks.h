@@ -181,7 +181,8 @@ CriticBatch makeCriticBatch(const std::vector<const Eigen::Matrix3Xf*>& clouds,
                             const std::vector<Eigen::Isometry3d>& grasps,
                             const CriticConfig& config, std::mt19937_64& rng,
                             bool with_sources = false,
-                            const std::vector<const Eigen::Vector3d*>& cameras = {});
+                            const std::vector<const Eigen::Vector3d*>& cameras = {},
+                            bool prune_boxes = true);
 
 std::int64_t countParameters(torch::nn::Module& module);
 

@@ -100,11 +100,14 @@ int criticFeatureCount(const CriticConfig& config);  ///< kCriticFeatures (+ 3) 
 /// every point and to the features (zeros when unknown). With config.collision_features the
 /// collision features (CriticConfig) follow, computed from every point of `cloud`.
 /// `index_out` (optional, config.points entries) receives the cloud column behind each slot
-/// (−1 for none): the pose refinement maps gradients back through it.
+/// (−1 for none): the pose refinement maps gradients back through it. `prune_boxes` false
+/// computes every box's exact distance to every point near the gripper (the former way, kept
+/// as the benchmarks' baseline); true skips the boxes that cannot change a feature, with the same
+/// features.
 int cropForCritic(const Eigen::Matrix3Xf& cloud, float min_z, const Eigen::Isometry3d& grasp,
                   const CriticConfig& config, std::mt19937_64& rng, float* points_out,
                   float* features_out, int* index_out = nullptr,
-                  const Eigen::Vector3d* camera = nullptr);
+                  const Eigen::Vector3d* camera = nullptr, bool prune_boxes = true);
 
 /// The gripper points whose heights are features 1–4 (fingertips, TCP, palm), gripper frame.
 std::array<Eigen::Vector3d, 4> criticHeightPoints(const CriticConfig& config);
