@@ -12,12 +12,18 @@ add_library(graspldm_model_io
 target_link_libraries(graspldm_model_io graspldm_dataset_io graspldm_core yaml-cpp)
 
 # model: the networks and the inference API (GraspLdm::load / generate).
+# Inference runs the small MLPs through a fused forward (src/model/fused_forward.h): oneDNN's
+# sgemm (libdnnl-dev; libtorch already loads the library) and element-wise kernels cloned per
+# instruction set; their layer-norm sums vectorise through `omp simd` (no OpenMP runtime).
 add_library(graspldm_model
   src/model/networks.cpp
+  src/model/fused_forward.cpp
+  src/model/fused_kernels.cpp
   src/model/grasp_ldm.cpp)
+set_source_files_properties(src/model/fused_kernels.cpp PROPERTIES COMPILE_OPTIONS -fopenmp-simd)
 target_include_directories(graspldm_model SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_link_libraries(graspldm_model PUBLIC graspldm_model_io PRIVATE ${TORCH_LIBRARIES}
-  ${CMAKE_DL_LIBS})
+  dnnl gomp ${CMAKE_DL_LIBS})
 
 # model training: the two-stage loop and the critic's, checkpoints, CSV + plots.
 add_library(graspldm_model_training src/model/trainer.cpp src/model/trainer_checkpoint.cpp
@@ -51,4 +57,11 @@ if(CATKIN_ENABLE_TESTING)
   target_include_directories(test_model SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
   target_link_libraries(test_model graspldm_model_training ${TORCH_LIBRARIES} GTest::gtest_main)
   target_compile_definitions(test_model PRIVATE ${GRASPLDM_TEST_DEFINITIONS})
+  # The fused inference forward against the libtorch modules, on the shipped weights.
+  catkin_add_gtest(test_fused_forward test/model/test_fused_forward.cpp)
+  target_include_directories(test_fused_forward PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_include_directories(test_fused_forward SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+  target_link_libraries(test_fused_forward graspldm_model ${TORCH_LIBRARIES} GTest::gtest_main)
+  target_compile_definitions(test_fused_forward PRIVATE ${GRASPLDM_TEST_DEFINITIONS}
+    GRASPLDM_MODEL_DIR="${GRASPLDM_REPO_DIR}/models/panda")
 endif()

@@ -21,6 +21,8 @@ PACKAGES=(
   libqhull-dev libassimp-dev libhdf5-dev nlohmann-json3-dev
   # learning: libtorch on OpenBLAS (the reference BLAS is ~40x slower)
   libtorch-dev libopenblas0-pthread libopenblas-pthread-dev
+  # the fused inference forward's matrix products (oneDNN sgemm; libtorch already uses the library)
+  libdnnl-dev
   # tests, benchmarks, headless rviz and screenshots
   libgtest-dev libgmock-dev googletest libbenchmark-dev xvfb imagemagick
   # report figures (PNG through gnuplot's pngcairo terminal)

@@ -8,11 +8,14 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <mutex>
 #include <sstream>
 
+#include "fused_forward.h"
+#include "fused_kernels.h"
 #include "grasp_ldm_impl.h"
 #include "graspldm_ros/model/preprocess.h"
 
@@ -260,16 +263,96 @@ std::string criticPerturbationProblem(const CriticPerturbation& p) {
   return {};
 }
 
-GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
-                                    const SampleOptions& options) const {
-  if (options.num_grasps < 1) throw ModelError("num_grasps must be ≥ 1");
-  if (options.steps < 1) throw ModelError("steps must be ≥ 1");
-  if (options.refine_steps < 0) throw ModelError("refine_steps must be ≥ 0");
-  if (const std::string why = criticPerturbationProblem(options.critic_perturbation); !why.empty())
+namespace {
+
+/// The finite points of a cloud the critic can use (throws ModelError otherwise).
+Eigen::Matrix3Xf criticPoints(const GraspLdm::Impl& m, const Eigen::Matrix3Xf& cloud,
+                              float* min_z) {
+  if (!m.has_critic) throw ModelError("this model has no critic (critic.pt) to score grasps");
+  Eigen::Matrix3Xf points = finitePoints(cloud, min_z);
+  if (points.cols() < m.config.encoder.min_points) {
+    throw ModelError("cloud has " + std::to_string(points.cols()) +
+                     " finite points, the critic needs ≥ " +
+                     std::to_string(m.config.encoder.min_points));
+  }
+  return points;
+}
+
+float sigmoid(float v) { return 1.0f / (1.0f + std::exp(-v)); }
+
+/// GraspLdm::scoreGrasps through the fused critic forward, or through libtorch (`reference`).
+std::vector<double> scoreWith(GraspLdm::Impl& m, const Eigen::Matrix3Xf& cloud,
+                              const std::vector<Eigen::Isometry3d>& grasps, std::uint64_t seed,
+                              const CriticPerturbation& perturbation,
+                              const std::optional<Eigen::Vector3d>& camera, bool reference) {
+  if (const std::string why = criticPerturbationProblem(perturbation); !why.empty())
     throw ModelError(why);
-  if (!(options.temperature > 0.0 && options.temperature <= 2.0))
-    throw ModelError("temperature must be in (0, 2]");
-  Impl& m = *impl_;
+  float min_z = 0.0f;
+  const Eigen::Matrix3Xf points = criticPoints(m, cloud, &min_z);
+  if (grasps.empty()) return {};
+  c10::InferenceMode inference;
+  std::mt19937_64 rng(seed);
+  // Copy k of grasp i sits at k * n + i; copy 0 is the grasp itself.
+  std::vector<Eigen::Isometry3d> poses = grasps;
+  if (perturbation.count > 0) {
+    // Its own stream, so the crops of the unperturbed grasps match a call without copies.
+    std::mt19937_64 noise_rng(seed ^ 0x9e3779b97f4a7c15ULL);
+    std::normal_distribution<double> normal;
+    const double sigma_r = perturbation.rotation_deg * M_PI / 180.0;
+    const Eigen::Vector3d tcp_offset(0.0, 0.0, m.critic_config.tcp_depth);
+    poses.reserve(grasps.size() * (perturbation.count + 1));
+    for (int k = 0; k < perturbation.count; ++k) {
+      for (const Eigen::Isometry3d& g : grasps) {
+        const Eigen::Vector3d rv(normal(noise_rng), normal(noise_rng), normal(noise_rng));
+        const Eigen::Vector3d dt(normal(noise_rng), normal(noise_rng), normal(noise_rng));
+        const Eigen::Vector3d w = rv * sigma_r;
+        const Eigen::Matrix3d turn =
+            w.norm() > 0.0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix()
+                           : Eigen::Matrix3d::Identity();
+        Eigen::Isometry3d moved = Eigen::Isometry3d::Identity();
+        moved.linear() = turn * g.linear();
+        const Eigen::Vector3d tcp = g * tcp_offset + dt * perturbation.translation;
+        moved.translation() = tcp - moved.linear() * tcp_offset;
+        poses.push_back(moved);
+      }
+    }
+  }
+  const std::size_t n = grasps.size();
+  std::vector<double> mean(n, 0.0);
+  const Eigen::Vector3d* cam = camera ? &*camera : nullptr;
+  if (!reference) {
+    // The crops draw from `rng` in grasp order, as the chunks below do.
+    CriticInputs inputs;
+    appendCriticCrops(points, min_z, poses, 0, poses.size(), m.critic_config, rng, cam, inputs);
+    const std::vector<float> logits = fusedCriticLogits(*m.critic, inputs);
+    for (std::size_t j = 0; j < poses.size(); ++j) mean[j % n] += sigmoid(logits[j]);
+  } else {
+    // Chunks of a few hundred grasps: one batch of all copies (1700 × 64 points × 256 channels)
+    // spends more time in page faults than in arithmetic (bench_generation, 16 copies: 654 →
+    // 187 ms). The crops draw from `rng` in grasp order either way.
+    constexpr std::size_t kChunk = 256;
+    for (std::size_t begin = 0; begin < poses.size(); begin += kChunk) {
+      const std::size_t end = std::min(poses.size(), begin + kChunk);
+      const std::vector<Eigen::Isometry3d> chunk(poses.begin() + begin, poses.begin() + end);
+      const std::vector<const Eigen::Matrix3Xf*> clouds(chunk.size(), &points);
+      const std::vector<float> lowest(chunk.size(), min_z);
+      const std::vector<const Eigen::Vector3d*> cameras(chunk.size(), cam);
+      const CriticBatch batch =
+          makeCriticBatch(clouds, lowest, chunk, m.critic_config, rng, false, cameras, false);
+      const auto prob =
+          torch::sigmoid(m.critic->forward(batch.points, batch.features)).contiguous();
+      const float* p = prob.data_ptr<float>();
+      for (std::size_t j = begin; j < end; ++j) mean[j % n] += p[j - begin];
+    }
+  }
+  for (double& v : mean) v /= static_cast<double>(perturbation.count + 1);
+  return mean;
+}
+
+/// One round entirely through libtorch: the implementation before the fused forward, kept as
+/// the reference (SampleOptions::reference_forward).
+GenerationResult generateReference(const GraspLdm& model, GraspLdm::Impl& m,
+                                   const Eigen::Matrix3Xf& cloud, const SampleOptions& options) {
   GenerationResult result;
   c10::InferenceMode inference;  // no autograd bookkeeping at all: the small ops run faster
   auto start = std::chrono::steady_clock::now();
@@ -311,10 +394,10 @@ GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
     const CriticPerturbation& perturbation = options.critic_perturbation;
     std::vector<double> p =
         options.refine_steps > 0
-            ? refineGrasps(cloud, poses, options.refine_steps, options.seed, options.camera)
+            ? model.refineGrasps(cloud, poses, options.refine_steps, options.seed, options.camera)
             : std::vector<double>{};
     if (options.refine_steps == 0 || perturbation.count > 0)
-      p = scoreGrasps(cloud, poses, options.seed, perturbation, options.camera);
+      p = scoreWith(m, cloud, poses, options.seed, perturbation, options.camera, true);
     for (std::size_t i = 0; i < p.size(); ++i) {
       result.grasps[i].confidence = p[i];
       result.grasps[i].pose = poses[i];
@@ -324,81 +407,143 @@ GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
   return result;
 }
 
-namespace {
-
-/// The finite points of a cloud the critic can use (throws ModelError otherwise).
-Eigen::Matrix3Xf criticPoints(const GraspLdm::Impl& m, const Eigen::Matrix3Xf& cloud,
-                              float* min_z) {
-  if (!m.has_critic) throw ModelError("this model has no critic (critic.pt) to score grasps");
-  Eigen::Matrix3Xf points = finitePoints(cloud, min_z);
-  if (points.cols() < m.config.encoder.min_points) {
-    throw ModelError("cloud has " + std::to_string(points.cols()) +
-                     " finite points, the critic needs ≥ " +
-                     std::to_string(m.config.encoder.min_points));
-  }
-  return points;
-}
-
 }  // namespace
+
+GenerationResult GraspLdm::generate(const Eigen::Matrix3Xf& cloud,
+                                    const SampleOptions& options) const {
+  if (options.num_grasps < 1) throw ModelError("num_grasps must be ≥ 1");
+  if (options.steps < 1) throw ModelError("steps must be ≥ 1");
+  if (options.refine_steps < 0) throw ModelError("refine_steps must be ≥ 0");
+  if (const std::string why = criticPerturbationProblem(options.critic_perturbation); !why.empty())
+    throw ModelError(why);
+  if (!(options.temperature > 0.0 && options.temperature <= 2.0))
+    throw ModelError("temperature must be in (0, 2]");
+  Impl& m = *impl_;
+  const std::vector<std::uint64_t> seeds =
+      options.round_seeds.empty() ? std::vector<std::uint64_t>{options.seed} : options.round_seeds;
+  if (options.reference_forward) {
+    GenerationResult result;
+    for (const std::uint64_t seed : seeds) {
+      SampleOptions round = options;
+      round.round_seeds.clear();
+      round.seed = seed;
+      GenerationResult r = generateReference(*this, m, cloud, round);
+      result.finite_points = r.finite_points;
+      result.preprocess_ms += r.preprocess_ms;
+      result.encode_ms += r.encode_ms;
+      result.sample_ms += r.sample_ms;
+      result.decode_ms += r.decode_ms;
+      result.critic_ms += r.critic_ms;
+      std::move(r.grasps.begin(), r.grasps.end(), std::back_inserter(result.grasps));
+    }
+    return result;
+  }
+
+  GenerationResult result;
+  c10::InferenceMode inference;
+  auto start = std::chrono::steady_clock::now();
+  const PreparedCloud prepared = prepareCloud(cloud, m.config);
+  result.finite_points = prepared.finite_points;
+  result.preprocess_ms = msSince(start);
+
+  // The shape latent does not depend on the seed: one encoder pass for every round.
+  start = std::chrono::steady_clock::now();
+  const auto shape = fusedEncode(*m.net->encoder, prepared);
+  result.encode_ms = msSince(start);
+
+  start = std::chrono::steady_clock::now();
+  const int n = options.num_grasps, latent = m.config.vae.latent;
+  const int rounds = static_cast<int>(seeds.size()), rows = rounds * n;
+  const std::size_t round_values = static_cast<std::size_t>(n) * latent;
+  std::vector<float> z(static_cast<std::size_t>(rows) * latent);
+  const bool ddpm = options.sampler == Sampler::kDdpm || options.steps >= m.schedule.steps;
+  // One generator per round, seeded as a call of that round alone: the same seed and cloud give
+  // the same grasps on any thread and in any batch.
+  for (int r = 0; r < rounds; ++r) {
+    at::Generator generator = at::detail::createCPUGenerator(seeds[r]);
+    torch::Tensor x;
+    if (options.sampler == Sampler::kVae) {
+      x = torch::randn({1, n, latent}, generator, torch::kFloat);
+    } else if (ddpm) {
+      // Ancestral sampling draws fresh noise every step from the round's generator.
+      SamplerSettings settings;
+      settings.ddpm = true;
+      settings.temperature = options.temperature;
+      x = sampleLatents(m.net->denoiser, m.schedule, shape, n, settings, m.config.diffusion.clip,
+                        generator) *
+              m.net->latent_std +
+          m.net->latent_mean;
+    } else {
+      x = torch::randn({1, n, latent}, generator, torch::kFloat);
+      if (options.temperature != 1.0) x = x * options.temperature;
+    }
+    x = x.contiguous();
+    std::copy_n(x.data_ptr<float>(), round_values, z.data() + r * round_values);
+  }
+  if (options.sampler != Sampler::kVae && !ddpm) {
+    fusedDdim(*m.net->denoiser, m.schedule, shape, z.data(), rows, options.steps, true,
+              m.config.diffusion.clip);
+    const torch::Tensor scale = m.net->latent_std.contiguous(),
+                        shift = m.net->latent_mean.contiguous();
+    kernels::unstandardise(z.data(), rows, latent, std::numeric_limits<float>::infinity(),
+                           scale.data_ptr<float>(), shift.data_ptr<float>());
+  }
+  result.sample_ms = msSince(start);
+
+  start = std::chrono::steady_clock::now();
+  const DecodedGrasps decoded = fusedDecode(*m.net->vae, shape, z.data(), rows);
+  result.grasps = decodedToGrasps(decoded, prepared.centre, m.config);
+  result.decode_ms = msSince(start);
+
+  if (m.has_critic && options.use_critic) {
+    start = std::chrono::steady_clock::now();
+    std::vector<Eigen::Isometry3d> poses;
+    poses.reserve(result.grasps.size());
+    for (const auto& g : result.grasps) poses.push_back(g.pose);
+    const CriticPerturbation& perturbation = options.critic_perturbation;
+    std::vector<double> p(poses.size());
+    if (options.refine_steps == 0 && perturbation.count == 0) {
+      // Every round's crops drawn as its own call would, then one critic pass for all.
+      float min_z = 0.0f;
+      const Eigen::Matrix3Xf points = criticPoints(m, cloud, &min_z);
+      CriticInputs inputs;
+      for (int r = 0; r < rounds; ++r) {
+        std::mt19937_64 rng(seeds[r]);
+        appendCriticCrops(points, min_z, poses, static_cast<std::size_t>(r) * n,
+                          static_cast<std::size_t>(r + 1) * n, m.critic_config, rng,
+                          options.camera ? &*options.camera : nullptr, inputs);
+      }
+      const std::vector<float> logits = fusedCriticLogits(*m.critic, inputs);
+      for (std::size_t i = 0; i < p.size(); ++i) p[i] = sigmoid(logits[i]);
+    } else {
+      // Refinement and perturbed copies are seeded per call: one call per round.
+      for (int r = 0; r < rounds; ++r) {
+        std::vector<Eigen::Isometry3d> slice(poses.begin() + r * n, poses.begin() + (r + 1) * n);
+        std::vector<double> pr =
+            options.refine_steps > 0
+                ? refineGrasps(cloud, slice, options.refine_steps, seeds[r], options.camera)
+                : std::vector<double>{};
+        if (options.refine_steps == 0 || perturbation.count > 0)
+          pr = scoreWith(m, cloud, slice, seeds[r], perturbation, options.camera, false);
+        std::copy(slice.begin(), slice.end(), poses.begin() + r * n);
+        std::copy(pr.begin(), pr.end(), p.begin() + r * n);
+      }
+    }
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      result.grasps[i].confidence = p[i];
+      result.grasps[i].pose = poses[i];
+    }
+    result.critic_ms = msSince(start);
+  }
+  return result;
+}
 
 std::vector<double> GraspLdm::scoreGrasps(const Eigen::Matrix3Xf& cloud,
                                           const std::vector<Eigen::Isometry3d>& grasps,
                                           std::uint64_t seed,
                                           const CriticPerturbation& perturbation,
                                           const std::optional<Eigen::Vector3d>& camera) const {
-  Impl& m = *impl_;
-  if (const std::string why = criticPerturbationProblem(perturbation); !why.empty())
-    throw ModelError(why);
-  float min_z = 0.0f;
-  const Eigen::Matrix3Xf points = criticPoints(m, cloud, &min_z);
-  if (grasps.empty()) return {};
-  c10::InferenceMode inference;
-  std::mt19937_64 rng(seed);
-  // Copy k of grasp i sits at k * n + i; copy 0 is the grasp itself.
-  std::vector<Eigen::Isometry3d> poses = grasps;
-  if (perturbation.count > 0) {
-    // Its own stream, so the crops of the unperturbed grasps match a call without copies.
-    std::mt19937_64 noise_rng(seed ^ 0x9e3779b97f4a7c15ULL);
-    std::normal_distribution<double> normal;
-    const double sigma_r = perturbation.rotation_deg * M_PI / 180.0;
-    const Eigen::Vector3d tcp_offset(0.0, 0.0, m.critic_config.tcp_depth);
-    poses.reserve(grasps.size() * (perturbation.count + 1));
-    for (int k = 0; k < perturbation.count; ++k) {
-      for (const Eigen::Isometry3d& g : grasps) {
-        const Eigen::Vector3d rv(normal(noise_rng), normal(noise_rng), normal(noise_rng));
-        const Eigen::Vector3d dt(normal(noise_rng), normal(noise_rng), normal(noise_rng));
-        const Eigen::Vector3d w = rv * sigma_r;
-        const Eigen::Matrix3d turn =
-            w.norm() > 0.0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix()
-                           : Eigen::Matrix3d::Identity();
-        Eigen::Isometry3d moved = Eigen::Isometry3d::Identity();
-        moved.linear() = turn * g.linear();
-        const Eigen::Vector3d tcp = g * tcp_offset + dt * perturbation.translation;
-        moved.translation() = tcp - moved.linear() * tcp_offset;
-        poses.push_back(moved);
-      }
-    }
-  }
-  // Chunks of a few hundred grasps: one batch of all copies (1700 × 64 points × 256 channels)
-  // spends more time in page faults than in arithmetic (bench_generation, 16 copies: 654 →
-  // 187 ms). The crops draw from `rng` in grasp order either way.
-  constexpr std::size_t kChunk = 256;
-  const std::size_t n = grasps.size();
-  std::vector<double> mean(n, 0.0);
-  for (std::size_t begin = 0; begin < poses.size(); begin += kChunk) {
-    const std::size_t end = std::min(poses.size(), begin + kChunk);
-    const std::vector<Eigen::Isometry3d> chunk(poses.begin() + begin, poses.begin() + end);
-    const std::vector<const Eigen::Matrix3Xf*> clouds(chunk.size(), &points);
-    const std::vector<float> lowest(chunk.size(), min_z);
-    const std::vector<const Eigen::Vector3d*> cameras(chunk.size(), camera ? &*camera : nullptr);
-    const CriticBatch batch =
-        makeCriticBatch(clouds, lowest, chunk, m.critic_config, rng, false, cameras);
-    const auto prob = torch::sigmoid(m.critic->forward(batch.points, batch.features)).contiguous();
-    const float* p = prob.data_ptr<float>();
-    for (std::size_t j = begin; j < end; ++j) mean[j % n] += p[j - begin];
-  }
-  for (double& v : mean) v /= static_cast<double>(perturbation.count + 1);
-  return mean;
+  return scoreWith(*impl_, cloud, grasps, seed, perturbation, camera, false);
 }
 
 std::vector<double> GraspLdm::refineGrasps(const Eigen::Matrix3Xf& cloud,

@@ -79,6 +79,15 @@ struct SampleOptions {
   /// features (CriticConfig::view_features) uses it to tell seen-empty space from the shadow
   /// behind the observed surface. Unset: unknown (such a critic then scores without it).
   std::optional<Eigen::Vector3d> camera;
+  /// Independent sampling rounds drawn in one batch: round r gives num_grasps grasps as a call
+  /// with seed = round_seeds[r] alone would (its initial noise, its critic crops), the rounds one
+  /// after the other in the result. The cloud is encoded once for all of them. Empty: one round
+  /// of `seed`.
+  std::vector<std::uint64_t> round_seeds;
+  /// Every network through libtorch, module by module, one full call per round (the
+  /// implementation the fused forward replaced; the same-run baseline of the benchmarks and the
+  /// reference of test_fused_forward). The fused forward gives the same grasps to float rounding.
+  bool reference_forward = false;
 };
 
 struct ModelInfo {
