@@ -14,6 +14,8 @@ refine_steps: 0            # critic-gradient pose refinement steps per grasp (0 
 critic_perturbations: 0    # > 0: confidence = mean critic score of the grasp and this many copies
                            # moved about its TCP (sigma 2 mm, 3 deg per axis); ~12 ms per 100
                            # grasps per copy on one core (docs/model.md)
+reference_forward: false   # true: the model's libtorch forward, one call per round (the
+                           # benchmarks' baseline, docs/model.md); false: the fused forward
 confidence_threshold: 0.0  # drop grasps below this confidence (0 keeps all)
 camera_frame: camera_depth_optical_frame  # the cloud's viewpoint, for a critic with view features
                            # (looked up in tf at the cloud's stamp; unknown = scored without it)
@@ -29,6 +31,6 @@ max_sampling_rounds: 16    # sampling_rounds
 max_sampling_steps: 100    # sampling_steps (the default sampler takes 10)
 max_cloud_points: 1000000  # width x height of a request's cloud
 max_point_range: 100.0     # m, a finite point farther from the frame's origin refuses the cloud
-time_budget: 10.0          # s per request, checked before each sampling round
+time_budget: 10.0          # s per request, checked before each batch of sampling rounds
 busy_timeout: 5.0          # s a request waits while another one generates, then "busy"
 service_threads: 4         # threads answering ~generate_grasps (one generates at a time)

@@ -132,6 +132,7 @@ std::vector<SamplerMetrics> runGeneratorEvaluation(const EvaluationConfig& confi
         options.sampling_steps = config.steps;
         options.temperature = config.temperature;
         options.use_critic = config.use_critic;
+        options.reference_forward = config.reference_forward;
         options.refine_steps = config.refine_steps;
         options.critic_perturbation = config.critic_perturbation;
         if (config.use_camera) options.camera = view.world_from_camera.translation();

@@ -1,4 +1,5 @@
 // GraspGenerator: the model call between the pure steps of grasp_generation.cpp.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -41,10 +42,16 @@ GenerationOutput GraspGenerator::generate(const Eigen::Matrix3Xf& cloud,
   out.finite_points = static_cast<int>(points.cols());
   out.seed = options.seed < 0 ? randomSeed() : static_cast<std::uint64_t>(options.seed);
 
-  std::vector<std::vector<core::Grasp>> rounds(options.sampling_rounds);
+  // Rounds are sampled together, up to kBatchSamples samples a batch (the model encodes the
+  // cloud once per batch and runs one forward for all its samples); the time budget is checked
+  // before each batch. The reference forward keeps the former one call per round.
+  constexpr int kBatchSamples = 512;
+  const int per_batch =
+      options.reference_forward ? 1 : std::max(1, kBatchSamples / options.num_grasps);
+  std::vector<std::vector<core::Grasp>> rounds;
   const auto start = std::chrono::steady_clock::now();
   try {
-    for (int r = 0; r < options.sampling_rounds; ++r) {
+    for (int r = 0; r < options.sampling_rounds; r += per_batch) {
       if (options.time_budget_s > 0 && r > 0 && msSince(start) > options.time_budget_s * 1e3) {
         char buffer[160];
         std::snprintf(buffer, sizeof buffer,
@@ -62,10 +69,12 @@ GenerationOutput GraspGenerator::generate(const Eigen::Matrix3Xf& cloud,
       sample.refine_steps = options.refine_steps;
       sample.critic_perturbation = options.critic_perturbation;
       sample.camera = options.camera;
-      sample.seed = roundSeed(out.seed, r);
+      sample.reference_forward = options.reference_forward;
+      for (int k = r; k < std::min(options.sampling_rounds, r + per_batch); ++k)
+        sample.round_seeds.push_back(roundSeed(out.seed, k));
       // The finite points only: the model would drop NaNs itself, but this way it sees
       // exactly the cloud that was checked above.
-      rounds[r] = model_->generate(points, sample).grasps;
+      rounds.push_back(model_->generate(points, sample).grasps);
     }
   } catch (const model::ModelError& e) {
     throw GenerationError(e.what());

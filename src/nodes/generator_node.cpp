@@ -7,6 +7,8 @@
 //             ~use_critic (true): confidence from the model's local critic when it has one;
 //             ~refine_steps (0): critic-gradient pose refinement steps per grasp;
 //             ~critic_perturbations (0): confidence averaged over this many moved copies;
+//             ~reference_forward (false): the model's libtorch forward, one call per sampling
+//             round (the benchmarks' baseline; the default fused forward is ≈ 2× faster);
 //             ~camera_frame (camera_depth_optical_frame): where the cloud was seen from, for
 //             a critic with view features (looked up in the cloud's frame at its stamp;
 //             unknown when tf has no such frame, and the response says so);
@@ -16,7 +18,7 @@
 //             ~marker_line_width (0.002 m).
 // Limits      ~max_grasps (1000), ~max_sampling_rounds (16), ~max_sampling_steps (100),
 //             ~max_cloud_points (1e6), ~max_point_range (100 m): request fields beyond them are
-//             refused with the limit named; ~time_budget (10 s, checked before each round);
+//             refused with the limit named; ~time_budget (10 s, checked before each batch of rounds);
 //             ~busy_timeout (5 s): a request that finds another one running waits this long,
 //             then is refused as busy. Unknown ~ parameters and wrong types are start-up errors.
 // Subscribes  perception_node/objects (DetectedObjects: object_id requests, table plane) and
@@ -100,6 +102,7 @@ class GeneratorNode {
     p.get("use_critic", defaults_.use_critic);
     p.get("refine_steps", defaults_.refine_steps);
     p.get("critic_perturbations", defaults_.critic_perturbation.count);
+    p.get("reference_forward", defaults_.reference_forward);
     p.get("point_radius", defaults_.collision.point_radius);
     p.get("check_approach", defaults_.collision.check_approach);
     p.get("tf_timeout", tf_timeout_);

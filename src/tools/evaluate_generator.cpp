@@ -47,6 +47,8 @@ int main(int argc, char** argv) {
            "close from the predicted width, not fully open");
   cli.flag("--no-critic", no_critic, "rank by the VAE class head even when the model has a critic");
   cli.flag("--no-camera", no_camera, "do not give the camera position to the model");
+  cli.flag("--reference-forward", config.reference_forward,
+           "the model's libtorch forward, one call per round (A/B against the fused forward)");
   cli.flag("--filter-collisions", config.filter_collisions,
            "drop grasps that collide with the view's points");
   cli.add("--point-radius", config.point_radius, "radius of a point for --filter-collisions (m)",

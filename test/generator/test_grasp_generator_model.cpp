@@ -178,10 +178,11 @@ TEST_F(ToyModelTest, SeedsReproduceAndRoundsOnlyAddCandidates) {
   EXPECT_TRUE(x.grasps.front().pose.isApprox(y.grasps.front().pose, 1e-9));
 }
 
-// A request over its time budget ends before its next round with the budget named; the rounds
-// already run are not reported as a partial success.
+// A request over its time budget ends before its next batch of rounds (two rounds of 200
+// samples a batch) with the budget named; the rounds already run are not reported as a partial
+// success.
 TEST_F(ToyModelTest, TimeBudgetEndsALongRequestBetweenRounds) {
-  GenerationOptions slow = options(20, 3);
+  GenerationOptions slow = options(200, 3);
   slow.sampling_rounds = 5;
   slow.time_budget_s = 1e-9;
   try {
@@ -189,12 +190,12 @@ TEST_F(ToyModelTest, TimeBudgetEndsALongRequestBetweenRounds) {
     FAIL() << "a request over its budget must fail";
   } catch (const GenerationError& e) {
     EXPECT_NE(
-        std::string(e.what()).find("time budget of 1e-09 s (~time_budget) ran out after 1 of 5"),
+        std::string(e.what()).find("time budget of 1e-09 s (~time_budget) ran out after 2 of 5"),
         std::string::npos)
         << e.what();
   }
   slow.time_budget_s = 60.0;
-  EXPECT_EQ(generator_->generate(boxCloud(), slow).sampled, 100);
+  EXPECT_EQ(generator_->generate(boxCloud(), slow).sampled, 1000);
 }
 
 TEST_F(ToyModelTest, ThresholdAndCollisionFilter) {

@@ -27,6 +27,8 @@ struct EvaluationConfig {
   double temperature =
       GenerationOptions{}.temperature;  ///< initial-noise scale of the "ldm" sampler
   bool use_critic = true;               ///< confidence from the model's critic when it has one
+  /// The model's libtorch reference forward (GenerationOptions::reference_forward), for A/B runs.
+  bool reference_forward = false;
   /// Give the critic each view's camera position (a critic with view features uses it).
   bool use_camera = true;
   int refine_steps = 0;  ///< critic-gradient pose refinement steps (0 = off)

@@ -5,7 +5,8 @@
 //      why (fewer finite points than the model needs, all NaN, all points within 5 mm of each
 //      other, or collinear: less than 5 mm across the main axis);
 //   2. `sampling_rounds` independent rounds of `num_grasps` samples, round r seeded with
-//      roundSeed(seed, r) (seed < 0: a random seed, reported back), merged;
+//      roundSeed(seed, r) (seed < 0: a random seed, reported back), sampled in batches of rounds
+//      and merged;
 //   3. sorted by descending confidence (stable: ties keep sampling order, so a fixed seed gives
 //      a fixed ranking), grasps below `confidence_threshold` dropped;
 //   4. optionally, grasps whose gripper (fingers fully open, as it approaches) collides with the
@@ -124,8 +125,8 @@ struct RequestLimits {
   /// DDIM steps; the default sampler takes 10. Full DDPM (the model's 1000 steps) needs this
   /// raised on purpose: it costs about 1.2 s per round of 100 grasps.
   int max_sampling_steps = 100;
-  /// Wall-clock budget of one generate() call, checked before each sampling round (so a call
-  /// ends at most one round after it); ≤ 0 = no budget.
+  /// Wall-clock budget of one generate() call, checked before each batch of sampling rounds
+  /// (up to 512 samples a batch, so a call ends at most one batch after it); ≤ 0 = no budget.
   double time_budget_s = 10.0;
 };
 
@@ -177,9 +178,13 @@ struct GenerationOptions {
   SceneObstacles obstacles;  ///< used when filter_collisions; empty points → table only
   CollisionFilterOptions collision;
   double min_extent = kMinCloudExtent;
-  /// Wall-clock budget (s), checked before each sampling round; ≤ 0 = none. A call over budget
-  /// throws GenerationError naming the budget and the rounds done.
+  /// Wall-clock budget (s), checked before each batch of sampling rounds (rounds are sampled
+  /// together, up to 512 samples a batch); ≤ 0 = none. A call over budget throws
+  /// GenerationError naming the budget and the rounds done.
   double time_budget_s = 0.0;
+  /// The model's libtorch reference forward, one model call per round
+  /// (model::SampleOptions::reference_forward): the benchmarks' same-run baseline.
+  bool reference_forward = false;
 };
 
 struct GenerationOutput {
