@@ -93,9 +93,8 @@ void print(const std::string& name, const Timings& t) {
       "%-22s total median %8.2f ms  p95 %8.2f ms  cpu %7.2f ms | preprocess %.2f  encoder %.2f  "
       "sampling %.2f  decoder %.2f  critic %.2f (medians, ms)\n",
       name.c_str(), percentile(t.total, 0.5), percentile(t.total, 0.95), percentile(t.cpu, 0.5),
-      percentile(t.pre, 0.5),
-      percentile(t.enc, 0.5), percentile(t.sample, 0.5), percentile(t.dec, 0.5),
-      percentile(t.critic, 0.5));
+      percentile(t.pre, 0.5), percentile(t.enc, 0.5), percentile(t.sample, 0.5),
+      percentile(t.dec, 0.5), percentile(t.critic, 0.5));
 }
 
 /// The fused forward and the reference for `o`, in turn; both rows and the ratio of medians.

@@ -67,7 +67,7 @@ struct Options {
   bool in_process = false, filter = false;
   std::string service = "/generator/generate_grasps";
   std::string baseline_service;  ///< "" = none; else called in turn with `service`
-  std::string model;  ///< "" = the package's models/panda
+  std::string model;             ///< "" = the package's models/panda
   int iterations = 50, warmup = 3, num_grasps = 100, steps = 10, threads = 1;
   int rounds = 0;  ///< service: 0 = the node's ~sampling_rounds; in-process: 0 = both 1 and 2
 };

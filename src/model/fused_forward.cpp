@@ -193,8 +193,8 @@ void fusedDdim(DenoiserImpl& d, const DiffusionSchedule& schedule, const torch::
   const std::vector<int> ts = ddimTimesteps(schedule.steps, steps);
   // The condition of every step in one batch: time features of all timesteps + the shape's.
   std::vector<float> t_values(ts.begin(), ts.end());
-  const auto t = torch::from_blob(t_values.data(), {static_cast<std::int64_t>(ts.size())},
-                                  torch::kFloat);
+  const auto t =
+      torch::from_blob(t_values.data(), {static_cast<std::int64_t>(ts.size())}, torch::kFloat);
   const torch::Tensor film =
       d.film(timeFeatures(t, d.time_features, d.max_period), d.shapeHidden(shape)).contiguous();
   const float* film_data = floatData(film, "the denoiser's FiLM");
@@ -223,8 +223,8 @@ void fusedDdim(DenoiserImpl& d, const DiffusionSchedule& schedule, const torch::
       const double a_t = ac[ts[i]];
       const double a_prev = i + 1 < ts.size() ? ac[ts[i + 1]] : 1.0;
       k::ddimStep(xb, eps, static_cast<std::size_t>(n) * latent,
-                  static_cast<float>(std::sqrt(1.0 - a_t)), static_cast<float>(1.0 / std::sqrt(a_t)),
-                  static_cast<float>(std::sqrt(a_t)),
+                  static_cast<float>(std::sqrt(1.0 - a_t)),
+                  static_cast<float>(1.0 / std::sqrt(a_t)), static_cast<float>(std::sqrt(a_t)),
                   static_cast<float>(1.0 / std::sqrt(1.0 - a_t)), clip ? clip_f : 0.0f,
                   static_cast<float>(std::sqrt(a_prev)),
                   static_cast<float>(std::sqrt(std::max(0.0, 1.0 - a_prev))));
@@ -262,8 +262,7 @@ torch::Tensor fusedDecodeRaw(GraspVaeImpl& vae, const torch::Tensor& shape, cons
   return result;
 }
 
-DecodedGrasps fusedDecode(GraspVaeImpl& vae, const torch::Tensor& shape, const float* z,
-                          int rows) {
+DecodedGrasps fusedDecode(GraspVaeImpl& vae, const torch::Tensor& shape, const float* z, int rows) {
   const torch::Tensor out = fusedDecodeRaw(vae, shape, z, rows);
   DecodedGrasps d;
   std::int64_t at = 0;
@@ -290,9 +289,8 @@ void appendCriticCrops(const Eigen::Matrix3Xf& points, float min_z,
   std::vector<float> crop(static_cast<std::size_t>(config.points) * dims);
   std::vector<float> global(features);
   for (std::size_t i = begin; i < end; ++i) {
-    const int inside =
-        cropForCritic(points, min_z, poses[i], config, rng, crop.data(), global.data(), nullptr,
-                      camera);
+    const int inside = cropForCritic(points, min_z, poses[i], config, rng, crop.data(),
+                                     global.data(), nullptr, camera);
     const int distinct = std::max(1, std::min(inside, config.points));
     inputs.points.insert(inputs.points.end(), crop.begin(), crop.begin() + distinct * dims);
     inputs.counts.push_back(distinct);

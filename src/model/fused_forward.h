@@ -1,12 +1,12 @@
 // Fused inference forward of the small MLPs (internal; docs/model.md "Inference path").
 //
-// The point encoder, the denoiser, the VAE decoder and the critic are stacks of 256-wide linear layers on a few
-// hundred rows; through libtorch each layer is several ops (linear, layer norm, FiLM, SiLU,
-// residual add), each with its dispatch, allocation and a pass over memory, and the matrix
-// products go to OpenBLAS's AVX2 kernels. Here every product is one oneDNN sgemm (JIT kernels for
-// the CPU it runs on: AVX-512 where there is one, about twice OpenBLAS's rate) and the rest is
-// done in one pass per layer (fused_kernels.h), in reused buffers. The weights are read straight
-// from the torch modules, so a model trained or loaded in place is always what runs.
+// The point encoder, the denoiser, the VAE decoder and the critic are stacks of 256-wide linear
+// layers on a few hundred rows; through libtorch each layer is several ops (linear, layer norm,
+// FiLM, SiLU, residual add), each with its dispatch, allocation and a pass over memory, and the
+// matrix products go to OpenBLAS's AVX2 kernels. Here every product is one oneDNN sgemm (JIT
+// kernels for the CPU it runs on: AVX-512 where there is one, about twice OpenBLAS's rate) and the
+// rest is done in one pass per layer (fused_kernels.h), in reused buffers. The weights are read
+// straight from the torch modules, so a model trained or loaded in place is always what runs.
 //
 // Same arithmetic as the modules' forward, in another order: results agree to float rounding
 // (test_fused_forward checks it on the shipped weights). The libtorch forward stays the
@@ -34,8 +34,7 @@ void fusedDdim(DenoiserImpl& denoiser, const DiffusionSchedule& schedule,
 torch::Tensor fusedDecodeRaw(GraspVaeImpl& vae, const torch::Tensor& shape, const float* z,
                              int rows);
 /// fusedDecodeRaw split into its heads.
-DecodedGrasps fusedDecode(GraspVaeImpl& vae, const torch::Tensor& shape, const float* z,
-                          int rows);
+DecodedGrasps fusedDecode(GraspVaeImpl& vae, const torch::Tensor& shape, const float* z, int rows);
 
 /// Critic inputs with each grasp's distinct points only: grasp g owns counts[g] ≥ 1 rows of
 /// `points` (dims values each, grasps one after the other). cropForCritic pads a box with fewer

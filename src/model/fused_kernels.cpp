@@ -61,8 +61,8 @@ GRASPLDM_CLONES void silu(float* x, std::size_t n) {
 }
 
 GRASPLDM_CLONES void layerNorm(const float* x, float* y, int rows, int cols, const float* weight,
-                               const float* bias, float eps, const float* gamma,
-                               const float* beta, bool silu_after) {
+                               const float* bias, float eps, const float* gamma, const float* beta,
+                               bool silu_after) {
   const float inv_cols = 1.0f / static_cast<float>(cols);
   for (int r = 0; r < rows; ++r) {
     const float* in = x + static_cast<std::size_t>(r) * cols;
@@ -99,8 +99,8 @@ GRASPLDM_CLONES void ddimStep(float* x, const float* eps, std::size_t n, float s
                               float clip, float sqrt_a_prev, float dir) {
   if (clip > 0.0f) {
     for (std::size_t i = 0; i < n; ++i) {
-      const float x0 = std::min(std::max((x[i] - sqrt_one_minus_a * eps[i]) * inv_sqrt_a, -clip),
-                                clip);
+      const float x0 =
+          std::min(std::max((x[i] - sqrt_one_minus_a * eps[i]) * inv_sqrt_a, -clip), clip);
       const float e = (x[i] - sqrt_a * x0) * inv_sqrt_one_minus_a;
       x[i] = sqrt_a_prev * x0 + dir * e;
     }

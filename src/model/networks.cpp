@@ -325,8 +325,7 @@ CriticBatch makeCriticBatch(const std::vector<const Eigen::Matrix3Xf*>& clouds,
                             const std::vector<float>& min_z,
                             const std::vector<Eigen::Isometry3d>& grasps,
                             const CriticConfig& config, std::mt19937_64& rng, bool with_sources,
-                            const std::vector<const Eigen::Vector3d*>& cameras,
-                            bool prune_boxes) {
+                            const std::vector<const Eigen::Vector3d*>& cameras, bool prune_boxes) {
   const auto n = static_cast<std::int64_t>(grasps.size());
   const int dims = criticPointDims(config), features = criticFeatureCount(config);
   CriticBatch b;

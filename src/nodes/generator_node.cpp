@@ -18,9 +18,10 @@
 //             ~marker_line_width (0.002 m).
 // Limits      ~max_grasps (1000), ~max_sampling_rounds (16), ~max_sampling_steps (100),
 //             ~max_cloud_points (1e6), ~max_point_range (100 m): request fields beyond them are
-//             refused with the limit named; ~time_budget (10 s, checked before each batch of rounds);
-//             ~busy_timeout (5 s): a request that finds another one running waits this long,
-//             then is refused as busy. Unknown ~ parameters and wrong types are start-up errors.
+//             refused with the limit named; ~time_budget (10 s, checked before each batch of
+//             rounds); ~busy_timeout (5 s): a request that finds another one running waits this
+//             long, then is refused as busy. Unknown ~ parameters and wrong types are start-up
+//             errors.
 // Subscribes  perception_node/objects (DetectedObjects: object_id requests, table plane) and
 //             perception_node/scene_cloud (PointCloud2: the collision filter's obstacles).
 // Publishes   ~grasps (GraspArray, the last response) and ~grasp_markers (MarkerArray: DELETEALL,

@@ -105,22 +105,21 @@ TEST_F(FusedForwardTest, DdimMatchesTheTorchSampler) {
     // The first step divides ε's rounding by √ᾱ_t ≈ 5e-5 (cosine schedule), so coordinates
     // whose x0 falls inside the clip keep 1e-3-sized rounding errors: the torch path too. Both
     // are measured against the same sampler in double precision.
-    const torch::Tensor exact = ddimInDouble(m().net->denoiser, m().config, m().schedule, shape,
-                                             torch::randn({1, n, m().config.vae.latent},
-                                                          at::detail::createCPUGenerator(5),
-                                                          torch::kFloat),
-                                             steps, m().config.diffusion.clip);
-    const auto error = [&](const torch::Tensor& t) {
-      return (t.to(torch::kDouble) - exact).abs();
-    };
+    const torch::Tensor exact =
+        ddimInDouble(m().net->denoiser, m().config, m().schedule, shape,
+                     torch::randn({1, n, m().config.vae.latent}, at::detail::createCPUGenerator(5),
+                                  torch::kFloat),
+                     steps, m().config.diffusion.clip);
+    const auto error = [&](const torch::Tensor& t) { return (t.to(torch::kDouble) - exact).abs(); };
     const double fused_max = error(x).max().item<double>();
     const double torch_max = error(expected).max().item<double>();
     const double fused_far = error(x).gt(1e-4).to(torch::kDouble).mean().item<double>();
     const double torch_far = error(expected).gt(1e-4).to(torch::kDouble).mean().item<double>();
-    std::printf("DDIM-%d latents vs double precision: max error fused %.3g, torch %.3g; share "
-                "off by more than 1e-4: fused %.2f %%, torch %.2f %% (fused - torch: max %.3g)\n",
-                steps, fused_max, torch_max, 100.0 * fused_far, 100.0 * torch_far,
-                maxAbsDifference(x, expected));
+    std::printf(
+        "DDIM-%d latents vs double precision: max error fused %.3g, torch %.3g; share "
+        "off by more than 1e-4: fused %.2f %%, torch %.2f %% (fused - torch: max %.3g)\n",
+        steps, fused_max, torch_max, 100.0 * fused_far, 100.0 * torch_far,
+        maxAbsDifference(x, expected));
     EXPECT_LT(fused_max, 2.0 * torch_max + 1e-5);
     EXPECT_LT(fused_far, 2.0 * torch_far + 0.002);
     EXPECT_GT(expected.abs().max().item<float>(), 0.5f);  // not a trivial output
@@ -136,7 +135,8 @@ TEST_F(FusedForwardTest, DecoderMatchesTheTorchDecoder) {
   const DecodedGrasps d = m().net->vae->decode(z, shape);
   const torch::Tensor expected =
       torch::cat({d.translation, d.rotation, d.width, d.class_logit, d.qualities}, -1);
-  const torch::Tensor fused = fusedDecodeRaw(*m().net->vae, shape, z.contiguous().data_ptr<float>(), n);
+  const torch::Tensor fused =
+      fusedDecodeRaw(*m().net->vae, shape, z.contiguous().data_ptr<float>(), n);
   const float diff = maxAbsDifference(fused, expected);
   std::printf("decoder outputs: max |fused - torch| = %.3g (values up to %.3g)\n", diff,
               expected.abs().max().item<float>());
@@ -158,7 +158,8 @@ TEST_F(FusedForwardTest, CriticMatchesThePaddedTorchBatch) {
     poses.push_back(moved);
   }
   float min_z = 0.0f;
-  for (int i = 0; i < cloud.cols(); ++i) min_z = i == 0 ? cloud(2, i) : std::min(min_z, cloud(2, i));
+  for (int i = 0; i < cloud.cols(); ++i)
+    min_z = i == 0 ? cloud(2, i) : std::min(min_z, cloud(2, i));
   const CriticConfig& c = m().critic_config;
   std::mt19937_64 rng_torch(9), rng_fused(9);
   const std::vector<const Eigen::Matrix3Xf*> clouds(poses.size(), &cloud);
@@ -183,8 +184,8 @@ TEST_F(FusedForwardTest, CriticMatchesThePaddedTorchBatch) {
     EXPECT_TRUE(std::equal(distinct, distinct + inputs.counts[i] * inputs.dims, padded_rows)) << i;
     row += inputs.counts[i];
   }
-  const int padded = static_cast<int>(
-      std::count_if(inputs.counts.begin(), inputs.counts.end(), [&](int k) { return k < c.points; }));
+  const int padded = static_cast<int>(std::count_if(inputs.counts.begin(), inputs.counts.end(),
+                                                    [&](int k) { return k < c.points; }));
   EXPECT_GT(padded, 10);
   EXPECT_LT(padded, static_cast<int>(poses.size()));
   float diff = 0.0f, range = 0.0f;
@@ -192,9 +193,10 @@ TEST_F(FusedForwardTest, CriticMatchesThePaddedTorchBatch) {
     diff = std::max(diff, std::abs(fused[i] - expected[i].item<float>()));
     range = std::max(range, std::abs(expected[i].item<float>()));
   }
-  std::printf("critic logits: max |fused - torch| = %.3g (values up to %.3g; %d of %zu grasps with "
-              "fewer than %d points)\n",
-              diff, range, padded, poses.size(), c.points);
+  std::printf(
+      "critic logits: max |fused - torch| = %.3g (values up to %.3g; %d of %zu grasps with "
+      "fewer than %d points)\n",
+      diff, range, padded, poses.size(), c.points);
   EXPECT_LT(diff, 1e-3f);
 }
 
@@ -217,9 +219,10 @@ TEST_F(FusedForwardTest, GenerateMatchesTheReferencePathRoundByRound) {
     confidence = std::max(confidence, std::abs(a.confidence - b.confidence));
     width = std::max(width, std::abs(a.width - b.width));
   }
-  std::printf("generate, 2 rounds x 100: max difference to the reference path: pose %.3g, "
-              "confidence %.3g, width %.3g m\n",
-              pose, confidence, width);
+  std::printf(
+      "generate, 2 rounds x 100: max difference to the reference path: pose %.3g, "
+      "confidence %.3g, width %.3g m\n",
+      pose, confidence, width);
   // Float rounding, amplified by the first DDIM step as above (the torch path's own rounding
   // moves its poses as far): well under a millimetre and a degree.
   EXPECT_LT(pose, 5e-3);
