@@ -219,22 +219,24 @@ void protocolTable(std::size_t count) {
   }
   std::sort(block_ratios.begin(), block_ratios.end());
   const double n = static_cast<double>(count);
-  std::printf("\nTrial protocols, Mug grasps 0..%zu, one thread (CPU time, alternating blocks of "
-              "%zu):\n", count - 1, kBlock);
+  std::printf(
+      "\nTrial protocols, Mug grasps 0..%zu, one thread (CPU time, alternating blocks of "
+      "%zu):\n",
+      count - 1, kBlock);
   const char* names[2] = {"version 1 (trial_protocol_v1.yaml)", "version 2 (default)        "};
   for (int v = 0; v < 2; ++v) {
     std::printf("  %s %7.1f trials/s  %6.2f ms/trial  %6.1f steps/trial  agreement %.4f\n",
                 names[v], n / cpu[v], 1000.0 * cpu[v] / n, static_cast<double>(steps[v]) / n,
                 static_cast<double>(agree[v]) / n);
   }
-  std::printf("  speed-up version 2 / 1: %.2fx (median of %zu blocks %.2fx); label flips %ld of "
-              "%zu\n",
-              cpu[0] / cpu[1], block_ratios.size(), block_ratios[block_ratios.size() / 2], flips,
-              count);
+  std::printf(
+      "  speed-up version 2 / 1: %.2fx (median of %zu blocks %.2fx); label flips %ld of "
+      "%zu\n",
+      cpu[0] / cpu[1], block_ratios.size(), block_ratios[block_ratios.size() / 2], flips, count);
   double load[3] = {0.0, 0.0, 0.0};
   if (getloadavg(load, 3) == 3) {
-    std::printf("  load average at the end: %.2f %.2f %.2f (%u cores)\n", load[0], load[1],
-                load[2], std::thread::hardware_concurrency());
+    std::printf("  load average at the end: %.2f %.2f %.2f (%u cores)\n", load[0], load[1], load[2],
+                std::thread::hardware_concurrency());
   }
 }
 

@@ -504,10 +504,10 @@ class BoxHullAlgorithm : public btActivatingCollisionAlgorithm {
   btPersistentManifold* manifold_ = nullptr;
   bool own_manifold_ = false;
   bool have_axis_ = false;
-  bool coherent_ = true;          ///< use the temporal-coherence test
-  bool have_gap_ = false;         ///< ref_* hold a separating gap
-  btScalar ref_gap_ = 0;          ///< gap along last_axis_ at the reference pose
-  btVector3 last_axis_{0, 0, 1};  ///< last separating axis, box frame
+  bool coherent_ = true;           ///< use the temporal-coherence test
+  bool have_gap_ = false;          ///< ref_* hold a separating gap
+  btScalar ref_gap_ = 0;           ///< gap along last_axis_ at the reference pose
+  btVector3 last_axis_{0, 0, 1};   ///< last separating axis, box frame
   btVector3 ref_centre_{0, 0, 0};  ///< hull centre in the box frame at the reference pose
   btMatrix3x3 ref_basis_;          ///< hull rotation in the box frame at the reference pose
 };

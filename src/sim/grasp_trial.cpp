@@ -527,7 +527,8 @@ struct GraspTrialRunner::Impl {
           const Eigen::Vector3d mid =
               0.5 * (piece.vertices.rowwise().minCoeff() + piece.vertices.rowwise().maxCoeff());
           piece.centre = mid;
-          piece.radius = (piece.vertices.colwise() - mid).colwise().norm().maxCoeff() + piece.margin;
+          piece.radius =
+              (piece.vertices.colwise() - mid).colwise().norm().maxCoeff() + piece.margin;
         }
       }
       object_radius = std::max(object_radius, piece.centre.norm() + piece.radius);
@@ -779,8 +780,8 @@ class GraspTrialRunner::Impl::Trial {
   bool gravity_on_ = false;
   /// Opening and object position (hand frame) of the last steps with both pads touching.
   std::deque<std::pair<double, Eigen::Vector3d>> settle_window_;
-  int closing_steps_left_ = 0;   ///< steps of the closing stage still to run
-  bool closed_on_air_ = false;   ///< predicted by fingersCannotReachObject
+  int closing_steps_left_ = 0;  ///< steps of the closing stage still to run
+  bool closed_on_air_ = false;  ///< predicted by fingersCannotReachObject
   /// skip_distant_pairs per gripper body (hand, finger 0, finger 1): the object's pose in the
   /// body's frame when its clearance was measured, and that clearance (m; <= 0: none).
   std::array<Eigen::Isometry3d, 3> skip_ref_{};
@@ -1107,8 +1108,8 @@ void GraspTrialRunner::Impl::Trial::runScript() {
   closing_steps_left_ = 0;
   for (std::size_t i = 0; i < p_.phases.size() && last_close_ != p_.phases.size(); ++i) {
     if (i > last_close_) break;
-    closing_steps_left_ += std::max(
-        1, static_cast<int>(std::lround(p_.phases[i].effectiveDuration() / p_.time_step)));
+    closing_steps_left_ +=
+        std::max(1, static_cast<int>(std::lround(p_.phases[i].effectiveDuration() / p_.time_step)));
   }
   closing_steps_left_ -= static_cast<int>(skip_steps_);
   for (std::size_t i = 0; i < p_.phases.size(); ++i) {
@@ -1244,7 +1245,8 @@ void GraspTrialRunner::Impl::Trial::updatePairSkips() {
   const Eigen::Isometry3d object_pose = fromBt(object_->getWorldTransform());
   for (std::size_t k = 0; k < 3; ++k) {
     d.bodies[k] = bodies[k];
-    const Eigen::Isometry3d in_body = fromBt(bodies[k]->getWorldTransform()).inverse() * object_pose;
+    const Eigen::Isometry3d in_body =
+        fromBt(bodies[k]->getWorldTransform()).inverse() * object_pose;
     if (skip_clearance_[k] > kSafety) {
       const double moved =
           (in_body.translation() - skip_ref_[k].translation()).norm() +
@@ -1273,8 +1275,8 @@ void GraspTrialRunner::Impl::Trial::updatePairSkips() {
         double bound = (lo - q).cwiseMax(q - hi).cwiseMax(0.0).norm() - piece.radius;
         if (bound < 4.0 * kSafety && piece.vertices.cols() > 0) {
           if (!have_box) {
-            const Eigen::Matrix3Xd v = (in_body.linear() * piece.vertices).colwise() +
-                                       in_body.translation();
+            const Eigen::Matrix3Xd v =
+                (in_body.linear() * piece.vertices).colwise() + in_body.translation();
             vlo = v.rowwise().minCoeff().array() - piece.margin;
             vhi = v.rowwise().maxCoeff().array() + piece.margin;
             have_box = true;
@@ -1314,8 +1316,7 @@ bool GraspTrialRunner::Impl::Trial::fingersCannotReachObject() {
   // Time until the opening is below min_final_opening (+ 4 steps). What of it falls after the
   // closing stage (gravity on, the next phase moves the hand) may only be a hold or a linear
   // shake; the object's fall and the hand's offset in that tail add to the clearance.
-  const double horizon =
-      (opening() - p_.min_final_opening) / (2.0 * closing) + 4.0 * p_.time_step;
+  const double horizon = (opening() - p_.min_final_opening) / (2.0 * closing) + 4.0 * p_.time_step;
   const double tail = horizon - closing_steps_left_ * p_.time_step;
   double tail_offset = 0.0;
   if (tail > 0.0) {
@@ -1327,10 +1328,10 @@ bool GraspTrialRunner::Impl::Trial::fingersCannotReachObject() {
     }
     double hand_offset = 0.0;
     for (double t = 0.0; t <= tail + p_.time_step; t += p_.time_step) {
-      hand_offset = std::max(
-          hand_offset, shakeOffset(next, std::min(t, next.effectiveDuration()), tcp_depth_)
-                           .translation()
-                           .norm());
+      hand_offset =
+          std::max(hand_offset, shakeOffset(next, std::min(t, next.effectiveDuration()), tcp_depth_)
+                                    .translation()
+                                    .norm());
     }
     tail_offset = hand_offset + 0.5 * p_.gravity.norm() * tail * tail;
   }

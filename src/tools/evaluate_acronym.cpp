@@ -311,10 +311,9 @@ void writeCsv(const std::string& path, const gs::data::AcronymGrasps& grasps, co
         << r.final_opening << ',' << r.contact_left << ',' << r.contact_right << ','
         << r.motion_closing_linear << ',' << r.motion_closing_angular << ','
         << r.motion_shaking_linear << ',' << r.motion_shaking_angular << ',' << r.steps << ','
-        << r.skipped_steps << ','
-        << r.com_in_tcp_closed.x() << ',' << r.com_in_tcp_closed.y() << ','
-        << r.com_in_tcp_closed.z() << ',' << r.pad_contacts_closed << ",\"" << r.failure_reason
-        << "\"\n";
+        << r.skipped_steps << ',' << r.com_in_tcp_closed.x() << ',' << r.com_in_tcp_closed.y()
+        << ',' << r.com_in_tcp_closed.z() << ',' << r.pad_contacts_closed << ",\""
+        << r.failure_reason << "\"\n";
   }
 }
 
@@ -426,8 +425,8 @@ int main(int argc, char** argv) {
       g.width = setup.width;
       const auto r = traced.run(g);
       std::cout << "traced grasp " << opt.trace_grasp << ": success " << r.success << ", "
-                << r.steps << " steps (" << r.skipped_steps << " skipped) "
-                << r.failure_reason << "\n";
+                << r.steps << " steps (" << r.skipped_steps << " skipped) " << r.failure_reason
+                << "\n";
       return 0;
     }
     const auto t0 = std::chrono::steady_clock::now();

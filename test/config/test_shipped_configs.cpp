@@ -131,7 +131,7 @@ TEST(ShippedConfigs, EveryConfigAndModelFileLoadsWithItsParser) {
   // What is shipped today; fewer means the listing above found less than it should.
   EXPECT_EQ(loaded["nodes"], 5);
   EXPECT_EQ(loaded["trial"], 2);  // trial_protocol.yaml, trial_protocol_v1.yaml
-  EXPECT_EQ(loaded["pick"], 2);  // pick_execution.yaml, pick_planner.yaml
+  EXPECT_EQ(loaded["pick"], 2);   // pick_execution.yaml, pick_planner.yaml
   EXPECT_EQ(loaded["declutter"], 1);
   EXPECT_EQ(loaded["train"], 2);
   EXPECT_EQ(loaded["critic"], 2);
