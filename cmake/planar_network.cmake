@@ -6,7 +6,7 @@
 add_library(graspldm_planar_network src/planar/planar_network.cpp)
 target_include_directories(graspldm_planar_network SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_link_libraries(graspldm_planar_network PUBLIC graspldm_planar yaml-cpp opencv_imgproc
-  opencv_core PRIVATE ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
+  opencv_core PRIVATE graspldm_model ${TORCH_LIBRARIES})
 target_link_libraries(graspldm_planar_predictor graspldm_planar_network)
 
 # Training on a planar dataset: ground-truth maps, losses, validation IoU, checkpoints, CSV, plots.

@@ -2,14 +2,11 @@
 // The only TU of the predictor library that includes torch (it costs ~20 s to compile).
 #include "graspldm_ros/planar/planar_network.h"
 
-#include <dlfcn.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <mutex>
 #include <numeric>
 #include <sstream>
 
@@ -17,6 +14,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "graspldm_ros/core/yaml_util.h"
+#include "graspldm_ros/model/grasp_ldm.h"
 #include "graspldm_ros/planar/planar_dataset.h"
 #include "planar_network_impl.h"
 
@@ -446,25 +444,9 @@ std::shared_ptr<PlanarNet> buildNetwork(const PlanarNetworkConfig& c) {
   return nullptr;
 }
 
-void applyThreads(int threads) {
-  threads = std::max(1, threads);
-  const std::string value = std::to_string(threads);
-  setenv("OMP_NUM_THREADS", value.c_str(), 1);
-  setenv("OPENBLAS_NUM_THREADS", value.c_str(), 1);
-  // An OpenBLAS already loaded ignores the environment and torch's setting: call it directly.
-  using SetThreads = void (*)(int);
-  if (auto fn = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
-    fn(threads);
-  torch::set_num_threads(threads);
-  static std::once_flag interop;
-  std::call_once(interop, [threads] {
-    try {
-      torch::set_num_interop_threads(threads);
-    } catch (const c10::Error&) {
-      // Set once per process; the intra-op count is what matters.
-    }
-  });
-}
+// The same thread set-up as the 6-DoF model (OpenMP, an already loaded OpenBLAS, torch intra-
+// and inter-op), so both parts of the package pin their threads one way.
+void applyThreads(int threads) { model::setNumThreads(threads); }
 
 void saveModule(torch::nn::Module& module, const std::string& path) {
   const std::string tmp = path + ".tmp";
