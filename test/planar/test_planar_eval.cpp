@@ -12,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "../support/temp_dir.h"
+#include "../support/tiny_planar_dataset.h"
 #include "graspldm_ros/planar/planar_dataset.h"
 #include "graspldm_ros/planar/planar_dataset_generator.h"
 #include "graspldm_ros/planar/planar_evaluation.h"
@@ -33,16 +34,7 @@ class PlanarEvaluation : public testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new TempDir("planar_eval");
-    const std::string package = GRASPLDM_PACKAGE_DIR;
-    PlanarDatasetGenerator generator(
-        PlanarDatasetConfig::fromYamlFile(package + "/config/tools/planar_tiny.yaml", package),
-        data().string(), package);
-    std::ostringstream log;
-    PlanarRunOptions options;
-    options.log = &log;
-    const PlanarRunSummary summary = generator.run(generator.jobs(), options);
-    ASSERT_EQ(summary.failed, 0u) << log.str();
-    ASSERT_GT(summary.successes, 0u) << log.str();
+    graspldm_ros::test_support::generateTinyPlanarDataset(data().string());
   }
   static void TearDownTestSuite() {
     delete dir_;

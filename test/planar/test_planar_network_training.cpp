@@ -15,6 +15,7 @@
 #include "graspldm_ros/planar/planar_predictor.h"
 #include "graspldm_ros/planar/planar_training.h"
 #include "../support/temp_dir.h"
+#include "../support/tiny_planar_dataset.h"
 
 namespace {
 
@@ -26,16 +27,7 @@ class PlanarTraining : public testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new TempDir("planar_train");
-    const std::string package = GRASPLDM_PACKAGE_DIR;
-    PlanarDatasetGenerator generator(
-        PlanarDatasetConfig::fromYamlFile(package + "/config/tools/planar_tiny.yaml", package),
-        data(), package);
-    std::ostringstream log;
-    PlanarRunOptions options;
-    options.log = &log;
-    const PlanarRunSummary summary = generator.run(generator.jobs(), options);
-    ASSERT_EQ(summary.failed, 0u) << log.str();
-    ASSERT_GT(summary.successes, 0u) << log.str();
+    graspldm_ros::test_support::generateTinyPlanarDataset(data());
   }
   static void TearDownTestSuite() {
     delete dir_;
