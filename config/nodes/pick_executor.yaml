@@ -6,7 +6,7 @@ max_attempts: 0               # grasps per round at most; 0 = 3 x objects placed
 max_consecutive_failures: 2   # VGN / GIGA: two failed grasps in a row end the round
 num_grasps: 100               # generator candidates per target object
 sampling_steps: 0             # DDIM steps; 0 = the generator's default (config/nodes/generator.yaml)
-sampling_rounds: 2            # best num_grasps of this many rounds, as the service samples (9 = IGD's N = 9)
+sampling_rounds: 0            # best num_grasps of this many rounds; 0 = the generator's default (2; 9 = IGD's N = 9)
 confidence_threshold: 0.0     # drop candidates below this confidence
 filter_collisions: true       # the generator drops grasps colliding with the scene cloud
 seed_grasps: 0                # sampling seed of the first request (+1 per request)

@@ -44,7 +44,8 @@ world:
 
 success:
   # An object touching both fingers after the lift, with the fingers not closed: the opening
-  # must exceed max(min_opening, min_opening_fraction * maximum opening) (VGN: 10 %, 8 mm Panda).
+  # must exceed closed + max(min_opening, min_opening_fraction * (maximum - closed)), closed being
+  # the fully closed opening (VGN: 10 % of the stroke; Panda 0 + 8 mm, WidowX 12 + 4.4 mm).
   contact_tolerance: 0.002   # m
   min_opening: 0.0           # m
   min_opening_fraction: 0.1

@@ -96,7 +96,7 @@ class GeneratorNode {
     p.get("threads", threads);
     p.get("service_threads", service_threads);
     p.get("num_grasps", defaults_.num_grasps);
-    defaults_.sampling_rounds = 2;
+    defaults_.sampling_rounds = gen::kServiceSamplingRounds;
     p.get("sampling_steps", defaults_.sampling_steps);
     p.get("sampling_rounds", defaults_.sampling_rounds);
     p.get("temperature", defaults_.temperature);

@@ -25,15 +25,15 @@
 //              world's; round r uses seed + r), ~num_objects (0 = the world's), ~reset_scene
 //              (true), ~max_attempts (0 = 3 × objects placed, as the benchmark),
 //              ~max_consecutive_failures (2), ~num_grasps (100), ~sampling_steps (0 = generator
-//              default), ~sampling_rounds (2), ~confidence_threshold (0), ~filter_collisions
-//              (true), ~seed_grasps (0), ~grasp_source (generate_grasps | detect_planar_grasps),
-//              ~planar_num_grasps (100), ~planar_target_radius (0.01 m), ~settle_time (0.5 s after
-//              an action before a new image counts), ~perception_timeout (10 s), ~service_timeout
-//              (120 s), ~results_file ("" = none: attempts.csv rows, as the benchmark writes them),
-//              ~shutdown_when_done (false), ~urdf_dir (the package's urdf/), ~camera_frame
-//              (camera_depth_optical_frame: the shadow's viewpoint, from tf), ~table_height (0),
-//              ~pre_grasp_distance (0.05), ~planner_config ("" = config/tools/pick_planner.yaml)
-//              and every key of that file
+//              default), ~sampling_rounds (0 = generator default, 2), ~confidence_threshold (0),
+//              ~filter_collisions (true), ~seed_grasps (0), ~grasp_source (generate_grasps |
+//              detect_planar_grasps), ~planar_num_grasps (100), ~planar_target_radius (0.01 m),
+//              ~settle_time (0.5 s after an action before a new image counts), ~perception_timeout
+//              (10 s), ~service_timeout (120 s), ~results_file ("" = none: attempts.csv rows, as
+//              the benchmark writes them), ~shutdown_when_done (false), ~urdf_dir (the package's
+//              urdf/), ~camera_frame (camera_depth_optical_frame: the shadow's viewpoint, from tf),
+//              ~table_height (0), ~pre_grasp_distance (0.05), ~planner_config ("" =
+//              config/tools/pick_planner.yaml) and every key of that file
 //              (~screen, ~shadow_depth, ~failed_grasp_radius, ...), which overrides the file.
 //              config/nodes/pick_executor.yaml documents each.
 // Status lines (also ROS_INFO): "round R: <reset summary>", "round R: N objects placed, ...",
@@ -96,7 +96,7 @@ class PickExecutorNode {
     reader.param("max_consecutive_failures", rules_.max_consecutive_failures, 2);
     reader.param("num_grasps", num_grasps_, 100);
     reader.param("sampling_steps", sampling_steps_, 0);
-    reader.param("sampling_rounds", sampling_rounds_, 2);
+    reader.param("sampling_rounds", sampling_rounds_, 0);
     reader.param("confidence_threshold", confidence_threshold_, 0.0);
     reader.param("filter_collisions", filter_collisions_, true);
     reader.param("seed_grasps", seed_grasps_, 0);
@@ -586,7 +586,7 @@ class PickExecutorNode {
   double planar_target_radius_ = 0.01, tcp_depth_ = 0.1034;
   std::string gripper_, scene_type_, results_file_;
   int rounds_ = 1, seed_ = -1, num_objects_ = 0, max_attempts_ = 0;
-  int num_grasps_ = 100, sampling_steps_ = 0, sampling_rounds_ = 2, seed_grasps_ = 0;
+  int num_grasps_ = 100, sampling_steps_ = 0, sampling_rounds_ = 0, seed_grasps_ = 0;
   bool reset_scene_ = true, filter_collisions_ = true, shutdown_when_done_ = false;
   double confidence_threshold_ = 0.0, settle_time_ = 0.5, perception_timeout_ = 10.0;
   double service_timeout_ = 60.0;

@@ -318,7 +318,11 @@ PickSimulator::PickSimulator(const core::GripperModel& gripper, const PickExecut
 PickSimulator::~PickSimulator() = default;
 
 double PickSimulator::successOpening() const {
-  return std::max(params_.min_opening, params_.min_opening_fraction * gripper().maxOpening());
+  // Measured from the fully closed opening: a WidowX's pads stop 12 mm apart, so an empty close
+  // ends above 10 % of its 56 mm maximum and would read as an object dropped.
+  const core::GripperModel& g = gripper();
+  return g.minOpening() + std::max(params_.min_opening, params_.min_opening_fraction *
+                                                            (g.maxOpening() - g.minOpening()));
 }
 
 PickResult PickSimulator::execute(SimWorld& world, const core::Grasp& grasp,

@@ -16,6 +16,7 @@
 #include "graspldm_ros/clutter/planar_source.h"
 #include "graspldm_ros/core/cli.h"
 #include "graspldm_ros/core/package_paths.h"
+#include "graspldm_ros/generator/grasp_generation.h"
 #include "graspldm_ros/model/grasp_ldm.h"
 #include "graspldm_ros/planar/planar_candidates.h"
 #include "graspldm_ros/sim/collision_shapes.h"
@@ -24,6 +25,7 @@ namespace clutter = graspldm_ros::clutter;
 namespace core = graspldm_ros::core;
 namespace cli = graspldm_ros::core::cli;
 namespace paths = graspldm_ros::paths;
+namespace generator = graspldm_ros::generator;
 
 namespace {
 
@@ -69,7 +71,8 @@ int main(int argc, char** argv) {
     clutter::DeclutterConfig config = clutter::DeclutterConfig::fromYaml(config_path);
     if (config.urdf_dir.empty()) config.urdf_dir = paths::packagePath("urdf");
     std::string method = "baseline", model_dir, label, sampler = "ddim";
-    int sampling_rounds = 2, num_grasps = 100, steps = 10, threads = 1, perturbations = 0;
+    int sampling_rounds = generator::kServiceSamplingRounds, num_grasps = 100, steps = 10,
+        threads = 1, perturbations = 0;
     double confidence = 0.0, temperature = 0.5;
     bool use_critic = true, no_resume = false;
     auto join = [](const std::vector<std::string>& v) {
@@ -170,7 +173,6 @@ int main(int argc, char** argv) {
     } else if (method == "ldm") {
       if (model_dir.empty()) return cli.fail("--method ldm needs --model DIR");
       namespace model = graspldm_ros::model;
-      namespace generator = graspldm_ros::generator;
       model::setNumThreads(threads);
       // The service's core and options (generator_node: its defaults with a request's fields).
       generator::GenerationOptions options;
@@ -191,9 +193,10 @@ int main(int argc, char** argv) {
           m, core::GripperModel::load(config.gripper, config.urdf_dir));
       auto ldm = std::make_unique<clutter::GeneratorSource>(gen, options);
       source = std::move(ldm);
-      config.method = !label.empty()         ? label
-                      : sampling_rounds != 2 ? "ldm_n" + std::to_string(sampling_rounds)
-                                             : "ldm";
+      config.method = !label.empty() ? label
+                      : sampling_rounds != generator::kServiceSamplingRounds
+                          ? "ldm_n" + std::to_string(sampling_rounds)
+                          : "ldm";
     } else if (method == "planar") {
       if (model_dir.empty()) return cli.fail("--method planar needs --model DIR (or geometric)");
       if (!camera_given) config.camera_view = "top";

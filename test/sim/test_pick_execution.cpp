@@ -119,6 +119,19 @@ TEST(PickExecution, GraspBesideTheCubeClosesOnAir) {
   EXPECT_LT((world->objectPose("object_1").translation() - before.translation()).norm(), 1e-3);
 }
 
+TEST(PickExecution, WidowXClosingBesideTheCubeClosesOnAir) {
+  // The WidowX's pads stop 12 mm apart: an empty close is "on air", not an object dropped
+  // (the opening limit counts from the closed opening, 16.4 mm here).
+  auto world = cubeWorld(0.035);
+  const core::GripperModel widowx = gripper("widowx");
+  const PickSimulator executor(widowx);
+  EXPECT_NEAR(executor.successOpening(), 0.012 + 0.1 * (0.056 - 0.012), 5e-4);
+  const PickResult r =
+      executor.execute(*world, topDown(widowx, kCubeCentreXY + Eigen::Vector3d(0, 0.10, 0.02)));
+  EXPECT_EQ(r.outcome, PickResult::Outcome::kClosedOnAir) << r.reason;
+  EXPECT_NEAR(r.final_opening, widowx.minOpening(), 0.001);
+}
+
 TEST(PickExecution, PreGraspInsideTheCubeIsACollision) {
   auto world = cubeWorld(0.05);
   const core::GripperModel panda = gripper("panda");

@@ -153,6 +153,11 @@ bool isFiniteGrasp(const core::Grasp& grasp);
 /// Removes grasps that are not isFiniteGrasp, keeping order; returns how many were removed.
 std::size_t dropNonFinite(std::vector<core::Grasp>& grasps);
 
+/// Sampling rounds of the generator service when a request names none, and of the pick pipeline
+/// and the clutter benchmark, which ask as the service does: the best num_grasps of 2 rounds
+/// (on YCB packed scenes 4 points of GSR over 1 round; docs/pick_pipeline.md).
+inline constexpr int kServiceSamplingRounds = 2;
+
 struct GenerationOptions {
   int num_grasps = 100;     ///< returned at most; also the samples per round
   int sampling_steps = 10;  ///< DDIM steps (≥ the model's diffusion steps: full DDPM)

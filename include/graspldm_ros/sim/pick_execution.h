@@ -12,7 +12,8 @@
 //      (`retreat`), or VGN's rule (`vgn`: retreat for grasps within 60° of top-down, else lift),
 //      then hold `hold_duration`;
 //   5. success = an object touches both fingers (within contact_tolerance) and the opening is
-//      above max(min_opening, min_opening_fraction × max opening) (VGN: 10 % of it). The object
+//      above the closed opening + max(min_opening, min_opening_fraction × (max − closed opening))
+//      (VGN: 10 % of the stroke; the Panda closes to 0, the WidowX to 12 mm). The object
 //      is named in the result; with remove_grasped_object it is then taken out of the world.
 // Finally the gripper's bodies and constraints leave the world (solver settings restored): the
 // world has exactly the objects it had (minus a removed one), and whatever was dropped or pushed
@@ -86,7 +87,7 @@ struct PickExecutionParams {
   // ---- success ----
   double contact_tolerance = 0.002;   ///< m: a finger "touches" an object within this
   double min_opening = 0.0;           ///< m
-  double min_opening_fraction = 0.1;  ///< of the gripper's maximum opening (VGN)
+  double min_opening_fraction = 0.1;  ///< of the gripper's stroke (VGN)
 
   /// Throws PickExecutionError naming the first bad value.
   void validate() const;
