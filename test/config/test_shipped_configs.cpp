@@ -40,7 +40,7 @@ std::function<void(const std::string&)> parserFor(const std::string& name) {
   if (name == "trial_protocol.yaml" || name == "trial_protocol_v1.yaml" ||
       name == "trial_protocol_v2.yaml" || name == "planar_trial_protocol.yaml")
     return [](const std::string& p) { gs::sim::TrialProtocol::fromYaml(p); };
-  if (name == "planar_panda.yaml" || name == "planar_tiny.yaml")
+  if (name == "planar_panda.yaml" || name == "planar_widowx.yaml" || name == "planar_tiny.yaml")
     return [](const std::string& p) { gs::planar::PlanarDatasetConfig::fromYamlFile(p, kRepo); };
   if (name == "planar_ggcnn2.yaml" || name == "planar_grconvnet.yaml" || name == "planar_unet.yaml")
     return [](const std::string& p) { gs::planar::PlanarModelConfig::fromYaml(p); };
@@ -155,7 +155,7 @@ TEST(ShippedConfigs, EveryConfigAndModelFileLoadsWithItsParser) {
   EXPECT_GE(loaded["dataset"], 5);
   EXPECT_EQ(loaded["model.yaml"], 2);
   EXPECT_EQ(loaded["critic.yaml"], 2);
-  EXPECT_EQ(loaded["planar"], 6);  // 2 datasets, the trial protocol, 3 networks
+  EXPECT_EQ(loaded["planar"], 7);  // 3 datasets, the trial protocol, 3 networks
 }
 
 // The WidowX's widths all follow from its URDF (the pads' opening, 9 mm inside the finger
@@ -180,6 +180,11 @@ TEST(ShippedConfigs, WidowxWidthsFollowItsPadOpening) {
   }
   const std::string objects = kRepo + "/config/tools/objects_widowx.yaml";
   check(gs::data::ObjectLibraryConfig::fromYamlFile(objects), objects);
+  const std::string planar = kRepo + "/config/tools/planar_widowx.yaml";
+  const auto planar_config = gs::planar::PlanarDatasetConfig::fromYamlFile(planar, kRepo);
+  EXPECT_EQ(planar_config.gripper, "widowx");
+  check(planar_config.objects, planar);
+  EXPECT_NEAR(planar_config.labels.min_opening, widowx.minOpening(), 1e-9);
 }
 
 }  // namespace
