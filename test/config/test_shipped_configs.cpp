@@ -42,7 +42,8 @@ std::function<void(const std::string&)> parserFor(const std::string& name) {
     return [](const std::string& p) { gs::sim::TrialProtocol::fromYaml(p); };
   if (name == "planar_panda.yaml" || name == "planar_widowx.yaml" || name == "planar_tiny.yaml")
     return [](const std::string& p) { gs::planar::PlanarDatasetConfig::fromYamlFile(p, kRepo); };
-  if (name == "planar_ggcnn2.yaml" || name == "planar_grconvnet.yaml" || name == "planar_unet.yaml")
+  if (name == "planar_ggcnn2.yaml" || name == "planar_ggcnn2_widowx.yaml" ||
+      name == "planar_grconvnet.yaml" || name == "planar_unet.yaml")
     return [](const std::string& p) { gs::planar::PlanarModelConfig::fromYaml(p); };
   if (name == "pick_execution.yaml")
     return [](const std::string& p) { gs::sim::PickExecutionParams::fromYaml(p); };
@@ -155,7 +156,7 @@ TEST(ShippedConfigs, EveryConfigAndModelFileLoadsWithItsParser) {
   EXPECT_GE(loaded["dataset"], 5);
   EXPECT_EQ(loaded["model.yaml"], 2);
   EXPECT_EQ(loaded["critic.yaml"], 2);
-  EXPECT_EQ(loaded["planar"], 7);  // 3 datasets, the trial protocol, 3 networks
+  EXPECT_EQ(loaded["planar"], 8);  // 3 datasets, the trial protocol, 4 network configs
 }
 
 // The WidowX's widths all follow from its URDF (the pads' opening, 9 mm inside the finger
