@@ -29,4 +29,6 @@ if(CATKIN_ENABLE_TESTING)
   # sim_pick.launch method:=planar: one short packed round through planar_grasp_node.
   add_rostest(test/launch/sim_pick_planar.test DEPENDENCIES test_sim_pick planar_grasp_node
     pick_executor_node sim_world_node perception_node)
+  add_rostest(test/launch/sim_pick_planar_widowx.test DEPENDENCIES test_sim_pick planar_grasp_node
+    pick_executor_node sim_world_node perception_node)
 endif()

@@ -11,6 +11,7 @@
     roslaunch graspldm_ros sim_pick.launch gripper:=widowx                # models/widowx
     roslaunch graspldm_ros sim_pick.launch rounds:=5 bag:=/tmp/pick.bag   # + rosbag record
     roslaunch graspldm_ros sim_pick.launch method:=planar                 # models/planar/ggcnn2_panda
+    roslaunch graspldm_ros sim_pick.launch method:=planar gripper:=widowx # models/planar/ggcnn2_widowx
 
   method:=planar runs planar_grasp_node (a planar network, or model:=geometric) in place of
   generator_node, and the world's camera looks straight down from 0.5 m above the workspace
@@ -27,7 +28,7 @@
   <arg name="gripper" default="panda" doc="panda | widowx"/>
   <arg name="method" default="ldm" doc="ldm (generator_node) | planar (planar_grasp_node, top camera)"/>
   <arg name="model" doc="model directory (planar: a train_planar folder or geometric)"
-       default="$(eval find('graspldm_ros') + ('/models/' + arg('gripper') if arg('method') != 'planar' else '/models/planar/ggcnn2_panda'))"/>
+       default="$(eval find('graspldm_ros') + ('/models/' + arg('gripper') if arg('method') != 'planar' else '/models/planar/ggcnn2_' + arg('gripper')))"/>
   <arg name="scene_type" default="packed" doc="packed | pile | single"/>
   <arg name="seed" default="0" doc="scene seed of round 0; round r uses seed + r"/>
   <arg name="num_objects" default="5" doc="objects per scene"/>

@@ -6,7 +6,7 @@
 #   bash scripts/demo.sh [roslaunch args, e.g. rviz:=true seed:=3 scene_type:=pile]
 # GRASPLDM_MODEL overrides the model directory (default models/<gripper>: gripper:=widowx runs
 # models/widowx, not the Panda's model re-targeted; with method:=planar the planar network
-# models/planar/ggcnn2_panda, run by planar_grasp_node on a top-down camera); a model:= argument
+# models/planar/ggcnn2_<gripper>, run by planar_grasp_node on a top-down camera); a model:= argument
 # overrides both.
 set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -21,7 +21,7 @@ for a in "$@"; do
   esac
 done
 if [ "$METHOD" = planar ]; then
-  MODEL="${GRASPLDM_MODEL:-$REPO/models/planar/ggcnn2_panda}"
+  MODEL="${GRASPLDM_MODEL:-$REPO/models/planar/ggcnn2_$GRIPPER}"
   MODEL_FILE=config.yaml
 else
   MODEL="${GRASPLDM_MODEL:-$REPO/models/$GRIPPER}"

@@ -1,8 +1,8 @@
 # GraspLDM model (graspldm_ros): architecture, normalisation and provenance.
 gripper: widowx
 tcp_depth: 0.093575
-min_width: 0.03
-max_width: 0.074
+min_width: 0.012
+max_width: 0.056
 position_scale: 0.1
 rotation: 6d
 mrp_scale: 0.5
@@ -33,21 +33,21 @@ diffusion:
   clip: 3
 normalisation:
   quality_names: [object_in_gripper, epsilon, force_closure, volume, distance_to_center]
-  quality_mean: [0, 0.0112558235, 0, 0.000558386339, 0.0234124915]
-  quality_std: [1, 0.0104341036, 1, 0.000843279885, 0.0161956235]
+  quality_mean: [0, 0.0117927103, 0, 0.000611474747, 0.020353947]
+  quality_std: [1, 0.013107426, 1, 0.0009640602, 0.0149363734]
 training:
   batch: 8 objects x 64 grasps
-  command: build_ws/devel/lib/graspldm_ros/train --config config/tools/train_widowx.yaml --data /work/datasets/widowx400 --out /work/models_out/widowx --vae-steps 2500 --ldm-steps 3000 --threads 1
-  dataset: /work/datasets/widowx400
+  command: /work/runs/s4/wx/bin/train --config config/tools/train_widowx.yaml --data /work/datasets/widowx_v3 --out /work/models_out/widowx_v3 --vae-steps 6000 --ldm-steps 12000 --threads 1 --resume
+  dataset: /work/datasets/widowx_v3
   dataset_seed: objects 50000, sampling 1
-  ldm_steps: 3000
-  ldm_steps_per_s: 16.54
-  manifest: /work/datasets/widowx400/manifest.json
+  ldm_steps: 12000
+  ldm_steps_per_s: 17.38
+  manifest: /work/datasets/widowx_v3/manifest.json
   seed: 1
   threads: 1
   train_config: config/tools/train_widowx.yaml
-  vae_steps: 2500
-  vae_steps_per_s: 3.362
-  val_accuracy: 0.7594
-  val_generation_precision: 0.6406
-  val_vae_precision: 0.3047
+  vae_steps: 6000
+  vae_steps_per_s: 12.54
+  val_accuracy: 0.8087
+  val_generation_precision: 0.9688
+  val_vae_precision: 0.8477

@@ -1,5 +1,7 @@
 #include "graspldm_ros/clutter/planar_source.h"
 
+#include "graspldm_ros/planar/planar_view.h"
+
 #include <stdexcept>
 
 namespace graspldm_ros::clutter {
@@ -10,6 +12,7 @@ planar::GripperRange rangeOf(const core::GripperModel& g) {
   r.min_opening = g.minOpening();
   r.max_opening = g.maxOpening();
   r.tcp_depth = g.tcpDepth();
+  r.max_grasp_depth = planar::maxGraspDepth(g);
   return r;
 }
 

@@ -739,6 +739,18 @@ std::vector<CollisionBox> GripperModel::collisionBoxes(double opening) const {
   return out;
 }
 
+double GripperModel::palmClearance() const {
+  const std::vector<CollisionBox> closed = collisionBoxes(min_opening_);
+  const std::vector<CollisionBox> open = collisionBoxes(max_opening_);
+  double deepest = -std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < closed.size(); ++i) {
+    // A finger's box moves with the opening; the hand's stay where they are.
+    if (!closed[i].pose.isApprox(open[i].pose, 1e-9)) continue;
+    for (const Eigen::Vector3d& c : closed[i].corners()) deepest = std::max(deepest, c.z());
+  }
+  return std::isfinite(deepest) ? tcpDepth() - deepest : std::numeric_limits<double>::infinity();
+}
+
 std::array<CollisionBox, 2> GripperModel::fingerPadBoxes(double opening) const {
   const double q = checkedDrivingPosition(opening);
   std::array<CollisionBox, 2> out;

@@ -135,6 +135,7 @@ class PlanarGraspNode {
     range.min_opening = gripper.minOpening();
     range.max_opening = gripper.maxOpening();
     range.tcp_depth = gripper.tcpDepth();
+    range.max_grasp_depth = planar::maxGraspDepth(gripper);
     planar::DenseCandidateOptions dense;
     dense.max_candidates = max_grasps_;  // a request asks for at most this many
     detector_ = std::make_unique<planar::ImageGraspDetector>(

@@ -400,8 +400,8 @@ PlanarEvaluationSummary evaluatePlanar(const PlanarPredictor& predictor,
           mesh = worker.meshes.emplace(scene.mesh_path, core::Mesh::load(scene.mesh_path)).first;
         worker.runner->setScene(mesh->second, scene.world_from_object, scene.density,
                                 scene.friction, scene.view.table_z);
-        TopDownGrasp grasp =
-            toTopDown(r.top, scene.depth, scene.view, gripper->tcpDepth(), trial_options.height);
+        TopDownGrasp grasp = toTopDown(r.top, scene.depth, scene.view, gripper->tcpDepth(),
+                                       forGripper(trial_options.height, *gripper));
         if (grasp.valid && config.opening_margin > 0.0 &&
             grasp.grasp.width <= gripper->maxOpening())
           grasp.grasp.width =

@@ -247,10 +247,12 @@ ImageGraspResult ImageGraspDetector::detect(const CameraImage& image,
   result.predicted = static_cast<int>(ranked.size());
   if (options.quality_image) result.quality = renderQuality(n, n, ranked);
 
+  GraspHeightRule height_rule = options.height_rule;
+  height_rule.max_depth = std::min(height_rule.max_depth, gripper_.max_grasp_depth);
   for (const PlanarGrasp& rectangle : ranked) {
     if (static_cast<int>(result.grasps.size()) >= options.max_grasps) break;
     const TopDownGrasp top = toTopDown(rectangle, result.input_depth, result.input_view,
-                                       gripper_.tcp_depth, options.height_rule);
+                                       gripper_.tcp_depth, height_rule);
     if (!top.valid || !top.grasp.pose.matrix().allFinite() || !std::isfinite(top.grasp.width)) {
       ++result.dropped_invalid;
       continue;

@@ -37,7 +37,9 @@ PlanarOutcome parsePlanarOutcome(const std::string& name) {
 
 struct PlanarTrialRunner::Impl {
   Impl(const core::GripperModel& g, const sim::TrialProtocol& p, const PlanarTrialOptions& o)
-      : gripper(g), protocol(p), options(o), checker(g) {}
+      : gripper(g), protocol(p), options(o), checker(g) {
+    options.height = forGripper(options.height, g);
+  }
 
   core::GripperModel gripper;
   sim::TrialProtocol protocol;

@@ -151,8 +151,18 @@ double graspTcpHeight(const cv::Mat& depth, double u, double v, const PlanarView
   }
   // Never deeper than half the height seen: the fingers close at the middle of a low object
   // (a sphere at its equator) and grasp_depth below the top of a tall one.
-  const double depth_below = std::min(rule.grasp_depth, 0.5 * std::max(0.0, s - view.table_z));
+  const double depth_below =
+      std::min({rule.grasp_depth, rule.max_depth, 0.5 * std::max(0.0, s - view.table_z)});
   return std::max(s - depth_below, floor_z);
+}
+
+double maxGraspDepth(const core::GripperModel& gripper) {
+  return std::max(0.0, gripper.palmClearance() - kPalmMargin);
+}
+
+GraspHeightRule forGripper(GraspHeightRule rule, const core::GripperModel& gripper) {
+  rule.max_depth = std::min(rule.max_depth, maxGraspDepth(gripper));
+  return rule;
 }
 
 double metresToPixels(const PlanarView& view, double metres, double distance) {

@@ -441,6 +441,13 @@ TEST(GripperModel, WidowxCollisionBoxesInGraspFrame) {
   }
 }
 
+TEST(GripperModel, PalmClearanceIsTheHandsDepthAboveTheTcp) {
+  // WidowX: the bar between the fingers ends at z = 0.066, 27.6 mm short of the TCP (0.0936).
+  EXPECT_NEAR(widowx().palmClearance(), 0.093575 - 0.066, 1e-6);
+  // Panda: its hand body ends at z = 0.066 (0.041 + 0.025), 37.4 mm short of the TCP.
+  EXPECT_NEAR(panda().palmClearance(), 0.1034 - 0.066, 1e-6);
+}
+
 TEST(GripperModel, ContactGraspNetControlPointsLieOnThePandaFingers) {
   // The Panda's control points (docs/simulation.md): (±0.05269, ∓0.00006, 0.07527) and (±0.05269,
   // ∓0.00006, 0.10527), fully open.

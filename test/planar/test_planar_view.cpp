@@ -98,6 +98,23 @@ TEST(PlanarView, ImageXMapsToTheCameraXAxis) {
   EXPECT_NEAR(back.width, 60, 1e-6);
 }
 
+TEST(PlanarView, GraspDepthStopsAboveTheGrippersHand) {
+  const planar::PlanarView view = storedView();
+  // A tall object: its top 10 cm up, so the 3 cm grasp depth applies in full...
+  const cv::Mat depth = flatDepth(view, 0.10, 100, 220);
+  const planar::GraspHeightRule rule;
+  EXPECT_NEAR(planar::graspTcpHeight(depth, 160, 160, view, rule), 0.07, 1e-5);
+  // ... unless the gripper's hand would meet the top first: the WidowX's is 27.6 mm above its
+  // TCP, so its TCP stops 22.6 mm below the top (5 mm of room); the Panda's goes 3 cm deep.
+  const auto widowx = graspldm_ros::core::GripperModel::load("widowx", GRASPLDM_URDF_DIR);
+  const auto panda = graspldm_ros::core::GripperModel::load("panda", GRASPLDM_URDF_DIR);
+  EXPECT_NEAR(planar::maxGraspDepth(widowx), 0.0226, 1e-4);
+  EXPECT_NEAR(planar::graspTcpHeight(depth, 160, 160, view, planar::forGripper(rule, widowx)),
+              0.10 - planar::maxGraspDepth(widowx), 1e-5);
+  EXPECT_NEAR(planar::graspTcpHeight(depth, 160, 160, view, planar::forGripper(rule, panda)), 0.07,
+              1e-5);
+}
+
 TEST(PlanarView, WidthAndHeightRule) {
   const planar::PlanarView view = storedView();
   // A box top 5 cm up over the middle of the image.

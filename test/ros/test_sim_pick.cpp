@@ -5,9 +5,9 @@
 // it). With expect_pick (the shipped model) at least one object must be picked; a test model
 // only checks the plumbing. Skips (with the path) while the model directory is absent.
 // With method planar (sim_pick_planar.test) planar_grasp_node serves the grasps in place of
-// generator_node. With ~gripper (sim_pick_widowx.test) the model, the generator and the
-// executor must all be that gripper's, and the world must hold the object set sim_pick.launch
-// picks for it.
+// generator_node. With ~gripper (sim_pick_widowx.test, sim_pick_planar_widowx.test) the model,
+// the generator (or planar node) and the executor must all be that gripper's, and the world must
+// hold the object set sim_pick.launch picks for it.
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -95,13 +95,17 @@ std::string modelGripper(const std::string& model_dir) {
 
 TEST_F(SimPickTest, EveryNodeUsesTheRequestedGripper) {
   if (gripper_.empty()) GTEST_SKIP() << "no ~gripper to check";
-  EXPECT_EQ(modelGripper(model_dir_), gripper_) << model_dir_;
+  // A planar network's folder names no gripper: the node that runs it does.
+  const bool planar = method_ == "planar";
+  if (!planar) {
+    EXPECT_EQ(modelGripper(model_dir_), gripper_) << model_dir_;
+  }
   ros::NodeHandle nh;
-  std::string executor, generator, object_set;
+  std::string executor, source, object_set;
   EXPECT_TRUE(nh.getParam("/pick_executor/gripper", executor));
-  EXPECT_TRUE(nh.getParam("/generator_node/gripper", generator));
+  EXPECT_TRUE(nh.getParam(planar ? "/planar_grasps/gripper" : "/generator_node/gripper", source));
   EXPECT_EQ(executor, gripper_);
-  EXPECT_EQ(generator, gripper_);
+  EXPECT_EQ(source, gripper_);
   EXPECT_TRUE(nh.getParam("/sim_world/object_set", object_set));
   if (!object_set_.empty()) {
     EXPECT_EQ(std::filesystem::path(object_set).filename(), object_set_) << object_set;

@@ -188,6 +188,11 @@ class GripperModel {
   /// The two finger pads: [0] the finger on the +x side, [1] the one on the −x side. Their inner
   /// faces are `opening` apart along x.
   std::array<CollisionBox, 2> fingerPadBoxes(double opening) const;
+  /// How far the TCP can go below a flat top before the hand, not the fingers, touches it: the
+  /// TCP depth minus the deepest point (along the approach) of the boxes that do not move with
+  /// the opening. Panda 0.0374 m (its hand body), WidowX 0.0276 m (the bar
+  /// between its fingers); infinity when every box moves.
+  double palmClearance() const;
   /// Names of the two finger links carrying the pads, same order as fingerPadBoxes().
   const std::array<std::string, 2>& padLinks() const { return pad_links_; }
 

@@ -79,6 +79,8 @@ struct GripperRange {
   double min_opening = 0.0;   ///< m
   double max_opening = 0.08;  ///< m
   double tcp_depth = 0.1034;  ///< m, base → TCP along the approach (core::GripperModel::tcpDepth)
+  /// m, deepest TCP below a top (maxGraspDepth(); caps height_rule.grasp_depth)
+  double max_grasp_depth = std::numeric_limits<double>::infinity();
 };
 
 struct ImageGraspOptions {

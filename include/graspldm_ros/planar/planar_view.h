@@ -21,6 +21,7 @@
 // optical frame): px = m · fx / z_tcp. ROS-free.
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -29,6 +30,7 @@
 #include <opencv2/core.hpp>
 
 #include "graspldm_ros/core/grasp.h"
+#include "graspldm_ros/core/gripper_model.h"
 #include "graspldm_ros/planar/planar_grasp.h"
 #include "graspldm_ros/sim/pinhole_camera.h"
 
@@ -69,13 +71,24 @@ Eigen::Isometry3d topDownCameraFromWorld(const Eigen::Vector3d& target, double h
 double depthScale(const cv::Mat& depth, const PlanarView& view);
 
 struct GraspHeightRule {
-  double grasp_depth = 0.03;      ///< m, TCP below the surface seen at the centre (at most)
+  double grasp_depth = 0.03;  ///< m, TCP below the surface seen at the centre (at most)
+  /// m, cap on grasp_depth from the gripper (maxGraspDepth): the WidowX's hand is 27.6 mm above
+  /// its TCP, so 30 mm below a tall object's top would put the hand into it.
+  double max_depth = std::numeric_limits<double>::infinity();
   double min_tcp_height = 0.012;  ///< m, lowest TCP above the table (Panda tips: 9 mm below)
   int window = 5;                 ///< px, side of the median window (odd)
   /// Divide the image's depth by depthScale() first (as perception does with the table plane),
   /// so a global depth gain does not move every grasp by centimetres.
   bool correct_depth_scale = true;
 };
+
+/// Room left between a grasp's TCP depth and the gripper's hand (m).
+inline constexpr double kPalmMargin = 0.005;
+/// The deepest a top-down TCP may go below a flat top for this gripper:
+/// palmClearance() − kPalmMargin (Panda 0.0324, WidowX 0.0226 m).
+double maxGraspDepth(const core::GripperModel& gripper);
+/// `rule` with max_depth at most maxGraspDepth(gripper).
+GraspHeightRule forGripper(GraspHeightRule rule, const core::GripperModel& gripper);
 
 /// Median of the valid (finite, > 0) depth in the window × window square around (u, v) (the
 /// pixel nearest to it), NaN when none is valid.
