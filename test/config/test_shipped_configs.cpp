@@ -147,7 +147,8 @@ TEST(ShippedConfigs, EveryConfigAndModelFileLoadsWithItsParser) {
   EXPECT_EQ(loaded["trial"], 3);  // trial_protocol.yaml, trial_protocol_v1.yaml, _v2.yaml
   EXPECT_EQ(loaded["pick"], 2);   // pick_execution.yaml, pick_planner.yaml
   EXPECT_EQ(loaded["declutter"], 1);
-  EXPECT_EQ(loaded["planar_model"], 3);  // models/planar/ggcnn2_panda, grconvnet_panda, ggcnn2_widowx
+  EXPECT_EQ(loaded["planar_model"],
+            3);  // models/planar/ggcnn2_panda, grconvnet_panda, ggcnn2_widowx
   EXPECT_EQ(loaded["train"], 2);
   EXPECT_EQ(loaded["critic"], 2);
   EXPECT_EQ(loaded["objects"], 2);
