@@ -1,26 +1,11 @@
 #include "graspldm_ros/clutter/planar_source.h"
 
-#include "graspldm_ros/planar/planar_view.h"
-
 #include <stdexcept>
 
 namespace graspldm_ros::clutter {
-namespace {
-
-planar::GripperRange rangeOf(const core::GripperModel& g) {
-  planar::GripperRange r;
-  r.min_opening = g.minOpening();
-  r.max_opening = g.maxOpening();
-  r.tcp_depth = g.tcpDepth();
-  r.max_grasp_depth = planar::maxGraspDepth(g);
-  return r;
-}
-
-}  // namespace
-
 PlanarSource::PlanarSource(std::unique_ptr<planar::PlanarPredictor> predictor,
                            const core::GripperModel& gripper, PlanarSourceOptions options)
-    : detector_(std::move(predictor), rangeOf(gripper), options.image),
+    : detector_(std::move(predictor), planar::gripperRange(gripper), options.image),
       options_(options),
       tcp_depth_(gripper.tcpDepth()) {
   if (!(options_.target_radius > 0.0))

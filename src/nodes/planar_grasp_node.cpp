@@ -131,11 +131,7 @@ class PlanarGraspNode {
     const gc::GripperModel gripper = gc::GripperModel::load(gripper_name, urdf_dir);
     gripper_name_ = gripper.name();
     outline_ = graspldm_ros::generator::outlineDimensions(gripper);
-    planar::GripperRange range;
-    range.min_opening = gripper.minOpening();
-    range.max_opening = gripper.maxOpening();
-    range.tcp_depth = gripper.tcpDepth();
-    range.max_grasp_depth = planar::maxGraspDepth(gripper);
+    const planar::GripperRange range = planar::gripperRange(gripper);
     planar::DenseCandidateOptions dense;
     dense.max_candidates = max_grasps_;  // a request asks for at most this many
     detector_ = std::make_unique<planar::ImageGraspDetector>(

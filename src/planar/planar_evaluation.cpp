@@ -351,6 +351,8 @@ PlanarEvaluationSummary evaluatePlanar(const PlanarPredictor& predictor,
     gripper = core::GripperModel::load(reader.manifest().gripper, config.urdf_dir);
     std::tie(protocol, trial_options) = datasetTrialSetup(reader, config.package_dir);
     if (config.trial) trial_options = *config.trial;
+    // Capped once here: the runners cap it too, the top-down conversion below reads it.
+    trial_options.height = forGripper(trial_options.height, *gripper);
     // The dataset's own copy of the decompositions its labels were made with, when it has one.
     const fs::path cache = fs::path(reader.root()) / "cache" / "shapes";
     if (protocol.shapes.dataset_cache_dir.empty() && fs::is_directory(cache))
@@ -400,8 +402,8 @@ PlanarEvaluationSummary evaluatePlanar(const PlanarPredictor& predictor,
           mesh = worker.meshes.emplace(scene.mesh_path, core::Mesh::load(scene.mesh_path)).first;
         worker.runner->setScene(mesh->second, scene.world_from_object, scene.density,
                                 scene.friction, scene.view.table_z);
-        TopDownGrasp grasp = toTopDown(r.top, scene.depth, scene.view, gripper->tcpDepth(),
-                                       forGripper(trial_options.height, *gripper));
+        TopDownGrasp grasp =
+            toTopDown(r.top, scene.depth, scene.view, gripper->tcpDepth(), trial_options.height);
         if (grasp.valid && config.opening_margin > 0.0 &&
             grasp.grasp.width <= gripper->maxOpening())
           grasp.grasp.width =

@@ -167,6 +167,15 @@ std::string ImageGraspResult::summary() const {
   return out.str();
 }
 
+GripperRange gripperRange(const core::GripperModel& gripper) {
+  GripperRange r;
+  r.min_opening = gripper.minOpening();
+  r.max_opening = gripper.maxOpening();
+  r.tcp_depth = gripper.tcpDepth();
+  r.max_grasp_depth = maxGraspDepth(gripper);
+  return r;
+}
+
 ImageGraspDetector::ImageGraspDetector(std::unique_ptr<PlanarPredictor> predictor,
                                        const GripperRange& gripper,
                                        const ImageGraspOptions& options)

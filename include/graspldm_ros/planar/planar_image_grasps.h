@@ -83,6 +83,9 @@ struct GripperRange {
   double max_grasp_depth = std::numeric_limits<double>::infinity();
 };
 
+/// The range, TCP depth and maxGraspDepth() of a gripper.
+GripperRange gripperRange(const core::GripperModel& gripper);
+
 struct ImageGraspOptions {
   ImageWindow window;
   int input_size = 320;  ///< the predictor's input side (px)
