@@ -4,7 +4,7 @@
 reset_scene: true             # reset the world's scene at the start of every round (seed + round)
 max_attempts: 0               # grasps per round at most; 0 = 3 x objects placed (as config/tools/declutter.yaml)
 max_consecutive_failures: 2   # VGN / GIGA: two failed grasps in a row end the round
-num_grasps: 100               # generator candidates per target object
+num_grasps: 200               # generator candidates per target object (clutter::kPickNumGrasps: the best 200 of 2 rounds)
 sampling_steps: 0             # DDIM steps; 0 = the generator's default (config/nodes/generator.yaml)
 sampling_rounds: 0            # best num_grasps of this many rounds; 0 = the generator's default (2; 9 = IGD's N = 9)
 confidence_threshold: 0.0     # drop candidates below this confidence

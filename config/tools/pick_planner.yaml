@@ -42,8 +42,11 @@ fill_below_target: true
 # shapes"). 0 = off.
 target_shadow_depth: 0.02
 # Grasps whose pads would close where the camera saw too little of the target: fewer than this
-# many target points between the pads, or pads overlapping them by less than min_contact_depth
-# along the approach (every pass; 0 = off). Off: on the YCB piles no decision changed.
+# many target points between the open pads, or pads reaching less than min_contact_depth past
+# the nearest of them along the approach (every pass; a split half counts its whole cluster;
+# 0 = off). Off: on YCB piles the grasps that 5 points / 15 mm refuse held 26-35 % of the time,
+# but on YCB packed scenes the same kind held 88-100 % (standing objects taken by their top),
+# and with both on packed GSR fell from 86 to 77 (docs/pick_pipeline.md, "Real shapes").
 min_closing_points: 0
 min_contact_depth: 0.0
 # When no whole target has a passing grasp, targets of at least this many points are split in

@@ -218,7 +218,8 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
 
 ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
                                  const Eigen::Matrix3Xf& target, ScreenPass pass, double stop_below,
-                                 double max_tilt, TargetScenes& scenes) const {
+                                 double max_tilt, TargetScenes& scenes,
+                                 const Eigen::Matrix3Xf* contact_target) const {
   ScreenedGrasp out;
   if (grasps.empty()) return out;
   const bool strict = pass != ScreenPass::kRelaxed;
@@ -249,7 +250,8 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
     if (!free) continue;
     if (pad_test && !padsReachBelow(gripper_, moved, w, top - params_.min_pad_depth)) continue;
     if (params_.min_closing_points > 0 || params_.min_contact_depth > 0.0) {
-      const PadContact c = padContact(gripper_, moved, w, target);
+      const PadContact c =
+          padContact(gripper_, moved, w, contact_target ? *contact_target : target);
       if (c.points < params_.min_closing_points || c.depth < params_.min_contact_depth) continue;
     }
     out.found = true;
@@ -265,8 +267,8 @@ ScreenedGrasp GraspScreen::first(const std::vector<core::Grasp>& grasps,
 
 ScreenedGrasp GraspScreen::select(
     std::size_t num_targets, const std::function<std::vector<core::Grasp>(std::size_t)>& proposals,
-    const std::function<const Eigen::Matrix3Xf&(std::size_t)>& points,
-    bool best_over_targets) const {
+    const std::function<const Eigen::Matrix3Xf&(std::size_t)>& points, bool best_over_targets,
+    const std::function<const Eigen::Matrix3Xf&(std::size_t)>& contact_points) const {
   std::vector<std::vector<core::Grasp>> cache(num_targets);
   std::vector<bool> asked(num_targets, false);
   // Each target's collision scenes are built once, for all the steps below.
@@ -296,10 +298,11 @@ ScreenedGrasp GraspScreen::select(
         last_candidates_ += cache[t].size();
       }
       const double stop = best_over_targets && best.found ? best.grasp.confidence : -1.0;
+      const Eigen::Matrix3Xf* contact = contact_points ? &contact_points(t) : nullptr;
       ScreenedGrasp s;
       if (per_target)
-        s = first(cache[t], points(t), strict, stop, params_.top_down_first, scenes[t]);
-      if (!s.found) s = first(cache[t], points(t), strict, stop, max_tilt, scenes[t]);
+        s = first(cache[t], points(t), strict, stop, params_.top_down_first, scenes[t], contact);
+      if (!s.found) s = first(cache[t], points(t), strict, stop, max_tilt, scenes[t], contact);
       if (!s.found) continue;
       s.target = t;
       best = s;

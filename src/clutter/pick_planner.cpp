@@ -259,10 +259,14 @@ PlannedPick PickPlanner::plan(const PickScene& scene, GraspSource& source, std::
           return std::vector<core::Grasp>{};
         }
       };
+      // The pads' contact counts the whole cluster: a grasp at the cut may hold the other half.
       s = screen.select(
           parts.size(), propose_part,
           [&](std::size_t k) -> const Eigen::Matrix3Xf& { return parts[part_order[k]].points; },
-          params_.target_selection == "confidence");
+          params_.target_selection == "confidence",
+          [&](std::size_t k) -> const Eigen::Matrix3Xf& {
+            return scene.targets[parent[part_order[k]]].points;
+          });
       out.candidates += static_cast<int>(screen.lastCandidates());
       out.proposal_calls += static_cast<int>(screen.lastProposalCalls());
       if (s.found) {

@@ -24,7 +24,7 @@
 // Parameters   ~gripper (panda), ~rounds (1), ~scene_type ("" = the world's), ~seed (-1 = the
 //              world's; round r uses seed + r), ~num_objects (0 = the world's), ~reset_scene
 //              (true), ~max_attempts (0 = 3 × objects placed, as the benchmark),
-//              ~max_consecutive_failures (2), ~num_grasps (100), ~sampling_steps (0 = generator
+//              ~max_consecutive_failures (2), ~num_grasps (200), ~sampling_steps (0 = generator
 //              default), ~sampling_rounds (0 = generator default, 2), ~confidence_threshold (0),
 //              ~filter_collisions (true), ~seed_grasps (0), ~grasp_source (generate_grasps |
 //              detect_planar_grasps), ~planar_num_grasps (100), ~planar_target_radius (0.01 m),
@@ -94,7 +94,7 @@ class PickExecutorNode {
     reader.param("reset_scene", reset_scene_, true);
     reader.param("max_attempts", max_attempts_, 0);
     reader.param("max_consecutive_failures", rules_.max_consecutive_failures, 2);
-    reader.param("num_grasps", num_grasps_, 100);
+    reader.param("num_grasps", num_grasps_, cl::kPickNumGrasps);
     reader.param("sampling_steps", sampling_steps_, 0);
     reader.param("sampling_rounds", sampling_rounds_, 0);
     reader.param("confidence_threshold", confidence_threshold_, 0.0);
@@ -586,7 +586,7 @@ class PickExecutorNode {
   double planar_target_radius_ = 0.01, tcp_depth_ = 0.1034;
   std::string gripper_, scene_type_, results_file_;
   int rounds_ = 1, seed_ = -1, num_objects_ = 0, max_attempts_ = 0;
-  int num_grasps_ = 100, sampling_steps_ = 0, sampling_rounds_ = 0, seed_grasps_ = 0;
+  int num_grasps_ = cl::kPickNumGrasps, sampling_steps_ = 0, sampling_rounds_ = 0, seed_grasps_ = 0;
   bool reset_scene_ = true, filter_collisions_ = true, shutdown_when_done_ = false;
   double confidence_threshold_ = 0.0, settle_time_ = 0.5, perception_timeout_ = 10.0;
   double service_timeout_ = 60.0;

@@ -71,8 +71,8 @@ int main(int argc, char** argv) {
     clutter::DeclutterConfig config = clutter::DeclutterConfig::fromYaml(config_path);
     if (config.urdf_dir.empty()) config.urdf_dir = paths::packagePath("urdf");
     std::string method = "baseline", model_dir, label, sampler = "ddim";
-    int sampling_rounds = generator::kServiceSamplingRounds, num_grasps = 100, steps = 10,
-        threads = 1, perturbations = 0;
+    int sampling_rounds = generator::kServiceSamplingRounds, num_grasps = clutter::kPickNumGrasps,
+        steps = 10, threads = 1, perturbations = 0;
     double confidence = 0.0, temperature = 0.5;
     bool use_critic = true, no_resume = false;
     auto join = [](const std::vector<std::string>& v) {
@@ -138,7 +138,8 @@ int main(int argc, char** argv) {
             "ldm: N batches of --num-grasps per attempt, the best --num-grasps kept (2: as the "
             "service samples)",
             1);
-    cli.add("--num-grasps", num_grasps, "ldm: grasps per sampling round", 1);
+    cli.add("--num-grasps", num_grasps,
+            "ldm: grasps per sampling round, and kept (200: as the pick pipeline asks)", 1);
     cli.add("--steps", steps, "ldm: denoising steps", 1);
     cli.add("--sampler", sampler, "ldm: sampler", "ddim|ddpm|vae");
     cli.add("--confidence", confidence, "ldm: grasps below this confidence are dropped");

@@ -40,16 +40,18 @@ TEST(GeneratorSource, SameSeedAndRequestGiveTheServicesGrasps) {
   ASSERT_FALSE(scene.targets.empty());
 
   // The service: generator_node's defaults (config/nodes/generator.yaml: 2 sampling rounds) and a
-  // request as pick_executor_node sends it (100 grasps; rounds, steps and threshold default).
+  // request as pick_executor_node sends it (the pick's 200 grasps; rounds, steps and threshold
+  // default).
   generator::GenerationOptions node_defaults;
   node_defaults.sampling_rounds = generator::kServiceSamplingRounds;
-  const generator::GenerationOptions service =
-      generator::applyRequest(node_defaults, {100, 0, 0, 0.0}, generator::RequestLimits{});
+  const generator::GenerationOptions service = generator::applyRequest(
+      node_defaults, {kPickNumGrasps, 0, 0, 0.0}, generator::RequestLimits{});
   EXPECT_EQ(service.sampling_rounds, 2);
-  // The benchmark's source with the declutter tool's settings (--num-grasps 100, --steps 10,
+  EXPECT_EQ(service.num_grasps, 200);
+  // The benchmark's source with the declutter tool's settings (--num-grasps 200, --steps 10,
   // --sampling-rounds 2, temperature 0.5, critic on).
   generator::GenerationOptions bench;
-  bench.num_grasps = 100;
+  bench.num_grasps = kPickNumGrasps;
   bench.sampling_steps = 10;
   bench.sampling_rounds = generator::kServiceSamplingRounds;
   bench.temperature = 0.5;

@@ -498,6 +498,46 @@ TEST(GraspScreen, TooFewTargetPointsBetweenThePadsIsAnAirClose) {
   EXPECT_FALSE(too_many.first(grasps, scissors.points, false).found);
 }
 
+TEST(GraspScreen, TheContactTestOfASplitHalfCountsItsWholeCluster) {
+  // The scissors' left half as the target (a split half), the grasp over the middle of the whole
+  // scissors: its pads hold points of the right half only. Counted on the half, the contact
+  // test (5 points, 15 mm) refuses it; counted on the whole cluster, as the planner does for
+  // split halves, it passes.
+  const ObservedMesh scissors =
+      observeMesh(std::string(GRASPLDM_SHARED_DIR) + "/data/ycb_dev/YcbScissors.obj",
+                  Eigen::Isometry3d::Identity());
+  const Eigen::Vector3d lo = scissors.placed.vertices().rowwise().minCoeff();
+  const Eigen::Vector3d hi = scissors.placed.vertices().rowwise().maxCoeff();
+  const double mid_x = 0.5 * (lo.x() + hi.x());
+  std::vector<Eigen::Index> left;
+  for (Eigen::Index i = 0; i < scissors.points.cols(); ++i) {
+    if (scissors.points(0, i) < mid_x - 0.015) left.push_back(i);
+  }
+  ASSERT_GT(left.size(), 100u);
+  Eigen::Matrix3Xf half(3, static_cast<Eigen::Index>(left.size()));
+  for (std::size_t k = 0; k < left.size(); ++k)
+    half.col(static_cast<Eigen::Index>(k)) = scissors.points.col(left[k]);
+  const core::Grasp over_middle = topDown({mid_x, 0.15, 0.012}, Eigen::Vector3d::UnitY(), 0.8);
+  const double open = panda().maxOpening();
+  EXPECT_EQ(padContact(panda(), over_middle, open, half).points, 0);
+  EXPECT_GE(padContact(panda(), over_middle, open, scissors.points).points, 5);
+
+  GraspScreeningParams p;
+  p.min_closing_points = 5;
+  p.min_contact_depth = 0.015;
+  GraspScreen screen(panda(), p);
+  screen.setScene(scissors.points.cast<double>(), 0.0, scissors.camera);
+  const auto proposals = [&](std::size_t) { return std::vector<core::Grasp>{over_middle}; };
+  const auto on_half = [&](std::size_t) -> const Eigen::Matrix3Xf& { return half; };
+  const auto on_whole = [&](std::size_t) -> const Eigen::Matrix3Xf& { return scissors.points; };
+  EXPECT_FALSE(screen.select(1, proposals, on_half, false).found);
+  const ScreenedGrasp s = screen.select(1, proposals, on_half, false, on_whole);
+  ASSERT_TRUE(s.found);
+  // The grasp itself, at most pushed along its approach.
+  EXPECT_LE((s.grasp.pose.translation() - over_middle.pose.translation()).norm(),
+            p.approach_push + 1e-9);
+}
+
 TEST(SplitTarget, TwoTouchingYcbObjectsSegmentedAsOneComeApart) {
   // The soup can and the mustard bottle standing side by side across the view, 2 mm apart: a
   // pile's segmentation gives them as one cluster. Each half of the split is one object.

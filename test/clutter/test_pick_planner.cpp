@@ -121,6 +121,10 @@ TEST(PickPlanner, GraspsTooHighForThePadTestComeFromTheRelaxedPassAfterTheOthers
   RecordingSource source(high);
   PickPlannerParams params;
   params.min_pad_depth = 0.05;
+  // Pads above the top hold no target point: the pad-contact test (off by default) works in
+  // every pass and would refuse these grasps in the relaxed one too; this test is the passes'.
+  params.min_closing_points = 0;
+  params.min_contact_depth = 0.0;
   PickPlanner planner(panda(), params);
   const PlannedPick pick = planner.plan(scene, source, 0);
   ASSERT_TRUE(pick.found);

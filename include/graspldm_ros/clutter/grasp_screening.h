@@ -175,10 +175,13 @@ class GraspScreen {
   /// with a passing grasp are never asked); points(t) its cloud (world frame).
   /// best_over_targets = false: the first target with a passing grasp wins (callers order the
   /// targets, e.g. highest first); true: the passing grasp of highest confidence over all.
-  ScreenedGrasp select(std::size_t num_targets,
-                       const std::function<std::vector<core::Grasp>(std::size_t)>& proposals,
-                       const std::function<const Eigen::Matrix3Xf&(std::size_t)>& points,
-                       bool best_over_targets) const;
+  /// contact_points(t), when given, is the cloud the pad-contact test counts for target t
+  /// instead of points(t): a split half's whole cluster, whose other half the pads may hold.
+  ScreenedGrasp select(
+      std::size_t num_targets,
+      const std::function<std::vector<core::Grasp>(std::size_t)>& proposals,
+      const std::function<const Eigen::Matrix3Xf&(std::size_t)>& points, bool best_over_targets,
+      const std::function<const Eigen::Matrix3Xf&(std::size_t)>& contact_points = {}) const;
   /// Targets asked for proposals by the last select() and the grasps they returned in total.
   std::size_t lastProposalCalls() const { return last_calls_; }
   std::size_t lastCandidates() const { return last_candidates_; }
@@ -197,9 +200,10 @@ class GraspScreen {
   };
   const quality::CollisionScene& sceneFor(const Eigen::Matrix3Xf& target, ScreenPass pass,
                                           TargetScenes& cache) const;
+  /// contact_target: the cloud of the pad-contact test (nullptr = target).
   ScreenedGrasp first(const std::vector<core::Grasp>& grasps, const Eigen::Matrix3Xf& target,
-                      ScreenPass pass, double stop_below, double max_tilt,
-                      TargetScenes& scenes) const;
+                      ScreenPass pass, double stop_below, double max_tilt, TargetScenes& scenes,
+                      const Eigen::Matrix3Xf* contact_target = nullptr) const;
   double openingFor(const core::Grasp& grasp) const;
 
   core::GripperModel gripper_;

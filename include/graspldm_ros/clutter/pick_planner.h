@@ -41,6 +41,14 @@ class CsvWriter;
 
 namespace graspldm_ros::clutter {
 
+/// Grasps a pick asks the generator for (pick_executor_node's `~num_grasps`, the benchmark's
+/// `--num-grasps`): with the service's two sampling rounds the best 200 of 400. The screen
+/// rejects most candidates in clutter; keeping 200 leaves it more of the top-down ones, which
+/// hold best from a side view (YCB, 3 x 50 rounds against the best 100 of 200: piles GSR +3.0 /
+/// DR +4.9, packed +0.5 / +2.7; the best 100 of 400 instead lost 8 packed points to side grasps;
+/// docs/pick_pipeline.md, "Real shapes").
+inline constexpr int kPickNumGrasps = 200;
+
 /// Every setting of the planner, with the shipped defaults (config/tools/pick_planner.yaml repeats
 /// them; a test checks that both agree).
 struct PickPlannerParams {
